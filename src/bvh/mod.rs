@@ -1,0 +1,82 @@
+//! Bounding volume hierarchy: binned SAH build on the host, a flat node array the GPU uses as is,
+//! and CPU closest-hit and any-hit traversal.
+
+mod build;
+mod traverse;
+
+pub use build::build;
+pub use traverse::Hit;
+
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+
+/// The classic 32-byte binary node, shared with the GPU (`shaders/shared/bvh.wgsl` later).
+///
+/// ```text
+/// offset  0: bounds min (3 × f32)
+/// offset 12: interior: index of the left child (the right child is left + 1)
+///            leaf:     index of the first triangle in `Bvh::triangles`
+/// offset 16: bounds max (3 × f32)
+/// offset 28: leaf: triangle count (≥ 1); interior: 0
+/// ```
+/// Node 0 is the root. Children are stored next to each other, so one index reaches both.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct BvhNode {
+    pub min: [f32; 3],
+    pub left_or_first: u32,
+    pub max: [f32; 3],
+    pub count: u32,
+}
+
+impl BvhNode {
+    pub fn is_leaf(&self) -> bool {
+        self.count > 0
+    }
+}
+
+/// A triangle as the traversal wants it: a vertex and two edges, in BVH leaf order.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct BvhTriangle {
+    pub v0: [f32; 3],
+    /// Index of the triangle in the scene.
+    pub scene_index: u32,
+    pub e1: [f32; 3],
+    pub _pad0: u32,
+    pub e2: [f32; 3],
+    pub _pad1: u32,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Bvh {
+    pub nodes: Vec<BvhNode>,
+    pub triangles: Vec<BvhTriangle>,
+}
+
+/// A ray with its range: hits count only for t in (t_min, t_max).
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub origin: Vec3,
+    pub dir: Vec3,
+    pub t_max: f32,
+}
+
+impl Bvh {
+    /// Surface area heuristic cost with unit traversal and intersection costs, relative to the
+    /// root's area: the figure SAH builds minimise.
+    pub fn sah_cost(&self) -> f64 {
+        let area = |n: &BvhNode| {
+            let e = Vec3::from(n.max) - Vec3::from(n.min);
+            (e.x * e.y + e.y * e.z + e.z * e.x) as f64
+        };
+        let root = area(&self.nodes[0]).max(1e-30);
+        self.nodes
+            .iter()
+            .map(|n| {
+                let c = if n.is_leaf() { n.count as f64 } else { 1.0 };
+                c * area(n) / root
+            })
+            .sum()
+    }
+}

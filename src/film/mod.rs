@@ -1,0 +1,183 @@
+//! The film: box-filtered RGB pixels, written as linear float EXR or sRGB PNG, and the image
+//! statistics the tests and `pathwave diff` use.
+
+pub mod stats;
+
+use crate::{Error, Result};
+use glam::Vec3;
+use std::io::Cursor;
+use std::path::Path;
+
+/// Linear RGB, row-major, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Vec3>,
+}
+
+impl Film {
+    pub fn new(width: u32, height: u32) -> Self {
+        Film {
+            width,
+            height,
+            pixels: vec![Vec3::ZERO; (width * height) as usize],
+        }
+    }
+
+    pub fn get(&self, x: u32, y: u32) -> Vec3 {
+        self.pixels[(y * self.width + x) as usize]
+    }
+
+    /// Mean over pixels and channels.
+    pub fn mean(&self) -> f64 {
+        let s: f64 = self.pixels.iter().map(|p| (p.x + p.y + p.z) as f64).sum();
+        s / (3.0 * self.pixels.len() as f64)
+    }
+
+    /// Per-channel mean.
+    pub fn mean_rgb(&self) -> [f64; 3] {
+        let mut s = [0.0f64; 3];
+        for p in &self.pixels {
+            s[0] += p.x as f64;
+            s[1] += p.y as f64;
+            s[2] += p.z as f64;
+        }
+        s.map(|v| v / self.pixels.len() as f64)
+    }
+
+    /// Box-filters by an integer factor (a render at a lower resolution of the same camera).
+    pub fn downsample(&self, factor: u32) -> Film {
+        let (w, h) = (self.width / factor, self.height / factor);
+        let mut out = Film::new(w, h);
+        let inv = 1.0 / (factor * factor) as f32;
+        for y in 0..h {
+            for x in 0..w {
+                let mut s = Vec3::ZERO;
+                for dy in 0..factor {
+                    for dx in 0..factor {
+                        s += self.get(x * factor + dx, y * factor + dy);
+                    }
+                }
+                out.pixels[(y * w + x) as usize] = s * inv;
+            }
+        }
+        out
+    }
+
+    /// Writes EXR (linear float) or PNG (sRGB, clamped, scaled by 2^exposure) by extension, to a
+    /// temporary file first so a failure leaves no partial output.
+    pub fn save(&self, path: &Path, exposure: f32) -> Result<()> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let bytes = match ext.as_deref() {
+            Some("exr") => self.encode_exr(path)?,
+            Some("png") => self.encode_png(path, exposure)?,
+            _ => {
+                return Err(Error::Settings(format!(
+                    "{}: output must end in .exr or .png",
+                    path.display()
+                )))
+            }
+        };
+        write_atomically(path, &bytes)
+    }
+
+    fn encode_exr(&self, path: &Path) -> Result<Vec<u8>> {
+        use exr::prelude::*;
+        let w = self.width as usize;
+        let image = Image::from_channels(
+            (w, self.height as usize),
+            SpecificChannels::rgb(|p: Vec2<usize>| {
+                let v = self.pixels[p.y() * w + p.x()];
+                (v.x, v.y, v.z)
+            }),
+        );
+        let mut cursor = Cursor::new(Vec::new());
+        image
+            .write()
+            .to_buffered(&mut cursor)
+            .map_err(|e| crate::Error::Image {
+                path: path.to_path_buf(),
+                message: format!("cannot encode EXR: {e}"),
+            })?;
+        Ok(cursor.into_inner())
+    }
+
+    fn encode_png(&self, path: &Path, exposure: f32) -> Result<Vec<u8>> {
+        let scale = exposure.exp2();
+        let mut rgb = Vec::with_capacity(self.pixels.len() * 3);
+        for p in &self.pixels {
+            for c in [p.x, p.y, p.z] {
+                rgb.push((linear_to_srgb(c * scale) * 255.0 + 0.5) as u8);
+            }
+        }
+        let mut out = Cursor::new(Vec::new());
+        image::write_buffer_with_format(
+            &mut out,
+            &rgb,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| Error::Image {
+            path: path.to_path_buf(),
+            message: format!("cannot encode PNG: {e}"),
+        })?;
+        Ok(out.into_inner())
+    }
+
+    /// Reads the RGB channels of an EXR's first layer.
+    pub fn load_exr(path: &Path) -> Result<Film> {
+        use exr::prelude::*;
+        let image = read_first_rgba_layer_from_file(
+            path,
+            |res, _| Film::new(res.width() as u32, res.height() as u32),
+            |film: &mut Film, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
+                let w = film.width as usize;
+                film.pixels[p.y() * w + p.x()] = glam::Vec3::new(r, g, b);
+            },
+        )
+        .map_err(|e| match e {
+            exr::error::Error::Io(io) => crate::Error::io(path, io),
+            other => crate::Error::Image {
+                path: path.to_path_buf(),
+                message: format!("cannot read EXR: {other}"),
+            },
+        })?;
+        Ok(image.layer_data.channel_data.pixels)
+    }
+}
+
+/// sRGB transfer of a linear value, clamped to [0, 1].
+pub fn linear_to_srgb(v: f32) -> f32 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    if v <= 0.0031308 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Writes `bytes` beside `path` under a temporary name, then renames it into place.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::Settings(format!("{}: not a file name", path.display())))?;
+    let tmp = path.with_file_name(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    if let Err(e) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::io(path, e)
+    })
+}

@@ -1,0 +1,20 @@
+//! pathwave: the path integral of light transport, estimated by several path sampling techniques.
+//!
+//! A pixel value is I_j = ∫ f_j(x̄) dμ(x̄) over light paths x̄ = x0 x1 … xk (x0 on the camera, xk on an
+//! emitter). Every integrator here estimates it as f(x̄)/p(x̄) with its own path pdf p.
+//!
+//! Conventions shared by every backend:
+//! - `max_depth` counts path segments from the camera: 1 = emitters seen directly, 2 = direct lighting.
+//! - Surfaces are one-sided: front = counter-clockwise winding; a back face is black but occludes
+//!   (unless the glTF material is `doubleSided`, where both sides scatter and emit).
+//! - Box pixel filter: a sample counts only in the pixel it falls in. Row 0 is the top.
+
+pub mod bvh;
+pub mod error;
+pub mod film;
+pub mod reference;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+
+pub use error::{Error, Result};

@@ -1,0 +1,225 @@
+//! The `pathwave` command line.
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use pathwave::film::{stats, write_atomically, Film};
+use pathwave::render::{self, Backend, Integrator, RenderSettings, UNBOUNDED};
+use pathwave::scene::Scene;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "pathwave",
+    version,
+    about = "Renders the path integral of light transport"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a glTF 2.0 scene to an EXR or PNG image.
+    Render(RenderArgs),
+    /// Compare two EXR images: relative MSE, ratio of means, worst 16×16 block-mean error.
+    Diff {
+        /// The image to test.
+        a: PathBuf,
+        /// The reference.
+        b: PathBuf,
+    },
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The scene (.gltf or .glb).
+    scene: PathBuf,
+    #[arg(long, value_enum, default_value = "path")]
+    integrator: Integrator,
+    #[arg(long, value_enum, default_value = "cpu")]
+    backend: Backend,
+    /// Samples per pixel (light tracing: light paths per pixel).
+    #[arg(long, default_value_t = 16)]
+    spp: u32,
+    /// Path segments from the camera: 1 = emitters seen directly, 2 = direct lighting; -1 = unbounded.
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
+    max_depth: i64,
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    #[arg(long, default_value_t = 256)]
+    height: u32,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Output image; .exr (linear float) or .png (sRGB). Default: the scene's name + .exr.
+    #[arg(long, short)]
+    output: Option<PathBuf>,
+    /// PNG only: scale by 2^exposure before the sRGB transfer.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    exposure: f32,
+    /// Write the render's figures as JSON.
+    #[arg(long)]
+    stats: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Serialize)]
+struct RenderStats<'a> {
+    scene: &'a str,
+    scene_file: String,
+    integrator: Integrator,
+    backend: Backend,
+    spp: u32,
+    max_depth: i64,
+    seed: u32,
+    resolution: [u32; 2],
+    triangles: usize,
+    bvh_nodes: usize,
+    load_seconds: f64,
+    bvh_seconds: f64,
+    wall_seconds: f64,
+    samples_per_second: f64,
+    rays_traced: u64,
+    rays_per_second: f64,
+    invalid_samples: u64,
+    threads: usize,
+    warnings: &'a [String],
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(args),
+        Command::Diff { a, b } => run_diff(&a, &b),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run_render(args: RenderArgs) -> Result<()> {
+    if let Some(n) = args.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot start the worker threads")?;
+    }
+    let output = args.output.clone().unwrap_or_else(|| {
+        let stem = args.scene.file_stem().unwrap_or_default().to_string_lossy();
+        PathBuf::from(format!("{stem}.exr"))
+    });
+    let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if !ext.eq_ignore_ascii_case("exr") && !ext.eq_ignore_ascii_case("png") {
+        bail!("{}: output must end in .exr or .png", output.display());
+    }
+    let max_depth = match args.max_depth {
+        d if d < 0 => UNBOUNDED,
+        0 => bail!("--max-depth must be at least 1 (or -1 for unbounded)"),
+        d => u32::try_from(d).unwrap_or(UNBOUNDED),
+    };
+
+    let t0 = Instant::now();
+    let scene = Scene::load(&args.scene, args.width, args.height)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    let load_seconds = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let bvh = render::build_bvh(&scene);
+    let bvh_seconds = t1.elapsed().as_secs_f64();
+
+    let settings = RenderSettings {
+        integrator: args.integrator,
+        spp: args.spp,
+        max_depth,
+        seed: args.seed,
+    };
+    let total = args.spp as u64 * args.width as u64 * args.height as u64;
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{spinner} {elapsed_precise} [{bar:40}] {percent}% ETA {eta}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let rendered = render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?;
+    bar.finish_and_clear();
+    if rendered.invalid_samples > 0 {
+        eprintln!(
+            "warning: {} samples gave a non-finite value and were dropped",
+            rendered.invalid_samples
+        );
+    }
+    rendered.film.save(&output, args.exposure)?;
+    eprintln!(
+        "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
+        scene.name,
+        args.width,
+        args.height,
+        args.spp,
+        args.integrator,
+        args.backend,
+        rendered.seconds,
+        rendered.samples_per_second() * 1e-6,
+        rendered.rays_per_second() * 1e-6,
+        output.display()
+    );
+    if let Some(path) = &args.stats {
+        let stats = RenderStats {
+            scene: &scene.name,
+            scene_file: args.scene.display().to_string(),
+            integrator: args.integrator,
+            backend: args.backend,
+            spp: args.spp,
+            max_depth: if max_depth == UNBOUNDED {
+                -1
+            } else {
+                max_depth as i64
+            },
+            seed: args.seed,
+            resolution: [args.width, args.height],
+            triangles: scene.triangle_count(),
+            bvh_nodes: bvh.nodes.len(),
+            load_seconds,
+            bvh_seconds,
+            wall_seconds: rendered.seconds,
+            samples_per_second: rendered.samples_per_second(),
+            rays_traced: rendered.rays,
+            rays_per_second: rendered.rays_per_second(),
+            invalid_samples: rendered.invalid_samples,
+            threads: rayon::current_num_threads(),
+            warnings: &scene.warnings,
+        };
+        let json = serde_json::to_string_pretty(&stats)?;
+        write_atomically(path, json.as_bytes())?;
+    }
+    Ok(())
+}
+
+fn run_diff(a: &Path, b: &Path) -> Result<()> {
+    let fa = Film::load_exr(a)?;
+    let fb = Film::load_exr(b)?;
+    if (fa.width, fa.height) != (fb.width, fb.height) {
+        bail!(
+            "image sizes differ: {} is {}x{}, {} is {}x{}",
+            a.display(),
+            fa.width,
+            fa.height,
+            b.display(),
+            fb.width,
+            fb.height
+        );
+    }
+    let c = stats::compare(&fa, &fb);
+    println!("relative MSE        {:.6e}", c.relative_mse);
+    println!("mean ratio          {:.6}", c.mean_ratio);
+    println!(
+        "worst 16x16 block   {:.4} at ({}, {})",
+        c.worst_block_error, c.worst_block.0, c.worst_block.1
+    );
+    Ok(())
+}

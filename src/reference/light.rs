@@ -1,0 +1,184 @@
+//! Light tracing: paths start on the emitters and every vertex is connected to the pinhole
+//! camera and splatted onto the film where it projects.
+//!
+//! A light subpath y0 (emitter) y1 … is sampled with y0 uniform by area on an emitter chosen by
+//! power and directions cosine-weighted (emission) or by the BSDF (scattering, in importance mode
+//! with Veach's adjoint shading-normal correction). Connecting y_i to the camera makes a path of
+//! i + 1 segments; i = 0 is emission seen directly by the camera, so `light` estimates the same
+//! image as `path`.
+//!
+//! Splat normalisation (the classic light-tracer bug; this is its one place): pixel j measures
+//! I_j = ∫ W_j L, with W_j = N_pixels · We on the directions through pixel j and We = 1/(A cos⁴θ)
+//! the sensor-wide pinhole importance (`Camera::importance`). One light path per pixel sample, so
+//! N_paths = spp · N_pixels, and I_j ≈ (1/N_paths) Σ N_pixels · We · (β fs G)/p
+//! = (1/spp) Σ We · (β fs G)/p: each connection adds its We-weighted value, and the film is
+//! divided by spp once at the end (`splat_scale`).
+
+use super::{Tracer, RR_DEPTH};
+use crate::sampling::{warp, SampleStream};
+use crate::scene::EmitterSample;
+use glam::Vec3;
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// Random-number layout of a light path (groups of four, `SampleStream::get4`).
+pub mod dims {
+    /// [emitter choice, position u, position v, emitting side]
+    pub const EMITTER: u32 = 0;
+    /// [direction u, direction v, -, -]
+    pub const EMISSION_DIR: u32 = 1;
+    /// At vertex y_i (i ≥ 1): [BSDF u, BSDF v, roulette, -]
+    pub fn bsdf(i: u32) -> u32 {
+        1 + i
+    }
+}
+
+/// The factor that turns the summed splats into pixel values (see the module comment).
+pub fn splat_scale(spp: u32) -> f32 {
+    1.0 / spp as f32
+}
+
+/// Receives a splat: pixel (x, y) and its value.
+pub trait SplatTarget {
+    fn splat(&mut self, x: u32, y: u32, value: Vec3);
+}
+
+/// Traces one light path and splats its camera connections; returns the rays it cast.
+pub fn trace_light_path(
+    tracer: &Tracer,
+    max_depth: u32,
+    rng: SampleStream,
+    film: &mut impl SplatTarget,
+) -> u64 {
+    let scene = tracer.scene;
+    let camera = &scene.camera;
+    let emitters = &scene.emitters;
+    if emitters.is_empty() || max_depth == 0 {
+        return 0;
+    }
+    let mut rays = 0u64;
+    let u = rng.get4(dims::EMITTER);
+    let ud = rng.get4(dims::EMISSION_DIR);
+
+    // y0 and the first direction, with β = Le · cos / (p_A(y0) · p_ω(dir)).
+    let (mut origin, mut dir, mut beta) =
+        match emitters.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+            EmitterSample::Area {
+                emitter,
+                position: y0,
+                normal,
+                pdf_area,
+            } => {
+                // s = 1, t = 1: y0 seen directly by the camera; f = Le · G · We, p = p_A(y0).
+                let to_cam = camera.position - y0;
+                let d2 = to_cam.length_squared();
+                let w = to_cam / d2.sqrt();
+                let le = emitters.radiance(emitter, normal, w);
+                if le != Vec3::ZERO {
+                    if let Some((px, py, cos_c)) = camera.project(y0) {
+                        rays += 1;
+                        let side = if normal.dot(w) > 0.0 { normal } else { -normal };
+                        if tracer.visible(tracer.offset(y0, side), camera.position) {
+                            let g = normal.dot(w).abs() * cos_c / d2;
+                            let we = camera.importance(cos_c);
+                            film.splat(px, py, le * g * we / pdf_area);
+                        }
+                    }
+                }
+                // Emit from the front (or either side of a double-sided emitter).
+                let two_sided = emitters.triangles[emitter as usize].two_sided;
+                let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
+                    (false, _) => (normal, 1.0),
+                    (true, true) => (normal, 0.5),
+                    (true, false) => (-normal, 0.5),
+                };
+                let local = warp::cosine_hemisphere([ud[0], ud[1]]);
+                let dir = warp::Frame::new(side).to_world(local);
+                let pdf_dir = side_pdf * local.z * FRAC_1_PI;
+                if pdf_dir <= 0.0 {
+                    return rays;
+                }
+                let le = emitters.radiance(emitter, side, dir);
+                let beta = le * local.z / (pdf_area * pdf_dir);
+                (tracer.offset(y0, side), dir, beta)
+            }
+            EmitterSample::Environment { pdf_select } => {
+                let env = emitters.environment.as_ref().expect("environment sampled");
+                // The environment "vertex" is a direction: light arrives from `to_env`.
+                let to_env = warp::uniform_sphere([u[1], u[2]]);
+                let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+                // s = 1, t = 1: the camera sees the environment along `to_env`;
+                // f = L · We · cos θ_c per solid angle at the camera, p = p_ω(to_env).
+                if let Some((px, py, cos_c)) = camera.project(camera.position + to_env) {
+                    rays += 1;
+                    if tracer.escapes(camera.position, to_env) {
+                        let we = camera.importance(cos_c);
+                        film.splat(px, py, env.radiance * we * cos_c / pdf_dir);
+                    }
+                }
+                // Then a ray towards the scene from a disk of its radius, perpendicular to the light.
+                let r = env.scene_radius;
+                let frame = warp::Frame::new(to_env);
+                let disk = warp::concentric_disk([ud[0], ud[1]]);
+                let pdf_pos = 1.0 / (PI * r * r);
+                let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
+                (origin, -to_env, env.radiance / (pdf_pos * pdf_dir))
+            }
+        };
+
+    // Roulette compares the throughput with where it started (β carries Le/p, not just albedos).
+    let beta0 = beta.max_element();
+    // y_i for i ≥ 1; connecting y_i to the camera gives i + 1 segments.
+    let mut i = 1u32;
+    while i < max_depth {
+        rays += 1;
+        let Some(Some(y)) = tracer.intersect(origin, dir) else {
+            break; // left the scene, or a one-sided back face
+        };
+        let wo = -dir; // towards the previous vertex (the light side)
+
+        // s = i + 1, t = 1: connect y_i to the camera.
+        let to_cam = camera.position - y.position;
+        let d2 = to_cam.length_squared();
+        let wc = to_cam / d2.sqrt();
+        let fs = y.bsdf(wc);
+        if fs != Vec3::ZERO {
+            if let Some((px, py, cos_c)) = camera.project(y.position) {
+                rays += 1;
+                if tracer.visible(tracer.offset(y.position, y.ng), camera.position) {
+                    // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
+                    let cos_y = wo.dot(y.ns).abs() * wc.dot(y.ng).abs() / wo.dot(y.ng).abs();
+                    let g = cos_y * cos_c / d2;
+                    let we = camera.importance(cos_c);
+                    film.splat(px, py, beta * fs * g * we);
+                }
+            }
+        }
+        if i + 1 >= max_depth {
+            break; // y_{i+1} would make a path longer than max_depth
+        }
+
+        // Extend: wi ∝ cos θ about the shading normal; β *= adjoint fs · |wi·ns| / p_ω.
+        let ub = rng.get4(dims::bsdf(i));
+        let wi = warp::Frame::new(y.ns).to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
+        let pdf_dir = y.bsdf_pdf(wi);
+        if pdf_dir <= 0.0 {
+            break;
+        }
+        let fs = y.bsdf(wi);
+        let correction =
+            wo.dot(y.ns).abs() * wi.dot(y.ng).abs() / (wo.dot(y.ng).abs() * wi.dot(y.ns).abs());
+        beta *= fs * correction * wi.dot(y.ns).abs() / pdf_dir;
+
+        if i + 1 >= RR_DEPTH {
+            let q = (beta.max_element() / beta0).min(0.95);
+            if ub[2] >= q {
+                break;
+            }
+            beta /= q;
+        }
+        origin = tracer.offset(y.position, y.ng);
+        dir = wi;
+        i += 1;
+    }
+    rays
+}

@@ -1,0 +1,24 @@
+//! CPU reference integrators: plain, multi-threaded (rayon), and independent of the GPU code.
+//!
+//! Each is written as the estimator f(x̄)/p(x̄) of the path integral: Le, each fs, each G, We and
+//! each pdf appear by name.
+
+pub mod light;
+pub mod path;
+mod surface;
+
+pub use surface::{Interaction, Tracer};
+
+/// Russian roulette starts once a path has this many segments (as Mitsuba's `rr_depth`).
+pub const RR_DEPTH: u32 = 5;
+
+/// Power heuristic (β = 2) weight of a technique with pdf `a` against one with pdf `b`.
+#[inline]
+pub fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 {
+        a2 / (a2 + b2)
+    } else {
+        0.0
+    }
+}

@@ -1,0 +1,184 @@
+//! Path tracing from the camera: BSDF sampling, next-event estimation on emitters, and MIS
+//! (power heuristic) between the two; Russian roulette from `RR_DEPTH` segments.
+//!
+//! A path x0 (camera) x1 … xk (emitter) has k segments; `max_depth` bounds k. A camera sample's
+//! estimate sums, at each vertex x_i, the emission it sees (strategy "BSDF sampling reached an
+//! emitter") and one emitter sample (strategy "next-event estimation"), each with its MIS weight.
+
+use super::{power_heuristic, Tracer, RR_DEPTH};
+use crate::sampling::{warp, SampleStream};
+use crate::scene::EmitterSample;
+use glam::Vec3;
+
+/// Random-number layout of a camera sample (groups of four, `SampleStream::get4`).
+pub mod dims {
+    /// [pixel jitter x, pixel jitter y, -, -]
+    pub const CAMERA: u32 = 0;
+    /// At vertex x_i (i ≥ 1): [emitter choice, emitter u, emitter v, roulette]
+    pub fn emitter(i: u32) -> u32 {
+        2 * i - 1
+    }
+    /// At vertex x_i (i ≥ 1): [BSDF u, BSDF v, -, -]
+    pub fn bsdf(i: u32) -> u32 {
+        2 * i
+    }
+}
+
+/// Where the previous BSDF sample came from, for the MIS weight of emission it finds.
+#[derive(Clone, Copy)]
+struct BsdfSampled {
+    position: Vec3,
+    /// Solid-angle pdf of the sampled direction.
+    pdf_dir: f32,
+}
+
+/// One camera sample through film position (pixel + jitter); returns its radiance estimate and
+/// the number of rays it cast.
+pub fn sample_pixel(
+    tracer: &Tracer,
+    max_depth: u32,
+    px: u32,
+    py: u32,
+    rng: SampleStream,
+) -> (Vec3, u64) {
+    let scene = tracer.scene;
+    let camera = &scene.camera;
+    let emitters = &scene.emitters;
+    let jitter = rng.get4(dims::CAMERA);
+    // Pinhole with a box filter: We/p for the camera vertex and direction is 1 per pixel.
+    let mut origin = camera.position;
+    let mut dir = camera.ray_direction(px as f32 + jitter[0], py as f32 + jitter[1]);
+    let mut beta = Vec3::ONE; // throughput: Π fs · G / p so far
+    let mut radiance = Vec3::ZERO;
+    let mut prev: Option<BsdfSampled> = None;
+    let mut rays = 0u64;
+
+    // `depth` = number of segments of the path once this ray has hit x_depth.
+    for depth in 1..=max_depth {
+        rays += 1;
+        let Some(hit) = tracer.intersect(origin, dir) else {
+            // Left the scene: the environment, if any, is the emitter.
+            if let Some(env) = &emitters.environment {
+                let weight = match prev {
+                    None => 1.0,
+                    Some(p) => power_heuristic(
+                        p.pdf_dir,
+                        emitters.pdf_select_environment() * warp::UNIFORM_SPHERE_PDF,
+                    ),
+                };
+                radiance += beta * env.radiance * weight;
+            }
+            break;
+        };
+        let Some(x) = hit else { break }; // a one-sided back face
+        let wo = -dir;
+
+        // Strategy 1: the BSDF-sampled ray found an emitter.
+        let emitter = emitters.emitter_of_triangle[x.triangle as usize];
+        if emitter != crate::scene::emitters::NOT_EMISSIVE {
+            let le = emitters.radiance(emitter, x.ng, wo);
+            let weight = match prev {
+                None => 1.0,
+                Some(p) => {
+                    // Both pdfs in the area measure at x: p_A = p_ω · |cos θ_x| / d².
+                    let d2 = (x.position - p.position).length_squared();
+                    let cos_x = x.ng.dot(wo).abs();
+                    let pdf_bsdf_area = p.pdf_dir * cos_x / d2;
+                    let pdf_light_area =
+                        emitters.pdf_select(emitter) / emitters.triangles[emitter as usize].area;
+                    power_heuristic(pdf_bsdf_area, pdf_light_area)
+                }
+            };
+            radiance += beta * le * weight;
+        }
+        if depth == max_depth {
+            break;
+        }
+
+        // Strategy 2: next-event estimation, an emitter point y connected to x (one more segment).
+        let u = rng.get4(dims::emitter(depth));
+        if !emitters.is_empty() {
+            let (contribution, shadow_rays) = next_event(tracer, &x, [u[0], u[1], u[2]]);
+            radiance += beta * contribution;
+            rays += shadow_rays;
+        }
+
+        // Extend: sample wi ∝ cos θ about the shading normal.
+        let ub = rng.get4(dims::bsdf(depth));
+        let frame = warp::Frame::new(x.ns);
+        let wi = frame.to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
+        let pdf_dir = x.bsdf_pdf(wi);
+        if pdf_dir <= 0.0 {
+            break; // below the geometric surface: no reflection there
+        }
+        let fs = x.bsdf(wi);
+        let cos_s = wi.dot(x.ns);
+        beta *= fs * cos_s / pdf_dir;
+
+        if depth >= RR_DEPTH {
+            let q = beta.max_element().min(0.95);
+            if u[3] >= q {
+                break;
+            }
+            beta /= q;
+        }
+        prev = Some(BsdfSampled {
+            position: x.position,
+            pdf_dir,
+        });
+        origin = tracer.offset(x.position, x.ng);
+        dir = wi;
+    }
+    (radiance, rays)
+}
+
+/// fs · G · Le / p_A for one emitter sample, MIS-weighted against BSDF sampling, and the number
+/// of shadow rays it cast.
+fn next_event(tracer: &Tracer, x: &super::Interaction, u: [f32; 3]) -> (Vec3, u64) {
+    let scene = tracer.scene;
+    let emitters = &scene.emitters;
+    match emitters.sample(u, |t| scene.vertices(t)) {
+        EmitterSample::Area {
+            emitter,
+            position: y,
+            normal: ny,
+            pdf_area,
+        } => {
+            let to_y = y - x.position;
+            let d2 = to_y.length_squared();
+            let wi = to_y / d2.sqrt();
+            let fs = x.bsdf(wi);
+            let le = emitters.radiance(emitter, ny, -wi);
+            let cos_x = wi.dot(x.ns); // the BSDF's projected-solid-angle cosine
+            let cos_y = ny.dot(-wi).abs();
+            if fs == Vec3::ZERO || le == Vec3::ZERO || cos_x <= 0.0 || d2 <= 0.0 {
+                return (Vec3::ZERO, 0);
+            }
+            let g = cos_x * cos_y / d2;
+            let from = tracer.offset(x.position, x.ng);
+            let to = tracer.offset(y, if ny.dot(-wi) > 0.0 { ny } else { -ny });
+            if !tracer.visible(from, to) {
+                return (Vec3::ZERO, 1);
+            }
+            let pdf_bsdf_area = x.bsdf_pdf(wi) * cos_y / d2;
+            let weight = power_heuristic(pdf_area, pdf_bsdf_area);
+            (fs * g * le / pdf_area * weight, 1)
+        }
+        EmitterSample::Environment { pdf_select } => {
+            let env = emitters.environment.as_ref().expect("environment sampled");
+            // A direction uniform on the sphere; the solid-angle measure (no G at infinity).
+            let wi = warp::uniform_sphere([u[1], u[2]]);
+            let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+            let fs = x.bsdf(wi);
+            let cos_x = wi.dot(x.ns);
+            if fs == Vec3::ZERO || cos_x <= 0.0 {
+                return (Vec3::ZERO, 0);
+            }
+            if !tracer.escapes(tracer.offset(x.position, x.ng), wi) {
+                return (Vec3::ZERO, 1);
+            }
+            let weight = power_heuristic(pdf_dir, x.bsdf_pdf(wi));
+            (fs * cos_x * env.radiance / pdf_dir * weight, 1)
+        }
+    }
+}

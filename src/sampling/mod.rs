@@ -1,0 +1,9 @@
+//! Random numbers and the warps that turn them into samples, each with its pdf.
+
+pub mod chi2;
+pub mod distribution;
+pub mod rng;
+pub mod warp;
+
+pub use distribution::Distribution1D;
+pub use rng::SampleStream;

@@ -1,0 +1,143 @@
+//! The emitter table: emissive triangles and an optional uniform environment, chosen in
+//! proportion to power, with positions uniform by area.
+
+use super::Bounds;
+use crate::sampling::{warp, Distribution1D};
+use glam::Vec3;
+use std::f32::consts::PI;
+
+#[derive(Clone, Copy, Debug)]
+pub struct EmitterTriangle {
+    pub triangle: u32,
+    pub radiance: Vec3,
+    pub area: f32,
+    pub two_sided: bool,
+}
+
+/// A uniform environment around the scene; light paths start on a disk that covers the scene.
+#[derive(Clone, Copy, Debug)]
+pub struct Environment {
+    pub radiance: Vec3,
+    pub scene_center: Vec3,
+    pub scene_radius: f32,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Emitters {
+    pub triangles: Vec<EmitterTriangle>,
+    pub environment: Option<Environment>,
+    /// Over `triangles`, then the environment as the last entry when present.
+    pub distribution: Distribution1D,
+    /// Emitter index of each scene triangle, or `NOT_EMISSIVE`.
+    pub emitter_of_triangle: Vec<u32>,
+}
+
+pub const NOT_EMISSIVE: u32 = u32::MAX;
+
+/// One sampled emitter point (area measure) or environment direction.
+#[derive(Clone, Copy, Debug)]
+pub enum EmitterSample {
+    Area {
+        emitter: u32,
+        position: Vec3,
+        /// Unit geometric normal of the emitting triangle (its front side).
+        normal: Vec3,
+        /// p_A(y): selection probability / area.
+        pdf_area: f32,
+    },
+    Environment {
+        /// p of choosing the environment.
+        pdf_select: f32,
+    },
+}
+
+/// Mean of RGB: the scalar power weight (positive whenever any channel is).
+pub fn weight(rgb: Vec3) -> f32 {
+    (rgb.x + rgb.y + rgb.z) / 3.0
+}
+
+impl Emitters {
+    pub fn new(
+        triangles: Vec<EmitterTriangle>,
+        environment: Option<Environment>,
+        triangle_count: usize,
+    ) -> Self {
+        let mut weights: Vec<f64> = triangles
+            .iter()
+            .map(|e| {
+                // Φ = π · L · area per emitting side.
+                let sides = if e.two_sided { 2.0 } else { 1.0 };
+                (PI * weight(e.radiance) * e.area * sides) as f64
+            })
+            .collect();
+        if let Some(env) = &environment {
+            // Φ = π r² · 4π · L: the flux through a disk of the scene's radius from all directions.
+            weights.push(
+                (PI * env.scene_radius * env.scene_radius * 4.0 * PI * weight(env.radiance)) as f64,
+            );
+        }
+        let mut emitter_of_triangle = vec![NOT_EMISSIVE; triangle_count];
+        for (i, e) in triangles.iter().enumerate() {
+            emitter_of_triangle[e.triangle as usize] = i as u32;
+        }
+        Emitters {
+            distribution: Distribution1D::new(&weights).unwrap_or_default(),
+            triangles,
+            environment,
+            emitter_of_triangle,
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.distribution.is_empty()
+    }
+
+    /// Probability of choosing the area emitter `i`.
+    pub fn pdf_select(&self, i: u32) -> f32 {
+        self.distribution.pmf(i as usize)
+    }
+
+    pub fn pdf_select_environment(&self) -> f32 {
+        match self.environment {
+            Some(_) => self.distribution.pmf(self.distribution.len() - 1),
+            None => 0.0,
+        }
+    }
+
+    /// Chooses an emitter by power with `u[0]` and a point uniformly on it with `u[1..3]`.
+    pub fn sample(&self, u: [f32; 3], vertices: impl Fn(u32) -> [Vec3; 3]) -> EmitterSample {
+        let (i, pmf) = self.distribution.sample(u[0]);
+        if i == self.triangles.len() {
+            return EmitterSample::Environment { pdf_select: pmf };
+        }
+        let e = &self.triangles[i];
+        let [a, b, c] = vertices(e.triangle);
+        let (b1, b2) = warp::uniform_triangle([u[1], u[2]]);
+        EmitterSample::Area {
+            emitter: i as u32,
+            position: (1.0 - b1 - b2) * a + b1 * b + b2 * c,
+            normal: (b - a).cross(c - a).normalize(),
+            pdf_area: pmf / e.area,
+        }
+    }
+
+    /// Radiance leaving area emitter `i` towards a direction `w` (unit normal `n`).
+    pub fn radiance(&self, i: u32, n: Vec3, w: Vec3) -> Vec3 {
+        let e = &self.triangles[i as usize];
+        if e.two_sided || n.dot(w) > 0.0 {
+            e.radiance
+        } else {
+            Vec3::ZERO
+        }
+    }
+}
+
+impl Environment {
+    pub fn around(bounds: Bounds, radiance: Vec3) -> Self {
+        Environment {
+            radiance,
+            scene_center: bounds.center(),
+            scene_radius: (0.5 * bounds.extent().length()).max(1e-3),
+        }
+    }
+}

@@ -1,0 +1,514 @@
+//! glTF 2.0 loading: the whole node hierarchy flattened into world-space triangles.
+//!
+//! Supported: indexed and non-indexed triangles (and strips and fans), node transforms, the first
+//! perspective camera, `pbrMetallicRoughness` base colour factor and texture (TEXCOORD_0), vertex
+//! colours, `emissiveFactor` × `KHR_materials_emissive_strength`, `doubleSided`. Everything else
+//! the file uses is named in a warning; nothing is dropped silently.
+
+use super::emitters::{EmitterTriangle, Emitters, Environment};
+use super::{Bounds, Camera, Material, Scene, Texture, WrapMode};
+use crate::{Error, Result};
+use glam::{Mat3, Mat4, Vec2, Vec3};
+use gltf::mesh::Mode;
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// Extensions whose meaning the loader implements.
+const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_materials_emissive_strength"];
+
+/// Deeper than this, a node hierarchy is taken as a cycle.
+const MAX_NODE_DEPTH: usize = 256;
+
+struct Loader<'a> {
+    path: &'a Path,
+    buffers: Vec<gltf::buffer::Data>,
+    scene: Scene,
+    warnings: BTreeSet<String>,
+    degenerate: usize,
+    camera: Option<Camera>,
+    width: u32,
+    height: u32,
+}
+
+pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let gltf_err = |message: String| Error::Gltf {
+        path: path.to_path_buf(),
+        message,
+    };
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_err(describe_gltf_error(&e)))?;
+    let base = path.parent();
+    let buffers = gltf::import_buffers(&document, base, blob)
+        .map_err(|e| gltf_err(format!("cannot load buffer data: {e}")))?;
+    let mut loader = Loader {
+        path,
+        buffers,
+        scene: Scene::default(),
+        warnings: BTreeSet::new(),
+        degenerate: 0,
+        camera: None,
+        width,
+        height,
+    };
+    for ext in document.extensions_used() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext) {
+            loader
+                .warnings
+                .insert(format!("extension {ext} is not supported; it is ignored"));
+        }
+    }
+    loader.load_materials(&document)?;
+    let gscene = document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+        .ok_or_else(|| gltf_err("the file contains no scene".into()))?;
+    loader.scene.name = gscene
+        .name()
+        .map(str::to_owned)
+        .or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .unwrap_or_default();
+    for node in gscene.nodes() {
+        loader.visit(&node, Mat4::IDENTITY, 0)?;
+    }
+    loader.finish()
+}
+
+/// gltf's own messages already name the JSON line and column or the invalid element.
+fn describe_gltf_error(e: &gltf::Error) -> String {
+    match e {
+        gltf::Error::Deserialize(d) => format!("malformed glTF JSON: {d}"),
+        gltf::Error::Validation(list) => {
+            let items: Vec<String> = list
+                .iter()
+                .map(|(path, err)| format!("{}: {err}", path.as_str()))
+                .collect();
+            format!("invalid glTF: {}", items.join("; "))
+        }
+        other => format!("cannot read glTF: {other}"),
+    }
+}
+
+impl Loader<'_> {
+    fn err(&self, message: String) -> Error {
+        Error::Gltf {
+            path: self.path.to_path_buf(),
+            message,
+        }
+    }
+
+    fn load_materials(&mut self, doc: &gltf::Document) -> Result<()> {
+        let mut texture_slot = vec![None; doc.textures().len()];
+        for (mi, m) in doc.materials().enumerate() {
+            let name = m
+                .name()
+                .map(|n| format!("material {mi} '{n}'"))
+                .unwrap_or(format!("material {mi}"));
+            let pbr = m.pbr_metallic_roughness();
+            let bc = pbr.base_color_factor();
+            let mut material = Material {
+                name: name.clone(),
+                base_color: Vec3::new(bc[0], bc[1], bc[2]),
+                base_color_texture: None,
+                emission: Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0),
+                double_sided: m.double_sided(),
+            };
+            if let Some(info) = pbr.base_color_texture() {
+                if info.tex_coord() != 0 {
+                    self.warn(format!(
+                        "{name}: base colour texture uses TEXCOORD_{}; only TEXCOORD_0 is supported, the texture is ignored",
+                        info.tex_coord()
+                    ));
+                } else {
+                    let ti = info.texture().index();
+                    if texture_slot[ti].is_none() {
+                        texture_slot[ti] = Some(self.load_texture(&info.texture())?);
+                    }
+                    material.base_color_texture = texture_slot[ti].flatten();
+                }
+            }
+            if pbr.metallic_factor() > 0.0 || pbr.metallic_roughness_texture().is_some() {
+                self.warn(format!(
+                    "{name}: metallic-roughness is not supported yet; rendered as Lambertian diffuse"
+                ));
+            }
+            if m.normal_texture().is_some() {
+                self.warn(format!("{name}: normal textures are not supported yet"));
+            }
+            if m.occlusion_texture().is_some() {
+                self.warn(format!(
+                    "{name}: occlusion textures are ignored (a path tracer computes occlusion)"
+                ));
+            }
+            if m.emissive_texture().is_some() {
+                self.warn(format!(
+                    "{name}: emissive textures are not supported yet; the emissive factor is used alone"
+                ));
+            }
+            if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
+                self.warn(format!(
+                    "{name}: alpha mode {:?} is not supported yet; rendered opaque",
+                    m.alpha_mode()
+                ));
+            }
+            let c = material.base_color.to_array();
+            let e = material.emission.to_array();
+            if c.iter().chain(e.iter()).any(|x| !x.is_finite() || *x < 0.0) {
+                return Err(self.err(format!(
+                    "{name}: base colour or emission is negative or not a number"
+                )));
+            }
+            self.scene.materials.push(material);
+        }
+        // The default material of primitives without one.
+        self.scene.materials.push(Material::default());
+        Ok(())
+    }
+
+    /// Decodes a base colour texture to linear RGB; an image it cannot read is a warning.
+    fn load_texture(&mut self, tex: &gltf::Texture) -> Result<Option<u32>> {
+        let label = format!("texture {} (image {})", tex.index(), tex.source().index());
+        let data = match gltf::image::Data::from_source(
+            tex.source().source(),
+            self.path.parent(),
+            &self.buffers,
+        ) {
+            Ok(d) => d,
+            Err(e) => {
+                self.warn(format!(
+                    "{label}: cannot read the image ({e}); the base colour factor is used alone"
+                ));
+                return Ok(None);
+            }
+        };
+        if data.width == 0 || data.height == 0 {
+            return Err(self.err(format!(
+                "{label}: image has zero size ({}x{})",
+                data.width, data.height
+            )));
+        }
+        use gltf::image::Format as F;
+        let (channels, bytes_per_channel) = match data.format {
+            F::R8 => (1, 1),
+            F::R8G8 => (2, 1),
+            F::R8G8B8 => (3, 1),
+            F::R8G8B8A8 => (4, 1),
+            F::R16 => (1, 2),
+            F::R16G16 => (2, 2),
+            F::R16G16B16 => (3, 2),
+            F::R16G16B16A16 => (4, 2),
+            other => {
+                self.warn(format!(
+                    "{label}: pixel format {other:?} is not supported; the base colour factor is used alone"
+                ));
+                return Ok(None);
+            }
+        };
+        let stride = channels * bytes_per_channel;
+        let texel_count = (data.width * data.height) as usize;
+        if data.pixels.len() < texel_count * stride {
+            return Err(self.err(format!("{label}: image data is truncated")));
+        }
+        let value = |px: &[u8], c: usize| -> f32 {
+            let c = c.min(channels - 1).min(2);
+            let v = if bytes_per_channel == 1 {
+                px[c] as f32 / 255.0
+            } else {
+                u16::from_le_bytes([px[2 * c], px[2 * c + 1]]) as f32 / 65535.0
+            };
+            srgb_to_linear(v)
+        };
+        let texels = data
+            .pixels
+            .chunks_exact(stride)
+            .take(texel_count)
+            .map(|px| {
+                if channels <= 2 {
+                    Vec3::splat(value(px, 0))
+                } else {
+                    Vec3::new(value(px, 0), value(px, 1), value(px, 2))
+                }
+            })
+            .collect();
+        let sampler = tex.sampler();
+        let wrap = |w: gltf::texture::WrappingMode| match w {
+            gltf::texture::WrappingMode::Repeat => WrapMode::Repeat,
+            gltf::texture::WrappingMode::MirroredRepeat => WrapMode::MirroredRepeat,
+            gltf::texture::WrappingMode::ClampToEdge => WrapMode::ClampToEdge,
+        };
+        self.scene.textures.push(Texture {
+            width: data.width,
+            height: data.height,
+            texels,
+            wrap_s: wrap(sampler.wrap_s()),
+            wrap_t: wrap(sampler.wrap_t()),
+        });
+        Ok(Some(self.scene.textures.len() as u32 - 1))
+    }
+
+    fn warn(&mut self, w: String) {
+        self.warnings.insert(w);
+    }
+
+    fn visit(&mut self, node: &gltf::Node, parent: Mat4, depth: usize) -> Result<()> {
+        if depth > MAX_NODE_DEPTH {
+            return Err(self.err(format!(
+                "node {} is nested more than {MAX_NODE_DEPTH} levels deep (a cycle?)",
+                node.index()
+            )));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        let world = parent * local;
+        if !world.is_finite() {
+            return Err(self.err(format!("node {}: transform is not finite", node.index())));
+        }
+        if let Some(cam) = node.camera() {
+            self.take_camera(&cam, node, world);
+        }
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                self.add_primitive(&mesh, &prim, world)?;
+            }
+        }
+        if node.skin().is_some() {
+            self.warn(format!(
+                "node {}: skinning is not supported; the mesh is rendered in its bind pose",
+                node.index()
+            ));
+        }
+        for child in node.children() {
+            self.visit(&child, world, depth + 1)?;
+        }
+        Ok(())
+    }
+
+    fn take_camera(&mut self, cam: &gltf::Camera, node: &gltf::Node, world: Mat4) {
+        match cam.projection() {
+            gltf::camera::Projection::Perspective(p) => {
+                if self.camera.is_none() {
+                    self.camera = Some(Camera::from_node_matrix(
+                        world,
+                        p.yfov(),
+                        self.width,
+                        self.height,
+                    ));
+                }
+            }
+            gltf::camera::Projection::Orthographic(_) => self.warn(format!(
+                "node {}: orthographic camera {} is not supported yet; it is skipped",
+                node.index(),
+                cam.index()
+            )),
+        }
+    }
+
+    fn add_primitive(
+        &mut self,
+        mesh: &gltf::Mesh,
+        prim: &gltf::Primitive,
+        world: Mat4,
+    ) -> Result<()> {
+        let label = match mesh.name() {
+            Some(n) => format!("mesh {} '{n}' primitive {}", mesh.index(), prim.index()),
+            None => format!("mesh {} primitive {}", mesh.index(), prim.index()),
+        };
+        let mode = prim.mode();
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            return Err(self.err(format!(
+                "{label}: primitive mode {mode:?} is not supported (only triangles)"
+            )));
+        }
+        if prim.morph_targets().next().is_some() {
+            self.warn(format!(
+                "{label}: morph targets are not supported; the base shape is used"
+            ));
+        }
+        let buffers = &self.buffers;
+        let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+        let positions: Vec<Vec3> = reader
+            .read_positions()
+            .ok_or_else(|| self.err(format!("{label}: has no POSITION attribute")))?
+            .map(Vec3::from)
+            .collect();
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(self.err(format!(
+                "{label}: vertex {i} has a position that is not a finite number ({:?})",
+                positions[i]
+            )));
+        }
+        let vertex_count = positions.len();
+        let normals: Option<Vec<Vec3>> =
+            reader.read_normals().map(|it| it.map(Vec3::from).collect());
+        let uvs: Option<Vec<Vec2>> = reader
+            .read_tex_coords(0)
+            .map(|it| it.into_f32().map(Vec2::from).collect());
+        let colors: Option<Vec<Vec3>> = reader
+            .read_colors(0)
+            .map(|it| it.into_rgb_f32().map(Vec3::from).collect());
+        for (name, len) in [
+            ("NORMAL", normals.as_ref().map(Vec::len)),
+            ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
+            ("COLOR_0", colors.as_ref().map(Vec::len)),
+        ] {
+            if let Some(len) = len {
+                if len != vertex_count {
+                    return Err(self.err(format!(
+                        "{label}: {name} has {len} entries but POSITION has {vertex_count}"
+                    )));
+                }
+            }
+        }
+        let indices: Vec<u32> = match reader.read_indices() {
+            Some(it) => it.into_u32().collect(),
+            None => (0..vertex_count as u32).collect(),
+        };
+        if let Some(bad) = indices.iter().find(|&&i| i as usize >= vertex_count) {
+            return Err(self.err(format!(
+                "{label}: index {bad} is out of range (the primitive has {vertex_count} vertices)"
+            )));
+        }
+        let triangles = assemble_triangles(mode, &indices);
+
+        // World space. Normals use the inverse transpose; a mirroring transform flips winding.
+        let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+        let mirrored = Mat3::from_mat4(world).determinant() < 0.0;
+        let material_index = prim
+            .material()
+            .index()
+            .unwrap_or(self.scene.materials.len() - 1) as u32;
+        let base = self.scene.positions.len() as u32;
+        let world_positions: Vec<Vec3> = positions
+            .iter()
+            .map(|p| world.transform_point3(*p))
+            .collect();
+        // Without NORMAL the spec asks for flat normals: each triangle gets vertices of its own.
+        let flat = normals.is_none();
+        if !flat {
+            let n = normals.as_ref().unwrap();
+            self.scene.positions.extend_from_slice(&world_positions);
+            self.scene
+                .normals
+                .extend(n.iter().map(|n| (normal_matrix * *n).normalize_or_zero()));
+            self.scene.uvs.extend(
+                uvs.clone()
+                    .unwrap_or_else(|| vec![Vec2::ZERO; vertex_count]),
+            );
+            self.scene.colors.extend(
+                colors
+                    .clone()
+                    .unwrap_or_else(|| vec![Vec3::ONE; vertex_count]),
+            );
+        }
+        for [a, b, c] in triangles {
+            let [a, b, c] = if mirrored { [a, c, b] } else { [a, b, c] };
+            let (pa, pb, pc) = (
+                world_positions[a as usize],
+                world_positions[b as usize],
+                world_positions[c as usize],
+            );
+            let ng = (pb - pa).cross(pc - pa);
+            let area2 = ng.length();
+            if !(area2 > 1e-12 * (pb - pa).length_squared().max((pc - pa).length_squared())) {
+                self.degenerate += 1;
+                continue;
+            }
+            let tri = if flat {
+                let v = self.scene.positions.len() as u32;
+                let n = ng / area2;
+                for i in [a, b, c] {
+                    self.scene.positions.push(world_positions[i as usize]);
+                    self.scene.normals.push(n);
+                    self.scene
+                        .uvs
+                        .push(uvs.as_ref().map(|u| u[i as usize]).unwrap_or(Vec2::ZERO));
+                    self.scene
+                        .colors
+                        .push(colors.as_ref().map(|c| c[i as usize]).unwrap_or(Vec3::ONE));
+                }
+                [v, v + 1, v + 2]
+            } else {
+                [base + a, base + b, base + c]
+            };
+            self.scene.triangles.push(tri);
+            self.scene.triangle_material.push(material_index);
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<Scene> {
+        let mut scene = std::mem::take(&mut self.scene);
+        if self.degenerate > 0 {
+            self.warn(format!(
+                "skipped {} degenerate triangles (zero area)",
+                self.degenerate
+            ));
+        }
+        if scene.triangles.is_empty() {
+            return Err(self.err("the scene has no triangles to render".into()));
+        }
+        let bounds: Bounds = scene.bounds();
+        scene.camera = match self.camera {
+            Some(c) => c,
+            None => {
+                self.warn(
+                    "the scene has no perspective camera; using one that frames its bounds".into(),
+                );
+                Camera::framing(bounds, self.width, self.height)
+            }
+        };
+        let mut emissive = Vec::new();
+        for (t, &m) in scene.triangle_material.iter().enumerate() {
+            let m = &scene.materials[m as usize];
+            if m.is_emissive() {
+                emissive.push(EmitterTriangle {
+                    triangle: t as u32,
+                    radiance: m.emission,
+                    area: 0.5 * scene.geometric_normal(t as u32).length(),
+                    two_sided: m.double_sided,
+                });
+            }
+        }
+        let environment = if emissive.is_empty() {
+            self.warn(
+                "the scene has no emitters; lighting it with a uniform white environment (radiance 1)"
+                    .into(),
+            );
+            Some(Environment::around(bounds, Vec3::ONE))
+        } else {
+            None
+        };
+        scene.emitters = Emitters::new(emissive, environment, scene.triangles.len());
+        scene.warnings = self.warnings.into_iter().collect();
+        Ok(scene)
+    }
+}
+
+/// Triangle lists from triangles, strips or fans (strips alternate winding to keep it CCW).
+fn assemble_triangles(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
+    match mode {
+        Mode::TriangleStrip => (2..idx.len())
+            .map(|i| {
+                if i % 2 == 0 {
+                    [idx[i - 2], idx[i - 1], idx[i]]
+                } else {
+                    [idx[i - 1], idx[i - 2], idx[i]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..idx.len())
+            .map(|i| [idx[0], idx[i - 1], idx[i]])
+            .collect(),
+        _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+    }
+}
+
+fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.04045 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}

@@ -1,0 +1,151 @@
+//! The scene model every backend shares: flattened triangles, materials, emitters, a camera.
+
+pub mod camera;
+pub mod emitters;
+pub mod gltf_loader;
+pub mod material;
+
+pub use camera::Camera;
+pub use emitters::{EmitterSample, Emitters};
+pub use material::{Material, Texture, WrapMode};
+
+use crate::{Error, Result};
+use glam::{Vec2, Vec3};
+use std::path::Path;
+
+/// Triangle meshes flattened into world-space arrays, one material per triangle.
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    pub positions: Vec<Vec3>,
+    /// Shading normals, unit length, one per vertex.
+    pub normals: Vec<Vec3>,
+    pub uvs: Vec<Vec2>,
+    /// Linear RGB vertex colours (COLOR_0), white where the mesh has none.
+    pub colors: Vec<Vec3>,
+    /// Vertex indices of each triangle, counter-clockwise seen from the front.
+    pub triangles: Vec<[u32; 3]>,
+    pub triangle_material: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub emitters: Emitters,
+    pub camera: Camera,
+    /// Features the loader met and does not support, and other things the user should hear.
+    pub warnings: Vec<String>,
+    /// The scene's name (glTF scene name, or the file stem).
+    pub name: String,
+}
+
+/// Axis-aligned bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Bounds {
+    pub const EMPTY: Bounds = Bounds {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
+
+    pub fn grow(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    pub fn union(self, o: Bounds) -> Bounds {
+        Bounds {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x
+    }
+
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    pub fn extent(&self) -> Vec3 {
+        (self.max - self.min).max(Vec3::ZERO)
+    }
+
+    pub fn half_area(&self) -> f32 {
+        let e = self.extent();
+        e.x * e.y + e.y * e.z + e.z * e.x
+    }
+}
+
+impl Scene {
+    /// Loads a glTF 2.0 file (`.gltf` or `.glb`) for rendering at the given resolution.
+    pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
+        if width == 0 || height == 0 {
+            return Err(Error::Settings(format!(
+                "image size {width}x{height} has no pixels"
+            )));
+        }
+        gltf_loader::load(path, width, height)
+    }
+
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    pub fn bounds(&self) -> Bounds {
+        let mut b = Bounds::EMPTY;
+        for p in &self.positions {
+            b.grow(*p);
+        }
+        b
+    }
+
+    pub fn vertices(&self, tri: u32) -> [Vec3; 3] {
+        self.triangles[tri as usize].map(|i| self.positions[i as usize])
+    }
+
+    /// Unnormalised geometric normal: its direction is the front side, its length twice the area.
+    pub fn geometric_normal(&self, tri: u32) -> Vec3 {
+        let [a, b, c] = self.vertices(tri);
+        (b - a).cross(c - a)
+    }
+
+    pub fn material_of(&self, tri: u32) -> &Material {
+        &self.materials[self.triangle_material[tri as usize] as usize]
+    }
+
+    /// Shading attributes at barycentrics (b1, b2) of a triangle.
+    pub fn interpolate(&self, tri: u32, b1: f32, b2: f32) -> SurfaceAttributes {
+        let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
+        let b0 = 1.0 - b1 - b2;
+        let p = b0 * self.positions[i0] + b1 * self.positions[i1] + b2 * self.positions[i2];
+        let n = b0 * self.normals[i0] + b1 * self.normals[i1] + b2 * self.normals[i2];
+        let uv = b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2];
+        let color = b0 * self.colors[i0] + b1 * self.colors[i1] + b2 * self.colors[i2];
+        SurfaceAttributes {
+            position: p,
+            shading_normal: n.normalize_or_zero(),
+            uv,
+            color,
+        }
+    }
+
+    /// Diffuse albedo of a triangle at barycentrics (b1, b2): factor × texture × vertex colour.
+    pub fn albedo(&self, tri: u32, attrs: &SurfaceAttributes) -> Vec3 {
+        let m = self.material_of(tri);
+        let mut a = m.base_color * attrs.color;
+        if let Some(t) = m.base_color_texture {
+            a *= self.textures[t as usize].sample(attrs.uv);
+        }
+        a
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceAttributes {
+    pub position: Vec3,
+    pub shading_normal: Vec3,
+    pub uv: Vec2,
+    pub color: Vec3,
+}
