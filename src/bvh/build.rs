@@ -23,6 +23,15 @@ struct Prim {
 
 /// Builds the hierarchy over triangles given by their three vertices.
 pub fn build(triangles: &[[Vec3; 3]]) -> Bvh {
+    build_with(triangles, true)
+}
+
+/// A tree split at the median centroid of the widest axis: the baseline the SAH must beat.
+pub fn build_median(triangles: &[[Vec3; 3]]) -> Bvh {
+    build_with(triangles, false)
+}
+
+fn build_with(triangles: &[[Vec3; 3]], sah: bool) -> Bvh {
     if triangles.is_empty() {
         return Bvh {
             nodes: vec![BvhNode::default()],
@@ -42,7 +51,7 @@ pub fn build(triangles: &[[Vec3; 3]]) -> Bvh {
             }
         })
         .collect();
-    let (root, mut rest) = build_node(&mut prims, 0, 0);
+    let (root, mut rest) = build_node(&mut prims, 0, 0, sah);
     let mut nodes = Vec::with_capacity(rest.len() + 1);
     nodes.push(root);
     // The subtree below the root was numbered from 0; it now starts at 1.
@@ -90,10 +99,15 @@ fn leaf(bounds: Bounds, first: usize, count: usize) -> BvhNode {
 /// Builds the node over `prims` (which start at `first` in the final order) and returns it with
 /// its descendants laid out as [left, right, left's descendants…, right's descendants…], child
 /// indices relative to the start of that list.
-fn build_node(prims: &mut [Prim], first: usize, depth: usize) -> (BvhNode, Vec<BvhNode>) {
+fn build_node(
+    prims: &mut [Prim],
+    first: usize,
+    depth: usize,
+    sah: bool,
+) -> (BvhNode, Vec<BvhNode>) {
     let (bounds, centroids) = node_bounds(prims);
     let n = prims.len();
-    let split = if n > 1 && depth < MEDIAN_SPLIT_DEPTH {
+    let split = if sah && n > 1 && depth < MEDIAN_SPLIT_DEPTH {
         find_split(prims, bounds, centroids)
     } else {
         None
@@ -119,13 +133,13 @@ fn build_node(prims: &mut [Prim], first: usize, depth: usize) -> (BvhNode, Vec<B
     let (left, right) = prims.split_at_mut(mid);
     let ((l, mut ld), (r, mut rd)) = if n >= PARALLEL_THRESHOLD {
         rayon::join(
-            || build_node(left, first, depth + 1),
-            || build_node(right, first + mid, depth + 1),
+            || build_node(left, first, depth + 1, sah),
+            || build_node(right, first + mid, depth + 1, sah),
         )
     } else {
         (
-            build_node(left, first, depth + 1),
-            build_node(right, first + mid, depth + 1),
+            build_node(left, first, depth + 1, sah),
+            build_node(right, first + mid, depth + 1, sah),
         )
     };
     let mut out = Vec::with_capacity(2 + ld.len() + rd.len());

@@ -4,8 +4,8 @@
 mod build;
 mod traverse;
 
-pub use build::build;
-pub use traverse::Hit;
+pub use build::{build, build_median};
+pub use traverse::{traverse_brute_force, Hit};
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;

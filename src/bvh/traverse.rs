@@ -160,3 +160,27 @@ impl Bvh {
         false
     }
 }
+
+/// The closest hit by testing every triangle: the oracle for the traversal tests.
+pub fn traverse_brute_force(triangles: &[[Vec3; 3]], ray: &Ray) -> Option<Hit> {
+    let mut best: Option<Hit> = None;
+    for (i, [a, b, c]) in triangles.iter().enumerate() {
+        let tri = BvhTriangle {
+            v0: a.to_array(),
+            scene_index: i as u32,
+            e1: (*b - *a).to_array(),
+            e2: (*c - *a).to_array(),
+            ..Default::default()
+        };
+        let t_max = best.map_or(ray.t_max, |h| h.t);
+        if let Some((t, b1, b2)) = intersect_triangle(&tri, ray, t_max) {
+            best = Some(Hit {
+                t,
+                triangle: i as u32,
+                b1,
+                b2,
+            });
+        }
+    }
+    best
+}

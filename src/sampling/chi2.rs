@@ -68,25 +68,49 @@ pub fn sphere_chi2(
             observed[cell(d.normalize())] += 1;
         }
     }
-    // Midpoint rule on a sub-grid of each cell; dω = dz dφ.
-    let sub = 8;
+    // Midpoint rule on a sub-grid of each cell, refined where the pdf jumps inside the cell (an
+    // edge of its support), so cells cut by an edge are not systematically under-counted.
     let (dz, dphi) = (2.0 / z_bins as f64, 2.0 * PI / phi_bins as f64);
-    let mut integral = vec![0.0f64; z_bins * phi_bins];
-    for iz in 0..z_bins {
-        for ip in 0..phi_bins {
-            let mut acc = 0.0;
-            for a in 0..sub {
-                for b in 0..sub {
-                    let z = -1.0 + (iz as f64 + (a as f64 + 0.5) / sub as f64) * dz;
-                    let phi = (ip as f64 + (b as f64 + 0.5) / sub as f64) * dphi;
-                    let r = (1.0 - z * z).max(0.0).sqrt();
-                    let d = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
-                    acc += pdf(d);
-                }
+    let cell_integral = |iz: usize, ip: usize, sub: usize| -> (f64, bool) {
+        let (mut acc, mut zeros) = (0.0, 0usize);
+        for a in 0..sub {
+            for b in 0..sub {
+                let z = -1.0 + (iz as f64 + (a as f64 + 0.5) / sub as f64) * dz;
+                let phi = (ip as f64 + (b as f64 + 0.5) / sub as f64) * dphi;
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let d = Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32);
+                let p = pdf(d);
+                zeros += (p == 0.0) as usize;
+                acc += p;
             }
-            integral[iz * phi_bins + ip] = acc * dz * dphi / (sub * sub) as f64;
         }
-    }
+        let partial = zeros > 0 && zeros < sub * sub;
+        (acc * dz * dphi / (sub * sub) as f64, partial)
+    };
+    let coarse: Vec<(f64, bool)> = (0..z_bins * phi_bins)
+        .map(|c| cell_integral(c / phi_bins, c % phi_bins, 16))
+        .collect();
+    // Refine cut cells, and empty cells next to non-empty ones (a sliver the grid missed).
+    let near_support = |iz: usize, ip: usize| {
+        (-1i64..=1).any(|a| {
+            (-1i64..=1).any(|b| {
+                let z = iz as i64 + a;
+                let p = (ip as i64 + b).rem_euclid(phi_bins as i64) as usize;
+                (0..z_bins as i64).contains(&z) && coarse[z as usize * phi_bins + p].0 > 0.0
+            })
+        })
+    };
+    let integral: Vec<f64> = (0..z_bins * phi_bins)
+        .map(|c| {
+            let (iz, ip) = (c / phi_bins, c % phi_bins);
+            let (value, partial) = coarse[c];
+            if partial || (value == 0.0 && near_support(iz, ip)) {
+                cell_integral(iz, ip, 256).0
+            } else {
+                value
+            }
+        })
+        .collect();
     let expected: Vec<f64> = integral.iter().map(|p| p * n_samples as f64).collect();
     let mut r = discrete_chi2(&observed, &expected);
     r.pdf_integral = integral.iter().sum();

@@ -1,0 +1,117 @@
+//! The command line: render writes the image and its figures; diff prints the statistics.
+
+use std::path::Path;
+use std::process::Command;
+
+fn pathwave(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pathwave"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run pathwave")
+}
+
+fn render(out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "render",
+        "scenes/cornell.gltf",
+        "--spp",
+        "4",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--output",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = pathwave(&args);
+    assert!(
+        o.status.success(),
+        "render failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn render_writes_png_exr_and_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("c.png");
+    let stats = dir.path().join("c.json");
+    let o = render(
+        &png,
+        &["--stats", stats.to_str().unwrap(), "--exposure", "1"],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("samples/s"), "no summary line: {stderr}");
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (32, 32));
+
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for key in [
+        "scene",
+        "integrator",
+        "backend",
+        "spp",
+        "resolution",
+        "wall_seconds",
+        "samples_per_second",
+        "rays_traced",
+    ] {
+        assert!(json.get(key).is_some(), "stats lack {key}: {json}");
+    }
+    assert_eq!(json["scene"], "cornell");
+    assert_eq!(json["integrator"], "path");
+    assert_eq!(json["backend"], "cpu");
+    assert_eq!(json["spp"], 4);
+    assert_eq!(json["resolution"], serde_json::json!([32, 32]));
+    assert!(json["rays_traced"].as_u64().unwrap() >= 32 * 32 * 4);
+    assert!(json["samples_per_second"].as_f64().unwrap() > 0.0);
+
+    let exr = dir.path().join("c.exr");
+    render(&exr, &["--integrator", "light", "--max-depth", "3"]);
+    let film = pathwave::film::Film::load_exr(&exr).unwrap();
+    assert_eq!((film.width, film.height), (32, 32));
+    assert!(film.mean() > 0.0);
+    // Only the outputs asked for, no temporary files left behind.
+    let mut names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["c.exr", "c.json", "c.png"]);
+}
+
+#[test]
+fn same_seed_gives_identical_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        dir.path().join("a.exr"),
+        dir.path().join("b.exr"),
+        dir.path().join("c.exr"),
+    );
+    render(&a, &["--seed", "5"]);
+    render(&b, &["--seed", "5", "--threads", "1"]);
+    render(&c, &["--seed", "6"]);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
+}
+
+#[test]
+fn diff_prints_the_statistics() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.exr"), dir.path().join("b.exr"));
+    render(&a, &["--seed", "1"]);
+    render(&b, &["--seed", "2"]);
+    let o = pathwave(&["diff", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert!(o.status.success());
+    let out = String::from_utf8_lossy(&o.stdout);
+    for s in ["relative MSE", "mean ratio", "worst 16x16 block"] {
+        assert!(out.contains(s), "diff output lacks {s}: {out}");
+    }
+    let o = pathwave(&["diff", a.to_str().unwrap(), "no-such.exr"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no-such.exr"));
+}

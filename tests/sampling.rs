@@ -1,0 +1,230 @@
+//! Chi-square tests of each sampling routine against its own pdf, and the pdfs' integrals.
+
+use glam::Vec3;
+use pathwave::sampling::chi2::{discrete_chi2, sphere_chi2};
+use pathwave::sampling::rng::{pcg4d, to_unit_float};
+use pathwave::sampling::{warp, Distribution1D};
+use pathwave::scene::emitters::{EmitterTriangle, Emitters};
+use pathwave::scene::{EmitterSample, Scene};
+
+/// Significance per test; each routine is one test, so no correction for multiple tests.
+const ALPHA: f64 = 0.01;
+const SAMPLES: u32 = 1_000_000;
+
+fn check(name: &str, r: pathwave::sampling::chi2::Chi2Result) {
+    println!(
+        "{name}: chi2 {:.1} dof {} p {:.4} integral {:.5}",
+        r.statistic, r.dof, r.p_value, r.pdf_integral
+    );
+    assert!(
+        r.p_value > ALPHA,
+        "{name}: p-value {} <= {ALPHA}",
+        r.p_value
+    );
+    if r.pdf_integral.is_finite() {
+        assert!(
+            (r.pdf_integral - 1.0).abs() < 2e-3,
+            "{name}: pdf integrates to {}",
+            r.pdf_integral
+        );
+    }
+}
+
+#[test]
+fn cosine_hemisphere_matches_its_pdf() {
+    let n = Vec3::new(0.3, -0.4, 0.866).normalize();
+    let frame = warp::Frame::new(n);
+    let r = sphere_chi2(
+        |u| Some(frame.to_world(warp::cosine_hemisphere([u[0], u[1]]))),
+        |d| warp::cosine_hemisphere_pdf(d.dot(n)) as f64,
+        SAMPLES,
+        32,
+        64,
+    );
+    check("cosine hemisphere", r);
+}
+
+#[test]
+fn uniform_sphere_matches_its_pdf() {
+    let r = sphere_chi2(
+        |u| Some(warp::uniform_sphere([u[0], u[1]])),
+        |_| warp::UNIFORM_SPHERE_PDF as f64,
+        SAMPLES,
+        32,
+        64,
+    );
+    check("uniform sphere", r);
+}
+
+#[test]
+fn discrete_distribution_matches_its_pmf() {
+    let weights = [0.5, 0.0, 3.0, 1.25, 0.01, 7.0, 2.0];
+    let d = Distribution1D::new(&weights).unwrap();
+    let total: f64 = weights.iter().sum();
+    let mut counts = vec![0u64; weights.len()];
+    for i in 0..SAMPLES {
+        let u = to_unit_float(pcg4d([i, 1, 2, 3])[0]);
+        let (k, pmf) = d.sample(u);
+        assert!((pmf as f64 - weights[k] / total).abs() < 1e-6);
+        counts[k] += 1;
+    }
+    let expected: Vec<f64> = weights.iter().map(|w| w / total * SAMPLES as f64).collect();
+    assert_eq!(counts[1], 0, "a zero-weight entry was sampled");
+    check("discrete", discrete_chi2(&counts, &expected));
+}
+
+/// Emissive triangles of different radiance, areas and orientations around the origin, nothing
+/// else: a scene where each direction's emitter pdf can be computed by brute force.
+fn emitter_scene() -> Scene {
+    let tris: [([f32; 9], f32, bool); 4] = [
+        ([-1.0, 1.0, -1.0, 1.0, 1.0, -1.0, 0.0, 1.0, 1.0], 1.0, false),
+        ([2.0, -1.0, 0.0, 2.0, 1.0, 0.5, 2.0, 0.0, -1.5], 5.0, false),
+        (
+            [-0.5, -2.0, -0.5, 0.5, -2.0, -0.5, 0.0, -1.5, 1.0],
+            0.5,
+            true,
+        ),
+        (
+            [-3.0, -0.5, -0.5, -3.0, 1.0, -0.5, -3.0, -0.5, 1.0],
+            4.0,
+            false,
+        ),
+    ];
+    let mut scene = Scene::default();
+    let mut emitters = Vec::new();
+    for (i, (v, radiance, two_sided)) in tris.iter().enumerate() {
+        let base = scene.positions.len() as u32;
+        for k in 0..3 {
+            scene
+                .positions
+                .push(Vec3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]));
+        }
+        scene.triangles.push([base, base + 1, base + 2]);
+        let area = 0.5 * scene.geometric_normal(i as u32).length();
+        emitters.push(EmitterTriangle {
+            triangle: i as u32,
+            radiance: Vec3::new(*radiance, *radiance * 0.5, *radiance * 0.25),
+            area,
+            two_sided: *two_sided,
+        });
+    }
+    scene.emitters = Emitters::new(emitters, None, tris.len());
+    scene
+}
+
+#[test]
+fn emitter_choice_is_proportional_to_power() {
+    let scene = emitter_scene();
+    let em = &scene.emitters;
+    // Power Φ = π · mean(L) · area · sides, computed here independently of the emitter table.
+    let power: Vec<f64> = em
+        .triangles
+        .iter()
+        .map(|e| {
+            let sides = if e.two_sided { 2.0 } else { 1.0 };
+            std::f64::consts::PI * (e.radiance.x + e.radiance.y + e.radiance.z) as f64 / 3.0
+                * e.area as f64
+                * sides
+        })
+        .collect();
+    let total: f64 = power.iter().sum();
+    let mut counts = vec![0u64; power.len()];
+    for i in 0..SAMPLES {
+        let u = pcg4d([i, 9, 9, 9]).map(to_unit_float);
+        match em.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+            EmitterSample::Area { emitter, .. } => counts[emitter as usize] += 1,
+            EmitterSample::Environment { .. } => panic!("no environment here"),
+        }
+    }
+    let expected: Vec<f64> = power.iter().map(|p| p / total * SAMPLES as f64).collect();
+    check("emitter choice", discrete_chi2(&counts, &expected));
+}
+
+/// Möller–Trumbore against one triangle, written out here so the test does not lean on the BVH.
+fn ray_triangle(o: Vec3, d: Vec3, [a, b, c]: [Vec3; 3]) -> Option<f32> {
+    let (e1, e2) = (b - a, c - a);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-12 {
+        return None;
+    }
+    let s = o - a;
+    let u = s.dot(p) / det;
+    let q = s.cross(e1);
+    let v = d.dot(q) / det;
+    let t = e2.dot(q) / det;
+    (u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0).then_some(t)
+}
+
+#[test]
+fn emitter_area_sampling_matches_its_solid_angle_pdf() {
+    // Seen from x, a point y uniform by area on an emitter chosen by power has the solid-angle
+    // density Σ over emitters crossed by the direction of p_select/area · d² / |cos θ_y|.
+    let scene = emitter_scene();
+    let em = &scene.emitters;
+    let x = Vec3::new(0.1, 0.05, -0.1);
+    let r = sphere_chi2(
+        |u| match em.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+            EmitterSample::Area { position, .. } => Some((position - x).normalize()),
+            EmitterSample::Environment { .. } => None,
+        },
+        |d| {
+            let mut pdf = 0.0f64;
+            for (i, e) in em.triangles.iter().enumerate() {
+                let v = scene.vertices(e.triangle);
+                if let Some(t) = ray_triangle(x, d, v) {
+                    let n = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
+                    let cos = n.dot(d).abs() as f64;
+                    let p_area = em.pdf_select(i as u32) as f64 / e.area as f64;
+                    pdf += p_area * (t as f64).powi(2) / cos.max(1e-9);
+                }
+            }
+            pdf
+        },
+        SAMPLES,
+        32,
+        64,
+    );
+    check("emitter area sampling", r);
+}
+
+#[test]
+fn uniform_triangle_is_uniform() {
+    // Barycentrics of a uniform point: the sub-triangle grid of side 1/n gets equal counts.
+    let n = 16usize;
+    let cells = n * n;
+    let mut counts = vec![0u64; cells];
+    for i in 0..SAMPLES {
+        let u = pcg4d([i, 3, 1, 4]).map(to_unit_float);
+        let (b1, b2) = warp::uniform_triangle([u[0], u[1]]);
+        assert!(b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 + 1e-6);
+        // Cell index in the standard subdivision into n² congruent triangles.
+        let (x, y) = (b1 * n as f32, b2 * n as f32);
+        let (ix, iy) = ((x as usize).min(n - 1), (y as usize).min(n - 1));
+        let upper = (x - ix as f32) + (y - iy as f32) > 1.0;
+        let row_start: usize = (0..iy).map(|r| 2 * (n - r) - 1).sum();
+        let idx = row_start + 2 * ix + upper as usize;
+        counts[idx.min(cells - 1)] += 1;
+    }
+    let expected = vec![SAMPLES as f64 / cells as f64; cells];
+    check("uniform triangle", discrete_chi2(&counts, &expected));
+}
+
+#[test]
+fn the_harness_rejects_a_wrong_pdf() {
+    // Cosine-weighted samples against the uniform-hemisphere pdf: the test must notice.
+    let r = sphere_chi2(
+        |u| Some(warp::cosine_hemisphere([u[0], u[1]])),
+        |d| {
+            if d.z > 0.0 {
+                0.5 / std::f64::consts::PI
+            } else {
+                0.0
+            }
+        },
+        SAMPLES,
+        32,
+        64,
+    );
+    assert!(r.p_value < 1e-6, "a wrong pdf passed: p = {}", r.p_value);
+}
