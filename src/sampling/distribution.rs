@@ -12,7 +12,7 @@ impl Distribution1D {
     /// None when no weight is positive.
     pub fn new(weights: &[f64]) -> Option<Self> {
         let total: f64 = weights.iter().sum();
-        if !(total > 0.0) || !total.is_finite() {
+        if !total.is_finite() || total <= 0.0 {
             return None;
         }
         let mut cdf = Vec::with_capacity(weights.len() + 1);

@@ -411,7 +411,8 @@ impl Loader<'_> {
             );
             let ng = (pb - pa).cross(pc - pa);
             let area2 = ng.length();
-            if !(area2 > 1e-12 * (pb - pa).length_squared().max((pc - pa).length_squared())) {
+            let longest2 = (pb - pa).length_squared().max((pc - pa).length_squared());
+            if area2.is_nan() || area2 <= 1e-12 * longest2 {
                 self.degenerate += 1;
                 continue;
             }
