@@ -118,6 +118,11 @@ fn run_render(args: RenderArgs) -> Result<()> {
     if !ext.eq_ignore_ascii_case("exr") && !ext.eq_ignore_ascii_case("png") {
         bail!("{}: output must end in .exr or .png", output.display());
     }
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!("{}: the output folder does not exist", output.display());
+        }
+    }
     let max_depth = match args.max_depth {
         d if d < 0 => UNBOUNDED,
         0 => bail!("--max-depth must be at least 1 (or -1 for unbounded)"),

@@ -285,14 +285,23 @@ impl Loader<'_> {
     fn take_camera(&mut self, cam: &gltf::Camera, node: &gltf::Node, world: Mat4) {
         match cam.projection() {
             gltf::camera::Projection::Perspective(p) => {
-                if self.camera.is_none() {
-                    self.camera = Some(Camera::from_node_matrix(
-                        world,
-                        p.yfov(),
-                        self.width,
-                        self.height,
-                    ));
+                if self.camera.is_some() {
+                    return;
                 }
+                let yfov = p.yfov();
+                let camera = Camera::from_node_matrix(world, yfov, self.width, self.height);
+                let basis_ok = [camera.position, camera.right, camera.up, camera.forward]
+                    .iter()
+                    .all(|v| v.is_finite());
+                if !(yfov > 0.0 && yfov < std::f32::consts::PI) || !basis_ok {
+                    self.warn(format!(
+                        "node {}: camera {} has a degenerate transform or a yfov of {yfov} outside (0, π); it is skipped",
+                        node.index(),
+                        cam.index()
+                    ));
+                    return;
+                }
+                self.camera = Some(camera);
             }
             gltf::camera::Projection::Orthographic(_) => self.warn(format!(
                 "node {}: orthographic camera {} is not supported yet; it is skipped",

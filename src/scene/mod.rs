@@ -13,6 +13,9 @@ use crate::{Error, Result};
 use glam::{Vec2, Vec3};
 use std::path::Path;
 
+/// The largest image rendered (2^28 pixels: a 3 GiB film), so pixel indices fit in u32.
+pub const MAX_PIXELS: u64 = 1 << 28;
+
 /// Triangle meshes flattened into world-space arrays, one material per triangle.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
@@ -84,6 +87,11 @@ impl Scene {
         if width == 0 || height == 0 {
             return Err(Error::Settings(format!(
                 "image size {width}x{height} has no pixels"
+            )));
+        }
+        if width as u64 * height as u64 > MAX_PIXELS {
+            return Err(Error::Settings(format!(
+                "image size {width}x{height} is more than {MAX_PIXELS} pixels"
             )));
         }
         gltf_loader::load(path, width, height)
