@@ -36,11 +36,29 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         path: path.to_path_buf(),
         message,
     };
-    let gltf::Gltf { document, blob } =
+    check_position_accessors(&bytes).map_err(gltf_err)?;
+    let gltf::Gltf { document, mut blob } =
         gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_err(describe_gltf_error(&e)))?;
     let base = path.parent();
-    let buffers = gltf::import_buffers(&document, base, blob)
-        .map_err(|e| gltf_err(format!("cannot load buffer data: {e}")))?;
+    let mut buffers = Vec::new();
+    for buffer in document.buffers() {
+        let name = match buffer.source() {
+            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                format!("buffer {} ('{uri}')", buffer.index())
+            }
+            _ => format!("buffer {}", buffer.index()),
+        };
+        let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), base, &mut blob)
+            .map_err(|e| gltf_err(format!("{name}: cannot load its data: {e}")))?;
+        if data.len() < buffer.length() {
+            return Err(gltf_err(format!(
+                "{name}: holds {} bytes but declares byteLength {}",
+                data.len(),
+                buffer.length()
+            )));
+        }
+        buffers.push(data);
+    }
     let mut loader = Loader {
         path,
         buffers,
@@ -58,6 +76,12 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
                 .insert(format!("extension {ext} is not supported; it is ignored"));
         }
     }
+    let animations = document.animations().count();
+    if animations > 0 {
+        loader.warnings.insert(format!(
+            "{animations} animation(s) are not supported; the scene is rendered in its rest pose"
+        ));
+    }
     loader.load_materials(&document)?;
     let gscene = document
         .default_scene()
@@ -72,6 +96,40 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         loader.visit(&node, Mat4::IDENTITY, 0)?;
     }
     loader.finish()
+}
+
+/// gltf-json 1.4's validation indexes the POSITION accessor before checking the index, so an
+/// out-of-range one would panic there: check it first.
+fn check_position_accessors(bytes: &[u8]) -> std::result::Result<(), String> {
+    let json: std::borrow::Cow<[u8]> = if bytes.starts_with(b"glTF") {
+        match gltf::binary::Glb::from_slice(bytes) {
+            Ok(glb) => glb.json,
+            Err(_) => return Ok(()), // gltf reports a malformed container itself
+        }
+    } else {
+        bytes.into()
+    };
+    let Ok(root) = gltf::json::Root::from_slice(&json) else {
+        return Ok(()); // gltf reports malformed JSON itself, with line and column
+    };
+    let count = root.accessors.len();
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= count {
+                    let name = match semantic {
+                        gltf::json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf::json::validation::Checked::Invalid => "?".into(),
+                    };
+                    return Err(format!(
+                        "invalid glTF: meshes[{mi}].primitives[{pi}].attributes[\"{name}\"]: Index out of bounds ({} of {count} accessors)",
+                        index.value()
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// gltf's own messages already name the JSON line and column or the invalid element.
@@ -293,7 +351,7 @@ impl Loader<'_> {
                 let basis_ok = [camera.position, camera.right, camera.up, camera.forward]
                     .iter()
                     .all(|v| v.is_finite());
-                if !(yfov > 0.0 && yfov < std::f32::consts::PI) || !basis_ok {
+                if !(yfov > 0.0 && yfov < std::f32::consts::PI && basis_ok) {
                     self.warn(format!(
                         "node {}: camera {} has a degenerate transform or a yfov of {yfov} outside (0, π); it is skipped",
                         node.index(),

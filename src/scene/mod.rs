@@ -86,7 +86,7 @@ impl Scene {
     pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         if width == 0 || height == 0 {
             return Err(Error::Settings(format!(
-                "image size {width}x{height} has no pixels"
+                "image size {width}x{height} (width x height) has no pixels"
             )));
         }
         if width as u64 * height as u64 > MAX_PIXELS {

@@ -1,0 +1,680 @@
+//! Bad input, one test per kind: every one must end in a clear error (or, for a texture the image
+//! decoder cannot read, a warning) that names the file and the element at fault, never a panic;
+//! the command line must exit non-zero and leave neither the output image nor a temporary file.
+//!
+//! The bad files are written by the tests into a temporary directory: small glTF JSON documents
+//! with their buffers embedded as base64 `data:` URIs.
+
+use pathwave::film::Film;
+use pathwave::render::{self, RenderSettings};
+use pathwave::scene::Scene;
+use serde_json::{json, Value};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use tempfile::TempDir;
+
+// ---------------------------------------------------------------------------------------------
+// Building small glTF files
+// ---------------------------------------------------------------------------------------------
+
+fn base64(bytes: &[u8]) -> String {
+    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            chunk.get(1).copied().unwrap_or(0),
+            chunk.get(2).copied().unwrap_or(0),
+        ];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for i in 0..4 {
+            if i <= chunk.len() {
+                out.push(ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// One mesh with one primitive: POSITION (+ TEXCOORD_0 when `uvs`), optional u16 indices.
+struct Prim<'a> {
+    positions: &'a [[f32; 3]],
+    indices: Option<&'a [u16]>,
+    mode: u32,
+    uvs: Option<&'a [[f32; 2]]>,
+}
+
+const TRIANGLE: [[f32; 3]; 3] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+impl Prim<'_> {
+    fn triangle() -> Prim<'static> {
+        Prim {
+            positions: &TRIANGLE,
+            indices: Some(&[0, 1, 2]),
+            mode: 4,
+            uvs: None,
+        }
+    }
+}
+
+/// A complete glTF document for `p`: accessor 0 is POSITION, then indices, then TEXCOORD_0.
+fn gltf_json(p: &Prim) -> Value {
+    let mut bin = Vec::new();
+    let mut views = Vec::new();
+    let mut accessors = Vec::new();
+    let mut attributes = serde_json::Map::new();
+
+    // POSITION; min and max over the finite values (JSON has no NaN).
+    let start = bin.len();
+    for v in p.positions {
+        for c in v {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let (mut min, mut max) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for v in p.positions {
+        for i in 0..3 {
+            if v[i].is_finite() {
+                min[i] = min[i].min(v[i]);
+                max[i] = max[i].max(v[i]);
+            }
+        }
+    }
+    views.push(
+        json!({"buffer": 0, "byteOffset": start, "byteLength": bin.len() - start, "target": 34962}),
+    );
+    accessors.push(json!({
+        "bufferView": views.len() - 1, "componentType": 5126, "count": p.positions.len(),
+        "type": "VEC3", "min": min, "max": max
+    }));
+    attributes.insert("POSITION".into(), json!(accessors.len() - 1));
+
+    let mut indices = None;
+    if let Some(idx) = p.indices {
+        let start = bin.len();
+        for i in idx {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+        views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": bin.len() - start, "target": 34963}));
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        accessors.push(json!({
+            "bufferView": views.len() - 1, "componentType": 5123, "count": idx.len(), "type": "SCALAR"
+        }));
+        indices = Some(accessors.len() - 1);
+    }
+
+    if let Some(uvs) = p.uvs {
+        let start = bin.len();
+        for uv in uvs {
+            for c in uv {
+                bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": bin.len() - start, "target": 34962}));
+        accessors.push(json!({
+            "bufferView": views.len() - 1, "componentType": 5126, "count": uvs.len(), "type": "VEC2"
+        }));
+        attributes.insert("TEXCOORD_0".into(), json!(accessors.len() - 1));
+    }
+
+    let mut primitive = json!({"attributes": attributes, "mode": p.mode});
+    if let Some(i) = indices {
+        primitive["indices"] = json!(i);
+    }
+    json!({
+        "asset": {"version": "2.0", "generator": "pathwave tests/bad_input.rs"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [primitive]}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{
+            "byteLength": bin.len(),
+            "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))
+        }]
+    })
+}
+
+fn write_json(dir: &Path, name: &str, doc: &Value) -> PathBuf {
+    write_text(dir, name, &serde_json::to_string_pretty(doc).unwrap())
+}
+
+fn write_text(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// A PNG file of the given size with no pixel data at all (enough for 0x0; CRCs are valid).
+fn png_without_pixels(width: u32, height: u32) -> Vec<u8> {
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut crc = 0xffff_ffffu32;
+        for &b in bytes {
+            crc ^= b as u32;
+            for _ in 0..8 {
+                crc = if crc & 1 != 0 {
+                    0xedb8_8320 ^ (crc >> 1)
+                } else {
+                    crc >> 1
+                };
+            }
+        }
+        !crc
+    }
+    fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+        out.extend_from_slice(&(data.len() as u32).to_be_bytes());
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        out.extend_from_slice(&body);
+        out.extend_from_slice(&crc32(&body).to_be_bytes());
+    }
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = Vec::new();
+    ihdr.extend_from_slice(&width.to_be_bytes());
+    ihdr.extend_from_slice(&height.to_be_bytes());
+    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]); // 8-bit RGB, deflate, no filter, no interlace
+    chunk(&mut png, b"IHDR", &ihdr);
+    // An empty zlib stream: no scanlines.
+    chunk(
+        &mut png,
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    );
+    chunk(&mut png, b"IEND", &[]);
+    png
+}
+
+// ---------------------------------------------------------------------------------------------
+// Checking errors
+// ---------------------------------------------------------------------------------------------
+
+/// `Scene::load` must fail without panicking; returns the error's Display text.
+fn load_error(path: &Path) -> String {
+    match catch_unwind(AssertUnwindSafe(|| Scene::load(path, 16, 16))) {
+        Err(_) => panic!("Scene::load panicked on {}", path.display()),
+        Ok(Ok(_)) => panic!("Scene::load accepted {}", path.display()),
+        Ok(Err(e)) => e.to_string(),
+    }
+}
+
+fn assert_mentions(what: &str, message: &str, needles: &[&str]) {
+    for n in needles {
+        assert!(
+            message.contains(n),
+            "{what}: the message should mention {n:?}; it is:\n{message}"
+        );
+    }
+}
+
+/// The error names the file and each of `needles` (the element at fault).
+fn assert_load_error(path: &Path, needles: &[&str]) -> String {
+    let message = load_error(path);
+    println!("Scene::load: {message}");
+    let file = path.display().to_string();
+    assert_mentions("Scene::load", &message, &[&file]);
+    assert_mentions("Scene::load", &message, needles);
+    message
+}
+
+/// Runs `pathwave render <scene> -o <out>` at a tiny size with one sample per pixel.
+fn cli_render(scene: &Path, out: &Path, width: u32, height: u32) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pathwave"))
+        .arg("render")
+        .arg(scene)
+        .args([
+            "--width",
+            &width.to_string(),
+            "--height",
+            &height.to_string(),
+        ])
+        .args(["--spp", "1", "--max-depth", "2", "--threads", "1"])
+        .arg("-o")
+        .arg(out)
+        .output()
+        .expect("cannot run the pathwave binary")
+}
+
+fn dir_entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// The command exits with status 1 (not a panic's 101, not a signal), stderr carries an
+/// `error:` line naming each of `needles`, and the output directory is still empty (no output,
+/// no temporary file).
+fn assert_cli_fails(output: &Output, out_dir: &Path, needles: &[&str]) -> String {
+    let stderr = String::from_utf8_lossy(&output.stderr).into_owned();
+    println!("pathwave stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "pathwave panicked:\n{stderr}");
+    assert_eq!(
+        output.status.code(),
+        Some(1),
+        "pathwave should exit with status 1; stderr:\n{stderr}"
+    );
+    assert_mentions("pathwave", &stderr, &["error: "]);
+    assert_mentions("pathwave", &stderr, needles);
+    assert_eq!(
+        dir_entries(out_dir),
+        Vec::<String>::new(),
+        "a failed render must leave nothing in the output directory"
+    );
+    stderr
+}
+
+/// A temporary directory with the scene files at its root and an empty `out/` for images.
+fn workspace() -> (TempDir, PathBuf) {
+    let dir = TempDir::new().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    (dir, out)
+}
+
+/// Both the library and the command line reject `scene`, naming it and each of `needles`.
+fn assert_rejected(scene: &Path, out_dir: &Path, needles: &[&str]) {
+    assert_load_error(scene, needles);
+    let file = scene.display().to_string();
+    let output = cli_render(scene, &out_dir.join("image.exr"), 16, 16);
+    let mut all = vec![file.as_str()];
+    all.extend_from_slice(needles);
+    assert_cli_fails(&output, out_dir, &all);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The tests
+// ---------------------------------------------------------------------------------------------
+
+#[test]
+fn missing_file() {
+    let (dir, out) = workspace();
+    let scene = dir.path().join("no-such-scene.gltf");
+    let message = assert_load_error(&scene, &["cannot read"]);
+    assert!(
+        matches!(
+            Scene::load(&scene, 16, 16),
+            Err(pathwave::Error::Io { ref cause, .. }) if cause.kind() == std::io::ErrorKind::NotFound
+        ),
+        "expected an I/O error of kind NotFound, got {message}"
+    );
+    assert_rejected(&scene, &out, &["cannot read"]);
+}
+
+#[test]
+fn malformed_json_truncated_gltf() {
+    let (dir, out) = workspace();
+    let text = serde_json::to_string_pretty(&gltf_json(&Prim::triangle())).unwrap();
+    // Cut the document in the middle of a line: the parser reaches the end of the file there.
+    let lines: Vec<&str> = text.lines().collect();
+    let keep = lines.len() / 2;
+    let truncated = lines[..keep].join("\n");
+    let scene = write_text(dir.path(), "truncated.gltf", &truncated);
+    // serde_json reports where it stopped: the last line, which is `keep`.
+    let position = format!("line {keep}");
+    assert_rejected(&scene, &out, &["malformed glTF JSON", "EOF", &position]);
+
+    // Not JSON at all, and an empty file.
+    let scene = write_text(dir.path(), "garbage.gltf", "this is not { JSON");
+    assert_rejected(&scene, &out, &["malformed glTF JSON", "line 1 column"]);
+    let scene = write_text(dir.path(), "empty.gltf", "");
+    assert_rejected(&scene, &out, &["malformed glTF JSON"]);
+}
+
+/// gltf-json 1.4.1 indexes `root.accessors` with the POSITION attribute's index in its own
+/// validation hook (`primitive_validate_hook`, gltf-json src/mesh.rs:151) before the range
+/// check, so the loader checks that index first: an error, not a panic inside gltf.
+#[test]
+fn position_accessor_index_out_of_range() {
+    let (dir, out) = workspace();
+    // POSITION names accessor 9; the file has two.
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(9);
+    let scene = write_json(dir.path(), "position_accessor.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &[
+            "invalid glTF",
+            "meshes[0].primitives[0].attributes[\"POSITION\"]",
+            "Index out of bounds",
+        ],
+    );
+}
+
+#[test]
+fn accessor_index_out_of_range() {
+    let (dir, out) = workspace();
+    // Another attribute's accessor is out of range (only POSITION's panics in gltf-json).
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(4);
+    let scene = write_json(dir.path(), "normal_accessor.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &[
+            "invalid glTF",
+            "meshes[0].primitives[0].attributes[\"NORMAL\"]",
+            "Index out of bounds",
+        ],
+    );
+
+    // The index accessor is out of range.
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["meshes"][0]["primitives"][0]["indices"] = json!(5);
+    let scene = write_json(dir.path(), "indices_accessor.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &["meshes[0].primitives[0].indices", "Index out of bounds"],
+    );
+
+    // An accessor names buffer view 7; the file has two.
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["accessors"][0]["bufferView"] = json!(7);
+    let scene = write_json(dir.path(), "buffer_view.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &["accessors[0].bufferView", "Index out of bounds"],
+    );
+
+    // A node names mesh 3; the file has one.
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["nodes"][0]["mesh"] = json!(3);
+    let scene = write_json(dir.path(), "node_mesh.gltf", &doc);
+    assert_rejected(&scene, &out, &["nodes[0].mesh", "Index out of bounds"]);
+}
+
+#[test]
+fn index_value_beyond_vertex_count() {
+    // Valid glTF (gltf does not read the index data), caught by the loader's own check.
+    let (dir, out) = workspace();
+    let doc = gltf_json(&Prim {
+        indices: Some(&[0, 1, 7]),
+        ..Prim::triangle()
+    });
+    let scene = write_json(dir.path(), "index_value.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &[
+            "mesh 0 primitive 0",
+            "index 7 is out of range",
+            "3 vertices",
+        ],
+    );
+
+    // A triangle strip whose last index is one past the end.
+    let doc = gltf_json(&Prim {
+        indices: Some(&[0, 1, 2, 3]),
+        mode: 5,
+        ..Prim::triangle()
+    });
+    let scene = write_json(dir.path(), "strip_index_value.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &["mesh 0 primitive 0", "index 3 is out of range"],
+    );
+}
+
+#[test]
+fn nan_position() {
+    let (dir, out) = workspace();
+    let positions = [[0.0, 0.0, 0.0], [f32::NAN, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let doc = gltf_json(&Prim {
+        positions: &positions,
+        ..Prim::triangle()
+    });
+    let scene = write_json(dir.path(), "nan.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &["mesh 0 primitive 0", "vertex 1", "not a finite number"],
+    );
+
+    // Infinity too, without indices.
+    let positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, f32::INFINITY, 0.0]];
+    let doc = gltf_json(&Prim {
+        positions: &positions,
+        indices: None,
+        ..Prim::triangle()
+    });
+    let scene = write_json(dir.path(), "inf.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &["mesh 0 primitive 0", "vertex 2", "not a finite number"],
+    );
+}
+
+#[test]
+fn unsupported_primitive_modes() {
+    let (dir, out) = workspace();
+    let line_indices: &[u16] = &[0, 1, 1, 2];
+    for (mode, name) in [
+        (0, "Points"),
+        (1, "Lines"),
+        (2, "LineLoop"),
+        (3, "LineStrip"),
+    ] {
+        let doc = gltf_json(&Prim {
+            indices: Some(if mode == 1 { line_indices } else { &[0, 1, 2] }),
+            mode,
+            ..Prim::triangle()
+        });
+        let scene = write_json(dir.path(), &format!("mode{mode}.gltf"), &doc);
+        let element = format!("primitive mode {name} is not supported");
+        assert_rejected(&scene, &out, &["mesh 0 primitive 0", &element]);
+    }
+}
+
+#[test]
+fn zero_size_output_image() {
+    let (dir, out) = workspace();
+    let scene = write_json(dir.path(), "ok.gltf", &gltf_json(&Prim::triangle()));
+    // The library refuses a zero-sized image before it reads the file.
+    for (w, h) in [(0, 16), (16, 0), (0, 0)] {
+        let message = match catch_unwind(|| Scene::load(&scene, w, h)) {
+            Err(_) => panic!("Scene::load panicked on a {w}x{h} image"),
+            Ok(Ok(_)) => panic!("Scene::load accepted a {w}x{h} image"),
+            Ok(Err(e)) => e.to_string(),
+        };
+        let size = format!("image size {w}x{h}");
+        assert_mentions("Scene::load", &message, &[&size, "no pixels"]);
+    }
+    for (w, h) in [(0, 16), (16, 0)] {
+        let output = cli_render(&scene, &out.join("image.exr"), w, h);
+        let size = format!("image size {w}x{h}");
+        assert_cli_fails(&output, &out, &[&size, "no pixels"]);
+        let output = cli_render(&scene, &out.join("image.png"), w, h);
+        assert_cli_fails(&output, &out, &[&size]);
+    }
+}
+
+#[test]
+fn bad_output_extension() {
+    let (dir, out) = workspace();
+    let scene = write_json(dir.path(), "ok.gltf", &gltf_json(&Prim::triangle()));
+    for name in ["image.jpg", "image.JPEG", "image"] {
+        let target = out.join(name);
+        let output = cli_render(&scene, &target, 16, 16);
+        let file = target.display().to_string();
+        assert_cli_fails(&output, &out, &[&file, "output must end in .exr or .png"]);
+    }
+    // The library's writer refuses it too, and writes nothing.
+    let target = out.join("image.jpg");
+    let message = match Film::new(4, 4).save(&target, 0.0) {
+        Ok(()) => panic!("Film::save wrote a .jpg"),
+        Err(e) => e.to_string(),
+    };
+    let file = target.display().to_string();
+    assert_mentions("Film::save", &message, &[&file, ".exr or .png"]);
+    assert_eq!(dir_entries(&out), Vec::<String>::new());
+}
+
+#[test]
+fn zero_size_texture_image() {
+    let (dir, out) = workspace();
+    let png = png_without_pixels(0, 0);
+    let mut doc = gltf_json(&Prim {
+        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+        ..Prim::triangle()
+    });
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc["materials"] = json!([{
+        "name": "textured",
+        "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}
+    }]);
+    doc["textures"] = json!([{"source": 0}]);
+    doc["images"] = json!([{"uri": format!("data:image/png;base64,{}", base64(&png))}]);
+    let scene_path = write_json(dir.path(), "zero_texture.gltf", &doc);
+
+    let loaded = catch_unwind(|| Scene::load(&scene_path, 16, 16))
+        .unwrap_or_else(|_| panic!("Scene::load panicked on a 0x0 texture"));
+    match loaded {
+        // A decoder that accepted 0x0 would meet the loader's own check: an error.
+        Err(e) => {
+            let message = e.to_string();
+            let file = scene_path.display().to_string();
+            assert_mentions(
+                "Scene::load",
+                &message,
+                &[&file, "texture 0 (image 0)", "zero size"],
+            );
+            let output = cli_render(&scene_path, &out.join("image.exr"), 16, 16);
+            assert_cli_fails(&output, &out, &[&file, "texture 0 (image 0)"]);
+        }
+        // The png decoder refuses a 0x0 image: a warning, and the factor alone is used.
+        Ok(scene) => {
+            println!("warnings: {:?}", scene.warnings);
+            let warning = scene
+                .warnings
+                .iter()
+                .find(|w| w.contains("texture 0 (image 0)"))
+                .unwrap_or_else(|| {
+                    panic!("no warning names texture 0 (image 0): {:?}", scene.warnings)
+                });
+            assert_mentions(
+                "warning",
+                warning,
+                &["cannot read the image", "base colour factor is used alone"],
+            );
+            assert!(scene.textures.is_empty(), "no texture should be kept");
+            assert_eq!(scene.materials[0].base_color_texture, None);
+
+            let bvh = render::build_bvh(&scene);
+            let settings = RenderSettings {
+                spp: 1,
+                max_depth: 2,
+                ..RenderSettings::default()
+            };
+            let r = render::render_cpu(&scene, &bvh, &settings, &|_| {}).expect("render");
+            assert_eq!(r.invalid_samples, 0);
+            assert!(r.film.pixels.iter().all(|p| p.is_finite()));
+            assert!(r.film.mean() > 0.0, "the image is black");
+
+            // The command line prints the warning and writes the image.
+            let target = out.join("image.exr");
+            let output = cli_render(&scene_path, &target, 16, 16);
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            println!("pathwave stderr: {stderr}");
+            assert!(output.status.success(), "pathwave failed:\n{stderr}");
+            assert_mentions(
+                "pathwave",
+                &stderr,
+                &["warning: texture 0 (image 0): cannot read the image"],
+            );
+            assert_eq!(dir_entries(&out), vec!["image.exr".to_string()]);
+            let film = Film::load_exr(&target).unwrap();
+            assert_eq!((film.width, film.height), (16, 16));
+        }
+    }
+}
+
+/// `main` prints the error with `{e:#}` (the anyhow chain): an I/O cause that were both in the
+/// message and its `source()` would come out twice.
+#[test]
+fn missing_file_cli_message_is_not_repeated() {
+    let (dir, out) = workspace();
+    let scene = dir.path().join("no-such-scene.gltf");
+    let output = cli_render(&scene, &out.join("image.exr"), 16, 16);
+    let stderr = assert_cli_fails(&output, &out, &["cannot read"]);
+    // The OS error (ENOENT) appears once: "cannot read X: No such file or directory (os error 2)".
+    assert_eq!(
+        stderr.matches("(os error 2)").count(),
+        1,
+        "the cause should be printed once:\n{stderr}"
+    );
+}
+
+/// A .gltf whose buffer is an external file that does not exist.
+fn gltf_with_missing_buffer(dir: &Path) -> PathBuf {
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["buffers"][0]["uri"] = json!("missing-data.bin");
+    write_json(dir, "missing_buffer.gltf", &doc)
+}
+
+/// The error names the .gltf, the buffer and the file it could not read.
+#[test]
+fn missing_buffer_file() {
+    let (dir, out) = workspace();
+    let scene = gltf_with_missing_buffer(dir.path());
+    assert_rejected(
+        &scene,
+        &out,
+        &["buffer 0", "missing-data.bin", "cannot load"],
+    );
+}
+
+/// The image cannot be written (its directory is missing; its name is taken by a directory):
+/// the error names the output, and neither it nor a temporary file stays behind.
+#[test]
+fn unwritable_output() {
+    let (dir, out) = workspace();
+    let scene = write_json(dir.path(), "ok.gltf", &gltf_json(&Prim::triangle()));
+
+    let target = out.join("no-such-dir").join("image.exr");
+    let output = cli_render(&scene, &target, 16, 16);
+    let file = target.display().to_string();
+    assert_cli_fails(&output, &out, &[&file]);
+
+    let target = out.join("taken.png");
+    std::fs::create_dir(&target).unwrap();
+    let output = cli_render(&scene, &target, 16, 16);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    println!("pathwave stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "pathwave panicked:\n{stderr}");
+    assert_eq!(output.status.code(), Some(1), "stderr:\n{stderr}");
+    let file = target.display().to_string();
+    assert_mentions("pathwave", &stderr, &["error: ", &file]);
+    assert_eq!(dir_entries(&out), vec!["taken.png".to_string()]);
+    assert_eq!(dir_entries(&target), Vec::<String>::new());
+}
+
+/// A failed write says "cannot write {path}" (for example when the output name is taken by a
+/// directory), not "cannot read".
+#[test]
+fn unwritable_output_says_write() {
+    let (dir, out) = workspace();
+    let scene = write_json(dir.path(), "ok.gltf", &gltf_json(&Prim::triangle()));
+    let target = out.join("taken.png");
+    std::fs::create_dir(&target).unwrap();
+    let output = cli_render(&scene, &target, 16, 16);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "stderr:\n{stderr}");
+    let file = target.display().to_string();
+    assert_mentions("pathwave", &stderr, &[&file, "write"]);
+    assert!(
+        !stderr.contains("cannot read"),
+        "a write failure is not a read failure:\n{stderr}"
+    );
+}

@@ -1,0 +1,529 @@
+//! Real glTF 2.0 files written by others: every one must load and render (a finite image with a
+//! non-zero mean), and every feature it uses that pathwave does not support must be named in a
+//! warning.
+//!
+//! Two corpora: the Khronos sample models in `../shared/gltf-samples` (beside the repository; the
+//! tests that need it say they are skipped when it is absent), and the few CC0 / CC-BY-4.0 ones
+//! copied with their licences into `tests/data/models`, which always run.
+
+use pathwave::film::Film;
+use pathwave::render::{self, RenderSettings};
+use pathwave::scene::Scene;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const SIZE: u32 = 64;
+
+/// More triangles than this and a model is rendered with one sample per pixel.
+const BIG_MODEL: usize = 100_000;
+
+/// Extensions the loader implements (mirrors `SUPPORTED_EXTENSIONS` in src/scene/gltf_loader.rs).
+const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_materials_emissive_strength"];
+
+fn manifest_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `../shared/gltf-samples`, or None (and a message) when it is absent.
+fn shared_samples(test: &str) -> Option<PathBuf> {
+    let dir = manifest_dir().join("../shared/gltf-samples");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        println!(
+            "{test}: skipped, {} is absent (the shared glTF sample corpus lives beside the repository)",
+            dir.display()
+        );
+        None
+    }
+}
+
+fn bundled_models() -> PathBuf {
+    manifest_dir().join("tests/data/models")
+}
+
+/// Every .gltf and .glb under `root`, sorted.
+fn find_models(root: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+            {
+                found.push(path);
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// The model's folder name: the first component of `path` under `root`.
+fn model_name(root: &Path, path: &Path) -> String {
+    path.strip_prefix(root)
+        .ok()
+        .and_then(|p| p.components().next())
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// A feature the file uses that pathwave does not support, and how its warning is recognised:
+/// a warning about `subject` (a prefix such as "material 3", or "" for any) containing `text`.
+#[derive(Debug)]
+struct Unsupported {
+    subject: String,
+    text: String,
+}
+
+impl Unsupported {
+    fn new(subject: impl Into<String>, text: impl Into<String>) -> Self {
+        Unsupported {
+            subject: subject.into(),
+            text: text.into(),
+        }
+    }
+
+    /// "material 1" must not match "material 12 …": the subject ends at ':' or ' '.
+    fn is_named_by(&self, warning: &str) -> bool {
+        let about_subject = self.subject.is_empty()
+            || warning
+                .strip_prefix(self.subject.as_str())
+                .is_some_and(|rest| rest.starts_with(':') || rest.starts_with(' '));
+        about_subject && warning.contains(&self.text)
+    }
+}
+
+/// What the glTF document uses that the loader does not support, read from the document itself
+/// (not from the loader), with the words its warning must contain.
+fn unsupported_features(path: &Path) -> Vec<Unsupported> {
+    let gltf = gltf::Gltf::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let doc = &gltf.document;
+    let mut features = Vec::new();
+    for ext in doc.extensions_used() {
+        if !SUPPORTED_EXTENSIONS.contains(&ext) {
+            features.push(Unsupported::new("extension", ext));
+        }
+    }
+    if doc.animations().next().is_some() {
+        features.push(Unsupported::new("", "animation"));
+    }
+    for (i, m) in doc.materials().enumerate() {
+        let subject = format!("material {i}");
+        let pbr = m.pbr_metallic_roughness();
+        if pbr.metallic_factor() > 0.0 || pbr.metallic_roughness_texture().is_some() {
+            features.push(Unsupported::new(&subject, "metallic-roughness"));
+        }
+        if m.normal_texture().is_some() {
+            features.push(Unsupported::new(&subject, "normal textures"));
+        }
+        if m.occlusion_texture().is_some() {
+            features.push(Unsupported::new(&subject, "occlusion textures"));
+        }
+        if m.emissive_texture().is_some() {
+            features.push(Unsupported::new(&subject, "emissive textures"));
+        }
+        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
+            features.push(Unsupported::new(&subject, "alpha mode"));
+        }
+        if let Some(t) = pbr.base_color_texture() {
+            if t.tex_coord() != 0 {
+                features.push(Unsupported::new(&subject, "TEXCOORD_"));
+            }
+        }
+    }
+    // Nodes of the scene that is rendered.
+    let scene = doc.default_scene().or_else(|| doc.scenes().next());
+    let mut stack: Vec<gltf::Node> = scene.into_iter().flat_map(|s| s.nodes()).collect();
+    while let Some(node) = stack.pop() {
+        if let Some(cam) = node.camera() {
+            if let gltf::camera::Projection::Orthographic(_) = cam.projection() {
+                features.push(Unsupported::new(
+                    format!("node {}", node.index()),
+                    "orthographic camera",
+                ));
+            }
+        }
+        if node.skin().is_some() {
+            features.push(Unsupported::new(
+                format!("node {}", node.index()),
+                "skinning",
+            ));
+        }
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                if prim.morph_targets().next().is_some() {
+                    features.push(Unsupported::new(
+                        format!("mesh {}", mesh.index()),
+                        "morph targets",
+                    ));
+                }
+            }
+        }
+        stack.extend(node.children());
+    }
+    features
+}
+
+/// What one model gave.
+struct Outcome {
+    scene: Scene,
+    film: Film,
+    spp: u32,
+    seconds: f64,
+}
+
+/// Loads at 64x64 and renders with the path integrator; any failure is returned as text.
+fn load_and_render(path: &Path) -> Result<Outcome, String> {
+    let start = Instant::now();
+    let scene = catch_unwind(|| Scene::load(path, SIZE, SIZE))
+        .map_err(|_| "Scene::load panicked".to_string())?
+        .map_err(|e| format!("cannot load: {e}"))?;
+    let spp = if scene.triangle_count() > BIG_MODEL {
+        1
+    } else {
+        2
+    };
+    let settings = RenderSettings {
+        spp,
+        max_depth: 4,
+        ..RenderSettings::default()
+    };
+    let rendered = catch_unwind(AssertUnwindSafe(|| {
+        let bvh = render::build_bvh(&scene);
+        render::render_cpu(&scene, &bvh, &settings, &|_| {})
+    }))
+    .map_err(|_| "rendering panicked".to_string())?
+    .map_err(|e| format!("cannot render: {e}"))?;
+    let film = rendered.film;
+    if (film.width, film.height) != (SIZE, SIZE) {
+        return Err(format!(
+            "the image is {}x{}, not {SIZE}x{SIZE}",
+            film.width, film.height
+        ));
+    }
+    if rendered.invalid_samples > 0 {
+        return Err(format!(
+            "{} samples were not finite",
+            rendered.invalid_samples
+        ));
+    }
+    if let Some(i) = film.pixels.iter().position(|p| !p.is_finite()) {
+        return Err(format!("pixel {i} is not finite: {:?}", film.pixels[i]));
+    }
+    let mean = film.mean();
+    if !mean.is_finite() || mean <= 0.0 {
+        return Err(format!("the image is black (mean {mean})"));
+    }
+    Ok(Outcome {
+        scene,
+        film,
+        spp,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Renders every model under `root`, checks its warnings name every unsupported feature it uses
+/// (and that a model using none has no "not supported" warning); panics listing all failures.
+fn check_all(root: &Path, models: &[PathBuf]) {
+    let mut failures = Vec::new();
+    for path in models {
+        let rel = path
+            .strip_prefix(root)
+            .unwrap_or(path)
+            .display()
+            .to_string();
+        let outcome = match load_and_render(path) {
+            Ok(o) => o,
+            Err(e) => {
+                failures.push(format!("{rel}: {e}"));
+                continue;
+            }
+        };
+        let warnings = &outcome.scene.warnings;
+        println!(
+            "{rel}: {} triangles, {} spp, mean {:.4}, {:.2} s, {} warnings",
+            outcome.scene.triangle_count(),
+            outcome.spp,
+            outcome.film.mean(),
+            outcome.seconds,
+            warnings.len()
+        );
+        for w in warnings {
+            println!("    warning: {w}");
+        }
+        let features = unsupported_features(path);
+        for f in &features {
+            if !warnings.iter().any(|w| f.is_named_by(w)) {
+                failures.push(format!(
+                    "{rel}: no warning about {:?} ({:?}); warnings: {warnings:#?}",
+                    f.text, f.subject
+                ));
+            }
+        }
+        if features.is_empty() {
+            for w in warnings.iter().filter(|w| w.contains("not supported")) {
+                failures.push(format!("{rel}: uses nothing unsupported, yet warns: {w}"));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} models failed:\n{}",
+        failures.len(),
+        models.len(),
+        failures.join("\n")
+    );
+}
+
+/// Model files the manifest's table names (backquoted .gltf/.glb paths after the model name).
+fn manifest_files(root: &Path) -> Vec<PathBuf> {
+    let text = std::fs::read_to_string(root.join("MANIFEST.md")).unwrap_or_default();
+    let mut files = Vec::new();
+    for line in text.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() < 3 || cells[1].is_empty() || cells[1] == "model" || cells[1] == "---" {
+            continue;
+        }
+        let model = cells[1];
+        for (i, piece) in cells[2].split('`').enumerate() {
+            let is_model_file = piece.ends_with(".gltf") || piece.ends_with(".glb");
+            if i % 2 == 1 && is_model_file && piece.contains('/') {
+                files.push(root.join(model).join(piece));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn every_shared_sample_loads_renders_and_warns() {
+    let Some(root) = shared_samples("every_shared_sample_loads_renders_and_warns") else {
+        return;
+    };
+    let start = Instant::now();
+    let models = find_models(&root);
+    assert!(
+        !models.is_empty(),
+        "no .gltf or .glb under {}",
+        root.display()
+    );
+    // The walk finds at least every file the manifest lists (both glTF-Binary and -Embedded).
+    let listed = manifest_files(&root);
+    assert!(!listed.is_empty(), "cannot read the manifest's table");
+    for f in &listed {
+        assert!(
+            models.contains(f),
+            "{} is listed but was not found",
+            f.display()
+        );
+    }
+    check_all(&root, &models);
+    println!(
+        "{} models from {} in {:.1} s",
+        models.len(),
+        root.display(),
+        start.elapsed().as_secs_f64()
+    );
+}
+
+/// Named expectations, written by hand from the files (independent of `unsupported_features`).
+#[test]
+fn shared_samples_name_their_unsupported_features() {
+    let Some(root) = shared_samples("shared_samples_name_their_unsupported_features") else {
+        return;
+    };
+    let expected: &[(&str, &[&str])] = &[
+        (
+            "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
+            &[
+                "extension KHR_lights_punctual",
+                "extension KHR_materials_transmission",
+                "metallic-roughness",
+                "normal textures",
+                "emissive textures",
+                "material 1: alpha mode Blend",
+            ],
+        ),
+        (
+            "TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb",
+            &[
+                "extension KHR_materials_transmission",
+                "extension KHR_materials_ior",
+                "extension KHR_materials_volume",
+                "metallic-roughness",
+            ],
+        ),
+        (
+            "Cameras/glTF-Embedded/Cameras.gltf",
+            &["orthographic camera"],
+        ),
+        (
+            "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
+            &["metallic-roughness"],
+        ),
+        (
+            "Avocado/glTF/Avocado.gltf",
+            &["normal textures", "metallic-roughness"],
+        ),
+        (
+            "DamagedHelmet/glTF-Binary/DamagedHelmet.glb",
+            &[
+                "normal textures",
+                "occlusion textures",
+                "emissive textures",
+                "metallic-roughness",
+            ],
+        ),
+        (
+            "NormalTangentTest/glTF-Binary/NormalTangentTest.glb",
+            &[
+                "normal textures",
+                "occlusion textures",
+                "metallic-roughness",
+            ],
+        ),
+        ("Suzanne/glTF/Suzanne.gltf", &["metallic-roughness"]),
+        (
+            "EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb",
+            &[],
+        ),
+        ("Box/glTF-Binary/Box.glb", &[]),
+        ("BoxTextured/glTF-Embedded/BoxTextured.gltf", &[]),
+    ];
+    let mut failures = Vec::new();
+    for (rel, needles) in expected {
+        let path = root.join(rel);
+        let scene = match Scene::load(&path, SIZE, SIZE) {
+            Ok(s) => s,
+            Err(e) => {
+                failures.push(format!("{rel}: {e}"));
+                continue;
+            }
+        };
+        for n in *needles {
+            if !scene.warnings.iter().any(|w| w.contains(n)) {
+                failures.push(format!(
+                    "{rel}: no warning contains {n:?}; warnings: {:#?}",
+                    scene.warnings
+                ));
+            }
+        }
+        if needles.is_empty() {
+            for w in scene
+                .warnings
+                .iter()
+                .filter(|w| w.contains("not supported"))
+            {
+                failures.push(format!("{rel}: unexpected warning: {w}"));
+            }
+        }
+    }
+    // The emissive-strength extension is implemented: the test model has emitters.
+    let path = root.join("EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb");
+    if let Ok(scene) = Scene::load(&path, SIZE, SIZE) {
+        if scene.warnings.iter().any(|w| w.contains("no emitters")) {
+            failures.push("EmissiveStrengthTest: its emissive materials were not found".into());
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// CesiumMilkTruck has an animation (its wheels turn); the loader renders the rest pose and says
+/// so ("nothing is dropped silently").
+#[test]
+fn animations_are_warned_about() {
+    let Some(root) = shared_samples("animations_are_warned_about") else {
+        return;
+    };
+    let mut failures = Vec::new();
+    let mut animated = 0;
+    for path in find_models(&root) {
+        let gltf = gltf::Gltf::open(&path).unwrap();
+        if gltf.document.animations().next().is_none() {
+            continue;
+        }
+        animated += 1;
+        let scene = Scene::load(&path, SIZE, SIZE).unwrap();
+        if !scene
+            .warnings
+            .iter()
+            .any(|w| w.to_lowercase().contains("animation"))
+        {
+            failures.push(format!(
+                "{}: has animations, no warning says so: {:#?}",
+                path.display(),
+                scene.warnings
+            ));
+        }
+    }
+    assert!(animated > 0, "no animated model in the corpus");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The models copied into tests/data/models (CC0 or CC-BY-4.0, each with its LICENSE.md and
+/// README.md): the same checks, without ../shared.
+#[test]
+fn bundled_models_load_renders_and_warns() {
+    let root = bundled_models();
+    let start = Instant::now();
+    let models = find_models(&root);
+    let mut names: Vec<String> = models.iter().map(|p| model_name(&root, p)).collect();
+    names.dedup();
+    for expected in [
+        "Box",
+        "BoxVertexColors",
+        "Cameras",
+        "OrientationTest",
+        "SimpleMeshes",
+        "Triangle",
+        "TriangleWithoutIndices",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "tests/data/models/{expected} is missing"
+        );
+    }
+    for name in &names {
+        for file in ["LICENSE.md", "README.md"] {
+            assert!(
+                root.join(name).join(file).is_file(),
+                "tests/data/models/{name} has no {file}"
+            );
+        }
+    }
+    check_all(&root, &models);
+
+    // The one bundled model with an unsupported feature.
+    let cameras =
+        Scene::load(&root.join("Cameras/glTF-Embedded/Cameras.gltf"), SIZE, SIZE).unwrap();
+    assert!(
+        cameras
+            .warnings
+            .iter()
+            .any(|w| w.contains("orthographic camera")),
+        "Cameras: {:?}",
+        cameras.warnings
+    );
+    // Its perspective camera is used: no framing camera was made up.
+    assert!(
+        !cameras
+            .warnings
+            .iter()
+            .any(|w| w.contains("no perspective camera")),
+        "Cameras: {:?}",
+        cameras.warnings
+    );
+    println!(
+        "{} bundled models in {:.1} s",
+        models.len(),
+        start.elapsed().as_secs_f64()
+    );
+}
