@@ -6,8 +6,9 @@ use glam::Vec3;
 
 const BINS: usize = 16;
 const MAX_LEAF: usize = 8;
-/// Cost of a traversal step relative to one triangle test.
-const TRAVERSAL_COST: f32 = 1.0;
+/// Cost of a traversal step relative to one triangle test (pbrt's 1/8; on the Cornell box 1/2 and
+/// 1/8 measured the same, 1 was 3% slower and 2 was 20% slower).
+const TRAVERSAL_COST: f32 = 0.125;
 /// Below this many triangles a subtree is built on the current thread.
 const PARALLEL_THRESHOLD: usize = 4096;
 /// From this depth on, nodes split by count, so the tree stays shallower than the traversal
