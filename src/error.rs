@@ -23,6 +23,11 @@ pub enum Error {
     Scene(String),
     #[error("invalid settings: {0}")]
     Settings(String),
+    /// No Vulkan loader, no device, a missing feature, a failed call: what and where.
+    #[error("Vulkan: {0}")]
+    Vulkan(String),
+    #[error("shader {file}: {message}")]
+    Shader { file: String, message: String },
 }
 
 pub type Result<T> = std::result::Result<T, Error>;

@@ -12,9 +12,11 @@
 pub mod bvh;
 pub mod error;
 pub mod film;
+pub mod gpu;
 pub mod reference;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod wavefront;
 
 pub use error::{Error, Result};

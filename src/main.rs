@@ -4,8 +4,10 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathwave::film::{stats, write_atomically, Film};
+use pathwave::gpu::Gpu;
 use pathwave::render::{self, Backend, Integrator, RenderSettings, UNBOUNDED};
 use pathwave::scene::Scene;
+use pathwave::wavefront::{self, GpuStats};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,6 +27,8 @@ struct Cli {
 enum Command {
     /// Render a glTF 2.0 scene to an EXR or PNG image.
     Render(RenderArgs),
+    /// List the Vulkan devices with the limits that matter to the wavefront.
+    Devices,
     /// Compare two EXR images: relative MSE, ratio of means, worst 16×16 block-mean error.
     Diff {
         /// The image to test.
@@ -40,8 +44,14 @@ struct RenderArgs {
     scene: PathBuf,
     #[arg(long, value_enum, default_value = "path")]
     integrator: Integrator,
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     backend: Backend,
+    /// Vulkan device: an index from `pathwave devices` or a name substring.
+    #[arg(long)]
+    device: Option<String>,
+    /// Paths in flight on the GPU (default: chosen from the device).
+    #[arg(long)]
+    wavefront_size: Option<u32>,
     /// Samples per pixel (light tracing: light paths per pixel).
     #[arg(long, default_value_t = 16)]
     spp: u32,
@@ -89,12 +99,15 @@ struct RenderStats<'a> {
     invalid_samples: u64,
     threads: usize,
     warnings: &'a [String],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gpu: Option<&'a GpuStats>,
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
+        Command::Devices => run_devices(),
         Command::Diff { a, b } => run_diff(&a, &b),
     };
     if let Err(e) = result {
@@ -151,7 +164,24 @@ fn run_render(args: RenderArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let rendered = render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?;
+    let backend = choose_backend(args.backend, args.integrator, args.device.as_deref())?;
+    let (rendered, gpu_stats) = match &backend {
+        Chosen::Cpu => (
+            render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?,
+            None,
+        ),
+        Chosen::Vulkan(gpu) => {
+            let (r, s) =
+                wavefront::render_path(gpu, &scene, &bvh, &settings, args.wavefront_size, &|n| {
+                    bar.inc(n)
+                })?;
+            (r, Some(s))
+        }
+    };
+    let backend_used = match backend {
+        Chosen::Cpu => Backend::Cpu,
+        Chosen::Vulkan(_) => Backend::Vulkan,
+    };
     bar.finish_and_clear();
     if rendered.invalid_samples > 0 {
         eprintln!(
@@ -167,7 +197,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
         args.height,
         args.spp,
         args.integrator,
-        args.backend,
+        backend_used,
         rendered.seconds,
         rendered.samples_per_second() * 1e-6,
         rendered.rays_per_second() * 1e-6,
@@ -178,7 +208,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
             scene: &scene.name,
             scene_file: args.scene.display().to_string(),
             integrator: args.integrator,
-            backend: args.backend,
+            backend: backend_used,
             spp: args.spp,
             max_depth: if max_depth == UNBOUNDED {
                 -1
@@ -198,9 +228,59 @@ fn run_render(args: RenderArgs) -> Result<()> {
             invalid_samples: rendered.invalid_samples,
             threads: rayon::current_num_threads(),
             warnings: &scene.warnings,
+            gpu: gpu_stats.as_ref(),
         };
         let json = serde_json::to_string_pretty(&stats)?;
         write_atomically(path, json.as_bytes())?;
+    }
+    Ok(())
+}
+
+enum Chosen {
+    Cpu,
+    Vulkan(Box<Gpu>),
+}
+
+/// The backend to render on; `auto` falls back to the CPU with a one-line warning.
+fn choose_backend(
+    backend: Backend,
+    integrator: Integrator,
+    device: Option<&str>,
+) -> Result<Chosen> {
+    let on_gpu = integrator == Integrator::Path;
+    match backend {
+        Backend::Cpu => Ok(Chosen::Cpu),
+        Backend::Vulkan if !on_gpu => {
+            bail!("the {integrator:?} integrator does not run on Vulkan yet; use --backend cpu")
+        }
+        Backend::Vulkan => Ok(Chosen::Vulkan(Box::new(Gpu::new(device)?))),
+        Backend::Auto if !on_gpu => Ok(Chosen::Cpu),
+        Backend::Auto => match Gpu::new(device) {
+            Ok(gpu) => Ok(Chosen::Vulkan(Box::new(gpu))),
+            Err(e) => {
+                eprintln!(
+                    "warning: {e}; rendering on the CPU (for Vulkan on the CPU: apt-get install mesa-vulkan-drivers)"
+                );
+                Ok(Chosen::Cpu)
+            }
+        },
+    }
+}
+
+fn run_devices() -> Result<()> {
+    for d in pathwave::gpu::list_devices()? {
+        println!(
+            "{}: {} ({}, {}, Vulkan {})",
+            d.index, d.name, d.device_type, d.driver, d.api_version
+        );
+        println!(
+            "   max storage buffer range {} bytes, subgroup size {}, shared memory {} bytes, max workgroups {}, 64-bit buffer atomics {}",
+            d.max_storage_buffer_range,
+            d.subgroup_size,
+            d.max_compute_shared_memory,
+            d.max_compute_workgroup_count_x,
+            d.shader_buffer_int64_atomics
+        );
     }
     Ok(())
 }

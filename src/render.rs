@@ -23,8 +23,12 @@ pub enum Integrator {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
+    /// Vulkan when a device exists (and the integrator runs there), otherwise the CPU.
+    Auto,
     /// The CPU reference renderer (rayon).
     Cpu,
+    /// The wavefront on a Vulkan device (a GPU, or lavapipe on the CPU).
+    Vulkan,
 }
 
 /// Unbounded `max_depth`.

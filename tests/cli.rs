@@ -41,7 +41,14 @@ fn render_writes_png_exr_and_stats() {
     let stats = dir.path().join("c.json");
     let o = render(
         &png,
-        &["--stats", stats.to_str().unwrap(), "--exposure", "1"],
+        &[
+            "--stats",
+            stats.to_str().unwrap(),
+            "--exposure",
+            "1",
+            "--backend",
+            "cpu",
+        ],
     );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("samples/s"), "no summary line: {stderr}");
@@ -114,4 +121,47 @@ fn diff_prints_the_statistics() {
     let o = pathwave(&["diff", a.to_str().unwrap(), "no-such.exr"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such.exr"));
+}
+
+#[test]
+fn without_a_vulkan_device_auto_falls_back_and_vulkan_fails_clearly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.exr");
+    let run = |backend: &str| {
+        Command::new(env!("CARGO_BIN_EXE_pathwave"))
+            .args([
+                "render",
+                "scenes/cornell.gltf",
+                "--spp",
+                "1",
+                "--width",
+                "16",
+                "--height",
+                "16",
+            ])
+            .args(["--backend", backend, "--output", out.to_str().unwrap()])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            // The loader finds no driver: as on a machine without any Vulkan device.
+            .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+            .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+            .output()
+            .unwrap()
+    };
+    let o = run("auto");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("rendering on the CPU") && stderr.contains("mesa-vulkan-drivers"),
+        "{stderr}"
+    );
+    assert!(out.exists());
+    std::fs::remove_file(&out).unwrap();
+    let o = run("vulkan");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("Vulkan") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "no output after a failed render");
 }

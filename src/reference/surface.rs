@@ -39,6 +39,11 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// The scene-scaled part of the ray offset (the GPU uses the same).
+    pub fn epsilon(&self) -> f32 {
+        self.epsilon
+    }
+
     pub fn rays_traced(&self) -> u64 {
         self.rays.load(Ordering::Relaxed)
     }

@@ -1,0 +1,151 @@
+// BVH traversal of src/bvh/traverse.rs: closest hit and any hit, with a fixed-size stack.
+
+const STACK_SIZE: u32 = 64u;
+
+fn infinity() -> f32 {
+    return bitcast<f32>(0x7f800000u);
+}
+
+struct Hit {
+    t: f32,
+    b1: f32,
+    b2: f32,
+    // Index into `triangles` (BVH order), or MISS.
+    triangle: u32,
+}
+
+// Entry distance of the ray into the node's box, or infinity when it misses within (0, t_max).
+fn slab_entry(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
+    let t0 = (node.min - origin) * inv_dir;
+    let t1 = (node.max - origin) * inv_dir;
+    let lo = min(t0, t1);
+    let hi = max(t0, t1);
+    let near = max(max(max(lo.x, lo.y), lo.z), 0.0);
+    let far = min(min(min(hi.x, hi.y), hi.z), t_max);
+    if near <= far {
+        return near;
+    }
+    return infinity();
+}
+
+// Möller–Trumbore, both sides. Returns (t, b1, b2, 1) on a hit, w = 0 otherwise.
+fn intersect_triangle(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> vec4<f32> {
+    let p = cross(dir, tri.e2);
+    let det = dot(tri.e1, p);
+    if det == 0.0 || !(abs(det) < infinity()) {
+        return vec4<f32>(0.0);
+    }
+    let inv = 1.0 / det;
+    let s = origin - tri.v0;
+    let b1 = dot(s, p) * inv;
+    if !(b1 >= 0.0 && b1 <= 1.0) {
+        return vec4<f32>(0.0);
+    }
+    let q = cross(s, tri.e1);
+    let b2 = dot(dir, q) * inv;
+    if b2 < 0.0 || b1 + b2 > 1.0 {
+        return vec4<f32>(0.0);
+    }
+    let t = dot(tri.e2, q) * inv;
+    if t > 0.0 && t < t_max {
+        return vec4<f32>(t, b1, b2, 1.0);
+    }
+    return vec4<f32>(0.0);
+}
+
+fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
+    var best = Hit(t_max_in, 0.0, 0.0, MISS);
+    let inv_dir = vec3<f32>(1.0) / dir;
+    var t_max = t_max_in;
+    var stack: array<u32, STACK_SIZE>;
+    var sp = 0u;
+    var node_index = 0u;
+    if slab_entry(nodes[0], origin, inv_dir, t_max) == infinity() {
+        return best;
+    }
+    loop {
+        let node = nodes[node_index];
+        var descended = false;
+        if node.count > 0u {
+            for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
+                let h = intersect_triangle(triangles[i], origin, dir, t_max);
+                if h.w > 0.0 {
+                    t_max = h.x;
+                    best = Hit(h.x, h.y, h.z, i);
+                }
+            }
+        } else {
+            let l = node.left_or_first;
+            let ta = slab_entry(nodes[l], origin, inv_dir, t_max);
+            let tb = slab_entry(nodes[l + 1u], origin, inv_dir, t_max);
+            var near = l;
+            var far = l + 1u;
+            var t_near = ta;
+            var t_far = tb;
+            if tb < ta {
+                near = l + 1u;
+                far = l;
+                t_near = tb;
+                t_far = ta;
+            }
+            if t_near < infinity() {
+                if t_far < infinity() && sp < STACK_SIZE {
+                    stack[sp] = far;
+                    sp += 1u;
+                }
+                node_index = near;
+                descended = true;
+            }
+        }
+        if descended {
+            continue;
+        }
+        // Pop, skipping nodes that start beyond the closest hit so far.
+        var found = false;
+        while sp > 0u {
+            sp -= 1u;
+            let candidate = stack[sp];
+            if slab_entry(nodes[candidate], origin, inv_dir, t_max) < infinity() {
+                node_index = candidate;
+                found = true;
+                break;
+            }
+        }
+        if !found {
+            return best;
+        }
+    }
+    return best;
+}
+
+fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
+    let inv_dir = vec3<f32>(1.0) / dir;
+    var stack: array<u32, STACK_SIZE>;
+    var sp = 1u;
+    stack[0] = 0u;
+    while sp > 0u {
+        sp -= 1u;
+        let node = nodes[stack[sp]];
+        if slab_entry(node, origin, inv_dir, t_max) == infinity() {
+            continue;
+        }
+        if node.count > 0u {
+            for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
+                if intersect_triangle(triangles[i], origin, dir, t_max).w > 0.0 {
+                    return true;
+                }
+            }
+        } else if sp + 2u <= STACK_SIZE {
+            stack[sp] = node.left_or_first;
+            stack[sp + 1u] = node.left_or_first + 1u;
+            sp += 2u;
+        }
+    }
+    return false;
+}
+
+// A point just off the surface at `p` on the side of `n`, so spawned rays miss it.
+fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let a = abs(p);
+    return p + n * (params.epsilon + 1e-6 * max(max(a.x, a.y), a.z));
+}

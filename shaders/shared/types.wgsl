@@ -1,0 +1,103 @@
+// Structs shared with Rust (src/wavefront/layout.rs declares the same, and a test checks that
+// naga's sizes equal Rust's). Constants of the wavefront.
+
+// Per-dispatch constants (16 bytes of push constants).
+struct Push {
+    // Sample index (generate, shade), or which counter (dispatch_setup).
+    a: u32,
+    // Bounce index (extend, shade, connect), or which dispatch entry (dispatch_setup).
+    b: u32,
+    // First pixel of the tile.
+    first_pixel: u32,
+    // Paths in the tile.
+    count: u32,
+}
+
+struct Params {
+    // xyz: camera position; w: tan(yfov / 2).
+    cam_position: vec4<f32>,
+    // xyz: camera right; w: tan(yfov / 2) × aspect.
+    cam_right: vec4<f32>,
+    cam_up: vec4<f32>,
+    cam_forward: vec4<f32>,
+    // rgb: environment radiance; w: probability of choosing the environment.
+    env_radiance: vec4<f32>,
+    width: u32,
+    height: u32,
+    max_depth: u32,
+    seed: u32,
+    // Area emitters (the environment, when present, is entry `emitter_count` of the cdf).
+    emitter_count: u32,
+    has_environment: u32,
+    // Ray offset from surfaces, scaled to the scene.
+    epsilon: f32,
+    _pad: u32,
+}
+
+// The 32-byte BVH node (src/bvh/mod.rs): interior when count == 0, children at
+// left_or_first and left_or_first + 1; a leaf's triangles start at left_or_first.
+struct BvhNode {
+    min: vec3<f32>,
+    left_or_first: u32,
+    max: vec3<f32>,
+    count: u32,
+}
+
+struct BvhTriangle {
+    v0: vec3<f32>,
+    scene_index: u32,
+    e1: vec3<f32>,
+    _pad0: u32,
+    e2: vec3<f32>,
+    _pad1: u32,
+}
+
+struct Vertex {
+    // xyz: position; w: texture u.
+    position: vec4<f32>,
+    // xyz: shading normal; w: texture v.
+    normal: vec4<f32>,
+    // rgb: vertex colour.
+    color: vec4<f32>,
+}
+
+struct Material {
+    // rgb: Lambertian albedo factor.
+    base_color: vec4<f32>,
+    // rgb: emitted radiance.
+    emission: vec4<f32>,
+    // Index into `textures`, or -1.
+    texture: i32,
+    double_sided: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+struct Texture {
+    width: u32,
+    height: u32,
+    // First texel in `texels`.
+    offset: u32,
+    // wrap_s | wrap_t << 8; 0 repeat, 1 mirrored repeat, 2 clamp to edge.
+    wrap: u32,
+}
+
+struct Emitter {
+    triangle: u32,
+    two_sided: u32,
+    area: f32,
+    // Probability of choosing this emitter.
+    pdf_select: f32,
+    radiance: vec4<f32>,
+}
+
+const NOT_EMISSIVE: u32 = 0xffffffffu;
+const MISS: u32 = 0xffffffffu;
+// Counter layout: ray queue sizes per bounce, then shadow-ray counts per bounce, then the count
+// of non-finite samples dropped.
+const MAX_BOUNCES: u32 = 64u;
+const SHADOW_COUNTERS: u32 = 64u;
+const INVALID_COUNTER: u32 = 128u;
+const RR_DEPTH: u32 = 5u;
+const PI: f32 = 3.14159265358979323846;
+const FRAC_1_PI: f32 = 0.318309886183790671538;

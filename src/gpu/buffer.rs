@@ -1,0 +1,169 @@
+//! Storage buffers: device-local for the GPU's own work, host-visible for uploads and read-back.
+
+use super::{vk_err, Gpu};
+use crate::{Error, Result};
+use ash::vk;
+
+pub struct Buffer {
+    pub raw: vk::Buffer,
+    memory: vk::DeviceMemory,
+    pub size: u64,
+    mapped: *mut u8,
+    device: ash::Device,
+    pub name: String,
+}
+
+impl Drop for Buffer {
+    fn drop(&mut self) {
+        unsafe {
+            self.device.destroy_buffer(self.raw, None);
+            self.device.free_memory(self.memory, None);
+        }
+    }
+}
+
+const STORAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
+    vk::BufferUsageFlags::STORAGE_BUFFER.as_raw()
+        | vk::BufferUsageFlags::TRANSFER_SRC.as_raw()
+        | vk::BufferUsageFlags::TRANSFER_DST.as_raw()
+        | vk::BufferUsageFlags::INDIRECT_BUFFER.as_raw(),
+);
+
+impl Buffer {
+    /// A storage buffer of `size` bytes (at least 16); `host` maps it for the CPU.
+    pub fn new(gpu: &Gpu, name: &str, size: u64, host: bool) -> Result<Buffer> {
+        let size = size.max(16).next_multiple_of(16);
+        if !host && size > gpu.limits.max_storage_buffer_range as u64 {
+            return Err(Error::Vulkan(format!(
+                "buffer '{name}' needs {size} bytes, more than the device's maxStorageBufferRange of {} bytes (a smaller scene or --wavefront-size fits)",
+                gpu.limits.max_storage_buffer_range
+            )));
+        }
+        let device = &gpu.device;
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(STORAGE)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let raw = unsafe { device.create_buffer(&info, None) }
+            .map_err(|r| vk_err(&format!("vkCreateBuffer '{name}'"))(r))?;
+        let req = unsafe { device.get_buffer_memory_requirements(raw) };
+        let wanted = if host {
+            vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT
+        } else {
+            vk::MemoryPropertyFlags::DEVICE_LOCAL
+        };
+        let Some(type_index) = gpu
+            .find_memory_type(req.memory_type_bits, wanted)
+            .or_else(|| {
+                gpu.find_memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::empty())
+            })
+        else {
+            unsafe { device.destroy_buffer(raw, None) };
+            return Err(Error::Vulkan(format!("no memory type for buffer '{name}'")));
+        };
+        let alloc = vk::MemoryAllocateInfo::default()
+            .allocation_size(req.size)
+            .memory_type_index(type_index);
+        let memory = match unsafe { device.allocate_memory(&alloc, None) } {
+            Ok(m) => m,
+            Err(r) => {
+                unsafe { device.destroy_buffer(raw, None) };
+                return Err(vk_err(&format!("vkAllocateMemory '{name}' ({size} bytes)"))(r));
+            }
+        };
+        let mut buffer = Buffer {
+            raw,
+            memory,
+            size,
+            mapped: std::ptr::null_mut(),
+            device: device.clone(),
+            name: name.to_string(),
+        };
+        unsafe { device.bind_buffer_memory(raw, memory, 0) }
+            .map_err(|r| vk_err(&format!("vkBindBufferMemory '{name}'"))(r))?;
+        if host {
+            buffer.mapped = unsafe {
+                device.map_memory(memory, 0, vk::WHOLE_SIZE, vk::MemoryMapFlags::empty())
+            }
+            .map_err(|r| vk_err(&format!("vkMapMemory '{name}'"))(r))?
+            .cast();
+        }
+        Ok(buffer)
+    }
+
+    /// A device-local buffer holding `data`, uploaded through a staging buffer.
+    pub fn upload<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Buffer> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let buffer = Buffer::new(gpu, name, bytes.len() as u64, false)?;
+        if !bytes.is_empty() {
+            let staging = Buffer::new(gpu, &format!("{name} (staging)"), bytes.len() as u64, true)?;
+            staging.write(bytes);
+            gpu.copy(
+                &staging,
+                &buffer,
+                bytes.len() as u64,
+                &format!("upload of '{name}'"),
+            )?;
+        }
+        Ok(buffer)
+    }
+
+    /// Copies `data` into a mapped buffer.
+    pub fn write<T: bytemuck::Pod>(&self, data: &[T]) {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        assert!(!self.mapped.is_null() && bytes.len() as u64 <= self.size);
+        unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.mapped, bytes.len()) };
+    }
+
+    /// The first `count` elements of a mapped buffer.
+    pub fn read<T: bytemuck::Pod>(&self, count: usize) -> Vec<T> {
+        let bytes = count * std::mem::size_of::<T>();
+        assert!(!self.mapped.is_null() && bytes as u64 <= self.size);
+        let mut out = vec![T::zeroed(); count];
+        unsafe { std::ptr::copy_nonoverlapping(self.mapped, out.as_mut_ptr().cast::<u8>(), bytes) };
+        out
+    }
+
+    /// Reads a device-local buffer back through a staging buffer.
+    pub fn download<T: bytemuck::Pod>(&self, gpu: &Gpu, count: usize) -> Result<Vec<T>> {
+        let bytes = (count * std::mem::size_of::<T>()) as u64;
+        let staging = Buffer::new(gpu, &format!("{} (read-back)", self.name), bytes, true)?;
+        gpu.copy(
+            self,
+            &staging,
+            bytes,
+            &format!("read-back of '{}'", self.name),
+        )?;
+        Ok(staging.read(count))
+    }
+}
+
+impl Gpu {
+    /// Copies `bytes` from one buffer to another and waits.
+    pub fn copy(&self, from: &Buffer, to: &Buffer, bytes: u64, what: &str) -> Result<()> {
+        let cb = self.allocate_command_buffer()?;
+        let result = (|| {
+            unsafe {
+                self.device
+                    .begin_command_buffer(
+                        cb,
+                        &vk::CommandBufferBeginInfo::default()
+                            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                    )
+                    .map_err(vk_err("vkBeginCommandBuffer"))?;
+                self.device.cmd_copy_buffer(
+                    cb,
+                    from.raw,
+                    to.raw,
+                    &[vk::BufferCopy::default().size(bytes)],
+                );
+                self.device
+                    .end_command_buffer(cb)
+                    .map_err(vk_err("vkEndCommandBuffer"))?;
+            }
+            self.submit_and_wait(cb, what)
+        })();
+        self.free_command_buffer(cb);
+        result
+    }
+}

@@ -1,0 +1,460 @@
+//! A thin ash layer: headless instance and device, buffers, compute pipelines from WGSL (naga),
+//! timestamp queries. Every failure is an `Error::Vulkan` that says which call failed.
+
+pub mod buffer;
+pub mod pipeline;
+pub mod shader;
+pub mod timing;
+
+pub use buffer::Buffer;
+pub use pipeline::{BindingTable, Kernel};
+
+use crate::{Error, Result};
+use ash::vk;
+use std::ffi::{c_void, CStr};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Validation messages of severity error seen since start (when `PATHWAVE_VALIDATION=1`).
+static VALIDATION_ERRORS: AtomicU32 = AtomicU32::new(0);
+
+pub fn validation_errors() -> u32 {
+    VALIDATION_ERRORS.load(Ordering::Relaxed)
+}
+
+unsafe extern "system" fn debug_callback(
+    severity: vk::DebugUtilsMessageSeverityFlagsEXT,
+    _types: vk::DebugUtilsMessageTypeFlagsEXT,
+    data: *const vk::DebugUtilsMessengerCallbackDataEXT<'_>,
+    _user: *mut c_void,
+) -> vk::Bool32 {
+    let msg = unsafe { data.as_ref().and_then(|d| d.message_as_c_str()) }
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
+        VALIDATION_ERRORS.fetch_add(1, Ordering::Relaxed);
+        eprintln!("vulkan validation error: {msg}");
+    } else {
+        eprintln!("vulkan validation warning: {msg}");
+    }
+    vk::FALSE
+}
+
+/// `Error::Vulkan` naming the call that failed.
+pub(crate) fn vk_err(call: &str) -> impl Fn(vk::Result) -> Error + '_ {
+    move |r| {
+        let hint = match r {
+            vk::Result::ERROR_DEVICE_LOST => " (the device was lost: a driver reset or a fault)",
+            vk::Result::ERROR_OUT_OF_DEVICE_MEMORY | vk::Result::ERROR_OUT_OF_HOST_MEMORY => {
+                " (out of memory: try a smaller --wavefront-size)"
+            }
+            _ => "",
+        };
+        Error::Vulkan(format!("{call} failed: {r:?}{hint}"))
+    }
+}
+
+/// What `pathwave devices` lists.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct DeviceInfo {
+    pub index: usize,
+    pub name: String,
+    pub device_type: String,
+    pub driver: String,
+    pub api_version: String,
+    pub max_storage_buffer_range: u32,
+    pub subgroup_size: u32,
+    pub max_compute_shared_memory: u32,
+    pub max_compute_workgroup_count_x: u32,
+    pub shader_buffer_int64_atomics: bool,
+}
+
+fn version_string(v: u32) -> String {
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
+}
+
+/// The device and the queue the wavefront runs on.
+pub struct Gpu {
+    _entry: ash::Entry,
+    pub instance: ash::Instance,
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    pub physical: vk::PhysicalDevice,
+    pub device: ash::Device,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    pub info: DeviceInfo,
+    pub limits: vk::PhysicalDeviceLimits,
+    pub memory: vk::PhysicalDeviceMemoryProperties,
+    /// Nanoseconds per timestamp tick, and the mask of valid timestamp bits.
+    pub timestamp_period: f64,
+    pub timestamp_mask: u64,
+    pub zero_init_workgroup_memory: bool,
+    pub int64_atomics: bool,
+    command_pool: vk::CommandPool,
+    fence: vk::Fence,
+}
+
+fn load_entry() -> Result<ash::Entry> {
+    unsafe { ash::Entry::load() }.map_err(|e| {
+        Error::Vulkan(format!(
+            "cannot load the Vulkan loader (libvulkan.so.1): {e}; on Debian: apt-get install libvulkan1 mesa-vulkan-drivers"
+        ))
+    })
+}
+
+fn create_instance(
+    entry: &ash::Entry,
+    validation: bool,
+) -> Result<(
+    ash::Instance,
+    Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+)> {
+    let version = unsafe { entry.try_enumerate_instance_version() }
+        .map_err(vk_err("vkEnumerateInstanceVersion"))?
+        .unwrap_or(vk::API_VERSION_1_0);
+    if version < vk::API_VERSION_1_3 {
+        return Err(Error::Vulkan(format!(
+            "the Vulkan loader supports version {}; pathwave needs 1.3",
+            version_string(version)
+        )));
+    }
+    let layer = c"VK_LAYER_KHRONOS_validation";
+    let mut layers = Vec::new();
+    let mut extensions = Vec::new();
+    if validation {
+        let available = unsafe { entry.enumerate_instance_layer_properties() }
+            .map_err(vk_err("vkEnumerateInstanceLayerProperties"))?;
+        if !available
+            .iter()
+            .any(|l| l.layer_name_as_c_str() == Ok(layer))
+        {
+            return Err(Error::Vulkan(
+                "PATHWAVE_VALIDATION=1 but VK_LAYER_KHRONOS_validation is not installed (Debian: vulkan-validationlayers)".into(),
+            ));
+        }
+        layers.push(layer.as_ptr());
+        extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+    }
+    let app = vk::ApplicationInfo::default()
+        .application_name(c"pathwave")
+        .engine_name(c"pathwave")
+        .api_version(vk::API_VERSION_1_3);
+    let severity = vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
+        | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING;
+    let types = vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+        | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+        | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE;
+    let messenger_info = || {
+        vk::DebugUtilsMessengerCreateInfoEXT::default()
+            .message_severity(severity)
+            .message_type(types)
+            .pfn_user_callback(Some(debug_callback))
+    };
+    let mut during_create = messenger_info();
+    let mut info = vk::InstanceCreateInfo::default()
+        .application_info(&app)
+        .enabled_layer_names(&layers)
+        .enabled_extension_names(&extensions);
+    if validation {
+        info = info.push_next(&mut during_create);
+    }
+    let instance =
+        unsafe { entry.create_instance(&info, None) }.map_err(vk_err("vkCreateInstance"))?;
+    let debug = if validation {
+        let loader = ash::ext::debug_utils::Instance::new(entry, &instance);
+        let messenger = unsafe { loader.create_debug_utils_messenger(&messenger_info(), None) }
+            .map_err(vk_err("vkCreateDebugUtilsMessengerEXT"))?;
+        Some((loader, messenger))
+    } else {
+        None
+    };
+    Ok((instance, debug))
+}
+
+fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
+    let mut driver = vk::PhysicalDeviceDriverProperties::default();
+    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default()
+        .push_next(&mut driver)
+        .push_next(&mut subgroup);
+    unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
+    let p = props2.properties;
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12);
+    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    let int64 = f2.features.shader_int64 == vk::TRUE;
+    let name = |c: std::result::Result<&CStr, _>| {
+        c.map(|s: &CStr| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    DeviceInfo {
+        index,
+        name: name(p.device_name_as_c_str()),
+        device_type: format!("{:?}", p.device_type),
+        driver: format!(
+            "{} {}",
+            name(driver.driver_name_as_c_str()),
+            name(driver.driver_info_as_c_str())
+        ),
+        api_version: version_string(p.api_version),
+        max_storage_buffer_range: p.limits.max_storage_buffer_range,
+        subgroup_size: subgroup.subgroup_size,
+        max_compute_shared_memory: p.limits.max_compute_shared_memory_size,
+        max_compute_workgroup_count_x: p.limits.max_compute_work_group_count[0],
+        shader_buffer_int64_atomics: int64 && f12.shader_buffer_int64_atomics == vk::TRUE,
+    }
+}
+
+/// Every Vulkan device with what matters for the wavefront.
+pub fn list_devices() -> Result<Vec<DeviceInfo>> {
+    let entry = load_entry()?;
+    let (instance, _) = create_instance(&entry, false)?;
+    let devices = unsafe { instance.enumerate_physical_devices() }
+        .map_err(vk_err("vkEnumeratePhysicalDevices"));
+    let out = devices.map(|d| {
+        d.iter()
+            .enumerate()
+            .map(|(i, &pd)| describe(&instance, i, pd))
+            .collect()
+    });
+    unsafe { instance.destroy_instance(None) };
+    out
+}
+
+fn type_rank(t: &str) -> u32 {
+    match t {
+        "DISCRETE_GPU" => 0,
+        "INTEGRATED_GPU" => 1,
+        "VIRTUAL_GPU" => 2,
+        "CPU" => 3,
+        _ => 4,
+    }
+}
+
+impl Gpu {
+    /// Opens a device: `selector` is an index or a name substring; otherwise discrete GPU first,
+    /// then integrated, then CPU (lavapipe). Validation when `PATHWAVE_VALIDATION=1`.
+    pub fn new(selector: Option<&str>) -> Result<Gpu> {
+        let validation = std::env::var("PATHWAVE_VALIDATION").is_ok_and(|v| v == "1");
+        Gpu::with_validation(selector, validation)
+    }
+
+    /// Whether `VK_LAYER_KHRONOS_validation` is installed.
+    pub fn validation_available() -> bool {
+        let Ok(entry) = load_entry() else {
+            return false;
+        };
+        unsafe { entry.enumerate_instance_layer_properties() }.is_ok_and(|layers| {
+            layers
+                .iter()
+                .any(|l| l.layer_name_as_c_str() == Ok(c"VK_LAYER_KHRONOS_validation"))
+        })
+    }
+
+    /// As `new`, with validation (which then fails on a missing layer) chosen by the caller.
+    pub fn with_validation(selector: Option<&str>, validation: bool) -> Result<Gpu> {
+        let entry = load_entry()?;
+        let (instance, debug) = create_instance(&entry, validation)?;
+        let physicals = unsafe { instance.enumerate_physical_devices() }
+            .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
+        let infos: Vec<DeviceInfo> = physicals
+            .iter()
+            .enumerate()
+            .map(|(i, &pd)| describe(&instance, i, pd))
+            .collect();
+        let chosen = match selector {
+            Some(s) => match s.parse::<usize>() {
+                Ok(i) => infos.get(i),
+                Err(_) => infos
+                    .iter()
+                    .find(|d| d.name.to_lowercase().contains(&s.to_lowercase())),
+            }
+            .ok_or_else(|| {
+                Error::Vulkan(format!(
+                    "no Vulkan device matches '{s}' (devices: {})",
+                    infos
+                        .iter()
+                        .map(|d| format!("{}: {}", d.index, d.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?,
+            None => infos
+                .iter()
+                .min_by_key(|d| (type_rank(&d.device_type), d.index))
+                .ok_or_else(|| {
+                    Error::Vulkan(
+                        "no Vulkan device found; on Debian, lavapipe is apt-get install mesa-vulkan-drivers".into(),
+                    )
+                })?,
+        }
+        .clone();
+        let physical = physicals[chosen.index];
+        let props = unsafe { instance.get_physical_device_properties(physical) };
+        if props.api_version < vk::API_VERSION_1_3 {
+            return Err(Error::Vulkan(format!(
+                "device {} supports Vulkan {}; pathwave needs 1.3",
+                chosen.name, chosen.api_version
+            )));
+        }
+        let families = unsafe { instance.get_physical_device_queue_family_properties(physical) };
+        let queue_family = families
+            .iter()
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
+            .ok_or_else(|| Error::Vulkan(format!("device {} has no compute queue", chosen.name)))?
+            as u32;
+        let valid_bits = families[queue_family as usize].timestamp_valid_bits;
+
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default()
+            .push_next(&mut f12)
+            .push_next(&mut f13);
+        unsafe { instance.get_physical_device_features2(physical, &mut f2) };
+        let int64 = f2.features.shader_int64 == vk::TRUE;
+        let int64_atomics = int64 && f12.shader_buffer_int64_atomics == vk::TRUE;
+        let zero_init = f13.shader_zero_initialize_workgroup_memory == vk::TRUE;
+        if f13.synchronization2 != vk::TRUE {
+            return Err(Error::Vulkan(format!(
+                "device {} lacks the Vulkan 1.3 feature synchronization2",
+                chosen.name
+            )));
+        }
+
+        let mut en12 = vk::PhysicalDeviceVulkan12Features::default()
+            .shader_buffer_int64_atomics(int64_atomics);
+        let mut en13 = vk::PhysicalDeviceVulkan13Features::default()
+            .synchronization2(true)
+            .shader_zero_initialize_workgroup_memory(zero_init);
+        let mut en2 = vk::PhysicalDeviceFeatures2::default()
+            .features(vk::PhysicalDeviceFeatures::default().shader_int64(int64))
+            .push_next(&mut en12)
+            .push_next(&mut en13);
+        let priorities = [1.0f32];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .push_next(&mut en2);
+        let device = unsafe { instance.create_device(physical, &info, None) }
+            .map_err(vk_err("vkCreateDevice"))?;
+        let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let command_pool = unsafe {
+            device.create_command_pool(
+                &vk::CommandPoolCreateInfo::default()
+                    .queue_family_index(queue_family)
+                    .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                None,
+            )
+        }
+        .map_err(vk_err("vkCreateCommandPool"))?;
+        let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+            .map_err(vk_err("vkCreateFence"))?;
+        let memory = unsafe { instance.get_physical_device_memory_properties(physical) };
+        Ok(Gpu {
+            _entry: entry,
+            instance,
+            debug,
+            physical,
+            device,
+            queue,
+            queue_family,
+            info: chosen,
+            limits: props.limits,
+            memory,
+            timestamp_period: props.limits.timestamp_period as f64,
+            timestamp_mask: if valid_bits >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << valid_bits) - 1
+            },
+            zero_init_workgroup_memory: zero_init,
+            int64_atomics,
+            command_pool,
+            fence,
+        })
+    }
+
+    pub fn allocate_command_buffer(&self) -> Result<vk::CommandBuffer> {
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(self.command_pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        Ok(unsafe { self.device.allocate_command_buffers(&info) }
+            .map_err(vk_err("vkAllocateCommandBuffers"))?[0])
+    }
+
+    pub fn free_command_buffer(&self, cb: vk::CommandBuffer) {
+        unsafe { self.device.free_command_buffers(self.command_pool, &[cb]) };
+    }
+
+    /// A full memory barrier between compute work, indirect argument reads and transfers.
+    pub fn barrier(&self, cb: vk::CommandBuffer) {
+        let all = vk::PipelineStageFlags2::COMPUTE_SHADER
+            | vk::PipelineStageFlags2::DRAW_INDIRECT
+            | vk::PipelineStageFlags2::TRANSFER;
+        let barrier = [vk::MemoryBarrier2::default()
+            .src_stage_mask(all)
+            .src_access_mask(
+                vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::TRANSFER_WRITE,
+            )
+            .dst_stage_mask(all)
+            .dst_access_mask(
+                vk::AccessFlags2::SHADER_STORAGE_READ
+                    | vk::AccessFlags2::SHADER_STORAGE_WRITE
+                    | vk::AccessFlags2::INDIRECT_COMMAND_READ
+                    | vk::AccessFlags2::TRANSFER_READ
+                    | vk::AccessFlags2::TRANSFER_WRITE,
+            )];
+        let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+        unsafe { self.device.cmd_pipeline_barrier2(cb, &dep) };
+    }
+
+    /// Submits and waits; `stage` names the work for the error message.
+    pub fn submit_and_wait(&self, cb: vk::CommandBuffer, stage: &str) -> Result<()> {
+        let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
+        let what = |call: &str, r: vk::Result| vk_err(&format!("{call} ({stage})"))(r);
+        unsafe {
+            self.device
+                .reset_fences(&[self.fence])
+                .map_err(|r| what("vkResetFences", r))?;
+            self.device
+                .queue_submit2(self.queue, &submit, self.fence)
+                .map_err(|r| what("vkQueueSubmit2", r))?;
+            self.device
+                .wait_for_fences(&[self.fence], true, u64::MAX)
+                .map_err(|r| what("vkWaitForFences", r))?;
+        }
+        Ok(())
+    }
+
+    pub fn find_memory_type(&self, bits: u32, flags: vk::MemoryPropertyFlags) -> Option<u32> {
+        (0..self.memory.memory_type_count).find(|&i| {
+            bits & (1 << i) != 0
+                && self.memory.memory_types[i as usize]
+                    .property_flags
+                    .contains(flags)
+        })
+    }
+}
+
+impl Drop for Gpu {
+    fn drop(&mut self) {
+        unsafe {
+            let _ = self.device.device_wait_idle();
+            self.device.destroy_fence(self.fence, None);
+            self.device.destroy_command_pool(self.command_pool, None);
+            self.device.destroy_device(None);
+            if let Some((loader, messenger)) = self.debug.take() {
+                loader.destroy_debug_utils_messenger(messenger, None);
+            }
+            self.instance.destroy_instance(None);
+        }
+    }
+}

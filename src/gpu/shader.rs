@@ -1,0 +1,213 @@
+//! WGSL composition and compilation: `#import name` pastes `shaders/shared/name.wgsl` once, naga
+//! validates the result, applies `override` constants (naga emits no specialization constants, so
+//! its pipeline-constants pass is the only place to set them) and writes SPIR-V 1.3.
+//!
+//! The shader files are compiled into the binary, so `pathwave` runs from any folder.
+
+use crate::{Error, Result};
+use std::collections::HashSet;
+
+/// Every file under `shaders/`, by its path relative to that folder.
+pub const FILES: &[(&str, &str)] = &[
+    ("generate.wgsl", include_str!("../../shaders/generate.wgsl")),
+    ("extend.wgsl", include_str!("../../shaders/extend.wgsl")),
+    ("shade.wgsl", include_str!("../../shaders/shade.wgsl")),
+    ("connect.wgsl", include_str!("../../shaders/connect.wgsl")),
+    (
+        "accumulate.wgsl",
+        include_str!("../../shaders/accumulate.wgsl"),
+    ),
+    (
+        "dispatch_setup.wgsl",
+        include_str!("../../shaders/dispatch_setup.wgsl"),
+    ),
+    (
+        "shared/types.wgsl",
+        include_str!("../../shaders/shared/types.wgsl"),
+    ),
+    (
+        "shared/rng.wgsl",
+        include_str!("../../shaders/shared/rng.wgsl"),
+    ),
+    (
+        "shared/bvh.wgsl",
+        include_str!("../../shaders/shared/bvh.wgsl"),
+    ),
+    (
+        "shared/camera.wgsl",
+        include_str!("../../shaders/shared/camera.wgsl"),
+    ),
+    (
+        "shared/surface.wgsl",
+        include_str!("../../shaders/shared/surface.wgsl"),
+    ),
+    (
+        "shared/emitter.wgsl",
+        include_str!("../../shaders/shared/emitter.wgsl"),
+    ),
+    (
+        "shared/warp.wgsl",
+        include_str!("../../shaders/shared/warp.wgsl"),
+    ),
+];
+
+/// The stage shaders (one entry point each, named like the file).
+pub const STAGES: &[&str] = &[
+    "generate",
+    "extend",
+    "shade",
+    "connect",
+    "accumulate",
+    "dispatch_setup",
+];
+
+fn file(name: &str) -> Option<&'static str> {
+    FILES.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+/// Composed WGSL and, for each of its lines, the file and line it came from.
+pub struct Composed {
+    pub text: String,
+    pub origin: Vec<(String, usize)>,
+}
+
+impl Composed {
+    fn where_is(&self, line: usize) -> String {
+        match self.origin.get(line.wrapping_sub(1)) {
+            Some((f, l)) => format!("shaders/{f}:{l}"),
+            None => format!("composed line {line}"),
+        }
+    }
+}
+
+/// Composes stage `name` (e.g. "extend") after `prelude` (generated declarations).
+pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
+    let mut out = Composed {
+        text: String::new(),
+        origin: Vec::new(),
+    };
+    for (i, line) in prelude.lines().enumerate() {
+        out.text.push_str(line);
+        out.text.push('\n');
+        out.origin.push(("<generated bindings>".into(), i + 1));
+    }
+    let mut seen = HashSet::new();
+    // The shared structs come first: the generated bindings use them.
+    paste("shared/types.wgsl", &mut out, &mut seen)?;
+    paste(&format!("{name}.wgsl"), &mut out, &mut seen)?;
+    Ok(out)
+}
+
+fn paste(path: &str, out: &mut Composed, seen: &mut HashSet<String>) -> Result<()> {
+    if !seen.insert(path.to_string()) {
+        return Ok(());
+    }
+    let text = file(path).ok_or_else(|| Error::Shader {
+        file: path.into(),
+        message: "no such shader file".into(),
+    })?;
+    for (i, line) in text.lines().enumerate() {
+        if let Some(rest) = line.trim().strip_prefix("#import") {
+            let dep = format!("shared/{}.wgsl", rest.trim());
+            if file(&dep).is_none() {
+                return Err(Error::Shader {
+                    file: format!("{path}:{}", i + 1),
+                    message: format!("#import of unknown file shaders/{dep}"),
+                });
+            }
+            paste(&dep, out, seen)?;
+        } else {
+            out.text.push_str(line);
+            out.text.push('\n');
+            out.origin.push((path.to_string(), i + 1));
+        }
+    }
+    Ok(())
+}
+
+/// Options that depend on the device.
+#[derive(Clone, Copy, Debug)]
+pub struct Target {
+    pub int64_atomics: bool,
+    pub zero_init_workgroup_memory: bool,
+}
+
+/// Validated naga module of one composed stage.
+pub fn validate(
+    name: &str,
+    src: &Composed,
+    target: Target,
+) -> Result<(naga::Module, naga::valid::ModuleInfo)> {
+    use naga::valid::Capabilities as C;
+    let module = naga::front::wgsl::parse_str(&src.text).map_err(|e| {
+        let at = e
+            .location(&src.text)
+            .map(|l| src.where_is(l.line_number as usize))
+            .unwrap_or_default();
+        Error::Shader {
+            file: format!("{name}.wgsl"),
+            message: format!("{at}: {}", e.emit_to_string(&src.text)),
+        }
+    })?;
+    let mut caps = C::IMMEDIATES;
+    if target.int64_atomics {
+        caps |= C::SHADER_INT64 | C::SHADER_INT64_ATOMIC_ALL_OPS;
+    }
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
+        .validate(&module)
+        .map_err(|e| {
+            let at = e
+                .location(&src.text)
+                .map(|l| src.where_is(l.line_number as usize))
+                .unwrap_or_default();
+            Error::Shader {
+                file: format!("{name}.wgsl"),
+                message: format!("{at}: {}", e.emit_to_string(&src.text)),
+            }
+        })?;
+    Ok((module, info))
+}
+
+/// SPIR-V of entry point `name`, with `overrides` applied.
+pub fn compile(
+    name: &str,
+    src: &Composed,
+    target: Target,
+    overrides: &[(&str, f64)],
+) -> Result<Vec<u32>> {
+    let (module, info) = validate(name, src, target)?;
+    let mut constants = naga::back::PipelineConstants::default();
+    for (k, v) in overrides {
+        constants.insert((*k).to_string(), *v);
+    }
+    let fail = |m: String| Error::Shader {
+        file: format!("{name}.wgsl"),
+        message: m,
+    };
+    let (module, info) = naga::back::pipeline_constants::process_overrides(
+        &module,
+        &info,
+        Some((naga::ShaderStage::Compute, name)),
+        &constants,
+    )
+    .map_err(|e| fail(format!("overrides: {e}")))?;
+    let options = naga::back::spv::Options {
+        lang_version: (1, 3),
+        flags: naga::back::spv::WriterFlags::empty(),
+        zero_initialize_workgroup_memory: if target.zero_init_workgroup_memory {
+            naga::back::spv::ZeroInitializeWorkgroupMemoryMode::Native
+        } else {
+            naga::back::spv::ZeroInitializeWorkgroupMemoryMode::Polyfill
+        },
+        // Loops here are bounded by construction (stack depth, path depth); naga's guard
+        // counters would only cost time.
+        force_loop_bounding: false,
+        ..Default::default()
+    };
+    let pipeline = naga::back::spv::PipelineOptions {
+        shader_stage: naga::ShaderStage::Compute,
+        entry_point: name.to_string(),
+    };
+    naga::back::spv::write_vec(&module, &info, &options, Some(&pipeline))
+        .map_err(|e| fail(format!("SPIR-V output: {e}")))
+}

@@ -1,0 +1,73 @@
+//! Timestamp queries: one after every dispatch, so the stage times add up to the batch's.
+
+use super::{vk_err, Gpu};
+use crate::Result;
+use ash::vk;
+
+pub struct Timestamps {
+    pub pool: vk::QueryPool,
+    pub capacity: u32,
+    device: ash::Device,
+}
+
+impl Timestamps {
+    pub fn new(gpu: &Gpu, capacity: u32) -> Result<Timestamps> {
+        let pool = unsafe {
+            gpu.device.create_query_pool(
+                &vk::QueryPoolCreateInfo::default()
+                    .query_type(vk::QueryType::TIMESTAMP)
+                    .query_count(capacity),
+                None,
+            )
+        }
+        .map_err(vk_err("vkCreateQueryPool"))?;
+        Ok(Timestamps {
+            pool,
+            capacity,
+            device: gpu.device.clone(),
+        })
+    }
+
+    pub fn reset(&self, cb: vk::CommandBuffer) {
+        unsafe {
+            self.device
+                .cmd_reset_query_pool(cb, self.pool, 0, self.capacity)
+        };
+    }
+
+    pub fn write(&self, cb: vk::CommandBuffer, index: u32) {
+        unsafe {
+            self.device.cmd_write_timestamp2(
+                cb,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                self.pool,
+                index,
+            )
+        };
+    }
+
+    /// Nanoseconds of the first `count` timestamps, relative to the first.
+    pub fn read_ns(&self, gpu: &Gpu, count: u32) -> Result<Vec<f64>> {
+        let mut raw = vec![0u64; count as usize];
+        unsafe {
+            self.device.get_query_pool_results(
+                self.pool,
+                0,
+                &mut raw,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )
+        }
+        .map_err(vk_err("vkGetQueryPoolResults"))?;
+        let t0 = raw.first().copied().unwrap_or(0) & gpu.timestamp_mask;
+        Ok(raw
+            .iter()
+            .map(|t| ((t & gpu.timestamp_mask).wrapping_sub(t0)) as f64 * gpu.timestamp_period)
+            .collect())
+    }
+}
+
+impl Drop for Timestamps {
+    fn drop(&mut self) {
+        unsafe { self.device.destroy_query_pool(self.pool, None) };
+    }
+}

@@ -1,0 +1,521 @@
+//! The wavefront path tracer on Vulkan: the stage graph and its schedule.
+//!
+//! Per pass (one sample of every pixel of a tile):
+//! ```text
+//! generate ─▶ for each bounce: dispatch_setup ─▶ extend ─▶ shade ─▶ dispatch_setup ─▶ connect
+//!          ─▶ accumulate
+//! ```
+//! `generate` fills the first ray queue; `shade` appends surviving paths to the next queue and
+//! emitter samples to the shadow-ray queue; `dispatch_setup` turns a queue counter into indirect
+//! dispatch arguments, so the host never reads anything back between stages. The host records
+//! whole passes into one command buffer (a batch) and waits once per batch.
+
+pub mod layout;
+
+use crate::bvh::Bvh;
+use crate::film::Film;
+use crate::gpu::pipeline::Binding;
+use crate::gpu::timing::Timestamps;
+use crate::gpu::{BindingTable, Buffer, Gpu, Kernel};
+use crate::render::{RenderSettings, Rendered};
+use crate::scene::Scene;
+use crate::{Error, Result};
+use ash::vk;
+use layout::SceneData;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Threads per workgroup of every stage (the WGSL `WORKGROUP_SIZE` override).
+pub const WORKGROUP_SIZE: u32 = 64;
+/// Bounces a pass records at most (the counter layout in types.wgsl).
+pub const MAX_BOUNCES: u32 = 64;
+const SHADOW_COUNTERS: u32 = 64;
+const COUNTERS: usize = 129;
+/// A batch aims at this much device time, well under the ~2 s after which drivers reset.
+const BATCH_TARGET_SECONDS: f64 = 0.25;
+const MAX_TIMESTAMPS: u32 = 8192;
+
+/// Per-stage figures of a render.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct StageStats {
+    pub name: String,
+    pub seconds: f64,
+    pub dispatches: u64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct GpuStats {
+    pub device: String,
+    pub paths_in_flight: u32,
+    pub workgroup_size: u32,
+    pub stages: Vec<StageStats>,
+    /// Paths extended at each bounce, summed over the render (bounce 0 = camera rays).
+    pub rays_per_bounce: Vec<u64>,
+    /// Shadow rays traced at each bounce.
+    pub shadow_rays_per_bounce: Vec<u64>,
+    /// Sum of the stage times (timestamps).
+    pub gpu_seconds: f64,
+    /// Host time from submit to fence, summed over batches.
+    pub batch_wall_seconds: f64,
+    pub batches: u32,
+    pub path_state_bytes: u64,
+}
+
+struct Kernels {
+    generate: Kernel,
+    extend: Kernel,
+    shade: Kernel,
+    connect: Kernel,
+    accumulate: Kernel,
+    dispatch_setup: Kernel,
+}
+
+/// Every binding of the schedule, in binding order (the WGSL declarations are generated).
+fn bindings() -> Vec<Binding> {
+    let b = |name, ty, read_only| Binding {
+        name,
+        ty,
+        read_only,
+    };
+    vec![
+        b("params", "Params", true),
+        b("nodes", "array<BvhNode>", true),
+        b("triangles", "array<BvhTriangle>", true),
+        b("tri_info", "array<vec4<u32>>", true),
+        b("vertices", "array<Vertex>", true),
+        b("materials", "array<Material>", true),
+        b("textures", "array<Texture>", true),
+        b("texels", "array<vec4<f32>>", true),
+        b("emitters", "array<Emitter>", true),
+        b("emitter_cdf", "array<f32>", true),
+        b("emitter_of_triangle", "array<u32>", true),
+        b("ray_origin", "array<vec4<f32>>", false),
+        b("ray_dir", "array<vec4<f32>>", false),
+        b("throughput", "array<vec4<f32>>", false),
+        b("radiance", "array<vec4<f32>>", false),
+        b("prev_position", "array<vec4<f32>>", false),
+        b("hits", "array<vec4<f32>>", false),
+        b("ray_queue", "array<u32>", false),
+        b("shadow_origin", "array<vec4<f32>>", false),
+        b("shadow_dir", "array<vec4<f32>>", false),
+        b("shadow_value", "array<vec4<f32>>", false),
+        b("counters", "array<atomic<u32>>", false),
+        b("dispatch_args", "array<u32>", false),
+        b("film", "array<vec4<f32>>", false),
+        b("counter_totals", "array<atomic<u32>>", false),
+    ]
+}
+
+/// The WGSL prelude every stage is composed with (for the shader tests, without a device).
+pub fn binding_declarations() -> String {
+    crate::gpu::pipeline::declarations(&bindings())
+}
+
+/// Paths in flight for a device when the user does not say: enough to fill it.
+pub fn default_wavefront_size(gpu: &Gpu, pixels: u32) -> u32 {
+    let per_device = if gpu.info.device_type == "CPU" {
+        1 << 16
+    } else {
+        1 << 20
+    };
+    per_device.min(pixels)
+}
+
+/// Renders with the wavefront path tracer; `progress` hears finished samples.
+pub fn render_path(
+    gpu: &Gpu,
+    scene: &Scene,
+    bvh: &Bvh,
+    settings: &RenderSettings,
+    wavefront_size: Option<u32>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Rendered, GpuStats)> {
+    let start = Instant::now();
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let pixels = w * h;
+    let capacity = wavefront_size
+        .unwrap_or_else(|| default_wavefront_size(gpu, pixels))
+        .clamp(1, pixels);
+    if capacity.div_ceil(WORKGROUP_SIZE) > gpu.limits.max_compute_work_group_count[0] {
+        return Err(Error::Settings(format!(
+            "--wavefront-size {capacity} needs more workgroups than the device's limit of {}",
+            gpu.limits.max_compute_work_group_count[0]
+        )));
+    }
+    let bounces = settings.max_depth.min(MAX_BOUNCES);
+    let data = SceneData::new(scene, bvh, settings.max_depth, settings.seed);
+
+    // Scene, uploaded once.
+    let params = Buffer::upload(gpu, "params", &[data.params])?;
+    let nodes = Buffer::upload(gpu, "bvh nodes", &bvh.nodes)?;
+    let triangles = Buffer::upload(gpu, "bvh triangles", &bvh.triangles)?;
+    let tri_info = Buffer::upload(gpu, "triangle vertices and materials", &data.tri_info)?;
+    let vertices = Buffer::upload(gpu, "vertices", &data.vertices)?;
+    let materials = Buffer::upload(gpu, "materials", &data.materials)?;
+    let textures = Buffer::upload(gpu, "textures", &data.textures)?;
+    let texels = Buffer::upload(gpu, "texels", &data.texels)?;
+    let emitters = Buffer::upload(gpu, "emitters", &data.emitters)?;
+    let emitter_cdf = Buffer::upload(gpu, "emitter cdf", &data.emitter_cdf)?;
+    let emitter_of_triangle =
+        Buffer::upload(gpu, "emitter of triangle", &data.emitter_of_triangle)?;
+
+    // Path state, structure of arrays.
+    let n = capacity as u64;
+    let state = |name: &str| Buffer::new(gpu, name, n * 16, false);
+    let ray_origin = state("ray origins")?;
+    let ray_dir = state("ray directions")?;
+    let throughput = state("throughput")?;
+    let radiance = state("radiance")?;
+    let prev_position = state("previous vertices")?;
+    let hits = state("hits")?;
+    let ray_queue = Buffer::new(gpu, "ray queues", 2 * n * 4, false)?;
+    let shadow_origin = state("shadow ray origins")?;
+    let shadow_dir = state("shadow ray directions")?;
+    let shadow_value = state("shadow ray contributions")?;
+    let counters = Buffer::new(gpu, "queue counters", COUNTERS as u64 * 4, false)?;
+    let dispatch_args = Buffer::new(gpu, "indirect dispatch arguments", 2 * 12, false)?;
+    let film = Buffer::new(gpu, "film", pixels as u64 * 16, false)?;
+    let counter_totals = Buffer::new(gpu, "counter totals", COUNTERS as u64 * 4, true)?;
+    let path_state_bytes = [
+        &ray_origin,
+        &ray_dir,
+        &throughput,
+        &radiance,
+        &prev_position,
+        &hits,
+        &ray_queue,
+        &shadow_origin,
+        &shadow_dir,
+        &shadow_value,
+    ]
+    .iter()
+    .map(|b| b.size)
+    .sum();
+
+    let table = BindingTable::new(gpu, bindings())?;
+    table.bind(&[
+        &params,
+        &nodes,
+        &triangles,
+        &tri_info,
+        &vertices,
+        &materials,
+        &textures,
+        &texels,
+        &emitters,
+        &emitter_cdf,
+        &emitter_of_triangle,
+        &ray_origin,
+        &ray_dir,
+        &throughput,
+        &radiance,
+        &prev_position,
+        &hits,
+        &ray_queue,
+        &shadow_origin,
+        &shadow_dir,
+        &shadow_value,
+        &counters,
+        &dispatch_args,
+        &film,
+        &counter_totals,
+    ]);
+    let wg = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
+    let k = Kernels {
+        generate: Kernel::new(gpu, &table, "generate", &wg)?,
+        extend: Kernel::new(gpu, &table, "extend", &wg)?,
+        shade: Kernel::new(gpu, &table, "shade", &wg)?,
+        connect: Kernel::new(gpu, &table, "connect", &wg)?,
+        accumulate: Kernel::new(gpu, &table, "accumulate", &wg)?,
+        dispatch_setup: Kernel::new(gpu, &table, "dispatch_setup", &wg)?,
+    };
+    let timestamps_per_pass = 2 + 5 * bounces;
+    let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
+    let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
+    let cb = gpu.allocate_command_buffer()?;
+
+    let mut stats = GpuStats {
+        device: gpu.info.name.clone(),
+        paths_in_flight: capacity,
+        workgroup_size: WORKGROUP_SIZE,
+        path_state_bytes,
+        ..Default::default()
+    };
+    let mut stage_times: Vec<StageStats> = [
+        "generate",
+        "dispatch_setup",
+        "extend",
+        "shade",
+        "connect",
+        "accumulate",
+    ]
+    .iter()
+    .map(|n| StageStats {
+        name: n.to_string(),
+        ..Default::default()
+    })
+    .collect();
+    let mut totals = vec![0u64; COUNTERS];
+    let recorder = Recorder {
+        gpu,
+        table: &table,
+        k: &k,
+        timestamps: &timestamps,
+        counters: &counters,
+        dispatch_args: &dispatch_args,
+        bounces,
+    };
+
+    let result = (|| -> Result<()> {
+        recorder.clear(cb, &film, &counter_totals)?;
+        let mut first_pixel = 0;
+        while first_pixel < pixels {
+            let count = capacity.min(pixels - first_pixel);
+            let mut sample = 0;
+            let mut passes = 1u32;
+            while sample < settings.spp {
+                let batch = passes.min(settings.spp - sample).min(max_passes_per_batch);
+                let labels = recorder.record(cb, first_pixel, count, sample..sample + batch)?;
+                let t = Instant::now();
+                gpu.submit_and_wait(cb, "wavefront batch")?;
+                let wall = t.elapsed().as_secs_f64();
+                stats.batch_wall_seconds += wall;
+                stats.batches += 1;
+                let ns = timestamps.read_ns(gpu, labels.len() as u32 + 1)?;
+                for (i, label) in labels.iter().enumerate() {
+                    let s = &mut stage_times[*label];
+                    s.seconds += (ns[i + 1] - ns[i]) * 1e-9;
+                    s.dispatches += 1;
+                }
+                for (t, c) in totals.iter_mut().zip(counter_totals.read::<u32>(COUNTERS)) {
+                    *t += c as u64;
+                }
+                counter_totals.write(&[0u32; COUNTERS]);
+                progress(batch as u64 * count as u64);
+                sample += batch;
+                // Size the next batch from this one's time per pass.
+                let per_pass = wall / batch as f64;
+                passes = ((BATCH_TARGET_SECONDS / per_pass.max(1e-6)) as u32).clamp(1, 1024);
+            }
+            first_pixel += count;
+        }
+        Ok(())
+    })();
+    gpu.free_command_buffer(cb);
+    result?;
+
+    let sums: Vec<[f32; 4]> = film.download(gpu, pixels as usize)?;
+    let mut out = Film::new(w, h);
+    for (p, s) in out.pixels.iter_mut().zip(&sums) {
+        *p = glam::Vec3::new(s[0], s[1], s[2]) / settings.spp as f32;
+    }
+    stats.gpu_seconds = stage_times.iter().map(|s| s.seconds).sum();
+    stats.stages = stage_times;
+    stats.rays_per_bounce = totals[..bounces as usize].to_vec();
+    stats.shadow_rays_per_bounce =
+        totals[SHADOW_COUNTERS as usize..(SHADOW_COUNTERS + bounces) as usize].to_vec();
+    let rays: u64 = stats.rays_per_bounce.iter().sum::<u64>()
+        + stats.shadow_rays_per_bounce.iter().sum::<u64>();
+    if crate::gpu::validation_errors() > 0 {
+        return Err(Error::Vulkan(format!(
+            "the validation layer reported {} errors",
+            crate::gpu::validation_errors()
+        )));
+    }
+    Ok((
+        Rendered {
+            film: out,
+            rays,
+            seconds: start.elapsed().as_secs_f64(),
+            samples: settings.spp as u64 * pixels as u64,
+            invalid_samples: totals[COUNTERS - 1],
+        },
+        stats,
+    ))
+}
+
+/// Records passes into a command buffer.
+struct Recorder<'a> {
+    gpu: &'a Gpu,
+    table: &'a BindingTable,
+    k: &'a Kernels,
+    timestamps: &'a Timestamps,
+    counters: &'a Buffer,
+    dispatch_args: &'a Buffer,
+    bounces: u32,
+}
+
+// Indices into the stage list of `render_path`.
+const GENERATE: usize = 0;
+const SETUP: usize = 1;
+const EXTEND: usize = 2;
+const SHADE: usize = 3;
+const CONNECT: usize = 4;
+const ACCUMULATE: usize = 5;
+
+impl Recorder<'_> {
+    fn begin(&self, cb: vk::CommandBuffer) -> Result<()> {
+        unsafe {
+            self.gpu
+                .device
+                .reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())
+                .map_err(crate::gpu::vk_err("vkResetCommandBuffer"))?;
+            self.gpu
+                .device
+                .begin_command_buffer(
+                    cb,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(crate::gpu::vk_err("vkBeginCommandBuffer"))?;
+            self.gpu.device.cmd_bind_descriptor_sets(
+                cb,
+                vk::PipelineBindPoint::COMPUTE,
+                self.table.layout,
+                0,
+                &[self.table.set],
+                &[],
+            );
+        }
+        Ok(())
+    }
+
+    fn end(&self, cb: vk::CommandBuffer) -> Result<()> {
+        unsafe { self.gpu.device.end_command_buffer(cb) }
+            .map_err(crate::gpu::vk_err("vkEndCommandBuffer"))
+    }
+
+    /// Zeroes the film and the counter totals.
+    fn clear(&self, cb: vk::CommandBuffer, film: &Buffer, totals: &Buffer) -> Result<()> {
+        self.begin(cb)?;
+        unsafe {
+            self.gpu
+                .device
+                .cmd_fill_buffer(cb, film.raw, 0, vk::WHOLE_SIZE, 0);
+            self.gpu
+                .device
+                .cmd_fill_buffer(cb, totals.raw, 0, vk::WHOLE_SIZE, 0);
+        }
+        self.end(cb)?;
+        self.gpu.submit_and_wait(cb, "clearing the film")
+    }
+
+    fn dispatch(
+        &self,
+        cb: vk::CommandBuffer,
+        kernel: &Kernel,
+        push: [u32; 4],
+        groups: Option<u32>,
+        indirect_entry: u32,
+    ) {
+        let d = &self.gpu.device;
+        unsafe {
+            d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+            d.cmd_push_constants(
+                cb,
+                self.table.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::cast_slice(&push),
+            );
+            match groups {
+                Some(g) => d.cmd_dispatch(cb, g, 1, 1),
+                None => {
+                    d.cmd_dispatch_indirect(cb, self.dispatch_args.raw, 12 * indirect_entry as u64)
+                }
+            }
+        }
+        self.gpu.barrier(cb);
+    }
+
+    /// Records the passes of `samples` for the tile; returns the stage of each timed interval.
+    fn record(
+        &self,
+        cb: vk::CommandBuffer,
+        first_pixel: u32,
+        count: u32,
+        samples: std::ops::Range<u32>,
+    ) -> Result<Vec<usize>> {
+        self.begin(cb)?;
+        self.timestamps.reset(cb);
+        let mut labels = Vec::new();
+        let mut q = 0;
+        self.timestamps.write(cb, q);
+        let mut timed = |stage: usize, labels: &mut Vec<usize>| {
+            q += 1;
+            self.timestamps.write(cb, q);
+            labels.push(stage);
+        };
+        let groups = count.div_ceil(WORKGROUP_SIZE);
+        for sample in samples {
+            unsafe {
+                self.gpu
+                    .device
+                    .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
+            }
+            self.gpu.barrier(cb);
+            self.dispatch(
+                cb,
+                &self.k.generate,
+                [sample, 0, first_pixel, count],
+                Some(groups),
+                0,
+            );
+            timed(GENERATE, &mut labels);
+            for bounce in 0..self.bounces {
+                self.dispatch(
+                    cb,
+                    &self.k.dispatch_setup,
+                    [bounce, 0, first_pixel, count],
+                    Some(1),
+                    0,
+                );
+                timed(SETUP, &mut labels);
+                self.dispatch(
+                    cb,
+                    &self.k.extend,
+                    [sample, bounce, first_pixel, count],
+                    None,
+                    0,
+                );
+                timed(EXTEND, &mut labels);
+                self.dispatch(
+                    cb,
+                    &self.k.shade,
+                    [sample, bounce, first_pixel, count],
+                    None,
+                    0,
+                );
+                timed(SHADE, &mut labels);
+                self.dispatch(
+                    cb,
+                    &self.k.dispatch_setup,
+                    [SHADOW_COUNTERS + bounce, 1, first_pixel, count],
+                    Some(1),
+                    0,
+                );
+                timed(SETUP, &mut labels);
+                self.dispatch(
+                    cb,
+                    &self.k.connect,
+                    [sample, bounce, first_pixel, count],
+                    None,
+                    1,
+                );
+                timed(CONNECT, &mut labels);
+            }
+            // At least one thread per counter, which accumulate also adds to the totals.
+            let acc_groups = groups.max((COUNTERS as u32).div_ceil(WORKGROUP_SIZE));
+            self.dispatch(
+                cb,
+                &self.k.accumulate,
+                [sample, 0, first_pixel, count],
+                Some(acc_groups),
+                0,
+            );
+            timed(ACCUMULATE, &mut labels);
+        }
+        self.end(cb)?;
+        Ok(labels)
+    }
+}

@@ -1,0 +1,196 @@
+//! The wavefront path tracer on Vulkan (lavapipe in CI) against the CPU reference, with the
+//! validation layer on. Skipped, with a message, where no Vulkan device exists.
+
+mod common;
+
+use common::{assert_agree, load};
+use pathwave::film::{stats, Film};
+use pathwave::gpu::Gpu;
+use pathwave::render::{self, Integrator, RenderSettings, Rendered};
+use pathwave::scene::Scene;
+use pathwave::wavefront::{self, GpuStats};
+
+fn gpu() -> Option<Gpu> {
+    let validation = Gpu::validation_available();
+    if !validation {
+        println!("VK_LAYER_KHRONOS_validation is not installed: running without validation");
+    }
+    match Gpu::with_validation(None, validation) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            println!("skipped: no Vulkan device ({e})");
+            None
+        }
+    }
+}
+
+fn settings(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
+    RenderSettings {
+        integrator: Integrator::Path,
+        spp,
+        max_depth,
+        seed,
+    }
+}
+
+fn render_gpu(
+    gpu: &Gpu,
+    scene: &Scene,
+    s: RenderSettings,
+    size: Option<u32>,
+) -> (Rendered, GpuStats) {
+    let bvh = render::build_bvh(scene);
+    let out = wavefront::render_path(gpu, scene, &bvh, &s, size, &|_| {}).expect("GPU render");
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    assert_eq!(out.0.invalid_samples, 0, "non-finite samples");
+    out
+}
+
+fn render_cpu(scene: &Scene, s: RenderSettings) -> Film {
+    let bvh = render::build_bvh(scene);
+    render::render_cpu(scene, &bvh, &s, &|_| {}).unwrap().film
+}
+
+#[test]
+fn same_seed_traces_the_same_paths_as_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    for (file, size) in [("scenes/cornell.gltf", 64), ("scenes/furnace.gltf", 32)] {
+        let scene = load(file, size, size);
+        let s = settings(8, 8, 21);
+        let (g, _) = render_gpu(&gpu, &scene, s, None);
+        let c = render_cpu(&scene, s);
+        let within = stats::fraction_within(&g.film, &c, 1e-3);
+        println!("{file}: {:.2}% of pixels within 1e-3", within * 100.0);
+        assert!(
+            within >= 0.95,
+            "{file}: only {:.2}% of pixels agree",
+            within * 100.0
+        );
+    }
+}
+
+#[test]
+fn cornell_matches_the_cpu_and_mitsuba_statistically() {
+    let Some(gpu) = gpu() else { return };
+    // A Cornell camera sample has a heavy tail (light reached by BSDF sampling), so the image
+    // mean needs millions of samples to settle within 1%: 2M on the GPU here.
+    let scene = load("scenes/cornell.gltf", 128, 128);
+    let (g, _) = render_gpu(&gpu, &scene, settings(128, 8, 31), None);
+    // Different seeds: independent estimates, so agreement is not a shared-noise artefact.
+    let c = render_cpu(&scene, settings(512, 8, 32));
+    assert_agree("gpu_vs_cpu_cornell", &g.film, &c, 0.01, 0.05);
+    let path = common::repo("tests/data/reference/cornell_path_d8.exr");
+    let mitsuba = Film::load_exr(&path).unwrap().downsample(2);
+    assert_agree("gpu_vs_mitsuba_cornell", &g.film, &mitsuba, 0.01, 0.05);
+}
+
+#[test]
+fn furnace_is_exact_on_the_gpu() {
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/furnace.gltf", 64, 64);
+    let (g, _) = render_gpu(&gpu, &scene, settings(32, 8, 41), None);
+    let exact = Film {
+        width: 64,
+        height: 64,
+        pixels: vec![glam::Vec3::splat(2.0 * (1.0 - 0.5f32.powi(8))); 64 * 64],
+    };
+    assert_agree("gpu_furnace_d8", &g.film, &exact, 0.01, 0.02);
+}
+
+#[test]
+fn tiles_and_batches_do_not_change_the_image() {
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 40, 40);
+    let s = settings(4, 6, 51);
+    // 1600 pixels in tiles of 1000 and 600, against one tile of all.
+    let (a, _) = render_gpu(&gpu, &scene, s, Some(1000));
+    let (b, _) = render_gpu(&gpu, &scene, s, None);
+    assert!(a.film == b.film, "tiling changed the image");
+    let (c, _) = render_gpu(&gpu, &scene, s, None);
+    assert!(b.film == c.film, "the same render gave another image");
+}
+
+#[test]
+fn stats_count_every_stage_and_add_up() {
+    let Some(gpu) = gpu() else { return };
+    // Large enough that the submit overhead outside the timestamps is small.
+    let scene = load("scenes/cornell.gltf", 128, 128);
+    let spp = 8;
+    let depth = 5;
+    let (r, st) = render_gpu(&gpu, &scene, settings(spp, depth, 61), None);
+    assert_eq!(st.rays_per_bounce.len(), depth as usize);
+    assert_eq!(
+        st.rays_per_bounce[0],
+        128 * 128 * spp as u64,
+        "every camera ray extended"
+    );
+    assert!(
+        st.rays_per_bounce.windows(2).all(|w| w[1] <= w[0]),
+        "queues only shrink"
+    );
+    assert_eq!(
+        st.shadow_rays_per_bounce[depth as usize - 1],
+        0,
+        "no NEE past max depth"
+    );
+    assert_eq!(
+        r.rays,
+        st.rays_per_bounce.iter().sum::<u64>() + st.shadow_rays_per_bounce.iter().sum::<u64>()
+    );
+    let get = |n: &str| st.stages.iter().find(|s| s.name == n).unwrap();
+    for (name, per_pass) in [
+        ("generate", 1),
+        ("extend", depth),
+        ("shade", depth),
+        ("connect", depth),
+        ("dispatch_setup", 2 * depth),
+        ("accumulate", 1),
+    ] {
+        assert_eq!(
+            get(name).dispatches,
+            (per_pass * spp) as u64,
+            "{name} dispatches"
+        );
+    }
+    let ratio = st.gpu_seconds / st.batch_wall_seconds;
+    println!(
+        "stage times {:.4} s, batch wall time {:.4} s",
+        st.gpu_seconds, st.batch_wall_seconds
+    );
+    assert!(
+        (0.9..=1.1).contains(&ratio),
+        "stage times add up to {ratio:.3} of the batch time"
+    );
+}
+
+#[test]
+fn a_film_over_the_buffer_limit_is_a_clear_error() {
+    let Some(gpu) = gpu() else { return };
+    let limit = gpu.limits.max_storage_buffer_range as u64;
+    // A square film of 16 bytes per pixel just over the limit.
+    let side = ((limit / 16) as f64).sqrt() as u32 + 16;
+    let scene = load("scenes/cornell.gltf", side, side);
+    let bvh = render::build_bvh(&scene);
+    let err = wavefront::render_path(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
+        .expect_err("an error");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("film") && msg.contains("maxStorageBufferRange"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn an_unknown_device_is_a_clear_error() {
+    if gpu().is_none() {
+        return;
+    }
+    let msg = Gpu::with_validation(Some("no-such-device-xyz"), false)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        msg.contains("no Vulkan device matches 'no-such-device-xyz'"),
+        "{msg}"
+    );
+}
