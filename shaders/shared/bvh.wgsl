@@ -1,6 +1,7 @@
 // BVH traversal of src/bvh/traverse.rs: closest hit and any hit, with a fixed-size stack.
 
-const STACK_SIZE: u32 = 64u;
+// STACK_SIZE comes with the generated declarations: the tree's depth + 2, so the traversal
+// stack of each lane is as small as the tree allows (private arrays are costly on lavapipe).
 
 fn infinity() -> f32 {
     return bitcast<f32>(0x7f800000u);

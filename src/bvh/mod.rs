@@ -63,6 +63,23 @@ pub struct Ray {
 }
 
 impl Bvh {
+    /// Levels below the root of the deepest leaf (0 for a single leaf).
+    pub fn depth(&self) -> u32 {
+        let mut depth = vec![0u32; self.nodes.len()];
+        let mut deepest = 0;
+        // Children always come after their parent, so one forward pass suffices.
+        for i in 0..self.nodes.len() {
+            let n = &self.nodes[i];
+            deepest = deepest.max(depth[i]);
+            if !n.is_leaf() && !self.triangles.is_empty() {
+                let l = n.left_or_first as usize;
+                depth[l] = depth[i] + 1;
+                depth[l + 1] = depth[i] + 1;
+            }
+        }
+        deepest
+    }
+
     /// Surface area heuristic cost with unit traversal and intersection costs, relative to the
     /// root's area: the figure SAH builds minimise.
     pub fn sah_cost(&self) -> f64 {

@@ -102,11 +102,6 @@ impl BindingTable {
         })
     }
 
-    /// The WGSL declarations of every binding, pasted before each stage.
-    pub fn wgsl(&self) -> String {
-        declarations(&self.bindings)
-    }
-
     /// Points every binding at its buffer (`buffers` in binding order).
     pub fn bind(&self, buffers: &[&Buffer]) {
         assert_eq!(buffers.len(), self.bindings.len(), "one buffer per binding");
@@ -166,9 +161,11 @@ pub struct Kernel {
 }
 
 impl Kernel {
+    /// Compiles stage `name` after `prelude` (the table's declarations and generated constants).
     pub fn new(
         gpu: &Gpu,
         table: &BindingTable,
+        prelude: &str,
         name: &'static str,
         overrides: &[(&str, f64)],
     ) -> Result<Kernel> {
@@ -176,7 +173,7 @@ impl Kernel {
             int64_atomics: gpu.int64_atomics,
             zero_init_workgroup_memory: gpu.zero_init_workgroup_memory,
         };
-        let src = shader::compose(name, &table.wgsl())?;
+        let src = shader::compose(name, prelude)?;
         let spv = shader::compile(name, &src, target, overrides)?;
         let device = &gpu.device;
         let module = unsafe {

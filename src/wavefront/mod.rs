@@ -106,9 +106,15 @@ fn bindings() -> Vec<Binding> {
     ]
 }
 
-/// The WGSL prelude every stage is composed with (for the shader tests, without a device).
-pub fn binding_declarations() -> String {
-    crate::gpu::pipeline::declarations(&bindings())
+/// The WGSL prelude every stage is composed with: the bindings and the traversal stack size
+/// for a tree of `bvh_depth` levels.
+pub fn prelude(bvh_depth: u32) -> String {
+    // Closest hit keeps at most one entry per level, any hit one more.
+    let stack = (bvh_depth + 2).min(64);
+    format!(
+        "{}const STACK_SIZE: u32 = {stack}u;\n",
+        crate::gpu::pipeline::declarations(&bindings())
+    )
 }
 
 /// Paths in flight for a device when the user does not say: enough to fill it.
@@ -221,13 +227,15 @@ pub fn render_path(
         &counter_totals,
     ]);
     let wg = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
+    let pre = prelude(bvh.depth());
+    let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
     let k = Kernels {
-        generate: Kernel::new(gpu, &table, "generate", &wg)?,
-        extend: Kernel::new(gpu, &table, "extend", &wg)?,
-        shade: Kernel::new(gpu, &table, "shade", &wg)?,
-        connect: Kernel::new(gpu, &table, "connect", &wg)?,
-        accumulate: Kernel::new(gpu, &table, "accumulate", &wg)?,
-        dispatch_setup: Kernel::new(gpu, &table, "dispatch_setup", &wg)?,
+        generate: kernel("generate")?,
+        extend: kernel("extend")?,
+        shade: kernel("shade")?,
+        connect: kernel("connect")?,
+        accumulate: kernel("accumulate")?,
+        dispatch_setup: kernel("dispatch_setup")?,
     };
     let timestamps_per_pass = 2 + 5 * bounces;
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
