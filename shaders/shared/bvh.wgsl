@@ -57,63 +57,44 @@ fn intersect_triangle(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>, t_max
 fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var best = Hit(t_max_in, 0.0, 0.0, MISS);
     let inv_dir = vec3<f32>(1.0) / dir;
-    var t_max = t_max_in;
+    // One node per iteration (a shape SIMD lanes share well): pop it, skip it if it starts
+    // beyond the closest hit so far, test a leaf's triangles or push an interior node's children
+    // far first, so the near one is visited next.
     var stack: array<u32, STACK_SIZE>;
-    var sp = 0u;
-    var node_index = 0u;
-    if slab_entry(nodes[0], origin, inv_dir, t_max) == infinity() {
-        return best;
-    }
-    loop {
-        let node = nodes[node_index];
-        var descended = false;
+    var entry: array<f32, STACK_SIZE>;
+    var sp = 1u;
+    stack[0] = 0u;
+    entry[0] = slab_entry(nodes[0], origin, inv_dir, best.t);
+    while sp > 0u {
+        sp -= 1u;
+        if entry[sp] >= best.t {
+            continue;
+        }
+        let node = nodes[stack[sp]];
         if node.count > 0u {
             for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
-                let h = intersect_triangle(triangles[i], origin, dir, t_max);
+                let h = intersect_triangle(triangles[i], origin, dir, best.t);
                 if h.w > 0.0 {
-                    t_max = h.x;
                     best = Hit(h.x, h.y, h.z, i);
                 }
             }
         } else {
             let l = node.left_or_first;
-            let ta = slab_entry(nodes[l], origin, inv_dir, t_max);
-            let tb = slab_entry(nodes[l + 1u], origin, inv_dir, t_max);
-            var near = l;
-            var far = l + 1u;
-            var t_near = ta;
-            var t_far = tb;
-            if tb < ta {
-                near = l + 1u;
-                far = l;
-                t_near = tb;
-                t_far = ta;
+            let ta = slab_entry(nodes[l], origin, inv_dir, best.t);
+            let tb = slab_entry(nodes[l + 1u], origin, inv_dir, best.t);
+            let a_first = ta <= tb;
+            let t_near = select(tb, ta, a_first);
+            let t_far = select(ta, tb, a_first);
+            if t_far < infinity() && sp < STACK_SIZE {
+                stack[sp] = select(l, l + 1u, a_first);
+                entry[sp] = t_far;
+                sp += 1u;
             }
-            if t_near < infinity() {
-                if t_far < infinity() && sp < STACK_SIZE {
-                    stack[sp] = far;
-                    sp += 1u;
-                }
-                node_index = near;
-                descended = true;
+            if t_near < infinity() && sp < STACK_SIZE {
+                stack[sp] = select(l + 1u, l, a_first);
+                entry[sp] = t_near;
+                sp += 1u;
             }
-        }
-        if descended {
-            continue;
-        }
-        // Pop, skipping nodes that start beyond the closest hit so far.
-        var found = false;
-        while sp > 0u {
-            sp -= 1u;
-            let candidate = stack[sp];
-            if slab_entry(nodes[candidate], origin, inv_dir, t_max) < infinity() {
-                node_index = candidate;
-                found = true;
-                break;
-            }
-        }
-        if !found {
-            return best;
         }
     }
     return best;

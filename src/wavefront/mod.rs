@@ -109,7 +109,7 @@ fn bindings() -> Vec<Binding> {
 /// The WGSL prelude every stage is composed with: the bindings and the traversal stack size
 /// for a tree of `bvh_depth` levels.
 pub fn prelude(bvh_depth: u32) -> String {
-    // Closest hit keeps at most one entry per level, any hit one more.
+    // Both traversals keep at most one entry per level, plus the node being expanded.
     let stack = (bvh_depth + 2).min(64);
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\n",
