@@ -149,7 +149,8 @@ pub fn render_path(
         )));
     }
     let bounces = settings.max_depth.min(MAX_BOUNCES);
-    let data = SceneData::new(scene, bvh, settings.max_depth, settings.seed);
+    // Unbounded depth is cut at MAX_BOUNCES segments on the GPU (the counters have that many).
+    let data = SceneData::new(scene, bvh, bounces, settings.seed);
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
