@@ -19,8 +19,6 @@ pub enum Error {
     Gltf { path: PathBuf, message: String },
     #[error("{path}: {message}")]
     Image { path: PathBuf, message: String },
-    #[error("invalid scene: {0}")]
-    Scene(String),
     #[error("invalid settings: {0}")]
     Settings(String),
     /// No Vulkan loader, no device, a missing feature, a failed call: what and where.

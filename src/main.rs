@@ -171,6 +171,12 @@ fn run_render(args: RenderArgs) -> Result<()> {
             None,
         ),
         Chosen::Vulkan(gpu) => {
+            if max_depth > wavefront::MAX_BOUNCES {
+                eprintln!(
+                    "warning: the Vulkan backend traces at most {} segments; --max-depth is cut to that",
+                    wavefront::MAX_BOUNCES
+                );
+            }
             let (r, s) =
                 wavefront::render_path(gpu, &scene, &bvh, &settings, args.wavefront_size, &|n| {
                     bar.inc(n)

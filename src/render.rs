@@ -43,6 +43,21 @@ pub struct RenderSettings {
     pub seed: u32,
 }
 
+impl RenderSettings {
+    /// The checks every backend makes before rendering.
+    pub fn validate(&self) -> Result<()> {
+        if self.spp == 0 {
+            return Err(Error::Settings("spp must be at least 1".into()));
+        }
+        if self.max_depth == 0 {
+            return Err(Error::Settings(
+                "max depth must be at least 1 (path segments; 1 = emitters seen directly)".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Default for RenderSettings {
     fn default() -> Self {
         RenderSettings {
@@ -91,14 +106,7 @@ pub fn render_cpu(
     settings: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Rendered> {
-    if settings.spp == 0 {
-        return Err(Error::Settings("spp must be at least 1".into()));
-    }
-    if settings.max_depth == 0 {
-        return Err(Error::Settings(
-            "max depth must be at least 1 (path segments; 1 = emitters seen directly)".into(),
-        ));
-    }
+    settings.validate()?;
     let tracer = Tracer::new(scene, bvh);
     let start = Instant::now();
     let (film, invalid) = match settings.integrator {
@@ -152,7 +160,9 @@ fn render_path(
     (film, invalid)
 }
 
-/// Light paths per chunk; chunks are fixed by index, so the image does not depend on threads.
+/// Light paths per chunk at least; chunks are fixed by index (never by thread), so the image does
+/// not depend on threads. A chunk has at least as many paths as pixels, so adding its film costs
+/// at most one addition per path.
 const LIGHT_CHUNK: u64 = 16 * 1024;
 
 struct ChunkFilm {
@@ -180,7 +190,8 @@ fn render_light(
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let pixels = w as u64 * h as u64;
     let total = pixels * s.spp as u64;
-    let chunks = total.div_ceil(LIGHT_CHUNK);
+    let chunk = LIGHT_CHUNK.max(pixels);
+    let chunks = total.div_ceil(chunk);
     let mut film = Film::new(w, h);
     let mut invalid = 0;
     let wave = (2 * rayon::current_num_threads()) as u64;
@@ -193,14 +204,14 @@ fn render_light(
                     invalid: 0,
                 };
                 let mut rays = 0;
-                let end = ((c + 1) * LIGHT_CHUNK).min(total);
-                for p in c * LIGHT_CHUNK..end {
+                let end = ((c + 1) * chunk).min(total);
+                for p in c * chunk..end {
                     // Light path p is sample p / pixels of path index p % pixels.
                     let rng = SampleStream::new((p % pixels) as u32, (p / pixels) as u32, s.seed);
                     rays += light::trace_light_path(tracer, s.max_depth, rng, &mut target);
                 }
                 tracer.count_rays(rays);
-                progress(end - c * LIGHT_CHUNK);
+                progress(end - c * chunk);
                 target
             })
             .collect();

@@ -99,9 +99,9 @@ fn same_seed_gives_identical_files() {
         dir.path().join("b.exr"),
         dir.path().join("c.exr"),
     );
-    render(&a, &["--seed", "5"]);
-    render(&b, &["--seed", "5", "--threads", "1"]);
-    render(&c, &["--seed", "6"]);
+    render(&a, &["--seed", "5", "--backend", "cpu"]);
+    render(&b, &["--seed", "5", "--backend", "cpu", "--threads", "1"]);
+    render(&c, &["--seed", "6", "--backend", "cpu"]);
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
 }
@@ -164,4 +164,24 @@ fn without_a_vulkan_device_auto_falls_back_and_vulkan_fails_clearly() {
         "{stderr}"
     );
     assert!(!out.exists(), "no output after a failed render");
+}
+
+#[test]
+fn an_unknown_device_fails_cleanly() {
+    let o = pathwave(&[
+        "render",
+        "scenes/cornell.gltf",
+        "--backend",
+        "vulkan",
+        "--device",
+        "no-such-device",
+        "--output",
+        "never-written.exr",
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("Vulkan"), "{stderr}");
+    assert!(!std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("never-written.exr")
+        .exists());
 }

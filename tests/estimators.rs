@@ -105,15 +105,17 @@ fn cornell_light_matches_mitsuba_light_tracer() {
 fn same_seed_same_image_any_thread_count() {
     let scene = load("scenes/cornell.gltf", 48, 48);
     for integrator in [Integrator::Path, Integrator::Light] {
-        let a = render(&scene, integrator, 8, 8, 9);
-        let one_thread = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        let b = one_thread.install(|| render(&scene, integrator, 8, 8, 9));
+        let pool = |n| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+        };
+        let a = pool(3).install(|| render(&scene, integrator, 8, 8, 9));
+        let b = pool(1).install(|| render(&scene, integrator, 8, 8, 9));
         assert!(
             a == b,
-            "{integrator:?}: images differ between 2 threads and 1"
+            "{integrator:?}: images differ between 3 threads and 1"
         );
         let c = render(&scene, integrator, 8, 8, 10);
         assert!(a != c, "{integrator:?}: the seed changes nothing");

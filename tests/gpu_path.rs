@@ -10,6 +10,10 @@ use pathwave::render::{self, Integrator, RenderSettings, Rendered};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuStats};
 
+/// lavapipe runs every dispatch on all cores: GPU tests take turns, so one test's timing is not
+/// another's load.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn gpu() -> Option<Gpu> {
     let validation = Gpu::validation_available();
     if !validation {
@@ -53,6 +57,7 @@ fn render_cpu(scene: &Scene, s: RenderSettings) -> Film {
 
 #[test]
 fn same_seed_traces_the_same_paths_as_the_cpu() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     for (file, size) in [("scenes/cornell.gltf", 64), ("scenes/furnace.gltf", 32)] {
         let scene = load(file, size, size);
@@ -71,6 +76,7 @@ fn same_seed_traces_the_same_paths_as_the_cpu() {
 
 #[test]
 fn cornell_matches_the_cpu_and_mitsuba_statistically() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     // A Cornell camera sample has a heavy tail (light reached by BSDF sampling), so the image
     // mean needs millions of samples to settle within 1%: 2M on the GPU here.
@@ -86,6 +92,7 @@ fn cornell_matches_the_cpu_and_mitsuba_statistically() {
 
 #[test]
 fn furnace_is_exact_on_the_gpu() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/furnace.gltf", 64, 64);
     let (g, _) = render_gpu(&gpu, &scene, settings(32, 8, 41), None);
@@ -99,6 +106,7 @@ fn furnace_is_exact_on_the_gpu() {
 
 #[test]
 fn tiles_and_batches_do_not_change_the_image() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 40, 40);
     let s = settings(4, 6, 51);
@@ -112,6 +120,7 @@ fn tiles_and_batches_do_not_change_the_image() {
 
 #[test]
 fn stats_count_every_stage_and_add_up() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     // Large enough that the submit overhead outside the timestamps is small.
     let scene = load("scenes/cornell.gltf", 128, 128);
@@ -165,10 +174,12 @@ fn stats_count_every_stage_and_add_up() {
 
 #[test]
 fn a_film_over_the_buffer_limit_is_a_clear_error() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let limit = gpu.limits.max_storage_buffer_range as u64;
-    // A square film of 16 bytes per pixel just over the limit.
-    let side = ((limit / 16) as f64).sqrt() as u32 + 16;
+    // A square film of 16 bytes per pixel just over the limit (or the largest image allowed,
+    // 16384², whose 4 GiB film exceeds any 32-bit limit).
+    let side = (((limit / 16) as f64).sqrt() as u32 + 16).min(16384);
     let scene = load("scenes/cornell.gltf", side, side);
     let bvh = render::build_bvh(&scene);
     let err = wavefront::render_path(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
@@ -182,6 +193,7 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
 
 #[test]
 fn an_unknown_device_is_a_clear_error() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     if gpu().is_none() {
         return;
     }

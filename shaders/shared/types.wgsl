@@ -93,11 +93,8 @@ struct Emitter {
 
 const NOT_EMISSIVE: u32 = 0xffffffffu;
 const MISS: u32 = 0xffffffffu;
-// Counter layout: ray queue sizes per bounce, then shadow-ray counts per bounce, then the count
-// of non-finite samples dropped.
-const MAX_BOUNCES: u32 = 64u;
-const SHADOW_COUNTERS: u32 = 64u;
-const INVALID_COUNTER: u32 = 128u;
+// MAX_BOUNCES, SHADOW_COUNTERS and INVALID_COUNTER (the counter layout) and STACK_SIZE come with
+// the generated prelude (src/wavefront/mod.rs).
 const RR_DEPTH: u32 = 5u;
 const PI: f32 = 3.14159265358979323846;
 const FRAC_1_PI: f32 = 0.318309886183790671538;

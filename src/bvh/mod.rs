@@ -10,7 +10,7 @@ pub use traverse::{traverse_brute_force, Hit};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-/// The classic 32-byte binary node, shared with the GPU (`shaders/shared/bvh.wgsl` later).
+/// The classic 32-byte binary node, shared with the GPU (`BvhNode` in shaders/shared/types.wgsl).
 ///
 /// ```text
 /// offset  0: bounds min (3 × f32)

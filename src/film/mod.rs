@@ -21,12 +21,12 @@ impl Film {
         Film {
             width,
             height,
-            pixels: vec![Vec3::ZERO; (width * height) as usize],
+            pixels: vec![Vec3::ZERO; width as usize * height as usize],
         }
     }
 
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
-        self.pixels[(y * self.width + x) as usize]
+        self.pixels[y as usize * self.width as usize + x as usize]
     }
 
     /// Mean over pixels and channels.
@@ -135,10 +135,18 @@ impl Film {
         use exr::prelude::*;
         let image = read_first_rgba_layer_from_file(
             path,
-            |res, _| Film::new(res.width() as u32, res.height() as u32),
+            |res, _| {
+                // Too large an image becomes an empty film, refused below.
+                if res.width() as u64 * res.height() as u64 > crate::scene::MAX_PIXELS {
+                    return Film::new(0, 0);
+                }
+                Film::new(res.width() as u32, res.height() as u32)
+            },
             |film: &mut Film, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
                 let w = film.width as usize;
-                film.pixels[p.y() * w + p.x()] = glam::Vec3::new(r, g, b);
+                if let Some(px) = film.pixels.get_mut(p.y() * w + p.x()) {
+                    *px = glam::Vec3::new(r, g, b);
+                }
             },
         )
         .map_err(|e| match e {
@@ -148,7 +156,17 @@ impl Film {
                 message: format!("cannot read EXR: {other}"),
             },
         })?;
-        Ok(image.layer_data.channel_data.pixels)
+        let film = image.layer_data.channel_data.pixels;
+        if film.pixels.is_empty() {
+            return Err(crate::Error::Image {
+                path: path.to_path_buf(),
+                message: format!(
+                    "the image has no pixels or more than {}",
+                    crate::scene::MAX_PIXELS
+                ),
+            });
+        }
+        Ok(film)
     }
 }
 

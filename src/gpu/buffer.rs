@@ -157,6 +157,7 @@ impl Gpu {
                     to.raw,
                     &[vk::BufferCopy::default().size(bytes)],
                 );
+                self.barrier_to_host(cb);
                 self.device
                     .end_command_buffer(cb)
                     .map_err(vk_err("vkEndCommandBuffer"))?;

@@ -98,6 +98,23 @@ pub struct Gpu {
     fence: vk::Fence,
 }
 
+/// What `Gpu::with_validation` makes after the instance.
+struct DeviceParts {
+    physical: vk::PhysicalDevice,
+    device: ash::Device,
+    queue: vk::Queue,
+    queue_family: u32,
+    info: DeviceInfo,
+    limits: vk::PhysicalDeviceLimits,
+    memory: vk::PhysicalDeviceMemoryProperties,
+    timestamp_period: f64,
+    timestamp_mask: u64,
+    zero_init: bool,
+    int64_atomics: bool,
+    command_pool: vk::CommandPool,
+    fence: vk::Fence,
+}
+
 fn load_entry() -> Result<ash::Entry> {
     unsafe { ash::Entry::load() }.map_err(|e| {
         Error::Vulkan(format!(
@@ -259,12 +276,46 @@ impl Gpu {
     pub fn with_validation(selector: Option<&str>, validation: bool) -> Result<Gpu> {
         let entry = load_entry()?;
         let (instance, debug) = create_instance(&entry, validation)?;
+        // On failure the instance and messenger go too, while the loader is still loaded.
+        let parts = match Gpu::device_parts(&instance, selector) {
+            Ok(p) => p,
+            Err(e) => {
+                unsafe {
+                    if let Some((loader, messenger)) = debug {
+                        loader.destroy_debug_utils_messenger(messenger, None);
+                    }
+                    instance.destroy_instance(None);
+                }
+                return Err(e);
+            }
+        };
+        Ok(Gpu {
+            _entry: entry,
+            instance,
+            debug,
+            physical: parts.physical,
+            device: parts.device,
+            queue: parts.queue,
+            queue_family: parts.queue_family,
+            info: parts.info,
+            limits: parts.limits,
+            memory: parts.memory,
+            timestamp_period: parts.timestamp_period,
+            timestamp_mask: parts.timestamp_mask,
+            zero_init_workgroup_memory: parts.zero_init,
+            int64_atomics: parts.int64_atomics,
+            command_pool: parts.command_pool,
+            fence: parts.fence,
+        })
+    }
+
+    fn device_parts(instance: &ash::Instance, selector: Option<&str>) -> Result<DeviceParts> {
         let physicals = unsafe { instance.enumerate_physical_devices() }
             .map_err(vk_err("vkEnumeratePhysicalDevices"))?;
         let infos: Vec<DeviceInfo> = physicals
             .iter()
             .enumerate()
-            .map(|(i, &pd)| describe(&instance, i, pd))
+            .map(|(i, &pd)| describe(instance, i, pd))
             .collect();
         let chosen = match selector {
             Some(s) => match s.parse::<usize>() {
@@ -344,22 +395,33 @@ impl Gpu {
         let device = unsafe { instance.create_device(physical, &info, None) }
             .map_err(vk_err("vkCreateDevice"))?;
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
-        let command_pool = unsafe {
-            device.create_command_pool(
-                &vk::CommandPoolCreateInfo::default()
-                    .queue_family_index(queue_family)
-                    .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
-                None,
-            )
-        }
-        .map_err(vk_err("vkCreateCommandPool"))?;
-        let fence = unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
-            .map_err(vk_err("vkCreateFence"))?;
+        let made = (|| {
+            let pool = unsafe {
+                device.create_command_pool(
+                    &vk::CommandPoolCreateInfo::default()
+                        .queue_family_index(queue_family)
+                        .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER),
+                    None,
+                )
+            }
+            .map_err(vk_err("vkCreateCommandPool"))?;
+            match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) } {
+                Ok(fence) => Ok((pool, fence)),
+                Err(r) => {
+                    unsafe { device.destroy_command_pool(pool, None) };
+                    Err(vk_err("vkCreateFence")(r))
+                }
+            }
+        })();
+        let (command_pool, fence) = match made {
+            Ok(x) => x,
+            Err(e) => {
+                unsafe { device.destroy_device(None) };
+                return Err(e);
+            }
+        };
         let memory = unsafe { instance.get_physical_device_memory_properties(physical) };
-        Ok(Gpu {
-            _entry: entry,
-            instance,
-            debug,
+        Ok(DeviceParts {
             physical,
             device,
             queue,
@@ -373,7 +435,7 @@ impl Gpu {
             } else {
                 (1u64 << valid_bits) - 1
             },
-            zero_init_workgroup_memory: zero_init,
+            zero_init,
             int64_atomics,
             command_pool,
             fence,
@@ -411,6 +473,21 @@ impl Gpu {
                     | vk::AccessFlags2::TRANSFER_READ
                     | vk::AccessFlags2::TRANSFER_WRITE,
             )];
+        let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+        unsafe { self.device.cmd_pipeline_barrier2(cb, &dep) };
+    }
+
+    /// Makes device writes visible to the host (a fence wait alone does not).
+    pub fn barrier_to_host(&self, cb: vk::CommandBuffer) {
+        let barrier = [vk::MemoryBarrier2::default()
+            .src_stage_mask(
+                vk::PipelineStageFlags2::COMPUTE_SHADER | vk::PipelineStageFlags2::TRANSFER,
+            )
+            .src_access_mask(
+                vk::AccessFlags2::SHADER_STORAGE_WRITE | vk::AccessFlags2::TRANSFER_WRITE,
+            )
+            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+            .dst_access_mask(vk::AccessFlags2::HOST_READ)];
         let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
         unsafe { self.device.cmd_pipeline_barrier2(cb, &dep) };
     }

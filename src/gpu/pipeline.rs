@@ -11,8 +11,8 @@ use std::ffi::CString;
 /// Bytes of push constants every kernel gets (`Push` in shaders/shared/types.wgsl).
 pub const PUSH_BYTES: u32 = 16;
 
-/// Vulkan guarantees 4 per stage on some devices but lavapipe measured silent corruption past 32;
-/// the wavefront stays within this.
+/// lavapipe's maxPerStageDescriptorStorageBuffers; the schedule stays within it (and the
+/// device's own limit is checked too).
 pub const MAX_BINDINGS: usize = 32;
 
 #[derive(Clone, Copy, Debug)]
@@ -35,9 +35,10 @@ pub struct BindingTable {
 
 impl BindingTable {
     pub fn new(gpu: &Gpu, bindings: Vec<Binding>) -> Result<BindingTable> {
-        if bindings.len() > MAX_BINDINGS {
+        let device_limit = gpu.limits.max_per_stage_descriptor_storage_buffers as usize;
+        if bindings.len() > MAX_BINDINGS.min(device_limit) {
             return Err(Error::Vulkan(format!(
-                "{} storage buffers in one stage; the limit kept here is {MAX_BINDINGS}",
+                "{} storage buffers in one stage; the device allows {device_limit} (kept at most {MAX_BINDINGS})",
                 bindings.len()
             )));
         }

@@ -58,10 +58,10 @@ impl Timestamps {
             )
         }
         .map_err(vk_err("vkGetQueryPoolResults"))?;
-        let t0 = raw.first().copied().unwrap_or(0) & gpu.timestamp_mask;
+        let t0 = raw.first().copied().unwrap_or(0);
         Ok(raw
             .iter()
-            .map(|t| ((t & gpu.timestamp_mask).wrapping_sub(t0)) as f64 * gpu.timestamp_period)
+            .map(|t| (t.wrapping_sub(t0) & gpu.timestamp_mask) as f64 * gpu.timestamp_period)
             .collect())
     }
 }

@@ -4,7 +4,6 @@
 use super::Bounds;
 use crate::sampling::{warp, Distribution1D};
 use glam::Vec3;
-use std::f32::consts::PI;
 
 #[derive(Clone, Copy, Debug)]
 pub struct EmitterTriangle {
@@ -67,14 +66,14 @@ impl Emitters {
             .map(|e| {
                 // Φ = π · L · area per emitting side.
                 let sides = if e.two_sided { 2.0 } else { 1.0 };
-                (PI * weight(e.radiance) * e.area * sides) as f64
+                std::f64::consts::PI * weight(e.radiance) as f64 * e.area as f64 * sides
             })
             .collect();
         if let Some(env) = &environment {
             // Φ = π r² · 4π · L: the flux through a disk of the scene's radius from all directions.
-            weights.push(
-                (PI * env.scene_radius * env.scene_radius * 4.0 * PI * weight(env.radiance)) as f64,
-            );
+            let r = env.scene_radius as f64;
+            let pi = std::f64::consts::PI;
+            weights.push(pi * r * r * 4.0 * pi * weight(env.radiance) as f64);
         }
         let mut emitter_of_triangle = vec![NOT_EMISSIVE; triangle_count];
         for (i, e) in triangles.iter().enumerate() {

@@ -531,10 +531,17 @@ impl Loader<'_> {
         for (t, &m) in scene.triangle_material.iter().enumerate() {
             let m = &scene.materials[m as usize];
             if m.is_emissive() {
+                let area = 0.5 * scene.geometric_normal(t as u32).length();
+                if !area.is_finite() {
+                    return Err(self.err(format!(
+                        "emissive triangle {t} ({}) is too large: its area overflows",
+                        m.name
+                    )));
+                }
                 emissive.push(EmitterTriangle {
                     triangle: t as u32,
                     radiance: m.emission,
-                    area: 0.5 * scene.geometric_normal(t as u32).length(),
+                    area,
                     two_sided: m.double_sided,
                 });
             }
@@ -549,6 +556,9 @@ impl Loader<'_> {
             None
         };
         scene.emitters = Emitters::new(emissive, environment, scene.triangles.len());
+        if scene.emitters.is_empty() {
+            return Err(self.err("the emitters' total power is not a finite number".into()));
+        }
         scene.warnings = self.warnings.into_iter().collect();
         Ok(scene)
     }

@@ -70,8 +70,9 @@ pub struct Texture {
 impl Texture {
     pub fn sample(&self, uv: Vec2) -> Vec3 {
         let (w, h) = (self.width as i64, self.height as i64);
-        let x = uv.x * w as f32 - 0.5;
-        let y = uv.y * h as f32 - 0.5;
+        // Clamped so the integer texel coordinates below cannot overflow.
+        let x = (uv.x * w as f32 - 0.5).clamp(-1e9, 1e9);
+        let y = (uv.y * h as f32 - 0.5).clamp(-1e9, 1e9);
         if !x.is_finite() || !y.is_finite() {
             return self.texels[0];
         }

@@ -1,5 +1,5 @@
 //! The structs the wavefront shares with WGSL (`shaders/shared/types.wgsl`), one definition each
-//! on this side; `tests/gpu_layout.rs` checks every size against naga's layout of the WGSL.
+//! on this side; `tests/gpu_shaders.rs` checks every size against naga's layout of the WGSL.
 
 use crate::bvh::Bvh;
 use crate::reference::Tracer;

@@ -29,8 +29,11 @@ use std::time::Instant;
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Bounces a pass records at most (the counter layout in types.wgsl).
 pub const MAX_BOUNCES: u32 = 64;
-const SHADOW_COUNTERS: u32 = 64;
-const COUNTERS: usize = 129;
+/// Counter layout: ray queue sizes per bounce, shadow-ray counts per bounce, then the count of
+/// non-finite samples dropped (the WGSL gets these in its prelude).
+const SHADOW_COUNTERS: u32 = MAX_BOUNCES;
+const INVALID_COUNTER: u32 = 2 * MAX_BOUNCES;
+const COUNTERS: usize = INVALID_COUNTER as usize + 1;
 /// A batch aims at this much device time, well under the ~2 s after which drivers reset.
 const BATCH_TARGET_SECONDS: f64 = 0.25;
 const MAX_TIMESTAMPS: u32 = 8192;
@@ -112,7 +115,8 @@ pub fn prelude(bvh_depth: u32) -> String {
     // Both traversals keep at most one entry per level, plus the node being expanded.
     let stack = (bvh_depth + 2).min(64);
     format!(
-        "{}const STACK_SIZE: u32 = {stack}u;\n",
+        "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
+         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n",
         crate::gpu::pipeline::declarations(&bindings())
     )
 }
@@ -136,6 +140,7 @@ pub fn render_path(
     wavefront_size: Option<u32>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
+    settings.validate()?;
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w * h;
@@ -524,6 +529,7 @@ impl Recorder<'_> {
             );
             timed(ACCUMULATE, &mut labels);
         }
+        self.gpu.barrier_to_host(cb);
         self.end(cb)?;
         Ok(labels)
     }
