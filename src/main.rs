@@ -164,7 +164,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let backend = choose_backend(args.backend, args.integrator, args.device.as_deref())?;
+    let backend = choose_backend(args.backend, args.device.as_deref())?;
     let (rendered, gpu_stats) = match &backend {
         Chosen::Cpu => (
             render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?,
@@ -178,7 +178,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
                 );
             }
             let (r, s) =
-                wavefront::render_path(gpu, &scene, &bvh, &settings, args.wavefront_size, &|n| {
+                wavefront::render(gpu, &scene, &bvh, &settings, args.wavefront_size, &|n| {
                     bar.inc(n)
                 })?;
             (r, Some(s))
@@ -248,19 +248,10 @@ enum Chosen {
 }
 
 /// The backend to render on; `auto` falls back to the CPU with a one-line warning.
-fn choose_backend(
-    backend: Backend,
-    integrator: Integrator,
-    device: Option<&str>,
-) -> Result<Chosen> {
-    let on_gpu = integrator == Integrator::Path;
+fn choose_backend(backend: Backend, device: Option<&str>) -> Result<Chosen> {
     match backend {
         Backend::Cpu => Ok(Chosen::Cpu),
-        Backend::Vulkan if !on_gpu => {
-            bail!("the {integrator:?} integrator does not run on Vulkan yet; use --backend cpu")
-        }
         Backend::Vulkan => Ok(Chosen::Vulkan(Box::new(Gpu::new(device)?))),
-        Backend::Auto if !on_gpu => Ok(Chosen::Cpu),
         Backend::Auto => match Gpu::new(device) {
             Ok(gpu) => Ok(Chosen::Vulkan(Box::new(gpu))),
             Err(e) => {

@@ -44,7 +44,7 @@ fn render_gpu(
     size: Option<u32>,
 ) -> (Rendered, GpuStats) {
     let bvh = render::build_bvh(scene);
-    let out = wavefront::render_path(gpu, scene, &bvh, &s, size, &|_| {}).expect("GPU render");
+    let out = wavefront::render(gpu, scene, &bvh, &s, size, &|_| {}).expect("GPU render");
     assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
     assert_eq!(out.0.invalid_samples, 0, "non-finite samples");
     out
@@ -182,7 +182,7 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
     let side = (((limit / 16) as f64).sqrt() as u32 + 16).min(16384);
     let scene = load("scenes/cornell.gltf", side, side);
     let bvh = render::build_bvh(&scene);
-    let err = wavefront::render_path(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
+    let err = wavefront::render(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
         .expect_err("an error");
     let msg = err.to_string();
     assert!(

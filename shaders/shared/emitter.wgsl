@@ -1,4 +1,5 @@
 // Emitter sampling of src/scene/emitters.rs: chosen by power, points uniform by area.
+#import surface
 
 struct EmitterSample {
     // Area emitter index, or emitter_count for the environment.

@@ -1,4 +1,5 @@
 // Surface interactions and the Lambertian BSDF of src/reference/surface.rs.
+#import bvh
 
 struct Interaction {
     position: vec3<f32>,

@@ -32,6 +32,8 @@ struct Params {
     // Ray offset from surfaces, scaled to the scene.
     epsilon: f32,
     _pad: u32,
+    // xyz: centre of the scene's bounding sphere; w: its radius (light paths from the environment).
+    scene_sphere: vec4<f32>,
 }
 
 // The 32-byte BVH node (src/bvh/mod.rs): interior when count == 0, children at

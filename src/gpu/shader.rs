@@ -22,6 +22,22 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/dispatch_setup.wgsl"),
     ),
     (
+        "light_generate.wgsl",
+        include_str!("../../shaders/light_generate.wgsl"),
+    ),
+    (
+        "light_shade.wgsl",
+        include_str!("../../shaders/light_shade.wgsl"),
+    ),
+    (
+        "light_connect.wgsl",
+        include_str!("../../shaders/light_connect.wgsl"),
+    ),
+    (
+        "shared/splat.wgsl",
+        include_str!("../../shaders/shared/splat.wgsl"),
+    ),
+    (
         "shared/types.wgsl",
         include_str!("../../shaders/shared/types.wgsl"),
     ),
@@ -59,6 +75,9 @@ pub const STAGES: &[&str] = &[
     "connect",
     "accumulate",
     "dispatch_setup",
+    "light_generate",
+    "light_shade",
+    "light_connect",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

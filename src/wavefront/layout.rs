@@ -23,6 +23,7 @@ pub struct GpuParams {
     pub has_environment: u32,
     pub epsilon: f32,
     pub _pad: u32,
+    pub scene_sphere: [f32; 4],
 }
 
 #[repr(C)]
@@ -119,6 +120,7 @@ impl SceneData {
             has_environment: env.is_some() as u32,
             epsilon: Tracer::new(scene, bvh).epsilon(),
             _pad: 0,
+            scene_sphere: env.map_or([0.0; 4], |e| v4(e.scene_center, e.scene_radius)),
         };
         let tri_info = scene
             .triangles

@@ -17,7 +17,7 @@ use crate::film::Film;
 use crate::gpu::pipeline::Binding;
 use crate::gpu::timing::Timestamps;
 use crate::gpu::{BindingTable, Buffer, Gpu, Kernel};
-use crate::render::{RenderSettings, Rendered};
+use crate::render::{Integrator, RenderSettings, Rendered};
 use crate::scene::Scene;
 use crate::{Error, Result};
 use ash::vk;
@@ -106,6 +106,7 @@ fn bindings() -> Vec<Binding> {
         b("dispatch_args", "array<u32>", false),
         b("film", "array<vec4<f32>>", false),
         b("counter_totals", "array<atomic<u32>>", false),
+        b("splat_film", "array<atomic<u32>>", false),
     ]
 }
 
@@ -131,8 +132,8 @@ pub fn default_wavefront_size(gpu: &Gpu, pixels: u32) -> u32 {
     per_device.min(pixels)
 }
 
-/// Renders with the wavefront path tracer; `progress` hears finished samples.
-pub fn render_path(
+/// Renders with the wavefront path tracer or light tracer; `progress` hears finished samples.
+pub fn render(
     gpu: &Gpu,
     scene: &Scene,
     bvh: &Bvh,
@@ -153,9 +154,13 @@ pub fn render_path(
             gpu.limits.max_compute_work_group_count[0]
         )));
     }
-    let bounces = settings.max_depth.min(MAX_BOUNCES);
+    let light = settings.integrator == Integrator::Light;
     // Unbounded depth is cut at MAX_BOUNCES segments on the GPU (the counters have that many).
-    let data = SceneData::new(scene, bvh, bounces, settings.seed);
+    let max_depth = settings.max_depth.min(MAX_BOUNCES);
+    // Extension rays per pass: camera paths extend once per segment; light paths once less, since
+    // the camera connection makes the last segment.
+    let bounces = if light { max_depth - 1 } else { max_depth };
+    let data = SceneData::new(scene, bvh, max_depth, settings.seed);
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
@@ -186,7 +191,11 @@ pub fn render_path(
     let shadow_value = state("shadow ray contributions")?;
     let counters = Buffer::new(gpu, "queue counters", COUNTERS as u64 * 4, false)?;
     let dispatch_args = Buffer::new(gpu, "indirect dispatch arguments", 2 * 12, false)?;
-    let film = Buffer::new(gpu, "film", pixels as u64 * 16, false)?;
+    let film_bytes = if light { 16 } else { pixels as u64 * 16 };
+    let film = Buffer::new(gpu, "film", film_bytes, false)?;
+    // Light tracing: 32.32 fixed point per channel, as two u32 words (shared/splat.wgsl).
+    let splat_bytes = if light { pixels as u64 * 24 } else { 16 };
+    let splat_film = Buffer::new(gpu, "splat film", splat_bytes, false)?;
     let counter_totals = Buffer::new(gpu, "counter totals", COUNTERS as u64 * 4, true)?;
     let path_state_bytes = [
         &ray_origin,
@@ -231,19 +240,25 @@ pub fn render_path(
         &dispatch_args,
         &film,
         &counter_totals,
+        &splat_film,
     ]);
     let wg = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
     let pre = prelude(bvh.depth());
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
+    let (generate, shade, connect) = if light {
+        ("light_generate", "light_shade", "light_connect")
+    } else {
+        ("generate", "shade", "connect")
+    };
     let k = Kernels {
-        generate: kernel("generate")?,
+        generate: kernel(generate)?,
         extend: kernel("extend")?,
-        shade: kernel("shade")?,
-        connect: kernel("connect")?,
+        shade: kernel(shade)?,
+        connect: kernel(connect)?,
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
     };
-    let timestamps_per_pass = 2 + 5 * bounces;
+    let timestamps_per_pass = 4 + 5 * bounces;
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
     let cb = gpu.allocate_command_buffer()?;
@@ -278,10 +293,11 @@ pub fn render_path(
         counters: &counters,
         dispatch_args: &dispatch_args,
         bounces,
+        light,
     };
 
     let result = (|| -> Result<()> {
-        recorder.clear(cb, &film, &counter_totals)?;
+        recorder.clear(cb, &[&film, &splat_film, &counter_totals])?;
         let mut first_pixel = 0;
         while first_pixel < pixels {
             let count = capacity.min(pixels - first_pixel);
@@ -318,16 +334,31 @@ pub fn render_path(
     gpu.free_command_buffer(cb);
     result?;
 
-    let sums: Vec<[f32; 4]> = film.download(gpu, pixels as usize)?;
     let mut out = Film::new(w, h);
-    for (p, s) in out.pixels.iter_mut().zip(&sums) {
-        *p = glam::Vec3::new(s[0], s[1], s[2]) / settings.spp as f32;
+    if light {
+        let words: Vec<[u32; 6]> = splat_film.download(gpu, pixels as usize)?;
+        let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / 4294967296.0;
+        let scale = crate::reference::light::splat_scale(settings.spp) as f64;
+        for (p, s) in out.pixels.iter_mut().zip(&words) {
+            *p = glam::Vec3::new(
+                (fixed(s[0], s[1]) * scale) as f32,
+                (fixed(s[2], s[3]) * scale) as f32,
+                (fixed(s[4], s[5]) * scale) as f32,
+            );
+        }
+    } else {
+        let sums: Vec<[f32; 4]> = film.download(gpu, pixels as usize)?;
+        for (p, s) in out.pixels.iter_mut().zip(&sums) {
+            *p = glam::Vec3::new(s[0], s[1], s[2]) / settings.spp as f32;
+        }
     }
     stats.gpu_seconds = stage_times.iter().map(|s| s.seconds).sum();
     stats.stages = stage_times;
     stats.rays_per_bounce = totals[..bounces as usize].to_vec();
+    // Light paths connect one more vertex than they extend (y0 on the emitter).
+    let connections = bounces + light as u32;
     stats.shadow_rays_per_bounce =
-        totals[SHADOW_COUNTERS as usize..(SHADOW_COUNTERS + bounces) as usize].to_vec();
+        totals[SHADOW_COUNTERS as usize..(SHADOW_COUNTERS + connections) as usize].to_vec();
     let rays: u64 = stats.rays_per_bounce.iter().sum::<u64>()
         + stats.shadow_rays_per_bounce.iter().sum::<u64>();
     if crate::gpu::validation_errors() > 0 {
@@ -357,9 +388,10 @@ struct Recorder<'a> {
     counters: &'a Buffer,
     dispatch_args: &'a Buffer,
     bounces: u32,
+    light: bool,
 }
 
-// Indices into the stage list of `render_path`.
+// Indices into the stage list of `render`.
 const GENERATE: usize = 0;
 const SETUP: usize = 1;
 const EXTEND: usize = 2;
@@ -399,16 +431,15 @@ impl Recorder<'_> {
             .map_err(crate::gpu::vk_err("vkEndCommandBuffer"))
     }
 
-    /// Zeroes the film and the counter totals.
-    fn clear(&self, cb: vk::CommandBuffer, film: &Buffer, totals: &Buffer) -> Result<()> {
+    /// Zeroes the films and the counter totals.
+    fn clear(&self, cb: vk::CommandBuffer, buffers: &[&Buffer]) -> Result<()> {
         self.begin(cb)?;
-        unsafe {
-            self.gpu
-                .device
-                .cmd_fill_buffer(cb, film.raw, 0, vk::WHOLE_SIZE, 0);
-            self.gpu
-                .device
-                .cmd_fill_buffer(cb, totals.raw, 0, vk::WHOLE_SIZE, 0);
+        for b in buffers {
+            unsafe {
+                self.gpu
+                    .device
+                    .cmd_fill_buffer(cb, b.raw, 0, vk::WHOLE_SIZE, 0)
+            };
         }
         self.end(cb)?;
         self.gpu.submit_and_wait(cb, "clearing the film")
@@ -461,6 +492,18 @@ impl Recorder<'_> {
             labels.push(stage);
         };
         let groups = count.div_ceil(WORKGROUP_SIZE);
+        // dispatch_setup and connect for shadow-ray (path) or camera-connection (light) set k.
+        let connect = |sample: u32,
+                       k: u32,
+                       labels: &mut Vec<usize>,
+                       timed: &mut dyn FnMut(usize, &mut Vec<usize>)| {
+            let setup = [SHADOW_COUNTERS + k, 1, first_pixel, count];
+            self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
+            timed(SETUP, labels);
+            let push = [sample, k, first_pixel, count];
+            self.dispatch(cb, &self.k.connect, push, None, 1);
+            timed(CONNECT, labels);
+        };
         for sample in samples {
             unsafe {
                 self.gpu
@@ -468,65 +511,32 @@ impl Recorder<'_> {
                     .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
             }
             self.gpu.barrier(cb);
-            self.dispatch(
-                cb,
-                &self.k.generate,
-                [sample, 0, first_pixel, count],
-                Some(groups),
-                0,
-            );
+            let push = [sample, 0, first_pixel, count];
+            self.dispatch(cb, &self.k.generate, push, Some(groups), 0);
             timed(GENERATE, &mut labels);
-            for bounce in 0..self.bounces {
-                self.dispatch(
-                    cb,
-                    &self.k.dispatch_setup,
-                    [bounce, 0, first_pixel, count],
-                    Some(1),
-                    0,
-                );
-                timed(SETUP, &mut labels);
-                self.dispatch(
-                    cb,
-                    &self.k.extend,
-                    [sample, bounce, first_pixel, count],
-                    None,
-                    0,
-                );
-                timed(EXTEND, &mut labels);
-                self.dispatch(
-                    cb,
-                    &self.k.shade,
-                    [sample, bounce, first_pixel, count],
-                    None,
-                    0,
-                );
-                timed(SHADE, &mut labels);
-                self.dispatch(
-                    cb,
-                    &self.k.dispatch_setup,
-                    [SHADOW_COUNTERS + bounce, 1, first_pixel, count],
-                    Some(1),
-                    0,
-                );
-                timed(SETUP, &mut labels);
-                self.dispatch(
-                    cb,
-                    &self.k.connect,
-                    [sample, bounce, first_pixel, count],
-                    None,
-                    1,
-                );
-                timed(CONNECT, &mut labels);
+            if self.light {
+                // The camera connections of the emitter vertices.
+                connect(sample, 0, &mut labels, &mut timed);
             }
-            // At least one thread per counter, which accumulate also adds to the totals.
+            for bounce in 0..self.bounces {
+                let setup = [bounce, 0, first_pixel, count];
+                self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
+                timed(SETUP, &mut labels);
+                let push = [sample, bounce, first_pixel, count];
+                self.dispatch(cb, &self.k.extend, push, None, 0);
+                timed(EXTEND, &mut labels);
+                self.dispatch(cb, &self.k.shade, push, None, 0);
+                timed(SHADE, &mut labels);
+                // Path tracing: this bounce's shadow rays; light tracing: the camera connections
+                // of the vertex just shaded (y_{bounce+1}).
+                connect(sample, bounce + self.light as u32, &mut labels, &mut timed);
+            }
+            // At least one thread per counter, which accumulate also adds to the totals; light
+            // paths have splatted already, so there it only adds the counters (count 0).
             let acc_groups = groups.max((COUNTERS as u32).div_ceil(WORKGROUP_SIZE));
-            self.dispatch(
-                cb,
-                &self.k.accumulate,
-                [sample, 0, first_pixel, count],
-                Some(acc_groups),
-                0,
-            );
+            let acc_count = if self.light { 0 } else { count };
+            let push = [sample, 0, first_pixel, acc_count];
+            self.dispatch(cb, &self.k.accumulate, push, Some(acc_groups), 0);
             timed(ACCUMULATE, &mut labels);
         }
         self.gpu.barrier_to_host(cb);

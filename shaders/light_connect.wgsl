@@ -1,0 +1,19 @@
+// light_connect: visibility of the camera connections of light vertex y_k (k = push.b); a free
+// segment splats its value onto its pixel (fixed point, see shared/splat.wgsl).
+#import bvh
+#import splat
+
+override WORKGROUP_SIZE: u32 = 64u;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn light_connect(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= atomicLoad(&counters[SHADOW_COUNTERS + push.b]) {
+        return;
+    }
+    let origin = shadow_origin[id.x];
+    let dir = shadow_dir[id.x];
+    if !any_hit(origin.xyz, dir.xyz, origin.w) {
+        let value = shadow_value[id.x];
+        splat(bitcast<u32>(value.w), value.xyz);
+    }
+}

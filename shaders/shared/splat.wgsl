@@ -1,0 +1,32 @@
+// Camera connections of light paths and the deterministic splat film.
+
+// A camera connection of light vertex y_k to test in light_connect: the splat lands on `pixel`
+// if the segment is free.
+fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32) {
+    let record = atomicAdd(&counters[SHADOW_COUNTERS + k], 1u);
+    shadow_origin[record] = vec4<f32>(origin, t_max);
+    shadow_dir[record] = vec4<f32>(dir, 0.0);
+    shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));
+}
+
+// Adds `v` (≥ 0) to film word pair `word`, `word + 1` as 32.32 fixed point. Integer addition is
+// exact and order-independent, so the film is bit-identical from run to run (f32 atomics were
+// not); the carry makes the two u32 atomics one 64-bit add, so no 64-bit atomics are needed.
+fn splat_add(word: u32, v: f32) {
+    let clamped = clamp(v, 0.0, 2147483647.0);
+    let whole = floor(clamped);
+    let hi = u32(whole);
+    let lo = u32(min((clamped - whole) * 4294967296.0, 4294967295.0));
+    let old = atomicAdd(&splat_film[word], lo);
+    var carry = 0u;
+    if old + lo < old {
+        carry = 1u;
+    }
+    atomicAdd(&splat_film[word + 1u], hi + carry);
+}
+
+fn splat(pixel: u32, value: vec3<f32>) {
+    splat_add(6u * pixel, value.x);
+    splat_add(6u * pixel + 2u, value.y);
+    splat_add(6u * pixel + 4u, value.z);
+}

@@ -1,0 +1,132 @@
+//! The wavefront light tracer on Vulkan (lavapipe in CI) against the CPU light tracer, the
+//! furnace's exact value and Mitsuba, with validation on. Skipped where no Vulkan device exists.
+
+mod common;
+
+use common::{assert_agree, load};
+use pathwave::film::{stats, Film};
+use pathwave::gpu::Gpu;
+use pathwave::render::{self, Integrator, RenderSettings};
+use pathwave::scene::Scene;
+
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn gpu() -> Option<Gpu> {
+    match Gpu::with_validation(None, Gpu::validation_available()) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            println!("skipped: no Vulkan device ({e})");
+            None
+        }
+    }
+}
+
+fn light(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
+    RenderSettings {
+        integrator: Integrator::Light,
+        spp,
+        max_depth,
+        seed,
+    }
+}
+
+fn on_gpu(gpu: &Gpu, scene: &Scene, s: RenderSettings) -> Film {
+    let bvh = render::build_bvh(scene);
+    let (r, _) = pathwave::wavefront::render(gpu, scene, &bvh, &s, None, &|_| {}).unwrap();
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    r.film
+}
+
+fn on_cpu(scene: &Scene, s: RenderSettings) -> Film {
+    let bvh = render::build_bvh(scene);
+    render::render_cpu(scene, &bvh, &s, &|_| {}).unwrap().film
+}
+
+fn total(f: &Film) -> f64 {
+    f.pixels.iter().map(|p| (p.x + p.y + p.z) as f64).sum()
+}
+
+#[test]
+fn same_seed_splats_what_the_cpu_splats() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    for (file, size) in [
+        ("scenes/cornell.gltf", 64),
+        ("scenes/furnace.gltf", 32),
+        // No emitter: light paths start from the environment.
+        ("tests/data/models/Box/glTF-Binary/Box.glb", 48),
+    ] {
+        let scene = load(file, size, size);
+        let s = light(8, 8, 71);
+        let g = on_gpu(&gpu, &scene, s);
+        let c = on_cpu(&scene, s);
+        let within = stats::fraction_within(&g, &c, 1e-3);
+        // The fixed-point film is exact, so its total equals the sum of the splats: a lost add
+        // would show as a gap to the CPU's total far above float rounding.
+        let energy = (total(&g) - total(&c)).abs() / total(&c);
+        println!(
+            "{file}: {:.2}% of pixels within 1e-3, total energy off by {energy:.2e}",
+            within * 100.0
+        );
+        assert!(
+            within >= 0.95,
+            "{file}: only {:.2}% of pixels agree",
+            within * 100.0
+        );
+        assert!(energy < 1e-5, "{file}: splat energy differs by {energy:e}");
+    }
+}
+
+#[test]
+fn splat_film_is_bit_identical_between_runs() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 48, 48);
+    let a = on_gpu(&gpu, &scene, light(8, 8, 81));
+    let b = on_gpu(&gpu, &scene, light(8, 8, 81));
+    assert!(a == b, "two runs with the same seed differ");
+}
+
+#[test]
+fn furnace_is_exact_with_gpu_light_tracing() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/furnace.gltf", 64, 64);
+    let g = on_gpu(&gpu, &scene, light(128, 8, 91));
+    let exact = Film {
+        width: 64,
+        height: 64,
+        pixels: vec![glam::Vec3::splat(2.0 * (1.0 - 0.5f32.powi(8))); 64 * 64],
+    };
+    assert_agree("gpu_light_furnace_d8", &g, &exact, 0.01, 0.03);
+}
+
+#[test]
+fn cornell_light_matches_path_and_mitsuba() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("tests/data/reference/cornell.gltf", 128, 128);
+    let g = on_gpu(&gpu, &scene, light(128, 8, 101));
+    let reference = |name: &str| {
+        Film::load_exr(&common::repo(&format!("tests/data/reference/{name}")))
+            .unwrap()
+            .downsample(2)
+    };
+    assert_agree(
+        "gpu_light_vs_mitsuba_path",
+        &g,
+        &reference("cornell_path_d8.exr"),
+        0.01,
+        0.05,
+    );
+    // Path tracing at 4× the samples (on the CPU, whose image the GPU path tracer reproduces per
+    // pixel: tests/gpu_path.rs), so the comparison's noise is mostly the light tracer's.
+    let path = on_cpu(
+        &scene,
+        RenderSettings {
+            integrator: Integrator::Path,
+            ..light(512, 8, 102)
+        },
+    );
+    assert_agree("gpu_light_vs_path", &g, &path, 0.01, 0.05);
+}
