@@ -66,5 +66,39 @@ fn main() {
             );
         }
         println!("vulkan / cpu ({integrator:?}): {:.2}", vk / cpu);
+        if integrator == Integrator::Light {
+            // The cost of the deterministic splats: connect stage time, fixed point vs f32 CAS.
+            for splat in [
+                pathwave::wavefront::Splat::Fixed,
+                pathwave::wavefront::Splat::Float,
+            ] {
+                let options = pathwave::wavefront::GpuOptions {
+                    splat,
+                    ..Default::default()
+                };
+                let connect: Vec<f64> = (0..REPEATS)
+                    .map(|_| {
+                        let (_, s) = pathwave::wavefront::render_with(
+                            gpu,
+                            &scene,
+                            &bvh,
+                            &settings,
+                            &options,
+                            &|_| {},
+                        )
+                        .unwrap();
+                        s.stages
+                            .iter()
+                            .find(|s| s.name == "connect")
+                            .unwrap()
+                            .seconds
+                    })
+                    .collect();
+                println!(
+                    "        connect with {splat:?} splats: {:.3} s",
+                    median(connect)
+                );
+            }
+        }
     }
 }

@@ -52,6 +52,9 @@ struct RenderArgs {
     /// Paths in flight on the GPU (default: chosen from the device).
     #[arg(long)]
     wavefront_size: Option<u32>,
+    /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
+    #[arg(long, value_enum, default_value = "fixed")]
+    splat: wavefront::Splat,
     /// Samples per pixel (light tracing: light paths per pixel).
     #[arg(long, default_value_t = 16)]
     spp: u32,
@@ -165,6 +168,10 @@ fn run_render(args: RenderArgs) -> Result<()> {
             .progress_chars("=> "),
     );
     let backend = choose_backend(args.backend, args.device.as_deref())?;
+    let options = wavefront::GpuOptions {
+        wavefront_size: args.wavefront_size,
+        splat: args.splat,
+    };
     let (rendered, gpu_stats) = match &backend {
         Chosen::Cpu => (
             render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?,
@@ -178,9 +185,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
                 );
             }
             let (r, s) =
-                wavefront::render(gpu, &scene, &bvh, &settings, args.wavefront_size, &|n| {
-                    bar.inc(n)
-                })?;
+                wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|n| bar.inc(n))?;
             (r, Some(s))
         }
     };

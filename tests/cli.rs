@@ -185,3 +185,42 @@ fn an_unknown_device_fails_cleanly() {
         .join("never-written.exr")
         .exists());
 }
+
+#[test]
+fn same_seed_gives_identical_files_on_every_backend() {
+    // 96 rows make several EXR chunks, whose order in the file must not vary either.
+    let dir = tempfile::tempdir().unwrap();
+    for integrator in ["path", "light"] {
+        for backend in ["cpu", "auto"] {
+            let files: Vec<_> = (0..2)
+                .map(|i| {
+                    let out = dir.path().join(format!("{integrator}-{backend}-{i}.exr"));
+                    let o = pathwave(&[
+                        "render",
+                        "scenes/cornell.gltf",
+                        "--integrator",
+                        integrator,
+                        "--backend",
+                        backend,
+                        "--spp",
+                        "2",
+                        "--width",
+                        "96",
+                        "--height",
+                        "96",
+                        "--seed",
+                        "3",
+                        "--output",
+                        out.to_str().unwrap(),
+                    ]);
+                    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+                    std::fs::read(&out).unwrap()
+                })
+                .collect();
+            assert!(
+                files[0] == files[1],
+                "{integrator} on {backend}: files differ"
+            );
+        }
+    }
+}

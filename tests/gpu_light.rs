@@ -130,3 +130,27 @@ fn cornell_light_matches_path_and_mitsuba() {
     );
     assert_agree("gpu_light_vs_path", &g, &path, 0.01, 0.05);
 }
+
+#[test]
+fn float_splats_agree_with_fixed_point() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 48, 48);
+    let bvh = render::build_bvh(&scene);
+    let s = light(8, 8, 111);
+    let run = |splat| {
+        let options = pathwave::wavefront::GpuOptions {
+            splat,
+            ..Default::default()
+        };
+        pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {})
+            .unwrap()
+            .0
+            .film
+    };
+    let fixed = run(pathwave::wavefront::Splat::Fixed);
+    let float = run(pathwave::wavefront::Splat::Float);
+    // Same paths, same splats; only the rounding of the sums differs.
+    let within = stats::fraction_within(&float, &fixed, 1e-4);
+    assert!(within >= 0.999, "{:.3}% within 1e-4", within * 100.0);
+}

@@ -1,5 +1,8 @@
 // Camera connections of light paths and the deterministic splat film.
 
+// true: f32 compare-and-swap splats (--splat float, for measurements); false: fixed point.
+override SPLAT_FLOAT: bool = false;
+
 // A camera connection of light vertex y_k to test in light_connect: the splat lands on `pixel`
 // if the segment is free.
 fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32) {
@@ -25,8 +28,27 @@ fn splat_add(word: u32, v: f32) {
     atomicAdd(&splat_film[word + 1u], hi + carry);
 }
 
+// The alternative for the measurements (--splat float): f32 sums by compare-and-swap in the
+// first three words of the pixel; the order of the adds changes the low bits from run to run.
+fn splat_add_float(word: u32, v: f32) {
+    var old = atomicLoad(&splat_film[word]);
+    loop {
+        let r = atomicCompareExchangeWeak(&splat_film[word], old, bitcast<u32>(bitcast<f32>(old) + v));
+        if r.exchanged {
+            break;
+        }
+        old = r.old_value;
+    }
+}
+
 fn splat(pixel: u32, value: vec3<f32>) {
-    splat_add(6u * pixel, value.x);
-    splat_add(6u * pixel + 2u, value.y);
-    splat_add(6u * pixel + 4u, value.z);
+    if SPLAT_FLOAT {
+        splat_add_float(6u * pixel, value.x);
+        splat_add_float(6u * pixel + 1u, value.y);
+        splat_add_float(6u * pixel + 2u, value.z);
+    } else {
+        splat_add(6u * pixel, value.x);
+        splat_add(6u * pixel + 2u, value.y);
+        splat_add(6u * pixel + 4u, value.z);
+    }
 }

@@ -96,8 +96,10 @@ impl Film {
             }),
         );
         let mut cursor = Cursor::new(Vec::new());
+        // Sequential writing keeps the chunk order, so the same image gives the same bytes.
         image
             .write()
+            .non_parallel()
             .to_buffered(&mut cursor)
             .map_err(|e| crate::Error::Image {
                 path: path.to_path_buf(),

@@ -132,6 +132,25 @@ pub fn default_wavefront_size(gpu: &Gpu, pixels: u32) -> u32 {
     per_device.min(pixels)
 }
 
+/// How light-tracing splats accumulate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Splat {
+    /// 32.32 fixed point in u32 word pairs: exact and bit-identical from run to run.
+    #[default]
+    Fixed,
+    /// f32 added by compare-and-swap: the order of the adds changes the low bits.
+    Float,
+}
+
+/// Choices that only the GPU backend has.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GpuOptions {
+    /// Paths in flight (default: chosen from the device).
+    pub wavefront_size: Option<u32>,
+    pub splat: Splat,
+}
+
 /// Renders with the wavefront path tracer or light tracer; `progress` hears finished samples.
 pub fn render(
     gpu: &Gpu,
@@ -141,7 +160,25 @@ pub fn render(
     wavefront_size: Option<u32>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
+    let options = GpuOptions {
+        wavefront_size,
+        ..Default::default()
+    };
+    render_with(gpu, scene, bvh, settings, &options, progress)
+}
+
+/// `render` with every GPU option.
+pub fn render_with(
+    gpu: &Gpu,
+    scene: &Scene,
+    bvh: &Bvh,
+    settings: &RenderSettings,
+    options: &GpuOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Rendered, GpuStats)> {
     settings.validate()?;
+    let wavefront_size = options.wavefront_size;
+    let float_splats = options.splat == Splat::Float;
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w * h;
@@ -245,6 +282,10 @@ pub fn render(
     let wg = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
     let pre = prelude(bvh.depth());
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
+    let splat_mode = [
+        ("WORKGROUP_SIZE", WORKGROUP_SIZE as f64),
+        ("SPLAT_FLOAT", float_splats as u32 as f64),
+    ];
     let (generate, shade, connect) = if light {
         ("light_generate", "light_shade", "light_connect")
     } else {
@@ -254,7 +295,11 @@ pub fn render(
         generate: kernel(generate)?,
         extend: kernel("extend")?,
         shade: kernel(shade)?,
-        connect: kernel(connect)?,
+        connect: if light {
+            Kernel::new(gpu, &table, &pre, connect, &splat_mode)?
+        } else {
+            kernel(connect)?
+        },
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
     };
@@ -340,10 +385,15 @@ pub fn render(
         let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / 4294967296.0;
         let scale = crate::reference::light::splat_scale(settings.spp) as f64;
         for (p, s) in out.pixels.iter_mut().zip(&words) {
+            let rgb = if float_splats {
+                [0, 1, 2].map(|c| f32::from_bits(s[c]) as f64)
+            } else {
+                [fixed(s[0], s[1]), fixed(s[2], s[3]), fixed(s[4], s[5])]
+            };
             *p = glam::Vec3::new(
-                (fixed(s[0], s[1]) * scale) as f32,
-                (fixed(s[2], s[3]) * scale) as f32,
-                (fixed(s[4], s[5]) * scale) as f32,
+                (rgb[0] * scale) as f32,
+                (rgb[1] * scale) as f32,
+                (rgb[2] * scale) as f32,
             );
         }
     } else {
