@@ -158,32 +158,24 @@ pub fn validate(
     target: Target,
 ) -> Result<(naga::Module, naga::valid::ModuleInfo)> {
     use naga::valid::Capabilities as C;
-    let module = naga::front::wgsl::parse_str(&src.text).map_err(|e| {
-        let at = e
-            .location(&src.text)
-            .map(|l| src.where_is(l.line_number as usize))
-            .unwrap_or_default();
-        Error::Shader {
-            file: format!("{name}.wgsl"),
-            message: format!("{at}: {}", e.emit_to_string(&src.text)),
-        }
-    })?;
+    // Errors name the shader file and line the composed line came from.
+    let fail = |at: Option<naga::SourceLocation>, message: String| Error::Shader {
+        file: format!("{name}.wgsl"),
+        message: format!(
+            "{}: {message}",
+            at.map(|l| src.where_is(l.line_number as usize))
+                .unwrap_or_default()
+        ),
+    };
+    let module = naga::front::wgsl::parse_str(&src.text)
+        .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
     let mut caps = C::IMMEDIATES;
     if target.int64_atomics {
         caps |= C::SHADER_INT64 | C::SHADER_INT64_ATOMIC_ALL_OPS;
     }
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
         .validate(&module)
-        .map_err(|e| {
-            let at = e
-                .location(&src.text)
-                .map(|l| src.where_is(l.line_number as usize))
-                .unwrap_or_default();
-            Error::Shader {
-                file: format!("{name}.wgsl"),
-                message: format!("{at}: {}", e.emit_to_string(&src.text)),
-            }
-        })?;
+        .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
     Ok((module, info))
 }
 

@@ -234,7 +234,8 @@ pub fn render_with(
     let splat_bytes = if light { pixels as u64 * 24 } else { 16 };
     let splat_film = Buffer::new(gpu, "splat film", splat_bytes, false)?;
     let counter_totals = Buffer::new(gpu, "counter totals", COUNTERS as u64 * 4, true)?;
-    let path_state_bytes = [
+    // In binding order (see `bindings`).
+    let path_state = [
         &ray_origin,
         &ray_dir,
         &throughput,
@@ -245,13 +246,11 @@ pub fn render_with(
         &shadow_origin,
         &shadow_dir,
         &shadow_value,
-    ]
-    .iter()
-    .map(|b| b.size)
-    .sum();
+    ];
+    let path_state_bytes = path_state.iter().map(|b| b.size).sum();
 
     let table = BindingTable::new(gpu, bindings())?;
-    table.bind(&[
+    let mut all = vec![
         &params,
         &nodes,
         &triangles,
@@ -263,22 +262,16 @@ pub fn render_with(
         &emitters,
         &emitter_cdf,
         &emitter_of_triangle,
-        &ray_origin,
-        &ray_dir,
-        &throughput,
-        &radiance,
-        &prev_position,
-        &hits,
-        &ray_queue,
-        &shadow_origin,
-        &shadow_dir,
-        &shadow_value,
+    ];
+    all.extend(path_state);
+    all.extend([
         &counters,
         &dispatch_args,
         &film,
         &counter_totals,
         &splat_film,
     ]);
+    table.bind(&all);
     let wg = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
     let pre = prelude(bvh.depth());
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
