@@ -66,6 +66,33 @@ fn main() {
             );
         }
         println!("vulkan / cpu ({integrator:?}): {:.2}", vk / cpu);
+        if integrator == Integrator::Path {
+            let options = pathwave::wavefront::GpuOptions {
+                schedule: pathwave::wavefront::Schedule::Megakernel,
+                ..Default::default()
+            };
+            let mega = median(
+                (0..REPEATS)
+                    .map(|_| {
+                        let (r, _) = pathwave::wavefront::render_with(
+                            gpu,
+                            &scene,
+                            &bvh,
+                            &settings,
+                            &options,
+                            &|_| {},
+                        )
+                        .unwrap();
+                        r.samples_per_second()
+                    })
+                    .collect(),
+            );
+            println!(
+                "vulkan  Path megakernel: {:.3} M samples/s (wavefront / megakernel: {:.2})",
+                mega * 1e-6,
+                vk / mega
+            );
+        }
         if integrator == Integrator::Light {
             // The cost of the deterministic splats: connect stage time, fixed point vs f32 CAS.
             for splat in [

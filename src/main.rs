@@ -52,6 +52,9 @@ struct RenderArgs {
     /// Paths in flight on the GPU (default: chosen from the device).
     #[arg(long)]
     wavefront_size: Option<u32>,
+    /// GPU schedule: one dispatch per stage, or whole paths per dispatch (path tracing).
+    #[arg(long, value_enum, default_value = "wavefront")]
+    kernel: wavefront::Schedule,
     /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
     #[arg(long, value_enum, default_value = "fixed")]
     splat: wavefront::Splat,
@@ -171,6 +174,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
     let options = wavefront::GpuOptions {
         wavefront_size: args.wavefront_size,
         splat: args.splat,
+        schedule: args.kernel,
     };
     let (rendered, gpu_stats) = match &backend {
         Chosen::Cpu => (

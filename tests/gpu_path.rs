@@ -206,3 +206,34 @@ fn an_unknown_device_is_a_clear_error() {
         "{msg}"
     );
 }
+
+#[test]
+fn megakernel_gives_the_wavefronts_image() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 64, 64);
+    let bvh = render::build_bvh(&scene);
+    let s = settings(8, 8, 121);
+    let run = |schedule| {
+        let options = wavefront::GpuOptions {
+            schedule,
+            ..Default::default()
+        };
+        wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {}).unwrap()
+    };
+    let (w, ws) = run(wavefront::Schedule::Wavefront);
+    let (m, ms) = run(wavefront::Schedule::Megakernel);
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    // The same shared functions trace the same paths: only compiler rounding may differ.
+    let within = stats::fraction_within(&m.film, &w.film, 1e-5);
+    assert!(within >= 0.99, "{:.2}% of pixels agree", within * 100.0);
+    assert_eq!(m.rays, w.rays, "both cast the same rays");
+    assert_eq!(
+        ms.rays_per_bounce[0],
+        ws.rays_per_bounce.iter().sum::<u64>()
+    );
+    assert!(ms
+        .stages
+        .iter()
+        .any(|s| s.name == "megakernel" && s.dispatches == 8));
+}

@@ -38,6 +38,14 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../shaders/shared/splat.wgsl"),
     ),
     (
+        "shared/path.wgsl",
+        include_str!("../../shaders/shared/path.wgsl"),
+    ),
+    (
+        "megakernel.wgsl",
+        include_str!("../../shaders/megakernel.wgsl"),
+    ),
+    (
         "shared/types.wgsl",
         include_str!("../../shaders/shared/types.wgsl"),
     ),
@@ -78,6 +86,7 @@ pub const STAGES: &[&str] = &[
     "light_generate",
     "light_shade",
     "light_connect",
+    "megakernel",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

@@ -52,7 +52,8 @@ pub struct GpuStats {
     pub paths_in_flight: u32,
     pub workgroup_size: u32,
     pub stages: Vec<StageStats>,
-    /// Paths extended at each bounce, summed over the render (bounce 0 = camera rays).
+    /// Paths extended at each bounce, summed over the render (bounce 0 = camera rays); the
+    /// megakernel reports one entry, all its rays.
     pub rays_per_bounce: Vec<u64>,
     /// Shadow rays traced at each bounce.
     pub shadow_rays_per_bounce: Vec<u64>,
@@ -71,6 +72,7 @@ struct Kernels {
     connect: Kernel,
     accumulate: Kernel,
     dispatch_setup: Kernel,
+    megakernel: Option<Kernel>,
 }
 
 /// Every binding of the schedule, in binding order (the WGSL declarations are generated).
@@ -143,12 +145,24 @@ pub enum Splat {
     Float,
 }
 
+/// How the GPU runs the paths.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    /// One stage per dispatch, paths in queues between them.
+    #[default]
+    Wavefront,
+    /// Whole paths in one dispatch, with the same shared shader functions (path tracing).
+    Megakernel,
+}
+
 /// Choices that only the GPU backend has.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GpuOptions {
     /// Paths in flight (default: chosen from the device).
     pub wavefront_size: Option<u32>,
     pub splat: Splat,
+    pub schedule: Schedule,
 }
 
 /// Renders with the wavefront path tracer or light tracer; `progress` hears finished samples.
@@ -179,6 +193,12 @@ pub fn render_with(
     settings.validate()?;
     let wavefront_size = options.wavefront_size;
     let float_splats = options.splat == Splat::Float;
+    let megakernel = options.schedule == Schedule::Megakernel;
+    if megakernel && settings.integrator == Integrator::Light {
+        return Err(Error::Settings(
+            "the megakernel runs path tracing only so far; use --kernel wavefront".into(),
+        ));
+    }
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w * h;
@@ -295,6 +315,11 @@ pub fn render_with(
         },
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
+        megakernel: if megakernel {
+            Some(kernel("megakernel")?)
+        } else {
+            None
+        },
     };
     let timestamps_per_pass = 4 + 5 * bounces;
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
@@ -315,6 +340,7 @@ pub fn render_with(
         "shade",
         "connect",
         "accumulate",
+        "megakernel",
     ]
     .iter()
     .map(|n| StageStats {
@@ -396,12 +422,21 @@ pub fn render_with(
         }
     }
     stats.gpu_seconds = stage_times.iter().map(|s| s.seconds).sum();
-    stats.stages = stage_times;
-    stats.rays_per_bounce = totals[..bounces as usize].to_vec();
-    // Light paths connect one more vertex than they extend (y0 on the emitter).
-    let connections = bounces + light as u32;
-    stats.shadow_rays_per_bounce =
-        totals[SHADOW_COUNTERS as usize..(SHADOW_COUNTERS + connections) as usize].to_vec();
+    stats.stages = stage_times
+        .into_iter()
+        .filter(|s| s.dispatches > 0)
+        .collect();
+    if megakernel {
+        // The megakernel counts rays, not queue sizes: one entry each, the totals.
+        stats.rays_per_bounce = vec![totals[0]];
+        stats.shadow_rays_per_bounce = vec![totals[SHADOW_COUNTERS as usize]];
+    } else {
+        stats.rays_per_bounce = totals[..bounces as usize].to_vec();
+        // Light paths connect one more vertex than they extend (y0 on the emitter).
+        let connections = bounces + light as u32;
+        stats.shadow_rays_per_bounce =
+            totals[SHADOW_COUNTERS as usize..(SHADOW_COUNTERS + connections) as usize].to_vec();
+    }
     let rays: u64 = stats.rays_per_bounce.iter().sum::<u64>()
         + stats.shadow_rays_per_bounce.iter().sum::<u64>();
     if crate::gpu::validation_errors() > 0 {
@@ -441,6 +476,7 @@ const EXTEND: usize = 2;
 const SHADE: usize = 3;
 const CONNECT: usize = 4;
 const ACCUMULATE: usize = 5;
+const MEGAKERNEL: usize = 6;
 
 impl Recorder<'_> {
     fn begin(&self, cb: vk::CommandBuffer) -> Result<()> {
@@ -547,6 +583,16 @@ impl Recorder<'_> {
             self.dispatch(cb, &self.k.connect, push, None, 1);
             timed(CONNECT, labels);
         };
+        if let Some(mega) = &self.k.megakernel {
+            for sample in samples {
+                let push = [sample, 0, first_pixel, count];
+                self.dispatch(cb, mega, push, Some(groups), 0);
+                timed(MEGAKERNEL, &mut labels);
+            }
+            self.gpu.barrier_to_host(cb);
+            self.end(cb)?;
+            return Ok(labels);
+        }
         for sample in samples {
             unsafe {
                 self.gpu

@@ -1,0 +1,51 @@
+// megakernel: whole camera paths in one dispatch (one thread per pixel of the tile, sample push.a),
+// with the same shared functions as the wavefront stages and the path state in registers: the
+// other side of the wavefront-versus-megakernel comparison.
+#import camera
+#import path
+
+override WORKGROUP_SIZE: u32 = 64u;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
+    let slot = id.x;
+    if slot >= push.count {
+        return;
+    }
+    let pixel = push.first_pixel + slot;
+    let px = pixel % params.width;
+    let py = pixel / params.width;
+    let jitter = sample4(pixel, push.a, 0u, params.seed);
+    var st: PathState;
+    st.origin = params.cam_position.xyz;
+    st.dir = camera_ray_direction(f32(px) + jitter.x, f32(py) + jitter.y);
+    st.prev_pdf = 0.0;
+    st.beta = vec3<f32>(1.0);
+    st.radiance = vec3<f32>(0.0);
+    var rays = 0u;
+    var shadow_rays = 0u;
+    for (var depth = 1u; depth <= params.max_depth; depth++) {
+        let h = closest_hit(st.origin, st.dir, infinity());
+        rays += 1u;
+        let shadow = path_vertex(&st, h, pixel, push.a, depth);
+        if shadow.valid {
+            shadow_rays += 1u;
+            if !any_hit(shadow.origin.xyz, shadow.dir, shadow.origin.w) {
+                st.radiance += shadow.value;
+            }
+        }
+        if !st.alive {
+            break;
+        }
+    }
+    let big = bitcast<f32>(0x7f800000u);
+    let l = st.radiance;
+    if abs(l.x) < big && abs(l.y) < big && abs(l.z) < big {
+        film[pixel] = vec4<f32>(film[pixel].xyz + l, 0.0);
+    } else {
+        atomicAdd(&counter_totals[INVALID_COUNTER], 1u);
+    }
+    // Per-bounce occupancy is not tracked here; the totals count the rays.
+    atomicAdd(&counter_totals[0], rays);
+    atomicAdd(&counter_totals[SHADOW_COUNTERS], shadow_rays);
+}

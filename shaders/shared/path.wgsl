@@ -1,0 +1,140 @@
+// One vertex of a camera path (src/reference/path.rs, one loop iteration), on a path state held
+// by the caller: the wavefront's shade stage keeps it in buffers, the megakernel in registers.
+#import rng
+#import warp
+#import bvh
+#import surface
+#import emitter
+
+struct PathState {
+    origin: vec3<f32>,
+    dir: vec3<f32>,
+    // Solid-angle pdf of the BSDF sample that made `dir`; 0 for the camera ray.
+    prev_pdf: f32,
+    beta: vec3<f32>,
+    radiance: vec3<f32>,
+    prev_position: vec3<f32>,
+    // Whether the path goes on to another vertex.
+    alive: bool,
+}
+
+// An emitter sample's shadow ray: its contribution counts when the segment is free.
+struct ShadowRay {
+    // xyz: origin; w: t_max.
+    origin: vec4<f32>,
+    dir: vec3<f32>,
+    value: vec3<f32>,
+    valid: bool,
+}
+
+// Shades x_depth, the surface `h` the ray (*st).dir found (or a miss): adds the emission the
+// BSDF sample found, returns the emitter sample's shadow ray, and samples the next direction
+// ((*st).alive tells whether there is one).
+fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, depth: u32) -> ShadowRay {
+    var out = ShadowRay(vec4<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), false);
+    (*st).alive = false;
+    let seed = params.seed;
+    let dir = (*st).dir;
+    let prev_pdf = (*st).prev_pdf;
+    var beta = (*st).beta;
+
+    if h.triangle == MISS {
+        // Left the scene: the environment, if any, is the emitter.
+        if params.has_environment != 0u {
+            var weight = 1.0;
+            if prev_pdf > 0.0 {
+                weight = power_heuristic(prev_pdf, params.env_radiance.w * UNIFORM_SPHERE_PDF);
+            }
+            (*st).radiance += beta * params.env_radiance.xyz * weight;
+        }
+        return out;
+    }
+    let x = interaction(h, dir);
+    if !x.scatters {
+        return out; // a one-sided back face
+    }
+    let wo = -dir;
+
+    // Strategy 1: the BSDF-sampled ray found an emitter.
+    let emitter = emitter_of_triangle[x.triangle];
+    if emitter != NOT_EMISSIVE {
+        let le = emitter_radiance(emitter, x.ng, wo);
+        var weight = 1.0;
+        if prev_pdf > 0.0 {
+            // Both pdfs in the area measure at x: p_A = p_ω · |cos θ_x| / d².
+            let to_prev = x.position - (*st).prev_position;
+            let d2 = dot(to_prev, to_prev);
+            let cos_x = abs(dot(x.ng, wo));
+            let pdf_bsdf_area = prev_pdf * cos_x / d2;
+            let pdf_light_area = emitters[emitter].pdf_select / emitters[emitter].area;
+            weight = power_heuristic(pdf_bsdf_area, pdf_light_area);
+        }
+        (*st).radiance += beta * le * weight;
+    }
+    if depth >= params.max_depth {
+        return out;
+    }
+
+    // Strategy 2: next-event estimation; dims::emitter(depth) = 2·depth - 1.
+    let u = sample4(pixel, sample, 2u * depth - 1u, seed);
+    let s = sample_emitter(u.xyz);
+    if s.emitter < params.emitter_count {
+        let to_y = s.position - x.position;
+        let d2 = dot(to_y, to_y);
+        let wi = to_y / sqrt(d2);
+        let fs = bsdf_eval(x, wi);
+        let le = emitter_radiance(s.emitter, s.normal, -wi);
+        let cos_x = dot(wi, x.ns);
+        let cos_y = abs(dot(s.normal, -wi));
+        let zero = vec3<f32>(0.0);
+        if !(all(fs == zero) || all(le == zero) || cos_x <= 0.0 || d2 <= 0.0) {
+            let g = cos_x * cos_y / d2;
+            let start = offset_ray_origin(x.position, x.ng);
+            var side = s.normal;
+            if dot(s.normal, -wi) <= 0.0 {
+                side = -s.normal;
+            }
+            let end = offset_ray_origin(s.position, side);
+            let pdf_bsdf_area = bsdf_pdf(x, wi) * cos_y / d2;
+            let weight = power_heuristic(s.pdf, pdf_bsdf_area);
+            let contribution = fs * g * le / s.pdf * weight;
+            out = ShadowRay(vec4<f32>(start, 1.0), end - start, beta * contribution, true);
+        }
+    } else {
+        // The environment: a direction uniform on the sphere (solid-angle measure).
+        let wi = uniform_sphere(u.yz);
+        let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
+        let fs = bsdf_eval(x, wi);
+        let cos_x = dot(wi, x.ns);
+        if !(all(fs == vec3<f32>(0.0)) || cos_x <= 0.0) {
+            let weight = power_heuristic(pdf_dir, bsdf_pdf(x, wi));
+            let contribution = fs * cos_x * params.env_radiance.xyz / pdf_dir * weight;
+            out = ShadowRay(vec4<f32>(offset_ray_origin(x.position, x.ng), infinity()), wi, beta * contribution, true);
+        }
+    }
+
+    // Extend: wi ∝ cos θ about the shading normal; dims::bsdf(depth) = 2·depth.
+    let ub = sample4(pixel, sample, 2u * depth, seed);
+    let wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
+    let pdf_dir = bsdf_pdf(x, wi);
+    if pdf_dir <= 0.0 {
+        return out;
+    }
+    let fs = bsdf_eval(x, wi);
+    let cos_s = dot(wi, x.ns);
+    beta *= fs * cos_s / pdf_dir;
+    if depth >= RR_DEPTH {
+        let q = min(max_component(beta), 0.95);
+        if u.w >= q {
+            return out;
+        }
+        beta /= q;
+    }
+    (*st).beta = beta;
+    (*st).prev_position = x.position;
+    (*st).origin = offset_ray_origin(x.position, x.ng);
+    (*st).dir = wi;
+    (*st).prev_pdf = pdf_dir;
+    (*st).alive = true;
+    return out;
+}
