@@ -9,6 +9,7 @@
 //!   (unless the glTF material is `doubleSided`, where both sides scatter and emit).
 //! - Box pixel filter: a sample counts only in the pixel it falls in. Row 0 is the top.
 
+pub mod bench;
 pub mod bvh;
 pub mod error;
 pub mod film;

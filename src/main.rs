@@ -27,6 +27,9 @@ struct Cli {
 enum Command {
     /// Render a glTF 2.0 scene to an EXR or PNG image.
     Render(RenderArgs),
+    /// Measure: R renders after a warm-up, per configuration (sweeps of wavefront and workgroup
+    /// sizes on the GPU); prints a table and writes JSON (schema pathwave-bench/1).
+    Bench(BenchArgs),
     /// List the Vulkan devices with the limits that matter to the wavefront.
     Devices,
     /// Compare two EXR images: relative MSE, ratio of means, worst 16×16 block-mean error.
@@ -84,6 +87,42 @@ struct RenderArgs {
     threads: Option<usize>,
 }
 
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// The scene (.gltf or .glb).
+    scene: PathBuf,
+    #[arg(long, value_enum, default_value = "path")]
+    integrator: Integrator,
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: Backend,
+    #[arg(long, value_enum, default_value = "wavefront")]
+    kernel: wavefront::Schedule,
+    /// Paths in flight to sweep, comma-separated (GPU; default: the device's choice).
+    #[arg(long, value_delimiter = ',')]
+    wavefront_size: Vec<u32>,
+    /// Threads per workgroup to sweep, comma-separated (GPU; default 64).
+    #[arg(long, value_delimiter = ',')]
+    workgroup_size: Vec<u32>,
+    #[arg(long, default_value_t = 16)]
+    spp: u32,
+    #[arg(long, default_value_t = 8)]
+    max_depth: u32,
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    #[arg(long, default_value_t = 256)]
+    height: u32,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// Timed renders per configuration (after one warm-up).
+    #[arg(long, default_value_t = 3)]
+    repeat: u32,
+    /// Write the report as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    #[arg(long)]
+    device: Option<String>,
+}
+
 #[derive(Serialize)]
 struct RenderStats<'a> {
     scene: &'a str,
@@ -113,6 +152,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(args),
+        Command::Bench(args) => run_bench(args),
         Command::Devices => run_devices(),
         Command::Diff { a, b } => run_diff(&a, &b),
     };
@@ -175,6 +215,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
         wavefront_size: args.wavefront_size,
         splat: args.splat,
         schedule: args.kernel,
+        workgroup_size: None,
     };
     let (rendered, gpu_stats) = match &backend {
         Chosen::Cpu => (
@@ -271,6 +312,89 @@ fn choose_backend(backend: Backend, device: Option<&str>) -> Result<Chosen> {
             }
         },
     }
+}
+
+fn run_bench(args: BenchArgs) -> Result<()> {
+    if args.repeat == 0 {
+        bail!("--repeat must be at least 1");
+    }
+    let scene = Scene::load(&args.scene, args.width, args.height)?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    let bvh = render::build_bvh(&scene);
+    let backend = choose_backend(args.backend, args.device.as_deref())?;
+    let sweep = |v: &[u32]| -> Vec<Option<u32>> {
+        if v.is_empty() {
+            vec![None]
+        } else {
+            v.iter().map(|&x| Some(x)).collect()
+        }
+    };
+    let plan = pathwave::bench::BenchPlan {
+        settings: RenderSettings {
+            integrator: args.integrator,
+            spp: args.spp,
+            max_depth: args.max_depth,
+            seed: args.seed,
+        },
+        repeat: args.repeat,
+        gpu: match &backend {
+            Chosen::Cpu => None,
+            Chosen::Vulkan(g) => Some((g.as_ref(), args.kernel)),
+        },
+        wavefront_sizes: sweep(&args.wavefront_size),
+        workgroup_sizes: sweep(&args.workgroup_size),
+    };
+    let report = pathwave::bench::run(&scene, &bvh, &plan)?;
+    println!(
+        "{} {:?} on {} ({:?}{}), {}x{}, {} spp, max depth {}, {} renders each",
+        report.scene,
+        report.integrator,
+        report.device,
+        report.backend,
+        report
+            .kernel
+            .map(|k| format!(", {k:?}"))
+            .unwrap_or_default(),
+        args.width,
+        args.height,
+        args.spp,
+        args.max_depth,
+        args.repeat
+    );
+    for c in &report.configurations {
+        let s = &c.samples_per_second;
+        print!(
+            "  paths {:>8}  workgroup {:>4}:  {:.3} M samples/s (min {:.3}, max {:.3}), {:.2} M rays/s",
+            c.paths_in_flight.map_or("-".into(), |p| p.to_string()),
+            c.workgroup_size.map_or("-".into(), |p| p.to_string()),
+            s.median * 1e-6,
+            s.min * 1e-6,
+            s.max * 1e-6,
+            c.rays_per_second.median * 1e-6
+        );
+        if let Some(bytes) = c.path_state_bytes {
+            print!(", path state {:.1} MiB", bytes as f64 / (1 << 20) as f64);
+        }
+        println!();
+        for st in &c.stages {
+            println!(
+                "      {:<15} {:>9.4} s {:>5.1}% {:>7} dispatches",
+                st.name,
+                st.seconds,
+                100.0 * st.share,
+                st.dispatches
+            );
+        }
+        if !c.rays_per_bounce.is_empty() {
+            println!("      paths alive per bounce: {:?}", c.rays_per_bounce);
+        }
+    }
+    if let Some(path) = &args.json {
+        write_atomically(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    Ok(())
 }
 
 fn run_devices() -> Result<()> {

@@ -224,3 +224,74 @@ fn same_seed_gives_identical_files_on_every_backend() {
         }
     }
 }
+
+#[test]
+fn bench_writes_the_documented_json() {
+    let dir = tempfile::tempdir().unwrap();
+    for backend in ["cpu", "auto"] {
+        let json = dir.path().join(format!("bench-{backend}.json"));
+        let o = pathwave(&[
+            "bench",
+            "scenes/cornell.gltf",
+            "--backend",
+            backend,
+            "--spp",
+            "1",
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--repeat",
+            "2",
+            "--wavefront-size",
+            "256,1024",
+            "--workgroup-size",
+            "32,64",
+            "--json",
+            json.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("M samples/s"));
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        assert_eq!(r["schema"], "pathwave-bench/1");
+        for key in [
+            "scene",
+            "integrator",
+            "backend",
+            "kernel",
+            "device",
+            "spp",
+            "max_depth",
+            "resolution",
+            "repeat",
+        ] {
+            assert!(r.get(key).is_some(), "report lacks {key}");
+        }
+        let configs = r["configurations"].as_array().unwrap();
+        let on_gpu = r["backend"] == "vulkan";
+        // The sweep is 2 × 2 on the GPU; the CPU has one configuration.
+        assert_eq!(configs.len(), if on_gpu { 4 } else { 1 });
+        for c in configs {
+            let s = &c["samples_per_second"];
+            let (min, med, max) = (
+                s["min"].as_f64().unwrap(),
+                s["median"].as_f64().unwrap(),
+                s["max"].as_f64().unwrap(),
+            );
+            assert!(0.0 < min && min <= med && med <= max, "{s}");
+            assert!(c["rays_per_second"]["median"].as_f64().unwrap() > 0.0);
+            if on_gpu {
+                let stages = c["stages"].as_array().unwrap();
+                let share: f64 = stages.iter().map(|st| st["share"].as_f64().unwrap()).sum();
+                assert!((share - 1.0).abs() < 1e-6, "stage shares sum to {share}");
+                assert_eq!(
+                    c["rays_per_bounce"][0],
+                    32 * 32,
+                    "every camera ray extended"
+                );
+                assert!(c["path_state_bytes"].as_u64().unwrap() > 0);
+            }
+        }
+    }
+}

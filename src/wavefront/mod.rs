@@ -25,7 +25,7 @@ use layout::SceneData;
 use serde::Serialize;
 use std::time::Instant;
 
-/// Threads per workgroup of every stage (the WGSL `WORKGROUP_SIZE` override).
+/// Threads per workgroup of every stage by default (the WGSL `WORKGROUP_SIZE` override).
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Bounces a pass records at most (the counter layout in types.wgsl).
 pub const MAX_BOUNCES: u32 = 64;
@@ -163,6 +163,8 @@ pub struct GpuOptions {
     pub wavefront_size: Option<u32>,
     pub splat: Splat,
     pub schedule: Schedule,
+    /// Threads per workgroup (default `WORKGROUP_SIZE`).
+    pub workgroup_size: Option<u32>,
 }
 
 /// Renders with the wavefront path tracer or light tracer; `progress` hears finished samples.
@@ -192,6 +194,13 @@ pub fn render_with(
 ) -> Result<(Rendered, GpuStats)> {
     settings.validate()?;
     let wavefront_size = options.wavefront_size;
+    let workgroup_size = options.workgroup_size.unwrap_or(WORKGROUP_SIZE);
+    if workgroup_size == 0 || workgroup_size > gpu.limits.max_compute_work_group_invocations {
+        return Err(Error::Settings(format!(
+            "workgroup size {workgroup_size} is outside 1..={} for this device",
+            gpu.limits.max_compute_work_group_invocations
+        )));
+    }
     let float_splats = options.splat == Splat::Float;
     let megakernel = options.schedule == Schedule::Megakernel;
     if megakernel && settings.integrator == Integrator::Light {
@@ -205,7 +214,7 @@ pub fn render_with(
     let capacity = wavefront_size
         .unwrap_or_else(|| default_wavefront_size(gpu, pixels))
         .clamp(1, pixels);
-    if capacity.div_ceil(WORKGROUP_SIZE) > gpu.limits.max_compute_work_group_count[0] {
+    if capacity.div_ceil(workgroup_size) > gpu.limits.max_compute_work_group_count[0] {
         return Err(Error::Settings(format!(
             "--wavefront-size {capacity} needs more workgroups than the device's limit of {}",
             gpu.limits.max_compute_work_group_count[0]
@@ -292,11 +301,11 @@ pub fn render_with(
         &splat_film,
     ]);
     table.bind(&all);
-    let wg = [("WORKGROUP_SIZE", WORKGROUP_SIZE as f64)];
+    let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
     let pre = prelude(bvh.depth());
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
     let splat_mode = [
-        ("WORKGROUP_SIZE", WORKGROUP_SIZE as f64),
+        ("WORKGROUP_SIZE", workgroup_size as f64),
         ("SPLAT_FLOAT", float_splats as u32 as f64),
     ];
     let (generate, shade, connect) = if light {
@@ -329,7 +338,7 @@ pub fn render_with(
     let mut stats = GpuStats {
         device: gpu.info.name.clone(),
         paths_in_flight: capacity,
-        workgroup_size: WORKGROUP_SIZE,
+        workgroup_size,
         path_state_bytes,
         ..Default::default()
     };
@@ -358,6 +367,7 @@ pub fn render_with(
         dispatch_args: &dispatch_args,
         bounces,
         light,
+        workgroup_size,
     };
 
     let result = (|| -> Result<()> {
@@ -467,6 +477,7 @@ struct Recorder<'a> {
     dispatch_args: &'a Buffer,
     bounces: u32,
     light: bool,
+    workgroup_size: u32,
 }
 
 // Indices into the stage list of `render`.
@@ -570,7 +581,7 @@ impl Recorder<'_> {
             self.timestamps.write(cb, q);
             labels.push(stage);
         };
-        let groups = count.div_ceil(WORKGROUP_SIZE);
+        let groups = count.div_ceil(self.workgroup_size);
         // dispatch_setup and connect for shadow-ray (path) or camera-connection (light) set k.
         let connect = |sample: u32,
                        k: u32,
@@ -622,7 +633,7 @@ impl Recorder<'_> {
             }
             // At least one thread per counter, which accumulate also adds to the totals; light
             // paths have splatted already, so there it only adds the counters (count 0).
-            let acc_groups = groups.max((COUNTERS as u32).div_ceil(WORKGROUP_SIZE));
+            let acc_groups = groups.max((COUNTERS as u32).div_ceil(self.workgroup_size));
             let acc_count = if self.light { 0 } else { count };
             let push = [sample, 0, first_pixel, acc_count];
             self.dispatch(cb, &self.k.accumulate, push, Some(acc_groups), 0);
