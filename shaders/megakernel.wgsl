@@ -49,3 +49,4 @@ fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
     atomicAdd(&counter_totals[0], rays);
     atomicAdd(&counter_totals[SHADOW_COUNTERS], shadow_rays);
 }
+

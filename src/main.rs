@@ -55,7 +55,7 @@ struct RenderArgs {
     /// Paths in flight on the GPU (default: chosen from the device).
     #[arg(long)]
     wavefront_size: Option<u32>,
-    /// GPU schedule: one dispatch per stage, or whole paths per dispatch (path tracing).
+    /// GPU schedule: one dispatch per stage, or whole paths per dispatch.
     #[arg(long, value_enum, default_value = "wavefront")]
     kernel: wavefront::Schedule,
     /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).

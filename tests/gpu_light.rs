@@ -154,3 +154,27 @@ fn float_splats_agree_with_fixed_point() {
     let within = stats::fraction_within(&float, &fixed, 1e-4);
     assert!(within >= 0.999, "{:.3}% within 1e-4", within * 100.0);
 }
+
+#[test]
+fn light_megakernel_gives_the_wavefronts_image() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 48, 48);
+    let bvh = render::build_bvh(&scene);
+    let s = light(8, 8, 131);
+    let run = |schedule| {
+        let options = pathwave::wavefront::GpuOptions {
+            schedule,
+            ..Default::default()
+        };
+        pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {})
+            .unwrap()
+            .0
+    };
+    let w = run(pathwave::wavefront::Schedule::Wavefront);
+    let m = run(pathwave::wavefront::Schedule::Megakernel);
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    let within = stats::fraction_within(&m.film, &w.film, 1e-5);
+    assert!(within >= 0.99, "{:.2}% of pixels agree", within * 100.0);
+    assert_eq!(m.rays, w.rays, "both cast the same rays");
+}

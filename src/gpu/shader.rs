@@ -7,72 +7,36 @@
 use crate::{Error, Result};
 use std::collections::HashSet;
 
+/// (path under `shaders/`, text) of one shader file.
+macro_rules! shader_file {
+    ($path:literal) => {
+        ($path, include_str!(concat!("../../shaders/", $path)))
+    };
+}
+
 /// Every file under `shaders/`, by its path relative to that folder.
 pub const FILES: &[(&str, &str)] = &[
-    ("generate.wgsl", include_str!("../../shaders/generate.wgsl")),
-    ("extend.wgsl", include_str!("../../shaders/extend.wgsl")),
-    ("shade.wgsl", include_str!("../../shaders/shade.wgsl")),
-    ("connect.wgsl", include_str!("../../shaders/connect.wgsl")),
-    (
-        "accumulate.wgsl",
-        include_str!("../../shaders/accumulate.wgsl"),
-    ),
-    (
-        "dispatch_setup.wgsl",
-        include_str!("../../shaders/dispatch_setup.wgsl"),
-    ),
-    (
-        "light_generate.wgsl",
-        include_str!("../../shaders/light_generate.wgsl"),
-    ),
-    (
-        "light_shade.wgsl",
-        include_str!("../../shaders/light_shade.wgsl"),
-    ),
-    (
-        "light_connect.wgsl",
-        include_str!("../../shaders/light_connect.wgsl"),
-    ),
-    (
-        "shared/splat.wgsl",
-        include_str!("../../shaders/shared/splat.wgsl"),
-    ),
-    (
-        "shared/path.wgsl",
-        include_str!("../../shaders/shared/path.wgsl"),
-    ),
-    (
-        "megakernel.wgsl",
-        include_str!("../../shaders/megakernel.wgsl"),
-    ),
-    (
-        "shared/types.wgsl",
-        include_str!("../../shaders/shared/types.wgsl"),
-    ),
-    (
-        "shared/rng.wgsl",
-        include_str!("../../shaders/shared/rng.wgsl"),
-    ),
-    (
-        "shared/bvh.wgsl",
-        include_str!("../../shaders/shared/bvh.wgsl"),
-    ),
-    (
-        "shared/camera.wgsl",
-        include_str!("../../shaders/shared/camera.wgsl"),
-    ),
-    (
-        "shared/surface.wgsl",
-        include_str!("../../shaders/shared/surface.wgsl"),
-    ),
-    (
-        "shared/emitter.wgsl",
-        include_str!("../../shaders/shared/emitter.wgsl"),
-    ),
-    (
-        "shared/warp.wgsl",
-        include_str!("../../shaders/shared/warp.wgsl"),
-    ),
+    shader_file!("generate.wgsl"),
+    shader_file!("extend.wgsl"),
+    shader_file!("shade.wgsl"),
+    shader_file!("connect.wgsl"),
+    shader_file!("accumulate.wgsl"),
+    shader_file!("dispatch_setup.wgsl"),
+    shader_file!("light_generate.wgsl"),
+    shader_file!("light_shade.wgsl"),
+    shader_file!("light_connect.wgsl"),
+    shader_file!("megakernel.wgsl"),
+    shader_file!("light_megakernel.wgsl"),
+    shader_file!("shared/types.wgsl"),
+    shader_file!("shared/rng.wgsl"),
+    shader_file!("shared/bvh.wgsl"),
+    shader_file!("shared/camera.wgsl"),
+    shader_file!("shared/surface.wgsl"),
+    shader_file!("shared/emitter.wgsl"),
+    shader_file!("shared/warp.wgsl"),
+    shader_file!("shared/splat.wgsl"),
+    shader_file!("shared/path.wgsl"),
+    shader_file!("shared/light_path.wgsl"),
 ];
 
 /// The stage shaders (one entry point each, named like the file).
@@ -87,6 +51,7 @@ pub const STAGES: &[&str] = &[
     "light_shade",
     "light_connect",
     "megakernel",
+    "light_megakernel",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

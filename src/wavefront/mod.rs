@@ -152,7 +152,7 @@ pub enum Schedule {
     /// One stage per dispatch, paths in queues between them.
     #[default]
     Wavefront,
-    /// Whole paths in one dispatch, with the same shared shader functions (path tracing).
+    /// Whole paths in one dispatch, with the same shared shader functions.
     Megakernel,
 }
 
@@ -203,11 +203,6 @@ pub fn render_with(
     }
     let float_splats = options.splat == Splat::Float;
     let megakernel = options.schedule == Schedule::Megakernel;
-    if megakernel && settings.integrator == Integrator::Light {
-        return Err(Error::Settings(
-            "the megakernel runs path tracing only so far; use --kernel wavefront".into(),
-        ));
-    }
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w * h;
@@ -324,10 +319,16 @@ pub fn render_with(
         },
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
-        megakernel: if megakernel {
-            Some(kernel("megakernel")?)
-        } else {
-            None
+        megakernel: match (megakernel, light) {
+            (false, _) => None,
+            (true, false) => Some(kernel("megakernel")?),
+            (true, true) => Some(Kernel::new(
+                gpu,
+                &table,
+                &pre,
+                "light_megakernel",
+                &splat_mode,
+            )?),
         },
     };
     let timestamps_per_pass = 4 + 5 * bounces;

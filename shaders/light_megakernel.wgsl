@@ -1,0 +1,35 @@
+// light_megakernel: whole light paths in one dispatch (one per pixel of the tile), with the same
+// shared functions as light_generate and light_shade, splatting as they go.
+#import light_path
+#import splat
+
+override WORKGROUP_SIZE: u32 = 64u;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn light_megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
+    let slot = id.x;
+    if slot >= push.count {
+        return;
+    }
+    let index = push.first_pixel + slot;
+    var st: LightState;
+    var rays = 0u;
+    var connections = 0u;
+    var c = light_start(&st, index, push.a);
+    for (var i = 1u; ; i++) {
+        if c.valid {
+            connections += 1u;
+            if !any_hit(c.origin.xyz, c.dir, c.origin.w) {
+                splat(c.pixel, c.value);
+            }
+        }
+        if !st.alive {
+            break;
+        }
+        let h = closest_hit(st.origin, st.dir, infinity());
+        rays += 1u;
+        c = light_vertex(&st, h, index, push.a, i);
+    }
+    atomicAdd(&counter_totals[0], rays);
+    atomicAdd(&counter_totals[SHADOW_COUNTERS], connections);
+}
