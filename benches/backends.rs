@@ -48,7 +48,11 @@ fn main() {
                 pathwave::wavefront::render(gpu, &scene, &bvh, &settings, None, &|_| {}).unwrap()
             })
             .collect();
-        let vk = median(runs.iter().map(|r| r.0.samples_per_second()).collect());
+        // Rendering time only (the batches), as the CPU's is: no upload or pipeline creation.
+        let rate = |r: &(pathwave::render::Rendered, pathwave::wavefront::GpuStats)| {
+            r.0.samples as f64 / r.1.batch_wall_seconds
+        };
+        let vk = median(runs.iter().map(rate).collect());
         let stats = &runs.last().unwrap().1;
         println!(
             "vulkan  {integrator:?}: {:.3} M samples/s on {} ({} paths in flight)",

@@ -22,8 +22,13 @@ pub struct Spread {
 impl Spread {
     fn of(mut v: Vec<f64>) -> Spread {
         v.sort_by(f64::total_cmp);
+        let n = v.len();
         Spread {
-            median: v[v.len() / 2],
+            median: if n % 2 == 1 {
+                v[n / 2]
+            } else {
+                0.5 * (v[n / 2 - 1] + v[n / 2])
+            },
             min: v[0],
             max: v[v.len() - 1],
         }
@@ -51,7 +56,8 @@ pub struct Configuration {
     pub samples_per_second: Spread,
     pub rays_per_second: Spread,
     pub stages: Vec<StageShare>,
-    /// Paths still alive (extended) at each bounce in one render; empty on the CPU.
+    /// Paths still alive (extended) at each bounce in one render; empty on the CPU; one entry,
+    /// the total, for the megakernel.
     pub rays_per_bounce: Vec<u64>,
     pub shadow_rays_per_bounce: Vec<u64>,
 }
@@ -129,11 +135,27 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
         kernel,
         device,
         spp: s.spp,
-        max_depth: s.max_depth,
+        // The GPU traces at most wavefront::MAX_BOUNCES segments.
+        max_depth: match plan.gpu {
+            Some(_) => s.max_depth.min(wavefront::MAX_BOUNCES),
+            None => s.max_depth,
+        },
         resolution: [cam.width, cam.height],
         repeat: plan.repeat,
         configurations,
     })
+}
+
+/// Per-second rates of each run: on the GPU over the batches' wall time (rendering only, as the
+/// CPU's time is), without the scene upload and pipeline creation.
+fn rates(runs: &[Rendered], stats: &[GpuStats], count: impl Fn(&Rendered) -> u64) -> Vec<f64> {
+    runs.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let seconds = stats.get(i).map_or(r.seconds, |s| s.batch_wall_seconds);
+            count(r) as f64 / seconds.max(1e-9)
+        })
+        .collect()
 }
 
 fn summarise(
@@ -145,9 +167,13 @@ fn summarise(
     let mut stages: Vec<StageShare> = Vec::new();
     if let Some(first) = stats.first() {
         let total: f64 = stats.iter().map(|s| s.gpu_seconds).sum::<f64>() / stats.len() as f64;
-        for (i, st) in first.stages.iter().enumerate() {
-            let seconds =
-                stats.iter().map(|s| s.stages[i].seconds).sum::<f64>() / stats.len() as f64;
+        for st in &first.stages {
+            let seconds = stats
+                .iter()
+                .flat_map(|s| s.stages.iter().filter(|x| x.name == st.name))
+                .map(|x| x.seconds)
+                .sum::<f64>()
+                / stats.len() as f64;
             stages.push(StageShare {
                 name: st.name.clone(),
                 seconds,
@@ -162,8 +188,8 @@ fn summarise(
         workgroup_size: last.map(|s| s.workgroup_size).or(workgroup_size),
         paths_in_flight: last.map(|s| s.paths_in_flight),
         path_state_bytes: last.map(|s| s.path_state_bytes),
-        samples_per_second: Spread::of(runs.iter().map(|r| r.samples_per_second()).collect()),
-        rays_per_second: Spread::of(runs.iter().map(|r| r.rays_per_second()).collect()),
+        samples_per_second: Spread::of(rates(runs, stats, |r| r.samples)),
+        rays_per_second: Spread::of(rates(runs, stats, |r| r.rays)),
         stages,
         rays_per_bounce: last.map(|s| s.rays_per_bounce.clone()).unwrap_or_default(),
         shadow_rays_per_bounce: last

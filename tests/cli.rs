@@ -242,7 +242,7 @@ fn bench_writes_the_documented_json() {
             "--height",
             "32",
             "--repeat",
-            "2",
+            "3",
             "--wavefront-size",
             "256,1024",
             "--workgroup-size",
@@ -270,6 +270,12 @@ fn bench_writes_the_documented_json() {
         }
         let configs = r["configurations"].as_array().unwrap();
         let on_gpu = r["backend"] == "vulkan";
+        if backend == "auto" && std::env::var_os("PATHWAVE_REQUIRE_GPU").is_some() {
+            assert!(on_gpu, "auto did not pick the Vulkan device");
+        }
+        if on_gpu {
+            assert_eq!(r["kernel"], "wavefront");
+        }
         // The sweep is 2 × 2 on the GPU; the CPU has one configuration.
         assert_eq!(configs.len(), if on_gpu { 4 } else { 1 });
         for c in configs {

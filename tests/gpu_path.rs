@@ -22,6 +22,11 @@ fn gpu() -> Option<Gpu> {
     match Gpu::with_validation(None, validation) {
         Ok(g) => Some(g),
         Err(e) => {
+            // CI installs lavapipe and sets this, so there a missing device fails the test.
+            assert!(
+                std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
+                "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
+            );
             println!("skipped: no Vulkan device ({e})");
             None
         }

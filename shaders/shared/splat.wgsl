@@ -15,11 +15,14 @@ fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value:
 // Adds `v` (≥ 0) to film word pair `word`, `word + 1` as 32.32 fixed point. Integer addition is
 // exact and order-independent, so the film is bit-identical from run to run (f32 atomics were
 // not); the carry makes the two u32 atomics one 64-bit add, so no 64-bit atomics are needed.
+// A pixel's sum before the 1/spp scale must stay below 2^32 (radiance × spp); single splats are
+// clamped below 2^31 (2147483520 is the largest f32 under it).
 fn splat_add(word: u32, v: f32) {
-    let clamped = clamp(v, 0.0, 2147483647.0);
+    let clamped = clamp(v, 0.0, 2147483520.0);
     let whole = floor(clamped);
     let hi = u32(whole);
-    let lo = u32(min((clamped - whole) * 4294967296.0, 4294967295.0));
+    // (clamped - whole) · 2^32 ≤ 2^32 - 256 in f32, so the conversion cannot overflow.
+    let lo = u32((clamped - whole) * 4294967296.0);
     let old = atomicAdd(&splat_film[word], lo);
     var carry = 0u;
     if old + lo < old {
@@ -42,6 +45,12 @@ fn splat_add_float(word: u32, v: f32) {
 }
 
 fn splat(pixel: u32, value: vec3<f32>) {
+    // Non-finite splats are dropped and counted, as the CPU light tracer does.
+    let big = bitcast<f32>(0x7f800000u);
+    if !(abs(value.x) < big && abs(value.y) < big && abs(value.z) < big) {
+        atomicAdd(&counter_totals[INVALID_COUNTER], 1u);
+        return;
+    }
     if SPLAT_FLOAT {
         splat_add_float(6u * pixel, value.x);
         splat_add_float(6u * pixel + 1u, value.y);
