@@ -527,3 +527,69 @@ fn bundled_models_load_renders_and_warns() {
         start.elapsed().as_secs_f64()
     );
 }
+
+/// The GPU backends against the CPU reference on every real model (textures, vertex colours,
+/// double-sided materials, environment light, big meshes): with the same seed both integrators
+/// must trace the same paths. Skipped without a Vulkan device (or ../shared, for the corpus).
+#[test]
+fn every_model_renders_the_same_on_the_gpu() {
+    let gpu =
+        match pathwave::gpu::Gpu::with_validation(None, pathwave::gpu::Gpu::validation_available())
+        {
+            Ok(g) => g,
+            Err(e) => {
+                assert!(
+                    std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
+                    "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
+                );
+                println!("skipped: no Vulkan device ({e})");
+                return;
+            }
+        };
+    let mut models = find_models(&bundled_models());
+    if let Some(root) = shared_samples("every_model_renders_the_same_on_the_gpu") {
+        models.extend(find_models(&root));
+    }
+    let mut failures = Vec::new();
+    for path in &models {
+        let scene = pathwave::scene::Scene::load(path, 32, 32).unwrap();
+        let bvh = pathwave::render::build_bvh(&scene);
+        for integrator in [
+            pathwave::render::Integrator::Path,
+            pathwave::render::Integrator::Light,
+        ] {
+            let s = pathwave::render::RenderSettings {
+                integrator,
+                spp: 2,
+                max_depth: 4,
+                seed: 5,
+            };
+            let cpu = pathwave::render::render_cpu(&scene, &bvh, &s, &|_| {})
+                .unwrap()
+                .film;
+            let gpu_film = match pathwave::wavefront::render(&gpu, &scene, &bvh, &s, None, &|_| {})
+            {
+                Ok((r, _)) => r.film,
+                Err(e) => {
+                    failures.push(format!("{}: {integrator:?}: {e}", path.display()));
+                    continue;
+                }
+            };
+            let within = pathwave::film::stats::fraction_within(&gpu_film, &cpu, 1e-3);
+            println!(
+                "{} {integrator:?}: {:.1}% of pixels within 1e-3",
+                path.display(),
+                100.0 * within
+            );
+            if within < 0.95 {
+                failures.push(format!(
+                    "{} {integrator:?}: only {:.1}% of pixels agree",
+                    path.display(),
+                    100.0 * within
+                ));
+            }
+        }
+    }
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
