@@ -197,3 +197,146 @@ fn summarise(
             .unwrap_or_default(),
     }
 }
+
+/// The font the plot's labels use (DejaVu Sans; licence in assets/fonts).
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// A PNG of the report: each configuration's stage times stacked (left) and the paths alive at
+/// each bounce (right). Written under a temporary name, then renamed.
+pub fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
+    use plotters::prelude::*;
+    let fail = |e: String| crate::Error::Image {
+        path: path.to_path_buf(),
+        message: format!("cannot draw the plot: {e}"),
+    };
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| fail("the built-in font is unreadable".into()))?;
+    let (w, h) = (1280u32, 560u32);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let (left, right) = root.split_horizontally(720);
+        let configs = &report.configurations;
+        let label = |c: &Configuration| match (c.paths_in_flight, c.workgroup_size) {
+            (Some(p), Some(g)) => format!("{p}/{g}"),
+            _ => "cpu".into(),
+        };
+        let stage_names: Vec<String> = configs
+            .first()
+            .map(|c| c.stages.iter().map(|s| s.name.clone()).collect())
+            .unwrap_or_default();
+        let top = configs
+            .iter()
+            .map(|c| c.stages.iter().map(|s| s.seconds).sum::<f64>())
+            .fold(1e-9, f64::max);
+        let caption = format!(
+            "{} {:?} on {}: stage seconds per render",
+            report.scene, report.integrator, report.device
+        );
+        let n = configs.len().max(1) as f64;
+        let mut chart = ChartBuilder::on(&left)
+            .caption(caption, ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(-0.5f64..n - 0.5, 0f64..top * 1.6)
+            .map_err(|e| fail(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(configs.len().max(1))
+            .x_label_formatter(&|x| {
+                let i = x.round() as usize;
+                configs.get(i).map(label).unwrap_or_default()
+            })
+            .x_desc("paths in flight / workgroup size")
+            .y_desc("seconds")
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        for (k, name) in stage_names.iter().enumerate() {
+            let color = Palette99::pick(k).to_rgba();
+            let bars = configs.iter().enumerate().map(|(i, c)| {
+                let below: f64 = c.stages[..k.min(c.stages.len())]
+                    .iter()
+                    .map(|s| s.seconds)
+                    .sum();
+                let own = c.stages.get(k).map_or(0.0, |s| s.seconds);
+                let x = i as f64;
+                Rectangle::new([(x - 0.35, below), (x + 0.35, below + own)], color.filled())
+            });
+            chart
+                .draw_series(bars)
+                .map_err(|e| fail(e.to_string()))?
+                .label(name.as_str())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 10, y + 5)], color.filled())
+                });
+        }
+        // Room above the bars for the legend.
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+
+        let bounces = configs
+            .iter()
+            .map(|c| c.rays_per_bounce.len())
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        let most = configs
+            .iter()
+            .flat_map(|c| c.rays_per_bounce.iter().copied())
+            .max()
+            .unwrap_or(1)
+            .max(1) as f64;
+        let mut occupancy = ChartBuilder::on(&right)
+            .caption("paths alive per bounce", ("sans-serif", 16))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..(bounces as f64 - 1.0).max(1.0), 0f64..most * 1.05)
+            .map_err(|e| fail(e.to_string()))?;
+        occupancy
+            .configure_mesh()
+            .x_desc("bounce")
+            .y_desc("paths")
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        for (i, c) in configs.iter().enumerate() {
+            let color = Palette99::pick(i + 3).to_rgba();
+            let points = c
+                .rays_per_bounce
+                .iter()
+                .enumerate()
+                .map(|(b, &v)| (b as f64, v as f64));
+            occupancy
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .map_err(|e| fail(e.to_string()))?
+                .label(label(c))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], color));
+        }
+        occupancy
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
+        root.present().map_err(|e| fail(e.to_string()))?;
+    }
+    let mut png = std::io::Cursor::new(Vec::new());
+    image::write_buffer_with_format(
+        &mut png,
+        &rgb,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| fail(e.to_string()))?;
+    crate::film::write_atomically(path, &png.into_inner())
+}

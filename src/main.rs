@@ -119,6 +119,9 @@ struct BenchArgs {
     /// Write the report as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Draw the stage times per configuration and the occupancy per bounce as a PNG.
+    #[arg(long)]
+    plot: Option<PathBuf>,
     #[arg(long)]
     device: Option<String>,
 }
@@ -393,6 +396,9 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     }
     if let Some(path) = &args.json {
         write_atomically(path, serde_json::to_string_pretty(&report)?.as_bytes())?;
+    }
+    if let Some(path) = &args.plot {
+        pathwave::bench::plot(&report, path)?;
     }
     Ok(())
 }

@@ -249,9 +249,16 @@ fn bench_writes_the_documented_json() {
             "32,64",
             "--json",
             json.to_str().unwrap(),
+            "--plot",
+            dir.path()
+                .join(format!("bench-{backend}.png"))
+                .to_str()
+                .unwrap(),
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stdout).contains("M samples/s"));
+        let plot = image::open(dir.path().join(format!("bench-{backend}.png"))).unwrap();
+        assert_eq!((plot.width(), plot.height()), (1280, 560));
         let r: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         assert_eq!(r["schema"], "pathwave-bench/1");
