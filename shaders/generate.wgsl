@@ -1,7 +1,6 @@
 // generate: one camera ray per pixel of the tile for sample push.a (the path state of
 // src/reference/path.rs at its start), and the first ray queue.
-#import rng
-#import camera
+#import path
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -11,17 +10,12 @@ fn generate(@builtin(global_invocation_id) id: vec3<u32>) {
     if slot >= push.count {
         return;
     }
-    let pixel = push.first_pixel + slot;
-    let px = pixel % params.width;
-    let py = pixel / params.width;
-    // dims::CAMERA = 0: [jitter x, jitter y, -, -]
-    let jitter = sample4(pixel, push.a, 0u, params.seed);
-    let dir = camera_ray_direction(f32(px) + jitter.x, f32(py) + jitter.y);
-    ray_origin[slot] = vec4<f32>(params.cam_position.xyz, 0.0);
+    let st = camera_path_start(push.first_pixel + slot, push.a);
+    ray_origin[slot] = vec4<f32>(st.origin, 0.0);
     // w: solid-angle pdf of the BSDF sample that made this ray; 0 marks the camera ray.
-    ray_dir[slot] = vec4<f32>(dir, 0.0);
-    throughput[slot] = vec4<f32>(1.0);
-    radiance[slot] = vec4<f32>(0.0);
+    ray_dir[slot] = vec4<f32>(st.dir, st.prev_pdf);
+    throughput[slot] = vec4<f32>(st.beta, 0.0);
+    radiance[slot] = vec4<f32>(st.radiance, 0.0);
     ray_queue[slot] = slot;
     if slot == 0u {
         atomicStore(&counters[0], push.count);

@@ -1,7 +1,6 @@
 // megakernel: whole camera paths in one dispatch (one thread per pixel of the tile, sample push.a),
 // with the same shared functions as the wavefront stages and the path state in registers: the
 // other side of the wavefront-versus-megakernel comparison.
-#import camera
 #import path
 
 override WORKGROUP_SIZE: u32 = 64u;
@@ -13,15 +12,7 @@ fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let pixel = push.first_pixel + slot;
-    let px = pixel % params.width;
-    let py = pixel / params.width;
-    let jitter = sample4(pixel, push.a, 0u, params.seed);
-    var st: PathState;
-    st.origin = params.cam_position.xyz;
-    st.dir = camera_ray_direction(f32(px) + jitter.x, f32(py) + jitter.y);
-    st.prev_pdf = 0.0;
-    st.beta = vec3<f32>(1.0);
-    st.radiance = vec3<f32>(0.0);
+    var st = camera_path_start(pixel, push.a);
     var rays = 0u;
     var shadow_rays = 0u;
     for (var depth = 1u; depth <= params.max_depth; depth++) {

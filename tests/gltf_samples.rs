@@ -6,6 +6,8 @@
 //! tests that need it say they are skipped when it is absent), and the few CC0 / CC-BY-4.0 ones
 //! copied with their licences into `tests/data/models`, which always run.
 
+mod common;
+
 use pathwave::film::Film;
 use pathwave::render::{self, RenderSettings};
 use pathwave::scene::Scene;
@@ -533,19 +535,7 @@ fn bundled_models_load_renders_and_warns() {
 /// must trace the same paths. Skipped without a Vulkan device (or ../shared, for the corpus).
 #[test]
 fn every_model_renders_the_same_on_the_gpu() {
-    let gpu =
-        match pathwave::gpu::Gpu::with_validation(None, pathwave::gpu::Gpu::validation_available())
-        {
-            Ok(g) => g,
-            Err(e) => {
-                assert!(
-                    std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
-                    "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
-                );
-                println!("skipped: no Vulkan device ({e})");
-                return;
-            }
-        };
+    let Some(gpu) = common::gpu() else { return };
     let mut models = find_models(&bundled_models());
     if let Some(root) = shared_samples("every_model_renders_the_same_on_the_gpu") {
         models.extend(find_models(&root));

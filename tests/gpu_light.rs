@@ -3,28 +3,11 @@
 
 mod common;
 
-use common::{assert_agree, load};
+use common::{assert_agree, gpu, load};
 use pathwave::film::{stats, Film};
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
-
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn gpu() -> Option<Gpu> {
-    match Gpu::with_validation(None, Gpu::validation_available()) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            // CI installs lavapipe and sets this, so there a missing device fails the test.
-            assert!(
-                std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
-                "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
-            );
-            println!("skipped: no Vulkan device ({e})");
-            None
-        }
-    }
-}
 
 fn light(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
     RenderSettings {
@@ -53,7 +36,7 @@ fn total(f: &Film) -> f64 {
 
 #[test]
 fn same_seed_splats_what_the_cpu_splats() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     for (file, size) in [
         ("scenes/cornell.gltf", 64),
@@ -84,7 +67,7 @@ fn same_seed_splats_what_the_cpu_splats() {
 
 #[test]
 fn splat_film_is_bit_identical_between_runs() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 48, 48);
     let a = on_gpu(&gpu, &scene, light(8, 8, 81));
@@ -94,7 +77,7 @@ fn splat_film_is_bit_identical_between_runs() {
 
 #[test]
 fn furnace_is_exact_with_gpu_light_tracing() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/furnace.gltf", 64, 64);
     let g = on_gpu(&gpu, &scene, light(128, 8, 91));
@@ -108,7 +91,7 @@ fn furnace_is_exact_with_gpu_light_tracing() {
 
 #[test]
 fn cornell_light_matches_path_and_mitsuba() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("tests/data/reference/cornell.gltf", 128, 128);
     let g = on_gpu(&gpu, &scene, light(128, 8, 101));
@@ -138,7 +121,7 @@ fn cornell_light_matches_path_and_mitsuba() {
 
 #[test]
 fn float_splats_agree_with_fixed_point() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 48, 48);
     let bvh = render::build_bvh(&scene);
@@ -162,7 +145,7 @@ fn float_splats_agree_with_fixed_point() {
 
 #[test]
 fn light_megakernel_gives_the_wavefronts_image() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 48, 48);
     let bvh = render::build_bvh(&scene);

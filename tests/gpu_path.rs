@@ -3,35 +3,12 @@
 
 mod common;
 
-use common::{assert_agree, load};
+use common::{assert_agree, gpu, load};
 use pathwave::film::{stats, Film};
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings, Rendered};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuStats};
-
-/// lavapipe runs every dispatch on all cores: GPU tests take turns, so one test's timing is not
-/// another's load.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn gpu() -> Option<Gpu> {
-    let validation = Gpu::validation_available();
-    if !validation {
-        println!("VK_LAYER_KHRONOS_validation is not installed: running without validation");
-    }
-    match Gpu::with_validation(None, validation) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            // CI installs lavapipe and sets this, so there a missing device fails the test.
-            assert!(
-                std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
-                "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
-            );
-            println!("skipped: no Vulkan device ({e})");
-            None
-        }
-    }
-}
 
 fn settings(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
     RenderSettings {
@@ -62,7 +39,7 @@ fn render_cpu(scene: &Scene, s: RenderSettings) -> Film {
 
 #[test]
 fn same_seed_traces_the_same_paths_as_the_cpu() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     for (file, size) in [("scenes/cornell.gltf", 64), ("scenes/furnace.gltf", 32)] {
         let scene = load(file, size, size);
@@ -81,7 +58,7 @@ fn same_seed_traces_the_same_paths_as_the_cpu() {
 
 #[test]
 fn cornell_matches_the_cpu_and_mitsuba_statistically() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     // A Cornell camera sample has a heavy tail (light reached by BSDF sampling), so the image
     // mean needs millions of samples to settle within 1%: 2M on the GPU here.
@@ -97,7 +74,7 @@ fn cornell_matches_the_cpu_and_mitsuba_statistically() {
 
 #[test]
 fn furnace_is_exact_on_the_gpu() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/furnace.gltf", 64, 64);
     let (g, _) = render_gpu(&gpu, &scene, settings(32, 8, 41), None);
@@ -111,7 +88,7 @@ fn furnace_is_exact_on_the_gpu() {
 
 #[test]
 fn tiles_and_batches_do_not_change_the_image() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 40, 40);
     let s = settings(4, 6, 51);
@@ -125,7 +102,7 @@ fn tiles_and_batches_do_not_change_the_image() {
 
 #[test]
 fn stats_count_every_stage_and_add_up() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     // Large enough that the submit overhead outside the timestamps is small.
     let scene = load("scenes/cornell.gltf", 128, 128);
@@ -179,7 +156,7 @@ fn stats_count_every_stage_and_add_up() {
 
 #[test]
 fn a_film_over_the_buffer_limit_is_a_clear_error() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let limit = gpu.limits.max_storage_buffer_range as u64;
     // A square film of 16 bytes per pixel just over the limit (or the largest image allowed,
@@ -198,7 +175,7 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
 
 #[test]
 fn an_unknown_device_is_a_clear_error() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     if gpu().is_none() {
         return;
     }
@@ -214,7 +191,7 @@ fn an_unknown_device_is_a_clear_error() {
 
 #[test]
 fn megakernel_gives_the_wavefronts_image() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 64, 64);
     let bvh = render::build_bvh(&scene);

@@ -5,6 +5,7 @@
 #import bvh
 #import surface
 #import emitter
+#import camera
 
 struct PathState {
     origin: vec3<f32>,
@@ -25,6 +26,22 @@ struct ShadowRay {
     dir: vec3<f32>,
     value: vec3<f32>,
     valid: bool,
+}
+
+// A camera path through pixel `pixel` for sample `sample`: the camera ray (dims::CAMERA = 0:
+// [jitter x, jitter y, -, -]) and unit throughput.
+fn camera_path_start(pixel: u32, sample: u32) -> PathState {
+    let jitter = sample4(pixel, sample, 0u, params.seed);
+    let px = pixel % params.width;
+    let py = pixel / params.width;
+    var st: PathState;
+    st.origin = params.cam_position.xyz;
+    st.dir = camera_ray_direction(f32(px) + jitter.x, f32(py) + jitter.y);
+    st.prev_pdf = 0.0;
+    st.beta = vec3<f32>(1.0);
+    st.radiance = vec3<f32>(0.0);
+    st.alive = true;
+    return st;
 }
 
 // Shades x_depth, the surface `h` the ray (*st).dir found (or a miss): adds the emission the

@@ -55,3 +55,28 @@ pub fn assert_agree(name: &str, a: &Film, b: &Film, mean_tol: f64, block_tol: f6
         );
     }
 }
+
+/// lavapipe runs every dispatch on all cores: GPU tests take turns, so one test's timing is not
+/// another's load.
+pub static GPU_TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// The Vulkan device with validation on where the layer is installed, or None (and a message)
+/// without one; CI installs lavapipe and sets PATHWAVE_REQUIRE_GPU, so there it must exist.
+pub fn gpu() -> Option<pathwave::gpu::Gpu> {
+    use pathwave::gpu::Gpu;
+    let validation = Gpu::validation_available();
+    if !validation {
+        println!("VK_LAYER_KHRONOS_validation is not installed: running without validation");
+    }
+    match Gpu::with_validation(None, validation) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            assert!(
+                std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
+                "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
+            );
+            println!("skipped: no Vulkan device ({e})");
+            None
+        }
+    }
+}
