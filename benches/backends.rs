@@ -6,6 +6,7 @@
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
+use pathwave::wavefront::{self, GpuOptions, GpuStats, Schedule, Splat};
 use std::path::Path;
 
 const REPEATS: usize = 3;
@@ -41,18 +42,22 @@ fn main() {
         );
         println!("cpu     {integrator:?}: {:.3} M samples/s", cpu * 1e-6);
         let Ok(gpu) = &gpu else { continue };
-        let warm = RenderSettings { spp: 1, ..settings };
-        pathwave::wavefront::render(gpu, &scene, &bvh, &warm, None, &|_| {}).unwrap();
-        let runs: Vec<_> = (0..REPEATS)
-            .map(|_| {
-                pathwave::wavefront::render(gpu, &scene, &bvh, &settings, None, &|_| {}).unwrap()
-            })
-            .collect();
-        // Rendering time only (the batches), as the CPU's is: no upload or pipeline creation.
-        let rate = |r: &(pathwave::render::Rendered, pathwave::wavefront::GpuStats)| {
-            r.0.samples as f64 / r.1.batch_wall_seconds
+        // REPEATS renders after a warm-up, each with its samples per second over the batches'
+        // wall time (rendering only, as the CPU's is: no upload or pipeline creation).
+        let gpu_runs = |options: GpuOptions| -> Vec<(f64, GpuStats)> {
+            let warm = RenderSettings { spp: 1, ..settings };
+            wavefront::render_with(gpu, &scene, &bvh, &warm, &options, &|_| {}).unwrap();
+            (0..REPEATS)
+                .map(|_| {
+                    let (r, s) =
+                        wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|_| {})
+                            .unwrap();
+                    (r.samples as f64 / s.batch_wall_seconds, s)
+                })
+                .collect()
         };
-        let vk = median(runs.iter().map(rate).collect());
+        let runs = gpu_runs(GpuOptions::default());
+        let vk = median(runs.iter().map(|r| r.0).collect());
         let stats = &runs.last().unwrap().1;
         println!(
             "vulkan  {integrator:?}: {:.3} M samples/s on {} ({} paths in flight)",
@@ -70,61 +75,36 @@ fn main() {
             );
         }
         println!("vulkan / cpu ({integrator:?}): {:.2}", vk / cpu);
-        if integrator == Integrator::Path {
-            let options = pathwave::wavefront::GpuOptions {
-                schedule: pathwave::wavefront::Schedule::Megakernel,
+        let mega = median(
+            gpu_runs(GpuOptions {
+                schedule: Schedule::Megakernel,
                 ..Default::default()
-            };
-            let mega = median(
-                (0..REPEATS)
-                    .map(|_| {
-                        let (r, _) = pathwave::wavefront::render_with(
-                            gpu,
-                            &scene,
-                            &bvh,
-                            &settings,
-                            &options,
-                            &|_| {},
-                        )
-                        .unwrap();
-                        r.samples_per_second()
-                    })
-                    .collect(),
-            );
-            println!(
-                "vulkan  Path megakernel: {:.3} M samples/s (wavefront / megakernel: {:.2})",
-                mega * 1e-6,
-                vk / mega
-            );
-        }
+            })
+            .iter()
+            .map(|r| r.0)
+            .collect(),
+        );
+        println!(
+            "vulkan  {integrator:?} megakernel: {:.3} M samples/s (wavefront / megakernel: {:.2})",
+            mega * 1e-6,
+            vk / mega
+        );
         if integrator == Integrator::Light {
             // The cost of the deterministic splats: connect stage time, fixed point vs f32 CAS.
-            for splat in [
-                pathwave::wavefront::Splat::Fixed,
-                pathwave::wavefront::Splat::Float,
-            ] {
-                let options = pathwave::wavefront::GpuOptions {
+            for splat in [Splat::Fixed, Splat::Float] {
+                let connect = gpu_runs(GpuOptions {
                     splat,
                     ..Default::default()
-                };
-                let connect: Vec<f64> = (0..REPEATS)
-                    .map(|_| {
-                        let (_, s) = pathwave::wavefront::render_with(
-                            gpu,
-                            &scene,
-                            &bvh,
-                            &settings,
-                            &options,
-                            &|_| {},
-                        )
-                        .unwrap();
-                        s.stages
-                            .iter()
-                            .find(|s| s.name == "connect")
-                            .unwrap()
-                            .seconds
-                    })
-                    .collect();
+                })
+                .iter()
+                .map(|(_, s)| {
+                    s.stages
+                        .iter()
+                        .find(|s| s.name == "connect")
+                        .unwrap()
+                        .seconds
+                })
+                .collect();
                 println!(
                     "        connect with {splat:?} splats: {:.3} s",
                     median(connect)
