@@ -85,6 +85,10 @@ struct RenderArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// bdpt on the CPU: also write one EXR per strategy (s light vertices, t camera vertices)
+    /// into this folder, weighted (they sum to the image) and unweighted.
+    #[arg(long)]
+    bdpt_strategies: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -149,6 +153,9 @@ struct RenderStats<'a> {
     warnings: &'a [String],
     #[serde(skip_serializing_if = "Option::is_none")]
     gpu: Option<&'a GpuStats>,
+    /// bdpt: contributions per strategy (s, t).
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    strategies: &'a [render::StrategyCount],
 }
 
 fn main() {
@@ -213,14 +220,35 @@ fn run_render(args: RenderArgs) -> Result<()> {
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let backend = choose_backend(args.backend, args.device.as_deref())?;
+    if let Some(dir) = &args.bdpt_strategies {
+        if args.integrator != Integrator::Bdpt {
+            bail!("--bdpt-strategies needs --integrator bdpt");
+        }
+        if args.backend == Backend::Vulkan {
+            bail!("--bdpt-strategies runs on the CPU reference only: use --backend cpu (or auto)");
+        }
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+    }
+    let backend = if args.bdpt_strategies.is_some() {
+        Chosen::Cpu
+    } else {
+        choose_backend(args.backend, args.device.as_deref())?
+    };
     let options = wavefront::GpuOptions {
         wavefront_size: args.wavefront_size,
         splat: args.splat,
         schedule: args.kernel,
         workgroup_size: None,
     };
+    let mut strategy_films = None;
     let (rendered, gpu_stats) = match &backend {
+        Chosen::Cpu if args.bdpt_strategies.is_some() => {
+            let (r, films) =
+                render::render_cpu_strategies(&scene, &bvh, &settings, &|n| bar.inc(n))?;
+            strategy_films = Some(films);
+            (r, None)
+        }
         Chosen::Cpu => (
             render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?,
             None,
@@ -249,6 +277,17 @@ fn run_render(args: RenderArgs) -> Result<()> {
         );
     }
     rendered.film.save(&output, args.exposure)?;
+    if let (Some(dir), Some(films)) = (&args.bdpt_strategies, &strategy_films) {
+        for (s, t, weighted, unweighted) in films.iter() {
+            weighted.save(&dir.join(format!("s{s}_t{t}_weighted.exr")), 0.0)?;
+            unweighted.save(&dir.join(format!("s{s}_t{t}_unweighted.exr")), 0.0)?;
+        }
+        eprintln!(
+            "{} strategy images -> {}",
+            2 * pathwave::reference::bdpt::strategy_count(settings.max_depth),
+            dir.display()
+        );
+    }
     eprintln!(
         "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
         scene.name,
@@ -288,6 +327,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
             threads: rayon::current_num_threads(),
             warnings: &scene.warnings,
             gpu: gpu_stats.as_ref(),
+            strategies: &rendered.strategies,
         };
         let json = serde_json::to_string_pretty(&stats)?;
         write_atomically(path, json.as_bytes())?;

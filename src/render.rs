@@ -2,7 +2,7 @@
 
 use crate::bvh::{self, Bvh};
 use crate::film::Film;
-use crate::reference::{light, path, Tracer};
+use crate::reference::{bdpt, light, path, Tracer};
 use crate::sampling::SampleStream;
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -18,6 +18,8 @@ pub enum Integrator {
     Path,
     /// Light tracing from the emitters, every vertex connected to the camera.
     Light,
+    /// Bidirectional path tracing: every connection of a camera and a light subpath, with MIS.
+    Bdpt,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -75,10 +77,36 @@ pub struct Rendered {
     pub film: Film,
     pub rays: u64,
     pub seconds: f64,
-    /// Camera samples (path) or light paths (light) traced: spp × pixels.
+    /// Camera samples (path, bdpt) or light paths (light) traced: spp × pixels.
     pub samples: u64,
     /// Samples whose estimate was not finite and was dropped (a bug if ever non-zero).
     pub invalid_samples: u64,
+    /// bdpt: how many connections of each strategy gave a contribution (empty otherwise).
+    pub strategies: Vec<StrategyCount>,
+}
+
+/// Contributions of one bdpt strategy (s light vertices, t camera vertices) over a render.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct StrategyCount {
+    pub s: u32,
+    pub t: u32,
+    pub contributions: u64,
+}
+
+/// The counts at `bdpt::strategy_index`, as a list (strategies that never contributed left out).
+pub fn strategy_counts(counts: &[u64], max_depth: u32) -> Vec<StrategyCount> {
+    (1..=max_depth)
+        .take_while(|&k| bdpt::strategy_index(0, k + 1) < counts.len())
+        .flat_map(|k| (0..=k).map(move |s| (s, k + 1 - s)))
+        .filter_map(|(s, t)| {
+            let n = counts.get(bdpt::strategy_index(s, t)).copied().unwrap_or(0);
+            (n > 0).then_some(StrategyCount {
+                s,
+                t,
+                contributions: n,
+            })
+        })
+        .collect()
 }
 
 impl Rendered {
@@ -106,12 +134,60 @@ pub fn render_cpu(
     settings: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Rendered> {
+    render_cpu_with(scene, bvh, settings, None, progress)
+}
+
+/// Films of every bdpt strategy (s, t), at `bdpt::strategy_index`, scaled like the image: the
+/// weighted ones sum to the image, each unweighted one estimates the paths of s + t - 1 segments.
+#[derive(Clone, Debug)]
+pub struct StrategyFilms {
+    pub max_depth: u32,
+    pub weighted: Vec<Film>,
+    pub unweighted: Vec<Film>,
+}
+
+/// The largest `max_depth` for which strategy films are kept (their number grows as depth²).
+pub const MAX_STRATEGY_DEPTH: u32 = 16;
+
+impl StrategyFilms {
+    fn new(max_depth: u32, w: u32, h: u32) -> Self {
+        let n = bdpt::strategy_count(max_depth);
+        StrategyFilms {
+            max_depth,
+            weighted: vec![Film::new(w, h); n],
+            unweighted: vec![Film::new(w, h); n],
+        }
+    }
+
+    /// Every strategy with its films: (s, t, weighted, unweighted).
+    pub fn iter(&self) -> impl Iterator<Item = (u32, u32, &Film, &Film)> {
+        (1..=self.max_depth).flat_map(move |k| {
+            (0..=k).map(move |s| {
+                let t = k + 1 - s;
+                let i = bdpt::strategy_index(s, t);
+                (s, t, &self.weighted[i], &self.unweighted[i])
+            })
+        })
+    }
+}
+
+/// Renders on the CPU; a bdpt render also fills `strategies` when given one (see
+/// `render_cpu_strategies`).
+fn render_cpu_with(
+    scene: &Scene,
+    bvh: &Bvh,
+    settings: &RenderSettings,
+    strategies: Option<&mut StrategyFilms>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Rendered> {
     settings.validate()?;
     let tracer = Tracer::new(scene, bvh);
     let start = Instant::now();
+    let mut counts = Vec::new();
     let (film, invalid) = match settings.integrator {
         Integrator::Path => render_path(&tracer, settings, progress),
         Integrator::Light => render_light(&tracer, settings, progress),
+        Integrator::Bdpt => render_bdpt(&tracer, settings, strategies, &mut counts, progress),
     };
     let cam = &scene.camera;
     Ok(Rendered {
@@ -120,7 +196,32 @@ pub fn render_cpu(
         seconds: start.elapsed().as_secs_f64(),
         samples: settings.spp as u64 * cam.width as u64 * cam.height as u64,
         invalid_samples: invalid,
+        strategies: strategy_counts(&counts, settings.max_depth),
     })
+}
+
+/// A bdpt render on the CPU with the film of every strategy (`--bdpt-strategies`).
+pub fn render_cpu_strategies(
+    scene: &Scene,
+    bvh: &Bvh,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Rendered, StrategyFilms)> {
+    if settings.integrator != Integrator::Bdpt {
+        return Err(Error::Settings(
+            "strategy images need --integrator bdpt".into(),
+        ));
+    }
+    if settings.max_depth > MAX_STRATEGY_DEPTH {
+        return Err(Error::Settings(format!(
+            "strategy images are kept up to --max-depth {MAX_STRATEGY_DEPTH} (asked for {})",
+            settings.max_depth
+        )));
+    }
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let mut films = StrategyFilms::new(settings.max_depth, w, h);
+    let rendered = render_cpu_with(scene, bvh, settings, Some(&mut films), progress)?;
+    Ok((rendered, films))
 }
 
 /// Each pixel owns its samples and sums them in order: deterministic whatever the threads do.
@@ -225,6 +326,117 @@ fn render_light(
     let scale = light::splat_scale(s.spp);
     for p in &mut film.pixels {
         *p *= scale;
+    }
+    (film, invalid)
+}
+
+/// One chunk's films in a bdpt render: the image, and the strategies when they are kept.
+struct BdptChunk {
+    film: Film,
+    invalid: u64,
+    strategies: Option<StrategyFilms>,
+    /// Contributions per strategy, at `bdpt::strategy_index`.
+    counts: Vec<u64>,
+}
+
+impl bdpt::StrategyTarget for BdptChunk {
+    fn add(&mut self, c: &bdpt::Contribution) {
+        let weighted = c.value * c.weight;
+        if !weighted.is_finite() {
+            self.invalid += 1;
+            return;
+        }
+        let p = (c.pixel.1 * self.film.width + c.pixel.0) as usize;
+        self.film.pixels[p] += weighted;
+        let i = bdpt::strategy_index(c.s, c.t);
+        if i >= self.counts.len() {
+            self.counts.resize(i + 1, 0);
+        }
+        self.counts[i] += 1;
+        if let Some(st) = &mut self.strategies {
+            let i = bdpt::strategy_index(c.s, c.t);
+            st.weighted[i].pixels[p] += weighted;
+            st.unweighted[i].pixels[p] += c.value;
+        }
+    }
+}
+
+/// Pixel samples are split into fixed chunks by index, as light paths are in `render_light`:
+/// their t = 1 strategies splat anywhere, so each chunk has films of its own, added in chunk order.
+fn render_bdpt(
+    tracer: &Tracer,
+    s: &RenderSettings,
+    mut strategies: Option<&mut StrategyFilms>,
+    counts: &mut Vec<u64>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Film, u64) {
+    let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
+    let pixels = w as u64 * h as u64;
+    let total = pixels * s.spp as u64;
+    let chunk = LIGHT_CHUNK.max(pixels);
+    let chunks = total.div_ceil(chunk);
+    let mut film = Film::new(w, h);
+    let mut invalid = 0;
+    let keep = strategies.is_some();
+    // Strategy films are large: then one chunk per thread at a time.
+    let wave = rayon::current_num_threads() * if keep { 1 } else { 2 };
+    for first in (0..chunks).step_by(wave) {
+        let films: Vec<BdptChunk> = (first..(first + wave as u64).min(chunks))
+            .into_par_iter()
+            .map(|c| {
+                let mut target = BdptChunk {
+                    film: Film::new(w, h),
+                    invalid: 0,
+                    strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
+                    counts: Vec::new(),
+                };
+                let mut paths = bdpt::Subpaths::default();
+                let mut rays = 0;
+                let end = ((c + 1) * chunk).min(total);
+                for p in c * chunk..end {
+                    let index = (p % pixels) as u32;
+                    let rng = SampleStream::new(index, (p / pixels) as u32, s.seed);
+                    let (px, py) = (index % w, index / w);
+                    rays += bdpt::sample_pixel(
+                        tracer,
+                        s.max_depth,
+                        px,
+                        py,
+                        rng,
+                        &mut paths,
+                        &mut target,
+                    );
+                }
+                tracer.count_rays(rays);
+                progress(end - c * chunk);
+                target
+            })
+            .collect();
+        for f in films {
+            film.add(&f.film);
+            invalid += f.invalid;
+            if counts.len() < f.counts.len() {
+                counts.resize(f.counts.len(), 0);
+            }
+            for (a, b) in counts.iter_mut().zip(&f.counts) {
+                *a += b;
+            }
+            if let (Some(all), Some(mine)) = (strategies.as_deref_mut(), &f.strategies) {
+                for (a, b) in all.weighted.iter_mut().zip(&mine.weighted) {
+                    a.add(b);
+                }
+                for (a, b) in all.unweighted.iter_mut().zip(&mine.unweighted) {
+                    a.add(b);
+                }
+            }
+        }
+    }
+    let scale = light::splat_scale(s.spp);
+    film.scale(scale);
+    if let Some(all) = strategies {
+        for f in all.weighted.iter_mut().chain(all.unweighted.iter_mut()) {
+            f.scale(scale);
+        }
     }
     (film, invalid)
 }

@@ -37,11 +37,22 @@ fn furnace_light_depth_8_is_exact() {
 }
 
 #[test]
+fn furnace_bdpt_depth_8_is_exact() {
+    let scene = load("scenes/furnace.gltf", 64, 64);
+    let film = render(&scene, Integrator::Bdpt, 16, 8, 1);
+    assert_constant("furnace_bdpt_d8", &film, furnace_exact(8), 0.01, 0.02);
+}
+
+#[test]
 fn furnace_depths_count_segments() {
     // 1 segment: emission seen directly (1.0); 2: plus one bounce (1.5). Both integrators; light
     // tracing spreads each path's splats over the image, so it needs more paths per pixel.
     let scene = load("scenes/furnace.gltf", 32, 32);
-    for (integrator, spp) in [(Integrator::Path, 32), (Integrator::Light, 256)] {
+    for (integrator, spp) in [
+        (Integrator::Path, 32),
+        (Integrator::Light, 256),
+        (Integrator::Bdpt, 32),
+    ] {
         for k in [1, 2, 3] {
             let film = render(&scene, integrator, spp, k, 2);
             let name = format!("furnace_{integrator:?}_d{k}");
@@ -64,6 +75,16 @@ fn cornell_path_and_light_agree() {
     let path = render(&scene, Integrator::Path, 256, 8, 4);
     let light = render(&scene, Integrator::Light, 256, 8, 5);
     assert_agree("cornell_path_vs_light", &light, &path, 0.01, 0.05);
+}
+
+#[test]
+fn cornell_bdpt_agrees_with_path_and_light() {
+    let scene = load("scenes/cornell.gltf", 128, 128);
+    let bdpt = render(&scene, Integrator::Bdpt, 128, 8, 11);
+    let path = render(&scene, Integrator::Path, 256, 8, 4);
+    let light = render(&scene, Integrator::Light, 256, 8, 5);
+    assert_agree("cornell_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
+    assert_agree("cornell_bdpt_vs_light", &bdpt, &light, 0.01, 0.05);
 }
 
 /// Mitsuba renders 256×256 with a box filter; averaging 2×2 blocks gives the 128×128 image of
@@ -102,9 +123,22 @@ fn cornell_light_matches_mitsuba_light_tracer() {
 }
 
 #[test]
+fn cornell_bdpt_matches_mitsuba() {
+    let scene = load("tests/data/reference/cornell.gltf", 128, 128);
+    let film = render(&scene, Integrator::Bdpt, 128, 8, 12);
+    assert_agree(
+        "cornell_bdpt_vs_mitsuba",
+        &film,
+        &mitsuba("cornell_path_d8.exr"),
+        0.01,
+        0.05,
+    );
+}
+
+#[test]
 fn same_seed_same_image_any_thread_count() {
     let scene = load("scenes/cornell.gltf", 48, 48);
-    for integrator in [Integrator::Path, Integrator::Light] {
+    for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
         let pool = |n| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n)

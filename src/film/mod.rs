@@ -25,6 +25,19 @@ impl Film {
         }
     }
 
+    /// Adds `other` (same size) pixel by pixel.
+    pub fn add(&mut self, other: &Film) {
+        for (a, b) in self.pixels.iter_mut().zip(&other.pixels) {
+            *a += *b;
+        }
+    }
+
+    pub fn scale(&mut self, factor: f32) {
+        for p in &mut self.pixels {
+            *p *= factor;
+        }
+    }
+
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
         self.pixels[y as usize * self.width as usize + x as usize]
     }

@@ -3,6 +3,7 @@
 //! Each is written as the estimator f(x̄)/p(x̄) of the path integral: Le, each fs, each G, We and
 //! each pdf appear by name.
 
+pub mod bdpt;
 pub mod light;
 pub mod path;
 mod surface;

@@ -193,6 +193,11 @@ pub fn render_with(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
     settings.validate()?;
+    if settings.integrator == Integrator::Bdpt {
+        return Err(Error::Settings(
+            "bdpt runs on the CPU only for now: use --backend cpu".into(),
+        ));
+    }
     let wavefront_size = options.wavefront_size;
     let workgroup_size = options.workgroup_size.unwrap_or(WORKGROUP_SIZE);
     if workgroup_size == 0 || workgroup_size > gpu.limits.max_compute_work_group_invocations {
@@ -463,6 +468,7 @@ pub fn render_with(
             seconds: start.elapsed().as_secs_f64(),
             samples: settings.spp as u64 * pixels as u64,
             invalid_samples: totals[COUNTERS - 1],
+            strategies: Vec::new(),
         },
         stats,
     ))

@@ -1,0 +1,795 @@
+//! Bidirectional path tracing: a camera subpath z0 z1 … and a light subpath y0 y1 … per sample,
+//! every connection strategy (s light vertices, t camera vertices) evaluated and weighted by the
+//! power heuristic over all strategies that could have made the same path (Veach 1997, ch. 10).
+//!
+//! A strategy (s, t) makes paths of k = s + t - 1 segments, k ≤ `max_depth`:
+//! - s = 0: the camera subpath found an emitter (or left the scene into the environment);
+//! - s = 1, t ≥ 2: a fresh emitter sample connected to z_{t-1} (next-event estimation);
+//! - t = 1: light vertex y_{s-1} connected to the pinhole and splatted where it projects;
+//! - s, t ≥ 2: y_{s-1} connected to z_{t-1} by a shadow ray.
+//!
+//! t = 0 cannot happen (a pinhole is never hit), and with Lambertian surfaces and area or
+//! environment emitters no vertex is a delta vertex, so every other strategy takes part in every
+//! weight. Each vertex stores the area-measure densities of being sampled from its own side
+//! (`pdf_fwd`) and from the other (`pdf_rev`); the weight of (s, t) is 1 / Σ_j (p_j / p_s)², the
+//! ratios p_j / p_s built by sweeping along both subpaths. The environment is a vertex at
+//! infinity: densities towards it or from it stay in the solid-angle measure, and light paths
+//! from it start on a disk of the scene's radius (as in `light`).
+//!
+//! The camera subpath uses the path tracer's random numbers (`path::dims`) and the light
+//! subpath the light tracer's, shifted by `dims::LIGHT_BASE`, so with the same seed bdpt traces
+//! the same subpaths as `path` and `light`. Russian roulette is as in those two; the MIS
+//! densities leave it out (any weights that sum to 1 keep the estimate unbiased).
+//!
+//! Every pixel sample adds its own pixel's strategies and splats its t = 1 strategies; the film
+//! sums both and is divided by spp once (the splat normalisation of `light`, one light subpath
+//! per pixel sample).
+
+use super::{light, path, Interaction, Tracer, RR_DEPTH};
+use crate::sampling::{warp, SampleStream};
+use crate::scene::emitters::NOT_EMISSIVE;
+use crate::scene::{EmitterSample, Scene};
+use glam::Vec3;
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// Random-number layout of a bdpt sample.
+pub mod dims {
+    /// Light subpath groups are `light::dims` plus this (far above any camera group; the
+    /// camera subpath uses `path::dims` unchanged).
+    pub const LIGHT_BASE: u32 = 1 << 30;
+}
+
+/// What a subpath vertex is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// z0, the pinhole.
+    Camera,
+    /// A scattering surface; `emitter` is its area emitter, or `NOT_EMISSIVE`.
+    Surface { emitter: u32 },
+    /// y0 on area emitter `emitter`; the interaction's normal is the triangle's front.
+    Emitter { emitter: u32 },
+    /// The environment, at infinity; the interaction's position holds the unit direction
+    /// towards it.
+    Environment,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Vertex {
+    pub kind: Kind,
+    pub it: Interaction,
+    /// Throughput of the subpath up to and including this vertex: Π f · G / p. For y0 it is
+    /// 1 / p(y0) (Le comes in at the connection).
+    pub beta: Vec3,
+    /// Density of this vertex sampled from its own subpath (area measure; solid angle at infinity).
+    pub pdf_fwd: f32,
+    /// Density of this vertex sampled from the other side of the path.
+    pub pdf_rev: f32,
+}
+
+impl Vertex {
+    fn new(kind: Kind, position: Vec3, normal: Vec3, beta: Vec3, pdf_fwd: f32) -> Vertex {
+        Vertex {
+            kind,
+            it: Interaction {
+                position,
+                ng: normal,
+                ns: normal,
+                triangle: 0,
+                albedo: Vec3::ZERO,
+            },
+            beta,
+            pdf_fwd,
+            pdf_rev: 0.0,
+        }
+    }
+
+    fn is_environment(&self) -> bool {
+        self.kind == Kind::Environment
+    }
+
+    /// The area emitter this vertex emits from, if any.
+    fn emitter(&self) -> Option<u32> {
+        match self.kind {
+            Kind::Emitter { emitter } => Some(emitter),
+            Kind::Surface { emitter } if emitter != NOT_EMISSIVE => Some(emitter),
+            _ => None,
+        }
+    }
+}
+
+/// Unit direction from `a` towards `b`, and the squared distance (1 when either is at infinity).
+fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
+    if b.is_environment() {
+        (b.it.position, 1.0)
+    } else if a.is_environment() {
+        (-a.it.position, 1.0)
+    } else {
+        let d = b.it.position - a.it.position;
+        let d2 = d.length_squared();
+        (d / d2.sqrt(), d2)
+    }
+}
+
+/// A solid-angle density at `from` towards `to`, in the area measure at `to`:
+/// p_A = p_ω · |cos θ_to| / d². A camera vertex has no surface (no cosine); at infinity the
+/// solid-angle density stays.
+fn to_area(pdf_dir: f32, from: &Vertex, to: &Vertex) -> f32 {
+    let (w, d2) = direction(from, to);
+    match to.kind {
+        Kind::Environment => pdf_dir,
+        Kind::Camera => pdf_dir / d2,
+        _ => pdf_dir * to.it.ng.dot(w).abs() / d2,
+    }
+}
+
+/// Solid-angle density of the pinhole sampling direction `w` (uniform over the film):
+/// 1 / (A cos³θ), and 0 outside the image.
+fn camera_pdf_dir(scene: &Scene, w: Vec3) -> f32 {
+    let cam = &scene.camera;
+    match cam.project(cam.position + w) {
+        Some((_, _, cos)) => 1.0 / (cam.image_plane_area() * cos * cos * cos),
+        None => 0.0,
+    }
+}
+
+/// Density of light vertex `light` (an emitter point or the environment) emitting towards `to`,
+/// in the area measure at `to`.
+fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
+    let (w, _) = direction(light, to);
+    if light.is_environment() {
+        // A point on the disk of the scene's radius, perpendicular to the direction.
+        let env = scene.emitters.environment.as_ref().expect("environment");
+        let pdf_pos = 1.0 / (PI * env.scene_radius * env.scene_radius);
+        return match to.kind {
+            Kind::Surface { .. } => pdf_pos * to.it.ng.dot(w).abs(),
+            _ => pdf_pos,
+        };
+    }
+    let Some(e) = light.emitter() else { return 0.0 };
+    let tri = &scene.emitters.triangles[e as usize];
+    let cos = light.it.ng.dot(w);
+    let pdf_dir = if tri.two_sided {
+        0.5 * cos.abs() * FRAC_1_PI
+    } else {
+        cos.max(0.0) * FRAC_1_PI
+    };
+    to_area(pdf_dir, light, to)
+}
+
+/// Density of choosing light vertex `v` as y0: p_select / area, or the environment direction's.
+fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
+    let em = &scene.emitters;
+    if v.is_environment() {
+        return em.pdf_select_environment() * warp::UNIFORM_SPHERE_PDF;
+    }
+    match v.emitter() {
+        Some(e) => em.pdf_select(e) / em.triangles[e as usize].area,
+        None => 0.0,
+    }
+}
+
+/// Density of vertex `from` sampling `to` (area measure at `to`): the camera's, the emitter's,
+/// or the Lambertian BSDF's (which does not depend on the direction it was reached from).
+fn pdf(scene: &Scene, from: &Vertex, to: &Vertex) -> f32 {
+    let (w, _) = direction(from, to);
+    match from.kind {
+        Kind::Camera => to_area(camera_pdf_dir(scene, w), from, to),
+        Kind::Emitter { .. } | Kind::Environment => pdf_emit(scene, from, to),
+        Kind::Surface { .. } => to_area(from.it.bsdf_pdf(w), from, to),
+    }
+}
+
+/// The power-heuristic weight of strategy (s, t). `sampled` replaces y0 (s = 1, t ≥ 2: the fresh
+/// emitter sample) or z0 (t = 1: the camera vertex of the connection).
+pub fn mis_weight(
+    scene: &Scene,
+    light: &[Vertex],
+    camera: &[Vertex],
+    s: usize,
+    t: usize,
+    sampled: &Vertex,
+) -> f32 {
+    let qs = match s {
+        0 => None,
+        1 if t > 1 => Some(sampled),
+        _ => Some(&light[s - 1]),
+    };
+    let pt = if t == 1 { sampled } else { &camera[t - 1] };
+    let qs_minus = (s > 1).then(|| &light[s - 2]);
+    let pt_minus = (t > 1).then(|| &camera[t - 2]);
+
+    // The densities that the connection changes: of the endpoints and their predecessors when
+    // sampled from the other side.
+    let pt_rev = match qs {
+        Some(q) => pdf(scene, q, pt),
+        None => pdf_emitter_origin(scene, pt),
+    };
+    let pt_minus_rev = pt_minus.map_or(0.0, |pm| match qs {
+        Some(_) => pdf(scene, pt, pm),
+        None => pdf_emit(scene, pt, pm),
+    });
+    let qs_rev = qs.map_or(0.0, |q| pdf(scene, pt, q));
+    let qs_minus_rev = match (qs, qs_minus) {
+        (Some(q), Some(qm)) => pdf(scene, q, qm),
+        _ => 0.0,
+    };
+    let ratio = |rev: f32, fwd: f32| if fwd > 0.0 { rev / fwd } else { 0.0 };
+
+    let mut sum = 0.0f32;
+    // Strategies with fewer camera vertices: z_i sampled from the light side instead (i ≥ 1:
+    // t = 0 is impossible).
+    let mut r = 1.0f32;
+    for i in (1..t).rev() {
+        let rev = if i == t - 1 {
+            pt_rev
+        } else if i == t - 2 {
+            pt_minus_rev
+        } else {
+            camera[i].pdf_rev
+        };
+        r *= ratio(rev, camera[i].pdf_fwd);
+        sum += r * r;
+    }
+    // Strategies with fewer light vertices, down to s = 0.
+    let mut r = 1.0f32;
+    for i in (0..s).rev() {
+        let (rev, fwd) = if i == s - 1 {
+            (qs_rev, qs.expect("s ≥ 1").pdf_fwd)
+        } else if i == s - 2 {
+            (qs_minus_rev, light[i].pdf_fwd)
+        } else {
+            (light[i].pdf_rev, light[i].pdf_fwd)
+        };
+        r *= ratio(rev, fwd);
+        sum += r * r;
+    }
+    1.0 / (1.0 + sum)
+}
+
+/// The camera subpath z0 … z_n (n ≤ max_depth): the path tracer's walk, keeping its vertices.
+/// Returns the rays it cast.
+pub fn camera_subpath(
+    tracer: &Tracer,
+    max_depth: u32,
+    px: u32,
+    py: u32,
+    rng: SampleStream,
+    out: &mut Vec<Vertex>,
+) -> u64 {
+    let scene = tracer.scene;
+    let cam = &scene.camera;
+    out.clear();
+    out.push(Vertex::new(
+        Kind::Camera,
+        cam.position,
+        cam.forward,
+        Vec3::ONE,
+        1.0,
+    ));
+    let jitter = rng.get4(path::dims::CAMERA);
+    let mut dir = cam.ray_direction(px as f32 + jitter[0], py as f32 + jitter[1]);
+    let mut origin = cam.position;
+    let mut pdf_dir = camera_pdf_dir(scene, dir);
+    // We · cos / p over the pixel is 1 (box filter), as in `path`.
+    let mut beta = Vec3::ONE;
+    let mut rays = 0;
+    for depth in 1..=max_depth {
+        rays += 1;
+        let prev = *out.last().expect("z0");
+        let Some(hit) = tracer.intersect(origin, dir) else {
+            if scene.emitters.environment.is_some() {
+                out.push(Vertex::new(Kind::Environment, dir, -dir, beta, pdf_dir));
+            }
+            break;
+        };
+        let Some(x) = hit else { break }; // a one-sided back face
+        let emitter = scene.emitters.emitter_of_triangle[x.triangle as usize];
+        let mut v = Vertex::new(Kind::Surface { emitter }, x.position, x.ng, beta, 0.0);
+        v.it = x;
+        v.pdf_fwd = to_area(pdf_dir, &prev, &v);
+        // z_{depth-1} as z_depth would sample it.
+        let wo = -dir;
+        let n = out.len();
+        out[n - 1].pdf_rev = to_area(x.bsdf_pdf(wo), &v, &prev);
+        out.push(v);
+        if depth == max_depth {
+            break;
+        }
+        let u = rng.get4(path::dims::emitter(depth));
+        let ub = rng.get4(path::dims::bsdf(depth));
+        let wi = warp::Frame::new(x.ns).to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
+        pdf_dir = x.bsdf_pdf(wi);
+        if pdf_dir <= 0.0 {
+            break;
+        }
+        beta *= x.bsdf(wi) * wi.dot(x.ns) / pdf_dir;
+        if depth >= RR_DEPTH {
+            let q = beta.max_element().min(0.95);
+            if u[3] >= q {
+                break;
+            }
+            beta /= q;
+        }
+        origin = tracer.offset(x.position, x.ng);
+        dir = wi;
+    }
+    rays
+}
+
+/// The light subpath y0 … y_n (n < max_depth): the light tracer's walk, keeping its vertices.
+/// Returns the rays it cast.
+pub fn light_subpath(
+    tracer: &Tracer,
+    max_depth: u32,
+    rng: SampleStream,
+    out: &mut Vec<Vertex>,
+) -> u64 {
+    let scene = tracer.scene;
+    let emitters = &scene.emitters;
+    out.clear();
+    if emitters.is_empty() {
+        return 0;
+    }
+    let u = rng.get4(dims::LIGHT_BASE + light::dims::EMITTER);
+    let ud = rng.get4(dims::LIGHT_BASE + light::dims::EMISSION_DIR);
+    let (mut origin, mut dir, mut beta, mut pdf_dir) =
+        match emitters.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+            EmitterSample::Area {
+                emitter,
+                position,
+                normal,
+                pdf_area,
+            } => {
+                let mut y0 = Vertex::new(
+                    Kind::Emitter { emitter },
+                    position,
+                    normal,
+                    Vec3::splat(1.0 / pdf_area),
+                    pdf_area,
+                );
+                y0.it.triangle = emitters.triangles[emitter as usize].triangle;
+                out.push(y0);
+                let two_sided = emitters.triangles[emitter as usize].two_sided;
+                let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
+                    (false, _) => (normal, 1.0),
+                    (true, true) => (normal, 0.5),
+                    (true, false) => (-normal, 0.5),
+                };
+                let local = warp::cosine_hemisphere([ud[0], ud[1]]);
+                let dir = warp::Frame::new(side).to_world(local);
+                let pdf_dir = side_pdf * local.z * FRAC_1_PI;
+                if pdf_dir <= 0.0 {
+                    return 0;
+                }
+                let le = emitters.radiance(emitter, side, dir);
+                let beta = le * local.z / (pdf_area * pdf_dir);
+                (tracer.offset(position, side), dir, beta, pdf_dir)
+            }
+            EmitterSample::Environment { pdf_select } => {
+                let env = emitters.environment.as_ref().expect("environment sampled");
+                let to_env = warp::uniform_sphere([u[1], u[2]]);
+                let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+                out.push(Vertex::new(
+                    Kind::Environment,
+                    to_env,
+                    -to_env,
+                    Vec3::splat(1.0 / pdf_dir),
+                    pdf_dir,
+                ));
+                let r = env.scene_radius;
+                let frame = warp::Frame::new(to_env);
+                let disk = warp::concentric_disk([ud[0], ud[1]]);
+                let pdf_pos = 1.0 / (PI * r * r);
+                let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
+                // pdf_emit gives y1 its density from the disk; pdf_dir is not used for it.
+                (origin, -to_env, env.radiance / (pdf_pos * pdf_dir), 0.0)
+            }
+        };
+    let beta0 = beta.max_element();
+    let mut rays = 0;
+    let mut i = 1u32;
+    while i < max_depth {
+        rays += 1;
+        let Some(Some(y)) = tracer.intersect(origin, dir) else {
+            break;
+        };
+        let prev = *out.last().expect("y0");
+        let emitter = scene.emitters.emitter_of_triangle[y.triangle as usize];
+        let mut v = Vertex::new(Kind::Surface { emitter }, y.position, y.ng, beta, 0.0);
+        v.it = y;
+        v.pdf_fwd = if prev.is_environment() {
+            pdf_emit(scene, &prev, &v)
+        } else {
+            to_area(pdf_dir, &prev, &v)
+        };
+        let wo = -dir;
+        let n = out.len();
+        out[n - 1].pdf_rev = to_area(y.bsdf_pdf(wo), &v, &prev);
+        out.push(v);
+        if i + 1 >= max_depth {
+            break;
+        }
+        let ub = rng.get4(dims::LIGHT_BASE + light::dims::bsdf(i));
+        let wi = warp::Frame::new(y.ns).to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
+        pdf_dir = y.bsdf_pdf(wi);
+        if pdf_dir <= 0.0 {
+            break;
+        }
+        let correction =
+            wo.dot(y.ns).abs() * wi.dot(y.ng).abs() / (wo.dot(y.ng).abs() * wi.dot(y.ns).abs());
+        beta *= y.bsdf(wi) * correction * wi.dot(y.ns).abs() / pdf_dir;
+        if i + 1 >= RR_DEPTH {
+            let q = (beta.max_element() / beta0).min(0.95);
+            if ub[2] >= q {
+                break;
+            }
+            beta /= q;
+        }
+        origin = tracer.offset(y.position, y.ng);
+        dir = wi;
+        i += 1;
+    }
+    rays
+}
+
+/// One evaluated strategy: its unweighted contribution f/p to `pixel` and its MIS weight.
+#[derive(Clone, Copy, Debug)]
+pub struct Contribution {
+    pub s: u32,
+    pub t: u32,
+    pub pixel: (u32, u32),
+    pub value: Vec3,
+    pub weight: f32,
+}
+
+/// Strategy (s, t) of the subpaths; `None` when it contributes nothing. Returns the rays cast too.
+/// `own` is the pixel of the camera subpath; `rng` the sample's stream (s = 1 draws its emitter
+/// sample at z_{t-1} from `path::dims::emitter`, as next-event estimation does).
+pub fn connect(
+    tracer: &Tracer,
+    light: &[Vertex],
+    camera: &[Vertex],
+    s: usize,
+    t: usize,
+    own: (u32, u32),
+    rng: SampleStream,
+) -> (Option<Contribution>, u64) {
+    let scene = tracer.scene;
+    let emitters = &scene.emitters;
+    let cam = &scene.camera;
+    let done = |pixel, value: Vec3, sampled: &Vertex| {
+        let weight = mis_weight(scene, light, camera, s, t, sampled);
+        Some(Contribution {
+            s: s as u32,
+            t: t as u32,
+            pixel,
+            value,
+            weight,
+        })
+    };
+    if s == 0 {
+        // The camera subpath's last vertex is the emitter.
+        let pt = &camera[t - 1];
+        let le = match (pt.kind, pt.emitter()) {
+            (Kind::Environment, _) => emitters.environment.as_ref().expect("env").radiance,
+            (_, Some(e)) => {
+                let (w, _) = direction(pt, &camera[t - 2]);
+                emitters.radiance(e, pt.it.ng, w)
+            }
+            _ => return (None, 0),
+        };
+        if le == Vec3::ZERO {
+            return (None, 0);
+        }
+        return (done(own, pt.beta * le, pt), 0);
+    }
+    if t == 1 {
+        // y_{s-1} seen by the pinhole: We · (what arrives at the camera), splatted.
+        let qs = &light[s - 1];
+        let z0 = Vertex::new(Kind::Camera, cam.position, cam.forward, Vec3::ONE, 1.0);
+        if qs.is_environment() {
+            let to_env = qs.it.position;
+            let Some((px, py, cos_c)) = cam.project(cam.position + to_env) else {
+                return (None, 0);
+            };
+            if !tracer.escapes(cam.position, to_env) {
+                return (None, 1);
+            }
+            let env = emitters.environment.as_ref().expect("env");
+            let value = env.radiance * cam.importance(cos_c) * cos_c * qs.beta;
+            return (done((px, py), value, &z0), 1);
+        }
+        let Some((px, py, cos_c)) = cam.project(qs.it.position) else {
+            return (None, 0);
+        };
+        let to_cam = cam.position - qs.it.position;
+        let d2 = to_cam.length_squared();
+        let wc = to_cam / d2.sqrt();
+        let (f, cos_q, side) = match qs.kind {
+            Kind::Emitter { emitter } => {
+                let n = qs.it.ng;
+                let side = if n.dot(wc) > 0.0 { n } else { -n };
+                (emitters.radiance(emitter, n, wc), n.dot(wc).abs(), side)
+            }
+            _ => {
+                // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
+                let (wo, _) = direction(qs, &light[s - 2]);
+                let y = &qs.it;
+                let cos = wo.dot(y.ns).abs() * wc.dot(y.ng).abs() / wo.dot(y.ng).abs();
+                (y.bsdf(wc), cos, y.ng)
+            }
+        };
+        if f == Vec3::ZERO {
+            return (None, 0);
+        }
+        if !tracer.visible(tracer.offset(qs.it.position, side), cam.position) {
+            return (None, 1);
+        }
+        let g = cos_q * cos_c / d2;
+        let value = qs.beta * f * g * cam.importance(cos_c);
+        return (done((px, py), value, &z0), 1);
+    }
+    let pt = &camera[t - 1];
+    if !matches!(pt.kind, Kind::Surface { .. }) {
+        return (None, 0);
+    }
+    let z = &pt.it;
+    if s == 1 {
+        // Next-event estimation: a fresh emitter sample y connected to z_{t-1}.
+        let u = rng.get4(path::dims::emitter(t as u32 - 1));
+        match emitters.sample([u[0], u[1], u[2]], |tri| scene.vertices(tri)) {
+            EmitterSample::Area {
+                emitter,
+                position: y,
+                normal: ny,
+                pdf_area,
+            } => {
+                let to_y = y - z.position;
+                let d2 = to_y.length_squared();
+                let wi = to_y / d2.sqrt();
+                let fs = z.bsdf(wi);
+                let le = emitters.radiance(emitter, ny, -wi);
+                let cos_z = wi.dot(z.ns);
+                if fs == Vec3::ZERO || le == Vec3::ZERO || cos_z <= 0.0 || d2 <= 0.0 {
+                    return (None, 0);
+                }
+                let from = tracer.offset(z.position, z.ng);
+                let to = tracer.offset(y, if ny.dot(-wi) > 0.0 { ny } else { -ny });
+                if !tracer.visible(from, to) {
+                    return (None, 1);
+                }
+                let g = cos_z * ny.dot(wi).abs() / d2;
+                let sampled = Vertex::new(
+                    Kind::Emitter { emitter },
+                    y,
+                    ny,
+                    Vec3::splat(1.0 / pdf_area),
+                    pdf_area,
+                );
+                (done(own, pt.beta * fs * g * le / pdf_area, &sampled), 1)
+            }
+            EmitterSample::Environment { pdf_select } => {
+                let env = emitters.environment.as_ref().expect("environment sampled");
+                let wi = warp::uniform_sphere([u[1], u[2]]);
+                let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+                let fs = z.bsdf(wi);
+                let cos_z = wi.dot(z.ns);
+                if fs == Vec3::ZERO || cos_z <= 0.0 {
+                    return (None, 0);
+                }
+                if !tracer.escapes(tracer.offset(z.position, z.ng), wi) {
+                    return (None, 1);
+                }
+                let sampled = Vertex::new(
+                    Kind::Environment,
+                    wi,
+                    -wi,
+                    Vec3::splat(1.0 / pdf_dir),
+                    pdf_dir,
+                );
+                let value = pt.beta * fs * cos_z * env.radiance / pdf_dir;
+                (done(own, value, &sampled), 1)
+            }
+        }
+    } else {
+        // y_{s-1} and z_{t-1} joined by a shadow ray.
+        let qs = &light[s - 1];
+        let y = &qs.it;
+        let d = y.position - z.position;
+        let d2 = d.length_squared();
+        let w = d / d2.sqrt(); // z → y
+        let fs_z = z.bsdf(w);
+        let fs_y = y.bsdf(-w);
+        let cos_z = w.dot(z.ns);
+        if fs_z == Vec3::ZERO || fs_y == Vec3::ZERO || cos_z <= 0.0 || d2 <= 0.0 {
+            return (None, 0);
+        }
+        // The light side in importance mode: adjoint correction times |w·ns| from G.
+        let (wo, _) = direction(qs, &light[s - 2]);
+        let cos_y = wo.dot(y.ns).abs() * w.dot(y.ng).abs() / wo.dot(y.ng).abs();
+        if !tracer.visible(
+            tracer.offset(z.position, z.ng),
+            tracer.offset(y.position, y.ng),
+        ) {
+            return (None, 1);
+        }
+        let g = cos_z * cos_y / d2;
+        let value = qs.beta * fs_y * g * fs_z * pt.beta;
+        (done(own, value, pt), 1)
+    }
+}
+
+/// Receives the strategies of each sample.
+pub trait StrategyTarget {
+    fn add(&mut self, c: &Contribution);
+}
+
+/// Number of (s, t) strategies of paths up to `max_depth` segments: k + 1 for each length k.
+pub fn strategy_count(max_depth: u32) -> usize {
+    (max_depth * (max_depth + 3) / 2) as usize
+}
+
+/// Index of strategy (s, t) among `strategy_count`: by path length, then by s.
+pub fn strategy_index(s: u32, t: u32) -> usize {
+    let k = s + t - 1;
+    ((k - 1) * (k + 2) / 2 + s) as usize
+}
+
+/// Scratch space for one thread's samples.
+#[derive(Default)]
+pub struct Subpaths {
+    pub camera: Vec<Vertex>,
+    pub light: Vec<Vertex>,
+}
+
+/// One bdpt sample of pixel (px, py): both subpaths and every strategy; returns the rays cast.
+pub fn sample_pixel(
+    tracer: &Tracer,
+    max_depth: u32,
+    px: u32,
+    py: u32,
+    rng: SampleStream,
+    paths: &mut Subpaths,
+    target: &mut impl StrategyTarget,
+) -> u64 {
+    let mut rays = camera_subpath(tracer, max_depth, px, py, rng, &mut paths.camera);
+    rays += light_subpath(tracer, max_depth, rng, &mut paths.light);
+    let (camera, light) = (&paths.camera, &paths.light);
+    for t in 1..=camera.len() {
+        for s in 0..=light.len() {
+            let k = s + t - 1;
+            if k == 0 || k as u64 > max_depth as u64 {
+                continue;
+            }
+            let (c, r) = connect(tracer, light, camera, s, t, (px, py), rng);
+            rays += r;
+            if let Some(c) = c {
+                target.add(&c);
+            }
+        }
+    }
+    rays
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::build_bvh;
+
+    #[test]
+    fn strategy_indices_are_dense() {
+        let d = 6;
+        let mut seen = vec![false; strategy_count(d)];
+        for k in 1..=d {
+            for s in 0..=k {
+                let i = strategy_index(s, k + 1 - s);
+                assert!(!seen[i]);
+                seen[i] = true;
+            }
+        }
+        assert!(seen.iter().all(|&x| x));
+    }
+
+    /// The densities of the whole path x0 … xk under strategy s, computed directly as the product
+    /// of each vertex's density from its own side (not by the ratio sweep).
+    fn path_pdf(scene: &Scene, x: &[Vertex], s: usize) -> f64 {
+        let k = x.len() - 1;
+        let t = k + 1 - s;
+        let mut p = 1.0f64;
+        // Camera side: x1 … x_{t-1}, each sampled from its predecessor.
+        for i in 1..t {
+            p *= pdf(scene, &x[i - 1], &x[i]) as f64;
+        }
+        // Light side: x_k is y0, then x_{k-1} … x_t.
+        if s >= 1 {
+            p *= pdf_emitter_origin(scene, &x[k]) as f64;
+        }
+        for j in 1..s {
+            let (from, to) = (&x[k - j + 1], &x[k - j]);
+            // y0 emits; later light vertices scatter.
+            let p_j = if j == 1 {
+                pdf_emit(scene, from, to)
+            } else {
+                pdf(scene, from, to)
+            };
+            p *= p_j as f64;
+        }
+        p
+    }
+
+    #[test]
+    fn mis_weights_sum_to_one_and_equal_the_direct_power_heuristic() {
+        // Full paths from camera subpaths that found an emitter, split every possible way.
+        // Cornell (area emitters) and a model lit by the environment only.
+        for file in [
+            "scenes/cornell.gltf",
+            "tests/data/models/Box/glTF-Binary/Box.glb",
+        ] {
+            check_weights_on(file);
+        }
+    }
+
+    fn check_weights_on(file: &str) {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let scene = Scene::load(&root.join(file), 32, 32).unwrap();
+        let bvh = build_bvh(&scene);
+        let tracer = Tracer::new(&scene, &bvh);
+        let mut checked = 0;
+        let mut camera = Vec::new();
+        for i in 0..80_000u32 {
+            let rng = SampleStream::new(i % 1024, i / 1024, 77);
+            camera_subpath(&tracer, 6, i % 32, (i / 32) % 32, rng, &mut camera);
+            let Some(last) = camera.last() else { continue };
+            if (last.emitter().is_none() && !last.is_environment()) || camera.len() < 3 {
+                continue;
+            }
+            // The same path as a sequence of vertices x0 … xk, with xk re-labelled as y0.
+            let x = camera.clone();
+            let k = x.len() - 1;
+            let direct: Vec<f64> = (0..=k).map(|s| path_pdf(&scene, &x, s)).collect();
+            let norm: f64 = direct.iter().map(|p| p * p).sum();
+            let mut sum = 0.0f64;
+            for (s, &p_s) in direct.iter().enumerate() {
+                let t = k + 1 - s;
+                // Split: light subpath y_j = x_{k-j}, camera subpath x0 … x_{t-1}, each vertex
+                // with its densities from both sides.
+                let mut cam: Vec<Vertex> = x[..t].to_vec();
+                let mut lig: Vec<Vertex> = (0..s).map(|j| x[k - j]).collect();
+                if let Some(y0) = lig.first_mut() {
+                    if let Some(emitter) = x[k].emitter() {
+                        y0.kind = Kind::Emitter { emitter };
+                    }
+                    y0.pdf_fwd = pdf_emitter_origin(&scene, y0);
+                }
+                for j in 1..s {
+                    lig[j].pdf_fwd = pdf(&scene, &lig[j - 1], &lig[j]);
+                    lig[j - 1].pdf_rev = pdf(&scene, &lig[j], &lig[j - 1]);
+                }
+                for i in 1..t {
+                    cam[i].pdf_fwd = pdf(&scene, &cam[i - 1], &cam[i]);
+                    cam[i - 1].pdf_rev = pdf(&scene, &cam[i], &cam[i - 1]);
+                }
+                let sampled = if t == 1 {
+                    cam[0]
+                } else if s == 1 {
+                    lig[0]
+                } else {
+                    cam[0]
+                };
+                let w = mis_weight(&scene, &lig, &cam, s, t, &sampled) as f64;
+                let exact = p_s * p_s / norm;
+                assert!(
+                    (w - exact).abs() < 1e-3 * exact.max(1e-3),
+                    "{file}, path {i}, k = {k}, s = {s}: sweep {w} vs direct {exact}"
+                );
+                sum += w;
+            }
+            assert!((sum - 1.0).abs() < 1e-4, "path {i}: weights sum to {sum}");
+            checked += 1;
+        }
+        assert!(
+            checked > 200,
+            "{file}: only {checked} paths reached an emitter"
+        );
+    }
+}
