@@ -1,5 +1,6 @@
-// light_connect: visibility of the camera connections of light vertex y_k (k = push.b); a free
-// segment splats its value onto its pixel (fixed point, see shared/splat.wgsl).
+// light_connect: visibility of the camera connections of light vertex y_k (k = push.b), or of
+// bdpt's connections of paths of k + 1 segments; a free segment splats its value onto its pixel
+// (fixed point, see shared/splat.wgsl).
 #import bvh
 #import splat
 
@@ -14,6 +15,11 @@ fn light_connect(@builtin(global_invocation_id) id: vec3<u32>) {
     let dir = shadow_dir[id.x];
     if !any_hit(origin.xyz, dir.xyz, origin.w) {
         let value = shadow_value[id.x];
-        splat(bitcast<u32>(value.w), value.xyz);
+        let strategy = bitcast<u32>(dir.w);
+        if strategy == 0u {
+            splat(bitcast<u32>(value.w), value.xyz);
+        } else {
+            splat_strategy(bitcast<u32>(value.w), value.xyz, strategy - 1u);
+        }
     }
 }

@@ -44,12 +44,12 @@ fn splat_add_float(word: u32, v: f32) {
     }
 }
 
-fn splat(pixel: u32, value: vec3<f32>) {
-    // Non-finite splats are dropped and counted, as the CPU light tracer does.
+// Adds `value` to `pixel`; false when it was not finite (dropped and counted, as on the CPU).
+fn splat(pixel: u32, value: vec3<f32>) -> bool {
     let big = bitcast<f32>(0x7f800000u);
     if !(abs(value.x) < big && abs(value.y) < big && abs(value.z) < big) {
         atomicAdd(&counter_totals[INVALID_COUNTER], 1u);
-        return;
+        return false;
     }
     if SPLAT_FLOAT {
         splat_add_float(6u * pixel, value.x);
@@ -60,4 +60,21 @@ fn splat(pixel: u32, value: vec3<f32>) {
         splat_add(6u * pixel + 2u, value.y);
         splat_add(6u * pixel + 4u, value.z);
     }
+    return true;
+}
+
+// A bdpt contribution of strategy `strategy` (bdpt::strategy_index), counted per strategy.
+fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32) {
+    if splat(pixel, value) {
+        atomicAdd(&strategy_counts[strategy], 1u);
+    }
+}
+
+// A bdpt connection for light_connect: as push_connection, with the strategy to count
+// (stored + 1 in the direction's w; light tracing leaves it 0 and counts nothing).
+fn push_strategy_ray(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32, strategy: u32) {
+    let record = atomicAdd(&counters[SHADOW_COUNTERS + k], 1u);
+    shadow_origin[record] = vec4<f32>(origin, t_max);
+    shadow_dir[record] = vec4<f32>(dir, bitcast<f32>(strategy + 1u));
+    shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));
 }

@@ -93,6 +93,20 @@ struct Emitter {
     radiance: vec4<f32>,
 }
 
+// A bdpt subpath vertex (src/reference/bdpt.rs `Vertex`).
+struct BdptVertex {
+    // xyz: position, or the unit direction towards the environment; w: kind (bits, KIND_*).
+    position: vec4<f32>,
+    // xyz: geometric normal on the side the subpath arrived from; w: pdf_fwd.
+    ng: vec4<f32>,
+    // xyz: shading normal; w: pdf_rev.
+    ns: vec4<f32>,
+    // rgb: throughput up to and including this vertex (1 / p for y0).
+    beta: vec4<f32>,
+    // rgb: albedo; w: area emitter index (bits), or NOT_EMISSIVE.
+    albedo: vec4<f32>,
+}
+
 const NOT_EMISSIVE: u32 = 0xffffffffu;
 const MISS: u32 = 0xffffffffu;
 // MAX_BOUNCES, SHADOW_COUNTERS and INVALID_COUNTER (the counter layout) and STACK_SIZE come with

@@ -27,6 +27,9 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("light_connect.wgsl"),
     shader_file!("megakernel.wgsl"),
     shader_file!("light_megakernel.wgsl"),
+    shader_file!("bdpt_generate.wgsl"),
+    shader_file!("bdpt_shade.wgsl"),
+    shader_file!("bdpt_connect.wgsl"),
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/bvh.wgsl"),
@@ -37,6 +40,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/splat.wgsl"),
     shader_file!("shared/path.wgsl"),
     shader_file!("shared/light_path.wgsl"),
+    shader_file!("shared/bdpt.wgsl"),
 ];
 
 /// The stage shaders (one entry point each, named like the file).
@@ -52,6 +56,9 @@ pub const STAGES: &[&str] = &[
     "light_connect",
     "megakernel",
     "light_megakernel",
+    "bdpt_generate",
+    "bdpt_shade",
+    "bdpt_connect",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

@@ -66,6 +66,9 @@ pub struct GpuEmitter {
     pub radiance: [f32; 4],
 }
 
+/// `BdptVertex` in WGSL: one subpath vertex (`reference::bdpt::Vertex`); built on the device only.
+pub const BDPT_VERTEX_BYTES: usize = 80;
+
 /// The Rust side of each shared struct with its WGSL name, for the layout test.
 pub fn shared_struct_sizes() -> Vec<(&'static str, usize)> {
     use std::mem::size_of;
@@ -78,6 +81,7 @@ pub fn shared_struct_sizes() -> Vec<(&'static str, usize)> {
         ("Texture", size_of::<GpuTexture>()),
         ("Emitter", size_of::<GpuEmitter>()),
         ("Push", 16),
+        ("BdptVertex", BDPT_VERTEX_BYTES),
     ]
 }
 

@@ -73,6 +73,8 @@ struct Kernels {
     accumulate: Kernel,
     dispatch_setup: Kernel,
     megakernel: Option<Kernel>,
+    /// bdpt: the strategy evaluation of each path length.
+    strategies: Option<Kernel>,
 }
 
 /// Every binding of the schedule, in binding order (the WGSL declarations are generated).
@@ -109,6 +111,9 @@ fn bindings() -> Vec<Binding> {
         b("film", "array<vec4<f32>>", false),
         b("counter_totals", "array<atomic<u32>>", false),
         b("splat_film", "array<atomic<u32>>", false),
+        b("bdpt_vertices", "array<BdptVertex>", false),
+        b("bdpt_lengths", "array<u32>", false),
+        b("strategy_counts", "array<atomic<u32>>", false),
     ]
 }
 
@@ -122,6 +127,16 @@ pub fn prelude(bvh_depth: u32) -> String {
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n",
         crate::gpu::pipeline::declarations(&bindings())
     )
+}
+
+/// The most bdpt paths in flight whose subpath vertices fit one storage buffer and whose strategy
+/// evaluation (up to max_depth + 1 threads per path) fits one dispatch.
+fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
+    let per_path = 2 * (max_depth as u64 + 1) * layout::BDPT_VERTEX_BYTES as u64;
+    let by_memory = gpu.limits.max_storage_buffer_range as u64 / per_path;
+    let by_groups = gpu.limits.max_compute_work_group_count[0] as u64 * workgroup_size as u64
+        / (max_depth as u64 + 1);
+    by_memory.min(by_groups).clamp(1, u32::MAX as u64) as u32
 }
 
 /// Paths in flight for a device when the user does not say: enough to fill it.
@@ -193,11 +208,6 @@ pub fn render_with(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
     settings.validate()?;
-    if settings.integrator == Integrator::Bdpt {
-        return Err(Error::Settings(
-            "bdpt runs on the CPU only for now: use --backend cpu".into(),
-        ));
-    }
     let wavefront_size = options.wavefront_size;
     let workgroup_size = options.workgroup_size.unwrap_or(WORKGROUP_SIZE);
     if workgroup_size == 0 || workgroup_size > gpu.limits.max_compute_work_group_invocations {
@@ -211,9 +221,16 @@ pub fn render_with(
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w * h;
-    let capacity = wavefront_size
+    let mut capacity = wavefront_size
         .unwrap_or_else(|| default_wavefront_size(gpu, pixels))
         .clamp(1, pixels);
+    if settings.integrator == Integrator::Bdpt && wavefront_size.is_none() {
+        capacity = capacity.min(bdpt_max_paths(
+            gpu,
+            settings.max_depth.min(MAX_BOUNCES),
+            workgroup_size,
+        ));
+    }
     if capacity.div_ceil(workgroup_size) > gpu.limits.max_compute_work_group_count[0] {
         return Err(Error::Settings(format!(
             "--wavefront-size {capacity} needs more workgroups than the device's limit of {}",
@@ -221,10 +238,16 @@ pub fn render_with(
         )));
     }
     let light = settings.integrator == Integrator::Light;
+    let bdpt = settings.integrator == Integrator::Bdpt;
     // Unbounded depth is cut at MAX_BOUNCES segments on the GPU (the counters have that many).
     let max_depth = settings.max_depth.min(MAX_BOUNCES);
+    if megakernel && bdpt {
+        return Err(Error::Settings(
+            "bdpt runs as a wavefront only (--kernel wavefront)".into(),
+        ));
+    }
     // Extension rays per pass: camera paths extend once per segment; light paths once less, since
-    // the camera connection makes the last segment.
+    // the camera connection makes the last segment (bdpt: both subpaths in the same bounces).
     let bounces = if light { max_depth - 1 } else { max_depth };
     let data = SceneData::new(scene, bvh, max_depth, settings.seed);
 
@@ -242,25 +265,46 @@ pub fn render_with(
     let emitter_of_triangle =
         Buffer::upload(gpu, "emitter of triangle", &data.emitter_of_triangle)?;
 
-    // Path state, structure of arrays.
+    // Path state, structure of arrays. bdpt has two rays per path (camera and light subpath),
+    // and up to max_depth + 1 connections per path and path length.
     let n = capacity as u64;
+    let rays_per_path = if bdpt { 2 } else { 1 };
+    let connections_per_path = if bdpt { max_depth as u64 + 1 } else { 1 };
     let state = |name: &str| Buffer::new(gpu, name, n * 16, false);
-    let ray_origin = state("ray origins")?;
-    let ray_dir = state("ray directions")?;
-    let throughput = state("throughput")?;
+    let ray_state = |name: &str| Buffer::new(gpu, name, rays_per_path * n * 16, false);
+    let shadow_state = |name: &str| Buffer::new(gpu, name, connections_per_path * n * 16, false);
+    let ray_origin = ray_state("ray origins")?;
+    let ray_dir = ray_state("ray directions")?;
+    let throughput = ray_state("throughput")?;
     let radiance = state("radiance")?;
     let prev_position = state("previous vertices")?;
-    let hits = state("hits")?;
-    let ray_queue = Buffer::new(gpu, "ray queues", 2 * n * 4, false)?;
-    let shadow_origin = state("shadow ray origins")?;
-    let shadow_dir = state("shadow ray directions")?;
-    let shadow_value = state("shadow ray contributions")?;
+    let hits = ray_state("hits")?;
+    let ray_queue = Buffer::new(gpu, "ray queues", 2 * rays_per_path * n * 4, false)?;
+    let shadow_origin = shadow_state("shadow ray origins")?;
+    let shadow_dir = shadow_state("shadow ray directions")?;
+    let shadow_value = shadow_state("shadow ray contributions")?;
+    let (vertex_bytes, length_bytes, strategy_bytes) = if bdpt {
+        let vertices = 2 * n * (max_depth as u64 + 1);
+        let strategies = crate::reference::bdpt::strategy_count(max_depth) as u64;
+        (
+            vertices * layout::BDPT_VERTEX_BYTES as u64,
+            2 * n * 4,
+            strategies * 4,
+        )
+    } else {
+        (16, 16, 16)
+    };
+    let bdpt_vertices = Buffer::new(gpu, "bdpt subpath vertices", vertex_bytes, false)?;
+    let bdpt_lengths = Buffer::new(gpu, "bdpt subpath lengths", length_bytes, false)?;
+    let strategy_counts = Buffer::new(gpu, "bdpt strategy counts", strategy_bytes, true)?;
     let counters = Buffer::new(gpu, "queue counters", COUNTERS as u64 * 4, false)?;
     let dispatch_args = Buffer::new(gpu, "indirect dispatch arguments", 2 * 12, false)?;
-    let film_bytes = if light { 16 } else { pixels as u64 * 16 };
+    // Light tracing and bdpt splat every contribution; path tracing owns a film entry per pixel.
+    let splats = light || bdpt;
+    let film_bytes = if splats { 16 } else { pixels as u64 * 16 };
     let film = Buffer::new(gpu, "film", film_bytes, false)?;
-    // Light tracing: 32.32 fixed point per channel, as two u32 words (shared/splat.wgsl).
-    let splat_bytes = if light { pixels as u64 * 24 } else { 16 };
+    // 32.32 fixed point per channel, as two u32 words (shared/splat.wgsl).
+    let splat_bytes = if splats { pixels as u64 * 24 } else { 16 };
     let splat_film = Buffer::new(gpu, "splat film", splat_bytes, false)?;
     let counter_totals = Buffer::new(gpu, "counter totals", COUNTERS as u64 * 4, true)?;
     // In binding order (see `bindings`).
@@ -275,6 +319,8 @@ pub fn render_with(
         &shadow_origin,
         &shadow_dir,
         &shadow_value,
+        &bdpt_vertices,
+        &bdpt_lengths,
     ];
     let path_state_bytes = path_state.iter().map(|b| b.size).sum();
 
@@ -292,13 +338,16 @@ pub fn render_with(
         &emitter_cdf,
         &emitter_of_triangle,
     ];
-    all.extend(path_state);
+    all.extend(&path_state[..10]);
     all.extend([
         &counters,
         &dispatch_args,
         &film,
         &counter_totals,
         &splat_film,
+        &bdpt_vertices,
+        &bdpt_lengths,
+        &strategy_counts,
     ]);
     table.bind(&all);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
@@ -308,19 +357,25 @@ pub fn render_with(
         ("WORKGROUP_SIZE", workgroup_size as f64),
         ("SPLAT_FLOAT", float_splats as u32 as f64),
     ];
-    let (generate, shade, connect) = if light {
-        ("light_generate", "light_shade", "light_connect")
-    } else {
-        ("generate", "shade", "connect")
+    let (generate, shade, connect) = match settings.integrator {
+        Integrator::Path => ("generate", "shade", "connect"),
+        Integrator::Light => ("light_generate", "light_shade", "light_connect"),
+        // bdpt's connections are splats too: light_connect tests and splats them.
+        Integrator::Bdpt => ("bdpt_generate", "bdpt_shade", "light_connect"),
     };
     let k = Kernels {
         generate: kernel(generate)?,
         extend: kernel("extend")?,
         shade: kernel(shade)?,
-        connect: if light {
+        connect: if splats {
             Kernel::new(gpu, &table, &pre, connect, &splat_mode)?
         } else {
             kernel(connect)?
+        },
+        strategies: if bdpt {
+            Some(Kernel::new(gpu, &table, &pre, "bdpt_connect", &splat_mode)?)
+        } else {
+            None
         },
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
@@ -336,7 +391,8 @@ pub fn render_with(
             )?),
         },
     };
-    let timestamps_per_pass = 4 + 5 * bounces;
+    // bdpt: per path length, the strategy evaluation, a setup and the shadow rays.
+    let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 3 * max_depth } else { 0 };
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
     let cb = gpu.allocate_command_buffer()?;
@@ -356,6 +412,7 @@ pub fn render_with(
         "connect",
         "accumulate",
         "megakernel",
+        "bdpt_connect",
     ]
     .iter()
     .map(|n| StageStats {
@@ -364,6 +421,7 @@ pub fn render_with(
     })
     .collect();
     let mut totals = vec![0u64; COUNTERS];
+    let mut strategy_totals = vec![0u64; crate::reference::bdpt::strategy_count(max_depth)];
     let recorder = Recorder {
         gpu,
         table: &table,
@@ -373,11 +431,12 @@ pub fn render_with(
         dispatch_args: &dispatch_args,
         bounces,
         light,
+        max_depth,
         workgroup_size,
     };
 
     let result = (|| -> Result<()> {
-        recorder.clear(cb, &[&film, &splat_film, &counter_totals])?;
+        recorder.clear(cb, &[&film, &splat_film, &counter_totals, &strategy_counts])?;
         let mut first_pixel = 0;
         while first_pixel < pixels {
             let count = capacity.min(pixels - first_pixel);
@@ -401,6 +460,16 @@ pub fn render_with(
                     *t += c as u64;
                 }
                 counter_totals.write(&[0u32; COUNTERS]);
+                if bdpt {
+                    let n = crate::reference::bdpt::strategy_count(max_depth);
+                    for (t, c) in strategy_totals
+                        .iter_mut()
+                        .zip(strategy_counts.read::<u32>(n))
+                    {
+                        *t += c as u64;
+                    }
+                    strategy_counts.write(&vec![0u32; n]);
+                }
                 progress(batch as u64 * count as u64);
                 sample += batch;
                 // Size the next batch from this one's time per pass.
@@ -415,7 +484,7 @@ pub fn render_with(
     result?;
 
     let mut out = Film::new(w, h);
-    if light {
+    if splats {
         let words: Vec<[u32; 6]> = splat_film.download(gpu, pixels as usize)?;
         let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / 4294967296.0;
         let scale = crate::reference::light::splat_scale(settings.spp) as f64;
@@ -448,8 +517,13 @@ pub fn render_with(
         stats.shadow_rays_per_bounce = vec![totals[SHADOW_COUNTERS as usize]];
     } else {
         stats.rays_per_bounce = totals[..bounces as usize].to_vec();
-        // Light paths connect one more vertex than they extend (y0 on the emitter).
-        let connections = bounces + light as u32;
+        // Light paths connect one more vertex than they extend (y0 on the emitter); bdpt counts
+        // the connections of each path length.
+        let connections = if bdpt {
+            max_depth
+        } else {
+            bounces + light as u32
+        };
         stats.shadow_rays_per_bounce =
             totals[SHADOW_COUNTERS as usize..(SHADOW_COUNTERS + connections) as usize].to_vec();
     }
@@ -468,7 +542,7 @@ pub fn render_with(
             seconds: start.elapsed().as_secs_f64(),
             samples: settings.spp as u64 * pixels as u64,
             invalid_samples: totals[COUNTERS - 1],
-            strategies: Vec::new(),
+            strategies: crate::render::strategy_counts(&strategy_totals, max_depth),
         },
         stats,
     ))
@@ -484,6 +558,7 @@ struct Recorder<'a> {
     dispatch_args: &'a Buffer,
     bounces: u32,
     light: bool,
+    max_depth: u32,
     workgroup_size: u32,
 }
 
@@ -495,6 +570,7 @@ const SHADE: usize = 3;
 const CONNECT: usize = 4;
 const ACCUMULATE: usize = 5;
 const MEGAKERNEL: usize = 6;
+const STRATEGIES: usize = 7;
 
 impl Recorder<'_> {
     fn begin(&self, cb: vk::CommandBuffer) -> Result<()> {
@@ -618,6 +694,18 @@ impl Recorder<'_> {
                     .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
             }
             self.gpu.barrier(cb);
+            if let Some(strategies) = &self.k.strategies {
+                self.record_bdpt_pass(
+                    cb,
+                    strategies,
+                    first_pixel,
+                    count,
+                    sample,
+                    &mut labels,
+                    &mut timed,
+                );
+                continue;
+            }
             let push = [sample, 0, first_pixel, count];
             self.dispatch(cb, &self.k.generate, push, Some(groups), 0);
             timed(GENERATE, &mut labels);
@@ -649,5 +737,58 @@ impl Recorder<'_> {
         self.gpu.barrier_to_host(cb);
         self.end(cb)?;
         Ok(labels)
+    }
+
+    /// One bdpt pass: both subpaths of every slot (rays r < count camera, r ≥ count light, so
+    /// generate, extend and shade see 2 × count rays), then every strategy, path length by path
+    /// length: evaluation, then the shadow rays, which splat.
+    #[allow(clippy::too_many_arguments)]
+    fn record_bdpt_pass(
+        &self,
+        cb: vk::CommandBuffer,
+        strategies: &Kernel,
+        first_pixel: u32,
+        count: u32,
+        sample: u32,
+        labels: &mut Vec<usize>,
+        timed: &mut dyn FnMut(usize, &mut Vec<usize>),
+    ) {
+        let wg = self.workgroup_size;
+        let rays = 2 * count;
+        let push = [sample, 0, first_pixel, rays];
+        self.dispatch(cb, &self.k.generate, push, Some(count.div_ceil(wg)), 0);
+        timed(GENERATE, labels);
+        for bounce in 0..self.bounces {
+            let setup = [bounce, 0, first_pixel, rays];
+            self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
+            timed(SETUP, labels);
+            let push = [sample, bounce, first_pixel, rays];
+            self.dispatch(cb, &self.k.extend, push, None, 0);
+            timed(EXTEND, labels);
+            self.dispatch(cb, &self.k.shade, push, None, 0);
+            timed(SHADE, labels);
+        }
+        for k in 1..=self.max_depth {
+            // Threads (s, slot) for s = 0 ..= k; push.b = k - 1 picks the shadow-ray counter.
+            let push = [sample, k - 1, first_pixel, count];
+            let groups = ((k + 1) * count).div_ceil(wg);
+            self.dispatch(cb, strategies, push, Some(groups), 0);
+            timed(STRATEGIES, labels);
+            let setup = [SHADOW_COUNTERS + k - 1, 1, first_pixel, count];
+            self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
+            timed(SETUP, labels);
+            self.dispatch(cb, &self.k.connect, push, None, 1);
+            timed(CONNECT, labels);
+        }
+        // The splats are in; accumulate only adds the pass's counters to the totals.
+        let acc_groups = (COUNTERS as u32).div_ceil(wg);
+        self.dispatch(
+            cb,
+            &self.k.accumulate,
+            [sample, 0, first_pixel, 0],
+            Some(acc_groups),
+            0,
+        );
+        timed(ACCUMULATE, labels);
     }
 }

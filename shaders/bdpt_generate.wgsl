@@ -1,0 +1,76 @@
+// bdpt_generate: z0 and y0 of every slot of the tile for sample push.a (bdpt::camera_subpath and
+// bdpt::light_subpath at their start), and their first rays in the queue. Rays r < count are
+// camera subpaths, r ≥ count light subpaths; push.count is 2 × the tile's paths.
+#import bdpt
+
+override WORKGROUP_SIZE: u32 = 64u;
+
+fn push_ray(r: u32, origin: vec3<f32>, dir: vec3<f32>, pdf_dir: f32, beta: vec3<f32>, beta0: f32) {
+    ray_origin[r] = vec4<f32>(origin, 0.0);
+    // w: solid-angle density of the direction (0 from the environment's disk).
+    ray_dir[r] = vec4<f32>(dir, pdf_dir);
+    throughput[r] = vec4<f32>(beta, beta0);
+    let q = atomicAdd(&counters[0], 1u);
+    ray_queue[q] = r;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
+    let count = push.count / 2u;
+    let slot = id.x;
+    if slot >= count {
+        return;
+    }
+    let pixel = push.first_pixel + slot;
+    let sample = push.a;
+
+    // Camera: z0 and the ray through the jittered pixel position (dims::CAMERA = 0).
+    bdpt_vertices[vertex_index(0u, slot, 0u, count)] = camera_vertex();
+    bdpt_lengths[slot] = 1u;
+    let jitter = sample4(pixel, sample, 0u, params.seed);
+    let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
+    push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0);
+
+    // Light: y0 by power, then the emission direction (light::dims shifted by LIGHT_BASE).
+    bdpt_lengths[count + slot] = 0u;
+    if params.emitter_count + params.has_environment == 0u {
+        return;
+    }
+    let u = sample4(pixel, sample, LIGHT_BASE, params.seed);
+    let ud = sample4(pixel, sample, LIGHT_BASE + 1u, params.seed);
+    let e = sample_emitter(u.xyz);
+    let y0_index = vertex_index(1u, slot, 0u, count);
+    bdpt_lengths[count + slot] = 1u;
+    if e.emitter < params.emitter_count {
+        bdpt_vertices[y0_index] = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
+        var side = e.normal;
+        var side_pdf = 1.0;
+        if emitters[e.emitter].two_sided != 0u {
+            side_pdf = 0.5;
+            if !(u.w < 0.5) {
+                side = -e.normal;
+            }
+        }
+        let local = cosine_hemisphere(ud.xy);
+        let d = frame_to_world(side, local);
+        let pdf_dir = side_pdf * local.z * FRAC_1_PI;
+        if pdf_dir <= 0.0 || params.max_depth < 2u {
+            return;
+        }
+        let beta = emitter_radiance(e.emitter, side, d) * local.z / (e.pdf * pdf_dir);
+        push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta));
+    } else {
+        let to_env = uniform_sphere(u.yz);
+        let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
+        bdpt_vertices[y0_index] = make_vertex(KIND_ENVIRONMENT, to_env, -to_env, -to_env, vec3<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
+        if params.max_depth < 2u {
+            return;
+        }
+        let r = params.scene_sphere.w;
+        let disk = concentric_disk(ud.xy);
+        let pdf_pos = 1.0 / (PI * r * r);
+        let origin = params.scene_sphere.xyz + r * (to_env + frame_to_world(to_env, vec3<f32>(disk.x, disk.y, 0.0)));
+        let beta = params.env_radiance.xyz / (pdf_pos * pdf_dir);
+        push_ray(count + slot, origin, -to_env, 0.0, beta, max_component(beta));
+    }
+}

@@ -1,0 +1,105 @@
+// bdpt_shade: the vertex that each queued ray found (bounce push.b), stored in its subpath with
+// its forward density and the reverse density of the vertex before; then the next direction by
+// BSDF sampling (importance mode with the adjoint correction on light subpaths) and Russian
+// roulette, as bdpt::camera_subpath and bdpt::light_subpath. push.count is 2 × the tile's paths.
+#import bdpt
+
+override WORKGROUP_SIZE: u32 = 64u;
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
+    let bounce = push.b;
+    if id.x >= atomicLoad(&counters[bounce]) {
+        return;
+    }
+    let r = ray_queue[(bounce % 2u) * push.count + id.x];
+    let count = push.count / 2u;
+    let light = r >= count;
+    let side = u32(light);
+    let slot = r - side * count;
+    let pixel = push.first_pixel + slot;
+    let sample = push.a;
+    // The new vertex is number i of its subpath.
+    let i = bounce + 1u;
+    let prev_index = vertex_index(side, slot, bounce, count);
+    let prev = bdpt_vertices[prev_index];
+    let dir = ray_dir[r].xyz;
+    let pdf_dir = ray_dir[r].w;
+    var beta = throughput[r].xyz;
+    let beta0 = throughput[r].w;
+    let h = hits[r];
+    let hit = Hit(h.x, h.y, h.z, bitcast<u32>(h.w));
+
+    if hit.triangle == MISS {
+        // A camera subpath that leaves the scene ends on the environment.
+        if !light && params.has_environment != 0u {
+            bdpt_vertices[prev_index + 1u] = make_vertex(KIND_ENVIRONMENT, dir, -dir, -dir, vec3<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
+            bdpt_lengths[r] = i + 1u;
+        }
+        return;
+    }
+    let x = interaction(hit, dir);
+    if !x.scatters {
+        return; // a one-sided back face
+    }
+    var v = surface_vertex(x, beta);
+    if vkind(prev) == KIND_ENVIRONMENT {
+        v.ng.w = pdf_emit(prev, v);
+    } else {
+        v.ng.w = to_area(pdf_dir, prev, v);
+    }
+    let wo = -dir;
+    // The previous vertex as this one would sample it.
+    bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, wo), v, prev);
+    bdpt_vertices[prev_index + 1u] = v;
+    bdpt_lengths[r] = i + 1u;
+
+    var wi: vec3<f32>;
+    var next_pdf: f32;
+    if light {
+        if i + 1u >= params.max_depth {
+            return;
+        }
+        // light::dims::bsdf(i) = 1 + i: [u, v, roulette, -].
+        let ub = sample4(pixel, sample, LIGHT_BASE + 1u + i, params.seed);
+        wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
+        next_pdf = bsdf_pdf(x, wi);
+        if next_pdf <= 0.0 {
+            return;
+        }
+        let correction = abs(dot(wo, x.ns)) * abs(dot(wi, x.ng)) / (abs(dot(wo, x.ng)) * abs(dot(wi, x.ns)));
+        beta *= bsdf_eval(x, wi) * correction * abs(dot(wi, x.ns)) / next_pdf;
+        if i + 1u >= RR_DEPTH {
+            let q = min(max_component(beta) / beta0, 0.95);
+            if ub.z >= q {
+                return;
+            }
+            beta /= q;
+        }
+    } else {
+        if i >= params.max_depth {
+            return;
+        }
+        // path::dims: emitter(i) = 2i - 1 holds the roulette number, bsdf(i) = 2i.
+        let u = sample4(pixel, sample, 2u * i - 1u, params.seed);
+        let ub = sample4(pixel, sample, 2u * i, params.seed);
+        wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
+        next_pdf = bsdf_pdf(x, wi);
+        if next_pdf <= 0.0 {
+            return;
+        }
+        beta *= bsdf_eval(x, wi) * dot(wi, x.ns) / next_pdf;
+        if i >= RR_DEPTH {
+            let q = min(max_component(beta), 0.95);
+            if u.w >= q {
+                return;
+            }
+            beta /= q;
+        }
+    }
+    ray_origin[r] = vec4<f32>(offset_ray_origin(x.position, x.ng), 0.0);
+    ray_dir[r] = vec4<f32>(wi, next_pdf);
+    throughput[r] = vec4<f32>(beta, beta0);
+    let next = atomicAdd(&counters[bounce + 1u], 1u);
+    ray_queue[((bounce + 1u) % 2u) * push.count + next] = r;
+}

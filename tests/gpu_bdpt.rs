@@ -1,0 +1,115 @@
+//! The wavefront bdpt on Vulkan (lavapipe in CI) against the CPU reference bdpt: per pixel and
+//! per strategy with the same seed, statistically with different seeds, and the furnace's exact
+//! value; validation on. Skipped where no Vulkan device exists.
+
+mod common;
+
+use common::{assert_agree, gpu, load};
+use pathwave::film::{stats, Film};
+use pathwave::gpu::Gpu;
+use pathwave::render::{self, Integrator, RenderSettings, Rendered};
+use pathwave::scene::Scene;
+
+fn bdpt(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
+    RenderSettings {
+        integrator: Integrator::Bdpt,
+        spp,
+        max_depth,
+        seed,
+    }
+}
+
+fn on_gpu(gpu: &Gpu, scene: &Scene, s: RenderSettings) -> Rendered {
+    let bvh = render::build_bvh(scene);
+    let (r, _) = pathwave::wavefront::render(gpu, scene, &bvh, &s, None, &|_| {}).unwrap();
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    assert_eq!(r.invalid_samples, 0, "non-finite contributions");
+    r
+}
+
+fn on_cpu(scene: &Scene, s: RenderSettings) -> Rendered {
+    let bvh = render::build_bvh(scene);
+    render::render_cpu(scene, &bvh, &s, &|_| {}).unwrap()
+}
+
+#[test]
+fn same_seed_gives_the_cpu_image_and_strategy_counts() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    for (file, size) in [
+        ("scenes/cornell.gltf", 64),
+        ("scenes/furnace.gltf", 32),
+        // No emitter: the environment is y0 of light subpaths and ends escaping camera subpaths.
+        ("tests/data/models/Box/glTF-Binary/Box.glb", 48),
+    ] {
+        let scene = load(file, size, size);
+        let s = bdpt(8, 8, 141);
+        let g = on_gpu(&gpu, &scene, s);
+        let c = on_cpu(&scene, s);
+        let within = stats::fraction_within(&g.film, &c.film, 1e-3);
+        println!("{file}: {:.2}% of pixels within 1e-3", within * 100.0);
+        assert!(
+            within >= 0.95,
+            "{file}: only {:.2}% of pixels agree",
+            within * 100.0
+        );
+        // The same subpaths and connections: every strategy contributes as often.
+        assert_eq!(g.rays, c.rays, "{file}: rays cast");
+        let counts = |r: &Rendered| -> Vec<(u32, u32, u64)> {
+            r.strategies
+                .iter()
+                .map(|x| (x.s, x.t, x.contributions))
+                .collect()
+        };
+        let (gc, cc) = (counts(&g), counts(&c));
+        assert!(!cc.is_empty());
+        for ((gs, gt, gn), (cs, ct, cn)) in gc.iter().zip(&cc) {
+            assert_eq!((gs, gt), (cs, ct), "{file}: strategies listed");
+            let off = (*gn as f64 - *cn as f64).abs() / *cn as f64;
+            assert!(off < 1e-3, "{file}: strategy ({cs}, {ct}): {gn} vs {cn}");
+        }
+    }
+}
+
+#[test]
+fn gpu_bdpt_agrees_with_cpu_bdpt_statistically() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 64, 64);
+    let g = on_gpu(&gpu, &scene, bdpt(128, 8, 151));
+    let c = on_cpu(&scene, bdpt(128, 8, 152));
+    assert_agree("gpu_bdpt_vs_cpu_bdpt", &g.film, &c.film, 0.01, 0.05);
+}
+
+#[test]
+fn furnace_is_exact_with_gpu_bdpt() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/furnace.gltf", 32, 32);
+    let g = on_gpu(&gpu, &scene, bdpt(32, 8, 161));
+    let exact = Film {
+        width: 32,
+        height: 32,
+        pixels: vec![glam::Vec3::splat(2.0 * (1.0 - 0.5f32.powi(8))); 32 * 32],
+    };
+    assert_agree("gpu_bdpt_furnace_d8", &g.film, &exact, 0.01, 0.03);
+}
+
+#[test]
+fn gpu_bdpt_is_bit_identical_between_runs_and_tiles() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 40, 40);
+    let bvh = render::build_bvh(&scene);
+    let s = bdpt(4, 6, 171);
+    let run = |size| {
+        pathwave::wavefront::render(&gpu, &scene, &bvh, &s, size, &|_| {})
+            .unwrap()
+            .0
+            .film
+    };
+    let a = run(None);
+    assert!(a == run(None), "two runs with the same seed differ");
+    // Tiles of 512 paths (not a divisor of 1600): the same paths, the same fixed-point sums.
+    assert!(a == run(Some(512)), "tiling changes the image");
+}
