@@ -1,36 +1,68 @@
-// bdpt_connect: every strategy (s, t) of paths of k = push.b + 1 segments, one thread per
-// (s, slot): its MIS-weighted contribution (shared/bdpt.wgsl). s = 0 needs no ray and splats at
-// once; the others queue a shadow ray for light_connect, which splats them when the segment is
-// free. Every contribution goes through the deterministic splat film (t = 1 lands anywhere).
+// bdpt_connect: the strategies (s, t) of one kind (STRATEGY_KIND) for paths of k = push.b + 1
+// segments, one thread per (s, slot): each contribution with its MIS weight (shared/bdpt.wgsl).
+// s = 0 needs no ray and splats at once; the others queue a shadow ray for light_connect, which
+// splats them when the segment is free. Every contribution goes through the deterministic splat
+// film (t = 1 lands anywhere). One pipeline per kind: lavapipe runs every branch of a kernel for
+// every lane, so a kernel holds only the code its threads need.
 #import bdpt
 #import splat
 
 override WORKGROUP_SIZE: u32 = 64u;
+// 0: s = 0; 1: t = 1; 2: s = 1, t ≥ 2; 3: s, t ≥ 2 (threads id / count = s - 2).
+override STRATEGY_KIND: u32 = 0u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_connect(@builtin(global_invocation_id) id: vec3<u32>) {
     let count = push.count;
     let k = push.b + 1u;
-    if id.x >= (k + 1u) * count {
-        return;
-    }
-    let s = id.x / count;
     let slot = id.x % count;
+    var s = 0u;
+    switch STRATEGY_KIND {
+        case 1u: {
+            s = k;
+        }
+        case 2u: {
+            s = 1u;
+        }
+        case 3u: {
+            s = 2u + id.x / count;
+        }
+        default: {}
+    }
     let t = k + 1u - s;
-    if t > bdpt_lengths[slot] || s > bdpt_lengths[count + slot] {
+    // One row of `count` threads per s (the host dispatches kind 3 only for k ≥ 3).
+    var rows = 1u;
+    if STRATEGY_KIND == 3u {
+        rows = k - 2u;
+    }
+    if id.x >= rows * count || t > bdpt_lengths[slot] || s > bdpt_lengths[count + slot] {
         return;
     }
-    let cb = vertex_index(0u, slot, 0u, count);
-    let lb = vertex_index(1u, slot, 0u, count);
-    let c = evaluate_strategy(lb, cb, s, t, push.first_pixel + slot, push.a);
+    let pixel = push.first_pixel + slot;
+    var c: Connection;
+    switch STRATEGY_KIND {
+        case 0u: {
+            c = connect_s0(slot, t, pixel);
+        }
+        case 1u: {
+            c = connect_t1(slot, s);
+        }
+        case 2u: {
+            c = connect_s1(slot, t, pixel, push.a);
+        }
+        default: {
+            c = connect_st(slot, s, t, pixel);
+        }
+    }
     if !c.valid {
         return;
     }
+    let value = c.value * mis_weight(slot, s, t, c.rev);
     // strategy_index(s, t) = (k - 1)(k + 2) / 2 + s.
     let strategy = (k - 1u) * (k + 2u) / 2u + s;
     if c.origin.w == 0.0 {
-        splat_strategy(c.pixel, c.value, strategy);
+        splat_strategy(c.pixel, value, strategy);
     } else {
-        push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, strategy);
+        push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, value, c.pixel, strategy);
     }
 }

@@ -25,7 +25,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let sample = push.a;
 
     // Camera: z0 and the ray through the jittered pixel position (dims::CAMERA = 0).
-    bdpt_vertices[vertex_index(0u, slot, 0u, count)] = camera_vertex();
+    bdpt_vertices[vertex_index(0u, slot, 0u)] = camera_vertex();
     bdpt_lengths[slot] = 1u;
     let jitter = sample4(pixel, sample, 0u, params.seed);
     let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
@@ -39,7 +39,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let u = sample4(pixel, sample, LIGHT_BASE, params.seed);
     let ud = sample4(pixel, sample, LIGHT_BASE + 1u, params.seed);
     let e = sample_emitter(u.xyz);
-    let y0_index = vertex_index(1u, slot, 0u, count);
+    let y0_index = vertex_index(1u, slot, 0u);
     bdpt_lengths[count + slot] = 1u;
     if e.emitter < params.emitter_count {
         bdpt_vertices[y0_index] = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);

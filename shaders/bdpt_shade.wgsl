@@ -21,7 +21,8 @@ fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let sample = push.a;
     // The new vertex is number i of its subpath.
     let i = bounce + 1u;
-    let prev_index = vertex_index(side, slot, bounce, count);
+    let prev_index = vertex_index(side, slot, bounce);
+    let index = vertex_index(side, slot, i);
     let prev = bdpt_vertices[prev_index];
     let dir = ray_dir[r].xyz;
     let pdf_dir = ray_dir[r].w;
@@ -33,7 +34,7 @@ fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
     if hit.triangle == MISS {
         // A camera subpath that leaves the scene ends on the environment.
         if !light && params.has_environment != 0u {
-            bdpt_vertices[prev_index + 1u] = make_vertex(KIND_ENVIRONMENT, dir, -dir, -dir, vec3<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
+            bdpt_vertices[index] = make_vertex(KIND_ENVIRONMENT, dir, -dir, -dir, vec3<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
             bdpt_lengths[r] = i + 1u;
         }
         return;
@@ -51,7 +52,7 @@ fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let wo = -dir;
     // The previous vertex as this one would sample it.
     bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, wo), v, prev);
-    bdpt_vertices[prev_index + 1u] = v;
+    bdpt_vertices[index] = v;
     bdpt_lengths[r] = i + 1u;
 
     var wi: vec3<f32>;

@@ -16,9 +16,11 @@ const KIND_ENVIRONMENT: u32 = 3u;
 // Light subpath random-number groups start here (bdpt::dims::LIGHT_BASE = 1 << 30).
 const LIGHT_BASE: u32 = 1073741824u;
 
-// Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot` (`count` paths in the tile).
-fn vertex_index(side: u32, slot: u32, i: u32, count: u32) -> u32 {
-    return (side * count + slot) * (params.max_depth + 1u) + i;
+// Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring
+// slots are neighbours, so the threads of a workgroup, which read the same vertex of consecutive
+// paths, read consecutive memory.
+fn vertex_index(side: u32, slot: u32, i: u32) -> u32 {
+    return (side * (params.max_depth + 1u) + i) * params.paths_in_flight + slot;
 }
 
 fn make_vertex(kind: u32, position: vec3<f32>, ng: vec3<f32>, ns: vec3<f32>, albedo: vec3<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
@@ -124,19 +126,6 @@ fn pdf_emitter_origin(v: BdptVertex) -> f32 {
     return emitters[e].pdf_select / emitters[e].area;
 }
 
-// Density of `src` sampling `to`, area measure at `to`.
-fn vertex_pdf(src: BdptVertex, to: BdptVertex) -> f32 {
-    let k = vkind(src);
-    let w = direction(src, to).xyz;
-    if k == KIND_CAMERA {
-        return to_area(camera_pdf_dir(w), src, to);
-    }
-    if k == KIND_SURFACE {
-        return to_area(bsdf_pdf(vinteraction(src), w), src, to);
-    }
-    return pdf_emit(src, to);
-}
-
 fn pdf_ratio(rev: f32, fwd: f32) -> f32 {
     if fwd > 0.0 {
         return rev / fwd;
@@ -144,82 +133,79 @@ fn pdf_ratio(rev: f32, fwd: f32) -> f32 {
     return 0.0;
 }
 
-// The power-heuristic weight of strategy (s, t): light vertices at bdpt_vertices[lb + i],
-// camera vertices at [cb + i]; `sampled` replaces y0 (s = 1, t ≥ 2) or z0 (t = 1).
-fn mis_weight(lb: u32, cb: u32, s: u32, t: u32, sampled: BdptVertex) -> f32 {
-    var pt = sampled;
-    if t > 1u {
-        pt = bdpt_vertices[cb + t - 1u];
-    }
-    var qs = sampled;
-    if s > 1u || (s == 1u && t == 1u) {
-        qs = bdpt_vertices[lb + s - 1u];
-    }
-    var pt_rev: f32;
-    if s > 0u {
-        pt_rev = vertex_pdf(qs, pt);
-    } else {
-        pt_rev = pdf_emitter_origin(pt);
-    }
-    var pt_minus_rev = 0.0;
-    if t > 1u {
-        let pm = bdpt_vertices[cb + t - 2u];
-        if s > 0u {
-            pt_minus_rev = vertex_pdf(pt, pm);
-        } else {
-            pt_minus_rev = pdf_emit(pt, pm);
-        }
-    }
-    var qs_rev = 0.0;
-    var qs_minus_rev = 0.0;
-    if s > 0u {
-        qs_rev = vertex_pdf(pt, qs);
-        if s > 1u {
-            qs_minus_rev = vertex_pdf(qs, bdpt_vertices[lb + s - 2u]);
-        }
-    }
+// The densities a connection changes, each of the vertex sampled from the other side: of the
+// camera endpoint z_{t-1} and the vertex before it, and of the light endpoint y_{s-1} and the
+// vertex before it; and the light endpoint's own density (which the connection may have sampled).
+struct Reverse {
+    pt: f32,
+    pt_minus: f32,
+    qs: f32,
+    qs_minus: f32,
+    qs_fwd: f32,
+}
 
+fn pdf_surface(src: BdptVertex, to: BdptVertex) -> f32 {
+    return to_area(bsdf_pdf(vinteraction(src), direction(src, to).xyz), src, to);
+}
+
+fn pdf_camera(to: BdptVertex) -> f32 {
+    let z0 = camera_vertex();
+    return to_area(camera_pdf_dir(direction(z0, to).xyz), z0, to);
+}
+
+// The power-heuristic weight of strategy (s, t) of the subpaths of `slot` (bdpt::mis_weight):
+// 1 / Σ_j (p_j / p_s)², the ratios swept along both subpaths from the connection.
+fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
     var sum = 0.0;
     var r = 1.0;
     for (var i = t - 1u; i >= 1u; i--) {
-        var rev = bdpt_vertices[cb + i].ns.w;
+        var pdf_rev = bdpt_vertices[vertex_index(0u, slot, i)].ns.w;
         if i == t - 1u {
-            rev = pt_rev;
+            pdf_rev = rev.pt;
         } else if i + 2u == t {
-            rev = pt_minus_rev;
+            pdf_rev = rev.pt_minus;
         }
-        r *= pdf_ratio(rev, bdpt_vertices[cb + i].ng.w);
+        r *= pdf_ratio(pdf_rev, bdpt_vertices[vertex_index(0u, slot, i)].ng.w);
         sum += r * r;
     }
     r = 1.0;
     for (var j = 0u; j < s; j++) {
         let i = s - 1u - j;
-        var rev = bdpt_vertices[lb + i].ns.w;
-        var fwd = bdpt_vertices[lb + i].ng.w;
+        var pdf_rev = bdpt_vertices[vertex_index(1u, slot, i)].ns.w;
+        var pdf_fwd = bdpt_vertices[vertex_index(1u, slot, i)].ng.w;
         if i == s - 1u {
-            rev = qs_rev;
-            fwd = qs.ng.w;
+            pdf_rev = rev.qs;
+            pdf_fwd = rev.qs_fwd;
         } else if i + 2u == s {
-            rev = qs_minus_rev;
+            pdf_rev = rev.qs_minus;
         }
-        r *= pdf_ratio(rev, fwd);
+        r *= pdf_ratio(pdf_rev, pdf_fwd);
         sum += r * r;
     }
     return 1.0 / (1.0 + sum);
 }
 
-// One evaluated strategy: its weighted contribution on `pixel`, and the shadow ray that decides
-// it (origin.w = t_max; 0 when no ray is needed).
-struct Strategy {
+// One strategy before its MIS weight: its contribution f/p on `pixel`, the shadow ray that decides
+// it (origin.w = t_max; 0 when no ray is needed), and the densities its weight needs. Each kind
+// computes those with the density functions of its vertices' kinds only (no run-time dispatch
+// on kinds, which lavapipe would pay for in every lane).
+struct Connection {
     value: vec3<f32>,
     pixel: u32,
     origin: vec4<f32>,
     dir: vec3<f32>,
+    rev: Reverse,
     valid: bool,
 }
 
-fn no_strategy() -> Strategy {
-    return Strategy(vec3<f32>(0.0), 0u, vec4<f32>(0.0), vec3<f32>(0.0), false);
+fn no_connection() -> Connection {
+    var c: Connection;
+    c.valid = false;
+    return c;
+}
+
+fn connection(value: vec3<f32>, pixel: u32, origin: vec4<f32>, dir: vec3<f32>, rev: Reverse) -> Connection {
+    return Connection(value, pixel, origin, dir, rev, true);
 }
 
 fn camera_vertex() -> BdptVertex {
@@ -231,118 +217,138 @@ fn is_zero(v: vec3<f32>) -> bool {
     return all(v == vec3<f32>(0.0));
 }
 
-// Strategy (s, t) of the subpaths at lb and cb (bdpt::connect); `pixel` is the camera subpath's.
-fn evaluate_strategy(lb: u32, cb: u32, s: u32, t: u32, pixel: u32, sample: u32) -> Strategy {
-    var out = no_strategy();
+// The strategies (bdpt::connect) come in four kinds, each its own function so that a kernel can
+// hold one kind only: lavapipe runs every branch of a kernel for every lane.
+
+// s = 0: the camera subpath's last vertex z_{t-1} is the emitter.
+fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
+    let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
+    var le = vec3<f32>(0.0);
+    if vkind(pt) == KIND_ENVIRONMENT {
+        le = params.env_radiance.xyz;
+    } else if vemitter(pt) != NOT_EMISSIVE {
+        let w = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
+        le = emitter_radiance(vemitter(pt), pt.ng.xyz, w);
+    }
+    if is_zero(le) {
+        return no_connection();
+    }
+    // z_{t-1} as y0, and z_{t-2} as the light would sample it.
+    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
+    let rev = Reverse(pdf_emitter_origin(pt), pdf_emit(pt, pm), 0.0, 0.0, 0.0);
+    return connection(pt.beta.xyz * le, pixel, vec4<f32>(0.0), vec3<f32>(0.0), rev);
+}
+
+// t = 1: light vertex y_{s-1} seen by the pinhole, splatted where it projects.
+fn connect_t1(slot: u32, s: u32) -> Connection {
     let cam = params.cam_position.xyz;
-    if s == 0u {
-        // The camera subpath's last vertex is the emitter.
-        let pt = bdpt_vertices[cb + t - 1u];
-        var le = vec3<f32>(0.0);
-        if vkind(pt) == KIND_ENVIRONMENT {
-            le = params.env_radiance.xyz;
-        } else if vemitter(pt) != NOT_EMISSIVE {
-            let w = direction(pt, bdpt_vertices[cb + t - 2u]).xyz;
-            le = emitter_radiance(vemitter(pt), pt.ng.xyz, w);
-        }
-        if is_zero(le) {
-            return out;
-        }
-        let weight = mis_weight(lb, cb, s, t, pt);
-        return Strategy(pt.beta.xyz * le * weight, pixel, vec4<f32>(0.0), vec3<f32>(0.0), true);
-    }
-    if t == 1u {
-        // y_{s-1} seen by the pinhole, splatted where it projects.
-        let qs = bdpt_vertices[lb + s - 1u];
-        let z0 = camera_vertex();
-        if vkind(qs) == KIND_ENVIRONMENT {
-            let to_env = qs.position.xyz;
-            let proj = camera_project(cam + to_env);
-            if !proj.ok {
-                return out;
-            }
-            let value = params.env_radiance.xyz * camera_importance(proj.cos_theta) * proj.cos_theta * qs.beta.xyz;
-            let weight = mis_weight(lb, cb, s, t, z0);
-            return Strategy(value * weight, proj.pixel, vec4<f32>(cam, infinity()), to_env, true);
-        }
-        let proj = camera_project(qs.position.xyz);
+    let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
+    let z0 = camera_vertex();
+    if vkind(qs) == KIND_ENVIRONMENT {
+        let to_env = qs.position.xyz;
+        let proj = camera_project(cam + to_env);
         if !proj.ok {
-            return out;
+            return no_connection();
         }
-        let to_cam = cam - qs.position.xyz;
-        let d2 = dot(to_cam, to_cam);
-        let wc = to_cam / sqrt(d2);
-        var f: vec3<f32>;
-        var cos_q: f32;
-        var side = qs.ng.xyz;
-        if vkind(qs) == KIND_EMITTER {
-            let n = qs.ng.xyz;
-            if dot(n, wc) <= 0.0 {
-                side = -n;
-            }
-            f = emitter_radiance(vemitter(qs), n, wc);
-            cos_q = abs(dot(n, wc));
-        } else {
-            // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
-            let wo = direction(qs, bdpt_vertices[lb + s - 2u]).xyz;
-            let y = vinteraction(qs);
-            cos_q = abs(dot(wo, y.ns)) * abs(dot(wc, y.ng)) / abs(dot(wo, y.ng));
-            f = bsdf_eval(y, wc);
-        }
-        if is_zero(f) {
-            return out;
-        }
-        let g = cos_q * proj.cos_theta / d2;
-        let value = qs.beta.xyz * f * g * camera_importance(proj.cos_theta);
-        let weight = mis_weight(lb, cb, s, t, z0);
-        let start = offset_ray_origin(qs.position.xyz, side);
-        return Strategy(value * weight, proj.pixel, vec4<f32>(start, 1.0), cam - start, true);
+        let value = params.env_radiance.xyz * camera_importance(proj.cos_theta) * proj.cos_theta * qs.beta.xyz;
+        let rev = Reverse(0.0, 0.0, pdf_camera(qs), 0.0, qs.ng.w);
+        return connection(value, proj.pixel, vec4<f32>(cam, infinity()), to_env, rev);
     }
-    let pt = bdpt_vertices[cb + t - 1u];
+    let proj = camera_project(qs.position.xyz);
+    if !proj.ok {
+        return no_connection();
+    }
+    let to_cam = cam - qs.position.xyz;
+    let d2 = dot(to_cam, to_cam);
+    let wc = to_cam / sqrt(d2);
+    var f: vec3<f32>;
+    var cos_q: f32;
+    var side = qs.ng.xyz;
+    var qs_minus_rev = 0.0;
+    if vkind(qs) == KIND_EMITTER {
+        let n = qs.ng.xyz;
+        if dot(n, wc) <= 0.0 {
+            side = -n;
+        }
+        f = emitter_radiance(vemitter(qs), n, wc);
+        cos_q = abs(dot(n, wc));
+    } else {
+        // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
+        let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
+        let wo = direction(qs, qm).xyz;
+        let y = vinteraction(qs);
+        cos_q = abs(dot(wo, y.ns)) * abs(dot(wc, y.ng)) / abs(dot(wo, y.ng));
+        f = bsdf_eval(y, wc);
+        qs_minus_rev = pdf_surface(qs, qm);
+    }
+    if is_zero(f) {
+        return no_connection();
+    }
+    let g = cos_q * proj.cos_theta / d2;
+    let value = qs.beta.xyz * f * g * camera_importance(proj.cos_theta);
+    let start = offset_ray_origin(qs.position.xyz, side);
+    // The camera's density of y_{s-1}; the pinhole's own densities enter no sweep (t = 0 is
+    // impossible).
+    let rev = Reverse(0.0, 0.0, pdf_camera(qs), qs_minus_rev, qs.ng.w);
+    return connection(value, proj.pixel, vec4<f32>(start, 1.0), cam - start, rev);
+}
+
+// The densities of s = 1 with the emitter sample y in place of y0.
+fn reverse_s1(slot: u32, t: u32, pt: BdptVertex, y: BdptVertex) -> Reverse {
+    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
+    return Reverse(pdf_emit(y, pt), pdf_surface(pt, pm), pdf_surface(pt, y), 0.0, y.ng.w);
+}
+
+// s = 1, t ≥ 2: next-event estimation at z_{t-1}, dims::emitter(t - 1) = 2 (t - 1) - 1.
+fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
+    let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
     if vkind(pt) != KIND_SURFACE {
-        return out;
+        return no_connection();
     }
     let z = vinteraction(pt);
-    if s == 1u {
-        // Next-event estimation at z_{t-1}: dims::emitter(t - 1) = 2 (t - 1) - 1.
-        let u = sample4(pixel, sample, 2u * (t - 1u) - 1u, params.seed);
-        let e = sample_emitter(u.xyz);
-        if e.emitter < params.emitter_count {
-            let to_y = e.position - z.position;
-            let d2 = dot(to_y, to_y);
-            let wi = to_y / sqrt(d2);
-            let fs = bsdf_eval(z, wi);
-            let le = emitter_radiance(e.emitter, e.normal, -wi);
-            let cos_z = dot(wi, z.ns);
-            if is_zero(fs) || is_zero(le) || cos_z <= 0.0 || d2 <= 0.0 {
-                return out;
-            }
-            let start = offset_ray_origin(z.position, z.ng);
-            var side = e.normal;
-            if dot(e.normal, -wi) <= 0.0 {
-                side = -e.normal;
-            }
-            let end = offset_ray_origin(e.position, side);
-            let g = cos_z * abs(dot(e.normal, wi)) / d2;
-            let sampled = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
-            let weight = mis_weight(lb, cb, s, t, sampled);
-            let value = pt.beta.xyz * fs * g * le / e.pdf;
-            return Strategy(value * weight, pixel, vec4<f32>(start, 1.0), end - start, true);
-        }
-        let wi = uniform_sphere(u.yz);
-        let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
+    let u = sample4(pixel, sample, 2u * (t - 1u) - 1u, params.seed);
+    let e = sample_emitter(u.xyz);
+    if e.emitter < params.emitter_count {
+        let to_y = e.position - z.position;
+        let d2 = dot(to_y, to_y);
+        let wi = to_y / sqrt(d2);
         let fs = bsdf_eval(z, wi);
+        let le = emitter_radiance(e.emitter, e.normal, -wi);
         let cos_z = dot(wi, z.ns);
-        if is_zero(fs) || cos_z <= 0.0 {
-            return out;
+        if is_zero(fs) || is_zero(le) || cos_z <= 0.0 || d2 <= 0.0 {
+            return no_connection();
         }
-        let sampled = make_vertex(KIND_ENVIRONMENT, wi, -wi, -wi, vec3<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
-        let weight = mis_weight(lb, cb, s, t, sampled);
-        let value = pt.beta.xyz * fs * cos_z * params.env_radiance.xyz / pdf_dir;
-        return Strategy(value * weight, pixel, vec4<f32>(offset_ray_origin(z.position, z.ng), infinity()), wi, true);
+        let start = offset_ray_origin(z.position, z.ng);
+        var side = e.normal;
+        if dot(e.normal, -wi) <= 0.0 {
+            side = -e.normal;
+        }
+        let end = offset_ray_origin(e.position, side);
+        let g = cos_z * abs(dot(e.normal, wi)) / d2;
+        let y = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
+        let value = pt.beta.xyz * fs * g * le / e.pdf;
+        return connection(value, pixel, vec4<f32>(start, 1.0), end - start, reverse_s1(slot, t, pt, y));
     }
-    // y_{s-1} and z_{t-1} joined by a shadow ray.
-    let qs = bdpt_vertices[lb + s - 1u];
+    let wi = uniform_sphere(u.yz);
+    let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
+    let fs = bsdf_eval(z, wi);
+    let cos_z = dot(wi, z.ns);
+    if is_zero(fs) || cos_z <= 0.0 {
+        return no_connection();
+    }
+    let y = make_vertex(KIND_ENVIRONMENT, wi, -wi, -wi, vec3<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
+    let value = pt.beta.xyz * fs * cos_z * params.env_radiance.xyz / pdf_dir;
+    return connection(value, pixel, vec4<f32>(offset_ray_origin(z.position, z.ng), infinity()), wi, reverse_s1(slot, t, pt, y));
+}
+
+// s, t ≥ 2: y_{s-1} and z_{t-1} joined by a shadow ray.
+fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
+    let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
+    if vkind(pt) != KIND_SURFACE {
+        return no_connection();
+    }
+    let z = vinteraction(pt);
+    let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
     let y = vinteraction(qs);
     let d = y.position - z.position;
     let d2 = dot(d, d);
@@ -351,15 +357,17 @@ fn evaluate_strategy(lb: u32, cb: u32, s: u32, t: u32, pixel: u32, sample: u32) 
     let fs_y = bsdf_eval(y, -w);
     let cos_z = dot(w, z.ns);
     if is_zero(fs_z) || is_zero(fs_y) || cos_z <= 0.0 || d2 <= 0.0 {
-        return out;
+        return no_connection();
     }
     // The light side in importance mode: adjoint correction times |w·ns| from G.
-    let wo = direction(qs, bdpt_vertices[lb + s - 2u]).xyz;
+    let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
+    let wo = direction(qs, qm).xyz;
     let cos_y = abs(dot(wo, y.ns)) * abs(dot(w, y.ng)) / abs(dot(wo, y.ng));
     let g = cos_z * cos_y / d2;
-    let weight = mis_weight(lb, cb, s, t, pt);
     let value = qs.beta.xyz * fs_y * g * fs_z * pt.beta.xyz;
     let start = offset_ray_origin(z.position, z.ng);
     let end = offset_ray_origin(y.position, y.ng);
-    return Strategy(value * weight, pixel, vec4<f32>(start, 1.0), end - start, true);
+    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
+    let rev = Reverse(pdf_surface(qs, pt), pdf_surface(pt, pm), pdf_surface(pt, qs), pdf_surface(qs, qm), qs.ng.w);
+    return connection(value, pixel, vec4<f32>(start, 1.0), end - start, rev);
 }

@@ -31,7 +31,8 @@ struct Params {
     has_environment: u32,
     // Ray offset from surfaces, scaled to the scene.
     epsilon: f32,
-    _pad: u32,
+    // Path slots per tile (the stride of bdpt's vertex buffer).
+    paths_in_flight: u32,
     // xyz: centre of the scene's bounding sphere; w: its radius (light paths from the environment).
     scene_sphere: vec4<f32>,
 }

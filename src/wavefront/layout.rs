@@ -22,7 +22,8 @@ pub struct GpuParams {
     pub emitter_count: u32,
     pub has_environment: u32,
     pub epsilon: f32,
-    pub _pad: u32,
+    /// Path slots per tile (the stride of bdpt's vertex buffer; set by the schedule).
+    pub paths_in_flight: u32,
     pub scene_sphere: [f32; 4],
 }
 
@@ -123,7 +124,7 @@ impl SceneData {
             emitter_count: em.triangles.len() as u32,
             has_environment: env.is_some() as u32,
             epsilon: Tracer::new(scene, bvh).epsilon(),
-            _pad: 0,
+            paths_in_flight: 0,
             scene_sphere: env.map_or([0.0; 4], |e| v4(e.scene_center, e.scene_radius)),
         };
         let tri_info = scene

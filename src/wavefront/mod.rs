@@ -38,6 +38,9 @@ const COUNTERS: usize = INVALID_COUNTER as usize + 1;
 const BATCH_TARGET_SECONDS: f64 = 0.25;
 const MAX_TIMESTAMPS: u32 = 8192;
 
+/// Kinds of bdpt strategy, one pipeline each (bdpt_connect.wgsl's STRATEGY_KIND).
+const STRATEGY_KINDS: u32 = 4;
+
 /// Per-stage figures of a render.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct StageStats {
@@ -73,8 +76,8 @@ struct Kernels {
     accumulate: Kernel,
     dispatch_setup: Kernel,
     megakernel: Option<Kernel>,
-    /// bdpt: the strategy evaluation of each path length.
-    strategies: Option<Kernel>,
+    /// bdpt: the strategy evaluation, one pipeline per kind of strategy (bdpt_connect.wgsl).
+    strategies: Vec<Kernel>,
 }
 
 /// Every binding of the schedule, in binding order (the WGSL declarations are generated).
@@ -249,7 +252,8 @@ pub fn render_with(
     // Extension rays per pass: camera paths extend once per segment; light paths once less, since
     // the camera connection makes the last segment (bdpt: both subpaths in the same bounces).
     let bounces = if light { max_depth - 1 } else { max_depth };
-    let data = SceneData::new(scene, bvh, max_depth, settings.seed);
+    let mut data = SceneData::new(scene, bvh, max_depth, settings.seed);
+    data.params.paths_in_flight = capacity;
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
@@ -373,9 +377,18 @@ pub fn render_with(
             kernel(connect)?
         },
         strategies: if bdpt {
-            Some(Kernel::new(gpu, &table, &pre, "bdpt_connect", &splat_mode)?)
+            (0..STRATEGY_KINDS)
+                .map(|kind| {
+                    let constants = [
+                        ("WORKGROUP_SIZE", workgroup_size as f64),
+                        ("SPLAT_FLOAT", float_splats as u32 as f64),
+                        ("STRATEGY_KIND", kind as f64),
+                    ];
+                    Kernel::new(gpu, &table, &pre, "bdpt_connect", &constants)
+                })
+                .collect::<Result<Vec<_>>>()?
         } else {
-            None
+            Vec::new()
         },
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
@@ -392,7 +405,7 @@ pub fn render_with(
         },
     };
     // bdpt: per path length, the strategy evaluation, a setup and the shadow rays.
-    let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 3 * max_depth } else { 0 };
+    let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 6 * max_depth } else { 0 };
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
     let cb = gpu.allocate_command_buffer()?;
@@ -694,10 +707,9 @@ impl Recorder<'_> {
                     .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
             }
             self.gpu.barrier(cb);
-            if let Some(strategies) = &self.k.strategies {
+            if !self.k.strategies.is_empty() {
                 self.record_bdpt_pass(
                     cb,
-                    strategies,
                     first_pixel,
                     count,
                     sample,
@@ -746,7 +758,6 @@ impl Recorder<'_> {
     fn record_bdpt_pass(
         &self,
         cb: vk::CommandBuffer,
-        strategies: &Kernel,
         first_pixel: u32,
         count: u32,
         sample: u32,
@@ -769,11 +780,20 @@ impl Recorder<'_> {
             timed(SHADE, labels);
         }
         for k in 1..=self.max_depth {
-            // Threads (s, slot) for s = 0 ..= k; push.b = k - 1 picks the shadow-ray counter.
+            // push.b = k - 1 picks the shadow-ray counter. Rows of `count` threads, one per s:
+            // s = 0; t = 1 (s = k); s = 1 (t = k ≥ 2); and s = 2 ..= k - 1.
             let push = [sample, k - 1, first_pixel, count];
-            let groups = ((k + 1) * count).div_ceil(wg);
-            self.dispatch(cb, strategies, push, Some(groups), 0);
-            timed(STRATEGIES, labels);
+            for (kind, kernel) in self.k.strategies.iter().enumerate() {
+                let rows = match kind {
+                    0 | 1 => 1,
+                    2 => (k >= 2) as u32,
+                    _ => k.saturating_sub(2),
+                };
+                if rows > 0 {
+                    self.dispatch(cb, kernel, push, Some((rows * count).div_ceil(wg)), 0);
+                    timed(STRATEGIES, labels);
+                }
+            }
             let setup = [SHADOW_COUNTERS + k - 1, 1, first_pixel, count];
             self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
             timed(SETUP, labels);
