@@ -1,5 +1,6 @@
 // bdpt_connect: the strategies (s, t) of one kind (STRATEGY_KIND) for paths of k = push.b + 1
-// segments, one thread per (s, slot): each contribution with its MIS weight (shared/bdpt.wgsl).
+// segments, one thread per entry of bdpt_enqueue's queue of that kind: each contribution with its
+// MIS weight (shared/bdpt.wgsl).
 // s = 0 needs no ray and splats at once; the others queue a shadow ray for light_connect, which
 // splats them when the segment is free. Every contribution goes through the deterministic splat
 // film (t = 1 lands anywhere). One pipeline per kind: lavapipe runs every branch of a kernel for
@@ -8,36 +9,21 @@
 #import splat
 
 override WORKGROUP_SIZE: u32 = 64u;
-// 0: s = 0; 1: t = 1; 2: s = 1, t ≥ 2; 3: s, t ≥ 2 (threads id / count = s - 2).
+// 0: s = 0; 1: t = 1; 2: s = 1, t ≥ 2; 3: s, t ≥ 2.
 override STRATEGY_KIND: u32 = 0u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_connect(@builtin(global_invocation_id) id: vec3<u32>) {
     let count = push.count;
     let k = push.b + 1u;
-    let slot = id.x % count;
-    var s = 0u;
-    switch STRATEGY_KIND {
-        case 1u: {
-            s = k;
-        }
-        case 2u: {
-            s = 1u;
-        }
-        case 3u: {
-            s = 2u + id.x / count;
-        }
-        default: {}
-    }
-    let t = k + 1u - s;
-    // One row of `count` threads per s (the host dispatches kind 3 only for k ≥ 3).
-    var rows = 1u;
-    if STRATEGY_KIND == 3u {
-        rows = k - 2u;
-    }
-    if id.x >= rows * count || t > bdpt_lengths[slot] || s > bdpt_lengths[count + slot] {
+    if id.x >= atomicLoad(&counters[STRATEGY_COUNTERS + 4u * (k - 1u) + STRATEGY_KIND]) {
         return;
     }
+    // bdpt_enqueue's entry: slot | s << 24.
+    let entry = strategy_queue[min(STRATEGY_KIND, 3u) * count + id.x];
+    let slot = entry & 0xffffffu;
+    let s = entry >> 24u;
+    let t = k + 1u - s;
     let pixel = push.first_pixel + slot;
     var c: Connection;
     switch STRATEGY_KIND {

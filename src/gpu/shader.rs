@@ -30,6 +30,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("bdpt_generate.wgsl"),
     shader_file!("bdpt_shade.wgsl"),
     shader_file!("bdpt_connect.wgsl"),
+    shader_file!("bdpt_enqueue.wgsl"),
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/bvh.wgsl"),
@@ -59,6 +60,7 @@ pub const STAGES: &[&str] = &[
     "bdpt_generate",
     "bdpt_shade",
     "bdpt_connect",
+    "bdpt_enqueue",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

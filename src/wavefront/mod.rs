@@ -29,11 +29,14 @@ use std::time::Instant;
 pub const WORKGROUP_SIZE: u32 = 64;
 /// Bounces a pass records at most (the counter layout in types.wgsl).
 pub const MAX_BOUNCES: u32 = 64;
-/// Counter layout: ray queue sizes per bounce, shadow-ray counts per bounce, then the count of
-/// non-finite samples dropped (the WGSL gets these in its prelude).
+/// Counter layout: ray queue sizes per bounce, shadow-ray counts per bounce, the count of
+/// non-finite samples dropped, then bdpt's strategy queue sizes (the WGSL gets these in its
+/// prelude).
 const SHADOW_COUNTERS: u32 = MAX_BOUNCES;
 const INVALID_COUNTER: u32 = 2 * MAX_BOUNCES;
-const COUNTERS: usize = INVALID_COUNTER as usize + 1;
+/// bdpt: the sizes of the four strategy queues (one per kind) of each path length.
+const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
+const COUNTERS: usize = (STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES) as usize;
 /// A batch aims at this much device time, well under the ~2 s after which drivers reset.
 const BATCH_TARGET_SECONDS: f64 = 0.25;
 const MAX_TIMESTAMPS: u32 = 8192;
@@ -78,6 +81,8 @@ struct Kernels {
     megakernel: Option<Kernel>,
     /// bdpt: the strategy evaluation, one pipeline per kind of strategy (bdpt_connect.wgsl).
     strategies: Vec<Kernel>,
+    /// bdpt: the strategy queues of a path length.
+    enqueue: Option<Kernel>,
 }
 
 /// Every binding of the schedule, in binding order (the WGSL declarations are generated).
@@ -117,6 +122,7 @@ fn bindings() -> Vec<Binding> {
         b("bdpt_vertices", "array<BdptVertex>", false),
         b("bdpt_lengths", "array<u32>", false),
         b("strategy_counts", "array<atomic<u32>>", false),
+        b("strategy_queue", "array<u32>", false),
     ]
 }
 
@@ -127,7 +133,8 @@ pub fn prelude(bvh_depth: u32) -> String {
     let stack = (bvh_depth + 2).min(64);
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
-         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n",
+         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n",
         crate::gpu::pipeline::declarations(&bindings())
     )
 }
@@ -139,7 +146,8 @@ fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
     let by_memory = gpu.limits.max_storage_buffer_range as u64 / per_path;
     let by_groups = gpu.limits.max_compute_work_group_count[0] as u64 * workgroup_size as u64
         / (max_depth as u64 + 1);
-    by_memory.min(by_groups).clamp(1, u32::MAX as u64) as u32
+    // Queue entries hold the slot in 24 bits (bdpt_enqueue.wgsl).
+    by_memory.min(by_groups).clamp(1, 1 << 24) as u32
 }
 
 /// Paths in flight for a device when the user does not say: enough to fill it.
@@ -299,10 +307,23 @@ pub fn render_with(
         (16, 16, 16)
     };
     let bdpt_vertices = Buffer::new(gpu, "bdpt subpath vertices", vertex_bytes, false)?;
+    // Per path length k: at most one strategy of each of kinds 0-2 and k - 2 of kind 3 per path.
+    let queue_bytes = if bdpt {
+        connections_per_path * n * 4
+    } else {
+        16
+    };
+    let strategy_queue = Buffer::new(gpu, "bdpt strategy queues", queue_bytes, false)?;
     let bdpt_lengths = Buffer::new(gpu, "bdpt subpath lengths", length_bytes, false)?;
     let strategy_counts = Buffer::new(gpu, "bdpt strategy counts", strategy_bytes, true)?;
     let counters = Buffer::new(gpu, "queue counters", COUNTERS as u64 * 4, false)?;
-    let dispatch_args = Buffer::new(gpu, "indirect dispatch arguments", 2 * 12, false)?;
+    // Entries: 0 rays, 1 shadow rays, 2 + kind bdpt's strategy queues.
+    let dispatch_args = Buffer::new(
+        gpu,
+        "indirect dispatch arguments",
+        (2 + STRATEGY_KINDS as u64) * 12,
+        false,
+    )?;
     // Light tracing and bdpt splat every contribution; path tracing owns a film entry per pixel.
     let splats = light || bdpt;
     let film_bytes = if splats { 16 } else { pixels as u64 * 16 };
@@ -325,6 +346,7 @@ pub fn render_with(
         &shadow_value,
         &bdpt_vertices,
         &bdpt_lengths,
+        &strategy_queue,
     ];
     let path_state_bytes = path_state.iter().map(|b| b.size).sum();
 
@@ -352,6 +374,7 @@ pub fn render_with(
         &bdpt_vertices,
         &bdpt_lengths,
         &strategy_counts,
+        &strategy_queue,
     ]);
     table.bind(&all);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
@@ -390,6 +413,11 @@ pub fn render_with(
         } else {
             Vec::new()
         },
+        enqueue: if bdpt {
+            Some(kernel("bdpt_enqueue")?)
+        } else {
+            None
+        },
         accumulate: kernel("accumulate")?,
         dispatch_setup: kernel("dispatch_setup")?,
         megakernel: match (megakernel, light) {
@@ -405,7 +433,8 @@ pub fn render_with(
         },
     };
     // bdpt: per path length, the strategy evaluation, a setup and the shadow rays.
-    let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 6 * max_depth } else { 0 };
+    // bdpt per path length: enqueue, a setup and an evaluation per kind, a setup, the shadow rays.
+    let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 11 * max_depth } else { 0 };
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
     let cb = gpu.allocate_command_buffer()?;
@@ -426,6 +455,7 @@ pub fn render_with(
         "accumulate",
         "megakernel",
         "bdpt_connect",
+        "bdpt_enqueue",
     ]
     .iter()
     .map(|n| StageStats {
@@ -554,7 +584,7 @@ pub fn render_with(
             rays,
             seconds: start.elapsed().as_secs_f64(),
             samples: settings.spp as u64 * pixels as u64,
-            invalid_samples: totals[COUNTERS - 1],
+            invalid_samples: totals[INVALID_COUNTER as usize],
             strategies: crate::render::strategy_counts(&strategy_totals, max_depth),
         },
         stats,
@@ -584,6 +614,7 @@ const CONNECT: usize = 4;
 const ACCUMULATE: usize = 5;
 const MEGAKERNEL: usize = 6;
 const STRATEGIES: usize = 7;
+const ENQUEUE: usize = 8;
 
 impl Recorder<'_> {
     fn begin(&self, cb: vk::CommandBuffer) -> Result<()> {
@@ -708,14 +739,7 @@ impl Recorder<'_> {
             }
             self.gpu.barrier(cb);
             if !self.k.strategies.is_empty() {
-                self.record_bdpt_pass(
-                    cb,
-                    first_pixel,
-                    count,
-                    sample,
-                    &mut labels,
-                    &mut timed,
-                );
+                self.record_bdpt_pass(cb, first_pixel, count, sample, &mut labels, &mut timed);
                 continue;
             }
             let push = [sample, 0, first_pixel, count];
@@ -779,20 +803,20 @@ impl Recorder<'_> {
             self.dispatch(cb, &self.k.shade, push, None, 0);
             timed(SHADE, labels);
         }
+        let enqueue = self.k.enqueue.as_ref().expect("bdpt kernels");
         for k in 1..=self.max_depth {
-            // push.b = k - 1 picks the shadow-ray counter. Rows of `count` threads, one per s:
-            // s = 0; t = 1 (s = k); s = 1 (t = k ≥ 2); and s = 2 ..= k - 1.
+            // push.b = k - 1 picks the queue and shadow-ray counters of this path length.
             let push = [sample, k - 1, first_pixel, count];
+            self.dispatch(cb, enqueue, push, Some(count.div_ceil(wg)), 0);
+            timed(ENQUEUE, labels);
             for (kind, kernel) in self.k.strategies.iter().enumerate() {
-                let rows = match kind {
-                    0 | 1 => 1,
-                    2 => (k >= 2) as u32,
-                    _ => k.saturating_sub(2),
-                };
-                if rows > 0 {
-                    self.dispatch(cb, kernel, push, Some((rows * count).div_ceil(wg)), 0);
-                    timed(STRATEGIES, labels);
-                }
+                let entry = 2 + kind as u32;
+                let counter = STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1) + kind as u32;
+                let setup = [counter, entry, first_pixel, count];
+                self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
+                timed(SETUP, labels);
+                self.dispatch(cb, kernel, push, None, entry);
+                timed(STRATEGIES, labels);
             }
             let setup = [SHADOW_COUNTERS + k - 1, 1, first_pixel, count];
             self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
