@@ -27,13 +27,14 @@ fn settings(integrator: Integrator, spp: u32, seed: u32) -> RenderSettings {
     }
 }
 
-/// Renders with `render` for about BUDGET seconds: the spp from a short calibration render.
-fn equal_time(
-    integrator: Integrator,
-    render: &dyn Fn(RenderSettings) -> (Film, f64),
-) -> (u32, f64, Film) {
-    let (_, t) = render(settings(integrator, 4, 99));
-    let spp = ((BUDGET / t * 4.0).round() as u32).max(1);
+/// A backend's render: the film and the seconds it took.
+type Renderer<'a> = Box<dyn Fn(RenderSettings) -> (Film, f64) + 'a>;
+
+/// Renders with `render` for about BUDGET seconds: the spp from a calibration render.
+fn equal_time(integrator: Integrator, render: &Renderer) -> (u32, f64, Film) {
+    let calibration = 8;
+    let (_, t) = render(settings(integrator, calibration, 99));
+    let spp = ((BUDGET / t * calibration as f64).round() as u32).max(1);
     let (film, seconds) = render(settings(integrator, spp, 1));
     (spp, seconds, film)
 }
@@ -57,8 +58,7 @@ fn main() {
             "{name}: reference bdpt {REFERENCE_SPP} spp on the CPU in {:.1} s",
             t.elapsed().as_secs_f64()
         );
-        let mut backends: Vec<(&str, Box<dyn Fn(RenderSettings) -> (Film, f64)>)> =
-            vec![("cpu", Box::new(cpu))];
+        let mut backends: Vec<(&str, Renderer)> = vec![("cpu", Box::new(cpu))];
         if let Ok(gpu) = &gpu {
             let (scene, bvh) = (&scene, &bvh);
             backends.push((
@@ -70,23 +70,26 @@ fn main() {
             ));
         }
         for (backend, render) in &backends {
-            let mut mse = Vec::new();
+            // The calibration lands within ~20% of the budget; MSE × time (whose inverse is
+            // the efficiency) corrects for the rest, as MSE falls as 1 / time.
+            let mut cost = Vec::new();
             for integrator in [Integrator::Path, Integrator::Bdpt] {
-                let (spp, seconds, film) = equal_time(integrator, render.as_ref());
+                let (spp, seconds, film) = equal_time(integrator, render);
                 let c = stats::compare(&film, &reference);
                 let samples = spp as f64 * (SIZE * SIZE) as f64;
                 println!(
                     "  {backend:6} {integrator:?}: {spp:4} spp in {seconds:5.2} s \
-                     ({:.3} M samples/s), relative MSE {:.3e}, mean ratio {:.4}",
+                     ({:.3} M samples/s), relative MSE {:.3e} (× time {:.3e}), mean ratio {:.4}",
                     samples / seconds * 1e-6,
                     c.relative_mse,
+                    c.relative_mse * seconds,
                     c.mean_ratio
                 );
-                mse.push(c.relative_mse);
+                cost.push(c.relative_mse * seconds);
             }
             println!(
-                "  {backend:6} relative MSE of path / bdpt at equal time: {:.2}",
-                mse[0] / mse[1]
+                "  {backend:6} relative MSE × time, path / bdpt: {:.2}",
+                cost[0] / cost[1]
             );
         }
     }
