@@ -308,3 +308,96 @@ fn bench_writes_the_documented_json() {
         }
     }
 }
+
+#[test]
+fn bdpt_strategies_writes_every_strategy_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c.exr");
+    // A folder that does not exist yet: render creates it.
+    let strategies = dir.path().join("strategies");
+    let stats = dir.path().join("c.json");
+    render(
+        &out,
+        &[
+            "--integrator",
+            "bdpt",
+            "--max-depth",
+            "3",
+            "--bdpt-strategies",
+            strategies.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ],
+    );
+    // k = 1, 2, 3 segments: k + 1 strategies each, weighted and unweighted.
+    let mut names: Vec<String> = std::fs::read_dir(&strategies)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 2 * 9, "{names:?}");
+    for (s, t) in [(0, 2), (1, 1), (0, 4), (2, 2), (3, 1)] {
+        for w in ["weighted", "unweighted"] {
+            let name = format!("s{s}_t{t}_{w}.exr");
+            assert!(names.contains(&name), "{name} missing: {names:?}");
+        }
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["integrator"], "bdpt");
+    assert_eq!(json["backend"], "cpu", "strategy images render on the CPU");
+    let listed = json["strategies"].as_array().expect("strategies");
+    assert!(listed.iter().any(|x| x["s"] == 2 && x["t"] == 2));
+}
+
+#[test]
+fn bdpt_strategies_needs_bdpt_on_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    for (args, message) in [
+        (vec!["--bdpt-strategies", d], "needs --integrator bdpt"),
+        (
+            vec![
+                "--integrator",
+                "bdpt",
+                "--backend",
+                "vulkan",
+                "--bdpt-strategies",
+                d,
+            ],
+            "CPU reference only",
+        ),
+        (
+            vec![
+                "--integrator",
+                "bdpt",
+                "--max-depth",
+                "40",
+                "--bdpt-strategies",
+                d,
+            ],
+            "up to --max-depth 16",
+        ),
+    ] {
+        let out = dir.path().join("x.exr");
+        let mut all = vec![
+            "render",
+            "scenes/cornell.gltf",
+            "--spp",
+            "1",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--output",
+            out.to_str().unwrap(),
+        ];
+        all.extend(args);
+        let o = pathwave(&all);
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(message), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "no image after an error");
+    }
+}

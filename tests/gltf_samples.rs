@@ -531,7 +531,7 @@ fn bundled_models_load_renders_and_warns() {
 }
 
 /// The GPU backends against the CPU reference on every real model (textures, vertex colours,
-/// double-sided materials, environment light, big meshes): with the same seed both integrators
+/// double-sided materials, environment light, big meshes): with the same seed every integrator
 /// must trace the same paths. Skipped without a Vulkan device (or ../shared, for the corpus).
 #[test]
 fn every_model_renders_the_same_on_the_gpu() {
@@ -547,6 +547,7 @@ fn every_model_renders_the_same_on_the_gpu() {
         for integrator in [
             pathwave::render::Integrator::Path,
             pathwave::render::Integrator::Light,
+            pathwave::render::Integrator::Bdpt,
         ] {
             let s = pathwave::render::RenderSettings {
                 integrator,
