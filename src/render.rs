@@ -261,10 +261,10 @@ fn render_path(
     (film, invalid)
 }
 
-/// Light paths per chunk at least; chunks are fixed by index (never by thread), so the image does
-/// not depend on threads. A chunk has at least as many paths as pixels, so adding its film costs
-/// at most one addition per path.
-const LIGHT_CHUNK: u64 = 16 * 1024;
+/// Samples (light paths, or bdpt pixel samples) per chunk at least; chunks are fixed by index
+/// (never by thread), so the image does not depend on threads. A chunk has at least as many
+/// samples as pixels, so adding its film costs at most one addition per sample.
+const CHUNK: u64 = 16 * 1024;
 
 struct ChunkFilm {
     film: Film,
@@ -281,52 +281,71 @@ impl light::SplatTarget for ChunkFilm {
     }
 }
 
-/// Light paths are split into fixed chunks, each splatting into a film of its own; the chunk
-/// films are added in chunk order, so the sum is the same for any number of threads.
-fn render_light(
+/// Runs the samples p = 0 .. spp × pixels (sample p / pixels of index p % pixels) in fixed chunks
+/// by index (never by thread), `wave` chunks at a time in parallel, each into a target of its own
+/// from `new_target`; `trace` runs one sample and returns its rays. `merge` receives the targets
+/// in chunk order, so what it sums does not depend on the number of threads.
+fn for_each_chunk<T: Send>(
     tracer: &Tracer,
     s: &RenderSettings,
+    wave: usize,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Film, u64) {
+    new_target: impl Fn() -> T + Sync,
+    trace: impl Fn(&mut T, u32, SampleStream) -> u64 + Sync,
+    mut merge: impl FnMut(T),
+) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let pixels = w as u64 * h as u64;
     let total = pixels * s.spp as u64;
-    let chunk = LIGHT_CHUNK.max(pixels);
+    let chunk = CHUNK.max(pixels);
     let chunks = total.div_ceil(chunk);
-    let mut film = Film::new(w, h);
-    let mut invalid = 0;
-    let wave = (2 * rayon::current_num_threads()) as u64;
-    for first in (0..chunks).step_by(wave as usize) {
-        let films: Vec<ChunkFilm> = (first..(first + wave).min(chunks))
+    for first in (0..chunks).step_by(wave) {
+        let targets: Vec<T> = (first..(first + wave as u64).min(chunks))
             .into_par_iter()
             .map(|c| {
-                let mut target = ChunkFilm {
-                    film: Film::new(w, h),
-                    invalid: 0,
-                };
+                let mut target = new_target();
                 let mut rays = 0;
                 let end = ((c + 1) * chunk).min(total);
                 for p in c * chunk..end {
-                    // Light path p is sample p / pixels of path index p % pixels.
-                    let rng = SampleStream::new((p % pixels) as u32, (p / pixels) as u32, s.seed);
-                    rays += light::trace_light_path(tracer, s.max_depth, rng, &mut target);
+                    let index = (p % pixels) as u32;
+                    let rng = SampleStream::new(index, (p / pixels) as u32, s.seed);
+                    rays += trace(&mut target, index, rng);
                 }
                 tracer.count_rays(rays);
                 progress(end - c * chunk);
                 target
             })
             .collect();
-        for f in films {
-            for (a, b) in film.pixels.iter_mut().zip(&f.film.pixels) {
-                *a += *b;
-            }
+        targets.into_iter().for_each(&mut merge);
+    }
+}
+
+/// Light paths splat anywhere, so each chunk of them has a film of its own (`for_each_chunk`).
+fn render_light(
+    tracer: &Tracer,
+    s: &RenderSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Film, u64) {
+    let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
+    let mut film = Film::new(w, h);
+    let mut invalid = 0;
+    for_each_chunk(
+        tracer,
+        s,
+        2 * rayon::current_num_threads(),
+        progress,
+        || ChunkFilm {
+            film: Film::new(w, h),
+            invalid: 0,
+        },
+        // Light path p is sample p / pixels of path index p % pixels.
+        |target, _, rng| light::trace_light_path(tracer, s.max_depth, rng, target),
+        |f| {
+            film.add(&f.film);
             invalid += f.invalid;
-        }
-    }
-    let scale = light::splat_scale(s.spp);
-    for p in &mut film.pixels {
-        *p *= scale;
-    }
+        },
+    );
+    film.scale(light::splat_scale(s.spp));
     (film, invalid)
 }
 
@@ -337,6 +356,8 @@ struct BdptChunk {
     strategies: Option<StrategyFilms>,
     /// Contributions per strategy, at `bdpt::strategy_index`.
     counts: Vec<u64>,
+    /// The subpaths' vertex storage, reused from sample to sample.
+    paths: bdpt::Subpaths,
 }
 
 impl bdpt::StrategyTarget for BdptChunk {
@@ -354,15 +375,14 @@ impl bdpt::StrategyTarget for BdptChunk {
         }
         self.counts[i] += 1;
         if let Some(st) = &mut self.strategies {
-            let i = bdpt::strategy_index(c.s, c.t);
             st.weighted[i].pixels[p] += weighted;
             st.unweighted[i].pixels[p] += c.value;
         }
     }
 }
 
-/// Pixel samples are split into fixed chunks by index, as light paths are in `render_light`:
-/// their t = 1 strategies splat anywhere, so each chunk has films of its own, added in chunk order.
+/// Pixel samples in fixed chunks (`for_each_chunk`), as light paths: their t = 1 strategies splat
+/// anywhere, so each chunk has films of its own.
 fn render_bdpt(
     tracer: &Tracer,
     s: &RenderSettings,
@@ -371,48 +391,31 @@ fn render_bdpt(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Film, u64) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let pixels = w as u64 * h as u64;
-    let total = pixels * s.spp as u64;
-    let chunk = LIGHT_CHUNK.max(pixels);
-    let chunks = total.div_ceil(chunk);
     let mut film = Film::new(w, h);
     let mut invalid = 0;
     let keep = strategies.is_some();
     // Strategy films are large: then one chunk per thread at a time.
     let wave = rayon::current_num_threads() * if keep { 1 } else { 2 };
-    for first in (0..chunks).step_by(wave) {
-        let films: Vec<BdptChunk> = (first..(first + wave as u64).min(chunks))
-            .into_par_iter()
-            .map(|c| {
-                let mut target = BdptChunk {
-                    film: Film::new(w, h),
-                    invalid: 0,
-                    strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
-                    counts: Vec::new(),
-                };
-                let mut paths = bdpt::Subpaths::default();
-                let mut rays = 0;
-                let end = ((c + 1) * chunk).min(total);
-                for p in c * chunk..end {
-                    let index = (p % pixels) as u32;
-                    let rng = SampleStream::new(index, (p / pixels) as u32, s.seed);
-                    let (px, py) = (index % w, index / w);
-                    rays += bdpt::sample_pixel(
-                        tracer,
-                        s.max_depth,
-                        px,
-                        py,
-                        rng,
-                        &mut paths,
-                        &mut target,
-                    );
-                }
-                tracer.count_rays(rays);
-                progress(end - c * chunk);
-                target
-            })
-            .collect();
-        for f in films {
+    for_each_chunk(
+        tracer,
+        s,
+        wave,
+        progress,
+        || BdptChunk {
+            film: Film::new(w, h),
+            invalid: 0,
+            strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
+            counts: Vec::new(),
+            paths: bdpt::Subpaths::default(),
+        },
+        |target, index, rng| {
+            let mut paths = std::mem::take(&mut target.paths);
+            let (px, py) = (index % w, index / w);
+            let rays = bdpt::sample_pixel(tracer, s.max_depth, px, py, rng, &mut paths, target);
+            target.paths = paths;
+            rays
+        },
+        |f| {
             film.add(&f.film);
             invalid += f.invalid;
             if counts.len() < f.counts.len() {
@@ -429,8 +432,8 @@ fn render_bdpt(
                     a.add(b);
                 }
             }
-        }
-    }
+        },
+    );
     let scale = light::splat_scale(s.spp);
     film.scale(scale);
     if let Some(all) = strategies {

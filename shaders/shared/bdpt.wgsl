@@ -307,38 +307,16 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     }
     let z = vinteraction(pt);
     let u = sample4(pixel, sample, 2u * (t - 1u) - 1u, params.seed);
-    let e = sample_emitter(u.xyz);
-    if e.emitter < params.emitter_count {
-        let to_y = e.position - z.position;
-        let d2 = dot(to_y, to_y);
-        let wi = to_y / sqrt(d2);
-        let fs = bsdf_eval(z, wi);
-        let le = emitter_radiance(e.emitter, e.normal, -wi);
-        let cos_z = dot(wi, z.ns);
-        if is_zero(fs) || is_zero(le) || cos_z <= 0.0 || d2 <= 0.0 {
-            return no_connection();
-        }
-        let start = offset_ray_origin(z.position, z.ng);
-        var side = e.normal;
-        if dot(e.normal, -wi) <= 0.0 {
-            side = -e.normal;
-        }
-        let end = offset_ray_origin(e.position, side);
-        let g = cos_z * abs(dot(e.normal, wi)) / d2;
-        let y = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
-        let value = pt.beta.xyz * fs * g * le / e.pdf;
-        return connection(value, pixel, vec4<f32>(start, 1.0), end - start, reverse_s1(slot, t, pt, y));
-    }
-    let wi = uniform_sphere(u.yz);
-    let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
-    let fs = bsdf_eval(z, wi);
-    let cos_z = dot(wi, z.ns);
-    if is_zero(fs) || cos_z <= 0.0 {
+    let c = connect_emitter(z, u.xyz);
+    if !c.valid {
         return no_connection();
     }
-    let y = make_vertex(KIND_ENVIRONMENT, wi, -wi, -wi, vec3<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
-    let value = pt.beta.xyz * fs * cos_z * params.env_radiance.xyz / pdf_dir;
-    return connection(value, pixel, vec4<f32>(offset_ray_origin(z.position, z.ng), infinity()), wi, reverse_s1(slot, t, pt, y));
+    let beta = vec3<f32>(1.0 / c.pdf_emitter);
+    var y = make_vertex(KIND_ENVIRONMENT, c.position, c.normal, c.normal, vec3<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
+    if c.emitter < params.emitter_count {
+        y = make_vertex(KIND_EMITTER, c.position, c.normal, c.normal, vec3<f32>(0.0), c.emitter, beta, c.pdf_emitter);
+    }
+    return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(slot, t, pt, y));
 }
 
 // s, t ≥ 2: y_{s-1} and z_{t-1} joined by a shadow ray.

@@ -1,4 +1,6 @@
-// Emitter sampling of src/scene/emitters.rs: chosen by power, points uniform by area.
+// Emitter sampling of src/scene/emitters.rs: chosen by power, points uniform by area; and
+// next-event estimation's connection of a sample to a surface point (path::connect_emitter).
+#import warp
 #import surface
 
 struct EmitterSample {
@@ -52,4 +54,74 @@ fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
         return e.radiance.xyz;
     }
     return vec3<f32>(0.0);
+}
+
+// An emitter sample connected to x, before any MIS weight: fs · G · Le / p in the area measure
+// (the solid-angle measure for the environment), the densities of the sample and of BSDF
+// sampling at x finding it, and the shadow ray that decides it (origin.w = t_max).
+struct EmitterConnection {
+    value: vec3<f32>,
+    pdf_emitter: f32,
+    pdf_bsdf: f32,
+    // Area emitter index, or emitter_count for the environment.
+    emitter: u32,
+    // The point and its front normal; for the environment, the direction towards it.
+    position: vec3<f32>,
+    normal: vec3<f32>,
+    origin: vec4<f32>,
+    dir: vec3<f32>,
+    valid: bool,
+}
+
+fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
+    var c: EmitterConnection;
+    c.valid = false;
+    let s = sample_emitter(u);
+    c.emitter = s.emitter;
+    let zero = vec3<f32>(0.0);
+    if s.emitter < params.emitter_count {
+        let to_y = s.position - x.position;
+        let d2 = dot(to_y, to_y);
+        let wi = to_y / sqrt(d2);
+        let fs = bsdf_eval(x, wi);
+        let le = emitter_radiance(s.emitter, s.normal, -wi);
+        let cos_x = dot(wi, x.ns);
+        let cos_y = abs(dot(s.normal, -wi));
+        if all(fs == zero) || all(le == zero) || cos_x <= 0.0 || d2 <= 0.0 {
+            return c;
+        }
+        let g = cos_x * cos_y / d2;
+        let start = offset_ray_origin(x.position, x.ng);
+        var side = s.normal;
+        if dot(s.normal, -wi) <= 0.0 {
+            side = -s.normal;
+        }
+        let end = offset_ray_origin(s.position, side);
+        c.value = fs * g * le / s.pdf;
+        c.pdf_emitter = s.pdf;
+        c.pdf_bsdf = bsdf_pdf(x, wi) * cos_y / d2;
+        c.position = s.position;
+        c.normal = s.normal;
+        c.origin = vec4<f32>(start, 1.0);
+        c.dir = end - start;
+        c.valid = true;
+        return c;
+    }
+    // The environment: a direction uniform on the sphere (solid-angle measure).
+    let wi = uniform_sphere(u.yz);
+    let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
+    let fs = bsdf_eval(x, wi);
+    let cos_x = dot(wi, x.ns);
+    if all(fs == zero) || cos_x <= 0.0 {
+        return c;
+    }
+    c.value = fs * cos_x * params.env_radiance.xyz / pdf_dir;
+    c.pdf_emitter = pdf_dir;
+    c.pdf_bsdf = bsdf_pdf(x, wi);
+    c.position = wi;
+    c.normal = -wi;
+    c.origin = vec4<f32>(offset_ray_origin(x.position, x.ng), infinity());
+    c.dir = wi;
+    c.valid = true;
+    return c;
 }

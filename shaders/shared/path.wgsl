@@ -94,40 +94,10 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
 
     // Strategy 2: next-event estimation; dims::emitter(depth) = 2·depth - 1.
     let u = sample4(pixel, sample, 2u * depth - 1u, seed);
-    let s = sample_emitter(u.xyz);
-    if s.emitter < params.emitter_count {
-        let to_y = s.position - x.position;
-        let d2 = dot(to_y, to_y);
-        let wi = to_y / sqrt(d2);
-        let fs = bsdf_eval(x, wi);
-        let le = emitter_radiance(s.emitter, s.normal, -wi);
-        let cos_x = dot(wi, x.ns);
-        let cos_y = abs(dot(s.normal, -wi));
-        let zero = vec3<f32>(0.0);
-        if !(all(fs == zero) || all(le == zero) || cos_x <= 0.0 || d2 <= 0.0) {
-            let g = cos_x * cos_y / d2;
-            let start = offset_ray_origin(x.position, x.ng);
-            var side = s.normal;
-            if dot(s.normal, -wi) <= 0.0 {
-                side = -s.normal;
-            }
-            let end = offset_ray_origin(s.position, side);
-            let pdf_bsdf_area = bsdf_pdf(x, wi) * cos_y / d2;
-            let weight = power_heuristic(s.pdf, pdf_bsdf_area);
-            let contribution = fs * g * le / s.pdf * weight;
-            out = ShadowRay(vec4<f32>(start, 1.0), end - start, beta * contribution, true);
-        }
-    } else {
-        // The environment: a direction uniform on the sphere (solid-angle measure).
-        let wi = uniform_sphere(u.yz);
-        let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
-        let fs = bsdf_eval(x, wi);
-        let cos_x = dot(wi, x.ns);
-        if !(all(fs == vec3<f32>(0.0)) || cos_x <= 0.0) {
-            let weight = power_heuristic(pdf_dir, bsdf_pdf(x, wi));
-            let contribution = fs * cos_x * params.env_radiance.xyz / pdf_dir * weight;
-            out = ShadowRay(vec4<f32>(offset_ray_origin(x.position, x.ng), infinity()), wi, beta * contribution, true);
-        }
+    let c = connect_emitter(x, u.xyz);
+    if c.valid {
+        let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
+        out = ShadowRay(c.origin, c.dir, beta * (c.value * weight), true);
     }
 
     // Extend: wi ∝ cos θ about the shading normal; dims::bsdf(depth) = 2·depth.

@@ -297,12 +297,11 @@ pub fn camera_subpath(
         }
         let u = rng.get4(path::dims::emitter(depth));
         let ub = rng.get4(path::dims::bsdf(depth));
-        let wi = warp::Frame::new(x.ns).to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
-        pdf_dir = x.bsdf_pdf(wi);
-        if pdf_dir <= 0.0 {
+        let Some((wi, p, factor)) = x.sample_bsdf([ub[0], ub[1]]) else {
             break;
-        }
-        beta *= x.bsdf(wi) * wi.dot(x.ns) / pdf_dir;
+        };
+        pdf_dir = p;
+        beta *= factor;
         if depth >= RR_DEPTH {
             let q = beta.max_element().min(0.95);
             if u[3] >= q {
@@ -410,14 +409,11 @@ pub fn light_subpath(
             break;
         }
         let ub = rng.get4(dims::LIGHT_BASE + light::dims::bsdf(i));
-        let wi = warp::Frame::new(y.ns).to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
-        pdf_dir = y.bsdf_pdf(wi);
-        if pdf_dir <= 0.0 {
+        let Some((wi, p, factor)) = y.sample_bsdf_adjoint(wo, [ub[0], ub[1]]) else {
             break;
-        }
-        let correction =
-            wo.dot(y.ns).abs() * wi.dot(y.ng).abs() / (wo.dot(y.ng).abs() * wi.dot(y.ns).abs());
-        beta *= y.bsdf(wi) * correction * wi.dot(y.ns).abs() / pdf_dir;
+        };
+        pdf_dir = p;
+        beta *= factor;
         if i + 1 >= RR_DEPTH {
             let q = (beta.max_element() / beta0).min(0.95);
             if ub[2] >= q {
@@ -535,62 +531,28 @@ pub fn connect(
     }
     let z = &pt.it;
     if s == 1 {
-        // Next-event estimation: a fresh emitter sample y connected to z_{t-1}.
+        // Next-event estimation: a fresh emitter sample y connected to z_{t-1}, in place of y0.
         let u = rng.get4(path::dims::emitter(t as u32 - 1));
-        match emitters.sample([u[0], u[1], u[2]], |tri| scene.vertices(tri)) {
-            EmitterSample::Area {
+        let (c, rays) = path::connect_emitter(tracer, z, [u[0], u[1], u[2]]);
+        let Some(c) = c else { return (None, rays) };
+        let beta = Vec3::splat(1.0 / c.pdf_emitter);
+        let sampled = match c.point {
+            path::EmitterPoint::Area {
                 emitter,
-                position: y,
-                normal: ny,
-                pdf_area,
-            } => {
-                let to_y = y - z.position;
-                let d2 = to_y.length_squared();
-                let wi = to_y / d2.sqrt();
-                let fs = z.bsdf(wi);
-                let le = emitters.radiance(emitter, ny, -wi);
-                let cos_z = wi.dot(z.ns);
-                if fs == Vec3::ZERO || le == Vec3::ZERO || cos_z <= 0.0 || d2 <= 0.0 {
-                    return (None, 0);
-                }
-                let from = tracer.offset(z.position, z.ng);
-                let to = tracer.offset(y, if ny.dot(-wi) > 0.0 { ny } else { -ny });
-                if !tracer.visible(from, to) {
-                    return (None, 1);
-                }
-                let g = cos_z * ny.dot(wi).abs() / d2;
-                let sampled = Vertex::new(
-                    Kind::Emitter { emitter },
-                    y,
-                    ny,
-                    Vec3::splat(1.0 / pdf_area),
-                    pdf_area,
-                );
-                (done(own, pt.beta * fs * g * le / pdf_area, &sampled), 1)
+                position,
+                normal,
+            } => Vertex::new(
+                Kind::Emitter { emitter },
+                position,
+                normal,
+                beta,
+                c.pdf_emitter,
+            ),
+            path::EmitterPoint::Environment { dir } => {
+                Vertex::new(Kind::Environment, dir, -dir, beta, c.pdf_emitter)
             }
-            EmitterSample::Environment { pdf_select } => {
-                let env = emitters.environment.as_ref().expect("environment sampled");
-                let wi = warp::uniform_sphere([u[1], u[2]]);
-                let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
-                let fs = z.bsdf(wi);
-                let cos_z = wi.dot(z.ns);
-                if fs == Vec3::ZERO || cos_z <= 0.0 {
-                    return (None, 0);
-                }
-                if !tracer.escapes(tracer.offset(z.position, z.ng), wi) {
-                    return (None, 1);
-                }
-                let sampled = Vertex::new(
-                    Kind::Environment,
-                    wi,
-                    -wi,
-                    Vec3::splat(1.0 / pdf_dir),
-                    pdf_dir,
-                );
-                let value = pt.beta * fs * cos_z * env.radiance / pdf_dir;
-                (done(own, value, &sampled), 1)
-            }
-        }
+        };
+        (done(own, pt.beta * c.value, &sampled), rays)
     } else {
         // y_{s-1} and z_{t-1} joined by a shadow ray.
         let qs = &light[s - 1];

@@ -159,15 +159,10 @@ pub fn trace_light_path(
 
         // Extend: wi ∝ cos θ about the shading normal; β *= adjoint fs · |wi·ns| / p_ω.
         let ub = rng.get4(dims::bsdf(i));
-        let wi = warp::Frame::new(y.ns).to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
-        let pdf_dir = y.bsdf_pdf(wi);
-        if pdf_dir <= 0.0 {
+        let Some((wi, _, factor)) = y.sample_bsdf_adjoint(wo, [ub[0], ub[1]]) else {
             break;
-        }
-        let fs = y.bsdf(wi);
-        let correction =
-            wo.dot(y.ns).abs() * wi.dot(y.ng).abs() / (wo.dot(y.ng).abs() * wi.dot(y.ns).abs());
-        beta *= fs * correction * wi.dot(y.ns).abs() / pdf_dir;
+        };
+        beta *= factor;
 
         if i + 1 >= RR_DEPTH {
             let q = (beta.max_element() / beta0).min(0.95);

@@ -105,15 +105,10 @@ pub fn sample_pixel(
 
         // Extend: sample wi ∝ cos θ about the shading normal.
         let ub = rng.get4(dims::bsdf(depth));
-        let frame = warp::Frame::new(x.ns);
-        let wi = frame.to_world(warp::cosine_hemisphere([ub[0], ub[1]]));
-        let pdf_dir = x.bsdf_pdf(wi);
-        if pdf_dir <= 0.0 {
+        let Some((wi, pdf_dir, factor)) = x.sample_bsdf([ub[0], ub[1]]) else {
             break; // below the geometric surface: no reflection there
-        }
-        let fs = x.bsdf(wi);
-        let cos_s = wi.dot(x.ns);
-        beta *= fs * cos_s / pdf_dir;
+        };
+        beta *= factor; // fs · cos θ / p_ω
 
         if depth >= RR_DEPTH {
             let q = beta.max_element().min(0.95);
@@ -135,6 +130,44 @@ pub fn sample_pixel(
 /// fs · G · Le / p_A for one emitter sample, MIS-weighted against BSDF sampling, and the number
 /// of shadow rays it cast.
 fn next_event(tracer: &Tracer, x: &super::Interaction, u: [f32; 3]) -> (Vec3, u64) {
+    match connect_emitter(tracer, x, u) {
+        (Some(c), rays) => (c.value * power_heuristic(c.pdf_emitter, c.pdf_bsdf), rays),
+        (None, rays) => (Vec3::ZERO, rays),
+    }
+}
+
+/// Where an emitter sample landed.
+#[derive(Clone, Copy, Debug)]
+pub enum EmitterPoint {
+    Area {
+        emitter: u32,
+        position: Vec3,
+        /// The triangle's front normal.
+        normal: Vec3,
+    },
+    /// A direction towards the environment.
+    Environment { dir: Vec3 },
+}
+
+/// An emitter sample connected to a surface point x, before any MIS weight.
+#[derive(Clone, Copy, Debug)]
+pub struct EmitterConnection {
+    /// fs · G · Le / p, in the area measure (the solid-angle measure for the environment).
+    pub value: Vec3,
+    /// The density of the sample, and of BSDF sampling at x finding the same point, in that
+    /// measure.
+    pub pdf_emitter: f32,
+    pub pdf_bsdf: f32,
+    pub point: EmitterPoint,
+}
+
+/// Next-event estimation's emitter sample seen from x, when it contributes and is visible; and
+/// the shadow rays cast. bdpt's s = 1 strategy uses the same.
+pub fn connect_emitter(
+    tracer: &Tracer,
+    x: &super::Interaction,
+    u: [f32; 3],
+) -> (Option<EmitterConnection>, u64) {
     let scene = tracer.scene;
     let emitters = &scene.emitters;
     match emitters.sample(u, |t| scene.vertices(t)) {
@@ -152,17 +185,25 @@ fn next_event(tracer: &Tracer, x: &super::Interaction, u: [f32; 3]) -> (Vec3, u6
             let cos_x = wi.dot(x.ns); // the BSDF's projected-solid-angle cosine
             let cos_y = ny.dot(-wi).abs();
             if fs == Vec3::ZERO || le == Vec3::ZERO || cos_x <= 0.0 || d2 <= 0.0 {
-                return (Vec3::ZERO, 0);
+                return (None, 0);
             }
             let g = cos_x * cos_y / d2;
             let from = tracer.offset(x.position, x.ng);
             let to = tracer.offset(y, if ny.dot(-wi) > 0.0 { ny } else { -ny });
             if !tracer.visible(from, to) {
-                return (Vec3::ZERO, 1);
+                return (None, 1);
             }
-            let pdf_bsdf_area = x.bsdf_pdf(wi) * cos_y / d2;
-            let weight = power_heuristic(pdf_area, pdf_bsdf_area);
-            (fs * g * le / pdf_area * weight, 1)
+            let c = EmitterConnection {
+                value: fs * g * le / pdf_area,
+                pdf_emitter: pdf_area,
+                pdf_bsdf: x.bsdf_pdf(wi) * cos_y / d2,
+                point: EmitterPoint::Area {
+                    emitter,
+                    position: y,
+                    normal: ny,
+                },
+            };
+            (Some(c), 1)
         }
         EmitterSample::Environment { pdf_select } => {
             let env = emitters.environment.as_ref().expect("environment sampled");
@@ -172,13 +213,18 @@ fn next_event(tracer: &Tracer, x: &super::Interaction, u: [f32; 3]) -> (Vec3, u6
             let fs = x.bsdf(wi);
             let cos_x = wi.dot(x.ns);
             if fs == Vec3::ZERO || cos_x <= 0.0 {
-                return (Vec3::ZERO, 0);
+                return (None, 0);
             }
             if !tracer.escapes(tracer.offset(x.position, x.ng), wi) {
-                return (Vec3::ZERO, 1);
+                return (None, 1);
             }
-            let weight = power_heuristic(pdf_dir, x.bsdf_pdf(wi));
-            (fs * cos_x * env.radiance / pdf_dir * weight, 1)
+            let c = EmitterConnection {
+                value: fs * cos_x * env.radiance / pdf_dir,
+                pdf_emitter: pdf_dir,
+                pdf_bsdf: x.bsdf_pdf(wi),
+                point: EmitterPoint::Environment { dir: wi },
+            };
+            (Some(c), 1)
         }
     }
 }

@@ -2,6 +2,7 @@
 //! BSDF and ray offsets.
 
 use crate::bvh::{Bvh, Ray};
+use crate::sampling::warp;
 use crate::scene::Scene;
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
@@ -122,6 +123,34 @@ impl Interaction {
         } else {
             Vec3::ZERO
         }
+    }
+
+    /// Samples wi ∝ cos θ about the shading normal (radiance mode): wi, its solid-angle pdf and
+    /// the throughput factor fs · cos θ / p; `None` below the geometric surface.
+    #[inline]
+    pub fn sample_bsdf(&self, u: [f32; 2]) -> Option<(Vec3, f32, Vec3)> {
+        let wi = warp::Frame::new(self.ns).to_world(warp::cosine_hemisphere(u));
+        let pdf_dir = self.bsdf_pdf(wi);
+        if pdf_dir <= 0.0 {
+            return None;
+        }
+        Some((wi, pdf_dir, self.bsdf(wi) * wi.dot(self.ns) / pdf_dir))
+    }
+
+    /// The same in importance mode, for light leaving towards `wo`'s side: the factor is the
+    /// adjoint BSDF, fs · |wo·ns| |wi·ng| / (|wo·ng| |wi·ns|) (Veach 1997, §5.3), times |wi·ns| / p.
+    #[inline]
+    pub fn sample_bsdf_adjoint(&self, wo: Vec3, u: [f32; 2]) -> Option<(Vec3, f32, Vec3)> {
+        let wi = warp::Frame::new(self.ns).to_world(warp::cosine_hemisphere(u));
+        let pdf_dir = self.bsdf_pdf(wi);
+        if pdf_dir <= 0.0 {
+            return None;
+        }
+        let (ns, ng) = (self.ns, self.ng);
+        let correction =
+            wo.dot(ns).abs() * wi.dot(ng).abs() / (wo.dot(ng).abs() * wi.dot(ns).abs());
+        let factor = self.bsdf(wi) * correction * wi.dot(ns).abs() / pdf_dir;
+        Some((wi, pdf_dir, factor))
     }
 
     /// Solid-angle pdf of the cosine-weighted BSDF sampling about the shading normal.
