@@ -16,10 +16,11 @@
 //! infinity: densities towards it or from it stay in the solid-angle measure, and light paths
 //! from it start on a disk of the scene's radius (as in `light`).
 //!
-//! The camera subpath uses the path tracer's random numbers (`path::dims`) and the light
-//! subpath the light tracer's, shifted by `dims::LIGHT_BASE`, so with the same seed bdpt traces
-//! the same subpaths as `path` and `light`. Russian roulette is as in those two; the MIS
-//! densities leave it out (any weights that sum to 1 keep the estimate unbiased).
+//! The camera subpath draws the path tracer's random numbers (`path::dims`), so with the same seed
+//! it is the path `path` traces; the light subpath uses the light tracer's layout shifted by
+//! `dims::LIGHT_BASE`, so its numbers are independent of the camera subpath's. Russian roulette
+//! is as in those two; the MIS densities leave it out (any weights that sum to 1 keep the
+//! estimate unbiased).
 //!
 //! Every pixel sample adds its own pixel's strategies and splats its t = 1 strategies; the film
 //! sums both and is divided by spp once (the splat normalisation of `light`, one light subpath

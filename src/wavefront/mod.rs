@@ -140,7 +140,7 @@ pub fn prelude(bvh_depth: u32) -> String {
 }
 
 /// The most bdpt paths in flight whose subpath vertices fit one storage buffer and whose strategy
-/// evaluation (up to max_depth + 1 threads per path) fits one dispatch.
+/// queues (up to max_depth + 1 entries per path and path length) fit one dispatch.
 fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
     let per_path = 2 * (max_depth as u64 + 1) * layout::BDPT_VERTEX_BYTES as u64;
     let by_memory = gpu.limits.max_storage_buffer_range as u64 / per_path;
@@ -432,7 +432,6 @@ pub fn render_with(
             )?),
         },
     };
-    // bdpt: per path length, the strategy evaluation, a setup and the shadow rays.
     // bdpt per path length: enqueue, a setup and an evaluation per kind, a setup, the shadow rays.
     let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 11 * max_depth } else { 0 };
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
@@ -778,7 +777,6 @@ impl Recorder<'_> {
     /// One bdpt pass: both subpaths of every slot (rays r < count camera, r ≥ count light, so
     /// generate, extend and shade see 2 × count rays), then every strategy, path length by path
     /// length: evaluation, then the shadow rays, which splat.
-    #[allow(clippy::too_many_arguments)]
     fn record_bdpt_pass(
         &self,
         cb: vk::CommandBuffer,
