@@ -41,7 +41,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let e = sample_emitter(u.xyz);
     let y0_index = vertex_index(1u, slot, 0u);
     bdpt_lengths[count + slot] = 1u;
-    if e.emitter < params.emitter_count {
+    if is_area_emitter(e.emitter) {
         bdpt_vertices[y0_index] = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
         var side = e.normal;
         var side_pdf = 1.0;

@@ -33,7 +33,7 @@ fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
 
     if hit.triangle == MISS {
         // A camera subpath that leaves the scene ends on the environment.
-        if !light && params.has_environment != 0u {
+        if !light && SCENE_HAS_ENVIRONMENT {
             bdpt_vertices[index] = make_vertex(KIND_ENVIRONMENT, dir, -dir, -dir, vec3<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
             bdpt_lengths[r] = i + 1u;
         }

@@ -94,7 +94,7 @@ fn camera_pdf_dir(w: vec3<f32>) -> f32 {
 // Light vertex `light` emitting towards `to`, in the area measure at `to`.
 fn pdf_emit(light: BdptVertex, to: BdptVertex) -> f32 {
     let w = direction(light, to).xyz;
-    if vkind(light) == KIND_ENVIRONMENT {
+    if SCENE_HAS_ENVIRONMENT && vkind(light) == KIND_ENVIRONMENT {
         let r = params.scene_sphere.w;
         let pdf_pos = 1.0 / (PI * r * r);
         if vkind(to) == KIND_SURFACE {
@@ -116,7 +116,7 @@ fn pdf_emit(light: BdptVertex, to: BdptVertex) -> f32 {
 
 // Density of choosing `v` as y0.
 fn pdf_emitter_origin(v: BdptVertex) -> f32 {
-    if vkind(v) == KIND_ENVIRONMENT {
+    if SCENE_HAS_ENVIRONMENT && vkind(v) == KIND_ENVIRONMENT {
         return params.env_radiance.w * UNIFORM_SPHERE_PDF;
     }
     let e = vemitter(v);
@@ -224,7 +224,7 @@ fn is_zero(v: vec3<f32>) -> bool {
 fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
     let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
     var le = vec3<f32>(0.0);
-    if vkind(pt) == KIND_ENVIRONMENT {
+    if SCENE_HAS_ENVIRONMENT && vkind(pt) == KIND_ENVIRONMENT {
         le = params.env_radiance.xyz;
     } else if vemitter(pt) != NOT_EMISSIVE {
         let w = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
@@ -244,7 +244,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
     let cam = params.cam_position.xyz;
     let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
     let z0 = camera_vertex();
-    if vkind(qs) == KIND_ENVIRONMENT {
+    if SCENE_HAS_ENVIRONMENT && vkind(qs) == KIND_ENVIRONMENT {
         let to_env = qs.position.xyz;
         let proj = camera_project(cam + to_env);
         if !proj.ok {
@@ -313,7 +313,7 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     }
     let beta = vec3<f32>(1.0 / c.pdf_emitter);
     var y = make_vertex(KIND_ENVIRONMENT, c.position, c.normal, c.normal, vec3<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
-    if c.emitter < params.emitter_count {
+    if is_area_emitter(c.emitter) {
         y = make_vertex(KIND_EMITTER, c.position, c.normal, c.normal, vec3<f32>(0.0), c.emitter, beta, c.pdf_emitter);
     }
     return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(slot, t, pt, y));

@@ -30,11 +30,23 @@ fn sample_emitter_index(u: f32) -> u32 {
     return clamp(lo, 1u, n) - 1u;
 }
 
+// Whether emitter index i (from sample_emitter) is an area emitter rather than the environment;
+// a constant where the scene has one kind only, so the other kind's code folds away.
+fn is_area_emitter(i: u32) -> bool {
+    if !SCENE_HAS_ENVIRONMENT {
+        return true;
+    }
+    if !SCENE_HAS_AREA_EMITTERS {
+        return false;
+    }
+    return i < params.emitter_count;
+}
+
 fn sample_emitter(u: vec3<f32>) -> EmitterSample {
     var s: EmitterSample;
     let i = sample_emitter_index(u.x);
     s.emitter = i;
-    if i == params.emitter_count {
+    if !is_area_emitter(i) {
         s.pdf = params.env_radiance.w;
         return s;
     }
@@ -79,7 +91,7 @@ fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
     let s = sample_emitter(u);
     c.emitter = s.emitter;
     let zero = vec3<f32>(0.0);
-    if s.emitter < params.emitter_count {
+    if is_area_emitter(s.emitter) {
         let to_y = s.position - x.position;
         let d2 = dot(to_y, to_y);
         let wi = to_y / sqrt(d2);

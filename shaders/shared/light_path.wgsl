@@ -41,7 +41,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
     var dir: vec3<f32>;
     var beta: vec3<f32>;
     let cam = params.cam_position.xyz;
-    if s.emitter < params.emitter_count {
+    if is_area_emitter(s.emitter) {
         let y0 = s.position;
         let normal = s.normal;
         let to_cam = cam - y0;

@@ -57,7 +57,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
 
     if h.triangle == MISS {
         // Left the scene: the environment, if any, is the emitter.
-        if params.has_environment != 0u {
+        if SCENE_HAS_ENVIRONMENT {
             var weight = 1.0;
             if prev_pdf > 0.0 {
                 weight = power_heuristic(prev_pdf, params.env_radiance.w * UNIFORM_SPHERE_PDF);

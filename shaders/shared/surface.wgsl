@@ -106,7 +106,7 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     out.ng = ng;
     out.ns = ns;
     var albedo = material.base_color.xyz * color;
-    if material.texture >= 0 {
+    if SCENE_HAS_TEXTURES && material.texture >= 0 {
         albedo *= sample_texture(material.texture, uv);
     }
     out.albedo = albedo;

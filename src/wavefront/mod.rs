@@ -126,16 +126,48 @@ fn bindings() -> Vec<Binding> {
     ]
 }
 
-/// The WGSL prelude every stage is composed with: the bindings and the traversal stack size
-/// for a tree of `bvh_depth` levels.
-pub fn prelude(bvh_depth: u32) -> String {
+/// What a scene has, as constants of every stage: code for what it lacks folds away. lavapipe
+/// runs every branch of a kernel for every lane, so an untaken branch is not free there (the
+/// texture lookup alone was 15% of `shade` on the Cornell box, which has no texture).
+#[derive(Clone, Copy, Debug)]
+pub struct SceneFeatures {
+    pub textures: bool,
+    pub environment: bool,
+    pub area_emitters: bool,
+}
+
+impl SceneFeatures {
+    /// Everything: what the shader tests compile.
+    pub const ALL: SceneFeatures = SceneFeatures {
+        textures: true,
+        environment: true,
+        area_emitters: true,
+    };
+
+    pub fn of(scene: &Scene) -> SceneFeatures {
+        SceneFeatures {
+            textures: !scene.textures.is_empty(),
+            environment: scene.emitters.environment.is_some(),
+            area_emitters: !scene.emitters.triangles.is_empty(),
+        }
+    }
+}
+
+/// The WGSL prelude every stage is composed with: the bindings, the traversal stack size for a
+/// tree of `bvh_depth` levels, and the scene's features.
+pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
     // Both traversals keep at most one entry per level, plus the node being expanded.
     let stack = (bvh_depth + 2).min(64);
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
-         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n",
-        crate::gpu::pipeline::declarations(&bindings())
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
+         const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
+         const SCENE_HAS_AREA_EMITTERS: bool = {};\n",
+        crate::gpu::pipeline::declarations(&bindings()),
+        features.textures,
+        features.environment,
+        features.area_emitters,
     )
 }
 
@@ -378,7 +410,7 @@ pub fn render_with(
     ]);
     table.bind(&all);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
-    let pre = prelude(bvh.depth());
+    let pre = prelude(bvh.depth(), SceneFeatures::of(scene));
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
     let splat_mode = [
         ("WORKGROUP_SIZE", workgroup_size as f64),
