@@ -87,6 +87,38 @@ fn cornell_bdpt_agrees_with_path_and_light() {
     assert_agree("cornell_bdpt_vs_light", &bdpt, &light, 0.01, 0.05);
 }
 
+/// scenes/lamp.gltf with its lamp double-sided (it then lights the floor too), written next to
+/// the test's other files.
+fn two_sided_lamp(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(common::repo("scenes/lamp.gltf")).unwrap();
+    let mut gltf: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for m in gltf["materials"].as_array_mut().unwrap() {
+        if m["name"] == "lamp" {
+            m["doubleSided"] = true.into();
+        }
+    }
+    let path = dir.join("lamp_two_sided.gltf");
+    std::fs::write(&path, gltf.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn lamp_bdpt_agrees_with_path_one_and_two_sided() {
+    // Light that reaches the room only after a bounce (where bdpt wins), and a double-sided
+    // emitter, whose light subpaths pick a side.
+    let dir = tempfile::tempdir().unwrap();
+    let two_sided = two_sided_lamp(dir.path());
+    for (name, file) in [
+        ("lamp", common::repo("scenes/lamp.gltf")),
+        ("lamp_two_sided", two_sided),
+    ] {
+        let scene = pathwave::scene::Scene::load(&file, 64, 64).unwrap();
+        let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 13);
+        let path = render(&scene, Integrator::Path, 1024, 8, 14);
+        assert_agree(&format!("{name}_bdpt_vs_path"), &bdpt, &path, 0.01, 0.05);
+    }
+}
+
 /// Mitsuba renders 256×256 with a box filter; averaging 2×2 blocks gives the 128×128 image of
 /// the same camera, so the tests render at 128×128 and still use 16×16 blocks.
 fn mitsuba(name: &str) -> Film {

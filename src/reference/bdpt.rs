@@ -653,6 +653,50 @@ mod tests {
         assert!(seen.iter().all(|&x| x));
     }
 
+    /// The stored densities of sampled subpaths equal the density functions the weights use:
+    /// each vertex's pdf_fwd is what its sampler drew it with, so `pdf`, `pdf_emit` and
+    /// `pdf_emitter_origin` must reproduce it (this catches a density that is merely
+    /// consistent, which the weights' sum to 1 cannot).
+    fn check_densities_on(scene: &Scene, file: &str) {
+        let bvh = build_bvh(scene);
+        let tracer = Tracer::new(scene, &bvh);
+        // Not exact: the stored densities use the sampled direction, from the offset origin,
+        // which matters on short segments; a wrong density is wrong everywhere.
+        let (mut checked, mut off) = (0u32, Vec::new());
+        let mut check = |what: &str, stored: f32, recomputed: f32| {
+            checked += 1;
+            if (stored - recomputed).abs() > 1e-3 * stored.abs().max(recomputed.abs()) {
+                off.push(format!("{what}: stored {stored}, recomputed {recomputed}"));
+            }
+        };
+        let (mut camera, mut light) = (Vec::new(), Vec::new());
+        for i in 0..4000u32 {
+            let rng = SampleStream::new(i % 1024, i / 1024, 5);
+            camera_subpath(&tracer, 6, i % 32, (i / 32) % 32, rng, &mut camera);
+            light_subpath(&tracer, 6, rng, &mut light);
+            for w in camera.windows(2) {
+                check("camera pdf_fwd", w[1].pdf_fwd, pdf(scene, &w[0], &w[1]));
+            }
+            for w in camera.windows(3) {
+                check("camera pdf_rev", w[0].pdf_rev, pdf(scene, &w[1], &w[0]));
+            }
+            if let Some(y0) = light.first() {
+                check("y0 pdf_fwd", y0.pdf_fwd, pdf_emitter_origin(scene, y0));
+            }
+            for w in light.windows(2) {
+                check("light pdf_fwd", w[1].pdf_fwd, pdf(scene, &w[0], &w[1]));
+                check("light pdf_rev", w[0].pdf_rev, pdf(scene, &w[1], &w[0]));
+            }
+        }
+        assert!(checked > 5000, "{file}: only {checked} densities");
+        assert!(
+            off.len() as f64 <= 0.01 * checked as f64,
+            "{file}: {} of {checked} densities disagree, e.g. {:?}",
+            off.len(),
+            &off[..off.len().min(5)]
+        );
+    }
+
     /// The densities of the whole path x0 … xk under strategy s, computed directly as the product
     /// of each vertex's density from its own side (not by the ratio sweep).
     fn path_pdf(scene: &Scene, x: &[Vertex], s: usize) -> f64 {
@@ -681,20 +725,32 @@ mod tests {
     }
 
     #[test]
-    fn mis_weights_sum_to_one_and_equal_the_direct_power_heuristic() {
+    fn mis_weights_equal_the_direct_power_heuristic_and_densities_match_the_samplers() {
         // Full paths from camera subpaths that found an emitter, split every possible way.
-        // Cornell (area emitters) and a model lit by the environment only.
+        // Cornell (one-sided area emitters), a model lit by the environment only, and the lamp
+        // scene with its materials made double-sided (so its emitter is).
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let dir = tempfile::tempdir().unwrap();
+        let text = std::fs::read_to_string(root.join("scenes/lamp.gltf")).unwrap();
+        let mut lamp: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for m in lamp["materials"].as_array_mut().unwrap() {
+            m["doubleSided"] = true.into();
+        }
+        let two_sided = dir.path().join("lamp_two_sided.gltf");
+        std::fs::write(&two_sided, lamp.to_string()).unwrap();
         for file in [
-            "scenes/cornell.gltf",
-            "tests/data/models/Box/glTF-Binary/Box.glb",
+            root.join("scenes/cornell.gltf"),
+            root.join("tests/data/models/Box/glTF-Binary/Box.glb"),
+            two_sided,
         ] {
-            check_weights_on(file);
+            check_weights_on(&file);
         }
     }
 
-    fn check_weights_on(file: &str) {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let scene = Scene::load(&root.join(file), 32, 32).unwrap();
+    fn check_weights_on(path: &std::path::Path) {
+        let file = path.display();
+        let scene = Scene::load(path, 32, 32).unwrap();
+        check_densities_on(&scene, &file.to_string());
         let bvh = build_bvh(&scene);
         let tracer = Tracer::new(&scene, &bvh);
         let mut checked = 0;
