@@ -57,20 +57,19 @@ fn intersect_triangle(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>, t_max
 fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var best = Hit(t_max_in, 0.0, 0.0, MISS);
     let inv_dir = vec3<f32>(1.0) / dir;
-    // One node per iteration (a shape SIMD lanes share well): pop it, skip it if it starts
-    // beyond the closest hit so far, test a leaf's triangles or push an interior node's children
-    // far first, so the near one is visited next.
+    // One node per iteration (a shape SIMD lanes share well). The node being visited stays in a
+    // register: an interior node goes on to its nearer child at once and only a farther child
+    // that the ray also enters is stacked, with its entry distance, so popping skips nodes that
+    // start beyond the closest hit so far. Private arrays are per-lane memory on lavapipe, so
+    // every stack access saved counts.
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
-    var sp = 1u;
-    stack[0] = 0u;
-    entry[0] = slab_entry(nodes[0], origin, inv_dir, best.t);
-    while sp > 0u {
-        sp -= 1u;
-        if entry[sp] >= best.t {
-            continue;
-        }
-        let node = nodes[stack[sp]];
+    var sp = 0u;
+    var current = 0u;
+    var visiting = slab_entry(nodes[0], origin, inv_dir, best.t) < infinity();
+    while visiting {
+        let node = nodes[current];
+        var descend = false;
         if node.count > 0u {
             for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
                 let h = intersect_triangle(triangles[i], origin, dir, best.t);
@@ -85,15 +84,25 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
             let a_first = ta <= tb;
             let t_near = select(tb, ta, a_first);
             let t_far = select(ta, tb, a_first);
-            if t_far < infinity() && sp < STACK_SIZE {
-                stack[sp] = select(l, l + 1u, a_first);
-                entry[sp] = t_far;
-                sp += 1u;
+            if t_near < infinity() {
+                current = select(l + 1u, l, a_first);
+                descend = true;
+                if t_far < infinity() && sp < STACK_SIZE {
+                    stack[sp] = select(l, l + 1u, a_first);
+                    entry[sp] = t_far;
+                    sp += 1u;
+                }
             }
-            if t_near < infinity() && sp < STACK_SIZE {
-                stack[sp] = select(l + 1u, l, a_first);
-                entry[sp] = t_near;
-                sp += 1u;
+        }
+        if !descend {
+            visiting = false;
+            while sp > 0u {
+                sp -= 1u;
+                if entry[sp] < best.t {
+                    current = stack[sp];
+                    visiting = true;
+                    break;
+                }
             }
         }
     }
@@ -102,25 +111,34 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
 
 fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
+    // As closest_hit: the visited node in a register, its right child stacked.
     var stack: array<u32, STACK_SIZE>;
-    var sp = 1u;
-    stack[0] = 0u;
-    while sp > 0u {
-        sp -= 1u;
-        let node = nodes[stack[sp]];
-        if slab_entry(node, origin, inv_dir, t_max) == infinity() {
-            continue;
-        }
-        if node.count > 0u {
-            for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
-                if intersect_triangle(triangles[i], origin, dir, t_max).w > 0.0 {
-                    return true;
+    var sp = 0u;
+    var current = 0u;
+    var visiting = true;
+    while visiting {
+        let node = nodes[current];
+        var descend = false;
+        if slab_entry(node, origin, inv_dir, t_max) < infinity() {
+            if node.count > 0u {
+                for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
+                    if intersect_triangle(triangles[i], origin, dir, t_max).w > 0.0 {
+                        return true;
+                    }
                 }
+            } else if sp < STACK_SIZE {
+                current = node.left_or_first;
+                stack[sp] = node.left_or_first + 1u;
+                sp += 1u;
+                descend = true;
             }
-        } else if sp + 2u <= STACK_SIZE {
-            stack[sp] = node.left_or_first;
-            stack[sp + 1u] = node.left_or_first + 1u;
-            sp += 2u;
+        }
+        if !descend {
+            visiting = sp > 0u;
+            if visiting {
+                sp -= 1u;
+                current = stack[sp];
+            }
         }
     }
     return false;
