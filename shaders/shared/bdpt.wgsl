@@ -13,8 +13,6 @@ const KIND_SURFACE: u32 = 1u;
 const KIND_EMITTER: u32 = 2u;
 // The environment at infinity (position: the unit direction towards it).
 const KIND_ENVIRONMENT: u32 = 3u;
-// Light subpath random-number groups start here (bdpt::dims::LIGHT_BASE = 1 << 30).
-const LIGHT_BASE: u32 = 1073741824u;
 
 // Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring
 // slots are neighbours, so the threads of a workgroup, which read the same vertex of consecutive

@@ -110,8 +110,8 @@ struct BdptVertex {
 
 const NOT_EMISSIVE: u32 = 0xffffffffu;
 const MISS: u32 = 0xffffffffu;
-// MAX_BOUNCES, SHADOW_COUNTERS and INVALID_COUNTER (the counter layout) and STACK_SIZE come with
-// the generated prelude (src/wavefront/mod.rs).
-const RR_DEPTH: u32 = 5u;
+// MAX_BOUNCES, SHADOW_COUNTERS and INVALID_COUNTER (the counter layout), STACK_SIZE, RR_DEPTH,
+// LIGHT_BASE (bdpt's light-subpath random numbers) and the SCENE_HAS_* features come with the
+// generated prelude (src/wavefront/mod.rs).
 const PI: f32 = 3.14159265358979323846;
 const FRAC_1_PI: f32 = 0.318309886183790671538;

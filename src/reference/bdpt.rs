@@ -26,7 +26,7 @@
 //! sums both and is divided by spp once (the splat normalisation of `light`, one light subpath
 //! per pixel sample).
 
-use super::{light, path, Interaction, Tracer, RR_DEPTH};
+use super::{light, path, roulette, Interaction, Tracer, RR_DEPTH};
 use crate::sampling::{warp, SampleStream};
 use crate::scene::emitters::NOT_EMISSIVE;
 use crate::scene::{EmitterSample, Scene};
@@ -303,12 +303,8 @@ pub fn camera_subpath(
         };
         pdf_dir = p;
         beta *= factor;
-        if depth >= RR_DEPTH {
-            let q = beta.max_element().min(0.95);
-            if u[3] >= q {
-                break;
-            }
-            beta /= q;
+        if depth >= RR_DEPTH && !roulette(&mut beta, 1.0, u[3]) {
+            break;
         }
         origin = tracer.offset(x.position, x.ng);
         dir = wi;
@@ -415,12 +411,8 @@ pub fn light_subpath(
         };
         pdf_dir = p;
         beta *= factor;
-        if i + 1 >= RR_DEPTH {
-            let q = (beta.max_element() / beta0).min(0.95);
-            if ub[2] >= q {
-                break;
-            }
-            beta /= q;
+        if i + 1 >= RR_DEPTH && !roulette(&mut beta, beta0, ub[2]) {
+            break;
         }
         origin = tracer.offset(y.position, y.ng);
         dir = wi;

@@ -14,7 +14,7 @@
 //! = (1/spp) Σ We · (β fs G)/p: each connection adds its We-weighted value, and the film is
 //! divided by spp once at the end (`splat_scale`).
 
-use super::{Tracer, RR_DEPTH};
+use super::{roulette, Tracer, RR_DEPTH};
 use crate::sampling::{warp, SampleStream};
 use crate::scene::EmitterSample;
 use glam::Vec3;
@@ -164,12 +164,8 @@ pub fn trace_light_path(
         };
         beta *= factor;
 
-        if i + 1 >= RR_DEPTH {
-            let q = (beta.max_element() / beta0).min(0.95);
-            if ub[2] >= q {
-                break;
-            }
-            beta /= q;
+        if i + 1 >= RR_DEPTH && !roulette(&mut beta, beta0, ub[2]) {
+            break;
         }
         origin = tracer.offset(y.position, y.ng);
         dir = wi;

@@ -8,10 +8,25 @@ pub mod light;
 pub mod path;
 mod surface;
 
+use glam::Vec3;
 pub use surface::{Interaction, Tracer};
 
 /// Russian roulette starts once a path has this many segments (as Mitsuba's `rr_depth`).
 pub const RR_DEPTH: u32 = 5;
+
+/// Russian roulette on throughput `beta`: the path goes on with probability
+/// q = min(max(beta) / reference, 0.95), and then `beta` is divided by q; false when it ends.
+/// `reference` is 1 for camera paths and the starting throughput for light paths (whose β
+/// carries Le / p, not just albedos).
+#[inline]
+pub fn roulette(beta: &mut Vec3, reference: f32, u: f32) -> bool {
+    let q = (beta.max_element() / reference).min(0.95);
+    if u >= q {
+        return false;
+    }
+    *beta /= q;
+    true
+}
 
 /// Power heuristic (β = 2) weight of a technique with pdf `a` against one with pdf `b`.
 #[inline]

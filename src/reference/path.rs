@@ -5,7 +5,7 @@
 //! estimate sums, at each vertex x_i, the emission it sees (strategy "BSDF sampling reached an
 //! emitter") and one emitter sample (strategy "next-event estimation"), each with its MIS weight.
 
-use super::{power_heuristic, Tracer, RR_DEPTH};
+use super::{power_heuristic, roulette, Tracer, RR_DEPTH};
 use crate::sampling::{warp, SampleStream};
 use crate::scene::EmitterSample;
 use glam::Vec3;
@@ -110,12 +110,8 @@ pub fn sample_pixel(
         };
         beta *= factor; // fs · cos θ / p_ω
 
-        if depth >= RR_DEPTH {
-            let q = beta.max_element().min(0.95);
-            if u[3] >= q {
-                break;
-            }
-            beta /= q;
+        if depth >= RR_DEPTH && !roulette(&mut beta, 1.0, u[3]) {
+            break;
         }
         prev = Some(BsdfSampled {
             position: x.position,

@@ -154,7 +154,8 @@ impl SceneFeatures {
 }
 
 /// The WGSL prelude every stage is composed with: the bindings, the traversal stack size for a
-/// tree of `bvh_depth` levels, and the scene's features.
+/// tree of `bvh_depth` levels, the scene's features, and the constants the shaders share with
+/// the CPU reference (one definition each, on this side).
 pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
     // Both traversals keep at most one entry per level, plus the node being expanded.
     let stack = (bvh_depth + 2).min(64);
@@ -163,11 +164,14 @@ pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
-         const SCENE_HAS_AREA_EMITTERS: bool = {};\n",
+         const SCENE_HAS_AREA_EMITTERS: bool = {};\n\
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
         features.area_emitters,
+        crate::reference::RR_DEPTH,
+        crate::reference::bdpt::dims::LIGHT_BASE,
     )
 }
 
