@@ -3,6 +3,32 @@
 // STACK_SIZE comes with the generated declarations: the tree's depth + 2, so the traversal
 // stack of each lane is as small as the tree allows (private arrays are costly on lavapipe).
 
+// Row `i` of a table (src/gpu/table.rs): the BVH is kept in storage images, whose loads
+// lavapipe vectorises, where it loops over the lanes for every storage-buffer load.
+fn table_row(table: texture_storage_2d<rgba32uint, read>, i: u32) -> vec4<u32> {
+    return textureLoad(table, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH));
+}
+
+// Node `i` of the `nodes` table: two rows, the BvhNode's 32 bytes.
+fn load_node(i: u32) -> BvhNode {
+    let lo = table_row(nodes, 2u * i);
+    let hi = table_row(nodes, 2u * i + 1u);
+    return BvhNode(bitcast<vec3<f32>>(lo.xyz), lo.w, bitcast<vec3<f32>>(hi.xyz), hi.w);
+}
+
+// Triangle `i` of the `triangles` table: three rows, the BvhTriangle's 48 bytes.
+fn load_triangle(i: u32) -> BvhTriangle {
+    let a = table_row(triangles, 3u * i);
+    let b = table_row(triangles, 3u * i + 1u);
+    let c = table_row(triangles, 3u * i + 2u);
+    return BvhTriangle(bitcast<vec3<f32>>(a.xyz), a.w, bitcast<vec3<f32>>(b.xyz), b.w, bitcast<vec3<f32>>(c.xyz), c.w);
+}
+
+// The scene's index of BVH triangle `i`.
+fn triangle_scene_index(i: u32) -> u32 {
+    return table_row(triangles, 3u * i).w;
+}
+
 fn infinity() -> f32 {
     return bitcast<f32>(0x7f800000u);
 }
@@ -66,21 +92,21 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
     var current = 0u;
-    var visiting = slab_entry(nodes[0], origin, inv_dir, best.t) < infinity();
+    var visiting = slab_entry(load_node(0u), origin, inv_dir, best.t) < infinity();
     while visiting {
-        let node = nodes[current];
+        let node = load_node(current);
         var descend = false;
         if node.count > 0u {
             for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
-                let h = intersect_triangle(triangles[i], origin, dir, best.t);
+                let h = intersect_triangle(load_triangle(i), origin, dir, best.t);
                 if h.w > 0.0 {
                     best = Hit(h.x, h.y, h.z, i);
                 }
             }
         } else {
             let l = node.left_or_first;
-            let ta = slab_entry(nodes[l], origin, inv_dir, best.t);
-            let tb = slab_entry(nodes[l + 1u], origin, inv_dir, best.t);
+            let ta = slab_entry(load_node(l), origin, inv_dir, best.t);
+            let tb = slab_entry(load_node(l + 1u), origin, inv_dir, best.t);
             let a_first = ta <= tb;
             let t_near = select(tb, ta, a_first);
             let t_far = select(ta, tb, a_first);
@@ -117,12 +143,12 @@ fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     var current = 0u;
     var visiting = true;
     while visiting {
-        let node = nodes[current];
+        let node = load_node(current);
         var descend = false;
         if slab_entry(node, origin, inv_dir, t_max) < infinity() {
             if node.count > 0u {
                 for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
-                    if intersect_triangle(triangles[i], origin, dir, t_max).w > 0.0 {
+                    if intersect_triangle(load_triangle(i), origin, dir, t_max).w > 0.0 {
                         return true;
                     }
                 }

@@ -64,8 +64,7 @@ fn triangle_vertices(tri: u32) -> array<vec3<f32>, 3> {
 
 // The surface a ray from direction `dir` hit.
 fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
-    let bvh_tri = triangles[hit.triangle];
-    let tri = bvh_tri.scene_index;
+    let tri = triangle_scene_index(hit.triangle);
     let idx = tri_info[tri];
     let v0 = vertices[idx.x];
     let v1 = vertices[idx.y];

@@ -4,10 +4,12 @@
 pub mod buffer;
 pub mod pipeline;
 pub mod shader;
+pub mod table;
 pub mod timing;
 
 pub use buffer::Buffer;
-pub use pipeline::{BindingTable, Kernel};
+pub use pipeline::{BindingTable, Kernel, Resource};
+pub use table::Table;
 
 use crate::{Error, Result};
 use ash::vk;

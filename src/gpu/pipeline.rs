@@ -3,7 +3,7 @@
 //! binding numbers have one definition.
 
 use super::shader::{self, Target};
-use super::{vk_err, Buffer, Gpu};
+use super::{vk_err, Buffer, Gpu, Table};
 use crate::{Error, Result};
 use ash::vk;
 use std::ffi::CString;
@@ -18,9 +18,35 @@ pub const MAX_BINDINGS: usize = 32;
 #[derive(Clone, Copy, Debug)]
 pub struct Binding {
     pub name: &'static str,
-    /// The WGSL type of the binding, e.g. `array<vec4<f32>>`.
+    /// The WGSL type of a storage binding, e.g. `array<vec4<f32>>` (a table is always
+    /// `texture_2d<u32>`).
     pub ty: &'static str,
-    pub read_only: bool,
+    pub kind: BindingKind,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    /// A storage buffer the shaders only read.
+    ReadOnly,
+    /// A storage buffer the shaders write.
+    ReadWrite,
+    /// A read-only `Table` (a storage image).
+    Table,
+}
+
+impl BindingKind {
+    fn descriptor_type(self) -> vk::DescriptorType {
+        match self {
+            BindingKind::ReadOnly | BindingKind::ReadWrite => vk::DescriptorType::STORAGE_BUFFER,
+            BindingKind::Table => vk::DescriptorType::STORAGE_IMAGE,
+        }
+    }
+}
+
+/// What a binding points at.
+pub enum Resource<'a> {
+    Buffer(&'a Buffer),
+    Table(&'a Table),
 }
 
 /// The bindings of a schedule, numbered in order, and the descriptor set that holds them.
@@ -35,19 +61,34 @@ pub struct BindingTable {
 
 impl BindingTable {
     pub fn new(gpu: &Gpu, bindings: Vec<Binding>) -> Result<BindingTable> {
+        let count = |t| {
+            bindings
+                .iter()
+                .filter(|b| b.kind.descriptor_type() == t)
+                .count()
+        };
+        let buffers = count(vk::DescriptorType::STORAGE_BUFFER);
+        let tables = count(vk::DescriptorType::STORAGE_IMAGE);
         let device_limit = gpu.limits.max_per_stage_descriptor_storage_buffers as usize;
-        if bindings.len() > MAX_BINDINGS.min(device_limit) {
+        if buffers > MAX_BINDINGS.min(device_limit) {
             return Err(Error::Vulkan(format!(
-                "{} storage buffers in one stage; the device allows {device_limit} (kept at most {MAX_BINDINGS})",
-                bindings.len()
+                "{buffers} storage buffers in one stage; the device allows {device_limit} (kept at most {MAX_BINDINGS})"
+            )));
+        }
+        let image_limit = gpu.limits.max_per_stage_descriptor_storage_images as usize;
+        if tables > image_limit {
+            return Err(Error::Vulkan(format!(
+                "{tables} storage images in one stage; the device allows {image_limit}"
             )));
         }
         let device = &gpu.device;
-        let layout_bindings: Vec<_> = (0..bindings.len() as u32)
-            .map(|i| {
+        let layout_bindings: Vec<_> = bindings
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(i)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .binding(i as u32)
+                    .descriptor_type(b.kind.descriptor_type())
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
@@ -59,10 +100,16 @@ impl BindingTable {
             )
         }
         .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-        let sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            descriptor_count: bindings.len().max(1) as u32,
-        }];
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: buffers.max(1) as u32,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_IMAGE,
+                descriptor_count: tables.max(1) as u32,
+            },
+        ];
         let pool = unsafe {
             device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()
@@ -103,26 +150,60 @@ impl BindingTable {
         })
     }
 
-    /// Points every binding at its buffer (`buffers` in binding order).
-    pub fn bind(&self, buffers: &[&Buffer]) {
-        assert_eq!(buffers.len(), self.bindings.len(), "one buffer per binding");
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
+    /// Points every binding at its resource (`resources` in binding order).
+    pub fn bind(&self, resources: &[Resource]) {
+        assert_eq!(
+            resources.len(),
+            self.bindings.len(),
+            "one resource per binding"
+        );
+        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = resources
             .iter()
-            .map(|b| {
-                [vk::DescriptorBufferInfo::default()
+            .map(|r| match r {
+                Resource::Buffer(b) => [vk::DescriptorBufferInfo::default()
                     .buffer(b.raw)
-                    .range(vk::WHOLE_SIZE)]
+                    .range(vk::WHOLE_SIZE)],
+                Resource::Table(_) => [vk::DescriptorBufferInfo::default()],
             })
             .collect();
-        let writes: Vec<_> = infos
+        let image_infos: Vec<[vk::DescriptorImageInfo; 1]> = resources
             .iter()
+            .map(|r| match r {
+                Resource::Table(t) => [vk::DescriptorImageInfo::default()
+                    .image_view(t.view)
+                    .image_layout(vk::ImageLayout::GENERAL)],
+                Resource::Buffer(_) => [vk::DescriptorImageInfo::default()],
+            })
+            .collect();
+        let writes: Vec<_> = resources
+            .iter()
+            .zip(&self.bindings)
             .enumerate()
-            .map(|(i, info)| {
-                vk::WriteDescriptorSet::default()
+            .map(|(i, (r, b))| {
+                let write = vk::WriteDescriptorSet::default()
                     .dst_set(self.set)
                     .dst_binding(i as u32)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(info)
+                    .descriptor_type(b.kind.descriptor_type());
+                match r {
+                    Resource::Buffer(_) => {
+                        assert_ne!(
+                            b.kind,
+                            BindingKind::Table,
+                            "binding '{}' is a table",
+                            b.name
+                        );
+                        write.buffer_info(&buffer_infos[i])
+                    }
+                    Resource::Table(_) => {
+                        assert_eq!(
+                            b.kind,
+                            BindingKind::Table,
+                            "binding '{}' is a buffer",
+                            b.name
+                        );
+                        write.image_info(&image_infos[i])
+                    }
+                }
             })
             .collect();
         unsafe { self.device.update_descriptor_sets(&writes, &[]) };
@@ -133,11 +214,12 @@ impl BindingTable {
 pub fn declarations(bindings: &[Binding]) -> String {
     let mut s = String::from("// Generated from the Rust binding table (src/gpu/pipeline.rs).\n");
     for (i, b) in bindings.iter().enumerate() {
-        let access = if b.read_only { "read" } else { "read_write" };
-        s.push_str(&format!(
-            "@group(0) @binding({i}) var<storage, {access}> {}: {};\n",
-            b.name, b.ty
-        ));
+        let decl = match b.kind {
+            BindingKind::ReadOnly => format!("var<storage, read> {}: {}", b.name, b.ty),
+            BindingKind::ReadWrite => format!("var<storage, read_write> {}: {}", b.name, b.ty),
+            BindingKind::Table => format!("var {}: texture_storage_2d<rgba32uint, read>", b.name),
+        };
+        s.push_str(&format!("@group(0) @binding({i}) {decl};\n"));
     }
     s.push_str("var<immediate> push: Push;\n");
     s

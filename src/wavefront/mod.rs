@@ -14,9 +14,9 @@ pub mod layout;
 
 use crate::bvh::Bvh;
 use crate::film::Film;
-use crate::gpu::pipeline::Binding;
+use crate::gpu::pipeline::{Binding, BindingKind};
 use crate::gpu::timing::Timestamps;
-use crate::gpu::{BindingTable, Buffer, Gpu, Kernel};
+use crate::gpu::{BindingTable, Buffer, Gpu, Kernel, Resource, Table};
 use crate::render::{Integrator, RenderSettings, Rendered};
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -90,12 +90,22 @@ fn bindings() -> Vec<Binding> {
     let b = |name, ty, read_only| Binding {
         name,
         ty,
-        read_only,
+        kind: if read_only {
+            BindingKind::ReadOnly
+        } else {
+            BindingKind::ReadWrite
+        },
+    };
+    // The BVH is read in the innermost loop of every ray: a table (see src/gpu/table.rs).
+    let table = |name| Binding {
+        name,
+        ty: "",
+        kind: BindingKind::Table,
     };
     vec![
         b("params", "Params", true),
-        b("nodes", "array<BvhNode>", true),
-        b("triangles", "array<BvhTriangle>", true),
+        table("nodes"),
+        table("triangles"),
         b("tri_info", "array<vec4<u32>>", true),
         b("vertices", "array<Vertex>", true),
         b("materials", "array<Material>", true),
@@ -165,13 +175,14 @@ pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\n\
-         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\n",
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
         features.area_emitters,
         crate::reference::RR_DEPTH,
         crate::reference::bdpt::dims::LIGHT_BASE,
+        crate::gpu::table::WIDTH,
     )
 }
 
@@ -301,8 +312,8 @@ pub fn render_with(
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
-    let nodes = Buffer::upload(gpu, "bvh nodes", &bvh.nodes)?;
-    let triangles = Buffer::upload(gpu, "bvh triangles", &bvh.triangles)?;
+    let nodes = Table::upload(gpu, "bvh nodes", bytemuck::cast_slice(&bvh.nodes))?;
+    let triangles = Table::upload(gpu, "bvh triangles", bytemuck::cast_slice(&bvh.triangles))?;
     let tri_info = Buffer::upload(gpu, "triangle vertices and materials", &data.tri_info)?;
     let vertices = Buffer::upload(gpu, "vertices", &data.vertices)?;
     let materials = Buffer::upload(gpu, "materials", &data.materials)?;
@@ -389,8 +400,6 @@ pub fn render_with(
     let table = BindingTable::new(gpu, bindings())?;
     let mut all = vec![
         &params,
-        &nodes,
-        &triangles,
         &tri_info,
         &vertices,
         &materials,
@@ -412,7 +421,9 @@ pub fn render_with(
         &strategy_counts,
         &strategy_queue,
     ]);
-    table.bind(&all);
+    let mut resources: Vec<Resource> = all.into_iter().map(Resource::Buffer).collect();
+    resources.splice(1..1, [Resource::Table(&nodes), Resource::Table(&triangles)]);
+    table.bind(&resources);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
     let pre = prelude(bvh.depth(), SceneFeatures::of(scene));
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);

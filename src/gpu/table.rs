@@ -1,0 +1,230 @@
+//! Read-only tables of 16-byte rows, kept in a 2D `rgba32uint` storage image and read with
+//! `textureLoad` (`table_row` in shaders/shared/bvh.wgsl).
+//!
+//! Why an image rather than a storage buffer: lavapipe (Mesa 22.3) compiles every storage-buffer
+//! load into a loop over the SIMD lanes, with a branch and a bounds check per lane and component,
+//! while a storage-image load is one 16-byte load per lane, inline and branch-free. (A sampled
+//! image is no better than a buffer there: each fetch is a call that computes mip offsets per
+//! lane.) The BVH, read in the innermost loop of every ray, is therefore a table; BENCHMARKS.md
+//! has the figures.
+
+use super::{vk_err, Buffer, Gpu};
+use crate::{Error, Result};
+use ash::vk;
+
+/// Rows per image row: row `i` is texel (i % WIDTH, i / WIDTH). Every Vulkan device supports 2D
+/// images of at least 4096 texels a side.
+pub const WIDTH: u32 = 4096;
+
+const FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
+
+pub struct Table {
+    image: vk::Image,
+    memory: vk::DeviceMemory,
+    pub view: vk::ImageView,
+    /// Rows the table holds (the image is padded to whole image rows).
+    pub rows: u64,
+    device: ash::Device,
+}
+
+impl Table {
+    /// A device-local table holding `rows`, uploaded through a staging buffer.
+    /// It stays in the GENERAL layout, in which storage images are read.
+    pub fn upload(gpu: &Gpu, name: &str, rows: &[[u32; 4]]) -> Result<Table> {
+        let height = image_height(name, rows.len() as u64, gpu.limits.max_image_dimension2_d)?;
+        let device = &gpu.device;
+        let extent = vk::Extent3D {
+            width: WIDTH,
+            height: height as u32,
+            depth: 1,
+        };
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(FORMAT)
+            .extent(extent)
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(vk::SampleCountFlags::TYPE_1)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        let image = unsafe { device.create_image(&info, None) }
+            .map_err(|r| vk_err(&format!("vkCreateImage '{name}'"))(r))?;
+        let mut table = Table {
+            image,
+            memory: vk::DeviceMemory::null(),
+            view: vk::ImageView::null(),
+            rows: rows.len() as u64,
+            device: device.clone(),
+        };
+        let req = unsafe { device.get_image_memory_requirements(image) };
+        let type_index = gpu
+            .find_memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::DEVICE_LOCAL)
+            .or_else(|| {
+                gpu.find_memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::empty())
+            })
+            .ok_or_else(|| Error::Vulkan(format!("no memory type for table '{name}'")))?;
+        let alloc = vk::MemoryAllocateInfo::default()
+            .allocation_size(req.size)
+            .memory_type_index(type_index);
+        table.memory = unsafe { device.allocate_memory(&alloc, None) }
+            .map_err(|r| vk_err(&format!("vkAllocateMemory '{name}' ({} bytes)", req.size))(r))?;
+        unsafe { device.bind_image_memory(image, table.memory, 0) }
+            .map_err(|r| vk_err(&format!("vkBindImageMemory '{name}'"))(r))?;
+        let range = vk::ImageSubresourceRange::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .level_count(1)
+            .layer_count(1);
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(image)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(FORMAT)
+            .subresource_range(range);
+        table.view = unsafe { device.create_image_view(&view_info, None) }
+            .map_err(|r| vk_err(&format!("vkCreateImageView '{name}'"))(r))?;
+
+        // The rows, padded to whole image rows, through a staging buffer.
+        let mut padded = rows.to_vec();
+        padded.resize((height * WIDTH as u64) as usize, [0; 4]);
+        let staging = Buffer::new(
+            gpu,
+            &format!("{name} (staging)"),
+            padded.len() as u64 * 16,
+            true,
+        )?;
+        staging.write(&padded);
+        gpu.copy_to_image(
+            &staging,
+            image,
+            extent,
+            range,
+            &format!("upload of '{name}'"),
+        )?;
+        Ok(table)
+    }
+}
+
+/// Image rows for a table of `rows` rows, or an error naming the device limit it exceeds.
+fn image_height(name: &str, rows: u64, max_dimension: u32) -> Result<u64> {
+    let height = rows.div_ceil(WIDTH as u64).max(1);
+    if height > max_dimension as u64 {
+        return Err(Error::Vulkan(format!(
+            "table '{name}' needs {rows} rows of 16 bytes, more than the {} ({WIDTH} x {max_dimension}) of the device's largest 2D image (maxImageDimension2D)",
+            WIDTH as u64 * max_dimension as u64
+        )));
+    }
+    Ok(height)
+}
+
+impl Drop for Table {
+    fn drop(&mut self) {
+        unsafe {
+            self.device.destroy_image_view(self.view, None);
+            self.device.destroy_image(self.image, None);
+            self.device.free_memory(self.memory, None);
+        }
+    }
+}
+
+impl Gpu {
+    /// Copies a buffer into a whole image, leaving it ready for shader reads, and waits.
+    fn copy_to_image(
+        &self,
+        from: &Buffer,
+        image: vk::Image,
+        extent: vk::Extent3D,
+        range: vk::ImageSubresourceRange,
+        what: &str,
+    ) -> Result<()> {
+        let layout_change = |old, new, src_stage, src_access, dst_stage, dst_access| {
+            vk::ImageMemoryBarrier2::default()
+                .old_layout(old)
+                .new_layout(new)
+                .src_stage_mask(src_stage)
+                .src_access_mask(src_access)
+                .dst_stage_mask(dst_stage)
+                .dst_access_mask(dst_access)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image)
+                .subresource_range(range)
+        };
+        let to_transfer = [layout_change(
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::PipelineStageFlags2::NONE,
+            vk::AccessFlags2::NONE,
+            vk::PipelineStageFlags2::TRANSFER,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        )];
+        let to_shader = [layout_change(
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::ImageLayout::GENERAL,
+            vk::PipelineStageFlags2::TRANSFER,
+            vk::AccessFlags2::TRANSFER_WRITE,
+            vk::PipelineStageFlags2::COMPUTE_SHADER,
+            vk::AccessFlags2::SHADER_STORAGE_READ,
+        )];
+        let copy = [vk::BufferImageCopy::default()
+            .image_subresource(
+                vk::ImageSubresourceLayers::default()
+                    .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .layer_count(1),
+            )
+            .image_extent(extent)];
+        let cb = self.allocate_command_buffer()?;
+        let result = (|| {
+            unsafe {
+                self.device
+                    .begin_command_buffer(
+                        cb,
+                        &vk::CommandBufferBeginInfo::default()
+                            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                    )
+                    .map_err(vk_err("vkBeginCommandBuffer"))?;
+                self.device.cmd_pipeline_barrier2(
+                    cb,
+                    &vk::DependencyInfo::default().image_memory_barriers(&to_transfer),
+                );
+                self.device.cmd_copy_buffer_to_image(
+                    cb,
+                    from.raw,
+                    image,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &copy,
+                );
+                self.device.cmd_pipeline_barrier2(
+                    cb,
+                    &vk::DependencyInfo::default().image_memory_barriers(&to_shader),
+                );
+                self.device
+                    .end_command_buffer(cb)
+                    .map_err(vk_err("vkEndCommandBuffer"))?;
+            }
+            self.submit_and_wait(cb, what)
+        })();
+        self.free_command_buffer(cb);
+        result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_table_over_the_image_limit_is_a_clear_error() {
+        assert_eq!(image_height("t", 0, 16384).unwrap(), 1);
+        assert_eq!(image_height("t", WIDTH as u64 + 1, 16384).unwrap(), 2);
+        let limit = WIDTH as u64 * 16384;
+        assert_eq!(image_height("t", limit, 16384).unwrap(), 16384);
+        let msg = image_height("bvh nodes", limit + 1, 16384)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("bvh nodes") && msg.contains("maxImageDimension2D"),
+            "{msg}"
+        );
+    }
+}
