@@ -32,7 +32,7 @@ fn make_vertex(kind: u32, position: vec3<f32>, ng: vec3<f32>, ns: vec3<f32>, alb
 }
 
 fn surface_vertex(x: Interaction, beta: vec3<f32>) -> BdptVertex {
-    return make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.albedo, emitter_of_triangle[x.triangle], beta, 0.0);
+    return make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.albedo, emitter_of(x.triangle), beta, 0.0);
 }
 
 fn vkind(v: BdptVertex) -> u32 {
@@ -106,7 +106,7 @@ fn pdf_emit(light: BdptVertex, to: BdptVertex) -> f32 {
     }
     let cos_l = dot(light.ng.xyz, w);
     var pdf_dir = max(cos_l, 0.0) * FRAC_1_PI;
-    if emitters[e].two_sided != 0u {
+    if load_emitter(e).two_sided != 0u {
         pdf_dir = 0.5 * abs(cos_l) * FRAC_1_PI;
     }
     return to_area(pdf_dir, light, to);
@@ -121,7 +121,7 @@ fn pdf_emitter_origin(v: BdptVertex) -> f32 {
     if e == NOT_EMISSIVE {
         return 0.0;
     }
-    return emitters[e].pdf_select / emitters[e].area;
+    return emitter_area_pdf(e);
 }
 
 fn pdf_ratio(rev: f32, fwd: f32) -> f32 {

@@ -3,32 +3,6 @@
 // STACK_SIZE comes with the generated declarations: the tree's depth + 2, so the traversal
 // stack of each lane is as small as the tree allows (private arrays are costly on lavapipe).
 
-// Row `i` of a table (src/gpu/table.rs): the BVH is kept in storage images, whose loads
-// lavapipe vectorises, where it loops over the lanes for every storage-buffer load.
-fn table_row(table: texture_storage_2d<rgba32uint, read>, i: u32) -> vec4<u32> {
-    return textureLoad(table, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH));
-}
-
-// Node `i` of the `nodes` table: two rows, the BvhNode's 32 bytes.
-fn load_node(i: u32) -> BvhNode {
-    let lo = table_row(nodes, 2u * i);
-    let hi = table_row(nodes, 2u * i + 1u);
-    return BvhNode(bitcast<vec3<f32>>(lo.xyz), lo.w, bitcast<vec3<f32>>(hi.xyz), hi.w);
-}
-
-// Triangle `i` of the `triangles` table: three rows, the BvhTriangle's 48 bytes.
-fn load_triangle(i: u32) -> BvhTriangle {
-    let a = table_row(triangles, 3u * i);
-    let b = table_row(triangles, 3u * i + 1u);
-    let c = table_row(triangles, 3u * i + 2u);
-    return BvhTriangle(bitcast<vec3<f32>>(a.xyz), a.w, bitcast<vec3<f32>>(b.xyz), b.w, bitcast<vec3<f32>>(c.xyz), c.w);
-}
-
-// The scene's index of BVH triangle `i`.
-fn triangle_scene_index(i: u32) -> u32 {
-    return table_row(triangles, 3u * i).w;
-}
-
 fn infinity() -> f32 {
     return bitcast<f32>(0x7f800000u);
 }

@@ -21,7 +21,7 @@ fn sample_emitter_index(u: f32) -> u32 {
     var hi = n + 1u;
     while lo < hi {
         let mid = (lo + hi) / 2u;
-        if emitter_cdf[mid] <= u {
+        if emitter_cdf_entry(mid) <= u {
             lo = mid + 1u;
         } else {
             hi = mid;
@@ -50,7 +50,7 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
         s.pdf = params.env_radiance.w;
         return s;
     }
-    let e = emitters[i];
+    let e = load_emitter(i);
     let v = triangle_vertices(e.triangle);
     let b = uniform_triangle(u.yz);
     s.position = (1.0 - b.x - b.y) * v[0] + b.x * v[1] + b.y * v[2];
@@ -61,7 +61,7 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
 
 // Radiance leaving area emitter `i` (unit normal `n`) towards `w`.
 fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
-    let e = emitters[i];
+    let e = load_emitter(i);
     if e.two_sided != 0u || dot(n, w) > 0.0 {
         return e.radiance.xyz;
     }

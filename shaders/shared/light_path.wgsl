@@ -64,7 +64,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         // Emit from the front (or either side of a double-sided emitter).
         var side = normal;
         var side_pdf = 1.0;
-        if emitters[s.emitter].two_sided != 0u {
+        if load_emitter(s.emitter).two_sided != 0u {
             side_pdf = 0.5;
             if !(u.w < 0.5) {
                 side = -normal;

@@ -73,7 +73,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     let wo = -dir;
 
     // Strategy 1: the BSDF-sampled ray found an emitter.
-    let emitter = emitter_of_triangle[x.triangle];
+    let emitter = emitter_of(x.triangle);
     if emitter != NOT_EMISSIVE {
         let le = emitter_radiance(emitter, x.ng, wo);
         var weight = 1.0;
@@ -83,7 +83,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
             let d2 = dot(to_prev, to_prev);
             let cos_x = abs(dot(x.ng, wo));
             let pdf_bsdf_area = prev_pdf * cos_x / d2;
-            let pdf_light_area = emitters[emitter].pdf_select / emitters[emitter].area;
+            let pdf_light_area = emitter_area_pdf(emitter);
             weight = power_heuristic(pdf_bsdf_area, pdf_light_area);
         }
         (*st).radiance += beta * le * weight;

@@ -31,16 +31,16 @@ fn wrap_texel(i: i32, n: i32, mode: u32) -> i32 {
 fn texel(tex: Texture, x: i32, y: i32) -> vec3<f32> {
     let xs = wrap_texel(x, i32(tex.width), tex.wrap & 0xffu);
     let ys = wrap_texel(y, i32(tex.height), tex.wrap >> 8u);
-    return texels[tex.offset + u32(ys) * tex.width + u32(xs)].xyz;
+    return table_vec4(texels, tex.offset + u32(ys) * tex.width + u32(xs)).xyz;
 }
 
 // Bilinear lookup, as Texture::sample.
 fn sample_texture(index: i32, uv: vec2<f32>) -> vec3<f32> {
-    let tex = textures[index];
+    let tex = load_texture(u32(index));
     let x = uv.x * f32(tex.width) - 0.5;
     let y = uv.y * f32(tex.height) - 0.5;
     if !(abs(x) < infinity() && abs(y) < infinity()) {
-        return texels[tex.offset].xyz;
+        return table_vec4(texels, tex.offset).xyz;
     }
     let x0 = floor(x);
     let y0 = floor(y);
@@ -54,22 +54,22 @@ fn sample_texture(index: i32, uv: vec2<f32>) -> vec3<f32> {
 }
 
 fn triangle_vertices(tri: u32) -> array<vec3<f32>, 3> {
-    let idx = tri_info[tri];
+    let idx = table_row(tri_info, tri);
     return array<vec3<f32>, 3>(
-        vertices[idx.x].position.xyz,
-        vertices[idx.y].position.xyz,
-        vertices[idx.z].position.xyz,
+        vertex_position(idx.x).xyz,
+        vertex_position(idx.y).xyz,
+        vertex_position(idx.z).xyz,
     );
 }
 
 // The surface a ray from direction `dir` hit.
 fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     let tri = triangle_scene_index(hit.triangle);
-    let idx = tri_info[tri];
-    let v0 = vertices[idx.x];
-    let v1 = vertices[idx.y];
-    let v2 = vertices[idx.z];
-    let material = materials[idx.w];
+    let idx = table_row(tri_info, tri);
+    let v0 = load_vertex(idx.x);
+    let v1 = load_vertex(idx.y);
+    let v2 = load_vertex(idx.z);
+    let material = load_material(idx.w);
     var ng = normalize(cross(v1.position.xyz - v0.position.xyz, v2.position.xyz - v0.position.xyz));
     let b1 = hit.b1;
     let b2 = hit.b2;

@@ -28,9 +28,15 @@ pub struct Table {
 }
 
 impl Table {
-    /// A device-local table holding `rows`, uploaded through a staging buffer.
-    /// It stays in the GENERAL layout, in which storage images are read.
-    pub fn upload(gpu: &Gpu, name: &str, rows: &[[u32; 4]]) -> Result<Table> {
+    /// A device-local table holding the bytes of `data` (zero-padded to whole rows), uploaded
+    /// through a staging buffer. It stays in the GENERAL layout, in which storage images are read.
+    pub fn upload<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Table> {
+        let mut bytes: Vec<u8> = bytemuck::cast_slice(data).to_vec();
+        bytes.resize(bytes.len().next_multiple_of(16), 0);
+        let rows: Vec<[u32; 4]> = bytes
+            .chunks_exact(16)
+            .map(bytemuck::pod_read_unaligned)
+            .collect();
         let height = image_height(name, rows.len() as u64, gpu.limits.max_image_dimension2_d)?;
         let device = &gpu.device;
         let extent = vk::Extent3D {

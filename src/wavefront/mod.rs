@@ -96,7 +96,7 @@ fn bindings() -> Vec<Binding> {
             BindingKind::ReadWrite
         },
     };
-    // The BVH is read in the innermost loop of every ray: a table (see src/gpu/table.rs).
+    // The scene's read-only data are tables (see src/gpu/table.rs).
     let table = |name| Binding {
         name,
         ty: "",
@@ -106,14 +106,14 @@ fn bindings() -> Vec<Binding> {
         b("params", "Params", true),
         table("nodes"),
         table("triangles"),
-        b("tri_info", "array<vec4<u32>>", true),
-        b("vertices", "array<Vertex>", true),
-        b("materials", "array<Material>", true),
-        b("textures", "array<Texture>", true),
-        b("texels", "array<vec4<f32>>", true),
-        b("emitters", "array<Emitter>", true),
-        b("emitter_cdf", "array<f32>", true),
-        b("emitter_of_triangle", "array<u32>", true),
+        table("tri_info"),
+        table("vertices"),
+        table("materials"),
+        table("textures"),
+        table("texels"),
+        table("emitters"),
+        table("emitter_cdf"),
+        table("emitter_of_triangle"),
         b("ray_origin", "array<vec4<f32>>", false),
         b("ray_dir", "array<vec4<f32>>", false),
         b("throughput", "array<vec4<f32>>", false),
@@ -312,17 +312,16 @@ pub fn render_with(
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
-    let nodes = Table::upload(gpu, "bvh nodes", bytemuck::cast_slice(&bvh.nodes))?;
-    let triangles = Table::upload(gpu, "bvh triangles", bytemuck::cast_slice(&bvh.triangles))?;
-    let tri_info = Buffer::upload(gpu, "triangle vertices and materials", &data.tri_info)?;
-    let vertices = Buffer::upload(gpu, "vertices", &data.vertices)?;
-    let materials = Buffer::upload(gpu, "materials", &data.materials)?;
-    let textures = Buffer::upload(gpu, "textures", &data.textures)?;
-    let texels = Buffer::upload(gpu, "texels", &data.texels)?;
-    let emitters = Buffer::upload(gpu, "emitters", &data.emitters)?;
-    let emitter_cdf = Buffer::upload(gpu, "emitter cdf", &data.emitter_cdf)?;
-    let emitter_of_triangle =
-        Buffer::upload(gpu, "emitter of triangle", &data.emitter_of_triangle)?;
+    let nodes = Table::upload(gpu, "bvh nodes", &bvh.nodes)?;
+    let triangles = Table::upload(gpu, "bvh triangles", &bvh.triangles)?;
+    let tri_info = Table::upload(gpu, "triangle vertices and materials", &data.tri_info)?;
+    let vertices = Table::upload(gpu, "vertices", &data.vertices)?;
+    let materials = Table::upload(gpu, "materials", &data.materials)?;
+    let textures = Table::upload(gpu, "textures", &data.textures)?;
+    let texels = Table::upload(gpu, "texels", &data.texels)?;
+    let emitters = Table::upload(gpu, "emitters", &data.emitters)?;
+    let emitter_cdf = Table::upload(gpu, "emitter cdf", &data.emitter_cdf)?;
+    let emitter_of_triangle = Table::upload(gpu, "emitter of triangle", &data.emitter_of_triangle)?;
 
     // Path state, structure of arrays. bdpt has two rays per path (camera and light subpath),
     // and up to max_depth + 1 connections per path and path length.
@@ -379,7 +378,6 @@ pub fn render_with(
     let splat_bytes = if splats { pixels as u64 * 24 } else { 16 };
     let splat_film = Buffer::new(gpu, "splat film", splat_bytes, false)?;
     let counter_totals = Buffer::new(gpu, "counter totals", COUNTERS as u64 * 4, true)?;
-    // In binding order (see `bindings`).
     let path_state = [
         &ray_origin,
         &ray_dir,
@@ -398,31 +396,40 @@ pub fn render_with(
     let path_state_bytes = path_state.iter().map(|b| b.size).sum();
 
     let table = BindingTable::new(gpu, bindings())?;
-    let mut all = vec![
-        &params,
-        &tri_info,
-        &vertices,
-        &materials,
-        &textures,
-        &texels,
-        &emitters,
-        &emitter_cdf,
-        &emitter_of_triangle,
+    // In binding order (see `bindings`).
+    use Resource::{Buffer as B, Table as T};
+    let resources = [
+        B(&params),
+        T(&nodes),
+        T(&triangles),
+        T(&tri_info),
+        T(&vertices),
+        T(&materials),
+        T(&textures),
+        T(&texels),
+        T(&emitters),
+        T(&emitter_cdf),
+        T(&emitter_of_triangle),
+        B(&ray_origin),
+        B(&ray_dir),
+        B(&throughput),
+        B(&radiance),
+        B(&prev_position),
+        B(&hits),
+        B(&ray_queue),
+        B(&shadow_origin),
+        B(&shadow_dir),
+        B(&shadow_value),
+        B(&counters),
+        B(&dispatch_args),
+        B(&film),
+        B(&counter_totals),
+        B(&splat_film),
+        B(&bdpt_vertices),
+        B(&bdpt_lengths),
+        B(&strategy_counts),
+        B(&strategy_queue),
     ];
-    all.extend(&path_state[..10]);
-    all.extend([
-        &counters,
-        &dispatch_args,
-        &film,
-        &counter_totals,
-        &splat_film,
-        &bdpt_vertices,
-        &bdpt_lengths,
-        &strategy_counts,
-        &strategy_queue,
-    ]);
-    let mut resources: Vec<Resource> = all.into_iter().map(Resource::Buffer).collect();
-    resources.splice(1..1, [Resource::Table(&nodes), Resource::Table(&triangles)]);
     table.bind(&resources);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
     let pre = prelude(bvh.depth(), SceneFeatures::of(scene));
