@@ -15,10 +15,10 @@ struct Hit {
     triangle: u32,
 }
 
-// Entry distance of the ray into the node's box, or infinity when it misses within (0, t_max).
-fn slab_entry(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
-    let t0 = (node.min - origin) * inv_dir;
-    let t1 = (node.max - origin) * inv_dir;
+// Entry distance of the ray into the box, or infinity when it misses within (0, t_max).
+fn slab_entry(box_min: vec3<f32>, box_max: vec3<f32>, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
+    let t0 = (box_min - origin) * inv_dir;
+    let t1 = (box_max - origin) * inv_dir;
     let lo = min(t0, t1);
     let hi = max(t0, t1);
     let near = max(max(max(lo.x, lo.y), lo.z), 0.0);
@@ -27,6 +27,18 @@ fn slab_entry(node: BvhNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) 
         return near;
     }
     return infinity();
+}
+
+fn is_leaf(reference: u32) -> bool {
+    return (reference & LEAF_BIT) != 0u;
+}
+
+fn leaf_first(reference: u32) -> u32 {
+    return (reference & ~LEAF_BIT) >> 4u;
+}
+
+fn leaf_count(reference: u32) -> u32 {
+    return reference & 15u;
 }
 
 // Möller–Trumbore, both sides. Returns (t, b1, b2, 1) on a hit, w = 0 otherwise.
@@ -57,38 +69,39 @@ fn intersect_triangle(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>, t_max
 fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var best = Hit(t_max_in, 0.0, 0.0, MISS);
     let inv_dir = vec3<f32>(1.0) / dir;
-    // One node per iteration (a shape SIMD lanes share well). The node being visited stays in a
-    // register: an interior node goes on to its nearer child at once and only a farther child
-    // that the ray also enters is stacked, with its entry distance, so popping skips nodes that
-    // start beyond the closest hit so far. Private arrays are per-lane memory on lavapipe, so
-    // every stack access saved counts.
+    // One reference per iteration (a shape SIMD lanes share well): a leaf's triangles are
+    // tested, an interior node's record gives both children's boxes at once. The nearer child
+    // the ray enters is visited next, a farther one is stacked with its entry distance, so
+    // popping skips children that start beyond the closest hit so far. Private arrays are
+    // per-lane memory on lavapipe, so every stack access saved counts.
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
+    // Record 0 holds the root's children (or a leaf root).
     var current = 0u;
-    var visiting = slab_entry(load_node(0u), origin, inv_dir, best.t) < infinity();
+    var visiting = true;
     while visiting {
-        let node = load_node(current);
         var descend = false;
-        if node.count > 0u {
-            for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
+        if is_leaf(current) {
+            let first = leaf_first(current);
+            for (var i = first; i < first + leaf_count(current); i++) {
                 let h = intersect_triangle(load_triangle(i), origin, dir, best.t);
                 if h.w > 0.0 {
                     best = Hit(h.x, h.y, h.z, i);
                 }
             }
         } else {
-            let l = node.left_or_first;
-            let ta = slab_entry(load_node(l), origin, inv_dir, best.t);
-            let tb = slab_entry(load_node(l + 1u), origin, inv_dir, best.t);
+            let c = load_children(current);
+            let ta = slab_entry(c.a_min, c.a_max, origin, inv_dir, best.t);
+            let tb = slab_entry(c.b_min, c.b_max, origin, inv_dir, best.t);
             let a_first = ta <= tb;
             let t_near = select(tb, ta, a_first);
             let t_far = select(ta, tb, a_first);
             if t_near < infinity() {
-                current = select(l + 1u, l, a_first);
+                current = select(c.b_ref, c.a_ref, a_first);
                 descend = true;
                 if t_far < infinity() && sp < STACK_SIZE {
-                    stack[sp] = select(l, l + 1u, a_first);
+                    stack[sp] = select(c.a_ref, c.b_ref, a_first);
                     entry[sp] = t_far;
                     sp += 1u;
                 }
@@ -111,26 +124,31 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
 
 fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit: the visited node in a register, its right child stacked.
+    // As closest_hit, without the ordering: both children the ray enters are visited.
     var stack: array<u32, STACK_SIZE>;
     var sp = 0u;
     var current = 0u;
     var visiting = true;
     while visiting {
-        let node = load_node(current);
         var descend = false;
-        if slab_entry(node, origin, inv_dir, t_max) < infinity() {
-            if node.count > 0u {
-                for (var i = node.left_or_first; i < node.left_or_first + node.count; i++) {
-                    if intersect_triangle(load_triangle(i), origin, dir, t_max).w > 0.0 {
-                        return true;
-                    }
+        if is_leaf(current) {
+            let first = leaf_first(current);
+            for (var i = first; i < first + leaf_count(current); i++) {
+                if intersect_triangle(load_triangle(i), origin, dir, t_max).w > 0.0 {
+                    return true;
                 }
-            } else if sp < STACK_SIZE {
-                current = node.left_or_first;
-                stack[sp] = node.left_or_first + 1u;
-                sp += 1u;
+            }
+        } else {
+            let c = load_children(current);
+            let hit_a = slab_entry(c.a_min, c.a_max, origin, inv_dir, t_max) < infinity();
+            let hit_b = slab_entry(c.b_min, c.b_max, origin, inv_dir, t_max) < infinity();
+            if hit_a || hit_b {
+                current = select(c.b_ref, c.a_ref, hit_a);
                 descend = true;
+                if hit_a && hit_b && sp < STACK_SIZE {
+                    stack[sp] = c.b_ref;
+                    sp += 1u;
+                }
             }
         }
         if !descend {

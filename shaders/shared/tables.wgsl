@@ -16,10 +16,12 @@ fn table_word(table: texture_storage_2d<rgba32uint, read>, i: u32) -> u32 {
     return table_row(table, i / 4u)[i % 4u];
 }
 
-fn load_node(i: u32) -> BvhNode {
-    let lo = table_row(nodes, 2u * i);
-    let hi = table_row(nodes, 2u * i + 1u);
-    return BvhNode(bitcast<vec3<f32>>(lo.xyz), lo.w, bitcast<vec3<f32>>(hi.xyz), hi.w);
+fn load_children(i: u32) -> BvhChildren {
+    let a0 = table_row(nodes, 4u * i);
+    let a1 = table_row(nodes, 4u * i + 1u);
+    let b0 = table_row(nodes, 4u * i + 2u);
+    let b1 = table_row(nodes, 4u * i + 3u);
+    return BvhChildren(bitcast<vec3<f32>>(a0.xyz), a0.w, bitcast<vec3<f32>>(a1.xyz), a1.w, bitcast<vec3<f32>>(b0.xyz), b0.w, bitcast<vec3<f32>>(b1.xyz), b1.w);
 }
 
 fn load_triangle(i: u32) -> BvhTriangle {

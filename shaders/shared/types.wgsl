@@ -37,13 +37,18 @@ struct Params {
     scene_sphere: vec4<f32>,
 }
 
-// The 32-byte BVH node (src/bvh/mod.rs): interior when count == 0, children at
-// left_or_first and left_or_first + 1; a leaf's triangles start at left_or_first.
-struct BvhNode {
-    min: vec3<f32>,
-    left_or_first: u32,
-    max: vec3<f32>,
-    count: u32,
+// An interior BVH node as the GPU traverses it (GpuBvhChildren in src/wavefront/layout.rs): both
+// children's boxes and references. A reference is an interior node's index (of its record), or
+// LEAF_BIT | first triangle << 4 | triangle count.
+struct BvhChildren {
+    a_min: vec3<f32>,
+    a_ref: u32,
+    a_max: vec3<f32>,
+    b_ref: u32,
+    b_min: vec3<f32>,
+    _pad0: u32,
+    b_max: vec3<f32>,
+    _pad1: u32,
 }
 
 struct BvhTriangle {

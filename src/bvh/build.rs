@@ -5,7 +5,8 @@ use crate::scene::Bounds;
 use glam::Vec3;
 
 const BINS: usize = 16;
-const MAX_LEAF: usize = 8;
+/// Most triangles in a leaf (the GPU packs a leaf's count into 4 bits).
+pub const MAX_LEAF: usize = 8;
 /// Cost of a traversal step relative to one triangle test (pbrt's 1/8; on the Cornell box 1/2 and
 /// 1/8 measured the same, 1 was 3% slower and 2 was 20% slower).
 const TRAVERSAL_COST: f32 = 0.125;

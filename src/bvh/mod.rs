@@ -4,7 +4,7 @@
 mod build;
 mod traverse;
 
-pub use build::{build, build_median};
+pub use build::{build, build_median, MAX_LEAF};
 pub use traverse::{traverse_brute_force, Hit};
 
 use bytemuck::{Pod, Zeroable};

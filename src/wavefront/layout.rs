@@ -67,6 +67,66 @@ pub struct GpuEmitter {
     pub radiance: [f32; 4],
 }
 
+/// An interior node as the GPU traverses it (`BvhChildren` in WGSL): both children's boxes and
+/// references, so a visit loads one 64-byte record instead of the node and then its two
+/// children. Record i describes the children of CPU node i (a leaf root is its own only child).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuBvhChildren {
+    pub a_min: [f32; 3],
+    pub a_ref: u32,
+    pub a_max: [f32; 3],
+    pub b_ref: u32,
+    pub b_min: [f32; 3],
+    pub _pad0: u32,
+    pub b_max: [f32; 3],
+    pub _pad1: u32,
+}
+
+/// Marks a child reference as a leaf: LEAF_BIT | first triangle << 4 | triangle count. Without
+/// it, a reference is the index of the interior node whose record to visit next.
+pub const LEAF_BIT: u32 = 1 << 31;
+const _: () = assert!(crate::bvh::MAX_LEAF < 16, "a leaf's count has 4 bits");
+
+/// The GPU's records of `bvh` (`GpuBvhChildren`).
+pub fn bvh_children(bvh: &Bvh) -> Vec<GpuBvhChildren> {
+    let reference = |i: usize| {
+        let n = &bvh.nodes[i];
+        if n.is_leaf() {
+            assert!(
+                n.left_or_first < 1 << 27,
+                "too many triangles for a leaf reference"
+            );
+            LEAF_BIT | n.left_or_first << 4 | n.count
+        } else {
+            i as u32
+        }
+    };
+    bvh.nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            let (a, b) = if n.is_leaf() {
+                // Only the root's record of a leaf is visited: the leaf, and an empty leaf.
+                (i, None)
+            } else {
+                let l = n.left_or_first as usize;
+                (l, Some(l + 1))
+            };
+            let (a_node, b_node) = (&bvh.nodes[a], b.map(|b| &bvh.nodes[b]));
+            GpuBvhChildren {
+                a_min: a_node.min,
+                a_ref: reference(a),
+                a_max: a_node.max,
+                b_ref: b.map_or(LEAF_BIT, reference),
+                b_min: b_node.map_or([0.0; 3], |n| n.min),
+                b_max: b_node.map_or([0.0; 3], |n| n.max),
+                ..Default::default()
+            }
+        })
+        .collect()
+}
+
 /// `BdptVertex` in WGSL: one subpath vertex (`reference::bdpt::Vertex`); built on the device only.
 pub const BDPT_VERTEX_BYTES: usize = 80;
 
@@ -75,7 +135,7 @@ pub fn shared_struct_sizes() -> Vec<(&'static str, usize)> {
     use std::mem::size_of;
     vec![
         ("Params", size_of::<GpuParams>()),
-        ("BvhNode", size_of::<crate::bvh::BvhNode>()),
+        ("BvhChildren", size_of::<GpuBvhChildren>()),
         ("BvhTriangle", size_of::<crate::bvh::BvhTriangle>()),
         ("Vertex", size_of::<GpuVertex>()),
         ("Material", size_of::<GpuMaterial>()),
@@ -189,6 +249,64 @@ impl SceneData {
             emitters,
             emitter_cdf: em.distribution.cdf().to_vec(),
             emitter_of_triangle: em.emitter_of_triangle.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// Each record holds its node's children: boxes equal, references decode to the interior
+    /// child's index or the leaf's triangle range.
+    #[test]
+    fn bvh_records_hold_each_nodes_children() {
+        let tri = |i: u32| {
+            let c = Vec3::new((i % 7) as f32, (i / 7 % 5) as f32, (i * 37 % 11) as f32);
+            [c, c + Vec3::X, c + Vec3::Y * 0.5]
+        };
+        for n in [1, 5, 300] {
+            let bvh = crate::bvh::build(&(0..n).map(tri).collect::<Vec<_>>());
+            let records = bvh_children(&bvh);
+            assert_eq!(records.len(), bvh.nodes.len());
+            let decode = |r: u32| -> (bool, u32, u32) {
+                if r & LEAF_BIT != 0 {
+                    (true, (r & !LEAF_BIT) >> 4, r & 15)
+                } else {
+                    (false, r, 0)
+                }
+            };
+            let check = |child: usize, min: [f32; 3], max: [f32; 3], r: u32| {
+                let node = &bvh.nodes[child];
+                assert_eq!((min, max), (node.min, node.max));
+                match decode(r) {
+                    (true, first, count) => {
+                        assert!(node.is_leaf());
+                        assert_eq!((first, count), (node.left_or_first, node.count));
+                    }
+                    (false, index, _) => {
+                        assert!(!node.is_leaf());
+                        assert_eq!(index as usize, child);
+                    }
+                }
+            };
+            let mut leaves = 0;
+            for (i, node) in bvh.nodes.iter().enumerate() {
+                let rec = &records[i];
+                if node.is_leaf() {
+                    leaves += node.count;
+                    if i == 0 {
+                        check(0, rec.a_min, rec.a_max, rec.a_ref);
+                        assert_eq!(rec.b_ref, LEAF_BIT, "an empty second child");
+                    }
+                    continue;
+                }
+                let l = node.left_or_first as usize;
+                check(l, rec.a_min, rec.a_max, rec.a_ref);
+                check(l + 1, rec.b_min, rec.b_max, rec.b_ref);
+            }
+            assert_eq!(leaves, n, "every triangle in one leaf");
         }
     }
 }

@@ -175,7 +175,7 @@ pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\n\
-         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\n",
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
@@ -183,6 +183,7 @@ pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
         crate::reference::RR_DEPTH,
         crate::reference::bdpt::dims::LIGHT_BASE,
         crate::gpu::table::WIDTH,
+        layout::LEAF_BIT,
     )
 }
 
@@ -312,7 +313,7 @@ pub fn render_with(
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
-    let nodes = Table::upload(gpu, "bvh nodes", &bvh.nodes)?;
+    let nodes = Table::upload(gpu, "bvh nodes", &layout::bvh_children(bvh))?;
     let triangles = Table::upload(gpu, "bvh triangles", &bvh.triangles)?;
     let tri_info = Table::upload(gpu, "triangle vertices and materials", &data.tri_info)?;
     let vertices = Table::upload(gpu, "vertices", &data.vertices)?;
