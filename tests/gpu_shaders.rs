@@ -14,7 +14,7 @@ fn every_stage_composes_validates_and_compiles() {
     let out = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/shaders");
     std::fs::create_dir_all(&out).unwrap();
     for stage in shader::STAGES {
-        let src = shader::compose(stage, &prelude(62, SceneFeatures::ALL)).unwrap();
+        let src = shader::compose(stage, &prelude(21, SceneFeatures::ALL)).unwrap();
         std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
         let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
             .unwrap_or_else(|e| panic!("{e}"));
@@ -25,7 +25,7 @@ fn every_stage_composes_validates_and_compiles() {
 
 #[test]
 fn shared_structs_match_naga_layout() {
-    let src = shader::compose("shade", &prelude(62, SceneFeatures::ALL)).unwrap();
+    let src = shader::compose("shade", &prelude(21, SceneFeatures::ALL)).unwrap();
     let (module, _) = shader::validate("shade", &src, TARGET).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();

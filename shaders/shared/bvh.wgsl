@@ -1,7 +1,8 @@
 // BVH traversal of src/bvh/traverse.rs: closest hit and any hit, with a fixed-size stack.
 
-// STACK_SIZE comes with the generated declarations: the tree's depth + 2, so the traversal
-// stack of each lane is as small as the tree allows (private arrays are costly on lavapipe).
+// STACK_SIZE comes with the generated declarations: three entries per level of the wide tree, so
+// the traversal stack of each lane is as small as the tree allows (private arrays are costly on
+// lavapipe).
 
 fn infinity() -> f32 {
     return bitcast<f32>(0x7f800000u);
@@ -15,18 +16,19 @@ struct Hit {
     triangle: u32,
 }
 
-// Entry distance of the ray into the box, or infinity when it misses within (0, t_max).
-fn slab_entry(box_min: vec3<f32>, box_max: vec3<f32>, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> f32 {
-    let t0 = (box_min - origin) * inv_dir;
-    let t1 = (box_max - origin) * inv_dir;
-    let lo = min(t0, t1);
-    let hi = max(t0, t1);
-    let near = max(max(max(lo.x, lo.y), lo.z), 0.0);
-    let far = min(min(min(hi.x, hi.y), hi.z), t_max);
-    if near <= far {
-        return near;
-    }
-    return infinity();
+// Entry distances of the ray into the four children's boxes of `n`: infinity where it misses
+// within (0, t_max) or there is no child. The same arithmetic as the CPU's slab test, per child.
+fn child_entries(n: WideNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> vec4<f32> {
+    let tx0 = (n.min_x - origin.x) * inv_dir.x;
+    let tx1 = (n.max_x - origin.x) * inv_dir.x;
+    let ty0 = (n.min_y - origin.y) * inv_dir.y;
+    let ty1 = (n.max_y - origin.y) * inv_dir.y;
+    let tz0 = (n.min_z - origin.z) * inv_dir.z;
+    let tz1 = (n.max_z - origin.z) * inv_dir.z;
+    let near = max(max(max(min(tx0, tx1), min(ty0, ty1)), min(tz0, tz1)), vec4<f32>(0.0));
+    let far = min(min(min(max(tx0, tx1), max(ty0, ty1)), max(tz0, tz1)), vec4<f32>(t_max));
+    let entered = (near <= far) & (n.children != vec4<u32>(EMPTY_CHILD));
+    return select(vec4<f32>(infinity()), near, entered);
 }
 
 fn is_leaf(reference: u32) -> bool {
@@ -66,19 +68,29 @@ fn intersect_triangle(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>, t_max
     return vec4<f32>(0.0);
 }
 
+// Two children in order of entry distance.
+struct Ordered {
+    t: vec2<f32>,
+    child: vec2<u32>,
+}
+
+fn order(ta: f32, ca: u32, tb: f32, cb: u32) -> Ordered {
+    let swap = tb < ta;
+    return Ordered(select(vec2<f32>(ta, tb), vec2<f32>(tb, ta), swap), select(vec2<u32>(ca, cb), vec2<u32>(cb, ca), swap));
+}
+
 fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var best = Hit(t_max_in, 0.0, 0.0, MISS);
     let inv_dir = vec3<f32>(1.0) / dir;
     // One reference per iteration (a shape SIMD lanes share well): a leaf's triangles are
-    // tested, an interior node's record gives both children's boxes at once. The nearer child
-    // the ray enters is visited next, a farther one is stacked with its entry distance, so
+    // tested, a wide node's four children boxes at once. The nearest child the ray enters is
+    // visited next and the others are stacked with their entry distances, farthest first, so
     // popping skips children that start beyond the closest hit so far. Private arrays are
     // per-lane memory on lavapipe, so every stack access saved counts.
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
-    // Record 0 holds the root's children (or a leaf root).
-    var current = 0u;
+    var current = 0u; // the root
     var visiting = true;
     while visiting {
         var descend = false;
@@ -91,20 +103,31 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
                 }
             }
         } else {
-            let c = load_children(current);
-            let ta = slab_entry(c.a_min, c.a_max, origin, inv_dir, best.t);
-            let tb = slab_entry(c.b_min, c.b_max, origin, inv_dir, best.t);
-            let a_first = ta <= tb;
-            let t_near = select(tb, ta, a_first);
-            let t_far = select(ta, tb, a_first);
-            if t_near < infinity() {
-                current = select(c.b_ref, c.a_ref, a_first);
+            let n = load_wide_node(current);
+            let t = child_entries(n, origin, inv_dir, best.t);
+            // A sorting network over the four (distance, child) pairs.
+            let p01 = order(t.x, n.children.x, t.y, n.children.y);
+            let p23 = order(t.z, n.children.z, t.w, n.children.w);
+            let lo = order(p01.t.x, p01.child.x, p23.t.x, p23.child.x);
+            let hi = order(p01.t.y, p01.child.y, p23.t.y, p23.child.y);
+            let mid = order(lo.t.y, lo.child.y, hi.t.x, hi.child.x);
+            // Ascending: lo.x, mid.x, mid.y, hi.y.
+            if lo.t.x < infinity() {
+                current = lo.child.x;
                 descend = true;
-                if t_far < infinity() && sp < STACK_SIZE {
-                    stack[sp] = select(c.a_ref, c.b_ref, a_first);
-                    entry[sp] = t_far;
-                    sp += 1u;
-                }
+                // The others the ray enters are a prefix of (mid.x, mid.y, hi.y); they are
+                // written farthest first without branches (the stack has room for three more
+                // entries per level), and the count says how many stay.
+                let rest = u32(mid.t.x < infinity()) + u32(mid.t.y < infinity()) + u32(hi.t.y < infinity());
+                let c0 = select(select(mid.child.x, mid.child.y, rest == 2u), hi.child.y, rest == 3u);
+                let t0 = select(select(mid.t.x, mid.t.y, rest == 2u), hi.t.y, rest == 3u);
+                stack[sp] = c0;
+                entry[sp] = t0;
+                stack[sp + 1u] = select(mid.child.x, mid.child.y, rest == 3u);
+                entry[sp + 1u] = select(mid.t.x, mid.t.y, rest == 3u);
+                stack[sp + 2u] = mid.child.x;
+                entry[sp + 2u] = mid.t.x;
+                sp += rest;
             }
         }
         if !descend {
@@ -124,13 +147,12 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
 
 fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit, without the ordering: both children the ray enters are visited.
+    // As closest_hit, without the ordering: every child the ray enters is visited.
     var stack: array<u32, STACK_SIZE>;
     var sp = 0u;
     var current = 0u;
     var visiting = true;
     while visiting {
-        var descend = false;
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
@@ -139,24 +161,19 @@ fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
                 }
             }
         } else {
-            let c = load_children(current);
-            let hit_a = slab_entry(c.a_min, c.a_max, origin, inv_dir, t_max) < infinity();
-            let hit_b = slab_entry(c.b_min, c.b_max, origin, inv_dir, t_max) < infinity();
-            if hit_a || hit_b {
-                current = select(c.b_ref, c.a_ref, hit_a);
-                descend = true;
-                if hit_a && hit_b && sp < STACK_SIZE {
-                    stack[sp] = c.b_ref;
+            let n = load_wide_node(current);
+            let entered = child_entries(n, origin, inv_dir, t_max) < vec4<f32>(infinity());
+            for (var k = 0u; k < 4u; k++) {
+                if entered[k] && sp < STACK_SIZE {
+                    stack[sp] = n.children[k];
                     sp += 1u;
                 }
             }
         }
-        if !descend {
-            visiting = sp > 0u;
-            if visiting {
-                sp -= 1u;
-                current = stack[sp];
-            }
+        visiting = sp > 0u;
+        if visiting {
+            sp -= 1u;
+            current = stack[sp];
         }
     }
     return false;

@@ -16,12 +16,9 @@ fn table_word(table: texture_storage_2d<rgba32uint, read>, i: u32) -> u32 {
     return table_row(table, i / 4u)[i % 4u];
 }
 
-fn load_children(i: u32) -> BvhChildren {
-    let a0 = table_row(nodes, 4u * i);
-    let a1 = table_row(nodes, 4u * i + 1u);
-    let b0 = table_row(nodes, 4u * i + 2u);
-    let b1 = table_row(nodes, 4u * i + 3u);
-    return BvhChildren(bitcast<vec3<f32>>(a0.xyz), a0.w, bitcast<vec3<f32>>(a1.xyz), a1.w, bitcast<vec3<f32>>(b0.xyz), b0.w, bitcast<vec3<f32>>(b1.xyz), b1.w);
+fn load_wide_node(i: u32) -> WideNode {
+    let r = 7u * i;
+    return WideNode(table_vec4(nodes, r), table_vec4(nodes, r + 1u), table_vec4(nodes, r + 2u), table_vec4(nodes, r + 3u), table_vec4(nodes, r + 4u), table_vec4(nodes, r + 5u), table_row(nodes, r + 6u));
 }
 
 fn load_triangle(i: u32) -> BvhTriangle {

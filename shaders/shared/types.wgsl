@@ -37,18 +37,17 @@ struct Params {
     scene_sphere: vec4<f32>,
 }
 
-// An interior BVH node as the GPU traverses it (GpuBvhChildren in src/wavefront/layout.rs): both
-// children's boxes and references. A reference is an interior node's index (of its record), or
-// LEAF_BIT | first triangle << 4 | triangle count.
-struct BvhChildren {
-    a_min: vec3<f32>,
-    a_ref: u32,
-    a_max: vec3<f32>,
-    b_ref: u32,
-    b_min: vec3<f32>,
-    _pad0: u32,
-    b_max: vec3<f32>,
-    _pad1: u32,
+// A node of the GPU's 4-wide BVH (GpuWideNode in src/wavefront/layout.rs): one bound of all four
+// children's boxes per vector, and their references: a wide node's index, LEAF_BIT | first
+// triangle << 4 | triangle count, or EMPTY_CHILD.
+struct WideNode {
+    min_x: vec4<f32>,
+    min_y: vec4<f32>,
+    min_z: vec4<f32>,
+    max_x: vec4<f32>,
+    max_y: vec4<f32>,
+    max_z: vec4<f32>,
+    children: vec4<u32>,
 }
 
 struct BvhTriangle {

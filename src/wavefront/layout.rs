@@ -67,64 +67,98 @@ pub struct GpuEmitter {
     pub radiance: [f32; 4],
 }
 
-/// An interior node as the GPU traverses it (`BvhChildren` in WGSL): both children's boxes and
-/// references, so a visit loads one 64-byte record instead of the node and then its two
-/// children. Record i describes the children of CPU node i (a leaf root is its own only child).
+/// A node of the GPU's 4-wide BVH (`WideNode` in WGSL): up to four children's boxes, one axis
+/// bound per row for all four (so one visit tests all four with vector arithmetic), and their
+/// references. It is the binary tree collapsed: each wide node takes the place of a binary
+/// interior node and of its largest interior descendants, up to four children. A visit thus
+/// loads 7 table rows for four children, and a ray makes about half as many visits.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuBvhChildren {
-    pub a_min: [f32; 3],
-    pub a_ref: u32,
-    pub a_max: [f32; 3],
-    pub b_ref: u32,
-    pub b_min: [f32; 3],
-    pub _pad0: u32,
-    pub b_max: [f32; 3],
-    pub _pad1: u32,
+pub struct GpuWideNode {
+    pub min_x: [f32; 4],
+    pub min_y: [f32; 4],
+    pub min_z: [f32; 4],
+    pub max_x: [f32; 4],
+    pub max_y: [f32; 4],
+    pub max_z: [f32; 4],
+    /// A wide node's index, LEAF_BIT | first triangle << 4 | triangle count, or EMPTY_CHILD.
+    pub children: [u32; 4],
 }
 
 /// Marks a child reference as a leaf: LEAF_BIT | first triangle << 4 | triangle count. Without
-/// it, a reference is the index of the interior node whose record to visit next.
+/// it, a reference is the index of the wide node to visit next.
 pub const LEAF_BIT: u32 = 1 << 31;
+/// An unused child slot (a leaf without triangles, never entered).
+pub const EMPTY_CHILD: u32 = LEAF_BIT;
 const _: () = assert!(crate::bvh::MAX_LEAF < 16, "a leaf's count has 4 bits");
 
-/// The GPU's records of `bvh` (`GpuBvhChildren`).
-pub fn bvh_children(bvh: &Bvh) -> Vec<GpuBvhChildren> {
-    let reference = |i: usize| {
-        let n = &bvh.nodes[i];
-        if n.is_leaf() {
-            assert!(
-                n.left_or_first < 1 << 27,
-                "too many triangles for a leaf reference"
-            );
-            LEAF_BIT | n.left_or_first << 4 | n.count
-        } else {
-            i as u32
-        }
+/// The GPU's 4-wide BVH of `bvh`, root first, and its depth in wide nodes.
+pub fn wide_bvh(bvh: &Bvh) -> (Vec<GpuWideNode>, u32) {
+    let nodes = &bvh.nodes;
+    let area = |i: usize| {
+        let e = glam::Vec3::from(nodes[i].max) - glam::Vec3::from(nodes[i].min);
+        e.x * e.y + e.y * e.z + e.z * e.x
     };
-    bvh.nodes
-        .iter()
-        .enumerate()
-        .map(|(i, n)| {
-            let (a, b) = if n.is_leaf() {
-                // Only the root's record of a leaf is visited: the leaf, and an empty leaf.
-                (i, None)
-            } else {
-                let l = n.left_or_first as usize;
-                (l, Some(l + 1))
+    // The binary nodes whose children a wide node takes: their children, and in place of the
+    // largest interior ones, those nodes' children, while there is room.
+    let children_of = |i: usize| -> Vec<usize> {
+        let n = &nodes[i];
+        if n.is_leaf() {
+            return vec![i]; // only for a leaf root
+        }
+        let l = n.left_or_first as usize;
+        let mut kids = vec![l, l + 1];
+        while kids.len() < 4 {
+            let Some(k) = kids
+                .iter()
+                .enumerate()
+                .filter(|(_, &c)| !nodes[c].is_leaf())
+                .max_by(|a, b| area(*a.1).total_cmp(&area(*b.1)))
+                .map(|(k, _)| k)
+            else {
+                break;
             };
-            let (a_node, b_node) = (&bvh.nodes[a], b.map(|b| &bvh.nodes[b]));
-            GpuBvhChildren {
-                a_min: a_node.min,
-                a_ref: reference(a),
-                a_max: a_node.max,
-                b_ref: b.map_or(LEAF_BIT, reference),
-                b_min: b_node.map_or([0.0; 3], |n| n.min),
-                b_max: b_node.map_or([0.0; 3], |n| n.max),
-                ..Default::default()
-            }
-        })
-        .collect()
+            let c = kids.remove(k);
+            let l = nodes[c].left_or_first as usize;
+            kids.splice(k..k, [l, l + 1]);
+        }
+        kids
+    };
+    // Breadth first: wide node w stands for binary node order[w].
+    let mut order = vec![0usize];
+    let mut level = vec![1u32];
+    let mut out = Vec::new();
+    let mut w = 0;
+    while w < order.len() {
+        let mut node = GpuWideNode {
+            children: [EMPTY_CHILD; 4],
+            ..Default::default()
+        };
+        for (k, c) in children_of(order[w]).into_iter().enumerate() {
+            let n = &nodes[c];
+            node.min_x[k] = n.min[0];
+            node.min_y[k] = n.min[1];
+            node.min_z[k] = n.min[2];
+            node.max_x[k] = n.max[0];
+            node.max_y[k] = n.max[1];
+            node.max_z[k] = n.max[2];
+            node.children[k] = if n.is_leaf() {
+                assert!(
+                    n.left_or_first < 1 << 27,
+                    "too many triangles for a leaf reference"
+                );
+                LEAF_BIT | n.left_or_first << 4 | n.count
+            } else {
+                order.push(c);
+                level.push(level[w] + 1);
+                (order.len() - 1) as u32
+            };
+        }
+        out.push(node);
+        w += 1;
+    }
+    let depth = level.into_iter().max().unwrap_or(1);
+    (out, depth)
 }
 
 /// `BdptVertex` in WGSL: one subpath vertex (`reference::bdpt::Vertex`); built on the device only.
@@ -135,7 +169,7 @@ pub fn shared_struct_sizes() -> Vec<(&'static str, usize)> {
     use std::mem::size_of;
     vec![
         ("Params", size_of::<GpuParams>()),
-        ("BvhChildren", size_of::<GpuBvhChildren>()),
+        ("WideNode", size_of::<GpuWideNode>()),
         ("BvhTriangle", size_of::<crate::bvh::BvhTriangle>()),
         ("Vertex", size_of::<GpuVertex>()),
         ("Material", size_of::<GpuMaterial>()),
@@ -258,55 +292,53 @@ mod tests {
     use super::*;
     use glam::Vec3;
 
-    /// Each record holds its node's children: boxes equal, references decode to the interior
-    /// child's index or the leaf's triangle range.
+    /// The wide nodes hold every binary leaf once, with its box and triangle range, and every
+    /// wide node is reached once from the root.
     #[test]
-    fn bvh_records_hold_each_nodes_children() {
+    fn the_wide_bvh_holds_every_leaf_once() {
         let tri = |i: u32| {
             let c = Vec3::new((i % 7) as f32, (i / 7 % 5) as f32, (i * 37 % 11) as f32);
             [c, c + Vec3::X, c + Vec3::Y * 0.5]
         };
-        for n in [1, 5, 300] {
+        for n in [1, 5, 300, 2000] {
             let bvh = crate::bvh::build(&(0..n).map(tri).collect::<Vec<_>>());
-            let records = bvh_children(&bvh);
-            assert_eq!(records.len(), bvh.nodes.len());
-            let decode = |r: u32| -> (bool, u32, u32) {
-                if r & LEAF_BIT != 0 {
-                    (true, (r & !LEAF_BIT) >> 4, r & 15)
-                } else {
-                    (false, r, 0)
-                }
-            };
-            let check = |child: usize, min: [f32; 3], max: [f32; 3], r: u32| {
-                let node = &bvh.nodes[child];
-                assert_eq!((min, max), (node.min, node.max));
-                match decode(r) {
-                    (true, first, count) => {
-                        assert!(node.is_leaf());
-                        assert_eq!((first, count), (node.left_or_first, node.count));
+            let (wide, depth) = wide_bvh(&bvh);
+            assert!(
+                depth <= bvh.depth() + 1,
+                "{depth} wide levels for {}",
+                bvh.depth()
+            );
+            let leaves: Vec<_> = bvh.nodes.iter().filter(|n| n.is_leaf()).collect();
+            let mut found = Vec::new();
+            let mut reached = vec![0; wide.len()];
+            reached[0] = 1;
+            for node in &wide {
+                for k in 0..4 {
+                    let r = node.children[k];
+                    if r == EMPTY_CHILD {
+                        continue;
                     }
-                    (false, index, _) => {
-                        assert!(!node.is_leaf());
-                        assert_eq!(index as usize, child);
+                    let min = [node.min_x[k], node.min_y[k], node.min_z[k]];
+                    let max = [node.max_x[k], node.max_y[k], node.max_z[k]];
+                    if r & LEAF_BIT != 0 {
+                        found.push(((r & !LEAF_BIT) >> 4, r & 15, min, max));
+                    } else {
+                        reached[r as usize] += 1;
                     }
                 }
-            };
-            let mut leaves = 0;
-            for (i, node) in bvh.nodes.iter().enumerate() {
-                let rec = &records[i];
-                if node.is_leaf() {
-                    leaves += node.count;
-                    if i == 0 {
-                        check(0, rec.a_min, rec.a_max, rec.a_ref);
-                        assert_eq!(rec.b_ref, LEAF_BIT, "an empty second child");
-                    }
-                    continue;
-                }
-                let l = node.left_or_first as usize;
-                check(l, rec.a_min, rec.a_max, rec.a_ref);
-                check(l + 1, rec.b_min, rec.b_max, rec.b_ref);
             }
-            assert_eq!(leaves, n, "every triangle in one leaf");
+            assert!(
+                reached.iter().all(|&r| r == 1),
+                "each wide node reached once"
+            );
+            found.sort_by_key(|f| f.0);
+            let mut expected: Vec<_> = leaves
+                .iter()
+                .map(|l| (l.left_or_first, l.count, l.min, l.max))
+                .collect();
+            expected.sort_by_key(|f| f.0);
+            assert_eq!(found, expected);
+            assert_eq!(found.iter().map(|f| f.1).sum::<u32>(), n);
         }
     }
 }

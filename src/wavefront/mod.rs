@@ -164,18 +164,19 @@ impl SceneFeatures {
 }
 
 /// The WGSL prelude every stage is composed with: the bindings, the traversal stack size for a
-/// tree of `bvh_depth` levels, the scene's features, and the constants the shaders share with
-/// the CPU reference (one definition each, on this side).
-pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
-    // Both traversals keep at most one entry per level, plus the node being expanded.
-    let stack = (bvh_depth + 2).min(64);
+/// wide BVH of `wide_depth` levels, the scene's features, and the constants the shaders share
+/// with the CPU reference (one definition each, on this side).
+pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
+    // A visit stacks at most three children: the stack never holds more than three entries per
+    // level of the path to the node being visited.
+    let stack = 3 * wide_depth + 1;
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\n\
-         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\n",
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
@@ -184,6 +185,7 @@ pub fn prelude(bvh_depth: u32, features: SceneFeatures) -> String {
         crate::reference::bdpt::dims::LIGHT_BASE,
         crate::gpu::table::WIDTH,
         layout::LEAF_BIT,
+        layout::EMPTY_CHILD,
     )
 }
 
@@ -313,7 +315,8 @@ pub fn render_with(
 
     // Scene, uploaded once.
     let params = Buffer::upload(gpu, "params", &[data.params])?;
-    let nodes = Table::upload(gpu, "bvh nodes", &layout::bvh_children(bvh))?;
+    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
+    let nodes = Table::upload(gpu, "bvh nodes", &wide_nodes)?;
     let triangles = Table::upload(gpu, "bvh triangles", &bvh.triangles)?;
     let tri_info = Table::upload(gpu, "triangle vertices and materials", &data.tri_info)?;
     let vertices = Table::upload(gpu, "vertices", &data.vertices)?;
@@ -433,7 +436,7 @@ pub fn render_with(
     ];
     table.bind(&resources);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
-    let pre = prelude(bvh.depth(), SceneFeatures::of(scene));
+    let pre = prelude(wide_depth, SceneFeatures::of(scene));
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
     let splat_mode = [
         ("WORKGROUP_SIZE", workgroup_size as f64),
