@@ -10,7 +10,8 @@ pub use traverse::{traverse_brute_force, Hit};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
-/// The classic 32-byte binary node, shared with the GPU (`BvhNode` in shaders/shared/types.wgsl).
+/// The classic 32-byte binary node (the GPU traverses a 4-wide tree collapsed from these:
+/// `wavefront::layout::wide_bvh`).
 ///
 /// ```text
 /// offset  0: bounds min (3 × f32)
