@@ -18,8 +18,8 @@ pub const MAX_BINDINGS: usize = 32;
 #[derive(Clone, Copy, Debug)]
 pub struct Binding {
     pub name: &'static str,
-    /// The WGSL type of a storage binding, e.g. `array<vec4<f32>>` (a table is always
-    /// `texture_2d<u32>`).
+    /// The WGSL type of a storage buffer, e.g. `array<vec4<f32>>` (unused for a table, always
+    /// `texture_storage_2d<rgba32uint, read>`).
     pub ty: &'static str,
     pub kind: BindingKind,
 }
