@@ -141,30 +141,16 @@ impl Buffer {
 impl Gpu {
     /// Copies `bytes` from one buffer to another and waits.
     pub fn copy(&self, from: &Buffer, to: &Buffer, bytes: u64, what: &str) -> Result<()> {
-        let cb = self.allocate_command_buffer()?;
-        let result = (|| {
+        self.run_once(what, |cb| {
             unsafe {
-                self.device
-                    .begin_command_buffer(
-                        cb,
-                        &vk::CommandBufferBeginInfo::default()
-                            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                    )
-                    .map_err(vk_err("vkBeginCommandBuffer"))?;
                 self.device.cmd_copy_buffer(
                     cb,
                     from.raw,
                     to.raw,
                     &[vk::BufferCopy::default().size(bytes)],
-                );
-                self.barrier_to_host(cb);
-                self.device
-                    .end_command_buffer(cb)
-                    .map_err(vk_err("vkEndCommandBuffer"))?;
-            }
-            self.submit_and_wait(cb, what)
-        })();
-        self.free_command_buffer(cb);
-        result
+                )
+            };
+            self.barrier_to_host(cb);
+        })
     }
 }

@@ -494,6 +494,28 @@ impl Gpu {
         unsafe { self.device.cmd_pipeline_barrier2(cb, &dep) };
     }
 
+    /// Records one command buffer with `record`, submits it and waits (uploads, copies, layout
+    /// changes); `what` names the work for the error message.
+    pub fn run_once(&self, what: &str, record: impl FnOnce(vk::CommandBuffer)) -> Result<()> {
+        let cb = self.allocate_command_buffer()?;
+        let result = (|| {
+            unsafe {
+                self.device
+                    .begin_command_buffer(
+                        cb,
+                        &vk::CommandBufferBeginInfo::default()
+                            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                    )
+                    .map_err(vk_err("vkBeginCommandBuffer"))?;
+            }
+            record(cb);
+            unsafe { self.device.end_command_buffer(cb) }.map_err(vk_err("vkEndCommandBuffer"))?;
+            self.submit_and_wait(cb, what)
+        })();
+        self.free_command_buffer(cb);
+        result
+    }
+
     /// Submits and waits; `stage` names the work for the error message.
     pub fn submit_and_wait(&self, cb: vk::CommandBuffer, stage: &str) -> Result<()> {
         let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];

@@ -179,39 +179,23 @@ impl Gpu {
                     .layer_count(1),
             )
             .image_extent(extent)];
-        let cb = self.allocate_command_buffer()?;
-        let result = (|| {
-            unsafe {
-                self.device
-                    .begin_command_buffer(
-                        cb,
-                        &vk::CommandBufferBeginInfo::default()
-                            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                    )
-                    .map_err(vk_err("vkBeginCommandBuffer"))?;
-                self.device.cmd_pipeline_barrier2(
-                    cb,
-                    &vk::DependencyInfo::default().image_memory_barriers(&to_transfer),
-                );
-                self.device.cmd_copy_buffer_to_image(
-                    cb,
-                    from.raw,
-                    image,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &copy,
-                );
-                self.device.cmd_pipeline_barrier2(
-                    cb,
-                    &vk::DependencyInfo::default().image_memory_barriers(&to_shader),
-                );
-                self.device
-                    .end_command_buffer(cb)
-                    .map_err(vk_err("vkEndCommandBuffer"))?;
-            }
-            self.submit_and_wait(cb, what)
-        })();
-        self.free_command_buffer(cb);
-        result
+        self.run_once(what, |cb| unsafe {
+            self.device.cmd_pipeline_barrier2(
+                cb,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_transfer),
+            );
+            self.device.cmd_copy_buffer_to_image(
+                cb,
+                from.raw,
+                image,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &copy,
+            );
+            self.device.cmd_pipeline_barrier2(
+                cb,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_shader),
+            );
+        })
     }
 }
 
