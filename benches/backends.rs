@@ -1,7 +1,9 @@
 //! Cornell box, 256×256, 64 spp, max depth 8, path and light tracing on the CPU reference and the
-//! Vulkan wavefront in one run: samples per second of each, their ratio and each GPU stage's
-//! share (`cargo bench --bench backends`). Median of 3 renders; a warm-up render first, so
-//! lavapipe's pipeline compilation is not timed.
+//! Vulkan wavefront (and megakernel) in one run: samples per second of each, their ratio and each
+//! GPU stage's share (`cargo bench --bench backends`). A warm-up render first, so lavapipe's
+//! pipeline compilation is not timed; then ROUNDS rounds of one render per backend, back to back,
+//! so that a drift in the machine's speed (a shared VM's is ±10–15%) reaches all of a round's
+//! renders alike: the ratio is the median of the per-round ratios.
 
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings};
@@ -9,11 +11,22 @@ use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuOptions, GpuStats, Schedule, Splat};
 use std::path::Path;
 
-const REPEATS: usize = 3;
+const ROUNDS: usize = 5;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn range(v: &[f64]) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(0.0, f64::max);
+    format!("{:.3}-{:.3}", lo * 1e-6, hi * 1e-6)
 }
 
 fn main() {
@@ -31,37 +44,58 @@ fn main() {
             max_depth: 8,
             seed: 0,
         };
-        let cpu = median(
-            (0..REPEATS)
-                .map(|_| {
-                    render::render_cpu(&scene, &bvh, &settings, &|_| {})
-                        .unwrap()
-                        .samples_per_second()
-                })
-                .collect(),
-        );
-        println!("cpu     {integrator:?}: {:.3} M samples/s", cpu * 1e-6);
-        let Ok(gpu) = &gpu else { continue };
-        // REPEATS renders after a warm-up, each with its samples per second over the batches'
-        // wall time (rendering only, as the CPU's is: no upload or pipeline creation).
-        let gpu_runs = |options: GpuOptions| -> Vec<(f64, GpuStats)> {
-            let warm = RenderSettings { spp: 1, ..settings };
-            wavefront::render_with(gpu, &scene, &bvh, &warm, &options, &|_| {}).unwrap();
-            (0..REPEATS)
-                .map(|_| {
-                    let (r, s) =
-                        wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|_| {})
-                            .unwrap();
-                    (r.samples as f64 / s.batch_wall_seconds, s)
-                })
-                .collect()
+        let cpu_run = || {
+            render::render_cpu(&scene, &bvh, &settings, &|_| {})
+                .unwrap()
+                .samples_per_second()
         };
-        let runs = gpu_runs(GpuOptions::default());
-        let vk = median(runs.iter().map(|r| r.0).collect());
-        let stats = &runs.last().unwrap().1;
+        let Ok(gpu) = &gpu else {
+            let cpu: Vec<f64> = (0..ROUNDS).map(|_| cpu_run()).collect();
+            println!(
+                "cpu     {integrator:?}: {:.3} M samples/s ({} M)",
+                median(cpu.clone()) * 1e-6,
+                range(&cpu)
+            );
+            continue;
+        };
+        // Samples per second over the batches' wall time (rendering only, as the CPU's is: no
+        // upload or pipeline creation).
+        let gpu_run = |options: &GpuOptions| -> (f64, GpuStats) {
+            let (r, s) =
+                wavefront::render_with(gpu, &scene, &bvh, &settings, options, &|_| {}).unwrap();
+            (r.samples as f64 / s.batch_wall_seconds, s)
+        };
+        let wavefront = GpuOptions::default();
+        let megakernel = GpuOptions {
+            schedule: Schedule::Megakernel,
+            ..Default::default()
+        };
+        let warm = RenderSettings { spp: 1, ..settings };
+        for options in [&wavefront, &megakernel] {
+            wavefront::render_with(gpu, &scene, &bvh, &warm, options, &|_| {}).unwrap();
+        }
+        let (mut cpu, mut vk, mut mega, mut ratio) = (vec![], vec![], vec![], vec![]);
+        let mut stats = None;
+        for _ in 0..ROUNDS {
+            let c = cpu_run();
+            let (v, s) = gpu_run(&wavefront);
+            let (m, _) = gpu_run(&megakernel);
+            cpu.push(c);
+            vk.push(v);
+            mega.push(m);
+            ratio.push(v / c);
+            stats = Some(s);
+        }
+        let stats = stats.unwrap();
         println!(
-            "vulkan  {integrator:?}: {:.3} M samples/s on {} ({} paths in flight)",
-            vk * 1e-6,
+            "cpu     {integrator:?}: {:.3} M samples/s ({} M)",
+            median(cpu.clone()) * 1e-6,
+            range(&cpu)
+        );
+        println!(
+            "vulkan  {integrator:?}: {:.3} M samples/s ({} M) on {} ({} paths in flight)",
+            median(vk.clone()) * 1e-6,
+            range(&vk),
             stats.device,
             stats.paths_in_flight
         );
@@ -74,42 +108,44 @@ fn main() {
                 s.dispatches
             );
         }
-        println!("vulkan / cpu ({integrator:?}): {:.2}", vk / cpu);
-        let mega = median(
-            gpu_runs(GpuOptions {
-                schedule: Schedule::Megakernel,
-                ..Default::default()
-            })
-            .iter()
-            .map(|r| r.0)
-            .collect(),
+        let lo = ratio.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = ratio.iter().copied().fold(0.0, f64::max);
+        println!(
+            "vulkan / cpu ({integrator:?}): {:.2} (rounds {lo:.2}-{hi:.2})",
+            median(ratio)
         );
         println!(
-            "vulkan  {integrator:?} megakernel: {:.3} M samples/s (wavefront / megakernel: {:.2})",
-            mega * 1e-6,
-            vk / mega
+            "vulkan  {integrator:?} megakernel: {:.3} M samples/s ({} M) (wavefront / megakernel: {:.2})",
+            median(mega.clone()) * 1e-6,
+            range(&mega),
+            median(vk.iter().zip(&mega).map(|(v, m)| v / m).collect())
         );
         if integrator == Integrator::Light {
-            // The cost of the deterministic splats: connect stage time, fixed point vs f32 CAS.
-            for splat in [Splat::Fixed, Splat::Float] {
-                let connect = gpu_runs(GpuOptions {
-                    splat,
-                    ..Default::default()
-                })
-                .iter()
-                .map(|(_, s)| {
-                    s.stages
-                        .iter()
-                        .find(|s| s.name == "connect")
-                        .unwrap()
-                        .seconds
-                })
-                .collect();
-                println!(
-                    "        connect with {splat:?} splats: {:.3} s",
-                    median(connect)
-                );
+            // The cost of the deterministic splats: connect stage time, fixed point vs f32 CAS,
+            // alternated the same way.
+            let fixed = GpuOptions {
+                splat: Splat::Fixed,
+                ..Default::default()
+            };
+            let float = GpuOptions {
+                splat: Splat::Float,
+                ..Default::default()
+            };
+            let connect = |s: &GpuStats| {
+                s.stages
+                    .iter()
+                    .find(|s| s.name == "connect")
+                    .unwrap()
+                    .seconds
+            };
+            wavefront::render_with(gpu, &scene, &bvh, &warm, &float, &|_| {}).unwrap();
+            let (mut f, mut g) = (vec![], vec![]);
+            for _ in 0..ROUNDS {
+                f.push(connect(&gpu_run(&fixed).1));
+                g.push(connect(&gpu_run(&float).1));
             }
+            println!("        connect with Fixed splats: {:.3} s", median(f));
+            println!("        connect with Float splats: {:.3} s", median(g));
         }
     }
 }
