@@ -37,8 +37,13 @@ fn vertex_position(i: u32) -> vec4<f32> {
     return table_vec4(vertices, 3u * i);
 }
 
+// Without vertex colours in the scene, every colour is white and its row is not loaded.
 fn load_vertex(i: u32) -> Vertex {
-    return Vertex(table_vec4(vertices, 3u * i), table_vec4(vertices, 3u * i + 1u), table_vec4(vertices, 3u * i + 2u));
+    var color = vec4<f32>(1.0);
+    if SCENE_HAS_VERTEX_COLORS {
+        color = table_vec4(vertices, 3u * i + 2u);
+    }
+    return Vertex(table_vec4(vertices, 3u * i), table_vec4(vertices, 3u * i + 1u), color);
 }
 
 fn load_material(i: u32) -> Material {

@@ -144,6 +144,8 @@ pub struct SceneFeatures {
     pub textures: bool,
     pub environment: bool,
     pub area_emitters: bool,
+    /// Some vertex has a colour other than white (COLOR_0).
+    pub vertex_colors: bool,
 }
 
 impl SceneFeatures {
@@ -152,6 +154,7 @@ impl SceneFeatures {
         textures: true,
         environment: true,
         area_emitters: true,
+        vertex_colors: true,
     };
 
     pub fn of(scene: &Scene) -> SceneFeatures {
@@ -159,6 +162,7 @@ impl SceneFeatures {
             textures: !scene.textures.is_empty(),
             environment: scene.emitters.environment.is_some(),
             area_emitters: !scene.emitters.triangles.is_empty(),
+            vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec3::ONE),
         }
     }
 }
@@ -175,12 +179,13 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
-         const SCENE_HAS_AREA_EMITTERS: bool = {};\n\
+         const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
         features.area_emitters,
+        features.vertex_colors,
         crate::reference::RR_DEPTH,
         crate::reference::bdpt::dims::LIGHT_BASE,
         crate::gpu::table::WIDTH,
