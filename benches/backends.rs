@@ -65,20 +65,20 @@ fn main() {
                 wavefront::render_with(gpu, &scene, &bvh, &settings, options, &|_| {}).unwrap();
             (r.samples as f64 / s.batch_wall_seconds, s)
         };
-        let wavefront = GpuOptions::default();
+        let staged = GpuOptions::default();
         let megakernel = GpuOptions {
             schedule: Schedule::Megakernel,
             ..Default::default()
         };
         let warm = RenderSettings { spp: 1, ..settings };
-        for options in [&wavefront, &megakernel] {
+        for options in [&staged, &megakernel] {
             wavefront::render_with(gpu, &scene, &bvh, &warm, options, &|_| {}).unwrap();
         }
         let (mut cpu, mut vk, mut mega, mut ratio) = (vec![], vec![], vec![], vec![]);
         let mut stats = None;
         for _ in 0..ROUNDS {
             let c = cpu_run();
-            let (v, s) = gpu_run(&wavefront);
+            let (v, s) = gpu_run(&staged);
             let (m, _) = gpu_run(&megakernel);
             cpu.push(c);
             vk.push(v);
