@@ -28,7 +28,10 @@ fn splat_add(word: u32, v: f32) {
     if old + lo < old {
         carry = 1u;
     }
-    atomicAdd(&splat_film[word + 1u], hi + carry);
+    // Most splats are below 1 and carry nothing: lanes with nothing to add skip their atomic.
+    if hi + carry != 0u {
+        atomicAdd(&splat_film[word + 1u], hi + carry);
+    }
 }
 
 // The alternative for the measurements (--splat float): f32 sums by compare-and-swap in the
