@@ -5,6 +5,7 @@
 //! so that a drift in the machine's speed (a shared VM's is ±10–15%) reaches all of a round's
 //! renders alike: the ratio is the median of the per-round ratios.
 
+use pathwave::bench::Spread;
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
@@ -13,20 +14,13 @@ use std::path::Path;
 
 const ROUNDS: usize = 5;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+fn median(v: Vec<f64>) -> f64 {
+    Spread::of(v).median
 }
 
 fn range(v: &[f64]) -> String {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(0.0, f64::max);
-    format!("{:.3}-{:.3}", lo * 1e-6, hi * 1e-6)
+    let s = Spread::of(v.to_vec());
+    format!("{:.3}-{:.3}", s.min * 1e-6, s.max * 1e-6)
 }
 
 fn main() {
@@ -108,11 +102,10 @@ fn main() {
                 s.dispatches
             );
         }
-        let lo = ratio.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = ratio.iter().copied().fold(0.0, f64::max);
+        let r = Spread::of(ratio);
         println!(
-            "vulkan / cpu ({integrator:?}): {:.2} (rounds {lo:.2}-{hi:.2})",
-            median(ratio)
+            "vulkan / cpu ({integrator:?}): {:.2} (rounds {:.2}-{:.2})",
+            r.median, r.min, r.max
         );
         println!(
             "vulkan  {integrator:?} megakernel: {:.3} M samples/s ({} M) (wavefront / megakernel: {:.2})",
