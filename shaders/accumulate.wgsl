@@ -9,7 +9,7 @@ override WORKGROUP_SIZE: u32 = 64u;
 fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
     let slot = id.x;
     if slot < INVALID_COUNTER {
-        atomicAdd(&counter_totals[slot], atomicLoad(&counters[slot]));
+        atomicAdd(&counter_totals[slot], queue_length(slot));
     }
     if slot >= push.count {
         return;

@@ -7,12 +7,12 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let bounce = push.b;
-    if id.x >= atomicLoad(&counters[bounce]) {
+    if id.x >= queue_length(bounce) {
         return;
     }
-    let r = ray_queue[(bounce % 2u) * push.count + id.x];
+    let r = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, id.x, push.count)];
     let count = push.count / 2u;
     let light = r >= count;
     let side = u32(light);
@@ -101,6 +101,6 @@ fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>) {
     ray_origin[r] = vec4<f32>(offset_ray_origin(x.position, x.ng), 0.0);
     ray_dir[r] = vec4<f32>(wi, next_pdf);
     throughput[r] = vec4<f32>(beta, beta0);
-    let next = atomicAdd(&counters[bounce + 1u], 1u);
+    let next = queue_append(bounce + 1u, push.count, group.x, groups.x);
     ray_queue[((bounce + 1u) % 2u) * push.count + next] = r;
 }

@@ -8,10 +8,11 @@ override WORKGROUP_SIZE: u32 = 64u;
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn connect(@builtin(global_invocation_id) id: vec3<u32>) {
     let bounce = push.b;
-    if id.x >= atomicLoad(&counters[SHADOW_COUNTERS + bounce]) {
+    let queue = SHADOW_COUNTERS + bounce;
+    if id.x >= queue_length(queue) {
         return;
     }
-    let record = id.x;
+    let record = queue_entry(queue, id.x, push.count);
     let origin = shadow_origin[record];
     let dir = shadow_dir[record];
     if !any_hit(origin.xyz, dir.xyz, origin.w) {

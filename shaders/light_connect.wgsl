@@ -8,13 +8,15 @@ override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn light_connect(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= atomicLoad(&counters[SHADOW_COUNTERS + push.b]) {
+    let queue = SHADOW_COUNTERS + push.b;
+    if id.x >= queue_length(queue) {
         return;
     }
-    let origin = shadow_origin[id.x];
-    let dir = shadow_dir[id.x];
+    let record = queue_entry(queue, id.x, push.count);
+    let origin = shadow_origin[record];
+    let dir = shadow_dir[record];
     if !any_hit(origin.xyz, dir.xyz, origin.w) {
-        let value = shadow_value[id.x];
+        let value = shadow_value[record];
         let strategy = bitcast<u32>(dir.w);
         if strategy == 0u {
             splat(bitcast<u32>(value.w), value.xyz);

@@ -7,12 +7,12 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn light_shade(@builtin(global_invocation_id) id: vec3<u32>) {
+fn light_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let bounce = push.b;
-    if id.x >= atomicLoad(&counters[bounce]) {
+    if id.x >= queue_length(bounce) {
         return;
     }
-    let slot = ray_queue[(bounce % 2u) * push.count + id.x];
+    let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, id.x, push.count)];
     var st: LightState;
     st.dir = ray_dir[slot].xyz;
     st.beta = throughput[slot].xyz;
@@ -21,13 +21,13 @@ fn light_shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = bounce + 1u;
     let c = light_vertex(&st, Hit(h.x, h.y, h.z, bitcast<u32>(h.w)), push.first_pixel + slot, push.a, i);
     if c.valid {
-        push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel);
+        push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group.x, groups.x);
     }
     if st.alive {
         throughput[slot] = vec4<f32>(st.beta, st.beta0);
         ray_origin[slot] = vec4<f32>(st.origin, 0.0);
         ray_dir[slot] = vec4<f32>(st.dir, 0.0);
-        let next = atomicAdd(&counters[bounce + 1u], 1u);
+        let next = queue_append(bounce + 1u, push.count, group.x, groups.x);
         ray_queue[((bounce + 1u) % 2u) * push.count + next] = slot;
     }
 }

@@ -6,12 +6,12 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
+fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let bounce = push.b;
-    if id.x >= atomicLoad(&counters[bounce]) {
+    if id.x >= queue_length(bounce) {
         return;
     }
-    let slot = ray_queue[(bounce % 2u) * push.count + id.x];
+    let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, id.x, push.count)];
     var st: PathState;
     st.dir = ray_dir[slot].xyz;
     st.prev_pdf = ray_dir[slot].w;
@@ -22,7 +22,7 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
     let shadow = path_vertex(&st, Hit(h.x, h.y, h.z, bitcast<u32>(h.w)), push.first_pixel + slot, push.a, bounce + 1u);
     radiance[slot] = vec4<f32>(st.radiance, 0.0);
     if shadow.valid {
-        let record = atomicAdd(&counters[SHADOW_COUNTERS + bounce], 1u);
+        let record = queue_append(SHADOW_COUNTERS + bounce, push.count, group.x, groups.x);
         shadow_origin[record] = shadow.origin;
         shadow_dir[record] = vec4<f32>(shadow.dir, 0.0);
         shadow_value[record] = vec4<f32>(shadow.value, bitcast<f32>(slot));
@@ -32,7 +32,7 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>) {
         prev_position[slot] = vec4<f32>(st.prev_position, 0.0);
         ray_origin[slot] = vec4<f32>(st.origin, 0.0);
         ray_dir[slot] = vec4<f32>(st.dir, st.prev_pdf);
-        let next = atomicAdd(&counters[bounce + 1u], 1u);
+        let next = queue_append(bounce + 1u, push.count, group.x, groups.x);
         ray_queue[((bounce + 1u) % 2u) * push.count + next] = slot;
     }
 }

@@ -134,7 +134,7 @@ fn stats_count_every_stage_and_add_up() {
         ("extend", depth),
         ("shade", depth),
         ("connect", depth),
-        ("dispatch_setup", 2 * depth),
+        ("dispatch_setup", depth + 1),
         ("accumulate", 1),
     ] {
         assert_eq!(

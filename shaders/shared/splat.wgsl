@@ -3,10 +3,10 @@
 // true: f32 compare-and-swap splats (--splat float, for measurements); false: fixed point.
 override SPLAT_FLOAT: bool = false;
 
-// A camera connection of light vertex y_k to test in light_connect: the splat lands on `pixel`
-// if the segment is free.
-fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32) {
-    let record = atomicAdd(&counters[SHADOW_COUNTERS + k], 1u);
+// A camera connection of light vertex y_k to test in light_connect, from workgroup `group` of
+// `groups`: the splat lands on `pixel` if the segment is free.
+fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32, group: u32, groups: u32) {
+    let record = queue_append(SHADOW_COUNTERS + k, push.count, group, groups);
     shadow_origin[record] = vec4<f32>(origin, t_max);
     shadow_dir[record] = vec4<f32>(dir, 0.0);
     shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));
@@ -74,7 +74,8 @@ fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32) {
 }
 
 // A bdpt connection for light_connect: as push_connection, with the strategy to count
-// (stored + 1 in the direction's w; light tracing leaves it 0 and counts nothing).
+// (stored + 1 in the direction's w; light tracing leaves it 0 and counts nothing). Only the
+// queue's front is used: the records of a path length come from several dispatches.
 fn push_strategy_ray(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32, strategy: u32) {
     let record = atomicAdd(&counters[SHADOW_COUNTERS + k], 1u);
     shadow_origin[record] = vec4<f32>(origin, t_max);

@@ -33,6 +33,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("bdpt_enqueue.wgsl"),
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/tables.wgsl"),
+    shader_file!("shared/queue.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/bvh.wgsl"),
     shader_file!("shared/camera.wgsl"),
@@ -98,6 +99,7 @@ pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
     // The shared structs come first: the generated bindings use them.
     paste("shared/types.wgsl", &mut out, &mut seen)?;
     paste("shared/tables.wgsl", &mut out, &mut seen)?;
+    paste("shared/queue.wgsl", &mut out, &mut seen)?;
     paste(&format!("{name}.wgsl"), &mut out, &mut seen)?;
     Ok(out)
 }

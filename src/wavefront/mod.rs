@@ -36,13 +36,22 @@ const SHADOW_COUNTERS: u32 = MAX_BOUNCES;
 const INVALID_COUNTER: u32 = 2 * MAX_BOUNCES;
 /// bdpt: the sizes of the four strategy queues (one per kind) of each path length.
 const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
-const COUNTERS: usize = (STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES) as usize;
+/// The back ends' counts of the ray and shadow-ray queues (shared/queue.wgsl), in the order of
+/// their fronts'.
+const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
+const COUNTERS: usize = (TAIL_COUNTERS + 2 * MAX_BOUNCES) as usize;
 /// A batch aims at this much device time, well under the ~2 s after which drivers reset.
 const BATCH_TARGET_SECONDS: f64 = 0.25;
 const MAX_TIMESTAMPS: u32 = 8192;
+/// dispatch_setup's second (counter, entry) pair is unused.
+const NO_ENTRY: u32 = u32::MAX;
 
 /// Kinds of bdpt strategy, one pipeline each (bdpt_connect.wgsl's STRATEGY_KIND).
 const STRATEGY_KINDS: u32 = 4;
+const _: () = assert!(
+    STRATEGY_KINDS.is_multiple_of(2),
+    "dispatch_setup sizes two kinds at once"
+);
 
 /// Per-stage figures of a render.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -177,10 +186,10 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
-         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\n\
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
-         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\n",
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
@@ -771,14 +780,29 @@ impl Recorder<'_> {
             labels.push(stage);
         };
         let groups = count.div_ceil(self.workgroup_size);
-        // dispatch_setup and connect for shadow-ray (path) or camera-connection (light) set k.
+        // One dispatch_setup sizes both dispatches that follow it: connect for shadow-ray (path)
+        // or camera-connection (light) set k from entry 1, and extend for the rays of `bounce`
+        // from entry 0 (none after the last bounce).
+        let setup = |k: Option<u32>,
+                     bounce: u32,
+                     labels: &mut Vec<usize>,
+                     timed: &mut dyn FnMut(usize, &mut Vec<usize>)| {
+            let rays = if bounce < self.bounces {
+                [bounce, 0]
+            } else {
+                [0, NO_ENTRY]
+            };
+            let push = match k {
+                Some(k) => [SHADOW_COUNTERS + k, 1, rays[0], rays[1]],
+                None => [rays[0], rays[1], 0, NO_ENTRY],
+            };
+            self.dispatch(cb, &self.k.dispatch_setup, push, Some(1), 0);
+            timed(SETUP, labels);
+        };
         let connect = |sample: u32,
                        k: u32,
                        labels: &mut Vec<usize>,
                        timed: &mut dyn FnMut(usize, &mut Vec<usize>)| {
-            let setup = [SHADOW_COUNTERS + k, 1, first_pixel, count];
-            self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
-            timed(SETUP, labels);
             let push = [sample, k, first_pixel, count];
             self.dispatch(cb, &self.k.connect, push, None, 1);
             timed(CONNECT, labels);
@@ -809,12 +833,12 @@ impl Recorder<'_> {
             timed(GENERATE, &mut labels);
             if self.light {
                 // The camera connections of the emitter vertices.
+                setup(Some(0), 0, &mut labels, &mut timed);
                 connect(sample, 0, &mut labels, &mut timed);
+            } else {
+                setup(None, 0, &mut labels, &mut timed);
             }
             for bounce in 0..self.bounces {
-                let setup = [bounce, 0, first_pixel, count];
-                self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
-                timed(SETUP, &mut labels);
                 let push = [sample, bounce, first_pixel, count];
                 self.dispatch(cb, &self.k.extend, push, None, 0);
                 timed(EXTEND, &mut labels);
@@ -822,7 +846,9 @@ impl Recorder<'_> {
                 timed(SHADE, &mut labels);
                 // Path tracing: this bounce's shadow rays; light tracing: the camera connections
                 // of the vertex just shaded (y_{bounce+1}).
-                connect(sample, bounce + self.light as u32, &mut labels, &mut timed);
+                let k = bounce + self.light as u32;
+                setup(Some(k), bounce + 1, &mut labels, &mut timed);
+                connect(sample, k, &mut labels, &mut timed);
             }
             // At least one thread per counter, which accumulate also adds to the totals; light
             // paths have splatted already, so there it only adds the counters (count 0).
@@ -855,7 +881,7 @@ impl Recorder<'_> {
         self.dispatch(cb, &self.k.generate, push, Some(count.div_ceil(wg)), 0);
         timed(GENERATE, labels);
         for bounce in 0..self.bounces {
-            let setup = [bounce, 0, first_pixel, rays];
+            let setup = [bounce, 0, 0, NO_ENTRY];
             self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
             timed(SETUP, labels);
             let push = [sample, bounce, first_pixel, rays];
@@ -870,16 +896,18 @@ impl Recorder<'_> {
             let push = [sample, k - 1, first_pixel, count];
             self.dispatch(cb, enqueue, push, Some(count.div_ceil(wg)), 0);
             timed(ENQUEUE, labels);
-            for (kind, kernel) in self.k.strategies.iter().enumerate() {
-                let entry = 2 + kind as u32;
-                let counter = STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1) + kind as u32;
-                let setup = [counter, entry, first_pixel, count];
+            // The strategy queues are complete: one dispatch_setup sizes two kinds.
+            let counter = |kind: u32| STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1) + kind;
+            for kind in (0..STRATEGY_KINDS).step_by(2) {
+                let setup = [counter(kind), 2 + kind, counter(kind + 1), 3 + kind];
                 self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
                 timed(SETUP, labels);
-                self.dispatch(cb, kernel, push, None, entry);
+            }
+            for (kind, kernel) in self.k.strategies.iter().enumerate() {
+                self.dispatch(cb, kernel, push, None, 2 + kind as u32);
                 timed(STRATEGIES, labels);
             }
-            let setup = [SHADOW_COUNTERS + k - 1, 1, first_pixel, count];
+            let setup = [SHADOW_COUNTERS + k - 1, 1, 0, NO_ENTRY];
             self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
             timed(SETUP, labels);
             self.dispatch(cb, &self.k.connect, push, None, 1);
