@@ -16,11 +16,15 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) gr
     st.dir = ray_dir[slot].xyz;
     st.prev_pdf = ray_dir[slot].w;
     st.beta = throughput[slot].xyz;
-    st.radiance = radiance[slot].xyz;
+    // What this vertex adds; most vertices add nothing, so the sum is read and written only
+    // when there is something to add.
+    st.radiance = vec3<f32>(0.0);
     st.prev_position = prev_position[slot].xyz;
     let h = hits[slot];
     let shadow = path_vertex(&st, Hit(h.x, h.y, h.z, bitcast<u32>(h.w)), push.first_pixel + slot, push.a, bounce + 1u);
-    radiance[slot] = vec4<f32>(st.radiance, 0.0);
+    if any(st.radiance != vec3<f32>(0.0)) {
+        radiance[slot] = vec4<f32>(radiance[slot].xyz + st.radiance, 0.0);
+    }
     if shadow.valid {
         let record = queue_append(SHADOW_COUNTERS + bounce, push.count, group.x, groups.x);
         shadow_origin[record] = shadow.origin;

@@ -12,7 +12,7 @@ struct Hit {
     t: f32,
     b1: f32,
     b2: f32,
-    // Index into `triangles` (BVH order), or MISS.
+    // The scene's index of the triangle hit (shade needs no BVH-order index), or MISS.
     triangle: u32,
 }
 
@@ -97,9 +97,10 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
-                let h = intersect_triangle(load_triangle(i), origin, dir, best.t);
+                let tri = load_triangle(i);
+                let h = intersect_triangle(tri, origin, dir, best.t);
                 if h.w > 0.0 {
-                    best = Hit(h.x, h.y, h.z, i);
+                    best = Hit(h.x, h.y, h.z, tri.scene_index);
                 }
             }
         } else {

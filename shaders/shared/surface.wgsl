@@ -64,12 +64,12 @@ fn triangle_vertices(tri: u32) -> array<vec3<f32>, 3> {
 
 // The surface a ray from direction `dir` hit.
 fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
-    let tri = triangle_scene_index(hit.triangle);
+    let tri = hit.triangle;
     let idx = table_row(tri_info, tri);
     let v0 = load_vertex(idx.x);
     let v1 = load_vertex(idx.y);
     let v2 = load_vertex(idx.z);
-    let material = load_material(idx.w);
+    let material = load_surface_material(idx.w);
     var ng = normalize(cross(v1.position.xyz - v0.position.xyz, v2.position.xyz - v0.position.xyz));
     let b1 = hit.b1;
     let b2 = hit.b2;

@@ -28,11 +28,6 @@ fn load_triangle(i: u32) -> BvhTriangle {
     return BvhTriangle(bitcast<vec3<f32>>(a.xyz), a.w, bitcast<vec3<f32>>(b.xyz), b.w, bitcast<vec3<f32>>(c.xyz), c.w);
 }
 
-// The scene's index of BVH triangle `i`.
-fn triangle_scene_index(i: u32) -> u32 {
-    return table_row(triangles, 3u * i).w;
-}
-
 fn vertex_position(i: u32) -> vec4<f32> {
     return table_vec4(vertices, 3u * i);
 }
@@ -46,9 +41,11 @@ fn load_vertex(i: u32) -> Vertex {
     return Vertex(table_vec4(vertices, 3u * i), table_vec4(vertices, 3u * i + 1u), color);
 }
 
-fn load_material(i: u32) -> Material {
+// Material `i` without its emission (row 1), which shading does not read: every table row costs
+// a fetch call on lavapipe.
+fn load_surface_material(i: u32) -> Material {
     let c = table_row(materials, 3u * i + 2u);
-    return Material(table_vec4(materials, 3u * i), table_vec4(materials, 3u * i + 1u), bitcast<i32>(c.x), c.y, c.z, c.w);
+    return Material(table_vec4(materials, 3u * i), vec4<f32>(0.0), bitcast<i32>(c.x), c.y, c.z, c.w);
 }
 
 fn load_texture(i: u32) -> Texture {
