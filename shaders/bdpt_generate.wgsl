@@ -45,7 +45,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         bdpt_vertices[y0_index] = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
         var side = e.normal;
         var side_pdf = 1.0;
-        if load_emitter(e.emitter).two_sided != 0u {
+        if e.record.two_sided != 0u {
             side_pdf = 0.5;
             if !(u.w < 0.5) {
                 side = -e.normal;
@@ -57,7 +57,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         if pdf_dir <= 0.0 || params.max_depth < 2u {
             return;
         }
-        let beta = emitter_radiance(e.emitter, side, d) * local.z / (e.pdf * pdf_dir);
+        let beta = emitted(e.record, side, d) * local.z / (e.pdf * pdf_dir);
         push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta));
     } else {
         let to_env = uniform_sphere(u.yz);

@@ -10,6 +10,8 @@ struct EmitterSample {
     normal: vec3<f32>,
     // Area emitters: p_A = p_select / area. Environment: p_select.
     pdf: f32,
+    // The area emitter's record, loaded once for the caller (every table row costs a fetch).
+    record: Emitter,
 }
 
 // The entry i with cdf[i] <= u < cdf[i + 1] (as Distribution1D::sample).
@@ -51,6 +53,7 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
         return s;
     }
     let e = load_emitter(i);
+    s.record = e;
     let v = triangle_vertices(e.triangle);
     let b = uniform_triangle(u.yz);
     s.position = (1.0 - b.x - b.y) * v[0] + b.x * v[1] + b.y * v[2];
@@ -59,13 +62,17 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
     return s;
 }
 
-// Radiance leaving area emitter `i` (unit normal `n`) towards `w`.
-fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
-    let e = load_emitter(i);
+// Radiance leaving area emitter `e` (unit normal `n`) towards `w`.
+fn emitted(e: Emitter, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
     if e.two_sided != 0u || dot(n, w) > 0.0 {
         return e.radiance.xyz;
     }
     return vec3<f32>(0.0);
+}
+
+// Radiance leaving area emitter `i` (unit normal `n`) towards `w`.
+fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+    return emitted(load_emitter(i), n, w);
 }
 
 // An emitter sample connected to x, before any MIS weight: fs · G · Le / p in the area measure
@@ -96,7 +103,7 @@ fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
         let d2 = dot(to_y, to_y);
         let wi = to_y / sqrt(d2);
         let fs = bsdf_eval(x, wi);
-        let le = emitter_radiance(s.emitter, s.normal, -wi);
+        let le = emitted(s.record, s.normal, -wi);
         let cos_x = dot(wi, x.ns);
         let cos_y = abs(dot(s.normal, -wi));
         if all(fs == zero) || all(le == zero) || cos_x <= 0.0 || d2 <= 0.0 {

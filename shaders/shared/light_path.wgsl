@@ -47,7 +47,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         let to_cam = cam - y0;
         let d2 = dot(to_cam, to_cam);
         let w = to_cam / sqrt(d2);
-        let le0 = emitter_radiance(s.emitter, normal, w);
+        let le0 = emitted(s.record, normal, w);
         if any(le0 != vec3<f32>(0.0)) {
             let proj = camera_project(y0);
             if proj.ok {
@@ -64,7 +64,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         // Emit from the front (or either side of a double-sided emitter).
         var side = normal;
         var side_pdf = 1.0;
-        if load_emitter(s.emitter).two_sided != 0u {
+        if s.record.two_sided != 0u {
             side_pdf = 0.5;
             if !(u.w < 0.5) {
                 side = -normal;
@@ -76,7 +76,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         if pdf_dir <= 0.0 {
             return out;
         }
-        let le = emitter_radiance(s.emitter, side, dir);
+        let le = emitted(s.record, side, dir);
         beta = le * local.z / (s.pdf * pdf_dir);
         origin = offset_ray_origin(y0, side);
     } else {

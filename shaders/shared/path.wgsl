@@ -75,7 +75,8 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     // Strategy 1: the BSDF-sampled ray found an emitter.
     let emitter = emitter_of(x.triangle);
     if emitter != NOT_EMISSIVE {
-        let le = emitter_radiance(emitter, x.ng, wo);
+        let e = load_emitter(emitter);
+        let le = emitted(e, x.ng, wo);
         var weight = 1.0;
         if prev_pdf > 0.0 {
             // Both pdfs in the area measure at x: p_A = p_ω · |cos θ_x| / d².
@@ -83,7 +84,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
             let d2 = dot(to_prev, to_prev);
             let cos_x = abs(dot(x.ng, wo));
             let pdf_bsdf_area = prev_pdf * cos_x / d2;
-            let pdf_light_area = emitter_area_pdf(emitter);
+            let pdf_light_area = e.pdf_select / e.area;
             weight = power_heuristic(pdf_bsdf_area, pdf_light_area);
         }
         (*st).radiance += beta * le * weight;
