@@ -2,12 +2,13 @@
 //!
 //! Per pass (one sample of every pixel of a tile):
 //! ```text
-//! generate ─▶ for each bounce: dispatch_setup ─▶ extend ─▶ shade ─▶ dispatch_setup ─▶ connect
+//! generate ─▶ dispatch_setup ─▶ for each bounce: extend ─▶ shade ─▶ dispatch_setup ─▶ connect
 //!          ─▶ accumulate
 //! ```
 //! `generate` fills the first ray queue; `shade` appends surviving paths to the next queue and
-//! emitter samples to the shadow-ray queue; `dispatch_setup` turns a queue counter into indirect
-//! dispatch arguments, so the host never reads anything back between stages. The host records
+//! emitter samples to the shadow-ray queue (both two-ended, shared/queue.wgsl); `dispatch_setup`
+//! turns queue counters into indirect dispatch arguments, one setup for both the connect and the
+//! next extend after it, so the host never reads anything back between stages. The host records
 //! whole passes into one command buffer (a batch) and waits once per batch.
 
 pub mod layout;
