@@ -505,8 +505,10 @@ pub fn render_with(
             )?),
         },
     };
-    // bdpt per path length: enqueue, a setup and an evaluation per kind, a setup, the shadow rays.
-    let timestamps_per_pass = 4 + 5 * bounces + if bdpt { 11 * max_depth } else { 0 };
+    // Path and light tracing: a setup after generate (and light's first connect), then extend,
+    // shade, a setup and connect per bounce. bdpt per path length: enqueue, two setups, an
+    // evaluation per kind, a setup, the shadow rays.
+    let timestamps_per_pass = 4 + 4 * bounces + if bdpt { 9 * max_depth } else { 0 };
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
     let cb = gpu.allocate_command_buffer()?;
