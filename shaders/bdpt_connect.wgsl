@@ -16,7 +16,7 @@ override STRATEGY_KIND: u32 = 0u;
 fn bdpt_connect(@builtin(global_invocation_id) id: vec3<u32>) {
     let count = push.count;
     let k = push.b + 1u;
-    if id.x >= atomicLoad(&counters[STRATEGY_COUNTERS + 4u * (k - 1u) + STRATEGY_KIND]) {
+    if id.x >= atomicLoad(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + 4u * (k - 1u) + STRATEGY_KIND)]) {
         return;
     }
     // bdpt_enqueue's entry: slot | s << 24.

@@ -6,7 +6,7 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 fn set_dispatch(counter: u32, entry: u32) {
-    var n = atomicLoad(&counters[counter]);
+    var n = atomicLoad(&counters[COUNTER_STRIDE * counter]);
     if counter < INVALID_COUNTER {
         n = queue_length(counter);
     }

@@ -7,20 +7,20 @@
 
 // Items in queue `c` (a ray or shadow-ray counter, c < 2 * MAX_BOUNCES).
 fn queue_length(c: u32) -> u32 {
-    return atomicLoad(&counters[c]) + atomicLoad(&counters[TAIL_COUNTERS + c]);
+    return atomicLoad(&counters[COUNTER_STRIDE * c]) + atomicLoad(&counters[COUNTER_STRIDE * (TAIL_COUNTERS + c)]);
 }
 
 // The entry that holds item `i` of queue `c` of `capacity` entries: the front's items, then the
 // back's from the last entry down.
 fn queue_entry(c: u32, i: u32, capacity: u32) -> u32 {
-    let front = atomicLoad(&counters[c]);
+    let front = atomicLoad(&counters[COUNTER_STRIDE * c]);
     return select(capacity - 1u - (i - front), i, i < front);
 }
 
 // Reserves an entry of queue `c` for an item of workgroup `group` of `groups`.
 fn queue_append(c: u32, capacity: u32, group: u32, groups: u32) -> u32 {
     if group < groups / 2u {
-        return atomicAdd(&counters[c], 1u);
+        return atomicAdd(&counters[COUNTER_STRIDE * c], 1u);
     }
-    return capacity - 1u - atomicAdd(&counters[TAIL_COUNTERS + c], 1u);
+    return capacity - 1u - atomicAdd(&counters[COUNTER_STRIDE * (TAIL_COUNTERS + c)], 1u);
 }

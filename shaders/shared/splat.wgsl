@@ -77,7 +77,7 @@ fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32) {
 // (stored + 1 in the direction's w; light tracing leaves it 0 and counts nothing). Only the
 // queue's front is used: the records of a path length come from several dispatches.
 fn push_strategy_ray(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32, strategy: u32) {
-    let record = atomicAdd(&counters[SHADOW_COUNTERS + k], 1u);
+    let record = atomicAdd(&counters[COUNTER_STRIDE * (SHADOW_COUNTERS + k)], 1u);
     shadow_origin[record] = vec4<f32>(origin, t_max);
     shadow_dir[record] = vec4<f32>(dir, bitcast<f32>(strategy + 1u));
     shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));

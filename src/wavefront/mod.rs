@@ -41,6 +41,10 @@ const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
 /// their fronts'.
 const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
 const COUNTERS: usize = (TAIL_COUNTERS + 2 * MAX_BOUNCES) as usize;
+/// Counter c is word COUNTER_STRIDE · c of its buffer: each on its own 64-byte cache line, so
+/// lavapipe's two threads, one appending to a queue while the other reads the counts of the
+/// queue it works on, do not pass a shared line back and forth.
+const COUNTER_STRIDE: u32 = 16;
 /// A batch aims at this much device time, well under the ~2 s after which drivers reset.
 const BATCH_TARGET_SECONDS: f64 = 0.25;
 const MAX_TIMESTAMPS: u32 = 8192;
@@ -187,7 +191,7 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
-         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\n\
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n",
@@ -381,7 +385,12 @@ pub fn render_with(
     let strategy_queue = Buffer::new(gpu, "bdpt strategy queues", queue_bytes, false)?;
     let bdpt_lengths = Buffer::new(gpu, "bdpt subpath lengths", length_bytes, false)?;
     let strategy_counts = Buffer::new(gpu, "bdpt strategy counts", strategy_bytes, true)?;
-    let counters = Buffer::new(gpu, "queue counters", COUNTERS as u64 * 4, false)?;
+    let counters = Buffer::new(
+        gpu,
+        "queue counters",
+        COUNTERS as u64 * COUNTER_STRIDE as u64 * 4,
+        false,
+    )?;
     // Entries: 0 rays, 1 shadow rays, 2 + kind bdpt's strategy queues.
     let dispatch_args = Buffer::new(
         gpu,
