@@ -450,9 +450,10 @@ fn run_devices() -> Result<()> {
             d.index, d.name, d.device_type, d.driver, d.api_version
         );
         println!(
-            "   max storage buffer range {} bytes, subgroup size {}, shared memory {} bytes, max workgroups {}, 64-bit buffer atomics {}",
+            "   max storage buffer range {} bytes, subgroup size {} (reductions in compute: {}), shared memory {} bytes, max workgroups {}, 64-bit buffer atomics {}",
             d.max_storage_buffer_range,
             d.subgroup_size,
+            d.subgroup_reductions,
             d.max_compute_shared_memory,
             d.max_compute_workgroup_count_x,
             d.shader_buffer_int64_atomics

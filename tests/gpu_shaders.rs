@@ -13,19 +13,26 @@ const TARGET: Target = Target {
 fn every_stage_composes_validates_and_compiles() {
     let out = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/shaders");
     std::fs::create_dir_all(&out).unwrap();
-    for stage in shader::STAGES {
-        let src = shader::compose(stage, &prelude(21, SceneFeatures::ALL)).unwrap();
-        std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
-        let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
-            .unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(spv[0], 0x0723_0203, "{stage}: not SPIR-V");
-        std::fs::write(out.join(format!("{stage}.spv")), bytemuck::cast_slice(&spv)).unwrap();
+    // Both ways of reserving queue entries: an atomic per invocation, or per subgroup.
+    for subgroup_appends in [false, true] {
+        for stage in shader::STAGES {
+            let pre = prelude(21, SceneFeatures::ALL, subgroup_appends);
+            let src = shader::compose(stage, &pre).unwrap();
+            let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(spv[0], 0x0723_0203, "{stage}: not SPIR-V");
+            if !subgroup_appends {
+                std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
+                std::fs::write(out.join(format!("{stage}.spv")), bytemuck::cast_slice(&spv))
+                    .unwrap();
+            }
+        }
     }
 }
 
 #[test]
 fn shared_structs_match_naga_layout() {
-    let src = shader::compose("shade", &prelude(21, SceneFeatures::ALL)).unwrap();
+    let src = shader::compose("shade", &prelude(21, SceneFeatures::ALL, false)).unwrap();
     let (module, _) = shader::validate("shade", &src, TARGET).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();

@@ -20,7 +20,7 @@ fn queue_entry(c: u32, i: u32, capacity: u32) -> u32 {
 // Reserves an entry of queue `c` for an item of workgroup `group` of `groups`.
 fn queue_append(c: u32, capacity: u32, group: u32, groups: u32) -> u32 {
     if group < groups / 2u {
-        return atomicAdd(&counters[COUNTER_STRIDE * c], 1u);
+        return reserve(COUNTER_STRIDE * c);
     }
-    return capacity - 1u - atomicAdd(&counters[COUNTER_STRIDE * (TAIL_COUNTERS + c)], 1u);
+    return capacity - 1u - reserve(COUNTER_STRIDE * (TAIL_COUNTERS + c));
 }

@@ -68,6 +68,9 @@ pub struct DeviceInfo {
     pub max_compute_shared_memory: u32,
     pub max_compute_workgroup_count_x: u32,
     pub shader_buffer_int64_atomics: bool,
+    /// Compute shaders have the subgroup operations queue appends can aggregate with (basic,
+    /// arithmetic and ballot).
+    pub subgroup_reductions: bool,
 }
 
 fn version_string(v: u32) -> String {
@@ -225,6 +228,14 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         max_compute_shared_memory: p.limits.max_compute_shared_memory_size,
         max_compute_workgroup_count_x: p.limits.max_compute_work_group_count[0],
         shader_buffer_int64_atomics: int64 && f12.shader_buffer_int64_atomics == vk::TRUE,
+        subgroup_reductions: subgroup
+            .supported_stages
+            .contains(vk::ShaderStageFlags::COMPUTE)
+            && subgroup.supported_operations.contains(
+                vk::SubgroupFeatureFlags::BASIC
+                    | vk::SubgroupFeatureFlags::ARITHMETIC
+                    | vk::SubgroupFeatureFlags::BALLOT,
+            ),
     }
 }
 

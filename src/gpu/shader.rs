@@ -34,6 +34,8 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/tables.wgsl"),
     shader_file!("shared/queue.wgsl"),
+    shader_file!("shared/reserve_atomic.wgsl"),
+    shader_file!("shared/reserve_subgroup.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/bvh.wgsl"),
     shader_file!("shared/camera.wgsl"),
@@ -90,16 +92,24 @@ pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
         text: String::new(),
         origin: Vec::new(),
     };
+    let mut seen = HashSet::new();
+    let mut imports = Vec::new();
     for (i, line) in prelude.lines().enumerate() {
+        if let Some(rest) = line.trim().strip_prefix("#import") {
+            imports.push(format!("shared/{}.wgsl", rest.trim()));
+            continue;
+        }
         out.text.push_str(line);
         out.text.push('\n');
         out.origin.push(("<generated bindings>".into(), i + 1));
     }
-    let mut seen = HashSet::new();
     // The shared structs come first: the generated bindings use them.
     paste("shared/types.wgsl", &mut out, &mut seen)?;
     paste("shared/tables.wgsl", &mut out, &mut seen)?;
     paste("shared/queue.wgsl", &mut out, &mut seen)?;
+    for dep in imports {
+        paste(&dep, &mut out, &mut seen)?;
+    }
     paste(&format!("{name}.wgsl"), &mut out, &mut seen)?;
     Ok(out)
 }
@@ -156,11 +166,15 @@ pub fn validate(
     };
     let module = naga::front::wgsl::parse_str(&src.text)
         .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
-    let mut caps = C::IMMEDIATES;
+    // Subgroup operations appear only where the device has them (queue appends on lavapipe,
+    // see wavefront::prelude), so naga may always accept them.
+    let mut caps = C::IMMEDIATES | C::SUBGROUP;
     if target.int64_atomics {
         caps |= C::SHADER_INT64 | C::SHADER_INT64_ATOMIC_ALL_OPS;
     }
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
+        .subgroup_stages(naga::valid::ShaderStages::COMPUTE)
+        .subgroup_operations(naga::valid::SubgroupOperationSet::all())
         .validate(&module)
         .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
     Ok((module, info))

@@ -182,9 +182,15 @@ impl SceneFeatures {
 }
 
 /// The WGSL prelude every stage is composed with: the bindings, the traversal stack size for a
-/// wide BVH of `wide_depth` levels, the scene's features, and the constants the shaders share
-/// with the CPU reference (one definition each, on this side).
-pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
+/// wide BVH of `wide_depth` levels, the scene's features, how queue appends reserve entries, and
+/// the constants the shaders share with the CPU reference (one definition each, on this side).
+///
+/// `subgroup_appends`: one atomic per subgroup (shared/reserve_subgroup.wgsl) instead of one per
+/// invocation. Only for lavapipe: gallivm turns every invocation's atomic into a locked add of
+/// its own, and its masked SIMD execution keeps a subgroup's appending lanes together between
+/// the reduction and the broadcast, which Vulkan promises elsewhere only with maximal
+/// reconvergence; GPU compilers aggregate such atomics themselves.
+pub fn prelude(wide_depth: u32, features: SceneFeatures, subgroup_appends: bool) -> String {
     // A visit stacks at most three children: the stack never holds more than three entries per
     // level of the path to the node being visited.
     let stack = 3 * wide_depth + 1;
@@ -194,7 +200,8 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
-         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n",
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
+         #import {}\n",
         crate::gpu::pipeline::declarations(&bindings()),
         features.textures,
         features.environment,
@@ -205,6 +212,11 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures) -> String {
         crate::gpu::table::WIDTH,
         layout::LEAF_BIT,
         layout::EMPTY_CHILD,
+        if subgroup_appends {
+            "reserve_subgroup"
+        } else {
+            "reserve_atomic"
+        },
     )
 }
 
@@ -460,7 +472,8 @@ pub fn render_with(
     ];
     table.bind(&resources);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
-    let pre = prelude(wide_depth, SceneFeatures::of(scene));
+    let subgroup_appends = gpu.info.device_type == "CPU" && gpu.info.subgroup_reductions;
+    let pre = prelude(wide_depth, SceneFeatures::of(scene), subgroup_appends);
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
     let splat_mode = [
         ("WORKGROUP_SIZE", workgroup_size as f64),
