@@ -3,7 +3,9 @@
 // counter (the back's is TAIL_COUNTERS past the front's). lavapipe runs each half of a dispatch
 // on its own thread, so the two threads' appends neither contend for one counter (a locked add
 // whose cache line would travel between the cores at every append) nor write into the same
-// cache lines of the queue.
+// cache lines of the queue. Counter c is word COUNTER_STRIDE · c (a cache line each), and
+// reserve() (shared/reserve_atomic.wgsl or reserve_subgroup.wgsl, as the prelude imports) takes
+// the entries.
 
 // Items in queue `c` (a ray or shadow-ray counter, c < 2 * MAX_BOUNCES).
 fn queue_length(c: u32) -> u32 {

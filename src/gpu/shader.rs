@@ -86,7 +86,8 @@ impl Composed {
     }
 }
 
-/// Composes stage `name` (e.g. "extend") after `prelude` (generated declarations).
+/// Composes stage `name` (e.g. "extend") after `prelude` (generated declarations, whose
+/// `#import` lines pick shared files too, such as how queue appends reserve entries).
 pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
     let mut out = Composed {
         text: String::new(),
