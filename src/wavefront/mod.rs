@@ -40,7 +40,7 @@ const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
 /// The back ends' counts of the ray and shadow-ray queues (shared/queue.wgsl), in the order of
 /// their fronts'.
 const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
-const COUNTERS: usize = (TAIL_COUNTERS + 2 * MAX_BOUNCES) as usize;
+const COUNTERS: usize = (TAIL_COUNTERS + INVALID_COUNTER) as usize;
 /// Counter c is word COUNTER_STRIDE · c of its buffer: each on its own 64-byte cache line, so
 /// lavapipe's two threads, one appending to a queue while the other reads the counts of the
 /// queue it works on, do not pass a shared line back and forth.
@@ -812,15 +812,14 @@ impl Recorder<'_> {
                      bounce: u32,
                      labels: &mut Vec<usize>,
                      timed: &mut dyn FnMut(usize, &mut Vec<usize>)| {
-            let rays = if bounce < self.bounces {
-                [bounce, 0]
-            } else {
-                [0, NO_ENTRY]
-            };
-            let push = match k {
-                Some(k) => [SHADOW_COUNTERS + k, 1, rays[0], rays[1]],
-                None => [rays[0], rays[1], 0, NO_ENTRY],
-            };
+            // (counter, entry) pairs; the second is NO_ENTRY when there is one.
+            let mut pairs = k
+                .map(|k| [SHADOW_COUNTERS + k, 1])
+                .into_iter()
+                .chain((bounce < self.bounces).then_some([bounce, 0]));
+            let Some(first) = pairs.next() else { return };
+            let second = pairs.next().unwrap_or([0, NO_ENTRY]);
+            let push = [first[0], first[1], second[0], second[1]];
             self.dispatch(cb, &self.k.dispatch_setup, push, Some(1), 0);
             timed(SETUP, labels);
         };
