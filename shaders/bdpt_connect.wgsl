@@ -13,14 +13,26 @@ override WORKGROUP_SIZE: u32 = 64u;
 override STRATEGY_KIND: u32 = 0u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn bdpt_connect(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bdpt_connect(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let n = atomicLoad(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + 4u * push.b + STRATEGY_KIND)]);
+    let split = n / 2u;
+    for (var round = 0u; ; round++) {
+        let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_STRATEGIES + STRATEGY_KIND, push.b), split, n);
+        if items.first >= items.end {
+            break;
+        }
+        for (var i = items.first; i < items.end; i += items.step) {
+            connect_entry(i);
+        }
+    }
+}
+
+// Entry i of the kind's queue.
+fn connect_entry(i: u32) {
     let count = push.count;
     let k = push.b + 1u;
-    if id.x >= atomicLoad(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + 4u * (k - 1u) + STRATEGY_KIND)]) {
-        return;
-    }
     // bdpt_enqueue's entry: slot | s << 24.
-    let entry = strategy_queue[min(STRATEGY_KIND, 3u) * count + id.x];
+    let entry = strategy_queue[min(STRATEGY_KIND, 3u) * count + i];
     let slot = entry & 0xffffffu;
     let s = entry >> 24u;
     let t = k + 1u - s;

@@ -8,11 +8,23 @@ override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let bounce = push.b;
-    if id.x >= queue_length(bounce) {
-        return;
+    let n = queue_length(push.b);
+    let split = queue_split(push.b);
+    for (var round = 0u; ; round++) {
+        let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_SHADE, push.b), split, n);
+        if items.first >= items.end {
+            break;
+        }
+        for (var i = items.first; i < items.end; i += items.step) {
+            bdpt_shade_ray(push.b, i, group.x, groups.x);
+        }
     }
-    let r = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, id.x, push.count)];
+}
+
+// The vertex that ray `item` of the bounce's queue found; `group` of `groups` picks the end of the
+// queue it appends to.
+fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
+    let r = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, item, push.count)];
     let count = push.count / 2u;
     let light = r >= count;
     let side = u32(light);
@@ -101,6 +113,6 @@ fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_i
     ray_origin[r] = vec4<f32>(offset_ray_origin(x.position, x.ng), 0.0);
     ray_dir[r] = vec4<f32>(wi, next_pdf);
     throughput[r] = vec4<f32>(beta, beta0);
-    let next = queue_append(bounce + 1u, push.count, group.x, groups.x);
+    let next = queue_append(bounce + 1u, push.count, group, groups);
     ray_queue[((bounce + 1u) % 2u) * push.count + next] = r;
 }

@@ -6,13 +6,23 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn connect(@builtin(global_invocation_id) id: vec3<u32>) {
-    let bounce = push.b;
-    let queue = SHADOW_COUNTERS + bounce;
-    if id.x >= queue_length(queue) {
-        return;
+fn connect(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let n = queue_length(SHADOW_COUNTERS + push.b);
+    let split = queue_split(SHADOW_COUNTERS + push.b);
+    for (var round = 0u; ; round++) {
+        let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_CONNECT, push.b), split, n);
+        if items.first >= items.end {
+            break;
+        }
+        for (var i = items.first; i < items.end; i += items.step) {
+            connect_ray(SHADOW_COUNTERS + push.b, i);
+        }
     }
-    let record = queue_entry(queue, id.x, push.count);
+}
+
+// Shadow ray i of queue `queue`.
+fn connect_ray(queue: u32, i: u32) {
+    let record = queue_entry(queue, i, push.count);
     let origin = shadow_origin[record];
     let dir = shadow_dir[record];
     if !any_hit(origin.xyz, dir.xyz, origin.w) {

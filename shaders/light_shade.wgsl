@@ -8,11 +8,23 @@ override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn light_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let bounce = push.b;
-    if id.x >= queue_length(bounce) {
-        return;
+    let n = queue_length(push.b);
+    let split = queue_split(push.b);
+    for (var round = 0u; ; round++) {
+        let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_SHADE, push.b), split, n);
+        if items.first >= items.end {
+            break;
+        }
+        for (var i = items.first; i < items.end; i += items.step) {
+            light_shade_ray(push.b, i, group.x, groups.x);
+        }
     }
-    let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, id.x, push.count)];
+}
+
+// Vertex y_i of the light path of ray `item` of the bounce's queue; `group` of `groups` picks the
+// end of the queues it appends to.
+fn light_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
+    let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, item, push.count)];
     var st: LightState;
     st.dir = ray_dir[slot].xyz;
     st.beta = throughput[slot].xyz;
@@ -21,13 +33,13 @@ fn light_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_
     let i = bounce + 1u;
     let c = light_vertex(&st, Hit(h.x, h.y, h.z, bitcast<u32>(h.w)), push.first_pixel + slot, push.a, i);
     if c.valid {
-        push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group.x, groups.x);
+        push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group, groups);
     }
     if st.alive {
         throughput[slot] = vec4<f32>(st.beta, st.beta0);
         ray_origin[slot] = vec4<f32>(st.origin, 0.0);
         ray_dir[slot] = vec4<f32>(st.dir, 0.0);
-        let next = queue_append(bounce + 1u, push.count, group.x, groups.x);
+        let next = queue_append(bounce + 1u, push.count, group, groups);
         ray_queue[((bounce + 1u) % 2u) * push.count + next] = slot;
     }
 }

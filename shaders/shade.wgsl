@@ -7,11 +7,23 @@ override WORKGROUP_SIZE: u32 = 64u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let bounce = push.b;
-    if id.x >= queue_length(bounce) {
-        return;
+    let n = queue_length(push.b);
+    let split = queue_split(push.b);
+    for (var round = 0u; ; round++) {
+        let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_SHADE, push.b), split, n);
+        if items.first >= items.end {
+            break;
+        }
+        for (var i = items.first; i < items.end; i += items.step) {
+            shade_ray(push.b, i, group.x, groups.x);
+        }
     }
-    let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, id.x, push.count)];
+}
+
+// Vertex x_depth of the path of ray i of the bounce's queue; `group` of `groups` picks the end
+// of the queues it appends to.
+fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32) {
+    let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, i, push.count)];
     var st: PathState;
     st.dir = ray_dir[slot].xyz;
     st.prev_pdf = ray_dir[slot].w;
@@ -26,7 +38,7 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) gr
         radiance[slot] = vec4<f32>(radiance[slot].xyz + st.radiance, 0.0);
     }
     if shadow.valid {
-        let record = queue_append(SHADOW_COUNTERS + bounce, push.count, group.x, groups.x);
+        let record = queue_append(SHADOW_COUNTERS + bounce, push.count, group, groups);
         shadow_origin[record] = shadow.origin;
         shadow_dir[record] = vec4<f32>(shadow.dir, 0.0);
         shadow_value[record] = vec4<f32>(shadow.value, bitcast<f32>(slot));
@@ -36,7 +48,7 @@ fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) gr
         prev_position[slot] = vec4<f32>(st.prev_position, 0.0);
         ray_origin[slot] = vec4<f32>(st.origin, 0.0);
         ray_dir[slot] = vec4<f32>(st.dir, st.prev_pdf);
-        let next = queue_append(bounce + 1u, push.count, group.x, groups.x);
+        let next = queue_append(bounce + 1u, push.count, group, groups);
         ray_queue[((bounce + 1u) % 2u) * push.count + next] = slot;
     }
 }

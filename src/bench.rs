@@ -54,6 +54,8 @@ pub struct Configuration {
     pub workgroup_size: Option<u32>,
     pub paths_in_flight: Option<u32>,
     pub path_state_bytes: Option<u64>,
+    /// Workgroups per queue stage where the stages claim their items (GpuStats::claim_groups).
+    pub claim_groups: Option<u32>,
     pub samples_per_second: Spread,
     pub rays_per_second: Spread,
     pub stages: Vec<StageShare>,
@@ -82,8 +84,8 @@ pub struct BenchReport {
 pub struct BenchPlan<'a> {
     pub settings: RenderSettings,
     pub repeat: u32,
-    /// None: the CPU reference.
-    pub gpu: Option<(&'a Gpu, Schedule)>,
+    /// None: the CPU reference. The options' wavefront and workgroup sizes are swept.
+    pub gpu: Option<(&'a Gpu, GpuOptions)>,
     pub wavefront_sizes: Vec<Option<u32>>,
     pub workgroup_sizes: Vec<Option<u32>>,
 }
@@ -94,7 +96,11 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
     let mut configurations = Vec::new();
     let (backend, kernel, device) = match plan.gpu {
         None => (render::Backend::Cpu, None, "CPU reference".to_string()),
-        Some((gpu, k)) => (render::Backend::Vulkan, Some(k), gpu.info.name.clone()),
+        Some((gpu, o)) => (
+            render::Backend::Vulkan,
+            Some(o.schedule),
+            gpu.info.name.clone(),
+        ),
     };
     match plan.gpu {
         None => {
@@ -104,14 +110,13 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
                 .collect::<Result<_>>()?;
             configurations.push(summarise(None, None, &runs, &[]));
         }
-        Some((gpu, schedule)) => {
+        Some((gpu, base)) => {
             for &wavefront_size in &plan.wavefront_sizes {
                 for &workgroup_size in &plan.workgroup_sizes {
                     let options = GpuOptions {
                         wavefront_size,
                         workgroup_size,
-                        schedule,
-                        ..Default::default()
+                        ..base
                     };
                     wavefront::render_with(gpu, scene, bvh, &warm, &options, &|_| {})?;
                     let mut runs = Vec::new();
@@ -189,6 +194,7 @@ fn summarise(
         workgroup_size: last.map(|s| s.workgroup_size).or(workgroup_size),
         paths_in_flight: last.map(|s| s.paths_in_flight),
         path_state_bytes: last.map(|s| s.path_state_bytes),
+        claim_groups: last.and_then(|s| s.claim_groups),
         samples_per_second: Spread::of(rates(runs, stats, |r| r.samples)),
         rays_per_second: Spread::of(rates(runs, stats, |r| r.rays)),
         stages,

@@ -58,6 +58,10 @@ struct RenderArgs {
     /// GPU schedule: one dispatch per stage, or whole paths per dispatch.
     #[arg(long, value_enum, default_value = "wavefront")]
     kernel: wavefront::Schedule,
+    /// How the wavefront's queue stages share out their items (claimed: lavapipe's threads take
+    /// chunks as they go; indirect: one invocation per item).
+    #[arg(long, value_enum, default_value = "auto")]
+    queues: wavefront::Queues,
     /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
     #[arg(long, value_enum, default_value = "fixed")]
     splat: wavefront::Splat,
@@ -101,6 +105,9 @@ struct BenchArgs {
     backend: Backend,
     #[arg(long, value_enum, default_value = "wavefront")]
     kernel: wavefront::Schedule,
+    /// How the wavefront's queue stages share out their items (see `render --help`).
+    #[arg(long, value_enum, default_value = "auto")]
+    queues: wavefront::Queues,
     /// Paths in flight to sweep, comma-separated (GPU; default: the device's choice).
     #[arg(long, value_delimiter = ',')]
     wavefront_size: Vec<u32>,
@@ -239,6 +246,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
         wavefront_size: args.wavefront_size,
         splat: args.splat,
         schedule: args.kernel,
+        queues: args.queues,
         workgroup_size: None,
     };
     let mut strategy_films = None;
@@ -384,7 +392,14 @@ fn run_bench(args: BenchArgs) -> Result<()> {
         repeat: args.repeat,
         gpu: match &backend {
             Chosen::Cpu => None,
-            Chosen::Vulkan(g) => Some((g.as_ref(), args.kernel)),
+            Chosen::Vulkan(g) => Some((
+                g.as_ref(),
+                wavefront::GpuOptions {
+                    schedule: args.kernel,
+                    queues: args.queues,
+                    ..Default::default()
+                },
+            )),
         },
         wavefront_sizes: sweep(&args.wavefront_size),
         workgroup_sizes: sweep(&args.workgroup_size),
@@ -419,6 +434,9 @@ fn run_bench(args: BenchArgs) -> Result<()> {
         );
         if let Some(bytes) = c.path_state_bytes {
             print!(", path state {:.1} MiB", bytes as f64 / (1 << 20) as f64);
+        }
+        if let Some(groups) = c.claim_groups {
+            print!(", queues claimed by {groups} workgroups");
         }
         println!();
         for st in &c.stages {

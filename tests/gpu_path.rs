@@ -128,17 +128,28 @@ fn stats_count_every_stage_and_add_up() {
         r.rays,
         st.rays_per_bounce.iter().sum::<u64>() + st.shadow_rays_per_bounce.iter().sum::<u64>()
     );
-    let get = |n: &str| st.stages.iter().find(|s| s.name == n).unwrap();
+    let dispatches = |n: &str| {
+        st.stages
+            .iter()
+            .find(|s| s.name == n)
+            .map_or(0, |s| s.dispatches)
+    };
+    // Where the queue stages claim their items (lavapipe), no dispatch needs sizing.
+    let setups = if st.claim_groups.is_some() {
+        0
+    } else {
+        depth + 1
+    };
     for (name, per_pass) in [
         ("generate", 1),
         ("extend", depth),
         ("shade", depth),
         ("connect", depth),
-        ("dispatch_setup", depth + 1),
+        ("dispatch_setup", setups),
         ("accumulate", 1),
     ] {
         assert_eq!(
-            get(name).dispatches,
+            dispatches(name),
             (per_pass * spp) as u64,
             "{name} dispatches"
         );
@@ -218,4 +229,54 @@ fn megakernel_gives_the_wavefronts_image() {
         .stages
         .iter()
         .any(|s| s.name == "megakernel" && s.dispatches == 8));
+}
+
+#[test]
+fn claimed_and_indirect_queues_give_the_same_image() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 48, 48);
+    let bvh = render::build_bvh(&scene);
+    let (spp, depth) = (4, 6);
+    for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
+        let s = RenderSettings {
+            integrator,
+            ..settings(spp, depth, 131)
+        };
+        let run = |queues| {
+            let options = wavefront::GpuOptions {
+                queues,
+                ..Default::default()
+            };
+            wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {})
+        };
+        let (i, is) = run(wavefront::Queues::Indirect).unwrap();
+        assert_eq!(is.claim_groups, None);
+        let setups = is.stages.iter().find(|s| s.name == "dispatch_setup");
+        assert!(setups.is_some_and(|s| s.dispatches > 0), "{integrator:?}");
+        let (c, cs) = match run(wavefront::Queues::Claimed) {
+            Ok(out) => out,
+            Err(e) => {
+                // Only lavapipe's lockstep subgroups make claiming safe.
+                let msg = e.to_string();
+                assert!(msg.contains("--queues claimed needs a CPU"), "{msg}");
+                println!("{}: claimed queues not offered: {msg}", gpu.info.name);
+                return;
+            }
+        };
+        assert!(cs.claim_groups.is_some_and(|g| g > 0));
+        assert!(
+            !cs.stages.iter().any(|s| s.name == "dispatch_setup"),
+            "claimed queues need no dispatch sizes"
+        );
+        assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+        // The same paths in another order: only compiler rounding may differ.
+        assert_eq!(c.rays, i.rays, "{integrator:?}: both cast the same rays");
+        let within = stats::fraction_within(&c.film, &i.film, 1e-5);
+        assert!(
+            within >= 0.99,
+            "{integrator:?}: {:.2}% of pixels agree",
+            within * 100.0
+        );
+    }
 }

@@ -13,15 +13,15 @@ const TARGET: Target = Target {
 fn every_stage_composes_validates_and_compiles() {
     let out = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/shaders");
     std::fs::create_dir_all(&out).unwrap();
-    // Both ways of reserving queue entries: an atomic per invocation, or per subgroup.
-    for subgroup_appends in [false, true] {
+    // Both ways of sharing out the queues: for GPUs and for CPU devices.
+    for cpu_queues in [false, true] {
         for stage in shader::STAGES {
-            let pre = prelude(21, SceneFeatures::ALL, subgroup_appends);
+            let pre = prelude(21, SceneFeatures::ALL, cpu_queues);
             let src = shader::compose(stage, &pre).unwrap();
             let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
                 .unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(spv[0], 0x0723_0203, "{stage}: not SPIR-V");
-            if !subgroup_appends {
+            if !cpu_queues {
                 std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
                 std::fs::write(out.join(format!("{stage}.spv")), bytemuck::cast_slice(&spv))
                     .unwrap();

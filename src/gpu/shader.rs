@@ -34,8 +34,8 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/tables.wgsl"),
     shader_file!("shared/queue.wgsl"),
-    shader_file!("shared/reserve_atomic.wgsl"),
-    shader_file!("shared/reserve_subgroup.wgsl"),
+    shader_file!("shared/queue_cpu.wgsl"),
+    shader_file!("shared/queue_gpu.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/bvh.wgsl"),
     shader_file!("shared/camera.wgsl"),
@@ -87,7 +87,7 @@ impl Composed {
 }
 
 /// Composes stage `name` (e.g. "extend") after `prelude` (generated declarations, whose
-/// `#import` lines pick shared files too, such as how queue appends reserve entries).
+/// `#import` lines pick shared files too, such as how queues are shared out on this kind of device).
 pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
     let mut out = Composed {
         text: String::new(),

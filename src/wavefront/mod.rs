@@ -40,7 +40,12 @@ const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
 /// The back ends' counts of the ray and shadow-ray queues (shared/queue.wgsl), in the order of
 /// their fronts'.
 const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
-const COUNTERS: usize = (TAIL_COUNTERS + INVALID_COUNTER) as usize;
+/// The items claimed so far by each queue stage and bounce, two counters each (the halves of
+/// shared/queue_cpu.wgsl): extend, shade, connect, then bdpt_connect's kinds (shared/queue.wgsl's
+/// CLAIM_* stages).
+const CLAIM_COUNTERS: u32 = TAIL_COUNTERS + INVALID_COUNTER;
+const CLAIM_STAGES: u32 = 3 + STRATEGY_KINDS;
+const COUNTERS: usize = (CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES) as usize;
 /// Counter c is word COUNTER_STRIDE · c of its buffer: each on its own 64-byte cache line, so
 /// lavapipe's two threads, one appending to a queue while the other reads the counts of the
 /// queue it works on, do not pass a shared line back and forth.
@@ -83,6 +88,9 @@ pub struct GpuStats {
     pub batch_wall_seconds: f64,
     pub batches: u32,
     pub path_state_bytes: u64,
+    /// Workgroups of every queue stage's dispatch where the stages claim their items in chunks
+    /// (CPU devices, see `claim_groups`); none where dispatch_setup sizes them to the queues.
+    pub claim_groups: Option<u32>,
 }
 
 struct Kernels {
@@ -182,22 +190,20 @@ impl SceneFeatures {
 }
 
 /// The WGSL prelude every stage is composed with: the bindings, the traversal stack size for a
-/// wide BVH of `wide_depth` levels, the scene's features, how queue appends reserve entries, and
-/// the constants the shaders share with the CPU reference (one definition each, on this side).
+/// wide BVH of `wide_depth` levels, the scene's features, how the queues are shared out, and the
+/// constants the shaders share with the CPU reference (one definition each, on this side).
 ///
-/// `subgroup_appends`: one atomic per subgroup (shared/reserve_subgroup.wgsl) instead of one per
-/// invocation. Only for lavapipe: gallivm turns every invocation's atomic into a locked add of
-/// its own, and its masked SIMD execution keeps a subgroup's appending lanes together between
-/// the reduction and the broadcast, which Vulkan promises elsewhere only with maximal
-/// reconvergence; GPU compilers aggregate such atomics themselves.
-pub fn prelude(wide_depth: u32, features: SceneFeatures, subgroup_appends: bool) -> String {
+/// `cpu_queues` (lavapipe; see `claims_items`): shared/queue_cpu.wgsl, where appends take one
+/// atomic per subgroup and the queue stages claim their items in chunks, instead of
+/// shared/queue_gpu.wgsl, one atomic per append and one item per invocation.
+pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> String {
     // A visit stacks at most three children: the stack never holds more than three entries per
     // level of the path to the node being visited.
     let stack = 3 * wide_depth + 1;
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
-         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
@@ -212,12 +218,40 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, subgroup_appends: bool)
         crate::gpu::table::WIDTH,
         layout::LEAF_BIT,
         layout::EMPTY_CHILD,
-        if subgroup_appends {
-            "reserve_subgroup"
-        } else {
-            "reserve_atomic"
-        },
+        if cpu_queues { "queue_cpu" } else { "queue_gpu" },
     )
+}
+
+/// Workgroups of each queue stage's dispatch where the stages claim their items: one per
+/// lavapipe thread, each of which claims chunks of the queue until none are left. None: an
+/// indirect dispatch, one invocation per item.
+fn claim_groups(gpu: &Gpu, queues: Queues) -> Result<Option<u32>> {
+    let possible = gpu.info.device_type == "CPU" && gpu.info.subgroup_reductions;
+    match queues {
+        Queues::Indirect => return Ok(None),
+        Queues::Auto if !possible => return Ok(None),
+        Queues::Claimed if !possible => {
+            return Err(Error::Settings(format!(
+                "--queues claimed needs a CPU Vulkan device (lavapipe) with subgroup reductions \
+                 in compute shaders; {} is a {} device{}",
+                gpu.info.name,
+                gpu.info.device_type,
+                if gpu.info.subgroup_reductions {
+                    ""
+                } else {
+                    " without them"
+                }
+            )))
+        }
+        _ => {}
+    }
+    // lavapipe runs LP_NUM_THREADS threads, by default one per core; a group more than it has
+    // threads finds the queue used up and returns at once.
+    let threads = std::env::var("LP_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get() as u32));
+    Ok(Some(threads.max(1)))
 }
 
 /// The most bdpt paths in flight whose subpath vertices fit one storage buffer and whose strategy
@@ -263,6 +297,20 @@ pub enum Schedule {
     Megakernel,
 }
 
+/// How the wavefront's queue stages share out their items.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Queues {
+    /// Claimed on CPU devices that have the subgroup operations it needs, indirect elsewhere.
+    #[default]
+    Auto,
+    /// A workgroup per lavapipe thread, claiming chunks of the queue until none are left (CPU
+    /// devices only: shared/queue_cpu.wgsl relies on lavapipe's lockstep subgroups).
+    Claimed,
+    /// An indirect dispatch of one invocation per item, sized by dispatch_setup.
+    Indirect,
+}
+
 /// Choices that only the GPU backend has.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GpuOptions {
@@ -270,6 +318,7 @@ pub struct GpuOptions {
     pub wavefront_size: Option<u32>,
     pub splat: Splat,
     pub schedule: Schedule,
+    pub queues: Queues,
     /// Threads per workgroup (default `WORKGROUP_SIZE`).
     pub workgroup_size: Option<u32>,
 }
@@ -472,8 +521,8 @@ pub fn render_with(
     ];
     table.bind(&resources);
     let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
-    let subgroup_appends = gpu.info.device_type == "CPU" && gpu.info.subgroup_reductions;
-    let pre = prelude(wide_depth, SceneFeatures::of(scene), subgroup_appends);
+    let claim_groups = claim_groups(gpu, options.queues)?;
+    let pre = prelude(wide_depth, SceneFeatures::of(scene), claim_groups.is_some());
     let kernel = |name| Kernel::new(gpu, &table, &pre, name, &wg);
     let splat_mode = [
         ("WORKGROUP_SIZE", workgroup_size as f64),
@@ -540,6 +589,7 @@ pub fn render_with(
         paths_in_flight: capacity,
         workgroup_size,
         path_state_bytes,
+        claim_groups,
         ..Default::default()
     };
     let mut stage_times: Vec<StageStats> = [
@@ -572,6 +622,7 @@ pub fn render_with(
         light,
         max_depth,
         workgroup_size,
+        claim_groups,
     };
 
     let result = (|| -> Result<()> {
@@ -699,6 +750,7 @@ struct Recorder<'a> {
     light: bool,
     max_depth: u32,
     workgroup_size: u32,
+    claim_groups: Option<u32>,
 }
 
 // Indices into the stage list of `render`.
@@ -786,6 +838,26 @@ impl Recorder<'_> {
         self.gpu.barrier(cb);
     }
 
+    /// A stage that works through a queue: claim_groups workgroups that claim the items, or an
+    /// indirect dispatch from dispatch_setup's `entry`.
+    fn dispatch_queue(&self, cb: vk::CommandBuffer, kernel: &Kernel, push: [u32; 4], entry: u32) {
+        self.dispatch(cb, kernel, push, self.claim_groups, entry);
+    }
+
+    /// dispatch_setup with `push`, unless the queue stages claim their items and need no sizes.
+    fn size_dispatches(
+        &self,
+        cb: vk::CommandBuffer,
+        push: [u32; 4],
+        labels: &mut Vec<usize>,
+        timed: &mut dyn FnMut(usize, &mut Vec<usize>),
+    ) {
+        if self.claim_groups.is_none() {
+            self.dispatch(cb, &self.k.dispatch_setup, push, Some(1), 0);
+            timed(SETUP, labels);
+        }
+    }
+
     /// Records the passes of `samples` for the tile; returns the stage of each timed interval.
     fn record(
         &self,
@@ -820,15 +892,14 @@ impl Recorder<'_> {
             let Some(first) = pairs.next() else { return };
             let second = pairs.next().unwrap_or([0, NO_ENTRY]);
             let push = [first[0], first[1], second[0], second[1]];
-            self.dispatch(cb, &self.k.dispatch_setup, push, Some(1), 0);
-            timed(SETUP, labels);
+            self.size_dispatches(cb, push, labels, timed);
         };
         let connect = |sample: u32,
                        k: u32,
                        labels: &mut Vec<usize>,
                        timed: &mut dyn FnMut(usize, &mut Vec<usize>)| {
             let push = [sample, k, first_pixel, count];
-            self.dispatch(cb, &self.k.connect, push, None, 1);
+            self.dispatch_queue(cb, &self.k.connect, push, 1);
             timed(CONNECT, labels);
         };
         if let Some(mega) = &self.k.megakernel {
@@ -864,9 +935,9 @@ impl Recorder<'_> {
             }
             for bounce in 0..self.bounces {
                 let push = [sample, bounce, first_pixel, count];
-                self.dispatch(cb, &self.k.extend, push, None, 0);
+                self.dispatch_queue(cb, &self.k.extend, push, 0);
                 timed(EXTEND, &mut labels);
-                self.dispatch(cb, &self.k.shade, push, None, 0);
+                self.dispatch_queue(cb, &self.k.shade, push, 0);
                 timed(SHADE, &mut labels);
                 // Path tracing: this bounce's shadow rays; light tracing: the camera connections
                 // of the vertex just shaded (y_{bounce+1}).
@@ -905,13 +976,11 @@ impl Recorder<'_> {
         self.dispatch(cb, &self.k.generate, push, Some(count.div_ceil(wg)), 0);
         timed(GENERATE, labels);
         for bounce in 0..self.bounces {
-            let setup = [bounce, 0, 0, NO_ENTRY];
-            self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
-            timed(SETUP, labels);
+            self.size_dispatches(cb, [bounce, 0, 0, NO_ENTRY], labels, timed);
             let push = [sample, bounce, first_pixel, rays];
-            self.dispatch(cb, &self.k.extend, push, None, 0);
+            self.dispatch_queue(cb, &self.k.extend, push, 0);
             timed(EXTEND, labels);
-            self.dispatch(cb, &self.k.shade, push, None, 0);
+            self.dispatch_queue(cb, &self.k.shade, push, 0);
             timed(SHADE, labels);
         }
         let enqueue = self.k.enqueue.as_ref().expect("bdpt kernels");
@@ -924,17 +993,14 @@ impl Recorder<'_> {
             let counter = |kind: u32| STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1) + kind;
             for kind in (0..STRATEGY_KINDS).step_by(2) {
                 let setup = [counter(kind), 2 + kind, counter(kind + 1), 3 + kind];
-                self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
-                timed(SETUP, labels);
+                self.size_dispatches(cb, setup, labels, timed);
             }
             for (kind, kernel) in self.k.strategies.iter().enumerate() {
-                self.dispatch(cb, kernel, push, None, 2 + kind as u32);
+                self.dispatch_queue(cb, kernel, push, 2 + kind as u32);
                 timed(STRATEGIES, labels);
             }
-            let setup = [SHADOW_COUNTERS + k - 1, 1, 0, NO_ENTRY];
-            self.dispatch(cb, &self.k.dispatch_setup, setup, Some(1), 0);
-            timed(SETUP, labels);
-            self.dispatch(cb, &self.k.connect, push, None, 1);
+            self.size_dispatches(cb, [SHADOW_COUNTERS + k - 1, 1, 0, NO_ENTRY], labels, timed);
+            self.dispatch_queue(cb, &self.k.connect, push, 1);
             timed(CONNECT, labels);
         }
         // The splats are in; accumulate only adds the pass's counters to the totals.
