@@ -1,5 +1,5 @@
 //! Cornell box, 256×256, 64 spp, max depth 8, path and light tracing on the CPU reference and the
-//! Vulkan wavefront (and megakernel) in one run: samples per second of each, their ratio and each
+//! Vulkan wavefront (and the staged and megakernel schedules) in one run: samples per second of each, their ratio and each
 //! GPU stage's share (`cargo bench --bench backends`). A warm-up render first, so lavapipe's
 //! pipeline compilation is not timed; then ROUNDS rounds of one render per backend, back to back,
 //! so that a drift in the machine's speed (a shared VM's is ±10–15%) reaches all of a round's
@@ -59,23 +59,30 @@ fn main() {
                 wavefront::render_with(gpu, &scene, &bvh, &settings, options, &|_| {}).unwrap();
             (r.samples as f64 / s.batch_wall_seconds, s)
         };
-        let staged = GpuOptions::default();
+        let wave = GpuOptions::default();
+        let staged = GpuOptions {
+            schedule: Schedule::Staged,
+            ..Default::default()
+        };
         let megakernel = GpuOptions {
             schedule: Schedule::Megakernel,
             ..Default::default()
         };
         let warm = RenderSettings { spp: 1, ..settings };
-        for options in [&staged, &megakernel] {
+        for options in [&wave, &staged, &megakernel] {
             wavefront::render_with(gpu, &scene, &bvh, &warm, options, &|_| {}).unwrap();
         }
-        let (mut cpu, mut vk, mut mega, mut ratio) = (vec![], vec![], vec![], vec![]);
+        let (mut cpu, mut vk, mut stg, mut mega, mut ratio) =
+            (vec![], vec![], vec![], vec![], vec![]);
         let mut stats = None;
         for _ in 0..ROUNDS {
             let c = cpu_run();
-            let (v, s) = gpu_run(&staged);
+            let (v, s) = gpu_run(&wave);
+            let (t, _) = gpu_run(&staged);
             let (m, _) = gpu_run(&megakernel);
             cpu.push(c);
             vk.push(v);
+            stg.push(t);
             mega.push(m);
             ratio.push(v / c);
             stats = Some(s);
@@ -106,6 +113,12 @@ fn main() {
         println!(
             "vulkan / cpu ({integrator:?}): {:.2} (rounds {:.2}-{:.2})",
             r.median, r.min, r.max
+        );
+        println!(
+            "vulkan  {integrator:?} staged: {:.3} M samples/s ({} M) (wavefront / staged: {:.2})",
+            median(stg.clone()) * 1e-6,
+            range(&stg),
+            median(vk.iter().zip(&stg).map(|(v, t)| v / t).collect())
         );
         println!(
             "vulkan  {integrator:?} megakernel: {:.3} M samples/s ({} M) (wavefront / megakernel: {:.2})",

@@ -5,6 +5,9 @@
 #import bdpt
 
 override WORKGROUP_SIZE: u32 = 64u;
+// The wavefront schedule: bdpt_shade finds each ray's closest hit itself (shared/bvh.wgsl's
+// ray_hit); the staged one runs extend first.
+override EXTEND: bool = false;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -40,8 +43,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
     let pdf_dir = ray_dir[r].w;
     var beta = throughput[r].xyz;
     let beta0 = throughput[r].w;
-    let h = hits[r];
-    let hit = Hit(h.x, h.y, h.z, bitcast<u32>(h.w));
+    let hit = ray_hit(r, EXTEND);
 
     if hit.triangle == MISS {
         // A camera subpath that leaves the scene ends on the environment.

@@ -5,6 +5,9 @@
 #import splat
 
 override WORKGROUP_SIZE: u32 = 64u;
+// The wavefront schedule: light_shade finds each ray's closest hit itself (shared/bvh.wgsl's
+// ray_hit); the staged one runs extend first.
+override EXTEND: bool = false;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn light_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -29,9 +32,8 @@ fn light_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
     st.dir = ray_dir[slot].xyz;
     st.beta = throughput[slot].xyz;
     st.beta0 = throughput[slot].w;
-    let h = hits[slot];
     let i = bounce + 1u;
-    let c = light_vertex(&st, Hit(h.x, h.y, h.z, bitcast<u32>(h.w)), push.first_pixel + slot, push.a, i);
+    let c = light_vertex(&st, ray_hit(slot, EXTEND), push.first_pixel + slot, push.a, i);
     if c.valid {
         push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group, groups);
     }

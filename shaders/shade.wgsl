@@ -4,6 +4,9 @@
 #import path
 
 override WORKGROUP_SIZE: u32 = 64u;
+// The wavefront schedule: shade finds each ray's closest hit itself (extend's work, without its
+// dispatch and the round trip through `hits`); the staged one runs extend first.
+override EXTEND: bool = false;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -32,8 +35,7 @@ fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32) {
     // when there is something to add.
     st.radiance = vec3<f32>(0.0);
     st.prev_position = prev_position[slot].xyz;
-    let h = hits[slot];
-    let shadow = path_vertex(&st, Hit(h.x, h.y, h.z, bitcast<u32>(h.w)), push.first_pixel + slot, push.a, bounce + 1u);
+    let shadow = path_vertex(&st, ray_hit(slot, EXTEND), push.first_pixel + slot, push.a, bounce + 1u);
     if any(st.radiance != vec3<f32>(0.0)) {
         radiance[slot] = vec4<f32>(radiance[slot].xyz + st.radiance, 0.0);
     }

@@ -55,7 +55,8 @@ struct RenderArgs {
     /// Paths in flight on the GPU (default: chosen from the device).
     #[arg(long)]
     wavefront_size: Option<u32>,
-    /// GPU schedule: one dispatch per stage, or whole paths per dispatch.
+    /// GPU schedule: queues between stages (wavefront, or staged with every stage timed apart), or
+    /// whole paths per dispatch.
     #[arg(long, value_enum, default_value = "wavefront")]
     kernel: wavefront::Schedule,
     /// How the wavefront's queue stages share out their items (claimed: lavapipe's threads take

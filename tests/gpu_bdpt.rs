@@ -96,7 +96,7 @@ fn furnace_is_exact_with_gpu_bdpt() {
 }
 
 #[test]
-fn gpu_bdpt_is_bit_identical_between_runs_and_tiles() {
+fn gpu_bdpt_is_bit_identical_between_runs_tiles_and_schedules() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 40, 40);
@@ -112,4 +112,14 @@ fn gpu_bdpt_is_bit_identical_between_runs_and_tiles() {
     assert!(a == run(None), "two runs with the same seed differ");
     // Tiles of 512 paths (not a divisor of 1600): the same paths, the same fixed-point sums.
     assert!(a == run(Some(512)), "tiling changes the image");
+    // Extend in a dispatch of its own: the same hits, the same sums.
+    let options = pathwave::wavefront::GpuOptions {
+        schedule: pathwave::wavefront::Schedule::Staged,
+        ..Default::default()
+    };
+    let staged = pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {});
+    assert!(
+        a == staged.unwrap().0.film,
+        "the staged schedule changes the image"
+    );
 }

@@ -144,7 +144,7 @@ fn float_splats_agree_with_fixed_point() {
 }
 
 #[test]
-fn light_megakernel_gives_the_wavefronts_image() {
+fn light_megakernel_and_staged_give_the_wavefronts_image() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 48, 48);
@@ -161,8 +161,15 @@ fn light_megakernel_gives_the_wavefronts_image() {
     };
     let w = run(pathwave::wavefront::Schedule::Wavefront);
     let m = run(pathwave::wavefront::Schedule::Megakernel);
+    let st = run(pathwave::wavefront::Schedule::Staged);
     assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
-    let within = stats::fraction_within(&m.film, &w.film, 1e-5);
-    assert!(within >= 0.99, "{:.2}% of pixels agree", within * 100.0);
-    assert_eq!(m.rays, w.rays, "both cast the same rays");
+    for (other, name) in [(&m, "megakernel"), (&st, "staged")] {
+        let within = stats::fraction_within(&other.film, &w.film, 1e-5);
+        assert!(
+            within >= 0.99,
+            "{name}: {:.2}% of pixels agree",
+            within * 100.0
+        );
+        assert_eq!(other.rays, w.rays, "{name}: the same rays");
+    }
 }

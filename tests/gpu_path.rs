@@ -108,61 +108,81 @@ fn stats_count_every_stage_and_add_up() {
     let scene = load("scenes/cornell.gltf", 128, 128);
     let spp = 8;
     let depth = 5;
-    let (r, st) = render_gpu(&gpu, &scene, settings(spp, depth, 61), None);
-    assert_eq!(st.rays_per_bounce.len(), depth as usize);
-    assert_eq!(
-        st.rays_per_bounce[0],
-        128 * 128 * spp as u64,
-        "every camera ray extended"
-    );
-    assert!(
-        st.rays_per_bounce.windows(2).all(|w| w[1] <= w[0]),
-        "queues only shrink"
-    );
-    assert_eq!(
-        st.shadow_rays_per_bounce[depth as usize - 1],
-        0,
-        "no NEE past max depth"
-    );
-    assert_eq!(
-        r.rays,
-        st.rays_per_bounce.iter().sum::<u64>() + st.shadow_rays_per_bounce.iter().sum::<u64>()
-    );
-    let dispatches = |n: &str| {
-        st.stages
-            .iter()
-            .find(|s| s.name == n)
-            .map_or(0, |s| s.dispatches)
-    };
-    // Where the queue stages claim their items (lavapipe), no dispatch needs sizing.
-    let setups = if st.claim_groups.is_some() {
-        0
-    } else {
-        depth + 1
-    };
-    for (name, per_pass) in [
-        ("generate", 1),
-        ("extend", depth),
-        ("shade", depth),
-        ("connect", depth),
-        ("dispatch_setup", setups),
-        ("accumulate", 1),
-    ] {
+    let bvh = render::build_bvh(&scene);
+    for schedule in [wavefront::Schedule::Wavefront, wavefront::Schedule::Staged] {
+        let options = wavefront::GpuOptions {
+            schedule,
+            ..Default::default()
+        };
+        let (r, st) = wavefront::render_with(
+            &gpu,
+            &scene,
+            &bvh,
+            &settings(spp, depth, 61),
+            &options,
+            &|_| {},
+        )
+        .unwrap();
+        assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+        assert_eq!(st.rays_per_bounce.len(), depth as usize);
         assert_eq!(
-            dispatches(name),
-            (per_pass * spp) as u64,
-            "{name} dispatches"
+            st.rays_per_bounce[0],
+            128 * 128 * spp as u64,
+            "every camera ray extended"
+        );
+        assert!(
+            st.rays_per_bounce.windows(2).all(|w| w[1] <= w[0]),
+            "queues only shrink"
+        );
+        assert_eq!(
+            st.shadow_rays_per_bounce[depth as usize - 1],
+            0,
+            "no NEE past max depth"
+        );
+        assert_eq!(
+            r.rays,
+            st.rays_per_bounce.iter().sum::<u64>() + st.shadow_rays_per_bounce.iter().sum::<u64>()
+        );
+        let dispatches = |n: &str| {
+            st.stages
+                .iter()
+                .find(|s| s.name == n)
+                .map_or(0, |s| s.dispatches)
+        };
+        // Where the queue stages claim their items (lavapipe), no dispatch needs sizing.
+        let setups = if st.claim_groups.is_some() {
+            0
+        } else {
+            depth + 1
+        };
+        // The wavefront's shade finds the closest hits itself; staged, extend does.
+        let staged = schedule == wavefront::Schedule::Staged;
+        let (extend, fused) = if staged { (depth, 0) } else { (0, depth) };
+        for (name, per_pass) in [
+            ("generate", 1),
+            ("extend", extend),
+            ("shade", extend),
+            ("extend_shade", fused),
+            ("connect", depth),
+            ("dispatch_setup", setups),
+            ("accumulate", 1),
+        ] {
+            assert_eq!(
+                dispatches(name),
+                (per_pass * spp) as u64,
+                "{schedule:?}: {name} dispatches"
+            );
+        }
+        let ratio = st.gpu_seconds / st.batch_wall_seconds;
+        println!(
+            "stage times {:.4} s, batch wall time {:.4} s",
+            st.gpu_seconds, st.batch_wall_seconds
+        );
+        assert!(
+            (0.9..=1.1).contains(&ratio),
+            "{schedule:?}: stage times add up to {ratio:.3} of the batch time"
         );
     }
-    let ratio = st.gpu_seconds / st.batch_wall_seconds;
-    println!(
-        "stage times {:.4} s, batch wall time {:.4} s",
-        st.gpu_seconds, st.batch_wall_seconds
-    );
-    assert!(
-        (0.9..=1.1).contains(&ratio),
-        "stage times add up to {ratio:.3} of the batch time"
-    );
 }
 
 #[test]
@@ -201,7 +221,7 @@ fn an_unknown_device_is_a_clear_error() {
 }
 
 #[test]
-fn megakernel_gives_the_wavefronts_image() {
+fn megakernel_and_staged_give_the_wavefronts_image() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 64, 64);
@@ -216,7 +236,16 @@ fn megakernel_gives_the_wavefronts_image() {
     };
     let (w, ws) = run(wavefront::Schedule::Wavefront);
     let (m, ms) = run(wavefront::Schedule::Megakernel);
+    let (st, _) = run(wavefront::Schedule::Staged);
     assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    // Extend in its own dispatch or in shade's: the same paths, the same sums.
+    let within = stats::fraction_within(&st.film, &w.film, 1e-5);
+    assert!(
+        within >= 0.99,
+        "staged: {:.2}% of pixels agree",
+        within * 100.0
+    );
+    assert_eq!(st.rays, w.rays, "staged: the same rays");
     // The same shared functions trace the same paths: only compiler rounding may differ.
     let within = stats::fraction_within(&m.film, &w.film, 1e-5);
     assert!(within >= 0.99, "{:.2}% of pixels agree", within * 100.0);

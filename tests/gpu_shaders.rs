@@ -21,6 +21,11 @@ fn every_stage_composes_validates_and_compiles() {
             let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
                 .unwrap_or_else(|e| panic!("{e}"));
             assert_eq!(spv[0], 0x0723_0203, "{stage}: not SPIR-V");
+            // The shade kernels of the wavefront schedule trace their rays themselves.
+            if src.text.contains("override EXTEND") {
+                let fused = [("WORKGROUP_SIZE", 64.0), ("EXTEND", 1.0)];
+                shader::compile(stage, &src, TARGET, &fused).unwrap_or_else(|e| panic!("{e}"));
+            }
             if !cpu_queues {
                 std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
                 std::fs::write(out.join(format!("{stage}.spv")), bytemuck::cast_slice(&spv))

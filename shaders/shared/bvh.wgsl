@@ -180,6 +180,16 @@ fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     return false;
 }
 
+// The closest hit of the ray in slot `slot`: traced here when `trace` (the shade kernels of the
+// wavefront schedule), else what extend found.
+fn ray_hit(slot: u32, trace: bool) -> Hit {
+    if trace {
+        return closest_hit(ray_origin[slot].xyz, ray_dir[slot].xyz, infinity());
+    }
+    let h = hits[slot];
+    return Hit(h.x, h.y, h.z, bitcast<u32>(h.w));
+}
+
 // A point just off the surface at `p` on the side of `n`, so spawned rays miss it.
 fn offset_ray_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let a = abs(p);

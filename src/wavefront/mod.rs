@@ -290,9 +290,12 @@ pub enum Splat {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Schedule {
-    /// One stage per dispatch, paths in queues between them.
+    /// Stages in dispatches of their own, paths in queues between them; shade finds each ray's
+    /// closest hit itself (extend and shade in one dispatch).
     #[default]
     Wavefront,
+    /// As the wavefront, with extend in a dispatch of its own: every stage timed apart.
+    Staged,
     /// Whole paths in one dispatch, with the same shared shader functions.
     Megakernel,
 }
@@ -359,6 +362,7 @@ pub fn render_with(
     }
     let float_splats = options.splat == Splat::Float;
     let megakernel = options.schedule == Schedule::Megakernel;
+    let fused_extend = options.schedule == Schedule::Wavefront;
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let pixels = w * h;
@@ -537,7 +541,16 @@ pub fn render_with(
     let k = Kernels {
         generate: kernel(generate)?,
         extend: kernel("extend")?,
-        shade: kernel(shade)?,
+        shade: Kernel::new(
+            gpu,
+            &table,
+            &pre,
+            shade,
+            &[
+                ("WORKGROUP_SIZE", workgroup_size as f64),
+                ("EXTEND", f64::from(u8::from(fused_extend))),
+            ],
+        )?,
         connect: if splats {
             Kernel::new(gpu, &table, &pre, connect, &splat_mode)?
         } else {
@@ -602,6 +615,7 @@ pub fn render_with(
         "megakernel",
         "bdpt_connect",
         "bdpt_enqueue",
+        "extend_shade",
     ]
     .iter()
     .map(|n| StageStats {
@@ -623,6 +637,7 @@ pub fn render_with(
         max_depth,
         workgroup_size,
         claim_groups,
+        fused_extend,
     };
 
     let result = (|| -> Result<()> {
@@ -751,6 +766,8 @@ struct Recorder<'a> {
     max_depth: u32,
     workgroup_size: u32,
     claim_groups: Option<u32>,
+    /// Shade finds the closest hits itself (Schedule::Wavefront).
+    fused_extend: bool,
 }
 
 // Indices into the stage list of `render`.
@@ -763,6 +780,7 @@ const ACCUMULATE: usize = 5;
 const MEGAKERNEL: usize = 6;
 const STRATEGIES: usize = 7;
 const ENQUEUE: usize = 8;
+const EXTEND_SHADE: usize = 9;
 
 impl Recorder<'_> {
     fn begin(&self, cb: vk::CommandBuffer) -> Result<()> {
@@ -842,6 +860,26 @@ impl Recorder<'_> {
     /// indirect dispatch from dispatch_setup's `entry`.
     fn dispatch_queue(&self, cb: vk::CommandBuffer, kernel: &Kernel, push: [u32; 4], entry: u32) {
         self.dispatch(cb, kernel, push, self.claim_groups, entry);
+    }
+
+    /// The closest hits of a bounce's rays and the vertices they find: in one dispatch, or extend
+    /// and then shade where extend has a dispatch of its own (`fused_extend` false).
+    fn extend_and_shade(
+        &self,
+        cb: vk::CommandBuffer,
+        push: [u32; 4],
+        labels: &mut Vec<usize>,
+        timed: &mut dyn FnMut(usize, &mut Vec<usize>),
+    ) {
+        if self.fused_extend {
+            self.dispatch_queue(cb, &self.k.shade, push, 0);
+            timed(EXTEND_SHADE, labels);
+        } else {
+            self.dispatch_queue(cb, &self.k.extend, push, 0);
+            timed(EXTEND, labels);
+            self.dispatch_queue(cb, &self.k.shade, push, 0);
+            timed(SHADE, labels);
+        }
     }
 
     /// dispatch_setup with `push`, unless the queue stages claim their items and need no sizes.
@@ -935,10 +973,7 @@ impl Recorder<'_> {
             }
             for bounce in 0..self.bounces {
                 let push = [sample, bounce, first_pixel, count];
-                self.dispatch_queue(cb, &self.k.extend, push, 0);
-                timed(EXTEND, &mut labels);
-                self.dispatch_queue(cb, &self.k.shade, push, 0);
-                timed(SHADE, &mut labels);
+                self.extend_and_shade(cb, push, &mut labels, &mut timed);
                 // Path tracing: this bounce's shadow rays; light tracing: the camera connections
                 // of the vertex just shaded (y_{bounce+1}).
                 let k = bounce + self.light as u32;
@@ -978,10 +1013,7 @@ impl Recorder<'_> {
         for bounce in 0..self.bounces {
             self.size_dispatches(cb, [bounce, 0, 0, NO_ENTRY], labels, timed);
             let push = [sample, bounce, first_pixel, rays];
-            self.dispatch_queue(cb, &self.k.extend, push, 0);
-            timed(EXTEND, labels);
-            self.dispatch_queue(cb, &self.k.shade, push, 0);
-            timed(SHADE, labels);
+            self.extend_and_shade(cb, push, labels, timed);
         }
         let enqueue = self.k.enqueue.as_ref().expect("bdpt kernels");
         for k in 1..=self.max_depth {
