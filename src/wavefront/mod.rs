@@ -193,7 +193,7 @@ impl SceneFeatures {
 /// wide BVH of `wide_depth` levels, the scene's features, how the queues are shared out, and the
 /// constants the shaders share with the CPU reference (one definition each, on this side).
 ///
-/// `cpu_queues` (lavapipe; see `claims_items`): shared/queue_cpu.wgsl, where appends take one
+/// `cpu_queues` (lavapipe; see `claim_groups`): shared/queue_cpu.wgsl, where appends take one
 /// atomic per subgroup and the queue stages claim their items in chunks, instead of
 /// shared/queue_gpu.wgsl, one atomic per append and one item per invocation.
 pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> String {
@@ -589,9 +589,10 @@ pub fn render_with(
             )?),
         },
     };
-    // Path and light tracing: a setup after generate (and light's first connect), then extend,
-    // shade, a setup and connect per bounce. bdpt per path length: enqueue, two setups, an
-    // evaluation per kind, a setup, the shadow rays.
+    // At most, for path and light tracing: a setup after generate (and light's first connect),
+    // then extend, shade, a setup and connect per bounce (the wavefront schedule merges extend
+    // into shade, and claimed queues need no setups). bdpt per path length: enqueue, two setups,
+    // an evaluation per kind, a setup, the shadow rays.
     let timestamps_per_pass = 4 + 4 * bounces + if bdpt { 9 * max_depth } else { 0 };
     let timestamps = Timestamps::new(gpu, MAX_TIMESTAMPS)?;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass;
