@@ -13,20 +13,21 @@ override EXTEND: bool = false;
 fn bdpt_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let n = queue_length(push.b);
     let split = queue_split(push.b);
+    let root = load_root();
     for (var round = 0u; ; round++) {
         let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_SHADE, push.b), split, n);
         if items.first >= items.end {
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            bdpt_shade_ray(push.b, i, group.x, groups.x);
+            bdpt_shade_ray(push.b, i, group.x, groups.x, root);
         }
     }
 }
 
 // The vertex that ray `item` of the bounce's queue found; `group` of `groups` picks the end of the
 // queue it appends to.
-fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
+fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNode) {
     let r = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, item, push.count)];
     let count = push.count / 2u;
     let light = r >= count;
@@ -43,7 +44,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
     let pdf_dir = ray_dir[r].w;
     var beta = throughput[r].xyz;
     let beta0 = throughput[r].w;
-    let hit = ray_hit(r, EXTEND);
+    let hit = ray_hit(r, EXTEND, root);
 
     if hit.triangle == MISS {
         // A camera subpath that leaves the scene ends on the environment.

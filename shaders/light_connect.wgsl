@@ -10,23 +10,24 @@ override WORKGROUP_SIZE: u32 = 64u;
 fn light_connect(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let n = queue_length(SHADOW_COUNTERS + push.b);
     let split = queue_split(SHADOW_COUNTERS + push.b);
+    let root = load_root();
     for (var round = 0u; ; round++) {
         let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_CONNECT, push.b), split, n);
         if items.first >= items.end {
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            light_connect_ray(SHADOW_COUNTERS + push.b, i);
+            light_connect_ray(SHADOW_COUNTERS + push.b, i, root);
         }
     }
 }
 
 // Shadow ray i of queue `queue`.
-fn light_connect_ray(queue: u32, i: u32) {
+fn light_connect_ray(queue: u32, i: u32, root: WideNode) {
     let record = queue_entry(queue, i, push.count);
     let origin = shadow_origin[record];
     let dir = shadow_dir[record];
-    if !any_hit(origin.xyz, dir.xyz, origin.w) {
+    if !any_hit(root, origin.xyz, dir.xyz, origin.w) {
         let value = shadow_value[record];
         let strategy = bitcast<u32>(dir.w);
         if strategy == 0u {

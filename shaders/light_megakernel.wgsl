@@ -16,17 +16,18 @@ fn light_megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
     var rays = 0u;
     var connections = 0u;
     var c = light_start(&st, index, push.a);
+    let root = load_root();
     for (var i = 1u; ; i++) {
         if c.valid {
             connections += 1u;
-            if !any_hit(c.origin.xyz, c.dir, c.origin.w) {
+            if !any_hit(root, c.origin.xyz, c.dir, c.origin.w) {
                 splat(c.pixel, c.value);
             }
         }
         if !st.alive {
             break;
         }
-        let h = closest_hit(st.origin, st.dir, infinity());
+        let h = closest_hit(root, st.origin, st.dir, infinity());
         rays += 1u;
         c = light_vertex(&st, h, index, push.a, i);
     }

@@ -13,27 +13,28 @@ override EXTEND: bool = false;
 fn light_shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let n = queue_length(push.b);
     let split = queue_split(push.b);
+    let root = load_root();
     for (var round = 0u; ; round++) {
         let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_SHADE, push.b), split, n);
         if items.first >= items.end {
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            light_shade_ray(push.b, i, group.x, groups.x);
+            light_shade_ray(push.b, i, group.x, groups.x, root);
         }
     }
 }
 
 // Vertex y_i of the light path of ray `item` of the bounce's queue; `group` of `groups` picks the
 // end of the queues it appends to.
-fn light_shade_ray(bounce: u32, item: u32, group: u32, groups: u32) {
+fn light_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNode) {
     let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, item, push.count)];
     var st: LightState;
     st.dir = ray_dir[slot].xyz;
     st.beta = throughput[slot].xyz;
     st.beta0 = throughput[slot].w;
     let i = bounce + 1u;
-    let c = light_vertex(&st, ray_hit(slot, EXTEND), push.first_pixel + slot, push.a, i);
+    let c = light_vertex(&st, ray_hit(slot, EXTEND, root), push.first_pixel + slot, push.a, i);
     if c.valid {
         push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group, groups);
     }

@@ -13,15 +13,16 @@ fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let pixel = push.first_pixel + slot;
     var st = camera_path_start(pixel, push.a);
+    let root = load_root();
     var rays = 0u;
     var shadow_rays = 0u;
     for (var depth = 1u; depth <= params.max_depth; depth++) {
-        let h = closest_hit(st.origin, st.dir, infinity());
+        let h = closest_hit(root, st.origin, st.dir, infinity());
         rays += 1u;
         let shadow = path_vertex(&st, h, pixel, push.a, depth);
         if shadow.valid {
             shadow_rays += 1u;
-            if !any_hit(shadow.origin.xyz, shadow.dir, shadow.origin.w) {
+            if !any_hit(root, shadow.origin.xyz, shadow.dir, shadow.origin.w) {
                 st.radiance += shadow.value;
             }
         }

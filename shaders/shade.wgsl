@@ -12,20 +12,21 @@ override EXTEND: bool = false;
 fn shade(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let n = queue_length(push.b);
     let split = queue_split(push.b);
+    let root = load_root();
     for (var round = 0u; ; round++) {
         let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_SHADE, push.b), split, n);
         if items.first >= items.end {
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            shade_ray(push.b, i, group.x, groups.x);
+            shade_ray(push.b, i, group.x, groups.x, root);
         }
     }
 }
 
 // Vertex x_depth of the path of ray i of the bounce's queue; `group` of `groups` picks the end
 // of the queues it appends to.
-fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32) {
+fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32, root: WideNode) {
     let slot = ray_queue[(bounce % 2u) * push.count + queue_entry(bounce, i, push.count)];
     var st: PathState;
     st.dir = ray_dir[slot].xyz;
@@ -35,7 +36,7 @@ fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32) {
     // when there is something to add.
     st.radiance = vec3<f32>(0.0);
     st.prev_position = prev_position[slot].xyz;
-    let shadow = path_vertex(&st, ray_hit(slot, EXTEND), push.first_pixel + slot, push.a, bounce + 1u);
+    let shadow = path_vertex(&st, ray_hit(slot, EXTEND, root), push.first_pixel + slot, push.a, bounce + 1u);
     if any(st.radiance != vec3<f32>(0.0)) {
         radiance[slot] = vec4<f32>(radiance[slot].xyz + st.radiance, 0.0);
     }

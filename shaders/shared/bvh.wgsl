@@ -79,7 +79,45 @@ fn order(ta: f32, ca: u32, tb: f32, cb: u32) -> Ordered {
     return Ordered(select(vec2<f32>(ta, tb), vec2<f32>(tb, ta), swap), select(vec2<u32>(ca, cb), vec2<u32>(cb, ca), swap));
 }
 
-fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
+// Descends into the children of a wide node that the ray enters at distances `t` (infinity where
+// it does not): the nearest becomes `current`, the others the ray enters go on the stack with
+// their distances, farthest first, without branches (the stack has room for three more entries
+// per level). False when the ray enters none.
+fn descend(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, entry: ptr<function, array<f32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
+    // A sorting network over the four (distance, child) pairs.
+    let p01 = order(t.x, children.x, t.y, children.y);
+    let p23 = order(t.z, children.z, t.w, children.w);
+    let lo = order(p01.t.x, p01.child.x, p23.t.x, p23.child.x);
+    let hi = order(p01.t.y, p01.child.y, p23.t.y, p23.child.y);
+    let mid = order(lo.t.y, lo.child.y, hi.t.x, hi.child.x);
+    // Ascending: lo.x, mid.x, mid.y, hi.y.
+    if !(lo.t.x < infinity()) {
+        return false;
+    }
+    *current = lo.child.x;
+    // The others the ray enters are a prefix of (mid.x, mid.y, hi.y); all three slots are
+    // written, and the count says how many stay.
+    let rest = u32(mid.t.x < infinity()) + u32(mid.t.y < infinity()) + u32(hi.t.y < infinity());
+    let c0 = select(select(mid.child.x, mid.child.y, rest == 2u), hi.child.y, rest == 3u);
+    let t0 = select(select(mid.t.x, mid.t.y, rest == 2u), hi.t.y, rest == 3u);
+    let at = *sp;
+    (*stack)[at] = c0;
+    (*entry)[at] = t0;
+    (*stack)[at + 1u] = select(mid.child.x, mid.child.y, rest == 3u);
+    (*entry)[at + 1u] = select(mid.t.x, mid.t.y, rest == 3u);
+    (*stack)[at + 2u] = mid.child.x;
+    (*entry)[at + 2u] = mid.t.x;
+    *sp = at + rest;
+    return true;
+}
+
+// The root of the BVH, which every ray visits first: a stage loads it once for all its rays and
+// passes it to the traversals (every table row costs a fetch call on lavapipe).
+fn load_root() -> WideNode {
+    return load_wide_node(0u);
+}
+
+fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var best = Hit(t_max_in, 0.0, 0.0, MISS);
     let inv_dir = vec3<f32>(1.0) / dir;
     // One reference per iteration (a shape SIMD lanes share well): a leaf's triangles are
@@ -90,10 +128,10 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
-    var current = 0u; // the root
-    var visiting = true;
+    var current = 0u;
+    var visiting = descend(child_entries(root, origin, inv_dir, best.t), root.children, &current, &stack, &entry, &sp);
     while visiting {
-        var descend = false;
+        var descended = false;
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
@@ -105,33 +143,9 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
             }
         } else {
             let n = load_wide_node(current);
-            let t = child_entries(n, origin, inv_dir, best.t);
-            // A sorting network over the four (distance, child) pairs.
-            let p01 = order(t.x, n.children.x, t.y, n.children.y);
-            let p23 = order(t.z, n.children.z, t.w, n.children.w);
-            let lo = order(p01.t.x, p01.child.x, p23.t.x, p23.child.x);
-            let hi = order(p01.t.y, p01.child.y, p23.t.y, p23.child.y);
-            let mid = order(lo.t.y, lo.child.y, hi.t.x, hi.child.x);
-            // Ascending: lo.x, mid.x, mid.y, hi.y.
-            if lo.t.x < infinity() {
-                current = lo.child.x;
-                descend = true;
-                // The others the ray enters are a prefix of (mid.x, mid.y, hi.y); they are
-                // written farthest first without branches (the stack has room for three more
-                // entries per level), and the count says how many stay.
-                let rest = u32(mid.t.x < infinity()) + u32(mid.t.y < infinity()) + u32(hi.t.y < infinity());
-                let c0 = select(select(mid.child.x, mid.child.y, rest == 2u), hi.child.y, rest == 3u);
-                let t0 = select(select(mid.t.x, mid.t.y, rest == 2u), hi.t.y, rest == 3u);
-                stack[sp] = c0;
-                entry[sp] = t0;
-                stack[sp + 1u] = select(mid.child.x, mid.child.y, rest == 3u);
-                entry[sp + 1u] = select(mid.t.x, mid.t.y, rest == 3u);
-                stack[sp + 2u] = mid.child.x;
-                entry[sp + 2u] = mid.t.x;
-                sp += rest;
-            }
+            descended = descend(child_entries(n, origin, inv_dir, best.t), n.children, &current, &stack, &entry, &sp);
         }
-        if !descend {
+        if !descended {
             visiting = false;
             while sp > 0u {
                 sp -= 1u;
@@ -146,13 +160,28 @@ fn closest_hit(origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     return best;
 }
 
-fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
+// Stacks the children of a wide node that the ray enters.
+fn push_entered(entered: vec4<bool>, children: vec4<u32>, stack: ptr<function, array<u32, STACK_SIZE>>, sp: ptr<function, u32>) {
+    for (var k = 0u; k < 4u; k++) {
+        if entered[k] && *sp < STACK_SIZE {
+            (*stack)[*sp] = children[k];
+            *sp += 1u;
+        }
+    }
+}
+
+fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
     // As closest_hit, without the ordering: every child the ray enters is visited.
     var stack: array<u32, STACK_SIZE>;
     var sp = 0u;
+    push_entered(child_entries(root, origin, inv_dir, t_max) < vec4<f32>(infinity()), root.children, &stack, &sp);
     var current = 0u;
-    var visiting = true;
+    var visiting = sp > 0u;
+    if visiting {
+        sp -= 1u;
+        current = stack[sp];
+    }
     while visiting {
         if is_leaf(current) {
             let first = leaf_first(current);
@@ -163,13 +192,7 @@ fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
             }
         } else {
             let n = load_wide_node(current);
-            let entered = child_entries(n, origin, inv_dir, t_max) < vec4<f32>(infinity());
-            for (var k = 0u; k < 4u; k++) {
-                if entered[k] && sp < STACK_SIZE {
-                    stack[sp] = n.children[k];
-                    sp += 1u;
-                }
-            }
+            push_entered(child_entries(n, origin, inv_dir, t_max) < vec4<f32>(infinity()), n.children, &stack, &sp);
         }
         visiting = sp > 0u;
         if visiting {
@@ -180,11 +203,11 @@ fn any_hit(origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     return false;
 }
 
-// The closest hit of the ray in slot `slot`: traced here when `trace` (the shade kernels of the
-// wavefront schedule), else what extend found.
-fn ray_hit(slot: u32, trace: bool) -> Hit {
+// The closest hit of the ray in slot `slot`: traced here from `root` when `trace` (the shade
+// kernels of the wavefront schedule), else what extend found.
+fn ray_hit(slot: u32, trace: bool, root: WideNode) -> Hit {
     if trace {
-        return closest_hit(ray_origin[slot].xyz, ray_dir[slot].xyz, infinity());
+        return closest_hit(root, ray_origin[slot].xyz, ray_dir[slot].xyz, infinity());
     }
     let h = hits[slot];
     return Hit(h.x, h.y, h.z, bitcast<u32>(h.w));
