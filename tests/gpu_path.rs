@@ -104,9 +104,10 @@ fn tiles_and_batches_do_not_change_the_image() {
 fn stats_count_every_stage_and_add_up() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    // Large enough that the submit overhead outside the timestamps is small.
+    // Large enough that the submit overhead outside the timestamps (about 8 ms a batch on
+    // lavapipe) is small: at 8 spp the faster wavefront left the ratio at 0.90-0.93.
     let scene = load("scenes/cornell.gltf", 128, 128);
-    let spp = 8;
+    let spp = 32;
     let depth = 5;
     let bvh = render::build_bvh(&scene);
     for schedule in [wavefront::Schedule::Wavefront, wavefront::Schedule::Staged] {

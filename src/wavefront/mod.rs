@@ -95,11 +95,13 @@ pub struct GpuStats {
 
 struct Kernels {
     generate: Kernel,
-    extend: Kernel,
+    /// The staged schedule's own extend (the wavefront's shade traces its rays).
+    extend: Option<Kernel>,
     shade: Kernel,
     connect: Kernel,
     accumulate: Kernel,
-    dispatch_setup: Kernel,
+    /// Where the queue stages take indirect dispatches (not where they claim their items).
+    dispatch_setup: Option<Kernel>,
     megakernel: Option<Kernel>,
     /// bdpt: the strategy evaluation, one pipeline per kind of strategy (bdpt_connect.wgsl).
     strategies: Vec<Kernel>,
@@ -540,7 +542,11 @@ pub fn render_with(
     };
     let k = Kernels {
         generate: kernel(generate)?,
-        extend: kernel("extend")?,
+        extend: if options.schedule == Schedule::Staged {
+            Some(kernel("extend")?)
+        } else {
+            None
+        },
         shade: Kernel::new(
             gpu,
             &table,
@@ -576,7 +582,11 @@ pub fn render_with(
             None
         },
         accumulate: kernel("accumulate")?,
-        dispatch_setup: kernel("dispatch_setup")?,
+        dispatch_setup: if claim_groups.is_some() {
+            None
+        } else {
+            Some(kernel("dispatch_setup")?)
+        },
         megakernel: match (megakernel, light) {
             (false, _) => None,
             (true, false) => Some(kernel("megakernel")?),
@@ -638,7 +648,6 @@ pub fn render_with(
         max_depth,
         workgroup_size,
         claim_groups,
-        fused_extend,
     };
 
     let result = (|| -> Result<()> {
@@ -767,8 +776,6 @@ struct Recorder<'a> {
     max_depth: u32,
     workgroup_size: u32,
     claim_groups: Option<u32>,
-    /// Shade finds the closest hits itself (Schedule::Wavefront).
-    fused_extend: bool,
 }
 
 // Indices into the stage list of `render`.
@@ -864,7 +871,7 @@ impl Recorder<'_> {
     }
 
     /// The closest hits of a bounce's rays and the vertices they find: in one dispatch, or extend
-    /// and then shade where extend has a dispatch of its own (`fused_extend` false).
+    /// and then shade in the staged schedule.
     fn extend_and_shade(
         &self,
         cb: vk::CommandBuffer,
@@ -872,14 +879,17 @@ impl Recorder<'_> {
         labels: &mut Vec<usize>,
         timed: &mut dyn FnMut(usize, &mut Vec<usize>),
     ) {
-        if self.fused_extend {
-            self.dispatch_queue(cb, &self.k.shade, push, 0);
-            timed(EXTEND_SHADE, labels);
-        } else {
-            self.dispatch_queue(cb, &self.k.extend, push, 0);
-            timed(EXTEND, labels);
-            self.dispatch_queue(cb, &self.k.shade, push, 0);
-            timed(SHADE, labels);
+        match &self.k.extend {
+            None => {
+                self.dispatch_queue(cb, &self.k.shade, push, 0);
+                timed(EXTEND_SHADE, labels);
+            }
+            Some(extend) => {
+                self.dispatch_queue(cb, extend, push, 0);
+                timed(EXTEND, labels);
+                self.dispatch_queue(cb, &self.k.shade, push, 0);
+                timed(SHADE, labels);
+            }
         }
     }
 
@@ -891,8 +901,9 @@ impl Recorder<'_> {
         labels: &mut Vec<usize>,
         timed: &mut dyn FnMut(usize, &mut Vec<usize>),
     ) {
-        if self.claim_groups.is_none() {
-            self.dispatch(cb, &self.k.dispatch_setup, push, Some(1), 0);
+        // Built only where the queue stages take indirect dispatches.
+        if let Some(setup) = &self.k.dispatch_setup {
+            self.dispatch(cb, setup, push, Some(1), 0);
             timed(SETUP, labels);
         }
     }
