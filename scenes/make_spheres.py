@@ -1,0 +1,170 @@
+#!/usr/bin/env python3
+"""Writes the sphere test scenes into tests/data/scenes/ (standard library only).
+
+- `white_sphere.gltf`: a flat-shaded convex white sphere (albedo 1, no NORMAL, so the loader
+  gives each triangle its own normal) and no emitter, so it is lit by the uniform white
+  environment of radiance 1. A convex surface does not see itself: from max depth 2 on every
+  pixel reads exactly 1, with every estimator.
+- `smooth_area.gltf` and `smooth_env.gltf`: a diffuse sphere and curved walls with interpolated
+  vertex normals (shading normal != geometric normal), lit by a small area light in the first
+  and by the white environment in the second. Path, light and bdpt treat shading normals
+  differently (light paths need the adjoint correction), so they disagree where that is wrong.
+- `smooth_white_sphere.gltf`: the white sphere with interpolated normals, coarse (8 x 16).
+
+OUT_DIR, when set, is the folder to write to instead.
+"""
+import base64
+import json
+import math
+import os
+import struct
+
+
+def uv_sphere(center, radius, rings, segments, inward=False):
+    """Positions, smooth normals and CCW (outward, or inward) triangle indices of a UV sphere."""
+    pos, nor, idx = [], [], []
+    for i in range(rings + 1):
+        theta = math.pi * i / rings
+        for j in range(segments + 1):
+            phi = 2 * math.pi * j / segments
+            n = [math.sin(theta) * math.cos(phi), math.cos(theta), math.sin(theta) * math.sin(phi)]
+            pos.append([center[k] + radius * n[k] for k in range(3)])
+            nor.append([-x for x in n] if inward else n)
+    for i in range(rings):
+        for j in range(segments):
+            a = i * (segments + 1) + j
+            b = a + segments + 1
+            tris = []
+            if i != 0:
+                tris.append((a, a + 1, b))
+            if i != rings - 1:
+                tris.append((a + 1, b + 1, b))
+            for t in tris:
+                idx += [t[0], t[2], t[1]] if inward else list(t)
+    return pos, nor, idx
+
+
+def flat(pos, idx):
+    """Unindexed copy: every triangle its own three vertices (the loader then shades it flat)."""
+    return [pos[i] for i in idx], list(range(len(idx)))
+
+
+def curved_wall(y0, y1, radius, angle0, angle1, segments):
+    """A vertical section of a cylinder about the y axis, seen from inside (normals inward)."""
+    pos, nor, idx = [], [], []
+    for j in range(segments + 1):
+        phi = angle0 + (angle1 - angle0) * j / segments
+        c, s = math.cos(phi), math.sin(phi)
+        for y in (y0, y1):
+            pos.append([radius * c, y, radius * s])
+            nor.append([-c, 0.0, -s])
+    for j in range(segments):
+        a, b = 2 * j, 2 * j + 2
+        # Fronts face the axis: (a, b, a+1) winds counter-clockwise seen from inside.
+        idx += [a, b, a + 1, b, b + 1, a + 1]
+    return pos, nor, idx
+
+
+def quad(p, u, v):
+    a = p
+    b = [p[i] + u[i] for i in range(3)]
+    c = [p[i] + u[i] + v[i] for i in range(3)]
+    d = [p[i] + v[i] for i in range(3)]
+    n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    length = sum(x * x for x in n) ** 0.5
+    return [a, b, c, d], [[x / length for x in n]] * 4, [0, 1, 2, 0, 2, 3]
+
+
+def write(name, meshes_in, materials, camera, extensions=()):
+    blob = bytearray()
+    views, accessors, meshes, nodes = [], [], [], []
+
+    def add(data, fmt, count, kind, target, minmax=None):
+        while len(blob) % 4:
+            blob.append(0)
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(data), "target": target})
+        blob.extend(data)
+        acc = {"bufferView": len(views) - 1, "componentType": fmt, "count": count, "type": kind}
+        if minmax:
+            acc["min"], acc["max"] = minmax
+        accessors.append(acc)
+        return len(accessors) - 1
+
+    for mesh_name, material, (positions, normals, indices) in meshes_in:
+        fl = [x for p in positions for x in p]
+        lo = [min(p[i] for p in positions) for i in range(3)]
+        hi = [max(p[i] for p in positions) for i in range(3)]
+        attrs = {"POSITION": add(struct.pack(f"<{len(fl)}f", *fl), 5126, len(positions), "VEC3", 34962, (lo, hi))}
+        if normals is not None:
+            nf = [x for n in normals for x in n]
+            attrs["NORMAL"] = add(struct.pack(f"<{len(nf)}f", *nf), 5126, len(normals), "VEC3", 34962)
+        ind = add(struct.pack(f"<{len(indices)}I", *indices), 5125, len(indices), "SCALAR", 34963)
+        meshes.append({"name": mesh_name, "primitives": [
+            {"attributes": attrs, "indices": ind, "mode": 4, "material": material}]})
+        nodes.append({"name": mesh_name, "mesh": len(meshes) - 1})
+    nodes.append({"name": "camera", "camera": 0, "translation": camera[0], "rotation": camera[1]})
+    gltf = {
+        "asset": {"version": "2.0", "generator": "scenes/make_spheres.py"},
+        "scene": 0,
+        "scenes": [{"name": name, "nodes": list(range(len(nodes)))}],
+        "nodes": nodes,
+        "cameras": [{"type": "perspective", "name": "camera",
+                     "perspective": {"yfov": camera[2], "aspectRatio": 1.0, "znear": 0.001, "zfar": 100.0}}],
+        "meshes": meshes,
+        "materials": materials,
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": len(blob),
+                     "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()}],
+    }
+    if extensions:
+        gltf["extensionsUsed"] = list(extensions)
+    out = os.path.join(os.environ.get("OUT_DIR") or os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data", "scenes"), name + ".gltf")
+    with open(out, "w") as f:
+        json.dump(gltf, f, indent=1)
+        f.write("\n")
+
+
+def material(name, rgb, emission=None):
+    m = {"name": name, "pbrMetallicRoughness": {"baseColorFactor": list(rgb) + [1], "metallicFactor": 0}}
+    if emission:
+        m["emissiveFactor"] = [1, 1, 1]
+        m["extensions"] = {"KHR_materials_emissive_strength": {"emissiveStrength": emission}}
+    return m
+
+
+IDENTITY = [0, 0, 0, 1]
+
+
+def main():
+    # The white sphere fills most of the frame; flat shaded (no NORMAL).
+    pos, _, idx = uv_sphere([0, 0, 0], 1.0, 16, 32)
+    fpos, fidx = flat(pos, idx)
+    write("white_sphere", [("sphere", 0, (fpos, None, fidx))], [material("white", [1, 1, 1])],
+          ([0, 0, 3.2], IDENTITY, 0.75))
+
+    # The same lighting on a coarse sphere with interpolated normals: the shading-normal
+    # Lambertian loses the light between the shading and the geometric horizons (about 0.6%
+    # here), and every estimator must lose the same amount.
+    pos, nor, idx = uv_sphere([0, 0, 0], 1.0, 8, 16)
+    write("smooth_white_sphere", [("sphere", 0, (pos, nor, idx))], [material("white", [1, 1, 1])],
+          ([0, 0, 3.2], IDENTITY, 0.75))
+
+    # The smooth-normal room: an open-fronted half-cylinder of walls about a floor, a diffuse
+    # sphere with interpolated normals, coloured so that a channel mix-up shows.
+    sphere = uv_sphere([-0.3, -0.5, -0.1], 0.5, 12, 24)
+    # The wall wraps further round on the left than on the right: nothing is mirror-symmetric.
+    wall = curved_wall(-1.0, 1.0, 1.2, 0.8 * math.pi, 1.9 * math.pi, 12)
+    floor = quad([-1.2, -1.0, 1.2], [2.4, 0, 0], [0, 0, -2.4])
+    mats = [material("sphere", [0.8, 0.55, 0.3]), material("wall", [0.3, 0.6, 0.75]),
+            material("floor", [0.7, 0.7, 0.7])]
+    geo = [("sphere", 0, sphere), ("wall", 1, wall), ("floor", 2, floor)]
+    camera = ([0, 0.1, 3.4], IDENTITY, 0.8)
+    write("smooth_env", geo, mats, camera)
+    lamp = quad([0.05, 0.98, -0.6], [0.5, 0, 0], [0, 0, 0.5])
+    write("smooth_area", geo + [("lamp", 3, lamp)], mats + [material("lamp", [0, 0, 0], 12.0)],
+          camera, ["KHR_materials_emissive_strength"])
+
+
+if __name__ == "__main__":
+    main()
