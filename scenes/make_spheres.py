@@ -154,7 +154,8 @@ def main():
     # sphere with interpolated normals, coloured so that a channel mix-up shows.
     sphere = uv_sphere([-0.3, -0.5, -0.1], 0.5, 12, 24)
     # The wall wraps further round on the left than on the right: nothing is mirror-symmetric.
-    wall = curved_wall(-1.0, 1.0, 1.2, 0.8 * math.pi, 1.9 * math.pi, 12)
+    # It starts at the side (angle pi), so the camera never sees its back.
+    wall = curved_wall(-1.0, 1.0, 1.2, math.pi, 1.9 * math.pi, 12)
     floor = quad([-1.2, -1.0, 1.2], [2.4, 0, 0], [0, 0, -2.4])
     mats = [material("sphere", [0.8, 0.55, 0.3]), material("wall", [0.3, 0.6, 0.75]),
             material("floor", [0.7, 0.7, 0.7])]

@@ -80,11 +80,12 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
         let ub = sample4(pixel, sample, LIGHT_BASE + 1u + i, params.seed);
         wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
         next_pdf = bsdf_pdf(x, wi);
-        if next_pdf <= 0.0 {
+        let fs = bsdf_eval(x, wi);
+        if next_pdf <= 0.0 || all(fs == vec3<f32>(0.0)) {
             return;
         }
         let correction = abs(dot(wo, x.ns)) * abs(dot(wi, x.ng)) / (abs(dot(wo, x.ng)) * abs(dot(wi, x.ns)));
-        beta *= bsdf_eval(x, wi) * correction * abs(dot(wi, x.ns)) / next_pdf;
+        beta *= fs * correction * abs(dot(wi, x.ns)) / next_pdf;
         if i + 1u >= RR_DEPTH {
             let q = min(max_component(beta) / beta0, 0.95);
             if ub.z >= q {
@@ -101,10 +102,11 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
         let ub = sample4(pixel, sample, 2u * i, params.seed);
         wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
         next_pdf = bsdf_pdf(x, wi);
-        if next_pdf <= 0.0 {
+        let fs = bsdf_eval(x, wi);
+        if next_pdf <= 0.0 || all(fs == vec3<f32>(0.0)) {
             return;
         }
-        beta *= bsdf_eval(x, wi) * dot(wi, x.ns) / next_pdf;
+        beta *= fs * dot(wi, x.ns) / next_pdf;
         if i >= RR_DEPTH {
             let q = min(max_component(beta), 0.95);
             if u.w >= q {

@@ -206,7 +206,7 @@ fn summarise(
 }
 
 /// The font the plot's labels use (DejaVu Sans; licence in assets/fonts).
-const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+pub(crate) const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// A PNG of the report: each configuration's stage times stacked (left) and the paths alive at
 /// each bounce (right). Written under a temporary name, then renamed.

@@ -32,13 +32,45 @@ enum Command {
     Bench(BenchArgs),
     /// List the Vulkan devices with the limits that matter to the wavefront.
     Devices,
-    /// Compare two EXR images: relative MSE, ratio of means, worst 16×16 block-mean error.
-    Diff {
-        /// The image to test.
-        a: PathBuf,
-        /// The reference.
-        b: PathBuf,
-    },
+    /// Compare an EXR image with a reference, channel by channel: ratio of means, worst 16×16
+    /// block-mean error, relative MSE, and a per-pixel z-test where the reference's variance is
+    /// known. Exits 0 when every bound given holds, 1 when one does not, 2 on bad input.
+    Diff(DiffArgs),
+}
+
+#[derive(clap::Args)]
+struct DiffArgs {
+    /// The image to test (EXR).
+    a: PathBuf,
+    /// The reference (EXR).
+    b: PathBuf,
+    /// Per-pixel variance of the reference's mean (default: B_var.exr beside B.exr, if there).
+    /// With it the z-test is a bound, at --alpha.
+    #[arg(long)]
+    reference_variance: Option<PathBuf>,
+    /// Per-pixel variance of the candidate's mean (default: A_var.exr beside A.exr, if there).
+    #[arg(long)]
+    candidate_variance: Option<PathBuf>,
+    /// Bound on the largest per-channel relative MSE.
+    #[arg(long)]
+    max_rel_mse: Option<f64>,
+    /// Bound on the largest per-channel |mean ratio - 1|.
+    #[arg(long)]
+    max_mean_err: Option<f64>,
+    /// Bound on the largest per-channel relative error of a 16×16 block mean.
+    #[arg(long)]
+    max_block_err: Option<f64>,
+    /// The z-test's family-wise false-alarm rate (Šidák-corrected over the pixels tested).
+    #[arg(long, default_value_t = 0.01)]
+    alpha: f64,
+    /// Let the z-test pass while at most this fraction of pixel-channels lie outside its bound
+    /// (a reference from another renderer differs in a few pixels where surfaces touch).
+    #[arg(long)]
+    max_outside: Option<f64>,
+    /// Write a false-colour picture of the per-pixel error (|z|, or relative error without a
+    /// variance) with its scale, as PNG.
+    #[arg(long)]
+    heatmap: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -94,6 +126,14 @@ struct RenderArgs {
     /// into this folder, weighted (they sum to the image) and unweighted.
     #[arg(long)]
     bdpt_strategies: Option<PathBuf>,
+    /// Also write the per-pixel variance of the image's mean (EXR), from the spread of
+    /// --batches independent batches (seeds derived from --seed); the image is then their mean,
+    /// so the render can serve as a reference (`pathwave diff --reference-variance`).
+    #[arg(long)]
+    variance: Option<PathBuf>,
+    /// Independent batches for --variance (spp must be a multiple).
+    #[arg(long, default_value_t = 16)]
+    batches: u32,
 }
 
 #[derive(clap::Args)]
@@ -172,7 +212,15 @@ fn main() {
         Command::Render(args) => run_render(args),
         Command::Bench(args) => run_bench(args),
         Command::Devices => run_devices(),
-        Command::Diff { a, b } => run_diff(&a, &b),
+        Command::Diff(args) => match run_diff(&args) {
+            Ok(true) => Ok(()),
+            Ok(false) => std::process::exit(1),
+            Err(e) => {
+                // 1 means "the images differ": bad input is 2.
+                eprintln!("error: {e:#}");
+                std::process::exit(2);
+            }
+        },
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
@@ -195,11 +243,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
     if !ext.eq_ignore_ascii_case("exr") && !ext.eq_ignore_ascii_case("png") {
         bail!("{}: output must end in .exr or .png", output.display());
     }
-    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            bail!("{}: the output folder does not exist", output.display());
-        }
-    }
+    check_output_path(&output)?;
     let max_depth = match args.max_depth {
         d if d < 0 => UNBOUNDED,
         0 => bail!("--max-depth must be at least 1 (or -1 for unbounded)"),
@@ -238,6 +282,22 @@ fn run_render(args: RenderArgs) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     }
+    if let Some(v) = &args.variance {
+        check_output_path(v)?;
+        if !v.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+            bail!("{}: --variance must end in .exr", v.display());
+        }
+        if args.batches < 2 || args.spp % args.batches != 0 {
+            bail!(
+                "--variance needs --batches of at least 2 that divides --spp ({} spp, {} batches)",
+                args.spp,
+                args.batches
+            );
+        }
+        if args.bdpt_strategies.is_some() {
+            bail!("--variance and --bdpt-strategies do not go together");
+        }
+    }
     let backend = if args.bdpt_strategies.is_some() {
         Chosen::Cpu
     } else {
@@ -251,6 +311,28 @@ fn run_render(args: RenderArgs) -> Result<()> {
         workgroup_size: None,
     };
     let mut strategy_films = None;
+    if let Chosen::Vulkan(_) = &backend {
+        if max_depth > wavefront::MAX_BOUNCES {
+            eprintln!(
+                "warning: the Vulkan backend traces at most {} segments; --max-depth is cut to that",
+                wavefront::MAX_BOUNCES
+            );
+        }
+    }
+    let render_once = |settings: &RenderSettings| -> Result<(render::Rendered, Option<GpuStats>)> {
+        Ok(match &backend {
+            Chosen::Cpu => (
+                render::render_cpu(&scene, &bvh, settings, &|n| bar.inc(n))?,
+                None,
+            ),
+            Chosen::Vulkan(gpu) => {
+                let (r, s) =
+                    wavefront::render_with(gpu, &scene, &bvh, settings, &options, &|n| bar.inc(n))?;
+                (r, Some(s))
+            }
+        })
+    };
+    let mut variance = None;
     let (rendered, gpu_stats) = match &backend {
         Chosen::Cpu if args.bdpt_strategies.is_some() => {
             let (r, films) =
@@ -258,21 +340,12 @@ fn run_render(args: RenderArgs) -> Result<()> {
             strategy_films = Some(films);
             (r, None)
         }
-        Chosen::Cpu => (
-            render::render_cpu(&scene, &bvh, &settings, &|n| bar.inc(n))?,
-            None,
-        ),
-        Chosen::Vulkan(gpu) => {
-            if max_depth > wavefront::MAX_BOUNCES {
-                eprintln!(
-                    "warning: the Vulkan backend traces at most {} segments; --max-depth is cut to that",
-                    wavefront::MAX_BOUNCES
-                );
-            }
-            let (r, s) =
-                wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|n| bar.inc(n))?;
-            (r, Some(s))
+        _ if args.variance.is_some() => {
+            let (r, s, v) = render::render_batches(&settings, args.batches, render_once)?;
+            variance = Some(v);
+            (r, s)
         }
+        _ => render_once(&settings)?,
     };
     let backend_used = match backend {
         Chosen::Cpu => Backend::Cpu,
@@ -286,6 +359,9 @@ fn run_render(args: RenderArgs) -> Result<()> {
         );
     }
     rendered.film.save(&output, args.exposure)?;
+    if let (Some(path), Some(v)) = (&args.variance, &variance) {
+        v.film.save_variance(path, args.batches)?;
+    }
     if let (Some(dir), Some(films)) = (&args.bdpt_strategies, &strategy_films) {
         for (s, t, weighted, unweighted) in films.iter() {
             weighted.save(&dir.join(format!("s{s}_t{t}_weighted.exr")), 0.0)?;
@@ -481,9 +557,52 @@ fn run_devices() -> Result<()> {
     Ok(())
 }
 
-fn run_diff(a: &Path, b: &Path) -> Result<()> {
+fn check_output_path(path: &Path) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!("{}: the output folder does not exist", path.display());
+        }
+    }
+    Ok(())
+}
+
+/// A variance image given, or found as NAME_var.exr beside NAME.exr.
+fn variance_for(image: &Path, given: Option<&Path>) -> Result<Option<stats::Variance>> {
+    let path = match given {
+        Some(p) => p.to_path_buf(),
+        None => {
+            let stem = image.file_stem().unwrap_or_default().to_string_lossy();
+            let beside = image.with_file_name(format!("{stem}_var.exr"));
+            if !beside.is_file() {
+                return Ok(None);
+            }
+            beside
+        }
+    };
+    Ok(Some(stats::Variance::load(&path)?))
+}
+
+/// Refuses an image with a non-finite pixel, saying where.
+fn check_finite(film: &Film, path: &Path) -> Result<()> {
+    if let Some(i) = film.pixels.iter().position(|p| !p.is_finite()) {
+        bail!(
+            "{}: pixel ({}, {}) is not finite ({:?})",
+            path.display(),
+            i as u32 % film.width,
+            i as u32 / film.width,
+            film.pixels[i]
+        );
+    }
+    Ok(())
+}
+
+/// `pathwave diff`: true when every bound given holds.
+fn run_diff(args: &DiffArgs) -> Result<bool> {
+    let (a, b) = (&args.a, &args.b);
     let fa = Film::load_exr(a)?;
     let fb = Film::load_exr(b)?;
+    check_finite(&fa, a)?;
+    check_finite(&fb, b)?;
     if (fa.width, fa.height) != (fb.width, fb.height) {
         bail!(
             "image sizes differ: {} is {}x{}, {} is {}x{}",
@@ -495,12 +614,55 @@ fn run_diff(a: &Path, b: &Path) -> Result<()> {
             fb.height
         );
     }
-    let c = stats::compare(&fa, &fb);
-    println!("relative MSE        {:.6e}", c.relative_mse);
-    println!("mean ratio          {:.6}", c.mean_ratio);
-    println!(
-        "worst 16x16 block   {:.4} at ({}, {})",
-        c.worst_block_error, c.worst_block.0, c.worst_block.1
-    );
-    Ok(())
+    if !(args.alpha > 0.0 && args.alpha < 1.0) {
+        bail!("--alpha must lie between 0 and 1 (got {})", args.alpha);
+    }
+    let var_b = variance_for(b, args.reference_variance.as_deref())?;
+    let var_a = variance_for(a, args.candidate_variance.as_deref())?;
+    for (v, of) in [(&var_a, a), (&var_b, b)] {
+        if let Some(v) = v {
+            if (v.film.width, v.film.height) != (fa.width, fa.height) {
+                bail!(
+                    "the variance image of {} is {}x{}, the image {}x{}",
+                    of.display(),
+                    v.film.width,
+                    v.film.height,
+                    fa.width,
+                    fa.height
+                );
+            }
+        }
+    }
+    let c = stats::compare_with(&fa, &fb, var_a.as_ref(), var_b.as_ref(), args.alpha);
+    println!("{}", c.report());
+    if let Some(v) = &var_b {
+        println!(
+            "reference variance  {} batches{}",
+            v.batches.map_or("unknown".to_string(), |n| n.to_string()),
+            if v.batches.is_none() {
+                " (treated as exact: the normal distribution)"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(path) = &args.heatmap {
+        check_output_path(path)?;
+        pathwave::film::heatmap::write(path, &fa, &fb, var_a.as_ref(), var_b.as_ref(), &c)?;
+    }
+    let bounds = stats::Bounds {
+        max_rel_mse: args.max_rel_mse,
+        max_mean_err: args.max_mean_err,
+        max_block_err: args.max_block_err,
+        alpha: var_b.as_ref().map(|_| args.alpha),
+        max_outside: args.max_outside,
+    };
+    let failures = c.failures(&bounds);
+    for f in &failures {
+        println!("DIFFERS: {f}");
+    }
+    if failures.is_empty() {
+        println!("agree: every bound given holds");
+    }
+    Ok(failures.is_empty())
 }

@@ -1,6 +1,7 @@
 //! Rendering a scene with a chosen integrator and backend, and what a render reports.
 
 use crate::bvh::{self, Bvh};
+use crate::film::stats::Variance;
 use crate::film::Film;
 use crate::reference::{bdpt, light, path, Tracer};
 use crate::sampling::SampleStream;
@@ -442,4 +443,51 @@ fn render_bdpt(
         }
     }
     (film, invalid)
+}
+
+/// Renders `batches` independent batches of spp / batches samples each (batch k with seed
+/// `batch_seed(seed, k)`), and returns their mean as the image, with the per-pixel variance of
+/// that mean. `render_once` renders one batch (its extra figures, such as the GPU's, are kept
+/// from the first batch).
+pub fn render_batches<T, E>(
+    settings: &RenderSettings,
+    batches: u32,
+    mut render_once: impl FnMut(&RenderSettings) -> std::result::Result<(Rendered, Option<T>), E>,
+) -> std::result::Result<(Rendered, Option<T>, Variance), E> {
+    let mut films = Vec::with_capacity(batches as usize);
+    let mut total: Option<(Rendered, Option<T>)> = None;
+    for k in 0..batches {
+        let batch = RenderSettings {
+            spp: settings.spp / batches,
+            seed: batch_seed(settings.seed, k),
+            ..*settings
+        };
+        let (r, g) = render_once(&batch)?;
+        films.push(r.film.clone());
+        total = Some(match total {
+            None => (r, g),
+            Some((mut t, tg)) => {
+                t.rays += r.rays;
+                t.seconds += r.seconds;
+                t.samples += r.samples;
+                t.invalid_samples += r.invalid_samples;
+                for b in &r.strategies {
+                    match t.strategies.iter_mut().find(|a| (a.s, a.t) == (b.s, b.t)) {
+                        Some(a) => a.contributions += b.contributions,
+                        None => t.strategies.push(*b),
+                    }
+                }
+                (t, tg.or(g))
+            }
+        });
+    }
+    let (mean, variance) = crate::film::stats::batch_mean_and_variance(&films);
+    let (mut rendered, gpu) = total.expect("at least two batches");
+    rendered.film = mean;
+    Ok((rendered, gpu, variance))
+}
+
+/// The seed of batch k of a --variance render: batch 0 keeps the render's seed.
+pub fn batch_seed(seed: u32, k: u32) -> u32 {
+    seed.wrapping_add(k.wrapping_mul(0x9E37_79B9))
 }

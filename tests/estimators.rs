@@ -4,7 +4,7 @@
 mod common;
 
 use common::{assert_agree, load, render};
-use pathwave::film::Film;
+use pathwave::film::{stats, Film};
 use pathwave::render::{Integrator, UNBOUNDED};
 
 /// Closed box of albedo 1/2 whose walls all emit radiance 1: with at most k segments the pixel
@@ -120,50 +120,81 @@ fn lamp_bdpt_agrees_with_path_one_and_two_sided() {
 }
 
 /// Mitsuba renders 256×256 with a box filter; averaging 2×2 blocks gives the 128×128 image of
-/// the same camera, so the tests render at 128×128 and still use 16×16 blocks.
-fn mitsuba(name: &str) -> Film {
-    let path = common::repo(&format!("tests/data/reference/{name}"));
-    Film::load_exr(&path)
-        .expect("reference image")
-        .downsample(2)
+/// the same camera (and a quarter of the mean variance of the four), so the tests render at
+/// 128×128 and still use 16×16 blocks.
+fn mitsuba(name: &str) -> (Film, stats::Variance) {
+    let (film, var) = mitsuba_with_variance(name);
+    let mut v = var.film.downsample(2);
+    v.scale(0.25);
+    (
+        film.downsample(2),
+        stats::Variance {
+            film: v,
+            batches: var.batches,
+        },
+    )
+}
+
+/// A CPU render of the Mitsuba Cornell box with its variance (16 batches) against a Mitsuba
+/// reference: per-channel means within 1% and blocks within 5% (measured: 0.03% and 2.2% at
+/// worst), and the per-pixel z-test at alpha 0.01 with at most 0.1% of pixel-channels outside
+/// its bound: where the boxes stand on the floor, Mitsuba's ray offsets light a sliver that ours
+/// shadow (measured: path 2, bdpt 2, light 22 of 46128 outside, |z| up to 30).
+fn assert_matches_mitsuba(
+    name: &str,
+    integrator: Integrator,
+    spp: u32,
+    seed: u32,
+    reference: &str,
+) {
+    let scene = load("tests/data/reference/cornell.gltf", 128, 128);
+    let (film, var) = common::render_with_variance(&scene, integrator, spp, 8, seed, 16);
+    let (reference, var_ref) = mitsuba(reference);
+    common::assert_bounds(
+        name,
+        &film,
+        &reference,
+        Some(&var),
+        Some(&var_ref),
+        stats::Bounds {
+            max_mean_err: Some(0.01),
+            max_block_err: Some(0.05),
+            max_outside: Some(1e-3),
+            ..Default::default()
+        },
+    );
 }
 
 #[test]
 fn cornell_path_matches_mitsuba() {
-    let scene = load("tests/data/reference/cornell.gltf", 128, 128);
-    let film = render(&scene, Integrator::Path, 256, 8, 6);
-    assert_agree(
+    assert_matches_mitsuba(
         "cornell_path_vs_mitsuba",
-        &film,
-        &mitsuba("cornell_path_d8.exr"),
-        0.01,
-        0.05,
+        Integrator::Path,
+        256,
+        6,
+        "cornell_path_d8",
     );
 }
 
 #[test]
 fn cornell_light_matches_mitsuba_light_tracer() {
-    let scene = load("tests/data/reference/cornell.gltf", 128, 128);
-    let film = render(&scene, Integrator::Light, 256, 8, 7);
-    assert_agree(
+    assert_matches_mitsuba(
         "cornell_light_vs_mitsuba",
-        &film,
-        &mitsuba("cornell_ptracer_d8.exr"),
-        0.01,
-        0.05,
+        Integrator::Light,
+        256,
+        7,
+        "cornell_ptracer_d8",
     );
 }
 
 #[test]
 fn cornell_bdpt_matches_mitsuba() {
-    let scene = load("tests/data/reference/cornell.gltf", 128, 128);
-    let film = render(&scene, Integrator::Bdpt, 128, 8, 12);
-    assert_agree(
+    assert_matches_mitsuba(
         "cornell_bdpt_vs_mitsuba",
-        &film,
-        &mitsuba("cornell_path_d8.exr"),
-        0.01,
-        0.05,
+        Integrator::Bdpt,
+        128,
+        12,
+        "cornell_path_d8",
     );
 }
 
@@ -185,5 +216,168 @@ fn same_seed_same_image_any_thread_count() {
         );
         let c = render(&scene, integrator, 8, 8, 10);
         assert!(a != c, "{integrator:?}: the seed changes nothing");
+    }
+}
+
+/// Mean and standard error, per channel, over the pixels the white sphere covers fully (black
+/// in a render of emission seen directly: the sphere emits nothing and the environment is 1).
+fn covered_mean(film: &Film, direct: &Film) -> ([f64; 3], [f64; 3]) {
+    let covered: Vec<glam::Vec3> = film
+        .pixels
+        .iter()
+        .zip(&direct.pixels)
+        .filter(|(_, d)| **d == glam::Vec3::ZERO)
+        .map(|(p, _)| *p)
+        .collect();
+    assert!(
+        covered.len() > 1000,
+        "the sphere covers {} pixels",
+        covered.len()
+    );
+    let n = covered.len() as f64;
+    let mean: [f64; 3] =
+        std::array::from_fn(|c| covered.iter().map(|p| p[c] as f64).sum::<f64>() / n);
+    let err = std::array::from_fn(|c| {
+        let v = covered
+            .iter()
+            .map(|p| (p[c] as f64 - mean[c]).powi(2))
+            .sum::<f64>()
+            / (n - 1.0);
+        (v / n).sqrt()
+    });
+    (mean, err)
+}
+
+#[test]
+fn white_sphere_under_the_environment_reads_one() {
+    // A flat-shaded convex sphere of albedo 1 lit by the uniform environment of radiance 1 does
+    // not see itself: from 2 segments on, every pixel is exactly 1, for every estimator.
+    // 4096 spp leave a standard error over the covered pixels of about 8e-5 (path, bdpt) and 1e-3
+    // (light); the bounds are 5e-4 and 5e-3.
+    let scene = load("tests/data/scenes/white_sphere.gltf", 64, 64);
+    let direct = render(&scene, Integrator::Path, 16, 1, 1);
+    for (integrator, depths, tol) in [
+        (Integrator::Path, &[2u32, 3][..], 5e-4),
+        (Integrator::Bdpt, &[2][..], 5e-4),
+        (Integrator::Light, &[2][..], 5e-3),
+    ] {
+        for &k in depths {
+            let film = render(&scene, integrator, 4096, k, 40 + k);
+            let (mean, err) = covered_mean(&film, &direct);
+            println!("white sphere {integrator:?} depth {k}: {mean:?} ± {err:?}");
+            for c in 0..3 {
+                assert!(
+                    (mean[c] - 1.0).abs() <= tol,
+                    "white sphere, {integrator:?}, depth {k}, channel {c}: {} ± {} (bound {tol})",
+                    mean[c],
+                    err[c]
+                );
+            }
+        }
+    }
+}
+
+/// A Mitsuba reference at its own resolution, with its variance image (`NAME_var.exr`; the batch
+/// count from `NAME.json`).
+fn mitsuba_with_variance(name: &str) -> (Film, stats::Variance) {
+    let dir = common::repo("tests/data/reference");
+    let film = Film::load_exr(&dir.join(format!("{name}.exr"))).expect("reference image");
+    let var = stats::Variance::load(&dir.join(format!("{name}_var.exr"))).expect("variance");
+    (film, var)
+}
+
+#[test]
+fn smooth_white_sphere_matches_mitsuba_with_every_estimator() {
+    // With interpolated normals the shading-normal Lambertian loses the light between the two
+    // horizons (Mitsuba reads 0.9941 over the covered pixels): every estimator must lose the
+    // same, which it does only when the BSDF is zero below either horizon for both directions
+    // (light tracing used |cos| and read 1.002 before).
+    let scene = load("tests/data/scenes/smooth_white_sphere.gltf", 64, 64);
+    let (reference, var_ref) = mitsuba_with_variance("smooth_white_sphere_path_d2");
+    for (integrator, spp, mean_tol) in [
+        (Integrator::Path, 1024, 1e-3),
+        (Integrator::Bdpt, 1024, 1e-3),
+        (Integrator::Light, 2048, 4e-3),
+    ] {
+        let (film, var) = common::render_with_variance(&scene, integrator, spp, 2, 51, 16);
+        common::assert_bounds(
+            &format!("smooth_white_sphere_{integrator:?}_vs_mitsuba"),
+            &film,
+            &reference,
+            Some(&var),
+            Some(&var_ref),
+            stats::Bounds {
+                max_mean_err: Some(mean_tol),
+                ..Default::default()
+            },
+        );
+    }
+}
+
+/// Bounds on the per-channel mean and block errors of the smooth-normal scenes. Light tracing's
+/// adjoint correction |wo·ns| / |wo·ng| grows without bound where light grazes the curved wall
+/// near the lamp: its estimate stays unbiased (the z-test, which knows each pixel's variance,
+/// passes) but is heavy-tailed, so at 1024 spp one block there is 52% off and the mean of B 3.5%;
+/// its means are bounded at 5% and its blocks left to the z-test.
+fn bounds_for(integrator: Integrator) -> (f64, Option<f64>) {
+    match integrator {
+        Integrator::Light => (0.05, None),
+        _ => (0.01, Some(0.05)),
+    }
+}
+
+#[test]
+fn smooth_normal_scenes_agree_across_estimators_and_with_mitsuba() {
+    // A diffuse sphere and a curved wall with interpolated normals, under an area light and under
+    // the environment: path, light and bdpt handle shading normals differently (light paths
+    // carry the adjoint correction), so they disagree when it is wrong. Each is checked against
+    // Mitsuba's path image with the per-pixel z-test (both variances known, alpha 0.01), the
+    // per-channel means (two independent correct renders differ by at most 0.3% at these
+    // counts) and blocks (at most 3.1%).
+    for name in ["smooth_area", "smooth_env"] {
+        let scene = load(&format!("tests/data/scenes/{name}.gltf"), 64, 64);
+        let (reference, var_ref) = mitsuba_with_variance(&format!("{name}_path_d8"));
+        let mut films = Vec::new();
+        for (integrator, spp) in [
+            (Integrator::Path, 512),
+            (Integrator::Light, 1024),
+            (Integrator::Bdpt, 256),
+        ] {
+            let (film, var) = common::render_with_variance(&scene, integrator, spp, 8, 61, 16);
+            let (mean, block) = bounds_for(integrator);
+            common::assert_bounds(
+                &format!("{name}_{integrator:?}_vs_mitsuba"),
+                &film,
+                &reference,
+                Some(&var),
+                Some(&var_ref),
+                stats::Bounds {
+                    max_mean_err: Some(mean),
+                    max_block_err: block,
+                    // Where the sphere touches the floor and the wall meets it, ray offsets
+                    // differ from Mitsuba's in a pixel or two (as on the Cornell box).
+                    max_outside: Some(1e-3),
+                    ..Default::default()
+                },
+            );
+            films.push((integrator, film, var));
+        }
+        // And with each other, noise of both sides known.
+        let (path, var_path) = (&films[0].1, &films[0].2);
+        for (integrator, film, var) in &films[1..] {
+            let (mean, block) = bounds_for(*integrator);
+            common::assert_bounds(
+                &format!("{name}_{integrator:?}_vs_path"),
+                film,
+                path,
+                Some(var),
+                Some(var_path),
+                stats::Bounds {
+                    max_mean_err: Some(mean),
+                    max_block_err: block,
+                    ..Default::default()
+                },
+            );
+        }
     }
 }

@@ -27,15 +27,20 @@ fn manifest_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// `../shared/gltf-samples`, or None (and a message) when it is absent.
+/// `../shared/gltf-samples`, or None (and a line the harness shows) when it is absent;
+/// `.ci/run` sets PATHWAVE_REQUIRE_CORPUS, so there it must exist.
 fn shared_samples(test: &str) -> Option<PathBuf> {
     let dir = manifest_dir().join("../shared/gltf-samples");
     if dir.is_dir() {
         Some(dir)
     } else {
-        println!(
-            "{test}: skipped, {} is absent (the shared glTF sample corpus lives beside the repository)",
-            dir.display()
+        common::skip(
+            "corpus test",
+            &format!(
+                "{test}: {} is absent (the shared glTF sample corpus lives beside the repository)",
+                dir.display()
+            ),
+            "PATHWAVE_REQUIRE_CORPUS",
         );
         None
     }
@@ -572,7 +577,8 @@ fn every_model_renders_the_same_on_the_gpu() {
                 path.display(),
                 100.0 * within
             );
-            if within < 0.95 {
+            // At most 1% of pixels off by more than 1e-3.
+            if within < 0.99 {
                 failures.push(format!(
                     "{} {integrator:?}: only {:.1}% of pixels agree",
                     path.display(),

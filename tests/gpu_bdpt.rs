@@ -41,6 +41,11 @@ fn same_seed_gives_the_cpu_image_and_strategy_counts() {
         ("scenes/furnace.gltf", 32),
         // No emitter: the environment is y0 of light subpaths and ends escaping camera subpaths.
         ("tests/data/models/Box/glTF-Binary/Box.glb", 48),
+        // Interpolated normals: the adjoint correction and the shading-horizon tests.
+        ("tests/data/scenes/smooth_area.gltf", 48),
+        ("tests/data/scenes/smooth_env.gltf", 48),
+        // The white sphere under the environment (it reads 1: tests/estimators.rs).
+        ("tests/data/scenes/white_sphere.gltf", 48),
     ] {
         let scene = load(file, size, size);
         let s = bdpt(8, 8, 141);
@@ -49,7 +54,7 @@ fn same_seed_gives_the_cpu_image_and_strategy_counts() {
         let within = stats::fraction_within(&g.film, &c.film, 1e-3);
         println!("{file}: {:.2}% of pixels within 1e-3", within * 100.0);
         assert!(
-            within >= 0.95,
+            within >= 0.99,
             "{file}: only {:.2}% of pixels agree",
             within * 100.0
         );

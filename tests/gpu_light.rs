@@ -43,6 +43,11 @@ fn same_seed_splats_what_the_cpu_splats() {
         ("scenes/furnace.gltf", 32),
         // No emitter: light paths start from the environment.
         ("tests/data/models/Box/glTF-Binary/Box.glb", 48),
+        // Interpolated normals: the adjoint correction and the shading-horizon tests.
+        ("tests/data/scenes/smooth_area.gltf", 48),
+        ("tests/data/scenes/smooth_env.gltf", 48),
+        // The white sphere under the environment (it reads 1: tests/estimators.rs).
+        ("tests/data/scenes/white_sphere.gltf", 48),
     ] {
         let scene = load(file, size, size);
         let s = light(8, 8, 71);
@@ -57,7 +62,7 @@ fn same_seed_splats_what_the_cpu_splats() {
             within * 100.0
         );
         assert!(
-            within >= 0.95,
+            within >= 0.99,
             "{file}: only {:.2}% of pixels agree",
             within * 100.0
         );

@@ -41,15 +41,25 @@ fn render_cpu(scene: &Scene, s: RenderSettings) -> Film {
 fn same_seed_traces_the_same_paths_as_the_cpu() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    for (file, size) in [("scenes/cornell.gltf", 64), ("scenes/furnace.gltf", 32)] {
+    for (file, size) in [
+        ("scenes/cornell.gltf", 64),
+        ("scenes/furnace.gltf", 32),
+        // Interpolated normals, under an area light and under the environment.
+        ("tests/data/scenes/smooth_area.gltf", 48),
+        ("tests/data/scenes/smooth_env.gltf", 48),
+        // The white sphere under the environment (it reads 1: tests/estimators.rs).
+        ("tests/data/scenes/white_sphere.gltf", 48),
+    ] {
         let scene = load(file, size, size);
         let s = settings(8, 8, 21);
         let (g, _) = render_gpu(&gpu, &scene, s, None);
         let c = render_cpu(&scene, s);
         let within = stats::fraction_within(&g.film, &c, 1e-3);
         println!("{file}: {:.2}% of pixels within 1e-3", within * 100.0);
+        // At most 1% of pixels off by more than 1e-3 (float rounding that sends a path down
+        // another branch); measured on lavapipe: all of them within.
         assert!(
-            within >= 0.95,
+            within >= 0.99,
             "{file}: only {:.2}% of pixels agree",
             within * 100.0
         );

@@ -146,10 +146,10 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
     let ub = sample4(index, sample, 1u + i, params.seed);
     let wi = frame_to_world(y.ns, cosine_hemisphere(ub.xy));
     let pdf_dir = bsdf_pdf(y, wi);
-    if pdf_dir <= 0.0 {
+    let fs = bsdf_eval(y, wi);
+    if pdf_dir <= 0.0 || all(fs == vec3<f32>(0.0)) {
         return out;
     }
-    let fs = bsdf_eval(y, wi);
     let correction = abs(dot(wo, y.ns)) * abs(dot(wi, y.ng)) / (abs(dot(wo, y.ng)) * abs(dot(wi, y.ns)));
     beta *= fs * correction * abs(dot(wi, y.ns)) / pdf_dir;
     if i + 1u >= RR_DEPTH {

@@ -105,10 +105,10 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     let ub = sample4(pixel, sample, 2u * depth, seed);
     let wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
     let pdf_dir = bsdf_pdf(x, wi);
-    if pdf_dir <= 0.0 {
+    let fs = bsdf_eval(x, wi);
+    if pdf_dir <= 0.0 || all(fs == vec3<f32>(0.0)) {
         return out;
     }
-    let fs = bsdf_eval(x, wi);
     let cos_s = dot(wi, x.ns);
     beta *= fs * cos_s / pdf_dir;
     if depth >= RR_DEPTH {

@@ -108,13 +108,18 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     if SCENE_HAS_TEXTURES && material.texture >= 0 {
         albedo *= sample_texture(material.texture, uv);
     }
+    // Seen from below its shading horizon the surface reflects nothing (Tracer::intersect).
+    if dot(dir, ns) >= 0.0 {
+        albedo = vec3<f32>(0.0);
+    }
     out.albedo = albedo;
     return out;
 }
 
-// Lambertian fs = albedo / π for reflection into the side the ray arrived from.
+// Lambertian fs = albedo / π for reflection into the side the ray arrived from, above the
+// shading horizon too (Interaction::bsdf).
 fn bsdf_eval(x: Interaction, wi: vec3<f32>) -> vec3<f32> {
-    if dot(wi, x.ng) > 0.0 {
+    if dot(wi, x.ng) > 0.0 && dot(wi, x.ns) > 0.0 {
         return x.albedo * FRAC_1_PI;
     }
     return vec3<f32>(0.0);

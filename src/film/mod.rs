@@ -1,6 +1,7 @@
 //! The film: box-filtered RGB pixels, written as linear float EXR or sRGB PNG, and the image
 //! statistics the tests and `pathwave diff` use.
 
+pub mod heatmap;
 pub mod stats;
 
 use crate::{Error, Result};
@@ -99,15 +100,31 @@ impl Film {
     }
 
     fn encode_exr(&self, path: &Path) -> Result<Vec<u8>> {
+        self.encode_exr_with(path, None)
+    }
+
+    /// Writes a variance image (EXR), recording how many batches it was estimated from in the
+    /// header attribute `BATCHES_ATTRIBUTE`.
+    pub fn save_variance(&self, path: &Path, batches: u32) -> Result<()> {
+        write_atomically(path, &self.encode_exr_with(path, Some(batches))?)
+    }
+
+    fn encode_exr_with(&self, path: &Path, batches: Option<u32>) -> Result<Vec<u8>> {
         use exr::prelude::*;
         let w = self.width as usize;
-        let image = Image::from_channels(
+        let mut image = Image::from_channels(
             (w, self.height as usize),
             SpecificChannels::rgb(|p: Vec2<usize>| {
                 let v = self.pixels[p.y() * w + p.x()];
                 (v.x, v.y, v.z)
             }),
         );
+        if let Some(n) = batches {
+            image.layer_data.attributes.other.insert(
+                Text::from(BATCHES_ATTRIBUTE),
+                exr::meta::attribute::AttributeValue::I32(n as i32),
+            );
+        }
         let mut cursor = Cursor::new(Vec::new());
         // Sequential writing keeps the chunk order, so the same image gives the same bytes.
         image
@@ -182,6 +199,52 @@ impl Film {
             });
         }
         Ok(film)
+    }
+}
+
+/// The EXR header attribute of a variance image that says from how many independent batches it
+/// was estimated.
+pub const BATCHES_ATTRIBUTE: &str = "pathwave_batches";
+
+impl stats::Variance {
+    /// Reads a variance image; its batch count comes from `BATCHES_ATTRIBUTE`, or else from the
+    /// `passes` of the JSON settings beside the reference it belongs to (`REF_var.exr` beside
+    /// `REF.json`, as Mitsuba references here are laid out), or else is unknown.
+    pub fn load(path: &Path) -> Result<stats::Variance> {
+        let film = Film::load_exr(path)?;
+        let mut batches = None;
+        if let Ok(meta) = exr::meta::MetaData::read_from_file(path, false) {
+            for h in &meta.headers {
+                if let Some(exr::meta::attribute::AttributeValue::I32(n)) = h
+                    .own_attributes
+                    .other
+                    .get(&exr::meta::attribute::Text::from(BATCHES_ATTRIBUTE))
+                {
+                    batches = u32::try_from(*n).ok();
+                }
+            }
+        }
+        if batches.is_none() {
+            let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+            if let Some(reference) = stem.strip_suffix("_var") {
+                let json = path.with_file_name(format!("{reference}.json"));
+                if let Ok(text) = std::fs::read_to_string(json) {
+                    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+                    batches = v["passes"].as_u64().and_then(|n| u32::try_from(n).ok());
+                }
+            }
+        }
+        if film
+            .pixels
+            .iter()
+            .any(|p| !p.is_finite() || p.min_element() < 0.0)
+        {
+            return Err(Error::Image {
+                path: path.to_path_buf(),
+                message: "a variance image must be finite and non-negative".into(),
+            });
+        }
+        Ok(stats::Variance { film, batches })
     }
 }
 

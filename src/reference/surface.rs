@@ -86,12 +86,20 @@ impl<'a> Tracer<'a> {
             ng = -ng;
             ns = -ns;
         }
+        // Seen from below its shading horizon (a grazing ray near a smooth silhouette), the
+        // surface reflects nothing: fs needs both directions above both horizons, so that it is
+        // symmetric and path and light tracing integrate the same BSDF (`bsdf`).
+        let albedo = if dir.dot(ns) < 0.0 {
+            scene.albedo(hit.triangle, &attrs)
+        } else {
+            Vec3::ZERO
+        };
         Some(Some(Interaction {
             position: attrs.position,
             ng,
             ns,
             triangle: hit.triangle,
-            albedo: scene.albedo(hit.triangle, &attrs),
+            albedo,
         }))
     }
 
@@ -115,10 +123,13 @@ impl<'a> Tracer<'a> {
 }
 
 impl Interaction {
-    /// Lambertian fs(wo, wi) = albedo / π for reflection into the side the ray arrived from.
+    /// Lambertian fs(wo, wi) = albedo / π for reflection into the side the ray arrived from,
+    /// above the shading horizon too (the arriving direction's test is in `albedo`, see
+    /// `Tracer::intersect`). With shading normals this Lambertian loses the light between the two
+    /// horizons; every estimator loses the same (tests/data/scenes/smooth_white_sphere.gltf).
     #[inline]
     pub fn bsdf(&self, wi: Vec3) -> Vec3 {
-        if wi.dot(self.ng) > 0.0 {
+        if wi.dot(self.ng) > 0.0 && wi.dot(self.ns) > 0.0 {
             self.albedo * FRAC_1_PI
         } else {
             Vec3::ZERO
@@ -131,10 +142,11 @@ impl Interaction {
     pub fn sample_bsdf(&self, u: [f32; 2]) -> Option<(Vec3, f32, Vec3)> {
         let wi = warp::Frame::new(self.ns).to_world(warp::cosine_hemisphere(u));
         let pdf_dir = self.bsdf_pdf(wi);
-        if pdf_dir <= 0.0 {
+        let fs = self.bsdf(wi);
+        if pdf_dir <= 0.0 || fs == Vec3::ZERO {
             return None;
         }
-        Some((wi, pdf_dir, self.bsdf(wi) * wi.dot(self.ns) / pdf_dir))
+        Some((wi, pdf_dir, fs * wi.dot(self.ns) / pdf_dir))
     }
 
     /// The same in importance mode, for light leaving towards `wo`'s side: the factor is the
@@ -143,13 +155,14 @@ impl Interaction {
     pub fn sample_bsdf_adjoint(&self, wo: Vec3, u: [f32; 2]) -> Option<(Vec3, f32, Vec3)> {
         let wi = warp::Frame::new(self.ns).to_world(warp::cosine_hemisphere(u));
         let pdf_dir = self.bsdf_pdf(wi);
-        if pdf_dir <= 0.0 {
+        let fs = self.bsdf(wi);
+        if pdf_dir <= 0.0 || fs == Vec3::ZERO {
             return None;
         }
         let (ns, ng) = (self.ns, self.ng);
         let correction =
             wo.dot(ns).abs() * wi.dot(ng).abs() / (wo.dot(ng).abs() * wi.dot(ns).abs());
-        let factor = self.bsdf(wi) * correction * wi.dot(ns).abs() / pdf_dir;
+        let factor = fs * correction * wi.dot(ns).abs() / pdf_dir;
         Some((wi, pdf_dir, factor))
     }
 

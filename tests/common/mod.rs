@@ -2,7 +2,8 @@
 //! statistics, writing both images when a comparison fails.
 #![allow(dead_code)]
 
-use pathwave::film::{stats, Film};
+use pathwave::film::stats::{self, Bounds, Variance};
+use pathwave::film::{heatmap, Film};
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
 use std::path::PathBuf;
@@ -35,33 +36,114 @@ pub fn output_dir() -> PathBuf {
     d
 }
 
-/// Asserts the image statistics of `a` against `b`; on failure writes both as EXR.
+/// Renders `batches` independent batches of spp / batches samples on the CPU: their mean and the
+/// per-pixel variance of that mean (as `pathwave render --variance`).
+pub fn render_with_variance(
+    scene: &Scene,
+    integrator: Integrator,
+    spp: u32,
+    max_depth: u32,
+    seed: u32,
+    batches: u32,
+) -> (Film, Variance) {
+    let bvh = render::build_bvh(scene);
+    let settings = RenderSettings {
+        integrator,
+        spp,
+        max_depth,
+        seed,
+    };
+    let (r, _, v) = render::render_batches::<(), pathwave::Error>(&settings, batches, |s| {
+        let r = render::render_cpu(scene, &bvh, s, &|_| {})?;
+        assert_eq!(r.invalid_samples, 0, "non-finite samples");
+        Ok((r, None))
+    })
+    .expect("render");
+    (r.film, v)
+}
+
+/// Asserts the per-channel image statistics of `a` against `b` (mean ratio within `mean_tol`,
+/// every 16×16 block within `block_tol`); on failure writes both images and a heatmap.
 pub fn assert_agree(name: &str, a: &Film, b: &Film, mean_tol: f64, block_tol: f64) {
-    let c = stats::compare(a, b);
-    println!(
-        "{name}: mean ratio {:.5}, worst 16x16 block {:.4} at {:?}, relative MSE {:.3e}",
-        c.mean_ratio, c.worst_block_error, c.worst_block, c.relative_mse
+    assert_bounds(
+        name,
+        a,
+        b,
+        None,
+        None,
+        Bounds {
+            max_mean_err: Some(mean_tol),
+            max_block_err: Some(block_tol),
+            ..Bounds::default()
+        },
     );
-    let ok = (c.mean_ratio - 1.0).abs() <= mean_tol && c.worst_block_error <= block_tol;
-    if !ok {
+}
+
+/// Asserts `bounds` on `a` against `b`, with the z-test where `var_b` is given (at
+/// `bounds.alpha`, 0.01 if unset); on failure writes the images and a heatmap to
+/// target/test-output.
+pub fn assert_bounds(
+    name: &str,
+    a: &Film,
+    b: &Film,
+    var_a: Option<&Variance>,
+    var_b: Option<&Variance>,
+    mut bounds: Bounds,
+) -> stats::Comparison {
+    if var_b.is_some() && bounds.alpha.is_none() {
+        bounds.alpha = Some(0.01);
+    }
+    let c = stats::compare_with(a, b, var_a, var_b, bounds.alpha.unwrap_or(0.01));
+    println!("{name}:\n{}", c.report());
+    let failures = c.failures(&bounds);
+    if !failures.is_empty() {
         let dir = output_dir();
         a.save(&dir.join(format!("{name}_a.exr")), 0.0).unwrap();
         b.save(&dir.join(format!("{name}_b.exr")), 0.0).unwrap();
+        heatmap::write(
+            &dir.join(format!("{name}_error.png")),
+            a,
+            b,
+            var_a,
+            var_b,
+            &c,
+        )
+        .unwrap();
         panic!(
-            "{name}: mean ratio {:.5} (tolerance {mean_tol}), worst block {:.4} (tolerance {block_tol}); images in {}",
-            c.mean_ratio,
-            c.worst_block_error,
+            "{name}: {}; images and heatmap in {}",
+            failures.join("; "),
             dir.display()
         );
     }
+    c
 }
 
 /// lavapipe runs every dispatch on all cores: GPU tests take turns, so one test's timing is not
 /// another's load.
 pub static GPU_TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// The Vulkan device with validation on where the layer is installed, or None (and a message)
-/// without one; CI installs lavapipe and sets PATHWAVE_REQUIRE_GPU, so there it must exist.
+/// Says that the running test was not run, where a person sees it: straight to the process's
+/// stderr, which the test harness does not capture (it captures `print!` and `eprint!`). With
+/// `require` set in the environment, a skip fails the test instead (`.ci/run` sets both).
+pub fn skip(what: &str, why: &str, require: &str) {
+    use std::io::Write;
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a test")
+        .to_string();
+    assert!(
+        std::env::var_os(require).is_none(),
+        "{test}: {require} is set but {why}"
+    );
+    let _ = writeln!(
+        std::io::stderr(),
+        "NOT RUN ({what}): {test}: {why} (set {require} to make this a failure)"
+    );
+}
+
+/// The Vulkan device with validation on where the layer is installed, or None (and a line that
+/// the harness shows) without one; `.ci/run` installs lavapipe and sets PATHWAVE_REQUIRE_GPU,
+/// so there it must exist.
 pub fn gpu() -> Option<pathwave::gpu::Gpu> {
     use pathwave::gpu::Gpu;
     let validation = Gpu::validation_available();
@@ -71,11 +153,11 @@ pub fn gpu() -> Option<pathwave::gpu::Gpu> {
     match Gpu::with_validation(None, validation) {
         Ok(g) => Some(g),
         Err(e) => {
-            assert!(
-                std::env::var_os("PATHWAVE_REQUIRE_GPU").is_none(),
-                "PATHWAVE_REQUIRE_GPU is set but there is no Vulkan device: {e}"
+            skip(
+                "GPU test",
+                &format!("no Vulkan device ({e})"),
+                "PATHWAVE_REQUIRE_GPU",
             );
-            println!("skipped: no Vulkan device ({e})");
             None
         }
     }
