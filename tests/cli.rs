@@ -119,8 +119,129 @@ fn diff_prints_the_statistics() {
         assert!(out.contains(s), "diff output lacks {s}: {out}");
     }
     let o = pathwave(&["diff", a.to_str().unwrap(), "no-such.exr"]);
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(2), "a missing file is bad input");
     assert!(String::from_utf8_lossy(&o.stderr).contains("no-such.exr"));
+}
+
+/// Renders the smooth-normal scene (CPU, 32×32) with its variance.
+fn render_with_variance(out: &Path, var: &Path, spp: &str, seed: &str) {
+    let o = pathwave(&[
+        "render",
+        "tests/data/scenes/smooth_area.gltf",
+        "--backend",
+        "cpu",
+        "--spp",
+        spp,
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--seed",
+        seed,
+        "--output",
+        out.to_str().unwrap(),
+        "--variance",
+        var.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "render failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn diff_exits_by_its_bounds_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    render_with_variance(
+        Path::new(&p("ref.exr")),
+        Path::new(&p("ref_var.exr")),
+        "256",
+        "1",
+    );
+    render_with_variance(
+        Path::new(&p("a.exr")),
+        Path::new(&p("a_var.exr")),
+        "64",
+        "2",
+    );
+    // Two independent correct renders: every bound holds, the variances are found beside the
+    // images, and the heatmap is written.
+    let o = pathwave(&[
+        "diff",
+        &p("a.exr"),
+        &p("ref.exr"),
+        "--max-mean-err",
+        "0.02",
+        "--heatmap",
+        &p("error.png"),
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("z-test") && out.contains("16 batches"),
+        "{out}"
+    );
+    assert!(std::fs::metadata(p("error.png")).unwrap().len() > 1000);
+    // A bound that noise alone breaks: exit 1.
+    let o = pathwave(&["diff", &p("a.exr"), &p("ref.exr"), "--max-rel-mse", "1e-9"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("DIFFERS: relative MSE"));
+    // A 20% gain: the z-test sees it (tests/image_stats.rs shows 2% on longer renders).
+    let mut film = pathwave::film::Film::load_exr(Path::new(&p("a.exr"))).unwrap();
+    film.scale(1.2);
+    film.save(Path::new(&p("gain.exr")), 0.0).unwrap();
+    let o = pathwave(&[
+        "diff",
+        &p("gain.exr"),
+        &p("ref.exr"),
+        "--candidate-variance",
+        &p("a_var.exr"),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // Bad input is 2: different sizes, a non-EXR, NaN pixels.
+    let small = pathwave::film::Film::new(8, 8);
+    small.save(Path::new(&p("small.exr")), 0.0).unwrap();
+    std::fs::write(p("text.exr"), "not an image").unwrap();
+    let mut nan = pathwave::film::Film::load_exr(Path::new(&p("a.exr"))).unwrap();
+    nan.pixels[5].y = f32::NAN;
+    nan.save(Path::new(&p("nan.exr")), 0.0).unwrap();
+    for (bad, says) in [
+        ("small.exr", "sizes differ"),
+        ("text.exr", "text.exr"),
+        ("nan.exr", "pixel (5, 0) is not finite"),
+    ] {
+        let o = pathwave(&["diff", &p(bad), &p("ref.exr")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains(says), "{bad}: {err}");
+        assert!(!err.contains("panicked"), "{bad}: {err}");
+    }
+    // --variance needs batches that divide spp.
+    let o = pathwave(&[
+        "render",
+        "tests/data/scenes/smooth_area.gltf",
+        "--backend",
+        "cpu",
+        "--spp",
+        "10",
+        "--variance",
+        &p("v.exr"),
+        "--output",
+        &p("v_img.exr"),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--batches"));
+    assert!(
+        !Path::new(&p("v_img.exr")).exists(),
+        "no output after a refused render"
+    );
 }
 
 #[test]
