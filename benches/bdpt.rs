@@ -79,13 +79,13 @@ fn main() {
                 let samples = spp as f64 * (SIZE * SIZE) as f64;
                 println!(
                     "  {backend:6} {integrator:?}: {spp:4} spp in {seconds:5.2} s \
-                     ({:.3} M samples/s), relative MSE {:.3e} (× time {:.3e}), mean ratio {:.4}",
+                     ({:.3} M samples/s), relative MSE {:.3e} (× time {:.3e}), mean ratio {:.4?}",
                     samples / seconds * 1e-6,
-                    c.relative_mse,
-                    c.relative_mse * seconds,
+                    c.relative_mse_overall(),
+                    c.relative_mse_overall() * seconds,
                     c.mean_ratio
                 );
-                cost.push(c.relative_mse * seconds);
+                cost.push(c.relative_mse_overall() * seconds);
             }
             println!(
                 "  {backend:6} relative MSE × time, path / bdpt: {:.2}",

@@ -287,7 +287,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
         if !v.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
             bail!("{}: --variance must end in .exr", v.display());
         }
-        if args.batches < 2 || args.spp % args.batches != 0 {
+        if args.batches < 2 || !args.spp.is_multiple_of(args.batches) {
             bail!(
                 "--variance needs --batches of at least 2 that divides --spp ({} spp, {} batches)",
                 args.spp,

@@ -80,6 +80,12 @@ impl Comparison {
         (e, c, self.block_at[c])
     }
 
+    /// The relative MSE over all pixels and channels (the mean of the three): one figure of an
+    /// image's error, as benches/bdpt.rs reports it.
+    pub fn relative_mse_overall(&self) -> f64 {
+        self.relative_mse.iter().sum::<f64>() / 3.0
+    }
+
     /// The largest per-channel relative MSE, and its channel.
     pub fn worst_relative_mse(&self) -> (f64, usize) {
         worst_of(self.relative_mse)
@@ -89,27 +95,27 @@ impl Comparison {
     pub fn failures(&self, b: &Bounds) -> Vec<String> {
         let mut out = Vec::new();
         let (e, c) = self.mean_error();
-        if let Some(max) = b.max_mean_err.filter(|&m| !(e <= m)) {
+        if let Some(max) = b.max_mean_err.filter(|&m| !holds(e, m)) {
             out.push(format!(
                 "mean error {e:.5} in {} (mean ratio {:.5}) > {max}",
                 CHANNELS[c], self.mean_ratio[c]
             ));
         }
         let (e, c, at) = self.worst_block();
-        if let Some(max) = b.max_block_err.filter(|&m| !(e <= m)) {
+        if let Some(max) = b.max_block_err.filter(|&m| !holds(e, m)) {
             out.push(format!(
                 "worst 16x16 block error {e:.4} in {} at {at:?} > {max}",
                 CHANNELS[c]
             ));
         }
         let (e, c) = self.worst_relative_mse();
-        if let Some(max) = b.max_rel_mse.filter(|&m| !(e <= m)) {
+        if let Some(max) = b.max_rel_mse.filter(|&m| !holds(e, m)) {
             out.push(format!("relative MSE {e:.3e} in {} > {max}", CHANNELS[c]));
         }
         if let (Some(alpha), Some(z)) = (b.alpha, &self.z_test) {
             let differs = match b.max_outside {
-                Some(max) => !(z.fraction_outside <= max),
-                None => !(z.p_value >= alpha),
+                Some(max) => !holds(z.fraction_outside, max),
+                None => !holds(alpha, z.p_value),
             };
             if differs {
                 out.push(format!(
@@ -159,6 +165,11 @@ impl Comparison {
         }
         s
     }
+}
+
+/// `value <= bound`, false when either is NaN (a NaN statistic breaks every bound).
+fn holds(value: f64, bound: f64) -> bool {
+    value.partial_cmp(&bound).is_some_and(|o| o.is_le())
 }
 
 fn worst_of(v: [f64; 3]) -> (f64, usize) {
