@@ -335,15 +335,5 @@ pub fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
             .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let mut png = std::io::Cursor::new(Vec::new());
-    image::write_buffer_with_format(
-        &mut png,
-        &rgb,
-        w,
-        h,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| fail(e.to_string()))?;
-    crate::film::write_atomically(path, &png.into_inner())
+    crate::film::write_rgb8_png(path, &rgb, w, h)
 }

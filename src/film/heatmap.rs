@@ -155,15 +155,5 @@ pub fn write(
         }
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let mut png = std::io::Cursor::new(Vec::new());
-    image::write_buffer_with_format(
-        &mut png,
-        &rgb,
-        w,
-        h,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| fail(e.to_string()))?;
-    super::write_atomically(path, &png.into_inner())
+    super::write_rgb8_png(path, &rgb, w, h)
 }

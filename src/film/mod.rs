@@ -258,6 +258,24 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
+/// Encodes 8-bit RGB rows as PNG and writes them atomically (the plots and heatmaps).
+pub fn write_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
+    let mut png = Cursor::new(Vec::new());
+    image::write_buffer_with_format(
+        &mut png,
+        rgb,
+        width,
+        height,
+        image::ExtendedColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: format!("cannot encode PNG: {e}"),
+    })?;
+    write_atomically(path, &png.into_inner())
+}
+
 /// Writes `bytes` beside `path` under a temporary name, then renames it into place.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path
