@@ -14,7 +14,7 @@ override STRATEGY_KIND: u32 = 0u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_connect(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    let n = atomicLoad(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + 4u * push.b + STRATEGY_KIND)]);
+    let n = atomicLoad(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * push.b + STRATEGY_KIND)]);
     let split = n / 2u;
     for (var round = 0u; ; round++) {
         let items = claim_items(id.x, round, group.x, groups.x, claim_counter(CLAIM_STRATEGIES + STRATEGY_KIND, push.b), split, n);
@@ -32,7 +32,7 @@ fn connect_entry(i: u32) {
     let count = push.count;
     let k = push.b + 1u;
     // bdpt_enqueue's entry: slot | s << 24.
-    let entry = strategy_queue[min(STRATEGY_KIND, 3u) * count + i];
+    let entry = strategy_queue[min(STRATEGY_KIND, STRATEGY_KINDS - 1u) * count + i];
     let slot = entry & 0xffffffu;
     let s = entry >> 24u;
     let t = k + 1u - s;

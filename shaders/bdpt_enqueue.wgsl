@@ -8,9 +8,9 @@ override WORKGROUP_SIZE: u32 = 64u;
 
 fn enqueue(k: u32, kind: u32, slot: u32, s: u32) {
     let count = push.count;
-    let n = atomicAdd(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + 4u * (k - 1u) + kind)], 1u);
+    let n = atomicAdd(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind)], 1u);
     // Queues of at most `count` entries for kinds 0 to 2, then kind 3's (k - 2) × count.
-    strategy_queue[min(kind, 3u) * count + n] = slot | (s << 24u);
+    strategy_queue[min(kind, STRATEGY_KINDS - 1u) * count + n] = slot | (s << 24u);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

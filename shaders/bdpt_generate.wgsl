@@ -24,10 +24,10 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let pixel = push.first_pixel + slot;
     let sample = push.a;
 
-    // Camera: z0 and the ray through the jittered pixel position (dims::CAMERA = 0).
+    // Camera: z0 and the ray through the jittered pixel position (path::dims::CAMERA).
     bdpt_vertices[vertex_index(0u, slot, 0u)] = camera_vertex();
     bdpt_lengths[slot] = 1u;
-    let jitter = sample4(pixel, sample, 0u, params.seed);
+    let jitter = sample4(pixel, sample, PATH_DIM_CAMERA, params.seed);
     let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
     push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0);
 
@@ -36,8 +36,8 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     if params.emitter_count + params.has_environment == 0u {
         return;
     }
-    let u = sample4(pixel, sample, LIGHT_BASE, params.seed);
-    let ud = sample4(pixel, sample, LIGHT_BASE + 1u, params.seed);
+    let u = sample4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMITTER, params.seed);
+    let ud = sample4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMISSION_DIR, params.seed);
     let e = sample_emitter(u.xyz);
     let y0_index = vertex_index(1u, slot, 0u);
     bdpt_lengths[count + slot] = 1u;

@@ -76,8 +76,8 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
         if i + 1u >= params.max_depth {
             return;
         }
-        // light::dims::bsdf(i) = 1 + i: [u, v, roulette, -].
-        let ub = sample4(pixel, sample, LIGHT_BASE + 1u + i, params.seed);
+        // light::dims::BSDF: [u, v, roulette, -].
+        let ub = sample4(pixel, sample, LIGHT_BASE + light_dim_bsdf(i), params.seed);
         wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
         next_pdf = bsdf_pdf(x, wi);
         let fs = bsdf_eval(x, wi);
@@ -97,9 +97,9 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
         if i >= params.max_depth {
             return;
         }
-        // path::dims: emitter(i) = 2i - 1 holds the roulette number, bsdf(i) = 2i.
-        let u = sample4(pixel, sample, 2u * i - 1u, params.seed);
-        let ub = sample4(pixel, sample, 2u * i, params.seed);
+        // path::dims: EMITTER holds the roulette number.
+        let u = sample4(pixel, sample, path_dim_emitter(i), params.seed);
+        let ub = sample4(pixel, sample, path_dim_bsdf(i), params.seed);
         wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
         next_pdf = bsdf_pdf(x, wi);
         let fs = bsdf_eval(x, wi);

@@ -282,22 +282,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     }
-    if let Some(v) = &args.variance {
-        check_output_path(v)?;
-        if !v.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
-            bail!("{}: --variance must end in .exr", v.display());
-        }
-        if args.batches < 2 || !args.spp.is_multiple_of(args.batches) {
-            bail!(
-                "--variance needs --batches of at least 2 that divides --spp ({} spp, {} batches)",
-                args.spp,
-                args.batches
-            );
-        }
-        if args.bdpt_strategies.is_some() {
-            bail!("--variance and --bdpt-strategies do not go together");
-        }
-    }
+    check_variance_args(&args)?;
     let backend = if args.bdpt_strategies.is_some() {
         Chosen::Cpu
     } else {
@@ -553,6 +538,28 @@ fn run_devices() -> Result<()> {
             d.max_compute_workgroup_count_x,
             d.shader_buffer_int64_atomics
         );
+    }
+    Ok(())
+}
+
+/// `--variance` needs an EXR path, batches that divide spp, and no strategy images.
+fn check_variance_args(args: &RenderArgs) -> Result<()> {
+    let Some(v) = &args.variance else {
+        return Ok(());
+    };
+    check_output_path(v)?;
+    if !v.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+        bail!("{}: --variance must end in .exr", v.display());
+    }
+    if args.batches < 2 || !args.spp.is_multiple_of(args.batches) {
+        bail!(
+            "--variance needs --batches of at least 2 that divides --spp ({} spp, {} batches)",
+            args.spp,
+            args.batches
+        );
+    }
+    if args.bdpt_strategies.is_some() {
+        bail!("--variance and --bdpt-strategies do not go together");
     }
     Ok(())
 }

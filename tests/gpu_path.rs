@@ -320,3 +320,57 @@ fn claimed_and_indirect_queues_give_the_same_image() {
         );
     }
 }
+
+#[test]
+fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // Random rays from inside each scene's bounding sphere, through the GPU's 4-wide BVH
+    // (shaders/bvh_test.wgsl) and the CPU's binary one.
+    for file in [
+        "scenes/cornell.gltf",
+        "tests/data/scenes/smooth_area.gltf",
+        "tests/data/scenes/white_sphere.gltf",
+        "scenes/lamp.gltf",
+        "tests/data/models/OrientationTest/glTF-Binary/OrientationTest.glb",
+    ] {
+        let scene = load(file, 8, 8);
+        let bvh = render::build_bvh(&scene);
+        let rays = pathwave::wavefront::bvh_check::trace_random_rays(&gpu, &scene, &bvh, 20_000, 5)
+            .expect("GPU rays");
+        assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+        let (mut hits, mut differ, mut any_wrong) = (0, 0, 0);
+        for r in &rays {
+            let cpu = bvh.closest_hit(&pathwave::bvh::Ray {
+                origin: r.origin,
+                dir: r.dir,
+                t_max: f32::INFINITY,
+            });
+            match (r.hit, cpu) {
+                (None, None) => {}
+                (Some((t, _, _, tri)), Some(c)) => {
+                    hits += 1;
+                    // Another triangle at the same distance is a shared edge, not a difference.
+                    if tri != c.triangle && (t - c.t).abs() > 1e-4 * c.t.max(1.0) {
+                        differ += 1;
+                    }
+                    if r.any_before_half || !r.any_before_end {
+                        any_wrong += 1;
+                    }
+                }
+                _ => differ += 1,
+            }
+        }
+        println!(
+            "{file}: {hits} of {} rays hit; {differ} closest hits differ, {any_wrong} any-hit answers wrong",
+            rays.len()
+        );
+        assert!(
+            hits > 1000,
+            "{file}: too few hits ({hits}) to test anything"
+        );
+        // Rays through an edge may slip past on one side only: at most 1 in 5000.
+        assert!(differ <= 4, "{file}: {differ} rays differ");
+        assert!(any_wrong <= 4, "{file}: {any_wrong} any-hit answers wrong");
+    }
+}

@@ -2,7 +2,7 @@
 //! WGSL have the same size on both sides.
 
 use pathwave::gpu::shader::{self, Target};
-use pathwave::wavefront::{layout::shared_struct_sizes, prelude, SceneFeatures};
+use pathwave::wavefront::{layout::shared_structs, prelude, SceneFeatures};
 
 const TARGET: Target = Target {
     int64_atomics: true,
@@ -36,13 +36,43 @@ fn every_stage_composes_validates_and_compiles() {
 }
 
 #[test]
+fn every_feature_variant_compiles() {
+    // A scene selects its kernels' SCENE_HAS_* constants: every combination, both queue modes,
+    // every stage, the fused shade too, must validate and compile to SPIR-V.
+    for bits in 0..16u32 {
+        let features = SceneFeatures {
+            textures: bits & 1 != 0,
+            environment: bits & 2 != 0,
+            area_emitters: bits & 4 != 0,
+            vertex_colors: bits & 8 != 0,
+        };
+        for cpu_queues in [false, true] {
+            let pre = prelude(7, features, cpu_queues);
+            for stage in shader::STAGES {
+                let src = shader::compose(stage, &pre).unwrap();
+                let mut constants = vec![("WORKGROUP_SIZE", 64.0)];
+                if src.text.contains("override EXTEND") {
+                    constants.push(("EXTEND", 1.0));
+                }
+                shader::compile(stage, &src, TARGET, &constants)
+                    .unwrap_or_else(|e| panic!("{features:?}, cpu queues {cpu_queues}: {e}"));
+            }
+        }
+    }
+}
+
+#[test]
 fn shared_structs_match_naga_layout() {
+    // The WGSL is generated from the Rust definitions; this holds WGSL's layout rules (vec3
+    // alignment, padding) to Rust's repr(C), field by field.
     let src = shader::compose("shade", &prelude(21, SceneFeatures::ALL, false)).unwrap();
     let (module, _) = shader::validate("shade", &src, TARGET).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
-    for (name, rust_size) in shared_struct_sizes() {
-        let (handle, _) = module
+    let structs = shared_structs();
+    assert_eq!(structs.len(), 9, "every shared struct is listed");
+    for (name, rust_size, fields) in structs {
+        let (handle, ty) = module
             .types
             .iter()
             .find(|(_, t)| t.name.as_deref() == Some(name))
@@ -52,6 +82,49 @@ fn shared_structs_match_naga_layout() {
             wgsl_size, rust_size,
             "{name}: WGSL {wgsl_size} bytes, Rust {rust_size}"
         );
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+            panic!("{name} is not a struct in WGSL");
+        };
+        let wgsl: Vec<(String, usize)> = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+            .collect();
+        let rust: Vec<(String, usize)> = fields
+            .iter()
+            .map(|f| (f.name.to_string(), f.offset))
+            .collect();
+        assert_eq!(wgsl, rust, "{name}: fields (name, offset) differ");
+    }
+}
+
+#[test]
+fn no_shader_types_a_shared_struct_or_constant_itself() {
+    // The structs, their row loaders and the constants shared with Rust come from the prelude;
+    // a shader file that declared one again would shadow the generated one or fail to compose.
+    for (file, text) in shader::FILES {
+        for (name, _, _) in shared_structs() {
+            assert!(
+                !text.contains(&format!("struct {name} {{")),
+                "{file} declares struct {name}"
+            );
+        }
+        for generated in [
+            "fn load_wide_node",
+            "fn load_triangle",
+            "fn load_vertex",
+            "fn vertex_position",
+            "fn load_surface_material",
+            "fn load_texture",
+            "fn load_emitter",
+            "const NOT_EMISSIVE",
+            "const MISS",
+            "const RR_DEPTH",
+            "const STRATEGY_KINDS",
+            "fn path_dim_",
+            "fn light_dim_",
+        ] {
+            assert!(!text.contains(generated), "{file} has its own {generated}");
+        }
     }
 }
 

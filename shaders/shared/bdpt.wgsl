@@ -297,14 +297,14 @@ fn reverse_s1(slot: u32, t: u32, pt: BdptVertex, y: BdptVertex) -> Reverse {
     return Reverse(pdf_emit(y, pt), pdf_surface(pt, pm), pdf_surface(pt, y), 0.0, y.ng.w);
 }
 
-// s = 1, t ≥ 2: next-event estimation at z_{t-1}, dims::emitter(t - 1) = 2 (t - 1) - 1.
+// s = 1, t ≥ 2: next-event estimation at z_{t-1}, path::dims::EMITTER at t - 1.
 fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
     if vkind(pt) != KIND_SURFACE {
         return no_connection();
     }
     let z = vinteraction(pt);
-    let u = sample4(pixel, sample, 2u * (t - 1u) - 1u, params.seed);
+    let u = sample4(pixel, sample, path_dim_emitter(t - 1u), params.seed);
     let c = connect_emitter(z, u.xyz);
     if !c.valid {
         return no_connection();

@@ -33,9 +33,9 @@ struct Connection {
 fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connection {
     var out = Connection(vec4<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0u, false);
     (*st).alive = false;
-    // dims::EMITTER = 0: [choice, u, v, side]; dims::EMISSION_DIR = 1: [u, v, -, -]
-    let u = sample4(index, sample, 0u, params.seed);
-    let ud = sample4(index, sample, 1u, params.seed);
+    // dims::EMITTER: [choice, u, v, side]; dims::EMISSION_DIR: [u, v, -, -]
+    let u = sample4(index, sample, LIGHT_DIM_EMITTER, params.seed);
+    let ud = sample4(index, sample, LIGHT_DIM_EMISSION_DIR, params.seed);
     let s = sample_emitter(u.xyz);
     var origin: vec3<f32>;
     var dir: vec3<f32>;
@@ -142,8 +142,8 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
         return out;
     }
 
-    // Extend: dims::bsdf(i) = 1 + i: [u, v, roulette, -].
-    let ub = sample4(index, sample, 1u + i, params.seed);
+    // Extend: dims::BSDF: [u, v, roulette, -].
+    let ub = sample4(index, sample, light_dim_bsdf(i), params.seed);
     let wi = frame_to_world(y.ns, cosine_hemisphere(ub.xy));
     let pdf_dir = bsdf_pdf(y, wi);
     let fs = bsdf_eval(y, wi);

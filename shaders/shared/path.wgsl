@@ -28,10 +28,10 @@ struct ShadowRay {
     valid: bool,
 }
 
-// A camera path through pixel `pixel` for sample `sample`: the camera ray (dims::CAMERA = 0:
+// A camera path through pixel `pixel` for sample `sample`: the camera ray (dims::CAMERA:
 // [jitter x, jitter y, -, -]) and unit throughput.
 fn camera_path_start(pixel: u32, sample: u32) -> PathState {
-    let jitter = sample4(pixel, sample, 0u, params.seed);
+    let jitter = sample4(pixel, sample, PATH_DIM_CAMERA, params.seed);
     let px = pixel % params.width;
     let py = pixel / params.width;
     var st: PathState;
@@ -93,16 +93,16 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
         return out;
     }
 
-    // Strategy 2: next-event estimation; dims::emitter(depth) = 2·depth - 1.
-    let u = sample4(pixel, sample, 2u * depth - 1u, seed);
+    // Strategy 2: next-event estimation; dims::EMITTER.
+    let u = sample4(pixel, sample, path_dim_emitter(depth), seed);
     let c = connect_emitter(x, u.xyz);
     if c.valid {
         let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
         out = ShadowRay(c.origin, c.dir, beta * (c.value * weight), true);
     }
 
-    // Extend: wi ∝ cos θ about the shading normal; dims::bsdf(depth) = 2·depth.
-    let ub = sample4(pixel, sample, 2u * depth, seed);
+    // Extend: wi ∝ cos θ about the shading normal; dims::BSDF.
+    let ub = sample4(pixel, sample, path_dim_bsdf(depth), seed);
     let wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
     let pdf_dir = bsdf_pdf(x, wi);
     let fs = bsdf_eval(x, wi);

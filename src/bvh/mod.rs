@@ -36,17 +36,17 @@ impl BvhNode {
     }
 }
 
-/// A triangle as the traversal wants it: a vertex and two edges, in BVH leaf order.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct BvhTriangle {
-    pub v0: [f32; 3],
-    /// Index of the triangle in the scene.
-    pub scene_index: u32,
-    pub e1: [f32; 3],
-    pub _pad0: u32,
-    pub e2: [f32; 3],
-    pub _pad1: u32,
+crate::gpu::wgsl_struct::gpu_struct! {
+    /// A triangle as the traversal wants it: a vertex and two edges, in BVH leaf order.
+    "BvhTriangle" pub struct BvhTriangle {
+        pub v0: [f32; 3],
+        /// Index of the triangle in the scene.
+        pub scene_index: u32,
+        pub e1: [f32; 3],
+        pub _pad0: u32,
+        pub e2: [f32; 3],
+        pub _pad1: u32,
+    }
 }
 
 #[derive(Clone, Debug, Default)]

@@ -6,6 +6,7 @@ pub mod pipeline;
 pub mod shader;
 pub mod table;
 pub mod timing;
+pub mod wgsl_struct;
 
 pub use buffer::Buffer;
 pub use pipeline::{BindingTable, Kernel, Resource};

@@ -31,6 +31,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("bdpt_shade.wgsl"),
     shader_file!("bdpt_connect.wgsl"),
     shader_file!("bdpt_enqueue.wgsl"),
+    shader_file!("bvh_test.wgsl"),
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/tables.wgsl"),
     shader_file!("shared/queue.wgsl"),
@@ -65,6 +66,7 @@ pub const STAGES: &[&str] = &[
     "bdpt_shade",
     "bdpt_connect",
     "bdpt_enqueue",
+    "bvh_test",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

@@ -21,14 +21,20 @@ use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// Random-number layout of a light path (groups of four, `SampleStream::get4`).
+/// The shaders get the same layout generated from these (`wavefront::prelude`).
 pub mod dims {
+    use crate::sampling::rng::PerVertex;
     /// [emitter choice, position u, position v, emitting side]
     pub const EMITTER: u32 = 0;
     /// [direction u, direction v, -, -]
     pub const EMISSION_DIR: u32 = 1;
     /// At vertex y_i (i ≥ 1): [BSDF u, BSDF v, roulette, -]
+    pub const BSDF: PerVertex = PerVertex {
+        stride: 1,
+        offset: 1,
+    };
     pub fn bsdf(i: u32) -> u32 {
-        1 + i
+        BSDF.at(i)
     }
 }
 

@@ -11,16 +11,26 @@ use crate::scene::EmitterSample;
 use glam::Vec3;
 
 /// Random-number layout of a camera sample (groups of four, `SampleStream::get4`).
+/// The shaders get the same layout generated from these (`wavefront::prelude`).
 pub mod dims {
+    use crate::sampling::rng::PerVertex;
     /// [pixel jitter x, pixel jitter y, -, -]
     pub const CAMERA: u32 = 0;
     /// At vertex x_i (i ≥ 1): [emitter choice, emitter u, emitter v, roulette]
-    pub fn emitter(i: u32) -> u32 {
-        2 * i - 1
-    }
+    pub const EMITTER: PerVertex = PerVertex {
+        stride: 2,
+        offset: -1,
+    };
     /// At vertex x_i (i ≥ 1): [BSDF u, BSDF v, -, -]
+    pub const BSDF: PerVertex = PerVertex {
+        stride: 2,
+        offset: 0,
+    };
+    pub fn emitter(i: u32) -> u32 {
+        EMITTER.at(i)
+    }
     pub fn bsdf(i: u32) -> u32 {
-        2 * i
+        BSDF.at(i)
     }
 }
 

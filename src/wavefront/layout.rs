@@ -1,89 +1,141 @@
-//! The structs the wavefront shares with WGSL (`shaders/shared/types.wgsl`), one definition each
-//! on this side; `tests/gpu_shaders.rs` checks every size against naga's layout of the WGSL.
+//! The structs the wavefront shares with WGSL, one definition each, here: their WGSL declarations
+//! and table-row loaders are generated into every stage's prelude (`wgsl`), and
+//! `tests/gpu_shaders.rs` checks every field's offset against naga's layout of that WGSL.
 
-use crate::bvh::Bvh;
+use crate::bvh::{Bvh, BvhTriangle};
+use crate::gpu::wgsl_struct::{
+    declaration, field_loader, gpu_struct, loader, Field, GpuStruct, Read,
+};
 use crate::reference::Tracer;
 use crate::scene::{Scene, WrapMode};
-use bytemuck::{Pod, Zeroable};
 
-/// `Params` in WGSL: the camera and the scene-wide constants.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuParams {
-    pub cam_position: [f32; 4],
-    pub cam_right: [f32; 4],
-    pub cam_up: [f32; 4],
-    pub cam_forward: [f32; 4],
-    pub env_radiance: [f32; 4],
-    pub width: u32,
-    pub height: u32,
-    pub max_depth: u32,
-    pub seed: u32,
-    pub emitter_count: u32,
-    pub has_environment: u32,
-    pub epsilon: f32,
-    /// Path slots per tile (the stride of bdpt's vertex buffer; set by the schedule).
-    pub paths_in_flight: u32,
-    pub scene_sphere: [f32; 4],
+gpu_struct! {
+    /// Per-dispatch constants (16 bytes of push constants; the host pushes them as
+    /// [a, b, first_pixel, count]).
+    "Push" pub struct GpuPush {
+        /// Sample index (generate, shade), or which counter (dispatch_setup).
+        pub a: u32,
+        /// Bounce index (extend, shade, connect), or which dispatch entry (dispatch_setup).
+        pub b: u32,
+        /// First pixel of the tile.
+        pub first_pixel: u32,
+        /// Paths in the tile.
+        pub count: u32,
+    }
+}
+const _: () = assert!(std::mem::size_of::<GpuPush>() == std::mem::size_of::<[u32; 4]>());
+
+gpu_struct! {
+    /// The camera and the scene-wide constants.
+    "Params" pub struct GpuParams {
+        /// xyz: camera position; w: tan(yfov / 2).
+        pub cam_position: [f32; 4],
+        /// xyz: camera right; w: tan(yfov / 2) × aspect.
+        pub cam_right: [f32; 4],
+        pub cam_up: [f32; 4],
+        pub cam_forward: [f32; 4],
+        /// rgb: environment radiance; w: probability of choosing the environment.
+        pub env_radiance: [f32; 4],
+        pub width: u32,
+        pub height: u32,
+        pub max_depth: u32,
+        pub seed: u32,
+        /// Area emitters (the environment, when present, is entry `emitter_count` of the cdf).
+        pub emitter_count: u32,
+        pub has_environment: u32,
+        /// Ray offset from surfaces, scaled to the scene.
+        pub epsilon: f32,
+        /// Path slots per tile (the stride of bdpt's vertex buffer; set by the schedule).
+        pub paths_in_flight: u32,
+        /// xyz: centre of the scene's bounding sphere; w: its radius (light paths from the
+        /// environment).
+        pub scene_sphere: [f32; 4],
+    }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuVertex {
-    /// xyz position, w texture u.
-    pub position: [f32; 4],
-    /// xyz shading normal, w texture v.
-    pub normal: [f32; 4],
-    pub color: [f32; 4],
+gpu_struct! {
+    "Vertex" pub struct GpuVertex {
+        /// xyz: position; w: texture u.
+        pub position: [f32; 4],
+        /// xyz: shading normal; w: texture v.
+        pub normal: [f32; 4],
+        /// rgb: vertex colour.
+        pub color: [f32; 4],
+    }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuMaterial {
-    pub base_color: [f32; 4],
-    pub emission: [f32; 4],
-    pub texture: i32,
-    pub double_sided: u32,
-    pub _pad: [u32; 2],
+gpu_struct! {
+    "Material" pub struct GpuMaterial {
+        /// rgb: Lambertian albedo factor.
+        pub base_color: [f32; 4],
+        /// rgb: emitted radiance.
+        pub emission: [f32; 4],
+        /// Index into `textures`, or -1.
+        pub texture: i32,
+        pub double_sided: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuTexture {
-    pub width: u32,
-    pub height: u32,
-    pub offset: u32,
-    /// wrap_s | wrap_t << 8 (0 repeat, 1 mirrored repeat, 2 clamp to edge).
-    pub wrap: u32,
+gpu_struct! {
+    "Texture" pub struct GpuTexture {
+        pub width: u32,
+        pub height: u32,
+        /// First texel in `texels`.
+        pub offset: u32,
+        /// wrap_s | wrap_t << 8; 0 repeat, 1 mirrored repeat, 2 clamp to edge.
+        pub wrap: u32,
+    }
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuEmitter {
-    pub triangle: u32,
-    pub two_sided: u32,
-    pub area: f32,
-    pub pdf_select: f32,
-    pub radiance: [f32; 4],
+gpu_struct! {
+    "Emitter" pub struct GpuEmitter {
+        pub triangle: u32,
+        pub two_sided: u32,
+        pub area: f32,
+        /// Probability of choosing this emitter.
+        pub pdf_select: f32,
+        pub radiance: [f32; 4],
+    }
 }
 
-/// A node of the GPU's 4-wide BVH (`WideNode` in WGSL): up to four children's boxes, one axis
-/// bound per row for all four (so one visit tests all four with vector arithmetic), and their
-/// references. It is the binary tree collapsed: each wide node takes the place of a binary
-/// interior node and of its largest interior descendants, up to four children. A visit thus
-/// loads 7 table rows for four children, and a ray makes about half as many visits.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuWideNode {
-    pub min_x: [f32; 4],
-    pub min_y: [f32; 4],
-    pub min_z: [f32; 4],
-    pub max_x: [f32; 4],
-    pub max_y: [f32; 4],
-    pub max_z: [f32; 4],
-    /// A wide node's index, LEAF_BIT | first triangle << 4 | triangle count, or EMPTY_CHILD.
-    pub children: [u32; 4],
+gpu_struct! {
+    /// A node of the GPU's 4-wide BVH: up to four children's boxes, one axis bound per row for
+    /// all four (so one visit tests all four with vector arithmetic), and their references. It is
+    /// the binary tree collapsed: each wide node takes the place of a binary interior node and of
+    /// its largest interior descendants, up to four children. A visit thus loads 7 table rows for
+    /// four children, and a ray makes about half as many visits.
+    "WideNode" pub struct GpuWideNode {
+        pub min_x: [f32; 4],
+        pub min_y: [f32; 4],
+        pub min_z: [f32; 4],
+        pub max_x: [f32; 4],
+        pub max_y: [f32; 4],
+        pub max_z: [f32; 4],
+        /// A wide node's index, LEAF_BIT | first triangle << 4 | triangle count, or EMPTY_CHILD.
+        pub children: [u32; 4],
+    }
 }
+
+gpu_struct! {
+    /// A bdpt subpath vertex (`reference::bdpt::Vertex`), built on the device only.
+    "BdptVertex" pub struct GpuBdptVertex {
+        /// xyz: position, or the unit direction towards the environment; w: kind (bits, KIND_*).
+        pub position: [f32; 4],
+        /// xyz: geometric normal on the side the subpath arrived from; w: pdf_fwd.
+        pub ng: [f32; 4],
+        /// xyz: shading normal; w: pdf_rev.
+        pub ns: [f32; 4],
+        /// rgb: throughput up to and including this vertex (1 / p for y0).
+        pub beta: [f32; 4],
+        /// rgb: albedo; w: area emitter index (bits), or NOT_EMISSIVE.
+        pub albedo: [f32; 4],
+    }
+}
+
+/// The triangle of a ray's hit when it hits nothing (`Hit` in shared/bvh.wgsl).
+pub const MISS: u32 = u32::MAX;
 
 /// Marks a child reference as a leaf: LEAF_BIT | first triangle << 4 | triangle count. Without
 /// it, a reference is the index of the wide node to visit next.
@@ -161,23 +213,66 @@ pub fn wide_bvh(bvh: &Bvh) -> (Vec<GpuWideNode>, u32) {
     (out, depth)
 }
 
-/// `BdptVertex` in WGSL: one subpath vertex (`reference::bdpt::Vertex`); built on the device only.
-pub const BDPT_VERTEX_BYTES: usize = 80;
+/// Bytes of one bdpt subpath vertex in the vertex buffer.
+pub const BDPT_VERTEX_BYTES: usize = std::mem::size_of::<GpuBdptVertex>();
 
-/// The Rust side of each shared struct with its WGSL name, for the layout test.
-pub fn shared_struct_sizes() -> Vec<(&'static str, usize)> {
-    use std::mem::size_of;
+/// Each shared struct's WGSL name and fields, for the layout test.
+pub fn shared_structs() -> Vec<(&'static str, usize, Vec<Field>)> {
+    fn entry<T: GpuStruct>() -> (&'static str, usize, Vec<Field>) {
+        (T::WGSL_NAME, T::size(), T::fields())
+    }
     vec![
-        ("Params", size_of::<GpuParams>()),
-        ("WideNode", size_of::<GpuWideNode>()),
-        ("BvhTriangle", size_of::<crate::bvh::BvhTriangle>()),
-        ("Vertex", size_of::<GpuVertex>()),
-        ("Material", size_of::<GpuMaterial>()),
-        ("Texture", size_of::<GpuTexture>()),
-        ("Emitter", size_of::<GpuEmitter>()),
-        ("Push", 16),
-        ("BdptVertex", BDPT_VERTEX_BYTES),
+        entry::<GpuPush>(),
+        entry::<GpuParams>(),
+        entry::<GpuWideNode>(),
+        entry::<BvhTriangle>(),
+        entry::<GpuVertex>(),
+        entry::<GpuMaterial>(),
+        entry::<GpuTexture>(),
+        entry::<GpuEmitter>(),
+        entry::<GpuBdptVertex>(),
     ]
+}
+
+/// The WGSL of the shared structs and of the loaders of their table rows (each table of
+/// `wavefront::bindings` holds one struct), for the prelude.
+pub fn wgsl() -> String {
+    let mut s = String::new();
+    for d in [
+        declaration::<GpuPush>(),
+        declaration::<GpuParams>(),
+        declaration::<GpuWideNode>(),
+        declaration::<BvhTriangle>(),
+        declaration::<GpuVertex>(),
+        declaration::<GpuMaterial>(),
+        declaration::<GpuTexture>(),
+        declaration::<GpuEmitter>(),
+        declaration::<GpuBdptVertex>(),
+    ] {
+        s += &d;
+    }
+    s += &loader::<GpuWideNode>("load_wide_node", "nodes", &[]);
+    s += &loader::<BvhTriangle>("load_triangle", "triangles", &[]);
+    s += &field_loader::<GpuVertex>("vertex_position", "vertices", "position");
+    // Without vertex colours in the scene, every colour is white and its row is not loaded.
+    s += &loader::<GpuVertex>(
+        "load_vertex",
+        "vertices",
+        &[Read::When {
+            field: "color",
+            constant: "SCENE_HAS_VERTEX_COLORS",
+            otherwise: "vec4<f32>(1.0)",
+        }],
+    );
+    // Shading does not read a material's emission: every table row costs a fetch on lavapipe.
+    s += &loader::<GpuMaterial>(
+        "load_surface_material",
+        "materials",
+        &[Read::Skip("emission")],
+    );
+    s += &loader::<GpuTexture>("load_texture", "textures", &[]);
+    s += &loader::<GpuEmitter>("load_emitter", "emitters", &[]);
+    s
 }
 
 fn v4(v: glam::Vec3, w: f32) -> [f32; 4] {
@@ -242,7 +337,8 @@ impl SceneData {
                 emission: v4(m.emission, 0.0),
                 texture: m.base_color_texture.map_or(-1, |t| t as i32),
                 double_sided: m.double_sided as u32,
-                _pad: [0; 2],
+                _pad0: 0,
+                _pad1: 0,
             })
             .collect();
         let wrap = |w: WrapMode| match w {

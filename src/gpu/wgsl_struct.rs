@@ -1,0 +1,242 @@
+//! Structs shared with WGSL, defined once in Rust: `gpu_struct!` declares the `#[repr(C)]` struct
+//! and records each field's name, WGSL type, byte offset and doc comment, from which the WGSL
+//! declaration and the loaders of table rows (src/gpu/table.rs) are generated. The layout test
+//! (tests/gpu_shaders.rs) holds every field's offset against naga's layout of the generated WGSL.
+
+/// A Rust field type and the WGSL type with the same bytes.
+pub trait WgslType {
+    const WGSL: &'static str;
+}
+
+macro_rules! wgsl_type {
+    ($($rust:ty => $wgsl:literal),* $(,)?) => {
+        $(impl WgslType for $rust { const WGSL: &'static str = $wgsl; })*
+    };
+}
+wgsl_type!(
+    u32 => "u32",
+    i32 => "i32",
+    f32 => "f32",
+    [f32; 3] => "vec3<f32>",
+    [f32; 4] => "vec4<f32>",
+    [u32; 4] => "vec4<u32>",
+);
+
+/// One field of a shared struct.
+#[derive(Clone, Copy, Debug)]
+pub struct Field {
+    pub name: &'static str,
+    pub wgsl_type: &'static str,
+    pub offset: usize,
+    /// Its doc comment, lines joined by '\n' (becomes the WGSL comment).
+    pub doc: &'static str,
+}
+
+/// A struct with the same layout in Rust and WGSL.
+pub trait GpuStruct: Sized {
+    const WGSL_NAME: &'static str;
+    const DOC: &'static str;
+    fn fields() -> Vec<Field>;
+    fn size() -> usize {
+        std::mem::size_of::<Self>()
+    }
+}
+
+/// Declares a `#[repr(C)]` Pod struct shared with WGSL under the name given first, with
+/// `GpuStruct` for it. Field types must be `WgslType`s.
+macro_rules! gpu_struct {
+    (
+        $(#[doc = $sdoc:literal])*
+        $wgsl:literal pub struct $name:ident {
+            $( $(#[doc = $doc:literal])* pub $field:ident : $ty:ty ),* $(,)?
+        }
+    ) => {
+        $(#[doc = $sdoc])*
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+        pub struct $name {
+            $( $(#[doc = $doc])* pub $field: $ty ),*
+        }
+
+        impl $crate::gpu::wgsl_struct::GpuStruct for $name {
+            const WGSL_NAME: &'static str = $wgsl;
+            const DOC: &'static str = concat!($($sdoc, "\n",)* "");
+            fn fields() -> Vec<$crate::gpu::wgsl_struct::Field> {
+                vec![$($crate::gpu::wgsl_struct::Field {
+                    name: stringify!($field),
+                    wgsl_type: <$ty as $crate::gpu::wgsl_struct::WgslType>::WGSL,
+                    offset: std::mem::offset_of!($name, $field),
+                    doc: concat!($($doc, "\n",)* ""),
+                }),*]
+            }
+        }
+    };
+}
+pub(crate) use gpu_struct;
+
+fn comment(doc: &str, indent: &str) -> String {
+    doc.lines()
+        .map(|l| format!("{indent}//{}\n", l.trim_end()))
+        .collect()
+}
+
+/// The WGSL declaration of `T`, with its doc comments.
+pub fn declaration<T: GpuStruct>() -> String {
+    let mut s = comment(T::DOC, "");
+    s += &format!("struct {} {{\n", T::WGSL_NAME);
+    for f in T::fields() {
+        s += &comment(f.doc, "    ");
+        s += &format!("    {}: {},\n", f.name, f.wgsl_type);
+    }
+    s + "}\n"
+}
+
+/// How a loader reads one field of its struct.
+#[derive(Clone, Copy, Debug)]
+pub enum Read {
+    /// Not read: the field is the zero value of its type (rows that no field reads are never
+    /// loaded: on lavapipe each costs a fetch call).
+    Skip(&'static str),
+    /// Read only when the WGSL constant is true, otherwise the expression given.
+    When {
+        field: &'static str,
+        constant: &'static str,
+        otherwise: &'static str,
+    },
+}
+
+/// The expression that takes a field of type `ty` out of the 16-byte row `row` at 4-byte lane
+/// `lane`.
+fn extract(row: &str, lane: usize, ty: &str) -> String {
+    let c = ["x", "y", "z", "w"][lane];
+    match ty {
+        "vec4<f32>" => format!("bitcast<vec4<f32>>({row})"),
+        "vec4<u32>" => row.to_string(),
+        "vec3<f32>" => format!("bitcast<vec3<f32>>({row}.xyz)"),
+        "u32" => format!("{row}.{c}"),
+        "i32" | "f32" => format!("bitcast<{ty}>({row}.{c})"),
+        other => panic!("no row reader for {other}"),
+    }
+}
+
+fn rows_of<T: GpuStruct>() -> usize {
+    assert!(
+        T::size().is_multiple_of(16),
+        "{} is not a whole number of 16-byte rows",
+        T::WGSL_NAME
+    );
+    T::size() / 16
+}
+
+/// `fn NAME(i: u32) -> T`: element i of table `table`, whose rows hold `T`s one after another
+/// (src/gpu/table.rs), each row loaded once; `reads` says which fields to skip or guard.
+pub fn loader<T: GpuStruct>(name: &str, table: &str, reads: &[Read]) -> String {
+    let rows = rows_of::<T>();
+    let fields = T::fields();
+    let skipped = |f: &str| reads.iter().any(|r| matches!(r, Read::Skip(s) if *s == f));
+    let guard = |f: &str| {
+        reads.iter().find_map(|r| match r {
+            Read::When {
+                field,
+                constant,
+                otherwise,
+            } if *field == f => Some((*constant, *otherwise)),
+            _ => None,
+        })
+    };
+    let mut body = format!("    let base = {rows}u * i;\n");
+    // A row is loaded up front when a field read always needs it.
+    for r in 0..rows {
+        let needed = fields
+            .iter()
+            .any(|f| f.offset / 16 == r && !skipped(f.name) && guard(f.name).is_none());
+        if needed {
+            body += &format!("    let r{r} = table_row({table}, base + {r}u);\n");
+        }
+    }
+    let mut args = Vec::new();
+    for f in &fields {
+        let (r, lane) = (f.offset / 16, f.offset % 16 / 4);
+        if skipped(f.name) {
+            args.push(format!("{}()", f.wgsl_type));
+        } else if let Some((constant, otherwise)) = guard(f.name) {
+            let row = format!("table_row({table}, base + {r}u)");
+            body += &format!(
+                "    var {name} = {otherwise};\n    if {constant} {{\n        {name} = {};\n    }}\n",
+                extract(&row, lane, f.wgsl_type),
+                name = f.name,
+            );
+            args.push(f.name.to_string());
+        } else {
+            args.push(extract(&format!("r{r}"), lane, f.wgsl_type));
+        }
+    }
+    for r in reads {
+        let f = match r {
+            Read::Skip(f) => f,
+            Read::When { field, .. } => field,
+        };
+        assert!(
+            fields.iter().any(|x| x.name == *f),
+            "{}: no field {f}",
+            T::WGSL_NAME
+        );
+    }
+    format!(
+        "fn {name}(i: u32) -> {} {{\n{body}    return {}({});\n}}\n",
+        T::WGSL_NAME,
+        T::WGSL_NAME,
+        args.join(", ")
+    )
+}
+
+/// `fn NAME(i: u32) -> type`: field `field` of element i of table `table` alone, one row read.
+pub fn field_loader<T: GpuStruct>(name: &str, table: &str, field: &str) -> String {
+    let rows = rows_of::<T>();
+    let f = T::fields()
+        .into_iter()
+        .find(|f| f.name == field)
+        .unwrap_or_else(|| panic!("{}: no field {field}", T::WGSL_NAME));
+    let row = format!("table_row({table}, {rows}u * i + {}u)", f.offset / 16);
+    format!(
+        "fn {name}(i: u32) -> {} {{\n    return {};\n}}\n",
+        f.wgsl_type,
+        extract(&row, f.offset % 16 / 4, f.wgsl_type)
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    gpu_struct! {
+        /// A test struct.
+        "Sample" pub struct Sample {
+            /// First row.
+            pub a: [f32; 4],
+            pub b: u32,
+            pub c: f32,
+            pub d: i32,
+            pub e: u32,
+        }
+    }
+
+    #[test]
+    fn declarations_and_loaders_follow_the_rust_layout() {
+        let d = declaration::<Sample>();
+        assert!(d.contains("// A test struct.\nstruct Sample {\n    // First row.\n    a: vec4<f32>,\n    b: u32,"), "{d}");
+        let l = loader::<Sample>("load_sample", "things", &[Read::Skip("a")]);
+        assert!(!l.contains("base + 0u"), "a skipped row is not loaded: {l}");
+        assert!(
+            l.contains(
+                "return Sample(vec4<f32>(), r1.x, bitcast<f32>(r1.y), bitcast<i32>(r1.z), r1.w);"
+            ),
+            "{l}"
+        );
+        let f = field_loader::<Sample>("sample_c", "things", "c");
+        assert!(
+            f.contains("bitcast<f32>(table_row(things, 2u * i + 1u).y)"),
+            "{f}"
+        );
+    }
+}

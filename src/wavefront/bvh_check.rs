@@ -1,0 +1,107 @@
+//! The GPU's 4-wide BVH traversal on its own: random rays through it (shaders/bvh_test.wgsl), so
+//! a test can hold its hits to the CPU BVH's.
+
+use super::layout::{self, SceneData};
+use super::options::{GpuOptions, Plan};
+use super::prelude::{prelude, SceneFeatures};
+use super::resources::{Resources, TableSources};
+use crate::bvh::Bvh;
+use crate::gpu::{Gpu, Kernel};
+use crate::render::{Integrator, RenderSettings};
+use crate::scene::Scene;
+use crate::Result;
+use ash::vk;
+
+/// One random ray and what the GPU found along it.
+#[derive(Clone, Copy, Debug)]
+pub struct TracedRay {
+    pub origin: glam::Vec3,
+    pub dir: glam::Vec3,
+    /// The closest hit: distance, barycentrics and scene triangle; `None` for a miss.
+    pub hit: Option<(f32, f32, f32, u32)>,
+    /// any_hit before half the closest hit's distance, and before just past it.
+    pub any_before_half: bool,
+    pub any_before_end: bool,
+}
+
+/// Traces `count` random rays (from `seed`) that start inside the scene's bounding sphere.
+pub fn trace_random_rays(
+    gpu: &Gpu,
+    scene: &Scene,
+    bvh: &Bvh,
+    count: u32,
+    seed: u32,
+) -> Result<Vec<TracedRay>> {
+    let settings = RenderSettings {
+        integrator: Integrator::Path,
+        spp: 1,
+        max_depth: 1,
+        seed,
+    };
+    let options = GpuOptions {
+        wavefront_size: Some(count),
+        ..Default::default()
+    };
+    // One path slot per ray: the plan of a render with `count` pixels.
+    let plan = Plan::new(gpu, &settings, &options, count.max(1))?;
+    let mut data = SceneData::new(scene, bvh, 1, seed);
+    let bounds = scene.bounds();
+    let c = bounds.center();
+    data.params.scene_sphere = [c.x, c.y, c.z, 0.5 * bounds.extent().length()];
+    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
+    let sources = TableSources {
+        data: &data,
+        bvh,
+        wide_nodes: &wide_nodes,
+    };
+    let res = Resources::new(gpu, &plan, &data, &sources)?;
+    let pre = prelude(wide_depth, SceneFeatures::of(scene), false);
+    let wg = plan.workgroup_size;
+    let kernel = Kernel::new(
+        gpu,
+        &res.table,
+        &pre,
+        "bvh_test",
+        &[("WORKGROUP_SIZE", wg as f64)],
+    )?;
+    gpu.run_once("tracing the test rays", |cb| unsafe {
+        let d = &gpu.device;
+        d.cmd_bind_descriptor_sets(
+            cb,
+            vk::PipelineBindPoint::COMPUTE,
+            res.table.layout,
+            0,
+            &[res.table.set],
+            &[],
+        );
+        d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+        let push = [0u32, 0, 0, count];
+        d.cmd_push_constants(
+            cb,
+            res.table.layout,
+            vk::ShaderStageFlags::COMPUTE,
+            0,
+            bytemuck::cast_slice(&push),
+        );
+        d.cmd_dispatch(cb, count.div_ceil(wg), 1, 1);
+        gpu.barrier_to_host(cb);
+    })?;
+    let n = count as usize;
+    let origins: Vec<[f32; 4]> = res.buffer("ray_origin").download(gpu, n)?;
+    let dirs: Vec<[f32; 4]> = res.buffer("ray_dir").download(gpu, n)?;
+    let hits: Vec<[f32; 4]> = res.buffer("hits").download(gpu, n)?;
+    let any: Vec<[f32; 4]> = res.buffer("shadow_value").download(gpu, n)?;
+    Ok((0..n)
+        .map(|i| {
+            let triangle = hits[i][3].to_bits();
+            TracedRay {
+                origin: glam::Vec4::from(origins[i]).truncate(),
+                dir: glam::Vec4::from(dirs[i]).truncate(),
+                hit: (triangle != layout::MISS)
+                    .then_some((hits[i][0], hits[i][1], hits[i][2], triangle)),
+                any_before_half: any[i][0] != 0.0,
+                any_before_end: any[i][1] != 0.0,
+            }
+        })
+        .collect())
+}

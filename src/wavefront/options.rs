@@ -1,0 +1,196 @@
+//! The choices a wavefront render takes, and what they and the device make of it (`Plan`).
+
+use super::layout;
+use super::prelude::MAX_BOUNCES;
+use crate::gpu::Gpu;
+use crate::render::{Integrator, RenderSettings};
+use crate::{Error, Result};
+use serde::Serialize;
+
+/// Threads per workgroup of every stage by default (the WGSL `WORKGROUP_SIZE` override).
+pub const WORKGROUP_SIZE: u32 = 64;
+/// Workgroups of each queue stage's dispatch where the stages claim their items: one per
+/// lavapipe thread, each of which claims chunks of the queue until none are left. None: an
+/// indirect dispatch, one invocation per item.
+fn claim_groups(gpu: &Gpu, queues: Queues) -> Result<Option<u32>> {
+    let possible = gpu.info.device_type == "CPU" && gpu.info.subgroup_reductions;
+    match queues {
+        Queues::Indirect => return Ok(None),
+        Queues::Auto if !possible => return Ok(None),
+        Queues::Claimed if !possible => {
+            return Err(Error::Settings(format!(
+                "--queues claimed needs a CPU Vulkan device (lavapipe) with subgroup reductions \
+                 in compute shaders; {} is a {} device{}",
+                gpu.info.name,
+                gpu.info.device_type,
+                if gpu.info.subgroup_reductions {
+                    ""
+                } else {
+                    " without them"
+                }
+            )))
+        }
+        _ => {}
+    }
+    // lavapipe runs LP_NUM_THREADS threads, by default one per core; a group more than it has
+    // threads finds the queue used up and returns at once.
+    let threads = std::env::var("LP_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get() as u32));
+    Ok(Some(threads.max(1)))
+}
+
+/// The most bdpt paths in flight whose subpath vertices fit one storage buffer and whose strategy
+/// queues (up to max_depth + 1 entries per path and path length) fit one dispatch.
+fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
+    let per_path = 2 * (max_depth as u64 + 1) * layout::BDPT_VERTEX_BYTES as u64;
+    let by_memory = gpu.limits.max_storage_buffer_range as u64 / per_path;
+    let by_groups = gpu.limits.max_compute_work_group_count[0] as u64 * workgroup_size as u64
+        / (max_depth as u64 + 1);
+    // Queue entries hold the slot in 24 bits (bdpt_enqueue.wgsl).
+    by_memory.min(by_groups).clamp(1, 1 << 24) as u32
+}
+
+/// Paths in flight for a device when the user does not say: enough to fill it.
+pub fn default_wavefront_size(gpu: &Gpu, pixels: u32) -> u32 {
+    let per_device = if gpu.info.device_type == "CPU" {
+        1 << 16
+    } else {
+        1 << 20
+    };
+    per_device.min(pixels)
+}
+
+/// How light-tracing splats accumulate.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Splat {
+    /// 32.32 fixed point in u32 word pairs: exact and bit-identical from run to run.
+    #[default]
+    Fixed,
+    /// f32 added by compare-and-swap: the order of the adds changes the low bits.
+    Float,
+}
+
+/// How the GPU runs the paths.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Schedule {
+    /// Stages in dispatches of their own, paths in queues between them; shade finds each ray's
+    /// closest hit itself (extend and shade in one dispatch).
+    #[default]
+    Wavefront,
+    /// As the wavefront, with extend in a dispatch of its own: every stage timed apart.
+    Staged,
+    /// Whole paths in one dispatch, with the same shared shader functions.
+    Megakernel,
+}
+
+/// How the wavefront's queue stages share out their items.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Queues {
+    /// Claimed on CPU devices that have the subgroup operations it needs, indirect elsewhere.
+    #[default]
+    Auto,
+    /// A workgroup per lavapipe thread, claiming chunks of the queue until none are left (CPU
+    /// devices only: shared/queue_cpu.wgsl relies on lavapipe's lockstep subgroups).
+    Claimed,
+    /// An indirect dispatch of one invocation per item, sized by dispatch_setup.
+    Indirect,
+}
+
+/// Choices that only the GPU backend has.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GpuOptions {
+    /// Paths in flight (default: chosen from the device).
+    pub wavefront_size: Option<u32>,
+    pub splat: Splat,
+    pub schedule: Schedule,
+    pub queues: Queues,
+    /// Threads per workgroup (default `WORKGROUP_SIZE`).
+    pub workgroup_size: Option<u32>,
+}
+
+/// What the settings, the options and the device make of a render: its sizes and its schedule.
+#[derive(Clone, Copy, Debug)]
+pub struct Plan {
+    pub integrator: Integrator,
+    pub schedule: Schedule,
+    pub float_splats: bool,
+    pub workgroup_size: u32,
+    /// Path slots per tile.
+    pub capacity: u32,
+    /// Segments, cut at MAX_BOUNCES (the counters have that many).
+    pub max_depth: u32,
+    /// Extension rays per pass: camera paths extend once per segment; light paths once less,
+    /// since the camera connection makes the last segment (bdpt: both subpaths in the same
+    /// bounces).
+    pub bounces: u32,
+    /// Workgroups of each queue stage where the stages claim their items (`claim_groups`).
+    pub claim_groups: Option<u32>,
+    pub pixels: u32,
+}
+
+impl Plan {
+    pub fn new(
+        gpu: &Gpu,
+        settings: &RenderSettings,
+        options: &GpuOptions,
+        pixels: u32,
+    ) -> Result<Plan> {
+        let workgroup_size = options.workgroup_size.unwrap_or(WORKGROUP_SIZE);
+        if workgroup_size == 0 || workgroup_size > gpu.limits.max_compute_work_group_invocations {
+            return Err(Error::Settings(format!(
+                "workgroup size {workgroup_size} is outside 1..={} for this device",
+                gpu.limits.max_compute_work_group_invocations
+            )));
+        }
+        let max_depth = settings.max_depth.min(MAX_BOUNCES);
+        let mut capacity = options
+            .wavefront_size
+            .unwrap_or_else(|| default_wavefront_size(gpu, pixels))
+            .clamp(1, pixels);
+        let bdpt = settings.integrator == Integrator::Bdpt;
+        if bdpt && options.wavefront_size.is_none() {
+            capacity = capacity.min(bdpt_max_paths(gpu, max_depth, workgroup_size));
+        }
+        if capacity.div_ceil(workgroup_size) > gpu.limits.max_compute_work_group_count[0] {
+            return Err(Error::Settings(format!(
+                "--wavefront-size {capacity} needs more workgroups than the device's limit of {}",
+                gpu.limits.max_compute_work_group_count[0]
+            )));
+        }
+        if options.schedule == Schedule::Megakernel && bdpt {
+            return Err(Error::Settings(
+                "bdpt runs as a wavefront only (--kernel wavefront)".into(),
+            ));
+        }
+        let light = settings.integrator == Integrator::Light;
+        Ok(Plan {
+            integrator: settings.integrator,
+            schedule: options.schedule,
+            float_splats: options.splat == Splat::Float,
+            workgroup_size,
+            capacity,
+            max_depth,
+            bounces: if light { max_depth - 1 } else { max_depth },
+            claim_groups: claim_groups(gpu, options.queues)?,
+            pixels,
+        })
+    }
+
+    pub fn light(&self) -> bool {
+        self.integrator == Integrator::Light
+    }
+
+    pub fn bdpt(&self) -> bool {
+        self.integrator == Integrator::Bdpt
+    }
+
+    /// Light tracing and bdpt splat every contribution; path tracing owns a film entry per pixel.
+    pub fn splats(&self) -> bool {
+        self.light() || self.bdpt()
+    }
+}

@@ -1,0 +1,122 @@
+//! What every stage is composed with: the counter layout, the scene's features, and the WGSL
+//! prelude that carries them with the bindings, the shared structs and the constants the shaders
+//! share with the CPU reference (one definition each, on this side).
+
+use super::{layout, resources};
+use crate::scene::Scene;
+
+/// Bounces a pass records at most (the counter layout in types.wgsl).
+pub const MAX_BOUNCES: u32 = 64;
+/// Counter layout: ray queue sizes per bounce, shadow-ray counts per bounce, the count of
+/// non-finite samples dropped, then bdpt's strategy queue sizes (the WGSL gets these in its
+/// prelude).
+pub const SHADOW_COUNTERS: u32 = MAX_BOUNCES;
+pub const INVALID_COUNTER: u32 = 2 * MAX_BOUNCES;
+/// bdpt: the sizes of the four strategy queues (one per kind) of each path length.
+pub const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
+/// The back ends' counts of the ray and shadow-ray queues (shared/queue.wgsl), in the order of
+/// their fronts'.
+pub const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
+/// The items claimed so far by each queue stage and bounce, two counters each (the halves of
+/// shared/queue_cpu.wgsl): extend, shade, connect, then bdpt_connect's kinds (shared/queue.wgsl's
+/// CLAIM_* stages).
+pub const CLAIM_COUNTERS: u32 = TAIL_COUNTERS + INVALID_COUNTER;
+pub const CLAIM_STAGES: u32 = 3 + STRATEGY_KINDS;
+pub const COUNTERS: usize = (CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES) as usize;
+/// Counter c is word COUNTER_STRIDE · c of its buffer: each on its own 64-byte cache line, so
+/// lavapipe's two threads, one appending to a queue while the other reads the counts of the
+/// queue it works on, do not pass a shared line back and forth.
+pub const COUNTER_STRIDE: u32 = 16;
+/// dispatch_setup's second (counter, entry) pair is unused.
+pub const NO_ENTRY: u32 = u32::MAX;
+
+/// Kinds of bdpt strategy, one pipeline each (bdpt_connect.wgsl's STRATEGY_KIND).
+pub const STRATEGY_KINDS: u32 = 4;
+const _: () = assert!(
+    STRATEGY_KINDS.is_multiple_of(2),
+    "dispatch_setup sizes two kinds at once"
+);
+
+/// What a scene has, as constants of every stage: code for what it lacks folds away. lavapipe
+/// runs every branch of a kernel for every lane, so an untaken branch is not free there (the
+/// texture lookup alone was 15% of `shade` on the Cornell box, which has no texture).
+#[derive(Clone, Copy, Debug)]
+pub struct SceneFeatures {
+    pub textures: bool,
+    pub environment: bool,
+    pub area_emitters: bool,
+    /// Some vertex has a colour other than white (COLOR_0).
+    pub vertex_colors: bool,
+}
+
+impl SceneFeatures {
+    /// Everything: what the shader tests compile.
+    pub const ALL: SceneFeatures = SceneFeatures {
+        textures: true,
+        environment: true,
+        area_emitters: true,
+        vertex_colors: true,
+    };
+
+    pub fn of(scene: &Scene) -> SceneFeatures {
+        SceneFeatures {
+            textures: !scene.textures.is_empty(),
+            environment: scene.emitters.environment.is_some(),
+            area_emitters: !scene.emitters.triangles.is_empty(),
+            vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec3::ONE),
+        }
+    }
+}
+
+/// The WGSL prelude every stage is composed with: the bindings, the traversal stack size for a
+/// wide BVH of `wide_depth` levels, the scene's features, how the queues are shared out, and the
+/// constants the shaders share with the CPU reference (one definition each, on this side).
+///
+/// `cpu_queues` (lavapipe; see `claim_groups`): shared/queue_cpu.wgsl, where appends take one
+/// atomic per subgroup and the queue stages claim their items in chunks, instead of
+/// shared/queue_gpu.wgsl, one atomic per append and one item per invocation.
+pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> String {
+    // A visit stacks at most three children: the stack never holds more than three entries per
+    // level of the path to the node being visited.
+    let stack = 3 * wide_depth + 1;
+    format!(
+        "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
+         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
+         const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
+         const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
+         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
+         const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n{}{}\
+         #import {}\n",
+        crate::gpu::pipeline::declarations(&resources::bindings()),
+        features.textures,
+        features.environment,
+        features.area_emitters,
+        features.vertex_colors,
+        crate::reference::RR_DEPTH,
+        crate::reference::bdpt::dims::LIGHT_BASE,
+        crate::gpu::table::WIDTH,
+        layout::LEAF_BIT,
+        layout::EMPTY_CHILD,
+        crate::scene::emitters::NOT_EMISSIVE,
+        layout::MISS,
+        random_number_layout(),
+        layout::wgsl(),
+        if cpu_queues { "queue_cpu" } else { "queue_gpu" },
+    )
+}
+
+/// The integrators' random-number groups per vertex (reference::{path, light}::dims), as WGSL.
+fn random_number_layout() -> String {
+    use crate::reference::{light, path};
+    format!(
+        "const PATH_DIM_CAMERA: u32 = {}u;\n{}{}const LIGHT_DIM_EMITTER: u32 = {}u;\n\
+         const LIGHT_DIM_EMISSION_DIR: u32 = {}u;\n{}",
+        path::dims::CAMERA,
+        path::dims::EMITTER.wgsl("path_dim_emitter"),
+        path::dims::BSDF.wgsl("path_dim_bsdf"),
+        light::dims::EMITTER,
+        light::dims::EMISSION_DIR,
+        light::dims::BSDF.wgsl("light_dim_bsdf"),
+    )
+}

@@ -1,0 +1,380 @@
+//! Every resource the stages bind, from one list (`LIST`): the WGSL binding declarations come
+//! from it, and so do the tables and buffers of a render, in binding order.
+
+use super::layout::{self, SceneData, BDPT_VERTEX_BYTES};
+use super::options::Plan;
+use super::prelude::{COUNTERS, COUNTER_STRIDE, STRATEGY_KINDS};
+use crate::bvh::Bvh;
+use crate::gpu::pipeline::{Binding, BindingKind};
+use crate::gpu::{BindingTable, Buffer, Gpu, Resource, Table};
+use crate::Result;
+
+/// What the scene's tables are made from.
+pub struct TableSources<'a> {
+    pub data: &'a SceneData,
+    pub bvh: &'a Bvh,
+    pub wide_nodes: &'a [layout::GpuWideNode],
+}
+
+enum Contents {
+    /// The scene-wide constants (`Params`), read-only.
+    Params,
+    /// A table of the scene's read-only data (src/gpu/table.rs), uploaded once.
+    Table(fn(&Gpu, &str, &TableSources) -> Result<Table>),
+    /// Path state, queues, counters or films: a storage buffer of `ty` elements, its size from
+    /// the plan; host-visible where the host reads it between batches; `path_state` counts it
+    /// in the stats' path-state memory.
+    Buffer {
+        ty: &'static str,
+        bytes: fn(&Plan) -> u64,
+        host: bool,
+        path_state: bool,
+    },
+}
+
+struct Entry {
+    /// The WGSL name.
+    name: &'static str,
+    /// The debug name.
+    label: &'static str,
+    contents: Contents,
+}
+
+const fn table(
+    name: &'static str,
+    label: &'static str,
+    upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
+) -> Entry {
+    Entry {
+        name,
+        label,
+        contents: Contents::Table(upload),
+    }
+}
+
+const fn buffer(
+    name: &'static str,
+    label: &'static str,
+    ty: &'static str,
+    bytes: fn(&Plan) -> u64,
+    path_state: bool,
+) -> Entry {
+    Entry {
+        name,
+        label,
+        contents: Contents::Buffer {
+            ty,
+            bytes,
+            host: false,
+            path_state,
+        },
+    }
+}
+
+/// A buffer the host reads and resets between batches.
+const fn host_buffer(
+    name: &'static str,
+    label: &'static str,
+    ty: &'static str,
+    bytes: fn(&Plan) -> u64,
+) -> Entry {
+    Entry {
+        name,
+        label,
+        contents: Contents::Buffer {
+            ty,
+            bytes,
+            host: true,
+            path_state: false,
+        },
+    }
+}
+
+const V4: &str = "array<vec4<f32>>";
+const U32: &str = "array<u32>";
+const ATOMIC: &str = "array<atomic<u32>>";
+
+fn n(p: &Plan) -> u64 {
+    p.capacity as u64
+}
+/// bdpt has two rays per path (camera and light subpath).
+fn rays_per_path(p: &Plan) -> u64 {
+    if p.bdpt() {
+        2
+    } else {
+        1
+    }
+}
+/// bdpt: up to max_depth + 1 connections per path and path length.
+fn connections_per_path(p: &Plan) -> u64 {
+    if p.bdpt() {
+        p.max_depth as u64 + 1
+    } else {
+        1
+    }
+}
+/// `bytes` for bdpt, a placeholder of 16 bytes for the others.
+fn bdpt_only(p: &Plan, bytes: u64) -> u64 {
+    if p.bdpt() {
+        bytes
+    } else {
+        16
+    }
+}
+
+/// Every binding of the schedule, in binding order.
+const LIST: &[Entry] = &[
+    Entry {
+        name: "params",
+        label: "params",
+        contents: Contents::Params,
+    },
+    table("nodes", "bvh nodes", |g, l, s| {
+        Table::upload(g, l, s.wide_nodes)
+    }),
+    table("triangles", "bvh triangles", |g, l, s| {
+        Table::upload(g, l, &s.bvh.triangles)
+    }),
+    table("tri_info", "triangle vertices and materials", |g, l, s| {
+        Table::upload(g, l, &s.data.tri_info)
+    }),
+    table("vertices", "vertices", |g, l, s| {
+        Table::upload(g, l, &s.data.vertices)
+    }),
+    table("materials", "materials", |g, l, s| {
+        Table::upload(g, l, &s.data.materials)
+    }),
+    table("textures", "textures", |g, l, s| {
+        Table::upload(g, l, &s.data.textures)
+    }),
+    table("texels", "texels", |g, l, s| {
+        Table::upload(g, l, &s.data.texels)
+    }),
+    table("emitters", "emitters", |g, l, s| {
+        Table::upload(g, l, &s.data.emitters)
+    }),
+    table("emitter_cdf", "emitter cdf", |g, l, s| {
+        Table::upload(g, l, &s.data.emitter_cdf)
+    }),
+    table("emitter_of_triangle", "emitter of triangle", |g, l, s| {
+        Table::upload(g, l, &s.data.emitter_of_triangle)
+    }),
+    buffer(
+        "ray_origin",
+        "ray origins",
+        V4,
+        |p| rays_per_path(p) * n(p) * 16,
+        true,
+    ),
+    buffer(
+        "ray_dir",
+        "ray directions",
+        V4,
+        |p| rays_per_path(p) * n(p) * 16,
+        true,
+    ),
+    buffer(
+        "throughput",
+        "throughput",
+        V4,
+        |p| rays_per_path(p) * n(p) * 16,
+        true,
+    ),
+    buffer("radiance", "radiance", V4, |p| n(p) * 16, true),
+    buffer(
+        "prev_position",
+        "previous vertices",
+        V4,
+        |p| n(p) * 16,
+        true,
+    ),
+    buffer("hits", "hits", V4, |p| rays_per_path(p) * n(p) * 16, true),
+    buffer(
+        "ray_queue",
+        "ray queues",
+        U32,
+        |p| 2 * rays_per_path(p) * n(p) * 4,
+        true,
+    ),
+    buffer(
+        "shadow_origin",
+        "shadow ray origins",
+        V4,
+        |p| connections_per_path(p) * n(p) * 16,
+        true,
+    ),
+    buffer(
+        "shadow_dir",
+        "shadow ray directions",
+        V4,
+        |p| connections_per_path(p) * n(p) * 16,
+        true,
+    ),
+    buffer(
+        "shadow_value",
+        "shadow ray contributions",
+        V4,
+        |p| connections_per_path(p) * n(p) * 16,
+        true,
+    ),
+    buffer(
+        "counters",
+        "queue counters",
+        ATOMIC,
+        |_| COUNTERS as u64 * COUNTER_STRIDE as u64 * 4,
+        false,
+    ),
+    // Entries: 0 rays, 1 shadow rays, 2 + kind bdpt's strategy queues.
+    buffer(
+        "dispatch_args",
+        "indirect dispatch arguments",
+        U32,
+        |_| (2 + STRATEGY_KINDS as u64) * 12,
+        false,
+    ),
+    // Path tracing owns a film entry per pixel; light tracing and bdpt splat.
+    buffer(
+        "film",
+        "film",
+        V4,
+        |p| if p.splats() { 16 } else { p.pixels as u64 * 16 },
+        false,
+    ),
+    host_buffer("counter_totals", "counter totals", ATOMIC, |_| {
+        COUNTERS as u64 * 4
+    }),
+    // 32.32 fixed point per channel, as two u32 words (shared/splat.wgsl).
+    buffer(
+        "splat_film",
+        "splat film",
+        ATOMIC,
+        |p| if p.splats() { p.pixels as u64 * 24 } else { 16 },
+        false,
+    ),
+    buffer(
+        "bdpt_vertices",
+        "bdpt subpath vertices",
+        "array<BdptVertex>",
+        |p| {
+            bdpt_only(
+                p,
+                2 * n(p) * (p.max_depth as u64 + 1) * BDPT_VERTEX_BYTES as u64,
+            )
+        },
+        true,
+    ),
+    buffer(
+        "bdpt_lengths",
+        "bdpt subpath lengths",
+        U32,
+        |p| bdpt_only(p, 2 * n(p) * 4),
+        true,
+    ),
+    host_buffer("strategy_counts", "bdpt strategy counts", ATOMIC, |p| {
+        bdpt_only(
+            p,
+            crate::reference::bdpt::strategy_count(p.max_depth) as u64 * 4,
+        )
+    }),
+    // Per path length k: at most one strategy of each of kinds 0-2 and k - 2 of kind 3 per path.
+    buffer(
+        "strategy_queue",
+        "bdpt strategy queues",
+        U32,
+        |p| bdpt_only(p, connections_per_path(p) * n(p) * 4),
+        true,
+    ),
+];
+
+/// The WGSL bindings, in binding order (the declarations are generated from them).
+pub fn bindings() -> Vec<Binding> {
+    LIST.iter()
+        .map(|e| match &e.contents {
+            Contents::Params => Binding {
+                name: e.name,
+                ty: "Params",
+                kind: BindingKind::ReadOnly,
+            },
+            Contents::Table(_) => Binding {
+                name: e.name,
+                ty: "",
+                kind: BindingKind::Table,
+            },
+            Contents::Buffer { ty, .. } => Binding {
+                name: e.name,
+                ty,
+                kind: BindingKind::ReadWrite,
+            },
+        })
+        .collect()
+}
+
+/// A render's tables and buffers, bound to the binding table.
+pub struct Resources {
+    pub table: BindingTable,
+    buffers: Vec<(&'static str, Buffer)>,
+    tables: Vec<Table>,
+    /// Bytes of path state (rays, queues, subpath vertices).
+    pub path_state_bytes: u64,
+}
+
+impl Resources {
+    /// Uploads the scene and allocates everything else for `plan`, in `LIST`'s order, and binds it.
+    pub fn new(
+        gpu: &Gpu,
+        plan: &Plan,
+        data: &SceneData,
+        sources: &TableSources,
+    ) -> Result<Resources> {
+        let mut buffers = Vec::new();
+        let mut tables = Vec::new();
+        let mut path_state_bytes = 0;
+        for e in LIST {
+            match &e.contents {
+                Contents::Params => {
+                    buffers.push((e.name, Buffer::upload(gpu, e.label, &[data.params])?))
+                }
+                Contents::Table(upload) => tables.push(upload(gpu, e.label, sources)?),
+                Contents::Buffer {
+                    bytes,
+                    host,
+                    path_state,
+                    ..
+                } => {
+                    let b = Buffer::new(gpu, e.label, bytes(plan), *host)?;
+                    if *path_state {
+                        path_state_bytes += b.size;
+                    }
+                    buffers.push((e.name, b));
+                }
+            }
+        }
+        let table = BindingTable::new(gpu, bindings())?;
+        let out = Resources {
+            table,
+            buffers,
+            tables,
+            path_state_bytes,
+        };
+        let (mut b, mut t) = (out.buffers.iter(), out.tables.iter());
+        let resources: Vec<Resource> = LIST
+            .iter()
+            .map(|e| match e.contents {
+                Contents::Table(_) => Resource::Table(t.next().expect("a table")),
+                _ => Resource::Buffer(&b.next().expect("a buffer").1),
+            })
+            .collect();
+        out.table.bind(&resources);
+        Ok(out)
+    }
+
+    /// The buffer bound as `name`.
+    pub fn buffer(&self, name: &str) -> &Buffer {
+        &self
+            .buffers
+            .iter()
+            .find(|(n, _)| *n == name)
+            .unwrap_or_else(|| panic!("no buffer {name} in the list"))
+            .1
+    }
+}

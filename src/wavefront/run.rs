@@ -1,0 +1,139 @@
+//! Running the recorded passes: tiles of `capacity` pixels, batches of passes sized to about
+//! BATCH_TARGET_SECONDS of device time each, one wait per batch; then the film read back.
+
+use super::options::Plan;
+use super::prelude::COUNTERS;
+use super::resources::Resources;
+use super::schedule::{Recorder, Tile};
+use super::stats::{GpuStats, StageTimes};
+use crate::film::Film;
+use crate::gpu::Gpu;
+use crate::Result;
+use std::time::Instant;
+
+/// A batch aims at this much device time, well under the ~2 s after which drivers reset.
+const BATCH_TARGET_SECONDS: f64 = 0.25;
+/// Timestamps one batch may write.
+pub const MAX_TIMESTAMPS: u32 = 8192;
+
+/// What the batches add up to.
+pub struct Totals {
+    /// Each counter summed over the passes (queue sizes per bounce, invalid samples).
+    pub counters: Vec<u64>,
+    /// bdpt: contributions per strategy.
+    pub strategies: Vec<u64>,
+    pub stage_times: StageTimes,
+}
+
+/// Timestamps per pass at most, for path and light tracing: a setup after generate (and light's
+/// first connect), then extend, shade, a setup and connect per bounce (the wavefront schedule
+/// merges extend into shade, and claimed queues need no setups). bdpt per path length: enqueue,
+/// two setups, an evaluation per kind, a setup, the shadow rays.
+pub fn timestamps_per_pass(plan: &Plan) -> u32 {
+    4 + 4 * plan.bounces + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
+}
+
+/// Renders `spp` passes of every tile; `progress` hears finished samples.
+pub fn batches(
+    gpu: &Gpu,
+    recorder: &Recorder,
+    res: &Resources,
+    spp: u32,
+    stats: &mut GpuStats,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Totals> {
+    let plan = recorder.plan;
+    let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
+    let strategy_count = crate::reference::bdpt::strategy_count(plan.max_depth);
+    let mut totals = Totals {
+        counters: vec![0; COUNTERS],
+        strategies: vec![0; strategy_count],
+        stage_times: StageTimes::default(),
+    };
+    let (counter_totals, strategy_counts) =
+        (res.buffer("counter_totals"), res.buffer("strategy_counts"));
+    let cb = gpu.allocate_command_buffer()?;
+    let result = (|| -> Result<()> {
+        let films = ["film", "splat_film", "counter_totals", "strategy_counts"];
+        recorder.clear(cb, &films.map(|f| res.buffer(f)))?;
+        let mut first_pixel = 0;
+        while first_pixel < plan.pixels {
+            let tile = Tile {
+                first_pixel,
+                count: plan.capacity.min(plan.pixels - first_pixel),
+            };
+            let mut sample = 0;
+            let mut passes = 1u32;
+            while sample < spp {
+                let batch = passes.min(spp - sample).min(max_passes_per_batch);
+                let stages = recorder.record(cb, tile, sample..sample + batch)?;
+                let t = Instant::now();
+                gpu.submit_and_wait(cb, "wavefront batch")?;
+                let wall = t.elapsed().as_secs_f64();
+                stats.batch_wall_seconds += wall;
+                stats.batches += 1;
+                let ns = recorder.timestamps.read_ns(gpu, stages.len() as u32 + 1)?;
+                totals.stage_times.add(&stages, &ns);
+                add_and_reset(&mut totals.counters, counter_totals);
+                if plan.bdpt() {
+                    add_and_reset(&mut totals.strategies, strategy_counts);
+                }
+                progress(batch as u64 * tile.count as u64);
+                sample += batch;
+                // Size the next batch from this one's time per pass.
+                let per_pass = wall / batch as f64;
+                passes = ((BATCH_TARGET_SECONDS / per_pass.max(1e-6)) as u32).clamp(1, 1024);
+            }
+            first_pixel += tile.count;
+        }
+        Ok(())
+    })();
+    gpu.free_command_buffer(cb);
+    result.map(|_| totals)
+}
+
+/// Adds a host-visible buffer's counts to `totals` and zeroes them.
+fn add_and_reset(totals: &mut [u64], buffer: &crate::gpu::Buffer) {
+    let n = totals.len();
+    for (t, c) in totals.iter_mut().zip(buffer.read::<u32>(n)) {
+        *t += c as u64;
+    }
+    buffer.write(&vec![0u32; n]);
+}
+
+/// The image: the per-pixel sums over `spp` (path tracing), or the splats (32.32 fixed point, or
+/// f32) scaled as `reference::light::splat_scale` says.
+pub fn read_film(
+    gpu: &Gpu,
+    plan: &Plan,
+    res: &Resources,
+    spp: u32,
+    width: u32,
+    height: u32,
+) -> Result<Film> {
+    let mut out = Film::new(width, height);
+    let pixels = plan.pixels as usize;
+    if plan.splats() {
+        let words: Vec<[u32; 6]> = res.buffer("splat_film").download(gpu, pixels)?;
+        let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / 4294967296.0;
+        let scale = crate::reference::light::splat_scale(spp) as f64;
+        for (p, s) in out.pixels.iter_mut().zip(&words) {
+            let rgb = if plan.float_splats {
+                [0, 1, 2].map(|c| f32::from_bits(s[c]) as f64)
+            } else {
+                [fixed(s[0], s[1]), fixed(s[2], s[3]), fixed(s[4], s[5])]
+            };
+            *p = glam::Vec3::new(
+                (rgb[0] * scale) as f32,
+                (rgb[1] * scale) as f32,
+                (rgb[2] * scale) as f32,
+            );
+        }
+    } else {
+        let sums: Vec<[f32; 4]> = res.buffer("film").download(gpu, pixels)?;
+        for (p, s) in out.pixels.iter_mut().zip(&sums) {
+            *p = glam::Vec3::new(s[0], s[1], s[2]) / spp as f32;
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,43 @@
+//! A bdpt pass: both subpaths of every path slot, bounce by bounce, their vertices kept; then,
+//! path length by path length, the strategies each path can make (one queue per kind), their
+//! contributions and MIS weights, and the shadow rays, which splat.
+
+use super::{Recorder, Tile, Timeline};
+use crate::wavefront::prelude::{NO_ENTRY, SHADOW_COUNTERS, STRATEGY_COUNTERS, STRATEGY_KINDS};
+use crate::wavefront::stats::Stage;
+
+impl Recorder<'_> {
+    /// One bdpt pass: both subpaths of every slot (rays r < count camera, r ≥ count light, so
+    /// generate, extend and shade see 2 × count rays), then every strategy, path length by path
+    /// length: evaluation, then the shadow rays, which splat.
+    pub(super) fn record_bdpt_pass(&self, t: &mut Timeline, tile: Tile, sample: u32) {
+        let (first_pixel, count) = (tile.first_pixel, tile.count);
+        let rays = 2 * count;
+        let push = [sample, 0, first_pixel, rays];
+        self.dispatch_items(t, &self.k.generate, push, count, Stage::Generate);
+        for bounce in 0..self.plan.bounces {
+            self.size_dispatches(t, [bounce, 0, 0, NO_ENTRY]);
+            self.extend_and_shade(t, [sample, bounce, first_pixel, rays]);
+        }
+        let enqueue = self.k.enqueue.as_ref().expect("bdpt kernels");
+        for k in 1..=self.plan.max_depth {
+            // push.b = k - 1 picks the queue and shadow-ray counters of this path length.
+            let push = [sample, k - 1, first_pixel, count];
+            self.dispatch_items(t, enqueue, push, count, Stage::BdptEnqueue);
+            // The strategy queues are complete: one dispatch_setup sizes two kinds.
+            let counter = |kind: u32| STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1) + kind;
+            for kind in (0..STRATEGY_KINDS).step_by(2) {
+                self.size_dispatches(t, [counter(kind), 2 + kind, counter(kind + 1), 3 + kind]);
+            }
+            for (kind, kernel) in self.k.strategies.iter().enumerate() {
+                self.dispatch_queue(t.cb, kernel, push, 2 + kind as u32);
+                t.mark(Stage::BdptConnect);
+            }
+            self.size_dispatches(t, [SHADOW_COUNTERS + k - 1, 1, 0, NO_ENTRY]);
+            self.dispatch_queue(t.cb, &self.k.connect, push, 1);
+            t.mark(Stage::Connect);
+        }
+        // The splats are in; accumulate only adds the pass's counters to the totals.
+        self.accumulate(t, tile, sample, 0, 0);
+    }
+}

@@ -1,0 +1,250 @@
+//! Recording passes into a command buffer: the dispatches every schedule shares (`Recorder`), and
+//! one pass per integrator (`path`, `light`, `bdpt`; the megakernel's is here). No stage reads a
+//! counter on the host: dispatch_setup turns queue counters into indirect dispatch arguments, or
+//! the queue stages claim their items.
+
+mod bdpt;
+mod light;
+mod path;
+
+use super::kernels::Kernels;
+use super::options::Plan;
+use super::prelude::{COUNTERS, NO_ENTRY, SHADOW_COUNTERS};
+use super::stats::Stage;
+use crate::gpu::timing::Timestamps;
+use crate::gpu::{BindingTable, Buffer, Gpu, Kernel};
+use crate::render::Integrator;
+use crate::Result;
+use ash::vk;
+
+/// The pixels of one tile of the wavefront.
+#[derive(Clone, Copy, Debug)]
+pub struct Tile {
+    pub first_pixel: u32,
+    pub count: u32,
+}
+
+/// The timestamps of a command buffer being recorded, and the stage of each interval.
+struct Timeline<'t> {
+    timestamps: &'t Timestamps,
+    cb: vk::CommandBuffer,
+    written: u32,
+    stages: Vec<Stage>,
+}
+
+impl Timeline<'_> {
+    /// Closes the interval since the last timestamp as `stage`'s.
+    fn mark(&mut self, stage: Stage) {
+        self.written += 1;
+        self.timestamps.write(self.cb, self.written);
+        self.stages.push(stage);
+    }
+}
+
+/// Records passes into a command buffer.
+pub struct Recorder<'a> {
+    pub gpu: &'a Gpu,
+    pub table: &'a BindingTable,
+    pub k: &'a Kernels,
+    pub timestamps: &'a Timestamps,
+    pub counters: &'a Buffer,
+    pub dispatch_args: &'a Buffer,
+    pub plan: &'a Plan,
+}
+
+impl Recorder<'_> {
+    fn begin(&self, cb: vk::CommandBuffer) -> Result<()> {
+        unsafe {
+            self.gpu
+                .device
+                .reset_command_buffer(cb, vk::CommandBufferResetFlags::empty())
+                .map_err(crate::gpu::vk_err("vkResetCommandBuffer"))?;
+            self.gpu
+                .device
+                .begin_command_buffer(
+                    cb,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(crate::gpu::vk_err("vkBeginCommandBuffer"))?;
+            self.gpu.device.cmd_bind_descriptor_sets(
+                cb,
+                vk::PipelineBindPoint::COMPUTE,
+                self.table.layout,
+                0,
+                &[self.table.set],
+                &[],
+            );
+        }
+        Ok(())
+    }
+
+    fn end(&self, cb: vk::CommandBuffer) -> Result<()> {
+        unsafe { self.gpu.device.end_command_buffer(cb) }
+            .map_err(crate::gpu::vk_err("vkEndCommandBuffer"))
+    }
+
+    /// Zeroes the films and the counter totals.
+    pub fn clear(&self, cb: vk::CommandBuffer, buffers: &[&Buffer]) -> Result<()> {
+        self.begin(cb)?;
+        for b in buffers {
+            unsafe {
+                self.gpu
+                    .device
+                    .cmd_fill_buffer(cb, b.raw, 0, vk::WHOLE_SIZE, 0)
+            };
+        }
+        self.end(cb)?;
+        self.gpu.submit_and_wait(cb, "clearing the film")
+    }
+
+    /// `kernel` with push constants [a, b, first_pixel, count] (`GpuPush`): `groups` workgroups,
+    /// or the indirect dispatch at `indirect_entry` of dispatch_args.
+    fn dispatch(
+        &self,
+        cb: vk::CommandBuffer,
+        kernel: &Kernel,
+        push: [u32; 4],
+        groups: Option<u32>,
+        indirect_entry: u32,
+    ) {
+        let d = &self.gpu.device;
+        unsafe {
+            d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+            d.cmd_push_constants(
+                cb,
+                self.table.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                bytemuck::cast_slice(&push),
+            );
+            match groups {
+                Some(g) => d.cmd_dispatch(cb, g, 1, 1),
+                None => {
+                    d.cmd_dispatch_indirect(cb, self.dispatch_args.raw, 12 * indirect_entry as u64)
+                }
+            }
+        }
+        self.gpu.barrier(cb);
+    }
+
+    /// A stage that works through a queue: claim_groups workgroups that claim the items, or an
+    /// indirect dispatch from dispatch_setup's `entry`.
+    fn dispatch_queue(&self, cb: vk::CommandBuffer, kernel: &Kernel, push: [u32; 4], entry: u32) {
+        self.dispatch(cb, kernel, push, self.plan.claim_groups, entry);
+    }
+
+    /// Workgroups for one invocation per item.
+    fn groups(&self, items: u32) -> u32 {
+        items.div_ceil(self.plan.workgroup_size)
+    }
+
+    /// A dispatch of one invocation per item, timed as `stage`.
+    fn dispatch_items(
+        &self,
+        t: &mut Timeline,
+        kernel: &Kernel,
+        push: [u32; 4],
+        items: u32,
+        stage: Stage,
+    ) {
+        self.dispatch(t.cb, kernel, push, Some(self.groups(items)), 0);
+        t.mark(stage);
+    }
+
+    /// The closest hits of a bounce's rays and the vertices they find: in one dispatch, or extend
+    /// and then shade in the staged schedule.
+    fn extend_and_shade(&self, t: &mut Timeline, push: [u32; 4]) {
+        match &self.k.extend {
+            None => {
+                self.dispatch_queue(t.cb, &self.k.shade, push, 0);
+                t.mark(Stage::ExtendShade);
+            }
+            Some(extend) => {
+                self.dispatch_queue(t.cb, extend, push, 0);
+                t.mark(Stage::Extend);
+                self.dispatch_queue(t.cb, &self.k.shade, push, 0);
+                t.mark(Stage::Shade);
+            }
+        }
+    }
+
+    /// dispatch_setup with `push` ([counter, entry, counter, entry]), unless the queue stages
+    /// claim their items and need no sizes.
+    fn size_dispatches(&self, t: &mut Timeline, push: [u32; 4]) {
+        // Built only where the queue stages take indirect dispatches.
+        if let Some(setup) = &self.k.dispatch_setup {
+            self.dispatch(t.cb, setup, push, Some(1), 0);
+            t.mark(Stage::DispatchSetup);
+        }
+    }
+
+    /// One dispatch_setup for both dispatches that follow it: connect for shadow-ray (path) or
+    /// camera-connection (light) set `k` from entry 1, and extend for the rays of `bounce` from
+    /// entry 0 (none after the last bounce).
+    fn size_connect_and_extend(&self, t: &mut Timeline, k: Option<u32>, bounce: u32) {
+        let mut pairs = k
+            .map(|k| [SHADOW_COUNTERS + k, 1])
+            .into_iter()
+            .chain((bounce < self.plan.bounces).then_some([bounce, 0]));
+        let Some(first) = pairs.next() else { return };
+        let second = pairs.next().unwrap_or([0, NO_ENTRY]);
+        self.size_dispatches(t, [first[0], first[1], second[0], second[1]]);
+    }
+
+    /// The shadow rays (path) or camera connections (light) of set `k`.
+    fn connect(&self, t: &mut Timeline, tile: Tile, sample: u32, k: u32) {
+        let push = [sample, k, tile.first_pixel, tile.count];
+        self.dispatch_queue(t.cb, &self.k.connect, push, 1);
+        t.mark(Stage::Connect);
+    }
+
+    /// Adds the pass's counters to the totals and, for `count` > 0, its radiance to the film; at
+    /// least one thread per counter, and one per `items`.
+    fn accumulate(&self, t: &mut Timeline, tile: Tile, sample: u32, items: u32, count: u32) {
+        let groups = self.groups(items.max(COUNTERS as u32));
+        let push = [sample, 0, tile.first_pixel, count];
+        self.dispatch(t.cb, &self.k.accumulate, push, Some(groups), 0);
+        t.mark(Stage::Accumulate);
+    }
+
+    /// Records the passes of `samples` for the tile; returns the stage of each timed interval.
+    pub fn record(
+        &self,
+        cb: vk::CommandBuffer,
+        tile: Tile,
+        samples: std::ops::Range<u32>,
+    ) -> Result<Vec<Stage>> {
+        self.begin(cb)?;
+        self.timestamps.reset(cb);
+        self.timestamps.write(cb, 0);
+        let mut t = Timeline {
+            timestamps: self.timestamps,
+            cb,
+            written: 0,
+            stages: Vec::new(),
+        };
+        for sample in samples {
+            if let Some(mega) = &self.k.megakernel {
+                // Whole paths in one dispatch: no queues, no counters to clear.
+                let push = [sample, 0, tile.first_pixel, tile.count];
+                self.dispatch_items(&mut t, mega, push, tile.count, Stage::Megakernel);
+                continue;
+            }
+            unsafe {
+                self.gpu
+                    .device
+                    .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
+            }
+            self.gpu.barrier(cb);
+            match self.plan.integrator {
+                Integrator::Path => self.record_path_pass(&mut t, tile, sample),
+                Integrator::Light => self.record_light_pass(&mut t, tile, sample),
+                Integrator::Bdpt => self.record_bdpt_pass(&mut t, tile, sample),
+            }
+        }
+        self.gpu.barrier_to_host(cb);
+        self.end(cb)?;
+        Ok(t.stages)
+    }
+}

@@ -1,0 +1,143 @@
+//! The figures of a wavefront render: each stage's time and dispatches (timestamp queries), the
+//! queue sizes per bounce, and the batches.
+
+use super::options::{Plan, Schedule};
+use super::prelude::SHADOW_COUNTERS;
+use serde::Serialize;
+
+/// Per-stage figures of a render.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct StageStats {
+    pub name: String,
+    pub seconds: f64,
+    pub dispatches: u64,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct GpuStats {
+    pub device: String,
+    pub paths_in_flight: u32,
+    pub workgroup_size: u32,
+    pub stages: Vec<StageStats>,
+    /// Paths extended at each bounce, summed over the render (bounce 0 = camera rays); the
+    /// megakernel reports one entry, all its rays.
+    pub rays_per_bounce: Vec<u64>,
+    /// Shadow rays traced at each bounce.
+    pub shadow_rays_per_bounce: Vec<u64>,
+    /// Sum of the stage times (timestamps).
+    pub gpu_seconds: f64,
+    /// Host time from submit to fence, summed over batches.
+    pub batch_wall_seconds: f64,
+    pub batches: u32,
+    pub path_state_bytes: u64,
+    /// Workgroups of every queue stage's dispatch where the stages claim their items in chunks
+    /// (CPU devices, see `claim_groups`); none where dispatch_setup sizes them to the queues.
+    pub claim_groups: Option<u32>,
+}
+
+/// The stages a pass times, in the order `GpuStats::stages` lists them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    Generate,
+    DispatchSetup,
+    Extend,
+    Shade,
+    Connect,
+    Accumulate,
+    Megakernel,
+    BdptConnect,
+    BdptEnqueue,
+    /// The wavefront schedule's shade, which finds the closest hits itself.
+    ExtendShade,
+}
+
+impl Stage {
+    pub const ALL: [Stage; 10] = [
+        Stage::Generate,
+        Stage::DispatchSetup,
+        Stage::Extend,
+        Stage::Shade,
+        Stage::Connect,
+        Stage::Accumulate,
+        Stage::Megakernel,
+        Stage::BdptConnect,
+        Stage::BdptEnqueue,
+        Stage::ExtendShade,
+    ];
+
+    /// Its name in the stats (the kernel's, for the stages that have one).
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Generate => "generate",
+            Stage::DispatchSetup => "dispatch_setup",
+            Stage::Extend => "extend",
+            Stage::Shade => "shade",
+            Stage::Connect => "connect",
+            Stage::Accumulate => "accumulate",
+            Stage::Megakernel => "megakernel",
+            Stage::BdptConnect => "bdpt_connect",
+            Stage::BdptEnqueue => "bdpt_enqueue",
+            Stage::ExtendShade => "extend_shade",
+        }
+    }
+}
+
+/// Each stage's time and dispatches so far, by `Stage`.
+pub struct StageTimes(Vec<StageStats>);
+
+impl Default for StageTimes {
+    fn default() -> StageTimes {
+        StageTimes(
+            Stage::ALL
+                .iter()
+                .map(|s| StageStats {
+                    name: s.name().to_string(),
+                    ..Default::default()
+                })
+                .collect(),
+        )
+    }
+}
+
+impl StageTimes {
+    /// Adds the intervals between consecutive timestamps `ns`, the i-th to `stages[i]`.
+    pub fn add(&mut self, stages: &[Stage], ns: &[f64]) {
+        for (i, stage) in stages.iter().enumerate() {
+            let s = &mut self.0[Stage::ALL.iter().position(|x| x == stage).expect("a stage")];
+            s.seconds += (ns[i + 1] - ns[i]) * 1e-9;
+            s.dispatches += 1;
+        }
+    }
+
+    /// Their sum, and the stages that ran.
+    pub fn finish(self) -> (f64, Vec<StageStats>) {
+        let total = self.0.iter().map(|s| s.seconds).sum();
+        (
+            total,
+            self.0.into_iter().filter(|s| s.dispatches > 0).collect(),
+        )
+    }
+}
+
+impl GpuStats {
+    /// Fills the queue sizes per bounce from the summed `counters`; returns the rays traced.
+    pub fn count_rays(&mut self, plan: &Plan, counters: &[u64]) -> u64 {
+        let shadow = SHADOW_COUNTERS as usize;
+        if plan.schedule == Schedule::Megakernel {
+            // The megakernel counts rays, not queue sizes: one entry each, the totals.
+            self.rays_per_bounce = vec![counters[0]];
+            self.shadow_rays_per_bounce = vec![counters[shadow]];
+        } else {
+            self.rays_per_bounce = counters[..plan.bounces as usize].to_vec();
+            // Light paths connect one more vertex than they extend (y0 on the emitter); bdpt
+            // counts the connections of each path length.
+            let connections = if plan.bdpt() {
+                plan.max_depth
+            } else {
+                plan.bounces + plan.light() as u32
+            };
+            self.shadow_rays_per_bounce = counters[shadow..shadow + connections as usize].to_vec();
+        }
+        self.rays_per_bounce.iter().sum::<u64>() + self.shadow_rays_per_bounce.iter().sum::<u64>()
+    }
+}
