@@ -33,8 +33,8 @@ fn connect_entry(i: u32) {
     let k = push.b + 1u;
     // bdpt_enqueue's entry: slot | s << 24.
     let entry = strategy_queue[min(STRATEGY_KIND, STRATEGY_KINDS - 1u) * count + i];
-    let slot = entry & 0xffffffu;
-    let s = entry >> 24u;
+    let slot = entry & ((1u << STRATEGY_SLOT_BITS) - 1u);
+    let s = entry >> STRATEGY_SLOT_BITS;
     let t = k + 1u - s;
     let pixel = push.first_pixel + slot;
     var c: Connection;

@@ -1,5 +1,5 @@
 // bdpt_enqueue: for paths of k = push.b + 1 segments, the strategies (s, t) each slot's subpaths
-// can make, appended to one queue per kind (bdpt_connect's STRATEGY_KIND) as slot | s << 24.
+// can make, appended to one queue per kind (bdpt_connect's STRATEGY_KIND) as slot | s << STRATEGY_SLOT_BITS.
 // bdpt_connect then runs only threads with work: on lavapipe a thread that has none still pays
 // for the whole kernel.
 #import bdpt
@@ -10,7 +10,7 @@ fn enqueue(k: u32, kind: u32, slot: u32, s: u32) {
     let count = push.count;
     let n = atomicAdd(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind)], 1u);
     // Queues of at most `count` entries for kinds 0 to 2, then kind 3's (k - 2) × count.
-    strategy_queue[min(kind, STRATEGY_KINDS - 1u) * count + n] = slot | (s << 24u);
+    strategy_queue[min(kind, STRATEGY_KINDS - 1u) * count + n] = slot | (s << STRATEGY_SLOT_BITS);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)

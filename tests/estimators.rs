@@ -26,6 +26,7 @@ fn assert_constant(name: &str, film: &Film, exact: f64, mean_tol: f64, pixel_blo
 fn furnace_path_depth_8_is_exact() {
     let scene = load("scenes/furnace.gltf", 64, 64);
     let film = render(&scene, Integrator::Path, 32, 8, 1);
+    // Measured per channel: mean 0.05%, worst block 0.26%.
     assert_constant("furnace_path_d8", &film, furnace_exact(8), 0.01, 0.02);
 }
 
@@ -33,6 +34,7 @@ fn furnace_path_depth_8_is_exact() {
 fn furnace_light_depth_8_is_exact() {
     let scene = load("scenes/furnace.gltf", 64, 64);
     let film = render(&scene, Integrator::Light, 128, 8, 1);
+    // Measured per channel: mean 0.03%, worst block 1.45%.
     assert_constant("furnace_light_d8", &film, furnace_exact(8), 0.01, 0.03);
 }
 
@@ -40,6 +42,7 @@ fn furnace_light_depth_8_is_exact() {
 fn furnace_bdpt_depth_8_is_exact() {
     let scene = load("scenes/furnace.gltf", 64, 64);
     let film = render(&scene, Integrator::Bdpt, 16, 8, 1);
+    // Measured per channel: mean 0.01%, worst block 0.32%.
     assert_constant("furnace_bdpt_d8", &film, furnace_exact(8), 0.01, 0.02);
 }
 
@@ -74,6 +77,7 @@ fn cornell_path_and_light_agree() {
     let scene = load("scenes/cornell.gltf", 128, 128);
     let path = render(&scene, Integrator::Path, 256, 8, 4);
     let light = render(&scene, Integrator::Light, 256, 8, 5);
+    // Measured per channel: mean 0.04%, worst block 3.45%.
     assert_agree("cornell_path_vs_light", &light, &path, 0.01, 0.05);
 }
 
@@ -83,6 +87,7 @@ fn cornell_bdpt_agrees_with_path_and_light() {
     let bdpt = render(&scene, Integrator::Bdpt, 128, 8, 11);
     let path = render(&scene, Integrator::Path, 256, 8, 4);
     let light = render(&scene, Integrator::Light, 256, 8, 5);
+    // Measured per channel: means 0.04% and 0.03%, worst blocks 2.5% and 2.5%.
     assert_agree("cornell_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
     assert_agree("cornell_bdpt_vs_light", &bdpt, &light, 0.01, 0.05);
 }
@@ -115,6 +120,7 @@ fn lamp_bdpt_agrees_with_path_one_and_two_sided() {
         let scene = pathwave::scene::Scene::load(&file, 64, 64).unwrap();
         let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 13);
         let path = render(&scene, Integrator::Path, 1024, 8, 14);
+        // Measured per channel: means 0.08% and 0.07%, worst blocks 2.6% and 0.9%.
         assert_agree(&format!("{name}_bdpt_vs_path"), &bdpt, &path, 0.01, 0.05);
     }
 }
@@ -219,35 +225,6 @@ fn same_seed_same_image_any_thread_count() {
     }
 }
 
-/// Mean and standard error, per channel, over the pixels the white sphere covers fully (black
-/// in a render of emission seen directly: the sphere emits nothing and the environment is 1).
-fn covered_mean(film: &Film, direct: &Film) -> ([f64; 3], [f64; 3]) {
-    let covered: Vec<glam::Vec3> = film
-        .pixels
-        .iter()
-        .zip(&direct.pixels)
-        .filter(|(_, d)| **d == glam::Vec3::ZERO)
-        .map(|(p, _)| *p)
-        .collect();
-    assert!(
-        covered.len() > 1000,
-        "the sphere covers {} pixels",
-        covered.len()
-    );
-    let n = covered.len() as f64;
-    let mean: [f64; 3] =
-        std::array::from_fn(|c| covered.iter().map(|p| p[c] as f64).sum::<f64>() / n);
-    let err = std::array::from_fn(|c| {
-        let v = covered
-            .iter()
-            .map(|p| (p[c] as f64 - mean[c]).powi(2))
-            .sum::<f64>()
-            / (n - 1.0);
-        (v / n).sqrt()
-    });
-    (mean, err)
-}
-
 #[test]
 fn white_sphere_under_the_environment_reads_one() {
     // A flat-shaded convex sphere of albedo 1 lit by the uniform environment of radiance 1 does
@@ -263,7 +240,7 @@ fn white_sphere_under_the_environment_reads_one() {
     ] {
         for &k in depths {
             let film = render(&scene, integrator, 4096, k, 40 + k);
-            let (mean, err) = covered_mean(&film, &direct);
+            let (mean, err) = common::covered_mean(&film, &direct);
             println!("white sphere {integrator:?} depth {k}: {mean:?} ± {err:?}");
             for c in 0..3 {
                 assert!(

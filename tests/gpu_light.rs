@@ -91,6 +91,7 @@ fn furnace_is_exact_with_gpu_light_tracing() {
         height: 64,
         pixels: vec![glam::Vec3::splat(2.0 * (1.0 - 0.5f32.powi(8))); 64 * 64],
     };
+    // Measured per channel: mean 0.14%, worst block 1.8%.
     assert_agree("gpu_light_furnace_d8", &g, &exact, 0.01, 0.03);
 }
 
@@ -105,6 +106,7 @@ fn cornell_light_matches_path_and_mitsuba() {
             .unwrap()
             .downsample(2)
     };
+    // Measured per channel: mean 0.04%, worst block 2.1%.
     assert_agree(
         "gpu_light_vs_mitsuba_path",
         &g,
@@ -121,6 +123,7 @@ fn cornell_light_matches_path_and_mitsuba() {
             ..light(512, 8, 102)
         },
     );
+    // Measured per channel: mean 0.01%, worst block 2.7%.
     assert_agree("gpu_light_vs_path", &g, &path, 0.01, 0.05);
 }
 

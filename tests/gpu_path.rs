@@ -76,6 +76,7 @@ fn cornell_matches_the_cpu_and_mitsuba_statistically() {
     let (g, _) = render_gpu(&gpu, &scene, settings(128, 8, 31), None);
     // Different seeds: independent estimates, so agreement is not a shared-noise artefact.
     let c = render_cpu(&scene, settings(512, 8, 32));
+    // Measured per channel: means 0.05% and 0.08%, worst blocks 3.3% and 2.7%.
     assert_agree("gpu_vs_cpu_cornell", &g.film, &c, 0.01, 0.05);
     let path = common::repo("tests/data/reference/cornell_path_d8.exr");
     let mitsuba = Film::load_exr(&path).unwrap().downsample(2);
@@ -93,6 +94,7 @@ fn furnace_is_exact_on_the_gpu() {
         height: 64,
         pixels: vec![glam::Vec3::splat(2.0 * (1.0 - 0.5f32.powi(8))); 64 * 64],
     };
+    // Measured per channel: mean 0.00%, worst block 0.5%.
     assert_agree("gpu_furnace_d8", &g.film, &exact, 0.01, 0.02);
 }
 
@@ -372,5 +374,37 @@ fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
         // Rays through an edge may slip past on one side only: at most 1 in 5000.
         assert!(differ <= 4, "{file}: {differ} rays differ");
         assert!(any_wrong <= 4, "{file}: {any_wrong} any-hit answers wrong");
+    }
+}
+
+#[test]
+fn the_white_sphere_reads_one_on_the_gpu() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // As tests/estimators.rs on the CPU: the flat white sphere under the environment reads 1 from
+    // 2 segments on, within 5e-4 (path, bdpt; standard error about 1.6e-4 at 1024 spp) and 5e-3
+    // (light, about 2e-3).
+    let scene = load("tests/data/scenes/white_sphere.gltf", 64, 64);
+    let direct = render_cpu(&scene, settings(16, 1, 1));
+    for (integrator, tol) in [
+        (Integrator::Path, 5e-4),
+        (Integrator::Bdpt, 5e-4),
+        (Integrator::Light, 5e-3),
+    ] {
+        let s = RenderSettings {
+            integrator,
+            ..settings(1024, 2, 77)
+        };
+        let (g, _) = render_gpu(&gpu, &scene, s, None);
+        let (mean, err) = common::covered_mean(&g.film, &direct);
+        println!("white sphere on the GPU, {integrator:?}: {mean:?} ± {err:?}");
+        for c in 0..3 {
+            assert!(
+                (mean[c] - 1.0).abs() <= tol,
+                "{integrator:?}, channel {c}: {} ± {} (bound {tol})",
+                mean[c],
+                err[c]
+            );
+        }
     }
 }

@@ -22,7 +22,7 @@ fn splat_add(word: u32, v: f32) {
     let whole = floor(clamped);
     let hi = u32(whole);
     // (clamped - whole) · 2^32 ≤ 2^32 - 256 in f32, so the conversion cannot overflow.
-    let lo = u32((clamped - whole) * 4294967296.0);
+    let lo = u32((clamped - whole) * SPLAT_FRACTION);
     let old = atomicAdd(&splat_film[word], lo);
     var carry = 0u;
     if old + lo < old {

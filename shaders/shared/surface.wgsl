@@ -15,10 +15,10 @@ struct Interaction {
 }
 
 fn wrap_texel(i: i32, n: i32, mode: u32) -> i32 {
-    if mode == 0u {
+    if mode == WRAP_REPEAT {
         return ((i % n) + n) % n;
     }
-    if mode == 2u {
+    if mode == WRAP_CLAMP_TO_EDGE {
         return clamp(i, 0, n - 1);
     }
     let m = ((i % (2 * n)) + 2 * n) % (2 * n);
@@ -29,8 +29,8 @@ fn wrap_texel(i: i32, n: i32, mode: u32) -> i32 {
 }
 
 fn texel(tex: Texture, x: i32, y: i32) -> vec3<f32> {
-    let xs = wrap_texel(x, i32(tex.width), tex.wrap & 0xffu);
-    let ys = wrap_texel(y, i32(tex.height), tex.wrap >> 8u);
+    let xs = wrap_texel(x, i32(tex.width), tex.wrap & ((1u << WRAP_T_SHIFT) - 1u));
+    let ys = wrap_texel(y, i32(tex.height), tex.wrap >> WRAP_T_SHIFT);
     return table_vec4(texels, tex.offset + u32(ys) * tex.width + u32(xs)).xyz;
 }
 

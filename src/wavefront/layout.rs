@@ -84,7 +84,7 @@ gpu_struct! {
         pub height: u32,
         /// First texel in `texels`.
         pub offset: u32,
-        /// wrap_s | wrap_t << 8; 0 repeat, 1 mirrored repeat, 2 clamp to edge.
+        /// wrap_s | wrap_t << WRAP_T_SHIFT, each a WRAP_* mode.
         pub wrap: u32,
     }
 }
@@ -133,6 +133,12 @@ gpu_struct! {
         pub albedo: [f32; 4],
     }
 }
+
+/// A texture's wrap modes (`GpuTexture::wrap`: wrap_s | wrap_t << WRAP_T_SHIFT).
+pub const WRAP_REPEAT: u32 = 0;
+pub const WRAP_MIRRORED_REPEAT: u32 = 1;
+pub const WRAP_CLAMP_TO_EDGE: u32 = 2;
+pub const WRAP_T_SHIFT: u32 = 8;
 
 /// The triangle of a ray's hit when it hits nothing (`Hit` in shared/bvh.wgsl).
 pub const MISS: u32 = u32::MAX;
@@ -342,9 +348,9 @@ impl SceneData {
             })
             .collect();
         let wrap = |w: WrapMode| match w {
-            WrapMode::Repeat => 0,
-            WrapMode::MirroredRepeat => 1,
-            WrapMode::ClampToEdge => 2,
+            WrapMode::Repeat => WRAP_REPEAT,
+            WrapMode::MirroredRepeat => WRAP_MIRRORED_REPEAT,
+            WrapMode::ClampToEdge => WRAP_CLAMP_TO_EDGE,
         };
         let mut texels = Vec::new();
         let mut textures = Vec::new();
@@ -353,7 +359,7 @@ impl SceneData {
                 width: t.width,
                 height: t.height,
                 offset: texels.len() as u32,
-                wrap: wrap(t.wrap_s) | wrap(t.wrap_t) << 8,
+                wrap: wrap(t.wrap_s) | wrap(t.wrap_t) << WRAP_T_SHIFT,
             });
             texels.extend(t.texels.iter().map(|c| v4(*c, 1.0)));
         }

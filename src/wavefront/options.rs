@@ -1,7 +1,7 @@
 //! The choices a wavefront render takes, and what they and the device make of it (`Plan`).
 
 use super::layout;
-use super::prelude::MAX_BOUNCES;
+use super::prelude::{MAX_BOUNCES, STRATEGY_SLOT_BITS};
 use crate::gpu::Gpu;
 use crate::render::{Integrator, RenderSettings};
 use crate::{Error, Result};
@@ -48,8 +48,7 @@ fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
     let by_memory = gpu.limits.max_storage_buffer_range as u64 / per_path;
     let by_groups = gpu.limits.max_compute_work_group_count[0] as u64 * workgroup_size as u64
         / (max_depth as u64 + 1);
-    // Queue entries hold the slot in 24 bits (bdpt_enqueue.wgsl).
-    by_memory.min(by_groups).clamp(1, 1 << 24) as u32
+    by_memory.min(by_groups).clamp(1, 1 << STRATEGY_SLOT_BITS) as u32
 }
 
 /// Paths in flight for a device when the user does not say: enough to fill it.

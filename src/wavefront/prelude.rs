@@ -30,6 +30,13 @@ pub const COUNTER_STRIDE: u32 = 16;
 /// dispatch_setup's second (counter, entry) pair is unused.
 pub const NO_ENTRY: u32 = u32::MAX;
 
+/// bdpt's strategy queue entries are slot | s << STRATEGY_SLOT_BITS (bdpt_enqueue.wgsl), so at
+/// most 2^STRATEGY_SLOT_BITS paths are in flight.
+pub const STRATEGY_SLOT_BITS: u32 = 24;
+/// The splat film holds 32.32 fixed point: the low word counts units of 1 / SPLAT_FRACTION
+/// (shared/splat.wgsl).
+pub const SPLAT_FRACTION: f64 = 4294967296.0;
+
 /// Kinds of bdpt strategy, one pipeline each (bdpt_connect.wgsl's STRATEGY_KIND).
 pub const STRATEGY_KINDS: u32 = 4;
 const _: () = assert!(
@@ -86,7 +93,9 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
-         const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n{}{}\
+         const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
+         const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\n\
+         const WRAP_REPEAT: u32 = {}u;\nconst WRAP_CLAMP_TO_EDGE: u32 = {}u;\nconst WRAP_T_SHIFT: u32 = {}u;\n{}{}\
          #import {}\n",
         crate::gpu::pipeline::declarations(&resources::bindings()),
         features.textures,
@@ -100,6 +109,11 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
         layout::EMPTY_CHILD,
         crate::scene::emitters::NOT_EMISSIVE,
         layout::MISS,
+        std::f32::consts::PI,
+        std::f32::consts::FRAC_1_PI,
+        layout::WRAP_REPEAT,
+        layout::WRAP_CLAMP_TO_EDGE,
+        layout::WRAP_T_SHIFT,
         random_number_layout(),
         layout::wgsl(),
         if cpu_queues { "queue_cpu" } else { "queue_gpu" },

@@ -2,7 +2,7 @@
 //! BATCH_TARGET_SECONDS of device time each, one wait per batch; then the film read back.
 
 use super::options::Plan;
-use super::prelude::COUNTERS;
+use super::prelude::{COUNTERS, SPLAT_FRACTION};
 use super::resources::Resources;
 use super::schedule::{Recorder, Tile};
 use super::stats::{GpuStats, StageTimes};
@@ -115,7 +115,7 @@ pub fn read_film(
     let pixels = plan.pixels as usize;
     if plan.splats() {
         let words: Vec<[u32; 6]> = res.buffer("splat_film").download(gpu, pixels)?;
-        let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / 4294967296.0;
+        let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / SPLAT_FRACTION;
         let scale = crate::reference::light::splat_scale(spp) as f64;
         for (p, s) in out.pixels.iter_mut().zip(&words) {
             let rgb = if plan.float_splats {

@@ -64,6 +64,12 @@ pub fn render_with_variance(
 
 /// Asserts the per-channel image statistics of `a` against `b` (mean ratio within `mean_tol`,
 /// every 16×16 block within `block_tol`); on failure writes both images and a heatmap.
+///
+/// The usual bounds, 1% on the means and 5% on a block, against what independent correct
+/// renders give in this suite (per channel, at the tests' sample counts, measured with
+/// `--nocapture`): means within 0.16% (0.61% for light tracing's one-segment furnace), blocks
+/// at most 3.45% (Cornell path vs light), 3.3% GPU vs CPU, 2.7% against Mitsuba. Exact
+/// references (the furnace) take tighter blocks: at most 1.45% measured (light, depth 8).
 pub fn assert_agree(name: &str, a: &Film, b: &Film, mean_tol: f64, block_tol: f64) {
     assert_bounds(
         name,
@@ -161,4 +167,33 @@ pub fn gpu() -> Option<pathwave::gpu::Gpu> {
             None
         }
     }
+}
+
+/// Mean and standard error, per channel, over the pixels the white sphere covers fully (black
+/// in a render of emission seen directly: the sphere emits nothing and the environment is 1).
+pub fn covered_mean(film: &Film, direct: &Film) -> ([f64; 3], [f64; 3]) {
+    let covered: Vec<glam::Vec3> = film
+        .pixels
+        .iter()
+        .zip(&direct.pixels)
+        .filter(|(_, d)| **d == glam::Vec3::ZERO)
+        .map(|(p, _)| *p)
+        .collect();
+    assert!(
+        covered.len() > 1000,
+        "the sphere covers {} pixels",
+        covered.len()
+    );
+    let n = covered.len() as f64;
+    let mean: [f64; 3] =
+        std::array::from_fn(|c| covered.iter().map(|p| p[c] as f64).sum::<f64>() / n);
+    let err = std::array::from_fn(|c| {
+        let v = covered
+            .iter()
+            .map(|p| (p[c] as f64 - mean[c]).powi(2))
+            .sum::<f64>()
+            / (n - 1.0);
+        (v / n).sqrt()
+    });
+    (mean, err)
 }
