@@ -38,7 +38,6 @@ impl Kernels {
         let (splats, bdpt, light) = (plan.splats(), plan.bdpt(), plan.light());
         let megakernel = plan.schedule == Schedule::Megakernel;
         let fused_extend = plan.schedule == Schedule::Wavefront;
-        let options_schedule = plan.schedule;
         let wg = [("WORKGROUP_SIZE", workgroup_size as f64)];
         let pre = prelude(
             wide_depth,
@@ -58,7 +57,7 @@ impl Kernels {
         };
         Ok(Kernels {
             generate: kernel(generate)?,
-            extend: if options_schedule == Schedule::Staged {
+            extend: if plan.schedule == Schedule::Staged {
                 Some(kernel("extend")?)
             } else {
                 None
