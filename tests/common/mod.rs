@@ -141,11 +141,15 @@ pub fn skip(what: &str, why: &str, require: &str) {
         std::env::var_os(require).is_none(),
         "{test}: {require} is set but {why}"
     );
+    let n = SKIPPED.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
     let _ = writeln!(
         std::io::stderr(),
-        "NOT RUN ({what}): {test}: {why} (set {require} to make this a failure)"
+        "NOT RUN ({what}): {test}: {why} (set {require} to make this a failure; {n} not run in this test binary so far)"
     );
 }
+
+/// Tests of this binary that said NOT RUN.
+static SKIPPED: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
 
 /// The Vulkan device with validation on where the layer is installed, or None (and a line that
 /// the harness shows) without one; `.ci/run` installs lavapipe and sets PATHWAVE_REQUIRE_GPU,
