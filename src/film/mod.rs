@@ -146,20 +146,7 @@ impl Film {
                 rgb.push((linear_to_srgb(c * scale) * 255.0 + 0.5) as u8);
             }
         }
-        let mut out = Cursor::new(Vec::new());
-        image::write_buffer_with_format(
-            &mut out,
-            &rgb,
-            self.width,
-            self.height,
-            image::ExtendedColorType::Rgb8,
-            image::ImageFormat::Png,
-        )
-        .map_err(|e| Error::Image {
-            path: path.to_path_buf(),
-            message: format!("cannot encode PNG: {e}"),
-        })?;
-        Ok(out.into_inner())
+        encode_rgb8_png(path, &rgb, self.width, self.height)
     }
 
     /// Reads the RGB channels of an EXR's first layer.
@@ -260,6 +247,11 @@ pub fn linear_to_srgb(v: f32) -> f32 {
 
 /// Encodes 8-bit RGB rows as PNG and writes them atomically (the plots and heatmaps).
 pub fn write_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
+    write_atomically(path, &encode_rgb8_png(path, rgb, width, height)?)
+}
+
+/// 8-bit RGB rows as PNG bytes (`path` names the file in an error).
+fn encode_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
     let mut png = Cursor::new(Vec::new());
     image::write_buffer_with_format(
         &mut png,
@@ -273,7 +265,7 @@ pub fn write_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Resul
         path: path.to_path_buf(),
         message: format!("cannot encode PNG: {e}"),
     })?;
-    write_atomically(path, &png.into_inner())
+    Ok(png.into_inner())
 }
 
 /// Writes `bytes` beside `path` under a temporary name, then renames it into place.
