@@ -10,6 +10,13 @@
   and by the white environment in the second. Path, light and bdpt treat shading normals
   differently (light paths need the adjoint correction), so they disagree where that is wrong.
 - `smooth_white_sphere.gltf`: the white sphere with interpolated normals, coarse (8 x 16).
+- `furnace_glass_mirror.gltf`: a closed box of walls that emit radiance 1 and reflect half the
+  light (Lambertian), holding a smooth glass sphere and a white perfect mirror sphere. Both are
+  lossless, so with unbounded depth every pixel that path tracing or bdpt sees reads 2; a light
+  tracer reads 2 on the walls and 0 where the camera sees a sphere directly.
+- `materials.gltf`: the glTF metallic-roughness model's non-delta lobes in a room with an area
+  light: a rough gold metal sphere, a rough and a medium-rough dielectric ("plastic") sphere
+  and a half-metallic one. Every estimator sees every lobe, so path = light = bdpt.
 
 OUT_DIR, when set, is the folder to write to instead.
 """
@@ -125,12 +132,44 @@ def write(name, meshes_in, materials, camera, extensions=()):
         f.write("\n")
 
 
-def material(name, rgb, emission=None):
-    m = {"name": name, "pbrMetallicRoughness": {"baseColorFactor": list(rgb) + [1], "metallicFactor": 0}}
+def material(name, rgb, emission=None, metallic=0, roughness=None):
+    pbr = {"baseColorFactor": list(rgb) + [1], "metallicFactor": metallic}
+    if roughness is not None:
+        pbr["roughnessFactor"] = roughness
+    m = {"name": name, "pbrMetallicRoughness": pbr}
     if emission:
         m["emissiveFactor"] = [1, 1, 1]
         m["extensions"] = {"KHR_materials_emissive_strength": {"emissiveStrength": emission}}
     return m
+
+
+def glass(name, ior=1.5):
+    """Smooth glass bounding a solid body (as ../shared/reference/glass_mirror.gltf)."""
+    return {"name": name, "doubleSided": True,
+            "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0,
+                                     "roughnessFactor": 0},
+            "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                           "KHR_materials_ior": {"ior": ior},
+                           "KHR_materials_volume": {"thicknessFactor": 1.0}}}
+
+
+def box(half):
+    """The six faces of a cube about the origin, fronts facing in: floor, ceiling, x = -h,
+    x = +h, z = -h, z = +h."""
+    h = half
+    faces = [([-h, -h, -h], [2 * h, 0, 0], [0, 0, 2 * h]), ([-h, h, -h], [2 * h, 0, 0], [0, 0, 2 * h]),
+             ([-h, -h, -h], [0, 2 * h, 0], [0, 0, 2 * h]), ([h, -h, -h], [0, 2 * h, 0], [0, 0, 2 * h]),
+             ([-h, -h, -h], [2 * h, 0, 0], [0, 2 * h, 0]), ([-h, -h, h], [2 * h, 0, 0], [0, 2 * h, 0])]
+    pos, nor, idx = [], [], []
+    for p, u, v in faces:
+        q = quad(p, u, v)
+        centre = [p[i] + 0.5 * (u[i] + v[i]) for i in range(3)]
+        if sum(q[1][0][i] * centre[i] for i in range(3)) > 0:  # facing out: swap the winding
+            q = quad(p, v, u)
+        idx += [len(pos) + k for k in q[2]]
+        pos += q[0]
+        nor += q[1]
+    return pos, nor, idx
 
 
 IDENTITY = [0, 0, 0, 1]
@@ -165,6 +204,36 @@ def main():
     lamp = quad([0.05, 0.98, -0.6], [0.5, 0, 0], [0, 0, 0.5])
     write("smooth_area", geo + [("lamp", 3, lamp)], mats + [material("lamp", [0, 0, 0], 12.0)],
           camera, ["KHR_materials_emissive_strength"])
+
+    # The glass and mirror furnace: the camera inside the box, both spheres in view.
+    furnace = [("walls", 0, box(2.0)),
+               ("glass", 1, uv_sphere([-0.75, -0.2, -0.6], 0.6, 32, 64)),
+               ("mirror", 2, uv_sphere([0.75, 0.1, -0.9], 0.6, 32, 64))]
+    write("furnace_glass_mirror", furnace,
+          [material("walls", [0.5, 0.5, 0.5], 1.0), glass("glass"),
+           material("mirror", [1, 1, 1], metallic=1, roughness=0)],
+          ([0, 0, 1.8], IDENTITY, 0.9),
+          ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior",
+           "KHR_materials_volume"])
+
+    # Rough lobes under an area light, in a box open to the camera's side.
+    room = box(1.0)
+    # Floor, ceiling, the side walls and the far wall (z = -1): open towards the camera.
+    room = (room[0][:20], room[1][:20], room[2][:30])
+    balls = [("gold", 1, uv_sphere([-0.45, -0.62, -0.3], 0.38, 24, 48)),
+             ("plastic", 2, uv_sphere([0.42, -0.66, -0.35], 0.34, 24, 48)),
+             ("satin", 3, uv_sphere([-0.05, -0.75, 0.35], 0.25, 16, 32)),
+             ("alloy", 4, uv_sphere([0.55, -0.2, -0.65], 0.2, 16, 32))]
+    lamp = quad([-0.25, 0.98, -0.25], [0.5, 0, 0], [0, 0, 0.5])
+    assert lamp[1][0][1] < 0  # the lamp faces down
+    write("materials", [("room", 0, room)] + balls + [("lamp", 5, lamp)],
+          [material("room", [0.7, 0.66, 0.6]),
+           material("gold", [1.0, 0.78, 0.34], metallic=1, roughness=0.35),
+           material("plastic", [0.15, 0.35, 0.8], roughness=0.3),
+           material("satin", [0.8, 0.2, 0.15], roughness=0.6),
+           material("alloy", [0.9, 0.9, 0.9], metallic=0.5, roughness=0.2),
+           material("lamp", [0, 0, 0], 8.0)],
+          ([0, 0, 3.0], IDENTITY, 0.75), ["KHR_materials_emissive_strength"])
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
         let kind = bitcast<u32>(bdpt_vertices[z].position.w);
         if s == 0u {
             // Only a camera subpath that ends on an emitter (or the environment) has s = 0.
-            let emitter = bitcast<u32>(bdpt_vertices[z].albedo.w);
+            let emitter = bitcast<u32>(bdpt_vertices[z].base.w);
             if kind == KIND_ENVIRONMENT || (kind == KIND_SURFACE && emitter != NOT_EMISSIVE) {
                 enqueue(k, 0u, slot, s);
             }

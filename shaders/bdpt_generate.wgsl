@@ -42,7 +42,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let y0_index = vertex_index(1u, slot, 0u);
     bdpt_lengths[count + slot] = 1u;
     if is_area_emitter(e.emitter) {
-        bdpt_vertices[y0_index] = make_vertex(KIND_EMITTER, e.position, e.normal, e.normal, vec3<f32>(0.0), e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
+        bdpt_vertices[y0_index] = point_vertex(KIND_EMITTER, e.position, e.normal, e.uv, e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
         var side = e.normal;
         var side_pdf = 1.0;
         if e.record.two_sided != 0u {
@@ -57,12 +57,12 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         if pdf_dir <= 0.0 || params.max_depth < 2u {
             return;
         }
-        let beta = emitted(e.record, side, d) * local.z / (e.pdf * pdf_dir);
+        let beta = emitted(e.record, side, d, e.uv) * local.z / (e.pdf * pdf_dir);
         push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta));
     } else {
         let to_env = uniform_sphere(u.yz);
         let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
-        bdpt_vertices[y0_index] = make_vertex(KIND_ENVIRONMENT, to_env, -to_env, -to_env, vec3<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
+        bdpt_vertices[y0_index] = point_vertex(KIND_ENVIRONMENT, to_env, -to_env, vec2<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
         if params.max_depth < 2u {
             return;
         }

@@ -49,7 +49,11 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     if hit.triangle == MISS {
         // A camera subpath that leaves the scene ends on the environment.
         if !light && SCENE_HAS_ENVIRONMENT {
-            bdpt_vertices[index] = make_vertex(KIND_ENVIRONMENT, dir, -dir, -dir, vec3<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
+            var env = point_vertex(KIND_ENVIRONMENT, dir, -dir, vec2<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
+            if vdelta(prev) {
+                env.ng.w = DELTA;
+            }
+            bdpt_vertices[index] = env;
             bdpt_lengths[r] = i + 1u;
         }
         return;
@@ -61,31 +65,27 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     var v = surface_vertex(x, beta);
     if vkind(prev) == KIND_ENVIRONMENT {
         v.ng.w = pdf_emit(prev, v);
+    } else if SCENE_HAS_GLOSSY && vdelta(prev) {
+        v.ng.w = DELTA;
     } else {
         v.ng.w = to_area(pdf_dir, prev, v);
     }
     let wo = -dir;
-    // The previous vertex as this one would sample it.
-    bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, wo), v, prev);
     bdpt_vertices[index] = v;
     bdpt_lengths[r] = i + 1u;
 
-    var wi: vec3<f32>;
-    var next_pdf: f32;
+    var bs: BsdfSample;
     if light {
         if i + 1u >= params.max_depth {
             return;
         }
-        // light::dims::BSDF: [u, v, roulette, -].
+        // light::dims::BSDF: [u, v, roulette, lobe]; importance mode.
         let ub = sample4(pixel, sample, LIGHT_BASE + light_dim_bsdf(i), params.seed);
-        wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
-        next_pdf = bsdf_pdf(x, wi);
-        let fs = bsdf_eval(x, wi);
-        if next_pdf <= 0.0 || all(fs == vec3<f32>(0.0)) {
+        bs = bsdf_sample(x, wo, ub.xyw, true);
+        if !bs.valid {
             return;
         }
-        let correction = abs(dot(wo, x.ns)) * abs(dot(wi, x.ng)) / (abs(dot(wo, x.ng)) * abs(dot(wi, x.ns)));
-        beta *= fs * correction * abs(dot(wi, x.ns)) / next_pdf;
+        beta *= bs.weight;
         if i + 1u >= RR_DEPTH {
             let q = min(max_component(beta) / beta0, 0.95);
             if ub.z >= q {
@@ -100,13 +100,11 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
         // path::dims: EMITTER holds the roulette number.
         let u = sample4(pixel, sample, path_dim_emitter(i), params.seed);
         let ub = sample4(pixel, sample, path_dim_bsdf(i), params.seed);
-        wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
-        next_pdf = bsdf_pdf(x, wi);
-        let fs = bsdf_eval(x, wi);
-        if next_pdf <= 0.0 || all(fs == vec3<f32>(0.0)) {
+        bs = bsdf_sample(x, wo, ub.xyz, false);
+        if !bs.valid {
             return;
         }
-        beta *= fs * dot(wi, x.ns) / next_pdf;
+        beta *= bs.weight;
         if i >= RR_DEPTH {
             let q = min(max_component(beta), 0.95);
             if u.w >= q {
@@ -115,8 +113,16 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
             beta /= q;
         }
     }
-    ray_origin[r] = vec4<f32>(offset_ray_origin(x.position, x.ng), 0.0);
-    ray_dir[r] = vec4<f32>(wi, next_pdf);
+    // The previous vertex as this one samples it from the new direction (bdpt::store_reverse),
+    // and whether the new direction is a delta lobe's.
+    if SCENE_HAS_GLOSSY && bs.delta {
+        bdpt_vertices[prev_index].ns.w = DELTA;
+        bdpt_vertices[index].beta.w = 1.0;
+    } else {
+        bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);
+    }
+    ray_origin[r] = vec4<f32>(offset_towards(x, bs.wi), 0.0);
+    ray_dir[r] = vec4<f32>(bs.wi, bs.pdf);
     throughput[r] = vec4<f32>(beta, beta0);
     let next = queue_append(bounce + 1u, push.count, group, groups);
     ray_queue[((bounce + 1u) % 2u) * push.count + next] = r;

@@ -10,6 +10,7 @@
 //! - Box pixel filter: a sample counts only in the pixel it falls in. Row 0 is the top.
 
 pub mod bench;
+pub mod bsdf;
 pub mod bvh;
 pub mod error;
 pub mod film;

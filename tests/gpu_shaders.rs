@@ -37,7 +37,8 @@ fn every_stage_composes_validates_and_compiles() {
 
 #[test]
 fn every_feature_variant_compiles() {
-    // A scene selects its kernels' SCENE_HAS_* constants: every combination, both queue modes,
+    // A scene selects its kernels' SCENE_HAS_* constants: every combination of the first four,
+    // each with the materials' three (transmission only with glossy) in turn, both queue modes,
     // every stage, the fused shade too, must validate and compile to SPIR-V.
     for bits in 0..16u32 {
         let features = SceneFeatures {
@@ -45,6 +46,9 @@ fn every_feature_variant_compiles() {
             environment: bits & 2 != 0,
             area_emitters: bits & 4 != 0,
             vertex_colors: bits & 8 != 0,
+            glossy: bits % 3 != 0,
+            transmission: bits % 3 == 2,
+            emissive_textures: (bits ^ (bits >> 2)) & 1 != 0,
         };
         for cpu_queues in [false, true] {
             let pre = prelude(7, features, cpu_queues);

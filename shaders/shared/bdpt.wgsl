@@ -21,18 +21,30 @@ fn vertex_index(side: u32, slot: u32, i: u32) -> u32 {
     return (side * (params.max_depth + 1u) + i) * params.paths_in_flight + slot;
 }
 
-fn make_vertex(kind: u32, position: vec3<f32>, ng: vec3<f32>, ns: vec3<f32>, albedo: vec3<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
+fn make_vertex(kind: u32, position: vec3<f32>, ng: vec3<f32>, ns: vec3<f32>, b: Bsdf, uv: vec2<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
     return BdptVertex(
         vec4<f32>(position, bitcast<f32>(kind)),
         vec4<f32>(ng, pdf_fwd),
         vec4<f32>(ns, 0.0),
         vec4<f32>(beta, 0.0),
-        vec4<f32>(albedo, bitcast<f32>(emitter)),
+        vec4<f32>(b.base_color, bitcast<f32>(emitter)),
+        vec4<f32>(b.metallic, b.alpha, b.transmission, b.eta),
+        vec4<f32>(uv, bitcast<f32>(b.flags), 0.0),
     );
 }
 
+// A vertex with no surface (the camera, an emitter point, the environment).
+fn point_vertex(kind: u32, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
+    return make_vertex(kind, position, normal, normal, lambertian_bsdf(vec3<f32>(0.0)), uv, emitter, beta, pdf_fwd);
+}
+
 fn surface_vertex(x: Interaction, beta: vec3<f32>) -> BdptVertex {
-    return make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.albedo, emitter_of(x.triangle), beta, 0.0);
+    return make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.bsdf, x.uv, emitter_of(x.triangle), beta, 0.0);
+}
+
+// The subpath left v along a delta lobe.
+fn vdelta(v: BdptVertex) -> bool {
+    return v.beta.w != 0.0;
 }
 
 fn vkind(v: BdptVertex) -> u32 {
@@ -43,13 +55,17 @@ fn vkind(v: BdptVertex) -> u32 {
 fn vemitter(v: BdptVertex) -> u32 {
     let k = vkind(v);
     if k == KIND_SURFACE || k == KIND_EMITTER {
-        return bitcast<u32>(v.albedo.w);
+        return bitcast<u32>(v.base.w);
     }
     return NOT_EMISSIVE;
 }
 
 fn vinteraction(v: BdptVertex) -> Interaction {
-    return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.albedo.xyz, true);
+    var b = lambertian_bsdf(v.base.xyz);
+    if SCENE_HAS_GLOSSY {
+        b = Bsdf(v.base.xyz, v.material.x, v.material.y, v.material.z, v.material.w, bitcast<u32>(v.uv.z));
+    }
+    return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.uv.xy, b, true);
 }
 
 // xyz: unit direction from a towards b; w: squared distance (1 when either is at infinity).
@@ -124,9 +140,15 @@ fn pdf_emitter_origin(v: BdptVertex) -> f32 {
     return emitter_area_pdf(e);
 }
 
+// DELTA (a density of a delta lobe's segment) as 1 (bdpt::remap_delta).
+fn remap_delta(p: f32) -> f32 {
+    return select(p, 1.0, p == DELTA);
+}
+
 fn pdf_ratio(rev: f32, fwd: f32) -> f32 {
-    if fwd > 0.0 {
-        return rev / fwd;
+    let f = remap_delta(fwd);
+    if f > 0.0 {
+        return remap_delta(rev) / f;
     }
     return 0.0;
 }
@@ -142,8 +164,9 @@ struct Reverse {
     qs_fwd: f32,
 }
 
-fn pdf_surface(src: BdptVertex, to: BdptVertex) -> f32 {
-    return to_area(bsdf_pdf(vinteraction(src), direction(src, to).xyz), src, to);
+// Density of surface vertex `src`, reached from `prev`, sampling `to`.
+fn pdf_surface(prev: BdptVertex, src: BdptVertex, to: BdptVertex) -> f32 {
+    return to_area(bsdf_pdf(vinteraction(src), direction(src, prev).xyz, direction(src, to).xyz), src, to);
 }
 
 fn pdf_camera(to: BdptVertex) -> f32 {
@@ -151,8 +174,15 @@ fn pdf_camera(to: BdptVertex) -> f32 {
     return to_area(camera_pdf_dir(direction(z0, to).xyz), z0, to);
 }
 
+// Whether vertex i of subpath `side` (of `n` in the strategy) was left along a delta lobe; the
+// connection's endpoint (i = n - 1) scatters through its non-delta lobes.
+fn strategy_delta(side: u32, slot: u32, i: u32, n: u32) -> bool {
+    return SCENE_HAS_GLOSSY && i + 1u < n && vdelta(bdpt_vertices[vertex_index(side, slot, i)]);
+}
+
 // The power-heuristic weight of strategy (s, t) of the subpaths of `slot` (bdpt::mis_weight):
-// 1 / Σ_j (p_j / p_s)², the ratios swept along both subpaths from the connection.
+// 1 / Σ_j (p_j / p_s)², the ratios swept along both subpaths from the connection; strategies
+// that would connect at a delta vertex take no part.
 fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
     var sum = 0.0;
     var r = 1.0;
@@ -164,7 +194,9 @@ fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
             pdf_rev = rev.pt_minus;
         }
         r *= pdf_ratio(pdf_rev, bdpt_vertices[vertex_index(0u, slot, i)].ng.w);
-        sum += r * r;
+        if !strategy_delta(0u, slot, i, t) && !strategy_delta(0u, slot, i - 1u, t) {
+            sum += r * r;
+        }
     }
     r = 1.0;
     for (var j = 0u; j < s; j++) {
@@ -178,7 +210,9 @@ fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
             pdf_rev = rev.qs_minus;
         }
         r *= pdf_ratio(pdf_rev, pdf_fwd);
-        sum += r * r;
+        if !strategy_delta(1u, slot, i, s) && !(i > 0u && strategy_delta(1u, slot, i - 1u, s)) {
+            sum += r * r;
+        }
     }
     return 1.0 / (1.0 + sum);
 }
@@ -208,7 +242,7 @@ fn connection(value: vec3<f32>, pixel: u32, origin: vec4<f32>, dir: vec3<f32>, r
 
 fn camera_vertex() -> BdptVertex {
     let f = params.cam_forward.xyz;
-    return make_vertex(KIND_CAMERA, params.cam_position.xyz, f, f, vec3<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0), 1.0);
+    return point_vertex(KIND_CAMERA, params.cam_position.xyz, f, vec2<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0), 1.0);
 }
 
 fn is_zero(v: vec3<f32>) -> bool {
@@ -226,7 +260,7 @@ fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
         le = params.env_radiance.xyz;
     } else if vemitter(pt) != NOT_EMISSIVE {
         let w = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
-        le = emitter_radiance(vemitter(pt), pt.ng.xyz, w);
+        le = emitter_radiance(vemitter(pt), pt.ng.xyz, w, pt.uv.xy);
     }
     if is_zero(le) {
         return no_connection();
@@ -268,16 +302,22 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
         if dot(n, wc) <= 0.0 {
             side = -n;
         }
-        f = emitter_radiance(vemitter(qs), n, wc);
+        f = emitter_radiance(vemitter(qs), n, wc, qs.uv.xy);
         cos_q = abs(dot(n, wc));
     } else {
         // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
         let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
         let wo = direction(qs, qm).xyz;
         let y = vinteraction(qs);
+        if bsdf_is_delta(y.bsdf) {
+            return no_connection();
+        }
         cos_q = abs(dot(wo, y.ns)) * abs(dot(wc, y.ng)) / abs(dot(wo, y.ng));
-        f = bsdf_eval(y, wc);
-        qs_minus_rev = pdf_surface(qs, qm);
+        f = bsdf_eval(y, wo, wc);
+        if dot(wc, y.ng) <= 0.0 {
+            side = -y.ng;
+        }
+        qs_minus_rev = pdf_surface(z0, qs, qm);
     }
     if is_zero(f) {
         return no_connection();
@@ -294,7 +334,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
 // The densities of s = 1 with the emitter sample y in place of y0.
 fn reverse_s1(slot: u32, t: u32, pt: BdptVertex, y: BdptVertex) -> Reverse {
     let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
-    return Reverse(pdf_emit(y, pt), pdf_surface(pt, pm), pdf_surface(pt, y), 0.0, y.ng.w);
+    return Reverse(pdf_emit(y, pt), pdf_surface(y, pt, pm), pdf_surface(pm, pt, y), 0.0, y.ng.w);
 }
 
 // s = 1, t ≥ 2: next-event estimation at z_{t-1}, path::dims::EMITTER at t - 1.
@@ -304,15 +344,19 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
         return no_connection();
     }
     let z = vinteraction(pt);
+    if bsdf_is_delta(z.bsdf) {
+        return no_connection();
+    }
+    let wo = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
     let u = sample4(pixel, sample, path_dim_emitter(t - 1u), params.seed);
-    let c = connect_emitter(z, u.xyz);
+    let c = connect_emitter(z, wo, u.xyz);
     if !c.valid {
         return no_connection();
     }
     let beta = vec3<f32>(1.0 / c.pdf_emitter);
-    var y = make_vertex(KIND_ENVIRONMENT, c.position, c.normal, c.normal, vec3<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
+    var y = point_vertex(KIND_ENVIRONMENT, c.position, c.normal, vec2<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
     if is_area_emitter(c.emitter) {
-        y = make_vertex(KIND_EMITTER, c.position, c.normal, c.normal, vec3<f32>(0.0), c.emitter, beta, c.pdf_emitter);
+        y = point_vertex(KIND_EMITTER, c.position, c.normal, vec2<f32>(0.0), c.emitter, beta, c.pdf_emitter);
     }
     return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(slot, t, pt, y));
 }
@@ -326,24 +370,28 @@ fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
     let z = vinteraction(pt);
     let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
     let y = vinteraction(qs);
+    if bsdf_is_delta(z.bsdf) || bsdf_is_delta(y.bsdf) {
+        return no_connection();
+    }
     let d = y.position - z.position;
     let d2 = dot(d, d);
     let w = d / sqrt(d2);
-    let fs_z = bsdf_eval(z, w);
-    let fs_y = bsdf_eval(y, -w);
-    let cos_z = dot(w, z.ns);
-    if is_zero(fs_z) || is_zero(fs_y) || cos_z <= 0.0 || d2 <= 0.0 {
+    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
+    let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
+    let wo_z = direction(pt, pm).xyz;
+    let wo = direction(qs, qm).xyz;
+    let fs_z = bsdf_eval(z, wo_z, w);
+    let fs_y = bsdf_eval(y, wo, -w);
+    let cos_z = abs(dot(w, z.ns));
+    if is_zero(fs_z) || is_zero(fs_y) || d2 <= 0.0 {
         return no_connection();
     }
     // The light side in importance mode: adjoint correction times |w·ns| from G.
-    let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
-    let wo = direction(qs, qm).xyz;
     let cos_y = abs(dot(wo, y.ns)) * abs(dot(w, y.ng)) / abs(dot(wo, y.ng));
     let g = cos_z * cos_y / d2;
     let value = qs.beta.xyz * fs_y * g * fs_z * pt.beta.xyz;
-    let start = offset_ray_origin(z.position, z.ng);
-    let end = offset_ray_origin(y.position, y.ng);
-    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
-    let rev = Reverse(pdf_surface(qs, pt), pdf_surface(pt, pm), pdf_surface(pt, qs), pdf_surface(qs, qm), qs.ng.w);
+    let start = offset_towards(z, w);
+    let end = offset_towards(y, -w);
+    let rev = Reverse(pdf_surface(qm, qs, pt), pdf_surface(qs, pt, pm), pdf_surface(pm, pt, qs), pdf_surface(pt, qs, qm), qs.ng.w);
     return connection(value, pixel, vec4<f32>(start, 1.0), end - start, rev);
 }

@@ -8,6 +8,8 @@ struct EmitterSample {
     emitter: u32,
     position: vec3<f32>,
     normal: vec3<f32>,
+    // Texture coordinates at the point (only with emissive textures in the scene).
+    uv: vec2<f32>,
     // Area emitters: p_A = p_select / area. Environment: p_select.
     pdf: f32,
     // The area emitter's record, loaded once for the caller (every table row costs a fetch).
@@ -58,21 +60,34 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
     let b = uniform_triangle(u.yz);
     s.position = (1.0 - b.x - b.y) * v[0] + b.x * v[1] + b.y * v[2];
     s.normal = normalize(cross(v[1] - v[0], v[2] - v[0]));
+    if SCENE_HAS_EMISSIVE_TEXTURES {
+        let idx = table_row(tri_info, e.triangle);
+        let t0 = load_vertex(idx.x);
+        let t1 = load_vertex(idx.y);
+        let t2 = load_vertex(idx.z);
+        s.uv = (1.0 - b.x - b.y) * vec2<f32>(t0.position.w, t0.normal.w) + b.x * vec2<f32>(t1.position.w, t1.normal.w)
+            + b.y * vec2<f32>(t2.position.w, t2.normal.w);
+    }
     s.pdf = e.pdf_select / e.area;
     return s;
 }
 
-// Radiance leaving area emitter `e` (unit normal `n`) towards `w`.
-fn emitted(e: Emitter, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
+// Radiance leaving area emitter `e` (unit normal `n`) towards `w` at texture coordinates `uv`
+// (Scene::emitted).
+fn emitted(e: Emitter, n: vec3<f32>, w: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
     if e.two_sided != 0u || dot(n, w) > 0.0 {
+        let texture = bitcast<i32>(e.radiance.w);
+        if SCENE_HAS_EMISSIVE_TEXTURES && texture >= 0 {
+            return e.radiance.xyz * sample_texture(texture, uv);
+        }
         return e.radiance.xyz;
     }
     return vec3<f32>(0.0);
 }
 
-// Radiance leaving area emitter `i` (unit normal `n`) towards `w`.
-fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>) -> vec3<f32> {
-    return emitted(load_emitter(i), n, w);
+// Radiance leaving area emitter `i` (unit normal `n`) towards `w` at `uv`.
+fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
+    return emitted(load_emitter(i), n, w, uv);
 }
 
 // An emitter sample connected to x, before any MIS weight: fs · G · Le / p in the area measure
@@ -92,7 +107,8 @@ struct EmitterConnection {
     valid: bool,
 }
 
-fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
+// From x reached from wo; x must not be a delta surface.
+fn connect_emitter(x: Interaction, wo: vec3<f32>, u: vec3<f32>) -> EmitterConnection {
     var c: EmitterConnection;
     c.valid = false;
     let s = sample_emitter(u);
@@ -102,15 +118,15 @@ fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
         let to_y = s.position - x.position;
         let d2 = dot(to_y, to_y);
         let wi = to_y / sqrt(d2);
-        let fs = bsdf_eval(x, wi);
-        let le = emitted(s.record, s.normal, -wi);
-        let cos_x = dot(wi, x.ns);
+        let fs = bsdf_eval(x, wo, wi);
+        let le = emitted(s.record, s.normal, -wi, s.uv);
+        let cos_x = abs(dot(wi, x.ns));
         let cos_y = abs(dot(s.normal, -wi));
-        if all(fs == zero) || all(le == zero) || cos_x <= 0.0 || d2 <= 0.0 {
+        if all(fs == zero) || all(le == zero) || d2 <= 0.0 {
             return c;
         }
         let g = cos_x * cos_y / d2;
-        let start = offset_ray_origin(x.position, x.ng);
+        let start = offset_towards(x, wi);
         var side = s.normal;
         if dot(s.normal, -wi) <= 0.0 {
             side = -s.normal;
@@ -118,7 +134,7 @@ fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
         let end = offset_ray_origin(s.position, side);
         c.value = fs * g * le / s.pdf;
         c.pdf_emitter = s.pdf;
-        c.pdf_bsdf = bsdf_pdf(x, wi) * cos_y / d2;
+        c.pdf_bsdf = bsdf_pdf(x, wo, wi) * cos_y / d2;
         c.position = s.position;
         c.normal = s.normal;
         c.origin = vec4<f32>(start, 1.0);
@@ -129,17 +145,17 @@ fn connect_emitter(x: Interaction, u: vec3<f32>) -> EmitterConnection {
     // The environment: a direction uniform on the sphere (solid-angle measure).
     let wi = uniform_sphere(u.yz);
     let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
-    let fs = bsdf_eval(x, wi);
-    let cos_x = dot(wi, x.ns);
-    if all(fs == zero) || cos_x <= 0.0 {
+    let fs = bsdf_eval(x, wo, wi);
+    let cos_x = abs(dot(wi, x.ns));
+    if all(fs == zero) {
         return c;
     }
     c.value = fs * cos_x * params.env_radiance.xyz / pdf_dir;
     c.pdf_emitter = pdf_dir;
-    c.pdf_bsdf = bsdf_pdf(x, wi);
+    c.pdf_bsdf = bsdf_pdf(x, wo, wi);
     c.position = wi;
     c.normal = -wi;
-    c.origin = vec4<f32>(offset_ray_origin(x.position, x.ng), infinity());
+    c.origin = vec4<f32>(offset_towards(x, wi), infinity());
     c.dir = wi;
     c.valid = true;
     return c;

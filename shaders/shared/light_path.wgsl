@@ -47,7 +47,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         let to_cam = cam - y0;
         let d2 = dot(to_cam, to_cam);
         let w = to_cam / sqrt(d2);
-        let le0 = emitted(s.record, normal, w);
+        let le0 = emitted(s.record, normal, w, s.uv);
         if any(le0 != vec3<f32>(0.0)) {
             let proj = camera_project(y0);
             if proj.ok {
@@ -76,7 +76,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         if pdf_dir <= 0.0 {
             return out;
         }
-        let le = emitted(s.record, side, dir);
+        let le = emitted(s.record, side, dir, s.uv);
         beta = le * local.z / (s.pdf * pdf_dir);
         origin = offset_ray_origin(y0, side);
     } else {
@@ -126,7 +126,10 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
     let to_cam = cam - y.position;
     let d2 = dot(to_cam, to_cam);
     let wc = to_cam / sqrt(d2);
-    let fs_c = bsdf_eval(y, wc);
+    var fs_c = vec3<f32>(0.0);
+    if !bsdf_is_delta(y.bsdf) {
+        fs_c = bsdf_eval(y, wo, wc);
+    }
     if any(fs_c != vec3<f32>(0.0)) {
         let proj = camera_project(y.position);
         if proj.ok {
@@ -134,7 +137,7 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
             let cos_y = abs(dot(wo, y.ns)) * abs(dot(wc, y.ng)) / abs(dot(wo, y.ng));
             let g = cos_y * proj.cos_theta / d2;
             let we = camera_importance(proj.cos_theta);
-            let start = offset_ray_origin(y.position, y.ng);
+            let start = offset_towards(y, wc);
             out = Connection(vec4<f32>(start, 1.0), cam - start, beta * fs_c * g * we, proj.pixel, true);
         }
     }
@@ -142,16 +145,13 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
         return out;
     }
 
-    // Extend: dims::BSDF: [u, v, roulette, -].
+    // Extend in importance mode: dims::BSDF: [u, v, roulette, lobe].
     let ub = sample4(index, sample, light_dim_bsdf(i), params.seed);
-    let wi = frame_to_world(y.ns, cosine_hemisphere(ub.xy));
-    let pdf_dir = bsdf_pdf(y, wi);
-    let fs = bsdf_eval(y, wi);
-    if pdf_dir <= 0.0 || all(fs == vec3<f32>(0.0)) {
+    let s = bsdf_sample(y, wo, ub.xyw, true);
+    if !s.valid {
         return out;
     }
-    let correction = abs(dot(wo, y.ns)) * abs(dot(wi, y.ng)) / (abs(dot(wo, y.ng)) * abs(dot(wi, y.ns)));
-    beta *= fs * correction * abs(dot(wi, y.ns)) / pdf_dir;
+    beta *= s.weight;
     if i + 1u >= RR_DEPTH {
         let q = min(max_component(beta) / beta0, 0.95);
         if ub.z >= q {
@@ -160,8 +160,8 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
         beta /= q;
     }
     (*st).beta = beta;
-    (*st).origin = offset_ray_origin(y.position, y.ng);
-    (*st).dir = wi;
+    (*st).origin = offset_towards(y, s.wi);
+    (*st).dir = s.wi;
     (*st).alive = true;
     return out;
 }

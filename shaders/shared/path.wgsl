@@ -10,7 +10,8 @@
 struct PathState {
     origin: vec3<f32>,
     dir: vec3<f32>,
-    // Solid-angle pdf of the BSDF sample that made `dir`; 0 for the camera ray.
+    // Solid-angle pdf of the BSDF sample that made `dir`; 0 for the camera ray and after a
+    // delta lobe (no MIS).
     prev_pdf: f32,
     beta: vec3<f32>,
     radiance: vec3<f32>,
@@ -76,7 +77,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     let emitter = emitter_of(x.triangle);
     if emitter != NOT_EMISSIVE {
         let e = load_emitter(emitter);
-        let le = emitted(e, x.ng, wo);
+        let le = emitted(e, x.ng, wo, x.uv);
         var weight = 1.0;
         if prev_pdf > 0.0 {
             // Both pdfs in the area measure at x: p_A = p_ω · |cos θ_x| / d².
@@ -93,24 +94,23 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
         return out;
     }
 
-    // Strategy 2: next-event estimation; dims::EMITTER.
+    // Strategy 2: next-event estimation (not at a delta surface); dims::EMITTER.
     let u = sample4(pixel, sample, path_dim_emitter(depth), seed);
-    let c = connect_emitter(x, u.xyz);
-    if c.valid {
-        let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
-        out = ShadowRay(c.origin, c.dir, beta * (c.value * weight), true);
+    if !bsdf_is_delta(x.bsdf) {
+        let c = connect_emitter(x, wo, u.xyz);
+        if c.valid {
+            let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
+            out = ShadowRay(c.origin, c.dir, beta * (c.value * weight), true);
+        }
     }
 
-    // Extend: wi ∝ cos θ about the shading normal; dims::BSDF.
+    // Extend: wi from the BSDF; dims::BSDF: [u, v, lobe, -].
     let ub = sample4(pixel, sample, path_dim_bsdf(depth), seed);
-    let wi = frame_to_world(x.ns, cosine_hemisphere(ub.xy));
-    let pdf_dir = bsdf_pdf(x, wi);
-    let fs = bsdf_eval(x, wi);
-    if pdf_dir <= 0.0 || all(fs == vec3<f32>(0.0)) {
+    let s = bsdf_sample(x, wo, ub.xyz, false);
+    if !s.valid {
         return out;
     }
-    let cos_s = dot(wi, x.ns);
-    beta *= fs * cos_s / pdf_dir;
+    beta *= s.weight;
     if depth >= RR_DEPTH {
         let q = min(max_component(beta), 0.95);
         if u.w >= q {
@@ -120,9 +120,10 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     }
     (*st).beta = beta;
     (*st).prev_position = x.position;
-    (*st).origin = offset_ray_origin(x.position, x.ng);
-    (*st).dir = wi;
-    (*st).prev_pdf = pdf_dir;
+    (*st).origin = offset_towards(x, s.wi);
+    (*st).dir = s.wi;
+    // After a delta lobe, emission found next has no other technique: weight 1.
+    (*st).prev_pdf = select(s.pdf, 0.0, s.delta);
     (*st).alive = true;
     return out;
 }

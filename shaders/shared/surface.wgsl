@@ -1,5 +1,6 @@
-// Surface interactions and the Lambertian BSDF of src/reference/surface.rs.
+// Surface interactions and their BSDF in world space (src/reference/surface.rs).
 #import bvh
+#import bsdf
 
 struct Interaction {
     position: vec3<f32>,
@@ -9,7 +10,9 @@ struct Interaction {
     ns: vec3<f32>,
     // Scene triangle index.
     triangle: u32,
-    albedo: vec3<f32>,
+    uv: vec2<f32>,
+    // The material at the point, in the frame of ns.
+    bsdf: Bsdf,
     // False for a one-sided back face: black, but it blocks the ray.
     scatters: bool,
 }
@@ -93,9 +96,11 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     var out: Interaction;
     out.position = p;
     out.triangle = tri;
+    out.uv = uv;
     out.scatters = true;
-    if dot(dir, ng) > 0.0 {
-        if material.double_sided == 0u {
+    let front = dot(dir, ng) <= 0.0;
+    if !front {
+        if (material.flags & MATERIAL_TWO_SIDED) == 0u {
             out.scatters = false;
             return out;
         }
@@ -104,30 +109,90 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     }
     out.ng = ng;
     out.ns = ns;
-    var albedo = material.base_color.xyz * color;
+    var base = material.base_color.xyz * color;
     if SCENE_HAS_TEXTURES && material.texture >= 0 {
-        albedo *= sample_texture(material.texture, uv);
+        base *= sample_texture(material.texture, uv);
     }
-    // Seen from below its shading horizon the surface reflects nothing (Tracer::intersect).
-    if dot(dir, ns) >= 0.0 {
-        albedo = vec3<f32>(0.0);
+    out.bsdf = lambertian_bsdf(base);
+    if SCENE_HAS_GLOSSY && (material.flags & MATERIAL_LAMBERTIAN) == 0u {
+        // Material::bsdf
+        var mr = vec3<f32>(1.0);
+        if SCENE_HAS_TEXTURES && material.metallic_roughness_texture >= 0 {
+            mr = sample_texture(material.metallic_roughness_texture, uv);
+        }
+        let roughness = clamp(material.roughness * mr.y, 0.0, 1.0);
+        var eta = material.ior;
+        if !front {
+            eta = 1.0 / eta;
+        }
+        out.bsdf = Bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), roughness * roughness, material.transmission, eta, material.flags & MATERIAL_THIN);
     }
-    out.albedo = albedo;
     return out;
 }
 
-// Lambertian fs = albedo / π for reflection into the side the ray arrived from, above the
-// shading horizon too (Interaction::bsdf).
-fn bsdf_eval(x: Interaction, wi: vec3<f32>) -> vec3<f32> {
-    if dot(wi, x.ng) > 0.0 && dot(wi, x.ns) > 0.0 {
-        return x.albedo * FRAC_1_PI;
-    }
-    return vec3<f32>(0.0);
+// Whether w lies on the same side of both normals (Interaction::agrees): directions between the
+// shading and geometric horizons get no scattering.
+fn agrees(x: Interaction, w: vec3<f32>) -> bool {
+    let g = dot(w, x.ng);
+    let s = dot(w, x.ns);
+    return (g > 0.0 && s > 0.0) || (g < 0.0 && s < 0.0);
 }
 
-fn bsdf_pdf(x: Interaction, wi: vec3<f32>) -> f32 {
-    if dot(wi, x.ng) > 0.0 {
+fn frame_to_local(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    return v * frame_of(n);
+}
+
+// fs(wo, wi) without its delta lobes (Interaction::bsdf).
+fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) || !agrees(x, wi) {
+        return vec3<f32>(0.0);
+    }
+    if bsdf_is_lambertian(x.bsdf) {
+        if dot(wi, x.ng) > 0.0 {
+            return x.bsdf.base_color * FRAC_1_PI;
+        }
+        return vec3<f32>(0.0);
+    }
+    return bsdf_local_eval(x.bsdf, frame_to_local(x.ns, wo), frame_to_local(x.ns, wi));
+}
+
+// Solid-angle density of bsdf_sample drawing wi from wo (Interaction::bsdf_pdf).
+fn bsdf_pdf(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) || !agrees(x, wi) {
+        return 0.0;
+    }
+    if bsdf_is_lambertian(x.bsdf) {
         return max(dot(wi, x.ns), 0.0) * FRAC_1_PI;
     }
-    return 0.0;
+    return bsdf_local_pdf(x.bsdf, frame_to_local(x.ns, wo), frame_to_local(x.ns, wi));
+}
+
+// Interaction::sample_bsdf: weight = fs · |wi·ns| / p, with the adjoint shading-normal
+// correction |wo·ns| |wi·ng| / (|wo·ng| |wi·ns|) in importance mode.
+fn bsdf_sample(x: Interaction, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> BsdfSample {
+    if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) {
+        return no_bsdf_sample();
+    }
+    var s: BsdfSample;
+    if bsdf_is_lambertian(x.bsdf) {
+        s = bsdf_local_sample(x.bsdf, vec3<f32>(0.0, 0.0, 1.0), u, importance);
+    } else {
+        s = bsdf_local_sample(x.bsdf, frame_to_local(x.ns, wo), u, importance);
+    }
+    s.wi = frame_to_world(x.ns, s.wi);
+    if !s.valid || !agrees(x, s.wi) {
+        return no_bsdf_sample();
+    }
+    if importance {
+        s.weight *= abs(dot(wo, x.ns)) * abs(dot(s.wi, x.ng)) / (abs(dot(wo, x.ng)) * abs(dot(s.wi, x.ns)));
+    }
+    return s;
+}
+
+// Off the surface on w's side (Interaction::offset_towards).
+fn offset_towards(x: Interaction, w: vec3<f32>) -> vec3<f32> {
+    if dot(w, x.ng) >= 0.0 {
+        return offset_ray_origin(x.position, x.ng);
+    }
+    return offset_ray_origin(x.position, -x.ng);
 }

@@ -40,7 +40,8 @@ fn uniform_triangle(u: vec2<f32>) -> vec2<f32> {
 }
 
 // Direction `v` given in the frame (t, b, n) around unit `n` (Duff et al. 2017), in world space.
-fn frame_to_world(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+// The frame of warp::Frame about unit normal n: (t, b, n) as the columns.
+fn frame_of(n: vec3<f32>) -> mat3x3<f32> {
     var sign = 1.0;
     if n.z < 0.0 || (n.z == 0.0 && bitcast<u32>(n.z) != 0u) {
         sign = -1.0;
@@ -49,7 +50,12 @@ fn frame_to_world(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     let b = n.x * n.y * a;
     let t = vec3<f32>(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
     let bb = vec3<f32>(b, sign + n.y * n.y * a, -n.y);
-    return t * v.x + bb * v.y + n * v.z;
+    return mat3x3<f32>(t, bb, n);
+}
+
+fn frame_to_world(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+    let f = frame_of(n);
+    return f[0] * v.x + f[1] * v.y + f[2] * v.z;
 }
 
 fn power_heuristic(a: f32, b: f32) -> f32 {

@@ -41,6 +41,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/bvh.wgsl"),
     shader_file!("shared/camera.wgsl"),
     shader_file!("shared/surface.wgsl"),
+    shader_file!("shared/bsdf.wgsl"),
     shader_file!("shared/emitter.wgsl"),
     shader_file!("shared/warp.wgsl"),
     shader_file!("shared/splat.wgsl"),

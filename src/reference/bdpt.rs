@@ -27,6 +27,7 @@
 //! per pixel sample).
 
 use super::{light, path, roulette, Interaction, Tracer, RR_DEPTH};
+use crate::bsdf::{Mode, Sample};
 use crate::sampling::{warp, SampleStream};
 use crate::scene::emitters::NOT_EMISSIVE;
 use crate::scene::{EmitterSample, Scene};
@@ -65,22 +66,33 @@ pub struct Vertex {
     pub pdf_fwd: f32,
     /// Density of this vertex sampled from the other side of the path.
     pub pdf_rev: f32,
+    /// The subpath left this vertex along a delta lobe: no strategy can connect here.
+    pub delta: bool,
+}
+
+/// A stored density of a segment sampled by a delta lobe. Both strategies that sample such a
+/// segment draw it the same way, so its ratio in the weights is 1 (pbrt-v4's `remap0`); a
+/// marker of its own keeps a density that is really 0 (an impossible strategy) apart.
+pub const DELTA: f32 = -1.0;
+
+/// `DELTA` as 1, for the ratios of `mis_weight`.
+fn remap_delta(p: f32) -> f32 {
+    if p == DELTA {
+        1.0
+    } else {
+        p
+    }
 }
 
 impl Vertex {
     fn new(kind: Kind, position: Vec3, normal: Vec3, beta: Vec3, pdf_fwd: f32) -> Vertex {
         Vertex {
             kind,
-            it: Interaction {
-                position,
-                ng: normal,
-                ns: normal,
-                triangle: 0,
-                albedo: Vec3::ZERO,
-            },
+            it: Interaction::at(position, normal),
             beta,
             pdf_fwd,
             pdf_rev: 0.0,
+            delta: false,
         }
     }
 
@@ -170,13 +182,17 @@ fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
 }
 
 /// Density of vertex `from` sampling `to` (area measure at `to`): the camera's, the emitter's,
-/// or the Lambertian BSDF's (which does not depend on the direction it was reached from).
-fn pdf(scene: &Scene, from: &Vertex, to: &Vertex) -> f32 {
+/// or the BSDF's (non-delta lobes) for a surface reached from `prev`.
+fn pdf(scene: &Scene, prev: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 {
     let (w, _) = direction(from, to);
     match from.kind {
         Kind::Camera => to_area(camera_pdf_dir(scene, w), from, to),
         Kind::Emitter { .. } | Kind::Environment => pdf_emit(scene, from, to),
-        Kind::Surface { .. } => to_area(from.it.bsdf_pdf(w), from, to),
+        Kind::Surface { .. } => {
+            let Some(prev) = prev else { return 0.0 };
+            let (wo, _) = direction(from, prev);
+            to_area(from.it.bsdf_pdf(wo, w), from, to)
+        }
     }
 }
 
@@ -202,23 +218,33 @@ pub fn mis_weight(
     // The densities that the connection changes: of the endpoints and their predecessors when
     // sampled from the other side.
     let pt_rev = match qs {
-        Some(q) => pdf(scene, q, pt),
+        Some(q) => pdf(scene, qs_minus, q, pt),
         None => pdf_emitter_origin(scene, pt),
     };
     let pt_minus_rev = pt_minus.map_or(0.0, |pm| match qs {
-        Some(_) => pdf(scene, pt, pm),
+        Some(q) => pdf(scene, Some(q), pt, pm),
         None => pdf_emit(scene, pt, pm),
     });
-    let qs_rev = qs.map_or(0.0, |q| pdf(scene, pt, q));
+    let qs_rev = qs.map_or(0.0, |q| pdf(scene, pt_minus, pt, q));
     let qs_minus_rev = match (qs, qs_minus) {
-        (Some(q), Some(qm)) => pdf(scene, q, qm),
+        (Some(q), Some(qm)) => pdf(scene, Some(pt), q, qm),
         _ => 0.0,
     };
-    let ratio = |rev: f32, fwd: f32| if fwd > 0.0 { rev / fwd } else { 0.0 };
+    let ratio = |rev: f32, fwd: f32| {
+        let fwd = remap_delta(fwd);
+        if fwd > 0.0 {
+            remap_delta(rev) / fwd
+        } else {
+            0.0
+        }
+    };
+    // The connection's endpoints scatter through their non-delta lobes.
+    let camera_delta = |i: usize| i + 1 < t && camera[i].delta;
+    let light_delta = |i: usize| i + 1 < s && light[i].delta;
 
     let mut sum = 0.0f32;
     // Strategies with fewer camera vertices: z_i sampled from the light side instead (i ≥ 1:
-    // t = 0 is impossible).
+    // t = 0 is impossible); those that would connect at a delta vertex cannot happen.
     let mut r = 1.0f32;
     for i in (1..t).rev() {
         let rev = if i == t - 1 {
@@ -229,7 +255,9 @@ pub fn mis_weight(
             camera[i].pdf_rev
         };
         r *= ratio(rev, camera[i].pdf_fwd);
-        sum += r * r;
+        if !camera_delta(i) && !camera_delta(i - 1) {
+            sum += r * r;
+        }
     }
     // Strategies with fewer light vertices, down to s = 0.
     let mut r = 1.0f32;
@@ -242,9 +270,25 @@ pub fn mis_weight(
             (light[i].pdf_rev, light[i].pdf_fwd)
         };
         r *= ratio(rev, fwd);
-        sum += r * r;
+        if !light_delta(i) && !(i > 0 && light_delta(i - 1)) {
+            sum += r * r;
+        }
     }
     1.0 / (1.0 + sum)
+}
+
+/// After sampling `s` at the subpath's last vertex (reached from `wo`): marks a delta sample,
+/// and stores the density of that vertex sampling the one before it (from the new direction).
+fn store_reverse(out: &mut [Vertex], s: &Sample, wo: Vec3) {
+    let n = out.len();
+    let (head, tail) = out.split_at_mut(n - 1);
+    let (v, prev) = (&mut tail[0], &mut head[n - 2]);
+    v.delta = s.delta;
+    prev.pdf_rev = if s.delta {
+        DELTA
+    } else {
+        to_area(v.it.bsdf_pdf(s.wi, wo), v, prev)
+    };
 }
 
 /// The camera subpath z0 … z_n (n ≤ max_depth): the path tracer's walk, keeping its vertices.
@@ -279,7 +323,8 @@ pub fn camera_subpath(
         let prev = *out.last().expect("z0");
         let Some(hit) = tracer.intersect(origin, dir) else {
             if scene.emitters.environment.is_some() {
-                out.push(Vertex::new(Kind::Environment, dir, -dir, beta, pdf_dir));
+                let pdf_fwd = if prev.delta { DELTA } else { pdf_dir };
+                out.push(Vertex::new(Kind::Environment, dir, -dir, beta, pdf_fwd));
             }
             break;
         };
@@ -287,27 +332,29 @@ pub fn camera_subpath(
         let emitter = scene.emitters.emitter_of_triangle[x.triangle as usize];
         let mut v = Vertex::new(Kind::Surface { emitter }, x.position, x.ng, beta, 0.0);
         v.it = x;
-        v.pdf_fwd = to_area(pdf_dir, &prev, &v);
-        // z_{depth-1} as z_depth would sample it.
+        v.pdf_fwd = if prev.delta {
+            DELTA
+        } else {
+            to_area(pdf_dir, &prev, &v)
+        };
         let wo = -dir;
-        let n = out.len();
-        out[n - 1].pdf_rev = to_area(x.bsdf_pdf(wo), &v, &prev);
         out.push(v);
         if depth == max_depth {
             break;
         }
         let u = rng.get4(path::dims::emitter(depth));
         let ub = rng.get4(path::dims::bsdf(depth));
-        let Some((wi, p, factor)) = x.sample_bsdf([ub[0], ub[1]]) else {
+        let Some(s) = x.sample_bsdf(wo, [ub[0], ub[1], ub[2]], Mode::Radiance) else {
             break;
         };
-        pdf_dir = p;
-        beta *= factor;
+        store_reverse(out, &s, wo);
+        pdf_dir = s.pdf;
+        beta *= s.weight;
         if depth >= RR_DEPTH && !roulette(&mut beta, 1.0, u[3]) {
             break;
         }
-        origin = tracer.offset(x.position, x.ng);
-        dir = wi;
+        origin = x.offset_towards(tracer, s.wi);
+        dir = s.wi;
     }
     rays
 }
@@ -329,11 +376,12 @@ pub fn light_subpath(
     let u = rng.get4(dims::LIGHT_BASE + light::dims::EMITTER);
     let ud = rng.get4(dims::LIGHT_BASE + light::dims::EMISSION_DIR);
     let (mut origin, mut dir, mut beta, mut pdf_dir) =
-        match emitters.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+        match scene.sample_emitter([u[0], u[1], u[2]]) {
             EmitterSample::Area {
                 emitter,
                 position,
                 normal,
+                uv,
                 pdf_area,
             } => {
                 let mut y0 = Vertex::new(
@@ -344,6 +392,7 @@ pub fn light_subpath(
                     pdf_area,
                 );
                 y0.it.triangle = emitters.triangles[emitter as usize].triangle;
+                y0.it.uv = uv;
                 out.push(y0);
                 let two_sided = emitters.triangles[emitter as usize].two_sided;
                 let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
@@ -357,7 +406,7 @@ pub fn light_subpath(
                 if pdf_dir <= 0.0 {
                     return 0;
                 }
-                let le = emitters.radiance(emitter, side, dir);
+                let le = scene.emitted(emitter, side, dir, uv);
                 let beta = le * local.z / (pdf_area * pdf_dir);
                 (tracer.offset(position, side), dir, beta, pdf_dir)
             }
@@ -395,27 +444,28 @@ pub fn light_subpath(
         v.it = y;
         v.pdf_fwd = if prev.is_environment() {
             pdf_emit(scene, &prev, &v)
+        } else if prev.delta {
+            DELTA
         } else {
             to_area(pdf_dir, &prev, &v)
         };
         let wo = -dir;
-        let n = out.len();
-        out[n - 1].pdf_rev = to_area(y.bsdf_pdf(wo), &v, &prev);
         out.push(v);
         if i + 1 >= max_depth {
             break;
         }
         let ub = rng.get4(dims::LIGHT_BASE + light::dims::bsdf(i));
-        let Some((wi, p, factor)) = y.sample_bsdf_adjoint(wo, [ub[0], ub[1]]) else {
+        let Some(s) = y.sample_bsdf(wo, [ub[0], ub[1], ub[3]], Mode::Importance) else {
             break;
         };
-        pdf_dir = p;
-        beta *= factor;
+        store_reverse(out, &s, wo);
+        pdf_dir = s.pdf;
+        beta *= s.weight;
         if i + 1 >= RR_DEPTH && !roulette(&mut beta, beta0, ub[2]) {
             break;
         }
-        origin = tracer.offset(y.position, y.ng);
-        dir = wi;
+        origin = y.offset_towards(tracer, s.wi);
+        dir = s.wi;
         i += 1;
     }
     rays
@@ -463,7 +513,7 @@ pub fn connect(
             (Kind::Environment, _) => emitters.environment.as_ref().expect("env").radiance,
             (_, Some(e)) => {
                 let (w, _) = direction(pt, &camera[t - 2]);
-                emitters.radiance(e, pt.it.ng, w)
+                scene.emitted(e, pt.it.ng, w, pt.it.uv)
             }
             _ => return (None, 0),
         };
@@ -498,14 +548,22 @@ pub fn connect(
             Kind::Emitter { emitter } => {
                 let n = qs.it.ng;
                 let side = if n.dot(wc) > 0.0 { n } else { -n };
-                (emitters.radiance(emitter, n, wc), n.dot(wc).abs(), side)
+                (
+                    scene.emitted(emitter, n, wc, qs.it.uv),
+                    n.dot(wc).abs(),
+                    side,
+                )
             }
             _ => {
                 // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
                 let (wo, _) = direction(qs, &light[s - 2]);
                 let y = &qs.it;
+                if y.is_delta() {
+                    return (None, 0);
+                }
                 let cos = wo.dot(y.ns).abs() * wc.dot(y.ng).abs() / wo.dot(y.ng).abs();
-                (y.bsdf(wc), cos, y.ng)
+                let side = if wc.dot(y.ng) > 0.0 { y.ng } else { -y.ng };
+                (y.bsdf(wo, wc, Mode::Importance), cos, side)
             }
         };
         if f == Vec3::ZERO {
@@ -523,10 +581,14 @@ pub fn connect(
         return (None, 0);
     }
     let z = &pt.it;
+    if z.is_delta() {
+        return (None, 0);
+    }
+    let (wo_z, _) = direction(pt, &camera[t - 2]);
     if s == 1 {
         // Next-event estimation: a fresh emitter sample y connected to z_{t-1}, in place of y0.
         let u = rng.get4(path::dims::emitter(t as u32 - 1));
-        let (c, rays) = path::connect_emitter(tracer, z, [u[0], u[1], u[2]]);
+        let (c, rays) = path::connect_emitter(tracer, z, wo_z, [u[0], u[1], u[2]]);
         let Some(c) = c else { return (None, rays) };
         let beta = Vec3::splat(1.0 / c.pdf_emitter);
         let sampled = match c.point {
@@ -550,22 +612,22 @@ pub fn connect(
         // y_{s-1} and z_{t-1} joined by a shadow ray.
         let qs = &light[s - 1];
         let y = &qs.it;
+        if y.is_delta() {
+            return (None, 0);
+        }
         let d = y.position - z.position;
         let d2 = d.length_squared();
         let w = d / d2.sqrt(); // z → y
-        let fs_z = z.bsdf(w);
-        let fs_y = y.bsdf(-w);
-        let cos_z = w.dot(z.ns);
-        if fs_z == Vec3::ZERO || fs_y == Vec3::ZERO || cos_z <= 0.0 || d2 <= 0.0 {
+        let (wo_y, _) = direction(qs, &light[s - 2]);
+        let fs_z = z.bsdf(wo_z, w, Mode::Radiance);
+        let fs_y = y.bsdf(wo_y, -w, Mode::Importance);
+        let cos_z = w.dot(z.ns).abs();
+        if fs_z == Vec3::ZERO || fs_y == Vec3::ZERO || d2 <= 0.0 {
             return (None, 0);
         }
         // The light side in importance mode: adjoint correction times |w·ns| from G.
-        let (wo, _) = direction(qs, &light[s - 2]);
-        let cos_y = wo.dot(y.ns).abs() * w.dot(y.ng).abs() / wo.dot(y.ng).abs();
-        if !tracer.visible(
-            tracer.offset(z.position, z.ng),
-            tracer.offset(y.position, y.ng),
-        ) {
+        let cos_y = wo_y.dot(y.ns).abs() * w.dot(y.ng).abs() / wo_y.dot(y.ng).abs();
+        if !tracer.visible(z.offset_towards(tracer, w), y.offset_towards(tracer, -w)) {
             return (None, 1);
         }
         let g = cos_z * cos_y / d2;
@@ -656,6 +718,9 @@ mod tests {
         // which matters on short segments; a wrong density is wrong everywhere.
         let (mut checked, mut off) = (0u32, Vec::new());
         let mut check = |what: &str, stored: f32, recomputed: f32| {
+            if stored == DELTA {
+                return;
+            }
             checked += 1;
             if (stored - recomputed).abs() > 1e-3 * stored.abs().max(recomputed.abs()) {
                 off.push(format!("{what}: stored {stored}, recomputed {recomputed}"));
@@ -666,18 +731,22 @@ mod tests {
             let rng = SampleStream::new(i % 1024, i / 1024, 5);
             camera_subpath(&tracer, 6, i % 32, (i / 32) % 32, rng, &mut camera);
             light_subpath(&tracer, 6, rng, &mut light);
-            for w in camera.windows(2) {
-                check("camera pdf_fwd", w[1].pdf_fwd, pdf(scene, &w[0], &w[1]));
+            for (i, w) in camera.windows(2).enumerate() {
+                let before = i.checked_sub(1).map(|j| &camera[j]);
+                check("camera pdf_fwd", w[1].pdf_fwd, pdf(scene, before, &w[0], &w[1]));
             }
             for w in camera.windows(3) {
-                check("camera pdf_rev", w[0].pdf_rev, pdf(scene, &w[1], &w[0]));
+                check("camera pdf_rev", w[0].pdf_rev, pdf(scene, Some(&w[2]), &w[1], &w[0]));
             }
             if let Some(y0) = light.first() {
                 check("y0 pdf_fwd", y0.pdf_fwd, pdf_emitter_origin(scene, y0));
             }
-            for w in light.windows(2) {
-                check("light pdf_fwd", w[1].pdf_fwd, pdf(scene, &w[0], &w[1]));
-                check("light pdf_rev", w[0].pdf_rev, pdf(scene, &w[1], &w[0]));
+            for (i, w) in light.windows(2).enumerate() {
+                let before = i.checked_sub(1).map(|j| &light[j]);
+                check("light pdf_fwd", w[1].pdf_fwd, pdf(scene, before, &w[0], &w[1]));
+            }
+            for w in light.windows(3) {
+                check("light pdf_rev", w[0].pdf_rev, pdf(scene, Some(&w[2]), &w[1], &w[0]));
             }
         }
         assert!(checked > 5000, "{file}: only {checked} densities");
@@ -697,7 +766,8 @@ mod tests {
         let mut p = 1.0f64;
         // Camera side: x1 … x_{t-1}, each sampled from its predecessor.
         for i in 1..t {
-            p *= pdf(scene, &x[i - 1], &x[i]) as f64;
+            let before = i.checked_sub(2).map(|j| &x[j]);
+            p *= pdf(scene, before, &x[i - 1], &x[i]) as f64;
         }
         // Light side: x_k is y0, then x_{k-1} … x_t.
         if s >= 1 {
@@ -709,7 +779,7 @@ mod tests {
             let p_j = if j == 1 {
                 pdf_emit(scene, from, to)
             } else {
-                pdf(scene, from, to)
+                pdf(scene, Some(&x[k - j + 2]), from, to)
             };
             p *= p_j as f64;
         }
@@ -773,12 +843,18 @@ mod tests {
                     y0.pdf_fwd = pdf_emitter_origin(&scene, y0);
                 }
                 for j in 1..s {
-                    lig[j].pdf_fwd = pdf(&scene, &lig[j - 1], &lig[j]);
-                    lig[j - 1].pdf_rev = pdf(&scene, &lig[j], &lig[j - 1]);
+                    let before = j.checked_sub(2).map(|i| &lig[i]);
+                    lig[j].pdf_fwd = pdf(&scene, before, &lig[j - 1], &lig[j]);
+                }
+                for j in 1..s.saturating_sub(1) {
+                    lig[j - 1].pdf_rev = pdf(&scene, Some(&lig[j + 1]), &lig[j], &lig[j - 1]);
                 }
                 for i in 1..t {
-                    cam[i].pdf_fwd = pdf(&scene, &cam[i - 1], &cam[i]);
-                    cam[i - 1].pdf_rev = pdf(&scene, &cam[i], &cam[i - 1]);
+                    let before = i.checked_sub(2).map(|j| &cam[j]);
+                    cam[i].pdf_fwd = pdf(&scene, before, &cam[i - 1], &cam[i]);
+                }
+                for i in 1..t.saturating_sub(1) {
+                    cam[i - 1].pdf_rev = pdf(&scene, Some(&cam[i + 1]), &cam[i], &cam[i - 1]);
                 }
                 let sampled = if t == 1 {
                     cam[0]

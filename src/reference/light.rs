@@ -15,6 +15,7 @@
 //! divided by spp once at the end (`splat_scale`).
 
 use super::{roulette, Tracer, RR_DEPTH};
+use crate::bsdf::Mode;
 use crate::sampling::{warp, SampleStream};
 use crate::scene::EmitterSample;
 use glam::Vec3;
@@ -28,7 +29,7 @@ pub mod dims {
     pub const EMITTER: u32 = 0;
     /// [direction u, direction v, -, -]
     pub const EMISSION_DIR: u32 = 1;
-    /// At vertex y_i (i ≥ 1): [BSDF u, BSDF v, roulette, -]
+    /// At vertex y_i (i ≥ 1): [BSDF u, BSDF v, roulette, BSDF lobe]
     pub const BSDF: PerVertex = PerVertex {
         stride: 1,
         offset: 1,
@@ -67,18 +68,19 @@ pub fn trace_light_path(
 
     // y0 and the first direction, with β = Le · cos / (p_A(y0) · p_ω(dir)).
     let (mut origin, mut dir, mut beta) =
-        match emitters.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+        match scene.sample_emitter([u[0], u[1], u[2]]) {
             EmitterSample::Area {
                 emitter,
                 position: y0,
                 normal,
+                uv,
                 pdf_area,
             } => {
                 // s = 1, t = 1: y0 seen directly by the camera; f = Le · G · We, p = p_A(y0).
                 let to_cam = camera.position - y0;
                 let d2 = to_cam.length_squared();
                 let w = to_cam / d2.sqrt();
-                let le = emitters.radiance(emitter, normal, w);
+                let le = scene.emitted(emitter, normal, w, uv);
                 if le != Vec3::ZERO {
                     if let Some((px, py, cos_c)) = camera.project(y0) {
                         rays += 1;
@@ -103,7 +105,7 @@ pub fn trace_light_path(
                 if pdf_dir <= 0.0 {
                     return rays;
                 }
-                let le = emitters.radiance(emitter, side, dir);
+                let le = scene.emitted(emitter, side, dir, uv);
                 let beta = le * local.z / (pdf_area * pdf_dir);
                 (tracer.offset(y0, side), dir, beta)
             }
@@ -142,15 +144,19 @@ pub fn trace_light_path(
         };
         let wo = -dir; // towards the previous vertex (the light side)
 
-        // s = i + 1, t = 1: connect y_i to the camera.
+        // s = i + 1, t = 1: connect y_i to the camera (a delta BSDF cannot be connected).
         let to_cam = camera.position - y.position;
         let d2 = to_cam.length_squared();
         let wc = to_cam / d2.sqrt();
-        let fs = y.bsdf(wc);
+        let fs = if y.is_delta() {
+            Vec3::ZERO
+        } else {
+            y.bsdf(wo, wc, Mode::Importance)
+        };
         if fs != Vec3::ZERO {
             if let Some((px, py, cos_c)) = camera.project(y.position) {
                 rays += 1;
-                if tracer.visible(tracer.offset(y.position, y.ng), camera.position) {
+                if tracer.visible(y.offset_towards(tracer, wc), camera.position) {
                     // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
                     let cos_y = wo.dot(y.ns).abs() * wc.dot(y.ng).abs() / wo.dot(y.ng).abs();
                     let g = cos_y * cos_c / d2;
@@ -163,18 +169,18 @@ pub fn trace_light_path(
             break; // y_{i+1} would make a path longer than max_depth
         }
 
-        // Extend: wi ∝ cos θ about the shading normal; β *= adjoint fs · |wi·ns| / p_ω.
+        // Extend: β *= adjoint fs · |wi·ns| / p_ω, with the shading-normal correction.
         let ub = rng.get4(dims::bsdf(i));
-        let Some((wi, _, factor)) = y.sample_bsdf_adjoint(wo, [ub[0], ub[1]]) else {
+        let Some(s) = y.sample_bsdf(wo, [ub[0], ub[1], ub[3]], Mode::Importance) else {
             break;
         };
-        beta *= factor;
+        beta *= s.weight;
 
         if i + 1 >= RR_DEPTH && !roulette(&mut beta, beta0, ub[2]) {
             break;
         }
-        origin = tracer.offset(y.position, y.ng);
-        dir = wi;
+        origin = y.offset_towards(tracer, s.wi);
+        dir = s.wi;
         i += 1;
     }
     rays

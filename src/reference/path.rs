@@ -6,6 +6,7 @@
 //! emitter") and one emitter sample (strategy "next-event estimation"), each with its MIS weight.
 
 use super::{power_heuristic, roulette, Tracer, RR_DEPTH};
+use crate::bsdf::Mode;
 use crate::sampling::{warp, SampleStream};
 use crate::scene::EmitterSample;
 use glam::Vec3;
@@ -21,7 +22,7 @@ pub mod dims {
         stride: 2,
         offset: -1,
     };
-    /// At vertex x_i (i ≥ 1): [BSDF u, BSDF v, -, -]
+    /// At vertex x_i (i ≥ 1): [BSDF u, BSDF v, BSDF lobe, -]
     pub const BSDF: PerVertex = PerVertex {
         stride: 2,
         offset: 0,
@@ -86,7 +87,7 @@ pub fn sample_pixel(
         // Strategy 1: the BSDF-sampled ray found an emitter.
         let emitter = emitters.emitter_of_triangle[x.triangle as usize];
         if emitter != crate::scene::emitters::NOT_EMISSIVE {
-            let le = emitters.radiance(emitter, x.ng, wo);
+            let le = scene.emitted(emitter, x.ng, wo, x.uv);
             let weight = match prev {
                 None => 1.0,
                 Some(p) => {
@@ -105,38 +106,40 @@ pub fn sample_pixel(
             break;
         }
 
-        // Strategy 2: next-event estimation, an emitter point y connected to x (one more segment).
+        // Strategy 2: next-event estimation, an emitter point y connected to x (one more segment);
+        // a delta BSDF cannot reach it.
         let u = rng.get4(dims::emitter(depth));
-        if !emitters.is_empty() {
-            let (contribution, shadow_rays) = next_event(tracer, &x, [u[0], u[1], u[2]]);
+        if !emitters.is_empty() && !x.is_delta() {
+            let (contribution, shadow_rays) = next_event(tracer, &x, wo, [u[0], u[1], u[2]]);
             radiance += beta * contribution;
             rays += shadow_rays;
         }
 
-        // Extend: sample wi ∝ cos θ about the shading normal.
+        // Extend: sample wi from the BSDF.
         let ub = rng.get4(dims::bsdf(depth));
-        let Some((wi, pdf_dir, factor)) = x.sample_bsdf([ub[0], ub[1]]) else {
-            break; // below the geometric surface: no reflection there
+        let Some(s) = x.sample_bsdf(wo, [ub[0], ub[1], ub[2]], Mode::Radiance) else {
+            break; // nothing scatters that way
         };
-        beta *= factor; // fs · cos θ / p_ω
+        beta *= s.weight; // fs · |cos θ| / p_ω
 
         if depth >= RR_DEPTH && !roulette(&mut beta, 1.0, u[3]) {
             break;
         }
-        prev = Some(BsdfSampled {
+        // After a delta lobe, emission found next has no other technique: weight 1.
+        prev = (!s.delta).then_some(BsdfSampled {
             position: x.position,
-            pdf_dir,
+            pdf_dir: s.pdf,
         });
-        origin = tracer.offset(x.position, x.ng);
-        dir = wi;
+        origin = x.offset_towards(tracer, s.wi);
+        dir = s.wi;
     }
     (radiance, rays)
 }
 
 /// fs · G · Le / p_A for one emitter sample, MIS-weighted against BSDF sampling, and the number
 /// of shadow rays it cast.
-fn next_event(tracer: &Tracer, x: &super::Interaction, u: [f32; 3]) -> (Vec3, u64) {
-    match connect_emitter(tracer, x, u) {
+fn next_event(tracer: &Tracer, x: &super::Interaction, wo: Vec3, u: [f32; 3]) -> (Vec3, u64) {
+    match connect_emitter(tracer, x, wo, u) {
         (Some(c), rays) => (c.value * power_heuristic(c.pdf_emitter, c.pdf_bsdf), rays),
         (None, rays) => (Vec3::ZERO, rays),
     }
@@ -167,34 +170,36 @@ pub struct EmitterConnection {
     pub point: EmitterPoint,
 }
 
-/// Next-event estimation's emitter sample seen from x, when it contributes and is visible; and
-/// the shadow rays cast. bdpt's s = 1 strategy uses the same.
+/// Next-event estimation's emitter sample seen from x (reached from `wo`), when it contributes
+/// and is visible; and the shadow rays cast. bdpt's s = 1 strategy uses the same.
 pub fn connect_emitter(
     tracer: &Tracer,
     x: &super::Interaction,
+    wo: Vec3,
     u: [f32; 3],
 ) -> (Option<EmitterConnection>, u64) {
     let scene = tracer.scene;
     let emitters = &scene.emitters;
-    match emitters.sample(u, |t| scene.vertices(t)) {
+    match scene.sample_emitter(u) {
         EmitterSample::Area {
             emitter,
             position: y,
             normal: ny,
+            uv,
             pdf_area,
         } => {
             let to_y = y - x.position;
             let d2 = to_y.length_squared();
             let wi = to_y / d2.sqrt();
-            let fs = x.bsdf(wi);
-            let le = emitters.radiance(emitter, ny, -wi);
-            let cos_x = wi.dot(x.ns); // the BSDF's projected-solid-angle cosine
+            let fs = x.bsdf(wo, wi, Mode::Radiance);
+            let le = scene.emitted(emitter, ny, -wi, uv);
+            let cos_x = wi.dot(x.ns).abs(); // the BSDF's projected-solid-angle cosine
             let cos_y = ny.dot(-wi).abs();
-            if fs == Vec3::ZERO || le == Vec3::ZERO || cos_x <= 0.0 || d2 <= 0.0 {
+            if fs == Vec3::ZERO || le == Vec3::ZERO || d2 <= 0.0 {
                 return (None, 0);
             }
             let g = cos_x * cos_y / d2;
-            let from = tracer.offset(x.position, x.ng);
+            let from = x.offset_towards(tracer, wi);
             let to = tracer.offset(y, if ny.dot(-wi) > 0.0 { ny } else { -ny });
             if !tracer.visible(from, to) {
                 return (None, 1);
@@ -202,7 +207,7 @@ pub fn connect_emitter(
             let c = EmitterConnection {
                 value: fs * g * le / pdf_area,
                 pdf_emitter: pdf_area,
-                pdf_bsdf: x.bsdf_pdf(wi) * cos_y / d2,
+                pdf_bsdf: x.bsdf_pdf(wo, wi) * cos_y / d2,
                 point: EmitterPoint::Area {
                     emitter,
                     position: y,
@@ -216,18 +221,18 @@ pub fn connect_emitter(
             // A direction uniform on the sphere; the solid-angle measure (no G at infinity).
             let wi = warp::uniform_sphere([u[1], u[2]]);
             let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
-            let fs = x.bsdf(wi);
-            let cos_x = wi.dot(x.ns);
-            if fs == Vec3::ZERO || cos_x <= 0.0 {
+            let fs = x.bsdf(wo, wi, Mode::Radiance);
+            let cos_x = wi.dot(x.ns).abs();
+            if fs == Vec3::ZERO {
                 return (None, 0);
             }
-            if !tracer.escapes(tracer.offset(x.position, x.ng), wi) {
+            if !tracer.escapes(x.offset_towards(tracer, wi), wi) {
                 return (None, 1);
             }
             let c = EmitterConnection {
                 value: fs * cos_x * env.radiance / pdf_dir,
                 pdf_emitter: pdf_dir,
-                pdf_bsdf: x.bsdf_pdf(wi),
+                pdf_bsdf: x.bsdf_pdf(wo, wi),
                 point: EmitterPoint::Environment { dir: wi },
             };
             (Some(c), 1)

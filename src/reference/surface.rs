@@ -1,11 +1,11 @@
-//! What both integrators need from the scene: ray casts, surface interactions, the Lambertian
-//! BSDF and ray offsets.
+//! What every integrator needs from the scene: ray casts, surface interactions with their
+//! BSDF (`crate::bsdf`) in world space, and ray offsets.
 
+use crate::bsdf::{Bsdf, Mode, Sample};
 use crate::bvh::{Bvh, Ray};
 use crate::sampling::warp;
 use crate::scene::Scene;
-use glam::Vec3;
-use std::f32::consts::FRAC_1_PI;
+use glam::{Vec2, Vec3};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A scene with its hierarchy, and counters of the rays cast through it.
@@ -26,7 +26,9 @@ pub struct Interaction {
     /// Unit shading normal, in the same hemisphere as `ng`.
     pub ns: Vec3,
     pub triangle: u32,
-    pub albedo: Vec3,
+    pub uv: Vec2,
+    /// The material at the point, in the frame of `ns`.
+    pub bsdf: Bsdf,
 }
 
 impl<'a> Tracer<'a> {
@@ -79,27 +81,21 @@ impl<'a> Tracer<'a> {
             // Normals that disagree with the winding: the winding decides the front.
             ns = -ns;
         }
-        if dir.dot(ng) > 0.0 {
-            if !scene.material_of(hit.triangle).double_sided {
+        let front = dir.dot(ng) <= 0.0;
+        if !front {
+            if !scene.material_of(hit.triangle).two_sided() {
                 return Some(None); // a one-sided back face: black, but it blocks the ray
             }
             ng = -ng;
             ns = -ns;
         }
-        // Seen from below its shading horizon (a grazing ray near a smooth silhouette), the
-        // surface reflects nothing: fs needs both directions above both horizons, so that it is
-        // symmetric and path and light tracing integrate the same BSDF (`bsdf`).
-        let albedo = if dir.dot(ns) < 0.0 {
-            scene.albedo(hit.triangle, &attrs)
-        } else {
-            Vec3::ZERO
-        };
         Some(Some(Interaction {
             position: attrs.position,
             ng,
             ns,
             triangle: hit.triangle,
-            albedo,
+            uv: attrs.uv,
+            bsdf: scene.bsdf(hit.triangle, &attrs, front),
         }))
     }
 
@@ -123,56 +119,86 @@ impl<'a> Tracer<'a> {
 }
 
 impl Interaction {
-    /// Lambertian fs(wo, wi) = albedo / π for reflection into the side the ray arrived from,
-    /// above the shading horizon too (the arriving direction's test is in `albedo`, see
-    /// `Tracer::intersect`). With shading normals this Lambertian loses the light between the two
-    /// horizons; every estimator loses the same (tests/data/scenes/smooth_white_sphere.gltf).
-    #[inline]
-    pub fn bsdf(&self, wi: Vec3) -> Vec3 {
-        if wi.dot(self.ng) > 0.0 && wi.dot(self.ns) > 0.0 {
-            self.albedo * FRAC_1_PI
-        } else {
-            Vec3::ZERO
+    /// A point with no surface behind it (the camera, an emitter sample) in bdpt's vertices.
+    pub fn at(position: Vec3, normal: Vec3) -> Interaction {
+        Interaction {
+            position,
+            ng: normal,
+            ns: normal,
+            triangle: 0,
+            uv: Vec2::ZERO,
+            bsdf: Bsdf::lambertian(Vec3::ZERO),
         }
     }
 
-    /// Samples wi ∝ cos θ about the shading normal (radiance mode): wi, its solid-angle pdf and
-    /// the throughput factor fs · cos θ / p; `None` below the geometric surface.
+    /// Whether `w` lies on the same side of both normals: directions between the shading and
+    /// geometric horizons get no scattering at all. That keeps fs symmetric, so that path and
+    /// light tracing integrate the same BSDF, and lets no light leak through a surface whose
+    /// shading normal leans over (tests/data/scenes/smooth_white_sphere.gltf: a Lambertian with
+    /// shading normals then loses the light between the horizons, as in Mitsuba).
     #[inline]
-    pub fn sample_bsdf(&self, u: [f32; 2]) -> Option<(Vec3, f32, Vec3)> {
-        let wi = warp::Frame::new(self.ns).to_world(warp::cosine_hemisphere(u));
-        let pdf_dir = self.bsdf_pdf(wi);
-        let fs = self.bsdf(wi);
-        if pdf_dir <= 0.0 || fs == Vec3::ZERO {
+    fn agrees(&self, w: Vec3) -> bool {
+        let (g, s) = (w.dot(self.ng), w.dot(self.ns));
+        (g > 0.0 && s > 0.0) || (g < 0.0 && s < 0.0)
+    }
+
+    /// Whether every lobe is a delta lobe: no emitter sample or connection reaches it.
+    #[inline]
+    pub fn is_delta(&self) -> bool {
+        self.bsdf.is_delta()
+    }
+
+    fn frame(&self) -> warp::Frame {
+        warp::Frame::new(self.ns)
+    }
+
+    /// fs(wo, wi) without its delta lobes: wo towards where the path came from (the camera side
+    /// in radiance mode, the light side in importance mode, where this is the adjoint BSDF).
+    #[inline]
+    pub fn bsdf(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Vec3 {
+        if wo.dot(self.ng) <= 0.0 || !self.agrees(wo) || !self.agrees(wi) {
+            return Vec3::ZERO;
+        }
+        let f = self.frame();
+        self.bsdf.eval(f.to_local(wo), f.to_local(wi), mode)
+    }
+
+    /// Solid-angle density of `sample_bsdf` drawing wi from wo (its non-delta lobes).
+    #[inline]
+    pub fn bsdf_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.dot(self.ng) <= 0.0 || !self.agrees(wo) || !self.agrees(wi) {
+            return 0.0;
+        }
+        let f = self.frame();
+        self.bsdf.pdf(f.to_local(wo), f.to_local(wi))
+    }
+
+    /// Samples wi from wo; the sample's weight is the throughput factor fs · |wi·ns| / p, in
+    /// importance mode with the adjoint shading-normal correction
+    /// |wo·ns| |wi·ng| / (|wo·ng| |wi·ns|) (Veach 1997, §5.3). `None` where nothing scatters.
+    #[inline]
+    pub fn sample_bsdf(&self, wo: Vec3, u: [f32; 3], mode: Mode) -> Option<Sample> {
+        if wo.dot(self.ng) <= 0.0 || !self.agrees(wo) {
             return None;
         }
-        Some((wi, pdf_dir, fs * wi.dot(self.ns) / pdf_dir))
-    }
-
-    /// The same in importance mode, for light leaving towards `wo`'s side: the factor is the
-    /// adjoint BSDF, fs · |wo·ns| |wi·ng| / (|wo·ng| |wi·ns|) (Veach 1997, §5.3), times |wi·ns| / p.
-    #[inline]
-    pub fn sample_bsdf_adjoint(&self, wo: Vec3, u: [f32; 2]) -> Option<(Vec3, f32, Vec3)> {
-        let wi = warp::Frame::new(self.ns).to_world(warp::cosine_hemisphere(u));
-        let pdf_dir = self.bsdf_pdf(wi);
-        let fs = self.bsdf(wi);
-        if pdf_dir <= 0.0 || fs == Vec3::ZERO {
+        let f = self.frame();
+        let mut s = self.bsdf.sample(f.to_local(wo), u, mode)?;
+        s.wi = f.to_world(s.wi);
+        if !self.agrees(s.wi) {
             return None;
         }
-        let (ns, ng) = (self.ns, self.ng);
-        let correction =
-            wo.dot(ns).abs() * wi.dot(ng).abs() / (wo.dot(ng).abs() * wi.dot(ns).abs());
-        let factor = fs * correction * wi.dot(ns).abs() / pdf_dir;
-        Some((wi, pdf_dir, factor))
+        if mode == Mode::Importance {
+            let (ns, ng) = (self.ns, self.ng);
+            s.weight *= wo.dot(ns).abs() * s.wi.dot(ng).abs()
+                / (wo.dot(ng).abs() * s.wi.dot(ns).abs());
+        }
+        Some(s)
     }
 
-    /// Solid-angle pdf of the cosine-weighted BSDF sampling about the shading normal.
+    /// The point a ray leaving along `w` starts from: off the surface on `w`'s side.
     #[inline]
-    pub fn bsdf_pdf(&self, wi: Vec3) -> f32 {
-        if wi.dot(self.ng) > 0.0 {
-            wi.dot(self.ns).max(0.0) * FRAC_1_PI
-        } else {
-            0.0
-        }
+    pub fn offset_towards(&self, tracer: &Tracer, w: Vec3) -> Vec3 {
+        let n = if w.dot(self.ng) >= 0.0 { self.ng } else { -self.ng };
+        tracer.offset(self.position, n)
     }
 }

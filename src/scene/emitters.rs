@@ -3,12 +3,16 @@
 
 use super::Bounds;
 use crate::sampling::{warp, Distribution1D};
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 #[derive(Clone, Copy, Debug)]
 pub struct EmitterTriangle {
     pub triangle: u32,
+    /// Emitted radiance, times `texture` at the point where there is one.
     pub radiance: Vec3,
+    pub texture: Option<u32>,
+    /// The radiance averaged over the triangle (texture included), for its power.
+    pub mean_radiance: Vec3,
     pub area: f32,
     pub two_sided: bool,
 }
@@ -41,6 +45,8 @@ pub enum EmitterSample {
         position: Vec3,
         /// Unit geometric normal of the emitting triangle (its front side).
         normal: Vec3,
+        /// Texture coordinates at the point.
+        uv: Vec2,
         /// p_A(y): selection probability / area.
         pdf_area: f32,
     },
@@ -66,7 +72,7 @@ impl Emitters {
             .map(|e| {
                 // Φ = π · L · area per emitting side.
                 let sides = if e.two_sided { 2.0 } else { 1.0 };
-                std::f64::consts::PI * weight(e.radiance) as f64 * e.area as f64 * sides
+                std::f64::consts::PI * weight(e.mean_radiance) as f64 * e.area as f64 * sides
             })
             .collect();
         if let Some(env) = &environment {
@@ -103,24 +109,31 @@ impl Emitters {
         }
     }
 
-    /// Chooses an emitter by power with `u[0]` and a point uniformly on it with `u[1..3]`.
-    pub fn sample(&self, u: [f32; 3], vertices: impl Fn(u32) -> [Vec3; 3]) -> EmitterSample {
+    /// Chooses an emitter by power with `u[0]` and a point uniformly on it with `u[1..3]`;
+    /// `vertices` gives a triangle's positions and texture coordinates.
+    pub fn sample(
+        &self,
+        u: [f32; 3],
+        vertices: impl Fn(u32) -> ([Vec3; 3], [Vec2; 3]),
+    ) -> EmitterSample {
         let (i, pmf) = self.distribution.sample(u[0]);
         if i == self.triangles.len() {
             return EmitterSample::Environment { pdf_select: pmf };
         }
         let e = &self.triangles[i];
-        let [a, b, c] = vertices(e.triangle);
+        let ([a, b, c], [ta, tb, tc]) = vertices(e.triangle);
         let (b1, b2) = warp::uniform_triangle([u[1], u[2]]);
         EmitterSample::Area {
             emitter: i as u32,
             position: (1.0 - b1 - b2) * a + b1 * b + b2 * c,
             normal: (b - a).cross(c - a).normalize(),
+            uv: (1.0 - b1 - b2) * ta + b1 * tb + b2 * tc,
             pdf_area: pmf / e.area,
         }
     }
 
-    /// Radiance leaving area emitter `i` towards a direction `w` (unit normal `n`).
+    /// Radiance leaving area emitter `i` towards a direction `w` (unit normal `n`), before its
+    /// texture (`Scene::emitted`).
     pub fn radiance(&self, i: u32, n: Vec3, w: Vec3) -> Vec3 {
         let e = &self.triangles[i as usize];
         if e.two_sided || n.dot(w) > 0.0 {

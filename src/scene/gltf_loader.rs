@@ -1,20 +1,26 @@
 //! glTF 2.0 loading: the whole node hierarchy flattened into world-space triangles.
 //!
 //! Supported: indexed and non-indexed triangles (and strips and fans), node transforms, the first
-//! perspective camera, `pbrMetallicRoughness` base colour factor and texture (TEXCOORD_0), vertex
-//! colours, `emissiveFactor` × `KHR_materials_emissive_strength`, `doubleSided`. Everything else
-//! the file uses is named in a warning; nothing is dropped silently.
+//! perspective camera, `pbrMetallicRoughness` (factors and textures on TEXCOORD_0), vertex
+//! colours, `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
+//! `KHR_materials_transmission` / `_ior` / `_volume` (smooth glass), `doubleSided`. Everything
+//! else the file uses is named in a warning; nothing is dropped silently.
 
 use super::emitters::{EmitterTriangle, Emitters, Environment};
 use super::{Bounds, Camera, Material, Scene, Texture, WrapMode};
 use crate::{Error, Result};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 use gltf::mesh::Mode;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 /// Extensions whose meaning the loader implements.
-const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_materials_emissive_strength"];
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_materials_emissive_strength",
+    "KHR_materials_transmission",
+    "KHR_materials_ior",
+    "KHR_materials_volume",
+];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.
 const MAX_NODE_DEPTH: usize = 256;
@@ -156,7 +162,8 @@ impl Loader<'_> {
     }
 
     fn load_materials(&mut self, doc: &gltf::Document) -> Result<()> {
-        let mut texture_slot = vec![None; doc.textures().len()];
+        // Decoded textures by (glTF texture, sRGB): colour textures are sRGB, data ones linear.
+        let mut slots: BTreeMap<(usize, bool), Option<u32>> = BTreeMap::new();
         for (mi, m) in doc.materials().enumerate() {
             let name = m
                 .name()
@@ -167,28 +174,73 @@ impl Loader<'_> {
             let mut material = Material {
                 name: name.clone(),
                 base_color: Vec3::new(bc[0], bc[1], bc[2]),
-                base_color_texture: None,
+                metallic: self.unit_factor(&name, "metallicFactor", pbr.metallic_factor()),
+                roughness: self.unit_factor(&name, "roughnessFactor", pbr.roughness_factor()),
                 emission: Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0),
                 double_sided: m.double_sided(),
+                ..Material::default()
             };
-            if let Some(info) = pbr.base_color_texture() {
+            let mut texture = |loader: &mut Self, info: Option<gltf::texture::Info>, what: &str, srgb: bool| -> Result<Option<u32>> {
+                let Some(info) = info else { return Ok(None) };
                 if info.tex_coord() != 0 {
-                    self.warn(format!(
-                        "{name}: base colour texture uses TEXCOORD_{}; only TEXCOORD_0 is supported, the texture is ignored",
+                    loader.warn(format!(
+                        "{name}: {what} texture uses TEXCOORD_{}; only TEXCOORD_0 is supported, the texture is ignored",
                         info.tex_coord()
                     ));
-                } else {
-                    let ti = info.texture().index();
-                    if texture_slot[ti].is_none() {
-                        texture_slot[ti] = Some(self.load_texture(&info.texture())?);
-                    }
-                    material.base_color_texture = texture_slot[ti].flatten();
+                    return Ok(None);
+                }
+                if info.texture_transform().is_some() {
+                    loader.warn(format!(
+                        "{name}: {what} texture has a KHR_texture_transform, which is not supported yet; it is ignored"
+                    ));
+                }
+                let key = (info.texture().index(), srgb);
+                if let Some(slot) = slots.get(&key) {
+                    return Ok(*slot);
+                }
+                let slot = loader.load_texture(&info.texture(), srgb, what)?;
+                slots.insert(key, slot);
+                Ok(slot)
+            };
+            material.base_color_texture =
+                texture(self, pbr.base_color_texture(), "base colour", true)?;
+            material.metallic_roughness_texture = texture(
+                self,
+                pbr.metallic_roughness_texture(),
+                "metallic-roughness",
+                false,
+            )?;
+            material.emissive_texture = texture(self, m.emissive_texture(), "emissive", true)?;
+            if let Some(t) = m.transmission() {
+                material.transmission =
+                    self.unit_factor(&name, "transmissionFactor", t.transmission_factor());
+                if t.transmission_texture().is_some() {
+                    self.warn(format!(
+                        "{name}: transmission textures are not supported yet; the transmission factor is used alone"
+                    ));
+                }
+                if material.transmission > 0.0 && material.roughness > 0.0 {
+                    self.warn(format!(
+                        "{name}: rough transmission is not supported yet; its glass is rendered smooth (roughness 0)"
+                    ));
                 }
             }
-            if pbr.metallic_factor() > 0.0 || pbr.metallic_roughness_texture().is_some() {
-                self.warn(format!(
-                    "{name}: metallic-roughness is not supported yet; rendered as Lambertian diffuse"
-                ));
+            if let Some(ior) = m.ior() {
+                if ior.is_finite() && ior > 0.0 {
+                    material.ior = ior;
+                } else {
+                    self.warn(format!(
+                        "{name}: ior {ior} is not a positive number; using 1.5"
+                    ));
+                }
+            }
+            if let Some(v) = m.volume() {
+                material.thin_walled = !(v.thickness_factor() > 0.0);
+                if v.attenuation_distance().is_finite() {
+                    self.warn(format!(
+                        "{name}: volume attenuation is not supported yet; the volume is clear"
+                    ));
+                }
             }
             if m.normal_texture().is_some() {
                 self.warn(format!("{name}: normal textures are not supported yet"));
@@ -196,11 +248,6 @@ impl Loader<'_> {
             if m.occlusion_texture().is_some() {
                 self.warn(format!(
                     "{name}: occlusion textures are ignored (a path tracer computes occlusion)"
-                ));
-            }
-            if m.emissive_texture().is_some() {
-                self.warn(format!(
-                    "{name}: emissive textures are not supported yet; the emissive factor is used alone"
                 ));
             }
             if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
@@ -223,8 +270,21 @@ impl Loader<'_> {
         Ok(())
     }
 
-    /// Decodes a base colour texture to linear RGB; an image it cannot read is a warning.
-    fn load_texture(&mut self, tex: &gltf::Texture) -> Result<Option<u32>> {
+    /// A factor the spec bounds to [0, 1]: clamped (NaN read as 0), with a warning.
+    fn unit_factor(&mut self, material: &str, what: &str, value: f32) -> f32 {
+        if (0.0..=1.0).contains(&value) {
+            return value;
+        }
+        let clamped = if value.is_nan() { 0.0 } else { value.clamp(0.0, 1.0) };
+        self.warn(format!(
+            "{material}: {what} {value} is outside [0, 1]; using {clamped}"
+        ));
+        clamped
+    }
+
+    /// Decodes a texture to linear RGB (from sRGB for colours); an image it cannot read is a
+    /// warning.
+    fn load_texture(&mut self, tex: &gltf::Texture, srgb: bool, what: &str) -> Result<Option<u32>> {
         let label = format!("texture {} (image {})", tex.index(), tex.source().index());
         let data = match gltf::image::Data::from_source(
             tex.source().source(),
@@ -234,7 +294,7 @@ impl Loader<'_> {
             Ok(d) => d,
             Err(e) => {
                 self.warn(format!(
-                    "{label}: cannot read the image ({e}); the base colour factor is used alone"
+                    "{label}: cannot read the image ({e}); the {what} factor is used alone"
                 ));
                 return Ok(None);
             }
@@ -257,7 +317,7 @@ impl Loader<'_> {
             F::R16G16B16A16 => (4, 2),
             other => {
                 self.warn(format!(
-                    "{label}: pixel format {other:?} is not supported; the base colour factor is used alone"
+                    "{label}: pixel format {other:?} is not supported; the {what} factor is used alone"
                 ));
                 return Ok(None);
             }
@@ -274,7 +334,11 @@ impl Loader<'_> {
             } else {
                 u16::from_le_bytes([px[2 * c], px[2 * c + 1]]) as f32 / 65535.0
             };
-            srgb_to_linear(v)
+            if srgb {
+                srgb_to_linear(v)
+            } else {
+                v
+            }
         };
         let texels = data
             .pixels
@@ -530,6 +594,12 @@ impl Loader<'_> {
         let mut emissive = Vec::new();
         for (t, &m) in scene.triangle_material.iter().enumerate() {
             let m = &scene.materials[m as usize];
+            let mean_radiance = match m.emissive_texture {
+                Some(tex) if m.is_emissive() => {
+                    m.emission * mean_over_triangle(&scene, t as u32, &scene.textures[tex as usize])
+                }
+                _ => m.emission,
+            };
             if m.is_emissive() {
                 let area = 0.5 * scene.geometric_normal(t as u32).length();
                 if !area.is_finite() {
@@ -541,12 +611,16 @@ impl Loader<'_> {
                 emissive.push(EmitterTriangle {
                     triangle: t as u32,
                     radiance: m.emission,
+                    texture: m.emissive_texture,
+                    mean_radiance,
                     area,
                     two_sided: m.double_sided,
                 });
             }
         }
-        let environment = if emissive.is_empty() {
+        // Triangles whose texture reads black everywhere still emit where a path hits them
+        // (`mean_over_triangle`), but only the others light the scene.
+        let environment = if !emissive.iter().any(|e| e.mean_radiance.max_element() > 0.0) {
             self.warn(
                 "the scene has no emitters; lighting it with a uniform white environment (radiance 1)"
                     .into(),
@@ -562,6 +636,25 @@ impl Loader<'_> {
         scene.warnings = self.warnings.into_iter().collect();
         Ok(scene)
     }
+}
+
+/// A texture's mean over a triangle's texture coordinates, from a fixed lattice of points (a
+/// weight for choosing emitters by power: any positive estimate keeps the estimators unbiased,
+/// and a triangle it reads as black is still found by paths that hit it).
+fn mean_over_triangle(scene: &Scene, tri: u32, texture: &Texture) -> Vec3 {
+    const N: u32 = 8;
+    let uv = scene.triangles[tri as usize].map(|i| scene.uvs[i as usize]);
+    let mut sum = Vec3::ZERO;
+    let mut count = 0;
+    for i in 0..N {
+        for j in 0..N - i {
+            let b1 = (i as f32 + 1.0 / 3.0) / N as f32;
+            let b2 = (j as f32 + 1.0 / 3.0) / N as f32;
+            sum += texture.sample((1.0 - b1 - b2) * uv[0] + b1 * uv[1] + b2 * uv[2]);
+            count += 1;
+        }
+    }
+    sum / count as f32
 }
 
 /// Triangle lists from triangles, strips or fans (strips alternate winding to keep it CCW).

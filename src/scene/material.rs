@@ -1,34 +1,100 @@
-//! Materials: Lambertian diffuse reflection with optional area emission, and textures.
+//! Materials (the glTF 2.0 metallic-roughness model, `crate::bsdf`) with optional area
+//! emission, and textures.
 
+use crate::bsdf::Bsdf;
 use glam::{Vec2, Vec3};
 
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
-    /// Lambertian albedo (linear RGB), multiplied by the texture and vertex colours.
+    /// Base colour (linear RGB), multiplied by the texture and vertex colours.
     pub base_color: Vec3,
     pub base_color_texture: Option<u32>,
+    pub metallic: f32,
+    pub roughness: f32,
+    /// Linear texture whose blue channel scales metallic and green roughness.
+    pub metallic_roughness_texture: Option<u32>,
+    /// `KHR_materials_transmission`: the fraction of the dielectric base that is glass.
+    pub transmission: f32,
+    /// `KHR_materials_ior`, inside over outside (the front side is outside).
+    pub ior: f32,
+    /// Without `KHR_materials_volume` (thickness 0) a transmissive surface is thin-walled.
+    pub thin_walled: bool,
     /// Emitted radiance (linear RGB): emissiveFactor × emissiveStrength.
     pub emission: Vec3,
+    /// sRGB texture that multiplies `emission`.
+    pub emissive_texture: Option<u32>,
     /// Both sides scatter and emit; otherwise the back side is black (but still occludes).
+    /// A transmissive material scatters on both sides whatever this says.
     pub double_sided: bool,
 }
 
 impl Default for Material {
+    /// The material of primitives without one: glTF 2.0's default (white, metallic 1,
+    /// roughness 1).
     fn default() -> Self {
         Material {
             name: "default".into(),
             base_color: Vec3::ONE,
             base_color_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            metallic_roughness_texture: None,
+            transmission: 0.0,
+            ior: 1.5,
+            thin_walled: true,
             emission: Vec3::ZERO,
+            emissive_texture: None,
             double_sided: false,
         }
     }
 }
 
 impl Material {
+    /// A Lambertian reflector (metallic 0, roughness 1: see `crate::bsdf`).
+    pub fn diffuse(name: &str, albedo: Vec3) -> Material {
+        Material {
+            name: name.into(),
+            base_color: albedo,
+            metallic: 0.0,
+            ..Material::default()
+        }
+    }
+
     pub fn is_emissive(&self) -> bool {
         self.emission.max_element() > 0.0
+    }
+
+    /// Diffuse by the team's convention (`crate::bsdf`): metallic 0, roughness 1, untextured,
+    /// opaque.
+    pub fn is_lambertian(&self) -> bool {
+        self.metallic == 0.0
+            && self.roughness == 1.0
+            && self.metallic_roughness_texture.is_none()
+            && self.transmission == 0.0
+    }
+
+    /// Both sides scatter.
+    pub fn two_sided(&self) -> bool {
+        self.double_sided || self.transmission > 0.0
+    }
+
+    /// The BSDF at a point with base colour `base` (factor × texture × vertex colour) and
+    /// metallic-roughness texel `mr` (white where untextured), hit from the front or not.
+    pub fn bsdf(&self, base: Vec3, mr: Vec3, front: bool) -> Bsdf {
+        if self.is_lambertian() {
+            return Bsdf::lambertian(base);
+        }
+        let roughness = (self.roughness * mr.y).clamp(0.0, 1.0);
+        Bsdf {
+            base_color: base,
+            metallic: (self.metallic * mr.z).clamp(0.0, 1.0),
+            alpha: roughness * roughness,
+            transmission: self.transmission,
+            eta: if front { self.ior } else { 1.0 / self.ior },
+            thin: self.thin_walled,
+            lambertian: false,
+        }
     }
 }
 

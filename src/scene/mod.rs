@@ -9,6 +9,7 @@ pub use camera::Camera;
 pub use emitters::{EmitterSample, Emitters};
 pub use material::{Material, Texture, WrapMode};
 
+use crate::bsdf::Bsdf;
 use crate::{Error, Result};
 use glam::{Vec2, Vec3};
 use std::path::Path;
@@ -139,14 +140,40 @@ impl Scene {
         }
     }
 
-    /// Diffuse albedo of a triangle at barycentrics (b1, b2): factor × texture × vertex colour.
-    pub fn albedo(&self, tri: u32, attrs: &SurfaceAttributes) -> Vec3 {
+    /// The BSDF of a triangle at a point, hit from its front or back: base colour = factor ×
+    /// texture × vertex colour; metallic and roughness = factors × their texture.
+    pub fn bsdf(&self, tri: u32, attrs: &SurfaceAttributes, front: bool) -> Bsdf {
         let m = self.material_of(tri);
-        let mut a = m.base_color * attrs.color;
+        let mut base = m.base_color * attrs.color;
         if let Some(t) = m.base_color_texture {
-            a *= self.textures[t as usize].sample(attrs.uv);
+            base *= self.textures[t as usize].sample(attrs.uv);
         }
-        a
+        let mr = match m.metallic_roughness_texture {
+            Some(t) => self.textures[t as usize].sample(attrs.uv),
+            None => Vec3::ONE,
+        };
+        m.bsdf(base, mr, front)
+    }
+
+    /// Radiance leaving area emitter `emitter` (unit normal `n`) towards `w`, at texture
+    /// coordinates `uv`.
+    pub fn emitted(&self, emitter: u32, n: Vec3, w: Vec3, uv: Vec2) -> Vec3 {
+        let le = self.emitters.radiance(emitter, n, w);
+        match self.emitters.triangles[emitter as usize].texture {
+            Some(t) if le != Vec3::ZERO => le * self.textures[t as usize].sample(uv),
+            _ => le,
+        }
+    }
+
+    /// Chooses an emitter point (`Emitters::sample`).
+    pub fn sample_emitter(&self, u: [f32; 3]) -> EmitterSample {
+        self.emitters.sample(u, |t| {
+            let idx = self.triangles[t as usize].map(|i| i as usize);
+            (
+                idx.map(|i| self.positions[i]),
+                idx.map(|i| self.uvs[i]),
+            )
+        })
     }
 }
 

@@ -66,13 +66,20 @@ gpu_struct! {
 
 gpu_struct! {
     "Material" pub struct GpuMaterial {
-        /// rgb: Lambertian albedo factor.
+        /// rgb: base colour factor; w: metallic factor.
         pub base_color: [f32; 4],
         /// rgb: emitted radiance.
         pub emission: [f32; 4],
-        /// Index into `textures`, or -1.
+        /// Index into `textures`, or -1: the base colour texture.
         pub texture: i32,
-        pub double_sided: u32,
+        /// Index into `textures`, or -1: metallic (blue) and roughness (green).
+        pub metallic_roughness_texture: i32,
+        /// MATERIAL_* bits.
+        pub flags: u32,
+        pub roughness: f32,
+        pub transmission: f32,
+        /// Inside over outside.
+        pub ior: f32,
         pub _pad0: u32,
         pub _pad1: u32,
     }
@@ -96,6 +103,7 @@ gpu_struct! {
         pub area: f32,
         /// Probability of choosing this emitter.
         pub pdf_select: f32,
+        /// rgb: emitted radiance; w: the emissive texture's index (bits of an i32), or -1.
         pub radiance: [f32; 4],
     }
 }
@@ -127,12 +135,25 @@ gpu_struct! {
         pub ng: [f32; 4],
         /// xyz: shading normal; w: pdf_rev.
         pub ns: [f32; 4],
-        /// rgb: throughput up to and including this vertex (1 / p for y0).
+        /// rgb: throughput up to and including this vertex (1 / p for y0); w: 1 when the
+        /// subpath left this vertex along a delta lobe, else 0.
         pub beta: [f32; 4],
-        /// rgb: albedo; w: area emitter index (bits), or NOT_EMISSIVE.
-        pub albedo: [f32; 4],
+        /// rgb: base colour; w: area emitter index (bits), or NOT_EMISSIVE.
+        pub base: [f32; 4],
+        /// The rest of the BSDF (shared/bsdf.wgsl's Bsdf): x: metallic; y: α; z: transmission;
+        /// w: η.
+        pub material: [f32; 4],
+        /// xy: texture coordinates; z: the BSDF's flags (bits); w: unused.
+        pub uv: [f32; 4],
     }
 }
+
+/// `GpuMaterial::flags`: both sides scatter (double-sided or transmissive).
+pub const MATERIAL_TWO_SIDED: u32 = 1;
+/// Lambertian by the convention of `crate::bsdf`.
+pub const MATERIAL_LAMBERTIAN: u32 = 2;
+/// Transmission passes straight through.
+pub const MATERIAL_THIN: u32 = 4;
 
 /// A texture's wrap modes (`GpuTexture::wrap`: wrap_s | wrap_t << WRAP_T_SHIFT).
 pub const WRAP_REPEAT: u32 = 0;
@@ -270,11 +291,26 @@ pub fn wgsl() -> String {
             otherwise: "vec4<f32>(1.0)",
         }],
     );
-    // Shading does not read a material's emission: every table row costs a fetch on lavapipe.
+    // Shading does not read a material's emission, nor what the scene's materials lack: every
+    // table row costs a fetch on lavapipe.
     s += &loader::<GpuMaterial>(
         "load_surface_material",
         "materials",
-        &[Read::Skip("emission")],
+        &[
+            Read::Skip("emission"),
+            Read::Skip("_pad0"),
+            Read::Skip("_pad1"),
+            Read::When {
+                field: "transmission",
+                constant: "SCENE_HAS_TRANSMISSION",
+                otherwise: "0.0",
+            },
+            Read::When {
+                field: "ior",
+                constant: "SCENE_HAS_TRANSMISSION",
+                otherwise: "1.5",
+            },
+        ],
     );
     s += &loader::<GpuTexture>("load_texture", "textures", &[]);
     s += &loader::<GpuEmitter>("load_emitter", "emitters", &[]);
@@ -339,10 +375,16 @@ impl SceneData {
             .materials
             .iter()
             .map(|m| GpuMaterial {
-                base_color: v4(m.base_color, 1.0),
+                base_color: v4(m.base_color, m.metallic),
                 emission: v4(m.emission, 0.0),
                 texture: m.base_color_texture.map_or(-1, |t| t as i32),
-                double_sided: m.double_sided as u32,
+                metallic_roughness_texture: m.metallic_roughness_texture.map_or(-1, |t| t as i32),
+                flags: if m.two_sided() { MATERIAL_TWO_SIDED } else { 0 }
+                    | if m.is_lambertian() { MATERIAL_LAMBERTIAN } else { 0 }
+                    | if m.thin_walled { MATERIAL_THIN } else { 0 },
+                roughness: m.roughness,
+                transmission: m.transmission,
+                ior: m.ior,
                 _pad0: 0,
                 _pad1: 0,
             })
@@ -372,7 +414,10 @@ impl SceneData {
                 two_sided: e.two_sided as u32,
                 area: e.area,
                 pdf_select: em.pdf_select(i as u32),
-                radiance: v4(e.radiance, 0.0),
+                radiance: v4(
+                    e.radiance,
+                    f32::from_bits(e.texture.map_or(-1, |t| t as i32) as u32),
+                ),
             })
             .collect();
         SceneData {

@@ -54,6 +54,12 @@ pub struct SceneFeatures {
     pub area_emitters: bool,
     /// Some vertex has a colour other than white (COLOR_0).
     pub vertex_colors: bool,
+    /// Some material is not Lambertian (metals, glossy dielectrics, glass).
+    pub glossy: bool,
+    /// Some material transmits (glass).
+    pub transmission: bool,
+    /// Some emitter has an emissive texture.
+    pub emissive_textures: bool,
 }
 
 impl SceneFeatures {
@@ -63,6 +69,9 @@ impl SceneFeatures {
         environment: true,
         area_emitters: true,
         vertex_colors: true,
+        glossy: true,
+        transmission: true,
+        emissive_textures: true,
     };
 
     pub fn of(scene: &Scene) -> SceneFeatures {
@@ -71,6 +80,9 @@ impl SceneFeatures {
             environment: scene.emitters.environment.is_some(),
             area_emitters: !scene.emitters.triangles.is_empty(),
             vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec3::ONE),
+            glossy: scene.materials.iter().any(|m| !m.is_lambertian()),
+            transmission: scene.materials.iter().any(|m| m.transmission > 0.0),
+            emissive_textures: scene.emitters.triangles.iter().any(|e| e.texture.is_some()),
         }
     }
 }
@@ -92,6 +104,8 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
+         const SCENE_HAS_GLOSSY: bool = {};\nconst SCENE_HAS_TRANSMISSION: bool = {};\nconst SCENE_HAS_EMISSIVE_TEXTURES: bool = {};\n\
+         const MATERIAL_TWO_SIDED: u32 = {}u;\nconst MATERIAL_LAMBERTIAN: u32 = {}u;\nconst MATERIAL_THIN: u32 = {}u;\nconst DELTA: f32 = {:?};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
          const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
          const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\n\
@@ -102,6 +116,13 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
         features.environment,
         features.area_emitters,
         features.vertex_colors,
+        features.glossy,
+        features.transmission,
+        features.emissive_textures,
+        layout::MATERIAL_TWO_SIDED,
+        layout::MATERIAL_LAMBERTIAN,
+        layout::MATERIAL_THIN,
+        crate::reference::bdpt::DELTA,
         crate::reference::RR_DEPTH,
         crate::reference::bdpt::dims::LIGHT_BASE,
         crate::gpu::table::WIDTH,

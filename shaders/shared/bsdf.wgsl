@@ -1,0 +1,252 @@
+// The glTF metallic-roughness BSDF of src/bsdf/ (mod.rs, microfacet.rs, fresnel.rs), in the local
+// shading frame (z = the shading normal on the side the path arrived from). Without glossy
+// materials in the scene (SCENE_HAS_GLOSSY false) every material is Lambertian and the rest folds
+// away; without transmission (SCENE_HAS_TRANSMISSION) the glass lobe does.
+#import warp
+
+struct Bsdf {
+    base_color: vec3<f32>,
+    metallic: f32,
+    // GGX α = roughness²; 0 is a delta reflection.
+    alpha: f32,
+    transmission: f32,
+    // η(−z side) / η(+z side).
+    eta: f32,
+    // MATERIAL_LAMBERTIAN | MATERIAL_THIN.
+    flags: u32,
+}
+
+struct BsdfSample {
+    wi: vec3<f32>,
+    // f · |cos θi| / pdf.
+    weight: vec3<f32>,
+    // Solid-angle density; for a delta lobe, the probability of having chosen it.
+    pdf: f32,
+    delta: bool,
+    valid: bool,
+}
+
+fn lambertian_bsdf(albedo: vec3<f32>) -> Bsdf {
+    return Bsdf(albedo, 0.0, 1.0, 0.0, 1.5, MATERIAL_LAMBERTIAN);
+}
+
+fn no_bsdf_sample() -> BsdfSample {
+    var s: BsdfSample;
+    s.valid = false;
+    return s;
+}
+
+fn bsdf_is_lambertian(b: Bsdf) -> bool {
+    return !SCENE_HAS_GLOSSY || (b.flags & MATERIAL_LAMBERTIAN) != 0u;
+}
+
+fn bsdf_plastic(b: Bsdf) -> f32 {
+    return (1.0 - b.metallic) * (1.0 - b.transmission);
+}
+
+fn bsdf_glass(b: Bsdf) -> f32 {
+    if !SCENE_HAS_TRANSMISSION {
+        return 0.0;
+    }
+    return (1.0 - b.metallic) * b.transmission;
+}
+
+fn mean3(c: vec3<f32>) -> f32 {
+    return (c.x + c.y + c.z) / 3.0;
+}
+
+fn schlick_weight(cos: f32) -> f32 {
+    let m = clamp(1.0 - abs(cos), 0.0, 1.0);
+    let m2 = m * m;
+    return m2 * m2 * m;
+}
+
+// The GGX lobe's Fresnel: metal's (F0 = base colour) and plastic's (F0 = 0.04), weighted.
+fn specular_fresnel(b: Bsdf, cos: f32) -> vec3<f32> {
+    let w = schlick_weight(cos);
+    let metal = b.base_color + (vec3<f32>(1.0) - b.base_color) * w;
+    return b.metallic * metal + vec3<f32>(bsdf_plastic(b) * (0.04 + 0.96 * w));
+}
+
+// Every lobe is a delta lobe: no emitter sample or connection reaches it.
+fn bsdf_is_delta(b: Bsdf) -> bool {
+    return !bsdf_is_lambertian(b) && b.alpha == 0.0 && bsdf_plastic(b) == 0.0;
+}
+
+// The lobes' selection probabilities seen from cos θo: (diffuse, specular, glass).
+fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec3<f32> {
+    var diffuse = 0.0;
+    var specular = 0.0;
+    if cos_o > 0.0 {
+        specular = mean3(specular_fresnel(b, cos_o));
+        diffuse = bsdf_plastic(b) * (1.0 - (0.04 + 0.96 * schlick_weight(cos_o))) * mean3(b.base_color);
+    }
+    let glass = bsdf_glass(b);
+    let total = diffuse + specular + glass;
+    if !(total > 0.0 && total < infinity()) {
+        return vec3<f32>(0.0);
+    }
+    return vec3<f32>(diffuse, specular, glass) / total;
+}
+
+fn ggx_d(h: vec3<f32>, alpha: f32) -> f32 {
+    if h.z <= 0.0 {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let k = h.z * h.z * (a2 - 1.0) + 1.0;
+    return a2 / (PI * k * k);
+}
+
+fn ggx_lambda(w: vec3<f32>, alpha: f32) -> f32 {
+    let cos2 = w.z * w.z;
+    if cos2 <= 0.0 {
+        return infinity();
+    }
+    let tan2 = max((1.0 - cos2) / cos2, 0.0);
+    return 0.5 * (sqrt(1.0 + alpha * alpha * tan2) - 1.0);
+}
+
+fn ggx_g1(w: vec3<f32>, alpha: f32) -> f32 {
+    return 1.0 / (1.0 + ggx_lambda(w, alpha));
+}
+
+fn ggx_g2(wo: vec3<f32>, wi: vec3<f32>, alpha: f32) -> f32 {
+    return 1.0 / (1.0 + ggx_lambda(wo, alpha) + ggx_lambda(wi, alpha));
+}
+
+// microfacet::sample_visible (Heitz 2018).
+fn ggx_sample_visible(wo: vec3<f32>, alpha: f32, u: vec2<f32>) -> vec3<f32> {
+    let v = normalize(vec3<f32>(alpha * wo.x, alpha * wo.y, wo.z));
+    let len2 = v.x * v.x + v.y * v.y;
+    var t1 = vec3<f32>(1.0, 0.0, 0.0);
+    if len2 > 0.0 {
+        t1 = vec3<f32>(-v.y, v.x, 0.0) / sqrt(len2);
+    }
+    let t2 = cross(v, t1);
+    let r = sqrt(u.x);
+    let phi = 2.0 * PI * u.y;
+    let p1 = r * cos(phi);
+    var p2 = r * sin(phi);
+    let s = 0.5 * (1.0 + v.z);
+    p2 = (1.0 - s) * sqrt(max(1.0 - p1 * p1, 0.0)) + s * p2;
+    let n = p1 * t1 + p2 * t2 + sqrt(max(1.0 - p1 * p1 - p2 * p2, 0.0)) * v;
+    return normalize(vec3<f32>(alpha * n.x, alpha * n.y, max(n.z, 0.0)));
+}
+
+fn ggx_visible_pdf(wo: vec3<f32>, h: vec3<f32>, alpha: f32) -> f32 {
+    if wo.z <= 0.0 {
+        return 0.0;
+    }
+    return ggx_g1(wo, alpha) * max(dot(wo, h), 0.0) * ggx_d(h, alpha) / wo.z;
+}
+
+// fresnel::dielectric: (F, cos θt).
+fn fresnel_dielectric(cos_in: f32, eta_in: f32) -> vec2<f32> {
+    var cos_i = cos_in;
+    var eta = eta_in;
+    if cos_i < 0.0 {
+        cos_i = -cos_i;
+        eta = 1.0 / eta;
+    }
+    let sin2_t = max(1.0 - cos_i * cos_i, 0.0) / (eta * eta);
+    if sin2_t >= 1.0 {
+        return vec2<f32>(1.0, 0.0);
+    }
+    let cos_t = sqrt(1.0 - sin2_t);
+    let r_parallel = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_perpendicular = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return vec2<f32>(0.5 * (r_parallel * r_parallel + r_perpendicular * r_perpendicular), cos_t);
+}
+
+// The non-delta part of f(wo, wi), without the cosine (Bsdf::eval; the same in both modes).
+fn bsdf_local_eval(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
+    if wo.z <= 0.0 || wi.z <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    if bsdf_is_lambertian(b) {
+        return b.base_color * FRAC_1_PI;
+    }
+    let h = normalize(wo + wi);
+    let cos_oh = dot(wo, h);
+    var f = b.base_color * (bsdf_plastic(b) * (1.0 - (0.04 + 0.96 * schlick_weight(cos_oh))) * FRAC_1_PI);
+    if b.alpha > 0.0 {
+        let dg = ggx_d(h, b.alpha) * ggx_g2(wo, wi, b.alpha) / (4.0 * wo.z * wi.z);
+        f += specular_fresnel(b, cos_oh) * dg;
+    }
+    return f;
+}
+
+// Solid-angle density of bsdf_local_sample drawing wi from its non-delta lobes (Bsdf::pdf).
+fn bsdf_local_pdf(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    if wo.z <= 0.0 || wi.z <= 0.0 {
+        return 0.0;
+    }
+    if bsdf_is_lambertian(b) {
+        return wi.z * FRAC_1_PI;
+    }
+    let lobes = bsdf_lobes(b, wo.z);
+    var p = lobes.x * wi.z * FRAC_1_PI;
+    if b.alpha > 0.0 && lobes.y > 0.0 {
+        let h = normalize(wo + wi);
+        p += lobes.y * ggx_visible_pdf(wo, h, b.alpha) / (4.0 * dot(wo, h));
+    }
+    return p;
+}
+
+// Bsdf::sample: u.xy the direction, u.z the lobe (then, inside the glass lobe, reflection or
+// transmission). Importance transport leaves out refraction's 1/η² (see Bsdf::sample_glass).
+fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> BsdfSample {
+    var s = no_bsdf_sample();
+    if wo.z <= 0.0 {
+        return s;
+    }
+    if bsdf_is_lambertian(b) {
+        let wi = cosine_hemisphere(u.xy);
+        let pdf = wi.z * FRAC_1_PI;
+        if pdf > 0.0 {
+            s = BsdfSample(wi, b.base_color, pdf, false, true);
+        }
+        return s;
+    }
+    let lobes = bsdf_lobes(b, wo.z);
+    var wi: vec3<f32>;
+    if u.z < lobes.x {
+        wi = cosine_hemisphere(u.xy);
+    } else if u.z < lobes.x + lobes.y {
+        if b.alpha == 0.0 {
+            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), specular_fresnel(b, wo.z) / lobes.y, lobes.y, true, true);
+        }
+        let h = ggx_sample_visible(wo, b.alpha, u.xy);
+        wi = 2.0 * dot(wo, h) * h - wo;
+    } else if SCENE_HAS_TRANSMISSION && lobes.z > 0.0 {
+        let u_glass = clamp((u.z - lobes.x - lobes.y) / lobes.z, 0.0, 1.0);
+        let glass = bsdf_glass(b);
+        let fc = fresnel_dielectric(wo.z, b.eta);
+        var f = fc.x;
+        let thin = (b.flags & MATERIAL_THIN) != 0u;
+        if thin && f < 1.0 {
+            f = 2.0 * f / (1.0 + f);
+        }
+        if u_glass < f {
+            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), vec3<f32>(glass / lobes.z), lobes.z * f, true, true);
+        }
+        var wt = -wo;
+        var scale = 1.0;
+        if !thin {
+            wt = normalize(vec3<f32>(-wo.x / b.eta, -wo.y / b.eta, -fc.y));
+            if !importance {
+                scale = 1.0 / (b.eta * b.eta);
+            }
+        }
+        return BsdfSample(wt, b.base_color * (glass * scale / lobes.z), lobes.z * (1.0 - f), true, true);
+    } else {
+        return s;
+    }
+    let f = bsdf_local_eval(b, wo, wi);
+    let pdf = bsdf_local_pdf(b, wo, wi);
+    if pdf > 0.0 && any(f != vec3<f32>(0.0)) {
+        s = BsdfSample(wi, f * wi.z / pdf, pdf, false, true);
+    }
+    return s;
+}

@@ -1,0 +1,352 @@
+//! The glTF 2.0 metallic-roughness material as a BSDF (glTF 2.0, Appendix B, with
+//! `KHR_materials_transmission`, `_ior` and `_volume`), in the local shading frame: z is the
+//! shading normal on the side the path arrived from.
+//!
+//! f = metallic · metal + (1 − metallic) · [transmission · glass + (1 − transmission) · plastic]
+//! - metal: a GGX reflection lobe with Schlick Fresnel, F0 = base colour;
+//! - plastic (the spec's `fresnel_mix`): the same GGX lobe with F0 = 0.04 over a Lambertian base
+//!   weighted by 1 − F (F at the half vector, so the sum stays reciprocal);
+//! - glass: a smooth dielectric with the exact Fresnel equations, refracting (a solid body,
+//!   `KHR_materials_volume`) or passing straight through (thin-walled), transmission tinted by
+//!   the base colour.
+//!
+//! Roughness 0 makes the GGX lobe a delta reflection, and glass is always smooth here: those are
+//! delta lobes, which only sampling can find (`Sample::delta`); `eval` and `pdf` are the rest.
+//! A material with metallic 0, roughness 1, no metallic-roughness texture and no transmission is
+//! Lambertian (albedo = base colour, no specular layer): the convention the team's Mitsuba
+//! references use for diffuse glTF materials (`../shared/reference/README.md`).
+//!
+//! Directions point away from the surface: `wo` towards where the path came from, `wi` the
+//! other. In radiance transport (camera paths) wo points at the camera side; in importance
+//! transport (light paths) wo points at the light and `eval` returns the adjoint BSDF
+//! f*(wo, wi) = f(wi, wo).
+
+pub mod fresnel;
+pub mod microfacet;
+
+use crate::sampling::warp;
+use glam::Vec3;
+use std::f32::consts::FRAC_1_PI;
+
+/// What a path carries: radiance (sampled from the camera) or importance (from the lights).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Radiance,
+    Importance,
+}
+
+/// The material's parameters at one surface point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bsdf {
+    pub base_color: Vec3,
+    pub metallic: f32,
+    /// GGX α = roughness²; 0 is a smooth (delta) reflection.
+    pub alpha: f32,
+    pub transmission: f32,
+    /// Relative index of refraction η(−z side) / η(+z side).
+    pub eta: f32,
+    /// Transmission passes straight through (no volume behind the surface).
+    pub thin: bool,
+    pub lambertian: bool,
+}
+
+/// A sampled direction.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    pub wi: Vec3,
+    /// f · |cos θi| / pdf: the throughput factor.
+    pub weight: Vec3,
+    /// Solid-angle density; for a delta lobe, the probability of having chosen it.
+    pub pdf: f32,
+    /// Sampled from a delta lobe: no other technique can find `wi`.
+    pub delta: bool,
+}
+
+/// Mean of RGB, the scalar weight of a colour (as `emitters::weight`).
+fn mean(c: Vec3) -> f32 {
+    (c.x + c.y + c.z) / 3.0
+}
+
+fn reflect_z(w: Vec3) -> Vec3 {
+    Vec3::new(-w.x, -w.y, w.z)
+}
+
+/// Probabilities of choosing each lobe seen from wo: in proportion to its estimated albedo.
+#[derive(Clone, Copy, Debug)]
+struct Lobes {
+    diffuse: f32,
+    specular: f32,
+    glass: f32,
+}
+
+impl Bsdf {
+    pub fn lambertian(albedo: Vec3) -> Bsdf {
+        Bsdf {
+            base_color: albedo,
+            metallic: 0.0,
+            alpha: 1.0,
+            transmission: 0.0,
+            eta: 1.5,
+            thin: false,
+            lambertian: true,
+        }
+    }
+
+    /// Weight of the plastic layer (GGX with F0 = 0.04 over Lambertian).
+    fn plastic(&self) -> f32 {
+        (1.0 - self.metallic) * (1.0 - self.transmission)
+    }
+
+    fn glass(&self) -> f32 {
+        (1.0 - self.metallic) * self.transmission
+    }
+
+    /// Fresnel of the GGX lobe: metal's and plastic's, weighted.
+    fn specular_fresnel(&self, cos: f32) -> Vec3 {
+        self.metallic * fresnel::schlick(self.base_color, cos)
+            + Vec3::splat(self.plastic() * fresnel::schlick_scalar(0.04, cos))
+    }
+
+    /// Whether every lobe is a delta lobe (no emitter sample or connection can reach it).
+    pub fn is_delta(&self) -> bool {
+        !self.lambertian && self.alpha == 0.0 && self.plastic() == 0.0
+    }
+
+    /// Whether the BSDF transmits light to the other side.
+    pub fn transmits(&self) -> bool {
+        !self.lambertian && self.glass() > 0.0
+    }
+
+    fn lobes(&self, cos_o: f32) -> Lobes {
+        if self.lambertian {
+            return Lobes {
+                diffuse: 1.0,
+                specular: 0.0,
+                glass: 0.0,
+            };
+        }
+        let (mut diffuse, mut specular) = (0.0, 0.0);
+        if cos_o > 0.0 {
+            specular = mean(self.specular_fresnel(cos_o));
+            diffuse = self.plastic()
+                * (1.0 - fresnel::schlick_scalar(0.04, cos_o))
+                * mean(self.base_color);
+        }
+        let glass = self.glass();
+        let total = diffuse + specular + glass;
+        if total <= 0.0 || !total.is_finite() {
+            return Lobes {
+                diffuse: 0.0,
+                specular: 0.0,
+                glass: 0.0,
+            };
+        }
+        Lobes {
+            diffuse: diffuse / total,
+            specular: specular / total,
+            glass: glass / total,
+        }
+    }
+
+    /// The non-delta part of f(wo, wi) (no cosine). Every non-delta lobe is a reflection and
+    /// symmetric, so it is the same in both modes.
+    pub fn eval(&self, wo: Vec3, wi: Vec3, _mode: Mode) -> Vec3 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        if self.lambertian {
+            return self.base_color * FRAC_1_PI;
+        }
+        let h = (wo + wi).normalize();
+        let cos_oh = wo.dot(h);
+        let mut f = self.base_color
+            * (self.plastic() * (1.0 - fresnel::schlick_scalar(0.04, cos_oh)) * FRAC_1_PI);
+        if self.alpha > 0.0 {
+            let dg = microfacet::d(h, self.alpha) * microfacet::g2(wo, wi, self.alpha)
+                / (4.0 * wo.z * wi.z);
+            f += self.specular_fresnel(cos_oh) * dg;
+        }
+        f
+    }
+
+    /// Solid-angle density of `sample` drawing wi from its non-delta lobes.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        if self.lambertian {
+            return wi.z * FRAC_1_PI;
+        }
+        let lobes = self.lobes(wo.z);
+        let mut p = lobes.diffuse * wi.z * FRAC_1_PI;
+        if self.alpha > 0.0 && lobes.specular > 0.0 {
+            let h = (wo + wi).normalize();
+            // A reflected direction's density: the half vector's, times dh/dwi = 1 / (4 wo·h).
+            p += lobes.specular * microfacet::visible_pdf(wo, h, self.alpha) / (4.0 * wo.dot(h));
+        }
+        p
+    }
+
+    /// Samples wi from wo (u[0], u[1]: the direction; u[2]: the lobe, then within the glass lobe
+    /// reflection or transmission). Non-delta samples are weighted by the whole mixture's
+    /// density (one-sample MIS over the lobes), so `pdf` is their density.
+    pub fn sample(&self, wo: Vec3, u: [f32; 3], mode: Mode) -> Option<Sample> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        if self.lambertian {
+            let wi = warp::cosine_hemisphere([u[0], u[1]]);
+            let pdf = wi.z * FRAC_1_PI;
+            if pdf <= 0.0 {
+                return None;
+            }
+            return Some(Sample {
+                wi,
+                weight: self.base_color,
+                pdf,
+                delta: false,
+            });
+        }
+        let lobes = self.lobes(wo.z);
+        let wi = if u[2] < lobes.diffuse {
+            warp::cosine_hemisphere([u[0], u[1]])
+        } else if u[2] < lobes.diffuse + lobes.specular {
+            if self.alpha == 0.0 {
+                // A mirror: f = F δ(wi − reflect(wo)) / |cos θi|.
+                return Some(Sample {
+                    wi: reflect_z(wo),
+                    weight: self.specular_fresnel(wo.z) / lobes.specular,
+                    pdf: lobes.specular,
+                    delta: true,
+                });
+            }
+            let h = microfacet::sample_visible(wo, self.alpha, [u[0], u[1]]);
+            2.0 * wo.dot(h) * h - wo
+        } else if lobes.glass > 0.0 {
+            let u_glass = ((u[2] - lobes.diffuse - lobes.specular) / lobes.glass).clamp(0.0, 1.0);
+            return self.sample_glass(wo, u_glass, lobes.glass, mode);
+        } else {
+            return None;
+        };
+        let f = self.eval(wo, wi, mode);
+        let pdf = self.pdf(wo, wi);
+        if pdf <= 0.0 || f == Vec3::ZERO {
+            return None;
+        }
+        Some(Sample {
+            wi,
+            weight: f * wi.z / pdf,
+            pdf,
+            delta: false,
+        })
+    }
+
+    /// The smooth dielectric: reflection with probability F, else transmission.
+    ///
+    /// Radiance vs importance: across an interface radiance changes as L/η² = const, so the
+    /// radiance BTDF carries (η_o/η_i)² = 1/η'² with η' = η(wi side)/η(wo side). Generalised
+    /// reciprocity (Veach 1997, §5.2) makes the BTDF for the other direction f(wi, wo) =
+    /// f(wo, wi) · (η_o/η_i)², so the adjoint f*(wo, wi) = f(wi, wo) that importance transport
+    /// uses has no such factor: light paths carry flux, which refraction does not compress.
+    fn sample_glass(&self, wo: Vec3, u: f32, p_lobe: f32, mode: Mode) -> Option<Sample> {
+        let glass = self.glass();
+        let (mut f, cos_t) = fresnel::dielectric(wo.z, self.eta);
+        if self.thin {
+            // A thin slab: every internal reflection summed, R' = R + T²R / (1 − R²) = 2R/(1 + R).
+            f = if f < 1.0 { 2.0 * f / (1.0 + f) } else { 1.0 };
+        }
+        if u < f {
+            return Some(Sample {
+                wi: reflect_z(wo),
+                weight: Vec3::splat(glass / p_lobe),
+                pdf: p_lobe * f,
+                delta: true,
+            });
+        }
+        let (wi, scale) = if self.thin {
+            (-wo, 1.0)
+        } else {
+            // Snell: wi = −wo/η + (cos θo/η − cos θt) z, on the other side.
+            let eta = self.eta;
+            let wi = Vec3::new(-wo.x / eta, -wo.y / eta, -cos_t);
+            let scale = match mode {
+                Mode::Radiance => 1.0 / (eta * eta),
+                Mode::Importance => 1.0,
+            };
+            (wi.normalize(), scale)
+        };
+        Some(Sample {
+            wi,
+            weight: self.base_color * (glass * scale / p_lobe),
+            pdf: p_lobe * (1.0 - f),
+            delta: true,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metal(alpha: f32) -> Bsdf {
+        Bsdf {
+            base_color: Vec3::new(0.9, 0.6, 0.3),
+            metallic: 1.0,
+            alpha,
+            transmission: 0.0,
+            eta: 1.5,
+            thin: false,
+            lambertian: false,
+        }
+    }
+
+    #[test]
+    fn a_white_mirror_and_clear_glass_are_lossless() {
+        let wo = Vec3::new(0.5, 0.2, 0.8).normalize();
+        let mirror = Bsdf {
+            base_color: Vec3::ONE,
+            ..metal(0.0)
+        };
+        let s = mirror.sample(wo, [0.3, 0.7, 0.5], Mode::Radiance).unwrap();
+        assert!(s.delta && (s.weight - Vec3::ONE).abs().max_element() < 1e-6);
+        assert!((s.wi - Vec3::new(-wo.x, -wo.y, wo.z)).length() < 1e-6);
+        let glass = Bsdf {
+            base_color: Vec3::ONE,
+            metallic: 0.0,
+            transmission: 1.0,
+            ..metal(0.0)
+        };
+        // Importance: every sample carries weight 1 (F and 1 − F are the choice's probabilities).
+        for u in [0.01, 0.5, 0.99] {
+            let s = glass.sample(wo, [0.0, 0.0, u], Mode::Importance).unwrap();
+            assert!((s.weight - Vec3::ONE).abs().max_element() < 1e-6);
+            assert!((s.wi.length() - 1.0).abs() < 1e-5);
+        }
+        assert!(mirror.is_delta() && glass.is_delta());
+    }
+
+    #[test]
+    fn refraction_obeys_snell() {
+        let glass = Bsdf {
+            base_color: Vec3::ONE,
+            metallic: 0.0,
+            transmission: 1.0,
+            ..metal(0.0)
+        };
+        let wo = Vec3::new(0.6, 0.0, 0.8);
+        let s = glass.sample(wo, [0.0, 0.0, 0.99], Mode::Radiance).unwrap();
+        let sin_o = (1.0 - wo.z * wo.z).sqrt();
+        let sin_i = (1.0 - s.wi.z * s.wi.z).sqrt();
+        assert!(s.wi.z < 0.0 && (sin_o - 1.5 * sin_i).abs() < 1e-5);
+        assert!((s.weight.x - 1.0 / 2.25).abs() < 1e-5);
+    }
+
+    #[test]
+    fn sampled_weights_equal_eval_cos_over_pdf() {
+        let b = metal(0.3);
+        let wo = Vec3::new(0.3, -0.4, 0.7).normalize();
+        let s = b.sample(wo, [0.4, 0.6, 0.5], Mode::Radiance).unwrap();
+        let expect = b.eval(wo, s.wi, Mode::Radiance) * s.wi.z / b.pdf(wo, s.wi);
+        assert!((s.weight - expect).abs().max_element() < 1e-5);
+    }
+}
