@@ -125,22 +125,6 @@ fn lamp_bdpt_agrees_with_path_one_and_two_sided() {
     }
 }
 
-/// Mitsuba renders 256×256 with a box filter; averaging 2×2 blocks gives the 128×128 image of
-/// the same camera (and a quarter of the mean variance of the four), so the tests render at
-/// 128×128 and still use 16×16 blocks.
-fn mitsuba(name: &str) -> (Film, stats::Variance) {
-    let (film, var) = mitsuba_with_variance(name);
-    let mut v = var.film.downsample(2);
-    v.scale(0.25);
-    (
-        film.downsample(2),
-        stats::Variance {
-            film: v,
-            batches: var.batches,
-        },
-    )
-}
-
 /// A CPU render of the Mitsuba Cornell box with its variance (16 batches) against a Mitsuba
 /// reference: per-channel means within 1% and blocks within 5% (measured: 0.03% and 2.2% at
 /// worst), and the per-pixel z-test at alpha 0.01 with at most 0.1% of pixel-channels outside
@@ -155,7 +139,7 @@ fn assert_matches_mitsuba(
 ) {
     let scene = load("tests/data/reference/cornell.gltf", 128, 128);
     let (film, var) = common::render_with_variance(&scene, integrator, spp, 8, seed, 16);
-    let (reference, var_ref) = mitsuba(reference);
+    let (reference, var_ref) = common::mitsuba_reference(reference, 2);
     common::assert_bounds(
         name,
         &film,
@@ -254,15 +238,6 @@ fn white_sphere_under_the_environment_reads_one() {
     }
 }
 
-/// A Mitsuba reference at its own resolution, with its variance image (`NAME_var.exr`; the batch
-/// count from `NAME.json`).
-fn mitsuba_with_variance(name: &str) -> (Film, stats::Variance) {
-    let dir = common::repo("tests/data/reference");
-    let film = Film::load_exr(&dir.join(format!("{name}.exr"))).expect("reference image");
-    let var = stats::Variance::load(&dir.join(format!("{name}_var.exr"))).expect("variance");
-    (film, var)
-}
-
 #[test]
 fn smooth_white_sphere_matches_mitsuba_with_every_estimator() {
     // With interpolated normals the shading-normal Lambertian loses the light between the two
@@ -270,7 +245,7 @@ fn smooth_white_sphere_matches_mitsuba_with_every_estimator() {
     // same, which it does only when the BSDF is zero below either horizon for both directions
     // (light tracing used |cos| and read 1.002 before).
     let scene = load("tests/data/scenes/smooth_white_sphere.gltf", 64, 64);
-    let (reference, var_ref) = mitsuba_with_variance("smooth_white_sphere_path_d2");
+    let (reference, var_ref) = common::mitsuba_reference("smooth_white_sphere_path_d2", 1);
     for (integrator, spp, mean_tol) in [
         (Integrator::Path, 1024, 1e-3),
         (Integrator::Bdpt, 1024, 1e-3),
@@ -313,7 +288,7 @@ fn smooth_normal_scenes_agree_across_estimators_and_with_mitsuba() {
     // counts) and blocks (at most 3.1%).
     for name in ["smooth_area", "smooth_env"] {
         let scene = load(&format!("tests/data/scenes/{name}.gltf"), 64, 64);
-        let (reference, var_ref) = mitsuba_with_variance(&format!("{name}_path_d8"));
+        let (reference, var_ref) = common::mitsuba_reference(&format!("{name}_path_d8"), 1);
         let mut films = Vec::new();
         for (integrator, spp) in [
             (Integrator::Path, 512),

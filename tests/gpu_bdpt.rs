@@ -46,6 +46,11 @@ fn same_seed_gives_the_cpu_image_and_strategy_counts() {
         ("tests/data/scenes/smooth_env.gltf", 48),
         // The white sphere under the environment (it reads 1: tests/estimators.rs).
         ("tests/data/scenes/white_sphere.gltf", 48),
+        // Rough metal and dielectric lobes; delta lobes (glass, a mirror) with and without
+        // other lobes beside them.
+        ("tests/data/scenes/materials.gltf", 48),
+        ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
+        ("tests/data/reference/glass_mirror.gltf", 48),
     ] {
         let scene = load(file, size, size);
         let s = bdpt(8, 8, 141);
@@ -128,5 +133,23 @@ fn gpu_bdpt_is_bit_identical_between_runs_tiles_and_schedules() {
     assert!(
         a == staged.unwrap().0.film,
         "the staged schedule changes the image"
+    );
+}
+
+#[test]
+fn glass_and_mirror_match_mitsuba_with_gpu_bdpt() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // Delta vertices in the MIS weights, at a quarter of the reference's resolution. Measured
+    // per channel: mean 0.07%, worst block 4.0%.
+    let scene = load("tests/data/reference/glass_mirror.gltf", 64, 64);
+    let g = on_gpu(&gpu, &scene, bdpt(128, 8, 191));
+    let (mitsuba, _) = common::mitsuba_reference("glass_mirror_path_d8", 4);
+    assert_agree(
+        "gpu_bdpt_glass_mirror_vs_mitsuba",
+        &g.film,
+        &mitsuba,
+        0.01,
+        0.05,
     );
 }

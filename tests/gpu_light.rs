@@ -48,6 +48,11 @@ fn same_seed_splats_what_the_cpu_splats() {
         ("tests/data/scenes/smooth_env.gltf", 48),
         // The white sphere under the environment (it reads 1: tests/estimators.rs).
         ("tests/data/scenes/white_sphere.gltf", 48),
+        // Rough metal and dielectric lobes; delta lobes (glass, a mirror) with and without
+        // other lobes beside them.
+        ("tests/data/scenes/materials.gltf", 48),
+        ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
+        ("tests/data/reference/glass_mirror.gltf", 48),
     ] {
         let scene = load(file, size, size);
         let s = light(8, 8, 71);
@@ -180,4 +185,22 @@ fn light_megakernel_and_staged_give_the_wavefronts_image() {
         );
         assert_eq!(other.rays, w.rays, "{name}: the same rays");
     }
+}
+
+#[test]
+fn glass_and_mirror_match_mitsubas_light_tracer_on_the_gpu() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // Caustics through smooth glass and off a mirror, at a quarter of the reference's
+    // resolution. Measured per channel: mean 0.05%, worst block 1.3%.
+    let scene = load("tests/data/reference/glass_mirror.gltf", 64, 64);
+    let g = on_gpu(&gpu, &scene, light(512, 8, 181));
+    let (mitsuba, _) = common::mitsuba_reference("glass_mirror_ptracer_d8", 4);
+    assert_agree(
+        "gpu_light_glass_mirror_vs_mitsuba",
+        &g,
+        &mitsuba,
+        0.01,
+        0.05,
+    );
 }

@@ -98,12 +98,16 @@ fn emitter_scene() -> Scene {
             scene
                 .positions
                 .push(Vec3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]));
+            scene.uvs.push(glam::Vec2::ZERO);
         }
         scene.triangles.push([base, base + 1, base + 2]);
         let area = 0.5 * scene.geometric_normal(i as u32).length();
+        let radiance = Vec3::new(*radiance, *radiance * 0.5, *radiance * 0.25);
         emitters.push(EmitterTriangle {
             triangle: i as u32,
-            radiance: Vec3::new(*radiance, *radiance * 0.5, *radiance * 0.25),
+            radiance,
+            texture: None,
+            mean_radiance: radiance,
             area,
             two_sided: *two_sided,
         });
@@ -131,7 +135,7 @@ fn emitter_choice_is_proportional_to_power() {
     let mut counts = vec![0u64; power.len()];
     for i in 0..SAMPLES {
         let u = pcg4d([i, 9, 9, 9]).map(to_unit_float);
-        match em.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+        match scene.sample_emitter([u[0], u[1], u[2]]) {
             EmitterSample::Area { emitter, .. } => counts[emitter as usize] += 1,
             EmitterSample::Environment { .. } => panic!("no environment here"),
         }
@@ -164,7 +168,7 @@ fn emitter_area_sampling_matches_its_solid_angle_pdf() {
     let em = &scene.emitters;
     let x = Vec3::new(0.1, 0.05, -0.1);
     let r = sphere_chi2(
-        |u| match em.sample([u[0], u[1], u[2]], |t| scene.vertices(t)) {
+        |u| match scene.sample_emitter([u[0], u[1], u[2]]) {
             EmitterSample::Area { position, .. } => Some((position - x).normalize()),
             EmitterSample::Environment { .. } => None,
         },
@@ -227,4 +231,151 @@ fn the_harness_rejects_a_wrong_pdf() {
         64,
     );
     assert!(r.p_value < 1e-6, "a wrong pdf passed: p = {}", r.p_value);
+}
+
+/// Turns +z towards +y: the grid of `sphere_chi2` is finest about its equator, so lobes near the
+/// pole are tested there.
+fn to_equator(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.z, -v.y)
+}
+
+fn from_equator(w: Vec3) -> Vec3 {
+    Vec3::new(w.x, -w.z, w.y)
+}
+
+fn direction_at(theta_deg: f32) -> Vec3 {
+    let t = theta_deg.to_radians();
+    Vec3::new(t.sin(), 0.0, t.cos())
+}
+
+#[test]
+fn ggx_visible_normals_match_their_pdf() {
+    use pathwave::bsdf::microfacet;
+    for alpha in [0.1f32, 0.4, 1.0] {
+        for theta in [0.0f32, 45.0, 80.0] {
+            let wo = direction_at(theta);
+            let r = sphere_chi2(
+                |u| {
+                    Some(to_equator(microfacet::sample_visible(
+                        wo,
+                        alpha,
+                        [u[0], u[1]],
+                    )))
+                },
+                |d| microfacet::visible_pdf(wo, from_equator(d), alpha) as f64,
+                SAMPLES,
+                64,
+                128,
+            );
+            check(&format!("GGX visible normals, α {alpha}, θo {theta}°"), r);
+        }
+    }
+}
+
+fn material(metallic: f32, roughness: f32) -> pathwave::bsdf::Bsdf {
+    pathwave::bsdf::Bsdf {
+        base_color: Vec3::new(0.8, 0.5, 0.2),
+        metallic,
+        alpha: roughness * roughness,
+        transmission: 0.0,
+        eta: 1.5,
+        thin: false,
+        lambertian: false,
+    }
+}
+
+#[test]
+fn metallic_roughness_sampling_matches_its_pdf() {
+    // Samples that fail (GGX reflections below the horizon) are lost: the pdf integrates to the
+    // fraction that succeed, which must agree with the count.
+    use pathwave::bsdf::Mode;
+    use std::sync::atomic::{AtomicU32, Ordering};
+    for (metallic, roughness) in [(0.0, 0.3), (0.0, 0.7), (1.0, 0.35), (0.5, 0.5), (1.0, 1.0)] {
+        for theta in [30.0f32, 75.0] {
+            let b = material(metallic, roughness);
+            let wo = direction_at(theta);
+            let valid = AtomicU32::new(0);
+            let mut r = sphere_chi2(
+                |u| {
+                    let s = b.sample(wo, [u[0], u[1], u[2]], Mode::Radiance)?;
+                    assert!(!s.delta);
+                    valid.fetch_add(1, Ordering::Relaxed);
+                    Some(to_equator(s.wi))
+                },
+                |d| b.pdf(wo, from_equator(d)) as f64,
+                SAMPLES,
+                64,
+                128,
+            );
+            let name = format!("metallic {metallic}, roughness {roughness}, θo {theta}°");
+            let fraction = valid.load(Ordering::Relaxed) as f64 / SAMPLES as f64;
+            assert!(
+                (r.pdf_integral - fraction).abs() < 3e-3,
+                "{name}: pdf integrates to {} but {fraction} of the samples succeed",
+                r.pdf_integral
+            );
+            r.pdf_integral = f64::NAN;
+            check(&name, r);
+        }
+    }
+}
+
+#[test]
+fn every_bsdf_is_reciprocal_and_its_samples_weigh_eval_cos_over_pdf() {
+    use pathwave::bsdf::Mode;
+    let mut checked = 0;
+    for (metallic, roughness) in [(0.0, 0.3), (0.0, 0.0), (1.0, 0.35), (0.5, 0.5), (0.3, 1.0)] {
+        let b = material(metallic, roughness);
+        for i in 0..2000u32 {
+            let u = pcg4d([i, 3, 5, 7]).map(to_unit_float);
+            let wo = warp::cosine_hemisphere([u[0], u[1]]);
+            let wi = warp::cosine_hemisphere([u[2], u[3]]);
+            let (f, g) = (
+                b.eval(wo, wi, Mode::Radiance),
+                b.eval(wi, wo, Mode::Radiance),
+            );
+            assert!(
+                (f - g).abs().max_element() <= 1e-4 * f.max_element().max(1e-3),
+                "{b:?}: f({wo}, {wi}) = {f} but f({wi}, {wo}) = {g}"
+            );
+            let v = pcg4d([i, 11, 13, 17]).map(to_unit_float);
+            if let Some(s) = b.sample(wo, [v[0], v[1], v[2]], Mode::Radiance) {
+                if !s.delta {
+                    let expect = b.eval(wo, s.wi, Mode::Radiance) * s.wi.z / b.pdf(wo, s.wi);
+                    assert!(
+                        (s.weight - expect).abs().max_element() <= 1e-4 * expect.max_element(),
+                        "{b:?}: weight {} but f cos / p = {expect}",
+                        s.weight
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 5000, "only {checked} samples checked");
+}
+
+#[test]
+fn smooth_glass_reflects_with_the_fresnel_probability() {
+    use pathwave::bsdf::{fresnel, Bsdf, Mode};
+    let glass = Bsdf {
+        metallic: 0.0,
+        transmission: 1.0,
+        ..material(0.0, 0.0)
+    };
+    for (theta, eta) in [(20.0f32, 1.5f32), (70.0, 1.5), (30.0, 1.0 / 1.5)] {
+        let wo = direction_at(theta);
+        let g = Bsdf { eta, ..glass };
+        let mut counts = [0u64; 2];
+        for i in 0..SAMPLES / 10 {
+            let u = pcg4d([i, 21, 22, 23]).map(to_unit_float);
+            let s = g.sample(wo, [u[0], u[1], u[2]], Mode::Importance).unwrap();
+            assert!(s.delta);
+            counts[(s.wi.z < 0.0) as usize] += 1;
+        }
+        let f = fresnel::dielectric(wo.z, eta).0 as f64;
+        let n = (SAMPLES / 10) as f64;
+        let r = discrete_chi2(&counts, &[f * n, (1.0 - f) * n]);
+        check(&format!("glass reflection, θo {theta}°, η {eta}"), r);
+    }
 }

@@ -733,20 +733,36 @@ mod tests {
             light_subpath(&tracer, 6, rng, &mut light);
             for (i, w) in camera.windows(2).enumerate() {
                 let before = i.checked_sub(1).map(|j| &camera[j]);
-                check("camera pdf_fwd", w[1].pdf_fwd, pdf(scene, before, &w[0], &w[1]));
+                check(
+                    "camera pdf_fwd",
+                    w[1].pdf_fwd,
+                    pdf(scene, before, &w[0], &w[1]),
+                );
             }
             for w in camera.windows(3) {
-                check("camera pdf_rev", w[0].pdf_rev, pdf(scene, Some(&w[2]), &w[1], &w[0]));
+                check(
+                    "camera pdf_rev",
+                    w[0].pdf_rev,
+                    pdf(scene, Some(&w[2]), &w[1], &w[0]),
+                );
             }
             if let Some(y0) = light.first() {
                 check("y0 pdf_fwd", y0.pdf_fwd, pdf_emitter_origin(scene, y0));
             }
             for (i, w) in light.windows(2).enumerate() {
                 let before = i.checked_sub(1).map(|j| &light[j]);
-                check("light pdf_fwd", w[1].pdf_fwd, pdf(scene, before, &w[0], &w[1]));
+                check(
+                    "light pdf_fwd",
+                    w[1].pdf_fwd,
+                    pdf(scene, before, &w[0], &w[1]),
+                );
             }
             for w in light.windows(3) {
-                check("light pdf_rev", w[0].pdf_rev, pdf(scene, Some(&w[2]), &w[1], &w[0]));
+                check(
+                    "light pdf_rev",
+                    w[0].pdf_rev,
+                    pdf(scene, Some(&w[2]), &w[1], &w[0]),
+                );
             }
         }
         assert!(checked > 5000, "{file}: only {checked} densities");

@@ -67,71 +67,70 @@ pub fn trace_light_path(
     let ud = rng.get4(dims::EMISSION_DIR);
 
     // y0 and the first direction, with β = Le · cos / (p_A(y0) · p_ω(dir)).
-    let (mut origin, mut dir, mut beta) =
-        match scene.sample_emitter([u[0], u[1], u[2]]) {
-            EmitterSample::Area {
-                emitter,
-                position: y0,
-                normal,
-                uv,
-                pdf_area,
-            } => {
-                // s = 1, t = 1: y0 seen directly by the camera; f = Le · G · We, p = p_A(y0).
-                let to_cam = camera.position - y0;
-                let d2 = to_cam.length_squared();
-                let w = to_cam / d2.sqrt();
-                let le = scene.emitted(emitter, normal, w, uv);
-                if le != Vec3::ZERO {
-                    if let Some((px, py, cos_c)) = camera.project(y0) {
-                        rays += 1;
-                        let side = if normal.dot(w) > 0.0 { normal } else { -normal };
-                        if tracer.visible(tracer.offset(y0, side), camera.position) {
-                            let g = normal.dot(w).abs() * cos_c / d2;
-                            let we = camera.importance(cos_c);
-                            film.splat(px, py, le * g * we / pdf_area);
-                        }
-                    }
-                }
-                // Emit from the front (or either side of a double-sided emitter).
-                let two_sided = emitters.triangles[emitter as usize].two_sided;
-                let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
-                    (false, _) => (normal, 1.0),
-                    (true, true) => (normal, 0.5),
-                    (true, false) => (-normal, 0.5),
-                };
-                let local = warp::cosine_hemisphere([ud[0], ud[1]]);
-                let dir = warp::Frame::new(side).to_world(local);
-                let pdf_dir = side_pdf * local.z * FRAC_1_PI;
-                if pdf_dir <= 0.0 {
-                    return rays;
-                }
-                let le = scene.emitted(emitter, side, dir, uv);
-                let beta = le * local.z / (pdf_area * pdf_dir);
-                (tracer.offset(y0, side), dir, beta)
-            }
-            EmitterSample::Environment { pdf_select } => {
-                let env = emitters.environment.as_ref().expect("environment sampled");
-                // The environment "vertex" is a direction: light arrives from `to_env`.
-                let to_env = warp::uniform_sphere([u[1], u[2]]);
-                let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
-                // s = 1, t = 1: the camera sees the environment along `to_env`;
-                // f = L · We · cos θ_c per solid angle at the camera, p = p_ω(to_env).
-                if let Some((px, py, cos_c)) = camera.project(camera.position + to_env) {
+    let (mut origin, mut dir, mut beta) = match scene.sample_emitter([u[0], u[1], u[2]]) {
+        EmitterSample::Area {
+            emitter,
+            position: y0,
+            normal,
+            uv,
+            pdf_area,
+        } => {
+            // s = 1, t = 1: y0 seen directly by the camera; f = Le · G · We, p = p_A(y0).
+            let to_cam = camera.position - y0;
+            let d2 = to_cam.length_squared();
+            let w = to_cam / d2.sqrt();
+            let le = scene.emitted(emitter, normal, w, uv);
+            if le != Vec3::ZERO {
+                if let Some((px, py, cos_c)) = camera.project(y0) {
                     rays += 1;
-                    if tracer.escapes(camera.position, to_env) {
+                    let side = if normal.dot(w) > 0.0 { normal } else { -normal };
+                    if tracer.visible(tracer.offset(y0, side), camera.position) {
+                        let g = normal.dot(w).abs() * cos_c / d2;
                         let we = camera.importance(cos_c);
-                        film.splat(px, py, env.radiance * we * cos_c / pdf_dir);
+                        film.splat(px, py, le * g * we / pdf_area);
                     }
                 }
-                // Then a ray towards the scene from a disk of its radius, perpendicular to the light.
-                let r = env.scene_radius;
-                let frame = warp::Frame::new(to_env);
-                let disk = warp::concentric_disk([ud[0], ud[1]]);
-                let pdf_pos = 1.0 / (PI * r * r);
-                let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
-                (origin, -to_env, env.radiance / (pdf_pos * pdf_dir))
             }
-        };
+            // Emit from the front (or either side of a double-sided emitter).
+            let two_sided = emitters.triangles[emitter as usize].two_sided;
+            let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
+                (false, _) => (normal, 1.0),
+                (true, true) => (normal, 0.5),
+                (true, false) => (-normal, 0.5),
+            };
+            let local = warp::cosine_hemisphere([ud[0], ud[1]]);
+            let dir = warp::Frame::new(side).to_world(local);
+            let pdf_dir = side_pdf * local.z * FRAC_1_PI;
+            if pdf_dir <= 0.0 {
+                return rays;
+            }
+            let le = scene.emitted(emitter, side, dir, uv);
+            let beta = le * local.z / (pdf_area * pdf_dir);
+            (tracer.offset(y0, side), dir, beta)
+        }
+        EmitterSample::Environment { pdf_select } => {
+            let env = emitters.environment.as_ref().expect("environment sampled");
+            // The environment "vertex" is a direction: light arrives from `to_env`.
+            let to_env = warp::uniform_sphere([u[1], u[2]]);
+            let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+            // s = 1, t = 1: the camera sees the environment along `to_env`;
+            // f = L · We · cos θ_c per solid angle at the camera, p = p_ω(to_env).
+            if let Some((px, py, cos_c)) = camera.project(camera.position + to_env) {
+                rays += 1;
+                if tracer.escapes(camera.position, to_env) {
+                    let we = camera.importance(cos_c);
+                    film.splat(px, py, env.radiance * we * cos_c / pdf_dir);
+                }
+            }
+            // Then a ray towards the scene from a disk of its radius, perpendicular to the light.
+            let r = env.scene_radius;
+            let frame = warp::Frame::new(to_env);
+            let disk = warp::concentric_disk([ud[0], ud[1]]);
+            let pdf_pos = 1.0 / (PI * r * r);
+            let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
+            (origin, -to_env, env.radiance / (pdf_pos * pdf_dir))
+        }
+    };
 
     // Roulette compares the throughput with where it started (β carries Le/p, not just albedos).
     let beta0 = beta.max_element();

@@ -189,8 +189,8 @@ impl Interaction {
         }
         if mode == Mode::Importance {
             let (ns, ng) = (self.ns, self.ng);
-            s.weight *= wo.dot(ns).abs() * s.wi.dot(ng).abs()
-                / (wo.dot(ng).abs() * s.wi.dot(ns).abs());
+            s.weight *=
+                wo.dot(ns).abs() * s.wi.dot(ng).abs() / (wo.dot(ng).abs() * s.wi.dot(ns).abs());
         }
         Some(s)
     }
@@ -198,7 +198,11 @@ impl Interaction {
     /// The point a ray leaving along `w` starts from: off the surface on `w`'s side.
     #[inline]
     pub fn offset_towards(&self, tracer: &Tracer, w: Vec3) -> Vec3 {
-        let n = if w.dot(self.ng) >= 0.0 { self.ng } else { -self.ng };
+        let n = if w.dot(self.ng) >= 0.0 {
+            self.ng
+        } else {
+            -self.ng
+        };
         tracer.offset(self.position, n)
     }
 }

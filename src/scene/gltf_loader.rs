@@ -180,7 +180,11 @@ impl Loader<'_> {
                 double_sided: m.double_sided(),
                 ..Material::default()
             };
-            let mut texture = |loader: &mut Self, info: Option<gltf::texture::Info>, what: &str, srgb: bool| -> Result<Option<u32>> {
+            let mut texture = |loader: &mut Self,
+                               info: Option<gltf::texture::Info>,
+                               what: &str,
+                               srgb: bool|
+             -> Result<Option<u32>> {
                 let Some(info) = info else { return Ok(None) };
                 if info.tex_coord() != 0 {
                     loader.warn(format!(
@@ -275,7 +279,11 @@ impl Loader<'_> {
         if (0.0..=1.0).contains(&value) {
             return value;
         }
-        let clamped = if value.is_nan() { 0.0 } else { value.clamp(0.0, 1.0) };
+        let clamped = if value.is_nan() {
+            0.0
+        } else {
+            value.clamp(0.0, 1.0)
+        };
         self.warn(format!(
             "{material}: {what} {value} is outside [0, 1]; using {clamped}"
         ));

@@ -169,10 +169,7 @@ impl Scene {
     pub fn sample_emitter(&self, u: [f32; 3]) -> EmitterSample {
         self.emitters.sample(u, |t| {
             let idx = self.triangles[t as usize].map(|i| i as usize);
-            (
-                idx.map(|i| self.positions[i]),
-                idx.map(|i| self.uvs[i]),
-            )
+            (idx.map(|i| self.positions[i]), idx.map(|i| self.uvs[i]))
         })
     }
 }

@@ -380,7 +380,11 @@ impl SceneData {
                 texture: m.base_color_texture.map_or(-1, |t| t as i32),
                 metallic_roughness_texture: m.metallic_roughness_texture.map_or(-1, |t| t as i32),
                 flags: if m.two_sided() { MATERIAL_TWO_SIDED } else { 0 }
-                    | if m.is_lambertian() { MATERIAL_LAMBERTIAN } else { 0 }
+                    | if m.is_lambertian() {
+                        MATERIAL_LAMBERTIAN
+                    } else {
+                        0
+                    }
                     | if m.thin_walled { MATERIAL_THIN } else { 0 },
                 roughness: m.roughness,
                 transmission: m.transmission,

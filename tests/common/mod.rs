@@ -29,6 +29,25 @@ pub fn render(scene: &Scene, integrator: Integrator, spp: u32, max_depth: u32, s
     r.film
 }
 
+/// A Mitsuba reference in tests/data/reference (`NAME.exr`, `NAME_var.exr`, the batch count from
+/// `NAME.json`) at 1/`factor` of its resolution: the mean of `factor`² pixels of a box-filtered
+/// image is the pixel of the same camera at the lower resolution, and the variance of that mean
+/// is their mean variance / `factor`².
+pub fn mitsuba_reference(name: &str, factor: u32) -> (Film, Variance) {
+    let dir = repo("tests/data/reference");
+    let film = Film::load_exr(&dir.join(format!("{name}.exr"))).expect("reference image");
+    let var = Variance::load(&dir.join(format!("{name}_var.exr"))).expect("variance");
+    let mut v = var.film.downsample(factor);
+    v.scale(1.0 / (factor * factor) as f32);
+    (
+        film.downsample(factor),
+        Variance {
+            film: v,
+            batches: var.batches,
+        },
+    )
+}
+
 /// Where failing tests leave the images they compared.
 pub fn output_dir() -> PathBuf {
     let d = repo("target/test-output");

@@ -1,0 +1,112 @@
+//! The glTF material model (src/bsdf/) on every CPU estimator: a furnace that smooth glass and a
+//! perfect mirror cannot darken, rough lobes that path, light and bdpt must agree on, and
+//! Mitsuba 3's glass and mirror scene. The wavefront traces the same paths as the CPU on these
+//! scenes (the same-seed tests of tests/gpu_*.rs) and is checked against Mitsuba too.
+
+mod common;
+
+use common::{assert_agree, load, render};
+use pathwave::film::{stats, Film};
+use pathwave::render::{Integrator, UNBOUNDED};
+
+#[test]
+fn glass_and_mirror_furnace_reads_two_with_every_estimator() {
+    // Walls of albedo 1/2 emitting 1, a smooth glass sphere and a white mirror sphere, both
+    // lossless: every path-traced pixel reads 2 with unbounded depth. A light tracer cannot see
+    // a specular surface directly, so it reads 2 × the pixel's share of directly seen wall,
+    // which the depth-1 render (the walls emit 1) measures.
+    let scene = load("tests/data/scenes/furnace_glass_mirror.gltf", 48, 48);
+    let two = Film {
+        width: 48,
+        height: 48,
+        pixels: vec![glam::Vec3::splat(2.0); 48 * 48],
+    };
+    let mut walls = render(&scene, Integrator::Path, 256, 1, 9);
+    walls.scale(2.0);
+    let covered = walls.pixels.iter().filter(|p| p.x < 1.99).count();
+    assert!(covered > 400, "the spheres cover {covered} pixels");
+    // Measured per channel: means within 0.1% (path), 0.2% (bdpt), 0.2% (light); worst blocks
+    // 0.7%, 0.7%, 2.4% (light tracing is noisiest on the spheres' edge pixels, which are most of
+    // a block that shows a sphere).
+    for (integrator, spp, reference, block) in [
+        (Integrator::Path, 64, &two, 0.03),
+        (Integrator::Bdpt, 32, &two, 0.03),
+        (Integrator::Light, 512, &walls, 0.05),
+    ] {
+        let film = render(&scene, integrator, spp, UNBOUNDED, 10);
+        let name = format!("furnace_glass_mirror_{integrator:?}");
+        assert_agree(&name, &film, reference, 0.01, block);
+    }
+}
+
+#[test]
+fn rough_metal_and_dielectric_lobes_agree_across_estimators() {
+    // Every lobe here is rough: path, light and bdpt sample different techniques of the same
+    // integral (light tracing with the adjoint BSDF) and must converge to one image.
+    let scene = load("tests/data/scenes/materials.gltf", 64, 64);
+    let path = render(&scene, Integrator::Path, 1024, 8, 21);
+    let light = render(&scene, Integrator::Light, 1024, 8, 22);
+    let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 23);
+    // Measured per channel: means within 0.2%, worst blocks 2.3% (light), 1.6% (bdpt).
+    assert_agree("materials_light_vs_path", &light, &path, 0.01, 0.05);
+    assert_agree("materials_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
+}
+
+/// `../shared/reference/glass_mirror` (copied to tests/data/reference): the Cornell box with a
+/// smooth glass sphere and a mirror sphere, rendered with 16 batches for the variance; the image
+/// means within 1%, every 16×16 block within `block`, and with `z_test` the per-pixel z-test at
+/// alpha 0.01 with at most 0.1% of pixel-channels outside its bound.
+fn assert_glass_mirror_matches(
+    integrator: Integrator,
+    spp: u32,
+    reference: &str,
+    block: f64,
+    z_test: bool,
+) {
+    let scene = load("tests/data/reference/glass_mirror.gltf", 128, 128);
+    let (film, var) = common::render_with_variance(&scene, integrator, spp, 8, 31, 16);
+    let (reference, var_ref) = common::mitsuba_reference(reference, 2);
+    common::assert_bounds(
+        &format!("glass_mirror_{integrator:?}_vs_mitsuba"),
+        &film,
+        &reference,
+        z_test.then_some(&var),
+        z_test.then_some(&var_ref),
+        stats::Bounds {
+            max_mean_err: Some(0.01),
+            max_block_err: Some(block),
+            max_outside: z_test.then_some(1e-3),
+            ..Default::default()
+        },
+    );
+}
+
+#[test]
+fn glass_and_mirror_path_tracing_matches_mitsuba() {
+    // Path tracing finds the caustics on the ceiling (light focused by the spheres) only by
+    // BSDF sampling into the small lamp: rare, bright samples, whose spread 16 batches
+    // underestimate, so the per-pixel z-test is not valid there (hundreds of pixels off at
+    // |z| ≈ 6, the image means agreeing). Measured per channel: mean 0.1%, worst block 6.8%
+    // (Mitsuba's own 256 spp render against the reference: 8.1% at 256×256).
+    assert_glass_mirror_matches(Integrator::Path, 512, "glass_mirror_path_d8", 0.07, false);
+}
+
+#[test]
+fn glass_and_mirror_bdpt_matches_mitsuba() {
+    // Light subpaths find the caustics: measured per channel mean 0.06%, worst block 4.2%, 28 of
+    // 45651 pixel-channels outside the z-test's bound.
+    assert_glass_mirror_matches(Integrator::Bdpt, 128, "glass_mirror_path_d8", 0.07, true);
+}
+
+#[test]
+fn glass_and_mirror_light_tracing_matches_mitsubas_light_tracer() {
+    // A light tracer sees neither sphere directly; it finds the caustics easily. Measured per
+    // channel: mean 0.01%, worst block 1.2%, no pixel-channel outside the z-test's bound.
+    assert_glass_mirror_matches(
+        Integrator::Light,
+        512,
+        "glass_mirror_ptracer_d8",
+        0.05,
+        true,
+    );
+}
