@@ -15,8 +15,9 @@
   lossless, so with unbounded depth every pixel that path tracing or bdpt sees reads 2; a light
   tracer reads 2 on the walls and 0 where the camera sees a sphere directly.
 - `materials.gltf`: the glTF metallic-roughness model's non-delta lobes in a room with an area
-  light: a rough gold metal sphere, a rough and a medium-rough dielectric ("plastic") sphere
-  and a half-metallic one. Every estimator sees every lobe, so path = light = bdpt.
+  light: a rough gold metal sphere, a rough and a medium-rough dielectric ("plastic") sphere,
+  a half-metallic one, a rough glass sphere, and a far wall with a normal texture of round
+  bumps. Every estimator sees every lobe, so path = light = bdpt.
 
 OUT_DIR, when set, is the folder to write to instead.
 """
@@ -25,6 +26,7 @@ import json
 import math
 import os
 import struct
+import zlib
 
 
 def uv_sphere(center, radius, rings, segments, inward=False):
@@ -82,7 +84,34 @@ def quad(p, u, v):
     return [a, b, c, d], [[x / length for x in n]] * 4, [0, 1, 2, 0, 2, 3]
 
 
-def write(name, meshes_in, materials, camera, extensions=()):
+def png_rgb(width, height, pixel):
+    """A PNG (8-bit RGB) of pixel(x, y) -> (r, g, b) in [0, 255], as bytes."""
+    rows = b"".join(b"\x00" + bytes(c for x in range(width) for c in pixel(x, y)) for y in range(height))
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
+
+
+def bump_normal_map(size, cells):
+    """A tangent-space normal map of round bumps, cells x cells of them, encoded as glTF wants
+    ((n + 1) / 2, +y up in texture space)."""
+    def pixel(x, y):
+        u = (x + 0.5) / size * cells % 1.0 - 0.5
+        v = (y + 0.5) / size * cells % 1.0 - 0.5
+        r = math.hypot(u, v)
+        if r >= 0.4:
+            n = (0.0, 0.0, 1.0)
+        else:
+            # A spherical cap: the normal tilts outwards with the radius; texture v runs down.
+            s = r / 0.4 * 0.8
+            n = (u / max(r, 1e-9) * s, -v / max(r, 1e-9) * s, math.sqrt(1 - s * s))
+        return tuple(round((c + 1) * 0.5 * 255) for c in n)
+    return png_rgb(size, size, pixel)
+
+
+def write(name, meshes_in, materials, camera, extensions=(), images=()):
     blob = bytearray()
     views, accessors, meshes, nodes = [], [], [], []
 
@@ -97,7 +126,7 @@ def write(name, meshes_in, materials, camera, extensions=()):
         accessors.append(acc)
         return len(accessors) - 1
 
-    for mesh_name, material, (positions, normals, indices) in meshes_in:
+    for mesh_name, material, (positions, normals, indices, *rest) in meshes_in:
         fl = [x for p in positions for x in p]
         lo = [min(p[i] for p in positions) for i in range(3)]
         hi = [max(p[i] for p in positions) for i in range(3)]
@@ -105,6 +134,9 @@ def write(name, meshes_in, materials, camera, extensions=()):
         if normals is not None:
             nf = [x for n in normals for x in n]
             attrs["NORMAL"] = add(struct.pack(f"<{len(nf)}f", *nf), 5126, len(normals), "VEC3", 34962)
+        if rest:
+            uf = [x for uv in rest[0] for x in uv]
+            attrs["TEXCOORD_0"] = add(struct.pack(f"<{len(uf)}f", *uf), 5126, len(rest[0]), "VEC2", 34962)
         ind = add(struct.pack(f"<{len(indices)}I", *indices), 5125, len(indices), "SCALAR", 34963)
         meshes.append({"name": mesh_name, "primitives": [
             {"attributes": attrs, "indices": ind, "mode": 4, "material": material}]})
@@ -126,6 +158,9 @@ def write(name, meshes_in, materials, camera, extensions=()):
     }
     if extensions:
         gltf["extensionsUsed"] = list(extensions)
+    if images:
+        gltf["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(png).decode()} for png in images]
+        gltf["textures"] = [{"source": i} for i in range(len(images))]
     out = os.path.join(os.environ.get("OUT_DIR") or os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests", "data", "scenes"), name + ".gltf")
     with open(out, "w") as f:
         json.dump(gltf, f, indent=1)
@@ -143,11 +178,11 @@ def material(name, rgb, emission=None, metallic=0, roughness=None):
     return m
 
 
-def glass(name, ior=1.5):
-    """Smooth glass bounding a solid body (as ../shared/reference/glass_mirror.gltf)."""
+def glass(name, ior=1.5, roughness=0):
+    """Glass bounding a solid body (as ../shared/reference/glass_mirror.gltf)."""
     return {"name": name, "doubleSided": True,
             "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0,
-                                     "roughnessFactor": 0},
+                                     "roughnessFactor": roughness},
             "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
                            "KHR_materials_ior": {"ior": ior},
                            "KHR_materials_volume": {"thicknessFactor": 1.0}}}
@@ -218,22 +253,33 @@ def main():
 
     # Rough lobes under an area light, in a box open to the camera's side.
     room = box(1.0)
-    # Floor, ceiling, the side walls and the far wall (z = -1): open towards the camera.
-    room = (room[0][:20], room[1][:20], room[2][:30])
+    # Floor, ceiling and the side walls; the far wall (z = -1) apart, with texture coordinates
+    # for its normal texture: open towards the camera.
+    room = (room[0][:16], room[1][:16], room[2][:24])
+    wall = quad([-1.0, -1.0, -1.0], [2.0, 0, 0], [0, 2.0, 0])
+    wall = wall + ([[0, 1], [1, 1], [1, 0], [0, 0]],)
     balls = [("gold", 1, uv_sphere([-0.45, -0.62, -0.3], 0.38, 24, 48)),
              ("plastic", 2, uv_sphere([0.42, -0.66, -0.35], 0.34, 24, 48)),
              ("satin", 3, uv_sphere([-0.05, -0.75, 0.35], 0.25, 16, 32)),
              ("alloy", 4, uv_sphere([0.55, -0.2, -0.65], 0.2, 16, 32))]
     lamp = quad([-0.25, 0.98, -0.25], [0.5, 0, 0], [0, 0, 0.5])
     assert lamp[1][0][1] < 0  # the lamp faces down
-    write("materials", [("room", 0, room)] + balls + [("lamp", 5, lamp)],
+    bumpy = material("bumpy wall", [0.6, 0.62, 0.7], roughness=0.5)
+    bumpy["normalTexture"] = {"index": 0, "scale": 1.0}
+    write("materials", [("room", 0, room)] + balls + [("lamp", 5, lamp),
+                                                      ("frosted", 6, uv_sphere([0.05, -0.1, -0.5], 0.3, 24, 48)),
+                                                      ("wall", 7, wall)],
           [material("room", [0.7, 0.66, 0.6]),
            material("gold", [1.0, 0.78, 0.34], metallic=1, roughness=0.35),
            material("plastic", [0.15, 0.35, 0.8], roughness=0.3),
            material("satin", [0.8, 0.2, 0.15], roughness=0.6),
            material("alloy", [0.9, 0.9, 0.9], metallic=0.5, roughness=0.2),
-           material("lamp", [0, 0, 0], 8.0)],
-          ([0, 0, 3.0], IDENTITY, 0.75), ["KHR_materials_emissive_strength"])
+           material("lamp", [0, 0, 0], 8.0),
+           glass("frosted", roughness=0.3),
+           bumpy],
+          ([0, 0, 3.0], IDENTITY, 0.75),
+          ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior",
+           "KHR_materials_volume"], [bump_normal_map(128, 4)])
 
 
 if __name__ == "__main__":

@@ -678,3 +678,106 @@ fn unwritable_output_says_write() {
         "a write failure is not a read failure:\n{stderr}"
     );
 }
+
+/// A triangle with material `material` (glTF JSON) and the extensions it names: loads with a
+/// warning containing every needle, and renders finite.
+fn assert_material_warns(name: &str, material: Value, needles: &[&str]) {
+    let (dir, _out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    if let Some(ext) = material.get("extensions").and_then(Value::as_object) {
+        doc["extensionsUsed"] = json!(ext.keys().collect::<Vec<_>>());
+    }
+    doc["materials"] = json!([material]);
+    let path = write_json(dir.path(), &format!("{name}.gltf"), &doc);
+    let scene = catch_unwind(|| Scene::load(&path, 16, 16))
+        .unwrap_or_else(|_| panic!("{name}: Scene::load panicked"))
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    println!("{name}: {:?}", scene.warnings);
+    let found = scene
+        .warnings
+        .iter()
+        .any(|w| needles.iter().all(|n| w.contains(n)));
+    assert!(
+        found,
+        "{name}: no warning contains all of {needles:?}: {:?}",
+        scene.warnings
+    );
+    let bvh = render::build_bvh(&scene);
+    for integrator in [
+        pathwave::render::Integrator::Path,
+        pathwave::render::Integrator::Light,
+        pathwave::render::Integrator::Bdpt,
+    ] {
+        let settings = RenderSettings {
+            integrator,
+            spp: 4,
+            max_depth: 4,
+            ..RenderSettings::default()
+        };
+        let r = render::render_cpu(&scene, &bvh, &settings, &|_| {}).expect("render");
+        assert_eq!(r.invalid_samples, 0, "{name}: {integrator:?}");
+        assert!(r.film.pixels.iter().all(|p| p.is_finite()), "{name}");
+    }
+}
+
+#[test]
+fn material_factors_out_of_range_are_clamped_with_a_warning() {
+    assert_material_warns(
+        "roughness_above_one",
+        json!({"name": "rough", "pbrMetallicRoughness": {"roughnessFactor": 2.5}}),
+        &["material 0 'rough'", "roughnessFactor 2.5", "using 1"],
+    );
+    assert_material_warns(
+        "negative_metallic",
+        json!({"name": "metal", "pbrMetallicRoughness": {"metallicFactor": -0.5}}),
+        &["material 0 'metal'", "metallicFactor -0.5", "using 0"],
+    );
+    assert_material_warns(
+        "transmission_above_one",
+        json!({"name": "glass", "pbrMetallicRoughness": {"roughnessFactor": 0.0},
+               "extensions": {"KHR_materials_transmission": {"transmissionFactor": 3.0}}}),
+        &["material 0 'glass'", "transmissionFactor 3", "using 1"],
+    );
+}
+
+#[test]
+fn an_ior_that_is_not_positive_is_replaced_with_a_warning() {
+    for (name, ior) in [("ior_zero", 0.0), ("ior_negative", -1.5)] {
+        assert_material_warns(
+            name,
+            json!({"name": "glass", "pbrMetallicRoughness": {"roughnessFactor": 0.0},
+                   "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                                  "KHR_materials_ior": {"ior": ior}}}),
+            &["material 0 'glass'", &format!("ior {ior}"), "using 1.5"],
+        );
+    }
+}
+
+#[test]
+fn a_negative_attenuation_distance_is_ignored_with_a_warning() {
+    assert_material_warns(
+        "negative_attenuation",
+        json!({"name": "tinted", "pbrMetallicRoughness": {"roughnessFactor": 0.0},
+               "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                              "KHR_materials_volume": {"thicknessFactor": 1.0,
+                                                       "attenuationDistance": -2.0}}}),
+        &["material 0 'tinted'", "attenuation"],
+    );
+}
+
+#[test]
+fn a_texture_index_that_does_not_exist_is_a_clear_error() {
+    let (dir, out) = workspace();
+    let mut doc = gltf_json(&Prim {
+        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+        ..Prim::triangle()
+    });
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc["materials"] = json!([{
+        "name": "metal",
+        "pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 4}}
+    }]);
+    let path = write_json(dir.path(), "missing_texture.gltf", &doc);
+    assert_rejected(&path, &out, &["metallicRoughnessTexture", "out of bounds"]);
+}

@@ -21,7 +21,12 @@ const SIZE: u32 = 64;
 const BIG_MODEL: usize = 100_000;
 
 /// Extensions the loader implements (mirrors `SUPPORTED_EXTENSIONS` in src/scene/gltf_loader.rs).
-const SUPPORTED_EXTENSIONS: &[&str] = &["KHR_materials_emissive_strength"];
+const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_materials_emissive_strength",
+    "KHR_materials_transmission",
+    "KHR_materials_ior",
+    "KHR_materials_volume",
+];
 
 fn manifest_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -124,24 +129,40 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
     for (i, m) in doc.materials().enumerate() {
         let subject = format!("material {i}");
         let pbr = m.pbr_metallic_roughness();
-        if pbr.metallic_factor() > 0.0 || pbr.metallic_roughness_texture().is_some() {
-            features.push(Unsupported::new(&subject, "metallic-roughness"));
-        }
         if m.normal_texture().is_some() {
             features.push(Unsupported::new(&subject, "normal textures"));
         }
         if m.occlusion_texture().is_some() {
             features.push(Unsupported::new(&subject, "occlusion textures"));
         }
-        if m.emissive_texture().is_some() {
-            features.push(Unsupported::new(&subject, "emissive textures"));
-        }
         if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
             features.push(Unsupported::new(&subject, "alpha mode"));
         }
-        if let Some(t) = pbr.base_color_texture() {
+        let textures = [
+            pbr.base_color_texture(),
+            pbr.metallic_roughness_texture(),
+            m.emissive_texture(),
+        ];
+        for t in textures.into_iter().flatten() {
             if t.tex_coord() != 0 {
                 features.push(Unsupported::new(&subject, "TEXCOORD_"));
+            }
+            if t.texture_transform().is_some() {
+                features.push(Unsupported::new(&subject, "KHR_texture_transform"));
+            }
+        }
+        if let Some(t) = m.transmission() {
+            if t.transmission_texture().is_some() {
+                features.push(Unsupported::new(&subject, "transmission textures"));
+            }
+            let thin = m.volume().is_none_or(|v| !(v.thickness_factor() > 0.0));
+            if t.transmission_factor() > 0.0 && pbr.roughness_factor() > 0.0 && thin {
+                features.push(Unsupported::new(&subject, "rough thin-walled transmission"));
+            }
+        }
+        if let Some(v) = m.volume() {
+            if v.attenuation_distance().is_finite() {
+                features.push(Unsupported::new(&subject, "volume attenuation"));
             }
         }
     }
@@ -352,21 +373,14 @@ fn shared_samples_name_their_unsupported_features() {
             "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
             &[
                 "extension KHR_lights_punctual",
-                "extension KHR_materials_transmission",
-                "metallic-roughness",
                 "normal textures",
-                "emissive textures",
                 "material 1: alpha mode Blend",
+                "material 2: transmission textures",
             ],
         ),
         (
             "TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb",
-            &[
-                "extension KHR_materials_transmission",
-                "extension KHR_materials_ior",
-                "extension KHR_materials_volume",
-                "metallic-roughness",
-            ],
+            &[],
         ),
         (
             "Cameras/glTF-Embedded/Cameras.gltf",
@@ -374,30 +388,18 @@ fn shared_samples_name_their_unsupported_features() {
         ),
         (
             "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
-            &["metallic-roughness"],
+            &[],
         ),
-        (
-            "Avocado/glTF/Avocado.gltf",
-            &["normal textures", "metallic-roughness"],
-        ),
+        ("Avocado/glTF/Avocado.gltf", &["normal textures"]),
         (
             "DamagedHelmet/glTF-Binary/DamagedHelmet.glb",
-            &[
-                "normal textures",
-                "occlusion textures",
-                "emissive textures",
-                "metallic-roughness",
-            ],
+            &["normal textures", "occlusion textures"],
         ),
         (
             "NormalTangentTest/glTF-Binary/NormalTangentTest.glb",
-            &[
-                "normal textures",
-                "occlusion textures",
-                "metallic-roughness",
-            ],
+            &["normal textures", "occlusion textures"],
         ),
-        ("Suzanne/glTF/Suzanne.gltf", &["metallic-roughness"]),
+        ("Suzanne/glTF/Suzanne.gltf", &[]),
         (
             "EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb",
             &[],

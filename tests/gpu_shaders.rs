@@ -49,6 +49,7 @@ fn every_feature_variant_compiles() {
             glossy: bits % 3 != 0,
             transmission: bits % 3 == 2,
             emissive_textures: (bits ^ (bits >> 2)) & 1 != 0,
+            normal_maps: (bits ^ (bits >> 1)) & 1 != 0,
         };
         for cpu_queues in [false, true] {
             let pre = prelude(7, features, cpu_queues);

@@ -40,14 +40,16 @@ fn glass_and_mirror_furnace_reads_two_with_every_estimator() {
 }
 
 #[test]
-fn rough_metal_and_dielectric_lobes_agree_across_estimators() {
-    // Every lobe here is rough: path, light and bdpt sample different techniques of the same
-    // integral (light tracing with the adjoint BSDF) and must converge to one image.
+fn rough_metal_glass_and_normal_mapped_lobes_agree_across_estimators() {
+    // Every lobe here is rough (gold, two dielectrics, a half metal, rough glass, a normal-mapped
+    // wall): path, light and bdpt sample different techniques of the same integral (light
+    // tracing with the adjoint BSDF and shading-normal correction) and must converge to one
+    // image.
     let scene = load("tests/data/scenes/materials.gltf", 64, 64);
     let path = render(&scene, Integrator::Path, 1024, 8, 21);
     let light = render(&scene, Integrator::Light, 1024, 8, 22);
     let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 23);
-    // Measured per channel: means within 0.2%, worst blocks 2.3% (light), 1.6% (bdpt).
+    // Measured per channel: means within 0.04%, worst blocks 1.2% (light), 1.7% (bdpt).
     assert_agree("materials_light_vs_path", &light, &path, 0.01, 0.05);
     assert_agree("materials_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
 }

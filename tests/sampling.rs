@@ -379,3 +379,83 @@ fn smooth_glass_reflects_with_the_fresnel_probability() {
         check(&format!("glass reflection, θo {theta}°, η {eta}"), r);
     }
 }
+
+fn rough_glass(roughness: f32, eta: f32) -> pathwave::bsdf::Bsdf {
+    pathwave::bsdf::Bsdf {
+        base_color: Vec3::ONE,
+        metallic: 0.0,
+        alpha: roughness * roughness,
+        transmission: 1.0,
+        eta,
+        thin: false,
+        lambertian: false,
+    }
+}
+
+#[test]
+fn rough_dielectric_sampling_matches_its_pdf() {
+    // Reflection and transmission together over the whole sphere, entering (η 1.5) and leaving
+    // (η 1/1.5, with total internal reflection); failed samples are lost as for the mixture.
+    use pathwave::bsdf::Mode;
+    use std::sync::atomic::{AtomicU32, Ordering};
+    for (roughness, eta) in [(0.3, 1.5), (0.6, 1.5), (0.4, 1.0 / 1.5)] {
+        for theta in [20.0f32, 60.0] {
+            let b = rough_glass(roughness, eta);
+            let wo = direction_at(theta);
+            let valid = AtomicU32::new(0);
+            let mut r = sphere_chi2(
+                |u| {
+                    let s = b.sample(wo, [u[0], u[1], u[2]], Mode::Radiance)?;
+                    assert!(!s.delta);
+                    valid.fetch_add(1, Ordering::Relaxed);
+                    Some(to_equator(s.wi))
+                },
+                |d| b.pdf(wo, from_equator(d)) as f64,
+                SAMPLES,
+                64,
+                128,
+            );
+            let name = format!("rough glass {roughness}, η {eta}, θo {theta}°");
+            let fraction = valid.load(Ordering::Relaxed) as f64 / SAMPLES as f64;
+            assert!(
+                (r.pdf_integral - fraction).abs() < 3e-3,
+                "{name}: pdf integrates to {} but {fraction} of the samples succeed",
+                r.pdf_integral
+            );
+            r.pdf_integral = f64::NAN;
+            check(&name, r);
+        }
+    }
+}
+
+#[test]
+fn rough_dielectric_obeys_generalised_reciprocity() {
+    // Radiance transport: f(wi, wo) = f(wo, wi) η'² with η' = η(wi side) / η(wo side) (Veach
+    // 1997, §5.2), which is 1 for reflection; importance transport's f is the adjoint f(wi, wo).
+    // Within 1%: the Fresnel term is computed from either side, steep near the critical angle.
+    use pathwave::bsdf::Mode;
+    let mut transmissions = 0;
+    for (roughness, eta) in [(0.3f32, 1.5f32), (0.7, 1.33)] {
+        let b = rough_glass(roughness, eta);
+        for i in 0..4000u32 {
+            let u = pcg4d([i, 31, 37, 41]).map(to_unit_float);
+            let wo = warp::cosine_hemisphere([u[0], u[1]]);
+            let mut wi = warp::uniform_sphere([u[2], u[3]]);
+            if i % 2 == 0 {
+                wi.z = -wi.z.abs();
+            }
+            let f = b.eval(wo, wi, Mode::Radiance);
+            let g = b.eval(wi, wo, Mode::Radiance);
+            let eta_ratio = if wi.z < 0.0 { eta } else { 1.0 };
+            let expect = f * eta_ratio * eta_ratio;
+            assert!(
+                (g - expect).abs().max_element() <= 1e-2 * expect.max_element().max(1e-4),
+                "f({wi}, {wo}) = {g}, expected {expect}"
+            );
+            let adjoint = b.eval(wo, wi, Mode::Importance);
+            assert!((adjoint - g).abs().max_element() <= 1e-2 * g.max_element().max(1e-4));
+            transmissions += (wi.z < 0.0 && f.max_element() > 0.0) as u32;
+        }
+    }
+    assert!(transmissions > 1000, "only {transmissions} transmissions");
+}

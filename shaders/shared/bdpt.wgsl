@@ -313,7 +313,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
             return no_connection();
         }
         cos_q = abs(dot(wo, y.ns)) * abs(dot(wc, y.ng)) / abs(dot(wo, y.ng));
-        f = bsdf_eval(y, wo, wc);
+        f = bsdf_eval(y, wo, wc, true);
         if dot(wc, y.ng) <= 0.0 {
             side = -y.ng;
         }
@@ -380,8 +380,8 @@ fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
     let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
     let wo_z = direction(pt, pm).xyz;
     let wo = direction(qs, qm).xyz;
-    let fs_z = bsdf_eval(z, wo_z, w);
-    let fs_y = bsdf_eval(y, wo, -w);
+    let fs_z = bsdf_eval(z, wo_z, w, false);
+    let fs_y = bsdf_eval(y, wo, -w, true);
     let cos_z = abs(dot(w, z.ns));
     if is_zero(fs_z) || is_zero(fs_y) || d2 <= 0.0 {
         return no_connection();

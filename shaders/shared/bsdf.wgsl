@@ -68,9 +68,10 @@ fn specular_fresnel(b: Bsdf, cos: f32) -> vec3<f32> {
     return b.metallic * metal + vec3<f32>(bsdf_plastic(b) * (0.04 + 0.96 * w));
 }
 
-// Every lobe is a delta lobe: no emitter sample or connection reaches it.
+// Every lobe is a delta lobe: no emitter sample or connection reaches it (Bsdf::is_delta).
 fn bsdf_is_delta(b: Bsdf) -> bool {
-    return !bsdf_is_lambertian(b) && b.alpha == 0.0 && bsdf_plastic(b) == 0.0;
+    return !bsdf_is_lambertian(b) && bsdf_plastic(b) == 0.0
+        && (b.alpha == 0.0 || ((b.flags & MATERIAL_THIN) != 0u && b.metallic == 0.0));
 }
 
 // The lobes' selection probabilities seen from cos θo: (diffuse, specular, glass).
@@ -93,8 +94,9 @@ fn ggx_d(h: vec3<f32>, alpha: f32) -> f32 {
     if h.z <= 0.0 {
         return 0.0;
     }
+    // microfacet::d: without the cancellation near the peak of a narrow lobe.
     let a2 = alpha * alpha;
-    let k = h.z * h.z * (a2 - 1.0) + 1.0;
+    let k = a2 * h.z * h.z + h.x * h.x + h.y * h.y;
     return a2 / (PI * k * k);
 }
 
@@ -159,37 +161,119 @@ fn fresnel_dielectric(cos_in: f32, eta_in: f32) -> vec2<f32> {
     return vec2<f32>(0.5 * (r_parallel * r_parallel + r_perpendicular * r_perpendicular), cos_t);
 }
 
-// The non-delta part of f(wo, wi), without the cosine (Bsdf::eval; the same in both modes).
-fn bsdf_local_eval(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
-    if wo.z <= 0.0 || wi.z <= 0.0 {
+fn bsdf_transmits(b: Bsdf) -> bool {
+    return !bsdf_is_lambertian(b) && bsdf_glass(b) > 0.0;
+}
+
+// Bsdf::rough_glass: the rough dielectric (Walter et al. 2007); smooth and thin glass are delta.
+fn bsdf_rough_glass(b: Bsdf) -> bool {
+    return SCENE_HAS_TRANSMISSION && bsdf_transmits(b) && b.alpha > 0.0 && (b.flags & MATERIAL_THIN) == 0u;
+}
+
+fn flip_z(w: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(w.x, w.y, -w.z);
+}
+
+// Bsdf::glass_lobe: rough glass's f(wo, wi) (xyz) and its density inside the lobe (w), wo.z > 0.
+fn glass_lobe(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec4<f32> {
+    let glass = bsdf_glass(b);
+    let alpha = b.alpha;
+    if wi.z > 0.0 {
+        let h = normalize(wo + wi);
+        let f = fresnel_dielectric(dot(wo, h), b.eta).x;
+        let value = f * ggx_d(h, alpha) * ggx_g2(wo, wi, alpha) / (4.0 * wo.z * wi.z);
+        let pdf = f * ggx_visible_pdf(wo, h, alpha) / (4.0 * dot(wo, h));
+        return vec4<f32>(vec3<f32>(glass * value), pdf);
+    }
+    let eta = b.eta;
+    var h = wo + eta * wi;
+    let hl = dot(h, h);
+    if !(hl > 0.0) {
+        return vec4<f32>(0.0);
+    }
+    h = h * inverseSqrt(hl);
+    if h.z < 0.0 {
+        h = -h;
+    }
+    let cos_oh = dot(wo, h);
+    let cos_ih = dot(wi, h);
+    if cos_oh <= 0.0 || cos_ih >= 0.0 {
+        return vec4<f32>(0.0);
+    }
+    let f = fresnel_dielectric(cos_oh, eta).x;
+    let denom = cos_ih + cos_oh / eta;
+    let value = (1.0 - f) * ggx_d(h, alpha) * ggx_g2(wo, wi, alpha) * abs(cos_ih * cos_oh) / (abs(wi.z) * wo.z * denom * denom);
+    var scale = 1.0 / (eta * eta);
+    if importance {
+        scale = 1.0;
+    }
+    let pdf = (1.0 - f) * ggx_visible_pdf(wo, h, alpha) * abs(cos_ih) / (denom * denom);
+    return vec4<f32>(b.base_color * (glass * value * scale), pdf);
+}
+
+// The non-delta part of f(wo, wi), without the cosine (Bsdf::eval): seen from −z, the same
+// material mirrored with η inverted.
+fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: bool) -> vec3<f32> {
+    var b = b_in;
+    var wo = wo_in;
+    var wi = wi_in;
+    if SCENE_HAS_TRANSMISSION && wo.z < 0.0 && bsdf_transmits(b) {
+        b.eta = 1.0 / b.eta;
+        wo = flip_z(wo);
+        wi = flip_z(wi);
+    }
+    if wo.z <= 0.0 || wi.z == 0.0 {
         return vec3<f32>(0.0);
     }
     if bsdf_is_lambertian(b) {
-        return b.base_color * FRAC_1_PI;
+        if wi.z > 0.0 {
+            return b.base_color * FRAC_1_PI;
+        }
+        return vec3<f32>(0.0);
     }
-    let h = normalize(wo + wi);
-    let cos_oh = dot(wo, h);
-    var f = b.base_color * (bsdf_plastic(b) * (1.0 - (0.04 + 0.96 * schlick_weight(cos_oh))) * FRAC_1_PI);
-    if b.alpha > 0.0 {
-        let dg = ggx_d(h, b.alpha) * ggx_g2(wo, wi, b.alpha) / (4.0 * wo.z * wi.z);
-        f += specular_fresnel(b, cos_oh) * dg;
+    var f = vec3<f32>(0.0);
+    if wi.z > 0.0 {
+        let h = normalize(wo + wi);
+        let cos_oh = dot(wo, h);
+        f = b.base_color * (bsdf_plastic(b) * (1.0 - (0.04 + 0.96 * schlick_weight(cos_oh))) * FRAC_1_PI);
+        if b.alpha > 0.0 {
+            let dg = ggx_d(h, b.alpha) * ggx_g2(wo, wi, b.alpha) / (4.0 * wo.z * wi.z);
+            f += specular_fresnel(b, cos_oh) * dg;
+        }
+    }
+    if bsdf_rough_glass(b) {
+        f += glass_lobe(b, wo, wi, importance).xyz;
     }
     return f;
 }
 
 // Solid-angle density of bsdf_local_sample drawing wi from its non-delta lobes (Bsdf::pdf).
-fn bsdf_local_pdf(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
-    if wo.z <= 0.0 || wi.z <= 0.0 {
+fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
+    var b = b_in;
+    var wo = wo_in;
+    var wi = wi_in;
+    if SCENE_HAS_TRANSMISSION && wo.z < 0.0 && bsdf_transmits(b) {
+        b.eta = 1.0 / b.eta;
+        wo = flip_z(wo);
+        wi = flip_z(wi);
+    }
+    if wo.z <= 0.0 || wi.z == 0.0 {
         return 0.0;
     }
     if bsdf_is_lambertian(b) {
-        return wi.z * FRAC_1_PI;
+        return max(wi.z, 0.0) * FRAC_1_PI;
     }
     let lobes = bsdf_lobes(b, wo.z);
-    var p = lobes.x * wi.z * FRAC_1_PI;
-    if b.alpha > 0.0 && lobes.y > 0.0 {
-        let h = normalize(wo + wi);
-        p += lobes.y * ggx_visible_pdf(wo, h, b.alpha) / (4.0 * dot(wo, h));
+    var p = 0.0;
+    if wi.z > 0.0 {
+        p += lobes.x * wi.z * FRAC_1_PI;
+        if b.alpha > 0.0 && lobes.y > 0.0 {
+            let h = normalize(wo + wi);
+            p += lobes.y * ggx_visible_pdf(wo, h, b.alpha) / (4.0 * dot(wo, h));
+        }
+    }
+    if bsdf_rough_glass(b) && lobes.z > 0.0 {
+        p += lobes.z * glass_lobe(b, wo, wi, false).w;
     }
     return p;
 }
@@ -219,8 +303,32 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
         }
         let h = ggx_sample_visible(wo, b.alpha, u.xy);
         wi = 2.0 * dot(wo, h) * h - wo;
+        if wi.z <= 0.0 {
+            return s;
+        }
     } else if SCENE_HAS_TRANSMISSION && lobes.z > 0.0 {
         let u_glass = clamp((u.z - lobes.x - lobes.y) / lobes.z, 0.0, 1.0);
+        if bsdf_rough_glass(b) {
+            // A visible normal, then reflection with probability F, else refraction through it.
+            let h = ggx_sample_visible(wo, b.alpha, u.xy);
+            let fh = fresnel_dielectric(dot(wo, h), b.eta);
+            let reflected = u_glass < fh.x;
+            if reflected {
+                wi = 2.0 * dot(wo, h) * h - wo;
+            } else {
+                wi = normalize(-wo / b.eta + (dot(wo, h) / b.eta - fh.y) * h);
+            }
+            // A reflection into the surface or a refraction out of it is neither lobe's.
+            if (wi.z > 0.0) != reflected {
+                return s;
+            }
+            let f = bsdf_local_eval(b, wo, wi, importance);
+            let pdf = bsdf_local_pdf(b, wo, wi);
+            if pdf > 0.0 && any(f != vec3<f32>(0.0)) {
+                s = BsdfSample(wi, f * abs(wi.z) / pdf, pdf, false, true);
+            }
+            return s;
+        }
         let glass = bsdf_glass(b);
         let fc = fresnel_dielectric(wo.z, b.eta);
         var f = fc.x;
@@ -243,10 +351,10 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
     } else {
         return s;
     }
-    let f = bsdf_local_eval(b, wo, wi);
+    let f = bsdf_local_eval(b, wo, wi, importance);
     let pdf = bsdf_local_pdf(b, wo, wi);
     if pdf > 0.0 && any(f != vec3<f32>(0.0)) {
-        s = BsdfSample(wi, f * wi.z / pdf, pdf, false, true);
+        s = BsdfSample(wi, f * abs(wi.z) / pdf, pdf, false, true);
     }
     return s;
 }

@@ -118,7 +118,7 @@ fn connect_emitter(x: Interaction, wo: vec3<f32>, u: vec3<f32>) -> EmitterConnec
         let to_y = s.position - x.position;
         let d2 = dot(to_y, to_y);
         let wi = to_y / sqrt(d2);
-        let fs = bsdf_eval(x, wo, wi);
+        let fs = bsdf_eval(x, wo, wi, false);
         let le = emitted(s.record, s.normal, -wi, s.uv);
         let cos_x = abs(dot(wi, x.ns));
         let cos_y = abs(dot(s.normal, -wi));
@@ -145,7 +145,7 @@ fn connect_emitter(x: Interaction, wo: vec3<f32>, u: vec3<f32>) -> EmitterConnec
     // The environment: a direction uniform on the sphere (solid-angle measure).
     let wi = uniform_sphere(u.yz);
     let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
-    let fs = bsdf_eval(x, wo, wi);
+    let fs = bsdf_eval(x, wo, wi, false);
     let cos_x = abs(dot(wi, x.ns));
     if all(fs == zero) {
         return c;

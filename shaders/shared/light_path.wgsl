@@ -128,7 +128,7 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
     let wc = to_cam / sqrt(d2);
     var fs_c = vec3<f32>(0.0);
     if !bsdf_is_delta(y.bsdf) {
-        fs_c = bsdf_eval(y, wo, wc);
+        fs_c = bsdf_eval(y, wo, wc, true);
     }
     if any(fs_c != vec3<f32>(0.0)) {
         let proj = camera_project(y.position);

@@ -56,6 +56,29 @@ fn sample_texture(index: i32, uv: vec2<f32>) -> vec3<f32> {
     return mix(top, bottom, fy);
 }
 
+// scene::normal_mapped: the shading normal of a tangent-space normal texel about n.
+fn normal_mapped(n: vec3<f32>, t: vec4<f32>, texel: vec3<f32>, scale: f32) -> vec3<f32> {
+    let tp = t.xyz - n * dot(n, t.xyz);
+    let tl = dot(tp, tp);
+    var m = 2.0 * texel - vec3<f32>(1.0);
+    m = vec3<f32>(m.x * scale, m.y * scale, m.z);
+    if !(tl > 0.0) || dot(m, m) < 1e-6 {
+        return n;
+    }
+    let tangent = tp * inverseSqrt(tl);
+    var sign = 1.0;
+    if t.w < 0.0 {
+        sign = -1.0;
+    }
+    let bitangent = cross(n, tangent) * sign;
+    let mapped = tangent * m.x + bitangent * m.y + n * m.z;
+    let ml = dot(mapped, mapped);
+    if !(ml > 0.0 && ml < infinity()) {
+        return n;
+    }
+    return mapped * inverseSqrt(ml);
+}
+
 fn triangle_vertices(tri: u32) -> array<vec3<f32>, 3> {
     let idx = table_row(tri_info, tri);
     return array<vec3<f32>, 3>(
@@ -86,6 +109,10 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     let len2 = dot(n, n);
     if len2 > 0.0 && len2 < infinity() {
         ns = n * inverseSqrt(len2);
+        if SCENE_HAS_NORMAL_MAPS && SCENE_HAS_TEXTURES && material.normal_texture >= 0 {
+            let t = b0 * v0.tangent + b1 * v1.tangent + b2 * v2.tangent;
+            ns = normal_mapped(ns, t, sample_texture(material.normal_texture, uv), material.normal_scale);
+        }
     }
     if ns.x == 0.0 && ns.y == 0.0 && ns.z == 0.0 {
         ns = ng;
@@ -121,11 +148,15 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
             mr = sample_texture(material.metallic_roughness_texture, uv);
         }
         let roughness = clamp(material.roughness * mr.y, 0.0, 1.0);
+        var alpha = 0.0;
+        if roughness > 0.0 {
+            alpha = max(roughness * roughness, MIN_ALPHA);
+        }
         var eta = material.ior;
         if !front {
             eta = 1.0 / eta;
         }
-        out.bsdf = Bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), roughness * roughness, material.transmission, eta, material.flags & MATERIAL_THIN);
+        out.bsdf = Bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, material.transmission, eta, material.flags & MATERIAL_THIN);
     }
     return out;
 }
@@ -142,9 +173,14 @@ fn frame_to_local(n: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     return v * frame_of(n);
 }
 
-// fs(wo, wi) without its delta lobes (Interaction::bsdf).
-fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
-    if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) || !agrees(x, wi) {
+// Interaction::scatters: wo on the arrival side unless the surface transmits.
+fn scatters(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> bool {
+    return agrees(x, wo) && agrees(x, wi) && (dot(wo, x.ng) > 0.0 || bsdf_transmits(x.bsdf));
+}
+
+// fs(wo, wi) without its delta lobes (Interaction::bsdf); `importance`: the adjoint.
+fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec3<f32> {
+    if !scatters(x, wo, wi) {
         return vec3<f32>(0.0);
     }
     if bsdf_is_lambertian(x.bsdf) {
@@ -153,12 +189,12 @@ fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> vec3<f32> {
         }
         return vec3<f32>(0.0);
     }
-    return bsdf_local_eval(x.bsdf, frame_to_local(x.ns, wo), frame_to_local(x.ns, wi));
+    return bsdf_local_eval(x.bsdf, frame_to_local(x.ns, wo), frame_to_local(x.ns, wi), importance);
 }
 
 // Solid-angle density of bsdf_sample drawing wi from wo (Interaction::bsdf_pdf).
 fn bsdf_pdf(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
-    if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) || !agrees(x, wi) {
+    if !scatters(x, wo, wi) {
         return 0.0;
     }
     if bsdf_is_lambertian(x.bsdf) {

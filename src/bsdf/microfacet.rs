@@ -5,13 +5,19 @@
 use glam::Vec3;
 use std::f32::consts::PI;
 
+/// The smallest α of a rough surface (roughness 0.01): narrower lobes would overflow f32 in D
+/// (1 / (π α²) at the peak); roughness 0 itself is a delta reflection.
+pub const MIN_ALPHA: f32 = 1e-4;
+
 /// D(h): the density of microfacet normals h per solid angle, projected (∫ D cos θh dω = 1).
+/// α² / (π (α² cos²θh + sin²θh)²), the usual cos²θh (α² − 1) + 1 written without the
+/// cancellation that makes it 0 near the peak of a narrow lobe.
 pub fn d(h: Vec3, alpha: f32) -> f32 {
     if h.z <= 0.0 {
         return 0.0;
     }
     let a2 = alpha * alpha;
-    let k = h.z * h.z * (a2 - 1.0) + 1.0;
+    let k = a2 * h.z * h.z + h.x * h.x + h.y * h.y;
     a2 / (PI * k * k)
 }
 

@@ -6,12 +6,14 @@
 //! - metal: a GGX reflection lobe with Schlick Fresnel, F0 = base colour;
 //! - plastic (the spec's `fresnel_mix`): the same GGX lobe with F0 = 0.04 over a Lambertian base
 //!   weighted by 1 − F (F at the half vector, so the sum stays reciprocal);
-//! - glass: a smooth dielectric with the exact Fresnel equations, refracting (a solid body,
+//! - glass: a dielectric with the exact Fresnel equations, refracting (a solid body,
 //!   `KHR_materials_volume`) or passing straight through (thin-walled), transmission tinted by
-//!   the base colour.
+//!   the base colour: smooth, or with roughness the GGX rough dielectric of Walter et al. 2007.
 //!
-//! Roughness 0 makes the GGX lobe a delta reflection, and glass is always smooth here: those are
-//! delta lobes, which only sampling can find (`Sample::delta`); `eval` and `pdf` are the rest.
+//! Roughness 0 makes the GGX lobe a delta reflection and glass smooth; thin-walled glass is
+//! smooth at any roughness here. Those are delta lobes, which only sampling can find
+//! (`Sample::delta`); `eval` and `pdf` are the rest. Transmissive materials scatter on both
+//! sides: seen from −z they are the same material with η inverted.
 //! A material with metallic 0, roughness 1, no metallic-roughness texture and no transmission is
 //! Lambertian (albedo = base colour, no specular layer): the convention the team's Mitsuba
 //! references use for diffuse glTF materials (`../shared/reference/README.md`).
@@ -67,6 +69,10 @@ fn mean(c: Vec3) -> f32 {
     (c.x + c.y + c.z) / 3.0
 }
 
+fn flip_z(w: Vec3) -> Vec3 {
+    Vec3::new(w.x, w.y, -w.z)
+}
+
 fn reflect_z(w: Vec3) -> Vec3 {
     Vec3::new(-w.x, -w.y, w.z)
 }
@@ -109,7 +115,9 @@ impl Bsdf {
 
     /// Whether every lobe is a delta lobe (no emitter sample or connection can reach it).
     pub fn is_delta(&self) -> bool {
-        !self.lambertian && self.alpha == 0.0 && self.plastic() == 0.0
+        !self.lambertian
+            && self.plastic() == 0.0
+            && (self.alpha == 0.0 || (self.thin && self.metallic == 0.0))
     }
 
     /// Whether the BSDF transmits light to the other side.
@@ -148,43 +156,125 @@ impl Bsdf {
         }
     }
 
-    /// The non-delta part of f(wo, wi) (no cosine). Every non-delta lobe is a reflection and
-    /// symmetric, so it is the same in both modes.
-    pub fn eval(&self, wo: Vec3, wi: Vec3, _mode: Mode) -> Vec3 {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
+    /// The non-delta part of f(wo, wi) (no cosine). The reflection lobes are symmetric, the
+    /// same in both modes; rough glass's transmission is not (`rough_glass`).
+    pub fn eval(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Vec3 {
+        if wo.z < 0.0 && self.transmits() {
+            // Seen from the other side: the same material in the mirrored frame.
+            return self.flipped().eval(flip_z(wo), flip_z(wi), mode);
+        }
+        if wo.z <= 0.0 || wi.z == 0.0 {
             return Vec3::ZERO;
         }
         if self.lambertian {
-            return self.base_color * FRAC_1_PI;
+            return if wi.z > 0.0 {
+                self.base_color * FRAC_1_PI
+            } else {
+                Vec3::ZERO
+            };
         }
-        let h = (wo + wi).normalize();
-        let cos_oh = wo.dot(h);
-        let mut f = self.base_color
-            * (self.plastic() * (1.0 - fresnel::schlick_scalar(0.04, cos_oh)) * FRAC_1_PI);
-        if self.alpha > 0.0 {
-            let dg = microfacet::d(h, self.alpha) * microfacet::g2(wo, wi, self.alpha)
-                / (4.0 * wo.z * wi.z);
-            f += self.specular_fresnel(cos_oh) * dg;
+        let mut f = Vec3::ZERO;
+        if wi.z > 0.0 {
+            let h = (wo + wi).normalize();
+            let cos_oh = wo.dot(h);
+            f = self.base_color
+                * (self.plastic() * (1.0 - fresnel::schlick_scalar(0.04, cos_oh)) * FRAC_1_PI);
+            if self.alpha > 0.0 {
+                let dg = microfacet::d(h, self.alpha) * microfacet::g2(wo, wi, self.alpha)
+                    / (4.0 * wo.z * wi.z);
+                f += self.specular_fresnel(cos_oh) * dg;
+            }
+        }
+        if self.rough_glass() {
+            f += self.glass_lobe(wo, wi, mode).0;
         }
         f
     }
 
     /// Solid-angle density of `sample` drawing wi from its non-delta lobes.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.z <= 0.0 || wi.z <= 0.0 {
+        if wo.z < 0.0 && self.transmits() {
+            return self.flipped().pdf(flip_z(wo), flip_z(wi));
+        }
+        if wo.z <= 0.0 || wi.z == 0.0 {
             return 0.0;
         }
         if self.lambertian {
-            return wi.z * FRAC_1_PI;
+            return wi.z.max(0.0) * FRAC_1_PI;
         }
         let lobes = self.lobes(wo.z);
-        let mut p = lobes.diffuse * wi.z * FRAC_1_PI;
-        if self.alpha > 0.0 && lobes.specular > 0.0 {
-            let h = (wo + wi).normalize();
-            // A reflected direction's density: the half vector's, times dh/dwi = 1 / (4 wo·h).
-            p += lobes.specular * microfacet::visible_pdf(wo, h, self.alpha) / (4.0 * wo.dot(h));
+        let mut p = 0.0;
+        if wi.z > 0.0 {
+            p += lobes.diffuse * wi.z * FRAC_1_PI;
+            if self.alpha > 0.0 && lobes.specular > 0.0 {
+                let h = (wo + wi).normalize();
+                // A reflected direction's density: the half vector's, times dh/dwi = 1/(4 wo·h).
+                p +=
+                    lobes.specular * microfacet::visible_pdf(wo, h, self.alpha) / (4.0 * wo.dot(h));
+            }
+        }
+        if self.rough_glass() && lobes.glass > 0.0 {
+            p += lobes.glass * self.glass_lobe(wo, wi, Mode::Radiance).1;
         }
         p
+    }
+
+    /// Glass with roughness: the rough dielectric of Walter et al. 2007 (GGX); smooth glass and
+    /// thin-walled glass are delta lobes (`sample_glass`).
+    fn rough_glass(&self) -> bool {
+        self.transmits() && self.alpha > 0.0 && !self.thin
+    }
+
+    /// The same material seen from its other side: the frame mirrored, η inverted.
+    fn flipped(&self) -> Bsdf {
+        Bsdf {
+            eta: 1.0 / self.eta,
+            ..*self
+        }
+    }
+
+    /// Rough glass's f(wo, wi) (weighted by the glass share, transmission tinted by the base
+    /// colour) and the density of sampling wi inside the lobe, for wo.z > 0.
+    ///
+    /// Transmission through microfacet h = ±normalize(wo + η' wi), η' = η(wi side)/η(wo side):
+    /// f = (1 − F) D G2 |wi·h| |wo·h| / (|wi.z| |wo.z| (wi·h + wo·h/η')²), divided by η'² in
+    /// radiance transport (as smooth glass, `sample_glass`); its density is the visible
+    /// normal's times |dh/dwi| = |wi·h| / (wi·h + wo·h/η')², times 1 − F.
+    fn glass_lobe(&self, wo: Vec3, wi: Vec3, mode: Mode) -> (Vec3, f32) {
+        let glass = self.glass();
+        let alpha = self.alpha;
+        if wi.z > 0.0 {
+            let h = (wo + wi).normalize();
+            let f = fresnel::dielectric(wo.dot(h), self.eta).0;
+            let value =
+                f * microfacet::d(h, alpha) * microfacet::g2(wo, wi, alpha) / (4.0 * wo.z * wi.z);
+            let pdf = f * microfacet::visible_pdf(wo, h, alpha) / (4.0 * wo.dot(h));
+            return (Vec3::splat(glass * value), pdf);
+        }
+        let eta = self.eta;
+        let mut h = (wo + eta * wi).normalize_or_zero();
+        if h.z < 0.0 {
+            h = -h;
+        }
+        let (cos_oh, cos_ih) = (wo.dot(h), wi.dot(h));
+        // Microfacets seen from behind by either direction transmit nothing.
+        if h == Vec3::ZERO || cos_oh <= 0.0 || cos_ih >= 0.0 {
+            return (Vec3::ZERO, 0.0);
+        }
+        let f = fresnel::dielectric(cos_oh, eta).0;
+        let denom = cos_ih + cos_oh / eta;
+        let value = (1.0 - f)
+            * microfacet::d(h, alpha)
+            * microfacet::g2(wo, wi, alpha)
+            * (cos_ih * cos_oh).abs()
+            / (wi.z.abs() * wo.z * denom * denom);
+        let scale = match mode {
+            Mode::Radiance => 1.0 / (eta * eta),
+            Mode::Importance => 1.0,
+        };
+        let pdf =
+            (1.0 - f) * microfacet::visible_pdf(wo, h, alpha) * cos_ih.abs() / (denom * denom);
+        (self.base_color * (glass * value * scale), pdf)
     }
 
     /// Samples wi from wo (u[0], u[1]: the direction; u[2]: the lobe, then within the glass lobe
@@ -221,10 +311,31 @@ impl Bsdf {
                 });
             }
             let h = microfacet::sample_visible(wo, self.alpha, [u[0], u[1]]);
-            2.0 * wo.dot(h) * h - wo
+            let wi = 2.0 * wo.dot(h) * h - wo;
+            if wi.z <= 0.0 {
+                return None; // reflected into the surface: `pdf` has no density there
+            }
+            wi
         } else if lobes.glass > 0.0 {
             let u_glass = ((u[2] - lobes.diffuse - lobes.specular) / lobes.glass).clamp(0.0, 1.0);
-            return self.sample_glass(wo, u_glass, lobes.glass, mode);
+            if !self.rough_glass() {
+                return self.sample_glass(wo, u_glass, lobes.glass, mode);
+            }
+            // A visible normal, then reflection with probability F, else refraction through it.
+            let h = microfacet::sample_visible(wo, self.alpha, [u[0], u[1]]);
+            let (f, cos_t) = fresnel::dielectric(wo.dot(h), self.eta);
+            let (wi, reflected) = if u_glass < f {
+                (2.0 * wo.dot(h) * h - wo, true)
+            } else {
+                let cos_oh = wo.dot(h);
+                let wi = (-wo / self.eta + (cos_oh / self.eta - cos_t) * h).normalize();
+                (wi, false)
+            };
+            // A reflection into the surface or a refraction out of it is neither lobe's.
+            if (wi.z > 0.0) != reflected {
+                return None;
+            }
+            wi
         } else {
             return None;
         };
@@ -235,7 +346,7 @@ impl Bsdf {
         }
         Some(Sample {
             wi,
-            weight: f * wi.z / pdf,
+            weight: f * wi.z.abs() / pdf,
             pdf,
             delta: false,
         })

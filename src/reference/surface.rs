@@ -152,11 +152,19 @@ impl Interaction {
         warp::Frame::new(self.ns)
     }
 
+    /// Whether the BSDF can take wo to wi: both agree with both normals, and wo is on the side
+    /// the path arrived from unless the surface transmits (then a density from the other side,
+    /// which bdpt asks for, is the material's seen from there).
+    #[inline]
+    fn scatters(&self, wo: Vec3, wi: Vec3) -> bool {
+        self.agrees(wo) && self.agrees(wi) && (wo.dot(self.ng) > 0.0 || self.bsdf.transmits())
+    }
+
     /// fs(wo, wi) without its delta lobes: wo towards where the path came from (the camera side
     /// in radiance mode, the light side in importance mode, where this is the adjoint BSDF).
     #[inline]
     pub fn bsdf(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Vec3 {
-        if wo.dot(self.ng) <= 0.0 || !self.agrees(wo) || !self.agrees(wi) {
+        if !self.scatters(wo, wi) {
             return Vec3::ZERO;
         }
         let f = self.frame();
@@ -166,7 +174,7 @@ impl Interaction {
     /// Solid-angle density of `sample_bsdf` drawing wi from wo (its non-delta lobes).
     #[inline]
     pub fn bsdf_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        if wo.dot(self.ng) <= 0.0 || !self.agrees(wo) || !self.agrees(wi) {
+        if !self.scatters(wo, wi) {
             return 0.0;
         }
         let f = self.frame();

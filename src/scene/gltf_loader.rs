@@ -3,13 +3,14 @@
 //! Supported: indexed and non-indexed triangles (and strips and fans), node transforms, the first
 //! perspective camera, `pbrMetallicRoughness` (factors and textures on TEXCOORD_0), vertex
 //! colours, `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
-//! `KHR_materials_transmission` / `_ior` / `_volume` (smooth glass), `doubleSided`. Everything
+//! `KHR_materials_transmission` / `_ior` / `_volume` (smooth glass), normal textures (with
+//! TANGENT, or tangents generated from the texture coordinates), `doubleSided`. Everything
 //! else the file uses is named in a warning; nothing is dropped silently.
 
 use super::emitters::{EmitterTriangle, Emitters, Environment};
 use super::{Bounds, Camera, Material, Scene, Texture, WrapMode};
 use crate::{Error, Result};
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::Mode;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -215,17 +216,44 @@ impl Loader<'_> {
                 false,
             )?;
             material.emissive_texture = texture(self, m.emissive_texture(), "emissive", true)?;
+            if let Some(nt) = m.normal_texture() {
+                if nt.tex_coord() != 0 {
+                    self.warn(format!(
+                        "{name}: normal texture uses TEXCOORD_{}; only TEXCOORD_0 is supported, the texture is ignored",
+                        nt.tex_coord()
+                    ));
+                } else {
+                    let key = (nt.texture().index(), false);
+                    let slot = match slots.get(&key) {
+                        Some(slot) => *slot,
+                        None => {
+                            let slot = self.load_texture(&nt.texture(), false, "normal")?;
+                            slots.insert(key, slot);
+                            slot
+                        }
+                    };
+                    material.normal_texture = slot;
+                    material.normal_scale = nt.scale();
+                    if let Some(t) = slot {
+                        let zero = self.scene.textures[t as usize]
+                            .texels
+                            .iter()
+                            .filter(|c| (2.0 * **c - Vec3::ONE).length() < 1e-3)
+                            .count();
+                        if zero > 0 {
+                            self.warn(format!(
+                                "{name}: {zero} texels of its normal texture decode to zero-length normals; the interpolated normal is used there"
+                            ));
+                        }
+                    }
+                }
+            }
             if let Some(t) = m.transmission() {
                 material.transmission =
                     self.unit_factor(&name, "transmissionFactor", t.transmission_factor());
                 if t.transmission_texture().is_some() {
                     self.warn(format!(
                         "{name}: transmission textures are not supported yet; the transmission factor is used alone"
-                    ));
-                }
-                if material.transmission > 0.0 && material.roughness > 0.0 {
-                    self.warn(format!(
-                        "{name}: rough transmission is not supported yet; its glass is rendered smooth (roughness 0)"
                     ));
                 }
             }
@@ -246,8 +274,10 @@ impl Loader<'_> {
                     ));
                 }
             }
-            if m.normal_texture().is_some() {
-                self.warn(format!("{name}: normal textures are not supported yet"));
+            if material.transmission > 0.0 && material.thin_walled && material.roughness > 0.0 {
+                self.warn(format!(
+                    "{name}: rough thin-walled transmission is not supported yet; it is rendered smooth (add KHR_materials_volume for a rough solid)"
+                ));
             }
             if m.occlusion_texture().is_some() {
                 self.warn(format!(
@@ -487,8 +517,12 @@ impl Loader<'_> {
         let colors: Option<Vec<Vec3>> = reader
             .read_colors(0)
             .map(|it| it.into_rgb_f32().map(Vec3::from).collect());
+        let tangents: Option<Vec<Vec4>> = reader
+            .read_tangents()
+            .map(|it| it.map(Vec4::from).collect());
         for (name, len) in [
             ("NORMAL", normals.as_ref().map(Vec::len)),
+            ("TANGENT", tangents.as_ref().map(Vec::len)),
             ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
             ("COLOR_0", colors.as_ref().map(Vec::len)),
         ] {
@@ -518,6 +552,33 @@ impl Loader<'_> {
             .material()
             .index()
             .unwrap_or(self.scene.materials.len() - 1) as u32;
+        // Tangent frames where a normal texture needs them: TANGENT, or generated from the
+        // texture coordinates (below). glTF's bitangent is cross(normal, tangent) · w.
+        let normal_mapped = self.scene.materials[material_index as usize]
+            .normal_texture
+            .is_some();
+        let tangent_of = |i: usize| -> Vec4 {
+            match (&tangents, normal_mapped) {
+                (Some(t), true) => {
+                    let t = t[i];
+                    let sign = if t.w < 0.0 { -1.0 } else { 1.0 };
+                    let xyz = (Mat3::from_mat4(world) * t.truncate()).normalize_or_zero();
+                    xyz.extend(if mirrored { -sign } else { sign })
+                }
+                _ => Vec4::ZERO,
+            }
+        };
+        if normal_mapped {
+            if let Some(t) = &tangents {
+                if let Some(i) = t.iter().position(|t| t.w.abs() != 1.0 || !t.is_finite()) {
+                    self.warn(format!(
+                        "{label}: TANGENT {i} is {:?}, whose w is not ±1; its sign is used",
+                        t[i]
+                    ));
+                }
+            }
+        }
+        let first_triangle = self.scene.triangles.len();
         let base = self.scene.positions.len() as u32;
         let world_positions: Vec<Vec3> = positions
             .iter()
@@ -540,6 +601,9 @@ impl Loader<'_> {
                     .clone()
                     .unwrap_or_else(|| vec![Vec3::ONE; vertex_count]),
             );
+            self.scene
+                .tangents
+                .extend((0..vertex_count).map(tangent_of));
         }
         for [a, b, c] in triangles {
             let [a, b, c] = if mirrored { [a, c, b] } else { [a, b, c] };
@@ -567,6 +631,7 @@ impl Loader<'_> {
                     self.scene
                         .colors
                         .push(colors.as_ref().map(|c| c[i as usize]).unwrap_or(Vec3::ONE));
+                    self.scene.tangents.push(tangent_of(i as usize));
                 }
                 [v, v + 1, v + 2]
             } else {
@@ -574,6 +639,9 @@ impl Loader<'_> {
             };
             self.scene.triangles.push(tri);
             self.scene.triangle_material.push(material_index);
+        }
+        if normal_mapped && tangents.is_none() {
+            generate_tangents(&mut self.scene, first_triangle);
         }
         Ok(())
     }
@@ -643,6 +711,49 @@ impl Loader<'_> {
         }
         scene.warnings = self.warnings.into_iter().collect();
         Ok(scene)
+    }
+}
+
+/// Tangents of the vertices of triangles `first..` from their texture coordinates (the
+/// per-triangle ∂p/∂u accumulated at each vertex, made orthogonal to its normal; w the
+/// handedness of −∂p/∂v). Not MikkTSpace, which the mikktspace crate would give but which is not
+/// among the crates this build can fetch: on a smooth mesh with continuous coordinates the two
+/// differ little, at UV seams they may.
+fn generate_tangents(scene: &mut Scene, first: usize) {
+    let mut dp_du = std::collections::HashMap::<u32, (Vec3, Vec3)>::new();
+    for tri in &scene.triangles[first..] {
+        let [a, b, c] = tri.map(|i| i as usize);
+        let (e1, e2) = (
+            scene.positions[b] - scene.positions[a],
+            scene.positions[c] - scene.positions[a],
+        );
+        let (d1, d2) = (scene.uvs[b] - scene.uvs[a], scene.uvs[c] - scene.uvs[a]);
+        let det = d1.x * d2.y - d2.x * d1.y;
+        if det.abs() < 1e-20 || !det.is_finite() {
+            continue; // degenerate coordinates: no direction to follow
+        }
+        let t = (e1 * d2.y - e2 * d1.y) / det;
+        let bt = (e2 * d1.x - e1 * d2.x) / det;
+        for v in *tri {
+            let e = dp_du.entry(v).or_insert((Vec3::ZERO, Vec3::ZERO));
+            e.0 += t;
+            e.1 += bt;
+        }
+    }
+    for (v, (t, bt)) in dp_du {
+        let n = scene.normals[v as usize];
+        let mut tangent = (t - n * n.dot(t)).normalize_or_zero();
+        if tangent == Vec3::ZERO {
+            tangent = crate::sampling::warp::Frame::new(n).t;
+        }
+        // glTF's texture v runs down the image and its normal textures' +y up it: the bitangent
+        // cross(n, t) · w points along −∂p/∂v.
+        let w = if n.cross(tangent).dot(bt) > 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        scene.tangents[v as usize] = tangent.extend(w);
     }
 }
 

@@ -1,6 +1,7 @@
 //! Materials (the glTF 2.0 metallic-roughness model, `crate::bsdf`) with optional area
 //! emission, and textures.
 
+use crate::bsdf::microfacet::MIN_ALPHA;
 use crate::bsdf::Bsdf;
 use glam::{Vec2, Vec3};
 
@@ -24,6 +25,9 @@ pub struct Material {
     pub emission: Vec3,
     /// sRGB texture that multiplies `emission`.
     pub emissive_texture: Option<u32>,
+    /// Linear tangent-space normal texture, its x and y scaled by `normal_scale`.
+    pub normal_texture: Option<u32>,
+    pub normal_scale: f32,
     /// Both sides scatter and emit; otherwise the back side is black (but still occludes).
     /// A transmissive material scatters on both sides whatever this says.
     pub double_sided: bool,
@@ -45,6 +49,8 @@ impl Default for Material {
             thin_walled: true,
             emission: Vec3::ZERO,
             emissive_texture: None,
+            normal_texture: None,
+            normal_scale: 1.0,
             double_sided: false,
         }
     }
@@ -86,10 +92,15 @@ impl Material {
             return Bsdf::lambertian(base);
         }
         let roughness = (self.roughness * mr.y).clamp(0.0, 1.0);
+        let alpha = if roughness > 0.0 {
+            (roughness * roughness).max(MIN_ALPHA)
+        } else {
+            0.0
+        };
         Bsdf {
             base_color: base,
             metallic: (self.metallic * mr.z).clamp(0.0, 1.0),
-            alpha: roughness * roughness,
+            alpha,
             transmission: self.transmission,
             eta: if front { self.ior } else { 1.0 / self.ior },
             thin: self.thin_walled,

@@ -11,7 +11,7 @@ pub use material::{Material, Texture, WrapMode};
 
 use crate::bsdf::Bsdf;
 use crate::{Error, Result};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use std::path::Path;
 
 /// The largest image rendered (2^28 pixels: a 3 GiB film), so pixel indices fit in u32.
@@ -26,6 +26,9 @@ pub struct Scene {
     pub uvs: Vec<Vec2>,
     /// Linear RGB vertex colours (COLOR_0), white where the mesh has none.
     pub colors: Vec<Vec3>,
+    /// Tangents (xyz, w = handedness of the bitangent) where a normal texture needs them,
+    /// zero elsewhere.
+    pub tangents: Vec<Vec4>,
     /// Vertex indices of each triangle, counter-clockwise seen from the front.
     pub triangles: Vec<[u32; 3]>,
     pub triangle_material: Vec<u32>,
@@ -132,9 +135,16 @@ impl Scene {
         let n = b0 * self.normals[i0] + b1 * self.normals[i1] + b2 * self.normals[i2];
         let uv = b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2];
         let color = b0 * self.colors[i0] + b1 * self.colors[i1] + b2 * self.colors[i2];
+        let mut shading_normal = n.normalize_or_zero();
+        if let Some(t) = self.material_of(tri).normal_texture {
+            let tangent = b0 * self.tangents[i0] + b1 * self.tangents[i1] + b2 * self.tangents[i2];
+            let texel = self.textures[t as usize].sample(uv);
+            let scale = self.material_of(tri).normal_scale;
+            shading_normal = normal_mapped(shading_normal, tangent, texel, scale);
+        }
         SurfaceAttributes {
             position: p,
-            shading_normal: n.normalize_or_zero(),
+            shading_normal,
             uv,
             color,
         }
@@ -172,6 +182,20 @@ impl Scene {
             (idx.map(|i| self.positions[i]), idx.map(|i| self.uvs[i]))
         })
     }
+}
+
+/// The shading normal that a tangent-space normal texel (linear, [0, 1]) gives about normal `n`
+/// with tangent `t` (w: the bitangent's handedness): (2 texel − 1) with x, y scaled by `scale`,
+/// in the frame (t, cross(n, t) w, n). `n` itself where the frame or the texel is degenerate.
+pub fn normal_mapped(n: Vec3, t: Vec4, texel: Vec3, scale: f32) -> Vec3 {
+    let tangent = (t.truncate() - n * n.dot(t.truncate())).normalize_or_zero();
+    let m = 2.0 * texel - Vec3::ONE;
+    let m = Vec3::new(m.x * scale, m.y * scale, m.z);
+    if tangent == Vec3::ZERO || n == Vec3::ZERO || m.length_squared() < 1e-6 || !m.is_finite() {
+        return n;
+    }
+    let bitangent = n.cross(tangent) * if t.w < 0.0 { -1.0 } else { 1.0 };
+    (tangent * m.x + bitangent * m.y + n * m.z).normalize_or(n)
 }
 
 #[derive(Clone, Copy, Debug)]

@@ -61,6 +61,8 @@ gpu_struct! {
         pub normal: [f32; 4],
         /// rgb: vertex colour.
         pub color: [f32; 4],
+        /// xyz: tangent, w: its bitangent's handedness (where a normal texture needs it).
+        pub tangent: [f32; 4],
     }
 }
 
@@ -80,8 +82,9 @@ gpu_struct! {
         pub transmission: f32,
         /// Inside over outside.
         pub ior: f32,
-        pub _pad0: u32,
-        pub _pad1: u32,
+        /// Index into `textures`, or -1: the tangent-space normal texture.
+        pub normal_texture: i32,
+        pub normal_scale: f32,
     }
 }
 
@@ -285,11 +288,18 @@ pub fn wgsl() -> String {
     s += &loader::<GpuVertex>(
         "load_vertex",
         "vertices",
-        &[Read::When {
-            field: "color",
-            constant: "SCENE_HAS_VERTEX_COLORS",
-            otherwise: "vec4<f32>(1.0)",
-        }],
+        &[
+            Read::When {
+                field: "color",
+                constant: "SCENE_HAS_VERTEX_COLORS",
+                otherwise: "vec4<f32>(1.0)",
+            },
+            Read::When {
+                field: "tangent",
+                constant: "SCENE_HAS_NORMAL_MAPS",
+                otherwise: "vec4<f32>(0.0)",
+            },
+        ],
     );
     // Shading does not read a material's emission, nor what the scene's materials lack: every
     // table row costs a fetch on lavapipe.
@@ -298,8 +308,16 @@ pub fn wgsl() -> String {
         "materials",
         &[
             Read::Skip("emission"),
-            Read::Skip("_pad0"),
-            Read::Skip("_pad1"),
+            Read::When {
+                field: "normal_texture",
+                constant: "SCENE_HAS_NORMAL_MAPS",
+                otherwise: "-1",
+            },
+            Read::When {
+                field: "normal_scale",
+                constant: "SCENE_HAS_NORMAL_MAPS",
+                otherwise: "1.0",
+            },
             Read::When {
                 field: "transmission",
                 constant: "SCENE_HAS_TRANSMISSION",
@@ -369,6 +387,7 @@ impl SceneData {
                 position: v4(scene.positions[i], scene.uvs[i].x),
                 normal: v4(scene.normals[i], scene.uvs[i].y),
                 color: v4(scene.colors[i], 1.0),
+                tangent: scene.tangents[i].to_array(),
             })
             .collect();
         let materials = scene
@@ -389,8 +408,8 @@ impl SceneData {
                 roughness: m.roughness,
                 transmission: m.transmission,
                 ior: m.ior,
-                _pad0: 0,
-                _pad1: 0,
+                normal_texture: m.normal_texture.map_or(-1, |t| t as i32),
+                normal_scale: m.normal_scale,
             })
             .collect();
         let wrap = |w: WrapMode| match w {

@@ -60,6 +60,8 @@ pub struct SceneFeatures {
     pub transmission: bool,
     /// Some emitter has an emissive texture.
     pub emissive_textures: bool,
+    /// Some material has a normal texture.
+    pub normal_maps: bool,
 }
 
 impl SceneFeatures {
@@ -72,6 +74,7 @@ impl SceneFeatures {
         glossy: true,
         transmission: true,
         emissive_textures: true,
+        normal_maps: true,
     };
 
     pub fn of(scene: &Scene) -> SceneFeatures {
@@ -83,6 +86,7 @@ impl SceneFeatures {
             glossy: scene.materials.iter().any(|m| !m.is_lambertian()),
             transmission: scene.materials.iter().any(|m| m.transmission > 0.0),
             emissive_textures: scene.emitters.triangles.iter().any(|e| e.texture.is_some()),
+            normal_maps: scene.materials.iter().any(|m| m.normal_texture.is_some()),
         }
     }
 }
@@ -104,8 +108,8 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
-         const SCENE_HAS_GLOSSY: bool = {};\nconst SCENE_HAS_TRANSMISSION: bool = {};\nconst SCENE_HAS_EMISSIVE_TEXTURES: bool = {};\n\
-         const MATERIAL_TWO_SIDED: u32 = {}u;\nconst MATERIAL_LAMBERTIAN: u32 = {}u;\nconst MATERIAL_THIN: u32 = {}u;\nconst DELTA: f32 = {:?};\n\
+         const SCENE_HAS_GLOSSY: bool = {};\nconst SCENE_HAS_TRANSMISSION: bool = {};\nconst SCENE_HAS_EMISSIVE_TEXTURES: bool = {};\nconst SCENE_HAS_NORMAL_MAPS: bool = {};\n\
+         const MATERIAL_TWO_SIDED: u32 = {}u;\nconst MATERIAL_LAMBERTIAN: u32 = {}u;\nconst MATERIAL_THIN: u32 = {}u;\nconst DELTA: f32 = {:?};\nconst MIN_ALPHA: f32 = {:?};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
          const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
          const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\n\
@@ -119,10 +123,12 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
         features.glossy,
         features.transmission,
         features.emissive_textures,
+        features.normal_maps,
         layout::MATERIAL_TWO_SIDED,
         layout::MATERIAL_LAMBERTIAN,
         layout::MATERIAL_THIN,
         crate::reference::bdpt::DELTA,
+        crate::bsdf::microfacet::MIN_ALPHA,
         crate::reference::RR_DEPTH,
         crate::reference::bdpt::dims::LIGHT_BASE,
         crate::gpu::table::WIDTH,
