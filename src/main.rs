@@ -134,6 +134,10 @@ struct RenderArgs {
     /// Independent batches for --variance (spp must be a multiple).
     #[arg(long, default_value_t = 16)]
     batches: u32,
+    /// Light the scene with a uniform white environment of this radiance besides its own
+    /// emitters (0: none; a scene without emitters gets 1 unless told otherwise).
+    #[arg(long, allow_negative_numbers = true)]
+    environment: Option<f32>,
 }
 
 #[derive(clap::Args)]
@@ -168,6 +172,9 @@ struct BenchArgs {
     /// Timed renders per configuration (after one warm-up).
     #[arg(long, default_value_t = 3)]
     repeat: u32,
+    /// A uniform white environment of this radiance besides the scene's emitters (as render's).
+    #[arg(long, allow_negative_numbers = true)]
+    environment: Option<f32>,
     /// Write the report as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -251,7 +258,10 @@ fn run_render(args: RenderArgs) -> Result<()> {
     };
 
     let t0 = Instant::now();
-    let scene = Scene::load(&args.scene, args.width, args.height)?;
+    let mut scene = Scene::load(&args.scene, args.width, args.height)?;
+    if let Some(radiance) = args.environment {
+        scene.set_environment(radiance)?;
+    }
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
@@ -431,7 +441,10 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     if args.repeat == 0 {
         bail!("--repeat must be at least 1");
     }
-    let scene = Scene::load(&args.scene, args.width, args.height)?;
+    let mut scene = Scene::load(&args.scene, args.width, args.height)?;
+    if let Some(radiance) = args.environment {
+        scene.set_environment(radiance)?;
+    }
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

@@ -522,3 +522,43 @@ fn bdpt_strategies_needs_bdpt_on_the_cpu() {
         assert!(!out.exists(), "no image after an error");
     }
 }
+
+#[test]
+fn environment_adds_light_and_refuses_a_bad_radiance() {
+    let dir = tempfile::tempdir().unwrap();
+    let (plain, lit) = (dir.path().join("plain.exr"), dir.path().join("lit.exr"));
+    render(&plain, &["--backend", "cpu"]);
+    render(&lit, &["--backend", "cpu", "--environment", "1"]);
+    let mean = |p: &Path| pathwave::film::Film::load_exr(p).unwrap().mean();
+    // The Cornell box is open at the front: the environment lights it too.
+    assert!(
+        mean(&lit) > mean(&plain) * 1.01,
+        "{} vs {}",
+        mean(&lit),
+        mean(&plain)
+    );
+    for (scene, radiance, needle) in [
+        ("scenes/cornell.gltf", "-1", "environment radiance -1"),
+        (
+            "tests/data/models/Box/glTF-Binary/Box.glb",
+            "0",
+            "nothing that emits light",
+        ),
+    ] {
+        let out = dir.path().join("bad.exr");
+        let o = pathwave(&[
+            "render",
+            scene,
+            "--backend",
+            "cpu",
+            "--environment",
+            radiance,
+            "--output",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{scene}: {stderr}");
+        assert!(stderr.contains(needle), "{scene}: {stderr}");
+        assert!(!out.exists(), "{scene}: an image was written");
+    }
+}

@@ -129,8 +129,10 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
     for (i, m) in doc.materials().enumerate() {
         let subject = format!("material {i}");
         let pbr = m.pbr_metallic_roughness();
-        if m.normal_texture().is_some() {
-            features.push(Unsupported::new(&subject, "normal textures"));
+        if let Some(n) = m.normal_texture() {
+            if n.tex_coord() != 0 {
+                features.push(Unsupported::new(&subject, "TEXCOORD_"));
+            }
         }
         if m.occlusion_texture().is_some() {
             features.push(Unsupported::new(&subject, "occlusion textures"));
@@ -155,7 +157,7 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
             if t.transmission_texture().is_some() {
                 features.push(Unsupported::new(&subject, "transmission textures"));
             }
-            let thin = m.volume().is_none_or(|v| !(v.thickness_factor() > 0.0));
+            let thin = m.volume().is_none_or(|v| v.thickness_factor() <= 0.0);
             if t.transmission_factor() > 0.0 && pbr.roughness_factor() > 0.0 && thin {
                 features.push(Unsupported::new(&subject, "rough thin-walled transmission"));
             }
@@ -373,9 +375,9 @@ fn shared_samples_name_their_unsupported_features() {
             "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
             &[
                 "extension KHR_lights_punctual",
-                "normal textures",
                 "material 1: alpha mode Blend",
                 "material 2: transmission textures",
+                "material 2: rough thin-walled transmission",
             ],
         ),
         (
@@ -390,14 +392,14 @@ fn shared_samples_name_their_unsupported_features() {
             "MetalRoughSpheresNoTextures/glTF-Binary/MetalRoughSpheresNoTextures.glb",
             &[],
         ),
-        ("Avocado/glTF/Avocado.gltf", &["normal textures"]),
+        ("Avocado/glTF/Avocado.gltf", &[]),
         (
             "DamagedHelmet/glTF-Binary/DamagedHelmet.glb",
-            &["normal textures", "occlusion textures"],
+            &["occlusion textures"],
         ),
         (
             "NormalTangentTest/glTF-Binary/NormalTangentTest.glb",
-            &["normal textures", "occlusion textures"],
+            &["occlusion textures"],
         ),
         ("Suzanne/glTF/Suzanne.gltf", &[]),
         (

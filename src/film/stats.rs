@@ -361,14 +361,17 @@ pub fn expected_relative_mse(b: &Film, var_a: &Variance, var_b: Option<&Variance
     out.map(|o| o / b.pixels.len() as f64)
 }
 
-/// The fraction of pixels whose every channel agrees within `rel` relative error.
+/// The fraction of pixels whose every channel agrees within `rel` of the pixel's brightest
+/// channel (in either image): a channel a million times dimmer than the others (a red metal's
+/// blue, which only Schlick's grazing term lights) would otherwise compare float rounding.
 pub fn fraction_within(a: &Film, b: &Film, rel: f32) -> f64 {
     let ok = a
         .pixels
         .iter()
         .zip(&b.pixels)
         .filter(|(pa, pb)| {
-            (0..3).all(|c| (pa[c] - pb[c]).abs() <= rel * pa[c].abs().max(pb[c].abs()))
+            let scale = pa.abs().max(pb.abs()).max_element();
+            (0..3).all(|c| (pa[c] - pb[c]).abs() <= rel * scale)
         })
         .count();
     ok as f64 / a.pixels.len() as f64

@@ -270,7 +270,8 @@ pub fn mis_weight(
             (light[i].pdf_rev, light[i].pdf_fwd)
         };
         r *= ratio(rev, fwd);
-        if !light_delta(i) && !(i > 0 && light_delta(i - 1)) {
+        let before_delta = i > 0 && light_delta(i - 1);
+        if !light_delta(i) && !before_delta {
             sum += r * r;
         }
     }
@@ -816,10 +817,13 @@ mod tests {
         }
         let two_sided = dir.path().join("lamp_two_sided.gltf");
         std::fs::write(&two_sided, lamp.to_string()).unwrap();
+        // And the material scene: rough metal, plastics, rough glass (transmission, whose
+        // densities from the far side the reverse sweep asks for) and a normal-mapped wall.
         for file in [
             root.join("scenes/cornell.gltf"),
             root.join("tests/data/models/Box/glTF-Binary/Box.glb"),
             two_sided,
+            root.join("tests/data/scenes/materials.gltf"),
         ] {
             check_weights_on(&file);
         }

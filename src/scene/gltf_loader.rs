@@ -267,7 +267,8 @@ impl Loader<'_> {
                 }
             }
             if let Some(v) = m.volume() {
-                material.thin_walled = !(v.thickness_factor() > 0.0);
+                // A thickness of 0 (or NaN) is thin-walled.
+                material.thin_walled = v.thickness_factor().is_nan() || v.thickness_factor() <= 0.0;
                 if v.attenuation_distance().is_finite() {
                     self.warn(format!(
                         "{name}: volume attenuation is not supported yet; the volume is clear"

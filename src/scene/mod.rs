@@ -6,7 +6,7 @@ pub mod gltf_loader;
 pub mod material;
 
 pub use camera::Camera;
-pub use emitters::{EmitterSample, Emitters};
+pub use emitters::{EmitterSample, Emitters, Environment};
 pub use material::{Material, Texture, WrapMode};
 
 use crate::bsdf::Bsdf;
@@ -99,6 +99,28 @@ impl Scene {
             )));
         }
         gltf_loader::load(path, width, height)
+    }
+
+    /// Replaces the uniform environment with one of `radiance` (white; 0 removes it), keeping
+    /// the area emitters.
+    pub fn set_environment(&mut self, radiance: f32) -> Result<()> {
+        if !radiance.is_finite() || radiance < 0.0 {
+            return Err(Error::Settings(format!(
+                "environment radiance {radiance} is not a non-negative number"
+            )));
+        }
+        let environment =
+            (radiance > 0.0).then(|| Environment::around(self.bounds(), Vec3::splat(radiance)));
+        let triangles = std::mem::take(&mut self.emitters.triangles);
+        self.emitters = Emitters::new(triangles, environment, self.triangles.len());
+        self.warnings
+            .retain(|w| !w.contains("uniform white environment"));
+        if self.emitters.is_empty() {
+            return Err(Error::Settings(
+                "with no environment the scene has nothing that emits light".into(),
+            ));
+        }
+        Ok(())
     }
 
     pub fn triangle_count(&self) -> usize {
