@@ -284,38 +284,44 @@ fn material(metallic: f32, roughness: f32) -> pathwave::bsdf::Bsdf {
     }
 }
 
-#[test]
-fn metallic_roughness_sampling_matches_its_pdf() {
-    // Samples that fail (GGX reflections below the horizon) are lost: the pdf integrates to the
-    // fraction that succeed, which must agree with the count.
+/// Chi-square of a BSDF's sampling from `wo` against its pdf. Samples that fail (a reflection
+/// into the surface, a refraction out of it) are lost: the pdf integrates to the fraction that
+/// succeed, which must agree with the count.
+fn check_bsdf_sampling(name: &str, b: pathwave::bsdf::Bsdf, wo: Vec3) {
     use pathwave::bsdf::Mode;
     use std::sync::atomic::{AtomicU32, Ordering};
+    let valid = AtomicU32::new(0);
+    let mut r = sphere_chi2(
+        |u| {
+            let s = b.sample(wo, [u[0], u[1], u[2]], Mode::Radiance)?;
+            assert!(!s.delta, "{name}: a delta sample");
+            valid.fetch_add(1, Ordering::Relaxed);
+            Some(to_equator(s.wi))
+        },
+        |d| b.pdf(wo, from_equator(d)) as f64,
+        SAMPLES,
+        64,
+        128,
+    );
+    let fraction = valid.load(Ordering::Relaxed) as f64 / SAMPLES as f64;
+    assert!(
+        (r.pdf_integral - fraction).abs() < 3e-3,
+        "{name}: pdf integrates to {} but {fraction} of the samples succeed",
+        r.pdf_integral
+    );
+    r.pdf_integral = f64::NAN;
+    check(name, r);
+}
+
+#[test]
+fn metallic_roughness_sampling_matches_its_pdf() {
     for (metallic, roughness) in [(0.0, 0.3), (0.0, 0.7), (1.0, 0.35), (0.5, 0.5), (1.0, 1.0)] {
         for theta in [30.0f32, 75.0] {
-            let b = material(metallic, roughness);
-            let wo = direction_at(theta);
-            let valid = AtomicU32::new(0);
-            let mut r = sphere_chi2(
-                |u| {
-                    let s = b.sample(wo, [u[0], u[1], u[2]], Mode::Radiance)?;
-                    assert!(!s.delta);
-                    valid.fetch_add(1, Ordering::Relaxed);
-                    Some(to_equator(s.wi))
-                },
-                |d| b.pdf(wo, from_equator(d)) as f64,
-                SAMPLES,
-                64,
-                128,
+            check_bsdf_sampling(
+                &format!("metallic {metallic}, roughness {roughness}, θo {theta}°"),
+                material(metallic, roughness),
+                direction_at(theta),
             );
-            let name = format!("metallic {metallic}, roughness {roughness}, θo {theta}°");
-            let fraction = valid.load(Ordering::Relaxed) as f64 / SAMPLES as f64;
-            assert!(
-                (r.pdf_integral - fraction).abs() < 3e-3,
-                "{name}: pdf integrates to {} but {fraction} of the samples succeed",
-                r.pdf_integral
-            );
-            r.pdf_integral = f64::NAN;
-            check(&name, r);
         }
     }
 }
@@ -395,35 +401,14 @@ fn rough_glass(roughness: f32, eta: f32) -> pathwave::bsdf::Bsdf {
 #[test]
 fn rough_dielectric_sampling_matches_its_pdf() {
     // Reflection and transmission together over the whole sphere, entering (η 1.5) and leaving
-    // (η 1/1.5, with total internal reflection); failed samples are lost as for the mixture.
-    use pathwave::bsdf::Mode;
-    use std::sync::atomic::{AtomicU32, Ordering};
+    // (η 1/1.5, with total internal reflection).
     for (roughness, eta) in [(0.3, 1.5), (0.6, 1.5), (0.4, 1.0 / 1.5)] {
         for theta in [20.0f32, 60.0] {
-            let b = rough_glass(roughness, eta);
-            let wo = direction_at(theta);
-            let valid = AtomicU32::new(0);
-            let mut r = sphere_chi2(
-                |u| {
-                    let s = b.sample(wo, [u[0], u[1], u[2]], Mode::Radiance)?;
-                    assert!(!s.delta);
-                    valid.fetch_add(1, Ordering::Relaxed);
-                    Some(to_equator(s.wi))
-                },
-                |d| b.pdf(wo, from_equator(d)) as f64,
-                SAMPLES,
-                64,
-                128,
+            check_bsdf_sampling(
+                &format!("rough glass {roughness}, η {eta}, θo {theta}°"),
+                rough_glass(roughness, eta),
+                direction_at(theta),
             );
-            let name = format!("rough glass {roughness}, η {eta}, θo {theta}°");
-            let fraction = valid.load(Ordering::Relaxed) as f64 / SAMPLES as f64;
-            assert!(
-                (r.pdf_integral - fraction).abs() < 3e-3,
-                "{name}: pdf integrates to {} but {fraction} of the samples succeed",
-                r.pdf_integral
-            );
-            r.pdf_integral = f64::NAN;
-            check(&name, r);
         }
     }
 }

@@ -716,14 +716,19 @@ mod tests {
         let bvh = build_bvh(scene);
         let tracer = Tracer::new(scene, &bvh);
         // Not exact: the stored densities use the sampled direction, from the offset origin,
-        // which matters on short segments; a wrong density is wrong everywhere.
+        // which matters on short segments, and more in a narrow glossy lobe, whose density
+        // changes fast with the direction (within 1% there: at most 0.2% off measured); a wrong
+        // density is wrong everywhere.
+        let lambertian =
+            (0..scene.triangle_count() as u32).all(|t| scene.material_of(t).is_lambertian());
+        let tolerance = if lambertian { 1e-3 } else { 1e-2 };
         let (mut checked, mut off) = (0u32, Vec::new());
         let mut check = |what: &str, stored: f32, recomputed: f32| {
             if stored == DELTA {
                 return;
             }
             checked += 1;
-            if (stored - recomputed).abs() > 1e-3 * stored.abs().max(recomputed.abs()) {
+            if (stored - recomputed).abs() > tolerance * stored.abs().max(recomputed.abs()) {
                 off.push(format!("{what}: stored {stored}, recomputed {recomputed}"));
             }
         };
