@@ -180,13 +180,15 @@ fn scatters(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> bool {
 
 // fs(wo, wi) without its delta lobes (Interaction::bsdf); `importance`: the adjoint.
 fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec3<f32> {
-    if !scatters(x, wo, wi) {
-        return vec3<f32>(0.0);
-    }
     if bsdf_is_lambertian(x.bsdf) {
-        if dot(wi, x.ng) > 0.0 {
+        // The general test below, cheaper: a Lambertian reflects, so both directions must lie
+        // above both normals.
+        if dot(wo, x.ng) > 0.0 && dot(wo, x.ns) > 0.0 && dot(wi, x.ng) > 0.0 && dot(wi, x.ns) > 0.0 {
             return x.bsdf.base_color * FRAC_1_PI;
         }
+        return vec3<f32>(0.0);
+    }
+    if !scatters(x, wo, wi) {
         return vec3<f32>(0.0);
     }
     return bsdf_local_eval(x.bsdf, frame_to_local(x.ns, wo), frame_to_local(x.ns, wi), importance);
@@ -194,11 +196,14 @@ fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> 
 
 // Solid-angle density of bsdf_sample drawing wi from wo (Interaction::bsdf_pdf).
 fn bsdf_pdf(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
-    if !scatters(x, wo, wi) {
+    if bsdf_is_lambertian(x.bsdf) {
+        if dot(wo, x.ng) > 0.0 && dot(wo, x.ns) > 0.0 && dot(wi, x.ng) > 0.0 && dot(wi, x.ns) > 0.0 {
+            return dot(wi, x.ns) * FRAC_1_PI;
+        }
         return 0.0;
     }
-    if bsdf_is_lambertian(x.bsdf) {
-        return max(dot(wi, x.ns), 0.0) * FRAC_1_PI;
+    if !scatters(x, wo, wi) {
+        return 0.0;
     }
     return bsdf_local_pdf(x.bsdf, frame_to_local(x.ns, wo), frame_to_local(x.ns, wi));
 }
@@ -209,12 +214,20 @@ fn bsdf_sample(x: Interaction, wo: vec3<f32>, u: vec3<f32>, importance: bool) ->
     if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) {
         return no_bsdf_sample();
     }
-    var s: BsdfSample;
     if bsdf_is_lambertian(x.bsdf) {
-        s = bsdf_local_sample(x.bsdf, vec3<f32>(0.0, 0.0, 1.0), u, importance);
-    } else {
-        s = bsdf_local_sample(x.bsdf, frame_to_local(x.ns, wo), u, importance);
+        // Cosine about ns and above ng too: the general path below, without its frames.
+        let wi = frame_to_world(x.ns, cosine_hemisphere(u.xy));
+        let cos_s = dot(wi, x.ns);
+        if dot(wi, x.ng) <= 0.0 || cos_s <= 0.0 {
+            return no_bsdf_sample();
+        }
+        var weight = x.bsdf.base_color;
+        if importance {
+            weight *= abs(dot(wo, x.ns)) * abs(dot(wi, x.ng)) / (abs(dot(wo, x.ng)) * cos_s);
+        }
+        return BsdfSample(wi, weight, cos_s * FRAC_1_PI, false, true);
     }
+    var s = bsdf_local_sample(x.bsdf, frame_to_local(x.ns, wo), u, importance);
     s.wi = frame_to_world(x.ns, s.wi);
     if !s.valid || !agrees(x, s.wi) {
         return no_bsdf_sample();

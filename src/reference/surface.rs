@@ -6,6 +6,7 @@ use crate::bvh::{Bvh, Ray};
 use crate::sampling::warp;
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
+use std::f32::consts::FRAC_1_PI;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A scene with its hierarchy, and counters of the rays cast through it.
@@ -167,6 +168,14 @@ impl Interaction {
         if !self.scatters(wo, wi) {
             return Vec3::ZERO;
         }
+        if self.bsdf.lambertian {
+            // No frame needed: wi is above both horizons iff it reflects.
+            return if wi.dot(self.ng) > 0.0 {
+                self.bsdf.base_color * FRAC_1_PI
+            } else {
+                Vec3::ZERO
+            };
+        }
         let f = self.frame();
         self.bsdf.eval(f.to_local(wo), f.to_local(wi), mode)
     }
@@ -176,6 +185,13 @@ impl Interaction {
     pub fn bsdf_pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if !self.scatters(wo, wi) {
             return 0.0;
+        }
+        if self.bsdf.lambertian {
+            return if wi.dot(self.ng) > 0.0 {
+                wi.dot(self.ns) * FRAC_1_PI
+            } else {
+                0.0
+            };
         }
         let f = self.frame();
         self.bsdf.pdf(f.to_local(wo), f.to_local(wi))
@@ -190,8 +206,24 @@ impl Interaction {
             return None;
         }
         let f = self.frame();
-        let mut s = self.bsdf.sample(f.to_local(wo), u, mode)?;
-        s.wi = f.to_world(s.wi);
+        let mut s = if self.bsdf.lambertian {
+            // Bsdf::sample's Lambertian case, without taking wo into the frame.
+            let wi = f.to_world(warp::cosine_hemisphere([u[0], u[1]]));
+            let pdf = wi.dot(self.ns) * FRAC_1_PI;
+            if pdf <= 0.0 {
+                return None;
+            }
+            Sample {
+                wi,
+                weight: self.bsdf.base_color,
+                pdf,
+                delta: false,
+            }
+        } else {
+            let mut s = self.bsdf.sample(f.to_local(wo), u, mode)?;
+            s.wi = f.to_world(s.wi);
+            s
+        };
         if !self.agrees(s.wi) {
             return None;
         }
