@@ -426,3 +426,36 @@ fn glass_and_mirror_match_mitsuba_on_the_gpu() {
     let (mitsuba, _) = common::mitsuba_reference("glass_mirror_path_d8", 4);
     assert_agree("gpu_glass_mirror_vs_mitsuba", &g.film, &mitsuba, 0.01, 0.07);
 }
+
+#[test]
+fn glass_and_mirror_furnace_reads_two_on_the_gpu() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // tests/materials.rs's furnace (smooth glass and a white mirror in emitting walls) with the
+    // wavefront's deepest paths (64 segments, 2 − 2⁻⁶³ on the walls): 2 for path and bdpt; light
+    // tracing, which cannot see the spheres, 2 × each pixel's share of directly seen wall.
+    // Measured per channel: means within 0.16% (path and bdpt read 0.15% low, as on the CPU:
+    // the spheres' interpolated normals, under the no-leak rule, lose light at grazing
+    // silhouettes), worst blocks 0.4%.
+    let scene = load("tests/data/scenes/furnace_glass_mirror.gltf", 32, 32);
+    let two = Film {
+        width: 32,
+        height: 32,
+        pixels: vec![glam::Vec3::splat(2.0); 32 * 32],
+    };
+    let mut walls = render_cpu(&scene, settings(256, 1, 9));
+    walls.scale(2.0);
+    for (integrator, spp, reference, block) in [
+        (Integrator::Path, 64, &two, 0.03),
+        (Integrator::Bdpt, 32, &two, 0.03),
+        (Integrator::Light, 512, &walls, 0.05),
+    ] {
+        let s = RenderSettings {
+            integrator,
+            ..settings(spp, wavefront::MAX_BOUNCES, 10)
+        };
+        let (g, _) = render_gpu(&gpu, &scene, s, None);
+        let name = format!("gpu_furnace_glass_mirror_{integrator:?}");
+        assert_agree(&name, &g.film, reference, 0.01, block);
+    }
+}

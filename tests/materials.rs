@@ -25,9 +25,10 @@ fn glass_and_mirror_furnace_reads_two_with_every_estimator() {
     walls.scale(2.0);
     let covered = walls.pixels.iter().filter(|p| p.x < 1.99).count();
     assert!(covered > 400, "the spheres cover {covered} pixels");
-    // Measured per channel: means within 0.1% (path), 0.2% (bdpt), 0.2% (light); worst blocks
-    // 0.7%, 0.7%, 2.4% (light tracing is noisiest on the spheres' edge pixels, which are most of
-    // a block that shows a sphere).
+    // Measured per channel: means within 0.1% (path), 0.2% (bdpt: both read a little low, the
+    // spheres' interpolated normals losing light at grazing silhouettes under the no-leak rule),
+    // 0.1% (light); worst blocks 0.7%, 0.7%, 2.4% (light tracing is noisiest on the spheres'
+    // edge pixels, which are most of a block that shows a sphere).
     for (integrator, spp, reference, block) in [
         (Integrator::Path, 64, &two, 0.03),
         (Integrator::Bdpt, 32, &two, 0.03),
