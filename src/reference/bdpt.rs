@@ -8,11 +8,12 @@
 //! - t = 1: light vertex y_{s-1} connected to the pinhole and splatted where it projects;
 //! - s, t ≥ 2: y_{s-1} connected to z_{t-1} by a shadow ray.
 //!
-//! t = 0 cannot happen (a pinhole is never hit), and with Lambertian surfaces and area or
-//! environment emitters no vertex is a delta vertex, so every other strategy takes part in every
-//! weight. Each vertex stores the area-measure densities of being sampled from its own side
-//! (`pdf_fwd`) and from the other (`pdf_rev`); the weight of (s, t) is 1 / Σ_j (p_j / p_s)², the
-//! ratios p_j / p_s built by sweeping along both subpaths. The environment is a vertex at
+//! t = 0 cannot happen (a pinhole is never hit). Each vertex stores the area-measure densities of
+//! being sampled from its own side (`pdf_fwd`) and from the other (`pdf_rev`); the weight of
+//! (s, t) is 1 / Σ_j (p_j / p_s)², the ratios p_j / p_s built by sweeping along both subpaths.
+//! A vertex left along a delta lobe (a mirror, smooth glass) can take no connection: strategies
+//! that would connect there leave the sum, and the segment's densities, marked `DELTA`, count
+//! as 1 in the ratios (both techniques that can make such a path sample it alike). The environment is a vertex at
 //! infinity: densities towards it or from it stay in the solid-angle measure, and light paths
 //! from it start on a disk of the scene's radius (as in `light`).
 //!
