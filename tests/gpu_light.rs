@@ -38,22 +38,7 @@ fn total(f: &Film) -> f64 {
 fn same_seed_splats_what_the_cpu_splats() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    for (file, size) in [
-        ("scenes/cornell.gltf", 64),
-        ("scenes/furnace.gltf", 32),
-        // No emitter: light paths start from the environment.
-        ("tests/data/models/Box/glTF-Binary/Box.glb", 48),
-        // Interpolated normals: the adjoint correction and the shading-horizon tests.
-        ("tests/data/scenes/smooth_area.gltf", 48),
-        ("tests/data/scenes/smooth_env.gltf", 48),
-        // The white sphere under the environment (it reads 1: tests/estimators.rs).
-        ("tests/data/scenes/white_sphere.gltf", 48),
-        // Rough metal and dielectric lobes; delta lobes (glass, a mirror) with and without
-        // other lobes beside them.
-        ("tests/data/scenes/materials.gltf", 48),
-        ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
-        ("tests/data/reference/glass_mirror.gltf", 48),
-    ] {
+    for &(file, size) in common::SAME_SEED_SCENES {
         let scene = load(file, size, size);
         let s = light(8, 8, 71);
         let g = on_gpu(&gpu, &scene, s);

@@ -41,20 +41,7 @@ fn render_cpu(scene: &Scene, s: RenderSettings) -> Film {
 fn same_seed_traces_the_same_paths_as_the_cpu() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    for (file, size) in [
-        ("scenes/cornell.gltf", 64),
-        ("scenes/furnace.gltf", 32),
-        // Interpolated normals, under an area light and under the environment.
-        ("tests/data/scenes/smooth_area.gltf", 48),
-        ("tests/data/scenes/smooth_env.gltf", 48),
-        // The white sphere under the environment (it reads 1: tests/estimators.rs).
-        ("tests/data/scenes/white_sphere.gltf", 48),
-        // Rough metal and dielectric lobes; delta lobes (glass, a mirror) with and without
-        // other lobes beside them.
-        ("tests/data/scenes/materials.gltf", 48),
-        ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
-        ("tests/data/reference/glass_mirror.gltf", 48),
-    ] {
+    for &(file, size) in common::SAME_SEED_SCENES {
         let scene = load(file, size, size);
         let s = settings(8, 8, 21);
         let (g, _) = render_gpu(&gpu, &scene, s, None);

@@ -211,17 +211,30 @@ fn glass_lobe(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec4<f
     return vec4<f32>(b.base_color * (glass * value * scale), pdf);
 }
 
-// The non-delta part of f(wo, wi), without the cosine (Bsdf::eval): seen from −z, the same
-// material mirrored with η inverted.
-fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: bool) -> vec3<f32> {
-    var b = b_in;
-    var wo = wo_in;
-    var wi = wi_in;
+// A query (b, wo, wi) of a transmissive material from its −z side, as the same material seen
+// from +z: the frame mirrored, η inverted (Bsdf::flipped).
+struct Query {
+    b: Bsdf,
+    wo: vec3<f32>,
+    wi: vec3<f32>,
+}
+
+fn seen_from_wo(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> Query {
+    var q = Query(b, wo, wi);
     if SCENE_HAS_TRANSMISSION && wo.z < 0.0 && bsdf_transmits(b) {
-        b.eta = 1.0 / b.eta;
-        wo = flip_z(wo);
-        wi = flip_z(wi);
+        q.b.eta = 1.0 / b.eta;
+        q.wo = flip_z(wo);
+        q.wi = flip_z(wi);
     }
+    return q;
+}
+
+// The non-delta part of f(wo, wi), without the cosine (Bsdf::eval).
+fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: bool) -> vec3<f32> {
+    let q = seen_from_wo(b_in, wo_in, wi_in);
+    let b = q.b;
+    let wo = q.wo;
+    let wi = q.wi;
     if wo.z <= 0.0 || wi.z == 0.0 {
         return vec3<f32>(0.0);
     }
@@ -249,14 +262,10 @@ fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: b
 
 // Solid-angle density of bsdf_local_sample drawing wi from its non-delta lobes (Bsdf::pdf).
 fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
-    var b = b_in;
-    var wo = wo_in;
-    var wi = wi_in;
-    if SCENE_HAS_TRANSMISSION && wo.z < 0.0 && bsdf_transmits(b) {
-        b.eta = 1.0 / b.eta;
-        wo = flip_z(wo);
-        wi = flip_z(wi);
-    }
+    let q = seen_from_wo(b_in, wo_in, wi_in);
+    let b = q.b;
+    let wo = q.wo;
+    let wi = q.wi;
     if wo.z <= 0.0 || wi.z == 0.0 {
         return 0.0;
     }

@@ -396,21 +396,19 @@ pub fn light_subpath(
                 y0.it.triangle = emitters.triangles[emitter as usize].triangle;
                 y0.it.uv = uv;
                 out.push(y0);
-                let two_sided = emitters.triangles[emitter as usize].two_sided;
-                let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
-                    (false, _) => (normal, 1.0),
-                    (true, true) => (normal, 0.5),
-                    (true, false) => (-normal, 0.5),
-                };
-                let local = warp::cosine_hemisphere([ud[0], ud[1]]);
-                let dir = warp::Frame::new(side).to_world(local);
-                let pdf_dir = side_pdf * local.z * FRAC_1_PI;
-                if pdf_dir <= 0.0 {
+                let Some(e) = light::emit(
+                    tracer,
+                    emitter,
+                    position,
+                    normal,
+                    uv,
+                    pdf_area,
+                    u[3],
+                    [ud[0], ud[1]],
+                ) else {
                     return 0;
-                }
-                let le = scene.emitted(emitter, side, dir, uv);
-                let beta = le * local.z / (pdf_area * pdf_dir);
-                (tracer.offset(position, side), dir, beta, pdf_dir)
+                };
+                (e.origin, e.dir, e.beta, e.pdf_dir)
             }
             EmitterSample::Environment { pdf_select } => {
                 let env = emitters.environment.as_ref().expect("environment sampled");

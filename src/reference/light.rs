@@ -49,6 +49,52 @@ pub trait SplatTarget {
     fn splat(&mut self, x: u32, y: u32, value: Vec3);
 }
 
+/// The first ray of a light path from area emitter point y0.
+pub struct Emission {
+    pub origin: Vec3,
+    pub dir: Vec3,
+    /// Le · cos / (p_A(y0) · p_ω(dir)).
+    pub beta: Vec3,
+    /// p_ω(dir), including the choice of side.
+    pub pdf_dir: f32,
+}
+
+/// A direction from y0 (on `emitter`, front normal `normal`, texture coordinates `uv`, chosen
+/// with density `pdf_area`): cosine-weighted from the front, or from either side of a two-sided
+/// emitter (`u_side` picks). bdpt's light subpaths start the same way.
+#[allow(clippy::too_many_arguments)]
+pub fn emit(
+    tracer: &Tracer,
+    emitter: u32,
+    y0: Vec3,
+    normal: Vec3,
+    uv: glam::Vec2,
+    pdf_area: f32,
+    u_side: f32,
+    u_dir: [f32; 2],
+) -> Option<Emission> {
+    let scene = tracer.scene;
+    let two_sided = scene.emitters.triangles[emitter as usize].two_sided;
+    let (side, side_pdf) = match (two_sided, u_side < 0.5) {
+        (false, _) => (normal, 1.0),
+        (true, true) => (normal, 0.5),
+        (true, false) => (-normal, 0.5),
+    };
+    let local = warp::cosine_hemisphere(u_dir);
+    let dir = warp::Frame::new(side).to_world(local);
+    let pdf_dir = side_pdf * local.z * FRAC_1_PI;
+    if pdf_dir <= 0.0 {
+        return None;
+    }
+    let le = scene.emitted(emitter, side, dir, uv);
+    Some(Emission {
+        origin: tracer.offset(y0, side),
+        dir,
+        beta: le * local.z / (pdf_area * pdf_dir),
+        pdf_dir,
+    })
+}
+
 /// Traces one light path and splats its camera connections; returns the rays it cast.
 pub fn trace_light_path(
     tracer: &Tracer,
@@ -91,22 +137,19 @@ pub fn trace_light_path(
                     }
                 }
             }
-            // Emit from the front (or either side of a double-sided emitter).
-            let two_sided = emitters.triangles[emitter as usize].two_sided;
-            let (side, side_pdf) = match (two_sided, u[3] < 0.5) {
-                (false, _) => (normal, 1.0),
-                (true, true) => (normal, 0.5),
-                (true, false) => (-normal, 0.5),
-            };
-            let local = warp::cosine_hemisphere([ud[0], ud[1]]);
-            let dir = warp::Frame::new(side).to_world(local);
-            let pdf_dir = side_pdf * local.z * FRAC_1_PI;
-            if pdf_dir <= 0.0 {
+            let Some(e) = emit(
+                tracer,
+                emitter,
+                y0,
+                normal,
+                uv,
+                pdf_area,
+                u[3],
+                [ud[0], ud[1]],
+            ) else {
                 return rays;
-            }
-            let le = scene.emitted(emitter, side, dir, uv);
-            let beta = le * local.z / (pdf_area * pdf_dir);
-            (tracer.offset(y0, side), dir, beta)
+            };
+            (e.origin, e.dir, e.beta)
         }
         EmitterSample::Environment { pdf_select } => {
             let env = emitters.environment.as_ref().expect("environment sampled");

@@ -48,6 +48,26 @@ pub fn mitsuba_reference(name: &str, factor: u32) -> (Film, Variance) {
     )
 }
 
+/// The scenes on which the wavefront must trace the CPU's paths with the same seed (file, image
+/// size), for every estimator (tests/gpu_*.rs).
+pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
+    ("scenes/cornell.gltf", 64),
+    ("scenes/furnace.gltf", 32),
+    // No emitter: the environment lights it (light paths and light subpaths start there).
+    ("tests/data/models/Box/glTF-Binary/Box.glb", 48),
+    // Interpolated normals, under an area light and under the environment: the adjoint
+    // correction and the shading-horizon tests.
+    ("tests/data/scenes/smooth_area.gltf", 48),
+    ("tests/data/scenes/smooth_env.gltf", 48),
+    // The white sphere under the environment (it reads 1: tests/estimators.rs).
+    ("tests/data/scenes/white_sphere.gltf", 48),
+    // Rough metal, dielectric and glass lobes and a normal map; delta lobes (glass, a mirror)
+    // with and without other lobes beside them.
+    ("tests/data/scenes/materials.gltf", 48),
+    ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
+    ("tests/data/reference/glass_mirror.gltf", 48),
+];
+
 /// Where failing tests leave the images they compared.
 pub fn output_dir() -> PathBuf {
     let d = repo("target/test-output");
