@@ -14,6 +14,19 @@
   light (Lambertian), holding a smooth glass sphere and a white perfect mirror sphere. Both are
   lossless, so with unbounded depth every pixel that path tracing or bdpt sees reads 2; a light
   tracer reads 2 on the walls and 0 where the camera sees a sphere directly.
+- `alpha_screen.gltf`: a screen that fills the view in front of a black wall emitting radiance
+  1. Its left half is cut out (alphaMode MASK) by a checker in the alpha of an RGBA texture read
+  through TEXCOORD_1 and a KHR_texture_transform; its right half is blended (BLEND) with alpha
+  0.6 (factor) x 0.5 (COLOR_0). Both are black, so every estimator must read exactly 1 through
+  the holes, 0 on the checker's opaque cells and 0.7 on the blended half.
+- `volume_slab.gltf`: a slab (0.5 thick) of index-matched glass (ior 1: no refraction, no
+  reflection) with KHR_materials_volume attenuation colour (0.5, 0.25, 0.8) at distance 0.5, in
+  front of a black wall emitting 1, seen head-on through a narrow field of view: path tracing
+  and bdpt read the attenuation colour (Beer-Lambert over the slab's thickness).
+- `absorbing_glass.gltf`: two rough glass spheres (roughness 0.3 and 0.25), both absorbing
+  (coloured attenuation), in a room under an area light: bdpt connects points inside them, so
+  path = light = bdpt checks the absorption of connections as well as of traced segments (rough,
+  so that a light tracer sees them too).
 - `materials.gltf`: the glTF metallic-roughness model's non-delta lobes in a room with an area
   light: a rough gold metal sphere, a rough and a medium-rough dielectric ("plastic") sphere,
   a half-metallic one, a rough glass sphere, and a far wall with a normal texture of round
@@ -84,13 +97,14 @@ def quad(p, u, v):
     return [a, b, c, d], [[x / length for x in n]] * 4, [0, 1, 2, 0, 2, 3]
 
 
-def png_rgb(width, height, pixel):
-    """A PNG (8-bit RGB) of pixel(x, y) -> (r, g, b) in [0, 255], as bytes."""
+def png_rgb(width, height, pixel, alpha=False):
+    """A PNG (8-bit RGB, or RGBA with `alpha`) of pixel(x, y) -> (r, g, b[, a]) in [0, 255], as
+    bytes."""
     rows = b"".join(b"\x00" + bytes(c for x in range(width) for c in pixel(x, y)) for y in range(height))
 
     def chunk(kind, data):
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    header = struct.pack(">IIBBBBB", width, height, 8, 6 if alpha else 2, 0, 0, 0)
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b"")
 
 
@@ -134,9 +148,11 @@ def write(name, meshes_in, materials, camera, extensions=(), images=()):
         if normals is not None:
             nf = [x for n in normals for x in n]
             attrs["NORMAL"] = add(struct.pack(f"<{len(nf)}f", *nf), 5126, len(normals), "VEC3", 34962)
-        if rest:
-            uf = [x for uv in rest[0] for x in uv]
-            attrs["TEXCOORD_0"] = add(struct.pack(f"<{len(uf)}f", *uf), 5126, len(rest[0]), "VEC2", 34962)
+        # Optional: TEXCOORD_0, TEXCOORD_1, COLOR_0 (RGBA).
+        for (attr, kind), values in zip([("TEXCOORD_0", "VEC2"), ("TEXCOORD_1", "VEC2"), ("COLOR_0", "VEC4")], rest):
+            if values is not None:
+                vf = [x for v in values for x in v]
+                attrs[attr] = add(struct.pack(f"<{len(vf)}f", *vf), 5126, len(values), kind, 34962)
         ind = add(struct.pack(f"<{len(indices)}I", *indices), 5125, len(indices), "SCALAR", 34963)
         meshes.append({"name": mesh_name, "primitives": [
             {"attributes": attrs, "indices": ind, "mode": 4, "material": material}]})
@@ -178,14 +194,40 @@ def material(name, rgb, emission=None, metallic=0, roughness=None):
     return m
 
 
-def glass(name, ior=1.5, roughness=0):
-    """Glass bounding a solid body (as ../shared/reference/glass_mirror.gltf)."""
+def glass(name, ior=1.5, roughness=0, attenuation=None):
+    """Glass bounding a solid body (as ../shared/reference/glass_mirror.gltf); `attenuation`:
+    (attenuationColor, attenuationDistance)."""
+    volume = {"thicknessFactor": 1.0}
+    if attenuation:
+        volume["attenuationColor"], volume["attenuationDistance"] = attenuation
     return {"name": name, "doubleSided": True,
             "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0,
                                      "roughnessFactor": roughness},
             "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
                            "KHR_materials_ior": {"ior": ior},
-                           "KHR_materials_volume": {"thicknessFactor": 1.0}}}
+                           "KHR_materials_volume": volume}}
+
+
+def outward_box(lo, hi):
+    """The six faces of the box [lo, hi], fronts facing out (the boundary of a solid)."""
+    pos, nor, idx = [], [], []
+    centre = [(lo[i] + hi[i]) / 2 for i in range(3)]
+    e = [hi[i] - lo[i] for i in range(3)]
+    for axis in range(3):
+        u, v = [0, 0, 0], [0, 0, 0]
+        u[(axis + 1) % 3], v[(axis + 2) % 3] = e[(axis + 1) % 3], e[(axis + 2) % 3]
+        for side in (lo, hi):
+            p = list(lo)
+            p[axis] = side[axis]
+            q = quad(p, u, v)
+            face_centre = [p[i] + 0.5 * (u[i] + v[i]) for i in range(3)]
+            out = [face_centre[i] - centre[i] for i in range(3)]
+            if sum(q[1][0][i] * out[i] for i in range(3)) < 0:
+                q = quad(p, v, u)
+            idx += [len(pos) + k for k in q[2]]
+            pos += q[0]
+            nor += q[1]
+    return pos, nor, idx
 
 
 def box(half):
@@ -282,5 +324,57 @@ def main():
            "KHR_materials_volume"], [bump_normal_map(128, 4)])
 
 
+def alpha_screen():
+    # The camera at z = 2 sees exactly x, y in [-1, 1] at z = 0 (yfov = 2 atan(1/2)), where the
+    # screen is; the emitting wall behind it fills the view.
+    left = quad([-1, -1, 0], [1, 0, 0], [0, 2, 0])
+    right = quad([0, -1, 0], [1, 0, 0], [0, 2, 0])
+    # quad's corners: (x0, y0), (x1, y0), (x1, y1), (x0, y1); texture v runs down the image.
+    uv1 = [[0, 1], [1, 1], [1, 0], [0, 0]]
+    unused_uv0 = [[0.9, 0.9]] * 4
+    wall = quad([-2, -2, -0.5], [4, 0, 0], [0, 4, 0])
+    # A 4 x 4 checker in alpha: opaque where x + y is even. Read through scale (1, 2) and offset
+    # (0.25, 0), it covers the 32 x 64 pixels of the left half with 8 x 8-pixel cells at 64 x 64.
+    checker = png_rgb(4, 4, lambda x, y: (0, 0, 0, 255 if (x + y) % 2 == 0 else 0), alpha=True)
+    mask = {"name": "mask", "alphaMode": "MASK", "alphaCutoff": 0.5,
+            "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0,
+                                     "baseColorTexture": {"index": 0, "texCoord": 0, "extensions": {
+                                         "KHR_texture_transform": {"offset": [0.25, 0], "scale": [1, 2],
+                                                                   "texCoord": 1}}}}}
+    blend = {"name": "blend", "alphaMode": "BLEND",
+             "pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 0.6], "metallicFactor": 0}}
+    write("alpha_screen",
+          [("mask", 0, (left[0], left[1], left[2], unused_uv0, uv1)),
+           ("blend", 1, (right[0], right[1], right[2], None, None, [[1, 1, 1, 0.5]] * 4)),
+           ("wall", 2, wall)],
+          [mask, blend, material("wall", [0, 0, 0], 1.0)],
+          ([0, 0, 2], IDENTITY, 2 * math.atan(0.5)),
+          ["KHR_materials_emissive_strength", "KHR_texture_transform"], [checker])
+
+
+def volumes():
+    volume_ext = ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior",
+                  "KHR_materials_volume"]
+    slab = outward_box([-1, -1, -0.25], [1, 1, 0.25])
+    wall = quad([-2, -2, -1], [4, 0, 0], [0, 4, 0])
+    write("volume_slab", [("slab", 0, slab), ("wall", 1, wall)],
+          [glass("slab", ior=1.0, attenuation=([0.5, 0.25, 0.8], 0.5)), material("wall", [0, 0, 0], 1.0)],
+          ([0, 0, 3], IDENTITY, 0.1), volume_ext)
+
+    room = box(1.0)
+    lamp = quad([-0.25, 0.98, -0.25], [0.5, 0, 0], [0, 0, 0.5])
+    room = (room[0][:20], room[1][:20], room[2][:30])  # open towards the camera
+    write("absorbing_glass",
+          [("room", 0, room), ("lamp", 1, lamp),
+           ("rough", 2, uv_sphere([-0.4, -0.55, -0.2], 0.42, 24, 48)),
+           ("smoother", 3, uv_sphere([0.45, -0.6, 0.1], 0.38, 24, 48))],
+          [material("room", [0.7, 0.66, 0.6]), material("lamp", [0, 0, 0], 8.0),
+           glass("rough", roughness=0.3, attenuation=([0.9, 0.5, 0.3], 0.4)),
+           glass("smoother", roughness=0.25, attenuation=([0.3, 0.6, 0.9], 0.5))],
+          ([0, 0, 3.0], IDENTITY, 0.75), volume_ext)
+
+
 if __name__ == "__main__":
     main()
+    alpha_screen()
+    volumes()

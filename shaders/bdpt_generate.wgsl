@@ -62,7 +62,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     } else {
         let to_env = uniform_sphere(u.yz);
         let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
-        bdpt_vertices[y0_index] = point_vertex(KIND_ENVIRONMENT, to_env, -to_env, vec2<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
+        bdpt_vertices[y0_index] = point_vertex(KIND_ENVIRONMENT, to_env, -to_env, vec4<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
         if params.max_depth < 2u {
             return;
         }

@@ -49,7 +49,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     if hit.triangle == MISS {
         // A camera subpath that leaves the scene ends on the environment.
         if !light && SCENE_HAS_ENVIRONMENT {
-            var env = point_vertex(KIND_ENVIRONMENT, dir, -dir, vec2<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
+            var env = point_vertex(KIND_ENVIRONMENT, dir, -dir, vec4<f32>(0.0), NOT_EMISSIVE, beta, pdf_dir);
             if vdelta(prev) {
                 env.ng.w = DELTA;
             }
@@ -62,6 +62,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     if !x.scatters {
         return; // a one-sided back face
     }
+    beta *= x.transmittance;
     var v = surface_vertex(x, beta);
     if vkind(prev) == KIND_ENVIRONMENT {
         v.ng.w = pdf_emit(prev, v);
@@ -117,7 +118,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     // and whether the new direction is a delta lobe's.
     if SCENE_HAS_GLOSSY && bs.delta {
         bdpt_vertices[prev_index].ns.w = DELTA;
-        bdpt_vertices[index].beta.w = 1.0;
+        bdpt_vertices[index].beta.w = bitcast<f32>(bitcast<u32>(v.beta.w) | VERTEX_DELTA);
     } else {
         bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);
     }

@@ -120,12 +120,14 @@ impl Rendered {
     }
 }
 
-/// The BVH over a scene's triangles.
+/// The BVH over a scene's triangles, those of cut-out or blended materials flagged.
 pub fn build_bvh(scene: &Scene) -> Bvh {
     let tris: Vec<[Vec3; 3]> = (0..scene.triangle_count() as u32)
         .map(|t| scene.vertices(t))
         .collect();
-    bvh::build(&tris)
+    let mut bvh = bvh::build(&tris);
+    bvh.mark_alpha_tested(|t| scene.material_of(t).alpha_mode != crate::scene::AlphaMode::Opaque);
+    bvh
 }
 
 /// Renders on the CPU; `progress` hears the number of samples finished since its last call.

@@ -781,3 +781,73 @@ fn a_texture_index_that_does_not_exist_is_a_clear_error() {
     let path = write_json(dir.path(), "missing_texture.gltf", &doc);
     assert_rejected(&path, &out, &["metallicRoughnessTexture", "out of bounds"]);
 }
+
+#[test]
+fn a_negative_alpha_cutoff_is_replaced_with_a_warning() {
+    assert_material_warns(
+        "negative_cutoff",
+        json!({"name": "leaf", "alphaMode": "MASK", "alphaCutoff": -0.5}),
+        &["material 0 'leaf'", "alphaCutoff -0.5", "0.5"],
+    );
+}
+
+#[test]
+fn a_negative_attenuation_colour_is_ignored_with_a_warning() {
+    assert_material_warns(
+        "negative_attenuation_colour",
+        json!({"name": "ink", "pbrMetallicRoughness": {"roughnessFactor": 0.0},
+               "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                              "KHR_materials_volume": {"thicknessFactor": 1.0,
+                                                       "attenuationDistance": 1.0,
+                                                       "attenuationColor": [0.5, -1.0, 0.5]}}}),
+        &["material 0 'ink'", "attenuationColor", "clear"],
+    );
+}
+
+#[test]
+fn textures_on_a_third_coordinate_set_or_with_a_broken_transform_are_ignored_with_a_warning() {
+    let (dir, _out) = workspace();
+    let mut doc = gltf_json(&Prim {
+        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+        ..Prim::triangle()
+    });
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
+    let png = format!(
+        "data:image/png;base64,{}",
+        base64(&png_without_pixels(1, 1))
+    );
+    doc["images"] = json!([{ "uri": png }]);
+    doc["textures"] = json!([{ "source": 0 }]);
+    doc["materials"] = json!([{
+        "name": "decal",
+        "pbrMetallicRoughness": {
+            "baseColorTexture": {"index": 0, "texCoord": 3},
+            "metallicRoughnessTexture": {"index": 0, "extensions": {
+                "KHR_texture_transform": {"scale": [1e39, 1.0]}}}
+        }
+    }]);
+    let path = write_json(dir.path(), "decal.gltf", &doc);
+    let scene = Scene::load(&path, 8, 8).expect("loads");
+    println!("{:?}", scene.warnings);
+    for needles in [
+        &["material 0 'decal'", "base colour", "TEXCOORD_3"][..],
+        &[
+            "material 0 'decal'",
+            "metallic-roughness",
+            "KHR_texture_transform",
+            "not finite",
+        ],
+    ] {
+        assert!(
+            scene
+                .warnings
+                .iter()
+                .any(|w| needles.iter().all(|n| w.contains(n))),
+            "no warning contains all of {needles:?}: {:?}",
+            scene.warnings
+        );
+    }
+    assert!(scene.materials[0].base_color_texture.is_none());
+    assert!(scene.materials[0].metallic_roughness_texture.is_none());
+}

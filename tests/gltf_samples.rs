@@ -26,6 +26,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_volume",
+    "KHR_texture_transform",
 ];
 
 fn manifest_dir() -> PathBuf {
@@ -130,33 +131,29 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
         let subject = format!("material {i}");
         let pbr = m.pbr_metallic_roughness();
         if let Some(n) = m.normal_texture() {
-            if n.tex_coord() != 0 {
+            if n.tex_coord() > 1 {
                 features.push(Unsupported::new(&subject, "TEXCOORD_"));
             }
         }
         if m.occlusion_texture().is_some() {
             features.push(Unsupported::new(&subject, "occlusion textures"));
         }
-        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-            features.push(Unsupported::new(&subject, "alpha mode"));
-        }
         let textures = [
             pbr.base_color_texture(),
             pbr.metallic_roughness_texture(),
             m.emissive_texture(),
+            m.transmission().and_then(|t| t.transmission_texture()),
         ];
         for t in textures.into_iter().flatten() {
-            if t.tex_coord() != 0 {
+            let set = t
+                .texture_transform()
+                .and_then(|x| x.tex_coord())
+                .unwrap_or(t.tex_coord());
+            if set > 1 {
                 features.push(Unsupported::new(&subject, "TEXCOORD_"));
-            }
-            if t.texture_transform().is_some() {
-                features.push(Unsupported::new(&subject, "KHR_texture_transform"));
             }
         }
         if let Some(t) = m.transmission() {
-            if t.transmission_texture().is_some() {
-                features.push(Unsupported::new(&subject, "transmission textures"));
-            }
             let thin = m.volume().is_none_or(|v| v.thickness_factor() <= 0.0);
             if t.transmission_factor() > 0.0 && pbr.roughness_factor() > 0.0 && thin {
                 features.push(Unsupported::new(&subject, "rough thin-walled transmission"));
@@ -375,8 +372,6 @@ fn shared_samples_name_their_unsupported_features() {
             "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
             &[
                 "extension KHR_lights_punctual",
-                "material 1: alpha mode Blend",
-                "material 2: transmission textures",
                 "material 2: rough thin-walled transmission",
             ],
         ),

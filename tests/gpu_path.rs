@@ -59,6 +59,23 @@ fn same_seed_traces_the_same_paths_as_the_cpu() {
 }
 
 #[test]
+fn cut_out_and_blended_surfaces_read_their_analytic_values_on_the_gpu() {
+    // The traversal's alpha test (shared/bvh.wgsl), with TEXCOORD_1, KHR_texture_transform and
+    // COLOR_0 alpha, for every estimator: tests/common's assert_alpha_screen.
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("tests/data/scenes/alpha_screen.gltf", 64, 64);
+    for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
+        let s = RenderSettings {
+            integrator,
+            ..settings(64, 8, 44)
+        };
+        let (g, _) = render_gpu(&gpu, &scene, s, None);
+        common::assert_alpha_screen(&format!("gpu_alpha_screen_{integrator:?}"), &g.film);
+    }
+}
+
+#[test]
 fn cornell_matches_the_cpu_and_mitsuba_statistically() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };

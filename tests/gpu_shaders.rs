@@ -50,6 +50,9 @@ fn every_feature_variant_compiles() {
             transmission: bits % 3 == 2,
             emissive_textures: (bits ^ (bits >> 2)) & 1 != 0,
             normal_maps: (bits ^ (bits >> 1)) & 1 != 0,
+            uv1: (bits ^ (bits >> 3)) & 1 != 0,
+            alpha: bits % 5 < 2,
+            volumes: bits % 7 < 3,
         };
         for cpu_queues in [false, true] {
             let pre = prelude(7, features, cpu_queues);

@@ -1,6 +1,6 @@
 //! The glTF material model (src/bsdf/) on every CPU estimator: a furnace that smooth glass and a
 //! perfect mirror cannot darken, rough lobes that path, light and bdpt must agree on, and
-//! Mitsuba 3's glass and mirror scene. The wavefront traces the same paths as the CPU on these
+//! Mitsuba 3's glass and mirror scene, and cut-out and blended surfaces with analytic values. The wavefront traces the same paths as the CPU on these
 //! scenes (the same-seed tests of tests/gpu_*.rs) and is checked against Mitsuba too.
 
 mod common;
@@ -53,6 +53,57 @@ fn rough_metal_glass_and_normal_mapped_lobes_agree_across_estimators() {
     // Measured per channel: means within 0.04%, worst blocks 1.2% (light), 1.7% (bdpt).
     assert_agree("materials_light_vs_path", &light, &path, 0.01, 0.05);
     assert_agree("materials_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
+}
+
+#[test]
+fn cut_out_and_blended_surfaces_read_their_analytic_values() {
+    // alphaMode MASK through TEXCOORD_1 and KHR_texture_transform, and BLEND with factor and
+    // COLOR_0 alpha (tests/common: assert_alpha_screen). Measured: blended half 0.7009 (path),
+    // 0.7022 (light), 0.7006 (bdpt) at 64 spp.
+    let scene = load("tests/data/scenes/alpha_screen.gltf", 64, 64);
+    for (integrator, seed) in [
+        (Integrator::Path, 41),
+        (Integrator::Light, 42),
+        (Integrator::Bdpt, 43),
+    ] {
+        let film = render(&scene, integrator, 64, 8, seed);
+        common::assert_alpha_screen(&format!("alpha_screen_{integrator:?}"), &film);
+    }
+}
+
+#[test]
+fn an_absorbing_slab_transmits_its_attenuation_colour() {
+    // Index-matched glass (ior 1: straight through, no reflection) 0.5 thick with attenuation
+    // colour c at distance 0.5 reads c = exp(−σ · 0.5), σ = −ln c / 0.5, in front of a wall
+    // emitting 1 (the narrow view's rays are oblique by at most 0.07 rad: 0.2% longer paths).
+    // A light tracer cannot see through glass (its vertices there are delta).
+    let scene = load("tests/data/scenes/volume_slab.gltf", 16, 16);
+    for (integrator, seed) in [(Integrator::Path, 45), (Integrator::Bdpt, 46)] {
+        let film = render(&scene, integrator, 4, 8, seed);
+        let m = film.mean_rgb();
+        println!("volume_slab {integrator:?}: {m:.4?}");
+        for (got, want) in m.into_iter().zip([0.5, 0.25, 0.8]) {
+            assert!(
+                (got - want).abs() < 0.003 * want.max(0.1) + 0.001,
+                "{integrator:?}: the slab transmits {m:.4?}, not (0.5, 0.25, 0.8)"
+            );
+        }
+    }
+}
+
+#[test]
+fn absorbing_glass_agrees_across_estimators() {
+    // Two rough glass spheres, both absorbing: traced segments inside them and (for bdpt)
+    // connections between points inside them are attenuated the same way by every estimator.
+    // Measured per channel: means within 0.09% (light) and 0.04% (bdpt), worst blocks 4.2% and
+    // 1.4% (a light tracer sees glossy glass through its rare light paths); without the
+    // absorption a sphere's blocks are off by far more than that.
+    let scene = load("tests/data/scenes/absorbing_glass.gltf", 64, 64);
+    let path = render(&scene, Integrator::Path, 1024, 8, 47);
+    let light = render(&scene, Integrator::Light, 1024, 8, 48);
+    let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 49);
+    assert_agree("absorbing_light_vs_path", &light, &path, 0.01, 0.07);
+    assert_agree("absorbing_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
 }
 
 /// `../shared/reference/glass_mirror` (copied to tests/data/reference): the Cornell box with a

@@ -21,30 +21,34 @@ fn vertex_index(side: u32, slot: u32, i: u32) -> u32 {
     return (side * (params.max_depth + 1u) + i) * params.paths_in_flight + slot;
 }
 
-fn make_vertex(kind: u32, position: vec3<f32>, ng: vec3<f32>, ns: vec3<f32>, b: Bsdf, uv: vec2<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
+fn make_vertex(kind: u32, position: vec3<f32>, ng: vec3<f32>, ns: vec3<f32>, b: Bsdf, uv: vec4<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
     return BdptVertex(
         vec4<f32>(position, bitcast<f32>(kind)),
         vec4<f32>(ng, pdf_fwd),
         vec4<f32>(ns, 0.0),
-        vec4<f32>(beta, 0.0),
+        vec4<f32>(beta, bitcast<f32>(b.flags)),
         vec4<f32>(b.base_color, bitcast<f32>(emitter)),
         vec4<f32>(b.metallic, b.alpha, b.transmission, b.eta),
-        vec4<f32>(uv, bitcast<f32>(b.flags), 0.0),
+        uv,
     );
 }
 
 // A vertex with no surface (the camera, an emitter point, the environment).
-fn point_vertex(kind: u32, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
+fn point_vertex(kind: u32, position: vec3<f32>, normal: vec3<f32>, uv: vec4<f32>, emitter: u32, beta: vec3<f32>, pdf_fwd: f32) -> BdptVertex {
     return make_vertex(kind, position, normal, normal, lambertian_bsdf(vec3<f32>(0.0)), uv, emitter, beta, pdf_fwd);
 }
 
 fn surface_vertex(x: Interaction, beta: vec3<f32>) -> BdptVertex {
-    return make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.bsdf, x.uv, emitter_of(x.triangle), beta, 0.0);
+    var v = make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.bsdf, x.uv, emitter_of(x.triangle), beta, 0.0);
+    if SCENE_HAS_VOLUMES {
+        v.beta.w = bitcast<f32>(x.bsdf.flags | (x.material << VERTEX_MATERIAL_SHIFT) | select(0u, VERTEX_BACK, x.back));
+    }
+    return v;
 }
 
 // The subpath left v along a delta lobe.
 fn vdelta(v: BdptVertex) -> bool {
-    return v.beta.w != 0.0;
+    return (bitcast<u32>(v.beta.w) & VERTEX_DELTA) != 0u;
 }
 
 fn vkind(v: BdptVertex) -> u32 {
@@ -63,9 +67,11 @@ fn vemitter(v: BdptVertex) -> u32 {
 fn vinteraction(v: BdptVertex) -> Interaction {
     var b = lambertian_bsdf(v.base.xyz);
     if SCENE_HAS_GLOSSY {
-        b = Bsdf(v.base.xyz, v.material.x, v.material.y, v.material.z, v.material.w, bitcast<u32>(v.uv.z));
+        b = Bsdf(v.base.xyz, v.material.x, v.material.y, v.material.z, v.material.w, bitcast<u32>(v.beta.w) & ((1u << VERTEX_MATERIAL_SHIFT) - 1u));
     }
-    return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.uv.xy, b, true);
+    let bits = bitcast<u32>(v.beta.w);
+    let material = (bits & ~(VERTEX_DELTA | VERTEX_BACK)) >> VERTEX_MATERIAL_SHIFT;
+    return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.uv, b, true, vec3<f32>(1.0), material, (bits & VERTEX_BACK) != 0u);
 }
 
 // xyz: unit direction from a towards b; w: squared distance (1 when either is at infinity).
@@ -242,7 +248,7 @@ fn connection(value: vec3<f32>, pixel: u32, origin: vec4<f32>, dir: vec3<f32>, r
 
 fn camera_vertex() -> BdptVertex {
     let f = params.cam_forward.xyz;
-    return point_vertex(KIND_CAMERA, params.cam_position.xyz, f, vec2<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0), 1.0);
+    return point_vertex(KIND_CAMERA, params.cam_position.xyz, f, vec4<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0), 1.0);
 }
 
 fn is_zero(v: vec3<f32>) -> bool {
@@ -260,7 +266,7 @@ fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
         le = params.env_radiance.xyz;
     } else if vemitter(pt) != NOT_EMISSIVE {
         let w = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
-        le = emitter_radiance(vemitter(pt), pt.ng.xyz, w, pt.uv.xy);
+        le = emitter_radiance(vemitter(pt), pt.ng.xyz, w, pt.uv);
     }
     if is_zero(le) {
         return no_connection();
@@ -302,7 +308,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
         if dot(n, wc) <= 0.0 {
             side = -n;
         }
-        f = emitter_radiance(vemitter(qs), n, wc, qs.uv.xy);
+        f = emitter_radiance(vemitter(qs), n, wc, qs.uv);
         cos_q = abs(dot(n, wc));
     } else {
         // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
@@ -354,14 +360,29 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
         return no_connection();
     }
     let beta = vec3<f32>(1.0 / c.pdf_emitter);
-    var y = point_vertex(KIND_ENVIRONMENT, c.position, c.normal, vec2<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
+    var y = point_vertex(KIND_ENVIRONMENT, c.position, c.normal, vec4<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
     if is_area_emitter(c.emitter) {
-        y = point_vertex(KIND_EMITTER, c.position, c.normal, vec2<f32>(0.0), c.emitter, beta, c.pdf_emitter);
+        y = point_vertex(KIND_EMITTER, c.position, c.normal, vec4<f32>(0.0), c.emitter, beta, c.pdf_emitter);
     }
     return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(slot, t, pt, y));
 }
 
 // s, t ≥ 2: y_{s-1} and z_{t-1} joined by a shadow ray.
+// Tracer::transmittance_between: Beer-Lambert along a connection that leaves either surface
+// point into its absorbing volume (the back of its surface).
+fn transmittance_between(a: Interaction, b: Interaction) -> vec3<f32> {
+    let d = b.position - a.position;
+    let sa = load_surface_material(a.material).absorption.xyz;
+    if dot(d, select(a.ng, -a.ng, a.back)) < 0.0 && any(sa > vec3<f32>(0.0)) {
+        return beer_lambert(sa, length(d));
+    }
+    let sb = load_surface_material(b.material).absorption.xyz;
+    if dot(-d, select(b.ng, -b.ng, b.back)) < 0.0 && any(sb > vec3<f32>(0.0)) {
+        return beer_lambert(sb, length(d));
+    }
+    return vec3<f32>(1.0);
+}
+
 fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
     let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
     if vkind(pt) != KIND_SURFACE {
@@ -389,7 +410,10 @@ fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
     // The light side in importance mode: adjoint correction times |w·ns| from G.
     let cos_y = abs(dot(wo, y.ns)) * abs(dot(w, y.ng)) / abs(dot(wo, y.ng));
     let g = cos_z * cos_y / d2;
-    let value = qs.beta.xyz * fs_y * g * fs_z * pt.beta.xyz;
+    var value = qs.beta.xyz * fs_y * g * fs_z * pt.beta.xyz;
+    if SCENE_HAS_VOLUMES {
+        value *= transmittance_between(z, y);
+    }
     let start = offset_towards(z, w);
     let end = offset_towards(y, -w);
     let rev = Reverse(pdf_surface(qm, qs, pt), pdf_surface(qs, pt, pm), pdf_surface(pm, pt, qs), pdf_surface(pt, qs, qm), qs.ng.w);

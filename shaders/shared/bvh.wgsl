@@ -1,4 +1,7 @@
 // BVH traversal of src/bvh/traverse.rs: closest hit and any hit, with a fixed-size stack.
+// Hits on triangles flagged TRIANGLE_ALPHA count only where alpha_passes says the ray does not
+// pass (cut-out and blended surfaces, shared/surface.wgsl).
+#import surface
 
 // STACK_SIZE comes with the generated declarations: three entries per level of the wide tree, so
 // the traversal stack of each lane is as small as the tree allows (private arrays are costly on
@@ -66,6 +69,11 @@ fn intersect_triangle(tri: BvhTriangle, origin: vec3<f32>, dir: vec3<f32>, t_max
         return vec4<f32>(t, b1, b2, 1.0);
     }
     return vec4<f32>(0.0);
+}
+
+// Whether the ray passes its hit `h` on `tri` (Tracer::passes): only flagged triangles test.
+fn passes(tri: BvhTriangle, h: vec4<f32>, origin: vec3<f32>, dir: vec3<f32>) -> bool {
+    return SCENE_HAS_ALPHA && (tri.flags & TRIANGLE_ALPHA) != 0u && alpha_passes(tri.scene_index, h.y, h.z, origin, dir);
 }
 
 // Two children in order of entry distance.
@@ -137,7 +145,7 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
             for (var i = first; i < first + leaf_count(current); i++) {
                 let tri = load_triangle(i);
                 let h = intersect_triangle(tri, origin, dir, best.t);
-                if h.w > 0.0 {
+                if h.w > 0.0 && !passes(tri, h, origin, dir) {
                     best = Hit(h.x, h.y, h.z, tri.scene_index);
                 }
             }
@@ -186,7 +194,9 @@ fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> boo
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
-                if intersect_triangle(load_triangle(i), origin, dir, t_max).w > 0.0 {
+                let tri = load_triangle(i);
+                let h = intersect_triangle(tri, origin, dir, t_max);
+                if h.w > 0.0 && !passes(tri, h, origin, dir) {
                     return true;
                 }
             }

@@ -8,8 +8,9 @@ struct EmitterSample {
     emitter: u32,
     position: vec3<f32>,
     normal: vec3<f32>,
-    // Texture coordinates at the point (only with emissive textures in the scene).
-    uv: vec2<f32>,
+    // Texture coordinates at the point, xy: TEXCOORD_0, zw: TEXCOORD_1 (only with emissive
+    // textures in the scene).
+    uv: vec4<f32>,
     // Area emitters: p_A = p_select / area. Environment: p_select.
     pdf: f32,
     // The area emitter's record, loaded once for the caller (every table row costs a fetch).
@@ -65,8 +66,10 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
         let t0 = load_vertex(idx.x);
         let t1 = load_vertex(idx.y);
         let t2 = load_vertex(idx.z);
-        s.uv = (1.0 - b.x - b.y) * vec2<f32>(t0.position.w, t0.normal.w) + b.x * vec2<f32>(t1.position.w, t1.normal.w)
+        let b0 = 1.0 - b.x - b.y;
+        let uv0 = b0 * vec2<f32>(t0.position.w, t0.normal.w) + b.x * vec2<f32>(t1.position.w, t1.normal.w)
             + b.y * vec2<f32>(t2.position.w, t2.normal.w);
+        s.uv = vec4<f32>(uv0, b0 * t0.uv1.xy + b.x * t1.uv1.xy + b.y * t2.uv1.xy);
     }
     s.pdf = e.pdf_select / e.area;
     return s;
@@ -74,11 +77,11 @@ fn sample_emitter(u: vec3<f32>) -> EmitterSample {
 
 // Radiance leaving area emitter `e` (unit normal `n`) towards `w` at texture coordinates `uv`
 // (Scene::emitted).
-fn emitted(e: Emitter, n: vec3<f32>, w: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
+fn emitted(e: Emitter, n: vec3<f32>, w: vec3<f32>, uv: vec4<f32>) -> vec3<f32> {
     if e.two_sided != 0u || dot(n, w) > 0.0 {
         let texture = bitcast<i32>(e.radiance.w);
         if SCENE_HAS_EMISSIVE_TEXTURES && texture >= 0 {
-            return e.radiance.xyz * sample_texture(texture, uv);
+            return e.radiance.xyz * sample_texture(texture, uv).xyz;
         }
         return e.radiance.xyz;
     }
@@ -86,7 +89,7 @@ fn emitted(e: Emitter, n: vec3<f32>, w: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
 }
 
 // Radiance leaving area emitter `i` (unit normal `n`) towards `w` at `uv`.
-fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>, uv: vec2<f32>) -> vec3<f32> {
+fn emitter_radiance(i: u32, n: vec3<f32>, w: vec3<f32>, uv: vec4<f32>) -> vec3<f32> {
     return emitted(load_emitter(i), n, w, uv);
 }
 

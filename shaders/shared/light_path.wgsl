@@ -117,7 +117,7 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
     if !y.scatters {
         return out; // a one-sided back face
     }
-    var beta = (*st).beta;
+    var beta = (*st).beta * y.transmittance;
     let beta0 = (*st).beta0;
     let wo = -dir;
 

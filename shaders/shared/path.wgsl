@@ -71,6 +71,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     if !x.scatters {
         return out; // a one-sided back face
     }
+    beta *= x.transmittance;
     let wo = -dir;
 
     // Strategy 1: the BSDF-sampled ray found an emitter.

@@ -1,6 +1,7 @@
 // Surface interactions and their BSDF in world space (src/reference/surface.rs).
 #import bvh
 #import bsdf
+#import rng
 
 struct Interaction {
     position: vec3<f32>,
@@ -10,11 +11,19 @@ struct Interaction {
     ns: vec3<f32>,
     // Scene triangle index.
     triangle: u32,
-    uv: vec2<f32>,
+    // xy: TEXCOORD_0; zw: TEXCOORD_1 (scene::TexCoords).
+    uv: vec4<f32>,
     // The material at the point, in the frame of ns.
     bsdf: Bsdf,
     // False for a one-sided back face: black, but it blocks the ray.
     scatters: bool,
+    // Beer-Lambert transmittance of the segment that reached the point (below 1 where it ran
+    // inside an absorbing volume: it hit the volume's boundary from behind).
+    transmittance: vec3<f32>,
+    // The material's index, and whether the ray arrived at the back of the surface (ng, ns are
+    // the front ones reversed): where a bdpt connection reads the point's volume.
+    material: u32,
+    back: bool,
 }
 
 fn wrap_texel(i: i32, n: i32, mode: u32) -> i32 {
@@ -31,19 +40,42 @@ fn wrap_texel(i: i32, n: i32, mode: u32) -> i32 {
     return 2 * n - 1 - m;
 }
 
-fn texel(tex: Texture, x: i32, y: i32) -> vec3<f32> {
-    let xs = wrap_texel(x, i32(tex.width), tex.wrap & ((1u << WRAP_T_SHIFT) - 1u));
-    let ys = wrap_texel(y, i32(tex.height), tex.wrap >> WRAP_T_SHIFT);
-    return table_vec4(texels, tex.offset + u32(ys) * tex.width + u32(xs)).xyz;
+// The sRGB transfer function's inverse (as material::SRGB_TO_LINEAR).
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }
 
-// Bilinear lookup, as Texture::sample.
-fn sample_texture(index: i32, uv: vec2<f32>) -> vec3<f32> {
+// Texel i of the texel table: RGBA8 words, four to a row, in layers (gpu::table::LAYER_ROWS).
+fn texel_word(i: u32) -> u32 {
+    let row = i / 4u;
+    let at = vec2<u32>(row % TABLE_WIDTH, (row / TABLE_WIDTH) % TEXEL_LAYER_HEIGHT);
+    return textureLoad(texels, at, row / (TABLE_WIDTH * TEXEL_LAYER_HEIGHT))[i % 4u];
+}
+
+// Texel (x, y) of a texture, wrapped and decoded (Texture::texel): linear rgb and alpha.
+fn texel(tex: Texture, x: i32, y: i32) -> vec4<f32> {
+    let xs = wrap_texel(x, i32(tex.width), tex.flags & 0xffu);
+    let ys = wrap_texel(y, i32(tex.height), (tex.flags >> WRAP_T_SHIFT) & 0xffu);
+    let c = unpack4x8unorm(texel_word(tex.offset + u32(ys) * tex.width + u32(xs)));
+    if (tex.flags & TEXTURE_SRGB) != 0u {
+        return vec4<f32>(srgb_to_linear(c.xyz), c.w);
+    }
+    return c;
+}
+
+// A material's texture `index` at a point's texture coordinates (xy: TEXCOORD_0, zw:
+// TEXCOORD_1), through its set and transform, bilinear (Scene::texel): linear rgb and alpha.
+fn sample_texture(index: i32, uvs: vec4<f32>) -> vec4<f32> {
     let tex = load_texture(u32(index));
+    var p = uvs.xy;
+    if SCENE_HAS_UV1 && (tex.flags & TEXTURE_UV1) != 0u {
+        p = uvs.zw;
+    }
+    let uv = vec2<f32>(dot(tex.transform_u.xyz, vec3<f32>(p, 1.0)), dot(tex.transform_v.xyz, vec3<f32>(p, 1.0)));
     let x = uv.x * f32(tex.width) - 0.5;
     let y = uv.y * f32(tex.height) - 0.5;
-    if !(abs(x) < infinity() && abs(y) < infinity()) {
-        return table_vec4(texels, tex.offset).xyz;
+    if !(abs(x) < 1e9 && abs(y) < 1e9) {
+        return texel(tex, 0, 0);
     }
     let x0 = floor(x);
     let y0 = floor(y);
@@ -79,6 +111,38 @@ fn normal_mapped(n: vec3<f32>, t: vec4<f32>, texel: vec3<f32>, scale: f32) -> ve
     return mapped * inverseSqrt(ml);
 }
 
+// rng::alpha_coin: the blend's random choice for a ray and a triangle.
+fn alpha_coin(tri: u32, origin: vec3<f32>, dir: vec3<f32>) -> f32 {
+    let o = bitcast<vec3<u32>>(origin);
+    let d = bitcast<vec3<u32>>(dir);
+    return f32(pcg4d(vec4<u32>(tri, o.x ^ d.z, o.y ^ d.x, o.z ^ d.y)).x >> 8u) * (1.0 / 16777216.0);
+}
+
+// Scene::passes: a ray passes scene triangle `tri` at (b1, b2) where its base colour's alpha
+// (factor × texture × COLOR_0) is cut out (MASK) or the coin lets it through (BLEND).
+fn alpha_passes(tri: u32, b1: f32, b2: f32, origin: vec3<f32>, dir: vec3<f32>) -> bool {
+    let idx = table_row(tri_info, tri);
+    let m = load_alpha_material(idx.w);
+    let b0 = 1.0 - b1 - b2;
+    var alpha = m.alpha;
+    if SCENE_HAS_VERTEX_COLORS || (SCENE_HAS_TEXTURES && m.texture >= 0) {
+        let v0 = load_vertex(idx.x);
+        let v1 = load_vertex(idx.y);
+        let v2 = load_vertex(idx.z);
+        alpha *= b0 * v0.color.w + b1 * v1.color.w + b2 * v2.color.w;
+        if SCENE_HAS_TEXTURES && m.texture >= 0 {
+            let uv0 = b0 * vec2<f32>(v0.position.w, v0.normal.w) + b1 * vec2<f32>(v1.position.w, v1.normal.w)
+                + b2 * vec2<f32>(v2.position.w, v2.normal.w);
+            let uv = vec4<f32>(uv0, b0 * v0.uv1.xy + b1 * v1.uv1.xy + b2 * v2.uv1.xy);
+            alpha *= sample_texture(m.texture, uv).w;
+        }
+    }
+    if (m.flags & MATERIAL_ALPHA_MASK) != 0u {
+        return alpha < m.alpha_cutoff;
+    }
+    return alpha_coin(tri, origin, dir) >= alpha;
+}
+
 fn triangle_vertices(tri: u32) -> array<vec3<f32>, 3> {
     let idx = table_row(tri_info, tri);
     return array<vec3<f32>, 3>(
@@ -102,8 +166,9 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     let b0 = 1.0 - b1 - b2;
     let p = b0 * v0.position.xyz + b1 * v1.position.xyz + b2 * v2.position.xyz;
     let n = b0 * v0.normal.xyz + b1 * v1.normal.xyz + b2 * v2.normal.xyz;
-    let uv = b0 * vec2<f32>(v0.position.w, v0.normal.w) + b1 * vec2<f32>(v1.position.w, v1.normal.w)
+    let uv0 = b0 * vec2<f32>(v0.position.w, v0.normal.w) + b1 * vec2<f32>(v1.position.w, v1.normal.w)
         + b2 * vec2<f32>(v2.position.w, v2.normal.w);
+    let uv = vec4<f32>(uv0, b0 * v0.uv1.xy + b1 * v1.uv1.xy + b2 * v2.uv1.xy);
     let color = b0 * v0.color.xyz + b1 * v1.color.xyz + b2 * v2.color.xyz;
     var ns = vec3<f32>(0.0);
     let len2 = dot(n, n);
@@ -111,7 +176,7 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
         ns = n * inverseSqrt(len2);
         if SCENE_HAS_NORMAL_MAPS && SCENE_HAS_TEXTURES && material.normal_texture >= 0 {
             let t = b0 * v0.tangent + b1 * v1.tangent + b2 * v2.tangent;
-            ns = normal_mapped(ns, t, sample_texture(material.normal_texture, uv), material.normal_scale);
+            ns = normal_mapped(ns, t, sample_texture(material.normal_texture, uv).xyz, material.normal_scale);
         }
     }
     if ns.x == 0.0 && ns.y == 0.0 && ns.z == 0.0 {
@@ -125,7 +190,13 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     out.triangle = tri;
     out.uv = uv;
     out.scatters = true;
+    out.transmittance = vec3<f32>(1.0);
+    out.material = idx.w;
     let front = dot(dir, ng) <= 0.0;
+    out.back = !front;
+    if SCENE_HAS_VOLUMES && !front {
+        out.transmittance = beer_lambert(material.absorption.xyz, hit.t * length(dir));
+    }
     if !front {
         if (material.flags & MATERIAL_TWO_SIDED) == 0u {
             out.scatters = false;
@@ -138,14 +209,18 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     out.ns = ns;
     var base = material.base_color.xyz * color;
     if SCENE_HAS_TEXTURES && material.texture >= 0 {
-        base *= sample_texture(material.texture, uv);
+        base *= sample_texture(material.texture, uv).xyz;
     }
     out.bsdf = lambertian_bsdf(base);
     if SCENE_HAS_GLOSSY && (material.flags & MATERIAL_LAMBERTIAN) == 0u {
         // Material::bsdf
         var mr = vec3<f32>(1.0);
         if SCENE_HAS_TEXTURES && material.metallic_roughness_texture >= 0 {
-            mr = sample_texture(material.metallic_roughness_texture, uv);
+            mr = sample_texture(material.metallic_roughness_texture, uv).xyz;
+        }
+        var transmission = material.transmission;
+        if SCENE_HAS_TRANSMISSION && SCENE_HAS_TEXTURES && material.transmission_texture >= 0 {
+            transmission = clamp(transmission * sample_texture(material.transmission_texture, uv).x, 0.0, 1.0);
         }
         let roughness = clamp(material.roughness * mr.y, 0.0, 1.0);
         var alpha = 0.0;
@@ -156,9 +231,14 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
         if !front {
             eta = 1.0 / eta;
         }
-        out.bsdf = Bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, material.transmission, eta, material.flags & MATERIAL_THIN);
+        out.bsdf = Bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, transmission, eta, material.flags & MATERIAL_THIN);
     }
     return out;
+}
+
+// exp(-σ d) per channel; 1 where σ is 0, whatever d.
+fn beer_lambert(sigma: vec3<f32>, distance: f32) -> vec3<f32> {
+    return select(vec3<f32>(1.0), exp(-sigma * distance), sigma > vec3<f32>(0.0));
 }
 
 // Whether w lies on the same side of both normals (Interaction::agrees): directions between the

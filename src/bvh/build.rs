@@ -70,7 +70,7 @@ fn build_with(triangles: &[[Vec3; 3]], sah: bool) -> Bvh {
                 v0: a.to_array(),
                 scene_index: p.index,
                 e1: (b - a).to_array(),
-                _pad0: 0,
+                flags: 0,
                 e2: (c - a).to_array(),
                 _pad1: 0,
             }

@@ -43,11 +43,16 @@ crate::gpu::wgsl_struct::gpu_struct! {
         /// Index of the triangle in the scene.
         pub scene_index: u32,
         pub e1: [f32; 3],
-        pub _pad0: u32,
+        /// TRIANGLE_* bits.
+        pub flags: u32,
         pub e2: [f32; 3],
         pub _pad1: u32,
     }
 }
+
+/// `BvhTriangle::flags`: the triangle's material tests alpha (cut-out or blended), so a hit on
+/// it may let the ray pass (`Bvh::closest_hit_with`).
+pub const TRIANGLE_ALPHA: u32 = 1;
 
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
@@ -64,6 +69,15 @@ pub struct Ray {
 }
 
 impl Bvh {
+    /// Flags the triangles whose scene index `tested` picks with TRIANGLE_ALPHA.
+    pub fn mark_alpha_tested(&mut self, tested: impl Fn(u32) -> bool) {
+        for t in &mut self.triangles {
+            if tested(t.scene_index) {
+                t.flags |= TRIANGLE_ALPHA;
+            }
+        }
+    }
+
     /// Levels below the root of the deepest leaf (0 for a single leaf).
     pub fn depth(&self) -> u32 {
         let mut depth = vec![0u32; self.nodes.len()];

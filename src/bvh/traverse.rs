@@ -1,6 +1,6 @@
 //! CPU traversal: closest hit and any hit (shadow rays), with a fixed-size stack as on the GPU.
 
-use super::{Bvh, BvhNode, BvhTriangle, Ray};
+use super::{Bvh, BvhNode, BvhTriangle, Ray, TRIANGLE_ALPHA};
 use glam::Vec3;
 
 /// Deep enough for any tree the builder makes on scenes that fit in memory.
@@ -67,6 +67,17 @@ fn safe_inverse(d: Vec3) -> Vec3 {
 impl Bvh {
     /// The closest intersection with t in (0, ray.t_max).
     pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.closest_hit_with(ray, |_| false)
+    }
+
+    /// Whether anything intersects the ray with t in (0, ray.t_max).
+    pub fn any_hit(&self, ray: &Ray) -> bool {
+        self.any_hit_with(ray, |_| false)
+    }
+
+    /// The closest intersection with t in (0, ray.t_max), where a hit on a TRIANGLE_ALPHA
+    /// triangle counts only when `passes` says the ray does not pass it there.
+    pub fn closest_hit_with(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> Option<Hit> {
         if self.triangles.is_empty() {
             return None;
         }
@@ -84,13 +95,16 @@ impl Bvh {
                 let first = node.left_or_first as usize;
                 for tri in &self.triangles[first..first + node.count as usize] {
                     if let Some((t, b1, b2)) = intersect_triangle(tri, ray, t_max) {
-                        t_max = t;
-                        best = Some(Hit {
+                        let hit = Hit {
                             t,
                             triangle: tri.scene_index,
                             b1,
                             b2,
-                        });
+                        };
+                        if tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
+                            t_max = t;
+                            best = Some(hit);
+                        }
                     }
                 }
             } else {
@@ -127,8 +141,9 @@ impl Bvh {
         }
     }
 
-    /// Whether anything intersects the ray with t in (0, ray.t_max).
-    pub fn any_hit(&self, ray: &Ray) -> bool {
+    /// Whether anything intersects the ray with t in (0, ray.t_max) that the ray does not pass
+    /// (`closest_hit_with`).
+    pub fn any_hit_with(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> bool {
         if self.triangles.is_empty() {
             return false;
         }
@@ -147,8 +162,16 @@ impl Bvh {
             if node.is_leaf() {
                 let first = node.left_or_first as usize;
                 for tri in &self.triangles[first..first + node.count as usize] {
-                    if intersect_triangle(tri, ray, t_max).is_some() {
-                        return true;
+                    if let Some((t, b1, b2)) = intersect_triangle(tri, ray, t_max) {
+                        let hit = Hit {
+                            t,
+                            triangle: tri.scene_index,
+                            b1,
+                            b2,
+                        };
+                        if tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
+                            return true;
+                        }
                     }
                 }
             } else if sp + 2 <= STACK_SIZE {

@@ -115,6 +115,18 @@ impl Buffer {
         unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.mapped, bytes.len()) };
     }
 
+    /// Zeroes a mapped buffer from byte `from` to its end.
+    pub fn zero_from(&self, from: u64) {
+        assert!(!self.mapped.is_null() && from <= self.size);
+        unsafe {
+            std::ptr::write_bytes(
+                self.mapped.add(from as usize),
+                0,
+                (self.size - from) as usize,
+            )
+        };
+    }
+
     /// The first `count` elements of a mapped buffer.
     pub fn read<T: bytemuck::Pod>(&self, count: usize) -> Vec<T> {
         let bytes = count * std::mem::size_of::<T>();

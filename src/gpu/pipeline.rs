@@ -18,8 +18,8 @@ pub const MAX_BINDINGS: usize = 32;
 #[derive(Clone, Copy, Debug)]
 pub struct Binding {
     pub name: &'static str,
-    /// The WGSL type of a storage buffer, e.g. `array<vec4<f32>>` (unused for a table, always
-    /// `texture_storage_2d<rgba32uint, read>`).
+    /// The WGSL type: of a storage buffer's contents, e.g. `array<vec4<f32>>`, or a table's
+    /// storage image, `texture_storage_2d<rgba32uint, read>` or its `_array` form.
     pub ty: &'static str,
     pub kind: BindingKind,
 }
@@ -217,7 +217,7 @@ pub fn declarations(bindings: &[Binding]) -> String {
         let decl = match b.kind {
             BindingKind::ReadOnly => format!("var<storage, read> {}: {}", b.name, b.ty),
             BindingKind::ReadWrite => format!("var<storage, read_write> {}: {}", b.name, b.ty),
-            BindingKind::Table => format!("var {}: texture_storage_2d<rgba32uint, read>", b.name),
+            BindingKind::Table => format!("var {}: {}", b.name, b.ty),
         };
         s.push_str(&format!("@group(0) @binding({i}) {decl};\n"));
     }

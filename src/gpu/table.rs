@@ -1,5 +1,6 @@
-//! Read-only tables of 16-byte rows, kept in a 2D `rgba32uint` storage image and read with
-//! `textureLoad` (`table_row` in shaders/shared/bvh.wgsl).
+//! Read-only tables of 16-byte rows, kept in a 2D `rgba32uint` storage image (or, for the
+//! texels, a 2D array of them) and read with `textureLoad` (`table_row` and `texel_word` in
+//! shaders/shared/tables.wgsl).
 //!
 //! Why an image rather than a storage buffer: lavapipe (Mesa 22.3) compiles every storage-buffer
 //! load into a loop over the SIMD lanes, with a branch and a bounds check per lane and component,
@@ -27,41 +28,91 @@ pub struct Table {
     device: ash::Device,
 }
 
+/// Image rows of one layer of a layered table: every Vulkan device supports 2D images of 4096
+/// texels a side and 256 array layers, so a layered table holds up to 2^24 rows (256 MiB) per
+/// layer and 64 GiB in all on any device; the shader splits a row index with shifts
+/// (`texel_word` in shaders/shared/tables.wgsl).
+pub const LAYER_HEIGHT: u32 = 4096;
+/// Rows of one layer.
+pub const LAYER_ROWS: u64 = WIDTH as u64 * LAYER_HEIGHT as u64;
+
 impl Table {
     /// A device-local table holding the bytes of `data` (zero-padded to whole rows), uploaded
-    /// through a staging buffer. It stays in the GENERAL layout, in which storage images are read.
+    /// through a staging buffer: a `texture_storage_2d`, at most maxImageDimension2D image rows.
     pub fn upload<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Table> {
-        let mut bytes: Vec<u8> = bytemuck::cast_slice(data).to_vec();
-        bytes.resize(bytes.len().next_multiple_of(16), 0);
-        let rows: Vec<[u32; 4]> = bytes
-            .chunks_exact(16)
-            .map(bytemuck::pod_read_unaligned)
-            .collect();
-        let height = image_height(name, rows.len() as u64, gpu.limits.max_image_dimension2_d)?;
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let rows = bytes.len().div_ceil(16) as u64;
+        let height = image_height(name, rows, gpu.limits.max_image_dimension2_d)?;
+        let table = Table::create(
+            gpu,
+            name,
+            rows,
+            height as u32,
+            1,
+            vk::ImageViewType::TYPE_2D,
+        )?;
+        table.fill_layer(gpu, name, 0, height as u32, bytes)?;
+        Ok(table)
+    }
+
+    /// A table of any size in layers of `LAYER_ROWS` rows: a `texture_storage_2d_array` (for
+    /// the texels, which outgrow one 2D image). Each layer goes up through its own staging
+    /// buffer, so the upload needs at most one layer of host memory beside `data`.
+    pub fn upload_layered<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Table> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let rows = bytes.len().div_ceil(16) as u64;
+        let layers = layer_count(name, rows, gpu.limits.max_image_array_layers)?;
+        // A table within one layer is only as high as its rows need.
+        let height = rows.div_ceil(WIDTH as u64).clamp(1, LAYER_HEIGHT as u64) as u32;
+        let table = Table::create(
+            gpu,
+            name,
+            rows,
+            height,
+            layers,
+            vk::ImageViewType::TYPE_2D_ARRAY,
+        )?;
+        let layer_bytes = (LAYER_ROWS * 16) as usize;
+        for layer in 0..layers {
+            let from = (layer as usize * layer_bytes).min(bytes.len());
+            let to = (from + layer_bytes).min(bytes.len());
+            table.fill_layer(gpu, name, layer, height, &bytes[from..to])?;
+        }
+        Ok(table)
+    }
+
+    /// An image of `layers` layers of WIDTH × `height` rgba32uint texels, in device memory where
+    /// there is some, and its view.
+    fn create(
+        gpu: &Gpu,
+        name: &str,
+        rows: u64,
+        height: u32,
+        layers: u32,
+        view_type: vk::ImageViewType,
+    ) -> Result<Table> {
         let device = &gpu.device;
-        let extent = vk::Extent3D {
-            width: WIDTH,
-            height: height as u32,
-            depth: 1,
-        };
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(FORMAT)
-            .extent(extent)
+            .extent(extent(height))
             .mip_levels(1)
-            .array_layers(1)
+            .array_layers(layers)
             .samples(vk::SampleCountFlags::TYPE_1)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_DST)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
-        let image = unsafe { device.create_image(&info, None) }
-            .map_err(|r| vk_err(&format!("vkCreateImage '{name}'"))(r))?;
+        let image = unsafe { device.create_image(&info, None) }.map_err(|r| {
+            vk_err(&format!(
+                "vkCreateImage '{name}' ({WIDTH} x {height} x {layers} layers of 16 bytes)"
+            ))(r)
+        })?;
         let mut table = Table {
             image,
             memory: vk::DeviceMemory::null(),
             view: vk::ImageView::null(),
-            rows: rows.len() as u64,
+            rows,
             device: device.clone(),
         };
         let req = unsafe { device.get_image_memory_requirements(image) };
@@ -81,34 +132,58 @@ impl Table {
         let range = vk::ImageSubresourceRange::default()
             .aspect_mask(vk::ImageAspectFlags::COLOR)
             .level_count(1)
-            .layer_count(1);
+            .layer_count(layers);
         let view_info = vk::ImageViewCreateInfo::default()
             .image(image)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(view_type)
             .format(FORMAT)
             .subresource_range(range);
         table.view = unsafe { device.create_image_view(&view_info, None) }
             .map_err(|r| vk_err(&format!("vkCreateImageView '{name}'"))(r))?;
-
-        // The rows, padded to whole image rows, through a staging buffer.
-        let mut padded = rows.to_vec();
-        padded.resize((height * WIDTH as u64) as usize, [0; 4]);
-        let staging = Buffer::new(
-            gpu,
-            &format!("{name} (staging)"),
-            padded.len() as u64 * 16,
-            true,
-        )?;
-        staging.write(&padded);
-        gpu.copy_to_image(
-            &staging,
-            image,
-            extent,
-            range,
-            &format!("upload of '{name}'"),
-        )?;
         Ok(table)
     }
+
+    /// Uploads `bytes` (zero-padded to the layer's WIDTH × `height` rows) into layer `layer`.
+    fn fill_layer(
+        &self,
+        gpu: &Gpu,
+        name: &str,
+        layer: u32,
+        height: u32,
+        bytes: &[u8],
+    ) -> Result<()> {
+        let size = height as u64 * WIDTH as u64 * 16;
+        let staging = Buffer::new(gpu, &format!("{name} (staging)"), size, true)?;
+        staging.write(bytes);
+        staging.zero_from(bytes.len() as u64);
+        gpu.copy_to_image(
+            &staging,
+            self.image,
+            extent(height),
+            layer,
+            &format!("upload of '{name}'"),
+        )
+    }
+}
+
+fn extent(height: u32) -> vk::Extent3D {
+    vk::Extent3D {
+        width: WIDTH,
+        height,
+        depth: 1,
+    }
+}
+
+/// Layers for a layered table of `rows` rows, or an error naming the device limit it exceeds.
+fn layer_count(name: &str, rows: u64, max_layers: u32) -> Result<u32> {
+    let layers = rows.div_ceil(LAYER_ROWS).max(1);
+    if layers > max_layers as u64 {
+        return Err(Error::Vulkan(format!(
+            "table '{name}' needs {rows} rows of 16 bytes ({} MiB), more than the {max_layers} layers of {LAYER_ROWS} rows the device's 2D array images hold (maxImageArrayLayers)",
+            (rows * 16) >> 20
+        )));
+    }
+    Ok(layers as u32)
 }
 
 /// Image rows for a table of `rows` rows, or an error naming the device limit it exceeds.
@@ -134,15 +209,20 @@ impl Drop for Table {
 }
 
 impl Gpu {
-    /// Copies a buffer into a whole image, leaving it ready for shader reads, and waits.
+    /// Copies a buffer into one whole layer of an image, leaving it ready for shader reads, and waits.
     fn copy_to_image(
         &self,
         from: &Buffer,
         image: vk::Image,
         extent: vk::Extent3D,
-        range: vk::ImageSubresourceRange,
+        layer: u32,
         what: &str,
     ) -> Result<()> {
+        let range = vk::ImageSubresourceRange::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .base_array_layer(layer)
+            .level_count(1)
+            .layer_count(1);
         let layout_change = |old, new, src_stage, src_access, dst_stage, dst_access| {
             vk::ImageMemoryBarrier2::default()
                 .old_layout(old)
@@ -176,6 +256,7 @@ impl Gpu {
             .image_subresource(
                 vk::ImageSubresourceLayers::default()
                     .aspect_mask(vk::ImageAspectFlags::COLOR)
+                    .base_array_layer(layer)
                     .layer_count(1),
             )
             .image_extent(extent)];
@@ -214,6 +295,22 @@ mod tests {
             .to_string();
         assert!(
             msg.contains("bvh nodes") && msg.contains("maxImageDimension2D"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn a_layered_table_has_the_layers_its_rows_need() {
+        assert_eq!(layer_count("t", 0, 256).unwrap(), 1);
+        assert_eq!(layer_count("t", LAYER_ROWS, 256).unwrap(), 1);
+        assert_eq!(layer_count("t", LAYER_ROWS + 1, 256).unwrap(), 2);
+        // 50 textures of 4096² RGBA8 texels, four to a row: 13 layers.
+        assert_eq!(layer_count("t", 50 * 4096 * 4096 / 4, 256).unwrap(), 13);
+        let msg = layer_count("texels", 256 * LAYER_ROWS + 1, 256)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("texels") && msg.contains("maxImageArrayLayers"),
             "{msg}"
         );
     }

@@ -331,6 +331,7 @@ pub fn camera_subpath(
             break;
         };
         let Some(x) = hit else { break }; // a one-sided back face
+        beta *= x.transmittance;
         let emitter = scene.emitters.emitter_of_triangle[x.triangle as usize];
         let mut v = Vertex::new(Kind::Surface { emitter }, x.position, x.ng, beta, 0.0);
         v.it = x;
@@ -438,6 +439,7 @@ pub fn light_subpath(
         let Some(Some(y)) = tracer.intersect(origin, dir) else {
             break;
         };
+        beta *= y.transmittance;
         let prev = *out.last().expect("y0");
         let emitter = scene.emitters.emitter_of_triangle[y.triangle as usize];
         let mut v = Vertex::new(Kind::Surface { emitter }, y.position, y.ng, beta, 0.0);
@@ -631,7 +633,7 @@ pub fn connect(
             return (None, 1);
         }
         let g = cos_z * cos_y / d2;
-        let value = qs.beta * fs_y * g * fs_z * pt.beta;
+        let value = qs.beta * fs_y * g * fs_z * pt.beta * tracer.transmittance_between(z, y);
         (done(own, value, pt), 1)
     }
 }

@@ -68,7 +68,7 @@ pub fn emit(
     emitter: u32,
     y0: Vec3,
     normal: Vec3,
-    uv: glam::Vec2,
+    uv: crate::scene::TexCoords,
     pdf_area: f32,
     u_side: f32,
     u_dir: [f32; 2],
@@ -184,6 +184,7 @@ pub fn trace_light_path(
         let Some(Some(y)) = tracer.intersect(origin, dir) else {
             break; // left the scene, or a one-sided back face
         };
+        beta *= y.transmittance;
         let wo = -dir; // towards the previous vertex (the light side)
 
         // s = i + 1, t = 1: connect y_i to the camera (a delta BSDF cannot be connected).

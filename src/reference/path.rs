@@ -82,6 +82,7 @@ pub fn sample_pixel(
             break;
         };
         let Some(x) = hit else { break }; // a one-sided back face
+        beta *= x.transmittance;
         let wo = -dir;
 
         // Strategy 1: the BSDF-sampled ray found an emitter.

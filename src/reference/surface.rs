@@ -2,9 +2,9 @@
 //! BSDF (`crate::bsdf`) in world space, and ray offsets.
 
 use crate::bsdf::{Bsdf, Mode, Sample};
-use crate::bvh::{Bvh, Ray};
+use crate::bvh::{Bvh, Hit, Ray};
 use crate::sampling::warp;
-use crate::scene::Scene;
+use crate::scene::{Scene, TexCoords};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -16,6 +16,8 @@ pub struct Tracer<'a> {
     /// Offset of spawned rays from surfaces, scaled to the scene.
     epsilon: f32,
     rays: AtomicU64,
+    /// The scene has cut-out or blended surfaces: hits on them are tested.
+    alpha: bool,
 }
 
 /// A ray's hit on the side of a surface that scatters (one-sided back faces give none).
@@ -27,9 +29,12 @@ pub struct Interaction {
     /// Unit shading normal, in the same hemisphere as `ng`.
     pub ns: Vec3,
     pub triangle: u32,
-    pub uv: Vec2,
+    pub uv: TexCoords,
     /// The material at the point, in the frame of `ns`.
     pub bsdf: Bsdf,
+    /// Beer-Lambert transmittance of the segment that reached the point: less than 1 where it
+    /// ran inside an absorbing volume (it hit the volume's boundary from behind).
+    pub transmittance: Vec3,
 }
 
 impl<'a> Tracer<'a> {
@@ -40,6 +45,7 @@ impl<'a> Tracer<'a> {
             bvh,
             epsilon: 1e-5 * extent.max(1e-6),
             rays: AtomicU64::new(0),
+            alpha: scene.has_alpha(),
         }
     }
 
@@ -66,7 +72,7 @@ impl<'a> Tracer<'a> {
     /// The closest surface along a ray from `origin` in direction `dir`; `None` when it leaves
     /// the scene. The outer option is "hit anything"; the inner is "hit a scattering side".
     pub fn intersect(&self, origin: Vec3, dir: Vec3) -> Option<Option<Interaction>> {
-        let hit = self.bvh.closest_hit(&Ray {
+        let hit = self.closest_hit(&Ray {
             origin,
             dir,
             t_max: f32::INFINITY,
@@ -90,6 +96,12 @@ impl<'a> Tracer<'a> {
             ng = -ng;
             ns = -ns;
         }
+        let material = scene.material_of(hit.triangle);
+        let transmittance = if !front && material.absorbs() {
+            beer_lambert(material.absorption, hit.t * dir.length())
+        } else {
+            Vec3::ONE
+        };
         Some(Some(Interaction {
             position: attrs.position,
             ng,
@@ -97,12 +109,13 @@ impl<'a> Tracer<'a> {
             triangle: hit.triangle,
             uv: attrs.uv,
             bsdf: scene.bsdf(hit.triangle, &attrs, front),
+            transmittance,
         }))
     }
 
     /// Whether the segment from `a` to `b` is free of surfaces (endpoints already offset).
     pub fn visible(&self, a: Vec3, b: Vec3) -> bool {
-        !self.bvh.any_hit(&Ray {
+        !self.any_hit(&Ray {
             origin: a,
             dir: b - a,
             t_max: 1.0,
@@ -111,12 +124,55 @@ impl<'a> Tracer<'a> {
 
     /// Whether a ray from `a` along `dir` leaves the scene.
     pub fn escapes(&self, a: Vec3, dir: Vec3) -> bool {
-        !self.bvh.any_hit(&Ray {
+        !self.any_hit(&Ray {
             origin: a,
             dir,
             t_max: f32::INFINITY,
         })
     }
+
+    /// Beer-Lambert transmittance between two surface points a connection joins: less than 1
+    /// where the segment leaves either point into its absorbing volume (the back side of its
+    /// surface, as `intersect` decides).
+    pub fn transmittance_between(&self, a: &Interaction, b: &Interaction) -> Vec3 {
+        let d = b.position - a.position;
+        for (x, towards) in [(a, d), (b, -d)] {
+            let m = self.scene.material_of(x.triangle);
+            if m.absorbs() && towards.dot(self.scene.geometric_normal(x.triangle)) < 0.0 {
+                return beer_lambert(m.absorption, d.length());
+            }
+        }
+        Vec3::ONE
+    }
+
+    /// The closest hit the ray does not pass (`Scene::passes`: cut-out and blended surfaces).
+    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        if !self.alpha {
+            return self.bvh.closest_hit(ray);
+        }
+        self.bvh.closest_hit_with(ray, |h| self.passes(ray, h))
+    }
+
+    fn any_hit(&self, ray: &Ray) -> bool {
+        if !self.alpha {
+            return self.bvh.any_hit(ray);
+        }
+        self.bvh.any_hit_with(ray, |h| self.passes(ray, h))
+    }
+
+    fn passes(&self, ray: &Ray, h: &Hit) -> bool {
+        let coin = crate::sampling::rng::alpha_coin(h.triangle, ray.origin, ray.dir);
+        self.scene.passes(h.triangle, h.b1, h.b2, coin)
+    }
+}
+
+/// exp(−σ d) per channel; 1 where σ is 0, whatever d.
+fn beer_lambert(sigma: Vec3, distance: f32) -> Vec3 {
+    Vec3::select(
+        sigma.cmpgt(Vec3::ZERO),
+        (-sigma * distance).exp(),
+        Vec3::ONE,
+    )
 }
 
 impl Interaction {
@@ -127,8 +183,9 @@ impl Interaction {
             ng: normal,
             ns: normal,
             triangle: 0,
-            uv: Vec2::ZERO,
+            uv: [Vec2::ZERO; 2],
             bsdf: Bsdf::lambertian(Vec3::ZERO),
+            transmittance: Vec3::ONE,
         }
     }
 

@@ -45,6 +45,17 @@ pub fn to_unit_float(x: u32) -> f32 {
     (x >> 8) as f32 * (1.0 / 16_777_216.0)
 }
 
+/// The random choice of a ray passing a blended surface (`AlphaMode::Blend`): uniform in
+/// [0, 1) from the triangle and the ray's origin and direction (the traversal knows no path's
+/// sample stream). WGSL: `alpha_coin` in shaders/shared/surface.wgsl, the same words.
+pub fn alpha_coin(triangle: u32, origin: glam::Vec3, dir: glam::Vec3) -> f32 {
+    let (o, d) = (
+        origin.to_array().map(f32::to_bits),
+        dir.to_array().map(f32::to_bits),
+    );
+    to_unit_float(pcg4d([triangle, o[0] ^ d[2], o[1] ^ d[0], o[2] ^ d[1]])[0])
+}
+
 /// The random numbers of one sample of one pixel (or light path): `get4(group)` gives four.
 #[derive(Clone, Copy, Debug)]
 pub struct SampleStream {

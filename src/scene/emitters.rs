@@ -1,16 +1,16 @@
 //! The emitter table: emissive triangles and an optional uniform environment, chosen in
 //! proportion to power, with positions uniform by area.
 
-use super::Bounds;
+use super::{Bounds, TexCoords, TextureRef};
 use crate::sampling::{warp, Distribution1D};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 #[derive(Clone, Copy, Debug)]
 pub struct EmitterTriangle {
     pub triangle: u32,
     /// Emitted radiance, times `texture` at the point where there is one.
     pub radiance: Vec3,
-    pub texture: Option<u32>,
+    pub texture: Option<TextureRef>,
     /// The radiance averaged over the triangle (texture included), for its power.
     pub mean_radiance: Vec3,
     pub area: f32,
@@ -46,7 +46,7 @@ pub enum EmitterSample {
         /// Unit geometric normal of the emitting triangle (its front side).
         normal: Vec3,
         /// Texture coordinates at the point.
-        uv: Vec2,
+        uv: TexCoords,
         /// p_A(y): selection probability / area.
         pdf_area: f32,
     },
@@ -110,24 +110,26 @@ impl Emitters {
     }
 
     /// Chooses an emitter by power with `u[0]` and a point uniformly on it with `u[1..3]`;
-    /// `vertices` gives a triangle's positions and texture coordinates.
+    /// `vertices` gives a triangle's positions, `tex_coords` its texture coordinates at
+    /// barycentrics (b1, b2).
     pub fn sample(
         &self,
         u: [f32; 3],
-        vertices: impl Fn(u32) -> ([Vec3; 3], [Vec2; 3]),
+        vertices: impl Fn(u32) -> [Vec3; 3],
+        tex_coords: impl Fn(u32, f32, f32) -> TexCoords,
     ) -> EmitterSample {
         let (i, pmf) = self.distribution.sample(u[0]);
         if i == self.triangles.len() {
             return EmitterSample::Environment { pdf_select: pmf };
         }
         let e = &self.triangles[i];
-        let ([a, b, c], [ta, tb, tc]) = vertices(e.triangle);
+        let [a, b, c] = vertices(e.triangle);
         let (b1, b2) = warp::uniform_triangle([u[1], u[2]]);
         EmitterSample::Area {
             emitter: i as u32,
             position: (1.0 - b1 - b2) * a + b1 * b + b2 * c,
             normal: (b - a).cross(c - a).normalize(),
-            uv: (1.0 - b1 - b2) * ta + b1 * tb + b2 * tc,
+            uv: tex_coords(e.triangle, b1, b2),
             pdf_area: pmf / e.area,
         }
     }

@@ -1,14 +1,16 @@
 //! glTF 2.0 loading: the whole node hierarchy flattened into world-space triangles.
 //!
 //! Supported: indexed and non-indexed triangles (and strips and fans), node transforms, the first
-//! perspective camera, `pbrMetallicRoughness` (factors and textures on TEXCOORD_0), vertex
-//! colours, `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
-//! `KHR_materials_transmission` / `_ior` / `_volume` (smooth glass), normal textures (with
-//! TANGENT, or tangents generated from the texture coordinates), `doubleSided`. Everything
-//! else the file uses is named in a warning; nothing is dropped silently.
+//! perspective camera, `pbrMetallicRoughness` (factors and textures on TEXCOORD_0 or _1, with
+//! `KHR_texture_transform`), vertex colours (RGBA), `alphaMode` and `alphaCutoff`,
+//! `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
+//! `KHR_materials_transmission` (and its texture) / `_ior` / `_volume` (with attenuation),
+//! normal textures (with TANGENT, or tangents generated from the texture coordinates),
+//! `doubleSided`. Everything else the file uses is named in a warning; nothing is dropped
+//! silently.
 
 use super::emitters::{EmitterTriangle, Emitters, Environment};
-use super::{Bounds, Camera, Material, Scene, Texture, WrapMode};
+use super::{AlphaMode, Bounds, Camera, Material, Scene, Texture, TextureRef, WrapMode};
 use crate::{Error, Result};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::Mode;
@@ -21,6 +23,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_volume",
+    "KHR_texture_transform",
 ];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.
@@ -35,6 +38,8 @@ struct Loader<'a> {
     camera: Option<Camera>,
     width: u32,
     height: u32,
+    /// Some texture reads TEXCOORD_1: every vertex gets one.
+    uses_uv1: bool,
 }
 
 pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
@@ -75,6 +80,7 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         camera: None,
         width,
         height,
+        uses_uv1: false,
     };
     for ext in document.extensions_used() {
         if !SUPPORTED_EXTENSIONS.contains(&ext) {
@@ -185,27 +191,24 @@ impl Loader<'_> {
                                info: Option<gltf::texture::Info>,
                                what: &str,
                                srgb: bool|
-             -> Result<Option<u32>> {
+             -> Result<Option<TextureRef>> {
                 let Some(info) = info else { return Ok(None) };
-                if info.tex_coord() != 0 {
-                    loader.warn(format!(
-                        "{name}: {what} texture uses TEXCOORD_{}; only TEXCOORD_0 is supported, the texture is ignored",
-                        info.tex_coord()
-                    ));
-                    return Ok(None);
-                }
-                if info.texture_transform().is_some() {
-                    loader.warn(format!(
-                        "{name}: {what} texture has a KHR_texture_transform, which is not supported yet; it is ignored"
-                    ));
-                }
-                let key = (info.texture().index(), srgb);
-                if let Some(slot) = slots.get(&key) {
-                    return Ok(*slot);
-                }
-                let slot = loader.load_texture(&info.texture(), srgb, what)?;
-                slots.insert(key, slot);
-                Ok(slot)
+                let (transform, set) = match info.texture_transform() {
+                    Some(t) => (
+                        TextureRef::transform_of(t.offset(), t.rotation(), t.scale()),
+                        t.tex_coord().unwrap_or(info.tex_coord()),
+                    ),
+                    None => (TextureRef::IDENTITY, info.tex_coord()),
+                };
+                loader.texture_ref(
+                    &mut slots,
+                    &name,
+                    what,
+                    &info.texture(),
+                    srgb,
+                    set,
+                    transform,
+                )
             };
             material.base_color_texture =
                 texture(self, pbr.base_color_texture(), "base colour", true)?;
@@ -216,46 +219,42 @@ impl Loader<'_> {
                 false,
             )?;
             material.emissive_texture = texture(self, m.emissive_texture(), "emissive", true)?;
+            if let Some(t) = m.transmission() {
+                material.transmission_texture =
+                    texture(self, t.transmission_texture(), "transmission", false)?;
+            }
             if let Some(nt) = m.normal_texture() {
-                if nt.tex_coord() != 0 {
-                    self.warn(format!(
-                        "{name}: normal texture uses TEXCOORD_{}; only TEXCOORD_0 is supported, the texture is ignored",
-                        nt.tex_coord()
-                    ));
-                } else {
-                    let key = (nt.texture().index(), false);
-                    let slot = match slots.get(&key) {
-                        Some(slot) => *slot,
-                        None => {
-                            let slot = self.load_texture(&nt.texture(), false, "normal")?;
-                            slots.insert(key, slot);
-                            slot
-                        }
-                    };
-                    material.normal_texture = slot;
-                    material.normal_scale = nt.scale();
-                    if let Some(t) = slot {
-                        let zero = self.scene.textures[t as usize]
-                            .texels
-                            .iter()
-                            .filter(|c| (2.0 * **c - Vec3::ONE).length() < 1e-3)
-                            .count();
-                        if zero > 0 {
-                            self.warn(format!(
-                                "{name}: {zero} texels of its normal texture decode to zero-length normals; the interpolated normal is used there"
-                            ));
-                        }
+                // The crate reads KHR_texture_transform on texture infos only: here it is JSON.
+                let (transform, set) = match nt.extension_value("KHR_texture_transform") {
+                    Some(v) => transform_from_json(v, nt.tex_coord()),
+                    None => (TextureRef::IDENTITY, nt.tex_coord()),
+                };
+                let slot = self.texture_ref(
+                    &mut slots,
+                    &name,
+                    "normal",
+                    &nt.texture(),
+                    false,
+                    set,
+                    transform,
+                )?;
+                material.normal_texture = slot;
+                material.normal_scale = nt.scale();
+                if let Some(r) = slot {
+                    let t = &self.scene.textures[r.texture as usize];
+                    let zero = (0..t.texels.len())
+                        .filter(|&i| (2.0 * t.texel(i).truncate() - Vec3::ONE).length() < 1e-3)
+                        .count();
+                    if zero > 0 {
+                        self.warn(format!(
+                            "{name}: {zero} texels of its normal texture decode to zero-length normals; the interpolated normal is used there"
+                        ));
                     }
                 }
             }
             if let Some(t) = m.transmission() {
                 material.transmission =
                     self.unit_factor(&name, "transmissionFactor", t.transmission_factor());
-                if t.transmission_texture().is_some() {
-                    self.warn(format!(
-                        "{name}: transmission textures are not supported yet; the transmission factor is used alone"
-                    ));
-                }
             }
             if let Some(ior) = m.ior() {
                 if ior.is_finite() && ior > 0.0 {
@@ -269,10 +268,27 @@ impl Loader<'_> {
             if let Some(v) = m.volume() {
                 // A thickness of 0 (or NaN) is thin-walled.
                 material.thin_walled = v.thickness_factor().is_nan() || v.thickness_factor() <= 0.0;
-                if v.attenuation_distance().is_finite() {
-                    self.warn(format!(
-                        "{name}: volume attenuation is not supported yet; the volume is clear"
-                    ));
+                let (distance, color) = (v.attenuation_distance(), v.attenuation_color());
+                if distance.is_finite() {
+                    if distance <= 0.0 {
+                        self.warn(format!(
+                            "{name}: attenuationDistance {distance} is not positive; the volume is clear"
+                        ));
+                    } else if !color.iter().all(|c| c.is_finite() && *c >= 0.0) {
+                        self.warn(format!(
+                            "{name}: attenuationColor {color:?} is not a colour; the volume is clear"
+                        ));
+                    } else {
+                        // A colour of 0 absorbs everything: a finite coefficient that does.
+                        let c = Vec3::from(color).clamp(Vec3::splat(1e-30), Vec3::ONE);
+                        material.absorption = Vec3::from(c.to_array().map(|x| -x.ln() / distance));
+                        let c = Vec3::from(color);
+                        if c.max_element() > 1.0 {
+                            self.warn(format!(
+                                "{name}: attenuationColor {color:?} is outside [0, 1]; using it clamped"
+                            ));
+                        }
+                    }
                 }
             }
             if material.transmission > 0.0 && material.thin_walled && material.roughness > 0.0 {
@@ -285,12 +301,22 @@ impl Loader<'_> {
                     "{name}: occlusion textures are ignored (a path tracer computes occlusion)"
                 ));
             }
-            if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-                self.warn(format!(
-                    "{name}: alpha mode {:?} is not supported yet; rendered opaque",
-                    m.alpha_mode()
-                ));
-            }
+            material.base_alpha = self.unit_factor(&name, "baseColorFactor alpha", bc[3]);
+            material.alpha_mode = match m.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+                gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+                gltf::material::AlphaMode::Mask => {
+                    let cutoff = m.alpha_cutoff().unwrap_or(0.5);
+                    if cutoff.is_finite() && cutoff >= 0.0 {
+                        AlphaMode::Mask(cutoff)
+                    } else {
+                        self.warn(format!(
+                            "{name}: alphaCutoff {cutoff} is not a non-negative number; using 0.5"
+                        ));
+                        AlphaMode::Mask(0.5)
+                    }
+                }
+            };
             let c = material.base_color.to_array();
             let e = material.emission.to_array();
             if c.iter().chain(e.iter()).any(|x| !x.is_finite() || *x < 0.0) {
@@ -321,8 +347,51 @@ impl Loader<'_> {
         clamped
     }
 
-    /// Decodes a texture to linear RGB (from sRGB for colours); an image it cannot read is a
-    /// warning.
+    /// A material's reference to glTF texture `tex` through texture coordinates `set` and
+    /// `transform`, decoding the image the first time it is used with this `srgb` (`slots`); a
+    /// set other than 0 and 1 is a warning, and so is an image it cannot read.
+    #[allow(clippy::too_many_arguments)]
+    fn texture_ref(
+        &mut self,
+        slots: &mut BTreeMap<(usize, bool), Option<u32>>,
+        material: &str,
+        what: &str,
+        tex: &gltf::Texture,
+        srgb: bool,
+        set: u32,
+        transform: [[f32; 3]; 2],
+    ) -> Result<Option<TextureRef>> {
+        if set > 1 {
+            self.warn(format!(
+                "{material}: {what} texture uses TEXCOORD_{set}; only TEXCOORD_0 and TEXCOORD_1 are supported, the texture is ignored"
+            ));
+            return Ok(None);
+        }
+        if !transform.iter().flatten().all(|x| x.is_finite()) {
+            self.warn(format!(
+                "{material}: {what} texture's KHR_texture_transform is not finite; it is ignored"
+            ));
+            return Ok(None);
+        }
+        let key = (tex.index(), srgb);
+        let slot = match slots.get(&key) {
+            Some(slot) => *slot,
+            None => {
+                let slot = self.load_texture(tex, srgb, what)?;
+                slots.insert(key, slot);
+                slot
+            }
+        };
+        self.uses_uv1 |= slot.is_some() && set == 1;
+        Ok(slot.map(|texture| TextureRef {
+            texture,
+            uv_set: set,
+            transform,
+        }))
+    }
+
+    /// Reads a texture's image as RGBA8 (`srgb`: its rgb is sRGB-encoded, a colour); an image
+    /// it cannot read is a warning.
     fn load_texture(&mut self, tex: &gltf::Texture, srgb: bool, what: &str) -> Result<Option<u32>> {
         let label = format!("texture {} (image {})", tex.index(), tex.source().index());
         let data = match gltf::image::Data::from_source(
@@ -366,29 +435,25 @@ impl Loader<'_> {
         if data.pixels.len() < texel_count * stride {
             return Err(self.err(format!("{label}: image data is truncated")));
         }
-        let value = |px: &[u8], c: usize| -> f32 {
-            let c = c.min(channels - 1).min(2);
-            let v = if bytes_per_channel == 1 {
-                px[c] as f32 / 255.0
+        // 16-bit channels keep their high byte: the texel store is RGBA8 on both backends.
+        let byte = |px: &[u8], c: usize| -> u8 {
+            if bytes_per_channel == 1 {
+                px[c]
             } else {
-                u16::from_le_bytes([px[2 * c], px[2 * c + 1]]) as f32 / 65535.0
-            };
-            if srgb {
-                srgb_to_linear(v)
-            } else {
-                v
+                let v = u16::from_le_bytes([px[2 * c], px[2 * c + 1]]);
+                ((v as u32 * 255 + 32767) / 65535) as u8
             }
         };
         let texels = data
             .pixels
             .chunks_exact(stride)
             .take(texel_count)
-            .map(|px| {
-                if channels <= 2 {
-                    Vec3::splat(value(px, 0))
-                } else {
-                    Vec3::new(value(px, 0), value(px, 1), value(px, 2))
-                }
+            .map(|px| match channels {
+                // Grey, and grey with alpha.
+                1 => [byte(px, 0), byte(px, 0), byte(px, 0), 255],
+                2 => [byte(px, 0), byte(px, 0), byte(px, 0), byte(px, 1)],
+                3 => [byte(px, 0), byte(px, 1), byte(px, 2), 255],
+                _ => [byte(px, 0), byte(px, 1), byte(px, 2), byte(px, 3)],
             })
             .collect();
         let sampler = tex.sampler();
@@ -401,6 +466,7 @@ impl Loader<'_> {
             width: data.width,
             height: data.height,
             texels,
+            srgb,
             wrap_s: wrap(sampler.wrap_s()),
             wrap_t: wrap(sampler.wrap_t()),
         });
@@ -515,9 +581,12 @@ impl Loader<'_> {
         let uvs: Option<Vec<Vec2>> = reader
             .read_tex_coords(0)
             .map(|it| it.into_f32().map(Vec2::from).collect());
-        let colors: Option<Vec<Vec3>> = reader
+        let uvs1: Option<Vec<Vec2>> = reader
+            .read_tex_coords(1)
+            .map(|it| it.into_f32().map(Vec2::from).collect());
+        let colors: Option<Vec<Vec4>> = reader
             .read_colors(0)
-            .map(|it| it.into_rgb_f32().map(Vec3::from).collect());
+            .map(|it| it.into_rgba_f32().map(Vec4::from).collect());
         let tangents: Option<Vec<Vec4>> = reader
             .read_tangents()
             .map(|it| it.map(Vec4::from).collect());
@@ -525,6 +594,7 @@ impl Loader<'_> {
             ("NORMAL", normals.as_ref().map(Vec::len)),
             ("TANGENT", tangents.as_ref().map(Vec::len)),
             ("TEXCOORD_0", uvs.as_ref().map(Vec::len)),
+            ("TEXCOORD_1", uvs1.as_ref().map(Vec::len)),
             ("COLOR_0", colors.as_ref().map(Vec::len)),
         ] {
             if let Some(len) = len {
@@ -555,9 +625,8 @@ impl Loader<'_> {
             .unwrap_or(self.scene.materials.len() - 1) as u32;
         // Tangent frames where a normal texture needs them: TANGENT, or generated from the
         // texture coordinates (below). glTF's bitangent is cross(normal, tangent) · w.
-        let normal_mapped = self.scene.materials[material_index as usize]
-            .normal_texture
-            .is_some();
+        let normal_texture = self.scene.materials[material_index as usize].normal_texture;
+        let normal_mapped = normal_texture.is_some();
         let tangent_of = |i: usize| -> Vec4 {
             match (&tangents, normal_mapped) {
                 (Some(t), true) => {
@@ -597,10 +666,16 @@ impl Loader<'_> {
                 uvs.clone()
                     .unwrap_or_else(|| vec![Vec2::ZERO; vertex_count]),
             );
+            if self.uses_uv1 {
+                self.scene.uvs1.extend(
+                    uvs1.clone()
+                        .unwrap_or_else(|| vec![Vec2::ZERO; vertex_count]),
+                );
+            }
             self.scene.colors.extend(
                 colors
                     .clone()
-                    .unwrap_or_else(|| vec![Vec3::ONE; vertex_count]),
+                    .unwrap_or_else(|| vec![Vec4::ONE; vertex_count]),
             );
             self.scene
                 .tangents
@@ -629,9 +704,14 @@ impl Loader<'_> {
                     self.scene
                         .uvs
                         .push(uvs.as_ref().map(|u| u[i as usize]).unwrap_or(Vec2::ZERO));
+                    if self.uses_uv1 {
+                        self.scene
+                            .uvs1
+                            .push(uvs1.as_ref().map(|u| u[i as usize]).unwrap_or(Vec2::ZERO));
+                    }
                     self.scene
                         .colors
-                        .push(colors.as_ref().map(|c| c[i as usize]).unwrap_or(Vec3::ONE));
+                        .push(colors.as_ref().map(|c| c[i as usize]).unwrap_or(Vec4::ONE));
                     self.scene.tangents.push(tangent_of(i as usize));
                 }
                 [v, v + 1, v + 2]
@@ -641,8 +721,8 @@ impl Loader<'_> {
             self.scene.triangles.push(tri);
             self.scene.triangle_material.push(material_index);
         }
-        if normal_mapped && tangents.is_none() {
-            generate_tangents(&mut self.scene, first_triangle);
+        if let (Some(r), None) = (normal_texture, &tangents) {
+            generate_tangents(&mut self.scene, first_triangle, &r);
         }
         Ok(())
     }
@@ -671,10 +751,8 @@ impl Loader<'_> {
         let mut emissive = Vec::new();
         for (t, &m) in scene.triangle_material.iter().enumerate() {
             let m = &scene.materials[m as usize];
-            let mean_radiance = match m.emissive_texture {
-                Some(tex) if m.is_emissive() => {
-                    m.emission * mean_over_triangle(&scene, t as u32, &scene.textures[tex as usize])
-                }
+            let mean_radiance = match &m.emissive_texture {
+                Some(r) if m.is_emissive() => m.emission * mean_over_triangle(&scene, t as u32, r),
                 _ => m.emission,
             };
             if m.is_emissive() {
@@ -720,15 +798,24 @@ impl Loader<'_> {
 /// handedness of −∂p/∂v). Not MikkTSpace, which the mikktspace crate would give but which is not
 /// among the crates this build can fetch: on a smooth mesh with continuous coordinates the two
 /// differ little, at UV seams they may.
-fn generate_tangents(scene: &mut Scene, first: usize) {
+fn generate_tangents(scene: &mut Scene, first: usize, normal_texture: &TextureRef) {
     let mut dp_du = std::collections::HashMap::<u32, (Vec3, Vec3)>::new();
+    // The coordinates the normal texture reads, transform included.
+    let uv = |v: usize| {
+        let uv1 = if scene.uses_uv1() {
+            scene.uvs1[v]
+        } else {
+            Vec2::ZERO
+        };
+        normal_texture.uv([scene.uvs[v], uv1])
+    };
     for tri in &scene.triangles[first..] {
         let [a, b, c] = tri.map(|i| i as usize);
         let (e1, e2) = (
             scene.positions[b] - scene.positions[a],
             scene.positions[c] - scene.positions[a],
         );
-        let (d1, d2) = (scene.uvs[b] - scene.uvs[a], scene.uvs[c] - scene.uvs[a]);
+        let (d1, d2) = (uv(b) - uv(a), uv(c) - uv(a));
         let det = d1.x * d2.y - d2.x * d1.y;
         if det.abs() < 1e-20 || !det.is_finite() {
             continue; // degenerate coordinates: no direction to follow
@@ -761,16 +848,17 @@ fn generate_tangents(scene: &mut Scene, first: usize) {
 /// A texture's mean over a triangle's texture coordinates, from a fixed lattice of points (a
 /// weight for choosing emitters by power: any positive estimate keeps the estimators unbiased,
 /// and a triangle it reads as black is still found by paths that hit it).
-fn mean_over_triangle(scene: &Scene, tri: u32, texture: &Texture) -> Vec3 {
+fn mean_over_triangle(scene: &Scene, tri: u32, texture: &TextureRef) -> Vec3 {
     const N: u32 = 8;
-    let uv = scene.triangles[tri as usize].map(|i| scene.uvs[i as usize]);
     let mut sum = Vec3::ZERO;
     let mut count = 0;
     for i in 0..N {
         for j in 0..N - i {
             let b1 = (i as f32 + 1.0 / 3.0) / N as f32;
             let b2 = (j as f32 + 1.0 / 3.0) / N as f32;
-            sum += texture.sample((1.0 - b1 - b2) * uv[0] + b1 * uv[1] + b2 * uv[2]);
+            sum += scene
+                .texel(texture, scene.tex_coords(tri, b1, b2))
+                .truncate();
             count += 1;
         }
     }
@@ -796,10 +884,25 @@ fn assemble_triangles(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
     }
 }
 
-fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
+/// KHR_texture_transform's matrix and texture coordinate set from its JSON (on a normal
+/// texture, where the crate does not read it); `set` where it names none.
+fn transform_from_json(v: &gltf::json::Value, set: u32) -> ([[f32; 3]; 2], u32) {
+    let pair = |key: &str, default: [f32; 2]| -> [f32; 2] {
+        match v.get(key).and_then(|a| a.as_array()) {
+            Some(a) if a.len() == 2 => [0, 1].map(|i| a[i].as_f64().map_or(f32::NAN, |x| x as f32)),
+            Some(_) => [f32::NAN; 2],
+            None => default,
+        }
+    };
+    let rotation = v
+        .get("rotation")
+        .map_or(0.0, |r| r.as_f64().map_or(f32::NAN, |x| x as f32));
+    let set = v
+        .get("texCoord")
+        .and_then(|t| t.as_u64())
+        .map_or(set, |t| t.min(u32::MAX as u64) as u32);
+    (
+        TextureRef::transform_of(pair("offset", [0.0; 2]), rotation, pair("scale", [1.0; 2])),
+        set,
+    )
 }

@@ -3,30 +3,39 @@
 
 use crate::bsdf::microfacet::MIN_ALPHA;
 use crate::bsdf::Bsdf;
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
+use std::sync::LazyLock;
 
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
     /// Base colour (linear RGB), multiplied by the texture and vertex colours.
     pub base_color: Vec3,
-    pub base_color_texture: Option<u32>,
+    /// The base colour's alpha factor (multiplied by the texture's and vertex colours' alpha).
+    pub base_alpha: f32,
+    pub alpha_mode: AlphaMode,
+    pub base_color_texture: Option<TextureRef>,
     pub metallic: f32,
     pub roughness: f32,
     /// Linear texture whose blue channel scales metallic and green roughness.
-    pub metallic_roughness_texture: Option<u32>,
-    /// `KHR_materials_transmission`: the fraction of the dielectric base that is glass.
+    pub metallic_roughness_texture: Option<TextureRef>,
+    /// `KHR_materials_transmission`: the fraction of the dielectric base that is glass, times
+    /// the red channel of `transmission_texture` (linear).
     pub transmission: f32,
+    pub transmission_texture: Option<TextureRef>,
     /// `KHR_materials_ior`, inside over outside (the front side is outside).
     pub ior: f32,
     /// Without `KHR_materials_volume` (thickness 0) a transmissive surface is thin-walled.
     pub thin_walled: bool,
+    /// `KHR_materials_volume`'s Beer-Lambert absorption coefficient inside the volume, per unit
+    /// of world length: −ln(attenuationColor) / attenuationDistance (0: clear).
+    pub absorption: Vec3,
     /// Emitted radiance (linear RGB): emissiveFactor × emissiveStrength.
     pub emission: Vec3,
     /// sRGB texture that multiplies `emission`.
-    pub emissive_texture: Option<u32>,
+    pub emissive_texture: Option<TextureRef>,
     /// Linear tangent-space normal texture, its x and y scaled by `normal_scale`.
-    pub normal_texture: Option<u32>,
+    pub normal_texture: Option<TextureRef>,
     pub normal_scale: f32,
     /// Both sides scatter and emit; otherwise the back side is black (but still occludes).
     /// A transmissive material scatters on both sides whatever this says.
@@ -40,13 +49,17 @@ impl Default for Material {
         Material {
             name: "default".into(),
             base_color: Vec3::ONE,
+            base_alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
             base_color_texture: None,
             metallic: 1.0,
             roughness: 1.0,
             metallic_roughness_texture: None,
             transmission: 0.0,
+            transmission_texture: None,
             ior: 1.5,
             thin_walled: true,
+            absorption: Vec3::ZERO,
             emission: Vec3::ZERO,
             emissive_texture: None,
             normal_texture: None,
@@ -80,14 +93,20 @@ impl Material {
             && self.transmission == 0.0
     }
 
+    /// The material bounds a volume that absorbs (`absorption`): glass with a volume.
+    pub fn absorbs(&self) -> bool {
+        self.transmission > 0.0 && !self.thin_walled && self.absorption.max_element() > 0.0
+    }
+
     /// Both sides scatter.
     pub fn two_sided(&self) -> bool {
         self.double_sided || self.transmission > 0.0
     }
 
-    /// The BSDF at a point with base colour `base` (factor × texture × vertex colour) and
-    /// metallic-roughness texel `mr` (white where untextured), hit from the front or not.
-    pub fn bsdf(&self, base: Vec3, mr: Vec3, front: bool) -> Bsdf {
+    /// The BSDF at a point with base colour `base` (factor × texture × vertex colour),
+    /// metallic-roughness texel `mr` and transmission texel `tr` (white where untextured), hit
+    /// from the front or not.
+    pub fn bsdf(&self, base: Vec3, mr: Vec3, tr: f32, front: bool) -> Bsdf {
         if self.is_lambertian() {
             return Bsdf::lambertian(base);
         }
@@ -101,11 +120,70 @@ impl Material {
             base_color: base,
             metallic: (self.metallic * mr.z).clamp(0.0, 1.0),
             alpha,
-            transmission: self.transmission,
+            transmission: (self.transmission * tr).clamp(0.0, 1.0),
             eta: if front { self.ior } else { 1.0 / self.ior },
             thin: self.thin_walled,
             lambertian: false,
         }
+    }
+}
+
+/// glTF's `alphaMode`: how the base colour's alpha (factor × texture × COLOR_0) makes a
+/// surface transparent. A transparent point is not there: rays pass it inside the traversal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored.
+    Opaque,
+    /// Cut out where alpha < `alphaCutoff`.
+    Mask(f32),
+    /// Stochastic opacity: a ray stops with probability alpha, a random choice per ray and
+    /// triangle (`crate::sampling::rng::alpha_coin`), which in expectation is alpha blending.
+    Blend,
+}
+
+/// A material's use of a texture: which image, which texture coordinates, and
+/// `KHR_texture_transform`'s affine map of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureRef {
+    /// Index into `Scene::textures`.
+    pub texture: u32,
+    /// 0: TEXCOORD_0, 1: TEXCOORD_1.
+    pub uv_set: u32,
+    /// uv' = (r0 · (u, v, 1), r1 · (u, v, 1)): KHR_texture_transform's
+    /// translation × rotation × scale, the identity without it.
+    pub transform: [[f32; 3]; 2],
+}
+
+impl TextureRef {
+    pub const IDENTITY: [[f32; 3]; 2] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+
+    pub fn new(texture: u32) -> TextureRef {
+        TextureRef {
+            texture,
+            uv_set: 0,
+            transform: Self::IDENTITY,
+        }
+    }
+
+    /// KHR_texture_transform's matrix: T(offset) · R(rotation) · S(scale), where the rotation
+    /// turns uv by `rotation` radians counter-clockwise in the image (clockwise in uv, whose v
+    /// runs down), as the extension's reference code.
+    pub fn transform_of(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[f32; 3]; 2] {
+        let (s, c) = rotation.sin_cos();
+        [
+            [c * scale[0], s * scale[1], offset[0]],
+            [-s * scale[0], c * scale[1], offset[1]],
+        ]
+    }
+
+    /// The texture coordinates this reference reads, of the point's `uv` sets.
+    pub fn uv(&self, uv: [Vec2; 2]) -> Vec2 {
+        let p = uv[self.uv_set as usize & 1];
+        let [r0, r1] = self.transform;
+        Vec2::new(
+            r0[0] * p.x + r0[1] * p.y + r0[2],
+            r1[0] * p.x + r1[1] * p.y + r1[2],
+        )
     }
 }
 
@@ -133,25 +211,54 @@ impl WrapMode {
     }
 }
 
-/// A linear RGB texture, sampled bilinearly.
+/// An 8-bit RGBA texture as its image stores it, sampled bilinearly. A colour texture's rgb is
+/// sRGB-encoded and decoded texel by texel when read (as a GPU's sRGB formats are), so a texel
+/// takes 4 bytes on both backends; alpha is always linear.
 #[derive(Clone, Debug)]
 pub struct Texture {
     pub width: u32,
     pub height: u32,
-    /// Row 0 is the top of the image (uv v = 0), as in glTF.
-    pub texels: Vec<Vec3>,
+    /// RGBA8; row 0 is the top of the image (uv v = 0), as in glTF.
+    pub texels: Vec<[u8; 4]>,
+    /// rgb is sRGB-encoded (colour textures).
+    pub srgb: bool,
     pub wrap_s: WrapMode,
     pub wrap_t: WrapMode,
 }
 
+/// The sRGB transfer function's inverse for every 8-bit value (IEC 61966-2-1).
+static SRGB_TO_LINEAR: LazyLock<[f32; 256]> = LazyLock::new(|| {
+    std::array::from_fn(|i| {
+        let v = i as f32 / 255.0;
+        if v <= 0.04045 {
+            v / 12.92
+        } else {
+            ((v + 0.055) / 1.055).powf(2.4)
+        }
+    })
+});
+
 impl Texture {
-    pub fn sample(&self, uv: Vec2) -> Vec3 {
+    /// Texel `i`, decoded: linear rgb and alpha.
+    pub fn texel(&self, i: usize) -> Vec4 {
+        let [r, g, b, a] = self.texels[i];
+        let unorm = |c: u8| c as f32 / 255.0;
+        if self.srgb {
+            let lut = &*SRGB_TO_LINEAR;
+            Vec4::new(lut[r as usize], lut[g as usize], lut[b as usize], unorm(a))
+        } else {
+            Vec4::new(unorm(r), unorm(g), unorm(b), unorm(a))
+        }
+    }
+
+    /// The bilinear interpolation of the decoded texels about `uv`: linear rgb and alpha.
+    pub fn sample(&self, uv: Vec2) -> Vec4 {
         let (w, h) = (self.width as i64, self.height as i64);
         // Clamped so the integer texel coordinates below cannot overflow.
         let x = (uv.x * w as f32 - 0.5).clamp(-1e9, 1e9);
         let y = (uv.y * h as f32 - 0.5).clamp(-1e9, 1e9);
         if !x.is_finite() || !y.is_finite() {
-            return self.texels[0];
+            return self.texel(0);
         }
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
@@ -159,7 +266,7 @@ impl Texture {
         let at = |xi: i64, yi: i64| {
             let xs = self.wrap_s.apply(xi, w);
             let ys = self.wrap_t.apply(yi, h);
-            self.texels[ys * self.width as usize + xs]
+            self.texel(ys * self.width as usize + xs)
         };
         let top = at(x0, y0).lerp(at(x0 + 1, y0), fx);
         let bottom = at(x0, y0 + 1).lerp(at(x0 + 1, y0 + 1), fx);
@@ -177,5 +284,44 @@ mod tests {
         assert_eq!(WrapMode::ClampToEdge.apply(7, 4), 3);
         assert_eq!(WrapMode::MirroredRepeat.apply(4, 4), 3);
         assert_eq!(WrapMode::MirroredRepeat.apply(-1, 4), 0);
+    }
+
+    #[test]
+    fn srgb_texels_decode_to_linear() {
+        let t = Texture {
+            width: 2,
+            height: 1,
+            texels: vec![[0, 128, 255, 51], [10, 10, 10, 10]],
+            srgb: true,
+            wrap_s: WrapMode::Repeat,
+            wrap_t: WrapMode::Repeat,
+        };
+        let c = t.texel(0);
+        assert_eq!(c.x, 0.0);
+        assert!((c.y - 0.21586).abs() < 1e-4, "{c}");
+        assert_eq!(c.z, 1.0);
+        assert!((c.w - 0.2).abs() < 1e-6, "alpha stays linear: {c}");
+        assert!((t.texel(1).x - 10.0 / 255.0 / 12.92).abs() < 1e-7);
+    }
+
+    #[test]
+    fn texture_transform_follows_the_extension() {
+        // KHR_texture_transform's example: offset (0.5, 0), rotation π/2, scale (2, 1).
+        let r = TextureRef {
+            texture: 0,
+            uv_set: 1,
+            transform: TextureRef::transform_of(
+                [0.5, 0.0],
+                std::f32::consts::FRAC_PI_2,
+                [2.0, 1.0],
+            ),
+        };
+        let uv = r.uv([Vec2::ZERO, Vec2::new(0.25, 0.5)]);
+        // scale: (0.5, 0.5); rotate: (c·x + s·y, −s·x + c·y) = (0.5, −0.5); offset: (1.0, −0.5).
+        assert!((uv - Vec2::new(1.0, -0.5)).length() < 1e-6, "{uv}");
+        assert_eq!(
+            TextureRef::new(3).uv([Vec2::new(0.1, 0.2), Vec2::ZERO]),
+            Vec2::new(0.1, 0.2)
+        );
     }
 }

@@ -7,7 +7,7 @@ pub mod material;
 
 pub use camera::Camera;
 pub use emitters::{EmitterSample, Emitters, Environment};
-pub use material::{Material, Texture, WrapMode};
+pub use material::{AlphaMode, Material, Texture, TextureRef, WrapMode};
 
 use crate::bsdf::Bsdf;
 use crate::{Error, Result};
@@ -17,6 +17,10 @@ use std::path::Path;
 /// The largest image rendered (2^28 pixels: a 3 GiB film), so pixel indices fit in u32.
 pub const MAX_PIXELS: u64 = 1 << 28;
 
+/// A point's two sets of texture coordinates, TEXCOORD_0 and TEXCOORD_1 (zero where a mesh has
+/// none); a `TextureRef` says which one a texture reads.
+pub type TexCoords = [Vec2; 2];
+
 /// Triangle meshes flattened into world-space arrays, one material per triangle.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
@@ -24,8 +28,10 @@ pub struct Scene {
     /// Shading normals, unit length, one per vertex.
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
-    /// Linear RGB vertex colours (COLOR_0), white where the mesh has none.
-    pub colors: Vec<Vec3>,
+    /// TEXCOORD_1 where a texture reads it (`uses_uv1`), else empty.
+    pub uvs1: Vec<Vec2>,
+    /// Linear RGBA vertex colours (COLOR_0), opaque white where the mesh has none.
+    pub colors: Vec<Vec4>,
     /// Tangents (xyz, w = handedness of the bitangent) where a normal texture needs them,
     /// zero elsewhere.
     pub tangents: Vec<Vec4>,
@@ -149,18 +155,50 @@ impl Scene {
         &self.materials[self.triangle_material[tri as usize] as usize]
     }
 
+    /// Some material is cut out or blended by its alpha (`AlphaMode`).
+    pub fn has_alpha(&self) -> bool {
+        self.materials
+            .iter()
+            .any(|m| m.alpha_mode != AlphaMode::Opaque)
+    }
+
+    /// Some texture reads TEXCOORD_1.
+    pub fn uses_uv1(&self) -> bool {
+        !self.uvs1.is_empty()
+    }
+
+    /// Both texture coordinate sets at barycentrics (b1, b2) of a triangle.
+    pub fn tex_coords(&self, tri: u32, b1: f32, b2: f32) -> TexCoords {
+        let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
+        let b0 = 1.0 - b1 - b2;
+        let at = |uvs: &[Vec2]| b0 * uvs[i0] + b1 * uvs[i1] + b2 * uvs[i2];
+        [
+            at(&self.uvs),
+            if self.uses_uv1() {
+                at(&self.uvs1)
+            } else {
+                Vec2::ZERO
+            },
+        ]
+    }
+
+    /// The texel `r` reads at texture coordinates `uv`: linear rgb and alpha.
+    pub fn texel(&self, r: &TextureRef, uv: TexCoords) -> Vec4 {
+        self.textures[r.texture as usize].sample(r.uv(uv))
+    }
+
     /// Shading attributes at barycentrics (b1, b2) of a triangle.
     pub fn interpolate(&self, tri: u32, b1: f32, b2: f32) -> SurfaceAttributes {
         let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
         let b0 = 1.0 - b1 - b2;
         let p = b0 * self.positions[i0] + b1 * self.positions[i1] + b2 * self.positions[i2];
         let n = b0 * self.normals[i0] + b1 * self.normals[i1] + b2 * self.normals[i2];
-        let uv = b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2];
+        let uv = self.tex_coords(tri, b1, b2);
         let color = b0 * self.colors[i0] + b1 * self.colors[i1] + b2 * self.colors[i2];
         let mut shading_normal = n.normalize_or_zero();
-        if let Some(t) = self.material_of(tri).normal_texture {
+        if let Some(r) = &self.material_of(tri).normal_texture {
             let tangent = b0 * self.tangents[i0] + b1 * self.tangents[i1] + b2 * self.tangents[i2];
-            let texel = self.textures[t as usize].sample(uv);
+            let texel = self.texel(r, uv).truncate();
             let scale = self.material_of(tri).normal_scale;
             shading_normal = normal_mapped(shading_normal, tangent, texel, scale);
         }
@@ -168,41 +206,69 @@ impl Scene {
             position: p,
             shading_normal,
             uv,
-            color,
+            color: color.truncate(),
+        }
+    }
+
+    /// The base colour's alpha at barycentrics (b1, b2) of a triangle: factor × texture × COLOR_0.
+    pub fn alpha(&self, tri: u32, b1: f32, b2: f32) -> f32 {
+        let m = self.material_of(tri);
+        let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
+        let b0 = 1.0 - b1 - b2;
+        let mut alpha = m.base_alpha
+            * (b0 * self.colors[i0].w + b1 * self.colors[i1].w + b2 * self.colors[i2].w);
+        if let Some(r) = &m.base_color_texture {
+            alpha *= self.texel(r, self.tex_coords(tri, b1, b2)).w;
+        }
+        alpha
+    }
+
+    /// Whether a ray passes triangle `tri` at barycentrics (b1, b2): cut out (MASK), or not
+    /// stopped by the blend's random choice `coin` in [0, 1) (BLEND).
+    pub fn passes(&self, tri: u32, b1: f32, b2: f32, coin: f32) -> bool {
+        match self.material_of(tri).alpha_mode {
+            AlphaMode::Opaque => false,
+            AlphaMode::Mask(cutoff) => self.alpha(tri, b1, b2) < cutoff,
+            AlphaMode::Blend => coin >= self.alpha(tri, b1, b2),
         }
     }
 
     /// The BSDF of a triangle at a point, hit from its front or back: base colour = factor ×
-    /// texture × vertex colour; metallic and roughness = factors × their texture.
+    /// texture × vertex colour; metallic, roughness and transmission = factors × their texture.
     pub fn bsdf(&self, tri: u32, attrs: &SurfaceAttributes, front: bool) -> Bsdf {
         let m = self.material_of(tri);
         let mut base = m.base_color * attrs.color;
-        if let Some(t) = m.base_color_texture {
-            base *= self.textures[t as usize].sample(attrs.uv);
+        if let Some(r) = &m.base_color_texture {
+            base *= self.texel(r, attrs.uv).truncate();
         }
-        let mr = match m.metallic_roughness_texture {
-            Some(t) => self.textures[t as usize].sample(attrs.uv),
+        let mr = match &m.metallic_roughness_texture {
+            Some(r) => self.texel(r, attrs.uv).truncate(),
             None => Vec3::ONE,
         };
-        m.bsdf(base, mr, front)
+        let tr = m
+            .transmission_texture
+            .as_ref()
+            .map_or(1.0, |r| self.texel(r, attrs.uv).x);
+        m.bsdf(base, mr, tr, front)
     }
 
     /// Radiance leaving area emitter `emitter` (unit normal `n`) towards `w`, at texture
     /// coordinates `uv`.
-    pub fn emitted(&self, emitter: u32, n: Vec3, w: Vec3, uv: Vec2) -> Vec3 {
+    pub fn emitted(&self, emitter: u32, n: Vec3, w: Vec3, uv: TexCoords) -> Vec3 {
         let le = self.emitters.radiance(emitter, n, w);
-        match self.emitters.triangles[emitter as usize].texture {
-            Some(t) if le != Vec3::ZERO => le * self.textures[t as usize].sample(uv),
+        match &self.emitters.triangles[emitter as usize].texture {
+            Some(r) if le != Vec3::ZERO => le * self.texel(r, uv).truncate(),
             _ => le,
         }
     }
 
     /// Chooses an emitter point (`Emitters::sample`).
     pub fn sample_emitter(&self, u: [f32; 3]) -> EmitterSample {
-        self.emitters.sample(u, |t| {
-            let idx = self.triangles[t as usize].map(|i| i as usize);
-            (idx.map(|i| self.positions[i]), idx.map(|i| self.uvs[i]))
-        })
+        self.emitters.sample(
+            u,
+            |t| self.vertices(t),
+            |t, b1, b2| self.tex_coords(t, b1, b2),
+        )
     }
 }
 
@@ -224,6 +290,7 @@ pub fn normal_mapped(n: Vec3, t: Vec4, texel: Vec3, scale: f32) -> Vec3 {
 pub struct SurfaceAttributes {
     pub position: Vec3,
     pub shading_normal: Vec3,
-    pub uv: Vec2,
+    pub uv: TexCoords,
+    /// COLOR_0's rgb.
     pub color: Vec3,
 }

@@ -7,7 +7,7 @@ use crate::gpu::wgsl_struct::{
     declaration, field_loader, gpu_struct, loader, Field, GpuStruct, Read,
 };
 use crate::reference::Tracer;
-use crate::scene::{Scene, WrapMode};
+use crate::scene::{AlphaMode, Scene, TextureRef, WrapMode};
 
 gpu_struct! {
     /// Per-dispatch constants (16 bytes of push constants; the host pushes them as
@@ -59,10 +59,12 @@ gpu_struct! {
         pub position: [f32; 4],
         /// xyz: shading normal; w: texture v.
         pub normal: [f32; 4],
-        /// rgb: vertex colour.
+        /// rgba: vertex colour.
         pub color: [f32; 4],
         /// xyz: tangent, w: its bitangent's handedness (where a normal texture needs it).
         pub tangent: [f32; 4],
+        /// xy: TEXCOORD_1 (where a texture reads it); zw: unused.
+        pub uv1: [f32; 4],
     }
 }
 
@@ -85,17 +87,33 @@ gpu_struct! {
         /// Index into `textures`, or -1: the tangent-space normal texture.
         pub normal_texture: i32,
         pub normal_scale: f32,
+        /// Index into `textures`, or -1: its red channel scales `transmission`.
+        pub transmission_texture: i32,
+        /// The base colour's alpha factor (MATERIAL_ALPHA_MASK or _BLEND).
+        pub alpha: f32,
+        /// MATERIAL_ALPHA_MASK: alpha below it is cut out.
+        pub alpha_cutoff: f32,
+        pub unused: u32,
+        /// rgb: the volume's Beer-Lambert absorption coefficient (Material::absorption, zero
+        /// unless the material absorbs); w: unused.
+        pub absorption: [f32; 4],
     }
 }
 
 gpu_struct! {
+    /// A material's use of a texture (`scene::TextureRef`): the image, how it is read, and the
+    /// texture coordinates' transform. Images that several uses share are stored once.
     "Texture" pub struct GpuTexture {
         pub width: u32,
         pub height: u32,
-        /// First texel in `texels`.
+        /// First texel in `texels` (RGBA8, one u32 each).
         pub offset: u32,
-        /// wrap_s | wrap_t << WRAP_T_SHIFT, each a WRAP_* mode.
-        pub wrap: u32,
+        /// wrap_s | wrap_t << WRAP_T_SHIFT (each a WRAP_* mode) | TEXTURE_SRGB | TEXTURE_UV1.
+        pub flags: u32,
+        /// KHR_texture_transform: u' = dot(transform_u.xyz, (u, v, 1)).
+        pub transform_u: [f32; 4],
+        /// v' = dot(transform_v.xyz, (u, v, 1)).
+        pub transform_v: [f32; 4],
     }
 }
 
@@ -138,15 +156,16 @@ gpu_struct! {
         pub ng: [f32; 4],
         /// xyz: shading normal; w: pdf_rev.
         pub ns: [f32; 4],
-        /// rgb: throughput up to and including this vertex (1 / p for y0); w: 1 when the
-        /// subpath left this vertex along a delta lobe, else 0.
+        /// rgb: throughput up to and including this vertex (1 / p for y0); w (bits): the BSDF's
+        /// flags, the material << VERTEX_MATERIAL_SHIFT, VERTEX_BACK when the subpath arrived
+        /// at the back of the surface, VERTEX_DELTA when it left along a delta lobe.
         pub beta: [f32; 4],
         /// rgb: base colour; w: area emitter index (bits), or NOT_EMISSIVE.
         pub base: [f32; 4],
         /// The rest of the BSDF (shared/bsdf.wgsl's Bsdf): x: metallic; y: α; z: transmission;
         /// w: η.
         pub material: [f32; 4],
-        /// xy: texture coordinates; z: the BSDF's flags (bits); w: unused.
+        /// xy: TEXCOORD_0; zw: TEXCOORD_1.
         pub uv: [f32; 4],
     }
 }
@@ -157,6 +176,30 @@ pub const MATERIAL_TWO_SIDED: u32 = 1;
 pub const MATERIAL_LAMBERTIAN: u32 = 2;
 /// Transmission passes straight through.
 pub const MATERIAL_THIN: u32 = 4;
+/// alphaMode MASK: cut out where the base colour's alpha < `alpha_cutoff`.
+pub const MATERIAL_ALPHA_MASK: u32 = 8;
+/// alphaMode BLEND: a ray stops with probability alpha (`scene::AlphaMode::Blend`).
+pub const MATERIAL_ALPHA_BLEND: u32 = 16;
+
+/// `GpuBdptVertex::beta.w`: the subpath left the vertex along a delta lobe.
+pub const VERTEX_DELTA: u32 = 1 << 31;
+/// `GpuBdptVertex::beta.w`: the subpath arrived at the back of the surface (its stored normal
+/// is the front one reversed).
+pub const VERTEX_BACK: u32 = 1 << 30;
+/// `GpuBdptVertex::beta.w`: the material's index, below VERTEX_BACK (where a connection reads
+/// the vertex's volume).
+pub const VERTEX_MATERIAL_SHIFT: u32 = 8;
+/// Materials a bdpt vertex can name.
+pub const MAX_MATERIALS: usize = 1 << (30 - VERTEX_MATERIAL_SHIFT);
+const _: () = assert!(
+    (MATERIAL_ALPHA_BLEND << 1) <= 1 << VERTEX_MATERIAL_SHIFT,
+    "the BSDF's flags fit below the material"
+);
+
+/// `GpuTexture::flags`: the texels' rgb is sRGB-encoded.
+pub const TEXTURE_SRGB: u32 = 1 << 16;
+/// `GpuTexture::flags`: the texture reads TEXCOORD_1.
+pub const TEXTURE_UV1: u32 = 1 << 17;
 
 /// A texture's wrap modes (`GpuTexture::wrap`: wrap_s | wrap_t << WRAP_T_SHIFT).
 pub const WRAP_REPEAT: u32 = 0;
@@ -299,6 +342,11 @@ pub fn wgsl() -> String {
                 constant: "SCENE_HAS_NORMAL_MAPS",
                 otherwise: "vec4<f32>(0.0)",
             },
+            Read::When {
+                field: "uv1",
+                constant: "SCENE_HAS_UV1",
+                otherwise: "vec4<f32>(0.0)",
+            },
         ],
     );
     // Shading does not read a material's emission, nor what the scene's materials lack: every
@@ -328,15 +376,115 @@ pub fn wgsl() -> String {
                 constant: "SCENE_HAS_TRANSMISSION",
                 otherwise: "1.5",
             },
+            Read::When {
+                field: "transmission_texture",
+                constant: "SCENE_HAS_TRANSMISSION",
+                otherwise: "-1",
+            },
+            Read::Skip("alpha"),
+            Read::Skip("alpha_cutoff"),
+            Read::Skip("unused"),
+            Read::When {
+                field: "absorption",
+                constant: "SCENE_HAS_VOLUMES",
+                otherwise: "vec4<f32>(0.0)",
+            },
         ],
     );
     s += &loader::<GpuTexture>("load_texture", "textures", &[]);
+    // What the traversal's alpha test reads of a material.
+    s += &loader::<GpuMaterial>(
+        "load_alpha_material",
+        "materials",
+        &[
+            Read::Skip("base_color"),
+            Read::Skip("emission"),
+            Read::Skip("metallic_roughness_texture"),
+            Read::Skip("roughness"),
+            Read::Skip("transmission"),
+            Read::Skip("ior"),
+            Read::Skip("normal_texture"),
+            Read::Skip("normal_scale"),
+            Read::Skip("transmission_texture"),
+            Read::Skip("absorption"),
+        ],
+    );
     s += &loader::<GpuEmitter>("load_emitter", "emitters", &[]);
     s
 }
 
 fn v4(v: glam::Vec3, w: f32) -> [f32; 4] {
     [v.x, v.y, v.z, w]
+}
+
+/// A texture use, as a map key (the transform's bits).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+struct TextureKey(u32, u32, [u32; 6]);
+
+impl TextureKey {
+    fn of(r: &TextureRef) -> TextureKey {
+        let t = r.transform;
+        TextureKey(
+            r.texture,
+            r.uv_set,
+            [t[0][0], t[0][1], t[0][2], t[1][0], t[1][1], t[1][2]].map(f32::to_bits),
+        )
+    }
+}
+
+/// The GPU's texture table (one entry per distinct use of an image by the materials and
+/// emitters), the texels of every image once, and the entry of each use.
+fn texture_tables(
+    scene: &Scene,
+) -> (
+    Vec<GpuTexture>,
+    Vec<u32>,
+    std::collections::BTreeMap<TextureKey, u32>,
+) {
+    let mut offsets = Vec::with_capacity(scene.textures.len());
+    let mut texels = Vec::with_capacity(scene.textures.iter().map(|t| t.texels.len()).sum());
+    for t in &scene.textures {
+        offsets.push(texels.len() as u32);
+        texels.extend(t.texels.iter().map(|&c| u32::from_le_bytes(c)));
+    }
+    let wrap = |w: WrapMode| match w {
+        WrapMode::Repeat => WRAP_REPEAT,
+        WrapMode::MirroredRepeat => WRAP_MIRRORED_REPEAT,
+        WrapMode::ClampToEdge => WRAP_CLAMP_TO_EDGE,
+    };
+    let uses = scene
+        .materials
+        .iter()
+        .flat_map(|m| {
+            [
+                m.base_color_texture,
+                m.metallic_roughness_texture,
+                m.normal_texture,
+                m.transmission_texture,
+            ]
+        })
+        .chain(scene.emitters.triangles.iter().map(|e| e.texture))
+        .flatten();
+    let (mut table, mut views) = (Vec::new(), std::collections::BTreeMap::new());
+    for r in uses {
+        views.entry(TextureKey::of(&r)).or_insert_with(|| {
+            let t = &scene.textures[r.texture as usize];
+            let [u, v] = r.transform;
+            table.push(GpuTexture {
+                width: t.width,
+                height: t.height,
+                offset: offsets[r.texture as usize],
+                flags: wrap(t.wrap_s)
+                    | wrap(t.wrap_t) << WRAP_T_SHIFT
+                    | if t.srgb { TEXTURE_SRGB } else { 0 }
+                    | if r.uv_set == 1 { TEXTURE_UV1 } else { 0 },
+                transform_u: [u[0], u[1], u[2], 0.0],
+                transform_v: [v[0], v[1], v[2], 0.0],
+            });
+            table.len() as u32 - 1
+        });
+    }
+    (table, texels, views)
 }
 
 /// The scene in the GPU's layout, ready to upload.
@@ -346,7 +494,8 @@ pub struct SceneData {
     pub vertices: Vec<GpuVertex>,
     pub materials: Vec<GpuMaterial>,
     pub textures: Vec<GpuTexture>,
-    pub texels: Vec<[f32; 4]>,
+    /// RGBA8 texels, r in the low byte (WGSL's unpack4x8unorm).
+    pub texels: Vec<u32>,
     pub emitters: Vec<GpuEmitter>,
     pub emitter_cdf: Vec<f32>,
     pub emitter_of_triangle: Vec<u32>,
@@ -386,48 +535,58 @@ impl SceneData {
             .map(|i| GpuVertex {
                 position: v4(scene.positions[i], scene.uvs[i].x),
                 normal: v4(scene.normals[i], scene.uvs[i].y),
-                color: v4(scene.colors[i], 1.0),
+                color: scene.colors[i].to_array(),
                 tangent: scene.tangents[i].to_array(),
+                uv1: match scene.uvs1.get(i) {
+                    Some(t) => [t.x, t.y, 0.0, 0.0],
+                    None => [0.0; 4],
+                },
             })
             .collect();
+        let (textures, texels, views) = texture_tables(scene);
+        let view = |r: &Option<TextureRef>| r.map_or(-1, |r| views[&TextureKey::of(&r)] as i32);
         let materials = scene
             .materials
             .iter()
             .map(|m| GpuMaterial {
                 base_color: v4(m.base_color, m.metallic),
                 emission: v4(m.emission, 0.0),
-                texture: m.base_color_texture.map_or(-1, |t| t as i32),
-                metallic_roughness_texture: m.metallic_roughness_texture.map_or(-1, |t| t as i32),
+                texture: view(&m.base_color_texture),
+                metallic_roughness_texture: view(&m.metallic_roughness_texture),
                 flags: if m.two_sided() { MATERIAL_TWO_SIDED } else { 0 }
                     | if m.is_lambertian() {
                         MATERIAL_LAMBERTIAN
                     } else {
                         0
                     }
-                    | if m.thin_walled { MATERIAL_THIN } else { 0 },
+                    | if m.thin_walled { MATERIAL_THIN } else { 0 }
+                    | match m.alpha_mode {
+                        AlphaMode::Opaque => 0,
+                        AlphaMode::Mask(_) => MATERIAL_ALPHA_MASK,
+                        AlphaMode::Blend => MATERIAL_ALPHA_BLEND,
+                    },
                 roughness: m.roughness,
                 transmission: m.transmission,
                 ior: m.ior,
-                normal_texture: m.normal_texture.map_or(-1, |t| t as i32),
+                normal_texture: view(&m.normal_texture),
                 normal_scale: m.normal_scale,
+                transmission_texture: view(&m.transmission_texture),
+                alpha: m.base_alpha,
+                alpha_cutoff: match m.alpha_mode {
+                    AlphaMode::Mask(c) => c,
+                    _ => 0.0,
+                },
+                unused: 0,
+                absorption: v4(
+                    if m.absorbs() {
+                        m.absorption
+                    } else {
+                        glam::Vec3::ZERO
+                    },
+                    0.0,
+                ),
             })
             .collect();
-        let wrap = |w: WrapMode| match w {
-            WrapMode::Repeat => WRAP_REPEAT,
-            WrapMode::MirroredRepeat => WRAP_MIRRORED_REPEAT,
-            WrapMode::ClampToEdge => WRAP_CLAMP_TO_EDGE,
-        };
-        let mut texels = Vec::new();
-        let mut textures = Vec::new();
-        for t in &scene.textures {
-            textures.push(GpuTexture {
-                width: t.width,
-                height: t.height,
-                offset: texels.len() as u32,
-                wrap: wrap(t.wrap_s) | wrap(t.wrap_t) << WRAP_T_SHIFT,
-            });
-            texels.extend(t.texels.iter().map(|c| v4(*c, 1.0)));
-        }
         let emitters = em
             .triangles
             .iter()
@@ -437,10 +596,7 @@ impl SceneData {
                 two_sided: e.two_sided as u32,
                 area: e.area,
                 pdf_select: em.pdf_select(i as u32),
-                radiance: v4(
-                    e.radiance,
-                    f32::from_bits(e.texture.map_or(-1, |t| t as i32) as u32),
-                ),
+                radiance: v4(e.radiance, f32::from_bits(view(&e.texture) as u32)),
             })
             .collect();
         SceneData {

@@ -66,6 +66,13 @@ pub fn render_with(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
     settings.validate()?;
+    if scene.materials.len() > layout::MAX_MATERIALS {
+        return Err(crate::Error::Settings(format!(
+            "the scene has {} materials, more than the {} the wavefront's bdpt vertices can name",
+            scene.materials.len(),
+            layout::MAX_MATERIALS
+        )));
+    }
     let start = Instant::now();
     let (w, h) = (scene.camera.width, scene.camera.height);
     let plan = Plan::new(gpu, settings, options, w * h)?;

@@ -62,6 +62,13 @@ pub struct SceneFeatures {
     pub emissive_textures: bool,
     /// Some material has a normal texture.
     pub normal_maps: bool,
+    /// Some texture reads TEXCOORD_1.
+    pub uv1: bool,
+    /// Some material bounds an absorbing volume (Material::absorbs).
+    pub volumes: bool,
+    /// Some material is cut out (alphaMode MASK) or stochastically opaque (BLEND): the
+    /// traversal tests alpha.
+    pub alpha: bool,
 }
 
 impl SceneFeatures {
@@ -75,6 +82,9 @@ impl SceneFeatures {
         transmission: true,
         emissive_textures: true,
         normal_maps: true,
+        uv1: true,
+        alpha: true,
+        volumes: true,
     };
 
     pub fn of(scene: &Scene) -> SceneFeatures {
@@ -82,11 +92,14 @@ impl SceneFeatures {
             textures: !scene.textures.is_empty(),
             environment: scene.emitters.environment.is_some(),
             area_emitters: !scene.emitters.triangles.is_empty(),
-            vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec3::ONE),
+            vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec4::ONE),
             glossy: scene.materials.iter().any(|m| !m.is_lambertian()),
             transmission: scene.materials.iter().any(|m| m.transmission > 0.0),
             emissive_textures: scene.emitters.triangles.iter().any(|e| e.texture.is_some()),
             normal_maps: scene.materials.iter().any(|m| m.normal_texture.is_some()),
+            uv1: scene.uses_uv1(),
+            alpha: scene.has_alpha(),
+            volumes: scene.materials.iter().any(|m| m.absorbs()),
         }
     }
 }
@@ -114,7 +127,7 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
          const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
          const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\n\
          const WRAP_REPEAT: u32 = {}u;\nconst WRAP_CLAMP_TO_EDGE: u32 = {}u;\nconst WRAP_T_SHIFT: u32 = {}u;\n{}{}\
-         #import {}\n",
+         {}#import {}\n",
         crate::gpu::pipeline::declarations(&resources::bindings()),
         features.textures,
         features.environment,
@@ -143,7 +156,31 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
         layout::WRAP_T_SHIFT,
         random_number_layout(),
         layout::wgsl(),
+        texture_constants(features),
         if cpu_queues { "queue_cpu" } else { "queue_gpu" },
+    )
+}
+
+/// The texture and alpha features and flags (a second block: format! takes only so many).
+fn texture_constants(features: SceneFeatures) -> String {
+    format!(
+        "const SCENE_HAS_UV1: bool = {};\nconst SCENE_HAS_ALPHA: bool = {};\n\
+         const MATERIAL_ALPHA_MASK: u32 = {}u;\nconst MATERIAL_ALPHA_BLEND: u32 = {}u;\n\
+         const TEXTURE_SRGB: u32 = {}u;\nconst TEXTURE_UV1: u32 = {}u;\nconst VERTEX_DELTA: u32 = {}u;\n\
+         const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\n\
+         const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\n",
+        features.uv1,
+        features.alpha,
+        layout::MATERIAL_ALPHA_MASK,
+        layout::MATERIAL_ALPHA_BLEND,
+        layout::TEXTURE_SRGB,
+        layout::TEXTURE_UV1,
+        layout::VERTEX_DELTA,
+        crate::gpu::table::LAYER_HEIGHT,
+        crate::bvh::TRIANGLE_ALPHA,
+        features.volumes,
+        layout::VERTEX_BACK,
+        layout::VERTEX_MATERIAL_SHIFT,
     )
 }
 

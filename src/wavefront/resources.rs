@@ -19,8 +19,12 @@ pub struct TableSources<'a> {
 enum Contents {
     /// The scene-wide constants (`Params`), read-only.
     Params,
-    /// A table of the scene's read-only data (src/gpu/table.rs), uploaded once.
-    Table(fn(&Gpu, &str, &TableSources) -> Result<Table>),
+    /// A table of the scene's read-only data (src/gpu/table.rs), uploaded once; `layered`: a
+    /// 2D array image (`Table::upload_layered`).
+    Table {
+        upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
+        layered: bool,
+    },
     /// Path state, queues, counters or films: a storage buffer of `ty` elements, its size from
     /// the plan; host-visible where the host reads it between batches; `path_state` counts it
     /// in the stats' path-state memory.
@@ -48,7 +52,26 @@ const fn table(
     Entry {
         name,
         label,
-        contents: Contents::Table(upload),
+        contents: Contents::Table {
+            upload,
+            layered: false,
+        },
+    }
+}
+
+/// A table that may outgrow one 2D image (`Table::upload_layered`).
+const fn layered_table(
+    name: &'static str,
+    label: &'static str,
+    upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
+) -> Entry {
+    Entry {
+        name,
+        label,
+        contents: Contents::Table {
+            upload,
+            layered: true,
+        },
     }
 }
 
@@ -147,8 +170,8 @@ const LIST: &[Entry] = &[
     table("textures", "textures", |g, l, s| {
         Table::upload(g, l, &s.data.textures)
     }),
-    table("texels", "texels", |g, l, s| {
-        Table::upload(g, l, &s.data.texels)
+    layered_table("texels", "texels", |g, l, s| {
+        Table::upload_layered(g, l, &s.data.texels)
     }),
     table("emitters", "emitters", |g, l, s| {
         Table::upload(g, l, &s.data.emitters)
@@ -295,9 +318,13 @@ pub fn bindings() -> Vec<Binding> {
                 ty: "Params",
                 kind: BindingKind::ReadOnly,
             },
-            Contents::Table(_) => Binding {
+            Contents::Table { layered, .. } => Binding {
                 name: e.name,
-                ty: "",
+                ty: if *layered {
+                    "texture_storage_2d_array<rgba32uint, read>"
+                } else {
+                    "texture_storage_2d<rgba32uint, read>"
+                },
                 kind: BindingKind::Table,
             },
             Contents::Buffer { ty, .. } => Binding {
@@ -334,7 +361,7 @@ impl Resources {
                 Contents::Params => {
                     buffers.push((e.name, Buffer::upload(gpu, e.label, &[data.params])?))
                 }
-                Contents::Table(upload) => tables.push(upload(gpu, e.label, sources)?),
+                Contents::Table { upload, .. } => tables.push(upload(gpu, e.label, sources)?),
                 Contents::Buffer {
                     bytes,
                     host,
@@ -360,7 +387,7 @@ impl Resources {
         let resources: Vec<Resource> = LIST
             .iter()
             .map(|e| match e.contents {
-                Contents::Table(_) => Resource::Table(t.next().expect("a table")),
+                Contents::Table { .. } => Resource::Table(t.next().expect("a table")),
                 _ => Resource::Buffer(&b.next().expect("a buffer").1),
             })
             .collect();

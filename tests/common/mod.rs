@@ -49,7 +49,9 @@ pub fn mitsuba_reference(name: &str, factor: u32) -> (Film, Variance) {
 }
 
 /// The scenes on which the wavefront must trace the CPU's paths with the same seed (file, image
-/// size), for every estimator (tests/gpu_*.rs).
+/// size), for every estimator (tests/gpu_*.rs). Not alpha_screen.gltf: a blended surface's coin
+/// hashes the ray's bits, which differ where the backends build a shadow ray from different
+/// ends (bdpt: 70% of its pixels agree); tests/gpu_path.rs checks its analytic values instead.
 pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
     ("scenes/cornell.gltf", 64),
     ("scenes/furnace.gltf", 32),
@@ -66,6 +68,8 @@ pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
     ("tests/data/scenes/materials.gltf", 48),
     ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
     ("tests/data/reference/glass_mirror.gltf", 48),
+    // Absorbing volumes inside rough and smooth glass (bdpt's connections inside them).
+    ("tests/data/scenes/absorbing_glass.gltf", 48),
 ];
 
 /// Where failing tests leave the images they compared.
@@ -239,4 +243,45 @@ pub fn covered_mean(film: &Film, direct: &Film) -> ([f64; 3], [f64; 3]) {
         (v / n).sqrt()
     });
     (mean, err)
+}
+
+/// tests/data/scenes/alpha_screen.gltf at 64 × 64 (scenes/make_spheres.py): the left half cut
+/// out by a checker of 8 × 8-pixel cells read through TEXCOORD_1 and a KHR_texture_transform
+/// (each cell reads 1 through its holes, 0 where opaque: the transform shifts the checker by one
+/// cell, so ignoring it inverts the pattern), the right half blended to read 0.7.
+pub fn assert_alpha_screen(name: &str, film: &Film) {
+    assert_eq!((film.width, film.height), (64, 64));
+    for cy in 0..8u32 {
+        for cx in 0..4u32 {
+            let hole = ((cx + 1) % 4 + cy % 4) % 2 == 1;
+            let mut sum = 0.0f64;
+            for y in cy * 8..cy * 8 + 8 {
+                for x in cx * 8..cx * 8 + 8 {
+                    sum += film.get(x, y).x as f64;
+                }
+            }
+            let mean = sum / 64.0;
+            let expected = if hole { 1.0 } else { 0.0 };
+            assert!(
+                (mean - expected).abs() < 0.1,
+                "{name}: checker cell ({cx}, {cy}) reads {mean:.3}, not {expected}"
+            );
+        }
+    }
+    let mut blend = [0.0f64; 3];
+    for y in 0..64 {
+        for x in 32..64 {
+            let p = film.get(x, y);
+            for (c, v) in [p.x, p.y, p.z].into_iter().enumerate() {
+                blend[c] += v as f64 / (32.0 * 64.0);
+            }
+        }
+    }
+    println!("{name}: blended half {blend:.4?} (expected 0.7)");
+    for m in blend {
+        assert!(
+            (m - 0.7).abs() < 0.01,
+            "{name}: blended half reads {m:.4}, not 0.7"
+        );
+    }
 }
