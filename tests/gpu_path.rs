@@ -76,6 +76,31 @@ fn cut_out_and_blended_surfaces_read_their_analytic_values_on_the_gpu() {
 }
 
 #[test]
+fn a_texture_beyond_the_first_texel_layer_reads_the_same() {
+    // The texel table's layers hold 2^26 texels each (gpu::table::LAYER_ROWS, four to a row): an
+    // unused 4096 × 16385 texture in front of alpha_screen's checker puts the checker in the
+    // second layer, where the shader's layer arithmetic must still find it.
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let mut scene = load("tests/data/scenes/alpha_screen.gltf", 64, 64);
+    let filler = pathwave::scene::Texture {
+        width: 4096,
+        height: 16385,
+        texels: vec![[255, 0, 255, 255]; 4096 * 16385],
+        ..scene.textures[0].clone()
+    };
+    assert!(filler.texels.len() as u64 > 4 * pathwave::gpu::table::LAYER_ROWS);
+    scene.textures.insert(0, filler);
+    for m in &mut scene.materials {
+        if let Some(r) = &mut m.base_color_texture {
+            r.texture += 1;
+        }
+    }
+    let (g, _) = render_gpu(&gpu, &scene, settings(16, 8, 45), None);
+    common::assert_alpha_screen("gpu_alpha_screen_second_layer", &g.film);
+}
+
+#[test]
 fn cornell_matches_the_cpu_and_mitsuba_statistically() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };

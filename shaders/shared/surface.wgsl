@@ -45,11 +45,24 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }
 
-// Texel i of the texel table: RGBA8 words, four to a row, in layers (gpu::table::LAYER_ROWS).
+// Texel i of the texel tables: RGBA8 words, four to a row, in layers (gpu::table::LAYER_ROWS)
+// of TEXELS_PER_IMAGE a table (layout::TEXEL_IMAGES of them).
 fn texel_word(i: u32) -> u32 {
-    let row = i / 4u;
+    let image = i / TEXELS_PER_IMAGE;
+    let row = (i % TEXELS_PER_IMAGE) / 4u;
     let at = vec2<u32>(row % TABLE_WIDTH, (row / TABLE_WIDTH) % TEXEL_LAYER_HEIGHT);
-    return textureLoad(texels, at, row / (TABLE_WIDTH * TEXEL_LAYER_HEIGHT))[i % 4u];
+    let layer = row / (TABLE_WIDTH * TEXEL_LAYER_HEIGHT);
+    var texel: vec4<u32>;
+    if image == 0u {
+        texel = textureLoad(texels0, at, layer);
+    } else if image == 1u {
+        texel = textureLoad(texels1, at, layer);
+    } else if image == 2u {
+        texel = textureLoad(texels2, at, layer);
+    } else {
+        texel = textureLoad(texels3, at, layer);
+    }
+    return texel[i % 4u];
 }
 
 // Texel (x, y) of a texture, wrapped and decoded (Texture::texel): linear rgb and alpha.

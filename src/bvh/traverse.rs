@@ -67,17 +67,29 @@ fn safe_inverse(d: Vec3) -> Vec3 {
 impl Bvh {
     /// The closest intersection with t in (0, ray.t_max).
     pub fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.closest_hit_with(ray, |_| false)
+        self.closest::<false>(ray, |_| false)
     }
 
     /// Whether anything intersects the ray with t in (0, ray.t_max).
     pub fn any_hit(&self, ray: &Ray) -> bool {
-        self.any_hit_with(ray, |_| false)
+        self.any::<false>(ray, |_| false)
     }
 
     /// The closest intersection with t in (0, ray.t_max), where a hit on a TRIANGLE_ALPHA
     /// triangle counts only when `passes` says the ray does not pass it there.
     pub fn closest_hit_with(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> Option<Hit> {
+        self.closest::<true>(ray, passes)
+    }
+
+    /// Whether anything intersects the ray with t in (0, ray.t_max) that the ray does not pass
+    /// (`closest_hit_with`).
+    pub fn any_hit_with(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> bool {
+        self.any::<true>(ray, passes)
+    }
+
+    /// The traversals, with the alpha test compiled in or out (`ALPHA`): out of the plain ones,
+    /// which measured 6% slower on the Cornell box with it in (a test that never passes).
+    fn closest<const ALPHA: bool>(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> Option<Hit> {
         if self.triangles.is_empty() {
             return None;
         }
@@ -101,7 +113,7 @@ impl Bvh {
                             b1,
                             b2,
                         };
-                        if tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
+                        if !ALPHA || tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
                             t_max = t;
                             best = Some(hit);
                         }
@@ -141,9 +153,7 @@ impl Bvh {
         }
     }
 
-    /// Whether anything intersects the ray with t in (0, ray.t_max) that the ray does not pass
-    /// (`closest_hit_with`).
-    pub fn any_hit_with(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> bool {
+    fn any<const ALPHA: bool>(&self, ray: &Ray, passes: impl Fn(&Hit) -> bool) -> bool {
         if self.triangles.is_empty() {
             return false;
         }
@@ -169,7 +179,7 @@ impl Bvh {
                             b1,
                             b2,
                         };
-                        if tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
+                        if !ALPHA || tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
                             return true;
                         }
                     }

@@ -115,16 +115,11 @@ impl Buffer {
         unsafe { std::ptr::copy_nonoverlapping(bytes.as_ptr(), self.mapped, bytes.len()) };
     }
 
-    /// Zeroes a mapped buffer from byte `from` to its end.
-    pub fn zero_from(&self, from: u64) {
-        assert!(!self.mapped.is_null() && from <= self.size);
-        unsafe {
-            std::ptr::write_bytes(
-                self.mapped.add(from as usize),
-                0,
-                (self.size - from) as usize,
-            )
-        };
+    /// Lets `fill` write the whole of a mapped buffer.
+    pub fn fill_with(&self, fill: impl FnOnce(&mut [u8])) {
+        assert!(!self.mapped.is_null());
+        // The mapping is this buffer's own, `size` bytes, and nothing else holds a slice of it.
+        fill(unsafe { std::slice::from_raw_parts_mut(self.mapped, self.size as usize) });
     }
 
     /// The first `count` elements of a mapped buffer.

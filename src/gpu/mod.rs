@@ -48,7 +48,7 @@ pub(crate) fn vk_err(call: &str) -> impl Fn(vk::Result) -> Error + '_ {
         let hint = match r {
             vk::Result::ERROR_DEVICE_LOST => " (the device was lost: a driver reset or a fault)",
             vk::Result::ERROR_OUT_OF_DEVICE_MEMORY | vk::Result::ERROR_OUT_OF_HOST_MEMORY => {
-                " (out of memory: try a smaller --wavefront-size)"
+                " (out of memory: the scene's tables and the path state must fit; a smaller --wavefront-size shrinks the path state)"
             }
             _ => "",
         };

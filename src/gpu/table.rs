@@ -55,12 +55,17 @@ impl Table {
         Ok(table)
     }
 
-    /// A table of any size in layers of `LAYER_ROWS` rows: a `texture_storage_2d_array` (for
-    /// the texels, which outgrow one 2D image). Each layer goes up through its own staging
-    /// buffer, so the upload needs at most one layer of host memory beside `data`.
-    pub fn upload_layered<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Table> {
-        let bytes: &[u8] = bytemuck::cast_slice(data);
-        let rows = bytes.len().div_ceil(16) as u64;
+    /// A table of `bytes` bytes in layers of `LAYER_ROWS` rows: a `texture_storage_2d_array`
+    /// (for the texels, which outgrow one 2D image). `fill(first, dst)` writes the table's
+    /// bytes from byte `first` on into `dst` (zeroing what lies past its end); each layer goes
+    /// up through its own staging buffer, so the upload needs one layer of host memory.
+    pub fn upload_layered(
+        gpu: &Gpu,
+        name: &str,
+        bytes: u64,
+        fill: impl Fn(u64, &mut [u8]),
+    ) -> Result<Table> {
+        let rows = bytes.div_ceil(16);
         let layers = layer_count(name, rows, gpu.limits.max_image_array_layers)?;
         // A table within one layer is only as high as its rows need.
         let height = rows.div_ceil(WIDTH as u64).clamp(1, LAYER_HEIGHT as u64) as u32;
@@ -72,11 +77,10 @@ impl Table {
             layers,
             vk::ImageViewType::TYPE_2D_ARRAY,
         )?;
-        let layer_bytes = (LAYER_ROWS * 16) as usize;
         for layer in 0..layers {
-            let from = (layer as usize * layer_bytes).min(bytes.len());
-            let to = (from + layer_bytes).min(bytes.len());
-            table.fill_layer(gpu, name, layer, height, &bytes[from..to])?;
+            let staging = Table::staging(gpu, name, height)?;
+            staging.fill_with(|dst| fill(layer as u64 * LAYER_ROWS * 16, dst));
+            table.copy_layer(gpu, name, layer, height, &staging)?;
         }
         Ok(table)
     }
@@ -152,12 +156,30 @@ impl Table {
         height: u32,
         bytes: &[u8],
     ) -> Result<()> {
+        let staging = Table::staging(gpu, name, height)?;
+        staging.fill_with(|dst| {
+            dst[..bytes.len()].copy_from_slice(bytes);
+            dst[bytes.len()..].fill(0);
+        });
+        self.copy_layer(gpu, name, layer, height, &staging)
+    }
+
+    /// A host buffer for one layer of WIDTH × `height` rows.
+    fn staging(gpu: &Gpu, name: &str, height: u32) -> Result<Buffer> {
         let size = height as u64 * WIDTH as u64 * 16;
-        let staging = Buffer::new(gpu, &format!("{name} (staging)"), size, true)?;
-        staging.write(bytes);
-        staging.zero_from(bytes.len() as u64);
+        Buffer::new(gpu, &format!("{name} (staging)"), size, true)
+    }
+
+    fn copy_layer(
+        &self,
+        gpu: &Gpu,
+        name: &str,
+        layer: u32,
+        height: u32,
+        staging: &Buffer,
+    ) -> Result<()> {
         gpu.copy_to_image(
-            &staging,
+            staging,
             self.image,
             extent(height),
             layer,

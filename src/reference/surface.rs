@@ -18,6 +18,8 @@ pub struct Tracer<'a> {
     rays: AtomicU64,
     /// The scene has cut-out or blended surfaces: hits on them are tested.
     alpha: bool,
+    /// The scene has absorbing volumes (`Material::absorbs`).
+    volumes: bool,
 }
 
 /// A ray's hit on the side of a surface that scatters (one-sided back faces give none).
@@ -46,6 +48,7 @@ impl<'a> Tracer<'a> {
             epsilon: 1e-5 * extent.max(1e-6),
             rays: AtomicU64::new(0),
             alpha: scene.has_alpha(),
+            volumes: scene.materials.iter().any(|m| m.absorbs()),
         }
     }
 
@@ -96,11 +99,11 @@ impl<'a> Tracer<'a> {
             ng = -ng;
             ns = -ns;
         }
-        let material = scene.material_of(hit.triangle);
-        let transmittance = if !front && material.absorbs() {
-            beer_lambert(material.absorption, hit.t * dir.length())
-        } else {
-            Vec3::ONE
+        let transmittance = match scene.material_of(hit.triangle) {
+            m if self.volumes && !front && m.absorbs() => {
+                beer_lambert(m.absorption, hit.t * dir.length())
+            }
+            _ => Vec3::ONE,
         };
         Some(Some(Interaction {
             position: attrs.position,

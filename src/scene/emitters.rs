@@ -129,7 +129,12 @@ impl Emitters {
             emitter: i as u32,
             position: (1.0 - b1 - b2) * a + b1 * b + b2 * c,
             normal: (b - a).cross(c - a).normalize(),
-            uv: tex_coords(e.triangle, b1, b2),
+            // Only a textured emitter reads them (`Scene::emitted`).
+            uv: if e.texture.is_some() {
+                tex_coords(e.triangle, b1, b2)
+            } else {
+                [glam::Vec2::ZERO; 2]
+            },
             pdf_area: pmf / e.area,
         }
     }

@@ -26,6 +26,9 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
 ];
 
+/// A decoded texture's identity: image, sRGB, wrap_s, wrap_t (GL enums).
+type TextureKey = (usize, bool, u32, u32);
+
 /// Deeper than this, a node hierarchy is taken as a cycle.
 const MAX_NODE_DEPTH: usize = 256;
 
@@ -169,8 +172,9 @@ impl Loader<'_> {
     }
 
     fn load_materials(&mut self, doc: &gltf::Document) -> Result<()> {
-        // Decoded textures by (glTF texture, sRGB): colour textures are sRGB, data ones linear.
-        let mut slots: BTreeMap<(usize, bool), Option<u32>> = BTreeMap::new();
+        // Decoded textures by image, sRGB (colour textures are, data ones linear) and wrap
+        // modes: textures that share an image and a sampler's wrapping share the decode.
+        let mut slots: BTreeMap<TextureKey, Option<u32>> = BTreeMap::new();
         for (mi, m) in doc.materials().enumerate() {
             let name = m
                 .name()
@@ -353,7 +357,7 @@ impl Loader<'_> {
     #[allow(clippy::too_many_arguments)]
     fn texture_ref(
         &mut self,
-        slots: &mut BTreeMap<(usize, bool), Option<u32>>,
+        slots: &mut BTreeMap<TextureKey, Option<u32>>,
         material: &str,
         what: &str,
         tex: &gltf::Texture,
@@ -373,7 +377,13 @@ impl Loader<'_> {
             ));
             return Ok(None);
         }
-        let key = (tex.index(), srgb);
+        let sampler = tex.sampler();
+        let key = (
+            tex.source().index(),
+            srgb,
+            sampler.wrap_s().as_gl_enum(),
+            sampler.wrap_t().as_gl_enum(),
+        );
         let slot = match slots.get(&key) {
             Some(slot) => *slot,
             None => {

@@ -142,7 +142,14 @@ impl Scene {
     }
 
     pub fn vertices(&self, tri: u32) -> [Vec3; 3] {
-        self.triangles[tri as usize].map(|i| self.positions[i as usize])
+        // Indexed one by one: `array::map` with a closure is not always inlined, and this is on
+        // every emitter sample.
+        let [a, b, c] = self.triangles[tri as usize];
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
     }
 
     /// Unnormalised geometric normal: its direction is the front side, its length twice the area.
@@ -169,16 +176,25 @@ impl Scene {
 
     /// Both texture coordinate sets at barycentrics (b1, b2) of a triangle.
     pub fn tex_coords(&self, tri: u32, b1: f32, b2: f32) -> TexCoords {
-        let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
+        self.tex_coords_at(self.vertex_indices(tri), b1, b2)
+    }
+
+    #[inline]
+    fn vertex_indices(&self, tri: u32) -> [usize; 3] {
+        let [a, b, c] = self.triangles[tri as usize];
+        [a as usize, b as usize, c as usize]
+    }
+
+    #[inline]
+    fn tex_coords_at(&self, [i0, i1, i2]: [usize; 3], b1: f32, b2: f32) -> TexCoords {
         let b0 = 1.0 - b1 - b2;
-        let at = |uvs: &[Vec2]| b0 * uvs[i0] + b1 * uvs[i1] + b2 * uvs[i2];
+        let uv0 = b0 * self.uvs[i0] + b1 * self.uvs[i1] + b2 * self.uvs[i2];
+        if !self.uses_uv1() {
+            return [uv0, Vec2::ZERO];
+        }
         [
-            at(&self.uvs),
-            if self.uses_uv1() {
-                at(&self.uvs1)
-            } else {
-                Vec2::ZERO
-            },
+            uv0,
+            b0 * self.uvs1[i0] + b1 * self.uvs1[i1] + b2 * self.uvs1[i2],
         ]
     }
 
@@ -189,11 +205,11 @@ impl Scene {
 
     /// Shading attributes at barycentrics (b1, b2) of a triangle.
     pub fn interpolate(&self, tri: u32, b1: f32, b2: f32) -> SurfaceAttributes {
-        let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
+        let [i0, i1, i2] = self.vertex_indices(tri);
         let b0 = 1.0 - b1 - b2;
         let p = b0 * self.positions[i0] + b1 * self.positions[i1] + b2 * self.positions[i2];
         let n = b0 * self.normals[i0] + b1 * self.normals[i1] + b2 * self.normals[i2];
-        let uv = self.tex_coords(tri, b1, b2);
+        let uv = self.tex_coords_at([i0, i1, i2], b1, b2);
         let color = b0 * self.colors[i0] + b1 * self.colors[i1] + b2 * self.colors[i2];
         let mut shading_normal = n.normalize_or_zero();
         if let Some(r) = &self.material_of(tri).normal_texture {
@@ -213,7 +229,7 @@ impl Scene {
     /// The base colour's alpha at barycentrics (b1, b2) of a triangle: factor × texture × COLOR_0.
     pub fn alpha(&self, tri: u32, b1: f32, b2: f32) -> f32 {
         let m = self.material_of(tri);
-        let [i0, i1, i2] = self.triangles[tri as usize].map(|i| i as usize);
+        let [i0, i1, i2] = self.vertex_indices(tri);
         let b0 = 1.0 - b1 - b2;
         let mut alpha = m.base_alpha
             * (b0 * self.colors[i0].w + b1 * self.colors[i1].w + b2 * self.colors[i2].w);

@@ -51,6 +51,7 @@ pub fn trace_random_rays(
     let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
     let sources = TableSources {
         data: &data,
+        textures: &scene.textures,
         bvh,
         wide_nodes: &wide_nodes,
     };

@@ -432,20 +432,34 @@ impl TextureKey {
     }
 }
 
+/// The texels of all the scene's images, one after the other, as the GPU's texel tables hold
+/// them (RGBA8 words, r in the low byte: WGSL's unpack4x8unorm): bytes from `first` on into
+/// `dst`, zero past the end.
+pub fn copy_texels(textures: &[crate::scene::Texture], first: u64, dst: &mut [u8]) {
+    let mut at = 0u64; // the first byte of the texture being looked at
+    let mut written = 0usize;
+    for t in textures {
+        let bytes: &[u8] = bytemuck::cast_slice(&t.texels);
+        let end = at + bytes.len() as u64;
+        if end > first + written as u64 && written < dst.len() {
+            let from = (first + written as u64 - at) as usize;
+            let n = (bytes.len() - from).min(dst.len() - written);
+            dst[written..written + n].copy_from_slice(&bytes[from..from + n]);
+            written += n;
+        }
+        at = end;
+    }
+    dst[written..].fill(0);
+}
+
 /// The GPU's texture table (one entry per distinct use of an image by the materials and
-/// emitters), the texels of every image once, and the entry of each use.
-fn texture_tables(
-    scene: &Scene,
-) -> (
-    Vec<GpuTexture>,
-    Vec<u32>,
-    std::collections::BTreeMap<TextureKey, u32>,
-) {
+/// emitters) and the entry of each use; the texels lie in the images' order (`copy_texels`).
+fn texture_tables(scene: &Scene) -> (Vec<GpuTexture>, std::collections::BTreeMap<TextureKey, u32>) {
     let mut offsets = Vec::with_capacity(scene.textures.len());
-    let mut texels = Vec::with_capacity(scene.textures.iter().map(|t| t.texels.len()).sum());
+    let mut texels = 0u64;
     for t in &scene.textures {
-        offsets.push(texels.len() as u32);
-        texels.extend(t.texels.iter().map(|&c| u32::from_le_bytes(c)));
+        offsets.push(texels as u32);
+        texels += t.texels.len() as u64;
     }
     let wrap = |w: WrapMode| match w {
         WrapMode::Repeat => WRAP_REPEAT,
@@ -484,8 +498,17 @@ fn texture_tables(
             table.len() as u32 - 1
         });
     }
-    (table, texels, views)
+    (table, views)
 }
+
+/// Texel images the stages bind ("texels0".. in wavefront::resources), each of
+/// TEXEL_IMAGE_LAYERS layers of gpu::table::LAYER_ROWS rows (four texels to a row): 2 GiB an
+/// image, the most lavapipe binds to one image, and 8 GiB of texels in all.
+pub const TEXEL_IMAGES: usize = 4;
+pub const TEXEL_IMAGE_LAYERS: u32 = 8;
+/// Texels in one texel image (a power of two: the shader splits an index with shifts).
+pub const TEXELS_PER_IMAGE: u64 = TEXEL_IMAGE_LAYERS as u64 * crate::gpu::table::LAYER_ROWS * 4;
+const _: () = assert!(TEXELS_PER_IMAGE.is_power_of_two());
 
 /// The scene in the GPU's layout, ready to upload.
 pub struct SceneData {
@@ -494,8 +517,6 @@ pub struct SceneData {
     pub vertices: Vec<GpuVertex>,
     pub materials: Vec<GpuMaterial>,
     pub textures: Vec<GpuTexture>,
-    /// RGBA8 texels, r in the low byte (WGSL's unpack4x8unorm).
-    pub texels: Vec<u32>,
     pub emitters: Vec<GpuEmitter>,
     pub emitter_cdf: Vec<f32>,
     pub emitter_of_triangle: Vec<u32>,
@@ -543,7 +564,7 @@ impl SceneData {
                 },
             })
             .collect();
-        let (textures, texels, views) = texture_tables(scene);
+        let (textures, views) = texture_tables(scene);
         let view = |r: &Option<TextureRef>| r.map_or(-1, |r| views[&TextureKey::of(&r)] as i32);
         let materials = scene
             .materials
@@ -605,7 +626,6 @@ impl SceneData {
             vertices,
             materials,
             textures,
-            texels,
             emitters,
             emitter_cdf: em.distribution.cdf().to_vec(),
             emitter_of_triangle: em.emitter_of_triangle.clone(),

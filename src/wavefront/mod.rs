@@ -66,6 +66,17 @@ pub fn render_with(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
     settings.validate()?;
+    let texels: u64 = scene.textures.iter().map(|t| t.texels.len() as u64).sum();
+    let texel_limit = layout::TEXEL_IMAGES as u64 * layout::TEXELS_PER_IMAGE;
+    if texels > texel_limit {
+        return Err(crate::Error::Settings(format!(
+            "the scene's textures hold {texels} texels ({} MiB), more than the {} MiB of texels the wavefront binds ({} images of {} MiB)",
+            (texels * 4) >> 20,
+            (texel_limit * 4) >> 20,
+            layout::TEXEL_IMAGES,
+            (layout::TEXELS_PER_IMAGE * 4) >> 20
+        )));
+    }
     if scene.materials.len() > layout::MAX_MATERIALS {
         return Err(crate::Error::Settings(format!(
             "the scene has {} materials, more than the {} the wavefront's bdpt vertices can name",
@@ -83,6 +94,7 @@ pub fn render_with(
     let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
     let sources = TableSources {
         data: &data,
+        textures: &scene.textures,
         bvh,
         wide_nodes: &wide_nodes,
     };

@@ -168,7 +168,7 @@ fn texture_constants(features: SceneFeatures) -> String {
          const MATERIAL_ALPHA_MASK: u32 = {}u;\nconst MATERIAL_ALPHA_BLEND: u32 = {}u;\n\
          const TEXTURE_SRGB: u32 = {}u;\nconst TEXTURE_UV1: u32 = {}u;\nconst VERTEX_DELTA: u32 = {}u;\n\
          const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\n\
-         const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\n",
+         const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\nconst TEXELS_PER_IMAGE: u32 = {}u;\n",
         features.uv1,
         features.alpha,
         layout::MATERIAL_ALPHA_MASK,
@@ -181,6 +181,7 @@ fn texture_constants(features: SceneFeatures) -> String {
         features.volumes,
         layout::VERTEX_BACK,
         layout::VERTEX_MATERIAL_SHIFT,
+        layout::TEXELS_PER_IMAGE,
     )
 }
 

@@ -12,6 +12,8 @@ use crate::Result;
 /// What the scene's tables are made from.
 pub struct TableSources<'a> {
     pub data: &'a SceneData,
+    /// The texels (`layout::copy_texels`).
+    pub textures: &'a [crate::scene::Texture],
     pub bvh: &'a Bvh,
     pub wide_nodes: &'a [layout::GpuWideNode],
 }
@@ -170,9 +172,12 @@ const LIST: &[Entry] = &[
     table("textures", "textures", |g, l, s| {
         Table::upload(g, l, &s.data.textures)
     }),
-    layered_table("texels", "texels", |g, l, s| {
-        Table::upload_layered(g, l, &s.data.texels)
-    }),
+    // The texels in up to TEXEL_IMAGES images of TEXEL_IMAGE_LAYERS layers (lavapipe binds no
+    // image over 2 GiB).
+    layered_table("texels0", "texels 0", |g, l, s| texel_table(g, l, s, 0)),
+    layered_table("texels1", "texels 1", |g, l, s| texel_table(g, l, s, 1)),
+    layered_table("texels2", "texels 2", |g, l, s| texel_table(g, l, s, 2)),
+    layered_table("texels3", "texels 3", |g, l, s| texel_table(g, l, s, 3)),
     table("emitters", "emitters", |g, l, s| {
         Table::upload(g, l, &s.data.emitters)
     }),
@@ -308,6 +313,17 @@ const LIST: &[Entry] = &[
         true,
     ),
 ];
+
+/// Texel image `k`, copied layer by layer from the scene's textures (no copy of them all).
+fn texel_table(gpu: &Gpu, name: &str, s: &TableSources, k: u64) -> Result<Table> {
+    let per_image = layout::TEXELS_PER_IMAGE * 4;
+    let total: u64 = s.textures.iter().map(|t| t.texels.len() as u64 * 4).sum();
+    let first = (k * per_image).min(total);
+    let bytes = (total - first).min(per_image);
+    Table::upload_layered(gpu, name, bytes, |from, dst| {
+        layout::copy_texels(s.textures, first + from, dst)
+    })
+}
 
 /// The WGSL bindings, in binding order (the declarations are generated from them).
 pub fn bindings() -> Vec<Binding> {
