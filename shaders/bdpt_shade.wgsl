@@ -43,7 +43,9 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     let dir = ray_dir[r].xyz;
     let pdf_dir = ray_dir[r].w;
     var beta = throughput[r].xyz;
-    let beta0 = throughput[r].w;
+    // The roulette's reference: the light subpath's first throughput, or the camera subpath's
+    // reference::radiance_reference.
+    var beta0 = throughput[r].w;
     let hit = ray_hit(r, EXTEND, root);
 
     if hit.triangle == MISS {
@@ -106,8 +108,9 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
             return;
         }
         beta *= bs.weight;
+        beta0 = radiance_reference(beta0, x, bs.wi);
         if i >= RR_DEPTH {
-            let q = min(max_component(beta), 0.95);
+            let q = min(max_component(beta) / beta0, 0.95);
             if u.w >= q {
                 return;
             }

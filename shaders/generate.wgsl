@@ -14,7 +14,7 @@ fn generate(@builtin(global_invocation_id) id: vec3<u32>) {
     ray_origin[slot] = vec4<f32>(st.origin, 0.0);
     // w: solid-angle pdf of the BSDF sample that made this ray; 0 marks the camera ray.
     ray_dir[slot] = vec4<f32>(st.dir, st.prev_pdf);
-    throughput[slot] = vec4<f32>(st.beta, 0.0);
+    throughput[slot] = vec4<f32>(st.beta, st.rr_reference);
     radiance[slot] = vec4<f32>(st.radiance, 0.0);
     ray_queue[slot] = slot;
     if slot == 0u {

@@ -32,6 +32,7 @@ fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32, root: WideNode) {
     st.dir = ray_dir[slot].xyz;
     st.prev_pdf = ray_dir[slot].w;
     st.beta = throughput[slot].xyz;
+    st.rr_reference = throughput[slot].w;
     // What this vertex adds; most vertices add nothing, so the sum is read and written only
     // when there is something to add.
     st.radiance = vec3<f32>(0.0);
@@ -47,7 +48,7 @@ fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32, root: WideNode) {
         shadow_value[record] = vec4<f32>(shadow.value, bitcast<f32>(slot));
     }
     if st.alive {
-        throughput[slot] = vec4<f32>(st.beta, 0.0);
+        throughput[slot] = vec4<f32>(st.beta, st.rr_reference);
         prev_position[slot] = vec4<f32>(st.prev_position, 0.0);
         ray_origin[slot] = vec4<f32>(st.origin, 0.0);
         ray_dir[slot] = vec4<f32>(st.dir, st.prev_pdf);

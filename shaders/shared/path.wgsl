@@ -14,6 +14,8 @@ struct PathState {
     // delta lobe (no MIS).
     prev_pdf: f32,
     beta: vec3<f32>,
+    // The roulette reference (reference::radiance_reference): 1 / Π η'² of the refractions.
+    rr_reference: f32,
     radiance: vec3<f32>,
     prev_position: vec3<f32>,
     // Whether the path goes on to another vertex.
@@ -40,6 +42,7 @@ fn camera_path_start(pixel: u32, sample: u32) -> PathState {
     st.dir = camera_ray_direction(f32(px) + jitter.x, f32(py) + jitter.y);
     st.prev_pdf = 0.0;
     st.beta = vec3<f32>(1.0);
+    st.rr_reference = 1.0;
     st.radiance = vec3<f32>(0.0);
     st.alive = true;
     return st;
@@ -112,14 +115,16 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
         return out;
     }
     beta *= s.weight;
+    let rr_reference = radiance_reference((*st).rr_reference, x, s.wi);
     if depth >= RR_DEPTH {
-        let q = min(max_component(beta), 0.95);
+        let q = min(max_component(beta) / rr_reference, 0.95);
         if u.w >= q {
             return out;
         }
         beta /= q;
     }
     (*st).beta = beta;
+    (*st).rr_reference = rr_reference;
     (*st).prev_position = x.position;
     (*st).origin = offset_towards(x, s.wi);
     (*st).dir = s.wi;

@@ -249,6 +249,15 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     return out;
 }
 
+// reference::radiance_reference: the roulette reference of a radiance path after it sampled wi
+// at x (a refraction divides it by η'²).
+fn radiance_reference(reference: f32, x: Interaction, wi: vec3<f32>) -> f32 {
+    if SCENE_HAS_TRANSMISSION && dot(wi, x.ng) < 0.0 && (x.bsdf.flags & MATERIAL_THIN) == 0u {
+        return reference / (x.bsdf.eta * x.bsdf.eta);
+    }
+    return reference;
+}
+
 // exp(-σ d) per channel; 1 where σ is 0, whatever d.
 fn beer_lambert(sigma: vec3<f32>, distance: f32) -> vec3<f32> {
     return select(vec3<f32>(1.0), exp(-sigma * distance), sigma > vec3<f32>(0.0));

@@ -319,6 +319,7 @@ pub fn camera_subpath(
     let mut pdf_dir = camera_pdf_dir(scene, dir);
     // We · cos / p over the pixel is 1 (box filter), as in `path`.
     let mut beta = Vec3::ONE;
+    let mut rr_reference = 1.0; // `radiance_reference`
     let mut rays = 0;
     for depth in 1..=max_depth {
         rays += 1;
@@ -353,7 +354,8 @@ pub fn camera_subpath(
         store_reverse(out, &s, wo);
         pdf_dir = s.pdf;
         beta *= s.weight;
-        if depth >= RR_DEPTH && !roulette(&mut beta, 1.0, u[3]) {
+        rr_reference = super::radiance_reference(rr_reference, &x, s.wi);
+        if depth >= RR_DEPTH && !roulette(&mut beta, rr_reference, u[3]) {
             break;
         }
         origin = x.offset_towards(tracer, s.wi);

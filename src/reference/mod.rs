@@ -28,6 +28,18 @@ pub fn roulette(beta: &mut Vec3, reference: f32, u: f32) -> bool {
     true
 }
 
+/// The roulette reference of a radiance path after it sampled `wi` at `x`: a refraction
+/// divides it by η'², as Mitsuba's path tracer multiplies its survival probability by η², so
+/// that the 1/η'² by which refraction compresses radiance (no loss of energy: `Bsdf::sample_glass`)
+/// does not make the path likelier to end inside glass. Only the variance changes.
+pub fn radiance_reference(reference: f32, x: &Interaction, wi: Vec3) -> f32 {
+    if wi.dot(x.ng) < 0.0 && !x.bsdf.thin {
+        reference / (x.bsdf.eta * x.bsdf.eta)
+    } else {
+        reference
+    }
+}
+
 /// Power heuristic (β = 2) weight of a technique with pdf `a` against one with pdf `b`.
 #[inline]
 pub fn power_heuristic(a: f32, b: f32) -> f32 {

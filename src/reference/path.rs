@@ -5,7 +5,7 @@
 //! estimate sums, at each vertex x_i, the emission it sees (strategy "BSDF sampling reached an
 //! emitter") and one emitter sample (strategy "next-event estimation"), each with its MIS weight.
 
-use super::{power_heuristic, roulette, Tracer, RR_DEPTH};
+use super::{power_heuristic, radiance_reference, roulette, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
 use crate::sampling::{warp, SampleStream};
 use crate::scene::EmitterSample;
@@ -60,6 +60,7 @@ pub fn sample_pixel(
     let mut origin = camera.position;
     let mut dir = camera.ray_direction(px as f32 + jitter[0], py as f32 + jitter[1]);
     let mut beta = Vec3::ONE; // throughput: Π fs · G / p so far
+    let mut rr_reference = 1.0; // `radiance_reference`
     let mut radiance = Vec3::ZERO;
     let mut prev: Option<BsdfSampled> = None;
     let mut rays = 0u64;
@@ -122,8 +123,9 @@ pub fn sample_pixel(
             break; // nothing scatters that way
         };
         beta *= s.weight; // fs · |cos θ| / p_ω
+        rr_reference = radiance_reference(rr_reference, &x, s.wi);
 
-        if depth >= RR_DEPTH && !roulette(&mut beta, 1.0, u[3]) {
+        if depth >= RR_DEPTH && !roulette(&mut beta, rr_reference, u[3]) {
             break;
         }
         // After a delta lobe, emission found next has no other technique: weight 1.
