@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
-use pathwave::film::{stats, write_atomically, Film};
+use pathwave::film::{stats, write_atomically, Film, Tonemap};
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Backend, Integrator, RenderSettings, UNBOUNDED};
 use pathwave::scene::Scene;
@@ -113,9 +113,13 @@ struct RenderArgs {
     /// Output image; .exr (linear float) or .png (sRGB). Default: the scene's name + .exr.
     #[arg(long, short)]
     output: Option<PathBuf>,
-    /// PNG only: scale by 2^exposure before the sRGB transfer.
+    /// PNG only: scale by 2^exposure before the tone mapping and the sRGB transfer.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     exposure: f32,
+    /// PNG only: how radiance maps to 8 bits (EXR stays linear): Khronos PBR Neutral (base
+    /// colours under white light as authored, highlights rolled off), or clip at 1.
+    #[arg(long, value_enum, default_value_t = Tonemap::PbrNeutral)]
+    tonemap: Tonemap,
     /// Write the render's figures as JSON.
     #[arg(long)]
     stats: Option<PathBuf>,
@@ -353,7 +357,9 @@ fn run_render(args: RenderArgs) -> Result<()> {
             rendered.invalid_samples
         );
     }
-    rendered.film.save(&output, args.exposure)?;
+    rendered
+        .film
+        .save_with(&output, args.exposure, args.tonemap)?;
     if let (Some(path), Some(v)) = (&args.variance, &variance) {
         v.film.save_variance(path, args.batches)?;
     }

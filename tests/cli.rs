@@ -562,3 +562,47 @@ fn environment_adds_light_and_refuses_a_bad_radiance() {
         assert!(!out.exists(), "{scene}: an image was written");
     }
 }
+
+#[test]
+fn png_output_is_tone_mapped_and_exr_stays_linear() {
+    // One CPU render (deterministic) written as EXR and as PNG with each tone mapper: each PNG
+    // pixel is the sRGB encoding of the tone-mapped, exposure-scaled EXR pixel.
+    use pathwave::film::{linear_to_srgb, Film, Tonemap};
+    let dir = tempfile::tempdir().unwrap();
+    let exr = dir.path().join("c.exr");
+    render(&exr, &["--backend", "cpu", "--seed", "3"]);
+    let film = Film::load_exr(&exr).unwrap();
+    for (flag, tonemap) in [
+        (None, Tonemap::PbrNeutral),
+        (Some("pbr-neutral"), Tonemap::PbrNeutral),
+        (Some("clamp"), Tonemap::Clamp),
+    ] {
+        let png = dir
+            .path()
+            .join(format!("c-{}.png", flag.unwrap_or("default")));
+        let mut extra = vec!["--backend", "cpu", "--seed", "3", "--exposure", "1"];
+        if let Some(f) = flag {
+            extra.extend(["--tonemap", f]);
+        }
+        render(&png, &extra);
+        let img = image::open(&png).unwrap().to_rgb8();
+        let mut worst = 0i32;
+        for (i, p) in film.pixels.iter().enumerate() {
+            let c = tonemap.apply(*p * 2.0);
+            let want = [c.x, c.y, c.z].map(|v| (linear_to_srgb(v) * 255.0 + 0.5) as i32);
+            let got = img.get_pixel(i as u32 % 32, i as u32 / 32).0.map(i32::from);
+            for k in 0..3 {
+                worst = worst.max((want[k] - got[k]).abs());
+            }
+        }
+        assert!(worst <= 1, "{flag:?}: PNG off by {worst} levels");
+    }
+    // The two mappers differ on this image (its light and bright walls).
+    let a = image::open(dir.path().join("c-default.png"))
+        .unwrap()
+        .to_rgb8();
+    let b = image::open(dir.path().join("c-clamp.png"))
+        .unwrap()
+        .to_rgb8();
+    assert_ne!(a, b);
+}

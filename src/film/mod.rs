@@ -1,8 +1,11 @@
-//! The film: box-filtered RGB pixels, written as linear float EXR or sRGB PNG, and the image
-//! statistics the tests and `pathwave diff` use.
+//! The film: box-filtered RGB pixels, written as linear float EXR or tone-mapped sRGB PNG, and
+//! the image statistics the tests and `pathwave diff` use.
 
 pub mod heatmap;
 pub mod stats;
+pub mod tonemap;
+
+pub use tonemap::Tonemap;
 
 use crate::{Error, Result};
 use glam::Vec3;
@@ -79,16 +82,21 @@ impl Film {
         out
     }
 
-    /// Writes EXR (linear float) or PNG (sRGB, clamped, scaled by 2^exposure) by extension, to a
-    /// temporary file first so a failure leaves no partial output.
+    /// Writes EXR (linear float) or PNG (scaled by 2^exposure, PBR Neutral tone mapped, sRGB) by
+    /// extension, to a temporary file first so a failure leaves no partial output.
     pub fn save(&self, path: &Path, exposure: f32) -> Result<()> {
+        self.save_with(path, exposure, Tonemap::default())
+    }
+
+    /// `save` with the PNG's tone mapping.
+    pub fn save_with(&self, path: &Path, exposure: f32, tonemap: Tonemap) -> Result<()> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         let bytes = match ext.as_deref() {
             Some("exr") => self.encode_exr(path)?,
-            Some("png") => self.encode_png(path, exposure)?,
+            Some("png") => self.encode_png(path, exposure, tonemap)?,
             _ => {
                 return Err(Error::Settings(format!(
                     "{}: output must end in .exr or .png",
@@ -138,12 +146,13 @@ impl Film {
         Ok(cursor.into_inner())
     }
 
-    fn encode_png(&self, path: &Path, exposure: f32) -> Result<Vec<u8>> {
+    fn encode_png(&self, path: &Path, exposure: f32, tonemap: Tonemap) -> Result<Vec<u8>> {
         let scale = exposure.exp2();
         let mut rgb = Vec::with_capacity(self.pixels.len() * 3);
         for p in &self.pixels {
-            for c in [p.x, p.y, p.z] {
-                rgb.push((linear_to_srgb(c * scale) * 255.0 + 0.5) as u8);
+            let c = tonemap.apply(*p * scale);
+            for c in [c.x, c.y, c.z] {
+                rgb.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
             }
         }
         encode_rgb8_png(path, &rgb, self.width, self.height)
