@@ -53,6 +53,7 @@ fn every_feature_variant_compiles() {
             uv1: (bits ^ (bits >> 3)) & 1 != 0,
             alpha: bits % 5 < 2,
             volumes: bits % 7 < 3,
+            texel_images: 1 + bits % 4,
         };
         for cpu_queues in [false, true] {
             let pre = prelude(7, features, cpu_queues);

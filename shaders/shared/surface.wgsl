@@ -52,12 +52,13 @@ fn texel_word(i: u32) -> u32 {
     let row = (i % TEXELS_PER_IMAGE) / 4u;
     let at = vec2<u32>(row % TABLE_WIDTH, (row / TABLE_WIDTH) % TEXEL_LAYER_HEIGHT);
     let layer = row / (TABLE_WIDTH * TEXEL_LAYER_HEIGHT);
+    // TEXEL_IMAGES_USED is a constant: the choice folds away in scenes with fewer images.
     var texel: vec4<u32>;
-    if image == 0u {
+    if TEXEL_IMAGES_USED <= 1u || image == 0u {
         texel = textureLoad(texels0, at, layer);
-    } else if image == 1u {
+    } else if TEXEL_IMAGES_USED <= 2u || image == 1u {
         texel = textureLoad(texels1, at, layer);
-    } else if image == 2u {
+    } else if TEXEL_IMAGES_USED <= 3u || image == 2u {
         texel = textureLoad(texels2, at, layer);
     } else {
         texel = textureLoad(texels3, at, layer);

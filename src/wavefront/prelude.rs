@@ -66,6 +66,9 @@ pub struct SceneFeatures {
     pub uv1: bool,
     /// Some material bounds an absorbing volume (Material::absorbs).
     pub volumes: bool,
+    /// Texel images that hold texels (1 to layout::TEXEL_IMAGES): the lookup's choice among
+    /// them folds away for the others.
+    pub texel_images: u32,
     /// Some material is cut out (alphaMode MASK) or stochastically opaque (BLEND): the
     /// traversal tests alpha.
     pub alpha: bool,
@@ -85,6 +88,7 @@ impl SceneFeatures {
         uv1: true,
         alpha: true,
         volumes: true,
+        texel_images: layout::TEXEL_IMAGES as u32,
     };
 
     pub fn of(scene: &Scene) -> SceneFeatures {
@@ -100,6 +104,13 @@ impl SceneFeatures {
             uv1: scene.uses_uv1(),
             alpha: scene.has_alpha(),
             volumes: scene.materials.iter().any(|m| m.absorbs()),
+            texel_images: scene
+                .textures
+                .iter()
+                .map(|t| t.texels.len() as u64)
+                .sum::<u64>()
+                .div_ceil(layout::TEXELS_PER_IMAGE)
+                .clamp(1, layout::TEXEL_IMAGES as u64) as u32,
         }
     }
 }
@@ -168,7 +179,7 @@ fn texture_constants(features: SceneFeatures) -> String {
          const MATERIAL_ALPHA_MASK: u32 = {}u;\nconst MATERIAL_ALPHA_BLEND: u32 = {}u;\n\
          const TEXTURE_SRGB: u32 = {}u;\nconst TEXTURE_UV1: u32 = {}u;\nconst VERTEX_DELTA: u32 = {}u;\n\
          const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\n\
-         const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\nconst TEXELS_PER_IMAGE: u32 = {}u;\n",
+         const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\nconst TEXELS_PER_IMAGE: u32 = {}u;\nconst TEXEL_IMAGES_USED: u32 = {}u;\n",
         features.uv1,
         features.alpha,
         layout::MATERIAL_ALPHA_MASK,
@@ -182,6 +193,7 @@ fn texture_constants(features: SceneFeatures) -> String {
         layout::VERTEX_BACK,
         layout::VERTEX_MATERIAL_SHIFT,
         layout::TEXELS_PER_IMAGE,
+        features.texel_images,
     )
 }
 
