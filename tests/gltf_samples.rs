@@ -534,13 +534,25 @@ fn bundled_models_load_renders_and_warns() {
     );
 }
 
+/// Corpus models on which bdpt runs on the GPU too: between them every material feature the
+/// corpus has (textures, normal maps, emission, alpha, transmission, rough glass). bdpt's
+/// kernels take lavapipe about 20 s to compile per set of scene features, and each model has
+/// its own; its vertex encoding is also checked on the same-seed scenes (tests/gpu_bdpt.rs).
+const BDPT_MODELS: &[&str] = &[
+    "DamagedHelmet.glb",
+    "LightsPunctualLamp.gltf",
+    "TransmissionRoughnessTest.glb",
+];
+
 /// The GPU backends against the CPU reference on every real model (textures, vertex colours,
-/// double-sided materials, environment light, big meshes): with the same seed every integrator
-/// must trace the same paths. Skipped without a Vulkan device (or ../shared, for the corpus).
+/// double-sided materials, environment light, big meshes): with the same seed path and light
+/// tracing (and bdpt, on the bundled models and BDPT_MODELS) must trace the same paths. Skipped
+/// without a Vulkan device (or ../shared, for the corpus).
 #[test]
 fn every_model_renders_the_same_on_the_gpu() {
     let Some(gpu) = common::gpu() else { return };
-    let mut models = find_models(&bundled_models());
+    let bundled = find_models(&bundled_models());
+    let mut models = bundled.clone();
     if let Some(root) = shared_samples("every_model_renders_the_same_on_the_gpu") {
         models.extend(find_models(&root));
     }
@@ -548,11 +560,16 @@ fn every_model_renders_the_same_on_the_gpu() {
     for path in &models {
         let scene = pathwave::scene::Scene::load(path, 32, 32).unwrap();
         let bvh = pathwave::render::build_bvh(&scene);
+        let name = path.file_name().unwrap().to_string_lossy();
+        let bdpt = bundled.contains(path) || BDPT_MODELS.contains(&name.as_ref());
         for integrator in [
             pathwave::render::Integrator::Path,
             pathwave::render::Integrator::Light,
             pathwave::render::Integrator::Bdpt,
         ] {
+            if integrator == pathwave::render::Integrator::Bdpt && !bdpt {
+                continue;
+            }
             let s = pathwave::render::RenderSettings {
                 integrator,
                 spp: 2,

@@ -59,6 +59,25 @@ pub fn intersect_triangle(tri: &BvhTriangle, ray: &Ray, t_max: f32) -> Option<(f
     }
 }
 
+/// The ray's hit on `tri` within t_max, unless (with `ALPHA`) the triangle tests alpha and
+/// `passes` lets the ray through there.
+#[inline(always)]
+fn stopping_hit<const ALPHA: bool>(
+    tri: &BvhTriangle,
+    ray: &Ray,
+    t_max: f32,
+    passes: &impl Fn(&Hit) -> bool,
+) -> Option<Hit> {
+    let (t, b1, b2) = intersect_triangle(tri, ray, t_max)?;
+    let hit = Hit {
+        t,
+        triangle: tri.scene_index,
+        b1,
+        b2,
+    };
+    (!ALPHA || tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit)).then_some(hit)
+}
+
 fn safe_inverse(d: Vec3) -> Vec3 {
     // A zero component gives ±infinity, which the slab test handles; -0 keeps its sign.
     Vec3::ONE / d
@@ -106,17 +125,9 @@ impl Bvh {
             if node.is_leaf() {
                 let first = node.left_or_first as usize;
                 for tri in &self.triangles[first..first + node.count as usize] {
-                    if let Some((t, b1, b2)) = intersect_triangle(tri, ray, t_max) {
-                        let hit = Hit {
-                            t,
-                            triangle: tri.scene_index,
-                            b1,
-                            b2,
-                        };
-                        if !ALPHA || tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
-                            t_max = t;
-                            best = Some(hit);
-                        }
+                    if let Some(hit) = stopping_hit::<ALPHA>(tri, ray, t_max, &passes) {
+                        t_max = hit.t;
+                        best = Some(hit);
                     }
                 }
             } else {
@@ -172,16 +183,8 @@ impl Bvh {
             if node.is_leaf() {
                 let first = node.left_or_first as usize;
                 for tri in &self.triangles[first..first + node.count as usize] {
-                    if let Some((t, b1, b2)) = intersect_triangle(tri, ray, t_max) {
-                        let hit = Hit {
-                            t,
-                            triangle: tri.scene_index,
-                            b1,
-                            b2,
-                        };
-                        if !ALPHA || tri.flags & TRIANGLE_ALPHA == 0 || !passes(&hit) {
-                            return true;
-                        }
+                    if stopping_hit::<ALPHA>(tri, ray, t_max, &passes).is_some() {
+                        return true;
                     }
                 }
             } else if sp + 2 <= STACK_SIZE {

@@ -51,14 +51,7 @@ const fn table(
     label: &'static str,
     upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
 ) -> Entry {
-    Entry {
-        name,
-        label,
-        contents: Contents::Table {
-            upload,
-            layered: false,
-        },
-    }
+    table_entry(name, label, upload, false)
 }
 
 /// A table that may outgrow one 2D image (`Table::upload_layered`).
@@ -67,13 +60,19 @@ const fn layered_table(
     label: &'static str,
     upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
 ) -> Entry {
+    table_entry(name, label, upload, true)
+}
+
+const fn table_entry(
+    name: &'static str,
+    label: &'static str,
+    upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
+    layered: bool,
+) -> Entry {
     Entry {
         name,
         label,
-        contents: Contents::Table {
-            upload,
-            layered: true,
-        },
+        contents: Contents::Table { upload, layered },
     }
 }
 
