@@ -287,6 +287,30 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
     return p;
 }
 
+// Bsdf::sample_glass: the smooth dielectric (or a thin slab), chosen with probability p_lobe;
+// reflection with probability F, else transmission.
+fn smooth_glass_sample(b: Bsdf, wo: vec3<f32>, u_glass: f32, p_lobe: f32, importance: bool) -> BsdfSample {
+    let glass = bsdf_glass(b);
+    let fc = fresnel_dielectric(wo.z, b.eta);
+    var f = fc.x;
+    let thin = (b.flags & MATERIAL_THIN) != 0u;
+    if thin && f < 1.0 {
+        f = 2.0 * f / (1.0 + f);
+    }
+    if u_glass < f {
+        return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), vec3<f32>(glass / p_lobe), p_lobe * f, true, true);
+    }
+    var wt = -wo;
+    var scale = 1.0;
+    if !thin {
+        wt = normalize(vec3<f32>(-wo.x / b.eta, -wo.y / b.eta, -fc.y));
+        if !importance {
+            scale = 1.0 / (b.eta * b.eta);
+        }
+    }
+    return BsdfSample(wt, b.base_color * (glass * scale / p_lobe), p_lobe * (1.0 - f), true, true);
+}
+
 // Bsdf::sample: u.xy the direction, u.z the lobe (then, inside the glass lobe, reflection or
 // transmission). Importance transport leaves out refraction's 1/η² (see Bsdf::sample_glass).
 fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> BsdfSample {
@@ -317,46 +341,22 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
         }
     } else if SCENE_HAS_TRANSMISSION && lobes.z > 0.0 {
         let u_glass = clamp((u.z - lobes.x - lobes.y) / lobes.z, 0.0, 1.0);
-        if bsdf_rough_glass(b) {
-            // A visible normal, then reflection with probability F, else refraction through it.
-            let h = ggx_sample_visible(wo, b.alpha, u.xy);
-            let fh = fresnel_dielectric(dot(wo, h), b.eta);
-            let reflected = u_glass < fh.x;
-            if reflected {
-                wi = 2.0 * dot(wo, h) * h - wo;
-            } else {
-                wi = normalize(-wo / b.eta + (dot(wo, h) / b.eta - fh.y) * h);
-            }
-            // A reflection into the surface or a refraction out of it is neither lobe's.
-            if (wi.z > 0.0) != reflected {
-                return s;
-            }
-            let f = bsdf_local_eval(b, wo, wi, importance);
-            let pdf = bsdf_local_pdf(b, wo, wi);
-            if pdf > 0.0 && any(f != vec3<f32>(0.0)) {
-                s = BsdfSample(wi, f * abs(wi.z) / pdf, pdf, false, true);
-            }
+        if !bsdf_rough_glass(b) {
+            return smooth_glass_sample(b, wo, u_glass, lobes.z, importance);
+        }
+        // A visible normal, then reflection with probability F, else refraction through it.
+        let h = ggx_sample_visible(wo, b.alpha, u.xy);
+        let fh = fresnel_dielectric(dot(wo, h), b.eta);
+        let reflected = u_glass < fh.x;
+        if reflected {
+            wi = 2.0 * dot(wo, h) * h - wo;
+        } else {
+            wi = normalize(-wo / b.eta + (dot(wo, h) / b.eta - fh.y) * h);
+        }
+        // A reflection into the surface or a refraction out of it is neither lobe's.
+        if (wi.z > 0.0) != reflected {
             return s;
         }
-        let glass = bsdf_glass(b);
-        let fc = fresnel_dielectric(wo.z, b.eta);
-        var f = fc.x;
-        let thin = (b.flags & MATERIAL_THIN) != 0u;
-        if thin && f < 1.0 {
-            f = 2.0 * f / (1.0 + f);
-        }
-        if u_glass < f {
-            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), vec3<f32>(glass / lobes.z), lobes.z * f, true, true);
-        }
-        var wt = -wo;
-        var scale = 1.0;
-        if !thin {
-            wt = normalize(vec3<f32>(-wo.x / b.eta, -wo.y / b.eta, -fc.y));
-            if !importance {
-                scale = 1.0 / (b.eta * b.eta);
-            }
-        }
-        return BsdfSample(wt, b.base_color * (glass * scale / lobes.z), lobes.z * (1.0 - f), true, true);
     } else {
         return s;
     }
