@@ -138,10 +138,72 @@ struct RenderArgs {
     /// Independent batches for --variance (spp must be a multiple).
     #[arg(long, default_value_t = 16)]
     batches: u32,
-    /// Light the scene with a uniform white environment of this radiance besides its own
-    /// emitters (0: none; a scene without emitters gets 1 unless told otherwise).
+    #[command(flatten)]
+    lights: EnvironmentArgs,
+}
+
+/// What lights the scene from infinity, besides its own emitters.
+#[derive(clap::Args)]
+struct EnvironmentArgs {
+    /// An equirectangular HDR image (.exr or .hdr, Mitsuba 3's mapping) around the scene, or a
+    /// number: a uniform white environment of that radiance (0: none). A scene without
+    /// emitters gets a white one of radiance 1 unless told otherwise.
     #[arg(long, allow_negative_numbers = true)]
-    environment: Option<f32>,
+    environment: Option<String>,
+    /// Multiplies the environment image's radiance.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    environment_scale: f32,
+    /// Turns the environment image about +Y by this many degrees (counter-clockwise seen from
+    /// above).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    environment_rotation: f32,
+    /// A constant environment of this linear radiance: R,G,B or one number.
+    #[arg(long, conflicts_with = "environment")]
+    background: Option<String>,
+}
+
+impl EnvironmentArgs {
+    fn apply(&self, scene: &mut Scene) -> Result<()> {
+        if let Some(colour) = &self.background {
+            scene.set_environment_radiance(parse_colour(colour)?)?;
+        }
+        let Some(env) = &self.environment else {
+            return Ok(());
+        };
+        if let Ok(radiance) = env.trim().parse::<f32>() {
+            scene.set_environment_radiance(glam::Vec3::splat(radiance))?;
+            return Ok(());
+        }
+        let (map, warning) = pathwave::scene::EnvironmentMap::load(
+            std::path::Path::new(env),
+            self.environment_scale,
+            self.environment_rotation,
+        )?;
+        scene.warnings.extend(warning);
+        scene.set_environment_map(map)?;
+        Ok(())
+    }
+}
+
+/// "R,G,B" or one number, each a finite non-negative radiance.
+fn parse_colour(text: &str) -> Result<glam::Vec3> {
+    let parts: Vec<Option<f32>> = text
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite() && *v >= 0.0)
+        })
+        .collect();
+    match parts[..] {
+        [Some(v)] => Ok(glam::Vec3::splat(v)),
+        [Some(r), Some(g), Some(b)] => Ok(glam::Vec3::new(r, g, b)),
+        _ => bail!(
+            "--background {text:?} is not a colour: give R,G,B or one number, each a \
+             non-negative linear radiance"
+        ),
+    }
 }
 
 #[derive(clap::Args)]
@@ -176,9 +238,8 @@ struct BenchArgs {
     /// Timed renders per configuration (after one warm-up).
     #[arg(long, default_value_t = 3)]
     repeat: u32,
-    /// A uniform white environment of this radiance besides the scene's emitters (as render's).
-    #[arg(long, allow_negative_numbers = true)]
-    environment: Option<f32>,
+    #[command(flatten)]
+    lights: EnvironmentArgs,
     /// Write the report as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -263,9 +324,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
 
     let t0 = Instant::now();
     let mut scene = Scene::load(&args.scene, args.width, args.height)?;
-    if let Some(radiance) = args.environment {
-        scene.set_environment(radiance)?;
-    }
+    args.lights.apply(&mut scene)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
@@ -448,9 +507,7 @@ fn run_bench(args: BenchArgs) -> Result<()> {
         bail!("--repeat must be at least 1");
     }
     let mut scene = Scene::load(&args.scene, args.width, args.height)?;
-    if let Some(radiance) = args.environment {
-        scene.set_environment(radiance)?;
-    }
+    args.lights.apply(&mut scene)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

@@ -174,7 +174,8 @@ fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
 fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
     let em = &scene.emitters;
     if v.is_environment() {
-        return em.pdf_select_environment() * warp::UNIFORM_SPHERE_PDF;
+        let env = em.environment.as_ref().expect("environment");
+        return em.pdf_select_environment() * env.pdf(v.it.position);
     }
     match v.emitter() {
         Some(e) => em.pdf_select(e) / em.triangles[e as usize].area,
@@ -415,8 +416,12 @@ pub fn light_subpath(
             }
             EmitterSample::Environment { pdf_select } => {
                 let env = emitters.environment.as_ref().expect("environment sampled");
-                let to_env = warp::uniform_sphere([u[1], u[2]]);
-                let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+                let (to_env, pdf_env) = env.sample([u[1], u[2]]);
+                let pdf_dir = pdf_select * pdf_env;
+                let le = env.radiance_from(to_env);
+                if le == Vec3::ZERO || pdf_dir <= 0.0 {
+                    return 0;
+                }
                 out.push(Vertex::new(
                     Kind::Environment,
                     to_env,
@@ -430,7 +435,7 @@ pub fn light_subpath(
                 let pdf_pos = 1.0 / (PI * r * r);
                 let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
                 // pdf_emit gives y1 its density from the disk; pdf_dir is not used for it.
-                (origin, -to_env, env.radiance / (pdf_pos * pdf_dir), 0.0)
+                (origin, -to_env, le / (pdf_pos * pdf_dir), 0.0)
             }
         };
     let beta0 = beta.max_element();
@@ -514,7 +519,11 @@ pub fn connect(
         // The camera subpath's last vertex is the emitter.
         let pt = &camera[t - 1];
         let le = match (pt.kind, pt.emitter()) {
-            (Kind::Environment, _) => emitters.environment.as_ref().expect("env").radiance,
+            (Kind::Environment, _) => emitters
+                .environment
+                .as_ref()
+                .expect("env")
+                .radiance_from(pt.it.position),
             (_, Some(e)) => {
                 let (w, _) = direction(pt, &camera[t - 2]);
                 scene.emitted(e, pt.it.ng, w, pt.it.uv)
@@ -539,7 +548,7 @@ pub fn connect(
                 return (None, 1);
             }
             let env = emitters.environment.as_ref().expect("env");
-            let value = env.radiance * cam.importance(cos_c) * cos_c * qs.beta;
+            let value = env.radiance_from(to_env) * cam.importance(cos_c) * cos_c * qs.beta;
             return (done((px, py), value, &z0), 1);
         }
         let Some((px, py, cos_c)) = cam.project(qs.it.position) else {

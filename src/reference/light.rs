@@ -154,15 +154,19 @@ pub fn trace_light_path(
         EmitterSample::Environment { pdf_select } => {
             let env = emitters.environment.as_ref().expect("environment sampled");
             // The environment "vertex" is a direction: light arrives from `to_env`.
-            let to_env = warp::uniform_sphere([u[1], u[2]]);
-            let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+            let (to_env, pdf_env) = env.sample([u[1], u[2]]);
+            let pdf_dir = pdf_select * pdf_env;
+            let le = env.radiance_from(to_env);
+            if le == Vec3::ZERO || pdf_dir <= 0.0 {
+                return rays;
+            }
             // s = 1, t = 1: the camera sees the environment along `to_env`;
             // f = L · We · cos θ_c per solid angle at the camera, p = p_ω(to_env).
             if let Some((px, py, cos_c)) = camera.project(camera.position + to_env) {
                 rays += 1;
                 if tracer.escapes(camera.position, to_env) {
                     let we = camera.importance(cos_c);
-                    film.splat(px, py, env.radiance * we * cos_c / pdf_dir);
+                    film.splat(px, py, le * we * cos_c / pdf_dir);
                 }
             }
             // Then a ray towards the scene from a disk of its radius, perpendicular to the light.
@@ -171,7 +175,7 @@ pub fn trace_light_path(
             let disk = warp::concentric_disk([ud[0], ud[1]]);
             let pdf_pos = 1.0 / (PI * r * r);
             let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
-            (origin, -to_env, env.radiance / (pdf_pos * pdf_dir))
+            (origin, -to_env, le / (pdf_pos * pdf_dir))
         }
     };
 

@@ -7,7 +7,7 @@
 
 use super::{power_heuristic, radiance_reference, roulette, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
-use crate::sampling::{warp, SampleStream};
+use crate::sampling::SampleStream;
 use crate::scene::EmitterSample;
 use glam::Vec3;
 
@@ -73,12 +73,11 @@ pub fn sample_pixel(
             if let Some(env) = &emitters.environment {
                 let weight = match prev {
                     None => 1.0,
-                    Some(p) => power_heuristic(
-                        p.pdf_dir,
-                        emitters.pdf_select_environment() * warp::UNIFORM_SPHERE_PDF,
-                    ),
+                    Some(p) => {
+                        power_heuristic(p.pdf_dir, emitters.pdf_select_environment() * env.pdf(dir))
+                    }
                 };
-                radiance += beta * env.radiance * weight;
+                radiance += beta * env.radiance_from(dir) * weight;
             }
             break;
         };
@@ -221,19 +220,21 @@ pub fn connect_emitter(
         }
         EmitterSample::Environment { pdf_select } => {
             let env = emitters.environment.as_ref().expect("environment sampled");
-            // A direction uniform on the sphere; the solid-angle measure (no G at infinity).
-            let wi = warp::uniform_sphere([u[1], u[2]]);
-            let pdf_dir = pdf_select * warp::UNIFORM_SPHERE_PDF;
+            // A direction by the environment's sampling; the solid-angle measure (no G at
+            // infinity).
+            let (wi, pdf_env) = env.sample([u[1], u[2]]);
+            let pdf_dir = pdf_select * pdf_env;
             let fs = x.bsdf(wo, wi, Mode::Radiance);
             let cos_x = wi.dot(x.ns).abs();
-            if fs == Vec3::ZERO {
+            let le = env.radiance_from(wi);
+            if fs == Vec3::ZERO || le == Vec3::ZERO || pdf_dir <= 0.0 {
                 return (None, 0);
             }
             if !tracer.escapes(x.offset_towards(tracer, wi), wi) {
                 return (None, 1);
             }
             let c = EmitterConnection {
-                value: fs * cos_x * env.radiance / pdf_dir,
+                value: fs * cos_x * le / pdf_dir,
                 pdf_emitter: pdf_dir,
                 pdf_bsdf: x.bsdf_pdf(wo, wi),
                 point: EmitterPoint::Environment { dir: wi },

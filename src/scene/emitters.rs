@@ -1,7 +1,8 @@
 //! The emitter table: emissive triangles and an optional uniform environment, chosen in
 //! proportion to power, with positions uniform by area.
 
-use super::{Bounds, TexCoords, TextureRef};
+use super::environment::Environment;
+use super::{TexCoords, TextureRef};
 use crate::sampling::{warp, Distribution1D};
 use glam::Vec3;
 
@@ -15,14 +16,6 @@ pub struct EmitterTriangle {
     pub mean_radiance: Vec3,
     pub area: f32,
     pub two_sided: bool,
-}
-
-/// A uniform environment around the scene; light paths start on a disk that covers the scene.
-#[derive(Clone, Copy, Debug)]
-pub struct Environment {
-    pub radiance: Vec3,
-    pub scene_center: Vec3,
-    pub scene_radius: f32,
 }
 
 #[derive(Clone, Debug, Default)]
@@ -76,10 +69,7 @@ impl Emitters {
             })
             .collect();
         if let Some(env) = &environment {
-            // Φ = π r² · 4π · L: the flux through a disk of the scene's radius from all directions.
-            let r = env.scene_radius as f64;
-            let pi = std::f64::consts::PI;
-            weights.push(pi * r * r * 4.0 * pi * weight(env.radiance) as f64);
+            weights.push(env.power());
         }
         let mut emitter_of_triangle = vec![NOT_EMISSIVE; triangle_count];
         for (i, e) in triangles.iter().enumerate() {
@@ -147,16 +137,6 @@ impl Emitters {
             e.radiance
         } else {
             Vec3::ZERO
-        }
-    }
-}
-
-impl Environment {
-    pub fn around(bounds: Bounds, radiance: Vec3) -> Self {
-        Environment {
-            radiance,
-            scene_center: bounds.center(),
-            scene_radius: (0.5 * bounds.extent().length()).max(1e-3),
         }
     }
 }

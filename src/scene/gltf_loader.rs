@@ -9,7 +9,8 @@
 //! `doubleSided`. Everything else the file uses is named in a warning; nothing is dropped
 //! silently.
 
-use super::emitters::{EmitterTriangle, Emitters, Environment};
+use super::emitters::{EmitterTriangle, Emitters};
+use super::environment::Environment;
 use super::{AlphaMode, Bounds, Camera, Material, Scene, Texture, TextureRef, WrapMode};
 use crate::{Error, Result};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};

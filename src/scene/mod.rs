@@ -2,11 +2,13 @@
 
 pub mod camera;
 pub mod emitters;
+pub mod environment;
 pub mod gltf_loader;
 pub mod material;
 
 pub use camera::Camera;
-pub use emitters::{EmitterSample, Emitters, Environment};
+pub use emitters::{EmitterSample, Emitters};
+pub use environment::{Environment, EnvironmentMap};
 pub use material::{AlphaMode, Material, Texture, TextureRef, WrapMode};
 
 use crate::bsdf::Bsdf;
@@ -107,16 +109,26 @@ impl Scene {
         gltf_loader::load(path, width, height)
     }
 
-    /// Replaces the uniform environment with one of `radiance` (white; 0 removes it), keeping
+    /// Replaces the environment with a constant one of `radiance` (zero removes it), keeping
     /// the area emitters.
-    pub fn set_environment(&mut self, radiance: f32) -> Result<()> {
-        if !radiance.is_finite() || radiance < 0.0 {
+    pub fn set_environment_radiance(&mut self, radiance: Vec3) -> Result<()> {
+        if !radiance.is_finite() || radiance.min_element() < 0.0 {
             return Err(Error::Settings(format!(
-                "environment radiance {radiance} is not a non-negative number"
+                "environment radiance {radiance} is not a non-negative colour"
             )));
         }
         let environment =
-            (radiance > 0.0).then(|| Environment::around(self.bounds(), Vec3::splat(radiance)));
+            (radiance.max_element() > 0.0).then(|| Environment::around(self.bounds(), radiance));
+        self.replace_environment(environment)
+    }
+
+    /// Replaces the environment with `map`, keeping the area emitters.
+    pub fn set_environment_map(&mut self, map: EnvironmentMap) -> Result<()> {
+        let environment = Environment::of_map(self.bounds(), map);
+        self.replace_environment(Some(environment))
+    }
+
+    fn replace_environment(&mut self, environment: Option<Environment>) -> Result<()> {
         let triangles = std::mem::take(&mut self.emitters.triangles);
         self.emitters = Emitters::new(triangles, environment, self.triangles.len());
         self.warnings
