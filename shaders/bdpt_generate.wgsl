@@ -60,8 +60,14 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         let beta = emitted(e.record, side, d, e.uv) * local.z / (e.pdf * pdf_dir);
         push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta));
     } else {
-        let to_env = uniform_sphere(u.yz);
-        let pdf_dir = e.pdf * UNIFORM_SPHERE_PDF;
+        let es = env_sample(u.yz);
+        let to_env = es.dir;
+        let pdf_dir = e.pdf * es.pdf;
+        let le = env_radiance_from(to_env);
+        if is_zero(le) || !(pdf_dir > 0.0) {
+            bdpt_lengths[count + slot] = 0u; // as the CPU's: no light subpath
+            return;
+        }
         bdpt_vertices[y0_index] = point_vertex(KIND_ENVIRONMENT, to_env, -to_env, vec4<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
         if params.max_depth < 2u {
             return;
@@ -70,7 +76,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         let disk = concentric_disk(ud.xy);
         let pdf_pos = 1.0 / (PI * r * r);
         let origin = params.scene_sphere.xyz + r * (to_env + frame_to_world(to_env, vec3<f32>(disk.x, disk.y, 0.0)));
-        let beta = params.env_radiance.xyz / (pdf_pos * pdf_dir);
+        let beta = le / (pdf_pos * pdf_dir);
         push_ray(count + slot, origin, -to_env, 0.0, beta, max_component(beta));
     }
 }

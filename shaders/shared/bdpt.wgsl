@@ -137,7 +137,7 @@ fn pdf_emit(light: BdptVertex, to: BdptVertex) -> f32 {
 // Density of choosing `v` as y0.
 fn pdf_emitter_origin(v: BdptVertex) -> f32 {
     if SCENE_HAS_ENVIRONMENT && vkind(v) == KIND_ENVIRONMENT {
-        return params.env_radiance.w * UNIFORM_SPHERE_PDF;
+        return params.env_radiance.w * env_pdf(v.position.xyz);
     }
     let e = vemitter(v);
     if e == NOT_EMISSIVE {
@@ -263,7 +263,7 @@ fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
     let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
     var le = vec3<f32>(0.0);
     if SCENE_HAS_ENVIRONMENT && vkind(pt) == KIND_ENVIRONMENT {
-        le = params.env_radiance.xyz;
+        le = env_radiance_from(pt.position.xyz);
     } else if vemitter(pt) != NOT_EMISSIVE {
         let w = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
         le = emitter_radiance(vemitter(pt), pt.ng.xyz, w, pt.uv);
@@ -288,7 +288,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
         if !proj.ok {
             return no_connection();
         }
-        let value = params.env_radiance.xyz * camera_importance(proj.cos_theta) * proj.cos_theta * qs.beta.xyz;
+        let value = env_radiance_from(to_env) * camera_importance(proj.cos_theta) * proj.cos_theta * qs.beta.xyz;
         let rev = Reverse(0.0, 0.0, pdf_camera(qs), 0.0, qs.ng.w);
         return connection(value, proj.pixel, vec4<f32>(cam, infinity()), to_env, rev);
     }

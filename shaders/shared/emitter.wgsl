@@ -2,6 +2,7 @@
 // next-event estimation's connection of a sample to a surface point (path::connect_emitter).
 #import warp
 #import surface
+#import environment
 
 struct EmitterSample {
     // Area emitter index, or emitter_count for the environment.
@@ -145,15 +146,17 @@ fn connect_emitter(x: Interaction, wo: vec3<f32>, u: vec3<f32>) -> EmitterConnec
         c.valid = true;
         return c;
     }
-    // The environment: a direction uniform on the sphere (solid-angle measure).
-    let wi = uniform_sphere(u.yz);
-    let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
+    // The environment: a direction by its sampling (solid-angle measure).
+    let es = env_sample(u.yz);
+    let wi = es.dir;
+    let pdf_dir = s.pdf * es.pdf;
     let fs = bsdf_eval(x, wo, wi, false);
     let cos_x = abs(dot(wi, x.ns));
-    if all(fs == zero) {
+    let le = env_radiance_from(wi);
+    if all(fs == zero) || all(le == zero) || !(pdf_dir > 0.0) {
         return c;
     }
-    c.value = fs * cos_x * params.env_radiance.xyz / pdf_dir;
+    c.value = fs * cos_x * le / pdf_dir;
     c.pdf_emitter = pdf_dir;
     c.pdf_bsdf = bsdf_pdf(x, wo, wi);
     c.position = wi;

@@ -81,12 +81,17 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         origin = offset_ray_origin(y0, side);
     } else {
         // The environment "vertex" is a direction: light arrives from to_env.
-        let to_env = uniform_sphere(u.yz);
-        let pdf_dir = s.pdf * UNIFORM_SPHERE_PDF;
+        let es = env_sample(u.yz);
+        let to_env = es.dir;
+        let pdf_dir = s.pdf * es.pdf;
+        let le = env_radiance_from(to_env);
+        if all(le == vec3<f32>(0.0)) || !(pdf_dir > 0.0) {
+            return out;
+        }
         let proj = camera_project(cam + to_env);
         if proj.ok {
             let we = camera_importance(proj.cos_theta);
-            out = Connection(vec4<f32>(cam, infinity()), to_env, params.env_radiance.xyz * we * proj.cos_theta / pdf_dir, proj.pixel, true);
+            out = Connection(vec4<f32>(cam, infinity()), to_env, le * we * proj.cos_theta / pdf_dir, proj.pixel, true);
         }
         // A ray towards the scene from a disk of its radius, perpendicular to the light.
         let r = params.scene_sphere.w;
@@ -94,7 +99,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         let pdf_pos = 1.0 / (PI * r * r);
         origin = params.scene_sphere.xyz + r * (to_env + frame_to_world(to_env, vec3<f32>(disk.x, disk.y, 0.0)));
         dir = -to_env;
-        beta = params.env_radiance.xyz / (pdf_pos * pdf_dir);
+        beta = le / (pdf_pos * pdf_dir);
     }
     (*st).origin = origin;
     (*st).dir = dir;

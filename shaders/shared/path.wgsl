@@ -64,9 +64,9 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
         if SCENE_HAS_ENVIRONMENT {
             var weight = 1.0;
             if prev_pdf > 0.0 {
-                weight = power_heuristic(prev_pdf, params.env_radiance.w * UNIFORM_SPHERE_PDF);
+                weight = power_heuristic(prev_pdf, params.env_radiance.w * env_pdf(dir));
             }
-            (*st).radiance += beta * params.env_radiance.xyz * weight;
+            (*st).radiance += beta * env_radiance_from(dir) * weight;
         }
         return out;
     }

@@ -43,6 +43,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/surface.wgsl"),
     shader_file!("shared/bsdf.wgsl"),
     shader_file!("shared/emitter.wgsl"),
+    shader_file!("shared/environment.wgsl"),
     shader_file!("shared/warp.wgsl"),
     shader_file!("shared/splat.wgsl"),
     shader_file!("shared/path.wgsl"),

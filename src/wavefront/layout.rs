@@ -50,6 +50,11 @@ gpu_struct! {
         /// xyz: centre of the scene's bounding sphere; w: its radius (light paths from the
         /// environment).
         pub scene_sphere: [f32; 4],
+        /// The environment map (shared/environment.wgsl): width, height, and the first words
+        /// of its column cdfs and cell densities in `environment_cdf` (the row cdf is first).
+        pub env_map: [u32; 4],
+        /// x, y: cos and sin of the environment map's rotation about +Y.
+        pub env_rotation: [f32; 4],
     }
 }
 
@@ -520,6 +525,10 @@ pub struct SceneData {
     pub emitters: Vec<GpuEmitter>,
     pub emitter_cdf: Vec<f32>,
     pub emitter_of_triangle: Vec<u32>,
+    /// The environment map's radiance, one row per texel (rgb, w unused).
+    pub environment: Vec<[f32; 4]>,
+    /// Its row cdf, column cdfs and cell densities, one after the other.
+    pub environment_cdf: Vec<f32>,
 }
 
 impl SceneData {
@@ -545,7 +554,22 @@ impl SceneData {
             epsilon: Tracer::new(scene, bvh).epsilon(),
             paths_in_flight: 0,
             scene_sphere: env.map_or([0.0; 4], |e| v4(e.scene_center, e.scene_radius)),
+            env_map: [0; 4],
+            env_rotation: [1.0, 0.0, 0.0, 0.0],
         };
+        let (mut environment, mut environment_cdf) = (Vec::new(), Vec::new());
+        let mut params = params;
+        if let Some(m) = env.and_then(|e| e.map.as_deref()) {
+            environment = m.texels.iter().map(|t| v4(*t, 0.0)).collect();
+            environment_cdf.extend_from_slice(m.rows.cdf());
+            let columns = environment_cdf.len() as u32;
+            environment_cdf.extend_from_slice(&m.column_cdfs);
+            let cells = environment_cdf.len() as u32;
+            environment_cdf.extend_from_slice(&m.cell_pdf);
+            params.env_map = [m.width, m.height, columns, cells];
+            let (sin, cos) = m.rotation.sin_cos();
+            params.env_rotation = [cos, sin, 0.0, 0.0];
+        }
         let tri_info = scene
             .triangles
             .iter()
@@ -629,6 +653,8 @@ impl SceneData {
             emitters,
             emitter_cdf: em.distribution.cdf().to_vec(),
             emitter_of_triangle: em.emitter_of_triangle.clone(),
+            environment,
+            environment_cdf,
         }
     }
 }

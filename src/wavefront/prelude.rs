@@ -51,6 +51,8 @@ const _: () = assert!(
 pub struct SceneFeatures {
     pub textures: bool,
     pub environment: bool,
+    /// The environment is an image (not a constant).
+    pub environment_map: bool,
     pub area_emitters: bool,
     /// Some vertex has a colour other than white (COLOR_0).
     pub vertex_colors: bool,
@@ -79,6 +81,7 @@ impl SceneFeatures {
     pub const ALL: SceneFeatures = SceneFeatures {
         textures: true,
         environment: true,
+        environment_map: true,
         area_emitters: true,
         vertex_colors: true,
         glossy: true,
@@ -95,6 +98,11 @@ impl SceneFeatures {
         SceneFeatures {
             textures: !scene.textures.is_empty(),
             environment: scene.emitters.environment.is_some(),
+            environment_map: scene
+                .emitters
+                .environment
+                .as_ref()
+                .is_some_and(|e| e.map.is_some()),
             area_emitters: !scene.emitters.triangles.is_empty(),
             vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec4::ONE),
             glossy: scene.materials.iter().any(|m| !m.is_lambertian()),
@@ -178,7 +186,7 @@ fn texture_constants(features: SceneFeatures) -> String {
         "const SCENE_HAS_UV1: bool = {};\nconst SCENE_HAS_ALPHA: bool = {};\n\
          const MATERIAL_ALPHA_MASK: u32 = {}u;\nconst MATERIAL_ALPHA_BLEND: u32 = {}u;\n\
          const TEXTURE_SRGB: u32 = {}u;\nconst TEXTURE_UV1: u32 = {}u;\nconst VERTEX_DELTA: u32 = {}u;\n\
-         const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\n\
+         const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\nconst SCENE_HAS_ENVIRONMENT_MAP: bool = {};\n\
          const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\nconst TEXELS_PER_IMAGE: u32 = {}u;\nconst TEXEL_IMAGES_USED: u32 = {}u;\n",
         features.uv1,
         features.alpha,
@@ -190,6 +198,7 @@ fn texture_constants(features: SceneFeatures) -> String {
         crate::gpu::table::LAYER_HEIGHT,
         crate::bvh::TRIANGLE_ALPHA,
         features.volumes,
+        features.environment_map,
         layout::VERTEX_BACK,
         layout::VERTEX_MATERIAL_SHIFT,
         layout::TEXELS_PER_IMAGE,

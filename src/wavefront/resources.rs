@@ -186,6 +186,12 @@ const LIST: &[Entry] = &[
     table("emitter_of_triangle", "emitter of triangle", |g, l, s| {
         Table::upload(g, l, &s.data.emitter_of_triangle)
     }),
+    table("environment", "environment map", |g, l, s| {
+        Table::upload(g, l, &s.data.environment)
+    }),
+    table("environment_cdf", "environment map cdfs", |g, l, s| {
+        Table::upload(g, l, &s.data.environment_cdf)
+    }),
     buffer(
         "ray_origin",
         "ray origins",
