@@ -311,9 +311,14 @@ impl EnvironmentMap {
     }
 
     pub fn pdf(&self, d: Vec3) -> f32 {
-        let (x, y) = self.grid(d);
-        let (r, c) = self.cell(x, y);
+        let (r, c) = self.cell_of(d);
         self.cell_pdf[r * self.width as usize + c]
+    }
+
+    /// The cell (row, column) direction `d` falls in.
+    pub fn cell_of(&self, d: Vec3) -> (usize, usize) {
+        let (x, y) = self.grid(d);
+        self.cell(x, y)
     }
 }
 
