@@ -125,7 +125,7 @@ def bump_normal_map(size, cells):
     return png_rgb(size, size, pixel)
 
 
-def write(name, meshes_in, materials, camera, extensions=(), images=()):
+def write(name, meshes_in, materials, camera, extensions=(), images=(), lights=()):
     blob = bytearray()
     views, accessors, meshes, nodes = [], [], [], []
 
@@ -158,6 +158,10 @@ def write(name, meshes_in, materials, camera, extensions=(), images=()):
             {"attributes": attrs, "indices": ind, "mode": 4, "material": material}]})
         nodes.append({"name": mesh_name, "mesh": len(meshes) - 1})
     nodes.append({"name": "camera", "camera": 0, "translation": camera[0], "rotation": camera[1]})
+    # KHR_lights_punctual: (light, translation, rotation) each on a node of its own.
+    for i, (light, translation, rotation) in enumerate(lights):
+        nodes.append({"name": light["name"], "translation": translation, "rotation": rotation,
+                      "extensions": {"KHR_lights_punctual": {"light": i}}})
     gltf = {
         "asset": {"version": "2.0", "generator": "scenes/make_spheres.py"},
         "scene": 0,
@@ -172,6 +176,9 @@ def write(name, meshes_in, materials, camera, extensions=(), images=()):
         "buffers": [{"byteLength": len(blob),
                      "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(blob)).decode()}],
     }
+    if lights:
+        gltf["extensions"] = {"KHR_lights_punctual": {"lights": [l for l, _, _ in lights]}}
+        extensions = list(extensions) + ["KHR_lights_punctual"]
     if extensions:
         gltf["extensionsUsed"] = list(extensions)
     if images:
@@ -374,7 +381,52 @@ def volumes():
           ([0, 0, 3.0], IDENTITY, 0.75), volume_ext)
 
 
+def aim(d):
+    """The rotation quaternion [x, y, z, w] that turns the node's -Z onto direction d."""
+    n = math.sqrt(sum(x * x for x in d))
+    d = [x / n for x in d]
+    axis = [d[1], -d[0], 0.0]  # cross(-Z, d)
+    s = math.sqrt(sum(x * x for x in axis))
+    c = -d[2]  # dot(-Z, d)
+    if s < 1e-9:
+        return IDENTITY if c > 0 else [1, 0, 0, 0]
+    half = math.atan2(s, c) / 2
+    return [axis[0] / s * math.sin(half), axis[1] / s * math.sin(half), 0.0, math.cos(half)]
+
+
+def punctual():
+    """`punctual.gltf`: a point, a spot and a directional light next to an area light, in a room
+    open at the top (where the directional light comes in) and towards the camera; and
+    `punctual_mitsuba.gltf`, the same without the spot (Mitsuba's spot has another falloff),
+    for the reference tests/data/reference/punctual_*_d8.exr."""
+    floor = quad([-1.5, -1.0, 1.5], [3.0, 0, 0], [0, 0, -3.0])
+    back = quad([-1.5, -1.0, -1.5], [3.0, 0, 0], [0, 2.5, 0])
+    left = quad([-1.5, -1.0, 1.5], [0, 0, -3.0], [0, 2.5, 0])
+    lamp = quad([-1.2, 0.9, -1.2], [0.5, 0, 0], [0, 0, 0.5])
+    assert floor[1][0][1] > 0 and back[1][0][2] > 0 and left[1][0][0] > 0 and lamp[1][0][1] < 0
+    geo = [("floor", 0, floor), ("back", 1, back), ("left", 2, left), ("lamp", 3, lamp),
+           ("ball", 4, uv_sphere([-0.4, -0.55, -0.3], 0.45, 24, 48)),
+           ("glossy", 5, uv_sphere([0.55, -0.65, 0.1], 0.35, 24, 48))]
+    mats = [material("floor", [0.7, 0.7, 0.7]), material("back", [0.6, 0.65, 0.75]),
+            material("left", [0.75, 0.4, 0.35]), material("lamp", [0, 0, 0], 6.0),
+            material("ball", [0.8, 0.6, 0.3]), material("glossy", [0.15, 0.35, 0.8], roughness=0.3)]
+    point = ({"name": "point", "type": "point", "color": [1, 0.85, 0.6], "intensity": 1.5},
+             [0.8, 0.6, -0.8], IDENTITY)
+    sun_dir = [0.4, -1.0, -0.3]
+    sun = ({"name": "sun", "type": "directional", "color": [1, 0.95, 0.85], "intensity": 1.2},
+           [0, 5, 0], aim(sun_dir))
+    spot_pos = [-0.2, 1.2, 1.0]
+    spot = ({"name": "spot", "type": "spot", "color": [0.6, 0.8, 1], "intensity": 6,
+             "spot": {"innerConeAngle": 0.25, "outerConeAngle": 0.45}},
+            spot_pos, aim([0.4 - spot_pos[0], -1.0 - spot_pos[1], -0.2 - spot_pos[2]]))
+    camera = ([0, 0.2, 3.6], IDENTITY, 0.8)
+    ext = ["KHR_materials_emissive_strength"]
+    write("punctual", geo, mats, camera, ext, lights=[point, spot, sun])
+    write("punctual_mitsuba", geo, mats, camera, ext, lights=[point, sun])
+
+
 if __name__ == "__main__":
     main()
     alpha_screen()
     volumes()
+    punctual()

@@ -27,6 +27,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_ior",
     "KHR_materials_volume",
     "KHR_texture_transform",
+    "KHR_lights_punctual",
 ];
 
 fn manifest_dir() -> PathBuf {

@@ -112,7 +112,8 @@ fn emitter_scene() -> Scene {
             two_sided: *two_sided,
         });
     }
-    scene.emitters = Emitters::new(emitters, None, tris.len());
+    let bounds = scene.bounds();
+    scene.emitters = Emitters::new(emitters, Vec::new(), None, tris.len(), bounds);
     scene
 }
 

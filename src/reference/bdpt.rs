@@ -29,8 +29,9 @@
 
 use super::{light, path, roulette, Interaction, Tracer, RR_DEPTH};
 use crate::bsdf::{Mode, Sample};
-use crate::sampling::{warp, SampleStream};
+use crate::sampling::SampleStream;
 use crate::scene::emitters::NOT_EMISSIVE;
+use crate::scene::punctual::disk_origin;
 use crate::scene::{EmitterSample, Scene};
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -54,6 +55,11 @@ pub enum Kind {
     /// The environment, at infinity; the interaction's position holds the unit direction
     /// towards it.
     Environment,
+    /// y0 at a point or spot light (`Emitters::punctual`): a delta in position.
+    Point { light: u32 },
+    /// y0 at a directional light: at infinity (the position holds the unit direction towards
+    /// it), a delta in direction.
+    Directional { light: u32 },
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -101,6 +107,17 @@ impl Vertex {
         self.kind == Kind::Environment
     }
 
+    /// The environment or a directional light: a vertex at infinity.
+    fn is_at_infinity(&self) -> bool {
+        matches!(self.kind, Kind::Environment | Kind::Directional { .. })
+    }
+
+    /// A punctual light, which no camera subpath can reach (no s = 0 strategy) and the camera
+    /// cannot see (no t = 1 strategy at y0).
+    fn is_delta_light(&self) -> bool {
+        matches!(self.kind, Kind::Point { .. } | Kind::Directional { .. })
+    }
+
     /// The area emitter this vertex emits from, if any.
     fn emitter(&self) -> Option<u32> {
         match self.kind {
@@ -113,9 +130,9 @@ impl Vertex {
 
 /// Unit direction from `a` towards `b`, and the squared distance (1 when either is at infinity).
 fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
-    if b.is_environment() {
+    if b.is_at_infinity() {
         (b.it.position, 1.0)
-    } else if a.is_environment() {
+    } else if a.is_at_infinity() {
         (-a.it.position, 1.0)
     } else {
         let d = b.it.position - a.it.position;
@@ -130,7 +147,7 @@ fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
 fn to_area(pdf_dir: f32, from: &Vertex, to: &Vertex) -> f32 {
     let (w, d2) = direction(from, to);
     match to.kind {
-        Kind::Environment => pdf_dir,
+        Kind::Environment | Kind::Directional { .. } => pdf_dir,
         Kind::Camera => pdf_dir / d2,
         _ => pdf_dir * to.it.ng.dot(w).abs() / d2,
     }
@@ -150,10 +167,14 @@ fn camera_pdf_dir(scene: &Scene, w: Vec3) -> f32 {
 /// in the area measure at `to`.
 fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
     let (w, _) = direction(light, to);
-    if light.is_environment() {
+    if let Kind::Point { light: i } = light.kind {
+        let pdf_dir = scene.emitters.punctual[i as usize].emission_pdf(w);
+        return to_area(pdf_dir, light, to);
+    }
+    if light.is_at_infinity() {
         // A point on the disk of the scene's radius, perpendicular to the direction.
-        let env = scene.emitters.environment.as_ref().expect("environment");
-        let pdf_pos = 1.0 / (PI * env.scene_radius * env.scene_radius);
+        let r = scene.emitters.scene_radius;
+        let pdf_pos = 1.0 / (PI * r * r);
         return match to.kind {
             Kind::Surface { .. } => pdf_pos * to.it.ng.dot(w).abs(),
             _ => pdf_pos,
@@ -173,6 +194,9 @@ fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
 /// Density of choosing light vertex `v` as y0: p_select / area, or the environment direction's.
 fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
     let em = &scene.emitters;
+    if let Kind::Point { light } | Kind::Directional { light } = v.kind {
+        return em.pdf_select_punctual(light);
+    }
     if v.is_environment() {
         let env = em.environment.as_ref().expect("environment");
         return em.pdf_select_environment() * env.pdf(v.it.position);
@@ -183,13 +207,40 @@ fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
     }
 }
 
+/// y0 at punctual light `light`, chosen with probability `pdf_select` (its delta density).
+fn punctual_vertex(scene: &Scene, light: u32, pdf_select: f32) -> Vertex {
+    let l = &scene.emitters.punctual[light as usize];
+    let beta = Vec3::splat(1.0 / pdf_select);
+    if l.is_directional() {
+        let to_light = -l.direction;
+        Vertex::new(
+            Kind::Directional { light },
+            to_light,
+            l.direction,
+            beta,
+            pdf_select,
+        )
+    } else {
+        Vertex::new(
+            Kind::Point { light },
+            l.position,
+            l.direction,
+            beta,
+            pdf_select,
+        )
+    }
+}
+
 /// Density of vertex `from` sampling `to` (area measure at `to`): the camera's, the emitter's,
 /// or the BSDF's (non-delta lobes) for a surface reached from `prev`.
 fn pdf(scene: &Scene, prev: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 {
     let (w, _) = direction(from, to);
     match from.kind {
         Kind::Camera => to_area(camera_pdf_dir(scene, w), from, to),
-        Kind::Emitter { .. } | Kind::Environment => pdf_emit(scene, from, to),
+        Kind::Emitter { .. }
+        | Kind::Environment
+        | Kind::Point { .. }
+        | Kind::Directional { .. } => pdf_emit(scene, from, to),
         Kind::Surface { .. } => {
             let Some(prev) = prev else { return 0.0 };
             let (wo, _) = direction(from, prev);
@@ -243,6 +294,9 @@ pub fn mis_weight(
     // The connection's endpoints scatter through their non-delta lobes.
     let camera_delta = |i: usize| i + 1 < t && camera[i].delta;
     let light_delta = |i: usize| i + 1 < s && light[i].delta;
+    // No camera subpath reaches a punctual light: s = 0 is not a strategy for such paths.
+    let y0 = if s == 1 { qs } else { light.first() };
+    let delta_light = y0.is_some_and(|v| v.is_delta_light());
 
     let mut sum = 0.0f32;
     // Strategies with fewer camera vertices: z_i sampled from the light side instead (i ≥ 1:
@@ -272,7 +326,11 @@ pub fn mis_weight(
             (light[i].pdf_rev, light[i].pdf_fwd)
         };
         r *= ratio(rev, fwd);
-        let before_delta = i > 0 && light_delta(i - 1);
+        let before_delta = if i > 0 {
+            light_delta(i - 1)
+        } else {
+            delta_light
+        };
         if !light_delta(i) && !before_delta {
             sum += r * r;
         }
@@ -414,6 +472,13 @@ pub fn light_subpath(
                 };
                 (e.origin, e.dir, e.beta, e.pdf_dir)
             }
+            EmitterSample::Punctual { light, pdf_select } => {
+                out.push(punctual_vertex(scene, light, pdf_select));
+                let Some(e) = light::emit_punctual(scene, light, pdf_select, [ud[0], ud[1]]) else {
+                    return 0;
+                };
+                (e.origin, e.dir, e.beta, e.pdf_dir)
+            }
             EmitterSample::Environment { pdf_select } => {
                 let env = emitters.environment.as_ref().expect("environment sampled");
                 let (to_env, pdf_env) = env.sample([u[1], u[2]]);
@@ -430,10 +495,8 @@ pub fn light_subpath(
                     pdf_dir,
                 ));
                 let r = env.scene_radius;
-                let frame = warp::Frame::new(to_env);
-                let disk = warp::concentric_disk([ud[0], ud[1]]);
                 let pdf_pos = 1.0 / (PI * r * r);
-                let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
+                let origin = disk_origin(env.scene_center, r, to_env, [ud[0], ud[1]]);
                 // pdf_emit gives y1 its density from the disk; pdf_dir is not used for it.
                 (origin, -to_env, le / (pdf_pos * pdf_dir), 0.0)
             }
@@ -451,7 +514,7 @@ pub fn light_subpath(
         let emitter = scene.emitters.emitter_of_triangle[y.triangle as usize];
         let mut v = Vertex::new(Kind::Surface { emitter }, y.position, y.ng, beta, 0.0);
         v.it = y;
-        v.pdf_fwd = if prev.is_environment() {
+        v.pdf_fwd = if prev.is_at_infinity() {
             pdf_emit(scene, &prev, &v)
         } else if prev.delta {
             DELTA
@@ -538,6 +601,9 @@ pub fn connect(
     if t == 1 {
         // y_{s-1} seen by the pinhole: We · (what arrives at the camera), splatted.
         let qs = &light[s - 1];
+        if qs.is_delta_light() {
+            return (None, 0); // the pinhole cannot see a punctual light
+        }
         let z0 = Vertex::new(Kind::Camera, cam.position, cam.forward, Vec3::ONE, 1.0);
         if qs.is_environment() {
             let to_env = qs.it.position;
@@ -618,6 +684,9 @@ pub fn connect(
             ),
             path::EmitterPoint::Environment { dir } => {
                 Vertex::new(Kind::Environment, dir, -dir, beta, c.pdf_emitter)
+            }
+            path::EmitterPoint::Punctual { light, .. } => {
+                punctual_vertex(scene, light, c.pdf_emitter)
             }
         };
         (done(own, pt.beta * c.value, &sampled), rays)

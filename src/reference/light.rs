@@ -17,6 +17,7 @@
 use super::{roulette, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
 use crate::sampling::{warp, SampleStream};
+use crate::scene::punctual::disk_origin;
 use crate::scene::EmitterSample;
 use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -91,6 +92,42 @@ pub fn emit(
         origin: tracer.offset(y0, side),
         dir,
         beta: le * local.z / (pdf_area * pdf_dir),
+        pdf_dir,
+    })
+}
+
+/// A light path's start at punctual light `light` (chosen with probability `pdf_select`): from
+/// a point or spot light's position in a sampled direction, or for a directional light along it
+/// from a disk that covers the scene (as the environment's: its density 1 / (π r²) per area,
+/// and `pdf_dir` 0, a delta). bdpt's light subpaths start the same way.
+pub fn emit_punctual(
+    scene: &crate::scene::Scene,
+    light: u32,
+    pdf_select: f32,
+    u_dir: [f32; 2],
+) -> Option<Emission> {
+    let em = &scene.emitters;
+    let l = &em.punctual[light as usize];
+    if l.is_directional() {
+        let r = em.scene_radius;
+        let origin = disk_origin(em.scene_center, r, -l.direction, u_dir);
+        let pdf_pos = 1.0 / (PI * r * r);
+        return Some(Emission {
+            origin,
+            dir: l.direction,
+            beta: l.intensity / (pdf_select * pdf_pos),
+            pdf_dir: 0.0,
+        });
+    }
+    let (dir, pdf_dir) = l.sample_emission(u_dir);
+    let i = l.intensity_towards(dir);
+    if pdf_dir <= 0.0 || i == Vec3::ZERO {
+        return None;
+    }
+    Some(Emission {
+        origin: l.position,
+        dir,
+        beta: i / (pdf_select * pdf_dir),
         pdf_dir,
     })
 }
@@ -171,11 +208,16 @@ pub fn trace_light_path(
             }
             // Then a ray towards the scene from a disk of its radius, perpendicular to the light.
             let r = env.scene_radius;
-            let frame = warp::Frame::new(to_env);
-            let disk = warp::concentric_disk([ud[0], ud[1]]);
             let pdf_pos = 1.0 / (PI * r * r);
-            let origin = env.scene_center + r * (to_env + disk.x * frame.t + disk.y * frame.b);
+            let origin = disk_origin(env.scene_center, r, to_env, [ud[0], ud[1]]);
             (origin, -to_env, le / (pdf_pos * pdf_dir))
+        }
+        // A delta emitter: the camera cannot see it (no s = 1, t = 1), as path tracing cannot.
+        EmitterSample::Punctual { light, pdf_select } => {
+            match emit_punctual(scene, light, pdf_select, [ud[0], ud[1]]) {
+                Some(e) => (e.origin, e.dir, e.beta),
+                None => return rays,
+            }
         }
     };
 

@@ -156,6 +156,9 @@ pub enum EmitterPoint {
         /// The triangle's front normal.
         normal: Vec3,
     },
+    /// Punctual light `light`: its position, or for a directional light the unit direction
+    /// towards it.
+    Punctual { light: u32, position: Vec3 },
     /// A direction towards the environment.
     Environment { dir: Vec3 },
 }
@@ -215,6 +218,45 @@ pub fn connect_emitter(
                     position: y,
                     normal: ny,
                 },
+            };
+            (Some(c), 1)
+        }
+        EmitterSample::Punctual { light, pdf_select } => {
+            // A delta emitter: no BSDF sample finds it (pdf_bsdf = 0, so its MIS weight is 1).
+            let l = &emitters.punctual[light as usize];
+            let (wi, le, visible, position) = if l.is_directional() {
+                // Irradiance E from −direction; the solid-angle measure's delta cancels.
+                let wi = -l.direction;
+                (wi, l.intensity, None, wi)
+            } else {
+                let to_y = l.position - x.position;
+                let d2 = to_y.length_squared();
+                let wi = to_y / d2.sqrt();
+                (
+                    wi,
+                    l.intensity_towards(-wi) / d2,
+                    Some(l.position),
+                    l.position,
+                )
+            };
+            let fs = x.bsdf(wo, wi, Mode::Radiance);
+            let cos_x = wi.dot(x.ns).abs();
+            if fs == Vec3::ZERO || le == Vec3::ZERO || !le.is_finite() {
+                return (None, 0);
+            }
+            let from = x.offset_towards(tracer, wi);
+            let unoccluded = match visible {
+                Some(p) => tracer.visible(from, p),
+                None => tracer.escapes(from, wi),
+            };
+            if !unoccluded {
+                return (None, 1);
+            }
+            let c = EmitterConnection {
+                value: fs * cos_x * le / pdf_select,
+                pdf_emitter: pdf_select,
+                pdf_bsdf: 0.0,
+                point: EmitterPoint::Punctual { light, position },
             };
             (Some(c), 1)
         }

@@ -1,7 +1,8 @@
-//! The emitter table: emissive triangles and an optional uniform environment, chosen in
-//! proportion to power, with positions uniform by area.
+//! The emitter table: emissive triangles, punctual lights and an optional environment, one light
+//! set chosen in proportion to power, with positions on triangles uniform by area.
 
 use super::environment::Environment;
+use super::punctual::PunctualLight;
 use super::{TexCoords, TextureRef};
 use crate::sampling::{warp, Distribution1D};
 use glam::Vec3;
@@ -21,9 +22,13 @@ pub struct EmitterTriangle {
 #[derive(Clone, Debug, Default)]
 pub struct Emitters {
     pub triangles: Vec<EmitterTriangle>,
+    pub punctual: Vec<PunctualLight>,
     pub environment: Option<Environment>,
-    /// Over `triangles`, then the environment as the last entry when present.
+    /// Over `triangles`, then `punctual`, then the environment as the last entry when present.
     pub distribution: Distribution1D,
+    /// Centre and radius of the scene's bounding sphere (light paths from directional lights).
+    pub scene_center: Vec3,
+    pub scene_radius: f32,
     /// Emitter index of each scene triangle, or `NOT_EMISSIVE`.
     pub emitter_of_triangle: Vec<u32>,
 }
@@ -43,6 +48,8 @@ pub enum EmitterSample {
         /// p_A(y): selection probability / area.
         pdf_area: f32,
     },
+    /// Punctual light `light` (its index in `Emitters::punctual`).
+    Punctual { light: u32, pdf_select: f32 },
     Environment {
         /// p of choosing the environment.
         pdf_select: f32,
@@ -57,9 +64,13 @@ pub fn weight(rgb: Vec3) -> f32 {
 impl Emitters {
     pub fn new(
         triangles: Vec<EmitterTriangle>,
+        punctual: Vec<PunctualLight>,
         environment: Option<Environment>,
         triangle_count: usize,
+        bounds: super::Bounds,
     ) -> Self {
+        let scene_center = bounds.center();
+        let scene_radius = scene_radius(bounds);
         let mut weights: Vec<f64> = triangles
             .iter()
             .map(|e| {
@@ -68,6 +79,7 @@ impl Emitters {
                 std::f64::consts::PI * weight(e.mean_radiance) as f64 * e.area as f64 * sides
             })
             .collect();
+        weights.extend(punctual.iter().map(|l| l.power(scene_radius)));
         if let Some(env) = &environment {
             weights.push(env.power());
         }
@@ -78,13 +90,21 @@ impl Emitters {
         Emitters {
             distribution: Distribution1D::new(&weights).unwrap_or_default(),
             triangles,
+            punctual,
             environment,
             emitter_of_triangle,
+            scene_center,
+            scene_radius,
         }
     }
 
     pub fn is_empty(&self) -> bool {
         self.distribution.is_empty()
+    }
+
+    /// Probability of choosing punctual light `i`.
+    pub fn pdf_select_punctual(&self, i: u32) -> f32 {
+        self.distribution.pmf(self.triangles.len() + i as usize)
     }
 
     /// Probability of choosing the area emitter `i`.
@@ -109,8 +129,14 @@ impl Emitters {
         tex_coords: impl Fn(u32, f32, f32) -> TexCoords,
     ) -> EmitterSample {
         let (i, pmf) = self.distribution.sample(u[0]);
-        if i == self.triangles.len() {
+        if i >= self.triangles.len() + self.punctual.len() {
             return EmitterSample::Environment { pdf_select: pmf };
+        }
+        if i >= self.triangles.len() {
+            return EmitterSample::Punctual {
+                light: (i - self.triangles.len()) as u32,
+                pdf_select: pmf,
+            };
         }
         let e = &self.triangles[i];
         let [a, b, c] = vertices(e.triangle);
@@ -139,4 +165,9 @@ impl Emitters {
             Vec3::ZERO
         }
     }
+}
+
+/// The radius of the sphere around `bounds` (at least 1 mm).
+pub fn scene_radius(bounds: super::Bounds) -> f32 {
+    (0.5 * bounds.extent().length()).max(1e-3)
 }

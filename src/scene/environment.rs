@@ -61,7 +61,7 @@ impl Environment {
             radiance,
             map: None,
             scene_center: bounds.center(),
-            scene_radius: (0.5 * bounds.extent().length()).max(1e-3),
+            scene_radius: super::emitters::scene_radius(bounds),
         }
     }
 

@@ -6,11 +6,12 @@
 //! `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
 //! `KHR_materials_transmission` (and its texture) / `_ior` / `_volume` (with attenuation),
 //! normal textures (with TANGENT, or tangents generated from the texture coordinates),
-//! `doubleSided`. Everything else the file uses is named in a warning; nothing is dropped
-//! silently.
+//! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored). Everything else the file
+//! uses is named in a warning; nothing is dropped silently.
 
 use super::emitters::{EmitterTriangle, Emitters};
 use super::environment::Environment;
+use super::punctual::{PunctualKind, PunctualLight};
 use super::{AlphaMode, Bounds, Camera, Material, Scene, Texture, TextureRef, WrapMode};
 use crate::{Error, Result};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
@@ -25,6 +26,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_ior",
     "KHR_materials_volume",
     "KHR_texture_transform",
+    "KHR_lights_punctual",
 ];
 
 /// A decoded texture's identity: image, sRGB, wrap_s, wrap_t (GL enums).
@@ -44,6 +46,7 @@ struct Loader<'a> {
     height: u32,
     /// Some texture reads TEXCOORD_1: every vertex gets one.
     uses_uv1: bool,
+    punctual: Vec<PunctualLight>,
 }
 
 pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
@@ -85,6 +88,7 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         width,
         height,
         uses_uv1: false,
+        punctual: Vec::new(),
     };
     for ext in document.extensions_used() {
         if !SUPPORTED_EXTENSIONS.contains(&ext) {
@@ -503,6 +507,9 @@ impl Loader<'_> {
         if let Some(cam) = node.camera() {
             self.take_camera(&cam, node, world);
         }
+        if let Some(light) = node.light() {
+            self.take_light(&light, node, world)?;
+        }
         if let Some(mesh) = node.mesh() {
             for prim in mesh.primitives() {
                 self.add_primitive(&mesh, &prim, world)?;
@@ -517,6 +524,74 @@ impl Loader<'_> {
         for child in node.children() {
             self.visit(&child, world, depth + 1)?;
         }
+        Ok(())
+    }
+
+    /// A `KHR_lights_punctual` light at its node: radiometric, shining along the node's −Z.
+    fn take_light(
+        &mut self,
+        light: &gltf::khr_lights_punctual::Light,
+        node: &gltf::Node,
+        world: Mat4,
+    ) -> Result<()> {
+        use gltf::khr_lights_punctual::Kind;
+        let name = match light.name() {
+            Some(n) => format!("light {} '{n}' (node {})", light.index(), node.index()),
+            None => format!("light {} (node {})", light.index(), node.index()),
+        };
+        let color = Vec3::from(light.color());
+        let intensity = light.intensity();
+        if !color.is_finite() || color.min_element() < 0.0 {
+            return Err(self.err(format!("{name}: color {color} is negative or not finite")));
+        }
+        if !intensity.is_finite() || intensity < 0.0 {
+            return Err(self.err(format!(
+                "{name}: intensity {intensity} is negative or not finite"
+            )));
+        }
+        if light.range().is_some() {
+            self.warn(format!(
+                "{name}: range is ignored (light falls off with the inverse square of distance)"
+            ));
+        }
+        let kind = match light.kind() {
+            Kind::Point => PunctualKind::Point,
+            Kind::Directional => PunctualKind::Directional,
+            Kind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => {
+                let half_pi = std::f32::consts::FRAC_PI_2;
+                if !(inner_cone_angle >= 0.0
+                    && inner_cone_angle <= outer_cone_angle
+                    && outer_cone_angle > 0.0
+                    && outer_cone_angle <= half_pi)
+                {
+                    return Err(self.err(format!(
+                        "{name}: a spot needs 0 <= innerConeAngle <= outerConeAngle <= π/2 and                          outerConeAngle > 0; it has {inner_cone_angle} and {outer_cone_angle}"
+                    )));
+                }
+                PunctualKind::Spot {
+                    cos_inner: inner_cone_angle.cos(),
+                    cos_outer: outer_cone_angle.cos(),
+                }
+            }
+        };
+        let position = world.transform_point3(Vec3::ZERO);
+        let direction = world.transform_vector3(Vec3::NEG_Z);
+        let length = direction.length();
+        if !position.is_finite() || !(length.is_finite() && length > 1e-12) {
+            return Err(self.err(format!(
+                "{name}: its node's transform is degenerate (no direction for the light's −Z)"
+            )));
+        }
+        self.punctual.push(PunctualLight {
+            name,
+            kind,
+            position,
+            direction: direction / length,
+            intensity: color * intensity,
+        });
         Ok(())
     }
 
@@ -786,7 +861,12 @@ impl Loader<'_> {
         }
         // Triangles whose texture reads black everywhere still emit where a path hits them
         // (`mean_over_triangle`), but only the others light the scene.
-        let environment = if !emissive.iter().any(|e| e.mean_radiance.max_element() > 0.0) {
+        let lit = emissive.iter().any(|e| e.mean_radiance.max_element() > 0.0)
+            || self
+                .punctual
+                .iter()
+                .any(|l| l.intensity.max_element() > 0.0);
+        let environment = if !lit {
             self.warn(
                 "the scene has no emitters; lighting it with a uniform white environment (radiance 1)"
                     .into(),
@@ -795,7 +875,14 @@ impl Loader<'_> {
         } else {
             None
         };
-        scene.emitters = Emitters::new(emissive, environment, scene.triangles.len());
+        let punctual = std::mem::take(&mut self.punctual);
+        scene.emitters = Emitters::new(
+            emissive,
+            punctual,
+            environment,
+            scene.triangles.len(),
+            bounds,
+        );
         if scene.emitters.is_empty() {
             return Err(self.err("the emitters' total power is not a finite number".into()));
         }

@@ -5,6 +5,7 @@ pub mod emitters;
 pub mod environment;
 pub mod gltf_loader;
 pub mod material;
+pub mod punctual;
 
 pub use camera::Camera;
 pub use emitters::{EmitterSample, Emitters};
@@ -130,7 +131,15 @@ impl Scene {
 
     fn replace_environment(&mut self, environment: Option<Environment>) -> Result<()> {
         let triangles = std::mem::take(&mut self.emitters.triangles);
-        self.emitters = Emitters::new(triangles, environment, self.triangles.len());
+        let punctual = std::mem::take(&mut self.emitters.punctual);
+        let bounds = self.bounds();
+        self.emitters = Emitters::new(
+            triangles,
+            punctual,
+            environment,
+            self.triangles.len(),
+            bounds,
+        );
         self.warnings
             .retain(|w| !w.contains("uniform white environment"));
         if self.emitters.is_empty() {
