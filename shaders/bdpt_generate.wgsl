@@ -33,7 +33,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
 
     // Light: y0 by power, then the emission direction (light::dims shifted by LIGHT_BASE).
     bdpt_lengths[count + slot] = 0u;
-    if params.emitter_count + params.has_environment == 0u {
+    if params.emitter_count + params.lights.x + params.has_environment == 0u {
         return;
     }
     let u = sample4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMITTER, params.seed);
@@ -41,7 +41,30 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let e = sample_emitter(u.xyz);
     let y0_index = vertex_index(1u, slot, 0u);
     bdpt_lengths[count + slot] = 1u;
-    if is_area_emitter(e.emitter) {
+    if is_punctual(e.emitter) {
+        let li = e.emitter - params.emitter_count;
+        let l = load_light(li);
+        if light_kind(l) == LIGHT_DIRECTIONAL {
+            bdpt_vertices[y0_index] = point_vertex(KIND_DIRECTIONAL, -l.direction.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf);
+            if params.max_depth < 2u {
+                return;
+            }
+            let r = params.scene_sphere.w;
+            let origin = disk_origin(params.scene_sphere.xyz, r, -l.direction.xyz, ud.xy);
+            let beta = l.intensity.xyz * (PI * r * r) / e.pdf;
+            // pdf_emit gives y1 its density from the disk.
+            push_ray(count + slot, origin, l.direction.xyz, 0.0, beta, max_component(beta));
+        } else {
+            bdpt_vertices[y0_index] = point_vertex(KIND_POINT, l.position.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf);
+            let em = light_sample_emission(l, ud.xy);
+            let i = light_intensity_towards(l, em.xyz);
+            if !(em.w > 0.0) || is_zero(i) || params.max_depth < 2u {
+                return;
+            }
+            let beta = i / (e.pdf * em.w);
+            push_ray(count + slot, l.position.xyz, em.xyz, em.w, beta, max_component(beta));
+        }
+    } else if is_area_emitter(e.emitter) {
         bdpt_vertices[y0_index] = point_vertex(KIND_EMITTER, e.position, e.normal, e.uv, e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
         var side = e.normal;
         var side_pdf = 1.0;
@@ -73,9 +96,8 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
             return;
         }
         let r = params.scene_sphere.w;
-        let disk = concentric_disk(ud.xy);
         let pdf_pos = 1.0 / (PI * r * r);
-        let origin = params.scene_sphere.xyz + r * (to_env + frame_to_world(to_env, vec3<f32>(disk.x, disk.y, 0.0)));
+        let origin = disk_origin(params.scene_sphere.xyz, r, to_env, ud.xy);
         let beta = le / (pdf_pos * pdf_dir);
         push_ray(count + slot, origin, -to_env, 0.0, beta, max_component(beta));
     }

@@ -66,7 +66,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     }
     beta *= x.transmittance;
     var v = surface_vertex(x, beta);
-    if vkind(prev) == KIND_ENVIRONMENT {
+    if vat_infinity(prev) {
         v.ng.w = pdf_emit(prev, v);
     } else if SCENE_HAS_GLOSSY && vdelta(prev) {
         v.ng.w = DELTA;

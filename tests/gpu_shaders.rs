@@ -45,6 +45,7 @@ fn every_feature_variant_compiles() {
             textures: bits & 1 != 0,
             environment: bits & 2 != 0,
             environment_map: bits & 2 != 0 && bits % 3 != 1,
+            punctual: bits % 4 != 1,
             area_emitters: bits & 4 != 0,
             vertex_colors: bits & 8 != 0,
             glossy: bits % 3 != 0,

@@ -13,6 +13,10 @@ const KIND_SURFACE: u32 = 1u;
 const KIND_EMITTER: u32 = 2u;
 // The environment at infinity (position: the unit direction towards it).
 const KIND_ENVIRONMENT: u32 = 3u;
+// y0 at a point or spot light (base.w: its index in `lights`): a delta in position.
+const KIND_POINT: u32 = 4u;
+// y0 at a directional light, at infinity (position: the unit direction towards it).
+const KIND_DIRECTIONAL: u32 = 5u;
 
 // Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring
 // slots are neighbours, so the threads of a workgroup, which read the same vertex of consecutive
@@ -55,6 +59,18 @@ fn vkind(v: BdptVertex) -> u32 {
     return bitcast<u32>(v.position.w);
 }
 
+// The environment or a directional light.
+fn vat_infinity(v: BdptVertex) -> bool {
+    let k = vkind(v);
+    return (SCENE_HAS_ENVIRONMENT && k == KIND_ENVIRONMENT) || (SCENE_HAS_PUNCTUAL && k == KIND_DIRECTIONAL);
+}
+
+// A punctual light's vertex, which no camera subpath reaches and the pinhole cannot see.
+fn vdelta_light(v: BdptVertex) -> bool {
+    let k = vkind(v);
+    return SCENE_HAS_PUNCTUAL && (k == KIND_POINT || k == KIND_DIRECTIONAL);
+}
+
 // The area emitter the vertex emits from, or NOT_EMISSIVE.
 fn vemitter(v: BdptVertex) -> u32 {
     let k = vkind(v);
@@ -76,10 +92,10 @@ fn vinteraction(v: BdptVertex) -> Interaction {
 
 // xyz: unit direction from a towards b; w: squared distance (1 when either is at infinity).
 fn direction(a: BdptVertex, b: BdptVertex) -> vec4<f32> {
-    if vkind(b) == KIND_ENVIRONMENT {
+    if vat_infinity(b) {
         return vec4<f32>(b.position.xyz, 1.0);
     }
-    if vkind(a) == KIND_ENVIRONMENT {
+    if vat_infinity(a) {
         return vec4<f32>(-a.position.xyz, 1.0);
     }
     let d = b.position.xyz - a.position.xyz;
@@ -91,6 +107,10 @@ fn direction(a: BdptVertex, b: BdptVertex) -> vec4<f32> {
 fn to_area(pdf_dir: f32, src: BdptVertex, to: BdptVertex) -> f32 {
     let w = direction(src, to);
     let k = vkind(to);
+    // No direction sample finds a punctual light: s = 0 is no strategy for it.
+    if vdelta_light(to) {
+        return 0.0;
+    }
     if k == KIND_ENVIRONMENT {
         return pdf_dir;
     }
@@ -114,7 +134,10 @@ fn camera_pdf_dir(w: vec3<f32>) -> f32 {
 // Light vertex `light` emitting towards `to`, in the area measure at `to`.
 fn pdf_emit(light: BdptVertex, to: BdptVertex) -> f32 {
     let w = direction(light, to).xyz;
-    if SCENE_HAS_ENVIRONMENT && vkind(light) == KIND_ENVIRONMENT {
+    if SCENE_HAS_PUNCTUAL && vkind(light) == KIND_POINT {
+        return to_area(light_emission_pdf(load_light(bitcast<u32>(light.base.w)), w), light, to);
+    }
+    if vat_infinity(light) {
         let r = params.scene_sphere.w;
         let pdf_pos = 1.0 / (PI * r * r);
         if vkind(to) == KIND_SURFACE {
@@ -136,6 +159,9 @@ fn pdf_emit(light: BdptVertex, to: BdptVertex) -> f32 {
 
 // Density of choosing `v` as y0.
 fn pdf_emitter_origin(v: BdptVertex) -> f32 {
+    if vdelta_light(v) {
+        return load_light(bitcast<u32>(v.base.w)).position.w;
+    }
     if SCENE_HAS_ENVIRONMENT && vkind(v) == KIND_ENVIRONMENT {
         return params.env_radiance.w * env_pdf(v.position.xyz);
     }
@@ -281,6 +307,9 @@ fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
 fn connect_t1(slot: u32, s: u32) -> Connection {
     let cam = params.cam_position.xyz;
     let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
+    if vdelta_light(qs) {
+        return no_connection();
+    }
     let z0 = camera_vertex();
     if SCENE_HAS_ENVIRONMENT && vkind(qs) == KIND_ENVIRONMENT {
         let to_env = qs.position.xyz;
@@ -361,7 +390,11 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     }
     let beta = vec3<f32>(1.0 / c.pdf_emitter);
     var y = point_vertex(KIND_ENVIRONMENT, c.position, c.normal, vec4<f32>(0.0), NOT_EMISSIVE, beta, c.pdf_emitter);
-    if is_area_emitter(c.emitter) {
+    if is_punctual(c.emitter) {
+        let li = c.emitter - params.emitter_count;
+        let kind = select(KIND_POINT, KIND_DIRECTIONAL, light_kind(load_light(li)) == LIGHT_DIRECTIONAL);
+        y = point_vertex(kind, c.position, c.normal, vec4<f32>(0.0), li, beta, c.pdf_emitter);
+    } else if is_area_emitter(c.emitter) {
         y = point_vertex(KIND_EMITTER, c.position, c.normal, vec4<f32>(0.0), c.emitter, beta, c.pdf_emitter);
     }
     return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(slot, t, pt, y));

@@ -21,7 +21,7 @@ struct EmitterSample {
 // The entry i with cdf[i] <= u < cdf[i + 1] (as Distribution1D::sample).
 fn sample_emitter_index(u: f32) -> u32 {
     // Entries of the distribution (buffers may be padded, so not arrayLength).
-    let n = params.emitter_count + params.has_environment;
+    let n = params.emitter_count + params.lights.x + params.has_environment;
     // partition_point: the first cdf entry > u.
     var lo = 0u;
     var hi = n + 1u;
@@ -39,7 +39,7 @@ fn sample_emitter_index(u: f32) -> u32 {
 // Whether emitter index i (from sample_emitter) is an area emitter rather than the environment;
 // a constant where the scene has one kind only, so the other kind's code folds away.
 fn is_area_emitter(i: u32) -> bool {
-    if !SCENE_HAS_ENVIRONMENT {
+    if !SCENE_HAS_ENVIRONMENT && !SCENE_HAS_PUNCTUAL {
         return true;
     }
     if !SCENE_HAS_AREA_EMITTERS {
@@ -48,10 +48,67 @@ fn is_area_emitter(i: u32) -> bool {
     return i < params.emitter_count;
 }
 
+// Whether emitter index i is a punctual light (light i - emitter_count).
+fn is_punctual(i: u32) -> bool {
+    if !SCENE_HAS_PUNCTUAL {
+        return false;
+    }
+    return i >= params.emitter_count && i < params.emitter_count + params.lights.x;
+}
+
+fn light_kind(l: PunctualLight) -> u32 {
+    return bitcast<u32>(l.direction.w);
+}
+
+// Radiant intensity of a point or spot light towards unit direction w (PunctualLight::
+// intensity_towards, with the glTF spec's spot falloff).
+fn light_intensity_towards(l: PunctualLight, w: vec3<f32>) -> vec3<f32> {
+    if light_kind(l) != LIGHT_SPOT {
+        return l.intensity.xyz;
+    }
+    let scale = 1.0 / max(l.cos_inner - l.cos_outer, 0.001);
+    let a = clamp((dot(l.direction.xyz, w) - l.cos_outer) * scale, 0.0, 1.0);
+    return l.intensity.xyz * (a * a);
+}
+
+// Density per solid angle of light_sample_emission returning w.
+fn light_emission_pdf(l: PunctualLight, w: vec3<f32>) -> f32 {
+    if light_kind(l) != LIGHT_SPOT {
+        return UNIFORM_SPHERE_PDF;
+    }
+    if dot(l.direction.xyz, w) >= l.cos_outer {
+        return 1.0 / (2.0 * PI * (1.0 - l.cos_outer));
+    }
+    return 0.0;
+}
+
+// An emission direction (uniform on the sphere, or in a spot's outer cone) and its density.
+fn light_sample_emission(l: PunctualLight, u: vec2<f32>) -> vec4<f32> {
+    if light_kind(l) != LIGHT_SPOT {
+        return vec4<f32>(uniform_sphere(u), UNIFORM_SPHERE_PDF);
+    }
+    let c = 1.0 - u.x * (1.0 - l.cos_outer);
+    let sn = sqrt(max(1.0 - c * c, 0.0));
+    let phi = 2.0 * PI * u.y;
+    let d = frame_to_world(l.direction.xyz, vec3<f32>(sn * cos(phi), sn * sin(phi), c));
+    return vec4<f32>(d, light_emission_pdf(l, d));
+}
+
+// A point on the disk of radius r around c facing `towards`, r before the centre (light paths
+// from a directional light or the environment; scene::punctual::disk_origin).
+fn disk_origin(c: vec3<f32>, r: f32, towards: vec3<f32>, u: vec2<f32>) -> vec3<f32> {
+    let disk = concentric_disk(u);
+    return c + r * (towards + frame_to_world(towards, vec3<f32>(disk.x, disk.y, 0.0)));
+}
+
 fn sample_emitter(u: vec3<f32>) -> EmitterSample {
     var s: EmitterSample;
     let i = sample_emitter_index(u.x);
     s.emitter = i;
+    if is_punctual(i) {
+        s.pdf = load_light(i - params.emitter_count).position.w;
+        return s;
+    }
     if !is_area_emitter(i) {
         s.pdf = params.env_radiance.w;
         return s;
@@ -143,6 +200,35 @@ fn connect_emitter(x: Interaction, wo: vec3<f32>, u: vec3<f32>) -> EmitterConnec
         c.normal = s.normal;
         c.origin = vec4<f32>(start, 1.0);
         c.dir = end - start;
+        c.valid = true;
+        return c;
+    }
+    if is_punctual(s.emitter) {
+        // A delta emitter: no BSDF sample finds it (pdf_bsdf 0: MIS weight 1).
+        let l = load_light(s.emitter - params.emitter_count);
+        var wi = -l.direction.xyz;
+        var le = l.intensity.xyz;
+        var t_max = infinity();
+        c.position = wi;
+        if light_kind(l) != LIGHT_DIRECTIONAL {
+            let to_y = l.position.xyz - x.position;
+            let d2 = dot(to_y, to_y);
+            wi = to_y / sqrt(d2);
+            le = light_intensity_towards(l, -wi) / d2;
+            t_max = 1.0;
+            c.position = l.position.xyz;
+        }
+        let fs = bsdf_eval(x, wo, wi, false);
+        if all(fs == zero) || all(le == zero) || any(le != le) {
+            return c;
+        }
+        let start = offset_towards(x, wi);
+        c.value = fs * abs(dot(wi, x.ns)) * le / s.pdf;
+        c.pdf_emitter = s.pdf;
+        c.pdf_bsdf = 0.0;
+        c.normal = l.direction.xyz;
+        c.origin = vec4<f32>(start, t_max);
+        c.dir = select(wi, l.position.xyz - start, t_max == 1.0);
         c.valid = true;
         return c;
     }

@@ -41,7 +41,25 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
     var dir: vec3<f32>;
     var beta: vec3<f32>;
     let cam = params.cam_position.xyz;
-    if is_area_emitter(s.emitter) {
+    if is_punctual(s.emitter) {
+        // A delta emitter: the camera cannot see it (no s = 1, t = 1), as path tracing cannot.
+        let l = load_light(s.emitter - params.emitter_count);
+        if light_kind(l) == LIGHT_DIRECTIONAL {
+            let r = params.scene_sphere.w;
+            origin = disk_origin(params.scene_sphere.xyz, r, -l.direction.xyz, ud.xy);
+            dir = l.direction.xyz;
+            beta = l.intensity.xyz * (PI * r * r) / s.pdf;
+        } else {
+            let e = light_sample_emission(l, ud.xy);
+            let i = light_intensity_towards(l, e.xyz);
+            if !(e.w > 0.0) || all(i == vec3<f32>(0.0)) {
+                return out;
+            }
+            origin = l.position.xyz;
+            dir = e.xyz;
+            beta = i / (s.pdf * e.w);
+        }
+    } else if is_area_emitter(s.emitter) {
         let y0 = s.position;
         let normal = s.normal;
         let to_cam = cam - y0;
@@ -95,9 +113,8 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         }
         // A ray towards the scene from a disk of its radius, perpendicular to the light.
         let r = params.scene_sphere.w;
-        let disk = concentric_disk(ud.xy);
         let pdf_pos = 1.0 / (PI * r * r);
-        origin = params.scene_sphere.xyz + r * (to_env + frame_to_world(to_env, vec3<f32>(disk.x, disk.y, 0.0)));
+        origin = disk_origin(params.scene_sphere.xyz, r, to_env, ud.xy);
         dir = -to_env;
         beta = le / (pdf_pos * pdf_dir);
     }

@@ -147,7 +147,9 @@ fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
 fn to_area(pdf_dir: f32, from: &Vertex, to: &Vertex) -> f32 {
     let (w, d2) = direction(from, to);
     match to.kind {
-        Kind::Environment | Kind::Directional { .. } => pdf_dir,
+        // No direction sample finds a punctual light.
+        Kind::Point { .. } | Kind::Directional { .. } => 0.0,
+        Kind::Environment => pdf_dir,
         Kind::Camera => pdf_dir / d2,
         _ => pdf_dir * to.it.ng.dot(w).abs() / d2,
     }

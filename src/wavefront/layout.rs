@@ -55,6 +55,9 @@ gpu_struct! {
         pub env_map: [u32; 4],
         /// x, y: cos and sin of the environment map's rotation about +Y.
         pub env_rotation: [f32; 4],
+        /// x: punctual lights (entries `emitter_count`.. of the cdf, before the environment);
+        /// yzw: unused.
+        pub lights: [u32; 4],
     }
 }
 
@@ -133,6 +136,28 @@ gpu_struct! {
         pub radiance: [f32; 4],
     }
 }
+
+gpu_struct! {
+    /// A punctual light (`scene::punctual::PunctualLight`).
+    "PunctualLight" pub struct GpuPunctualLight {
+        /// xyz: position; w: probability of choosing this light.
+        pub position: [f32; 4],
+        /// xyz: the unit direction it shines along; w: kind (LIGHT_*).
+        pub direction: [f32; 4],
+        /// rgb: W/sr (point, spot) or W/m² (directional); w: unused.
+        pub intensity: [f32; 4],
+        /// A spot's cone cosines.
+        pub cos_inner: f32,
+        pub cos_outer: f32,
+        pub unused0: u32,
+        pub unused1: u32,
+    }
+}
+
+/// `GpuPunctualLight` kinds.
+pub const LIGHT_POINT: u32 = 0;
+pub const LIGHT_SPOT: u32 = 1;
+pub const LIGHT_DIRECTIONAL: u32 = 2;
 
 gpu_struct! {
     /// A node of the GPU's 4-wide BVH: up to four children's boxes, one axis bound per row for
@@ -308,6 +333,7 @@ pub fn shared_structs() -> Vec<(&'static str, usize, Vec<Field>)> {
         entry::<GpuMaterial>(),
         entry::<GpuTexture>(),
         entry::<GpuEmitter>(),
+        entry::<GpuPunctualLight>(),
         entry::<GpuBdptVertex>(),
     ]
 }
@@ -325,6 +351,7 @@ pub fn wgsl() -> String {
         declaration::<GpuMaterial>(),
         declaration::<GpuTexture>(),
         declaration::<GpuEmitter>(),
+        declaration::<GpuPunctualLight>(),
         declaration::<GpuBdptVertex>(),
     ] {
         s += &d;
@@ -415,6 +442,11 @@ pub fn wgsl() -> String {
         ],
     );
     s += &loader::<GpuEmitter>("load_emitter", "emitters", &[]);
+    s += &loader::<GpuPunctualLight>(
+        "load_light",
+        "lights",
+        &[Read::Skip("unused0"), Read::Skip("unused1")],
+    );
     s
 }
 
@@ -523,6 +555,7 @@ pub struct SceneData {
     pub materials: Vec<GpuMaterial>,
     pub textures: Vec<GpuTexture>,
     pub emitters: Vec<GpuEmitter>,
+    pub lights: Vec<GpuPunctualLight>,
     pub emitter_cdf: Vec<f32>,
     pub emitter_of_triangle: Vec<u32>,
     /// The environment map's radiance, one row per texel (rgb, w unused).
@@ -553,9 +586,10 @@ impl SceneData {
             has_environment: env.is_some() as u32,
             epsilon: Tracer::new(scene, bvh).epsilon(),
             paths_in_flight: 0,
-            scene_sphere: env.map_or([0.0; 4], |e| v4(e.scene_center, e.scene_radius)),
+            scene_sphere: v4(em.scene_center, em.scene_radius),
             env_map: [0; 4],
             env_rotation: [1.0, 0.0, 0.0, 0.0],
+            lights: [em.punctual.len() as u32, 0, 0, 0],
         };
         let (mut environment, mut environment_cdf) = (Vec::new(), Vec::new());
         let mut params = params;
@@ -644,6 +678,31 @@ impl SceneData {
                 radiance: v4(e.radiance, f32::from_bits(view(&e.texture) as u32)),
             })
             .collect();
+        let lights = em
+            .punctual
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                use crate::scene::punctual::PunctualKind;
+                let (kind, cos_inner, cos_outer) = match l.kind {
+                    PunctualKind::Point => (LIGHT_POINT, 1.0, -1.0),
+                    PunctualKind::Spot {
+                        cos_inner,
+                        cos_outer,
+                    } => (LIGHT_SPOT, cos_inner, cos_outer),
+                    PunctualKind::Directional => (LIGHT_DIRECTIONAL, 1.0, 1.0),
+                };
+                GpuPunctualLight {
+                    position: v4(l.position, em.pdf_select_punctual(i as u32)),
+                    direction: v4(l.direction, f32::from_bits(kind)),
+                    intensity: v4(l.intensity, 0.0),
+                    cos_inner,
+                    cos_outer,
+                    unused0: 0,
+                    unused1: 0,
+                }
+            })
+            .collect();
         SceneData {
             params,
             tri_info,
@@ -651,6 +710,7 @@ impl SceneData {
             materials,
             textures,
             emitters,
+            lights,
             emitter_cdf: em.distribution.cdf().to_vec(),
             emitter_of_triangle: em.emitter_of_triangle.clone(),
             environment,

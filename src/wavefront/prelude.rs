@@ -53,6 +53,8 @@ pub struct SceneFeatures {
     pub environment: bool,
     /// The environment is an image (not a constant).
     pub environment_map: bool,
+    /// Some punctual light (KHR_lights_punctual).
+    pub punctual: bool,
     pub area_emitters: bool,
     /// Some vertex has a colour other than white (COLOR_0).
     pub vertex_colors: bool,
@@ -82,6 +84,7 @@ impl SceneFeatures {
         textures: true,
         environment: true,
         environment_map: true,
+        punctual: true,
         area_emitters: true,
         vertex_colors: true,
         glossy: true,
@@ -103,6 +106,7 @@ impl SceneFeatures {
                 .environment
                 .as_ref()
                 .is_some_and(|e| e.map.is_some()),
+            punctual: !scene.emitters.punctual.is_empty(),
             area_emitters: !scene.emitters.triangles.is_empty(),
             vertex_colors: scene.colors.iter().any(|&c| c != glam::Vec4::ONE),
             glossy: scene.materials.iter().any(|m| !m.is_lambertian()),
@@ -186,7 +190,8 @@ fn texture_constants(features: SceneFeatures) -> String {
         "const SCENE_HAS_UV1: bool = {};\nconst SCENE_HAS_ALPHA: bool = {};\n\
          const MATERIAL_ALPHA_MASK: u32 = {}u;\nconst MATERIAL_ALPHA_BLEND: u32 = {}u;\n\
          const TEXTURE_SRGB: u32 = {}u;\nconst TEXTURE_UV1: u32 = {}u;\nconst VERTEX_DELTA: u32 = {}u;\n\
-         const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\nconst SCENE_HAS_ENVIRONMENT_MAP: bool = {};\n\
+         const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\nconst SCENE_HAS_ENVIRONMENT_MAP: bool = {};\nconst SCENE_HAS_PUNCTUAL: bool = {};\n\
+         const LIGHT_POINT: u32 = {}u;\nconst LIGHT_SPOT: u32 = {}u;\nconst LIGHT_DIRECTIONAL: u32 = {}u;\n\
          const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\nconst TEXELS_PER_IMAGE: u32 = {}u;\nconst TEXEL_IMAGES_USED: u32 = {}u;\n",
         features.uv1,
         features.alpha,
@@ -199,6 +204,10 @@ fn texture_constants(features: SceneFeatures) -> String {
         crate::bvh::TRIANGLE_ALPHA,
         features.volumes,
         features.environment_map,
+        features.punctual,
+        layout::LIGHT_POINT,
+        layout::LIGHT_SPOT,
+        layout::LIGHT_DIRECTIONAL,
         layout::VERTEX_BACK,
         layout::VERTEX_MATERIAL_SHIFT,
         layout::TEXELS_PER_IMAGE,

@@ -180,6 +180,9 @@ const LIST: &[Entry] = &[
     table("emitters", "emitters", |g, l, s| {
         Table::upload(g, l, &s.data.emitters)
     }),
+    table("lights", "punctual lights", |g, l, s| {
+        Table::upload(g, l, &s.data.lights)
+    }),
     table("emitter_cdf", "emitter cdf", |g, l, s| {
         Table::upload(g, l, &s.data.emitter_cdf)
     }),
