@@ -397,8 +397,8 @@ def aim(d):
 def punctual():
     """`punctual.gltf`: a point, a spot and a directional light next to an area light, in a room
     open at the top (where the directional light comes in) and towards the camera; and
-    `punctual_mitsuba.gltf`, the same without the spot (Mitsuba's spot has another falloff),
-    for the reference tests/data/reference/punctual_*_d8.exr."""
+    `punctual_mitsuba.gltf`, the same without the spot (Mitsuba's spot has another falloff) and
+    all diffuse, for the references tests/data/reference/punctual_mitsuba_*_d8.exr."""
     floor = quad([-1.5, -1.0, 1.5], [3.0, 0, 0], [0, 0, -3.0])
     back = quad([-1.5, -1.0, -1.5], [3.0, 0, 0], [0, 2.5, 0])
     left = quad([-1.5, -1.0, 1.5], [0, 0, -3.0], [0, 2.5, 0])
@@ -422,7 +422,9 @@ def punctual():
     camera = ([0, 0.2, 3.6], IDENTITY, 0.8)
     ext = ["KHR_materials_emissive_strength"]
     write("punctual", geo, mats, camera, ext, lights=[point, spot, sun])
-    write("punctual_mitsuba", geo, mats, camera, ext, lights=[point, sun])
+    # Mitsuba's reference renders diffuse surfaces (the script converts no other material).
+    matte = mats[:5] + [material("matte", [0.15, 0.35, 0.8])]
+    write("punctual_mitsuba", geo, matte, camera, ext, lights=[point, sun])
 
 
 if __name__ == "__main__":

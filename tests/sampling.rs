@@ -138,7 +138,9 @@ fn emitter_choice_is_proportional_to_power() {
         let u = pcg4d([i, 9, 9, 9]).map(to_unit_float);
         match scene.sample_emitter([u[0], u[1], u[2]]) {
             EmitterSample::Area { emitter, .. } => counts[emitter as usize] += 1,
-            EmitterSample::Environment { .. } => panic!("no environment here"),
+            EmitterSample::Environment { .. } | EmitterSample::Punctual { .. } => {
+                panic!("only area emitters here")
+            }
         }
     }
     let expected: Vec<f64> = power.iter().map(|p| p / total * SAMPLES as f64).collect();
@@ -171,7 +173,7 @@ fn emitter_area_sampling_matches_its_solid_angle_pdf() {
     let r = sphere_chi2(
         |u| match scene.sample_emitter([u[0], u[1], u[2]]) {
             EmitterSample::Area { position, .. } => Some((position - x).normalize()),
-            EmitterSample::Environment { .. } => None,
+            EmitterSample::Environment { .. } | EmitterSample::Punctual { .. } => None,
         },
         |d| {
             let mut pdf = 0.0f64;
@@ -444,4 +446,69 @@ fn rough_dielectric_obeys_generalised_reciprocity() {
         }
     }
     assert!(transmissions > 1000, "only {transmissions} transmissions");
+}
+
+#[test]
+fn spot_light_emission_matches_its_pdf() {
+    use pathwave::scene::punctual::{PunctualKind, PunctualLight};
+    let spot = PunctualLight {
+        name: "spot".into(),
+        kind: PunctualKind::Spot {
+            cos_inner: 0.4f32.cos(),
+            cos_outer: 0.7f32.cos(),
+        },
+        position: Vec3::ZERO,
+        direction: Vec3::new(0.3, -0.8, 0.5).normalize(),
+        intensity: Vec3::ONE,
+    };
+    let r = sphere_chi2(
+        |u| Some(spot.sample_emission([u[0], u[1]]).0),
+        |d| spot.emission_pdf(d) as f64,
+        SAMPLES,
+        32,
+        64,
+    );
+    check("spot emission", r);
+    // Every sampled direction lies in the outer cone and reports the density `emission_pdf` gives.
+    for i in 0..1000 {
+        let u = pcg4d([i, 3, 5, 7]).map(to_unit_float);
+        let (d, p) = spot.sample_emission([u[0], u[1]]);
+        assert!(d.dot(spot.direction) >= 0.7f32.cos() - 1e-5);
+        assert_eq!(p, spot.emission_pdf(d));
+    }
+}
+
+#[test]
+fn directional_light_disk_is_uniform() {
+    // Light paths from a directional light (and the environment) start uniformly on a disk of
+    // the scene's radius facing the light, one scene radius out: counts in rings of equal area
+    // and equal sectors against equal expectations.
+    use pathwave::scene::punctual::disk_origin;
+    let (center, radius) = (Vec3::new(1.0, -2.0, 0.5), 3.0f32);
+    let towards = Vec3::new(-0.2, 0.9, 0.4).normalize();
+    let frame = warp::Frame::new(towards);
+    let (rings, sectors) = (16usize, 32usize);
+    let mut observed = vec![0u64; rings * sectors];
+    for i in 0..SAMPLES {
+        let u = pcg4d([i, 0xd15c, 1, 2]).map(to_unit_float);
+        let p = disk_origin(center, radius, towards, [u[0], u[1]]) - center;
+        let local = frame.to_local(p) / radius;
+        assert!(
+            (local.z - 1.0).abs() < 1e-4,
+            "the disk lies one radius towards the light"
+        );
+        let r2 = (local.x * local.x + local.y * local.y) as f64;
+        assert!(r2 <= 1.0 + 1e-5);
+        let phi = (local.y as f64)
+            .atan2(local.x as f64)
+            .rem_euclid(std::f64::consts::TAU);
+        let ring = ((r2 * rings as f64) as usize).min(rings - 1);
+        let sector = ((phi / std::f64::consts::TAU * sectors as f64) as usize).min(sectors - 1);
+        observed[ring * sectors + sector] += 1;
+    }
+    let expected = vec![SAMPLES as f64 / (rings * sectors) as f64; rings * sectors];
+    check(
+        "directional light's disk",
+        discrete_chi2(&observed, &expected),
+    );
 }

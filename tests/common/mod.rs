@@ -70,6 +70,8 @@ pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
     ("tests/data/reference/glass_mirror.gltf", 48),
     // Absorbing volumes inside rough and smooth glass (bdpt's connections inside them).
     ("tests/data/scenes/absorbing_glass.gltf", 48),
+    // A point, a spot and a directional light beside an area light (delta light vertices).
+    ("tests/data/scenes/punctual.gltf", 48),
 ];
 
 /// Where failing tests leave the images they compared.

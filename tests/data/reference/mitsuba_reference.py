@@ -19,8 +19,11 @@ Conventions (they must match pathwave's):
 - NORMAL, when present, becomes Mitsuba's interpolated (shading) vertex normals; without NORMAL the
   mesh is flat shaded (face_normals = True). Meshes are written, already in world space, to
   temporary binary PLY files.
-- No emissive material in the scene: a `constant` environment of radiance 1 lights it; otherwise
-  the background is black.
+- KHR_lights_punctual: a point light becomes Mitsuba's `point` (intensity = color x intensity,
+  W/sr), a directional light `directional` (irradiance = color x intensity, W/m^2, along the
+  node's -Z); spot lights are refused (Mitsuba's `spot` falls off differently from glTF's).
+- No emissive material or light in the scene: a `constant` environment of radiance 1 lights it;
+  otherwise the background is black.
 - max_depth is Mitsuba's (path segments from the camera; 1 = emitters seen directly); Russian
   roulette from Mitsuba's default rr_depth 5.
 
@@ -161,6 +164,22 @@ def gltf_to_mitsuba(path, width, height, integrator, max_depth, tmpdir, rr_depth
             if cam["type"] != "perspective":
                 raise NotImplementedError("only perspective cameras")
             camera = (cam["perspective"], world)
+        light = node.get("extensions", {}).get("KHR_lights_punctual")
+        if light is not None:
+            l = gltf["extensions"]["KHR_lights_punctual"]["lights"][light["light"]]
+            rgb = [c * l.get("intensity", 1.0) for c in l.get("color", [1, 1, 1])]
+            name = f"light{light['light']}"
+            if l["type"] == "point":
+                shapes[name] = {"type": "point", "position": world[:3, 3].tolist(),
+                                "intensity": {"type": "rgb", "value": rgb}}
+            elif l["type"] == "directional":
+                d = world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+                shapes[name] = {"type": "directional", "direction": (d / np.linalg.norm(d)).tolist(),
+                                "irradiance": {"type": "rgb", "value": rgb}}
+            else:
+                raise NotImplementedError(f"{l['type']} lights (Mitsuba's spot has another falloff)")
+            any_emitter = True
+            info.setdefault("lights", []).append({"type": l["type"], "rgb": rgb})
         if "mesh" not in node:
             continue
         mesh = gltf["meshes"][node["mesh"]]
