@@ -158,7 +158,7 @@ struct EnvironmentArgs {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     environment_rotation: f32,
     /// A constant environment of this linear radiance: R,G,B or one number.
-    #[arg(long, conflicts_with = "environment")]
+    #[arg(long, conflicts_with = "environment", allow_hyphen_values = true)]
     background: Option<String>,
 }
 
@@ -171,6 +171,9 @@ impl EnvironmentArgs {
             return Ok(());
         };
         if let Ok(radiance) = env.trim().parse::<f32>() {
+            if !(radiance.is_finite() && radiance >= 0.0) {
+                bail!("environment radiance {radiance} is not a non-negative number");
+            }
             scene.set_environment_radiance(glam::Vec3::splat(radiance))?;
             return Ok(());
         }

@@ -851,3 +851,232 @@ fn textures_on_a_third_coordinate_set_or_with_a_broken_transform_are_ignored_wit
     assert!(scene.materials[0].base_color_texture.is_none());
     assert!(scene.materials[0].metallic_roughness_texture.is_none());
 }
+
+// ---------------------------------------------------------------------------------------------
+// Punctual lights and environment maps
+// ---------------------------------------------------------------------------------------------
+
+/// The triangle scene with one `KHR_lights_punctual` light `light` on a node of its own with
+/// `node` fields (translation, rotation, scale).
+fn gltf_with_light(dir: &Path, name: &str, light: Value, node: Value) -> PathBuf {
+    let mut doc = gltf_json(&Prim::triangle());
+    let mut n = node;
+    n["extensions"] = json!({"KHR_lights_punctual": {"light": 0}});
+    doc["nodes"].as_array_mut().unwrap().push(n);
+    doc["scenes"][0]["nodes"] = json!([0, 1]);
+    doc["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+    doc["extensions"] = json!({"KHR_lights_punctual": {"lights": [light]}});
+    write_json(dir, &format!("{name}.gltf"), &doc)
+}
+
+#[test]
+fn bad_punctual_lights_are_refused_with_the_light_and_its_value() {
+    let cases = [
+        (
+            "negative_intensity",
+            json!({"name": "lamp", "type": "point", "intensity": -2.0}),
+            json!({}),
+            &["light 0 'lamp' (node 1)", "intensity -2"][..],
+        ),
+        (
+            "negative_colour",
+            json!({"type": "directional", "color": [1.0, -0.5, 1.0]}),
+            json!({}),
+            &["light 0 (node 1)", "color", "-0.5"][..],
+        ),
+        (
+            "huge_intensity",
+            json!({"type": "point", "intensity": 1e39}),
+            json!({}),
+            &["light 0", "intensity inf", "not finite"][..],
+        ),
+        (
+            "inverted_cones",
+            json!({"type": "spot", "spot": {"innerConeAngle": 0.6, "outerConeAngle": 0.3}}),
+            json!({}),
+            &["light 0", "innerConeAngle", "0.6", "0.3"][..],
+        ),
+        (
+            "cone_beyond_a_hemisphere",
+            json!({"type": "spot", "spot": {"outerConeAngle": 2.0}}),
+            json!({}),
+            &["light 0", "outerConeAngle", "π/2", "2"][..],
+        ),
+        (
+            "degenerate_light_node",
+            json!({"type": "directional"}),
+            json!({"scale": [0.0, 0.0, 0.0]}),
+            &["light 0 (node 1)", "degenerate"][..],
+        ),
+    ];
+    for (name, light, node, needles) in cases {
+        let (dir, out) = workspace();
+        let scene = gltf_with_light(dir.path(), name, light, node);
+        assert_rejected(&scene, &out, needles);
+    }
+}
+
+#[test]
+fn a_lights_range_is_ignored_with_a_warning() {
+    let (dir, _out) = workspace();
+    let scene = gltf_with_light(
+        dir.path(),
+        "ranged",
+        json!({"name": "bulb", "type": "point", "intensity": 3.0, "range": 2.0}),
+        json!({"translation": [0.2, 0.2, 1.0]}),
+    );
+    let scene = Scene::load(&scene, 8, 8).expect("loads");
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("light 0 'bulb'") && w.contains("range is ignored")),
+        "{:?}",
+        scene.warnings
+    );
+    assert_eq!(scene.emitters.punctual.len(), 1);
+}
+
+/// Runs `pathwave render` on the bundled Cornell box with `args` at 8×8, one sample.
+fn cli_render_with(out: &Path, args: &[&str]) -> Output {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf");
+    Command::new(env!("CARGO_BIN_EXE_pathwave"))
+        .arg("render")
+        .arg(scene)
+        .args([
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--spp",
+            "1",
+            "--threads",
+            "1",
+        ])
+        .args(args)
+        .arg("-o")
+        .arg(out.join("image.exr"))
+        .output()
+        .expect("cannot run the pathwave binary")
+}
+
+/// An EXR of `width` × `height` texels of `texel(x, y)`.
+fn write_exr(path: &Path, width: u32, height: u32, texel: impl Fn(u32, u32) -> [f32; 3]) {
+    let mut film = Film::new(width, height);
+    for y in 0..height {
+        for x in 0..width {
+            film.pixels[(y * width + x) as usize] = glam::Vec3::from(texel(x, y));
+        }
+    }
+    film.save(path, 0.0).unwrap();
+}
+
+#[test]
+fn bad_environment_maps_are_refused_with_the_file_and_why() {
+    let (dir, out) = workspace();
+    let garbage = write_text(dir.path(), "sky.exr", "not an image");
+    let tiny = dir.path().join("tiny.exr");
+    write_exr(&tiny, 1, 1, |_, _| [1.0; 3]);
+    let black = dir.path().join("black.exr");
+    write_exr(&black, 8, 4, |_, _| [0.0; 3]);
+    let png = dir.path().join("sky.png");
+    std::fs::write(&png, png_without_pixels(4, 4)).unwrap();
+    let missing = dir.path().join("no-such-sky.exr");
+    let path = |p: &Path| p.display().to_string();
+    let cases: Vec<(Vec<String>, Vec<String>)> = vec![
+        (
+            vec![path(&missing)],
+            vec![path(&missing), "cannot read".into()],
+        ),
+        (
+            vec![path(&garbage)],
+            vec![path(&garbage), "cannot read EXR".into()],
+        ),
+        (
+            vec![path(&tiny)],
+            vec![path(&tiny), "1x1".into(), "at least 2x2".into()],
+        ),
+        (
+            vec![path(&black)],
+            vec![path(&black), "black everywhere".into()],
+        ),
+        (
+            vec![path(&png)],
+            vec![path(&png), ".exr".into(), ".hdr".into()],
+        ),
+    ];
+    for (env, needles) in cases {
+        let mut args = vec!["--environment".to_string()];
+        args.extend(env);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let output = cli_render_with(&out, &args);
+        let needles: Vec<&str> = needles.iter().map(String::as_str).collect();
+        assert_cli_fails(&output, &out, &needles);
+    }
+    // Settings that make no sense are refused before anything is read.
+    let good = dir.path().join("good.exr");
+    write_exr(&good, 8, 4, |_, _| [1.0; 3]);
+    for (args, needles) in [
+        (
+            vec![
+                "--environment",
+                good.to_str().unwrap(),
+                "--environment-scale",
+                "-1",
+            ],
+            &["--environment-scale -1", "positive"][..],
+        ),
+        (
+            vec![
+                "--environment",
+                good.to_str().unwrap(),
+                "--environment-rotation",
+                "inf",
+            ],
+            &["--environment-rotation"][..],
+        ),
+        (
+            vec!["--background", "0.5,zero,1"],
+            &["--background \"0.5,zero,1\"", "not a colour"][..],
+        ),
+        (
+            vec!["--background", "-1"],
+            &["--background \"-1\"", "non-negative"][..],
+        ),
+        (
+            vec!["--background", "1,2"],
+            &["--background \"1,2\"", "R,G,B"][..],
+        ),
+    ] {
+        assert_cli_fails(&cli_render_with(&out, &args), &out, needles);
+    }
+}
+
+#[test]
+fn an_environment_maps_bad_texels_become_zero_with_a_warning_that_counts_them() {
+    let (dir, out) = workspace();
+    let sky = dir.path().join("holes.exr");
+    write_exr(&sky, 8, 4, |x, y| match (x, y) {
+        (1, 1) => [f32::NAN, 1.0, 1.0],
+        (2, 1) => [1.0, -3.0, 1.0],
+        (3, 2) => [f32::INFINITY, 1.0, 1.0],
+        _ => [0.5, 0.6, 0.7],
+    });
+    let (map, warning) = pathwave::scene::EnvironmentMap::load(&sky, 2.0, 0.0).unwrap();
+    let warning = warning.expect("a warning");
+    assert!(
+        warning.contains("3 texels") && warning.contains("holes.exr"),
+        "{warning}"
+    );
+    assert_eq!(map.texels[8 + 1], glam::Vec3::ZERO);
+    assert_eq!(map.texels[0], glam::Vec3::new(1.0, 1.2, 1.4), "scaled by 2");
+    let output = cli_render_with(&out, &["--environment", sky.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning:") && stderr.contains("3 texels"),
+        "{stderr}"
+    );
+    let image = Film::load_exr(&out.join("image.exr")).unwrap();
+    assert!(image.pixels.iter().all(|p| p.is_finite()));
+}

@@ -568,7 +568,8 @@ impl Loader<'_> {
                     && outer_cone_angle <= half_pi)
                 {
                     return Err(self.err(format!(
-                        "{name}: a spot needs 0 <= innerConeAngle <= outerConeAngle <= π/2 and                          outerConeAngle > 0; it has {inner_cone_angle} and {outer_cone_angle}"
+                        "{name}: a spot needs 0 <= innerConeAngle <= outerConeAngle <= π/2, outerConeAngle > 0; \
+                         it has {inner_cone_angle} and {outer_cone_angle}"
                     )));
                 }
                 PunctualKind::Spot {
@@ -580,7 +581,9 @@ impl Loader<'_> {
         let position = world.transform_point3(Vec3::ZERO);
         let direction = world.transform_vector3(Vec3::NEG_Z);
         let length = direction.length();
-        if !position.is_finite() || !(length.is_finite() && length > 1e-12) {
+        // A point light needs only its position; spots and directional lights their −Z.
+        let aimed = kind != PunctualKind::Point;
+        if !position.is_finite() || (aimed && !(length.is_finite() && length > 1e-12)) {
             return Err(self.err(format!(
                 "{name}: its node's transform is degenerate (no direction for the light's −Z)"
             )));
@@ -589,7 +592,11 @@ impl Loader<'_> {
             name,
             kind,
             position,
-            direction: direction / length,
+            direction: if aimed {
+                direction / length
+            } else {
+                Vec3::NEG_Z
+            },
             intensity: color * intensity,
         });
         Ok(())
