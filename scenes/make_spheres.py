@@ -9,6 +9,9 @@
   vertex normals (shading normal != geometric normal), lit by a small area light in the first
   and by the white environment in the second. Path, light and bdpt treat shading normals
   differently (light paths need the adjoint correction), so they disagree where that is wrong.
+- `grey_sphere.gltf`, `mirror_sphere.gltf`, `glass_sphere.gltf`: the same sphere of albedo 0.5,
+  of a white perfect mirror and of smooth glass (solid, ior 1.5): under the environment they
+  read 0.5, 1 and 1 (the mirror and the glass with unbounded depth).
 - `smooth_white_sphere.gltf`: the white sphere with interpolated normals, coarse (8 x 16).
 - `furnace_glass_mirror.gltf`: a closed box of walls that emit radiance 1 and reflect half the
   light (Lambertian), holding a smooth glass sphere and a white perfect mirror sphere. Both are
@@ -265,6 +268,16 @@ def main():
     fpos, fidx = flat(pos, idx)
     write("white_sphere", [("sphere", 0, (fpos, None, fidx))], [material("white", [1, 1, 1])],
           ([0, 0, 3.2], IDENTITY, 0.75))
+
+    # The white furnace's other spheres, flat shaded like it: albedo 0.5 reads 0.5, a white
+    # perfect mirror and smooth glass (a convex, lossless polyhedron) read 1 with unbounded depth.
+    write("grey_sphere", [("sphere", 0, (fpos, None, fidx))], [material("grey", [0.5, 0.5, 0.5])],
+          ([0, 0, 3.2], IDENTITY, 0.75))
+    write("mirror_sphere", [("sphere", 0, (fpos, None, fidx))],
+          [material("mirror", [1, 1, 1], metallic=1, roughness=0)], ([0, 0, 3.2], IDENTITY, 0.75))
+    write("glass_sphere", [("sphere", 0, (fpos, None, fidx))], [glass("glass")],
+          ([0, 0, 3.2], IDENTITY, 0.75),
+          ["KHR_materials_transmission", "KHR_materials_ior", "KHR_materials_volume"])
 
     # The same lighting on a coarse sphere with interpolated normals: the shading-normal
     # Lambertian loses the light between the shading and the geometric horizons (about 0.6%

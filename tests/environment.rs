@@ -182,3 +182,47 @@ fn sky_matches_mitsuba_and_the_cpu_on_the_gpu() {
         );
     }
 }
+
+#[test]
+fn every_kind_of_emitter_in_one_light_set() {
+    // An area light, a point, a spot and a directional light and the HDR sky in one scene: one
+    // distribution by power chooses among them all, and every estimator must reach each by its
+    // own technique (path = light = bdpt), the wavefront as the CPU with the same seed.
+    let mut scene = load("tests/data/scenes/punctual.gltf", 64, 64);
+    let (map, _) =
+        EnvironmentMap::load(&repo("tests/data/reference/sky_env.exr"), 0.3, 40.0).unwrap();
+    scene.set_environment_map(map).unwrap();
+    let em = &scene.emitters;
+    assert_eq!((em.triangles.len(), em.punctual.len()), (2, 3));
+    assert!(em.pdf_select_environment() > 0.0);
+    let path = common::render(&scene, Integrator::Path, 1024, 8, 91);
+    let light = common::render(&scene, Integrator::Light, 1024, 8, 92);
+    let bdpt = common::render(&scene, Integrator::Bdpt, 256, 8, 93);
+    common::assert_agree("all_emitters_light_vs_path", &light, &path, 0.01, 0.05);
+    common::assert_agree("all_emitters_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
+
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let bvh = render::build_bvh(&scene);
+    for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
+        let s = RenderSettings {
+            integrator,
+            spp: 8,
+            max_depth: 8,
+            seed: 94,
+        };
+        let (g, _) = wavefront::render(&gpu, &scene, &bvh, &s, None, &|_| {}).expect("GPU render");
+        let c = render::render_cpu(&scene, &bvh, &s, &|_| {}).unwrap().film;
+        let within = stats::fraction_within(&g.film, &c, 1e-3);
+        println!(
+            "all emitters {integrator:?}: {:.2}% of pixels within 1e-3",
+            within * 100.0
+        );
+        // As the sky's light paths (sky_matches_mitsuba_and_the_cpu_on_the_gpu).
+        assert!(
+            within >= 0.98,
+            "{integrator:?}: only {:.2}% of pixels agree",
+            within * 100.0
+        );
+    }
+}

@@ -239,6 +239,34 @@ fn white_sphere_under_the_environment_reads_one() {
 }
 
 #[test]
+fn grey_mirror_and_glass_spheres_under_the_environment_read_their_furnace_values() {
+    // Convex: the sphere never sees itself, so albedo 0.5 reads 0.5 at any depth, and the
+    // lossless mirror and glass return all the environment's light: 1. Bound: 0.5% of the
+    // value (measured errors are printed).
+    for &(file, depth, value, light_value) in common::FURNACE_SPHERES {
+        let scene = load(file, 64, 64);
+        let direct = render(&scene, Integrator::Path, 16, 1, 1);
+        for (integrator, spp, expected) in [
+            (Integrator::Path, 256, value),
+            (Integrator::Bdpt, 256, value),
+            (Integrator::Light, 1024, light_value),
+        ] {
+            let film = render(&scene, integrator, spp, depth, 90);
+            let (mean, err) = common::covered_mean(&film, &direct);
+            println!("{file} {integrator:?}: {mean:?} ± {err:?}");
+            for c in 0..3 {
+                assert!(
+                    (mean[c] - expected).abs() <= 5e-3 * value,
+                    "{file}, {integrator:?}, channel {c}: {} ± {} (expected {expected})",
+                    mean[c],
+                    err[c]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn smooth_white_sphere_matches_mitsuba_with_every_estimator() {
     // With interpolated normals the shading-normal Lambertian loses the light between the two
     // horizons (Mitsuba reads 0.9941 over the covered pixels): every estimator must lose the

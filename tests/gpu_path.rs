@@ -444,6 +444,41 @@ fn the_white_sphere_reads_one_on_the_gpu() {
 }
 
 #[test]
+fn grey_mirror_and_glass_spheres_read_their_furnace_values_on_the_gpu() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // As tests/estimators.rs on the CPU: 0.5, 1 and 1 on the sphere (a light tracer cannot see
+    // the mirror or the glass: 0), within 0.5% of the value. Unbounded depth is MAX_BOUNCES
+    // bounces of every pass, most of them empty, whose dispatches cost lavapipe about 0.1 ms
+    // (path) and 1 ms (bdpt) each: many pixels and few passes keep that down.
+    for &(file, depth, value, light_value) in common::FURNACE_SPHERES {
+        let scene = load(file, 128, 128);
+        let direct = render_cpu(&scene, settings(4, 1, 1));
+        for (integrator, spp, expected) in [
+            (Integrator::Path, 64, value),
+            (Integrator::Bdpt, 32, value),
+            (Integrator::Light, 128, light_value),
+        ] {
+            let s = RenderSettings {
+                integrator,
+                ..settings(spp, depth, 91)
+            };
+            let (g, _) = render_gpu(&gpu, &scene, s, None);
+            let (mean, err) = common::covered_mean(&g.film, &direct);
+            println!("{file} on the GPU, {integrator:?}: {mean:?} ± {err:?}");
+            for c in 0..3 {
+                assert!(
+                    (mean[c] - expected).abs() <= 5e-3 * value,
+                    "{file}, {integrator:?}, channel {c}: {} ± {} (expected {expected})",
+                    mean[c],
+                    err[c]
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn glass_and_mirror_match_mitsuba_on_the_gpu() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };

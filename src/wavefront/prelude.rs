@@ -5,8 +5,10 @@
 use super::{layout, resources};
 use crate::scene::Scene;
 
-/// Bounces a pass records at most (the counter layout in types.wgsl).
-pub const MAX_BOUNCES: u32 = 64;
+/// Bounces a pass records at most (the counter layout in types.wgsl): what "unbounded" means
+/// on the GPU. 64 lost 0.4% of a faceted glass sphere's light in the white furnace (paths
+/// trapped by total internal reflection); at 256 it reads the CPU's image.
+pub const MAX_BOUNCES: u32 = 256;
 /// Counter layout: ray queue sizes per bounce, shadow-ray counts per bounce, the count of
 /// non-finite samples dropped, then bdpt's strategy queue sizes (the WGSL gets these in its
 /// prelude).

@@ -74,6 +74,25 @@ pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
     ("tests/data/scenes/punctual.gltf", 48),
 ];
 
+/// The white furnace's other spheres under the uniform environment of radiance 1: (scene, max
+/// depth, what path tracing and bdpt read on the sphere, what light tracing reads there). A
+/// light tracer cannot see the mirror or the glass (delta surfaces), so it reads 0 on them.
+pub const FURNACE_SPHERES: &[(&str, u32, f64, f64)] = &[
+    ("tests/data/scenes/grey_sphere.gltf", 8, 0.5, 0.5),
+    (
+        "tests/data/scenes/mirror_sphere.gltf",
+        pathwave::render::UNBOUNDED,
+        1.0,
+        0.0,
+    ),
+    (
+        "tests/data/scenes/glass_sphere.gltf",
+        pathwave::render::UNBOUNDED,
+        1.0,
+        0.0,
+    ),
+];
+
 /// Where failing tests leave the images they compared.
 pub fn output_dir() -> PathBuf {
     let d = repo("target/test-output");
