@@ -371,10 +371,7 @@ fn shared_samples_name_their_unsupported_features() {
     let expected: &[(&str, &[&str])] = &[
         (
             "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
-            &[
-                "extension KHR_lights_punctual",
-                "material 2: rough thin-walled transmission",
-            ],
+            &["material 2: rough thin-walled transmission"],
         ),
         (
             "TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb",
@@ -431,6 +428,21 @@ fn shared_samples_name_their_unsupported_features() {
             {
                 failures.push(format!("{rel}: unexpected warning: {w}"));
             }
+        }
+    }
+    // KHR_lights_punctual is implemented: the lamp's five point lights are read, radiometric.
+    let path = root.join("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf");
+    if let Ok(scene) = Scene::load(&path, SIZE, SIZE) {
+        let lights = &scene.emitters.punctual;
+        let intensities: Vec<f32> = lights.iter().map(|l| l.intensity.max_element()).collect();
+        let expected = [15.0, 1.5, 80.0 * 0.590619, 80.0 * 0.590619, 180.0];
+        let same = intensities.len() == 5
+            && intensities
+                .iter()
+                .zip(expected)
+                .all(|(a, b)| (a - b).abs() < 1e-3);
+        if !same {
+            failures.push(format!("LightsPunctualLamp: lights read as {lights:?}"));
         }
     }
     // The emissive-strength extension is implemented: the test model has emitters.
