@@ -982,6 +982,23 @@ fn bad_environment_maps_are_refused_with_the_file_and_why() {
     let png = dir.path().join("sky.png");
     std::fs::write(&png, png_without_pixels(4, 4)).unwrap();
     let missing = dir.path().join("no-such-sky.exr");
+    // A small EXR whose header claims 10000 × 10000 texels (more than 2^26): refused from the
+    // header, before any texel is read.
+    let huge = dir.path().join("huge.exr");
+    write_exr(&huge, 4, 4, |_, _| [1.0; 3]);
+    let mut bytes = std::fs::read(&huge).unwrap();
+    for name in [&b"dataWindow\0box2i\0"[..], &b"displayWindow\0box2i\0"[..]] {
+        let at = bytes
+            .windows(name.len())
+            .position(|w| w == name)
+            .expect("the attribute")
+            + name.len()
+            + 4; // its size
+        for (k, v) in [0i32, 0, 9999, 9999].iter().enumerate() {
+            bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+    }
+    std::fs::write(&huge, bytes).unwrap();
     let path = |p: &Path| p.display().to_string();
     let cases: Vec<(Vec<String>, Vec<String>)> = vec![
         (
@@ -1003,6 +1020,10 @@ fn bad_environment_maps_are_refused_with_the_file_and_why() {
         (
             vec![path(&png)],
             vec![path(&png), ".exr".into(), ".hdr".into()],
+        ),
+        (
+            vec![path(&huge)],
+            vec![path(&huge), "10000x10000".into(), "at most".into()],
         ),
     ];
     for (env, needles) in cases {

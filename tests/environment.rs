@@ -226,3 +226,44 @@ fn every_kind_of_emitter_in_one_light_set() {
         );
     }
 }
+
+#[test]
+fn radiance_hdr_and_openexr_maps_read_alike() {
+    // The same 16 × 8 sky written as OpenEXR (float) and as Radiance RGBE (8-bit mantissas and
+    // a shared exponent): the texels agree to RGBE's precision (1% of a texel's largest
+    // channel), in the same places.
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (16u32, 8u32);
+    let texel = |x: u32, y: u32| {
+        Vec3::new(
+            0.2 + x as f32 * 0.3,
+            1.0 + y as f32 * 0.5,
+            if (x, y) == (3, 2) { 40.0 } else { 0.7 },
+        )
+    };
+    let mut film = Film::new(w, h);
+    let mut rgbe = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            film.pixels[(y * w + x) as usize] = texel(x, y);
+            rgbe.push(image::Rgb(texel(x, y).to_array()));
+        }
+    }
+    let exr = dir.path().join("sky.exr");
+    film.save(&exr, 0.0).unwrap();
+    let hdr = dir.path().join("sky.hdr");
+    let file = std::io::BufWriter::new(std::fs::File::create(&hdr).unwrap());
+    image::codecs::hdr::HdrEncoder::new(file)
+        .encode(&rgbe, w as usize, h as usize)
+        .unwrap();
+    let (a, _) = EnvironmentMap::load(&exr, 1.0, 0.0).unwrap();
+    let (b, _) = EnvironmentMap::load(&hdr, 1.0, 0.0).unwrap();
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    for (i, (p, q)) in a.texels.iter().zip(&b.texels).enumerate() {
+        assert!(
+            (*p - *q).abs().max_element() < 0.01 * p.max_element(),
+            "texel {i}: {p} vs {q}"
+        );
+    }
+    assert_eq!(a.texels[2 * 16 + 3], Vec3::new(1.1, 2.0, 40.0));
+}

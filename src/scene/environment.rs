@@ -138,8 +138,23 @@ impl EnvironmentMap {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
+        let too_large = |width: u64, height: u64| {
+            bad(format!(
+                "the environment map is {width}x{height}; at most {MAX_ENVIRONMENT_TEXELS} texels \
+                 (8192x8192) are supported"
+            ))
+        };
         let (width, height, mut texels) = match ext.as_deref() {
             Some("exr") => {
+                // The header first: refuse a map too large before reading its texels.
+                if let Ok(meta) = exr::meta::MetaData::read_from_file(path, false) {
+                    if let Some(h) = meta.headers.first() {
+                        let (w, h) = (h.layer_size.0 as u64, h.layer_size.1 as u64);
+                        if w * h > MAX_ENVIRONMENT_TEXELS {
+                            return Err(too_large(w, h));
+                        }
+                    }
+                }
                 let film = crate::film::Film::load_exr(path)?;
                 (film.width, film.height, film.pixels)
             }
@@ -164,10 +179,7 @@ impl EnvironmentMap {
             )));
         }
         if width as u64 * height as u64 > MAX_ENVIRONMENT_TEXELS {
-            return Err(bad(format!(
-                "the environment map is {width}x{height}; at most {MAX_ENVIRONMENT_TEXELS} texels \
-                 (8192x8192) are supported"
-            )));
+            return Err(too_large(width as u64, height as u64));
         }
         let mut replaced = 0usize;
         for t in &mut texels {
