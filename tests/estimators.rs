@@ -252,16 +252,8 @@ fn grey_mirror_and_glass_spheres_under_the_environment_read_their_furnace_values
             (Integrator::Light, 1024, light_value),
         ] {
             let film = render(&scene, integrator, spp, depth, 90);
-            let (mean, err) = common::covered_mean(&film, &direct);
-            println!("{file} {integrator:?}: {mean:?} ± {err:?}");
-            for c in 0..3 {
-                assert!(
-                    (mean[c] - expected).abs() <= 5e-3 * value,
-                    "{file}, {integrator:?}, channel {c}: {} ± {} (expected {expected})",
-                    mean[c],
-                    err[c]
-                );
-            }
+            let what = format!("{file}, {integrator:?}");
+            common::assert_covered_mean(&what, &film, &direct, expected, 5e-3 * value);
         }
     }
 }

@@ -464,16 +464,8 @@ fn grey_mirror_and_glass_spheres_read_their_furnace_values_on_the_gpu() {
                 ..settings(spp, depth, 91)
             };
             let (g, _) = render_gpu(&gpu, &scene, s, None);
-            let (mean, err) = common::covered_mean(&g.film, &direct);
-            println!("{file} on the GPU, {integrator:?}: {mean:?} ± {err:?}");
-            for c in 0..3 {
-                assert!(
-                    (mean[c] - expected).abs() <= 5e-3 * value,
-                    "{file}, {integrator:?}, channel {c}: {} ± {} (expected {expected})",
-                    mean[c],
-                    err[c]
-                );
-            }
+            let what = format!("{file} on the GPU, {integrator:?}");
+            common::assert_covered_mean(&what, &g.film, &direct, expected, 5e-3 * value);
         }
     }
 }

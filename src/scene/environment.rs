@@ -203,17 +203,14 @@ impl EnvironmentMap {
     /// The map of `texels` (W × H, row 0 at +Y) and its sampling tables; None when it is black.
     pub fn new(width: u32, height: u32, texels: Vec<Vec3>, rotation: f32) -> Option<Self> {
         let (w, h) = (width as usize, height as usize);
-        let dphi = 2.0 * std::f64::consts::PI / w as f64;
         let mut cell_weight = vec![0.0f64; (h - 1) * w];
         for r in 0..h - 1 {
-            let omega = dphi * (cell_cos(r, h) - cell_cos(r + 1, h));
             for c in 0..w {
-                let corners = [(r, c), (r, (c + 1) % w), (r + 1, c), (r + 1, (c + 1) % w)];
-                let lum = corners
-                    .iter()
-                    .map(|&(y, x)| luminance(texels[y * w + x]))
+                let lum = corners(&texels, w, r, c)
+                    .map(luminance)
+                    .into_iter()
                     .fold(0.0f32, f32::max);
-                cell_weight[r * w + c] = lum as f64 * omega;
+                cell_weight[r * w + c] = lum as f64 * cell_solid_angle(r, w, h);
             }
         }
         let row_weights: Vec<f64> = cell_weight.chunks(w).map(|row| row.iter().sum()).collect();
@@ -222,7 +219,7 @@ impl EnvironmentMap {
         let mut cell_pdf = vec![0.0f32; (h - 1) * w];
         for r in 0..h - 1 {
             let row = &cell_weight[r * w..(r + 1) * w];
-            let omega = dphi * (cell_cos(r, h) - cell_cos(r + 1, h));
+            let omega = cell_solid_angle(r, w, h);
             match Distribution1D::new(row) {
                 Some(d) => {
                     column_cdfs.extend_from_slice(d.cdf());
@@ -249,18 +246,11 @@ impl EnvironmentMap {
     /// ∫ L dω / 4π, by the cells' mean corners.
     fn mean_radiance(&self) -> Vec3 {
         let (w, h) = (self.width as usize, self.height as usize);
-        let dphi = 2.0 * std::f64::consts::PI / w as f64;
         let mut sum = glam::DVec3::ZERO;
         for r in 0..h - 1 {
-            let omega = dphi * (cell_cos(r, h) - cell_cos(r + 1, h));
             for c in 0..w {
-                let corners = [(r, c), (r, (c + 1) % w), (r + 1, c), (r + 1, (c + 1) % w)];
-                let mean: Vec3 = corners
-                    .iter()
-                    .map(|&(y, x)| self.texels[y * w + x])
-                    .sum::<Vec3>()
-                    / 4.0;
-                sum += mean.as_dvec3() * omega;
+                let mean = corners(&self.texels, w, r, c).iter().sum::<Vec3>() / 4.0;
+                sum += mean.as_dvec3() * cell_solid_angle(r, w, h);
             }
         }
         (sum / (4.0 * std::f64::consts::PI)).as_vec3()
@@ -332,6 +322,17 @@ impl EnvironmentMap {
         let (x, y) = self.grid(d);
         self.cell(x, y)
     }
+}
+
+/// The texels at the four corners of cell (row `r`, column `c`) of a map `w` texels wide.
+fn corners(texels: &[Vec3], w: usize, r: usize, c: usize) -> [Vec3; 4] {
+    let c1 = (c + 1) % w;
+    [r * w + c, r * w + c1, (r + 1) * w + c, (r + 1) * w + c1].map(|i| texels[i])
+}
+
+/// The solid angle of a cell of row `r` in a `w` × `h` map.
+fn cell_solid_angle(r: usize, w: usize, h: usize) -> f64 {
+    2.0 * std::f64::consts::PI / w as f64 * (cell_cos(r, h) - cell_cos(r + 1, h))
 }
 
 /// cos θ of grid row `j` of `h` (row 0 at θ = 0).
@@ -428,11 +429,7 @@ mod tests {
             .cell_pdf
             .iter()
             .enumerate()
-            .map(|(k, &p)| {
-                let r = k / 32;
-                p as f64 * 2.0 * std::f64::consts::PI / 32.0
-                    * (cell_cos(r, 17) - cell_cos(r + 1, 17))
-            })
+            .map(|(k, &p)| p as f64 * cell_solid_angle(k / 32, 32, 17))
             .sum();
         assert!((total - 1.0).abs() < 1e-4, "{total}");
     }

@@ -266,6 +266,20 @@ pub fn covered_mean(film: &Film, direct: &Film) -> ([f64; 3], [f64; 3]) {
     (mean, err)
 }
 
+/// Asserts that `covered_mean` is within `tol` of `expected` in every channel (and prints it).
+pub fn assert_covered_mean(what: &str, film: &Film, direct: &Film, expected: f64, tol: f64) {
+    let (mean, err) = covered_mean(film, direct);
+    println!("{what}: {mean:?} ± {err:?}");
+    for c in 0..3 {
+        assert!(
+            (mean[c] - expected).abs() <= tol,
+            "{what}, channel {c}: {} ± {} (expected {expected}, bound {tol})",
+            mean[c],
+            err[c]
+        );
+    }
+}
+
 /// tests/data/scenes/alpha_screen.gltf at 64 × 64 (scenes/make_spheres.py): the left half cut
 /// out by a checker of 8 × 8-pixel cells read through TEXCOORD_1 and a KHR_texture_transform
 /// (each cell reads 1 through its holes, 0 where opaque: the transform shifts the checker by one
