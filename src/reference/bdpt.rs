@@ -15,7 +15,10 @@
 //! that would connect there leave the sum, and the segment's densities, marked `DELTA`, count
 //! as 1 in the ratios (both techniques that can make such a path sample it alike). The environment is a vertex at
 //! infinity: densities towards it or from it stay in the solid-angle measure, and light paths
-//! from it start on a disk of the scene's radius (as in `light`).
+//! from it start on a disk of the scene's radius (as in `light`). A punctual light is a delta
+//! emitter (Veach's MIS with pbrt's handling): no direction sample finds it, so its reverse
+//! density is 0 and s = 0 is no strategy for its paths; the pinhole cannot see it (no t = 1 at
+//! y0); a directional light is at infinity like the environment.
 //!
 //! The camera subpath draws the path tracer's random numbers (`path::dims`), so with the same seed
 //! it is the path `path` traces; the light subpath uses the light tracer's layout shifted by
