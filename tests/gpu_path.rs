@@ -488,8 +488,9 @@ fn glass_and_mirror_furnace_reads_two_on_the_gpu() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     // tests/materials.rs's furnace (smooth glass and a white mirror in emitting walls) with the
-    // wavefront's deepest paths (MAX_BOUNCES = 256 segments: 2 − 2⁻²⁵⁵ on the walls): 2 for path and bdpt; light
-    // tracing, which cannot see the spheres, 2 × each pixel's share of directly seen wall.
+    // wavefront's deepest paths (MAX_BOUNCES = 256 segments: 2 − 2⁻²⁵⁵ on the walls): 2 for
+    // path and bdpt; light tracing, which cannot see the spheres, 2 × each pixel's share of
+    // directly seen wall.
     // Measured per channel: means within 0.16% (path and bdpt read 0.15% low, as on the CPU:
     // the spheres' interpolated normals, under the no-leak rule, lose light at grazing
     // silhouettes), worst blocks 0.4%.
