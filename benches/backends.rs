@@ -37,6 +37,7 @@ fn main() {
             spp: 64,
             max_depth: 8,
             seed: 0,
+            first_sample: 0,
         };
         let cpu_run = || {
             render::render_cpu(&scene, &bvh, &settings, &|_| {})

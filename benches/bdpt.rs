@@ -24,6 +24,7 @@ fn settings(integrator: Integrator, spp: u32, seed: u32) -> RenderSettings {
         spp,
         max_depth: MAX_DEPTH,
         seed,
+        first_sample: 0,
     }
 }
 

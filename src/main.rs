@@ -101,6 +101,10 @@ struct RenderArgs {
     /// Samples per pixel (light tracing: light paths per pixel).
     #[arg(long, default_value_t = 16)]
     spp: u32,
+    /// Render samples START to END-1 of every pixel instead of 0 to --spp - 1: with the same
+    /// seed, sample k draws the same random numbers whatever the range.
+    #[arg(long, conflicts_with = "spp", value_parser = parse_sample_range)]
+    samples: Option<std::ops::Range<u32>>,
     /// Path segments from the camera: 1 = emitters seen directly, 2 = direct lighting; -1 = unbounded.
     #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     max_depth: i64,
@@ -260,6 +264,8 @@ struct RenderStats<'a> {
     integrator: Integrator,
     backend: Backend,
     spp: u32,
+    /// The samples rendered, START..END.
+    sample_range: [u32; 2],
     max_depth: i64,
     seed: u32,
     resolution: [u32; 2],
@@ -303,7 +309,29 @@ fn main() {
     }
 }
 
-fn run_render(args: RenderArgs) -> Result<()> {
+/// "START..END" with START < END.
+fn parse_sample_range(text: &str) -> std::result::Result<std::ops::Range<u32>, String> {
+    let bad = || format!("{text:?} is not a sample range START..END (0 <= START < END)");
+    let (a, b) = text.split_once("..").ok_or_else(bad)?;
+    let (a, b) = (a.trim().parse::<u32>(), b.trim().parse::<u32>());
+    match (a, b) {
+        (Ok(a), Ok(b)) if a < b => Ok(a..b),
+        _ => Err(bad()),
+    }
+}
+
+fn run_render(mut args: RenderArgs) -> Result<()> {
+    // A sample range renders END - START samples from START.
+    let first_sample = match &args.samples {
+        Some(r) => {
+            if args.variance.is_some() {
+                bail!("--variance and --samples do not go together (the batches have seeds of their own)");
+            }
+            args.spp = r.end - r.start;
+            r.start
+        }
+        None => 0,
+    };
     if let Some(n) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -341,6 +369,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
         spp: args.spp,
         max_depth,
         seed: args.seed,
+        first_sample,
     };
     let total = args.spp as u64 * args.width as u64 * args.height as u64;
     let bar = ProgressBar::new(total).with_style(
@@ -456,6 +485,7 @@ fn run_render(args: RenderArgs) -> Result<()> {
             integrator: args.integrator,
             backend: backend_used,
             spp: args.spp,
+            sample_range: [first_sample, first_sample + args.spp],
             max_depth: if max_depth == UNBOUNDED {
                 -1
             } else {
@@ -529,6 +559,7 @@ fn run_bench(args: BenchArgs) -> Result<()> {
             spp: args.spp,
             max_depth: args.max_depth,
             seed: args.seed,
+            first_sample: 0,
         },
         repeat: args.repeat,
         gpu: match &backend {

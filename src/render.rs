@@ -40,7 +40,11 @@ pub const UNBOUNDED: u32 = u32::MAX;
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {
     pub integrator: Integrator,
+    /// Samples per pixel: samples `first_sample` .. `first_sample + spp` of every pixel (light
+    /// tracing: of every light path index). With the same seed, sample k draws the same random
+    /// numbers whatever the range, so a render can be split into sample ranges.
     pub spp: u32,
+    pub first_sample: u32,
     /// Path segments from the camera: 1 = emitters seen directly, 2 = direct lighting.
     pub max_depth: u32,
     pub seed: u32,
@@ -51,6 +55,14 @@ impl RenderSettings {
     pub fn validate(&self) -> Result<()> {
         if self.spp == 0 {
             return Err(Error::Settings("spp must be at least 1".into()));
+        }
+        if self.first_sample.checked_add(self.spp).is_none() {
+            return Err(Error::Settings(format!(
+                "samples {}..{} pass the last sample index ({})",
+                self.first_sample,
+                self.first_sample as u64 + self.spp as u64,
+                u32::MAX
+            )));
         }
         if self.max_depth == 0 {
             return Err(Error::Settings(
@@ -68,6 +80,7 @@ impl Default for RenderSettings {
             spp: 16,
             max_depth: 8,
             seed: 0,
+            first_sample: 0,
         }
     }
 }
@@ -244,7 +257,7 @@ fn render_path(
             for (x, out) in row.iter_mut().enumerate() {
                 let index = y as u32 * w + x as u32;
                 let mut sum = Vec3::ZERO;
-                for sample in 0..s.spp {
+                for sample in s.first_sample..s.first_sample + s.spp {
                     let rng = SampleStream::new(index, sample, s.seed);
                     let (l, r) = path::sample_pixel(tracer, s.max_depth, x as u32, y as u32, rng);
                     rays += r;
@@ -311,7 +324,8 @@ fn for_each_chunk<T: Send>(
                 let end = ((c + 1) * chunk).min(total);
                 for p in c * chunk..end {
                     let index = (p % pixels) as u32;
-                    let rng = SampleStream::new(index, (p / pixels) as u32, s.seed);
+                    let sample = s.first_sample + (p / pixels) as u32;
+                    let rng = SampleStream::new(index, sample, s.seed);
                     rays += trace(&mut target, index, rng);
                 }
                 tracer.count_rays(rays);

@@ -606,3 +606,35 @@ fn png_output_is_tone_mapped_and_exr_stays_linear() {
         .to_rgb8();
     assert_ne!(a, b);
 }
+
+#[test]
+fn samples_renders_a_sample_range_and_says_so_in_the_stats() {
+    let dir = tempfile::tempdir().unwrap();
+    let (out, stats) = (dir.path().join("part.exr"), dir.path().join("part.json"));
+    let o = pathwave(&[
+        "render",
+        "scenes/cornell.gltf",
+        "--backend",
+        "cpu",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--samples",
+        "4..10",
+        "--stats",
+        stats.to_str().unwrap(),
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["spp"], 6);
+    assert_eq!(json["sample_range"], serde_json::json!([4, 10]));
+    for bad in ["10..4", "3", "a..b", "5..5"] {
+        let o = pathwave(&["render", "scenes/cornell.gltf", "--samples", bad]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && stderr.contains("sample range"), "{bad}: {stderr}");
+    }
+}

@@ -149,6 +149,7 @@ fn sky_matches_mitsuba_and_the_cpu_on_the_gpu() {
             spp: 8,
             max_depth: 8,
             seed: 21,
+            first_sample: 0,
         };
         let g = run(&small, &s);
         let bvh = render::build_bvh(&small);
@@ -210,6 +211,7 @@ fn every_kind_of_emitter_in_one_light_set() {
             spp: 8,
             max_depth: 8,
             seed: 94,
+            first_sample: 0,
         };
         let (g, _) = wavefront::render(&gpu, &scene, &bvh, &s, None, &|_| {}).expect("GPU render");
         let c = render::render_cpu(&scene, &bvh, &s, &|_| {}).unwrap().film;

@@ -588,6 +588,7 @@ fn every_model_renders_the_same_on_the_gpu() {
                 spp: 2,
                 max_depth: 4,
                 seed: 5,
+                first_sample: 0,
             };
             let cpu = pathwave::render::render_cpu(&scene, &bvh, &s, &|_| {})
                 .unwrap()

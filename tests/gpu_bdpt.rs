@@ -16,6 +16,7 @@ fn bdpt(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
         spp,
         max_depth,
         seed,
+        first_sample: 0,
     }
 }
 

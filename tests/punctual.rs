@@ -124,6 +124,7 @@ fn point_and_directional_lights_match_mitsuba_on_the_gpu() {
             spp,
             max_depth: 8,
             seed: 82,
+            first_sample: 0,
         };
         let (r, _) = wavefront::render(&gpu, &scene, &bvh, &s, None, &|_| {}).expect("GPU render");
         assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");

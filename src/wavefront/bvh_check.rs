@@ -37,6 +37,7 @@ pub fn trace_random_rays(
         spp: 1,
         max_depth: 1,
         seed,
+        first_sample: 0,
     };
     let options = GpuOptions {
         wavefront_size: Some(count),

@@ -120,7 +120,8 @@ pub fn render_with(
     };
 
     // Every pass of every tile (schedule/), in batches.
-    let totals = run::batches(gpu, &recorder, &res, settings.spp, &mut stats, progress)?;
+    let samples = settings.first_sample..settings.first_sample + settings.spp;
+    let totals = run::batches(gpu, &recorder, &res, samples, &mut stats, progress)?;
     let film = run::read_film(gpu, &plan, &res, settings.spp, w, h)?;
 
     (stats.gpu_seconds, stats.stages) = totals.stage_times.finish();

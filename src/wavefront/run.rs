@@ -33,12 +33,13 @@ pub fn timestamps_per_pass(plan: &Plan) -> u32 {
     4 + 4 * plan.bounces + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
 }
 
-/// Renders `spp` passes of every tile; `progress` hears finished samples.
+/// Renders the passes of samples `samples` (one pass each) of every tile; `progress` hears
+/// finished samples.
 pub fn batches(
     gpu: &Gpu,
     recorder: &Recorder,
     res: &Resources,
-    spp: u32,
+    samples: std::ops::Range<u32>,
     stats: &mut GpuStats,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Totals> {
@@ -62,10 +63,10 @@ pub fn batches(
                 first_pixel,
                 count: plan.capacity.min(plan.pixels - first_pixel),
             };
-            let mut sample = 0;
+            let mut sample = samples.start;
             let mut passes = 1u32;
-            while sample < spp {
-                let batch = passes.min(spp - sample).min(max_passes_per_batch);
+            while sample < samples.end {
+                let batch = passes.min(samples.end - sample).min(max_passes_per_batch);
                 let stages = recorder.record(cb, tile, sample..sample + batch)?;
                 let t = Instant::now();
                 gpu.submit_and_wait(cb, "wavefront batch")?;

@@ -23,6 +23,7 @@ pub fn render(scene: &Scene, integrator: Integrator, spp: u32, max_depth: u32, s
         spp,
         max_depth,
         seed,
+        first_sample: 0,
     };
     let r = render::render_cpu(scene, &bvh, &settings, &|_| {}).expect("render");
     assert_eq!(r.invalid_samples, 0, "non-finite samples");
@@ -116,6 +117,7 @@ pub fn render_with_variance(
         spp,
         max_depth,
         seed,
+        first_sample: 0,
     };
     let (r, _, v) = render::render_batches::<(), pathwave::Error>(&settings, batches, |s| {
         let r = render::render_cpu(scene, &bvh, s, &|_| {})?;
