@@ -635,6 +635,9 @@ fn samples_renders_a_sample_range_and_says_so_in_the_stats() {
     for bad in ["10..4", "3", "a..b", "5..5"] {
         let o = pathwave(&["render", "scenes/cornell.gltf", "--samples", bad]);
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && stderr.contains("sample range"), "{bad}: {stderr}");
+        assert!(
+            !o.status.success() && stderr.contains("sample range"),
+            "{bad}: {stderr}"
+        );
     }
 }
