@@ -409,7 +409,8 @@ def aim(d):
 
 def punctual():
     """`punctual.gltf`: a point, a spot and a directional light next to an area light, in a room
-    open at the top (where the directional light comes in) and towards the camera; and
+    open at the top (where the directional light comes in) and towards the camera;
+    `punctual_mirror.gltf`, the same with a mirror sphere; and
     `punctual_mitsuba.gltf`, the same without the spot (Mitsuba's spot has another falloff) and
     all diffuse, for the references tests/data/reference/punctual_mitsuba_*_d8.exr."""
     floor = quad([-1.5, -1.0, 1.5], [3.0, 0, 0], [0, 0, -3.0])
@@ -435,6 +436,14 @@ def punctual():
     camera = ([0, 0.2, 3.6], IDENTITY, 0.8)
     ext = ["KHR_materials_emissive_strength"]
     write("punctual", geo, mats, camera, ext, lights=[point, spot, sun])
+    # With a mirror sphere just outside the view (a light tracer cannot see a mirror, so one in
+    # view would read black there), whose reflections of the delta lights onto the floor no path
+    # tracer can find (light tracing and bdpt do), and where light subpaths from a delta light
+    # meet a delta surface first (bdpt's weights must still leave out s = 0).
+    mirror = [("mirror", 6, uv_sphere([2.1, -0.55, 0.2], 0.45, 24, 48))]
+    write("punctual_mirror", geo + mirror,
+          mats + [material("mirror", [1, 1, 1], metallic=1, roughness=0)],
+          camera, ext, lights=[point, spot, sun])
     # Mitsuba's reference renders diffuse surfaces (the script converts no other material).
     matte = mats[:5] + [material("matte", [0.15, 0.35, 0.8])]
     write("punctual_mitsuba", geo, matte, camera, ext, lights=[point, sun])

@@ -120,7 +120,8 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     // The previous vertex as this one samples it from the new direction (bdpt::store_reverse),
     // and whether the new direction is a delta lobe's.
     if SCENE_HAS_GLOSSY && bs.delta {
-        bdpt_vertices[prev_index].ns.w = DELTA;
+        // No direction finds a punctual light, not even a delta lobe's (to_area gives 0 too).
+        bdpt_vertices[prev_index].ns.w = select(DELTA, 0.0, vdelta_light(prev));
         bdpt_vertices[index].beta.w = bitcast<f32>(bitcast<u32>(v.beta.w) | VERTEX_DELTA);
     } else {
         bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);

@@ -10,7 +10,6 @@ use glam::Vec3;
 use pathwave::film::stats;
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::punctual::PunctualKind;
-use pathwave::wavefront;
 
 #[test]
 fn the_loader_reads_the_lights_from_their_nodes() {
@@ -59,6 +58,20 @@ fn path_light_and_bdpt_agree_under_punctual_lights() {
     let bdpt = common::render(&scene, Integrator::Bdpt, 256, 8, 73);
     assert_agree("punctual_light_vs_path", &light, &path, 0.01, 0.05);
     assert_agree("punctual_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
+}
+
+#[test]
+fn light_tracing_and_bdpt_agree_on_the_delta_lights_caustics() {
+    // A mirror sphere (just outside the view: a light tracer would read it black) reflects
+    // the punctual lights onto the floor. No path tracer samples those paths (a BSDF sample
+    // never hits a delta light); light tracing and bdpt reach them from the light side, where
+    // bdpt's light subpaths leave a delta light through a delta lobe and the s = 0 strategy
+    // must stay out of the weights (the GPU read 4% low in a mirror caustic's block when it
+    // did not). Path tracing reads 0.5% less here.
+    let scene = load("tests/data/scenes/punctual_mirror.gltf", 64, 64);
+    let light = common::render(&scene, Integrator::Light, 2048, 8, 74);
+    let bdpt = common::render(&scene, Integrator::Bdpt, 512, 8, 75);
+    assert_agree("punctual_mirror_light_vs_bdpt", &light, &bdpt, 0.01, 0.05);
 }
 
 /// Mitsuba 3's references of punctual_mitsuba.gltf (tests/data/reference/README.md has the
@@ -126,12 +139,10 @@ fn point_and_directional_lights_match_mitsuba_on_the_gpu() {
             seed: 82,
             first_sample: 0,
         };
-        let (r, _) = wavefront::render(&gpu, &scene, &bvh, &s, None, &|_| {}).expect("GPU render");
-        assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
-        assert_eq!(r.invalid_samples, 0, "non-finite samples");
+        let film = common::gpu_film(&gpu, &scene, &bvh, &s);
         assert_matches_mitsuba(
             &format!("gpu_punctual_{integrator:?}_vs_mitsuba"),
-            &r.film,
+            &film,
             None,
             integrator,
         );

@@ -299,9 +299,6 @@ pub fn mis_weight(
     // The connection's endpoints scatter through their non-delta lobes.
     let camera_delta = |i: usize| i + 1 < t && camera[i].delta;
     let light_delta = |i: usize| i + 1 < s && light[i].delta;
-    // No camera subpath reaches a punctual light: s = 0 is not a strategy for such paths.
-    let y0 = if s == 1 { qs } else { light.first() };
-    let delta_light = y0.is_some_and(|v| v.is_delta_light());
 
     let mut sum = 0.0f32;
     // Strategies with fewer camera vertices: z_i sampled from the light side instead (i ≥ 1:
@@ -331,11 +328,8 @@ pub fn mis_weight(
             (light[i].pdf_rev, light[i].pdf_fwd)
         };
         r *= ratio(rev, fwd);
-        let before_delta = if i > 0 {
-            light_delta(i - 1)
-        } else {
-            delta_light
-        };
+        // (s = 0 for a punctual light: its reverse density is 0, and so is r.)
+        let before_delta = i > 0 && light_delta(i - 1);
         if !light_delta(i) && !before_delta {
             sum += r * r;
         }
@@ -350,7 +344,10 @@ fn store_reverse(out: &mut [Vertex], s: &Sample, wo: Vec3) {
     let (head, tail) = out.split_at_mut(n - 1);
     let (v, prev) = (&mut tail[0], &mut head[n - 2]);
     v.delta = s.delta;
-    prev.pdf_rev = if s.delta {
+    // No direction finds a punctual light, not even a delta lobe's (`to_area` gives 0 too).
+    prev.pdf_rev = if prev.is_delta_light() {
+        0.0
+    } else if s.delta {
         DELTA
     } else {
         to_area(v.it.bsdf_pdf(s.wi, wo), v, prev)

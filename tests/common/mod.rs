@@ -71,8 +71,9 @@ pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
     ("tests/data/reference/glass_mirror.gltf", 48),
     // Absorbing volumes inside rough and smooth glass (bdpt's connections inside them).
     ("tests/data/scenes/absorbing_glass.gltf", 48),
-    // A point, a spot and a directional light beside an area light (delta light vertices).
-    ("tests/data/scenes/punctual.gltf", 48),
+    // A point, a spot and a directional light beside an area light (delta light vertices),
+    // and a mirror (light subpaths from a delta light through a delta lobe).
+    ("tests/data/scenes/punctual_mirror.gltf", 48),
 ];
 
 /// The white furnace's other spheres under the uniform environment of radiance 1: (scene, max
@@ -237,6 +238,21 @@ pub fn gpu() -> Option<pathwave::gpu::Gpu> {
             None
         }
     }
+}
+
+/// A wavefront render of `scene` (BVH `bvh`) with `settings`: no validation error and no
+/// non-finite sample, or the test fails.
+pub fn gpu_film(
+    gpu: &pathwave::gpu::Gpu,
+    scene: &Scene,
+    bvh: &pathwave::bvh::Bvh,
+    settings: &RenderSettings,
+) -> Film {
+    let (r, _) =
+        pathwave::wavefront::render(gpu, scene, bvh, settings, None, &|_| {}).expect("GPU render");
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    assert_eq!(r.invalid_samples, 0, "non-finite samples");
+    r.film
 }
 
 /// Mean and standard error, per channel, over the pixels the white sphere covers fully (black
