@@ -9,7 +9,6 @@ use pathwave::film::{stats, Film};
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::sampling::chi2::sphere_chi2;
 use pathwave::scene::{EnvironmentMap, Scene};
-use pathwave::wavefront;
 
 /// `tests/data/reference/sky.gltf` (from ../shared/reference) lit by its `sky_env.exr`.
 fn sky(size: u32) -> Scene {
@@ -129,11 +128,7 @@ fn sky_matches_mitsuba_and_the_cpu_on_the_gpu() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let run = |scene: &Scene, s: &RenderSettings| {
-        let bvh = render::build_bvh(scene);
-        let (r, _) = wavefront::render(&gpu, scene, &bvh, s, None, &|_| {}).expect("GPU render");
-        assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
-        assert_eq!(r.invalid_samples, 0, "non-finite samples");
-        r.film
+        common::gpu_film(&gpu, scene, &render::build_bvh(scene), s)
     };
     // The same paths as the CPU's with the same seed (the map's lookups and its sampling's
     // searches agree), then Mitsuba's image at 64² (the reference downsampled 4×).
@@ -159,9 +154,12 @@ fn sky_matches_mitsuba_and_the_cpu_on_the_gpu() {
             "sky {integrator:?}: {:.2}% of pixels within 1e-3 of the CPU's",
             within * 100.0
         );
-        // Light paths leave the sky along directions made with sin and cos, which WGSL lets
-        // be off by 2^-11: they land a little apart, and some splats cross a pixel edge
-        // (measured: 98.7% of pixels agree for light tracing, 99.8% for path and bdpt).
+        // A sampled sky direction differs from the CPU's in its last bits (the GPU's f32 cos,
+        // sin and the cell bounds' cosines, the CPU's from f64): a light path from it lands a
+        // little apart, and some splats cross a pixel edge, where path tracing only evaluates
+        // the direction (measured: 98.7% of pixels agree for light tracing, 99.8% for path and
+        // bdpt; moving φ into [-π, π), where WGSL's sin and cos are most accurate, changed
+        // nothing).
         let bound = if integrator == Integrator::Light {
             0.98
         } else {
@@ -213,9 +211,9 @@ fn every_kind_of_emitter_in_one_light_set() {
             seed: 94,
             first_sample: 0,
         };
-        let (g, _) = wavefront::render(&gpu, &scene, &bvh, &s, None, &|_| {}).expect("GPU render");
+        let g = common::gpu_film(&gpu, &scene, &bvh, &s);
         let c = render::render_cpu(&scene, &bvh, &s, &|_| {}).unwrap().film;
-        let within = stats::fraction_within(&g.film, &c, 1e-3);
+        let within = stats::fraction_within(&g, &c, 1e-3);
         println!(
             "all emitters {integrator:?}: {:.2}% of pixels within 1e-3",
             within * 100.0

@@ -9,7 +9,6 @@ mod common;
 use common::{gpu, load};
 use pathwave::film::{stats, Film};
 use pathwave::render::{self, Integrator, RenderSettings};
-use pathwave::wavefront;
 
 const RANGES: [std::ops::Range<u32>; 3] = [0..2, 2..3, 3..6];
 
@@ -73,10 +72,5 @@ fn sample_ranges_average_to_the_whole_on_the_gpu() {
     let Some(gpu) = gpu() else { return };
     let scene = load("scenes/cornell.gltf", 32, 32);
     let bvh = render::build_bvh(&scene);
-    check("gpu", |s| {
-        wavefront::render(&gpu, &scene, &bvh, s, None, &|_| {})
-            .unwrap()
-            .0
-            .film
-    });
+    check("gpu", |s| common::gpu_film(&gpu, &scene, &bvh, s));
 }
