@@ -496,9 +496,9 @@ pub fn light_subpath(
                     Vec3::splat(1.0 / pdf_dir),
                     pdf_dir,
                 ));
-                let r = env.scene_radius;
+                let r = emitters.scene_radius;
                 let pdf_pos = 1.0 / (PI * r * r);
-                let origin = disk_origin(env.scene_center, r, to_env, [ud[0], ud[1]]);
+                let origin = disk_origin(emitters.scene_center, r, to_env, [ud[0], ud[1]]);
                 // pdf_emit gives y1 its density from the disk; pdf_dir is not used for it.
                 (origin, -to_env, le / (pdf_pos * pdf_dir), 0.0)
             }
@@ -687,9 +687,7 @@ pub fn connect(
             path::EmitterPoint::Environment { dir } => {
                 Vertex::new(Kind::Environment, dir, -dir, beta, c.pdf_emitter)
             }
-            path::EmitterPoint::Punctual { light, .. } => {
-                punctual_vertex(scene, light, c.pdf_emitter)
-            }
+            path::EmitterPoint::Punctual { light } => punctual_vertex(scene, light, c.pdf_emitter),
         };
         (done(own, pt.beta * c.value, &sampled), rays)
     } else {

@@ -207,9 +207,9 @@ pub fn trace_light_path(
                 }
             }
             // Then a ray towards the scene from a disk of its radius, perpendicular to the light.
-            let r = env.scene_radius;
+            let r = emitters.scene_radius;
             let pdf_pos = 1.0 / (PI * r * r);
-            let origin = disk_origin(env.scene_center, r, to_env, [ud[0], ud[1]]);
+            let origin = disk_origin(emitters.scene_center, r, to_env, [ud[0], ud[1]]);
             (origin, -to_env, le / (pdf_pos * pdf_dir))
         }
         // A delta emitter: the camera cannot see it (no s = 1, t = 1), as path tracing cannot.

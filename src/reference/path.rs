@@ -156,9 +156,8 @@ pub enum EmitterPoint {
         /// The triangle's front normal.
         normal: Vec3,
     },
-    /// Punctual light `light`: its position, or for a directional light the unit direction
-    /// towards it.
-    Punctual { light: u32, position: Vec3 },
+    /// Punctual light `light` (where it is: `Emitters::punctual`).
+    Punctual { light: u32 },
     /// A direction towards the environment.
     Environment { dir: Vec3 },
 }
@@ -224,20 +223,14 @@ pub fn connect_emitter(
         EmitterSample::Punctual { light, pdf_select } => {
             // A delta emitter: no BSDF sample finds it (pdf_bsdf = 0, so its MIS weight is 1).
             let l = &emitters.punctual[light as usize];
-            let (wi, le, visible, position) = if l.is_directional() {
+            let (wi, le, visible) = if l.is_directional() {
                 // Irradiance E from −direction; the solid-angle measure's delta cancels.
-                let wi = -l.direction;
-                (wi, l.intensity, None, wi)
+                (-l.direction, l.intensity, None)
             } else {
                 let to_y = l.position - x.position;
                 let d2 = to_y.length_squared();
                 let wi = to_y / d2.sqrt();
-                (
-                    wi,
-                    l.intensity_towards(-wi) / d2,
-                    Some(l.position),
-                    l.position,
-                )
+                (wi, l.intensity_towards(-wi) / d2, Some(l.position))
             };
             let fs = x.bsdf(wo, wi, Mode::Radiance);
             let cos_x = wi.dot(x.ns).abs();
@@ -256,7 +249,7 @@ pub fn connect_emitter(
                 value: fs * cos_x * le / pdf_select,
                 pdf_emitter: pdf_select,
                 pdf_bsdf: 0.0,
-                point: EmitterPoint::Punctual { light, position },
+                point: EmitterPoint::Punctual { light },
             };
             (Some(c), 1)
         }

@@ -81,7 +81,7 @@ impl Emitters {
             .collect();
         weights.extend(punctual.iter().map(|l| l.power(scene_radius)));
         if let Some(env) = &environment {
-            weights.push(env.power());
+            weights.push(env.power(scene_radius));
         }
         let mut emitter_of_triangle = vec![NOT_EMISSIVE; triangle_count];
         for (i, e) in triangles.iter().enumerate() {

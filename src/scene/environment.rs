@@ -12,7 +12,6 @@
 //! angle (∫ sin θ dθ dφ), so every direction with radiance has a positive density. Within a
 //! cell, φ and cos θ are uniform: the density per solid angle is constant in a cell.
 
-use super::Bounds;
 use crate::sampling::{warp, Distribution1D};
 use crate::{Error, Result};
 use glam::Vec3;
@@ -27,8 +26,6 @@ pub struct Environment {
     /// The constant radiance when there is no map; with a map, its mean over the sphere.
     pub radiance: Vec3,
     pub map: Option<Box<EnvironmentMap>>,
-    pub scene_center: Vec3,
-    pub scene_radius: f32,
 }
 
 /// An equirectangular radiance image and its sampling tables.
@@ -55,22 +52,20 @@ pub fn luminance(c: Vec3) -> f32 {
 }
 
 impl Environment {
-    /// A constant environment of `radiance`.
-    pub fn around(bounds: Bounds, radiance: Vec3) -> Self {
+    /// A constant environment of `radiance`. (Light paths from it start on the disk of
+    /// `Emitters::scene_radius`.)
+    pub fn constant(radiance: Vec3) -> Self {
         Environment {
             radiance,
             map: None,
-            scene_center: bounds.center(),
-            scene_radius: super::emitters::scene_radius(bounds),
         }
     }
 
     /// An environment of `map`.
-    pub fn of_map(bounds: Bounds, map: EnvironmentMap) -> Self {
+    pub fn of_map(map: EnvironmentMap) -> Self {
         Environment {
             radiance: map.mean_radiance(),
             map: Some(Box::new(map)),
-            ..Environment::around(bounds, Vec3::ZERO)
         }
     }
 
@@ -98,16 +93,11 @@ impl Environment {
         }
     }
 
-    /// Φ = π r² ∫ L dω: the flux through a disk of the scene's radius from all directions, by
-    /// the mean of RGB (for choosing among emitters by power).
-    pub fn power(&self) -> f64 {
-        let r = self.scene_radius as f64;
-        std::f64::consts::PI
-            * r
-            * r
-            * 4.0
-            * std::f64::consts::PI
-            * super::emitters::weight(self.radiance) as f64
+    /// Φ = π r² ∫ L dω: the flux through a disk of the scene's radius `r` from all directions,
+    /// by the mean of RGB (for choosing among emitters by power).
+    pub fn power(&self, scene_radius: f32) -> f64 {
+        let (r, pi) = (scene_radius as f64, std::f64::consts::PI);
+        pi * r * r * 4.0 * pi * super::emitters::weight(self.radiance) as f64
     }
 }
 

@@ -878,7 +878,7 @@ impl Loader<'_> {
                 "the scene has no emitters; lighting it with a uniform white environment (radiance 1)"
                     .into(),
             );
-            Some(Environment::around(bounds, Vec3::ONE))
+            Some(Environment::constant(Vec3::ONE))
         } else {
             None
         };

@@ -118,14 +118,13 @@ impl Scene {
                 "environment radiance {radiance} is not a non-negative colour"
             )));
         }
-        let environment =
-            (radiance.max_element() > 0.0).then(|| Environment::around(self.bounds(), radiance));
+        let environment = (radiance.max_element() > 0.0).then(|| Environment::constant(radiance));
         self.replace_environment(environment)
     }
 
     /// Replaces the environment with `map`, keeping the area emitters.
     pub fn set_environment_map(&mut self, map: EnvironmentMap) -> Result<()> {
-        let environment = Environment::of_map(self.bounds(), map);
+        let environment = Environment::of_map(map);
         self.replace_environment(Some(environment))
     }
 
