@@ -2,6 +2,7 @@
 // with the same shared functions as the wavefront stages and the path state in registers: the
 // other side of the wavefront-versus-megakernel comparison.
 #import path
+#import film
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -30,13 +31,7 @@ fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
             break;
         }
     }
-    let big = bitcast<f32>(0x7f800000u);
-    let l = st.radiance;
-    if abs(l.x) < big && abs(l.y) < big && abs(l.z) < big {
-        film[pixel] = vec4<f32>(film[pixel].xyz + l, 0.0);
-    } else {
-        atomicAdd(&counter_totals[INVALID_COUNTER], 1u);
-    }
+    splat(pixel, st.radiance);
     // Per-bounce occupancy is not tracked here; the totals count the rays.
     atomicAdd(&counter_totals[0], rays);
     atomicAdd(&counter_totals[SHADOW_COUNTERS], shadow_rays);

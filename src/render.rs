@@ -2,6 +2,7 @@
 
 use crate::bvh::{self, Bvh};
 use crate::film::stats::Variance;
+use crate::film::sums::{AtomicSums, FilmSums};
 use crate::film::Film;
 use crate::reference::{bdpt, light, path, Tracer};
 use crate::sampling::SampleStream;
@@ -88,7 +89,10 @@ impl Default for RenderSettings {
 /// A finished render and its figures.
 #[derive(Clone, Debug)]
 pub struct Rendered {
+    /// The image: `sums` over the samples rendered.
     pub film: Film,
+    /// The per-pixel sums of the samples in 32.32 fixed point: what parts of a render add.
+    pub sums: FilmSums,
     pub rays: u64,
     pub seconds: f64,
     /// Camera samples (path, bdpt) or light paths (light) traced: spp × pixels.
@@ -200,14 +204,15 @@ fn render_cpu_with(
     let tracer = Tracer::new(scene, bvh);
     let start = Instant::now();
     let mut counts = Vec::new();
-    let (film, invalid) = match settings.integrator {
+    let (sums, invalid) = match settings.integrator {
         Integrator::Path => render_path(&tracer, settings, progress),
         Integrator::Light => render_light(&tracer, settings, progress),
         Integrator::Bdpt => render_bdpt(&tracer, settings, strategies, &mut counts, progress),
     };
     let cam = &scene.camera;
     Ok(Rendered {
-        film,
+        film: sums.to_film(settings.spp as u64),
+        sums,
         rays: tracer.rays_traced(),
         seconds: start.elapsed().as_secs_f64(),
         samples: settings.spp as u64 * cam.width as u64 * cam.height as u64,
@@ -240,34 +245,32 @@ pub fn render_cpu_strategies(
     Ok((rendered, films))
 }
 
-/// Each pixel owns its samples and sums them in order: deterministic whatever the threads do.
+/// Each pixel owns its samples and sums them (fixed point: the order does not matter).
 fn render_path(
     tracer: &Tracer,
     s: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Film, u64) {
+) -> (FilmSums, u64) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let mut film = Film::new(w, h);
+    let mut film = FilmSums::new(w, h);
     let invalid: u64 = film
-        .pixels
+        .sums
         .par_chunks_mut(w as usize)
         .enumerate()
         .map(|(y, row)| {
             let (mut rays, mut invalid) = (0u64, 0u64);
             for (x, out) in row.iter_mut().enumerate() {
                 let index = y as u32 * w + x as u32;
-                let mut sum = Vec3::ZERO;
                 for sample in s.first_sample..s.first_sample + s.spp {
                     let rng = SampleStream::new(index, sample, s.seed);
                     let (l, r) = path::sample_pixel(tracer, s.max_depth, x as u32, y as u32, rng);
                     rays += r;
                     if l.is_finite() {
-                        sum += l;
+                        crate::film::sums::add_sample(out, l);
                     } else {
                         invalid += 1;
                     }
                 }
-                *out = sum / s.spp as f32;
             }
             tracer.count_rays(rays);
             progress(w as u64 * s.spp as u64);
@@ -282,15 +285,17 @@ fn render_path(
 /// samples as pixels, so adding its film costs at most one addition per sample.
 const CHUNK: u64 = 16 * 1024;
 
-struct ChunkFilm {
-    film: Film,
+/// One chunk's view of the shared film: splats go to the sums, the count of dropped ones stays.
+struct ChunkSplats<'a> {
+    film: &'a AtomicSums,
+    width: u32,
     invalid: u64,
 }
 
-impl light::SplatTarget for ChunkFilm {
+impl light::SplatTarget for ChunkSplats<'_> {
     fn splat(&mut self, x: u32, y: u32, value: Vec3) {
         if value.is_finite() {
-            self.film.pixels[(y * self.film.width + x) as usize] += value;
+            self.film.add_sample((y * self.width + x) as usize, value);
         } else {
             self.invalid += 1;
         }
@@ -337,38 +342,37 @@ fn for_each_chunk<T: Send>(
     }
 }
 
-/// Light paths splat anywhere, so each chunk of them has a film of its own (`for_each_chunk`).
+/// Light paths splat anywhere: every chunk adds to one shared fixed-point film.
 fn render_light(
     tracer: &Tracer,
     s: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Film, u64) {
+) -> (FilmSums, u64) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let mut film = Film::new(w, h);
+    let film = AtomicSums::new(w, h);
     let mut invalid = 0;
     for_each_chunk(
         tracer,
         s,
         2 * rayon::current_num_threads(),
         progress,
-        || ChunkFilm {
-            film: Film::new(w, h),
+        || ChunkSplats {
+            film: &film,
+            width: w,
             invalid: 0,
         },
         // Light path p is sample p / pixels of path index p % pixels.
         |target, _, rng| light::trace_light_path(tracer, s.max_depth, rng, target),
-        |f| {
-            film.add(&f.film);
-            invalid += f.invalid;
-        },
+        |f| invalid += f.invalid,
     );
-    film.scale(light::splat_scale(s.spp));
-    (film, invalid)
+    (film.into_sums(), invalid)
 }
 
-/// One chunk's films in a bdpt render: the image, and the strategies when they are kept.
-struct BdptChunk {
-    film: Film,
+/// One chunk's share of a bdpt render: its view of the shared image, and its own strategy films
+/// when they are kept.
+struct BdptChunk<'a> {
+    film: &'a AtomicSums,
+    width: u32,
     invalid: u64,
     strategies: Option<StrategyFilms>,
     /// Contributions per strategy, at `bdpt::strategy_index`.
@@ -377,15 +381,15 @@ struct BdptChunk {
     paths: bdpt::Subpaths,
 }
 
-impl bdpt::StrategyTarget for BdptChunk {
+impl bdpt::StrategyTarget for BdptChunk<'_> {
     fn add(&mut self, c: &bdpt::Contribution) {
         let weighted = c.value * c.weight;
         if !weighted.is_finite() {
             self.invalid += 1;
             return;
         }
-        let p = (c.pixel.1 * self.film.width + c.pixel.0) as usize;
-        self.film.pixels[p] += weighted;
+        let p = (c.pixel.1 * self.width + c.pixel.0) as usize;
+        self.film.add_sample(p, weighted);
         let i = bdpt::strategy_index(c.s, c.t);
         if i >= self.counts.len() {
             self.counts.resize(i + 1, 0);
@@ -399,16 +403,16 @@ impl bdpt::StrategyTarget for BdptChunk {
 }
 
 /// Pixel samples in fixed chunks (`for_each_chunk`), as light paths: their t = 1 strategies splat
-/// anywhere, so each chunk has films of its own.
+/// anywhere, into the one shared film; strategy films are per chunk, summed in chunk order.
 fn render_bdpt(
     tracer: &Tracer,
     s: &RenderSettings,
     mut strategies: Option<&mut StrategyFilms>,
     counts: &mut Vec<u64>,
     progress: &(dyn Fn(u64) + Sync),
-) -> (Film, u64) {
+) -> (FilmSums, u64) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let mut film = Film::new(w, h);
+    let film = AtomicSums::new(w, h);
     let mut invalid = 0;
     let keep = strategies.is_some();
     // Strategy films are large: then one chunk per thread at a time.
@@ -419,7 +423,8 @@ fn render_bdpt(
         wave,
         progress,
         || BdptChunk {
-            film: Film::new(w, h),
+            film: &film,
+            width: w,
             invalid: 0,
             strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
             counts: Vec::new(),
@@ -433,7 +438,6 @@ fn render_bdpt(
             rays
         },
         |f| {
-            film.add(&f.film);
             invalid += f.invalid;
             if counts.len() < f.counts.len() {
                 counts.resize(f.counts.len(), 0);
@@ -452,13 +456,12 @@ fn render_bdpt(
         },
     );
     let scale = light::splat_scale(s.spp);
-    film.scale(scale);
     if let Some(all) = strategies {
         for f in all.weighted.iter_mut().chain(all.unweighted.iter_mut()) {
             f.scale(scale);
         }
     }
-    (film, invalid)
+    (film.into_sums(), invalid)
 }
 
 /// Renders `batches` independent batches of spp / batches samples each (batch k with seed
@@ -487,6 +490,7 @@ pub fn render_batches<T, E>(
                 t.seconds += r.seconds;
                 t.samples += r.samples;
                 t.invalid_samples += r.invalid_samples;
+                t.sums.add(&r.sums);
                 for b in &r.strategies {
                     match t.strategies.iter_mut().find(|a| (a.s, a.t) == (b.s, b.t)) {
                         Some(a) => a.contributions += b.contributions,

@@ -1,7 +1,5 @@
-// Camera connections of light paths and the deterministic splat film.
-
-// true: f32 compare-and-swap splats (--splat float, for measurements); false: fixed point.
-override SPLAT_FLOAT: bool = false;
+// Camera connections of light paths, and bdpt's contributions counted by strategy.
+#import film
 
 // A camera connection of light vertex y_k to test in light_connect, from workgroup `group` of
 // `groups`: the splat lands on `pixel` if the segment is free.
@@ -10,60 +8,6 @@ fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value:
     shadow_origin[record] = vec4<f32>(origin, t_max);
     shadow_dir[record] = vec4<f32>(dir, 0.0);
     shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));
-}
-
-// Adds `v` (≥ 0) to film word pair `word`, `word + 1` as 32.32 fixed point. Integer addition is
-// exact and order-independent, so the film is bit-identical from run to run (f32 atomics were
-// not); the carry makes the two u32 atomics one 64-bit add, so no 64-bit atomics are needed.
-// A pixel's sum before the 1/spp scale must stay below 2^32 (radiance × spp); single splats are
-// clamped below 2^31 (2147483520 is the largest f32 under it).
-fn splat_add(word: u32, v: f32) {
-    let clamped = clamp(v, 0.0, 2147483520.0);
-    let whole = floor(clamped);
-    let hi = u32(whole);
-    // (clamped - whole) · 2^32 ≤ 2^32 - 256 in f32, so the conversion cannot overflow.
-    let lo = u32((clamped - whole) * SPLAT_FRACTION);
-    let old = atomicAdd(&splat_film[word], lo);
-    var carry = 0u;
-    if old + lo < old {
-        carry = 1u;
-    }
-    // Most splats are below 1 and carry nothing: lanes with nothing to add skip their atomic.
-    if hi + carry != 0u {
-        atomicAdd(&splat_film[word + 1u], hi + carry);
-    }
-}
-
-// The alternative for the measurements (--splat float): f32 sums by compare-and-swap in the
-// first three words of the pixel; the order of the adds changes the low bits from run to run.
-fn splat_add_float(word: u32, v: f32) {
-    var old = atomicLoad(&splat_film[word]);
-    loop {
-        let r = atomicCompareExchangeWeak(&splat_film[word], old, bitcast<u32>(bitcast<f32>(old) + v));
-        if r.exchanged {
-            break;
-        }
-        old = r.old_value;
-    }
-}
-
-// Adds `value` to `pixel`; false when it was not finite (dropped and counted, as on the CPU).
-fn splat(pixel: u32, value: vec3<f32>) -> bool {
-    let big = bitcast<f32>(0x7f800000u);
-    if !(abs(value.x) < big && abs(value.y) < big && abs(value.z) < big) {
-        atomicAdd(&counter_totals[INVALID_COUNTER], 1u);
-        return false;
-    }
-    if SPLAT_FLOAT {
-        splat_add_float(6u * pixel, value.x);
-        splat_add_float(6u * pixel + 1u, value.y);
-        splat_add_float(6u * pixel + 2u, value.z);
-    } else {
-        splat_add(6u * pixel, value.x);
-        splat_add(6u * pixel + 2u, value.y);
-        splat_add(6u * pixel + 4u, value.z);
-    }
-    return true;
 }
 
 // A bdpt contribution of strategy `strategy` (bdpt::strategy_index), counted per strategy.

@@ -3,6 +3,7 @@
 
 pub mod heatmap;
 pub mod stats;
+pub mod sums;
 pub mod tonemap;
 
 pub use tonemap::Tonemap;

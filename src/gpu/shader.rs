@@ -45,6 +45,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/emitter.wgsl"),
     shader_file!("shared/environment.wgsl"),
     shader_file!("shared/warp.wgsl"),
+    shader_file!("shared/film.wgsl"),
     shader_file!("shared/splat.wgsl"),
     shader_file!("shared/path.wgsl"),
     shader_file!("shared/light_path.wgsl"),

@@ -122,7 +122,7 @@ pub fn render_with(
     // Every pass of every tile (schedule/), in batches.
     let samples = settings.first_sample..settings.first_sample + settings.spp;
     let totals = run::batches(gpu, &recorder, &res, samples, &mut stats, progress)?;
-    let film = run::read_film(gpu, &plan, &res, settings.spp, w, h)?;
+    let sums = run::read_sums(gpu, &plan, &res, w, h)?;
 
     (stats.gpu_seconds, stats.stages) = totals.stage_times.finish();
     let rays = stats.count_rays(&plan, &totals.counters);
@@ -133,7 +133,8 @@ pub fn render_with(
         )));
     }
     let rendered = Rendered {
-        film,
+        film: sums.to_film(settings.spp as u64),
+        sums,
         rays,
         seconds: start.elapsed().as_secs_f64(),
         samples: settings.spp as u64 * plan.pixels as u64,

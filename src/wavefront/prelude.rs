@@ -35,9 +35,9 @@ pub const NO_ENTRY: u32 = u32::MAX;
 /// bdpt's strategy queue entries are slot | s << STRATEGY_SLOT_BITS (bdpt_enqueue.wgsl), so at
 /// most 2^STRATEGY_SLOT_BITS paths are in flight.
 pub const STRATEGY_SLOT_BITS: u32 = 24;
-/// The splat film holds 32.32 fixed point: the low word counts units of 1 / SPLAT_FRACTION
-/// (shared/splat.wgsl).
-pub const SPLAT_FRACTION: f64 = 4294967296.0;
+/// The film holds 32.32 fixed point: the low word counts units of 1 / SPLAT_FRACTION
+/// (shared/film.wgsl, film::sums).
+pub const SPLAT_FRACTION: f64 = crate::film::sums::FIXED_ONE;
 
 /// Kinds of bdpt strategy, one pipeline each (bdpt_connect.wgsl's STRATEGY_KIND).
 pub const STRATEGY_KINDS: u32 = 4;

@@ -268,23 +268,16 @@ const LIST: &[Entry] = &[
         |_| (2 + STRATEGY_KINDS as u64) * 12,
         false,
     ),
-    // Path tracing owns a film entry per pixel; light tracing and bdpt splat.
-    buffer(
-        "film",
-        "film",
-        V4,
-        |p| if p.splats() { 16 } else { p.pixels as u64 * 16 },
-        false,
-    ),
     host_buffer("counter_totals", "counter totals", ATOMIC, |_| {
         COUNTERS as u64 * 4
     }),
-    // 32.32 fixed point per channel, as two u32 words (shared/splat.wgsl).
+    // Every integrator's film: 32.32 fixed point per channel, as two u32 words
+    // (shared/film.wgsl).
     buffer(
         "splat_film",
-        "splat film",
+        "film",
         ATOMIC,
-        |p| if p.splats() { p.pixels as u64 * 24 } else { 16 },
+        |p| p.pixels as u64 * 24,
         false,
     ),
     buffer(

@@ -2,11 +2,11 @@
 //! BATCH_TARGET_SECONDS of device time each, one wait per batch; then the film read back.
 
 use super::options::Plan;
-use super::prelude::{COUNTERS, SPLAT_FRACTION};
+use super::prelude::COUNTERS;
 use super::resources::Resources;
 use super::schedule::{Recorder, Tile};
 use super::stats::{GpuStats, StageTimes};
-use crate::film::Film;
+use crate::film::sums::{fixed, FilmSums};
 use crate::gpu::Gpu;
 use crate::Result;
 use std::time::Instant;
@@ -55,7 +55,7 @@ pub fn batches(
         (res.buffer("counter_totals"), res.buffer("strategy_counts"));
     let cb = gpu.allocate_command_buffer()?;
     let result = (|| -> Result<()> {
-        let films = ["film", "splat_film", "counter_totals", "strategy_counts"];
+        let films = ["splat_film", "counter_totals", "strategy_counts"];
         recorder.clear(cb, &films.map(|f| res.buffer(f)))?;
         let mut first_pixel = 0;
         while first_pixel < plan.pixels {
@@ -102,39 +102,25 @@ fn add_and_reset(totals: &mut [u64], buffer: &crate::gpu::Buffer) {
     buffer.write(&vec![0u32; n]);
 }
 
-/// The image: the per-pixel sums over `spp` (path tracing), or the splats (32.32 fixed point, or
-/// f32) scaled as `reference::light::splat_scale` says.
-pub fn read_film(
+/// The film's per-pixel sums (32.32 fixed point word pairs); `--splat float` films hold f32
+/// sums, converted here (those do not split exactly).
+pub fn read_sums(
     gpu: &Gpu,
     plan: &Plan,
     res: &Resources,
-    spp: u32,
     width: u32,
     height: u32,
-) -> Result<Film> {
-    let mut out = Film::new(width, height);
-    let pixels = plan.pixels as usize;
-    if plan.splats() {
-        let words: Vec<[u32; 6]> = res.buffer("splat_film").download(gpu, pixels)?;
-        let fixed = |lo: u32, hi: u32| ((hi as u64) << 32 | lo as u64) as f64 / SPLAT_FRACTION;
-        let scale = crate::reference::light::splat_scale(spp) as f64;
-        for (p, s) in out.pixels.iter_mut().zip(&words) {
-            let rgb = if plan.float_splats {
-                [0, 1, 2].map(|c| f32::from_bits(s[c]) as f64)
-            } else {
-                [fixed(s[0], s[1]), fixed(s[2], s[3]), fixed(s[4], s[5])]
-            };
-            *p = glam::Vec3::new(
-                (rgb[0] * scale) as f32,
-                (rgb[1] * scale) as f32,
-                (rgb[2] * scale) as f32,
-            );
-        }
-    } else {
-        let sums: Vec<[f32; 4]> = res.buffer("film").download(gpu, pixels)?;
-        for (p, s) in out.pixels.iter_mut().zip(&sums) {
-            *p = glam::Vec3::new(s[0], s[1], s[2]) / spp as f32;
-        }
+) -> Result<FilmSums> {
+    let mut out = FilmSums::new(width, height);
+    let words: Vec<[u32; 6]> = res
+        .buffer("splat_film")
+        .download(gpu, plan.pixels as usize)?;
+    for (p, s) in out.sums.iter_mut().zip(&words) {
+        *p = if plan.float_splats {
+            [0, 1, 2].map(|c| fixed(f32::from_bits(s[c])))
+        } else {
+            [0, 1, 2].map(|c| (s[2 * c + 1] as u64) << 32 | s[2 * c] as u64)
+        };
     }
     Ok(out)
 }

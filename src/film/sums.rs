@@ -1,0 +1,161 @@
+//! Per-pixel sums of samples in 32.32 fixed point: what both backends accumulate, so that sums
+//! over any split of the samples add up to the same integers (integer addition is exact and
+//! order-free) and the image made from them is the same bit for bit.
+
+use super::Film;
+use glam::Vec3;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Units of one sample value per 1.0: the low 32 bits of a sum are its fraction.
+pub const FIXED_ONE: f64 = 4294967296.0;
+/// The largest value one sample adds (the largest f32 below 2^31); larger ones are clamped, as
+/// the GPU's `splat_add` does. A pixel's sum wraps past 2^32 (radiance × samples).
+pub const MAX_SAMPLE_VALUE: f32 = 2147483520.0;
+
+/// One sample value as fixed point: floor(v · 2^32) of v clamped to [0, MAX_SAMPLE_VALUE], the
+/// same integer as the GPU's (its fraction, taken in f32, is exact).
+pub fn fixed(v: f32) -> u64 {
+    let v = if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(0.0, MAX_SAMPLE_VALUE)
+    };
+    (v as f64 * FIXED_ONE).floor() as u64
+}
+
+/// Adds one sample's value to one pixel's sums.
+pub fn add_sample(sum: &mut [u64; 3], v: Vec3) {
+    for (s, x) in sum.iter_mut().zip([v.x, v.y, v.z]) {
+        *s = s.wrapping_add(fixed(x));
+    }
+}
+
+/// The sums of every pixel, row-major, row 0 at the top; each channel's sum is a u64 of 32.32
+/// fixed point that wraps (as the GPU's word pairs do).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FilmSums {
+    pub width: u32,
+    pub height: u32,
+    pub sums: Vec<[u64; 3]>,
+}
+
+impl FilmSums {
+    pub fn new(width: u32, height: u32) -> Self {
+        FilmSums {
+            width,
+            height,
+            sums: vec![[0; 3]; width as usize * height as usize],
+        }
+    }
+
+    /// Adds one sample's value to a pixel.
+    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
+        add_sample(&mut self.sums[pixel], v);
+    }
+
+    /// Adds `other`'s sums (same size).
+    pub fn add(&mut self, other: &FilmSums) {
+        for (a, b) in self.sums.iter_mut().zip(&other.sums) {
+            for c in 0..3 {
+                a[c] = a[c].wrapping_add(b[c]);
+            }
+        }
+    }
+
+    /// The image of `samples` samples per pixel: each sum × 1 / (2^32 · samples), in f64, then
+    /// rounded to f32. A function of the sums alone, so equal sums give equal images.
+    pub fn to_film(&self, samples: u64) -> Film {
+        let scale = 1.0 / (FIXED_ONE * samples.max(1) as f64);
+        Film {
+            width: self.width,
+            height: self.height,
+            pixels: self
+                .sums
+                .iter()
+                .map(|s| {
+                    Vec3::new(
+                        (s[0] as f64 * scale) as f32,
+                        (s[1] as f64 * scale) as f32,
+                        (s[2] as f64 * scale) as f32,
+                    )
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Sums that threads add samples to at once (light paths and bdpt's t = 1 strategies land on any
+/// pixel): one film whatever the number of threads, and the same integers whatever their order.
+pub struct AtomicSums {
+    width: u32,
+    height: u32,
+    sums: Vec<AtomicU64>,
+}
+
+impl AtomicSums {
+    pub fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize * 3;
+        AtomicSums {
+            width,
+            height,
+            sums: (0..n).map(|_| AtomicU64::new(0)).collect(),
+        }
+    }
+
+    pub fn add_sample(&self, pixel: usize, v: Vec3) {
+        for (c, x) in [v.x, v.y, v.z].into_iter().enumerate() {
+            let f = fixed(x);
+            if f != 0 {
+                // fetch_add wraps, as the GPU's word pairs do.
+                self.sums[3 * pixel + c].fetch_add(f, Ordering::Relaxed);
+            }
+        }
+    }
+
+    pub fn into_sums(self) -> FilmSums {
+        let flat: Vec<u64> = self.sums.into_iter().map(AtomicU64::into_inner).collect();
+        FilmSums {
+            width: self.width,
+            height: self.height,
+            sums: flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_point_is_the_gpus_integer() {
+        // floor(v · 2^32), as splat_add's whole part and fraction make it.
+        for v in [0.0f32, 1e-9, 0.3, 1.0, 1.5, 17.25, 123456.79, 2.0e9] {
+            let whole = v.floor();
+            let lo = ((v - whole) * FIXED_ONE as f32) as u32;
+            assert_eq!(fixed(v), (whole as u64) << 32 | lo as u64, "{v}");
+        }
+        assert_eq!(fixed(-1.0), 0);
+        assert_eq!(fixed(f32::NAN), 0);
+        assert_eq!(fixed(f32::INFINITY), fixed(MAX_SAMPLE_VALUE));
+    }
+
+    #[test]
+    fn sums_of_a_split_equal_the_whole() {
+        let values: Vec<Vec3> = (0..1000)
+            .map(|i| Vec3::new(i as f32 * 0.37, (i % 7) as f32 * 1e-6, 1e4 / (i + 1) as f32))
+            .collect();
+        let mut whole = FilmSums::new(1, 1);
+        let (mut a, mut b) = (FilmSums::new(1, 1), FilmSums::new(1, 1));
+        for (i, v) in values.iter().enumerate() {
+            whole.add_sample(0, *v);
+            if i % 3 == 0 { &mut a } else { &mut b }.add_sample(0, *v);
+        }
+        b.add(&a);
+        assert_eq!(whole, b);
+        let atomic = AtomicSums::new(1, 1);
+        for v in values.iter().rev() {
+            atomic.add_sample(0, *v);
+        }
+        assert_eq!(atomic.into_sums(), whole);
+    }
+}
