@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Prints a checksum of the film of every integrator × GPU schedule (and the CPU reference) on a
+# Prints a checksum of the image of every integrator × GPU schedule (and the CPU reference) on a
 # few scenes, so that a refactor can show its films byte-identical: run it before and after with
 # the two builds and diff the output. Usage: scripts/film_checksums.sh [PATHWAVE_BINARY]
 set -euo pipefail
@@ -19,7 +19,9 @@ for scene in scenes/cornell.gltf tests/data/scenes/smooth_area.gltf tests/data/s
             # shellcheck disable=SC2086
             "$bin" render "$scene" --integrator "$integrator" $config --spp 4 --width 48 \
                 --height 48 --seed 3 --output "$out/f.exr" 2>/dev/null
-            echo "$(sha256sum < "$out/f.exr" | cut -c1-16)  $scene $integrator $config"
+            # The image's checksum (the file also holds the wall time, which varies).
+            sum=$("$bin" info "$out/f.exr" | sed -n 's/.*"image_sha256": "\(.\{16\}\).*/\1/p')
+            echo "$sum  $scene $integrator $config"
         done
     done
 done

@@ -9,12 +9,14 @@
 //!   (unless the glTF material is `doubleSided`, where both sides scatter and emit).
 //! - Box pixel filter: a sample counts only in the pixel it falls in. Row 0 is the top.
 
+pub mod aov;
 pub mod bench;
 pub mod bsdf;
 pub mod bvh;
 pub mod error;
 pub mod film;
 pub mod gpu;
+pub mod progressive;
 pub mod reference;
 pub mod render;
 pub mod sampling;

@@ -3,8 +3,10 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use pathwave::film::part::{self, Aov, Part, PartInfo, PartSettings};
 use pathwave::film::{stats, write_atomically, Film, Tonemap};
 use pathwave::gpu::Gpu;
+use pathwave::progressive::{self, Ending};
 use pathwave::render::{self, Backend, Integrator, RenderSettings, UNBOUNDED};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuStats};
@@ -32,10 +34,32 @@ enum Command {
     Bench(BenchArgs),
     /// List the Vulkan devices with the limits that matter to the wavefront.
     Devices,
+    /// Merge parts of one render (EXRs over disjoint sample ranges) into the image one run over
+    /// their union gives, bit for bit.
+    Merge(MergeArgs),
+    /// Print a part's description (how it was made) as JSON, with SHA-256 checksums of its
+    /// image and its sums (equal renders have equal checksums; the files differ in wall time).
+    Info(InfoArgs),
     /// Compare an EXR image with a reference, channel by channel: ratio of means, worst 16×16
     /// block-mean error, relative MSE, and a per-pixel z-test where the reference's variance is
     /// known. Exits 0 when every bound given holds, 1 when one does not, 2 on bad input.
     Diff(DiffArgs),
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The parts (EXRs written by `pathwave render`).
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// The merged EXR.
+    #[arg(long, short)]
+    output: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct InfoArgs {
+    /// An EXR written by `pathwave render` or `pathwave merge`.
+    part: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -142,6 +166,25 @@ struct RenderArgs {
     /// Independent batches for --variance (spp must be a multiple).
     #[arg(long, default_value_t = 16)]
     batches: u32,
+    /// Write the partial film here (an EXR part, atomically) every --checkpoint-every seconds
+    /// and at SIGINT or SIGTERM; `--resume` continues from it. Removed when the render ends.
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// Seconds between checkpoints.
+    #[arg(long, default_value_t = 60.0)]
+    checkpoint_every: f64,
+    /// Continue the render a checkpoint holds (same scene, settings and build): the image is
+    /// the one an uninterrupted run gives, bit for bit.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// Stop at the last whole pass that ends within this many seconds of the start (at least
+    /// one pass); the EXR records the samples done, a part that merges with the rest.
+    #[arg(long)]
+    time_limit: Option<f64>,
+    /// Extra EXR layers, the means over each pixel's camera samples: first-hit albedo, shading
+    /// normal (world space), camera distance.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    aov: Vec<Aov>,
     #[command(flatten)]
     lights: EnvironmentArgs,
 }
@@ -266,6 +309,8 @@ struct RenderStats<'a> {
     spp: u32,
     /// The samples rendered, START..END.
     sample_range: [u32; 2],
+    /// Why the render stopped: finished, or at the time limit.
+    ending: Ending,
     max_depth: i64,
     seed: u32,
     resolution: [u32; 2],
@@ -293,6 +338,8 @@ fn main() {
         Command::Render(args) => run_render(args),
         Command::Bench(args) => run_bench(args),
         Command::Devices => run_devices(),
+        Command::Merge(args) => run_merge(&args),
+        Command::Info(args) => run_info(&args),
         Command::Diff(args) => match run_diff(&args) {
             Ok(true) => Ok(()),
             Ok(false) => std::process::exit(1),
@@ -338,15 +385,17 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             .build_global()
             .context("cannot start the worker threads")?;
     }
-    let output = args.output.clone().unwrap_or_else(|| {
-        let stem = args.scene.file_stem().unwrap_or_default().to_string_lossy();
-        PathBuf::from(format!("{stem}.exr"))
-    });
+    let output = output_path(&args);
     let ext = output.extension().and_then(|e| e.to_str()).unwrap_or("");
     if !ext.eq_ignore_ascii_case("exr") && !ext.eq_ignore_ascii_case("png") {
         bail!("{}: output must end in .exr or .png", output.display());
     }
     check_output_path(&output)?;
+    check_step_args(&args, ext)?;
+    let mut aovs = args.aov.clone();
+    aovs.sort();
+    aovs.dedup();
+    let mut gpu_stats = None;
     let max_depth = match args.max_depth {
         d if d < 0 => UNBOUNDED,
         0 => bail!("--max-depth must be at least 1 (or -1 for unbounded)"),
@@ -372,11 +421,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         first_sample,
     };
     let total = args.spp as u64 * args.width as u64 * args.height as u64;
-    let bar = ProgressBar::new(total).with_style(
-        ProgressStyle::with_template("{spinner} {elapsed_precise} [{bar:40}] {percent}% ETA {eta}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = progress_bar(total, args.time_limit.map(|t| (t0, t)));
     if let Some(dir) = &args.bdpt_strategies {
         if args.integrator != Integrator::Bdpt {
             bail!("--bdpt-strategies needs --integrator bdpt");
@@ -399,8 +444,8 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         schedule: args.kernel,
         queues: args.queues,
         workgroup_size: None,
+        aovs: !args.aov.is_empty(),
     };
-    let mut strategy_films = None;
     if let Chosen::Vulkan(_) = &backend {
         if max_depth > wavefront::MAX_BOUNCES {
             eprintln!(
@@ -409,37 +454,330 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             );
         }
     }
+    let backend_used = match backend {
+        Chosen::Cpu => Backend::Cpu,
+        Chosen::Vulkan(_) => Backend::Vulkan,
+    };
+    let is_exr = ext.eq_ignore_ascii_case("exr");
+    let info = is_exr.then(|| PartInfo {
+        format: part::FORMAT.into(),
+        pathwave_version: env!("CARGO_PKG_VERSION").into(),
+        build: part::BUILD_ID.into(),
+        scene_file: args.scene.display().to_string(),
+        scene_hash: scene.fingerprint(),
+        settings: PartSettings {
+            integrator: args.integrator,
+            max_depth: stats_depth(max_depth),
+            seed: args.seed,
+            width: args.width,
+            height: args.height,
+            exact: !(args.splat == wavefront::Splat::Float && backend_used == Backend::Vulkan),
+            aovs: aovs.clone(),
+        },
+        samples: [first_sample, first_sample + args.spp],
+        requested: [first_sample, first_sample + args.spp],
+        backends: vec![match &backend {
+            Chosen::Cpu => "cpu".to_string(),
+            Chosen::Vulkan(gpu) => format!("vulkan: {}", gpu.info.name),
+        }],
+        wall_seconds: 0.0,
+        invalid_samples: 0,
+    });
+
+    // --variance and --bdpt-strategies render in one go, as before.
+    if args.variance.is_some() || args.bdpt_strategies.is_some() {
+        let timing = (load_seconds, bvh_seconds);
+        return render_in_one_go(
+            &args, &scene, &bvh, &settings, &backend, &options, &bar, timing,
+        );
+    }
+
+    // Everything else renders in steps of whole passes (progressive.rs).
+    let resumed = match &args.resume {
+        Some(path) => {
+            let p = Part::load(path)?;
+            let Some(info) = &info else {
+                bail!("--resume needs an .exr output (the checkpoint's sums go on in it)");
+            };
+            part::check_resumable(path, &p.info, info)?;
+            eprintln!(
+                "resuming from {}: samples {}..{} done of {}..{}",
+                path.display(),
+                p.info.samples[0],
+                p.info.samples[1],
+                p.info.requested[0],
+                p.info.requested[1]
+            );
+            Some(p)
+        }
+        None => None,
+    };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let signal = std::sync::Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    if args.checkpoint.is_some() {
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, stop.clone())
+                .context("cannot handle SIGINT and SIGTERM")?;
+            signal_hook::flag::register_usize(sig, signal.clone(), sig as usize)
+                .context("cannot handle SIGINT and SIGTERM")?;
+        }
+    }
+    let (previous_wall, state) = match resumed {
+        Some(p) => {
+            let mut st =
+                progressive::State::empty(args.width, args.height, false, p.info.samples[1]);
+            st.sums = p.sums;
+            st.aovs = p.aovs;
+            st.invalid_samples = p.info.invalid_samples;
+            (p.info.wall_seconds, st)
+        }
+        None => (
+            0.0,
+            progressive::State::empty(args.width, args.height, !aovs.is_empty(), first_sample),
+        ),
+    };
+    let pixels = args.width as u64 * args.height as u64;
+    bar.set_position((state.done - first_sample) as u64 * pixels);
+    let schedule = progressive::Schedule {
+        samples: first_sample..first_sample + args.spp,
+        checkpoint_every: args
+            .checkpoint
+            .as_ref()
+            .map(|_| std::time::Duration::from_secs_f64(args.checkpoint_every)),
+        deadline: args
+            .time_limit
+            .map(|t| t0 + std::time::Duration::from_secs_f64(t)),
+        stop: args.checkpoint.as_ref().map(|_| stop.as_ref()),
+    };
+    let part_of = |st: &progressive::State, info: &PartInfo| Part {
+        info: PartInfo {
+            samples: [first_sample, st.done],
+            wall_seconds: previous_wall + t0.elapsed().as_secs_f64(),
+            invalid_samples: st.invalid_samples,
+            ..info.clone()
+        },
+        sums: st.sums.clone(),
+        aovs: st.aovs.clone(),
+    };
+    let save_checkpoint = |st: &progressive::State| -> pathwave::Result<()> {
+        match (&args.checkpoint, &info) {
+            (Some(path), Some(info)) => part_of(st, info).save(path),
+            _ => Ok(()),
+        }
+    };
+    let progress = |n| bar.inc(n);
+    let render_aovs = |range: std::ops::Range<u32>| {
+        (!aovs.is_empty()).then(|| pathwave::aov::render(&scene, &bvh, range, args.seed))
+    };
+    let (state, ending) = match &backend {
+        Chosen::Cpu => progressive::run(
+            &schedule,
+            state,
+            |range| {
+                let step = RenderSettings {
+                    first_sample: range.start,
+                    spp: range.end - range.start,
+                    ..settings
+                };
+                Ok(progressive::Step {
+                    rendered: render::render_cpu(&scene, &bvh, &step, &progress)?,
+                    aovs: render_aovs(range),
+                })
+            },
+            save_checkpoint,
+        )?,
+        Chosen::Vulkan(gpu) => {
+            let mut wf = wavefront::Wavefront::new(gpu, &scene, &bvh, &settings, &options)?;
+            let out = progressive::run(
+                &schedule,
+                state,
+                |range| {
+                    let rendered = wf.render(range, &progress)?;
+                    Ok(progressive::Step {
+                        rendered,
+                        aovs: wf.aovs()?,
+                    })
+                },
+                save_checkpoint,
+            )?;
+            gpu_stats = Some(wf.finish()?);
+            out
+        }
+    };
+    bar.finish_and_clear();
+    let done = first_sample..state.done;
+    match ending {
+        Ending::Interrupted => {
+            let sig = signal.load(std::sync::atomic::Ordering::SeqCst) as i32;
+            eprintln!(
+                "interrupted: samples {}..{} saved to {}; continue with --resume {}",
+                done.start,
+                done.end,
+                args.checkpoint
+                    .as_deref()
+                    .unwrap_or(Path::new(""))
+                    .display(),
+                args.checkpoint
+                    .as_deref()
+                    .unwrap_or(Path::new(""))
+                    .display()
+            );
+            std::process::exit(128 + sig);
+        }
+        Ending::TimeLimit => eprintln!(
+            "time limit: rendered samples {}..{} of {}..{} (a part: merge it with the rest, or \
+             render {}..{} later)",
+            done.start,
+            done.end,
+            first_sample,
+            first_sample + args.spp,
+            done.end,
+            first_sample + args.spp
+        ),
+        Ending::Finished => {}
+    }
+    if state.invalid_samples > 0 {
+        eprintln!(
+            "warning: {} samples gave a non-finite value and were dropped",
+            state.invalid_samples
+        );
+    }
+    let spp_done = done.end - done.start;
+    match &info {
+        Some(info) => {
+            let mut p = part_of(&state, info);
+            p.info.requested = p.info.samples;
+            p.save(&output)?;
+        }
+        None => {
+            state
+                .sums
+                .to_film(spp_done as u64)
+                .save_with(&output, args.exposure, args.tonemap)?
+        }
+    }
+    if let Some(path) = &args.checkpoint {
+        if path.exists() {
+            std::fs::remove_file(path)
+                .with_context(|| format!("{}: cannot remove the checkpoint", path.display()))?;
+        }
+    }
+    let seconds = state.seconds.max(1e-9);
+    eprintln!(
+        "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
+        scene.name,
+        args.width,
+        args.height,
+        spp_done,
+        args.integrator,
+        backend_used,
+        state.seconds,
+        state.samples as f64 / seconds * 1e-6,
+        state.rays as f64 / seconds * 1e-6,
+        output.display()
+    );
+    if let Some(path) = &args.stats {
+        let stats = RenderStats {
+            scene: &scene.name,
+            scene_file: args.scene.display().to_string(),
+            integrator: args.integrator,
+            backend: backend_used,
+            spp: spp_done,
+            sample_range: [done.start, done.end],
+            ending,
+            max_depth: stats_depth(max_depth),
+            seed: args.seed,
+            resolution: [args.width, args.height],
+            triangles: scene.triangle_count(),
+            bvh_nodes: bvh.nodes.len(),
+            load_seconds,
+            bvh_seconds,
+            wall_seconds: state.seconds,
+            samples_per_second: state.samples as f64 / seconds,
+            rays_traced: state.rays,
+            rays_per_second: state.rays as f64 / seconds,
+            invalid_samples: state.invalid_samples,
+            threads: rayon::current_num_threads(),
+            warnings: &scene.warnings,
+            gpu: gpu_stats.as_ref(),
+            strategies: &state.strategies,
+        };
+        let json = serde_json::to_string_pretty(&stats)?;
+        write_atomically(path, json.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// The bar: samples done of the total, samples per second, and the time left (to the end, or
+/// to the time limit `(start, seconds)` when that comes first).
+fn progress_bar(total: u64, limit: Option<(Instant, f64)>) -> ProgressBar {
+    let style = ProgressStyle::with_template(
+        "{spinner} {elapsed_precise} [{bar:40}] {human_pos}/{human_len} samples, {per_sec}, {left} left",
+    )
+    .expect("valid template")
+    .progress_chars("=> ")
+    .with_key(
+        "left",
+        move |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let mut left = state.eta().as_secs_f64();
+            if let Some((start, seconds)) = limit {
+                left = left.min((seconds - start.elapsed().as_secs_f64()).max(0.0));
+            }
+            let _ = write!(w, "{:.0} s", left);
+        },
+    );
+    ProgressBar::new(total).with_style(style)
+}
+
+/// --max-depth as the stats and parts say it: -1 for unbounded.
+fn stats_depth(max_depth: u32) -> i64 {
+    if max_depth == UNBOUNDED {
+        -1
+    } else {
+        max_depth as i64
+    }
+}
+
+/// A --variance render (batches of their own seeds) or one with --bdpt-strategies: rendered in
+/// one go, and written as a plain EXR (their samples are not a part of the seed's render);
+/// `timing` is the load and BVH seconds.
+#[allow(clippy::too_many_arguments)]
+fn render_in_one_go(
+    args: &RenderArgs,
+    scene: &Scene,
+    bvh: &pathwave::bvh::Bvh,
+    settings: &RenderSettings,
+    backend: &Chosen,
+    options: &wavefront::GpuOptions,
+    bar: &ProgressBar,
+    timing: (f64, f64),
+) -> Result<()> {
     let render_once = |settings: &RenderSettings| -> Result<(render::Rendered, Option<GpuStats>)> {
-        Ok(match &backend {
+        Ok(match backend {
             Chosen::Cpu => (
-                render::render_cpu(&scene, &bvh, settings, &|n| bar.inc(n))?,
+                render::render_cpu(scene, bvh, settings, &|n| bar.inc(n))?,
                 None,
             ),
             Chosen::Vulkan(gpu) => {
                 let (r, s) =
-                    wavefront::render_with(gpu, &scene, &bvh, settings, &options, &|n| bar.inc(n))?;
+                    wavefront::render_with(gpu, scene, bvh, settings, options, &|n| bar.inc(n))?;
                 (r, Some(s))
             }
         })
     };
     let mut variance = None;
-    let (rendered, gpu_stats) = match &backend {
+    let mut strategy_films = None;
+    let (rendered, gpu_stats) = match backend {
         Chosen::Cpu if args.bdpt_strategies.is_some() => {
-            let (r, films) =
-                render::render_cpu_strategies(&scene, &bvh, &settings, &|n| bar.inc(n))?;
+            let (r, films) = render::render_cpu_strategies(scene, bvh, settings, &|n| bar.inc(n))?;
             strategy_films = Some(films);
             (r, None)
         }
-        _ if args.variance.is_some() => {
-            let (r, s, v) = render::render_batches(&settings, args.batches, render_once)?;
+        _ => {
+            let (r, s, v) = render::render_batches(settings, args.batches, render_once)?;
             variance = Some(v);
             (r, s)
         }
-        _ => render_once(&settings)?,
-    };
-    let backend_used = match backend {
-        Chosen::Cpu => Backend::Cpu,
-        Chosen::Vulkan(_) => Backend::Vulkan,
     };
     bar.finish_and_clear();
     if rendered.invalid_samples > 0 {
@@ -448,6 +786,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             rendered.invalid_samples
         );
     }
+    let output = output_path(args);
     rendered
         .film
         .save_with(&output, args.exposure, args.tonemap)?;
@@ -466,13 +805,12 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         );
     }
     eprintln!(
-        "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
+        "{}: {}x{}, {} spp, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
         scene.name,
         args.width,
         args.height,
         args.spp,
         args.integrator,
-        backend_used,
         rendered.seconds,
         rendered.samples_per_second() * 1e-6,
         rendered.rays_per_second() * 1e-6,
@@ -483,20 +821,21 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             scene: &scene.name,
             scene_file: args.scene.display().to_string(),
             integrator: args.integrator,
-            backend: backend_used,
-            spp: args.spp,
-            sample_range: [first_sample, first_sample + args.spp],
-            max_depth: if max_depth == UNBOUNDED {
-                -1
+            backend: if gpu_stats.is_some() {
+                Backend::Vulkan
             } else {
-                max_depth as i64
+                Backend::Cpu
             },
+            spp: args.spp,
+            sample_range: [0, args.spp],
+            ending: Ending::Finished,
+            max_depth: stats_depth(settings.max_depth),
             seed: args.seed,
             resolution: [args.width, args.height],
             triangles: scene.triangle_count(),
             bvh_nodes: bvh.nodes.len(),
-            load_seconds,
-            bvh_seconds,
+            load_seconds: timing.0,
+            bvh_seconds: timing.1,
             wall_seconds: rendered.seconds,
             samples_per_second: rendered.samples_per_second(),
             rays_traced: rendered.rays,
@@ -507,9 +846,81 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             gpu: gpu_stats.as_ref(),
             strategies: &rendered.strategies,
         };
-        let json = serde_json::to_string_pretty(&stats)?;
-        write_atomically(path, json.as_bytes())?;
+        write_atomically(path, serde_json::to_string_pretty(&stats)?.as_bytes())?;
     }
+    Ok(())
+}
+
+/// The output image: --output, or the scene's name + .exr.
+fn output_path(args: &RenderArgs) -> PathBuf {
+    args.output.clone().unwrap_or_else(|| {
+        let stem = args.scene.file_stem().unwrap_or_default().to_string_lossy();
+        PathBuf::from(format!("{stem}.exr"))
+    })
+}
+
+/// `pathwave info`: the part's description and checksums, as JSON on stdout.
+fn run_info(args: &InfoArgs) -> Result<()> {
+    let p = Part::load(&args.part)?;
+    let mut json = serde_json::to_value(&p.info)?;
+    let image: Vec<u8> = p
+        .image()
+        .pixels
+        .iter()
+        .flat_map(|v| v.to_array())
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    let sums: Vec<u8> = p
+        .sums
+        .sums
+        .iter()
+        .flatten()
+        .flat_map(|s| s.to_le_bytes())
+        .collect();
+    json["image_sha256"] = sha256_hex(&image).into();
+    json["sums_sha256"] = sha256_hex(&sums).into();
+    println!("{}", serde_json::to_string_pretty(&json)?);
+    Ok(())
+}
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// `pathwave merge`: the parts' sums added, checked for a common scene and settings and for
+/// ranges that neither overlap nor leave a gap.
+fn run_merge(args: &MergeArgs) -> Result<()> {
+    if !args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+    {
+        bail!("{}: the merged part must be an .exr", args.output.display());
+    }
+    check_output_path(&args.output)?;
+    let mut parts = Vec::new();
+    for path in &args.parts {
+        parts.push((path.clone(), Part::load(path)?));
+    }
+    let merged = part::merge(parts)?;
+    for w in &merged.warnings {
+        eprintln!("warning: {w}");
+    }
+    merged.part.save(&args.output)?;
+    let i = &merged.part.info;
+    eprintln!(
+        "merged {} parts: samples {}..{} of {}, {:?} -> {}",
+        args.parts.len(),
+        i.samples[0],
+        i.samples[1],
+        i.scene_file,
+        i.settings.integrator,
+        args.output.display()
+    );
     Ok(())
 }
 
@@ -648,6 +1059,41 @@ fn run_devices() -> Result<()> {
             d.max_compute_workgroup_count_x,
             d.shader_buffer_int64_atomics
         );
+    }
+    Ok(())
+}
+
+/// The options of a render in steps: EXR parts, positive times, and not with --variance or
+/// --bdpt-strategies (those render in one go).
+fn check_step_args(args: &RenderArgs, ext: &str) -> Result<()> {
+    let one_go = args.variance.is_some() || args.bdpt_strategies.is_some();
+    let stepped = [
+        (args.checkpoint.is_some(), "--checkpoint"),
+        (args.resume.is_some(), "--resume"),
+        (args.time_limit.is_some(), "--time-limit"),
+        (!args.aov.is_empty(), "--aov"),
+    ];
+    for (given, name) in stepped {
+        if given && one_go {
+            bail!("{name} does not go with --variance or --bdpt-strategies");
+        }
+        if given && !ext.eq_ignore_ascii_case("exr") {
+            bail!("{name} needs an .exr output (a part holds the sums)");
+        }
+    }
+    if let Some(c) = &args.checkpoint {
+        check_output_path(c)?;
+        if !c.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
+            bail!("{}: --checkpoint must end in .exr", c.display());
+        }
+    }
+    if !(args.checkpoint_every.is_finite() && args.checkpoint_every > 0.0) {
+        bail!("--checkpoint-every must be a positive number of seconds");
+    }
+    if let Some(t) = args.time_limit {
+        if !(t.is_finite() && t > 0.0) {
+            bail!("--time-limit must be a positive number of seconds");
+        }
     }
     Ok(())
 }

@@ -102,8 +102,49 @@ fn same_seed_gives_identical_files() {
     render(&a, &["--seed", "5", "--backend", "cpu"]);
     render(&b, &["--seed", "5", "--backend", "cpu", "--threads", "1"]);
     render(&c, &["--seed", "6", "--backend", "cpu"]);
-    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
-    assert_ne!(std::fs::read(&a).unwrap(), std::fs::read(&c).unwrap());
+    // The parts differ in their wall time alone: compare what they hold.
+    let (a, b, c) = (image_and_sums(&a), image_and_sums(&b), image_and_sums(&c));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+/// An EXR part's image bits and sums (its description holds the wall time, which varies).
+fn image_and_sums(path: &Path) -> (Vec<u32>, pathwave::film::sums::FilmSums) {
+    let p = pathwave::film::part::Part::load(path).unwrap();
+    let bits = p
+        .image()
+        .pixels
+        .iter()
+        .flat_map(|v| v.to_array().map(f32::to_bits))
+        .collect();
+    // The first layer, as a viewer reads it, is that image.
+    assert_eq!(pathwave::film::Film::load_exr(path).unwrap(), p.image());
+    (bits, p.sums)
+}
+
+#[test]
+fn info_describes_a_part_with_checksums() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.exr"), dir.path().join("b.exr"));
+    render(&a, &["--seed", "5", "--backend", "cpu", "--threads", "1"]);
+    render(&b, &["--seed", "5", "--backend", "cpu"]);
+    let info = |p: &Path| -> serde_json::Value {
+        let o = pathwave(&["info", p.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let (ia, ib) = (info(&a), info(&b));
+    assert_eq!(ia["format"], "pathwave-part/1");
+    assert_eq!(ia["samples"], serde_json::json!([0, 4]));
+    assert_eq!(ia["settings"]["seed"], 5);
+    assert_eq!(ia["backends"], serde_json::json!(["cpu"]));
+    assert!(ia["wall_seconds"].as_f64().unwrap() > 0.0);
+    assert_eq!(ia["sums_sha256"].as_str().unwrap().len(), 64);
+    assert_eq!(ia["sums_sha256"], ib["sums_sha256"]);
+    assert_eq!(ia["image_sha256"], ib["image_sha256"]);
+    let o = pathwave(&["info", "no-such.exr"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no-such.exr"));
 }
 
 #[test]
@@ -335,12 +376,12 @@ fn same_seed_gives_identical_files_on_every_backend() {
                         out.to_str().unwrap(),
                     ]);
                     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-                    std::fs::read(&out).unwrap()
+                    image_and_sums(&out)
                 })
                 .collect();
             assert!(
                 files[0] == files[1],
-                "{integrator} on {backend}: files differ"
+                "{integrator} on {backend}: images differ"
             );
         }
     }

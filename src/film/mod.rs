@@ -2,6 +2,7 @@
 //! the image statistics the tests and `pathwave diff` use.
 
 pub mod heatmap;
+pub mod part;
 pub mod stats;
 pub mod sums;
 pub mod tonemap;

@@ -30,36 +30,60 @@ pub fn add_sample(sum: &mut [u64; 3], v: Vec3) {
     }
 }
 
-/// The sums of every pixel, row-major, row 0 at the top; each channel's sum is a u64 of 32.32
-/// fixed point that wraps (as the GPU's word pairs do).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct FilmSums {
-    pub width: u32,
-    pub height: u32,
-    pub sums: Vec<[u64; 3]>,
+/// A signed value as fixed point, two's complement (the AOVs: normals are negative too).
+pub fn fixed_signed(v: f32) -> u64 {
+    let v = if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(-MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE)
+    };
+    (v as f64 * FIXED_ONE).floor() as i64 as u64
 }
 
-impl FilmSums {
+/// N sums per pixel, row-major, row 0 at the top; each a u64 of 32.32 fixed point that wraps
+/// (as the GPU's word pairs do).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Sums<const N: usize> {
+    pub width: u32,
+    pub height: u32,
+    pub sums: Vec<[u64; N]>,
+}
+
+/// The image's sums: R, G, B.
+pub type FilmSums = Sums<3>;
+
+impl<const N: usize> Sums<N> {
     pub fn new(width: u32, height: u32) -> Self {
-        FilmSums {
+        Sums {
             width,
             height,
-            sums: vec![[0; 3]; width as usize * height as usize],
+            sums: vec![[0; N]; width as usize * height as usize],
         }
-    }
-
-    /// Adds one sample's value to a pixel.
-    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
-        add_sample(&mut self.sums[pixel], v);
     }
 
     /// Adds `other`'s sums (same size).
-    pub fn add(&mut self, other: &FilmSums) {
+    pub fn add(&mut self, other: &Self) {
         for (a, b) in self.sums.iter_mut().zip(&other.sums) {
-            for c in 0..3 {
+            for c in 0..N {
                 a[c] = a[c].wrapping_add(b[c]);
             }
         }
+    }
+
+    /// The mean of each signed sum over `samples`, as f32 (the AOVs).
+    pub fn signed_means(&self, samples: u64) -> Vec<[f32; N]> {
+        let scale = 1.0 / (FIXED_ONE * samples.max(1) as f64);
+        self.sums
+            .iter()
+            .map(|s| s.map(|v| (v as i64 as f64 * scale) as f32))
+            .collect()
+    }
+}
+
+impl FilmSums {
+    /// Adds one sample's value to a pixel.
+    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
+        add_sample(&mut self.sums[pixel], v);
     }
 
     /// The image of `samples` samples per pixel: each sum × 1 / (2^32 · samples), in f64, then

@@ -32,6 +32,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("bdpt_connect.wgsl"),
     shader_file!("bdpt_enqueue.wgsl"),
     shader_file!("bvh_test.wgsl"),
+    shader_file!("aov.wgsl"),
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/tables.wgsl"),
     shader_file!("shared/queue.wgsl"),

@@ -149,7 +149,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// The closest hit the ray does not pass (`Scene::passes`: cut-out and blended surfaces).
-    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+    pub(crate) fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
         if !self.alpha {
             return self.bvh.closest_hit(ray);
         }

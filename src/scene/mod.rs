@@ -3,6 +3,7 @@
 pub mod camera;
 pub mod emitters;
 pub mod environment;
+mod fingerprint;
 pub mod gltf_loader;
 pub mod material;
 pub mod punctual;

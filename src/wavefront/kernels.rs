@@ -18,6 +18,8 @@ pub struct Kernels {
     /// Where the queue stages take indirect dispatches (not where they claim their items).
     pub dispatch_setup: Option<Kernel>,
     pub megakernel: Option<Kernel>,
+    /// The AOVs of each camera sample, where they are asked for.
+    pub aov: Option<Kernel>,
     /// bdpt: the strategy evaluation, one pipeline per kind of strategy (bdpt_connect.wgsl).
     pub strategies: Vec<Kernel>,
     /// bdpt: the strategy queues of a path length.
@@ -97,6 +99,11 @@ impl Kernels {
                 None
             },
             accumulate: kernel("accumulate")?,
+            aov: if plan.aovs {
+                Some(kernel("aov")?)
+            } else {
+                None
+            },
             dispatch_setup: if plan.claim_groups.is_some() {
                 None
             } else {

@@ -65,81 +65,157 @@ pub fn render_with(
     options: &GpuOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, GpuStats)> {
-    settings.validate()?;
-    let texels: u64 = scene.textures.iter().map(|t| t.texels.len() as u64).sum();
-    let texel_limit = layout::TEXEL_IMAGES as u64 * layout::TEXELS_PER_IMAGE;
-    if texels > texel_limit {
-        return Err(crate::Error::Settings(format!(
-            "the scene's textures hold {texels} texels ({} MiB), more than the {} MiB of texels the wavefront binds ({} images of {} MiB)",
-            (texels * 4) >> 20,
-            (texel_limit * 4) >> 20,
-            layout::TEXEL_IMAGES,
-            (layout::TEXELS_PER_IMAGE * 4) >> 20
-        )));
-    }
-    if scene.materials.len() > layout::MAX_MATERIALS {
-        return Err(crate::Error::Settings(format!(
-            "the scene has {} materials, more than the {} the wavefront's bdpt vertices can name",
-            scene.materials.len(),
-            layout::MAX_MATERIALS
-        )));
-    }
     let start = Instant::now();
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let plan = Plan::new(gpu, settings, options, w * h)?;
-
-    // The scene, uploaded once; the path state, structure of arrays; the films.
-    let mut data = SceneData::new(scene, bvh, plan.max_depth, settings.seed);
-    data.params.paths_in_flight = plan.capacity;
-    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
-    let sources = TableSources {
-        data: &data,
-        textures: &scene.textures,
-        bvh,
-        wide_nodes: &wide_nodes,
-    };
-    let res = Resources::new(gpu, &plan, &data, &sources)?;
-    let kernels = Kernels::new(gpu, &res.table, &plan, scene, wide_depth)?;
-    let timestamps = Timestamps::new(gpu, run::MAX_TIMESTAMPS)?;
-    let recorder = Recorder {
-        gpu,
-        table: &res.table,
-        k: &kernels,
-        timestamps: &timestamps,
-        counters: res.buffer("counters"),
-        dispatch_args: res.buffer("dispatch_args"),
-        plan: &plan,
-    };
-    let mut stats = GpuStats {
-        device: gpu.info.name.clone(),
-        paths_in_flight: plan.capacity,
-        workgroup_size: plan.workgroup_size,
-        path_state_bytes: res.path_state_bytes,
-        claim_groups: plan.claim_groups,
-        ..Default::default()
-    };
-
-    // Every pass of every tile (schedule/), in batches.
+    let mut wavefront = Wavefront::new(gpu, scene, bvh, settings, options)?;
     let samples = settings.first_sample..settings.first_sample + settings.spp;
-    let totals = run::batches(gpu, &recorder, &res, samples, &mut stats, progress)?;
-    let sums = run::read_sums(gpu, &plan, &res, w, h)?;
+    let mut rendered = wavefront.render(samples, progress)?;
+    rendered.seconds = start.elapsed().as_secs_f64();
+    Ok((rendered, wavefront.finish()?))
+}
 
-    (stats.gpu_seconds, stats.stages) = totals.stage_times.finish();
-    let rays = stats.count_rays(&plan, &totals.counters);
-    if crate::gpu::validation_errors() > 0 {
-        return Err(Error::Vulkan(format!(
-            "the validation layer reported {} errors",
-            crate::gpu::validation_errors()
-        )));
+/// The wavefront set up for one scene and settings: it renders sample ranges one after another
+/// (a render in steps: checkpoints, a time limit) without compiling or uploading again.
+pub struct Wavefront<'g> {
+    gpu: &'g Gpu,
+    plan: Plan,
+    // Pipelines go before the binding table they use (fields drop in order).
+    kernels: Kernels,
+    res: Resources,
+    timestamps: Timestamps,
+    stats: GpuStats,
+    totals: run::Totals,
+    width: u32,
+    height: u32,
+}
+
+impl<'g> Wavefront<'g> {
+    /// Plans, uploads the scene and compiles the kernels for `settings` (whose sample range
+    /// is left to `render`).
+    pub fn new(
+        gpu: &'g Gpu,
+        scene: &Scene,
+        bvh: &Bvh,
+        settings: &RenderSettings,
+        options: &GpuOptions,
+    ) -> Result<Wavefront<'g>> {
+        settings.validate()?;
+        let texels: u64 = scene.textures.iter().map(|t| t.texels.len() as u64).sum();
+        let texel_limit = layout::TEXEL_IMAGES as u64 * layout::TEXELS_PER_IMAGE;
+        if texels > texel_limit {
+            return Err(crate::Error::Settings(format!(
+                "the scene's textures hold {texels} texels ({} MiB), more than the {} MiB of texels the wavefront binds ({} images of {} MiB)",
+                (texels * 4) >> 20,
+                (texel_limit * 4) >> 20,
+                layout::TEXEL_IMAGES,
+                (layout::TEXELS_PER_IMAGE * 4) >> 20
+            )));
+        }
+        if scene.materials.len() > layout::MAX_MATERIALS {
+            return Err(crate::Error::Settings(format!(
+                "the scene has {} materials, more than the {} the wavefront's bdpt vertices can name",
+                scene.materials.len(),
+                layout::MAX_MATERIALS
+            )));
+        }
+        let (width, height) = (scene.camera.width, scene.camera.height);
+        let plan = Plan::new(gpu, settings, options, width * height)?;
+
+        // The scene, uploaded once; the path state, structure of arrays; the films.
+        let mut data = SceneData::new(scene, bvh, plan.max_depth, settings.seed);
+        data.params.paths_in_flight = plan.capacity;
+        let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
+        let sources = TableSources {
+            data: &data,
+            textures: &scene.textures,
+            bvh,
+            wide_nodes: &wide_nodes,
+        };
+        let res = Resources::new(gpu, &plan, &data, &sources)?;
+        let kernels = Kernels::new(gpu, &res.table, &plan, scene, wide_depth)?;
+        let timestamps = Timestamps::new(gpu, run::MAX_TIMESTAMPS)?;
+        let stats = GpuStats {
+            device: gpu.info.name.clone(),
+            paths_in_flight: plan.capacity,
+            workgroup_size: plan.workgroup_size,
+            path_state_bytes: res.path_state_bytes,
+            claim_groups: plan.claim_groups,
+            ..Default::default()
+        };
+        let totals = run::Totals::new(plan.max_depth);
+        Ok(Wavefront {
+            gpu,
+            plan,
+            kernels,
+            res,
+            timestamps,
+            stats,
+            totals,
+            width,
+            height,
+        })
     }
-    let rendered = Rendered {
-        film: sums.to_film(settings.spp as u64),
-        sums,
-        rays,
-        seconds: start.elapsed().as_secs_f64(),
-        samples: settings.spp as u64 * plan.pixels as u64,
-        invalid_samples: totals.counters[INVALID_COUNTER as usize],
-        strategies: crate::render::strategy_counts(&totals.strategies, plan.max_depth),
-    };
-    Ok((rendered, stats))
+
+    /// Renders samples `samples` of every pixel (one pass each, every tile); the film's sums
+    /// are those samples' alone. `progress` hears finished samples.
+    pub fn render(
+        &mut self,
+        samples: std::ops::Range<u32>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Rendered> {
+        let start = Instant::now();
+        let recorder = Recorder {
+            gpu: self.gpu,
+            table: &self.res.table,
+            k: &self.kernels,
+            timestamps: &self.timestamps,
+            counters: self.res.buffer("counters"),
+            dispatch_args: self.res.buffer("dispatch_args"),
+            plan: &self.plan,
+        };
+        let before = self.totals.clone_counts();
+        let spp = samples.end - samples.start;
+        run::batches(
+            self.gpu,
+            &recorder,
+            &self.res,
+            samples,
+            &mut self.stats,
+            &mut self.totals,
+            progress,
+        )?;
+        let sums = run::read_sums(self.gpu, &self.plan, &self.res, self.width, self.height)?;
+        if crate::gpu::validation_errors() > 0 {
+            return Err(Error::Vulkan(format!(
+                "the validation layer reported {} errors",
+                crate::gpu::validation_errors()
+            )));
+        }
+        let step = self.totals.since(&before);
+        let rays = self.stats.count_rays(&self.plan, &step.counters);
+        Ok(Rendered {
+            film: sums.to_film(spp as u64),
+            sums,
+            rays,
+            seconds: start.elapsed().as_secs_f64(),
+            samples: spp as u64 * self.plan.pixels as u64,
+            invalid_samples: step.counters[INVALID_COUNTER as usize],
+            strategies: crate::render::strategy_counts(&step.strategies, self.plan.max_depth),
+        })
+    }
+
+    /// The AOV sums of the range `render` rendered last, where the options asked for them.
+    pub fn aovs(&self) -> Result<Option<crate::film::part::AovSums>> {
+        if !self.plan.aovs {
+            return Ok(None);
+        }
+        run::read_aovs(self.gpu, &self.plan, &self.res, self.width, self.height).map(Some)
+    }
+
+    /// The figures of every range rendered.
+    pub fn finish(mut self) -> Result<GpuStats> {
+        let totals = std::mem::replace(&mut self.totals, run::Totals::new(self.plan.max_depth));
+        (self.stats.gpu_seconds, self.stats.stages) = totals.stage_times.finish();
+        self.stats.count_rays(&self.plan, &totals.counters);
+        Ok(self.stats.clone())
+    }
 }

@@ -110,6 +110,8 @@ pub struct GpuOptions {
     pub queues: Queues,
     /// Threads per workgroup (default `WORKGROUP_SIZE`).
     pub workgroup_size: Option<u32>,
+    /// Also sum the AOVs of every camera sample (aov.wgsl).
+    pub aovs: bool,
 }
 
 /// What the settings, the options and the device make of a render: its sizes and its schedule.
@@ -118,6 +120,7 @@ pub struct Plan {
     pub integrator: Integrator,
     pub schedule: Schedule,
     pub float_splats: bool,
+    pub aovs: bool,
     pub workgroup_size: u32,
     /// Path slots per tile.
     pub capacity: u32,
@@ -171,6 +174,7 @@ impl Plan {
             integrator: settings.integrator,
             schedule: options.schedule,
             float_splats: options.splat == Splat::Float,
+            aovs: options.aovs,
             workgroup_size,
             capacity,
             max_depth,

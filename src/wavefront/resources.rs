@@ -280,6 +280,14 @@ const LIST: &[Entry] = &[
         |p| p.pixels as u64 * 24,
         false,
     ),
+    // The AOVs' sums: 7 channels of 32.32 fixed point word pairs per pixel (aov.wgsl).
+    buffer(
+        "aov_film",
+        "AOV film",
+        U32,
+        |p| if p.aovs { p.pixels as u64 * 56 } else { 16 },
+        false,
+    ),
     buffer(
         "bdpt_vertices",
         "bdpt subpath vertices",

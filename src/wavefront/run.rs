@@ -6,6 +6,7 @@ use super::prelude::COUNTERS;
 use super::resources::Resources;
 use super::schedule::{Recorder, Tile};
 use super::stats::{GpuStats, StageTimes};
+use crate::film::part::AovSums;
 use crate::film::sums::{fixed, FilmSums};
 use crate::gpu::Gpu;
 use crate::Result;
@@ -25,37 +26,69 @@ pub struct Totals {
     pub stage_times: StageTimes,
 }
 
-/// Timestamps per pass at most, for path and light tracing: a setup after generate (and light's
-/// first connect), then extend, shade, a setup and connect per bounce (the wavefront schedule
-/// merges extend into shade, and claimed queues need no setups). bdpt per path length: enqueue,
-/// two setups, an evaluation per kind, a setup, the shadow rays.
-pub fn timestamps_per_pass(plan: &Plan) -> u32 {
-    4 + 4 * plan.bounces + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
+/// Counts only: what a range of samples added (`Totals::since`).
+pub struct Counts {
+    pub counters: Vec<u64>,
+    pub strategies: Vec<u64>,
 }
 
-/// Renders the passes of samples `samples` (one pass each) of every tile; `progress` hears
-/// finished samples.
+impl Totals {
+    pub fn new(max_depth: u32) -> Totals {
+        Totals {
+            counters: vec![0; COUNTERS],
+            strategies: vec![0; crate::reference::bdpt::strategy_count(max_depth)],
+            stage_times: StageTimes::default(),
+        }
+    }
+
+    pub fn clone_counts(&self) -> Counts {
+        Counts {
+            counters: self.counters.clone(),
+            strategies: self.strategies.clone(),
+        }
+    }
+
+    /// The counts added since `before`.
+    pub fn since(&self, before: &Counts) -> Counts {
+        let minus = |a: &[u64], b: &[u64]| a.iter().zip(b).map(|(x, y)| x - y).collect();
+        Counts {
+            counters: minus(&self.counters, &before.counters),
+            strategies: minus(&self.strategies, &before.strategies),
+        }
+    }
+}
+
+/// Timestamps per pass at most, for path and light tracing: a setup after generate (and light's
+/// first connect), then extend, shade, a setup and connect per bounce (the wavefront schedule
+/// merges extend into shade, and claimed queues need no setups), and the AOVs. bdpt per path
+/// length: enqueue, two setups, an evaluation per kind, a setup, the shadow rays.
+pub fn timestamps_per_pass(plan: &Plan) -> u32 {
+    5 + 4 * plan.bounces + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
+}
+
+/// Renders the passes of samples `samples` (one pass each) of every tile into cleared films,
+/// adding their counts to `totals`; `progress` hears finished samples.
 pub fn batches(
     gpu: &Gpu,
     recorder: &Recorder,
     res: &Resources,
     samples: std::ops::Range<u32>,
     stats: &mut GpuStats,
+    totals: &mut Totals,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Totals> {
+) -> Result<()> {
     let plan = recorder.plan;
     let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
-    let strategy_count = crate::reference::bdpt::strategy_count(plan.max_depth);
-    let mut totals = Totals {
-        counters: vec![0; COUNTERS],
-        strategies: vec![0; strategy_count],
-        stage_times: StageTimes::default(),
-    };
     let (counter_totals, strategy_counts) =
         (res.buffer("counter_totals"), res.buffer("strategy_counts"));
     let cb = gpu.allocate_command_buffer()?;
     let result = (|| -> Result<()> {
-        let films = ["splat_film", "counter_totals", "strategy_counts"];
+        let films = [
+            "splat_film",
+            "aov_film",
+            "counter_totals",
+            "strategy_counts",
+        ];
         recorder.clear(cb, &films.map(|f| res.buffer(f)))?;
         let mut first_pixel = 0;
         while first_pixel < plan.pixels {
@@ -90,7 +123,7 @@ pub fn batches(
         Ok(())
     })();
     gpu.free_command_buffer(cb);
-    result.map(|_| totals)
+    result
 }
 
 /// Adds a host-visible buffer's counts to `totals` and zeroes them.
@@ -121,6 +154,22 @@ pub fn read_sums(
         } else {
             [0, 1, 2].map(|c| (s[2 * c + 1] as u64) << 32 | s[2 * c] as u64)
         };
+    }
+    Ok(out)
+}
+
+/// The AOVs' sums (`aov.wgsl`'s word pairs).
+pub fn read_aovs(
+    gpu: &Gpu,
+    plan: &Plan,
+    res: &Resources,
+    width: u32,
+    height: u32,
+) -> Result<AovSums> {
+    let mut out = AovSums::new(width, height);
+    let words: Vec<[u32; 14]> = res.buffer("aov_film").download(gpu, plan.pixels as usize)?;
+    for (p, w) in out.sums.iter_mut().zip(&words) {
+        *p = std::array::from_fn(|c| (w[2 * c + 1] as u64) << 32 | w[2 * c] as u64);
     }
     Ok(out)
 }

@@ -49,10 +49,11 @@ pub enum Stage {
     BdptEnqueue,
     /// The wavefront schedule's shade, which finds the closest hits itself.
     ExtendShade,
+    Aov,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 11] = [
         Stage::Generate,
         Stage::DispatchSetup,
         Stage::Extend,
@@ -63,6 +64,7 @@ impl Stage {
         Stage::BdptConnect,
         Stage::BdptEnqueue,
         Stage::ExtendShade,
+        Stage::Aov,
     ];
 
     /// Its name in the stats (the kernel's, for the stages that have one).
@@ -78,6 +80,7 @@ impl Stage {
             Stage::BdptConnect => "bdpt_connect",
             Stage::BdptEnqueue => "bdpt_enqueue",
             Stage::ExtendShade => "extend_shade",
+            Stage::Aov => "aov",
         }
     }
 }

@@ -225,6 +225,10 @@ impl Recorder<'_> {
             stages: Vec::new(),
         };
         for sample in samples {
+            if let Some(aov) = &self.k.aov {
+                let push = [sample, 0, tile.first_pixel, tile.count];
+                self.dispatch_items(&mut t, aov, push, tile.count, Stage::Aov);
+            }
             if let Some(mega) = &self.k.megakernel {
                 // Whole paths in one dispatch: no queues, no counters to clear.
                 let push = [sample, 0, tile.first_pixel, tile.count];

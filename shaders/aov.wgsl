@@ -1,0 +1,54 @@
+// aov: for sample push.a of every pixel of the tile, the camera ray's first hit: albedo (the
+// base colour), shading normal and distance (zeros for a miss), as src/aov.rs computes them;
+// added to the pixel's 7 signed 32.32 fixed-point sums (word pairs, lo then hi). One thread
+// owns a pixel in a dispatch, so the adds need no atomics.
+#import path
+
+override WORKGROUP_SIZE: u32 = 64u;
+
+fn aov_add(word: u32, v: f32) {
+    let clamped = clamp(v, -2147483520.0, 2147483520.0);
+    let whole = floor(clamped);
+    // Two's complement: floor(v) in the high word, the fraction (exact in f32) in the low.
+    let hi = bitcast<u32>(i32(whole));
+    let lo = u32((clamped - whole) * SPLAT_FRACTION);
+    let old = aov_film[word];
+    aov_film[word] = old + lo;
+    var carry = 0u;
+    if old + lo < old {
+        carry = 1u;
+    }
+    aov_film[word + 1u] = aov_film[word + 1u] + hi + carry;
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE)
+fn aov(@builtin(global_invocation_id) id: vec3<u32>) {
+    let slot = id.x;
+    if slot >= push.count {
+        return;
+    }
+    let pixel = push.first_pixel + slot;
+    let st = camera_path_start(pixel, push.a);
+    let h = closest_hit(load_root(), st.origin, st.dir, infinity());
+    var v = array<f32, 7>(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    if h.triangle != MISS {
+        let x = interaction(h, st.dir);
+        var n = x.ns;
+        var albedo = vec3<f32>(0.0);
+        if x.scatters {
+            albedo = x.bsdf.base_color;
+        } else {
+            // A one-sided back face: black, its normal facing the camera.
+            let p = triangle_vertices(h.triangle);
+            n = normalize(cross(p[1] - p[0], p[2] - p[0]));
+            if dot(n, st.dir) > 0.0 {
+                n = -n;
+            }
+        }
+        let depth = length(x.position - st.origin);
+        v = array<f32, 7>(albedo.x, albedo.y, albedo.z, n.x, n.y, n.z, depth);
+    }
+    for (var c = 0u; c < 7u; c++) {
+        aov_add(14u * pixel + 2u * c, v[c]);
+    }
+}

@@ -1,0 +1,523 @@
+//! A render's film as a product: the image, the fixed-point sums it was made from, the AOVs and
+//! a description of how it was made, in one multi-layer EXR. Parts over disjoint sample ranges
+//! merge into the image one run over their union writes, bit for bit (the sums are integers).
+
+use super::sums::{FilmSums, Sums};
+use super::{write_atomically, Film};
+use crate::render::Integrator;
+use crate::{Error, Result};
+use exr::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What `PartInfo::format` says; a file with another is refused.
+pub const FORMAT: &str = "pathwave-part/1";
+/// The header attribute of the first layer that holds `PartInfo` as JSON.
+pub const INFO_ATTRIBUTE: &str = "pathwave";
+/// The code that wrote a part (a hash of the sources, build.rs): samples drawn by other code
+/// differ, so a checkpoint resumes only in the build that wrote it.
+pub const BUILD_ID: &str = env!("PATHWAVE_BUILD_ID");
+
+/// Per-pixel sums of the AOVs: albedo R, G, B, normal X, Y, Z, depth (signed fixed point).
+pub type AovSums = Sums<7>;
+
+/// Extra images for denoisers and compositing, each the mean over the pixel's camera samples.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Aov {
+    /// The first hit's albedo (base colour × texture × vertex colour; 0 where nothing is hit).
+    Albedo,
+    /// The first hit's shading normal in world space (0 where nothing is hit).
+    Normal,
+    /// The distance from the camera to the first hit (0 where nothing is hit).
+    Depth,
+}
+
+impl Aov {
+    /// The layer's name and its channels, with their offset in `AovSums`.
+    fn layer(self) -> (&'static str, &'static [&'static str], usize) {
+        match self {
+            Aov::Albedo => ("albedo", &["R", "G", "B"], 0),
+            Aov::Normal => ("normal", &["X", "Y", "Z"], 3),
+            Aov::Depth => ("depth", &["Z"], 6),
+        }
+    }
+}
+
+/// One AOV as an image: its layer name, its channels' names and their per-pixel means.
+pub struct AovLayer {
+    pub name: &'static str,
+    pub channels: &'static [&'static str],
+    pub data: Vec<Vec<f32>>,
+}
+
+/// Everything about a render that must match for its parts to merge.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PartSettings {
+    pub integrator: Integrator,
+    /// Path segments; -1 = unbounded.
+    pub max_depth: i64,
+    pub seed: u32,
+    pub width: u32,
+    pub height: u32,
+    /// The sums are exact (false for `--splat float`, whose f32 sums depend on the order).
+    pub exact: bool,
+    pub aovs: Vec<Aov>,
+}
+
+/// How a part was made.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PartInfo {
+    pub format: String,
+    pub pathwave_version: String,
+    pub build: String,
+    pub scene_file: String,
+    /// `Scene::fingerprint`: the content the integrators read.
+    pub scene_hash: String,
+    pub settings: PartSettings,
+    /// The samples START..END of every pixel that the sums hold.
+    pub samples: [u32; 2],
+    /// The range the render was asked for (a checkpoint or a time-limited part holds fewer).
+    pub requested: [u32; 2],
+    /// The backends and devices the samples came from ("cpu", or "vulkan: <device>"); a merge
+    /// lists each once.
+    pub backends: Vec<String>,
+    pub wall_seconds: f64,
+    pub invalid_samples: u64,
+}
+
+impl PartInfo {
+    pub fn sample_count(&self) -> u64 {
+        self.samples[1].saturating_sub(self.samples[0]) as u64
+    }
+}
+
+/// A film with its sums and description.
+#[derive(Clone, Debug)]
+pub struct Part {
+    pub info: PartInfo,
+    pub sums: FilmSums,
+    pub aovs: Option<AovSums>,
+}
+
+fn bad(path: &Path, message: impl Into<String>) -> Error {
+    Error::Image {
+        path: path.to_path_buf(),
+        message: message.into(),
+    }
+}
+
+impl Part {
+    /// The image of the samples the sums hold.
+    pub fn image(&self) -> Film {
+        self.sums.to_film(self.info.sample_count())
+    }
+
+    /// The layers of the requested AOVs.
+    pub fn aov_layers(&self) -> Vec<AovLayer> {
+        let Some(aovs) = &self.aovs else {
+            return Vec::new();
+        };
+        let means = aovs.signed_means(self.info.sample_count());
+        self.info
+            .settings
+            .aovs
+            .iter()
+            .map(|aov| {
+                let (name, channels, at) = aov.layer();
+                let data = (0..channels.len())
+                    .map(|c| means.iter().map(|m| m[at + c]).collect())
+                    .collect();
+                AovLayer {
+                    name,
+                    channels,
+                    data,
+                }
+            })
+            .collect()
+    }
+
+    /// Writes the multi-layer EXR atomically: the image first (what viewers show), the AOVs,
+    /// then the sums as u32 word pairs.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        write_atomically(path, &self.encode(path)?)
+    }
+
+    fn encode(&self, path: &Path) -> Result<Vec<u8>> {
+        let (w, h) = (self.sums.width as usize, self.sums.height as usize);
+        let f32_channel =
+            |name: &str, data: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(data));
+        let u32_channel =
+            |name: String, data: Vec<u32>| AnyChannel::new(name.as_str(), FlatSamples::U32(data));
+        let layer = |name: &str, channels: SmallVec<[AnyChannel<FlatSamples>; 4]>| {
+            Layer::new(
+                (w, h),
+                LayerAttributes::named(name),
+                Encoding::FAST_LOSSLESS,
+                AnyChannels::sort(channels),
+            )
+        };
+        let image = self.image();
+        let mut rgb: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
+        for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
+            rgb.push(f32_channel(
+                name,
+                image.pixels.iter().map(|p| p[c]).collect(),
+            ));
+        }
+        let mut first = layer("image", rgb);
+        let json = serde_json::to_string(&self.info).map_err(|e| bad(path, e.to_string()))?;
+        first.attributes.other.insert(
+            Text::from(INFO_ATTRIBUTE),
+            AttributeValue::Text(Text::from_bytes_unchecked(json.as_bytes().into())),
+        );
+        let mut layers = vec![first];
+        for AovLayer {
+            name,
+            channels,
+            data,
+        } in self.aov_layers()
+        {
+            let list = channels
+                .iter()
+                .zip(data)
+                .map(|(c, d)| f32_channel(c, d))
+                .collect();
+            layers.push(layer(name, list));
+        }
+        let words = |sums: &[u64]| -> (Vec<u32>, Vec<u32>) {
+            (
+                sums.iter().map(|&s| s as u32).collect(),
+                sums.iter().map(|&s| (s >> 32) as u32).collect(),
+            )
+        };
+        let mut list = SmallVec::new();
+        for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
+            let (lo, hi) = words(&self.sums.sums.iter().map(|s| s[c]).collect::<Vec<_>>());
+            list.push(u32_channel(format!("{name}.lo"), lo));
+            list.push(u32_channel(format!("{name}.hi"), hi));
+        }
+        layers.push(layer("sums", list));
+        if let Some(aovs) = &self.aovs {
+            let mut list = SmallVec::new();
+            for c in 0..7 {
+                let (lo, hi) = words(&aovs.sums.iter().map(|s| s[c]).collect::<Vec<_>>());
+                list.push(u32_channel(format!("{c}.lo"), lo));
+                list.push(u32_channel(format!("{c}.hi"), hi));
+            }
+            layers.push(layer("aov_sums", list));
+        }
+        let image = Image::from_layers(
+            ImageAttributes::new(IntegerBounds::from_dimensions((w, h))),
+            layers,
+        );
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        // Sequential writing keeps the chunk order, so the same part gives the same bytes.
+        image
+            .write()
+            .non_parallel()
+            .to_buffered(&mut cursor)
+            .map_err(|e| bad(path, format!("cannot encode EXR: {e}")))?;
+        Ok(cursor.into_inner())
+    }
+
+    /// Reads a part written by `save`; a foreign or truncated EXR, or one from another format
+    /// version, is an error that says so.
+    pub fn load(path: &Path) -> Result<Part> {
+        if !path.exists() {
+            return Err(Error::io(
+                path,
+                std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+            ));
+        }
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .all_layers()
+            .all_attributes()
+            .non_parallel()
+            .from_file(path)
+            .map_err(|e| match e {
+                exr::error::Error::Io(io) => Error::io(path, io),
+                other => bad(path, format!("not a readable EXR ({other})")),
+            })?;
+        let layers = &image.layer_data;
+        let info_text = layers
+            .first()
+            .and_then(|l| l.attributes.other.get(&Text::from(INFO_ATTRIBUTE)))
+            .ok_or_else(|| {
+                bad(
+                    path,
+                    "not a pathwave part: the EXR has no 'pathwave' attribute (render it with \
+                     pathwave to an .exr)",
+                )
+            })?;
+        let AttributeValue::Text(text) = info_text else {
+            return Err(bad(path, "the 'pathwave' attribute is not text"));
+        };
+        let json = std::str::from_utf8(text.bytes())
+            .map_err(|_| bad(path, "the 'pathwave' attribute is not UTF-8"))?;
+        let value: serde_json::Value = serde_json::from_str(json)
+            .map_err(|e| bad(path, format!("the 'pathwave' attribute is not JSON: {e}")))?;
+        if value["format"] != FORMAT {
+            return Err(bad(
+                path,
+                format!(
+                    "part format {} is not {FORMAT}, which this pathwave reads",
+                    value["format"]
+                ),
+            ));
+        }
+        let info: PartInfo = serde_json::from_value(value)
+            .map_err(|e| bad(path, format!("the part's description is incomplete: {e}")))?;
+        let (w, h) = (info.settings.width, info.settings.height);
+        let pixels = w as usize * h as usize;
+        let channel = |layer: &str, name: &str| -> Result<&[u32]> {
+            let l = layers
+                .iter()
+                .find(|l| l.attributes.layer_name.as_ref() == Some(&Text::from(layer)))
+                .ok_or_else(|| bad(path, format!("the part has no '{layer}' layer")))?;
+            if (l.size.x(), l.size.y()) != (w as usize, h as usize) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "layer '{layer}' is {}x{}, not {w}x{h}",
+                        l.size.x(),
+                        l.size.y()
+                    ),
+                ));
+            }
+            let c = l
+                .channel_data
+                .list
+                .iter()
+                .find(|c| c.name == *name)
+                .ok_or_else(|| bad(path, format!("layer '{layer}' has no channel {name}")))?;
+            match &c.sample_data {
+                FlatSamples::U32(v) if v.len() == pixels => Ok(v),
+                _ => Err(bad(
+                    path,
+                    format!("channel {layer}.{name} is not {pixels} u32 samples"),
+                )),
+            }
+        };
+        let word_pairs = |layer: &str, name: &str| -> Result<Vec<u64>> {
+            let lo = channel(layer, &format!("{name}.lo"))?;
+            let hi = channel(layer, &format!("{name}.hi"))?;
+            Ok(lo
+                .iter()
+                .zip(hi)
+                .map(|(&l, &h)| (h as u64) << 32 | l as u64)
+                .collect())
+        };
+        let mut sums = FilmSums::new(w, h);
+        for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
+            for (s, v) in sums.sums.iter_mut().zip(word_pairs("sums", name)?) {
+                s[c] = v;
+            }
+        }
+        let aovs = if info.settings.aovs.is_empty() {
+            None
+        } else {
+            let mut aovs = AovSums::new(w, h);
+            for c in 0..7 {
+                for (s, v) in aovs
+                    .sums
+                    .iter_mut()
+                    .zip(word_pairs("aov_sums", &c.to_string())?)
+                {
+                    s[c] = v;
+                }
+            }
+            Some(aovs)
+        };
+        if info.samples[0] > info.samples[1] {
+            return Err(bad(
+                path,
+                format!(
+                    "sample range {}..{} is empty",
+                    info.samples[0], info.samples[1]
+                ),
+            ));
+        }
+        Ok(Part { info, sums, aovs })
+    }
+}
+
+/// Why part `b` cannot join part `a` (same scene and settings), or None.
+fn incompatibility(a: &PartInfo, b: &PartInfo) -> Option<String> {
+    if a.scene_hash != b.scene_hash {
+        return Some(format!(
+            "it rendered another scene ({} with content hash {}…, not {} with {}…)",
+            b.scene_file,
+            &b.scene_hash[..b.scene_hash.len().min(12)],
+            a.scene_file,
+            &a.scene_hash[..a.scene_hash.len().min(12)]
+        ));
+    }
+    if a.settings != b.settings {
+        let (x, y) = (
+            serde_json::to_value(&a.settings).unwrap_or_default(),
+            serde_json::to_value(&b.settings).unwrap_or_default(),
+        );
+        let differ: Vec<String> = x
+            .as_object()
+            .into_iter()
+            .flatten()
+            .filter(|(k, v)| y.get(k.as_str()) != Some(v))
+            .map(|(k, v)| format!("{k} {} (not {v})", y[k.as_str()]))
+            .collect();
+        return Some(format!("its settings differ: {}", differ.join(", ")));
+    }
+    None
+}
+
+/// Checks that `part` (read from `path`) continues a render of `info`'s scene and settings, in
+/// this build (`--resume`).
+pub fn check_resumable(path: &Path, part: &PartInfo, render: &PartInfo) -> Result<()> {
+    if part.build != render.build {
+        return Err(bad(
+            path,
+            format!(
+                "the checkpoint was written by another build of pathwave ({} {}, this is {} {}): \
+                 its samples would not continue these",
+                part.pathwave_version, part.build, render.pathwave_version, render.build
+            ),
+        ));
+    }
+    if let Some(why) = incompatibility(render, part) {
+        return Err(bad(
+            path,
+            format!("cannot resume from this checkpoint: {why}"),
+        ));
+    }
+    if part.requested != render.requested || part.samples[0] != render.requested[0] {
+        return Err(bad(
+            path,
+            format!(
+                "the checkpoint holds samples {}..{} of a render of {}..{}, not of {}..{}",
+                part.samples[0],
+                part.samples[1],
+                part.requested[0],
+                part.requested[1],
+                render.requested[0],
+                render.requested[1]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// What a merge gives: the merged part and what the user should hear.
+pub struct Merged {
+    pub part: Part,
+    pub warnings: Vec<String>,
+}
+
+/// Merges parts over disjoint sample ranges that together cover one range without a gap.
+pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged> {
+    let Some((first_path, first)) = parts.first() else {
+        return Err(Error::Settings("merge needs at least one part".into()));
+    };
+    let mut warnings = Vec::new();
+    for (path, p) in &parts {
+        if let Some(why) = incompatibility(&first.info, &p.info) {
+            return Err(bad(
+                path,
+                format!("does not merge with {}: {why}", first_path.display()),
+            ));
+        }
+        if !p.info.settings.exact {
+            return Err(bad(
+                path,
+                "its sums are not exact (rendered with --splat float): parts of such renders \
+                 do not merge into one run's image",
+            ));
+        }
+    }
+    let mut order: Vec<usize> = (0..parts.len()).collect();
+    order.sort_by_key(|&i| parts[i].1.info.samples);
+    for pair in order.windows(2) {
+        let ((pa, a), (pb, b)) = (&parts[pair[0]], &parts[pair[1]]);
+        let (ra, rb) = (a.info.samples, b.info.samples);
+        if rb[0] < ra[1] {
+            return Err(bad(
+                pb,
+                format!(
+                    "its samples {}..{} overlap {}..{} of {}: samples {}..{} would count twice",
+                    rb[0],
+                    rb[1],
+                    ra[0],
+                    ra[1],
+                    pa.display(),
+                    rb[0],
+                    rb[1].min(ra[1])
+                ),
+            ));
+        }
+        if rb[0] > ra[1] {
+            return Err(Error::Settings(format!(
+                "samples {}..{} are missing: {} ends at {} and {} starts at {}",
+                ra[1],
+                rb[0],
+                pa.display(),
+                ra[1],
+                pb.display(),
+                rb[0]
+            )));
+        }
+    }
+    let mut backends: Vec<String> = Vec::new();
+    for (_, p) in &parts {
+        for b in &p.info.backends {
+            if !backends.contains(b) {
+                backends.push(b.clone());
+            }
+        }
+        if p.info.build != first.info.build {
+            warnings.push(format!(
+                "the parts come from different builds of pathwave ({} and {}); their samples \
+                 are independent only if both draw the same numbers",
+                first.info.build, p.info.build
+            ));
+        }
+    }
+    if backends.len() > 1 {
+        warnings.push(format!(
+            "the parts' backends differ ({}): the sums merge exactly, but the image is not the \
+             one either backend alone renders",
+            backends.join(", ")
+        ));
+    }
+    warnings.dedup();
+    let (lo, hi) = (
+        parts[order[0]].1.info.samples[0],
+        parts[*order.last().unwrap_or(&0)].1.info.samples[1],
+    );
+    let mut sums = FilmSums::new(first.sums.width, first.sums.height);
+    let mut aovs = first.aovs.as_ref().map(|a| AovSums::new(a.width, a.height));
+    let (mut wall, mut invalid) = (0.0, 0);
+    for (_, p) in &parts {
+        sums.add(&p.sums);
+        if let (Some(all), Some(mine)) = (&mut aovs, &p.aovs) {
+            all.add(mine);
+        }
+        wall += p.info.wall_seconds;
+        invalid += p.info.invalid_samples;
+    }
+    let info = PartInfo {
+        samples: [lo, hi],
+        requested: [lo, hi],
+        backends,
+        wall_seconds: wall,
+        invalid_samples: invalid,
+        ..first.info.clone()
+    };
+    Ok(Merged {
+        part: Part { info, sums, aovs },
+        warnings,
+    })
+}

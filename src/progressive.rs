@@ -1,0 +1,155 @@
+//! A render as a sequence of steps, each a range of whole passes (samples of every pixel):
+//! between steps it checkpoints, stops at a time limit or at a signal, and it can start from a
+//! checkpoint. The sums are fixed point, so however the range is cut into steps the film is the
+//! one a single run gives, bit for bit.
+
+use crate::film::part::AovSums;
+use crate::film::sums::FilmSums;
+use crate::render::{Rendered, StrategyCount};
+use crate::Result;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// A step aims at this much time: short enough to checkpoint and stop promptly, long enough
+/// that the steps cost nothing.
+const STEP_TARGET_SECONDS: f64 = 1.0;
+
+/// How the steps are cut and when the render stops early.
+pub struct Schedule<'a> {
+    /// The samples asked for.
+    pub samples: Range<u32>,
+    /// Checkpoint after a step once this long has passed since the last one.
+    pub checkpoint_every: Option<Duration>,
+    /// Start no pass expected to end after this.
+    pub deadline: Option<Instant>,
+    /// Set by a signal: checkpoint and stop after the current step.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+/// What the steps so far add up to.
+#[derive(Clone, Debug)]
+pub struct State {
+    pub sums: FilmSums,
+    pub aovs: Option<AovSums>,
+    /// Samples `samples.start .. done` are in the sums.
+    pub done: u32,
+    pub rays: u64,
+    pub samples: u64,
+    pub invalid_samples: u64,
+    pub strategies: Vec<StrategyCount>,
+    /// Rendering time of this process's steps.
+    pub seconds: f64,
+}
+
+impl State {
+    /// Nothing rendered yet, from sample `start`.
+    pub fn empty(width: u32, height: u32, aovs: bool, start: u32) -> State {
+        State {
+            sums: FilmSums::new(width, height),
+            aovs: aovs.then(|| AovSums::new(width, height)),
+            done: start,
+            rays: 0,
+            samples: 0,
+            invalid_samples: 0,
+            strategies: Vec::new(),
+            seconds: 0.0,
+        }
+    }
+
+    fn add(&mut self, r: &Rendered, aovs: Option<&AovSums>, end: u32) {
+        self.sums.add(&r.sums);
+        if let (Some(all), Some(mine)) = (&mut self.aovs, aovs) {
+            all.add(mine);
+        }
+        self.done = end;
+        self.rays += r.rays;
+        self.samples += r.samples;
+        self.invalid_samples += r.invalid_samples;
+        for b in &r.strategies {
+            match self
+                .strategies
+                .iter_mut()
+                .find(|a| (a.s, a.t) == (b.s, b.t))
+            {
+                Some(a) => a.contributions += b.contributions,
+                None => self.strategies.push(*b),
+            }
+        }
+    }
+}
+
+/// Why the steps ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// Every sample asked for is in the sums.
+    Finished,
+    /// The next pass would have ended past the deadline.
+    TimeLimit,
+    /// A signal asked to stop; the state was checkpointed.
+    Interrupted,
+}
+
+/// One step's result: the sums of its samples alone, and their AOVs.
+pub struct Step {
+    pub rendered: Rendered,
+    pub aovs: Option<AovSums>,
+}
+
+/// Renders `schedule.samples` from `state.done` on in steps; `step` renders one range,
+/// `checkpoint` saves the state (atomically) when due and when a signal stops the render.
+pub fn run(
+    schedule: &Schedule,
+    mut state: State,
+    mut step: impl FnMut(Range<u32>) -> Result<Step>,
+    mut checkpoint: impl FnMut(&State) -> Result<()>,
+) -> Result<(State, Ending)> {
+    let end = schedule.samples.end;
+    let stepping = schedule.checkpoint_every.is_some()
+        || schedule.deadline.is_some()
+        || schedule.stop.is_some();
+    let target = schedule.checkpoint_every.map_or(STEP_TARGET_SECONDS, |e| {
+        (e.as_secs_f64() / 2.0).min(STEP_TARGET_SECONDS)
+    });
+    let mut last_checkpoint = Instant::now();
+    // Seconds per pass, from the last step.
+    let mut per_pass: Option<f64> = None;
+    let stopped = || schedule.stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    while state.done < end {
+        if stopped() {
+            checkpoint(&state)?;
+            return Ok((state, Ending::Interrupted));
+        }
+        let left = end - state.done;
+        let mut passes = match (stepping, per_pass) {
+            (false, _) => left,
+            (true, None) => 1,
+            (true, Some(t)) => ((target / t.max(1e-9)) as u32).clamp(1, left),
+        };
+        if let (Some(deadline), Some(t)) = (schedule.deadline, per_pass) {
+            let budget = deadline
+                .saturating_duration_since(Instant::now())
+                .as_secs_f64();
+            let fit = (budget / t.max(1e-9)) as u32;
+            if fit == 0 {
+                return Ok((state, Ending::TimeLimit));
+            }
+            passes = passes.min(fit);
+        }
+        let range = state.done..state.done + passes;
+        let t = Instant::now();
+        let s = step(range.clone())?;
+        let seconds = t.elapsed().as_secs_f64();
+        per_pass = Some(seconds / passes as f64);
+        state.add(&s.rendered, s.aovs.as_ref(), range.end);
+        state.seconds += seconds;
+        if let Some(every) = schedule.checkpoint_every {
+            if last_checkpoint.elapsed() >= every && state.done < end {
+                checkpoint(&state)?;
+                last_checkpoint = Instant::now();
+            }
+        }
+    }
+    Ok((state, Ending::Finished))
+}
