@@ -712,10 +712,16 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
 /// to the time limit `(start, seconds)` when that comes first).
 fn progress_bar(total: u64, limit: Option<(Instant, f64)>) -> ProgressBar {
     let style = ProgressStyle::with_template(
-        "{spinner} {elapsed_precise} [{bar:40}] {human_pos}/{human_len} samples, {per_sec}, {left} left",
+        "{spinner} {elapsed_precise} [{bar:40}] {human_pos}/{human_len} samples, {rate}, {left} left",
     )
     .expect("valid template")
     .progress_chars("=> ")
+    .with_key(
+        "rate",
+        |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.2} M samples/s", state.per_sec() * 1e-6);
+        },
+    )
     .with_key(
         "left",
         move |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
