@@ -129,6 +129,10 @@ struct RenderArgs {
     /// seed, sample k draws the same random numbers whatever the range.
     #[arg(long, conflicts_with = "spp", value_parser = parse_sample_range)]
     samples: Option<std::ops::Range<u32>>,
+    /// Render part INDEX of COUNT of the --spp samples (INDEX from 0): the samples cut into
+    /// COUNT ranges as equal as they come, for array jobs (Slurm, Kubernetes Indexed Jobs).
+    #[arg(long, conflicts_with = "samples", value_parser = parse_part)]
+    part: Option<(u32, u32)>,
     /// Path segments from the camera: 1 = emitters seen directly, 2 = direct lighting; -1 = unbounded.
     #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     max_depth: i64,
@@ -367,7 +371,27 @@ fn parse_sample_range(text: &str) -> std::result::Result<std::ops::Range<u32>, S
     }
 }
 
+/// "INDEX/COUNT" with INDEX < COUNT.
+fn parse_part(text: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("{text:?} is not a part INDEX/COUNT (0 <= INDEX < COUNT)");
+    let (a, b) = text.split_once('/').ok_or_else(bad)?;
+    match (a.trim().parse::<u32>(), b.trim().parse::<u32>()) {
+        (Ok(i), Ok(n)) if i < n => Ok((i, n)),
+        _ => Err(bad()),
+    }
+}
+
 fn run_render(mut args: RenderArgs) -> Result<()> {
+    if let Some((i, n)) = args.part {
+        if n > args.spp {
+            bail!(
+                "--part {i}/{n}: {} samples do not make {n} parts of at least one",
+                args.spp
+            );
+        }
+        let cut = |k: u32| (args.spp as u64 * k as u64 / n as u64) as u32;
+        args.samples = Some(cut(i)..cut(i + 1));
+    }
     // A sample range renders END - START samples from START.
     let first_sample = match &args.samples {
         Some(r) => {
