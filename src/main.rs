@@ -482,6 +482,15 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         Chosen::Cpu => Backend::Cpu,
         Chosen::Vulkan(_) => Backend::Vulkan,
     };
+    // --variance and --bdpt-strategies render in one go, as before.
+    if args.variance.is_some() || args.bdpt_strategies.is_some() {
+        let timing = (load_seconds, bvh_seconds);
+        return render_in_one_go(
+            &args, &scene, &bvh, &settings, &backend, &options, &bar, timing,
+        );
+    }
+
+    // Everything else renders in steps of whole passes (progressive.rs), into a part.
     let is_exr = ext.eq_ignore_ascii_case("exr");
     let info = is_exr.then(|| PartInfo {
         format: part::FORMAT.into(),
@@ -508,15 +517,6 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         invalid_samples: 0,
     });
 
-    // --variance and --bdpt-strategies render in one go, as before.
-    if args.variance.is_some() || args.bdpt_strategies.is_some() {
-        let timing = (load_seconds, bvh_seconds);
-        return render_in_one_go(
-            &args, &scene, &bvh, &settings, &backend, &options, &bar, timing,
-        );
-    }
-
-    // Everything else renders in steps of whole passes (progressive.rs).
     let resumed = match &args.resume {
         Some(path) => {
             let p = Part::load(path)?;
@@ -633,24 +633,19 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
     match ending {
         Ending::Interrupted => {
             let sig = signal.load(std::sync::atomic::Ordering::SeqCst) as i32;
+            let checkpoint = args.checkpoint.as_deref().unwrap_or(Path::new(""));
             eprintln!(
                 "interrupted: samples {}..{} saved to {}; continue with --resume {}",
                 done.start,
                 done.end,
-                args.checkpoint
-                    .as_deref()
-                    .unwrap_or(Path::new(""))
-                    .display(),
-                args.checkpoint
-                    .as_deref()
-                    .unwrap_or(Path::new(""))
-                    .display()
+                checkpoint.display(),
+                checkpoint.display()
             );
             std::process::exit(128 + sig);
         }
         Ending::TimeLimit => eprintln!(
-            "time limit: rendered samples {}..{} of {}..{} (a part: merge it with the rest, or \
-             render {}..{} later)",
+            "time limit: rendered samples {}..{} of {}..{} (a part: merge it with a render of \
+             {}..{}, or continue it with --resume)",
             done.start,
             done.end,
             first_sample,
@@ -668,11 +663,8 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
     }
     let spp_done = done.end - done.start;
     match &info {
-        Some(info) => {
-            let mut p = part_of(&state, info);
-            p.info.requested = p.info.samples;
-            p.save(&output)?;
-        }
+        // A time-limited part keeps the range asked for: `--resume` continues it.
+        Some(info) => part_of(&state, info).save(&output)?,
         None => {
             state
                 .sums
@@ -686,50 +678,95 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
                 .with_context(|| format!("{}: cannot remove the checkpoint", path.display()))?;
         }
     }
-    let seconds = state.seconds.max(1e-9);
-    eprintln!(
-        "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
-        scene.name,
-        args.width,
-        args.height,
-        spp_done,
-        args.integrator,
-        backend_used,
-        state.seconds,
-        state.samples as f64 / seconds * 1e-6,
-        state.rays as f64 / seconds * 1e-6,
-        output.display()
-    );
-    if let Some(path) = &args.stats {
+    let rendered = render::Rendered {
+        film: state.sums.to_film(spp_done as u64),
+        sums: state.sums,
+        rays: state.rays,
+        seconds: state.seconds,
+        samples: state.samples,
+        invalid_samples: state.invalid_samples,
+        strategies: state.strategies,
+    };
+    Report {
+        args: &args,
+        scene: &scene,
+        bvh: &bvh,
+        timing: (load_seconds, bvh_seconds),
+        output: &output,
+        backend: backend_used,
+        samples: done,
+        ending,
+        gpu: gpu_stats.as_ref(),
+    }
+    .print(&rendered)
+}
+
+/// What a render tells when it is done: a summary line, and the --stats JSON.
+struct Report<'a> {
+    args: &'a RenderArgs,
+    scene: &'a Scene,
+    bvh: &'a pathwave::bvh::Bvh,
+    /// Load and BVH build seconds.
+    timing: (f64, f64),
+    output: &'a Path,
+    backend: Backend,
+    samples: std::ops::Range<u32>,
+    ending: Ending,
+    gpu: Option<&'a GpuStats>,
+}
+
+impl Report<'_> {
+    fn print(&self, r: &render::Rendered) -> Result<()> {
+        let (args, scene) = (self.args, self.scene);
+        let spp = self.samples.end - self.samples.start;
+        eprintln!(
+            "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
+            scene.name,
+            args.width,
+            args.height,
+            spp,
+            args.integrator,
+            self.backend,
+            r.seconds,
+            r.samples_per_second() * 1e-6,
+            r.rays_per_second() * 1e-6,
+            self.output.display()
+        );
+        let Some(path) = &args.stats else {
+            return Ok(());
+        };
+        let max_depth = match args.max_depth {
+            d if d < 0 => -1,
+            d => d,
+        };
         let stats = RenderStats {
             scene: &scene.name,
             scene_file: args.scene.display().to_string(),
             integrator: args.integrator,
-            backend: backend_used,
-            spp: spp_done,
-            sample_range: [done.start, done.end],
-            ending,
-            max_depth: stats_depth(max_depth),
+            backend: self.backend,
+            spp,
+            sample_range: [self.samples.start, self.samples.end],
+            ending: self.ending,
+            max_depth,
             seed: args.seed,
             resolution: [args.width, args.height],
             triangles: scene.triangle_count(),
-            bvh_nodes: bvh.nodes.len(),
-            load_seconds,
-            bvh_seconds,
-            wall_seconds: state.seconds,
-            samples_per_second: state.samples as f64 / seconds,
-            rays_traced: state.rays,
-            rays_per_second: state.rays as f64 / seconds,
-            invalid_samples: state.invalid_samples,
+            bvh_nodes: self.bvh.nodes.len(),
+            load_seconds: self.timing.0,
+            bvh_seconds: self.timing.1,
+            wall_seconds: r.seconds,
+            samples_per_second: r.samples_per_second(),
+            rays_traced: r.rays,
+            rays_per_second: r.rays_per_second(),
+            invalid_samples: r.invalid_samples,
             threads: rayon::current_num_threads(),
             warnings: &scene.warnings,
-            gpu: gpu_stats.as_ref(),
-            strategies: &state.strategies,
+            gpu: self.gpu,
+            strategies: &r.strategies,
         };
-        let json = serde_json::to_string_pretty(&stats)?;
-        write_atomically(path, json.as_bytes())?;
+        write_atomically(path, serde_json::to_string_pretty(&stats)?.as_bytes())?;
+        Ok(())
     }
-    Ok(())
 }
 
 /// The bar: samples done of the total, samples per second, and the time left (to the end, or
@@ -834,51 +871,22 @@ fn render_in_one_go(
             dir.display()
         );
     }
-    eprintln!(
-        "{}: {}x{}, {} spp, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
-        scene.name,
-        args.width,
-        args.height,
-        args.spp,
-        args.integrator,
-        rendered.seconds,
-        rendered.samples_per_second() * 1e-6,
-        rendered.rays_per_second() * 1e-6,
-        output.display()
-    );
-    if let Some(path) = &args.stats {
-        let stats = RenderStats {
-            scene: &scene.name,
-            scene_file: args.scene.display().to_string(),
-            integrator: args.integrator,
-            backend: if gpu_stats.is_some() {
-                Backend::Vulkan
-            } else {
-                Backend::Cpu
-            },
-            spp: args.spp,
-            sample_range: [0, args.spp],
-            ending: Ending::Finished,
-            max_depth: stats_depth(settings.max_depth),
-            seed: args.seed,
-            resolution: [args.width, args.height],
-            triangles: scene.triangle_count(),
-            bvh_nodes: bvh.nodes.len(),
-            load_seconds: timing.0,
-            bvh_seconds: timing.1,
-            wall_seconds: rendered.seconds,
-            samples_per_second: rendered.samples_per_second(),
-            rays_traced: rendered.rays,
-            rays_per_second: rendered.rays_per_second(),
-            invalid_samples: rendered.invalid_samples,
-            threads: rayon::current_num_threads(),
-            warnings: &scene.warnings,
-            gpu: gpu_stats.as_ref(),
-            strategies: &rendered.strategies,
-        };
-        write_atomically(path, serde_json::to_string_pretty(&stats)?.as_bytes())?;
+    Report {
+        args,
+        scene,
+        bvh,
+        timing,
+        output: &output,
+        backend: if gpu_stats.is_some() {
+            Backend::Vulkan
+        } else {
+            Backend::Cpu
+        },
+        samples: 0..args.spp,
+        ending: Ending::Finished,
+        gpu: gpu_stats.as_ref(),
     }
-    Ok(())
+    .print(&rendered)
 }
 
 /// The output image: --output, or the scene's name + .exr.

@@ -440,24 +440,23 @@ fn sigterm_checkpoints_and_a_time_limit_leaves_a_part() {
     );
     assert_eq!(p.info.requested, [0, 100000]);
 
-    // A time limit stops early with a part that merges with the rest.
+    // A time limit stops early with a part that merges with the rest, or that --resume continues.
     let limited = d.join("limited.exr");
+    let spp = "4000";
     let o = ok(render(
         &limited,
-        &["--backend", "cpu", "--spp", "100000", "--time-limit", "1.5"],
+        &["--backend", "cpu", "--spp", spp, "--time-limit", "1"],
     ));
     assert!(String::from_utf8_lossy(&o.stderr).contains("time limit"));
     let p = Part::load(&limited).unwrap();
     let done = p.info.samples[1];
-    assert!(done > 0 && done < 100000, "{:?}", p.info.samples);
+    assert!(done > 0 && done < 4000, "{:?}", p.info.samples);
+    assert_eq!(p.info.requested, [0, 4000]);
     let rest = d.join("rest.exr");
-    let range = format!("{done}..{}", done + 3);
+    let range = format!("{done}..4000");
     ok(render(&rest, &["--backend", "cpu", "--samples", &range]));
     let whole = d.join("whole.exr");
-    ok(render(
-        &whole,
-        &["--backend", "cpu", "--spp", &(done + 3).to_string()],
-    ));
+    ok(render(&whole, &["--backend", "cpu", "--spp", spp]));
     let merged = d.join("merged.exr");
     ok(pathwave(&[
         "merge",
@@ -466,10 +465,21 @@ fn sigterm_checkpoints_and_a_time_limit_leaves_a_part() {
         "-o",
         s(&merged),
     ]));
+    let whole = Part::load(&whole).unwrap();
     assert_same_bits(
         "time-limited part + the rest",
-        &Part::load(&whole).unwrap(),
+        &whole,
         &Part::load(&merged).unwrap(),
+    );
+    let continued = d.join("continued.exr");
+    ok(render(
+        &continued,
+        &["--backend", "cpu", "--spp", spp, "--resume", s(&limited)],
+    ));
+    assert_same_bits(
+        "time-limited part resumed",
+        &whole,
+        &Part::load(&continued).unwrap(),
     );
 }
 
