@@ -2,7 +2,7 @@
 
 use crate::bvh::{self, Bvh};
 use crate::film::stats::Variance;
-use crate::film::sums::{AtomicSums, FilmSums};
+use crate::film::sums::{FilmSums, SplatFilm, Splats};
 use crate::film::Film;
 use crate::reference::{bdpt, light, path, Tracer};
 use crate::sampling::SampleStream;
@@ -285,34 +285,37 @@ fn render_path(
 /// samples as pixels, so adding its film costs at most one addition per sample.
 const CHUNK: u64 = 16 * 1024;
 
-/// One chunk's view of the shared film: splats go to the sums, the count of dropped ones stays.
-struct ChunkSplats<'a> {
-    film: &'a AtomicSums,
+/// A light path's splats: into the film, the count of dropped ones into the chunk's.
+struct LightSplats<'a, 'f> {
+    film: &'a mut Splats<'f>,
     width: u32,
-    invalid: u64,
+    invalid: &'a mut u64,
 }
 
-impl light::SplatTarget for ChunkSplats<'_> {
+impl light::SplatTarget for LightSplats<'_, '_> {
     fn splat(&mut self, x: u32, y: u32, value: Vec3) {
         if value.is_finite() {
             self.film.add_sample((y * self.width + x) as usize, value);
         } else {
-            self.invalid += 1;
+            *self.invalid += 1;
         }
     }
 }
 
 /// Runs the samples p = 0 .. spp × pixels (sample p / pixels of index p % pixels) in fixed chunks
-/// by index (never by thread), `wave` chunks at a time in parallel, each into a target of its own
-/// from `new_target`; `trace` runs one sample and returns its rays. `merge` receives the targets
-/// in chunk order, so what it sums does not depend on the number of threads.
+/// by index (never by thread), `wave` chunks at a time in parallel, each with a target of its own
+/// from `new_target` and the thread's way into `film`; `trace` runs one sample and returns its
+/// rays. `merge` receives the targets in chunk order, so what it sums does not depend on the
+/// number of threads (and the film's integer sums depend on nothing).
+#[allow(clippy::too_many_arguments)]
 fn for_each_chunk<T: Send>(
     tracer: &Tracer,
     s: &RenderSettings,
     wave: usize,
     progress: &(dyn Fn(u64) + Sync),
+    film: &SplatFilm,
     new_target: impl Fn() -> T + Sync,
-    trace: impl Fn(&mut T, u32, SampleStream) -> u64 + Sync,
+    trace: impl Fn(&mut T, &mut Splats, u32, SampleStream) -> u64 + Sync,
     mut merge: impl FnMut(T),
 ) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
@@ -325,14 +328,16 @@ fn for_each_chunk<T: Send>(
             .into_par_iter()
             .map(|c| {
                 let mut target = new_target();
+                let mut splats = film.lock();
                 let mut rays = 0;
                 let end = ((c + 1) * chunk).min(total);
                 for p in c * chunk..end {
                     let index = (p % pixels) as u32;
                     let sample = s.first_sample + (p / pixels) as u32;
                     let rng = SampleStream::new(index, sample, s.seed);
-                    rays += trace(&mut target, index, rng);
+                    rays += trace(&mut target, &mut splats, index, rng);
                 }
+                drop(splats);
                 tracer.count_rays(rays);
                 progress(end - c * chunk);
                 target
@@ -342,36 +347,39 @@ fn for_each_chunk<T: Send>(
     }
 }
 
-/// Light paths splat anywhere: every chunk adds to one shared fixed-point film.
+/// Light paths splat anywhere, into the threads' fixed-point film (`SplatFilm`).
 fn render_light(
     tracer: &Tracer,
     s: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FilmSums, u64) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let film = AtomicSums::new(w, h);
+    let threads = rayon::current_num_threads();
+    let film = SplatFilm::new(w, h, threads);
     let mut invalid = 0;
     for_each_chunk(
         tracer,
         s,
-        2 * rayon::current_num_threads(),
+        2 * threads,
         progress,
-        || ChunkSplats {
-            film: &film,
-            width: w,
-            invalid: 0,
-        },
+        &film,
+        || 0u64,
         // Light path p is sample p / pixels of path index p % pixels.
-        |target, _, rng| light::trace_light_path(tracer, s.max_depth, rng, target),
-        |f| invalid += f.invalid,
+        |dropped, splats, _, rng| {
+            let mut target = LightSplats {
+                film: splats,
+                width: w,
+                invalid: dropped,
+            };
+            light::trace_light_path(tracer, s.max_depth, rng, &mut target)
+        },
+        |dropped| invalid += dropped,
     );
     (film.into_sums(), invalid)
 }
 
-/// One chunk's share of a bdpt render: its view of the shared image, and its own strategy films
-/// when they are kept.
-struct BdptChunk<'a> {
-    film: &'a AtomicSums,
+/// One chunk's share of a bdpt render: its own strategy films when they are kept, and counts.
+struct BdptChunk {
     width: u32,
     invalid: u64,
     strategies: Option<StrategyFilms>,
@@ -381,21 +389,28 @@ struct BdptChunk<'a> {
     paths: bdpt::Subpaths,
 }
 
-impl bdpt::StrategyTarget for BdptChunk<'_> {
+/// A bdpt sample's contributions: into the film and the chunk's strategy films and counts.
+struct BdptSplats<'a, 'f> {
+    chunk: &'a mut BdptChunk,
+    film: &'a mut Splats<'f>,
+}
+
+impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
     fn add(&mut self, c: &bdpt::Contribution) {
         let weighted = c.value * c.weight;
+        let chunk = &mut *self.chunk;
         if !weighted.is_finite() {
-            self.invalid += 1;
+            chunk.invalid += 1;
             return;
         }
-        let p = (c.pixel.1 * self.width + c.pixel.0) as usize;
+        let p = (c.pixel.1 * chunk.width + c.pixel.0) as usize;
         self.film.add_sample(p, weighted);
         let i = bdpt::strategy_index(c.s, c.t);
-        if i >= self.counts.len() {
-            self.counts.resize(i + 1, 0);
+        if i >= chunk.counts.len() {
+            chunk.counts.resize(i + 1, 0);
         }
-        self.counts[i] += 1;
-        if let Some(st) = &mut self.strategies {
+        chunk.counts[i] += 1;
+        if let Some(st) = &mut chunk.strategies {
             st.weighted[i].pixels[p] += weighted;
             st.unweighted[i].pixels[p] += c.value;
         }
@@ -412,29 +427,32 @@ fn render_bdpt(
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FilmSums, u64) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let film = AtomicSums::new(w, h);
+    let threads = rayon::current_num_threads();
+    let film = SplatFilm::new(w, h, threads);
     let mut invalid = 0;
     let keep = strategies.is_some();
     // Strategy films are large: then one chunk per thread at a time.
-    let wave = rayon::current_num_threads() * if keep { 1 } else { 2 };
+    let wave = threads * if keep { 1 } else { 2 };
     for_each_chunk(
         tracer,
         s,
         wave,
         progress,
+        &film,
         || BdptChunk {
-            film: &film,
             width: w,
             invalid: 0,
             strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
             counts: Vec::new(),
             paths: bdpt::Subpaths::default(),
         },
-        |target, index, rng| {
-            let mut paths = std::mem::take(&mut target.paths);
+        |chunk, film, index, rng| {
+            let mut paths = std::mem::take(&mut chunk.paths);
             let (px, py) = (index % w, index / w);
-            let rays = bdpt::sample_pixel(tracer, s.max_depth, px, py, rng, &mut paths, target);
-            target.paths = paths;
+            let mut target = BdptSplats { chunk, film };
+            let rays =
+                bdpt::sample_pixel(tracer, s.max_depth, px, py, rng, &mut paths, &mut target);
+            target.chunk.paths = paths;
             rays
         },
         |f| {

@@ -20,7 +20,9 @@ pub fn fixed(v: f32) -> u64 {
     } else {
         v.clamp(0.0, MAX_SAMPLE_VALUE)
     };
-    (v as f64 * FIXED_ONE).floor() as u64
+    // v · 2^32 is exact in f64 and not negative, so the conversion's truncation is the floor
+    // (f64::floor is a library call on baseline x86-64, 9% of light tracing).
+    (v as f64 * FIXED_ONE) as u64
 }
 
 /// Adds one sample's value to one pixel's sums.
@@ -37,7 +39,10 @@ pub fn fixed_signed(v: f32) -> u64 {
     } else {
         v.clamp(-MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE)
     };
-    (v as f64 * FIXED_ONE).floor() as i64 as u64
+    let x = v as f64 * FIXED_ONE;
+    let t = x as i64;
+    // Truncation rounds negative values up: floor is one less where it did.
+    (if (t as f64) > x { t - 1 } else { t }) as u64
 }
 
 /// N sums per pixel, row-major, row 0 at the top; each a u64 of 32.32 fixed point that wraps
@@ -146,6 +151,76 @@ impl AtomicSums {
     }
 }
 
+/// Bytes of per-thread films a render may hold; past that its threads share one film of atomics.
+pub const PER_THREAD_FILMS_BUDGET: u64 = 512 << 20;
+
+/// The film that threads splat into at once. Integer sums are the same whatever adds them in
+/// whatever order, so this is a choice of speed against memory only: a film per worker thread
+/// (plain adds) where they fit in PER_THREAD_FILMS_BUDGET, else one shared film of atomics
+/// (18% slower light tracing on the Cornell box, one film whatever the number of threads).
+pub enum SplatFilm {
+    PerThread(Vec<std::sync::Mutex<FilmSums>>),
+    Shared(AtomicSums),
+}
+
+/// One thread's way into a `SplatFilm`, held for a chunk of samples.
+pub enum Splats<'a> {
+    Own(std::sync::MutexGuard<'a, FilmSums>),
+    Shared(&'a AtomicSums),
+}
+
+impl Splats<'_> {
+    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
+        match self {
+            Splats::Own(film) => film.add_sample(pixel, v),
+            Splats::Shared(film) => film.add_sample(pixel, v),
+        }
+    }
+}
+
+impl SplatFilm {
+    pub fn new(width: u32, height: u32, threads: usize) -> SplatFilm {
+        let bytes = width as u64 * height as u64 * 24 * threads as u64;
+        if bytes <= PER_THREAD_FILMS_BUDGET {
+            SplatFilm::PerThread(
+                (0..threads.max(1))
+                    .map(|_| std::sync::Mutex::new(FilmSums::new(width, height)))
+                    .collect(),
+            )
+        } else {
+            SplatFilm::Shared(AtomicSums::new(width, height))
+        }
+    }
+
+    /// The calling worker thread's film (rayon's thread index picks it; each is only ever
+    /// locked by its own thread, so the lock is never contended).
+    pub fn lock(&self) -> Splats<'_> {
+        match self {
+            SplatFilm::PerThread(films) => {
+                let i = rayon::current_thread_index().unwrap_or(0) % films.len();
+                Splats::Own(films[i].lock().unwrap_or_else(|e| e.into_inner()))
+            }
+            SplatFilm::Shared(film) => Splats::Shared(film),
+        }
+    }
+
+    pub fn into_sums(self) -> FilmSums {
+        match self {
+            SplatFilm::PerThread(films) => {
+                let mut films = films
+                    .into_iter()
+                    .map(|f| f.into_inner().unwrap_or_else(|e| e.into_inner()));
+                let mut total = films.next().unwrap_or_else(|| FilmSums::new(0, 0));
+                for f in films {
+                    total.add(&f);
+                }
+                total
+            }
+            SplatFilm::Shared(film) => film.into_sums(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -159,6 +234,10 @@ mod tests {
             assert_eq!(fixed(v), (whole as u64) << 32 | lo as u64, "{v}");
         }
         assert_eq!(fixed(-1.0), 0);
+        for v in [-0.3f32, -1.0, -2.5, 0.3, -1e-9, -7.75] {
+            let floor = (v as f64 * FIXED_ONE).floor() as i64;
+            assert_eq!(fixed_signed(v) as i64, floor, "{v}");
+        }
         assert_eq!(fixed(f32::NAN), 0);
         assert_eq!(fixed(f32::INFINITY), fixed(MAX_SAMPLE_VALUE));
     }
@@ -181,5 +260,22 @@ mod tests {
             atomic.add_sample(0, *v);
         }
         assert_eq!(atomic.into_sums(), whole);
+    }
+
+    #[test]
+    fn per_thread_and_shared_films_hold_the_same_sums() {
+        use rayon::prelude::*;
+        let splat = |film: &SplatFilm| {
+            (0..20_000u32).into_par_iter().for_each(|i| {
+                let v = Vec3::new(i as f32 * 1e-3, 1.0 / (i + 1) as f32, (i % 13) as f32);
+                film.lock().add_sample((i * 7919 % 64) as usize, v);
+            })
+        };
+        let own = SplatFilm::new(8, 8, rayon::current_num_threads());
+        assert!(matches!(own, SplatFilm::PerThread(_)));
+        let shared = SplatFilm::Shared(AtomicSums::new(8, 8));
+        splat(&own);
+        splat(&shared);
+        assert_eq!(own.into_sums(), shared.into_sums());
     }
 }
