@@ -62,6 +62,11 @@ impl Prim<'_> {
 
 /// A complete glTF document for `p`: accessor 0 is POSITION, then indices, then TEXCOORD_0.
 fn gltf_json(p: &Prim) -> Value {
+    gltf_parts(p).0
+}
+
+/// `gltf_json`'s document and the bytes of its one buffer.
+fn gltf_parts(p: &Prim) -> (Value, Vec<u8>) {
     let mut bin = Vec::new();
     let mut views = Vec::new();
     let mut accessors = Vec::new();
@@ -126,7 +131,7 @@ fn gltf_json(p: &Prim) -> Value {
     if let Some(i) = indices {
         primitive["indices"] = json!(i);
     }
-    json!({
+    let doc = json!({
         "asset": {"version": "2.0", "generator": "pathwave tests/bad_input.rs"},
         "scene": 0,
         "scenes": [{"nodes": [0]}],
@@ -138,7 +143,34 @@ fn gltf_json(p: &Prim) -> Value {
             "byteLength": bin.len(),
             "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))
         }]
-    })
+    });
+    (doc, bin)
+}
+
+/// A GLB container of `doc` (its buffer 0 the BIN chunk, `bin`), chunk lengths as given.
+fn glb(doc: &Value, bin: &[u8], json_len: Option<u32>, bin_len: Option<u32>) -> Vec<u8> {
+    let mut doc = doc.clone();
+    doc["buffers"] = json!([{"byteLength": bin.len()}]);
+    let mut text = serde_json::to_vec(&doc).unwrap();
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + text.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&json_len.unwrap_or(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&bin_len.unwrap_or(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
 }
 
 fn write_json(dir: &Path, name: &str, doc: &Value) -> PathBuf {
@@ -1100,4 +1132,297 @@ fn an_environment_maps_bad_texels_become_zero_with_a_warning_that_counts_them() 
     );
     let image = Film::load_exr(&out.join("image.exr")).unwrap();
     assert!(image.pixels.iter().all(|p| p.is_finite()));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Accessors, containers and required extensions (issue 18)
+// ---------------------------------------------------------------------------------------------
+
+/// The triangle with `edit` applied to its document is refused, naming each of `needles`.
+fn assert_edit_rejected(name: &str, edit: impl FnOnce(&mut Value), needles: &[&str]) {
+    let (dir, out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    edit(&mut doc);
+    let scene = write_json(dir.path(), name, &doc);
+    assert_rejected(&scene, &out, needles);
+}
+
+#[test]
+fn accessors_of_the_wrong_type_component_or_normalisation() {
+    assert_edit_rejected(
+        "position_vec2.gltf",
+        |d| d["accessors"][0]["type"] = json!("VEC2"),
+        &["POSITION (accessor 0)", "type Vec2 is not allowed"],
+    );
+    assert_edit_rejected(
+        "position_u16.gltf",
+        |d| d["accessors"][0]["componentType"] = json!(5123),
+        &["POSITION (accessor 0)", "component type U16 is not allowed"],
+    );
+    assert_edit_rejected(
+        "position_normalized.gltf",
+        |d| d["accessors"][0]["normalized"] = json!(true),
+        &["POSITION", "must not be normalized"],
+    );
+    assert_edit_rejected(
+        "indices_float.gltf",
+        |d| d["accessors"][1]["componentType"] = json!(5126),
+        &["indices (accessor 1)", "component type F32 is not allowed"],
+    );
+    // Texture coordinates as unsigned bytes must be normalized.
+    assert_edit_rejected(
+        "uv_u8.gltf",
+        |d| {
+            d["accessors"]
+                .as_array_mut()
+                .unwrap()
+                .push(json!({"bufferView": 0, "componentType": 5121, "count": 3, "type": "VEC2"}));
+            d["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(2);
+        },
+        &["TEXCOORD", "U8 components must be normalized"],
+    );
+}
+
+#[test]
+fn accessors_that_overrun_their_view_or_buffer() {
+    assert_edit_rejected(
+        "count_too_large.gltf",
+        |d| d["accessors"][0]["count"] = json!(100),
+        &[
+            "POSITION (accessor 0)",
+            "100 elements",
+            "buffer view 0 has 36",
+        ],
+    );
+    assert_edit_rejected(
+        "count_zero.gltf",
+        |d| d["accessors"][0]["count"] = json!(0),
+        &["POSITION", "count 0"],
+    );
+    assert_edit_rejected(
+        "offset_past_view.gltf",
+        |d| d["accessors"][0]["byteOffset"] = json!(8),
+        &["POSITION", "from byteOffset 8", "buffer view 0 has 36"],
+    );
+    assert_edit_rejected(
+        "offset_misaligned.gltf",
+        |d| d["accessors"][0]["byteOffset"] = json!(2),
+        &[
+            "POSITION",
+            "byteOffset 2 is not a multiple of its component size 4",
+        ],
+    );
+    assert_edit_rejected(
+        "view_past_buffer.gltf",
+        |d| d["bufferViews"][0]["byteLength"] = json!(4000),
+        &["buffer view 0 spans bytes 0..4000 of buffer 0"],
+    );
+    assert_edit_rejected(
+        "stride_too_small.gltf",
+        |d| d["bufferViews"][0]["byteStride"] = json!(8),
+        &["byteStride 8 of buffer view 0"],
+    );
+    assert_edit_rejected(
+        "stride_past_view.gltf",
+        |d| d["bufferViews"][0]["byteStride"] = json!(16),
+        &["stride 16", "buffer view 0 has 36"],
+    );
+    assert_edit_rejected(
+        "indices_strided.gltf",
+        |d| d["bufferViews"][1]["byteStride"] = json!(4),
+        &["indices", "byteStride, which index data may not have"],
+    );
+}
+
+#[test]
+fn sparse_accessors_are_checked() {
+    // A sparse POSITION accessor over the triangle, its indices and values in view 1 (the
+    // u16 index data 0, 1, 2) and view 0 (the positions).
+    let sparse = |count: usize, index_offset: usize| {
+        json!({"count": count,
+               "indices": {"bufferView": 1, "byteOffset": index_offset, "componentType": 5123},
+               "values": {"bufferView": 0}})
+    };
+    assert_edit_rejected(
+        "sparse_count.gltf",
+        |d| d["accessors"][0]["sparse"] = sparse(4, 0),
+        &[
+            "POSITION",
+            "sparse count 4 is not between 1 and the accessor's 3",
+        ],
+    );
+    assert_edit_rejected(
+        "sparse_indices_overrun.gltf",
+        |d| d["accessors"][0]["sparse"] = sparse(3, 2),
+        &[
+            "POSITION",
+            "3 sparse indices of 2 bytes from byteOffset 2 overrun buffer view 1",
+        ],
+    );
+    assert_edit_rejected(
+        "sparse_index_past_count.gltf",
+        |d| {
+            d["accessors"][0]["count"] = json!(2);
+            d["accessors"][0]["sparse"] = sparse(2, 2);
+        },
+        &[
+            "POSITION",
+            "sparse index 2 (entry 1) is past the accessor's 2 elements",
+        ],
+    );
+    // A good sparse accessor still loads.
+    let (dir, _) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["accessors"][0]["sparse"] = sparse(3, 0);
+    let scene = write_json(dir.path(), "sparse_ok.gltf", &doc);
+    Scene::load(&scene, 8, 8).expect("a valid sparse accessor");
+}
+
+#[test]
+fn a_required_extension_pathwave_lacks_is_refused() {
+    assert_edit_rejected(
+        "draco.gltf",
+        |d| {
+            d["extensionsUsed"] = json!(["KHR_draco_mesh_compression"]);
+            d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"]);
+        },
+        &["requires KHR_draco_mesh_compression (extensionsRequired)"],
+    );
+    // One the gltf crate knows and pathwave does not.
+    assert_edit_rejected(
+        "unlit.gltf",
+        |d| {
+            d["extensionsUsed"] = json!(["KHR_materials_unlit"]);
+            d["extensionsRequired"] = json!(["KHR_materials_unlit"]);
+        },
+        &["requires KHR_materials_unlit (extensionsRequired)"],
+    );
+    // One pathwave reads and the gltf crate does not list: accepted.
+    let (dir, _) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["extensionsUsed"] = json!(["KHR_materials_volume", "KHR_materials_transmission"]);
+    doc["extensionsRequired"] = json!(["KHR_materials_volume", "KHR_materials_transmission"]);
+    let scene = write_json(dir.path(), "volume_required.gltf", &doc);
+    Scene::load(&scene, 8, 8).expect("KHR_materials_volume is supported");
+    // Used but not required: a warning, and the scene loads.
+    let (dir, _) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["extensionsUsed"] = json!(["EXT_unknown_thing"]);
+    let scene = write_json(dir.path(), "used.gltf", &doc);
+    let s = Scene::load(&scene, 8, 8).unwrap();
+    assert!(
+        s.warnings.iter().any(|w| w.contains("EXT_unknown_thing")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn non_finite_attributes_are_dropped_with_a_count() {
+    let (dir, out) = workspace();
+    let uvs = [[f32::NAN, 0.0], [1.0, f32::INFINITY], [0.0, 1.0]];
+    let (mut doc, mut bin) = gltf_parts(&Prim {
+        uvs: Some(&uvs),
+        ..Prim::triangle()
+    });
+    // NORMAL: one NaN of three.
+    let start = bin.len();
+    for n in [[0.0f32, 0.0, 1.0], [f32::NAN, 0.0, 1.0], [0.0, 0.0, 1.0]] {
+        for c in n {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    doc["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 0, "byteOffset": start, "byteLength": 36}));
+    doc["accessors"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"bufferView": 3, "componentType": 5126, "count": 3, "type": "VEC3"}));
+    doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(3);
+    doc["buffers"] = json!([{
+        "byteLength": bin.len(),
+        "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))
+    }]);
+    let scene = write_json(dir.path(), "nan_attributes.gltf", &doc);
+    let s = Scene::load(&scene, 8, 8).unwrap();
+    let said = |needle: &str| s.warnings.iter().any(|w| w.contains(needle));
+    assert!(said("1 NORMAL values are not finite"), "{:?}", s.warnings);
+    assert!(
+        said("2 TEXCOORD_0 values are not finite"),
+        "{:?}",
+        s.warnings
+    );
+    assert!(s.normals.iter().all(|n| n.is_finite()));
+    assert!(s.uvs.iter().all(|u| u.is_finite()));
+    // And it renders a finite image, with the warning on the command line.
+    let o = cli_render(&scene, &out.join("nan.exr"), 8, 8);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("NORMAL values are not finite"));
+    let film = pathwave::film::Film::load_exr(&out.join("nan.exr")).unwrap();
+    assert!(film.pixels.iter().all(|p| p.is_finite()));
+}
+
+#[test]
+fn glb_containers_with_bad_chunk_lengths_and_bad_data_uris() {
+    let (dir, out) = workspace();
+    let (doc, bin) = gltf_parts(&Prim::triangle());
+    let good = dir.path().join("good.glb");
+    std::fs::write(&good, glb(&doc, &bin, None, None)).unwrap();
+    Scene::load(&good, 8, 8).expect("a well-formed GLB");
+
+    let cases: [(&str, Vec<u8>); 4] = [
+        (
+            "json_chunk_too_long.glb",
+            glb(&doc, &bin, Some(1 << 20), None),
+        ),
+        (
+            "bin_chunk_too_long.glb",
+            glb(&doc, &bin, None, Some(1 << 20)),
+        ),
+        ("truncated.glb", {
+            let g = glb(&doc, &bin, None, None);
+            g[..g.len() - 20].to_vec()
+        }),
+        ("header_only.glb", b"glTF\x02\0\0\0\x0c\0\0\0".to_vec()),
+    ];
+    for (name, bytes) in cases {
+        let path = dir.path().join(name);
+        std::fs::write(&path, bytes).unwrap();
+        let message = load_error(&path);
+        println!("{name}: {message}");
+        assert!(message.contains(name), "{name}: {message}");
+        let o = cli_render(&path, &out.join("x.exr"), 8, 8);
+        assert_cli_fails(&o, &out, &[name]);
+    }
+
+    // A data URI that is not base64, and one of another media type.
+    let mut d = doc.clone();
+    d["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@not base64@@@");
+    let path = write_json(dir.path(), "bad_base64.gltf", &d);
+    assert_rejected(&path, &out, &["buffer 0", "cannot load its data"]);
+    let mut d = doc.clone();
+    d["buffers"][0]["uri"] = json!("data:text/plain,hello");
+    let path = write_json(dir.path(), "not_a_buffer_uri.gltf", &d);
+    assert_rejected(&path, &out, &["buffer 0"]);
+}
+
+#[test]
+fn node_cycles_and_deep_hierarchies_are_refused() {
+    assert_edit_rejected(
+        "cycle.gltf",
+        |d| d["nodes"] = json!([{"mesh": 0, "children": [1]}, {"children": [0]}]),
+        &["a cycle?"],
+    );
+    // A chain 300 deep (no cycle) passes the depth the loader takes as one.
+    assert_edit_rejected(
+        "deep.gltf",
+        |d| {
+            let mut nodes: Vec<Value> = (0..300).map(|i| json!({"children": [i + 1]})).collect();
+            nodes.push(json!({"mesh": 0}));
+            d["nodes"] = json!(nodes);
+        },
+        &["nested more than 256 levels"],
+    );
 }

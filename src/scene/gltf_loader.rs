@@ -56,8 +56,20 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         message,
     };
     check_position_accessors(&bytes).map_err(gltf_err)?;
-    let gltf::Gltf { document, mut blob } =
-        gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_err(describe_gltf_error(&e)))?;
+    let gltf::Gltf { document, mut blob } = match gltf::Gltf::from_slice(&bytes) {
+        // The gltf crate refuses required extensions it does not itself know, among them
+        // KHR_materials_volume, which pathwave reads: where nothing else is wrong, read the file
+        // again and let pathwave's own check of extensionsRequired (below) decide.
+        Err(gltf::Error::Validation(list))
+            if list.iter().all(|(path, e)| {
+                required_extension(path, e).is_some_and(|x| SUPPORTED_EXTENSIONS.contains(&x))
+            }) =>
+        {
+            gltf::Gltf::from_slice_without_validation(&bytes)
+                .map_err(|e| gltf_err(describe_gltf_error(&e)))?
+        }
+        other => other.map_err(|e| gltf_err(describe_gltf_error(&e)))?,
+    };
     let base = path.parent();
     let mut buffers = Vec::new();
     for buffer in document.buffers() {
@@ -90,6 +102,17 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         uses_uv1: false,
         punctual: Vec::new(),
     };
+    // The spec: a loader must refuse a file that requires an extension it does not support.
+    let required: Vec<&str> = document
+        .extensions_required()
+        .filter(|e| !SUPPORTED_EXTENSIONS.contains(e))
+        .collect();
+    if !required.is_empty() {
+        return Err(gltf_err(format!(
+            "the file requires {} (extensionsRequired), which pathwave does not support",
+            required.join(", ")
+        )));
+    }
     for ext in document.extensions_used() {
         if !SUPPORTED_EXTENSIONS.contains(&ext) {
             loader
@@ -153,6 +176,19 @@ fn check_position_accessors(bytes: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// The extension a validation error says is required and unknown to the gltf crate.
+fn required_extension<'p>(
+    path: &'p gltf::json::Path,
+    e: &gltf::json::validation::Error,
+) -> Option<&'p str> {
+    // The path reads `extensionsRequired[i] = "NAME"`.
+    let p = path.as_str();
+    if !p.starts_with("extensionsRequired[") || *e != gltf::json::validation::Error::Unsupported {
+        return None;
+    }
+    p.split('"').nth(1)
+}
+
 /// gltf's own messages already name the JSON line and column or the invalid element.
 fn describe_gltf_error(e: &gltf::Error) -> String {
     match e {
@@ -160,7 +196,12 @@ fn describe_gltf_error(e: &gltf::Error) -> String {
         gltf::Error::Validation(list) => {
             let items: Vec<String> = list
                 .iter()
-                .map(|(path, err)| format!("{}: {err}", path.as_str()))
+                .map(|(path, err)| match required_extension(path, err) {
+                    Some(x) => format!(
+                        "the file requires {x} (extensionsRequired), which pathwave does not support"
+                    ),
+                    None => format!("{}: {err}", path.as_str()),
+                })
                 .collect();
             format!("invalid glTF: {}", items.join("; "))
         }
@@ -655,6 +696,26 @@ impl Loader<'_> {
                 "{label}: morph targets are not supported; the base shape is used"
             ));
         }
+        // Every accessor is checked before the reader trusts it.
+        {
+            use super::accessors::{self, COLOR, INDICES, NORMAL, POSITION, TANGENT, TEXCOORD};
+            use gltf::Semantic;
+            let uses = [
+                (prim.get(&Semantic::Positions), &POSITION),
+                (prim.get(&Semantic::Normals), &NORMAL),
+                (prim.get(&Semantic::Tangents), &TANGENT),
+                (prim.get(&Semantic::TexCoords(0)), &TEXCOORD),
+                (prim.get(&Semantic::TexCoords(1)), &TEXCOORD),
+                (prim.get(&Semantic::Colors(0)), &COLOR),
+                (prim.indices(), &INDICES),
+            ];
+            for (acc, usage) in uses {
+                if let Some(acc) = acc {
+                    accessors::check(&acc, usage, &self.buffers)
+                        .map_err(|m| self.err(format!("{label}: {m}")))?;
+                }
+            }
+        }
         let buffers = &self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
         let positions: Vec<Vec3> = reader
@@ -669,20 +730,57 @@ impl Loader<'_> {
             )));
         }
         let vertex_count = positions.len();
-        let normals: Option<Vec<Vec3>> =
-            reader.read_normals().map(|it| it.map(Vec3::from).collect());
-        let uvs: Option<Vec<Vec2>> = reader
-            .read_tex_coords(0)
-            .map(|it| it.into_f32().map(Vec2::from).collect());
-        let uvs1: Option<Vec<Vec2>> = reader
-            .read_tex_coords(1)
-            .map(|it| it.into_f32().map(Vec2::from).collect());
-        let colors: Option<Vec<Vec4>> = reader
-            .read_colors(0)
-            .map(|it| it.into_rgba_f32().map(Vec4::from).collect());
+        // Non-finite values are dropped, counted in a warning: a normal or tangent becomes 0
+        // (the geometric normal is used), a texture coordinate 0, a colour white.
+        let mut dropped: Vec<(&str, usize)> = Vec::new();
+        let mut finite = |name: &'static str, v: Vec<Vec4>, fallback: Vec4| -> Vec<Vec4> {
+            let bad = v.iter().filter(|x| !x.is_finite()).count();
+            if bad == 0 {
+                return v;
+            }
+            dropped.push((name, bad));
+            v.into_iter()
+                .map(|x| if x.is_finite() { x } else { fallback })
+                .collect()
+        };
+        let normals: Option<Vec<Vec3>> = reader.read_normals().map(|it| {
+            let v = it.map(|n| Vec3::from(n).extend(0.0)).collect();
+            finite("NORMAL", v, Vec4::ZERO)
+                .into_iter()
+                .map(Vec4::truncate)
+                .collect()
+        });
+        let uvs: Option<Vec<Vec2>> = reader.read_tex_coords(0).map(|it| {
+            let v = it
+                .into_f32()
+                .map(|t| Vec4::new(t[0], t[1], 0.0, 0.0))
+                .collect();
+            finite("TEXCOORD_0", v, Vec4::ZERO)
+                .into_iter()
+                .map(|t| t.truncate().truncate())
+                .collect()
+        });
+        let uvs1: Option<Vec<Vec2>> = reader.read_tex_coords(1).map(|it| {
+            let v = it
+                .into_f32()
+                .map(|t| Vec4::new(t[0], t[1], 0.0, 0.0))
+                .collect();
+            finite("TEXCOORD_1", v, Vec4::ZERO)
+                .into_iter()
+                .map(|t| t.truncate().truncate())
+                .collect()
+        });
+        let colors: Option<Vec<Vec4>> = reader.read_colors(0).map(|it| {
+            finite(
+                "COLOR_0",
+                it.into_rgba_f32().map(Vec4::from).collect(),
+                Vec4::ONE,
+            )
+        });
         let tangents: Option<Vec<Vec4>> = reader
             .read_tangents()
-            .map(|it| it.map(Vec4::from).collect());
+            .map(|it| finite("TANGENT", it.map(Vec4::from).collect(), Vec4::ZERO));
+
         for (name, len) in [
             ("NORMAL", normals.as_ref().map(Vec::len)),
             ("TANGENT", tangents.as_ref().map(Vec::len)),
@@ -708,6 +806,11 @@ impl Loader<'_> {
             )));
         }
         let triangles = assemble_triangles(mode, &indices);
+        for (name, n) in dropped {
+            self.warn(format!(
+                "{label}: {n} {name} values are not finite numbers; they are dropped"
+            ));
+        }
 
         // World space. Normals use the inverse transpose; a mirroring transform flips winding.
         let normal_matrix = Mat3::from_mat4(world).inverse().transpose();

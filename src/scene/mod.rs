@@ -1,5 +1,6 @@
 //! The scene model every backend shares: flattened triangles, materials, emitters, a camera.
 
+mod accessors;
 pub mod camera;
 pub mod emitters;
 pub mod environment;
