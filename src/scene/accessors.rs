@@ -115,7 +115,7 @@ pub fn check(
                     view.index()
                 ))
             }
-            Some(s) if s < element || s > 252 || s % 4 != 0 => {
+            Some(s) if s < element || s > 252 || !s.is_multiple_of(4) => {
                 return Err(format!(
                     "{at}: byteStride {s} of buffer view {} is not a multiple of 4 between {element} (the element) and 252",
                     view.index()
@@ -123,7 +123,7 @@ pub fn check(
             }
             Some(s) => s,
         };
-        if acc.offset() % component != 0 {
+        if !acc.offset().is_multiple_of(component) {
             return Err(format!(
                 "{at}: byteOffset {} is not a multiple of its component size {component}",
                 acc.offset()
