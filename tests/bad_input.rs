@@ -104,7 +104,7 @@ fn gltf_parts(p: &Prim) -> (Value, Vec<u8>) {
             bin.extend_from_slice(&i.to_le_bytes());
         }
         views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": bin.len() - start, "target": 34963}));
-        while bin.len() % 4 != 0 {
+        while !bin.len().is_multiple_of(4) {
             bin.push(0);
         }
         accessors.push(json!({
@@ -152,11 +152,11 @@ fn glb(doc: &Value, bin: &[u8], json_len: Option<u32>, bin_len: Option<u32>) -> 
     let mut doc = doc.clone();
     doc["buffers"] = json!([{"byteLength": bin.len()}]);
     let mut text = serde_json::to_vec(&doc).unwrap();
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + text.len() + 8 + bin.len();

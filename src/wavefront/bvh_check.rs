@@ -49,7 +49,7 @@ pub fn trace_random_rays(
     let bounds = scene.bounds();
     let c = bounds.center();
     data.params.scene_sphere = [c.x, c.y, c.z, 0.5 * bounds.extent().length()];
-    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
+    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh)?;
     let sources = TableSources {
         data: &data,
         textures: &scene.textures,

@@ -247,8 +247,18 @@ pub const LEAF_BIT: u32 = 1 << 31;
 pub const EMPTY_CHILD: u32 = LEAF_BIT;
 const _: () = assert!(crate::bvh::MAX_LEAF < 16, "a leaf's count has 4 bits");
 
-/// The GPU's 4-wide BVH of `bvh`, root first, and its depth in wide nodes.
-pub fn wide_bvh(bvh: &Bvh) -> (Vec<GpuWideNode>, u32) {
+/// Triangles a leaf reference can address (27 bits beside the leaf bit and the count).
+pub const MAX_WIDE_BVH_TRIANGLES: usize = 1 << 27;
+
+/// The GPU's 4-wide BVH of `bvh`, root first, and its depth in wide nodes; an error for more
+/// triangles than its leaf references address.
+pub fn wide_bvh(bvh: &Bvh) -> crate::Result<(Vec<GpuWideNode>, u32)> {
+    if bvh.triangles.len() > MAX_WIDE_BVH_TRIANGLES {
+        return Err(crate::Error::Settings(format!(
+            "the scene has {} triangles; the wavefront's BVH addresses at most {MAX_WIDE_BVH_TRIANGLES} (render it with --backend cpu)",
+            bvh.triangles.len()
+        )));
+    }
     let nodes = &bvh.nodes;
     let area = |i: usize| {
         let e = glam::Vec3::from(nodes[i].max) - glam::Vec3::from(nodes[i].min);
@@ -298,10 +308,7 @@ pub fn wide_bvh(bvh: &Bvh) -> (Vec<GpuWideNode>, u32) {
             node.max_y[k] = n.max[1];
             node.max_z[k] = n.max[2];
             node.children[k] = if n.is_leaf() {
-                assert!(
-                    n.left_or_first < 1 << 27,
-                    "too many triangles for a leaf reference"
-                );
+                // Below 2^27: checked above (a leaf's first triangle is a triangle index).
                 LEAF_BIT | n.left_or_first << 4 | n.count
             } else {
                 order.push(c);
@@ -313,7 +320,7 @@ pub fn wide_bvh(bvh: &Bvh) -> (Vec<GpuWideNode>, u32) {
         w += 1;
     }
     let depth = level.into_iter().max().unwrap_or(1);
-    (out, depth)
+    Ok((out, depth))
 }
 
 /// Bytes of one bdpt subpath vertex in the vertex buffer.
@@ -734,7 +741,7 @@ mod tests {
         };
         for n in [1, 5, 300, 2000] {
             let bvh = crate::bvh::build(&(0..n).map(tri).collect::<Vec<_>>());
-            let (wide, depth) = wide_bvh(&bvh);
+            let (wide, depth) = wide_bvh(&bvh).unwrap();
             assert!(
                 depth <= bvh.depth() + 1,
                 "{depth} wide levels for {}",

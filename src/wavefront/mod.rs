@@ -123,7 +123,7 @@ impl<'g> Wavefront<'g> {
         // The scene, uploaded once; the path state, structure of arrays; the films.
         let mut data = SceneData::new(scene, bvh, plan.max_depth, settings.seed);
         data.params.paths_in_flight = plan.capacity;
-        let (wide_nodes, wide_depth) = layout::wide_bvh(bvh);
+        let (wide_nodes, wide_depth) = layout::wide_bvh(bvh)?;
         let sources = TableSources {
             data: &data,
             textures: &scene.textures,
