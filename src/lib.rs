@@ -15,6 +15,7 @@ pub mod bsdf;
 pub mod bvh;
 pub mod error;
 pub mod film;
+pub mod fuzz;
 pub mod gpu;
 pub mod progressive;
 pub mod reference;

@@ -62,6 +62,9 @@ pub const INDICES: Usage = Usage {
 
 /// The most elements an accessor may hold (2^31: more than any buffer glTF can address holds).
 const MAX_COUNT: usize = 1 << 31;
+/// The most elements of an accessor without a buffer view (all zeros but for sparse values):
+/// its size comes from no file, so a count alone could ask for any amount of memory.
+const MAX_ZERO_COUNT: usize = 1 << 24;
 
 /// `buffers` are the loaded buffers (each at least its declared byteLength).
 pub fn check(
@@ -105,6 +108,11 @@ pub fn check(
     }
     let component = data.size();
     let element = component * dims.multiplicity();
+    if acc.view().is_none() && count > MAX_ZERO_COUNT {
+        return Err(format!(
+            "{at}: {count} elements without a buffer view (at most {MAX_ZERO_COUNT})"
+        ));
+    }
     if let Some(view) = acc.view() {
         let span = view_span(&view, buffers, &at)?;
         let stride = match view.stride() {

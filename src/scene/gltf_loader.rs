@@ -47,6 +47,8 @@ struct Loader<'a> {
     /// Some texture reads TEXCOORD_1: every vertex gets one.
     uses_uv1: bool,
     punctual: Vec<PunctualLight>,
+    /// Why each image cannot be read, where its JSON says so (the gltf crate would panic).
+    unusable_images: Vec<Option<&'static str>>,
 }
 
 pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
@@ -101,6 +103,16 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         height,
         uses_uv1: false,
         punctual: Vec::new(),
+        unusable_images: document
+            .as_json()
+            .images
+            .iter()
+            .map(|i| match (&i.buffer_view, &i.uri, &i.mime_type) {
+                (None, None, _) => Some("it has neither a uri nor a bufferView"),
+                (Some(_), _, None) => Some("it is in a bufferView without a mimeType"),
+                _ => None,
+            })
+            .collect(),
     };
     // The spec: a loader must refuse a file that requires an extension it does not support.
     let required: Vec<&str> = document
@@ -450,6 +462,12 @@ impl Loader<'_> {
     /// it cannot read is a warning.
     fn load_texture(&mut self, tex: &gltf::Texture, srgb: bool, what: &str) -> Result<Option<u32>> {
         let label = format!("texture {} (image {})", tex.index(), tex.source().index());
+        if let Some(Some(why)) = self.unusable_images.get(tex.source().index()) {
+            self.warn(format!(
+                "{label}: cannot read the image ({why}); the {what} factor is used alone"
+            ));
+            return Ok(None);
+        }
         let data = match gltf::image::Data::from_source(
             tex.source().source(),
             self.path.parent(),
