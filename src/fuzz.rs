@@ -296,7 +296,9 @@ pub fn mutate(rng: &mut Rng, seed: &Seed) -> Vec<Mutation> {
                     let bytes = if rng.below(2) == 0 {
                         rng.pick(&words).to_le_bytes().to_vec()
                     } else {
-                        (0..1 + rng.below(8)).map(|_| rng.next_u64() as u8).collect()
+                        (0..1 + rng.below(8))
+                            .map(|_| rng.next_u64() as u8)
+                            .collect()
                     };
                     let offset = rng.below(len_of(file).max(1)) & !3;
                     Mutation::Patch {

@@ -327,6 +327,8 @@ struct RenderStats<'a> {
     rays_traced: u64,
     rays_per_second: f64,
     invalid_samples: u64,
+    /// Film adds past the fixed-point range (film::sums), clamped or wrapped.
+    saturated: u64,
     threads: usize,
     warnings: &'a [String],
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -515,6 +517,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         }],
         wall_seconds: 0.0,
         invalid_samples: 0,
+        saturated: 0,
     });
 
     let resumed = match &args.resume {
@@ -553,6 +556,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             st.sums = p.sums;
             st.aovs = p.aovs;
             st.invalid_samples = p.info.invalid_samples;
+            st.saturated = p.info.saturated;
             (p.info.wall_seconds, st)
         }
         None => (
@@ -578,6 +582,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             samples: [first_sample, st.done],
             wall_seconds: previous_wall + t0.elapsed().as_secs_f64(),
             invalid_samples: st.invalid_samples,
+            saturated: st.saturated,
             ..info.clone()
         },
         sums: st.sums.clone(),
@@ -685,6 +690,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         seconds: state.seconds,
         samples: state.samples,
         invalid_samples: state.invalid_samples,
+        saturated: state.saturated,
         strategies: state.strategies,
     };
     Report {
@@ -718,6 +724,15 @@ struct Report<'a> {
 impl Report<'_> {
     fn print(&self, r: &render::Rendered) -> Result<()> {
         let (args, scene) = (self.args, self.scene);
+        if r.saturated > 0 {
+            eprintln!(
+                "warning: {} film adds passed the fixed-point range (one sample's value 2^31, a \
+                 pixel's sum over its samples 2^32) and were clamped or wrapped: the image is \
+                 wrong where they landed: render fewer samples per pixel, or scale the scene's \
+                 emission down",
+                r.saturated
+            );
+        }
         let spp = self.samples.end - self.samples.start;
         eprintln!(
             "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
@@ -759,6 +774,7 @@ impl Report<'_> {
             rays_traced: r.rays,
             rays_per_second: r.rays_per_second(),
             invalid_samples: r.invalid_samples,
+            saturated: r.saturated,
             threads: rayon::current_num_threads(),
             warnings: &scene.warnings,
             gpu: self.gpu,

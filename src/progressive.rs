@@ -37,6 +37,7 @@ pub struct State {
     pub rays: u64,
     pub samples: u64,
     pub invalid_samples: u64,
+    pub saturated: u64,
     pub strategies: Vec<StrategyCount>,
     /// Rendering time of this process's steps.
     pub seconds: f64,
@@ -52,6 +53,7 @@ impl State {
             rays: 0,
             samples: 0,
             invalid_samples: 0,
+            saturated: 0,
             strategies: Vec::new(),
             seconds: 0.0,
         }
@@ -66,6 +68,7 @@ impl State {
         self.rays += r.rays;
         self.samples += r.samples;
         self.invalid_samples += r.invalid_samples;
+        self.saturated += r.saturated;
         for b in &r.strategies {
             match self
                 .strategies

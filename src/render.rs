@@ -99,6 +99,9 @@ pub struct Rendered {
     pub samples: u64,
     /// Samples whose estimate was not finite and was dropped (a bug if ever non-zero).
     pub invalid_samples: u64,
+    /// Film adds (per channel) that passed the fixed-point range and were clamped or wrapped
+    /// (`film::sums`): the image is wrong there; 0 unless a pixel sums more than 2^32.
+    pub saturated: u64,
     /// bdpt: how many connections of each strategy gave a contribution (empty otherwise).
     pub strategies: Vec<StrategyCount>,
 }
@@ -204,7 +207,7 @@ fn render_cpu_with(
     let tracer = Tracer::new(scene, bvh);
     let start = Instant::now();
     let mut counts = Vec::new();
-    let (sums, invalid) = match settings.integrator {
+    let (sums, (invalid, saturated)) = match settings.integrator {
         Integrator::Path => render_path(&tracer, settings, progress),
         Integrator::Light => render_light(&tracer, settings, progress),
         Integrator::Bdpt => render_bdpt(&tracer, settings, strategies, &mut counts, progress),
@@ -217,9 +220,13 @@ fn render_cpu_with(
         seconds: start.elapsed().as_secs_f64(),
         samples: settings.spp as u64 * cam.width as u64 * cam.height as u64,
         invalid_samples: invalid,
+        saturated,
         strategies: strategy_counts(&counts, settings.max_depth),
     })
 }
+
+/// Samples dropped as not finite, and film adds that saturated.
+type Dropped = (u64, u64);
 
 /// A bdpt render on the CPU with the film of every strategy (`--bdpt-strategies`).
 pub fn render_cpu_strategies(
@@ -250,15 +257,15 @@ fn render_path(
     tracer: &Tracer,
     s: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
-) -> (FilmSums, u64) {
+) -> (FilmSums, Dropped) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let mut film = FilmSums::new(w, h);
-    let invalid: u64 = film
+    let dropped = film
         .sums
         .par_chunks_mut(w as usize)
         .enumerate()
         .map(|(y, row)| {
-            let (mut rays, mut invalid) = (0u64, 0u64);
+            let (mut rays, mut invalid, mut saturated) = (0u64, 0u64, 0u64);
             for (x, out) in row.iter_mut().enumerate() {
                 let index = y as u32 * w + x as u32;
                 for sample in s.first_sample..s.first_sample + s.spp {
@@ -266,7 +273,7 @@ fn render_path(
                     let (l, r) = path::sample_pixel(tracer, s.max_depth, x as u32, y as u32, rng);
                     rays += r;
                     if l.is_finite() {
-                        crate::film::sums::add_sample(out, l);
+                        saturated += crate::film::sums::add_sample(out, l) as u64;
                     } else {
                         invalid += 1;
                     }
@@ -274,10 +281,10 @@ fn render_path(
             }
             tracer.count_rays(rays);
             progress(w as u64 * s.spp as u64);
-            invalid
+            (invalid, saturated)
         })
-        .sum();
-    (film, invalid)
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    (film, dropped)
 }
 
 /// Samples (light paths, or bdpt pixel samples) per chunk at least; chunks are fixed by index
@@ -285,19 +292,20 @@ fn render_path(
 /// samples as pixels, so adding its film costs at most one addition per sample.
 const CHUNK: u64 = 16 * 1024;
 
-/// A light path's splats: into the film, the count of dropped ones into the chunk's.
+/// A light path's splats: into the film, the counts of dropped and saturated ones into the
+/// chunk's.
 struct LightSplats<'a, 'f> {
     film: &'a mut Splats<'f>,
     width: u32,
-    invalid: &'a mut u64,
+    dropped: &'a mut Dropped,
 }
 
 impl light::SplatTarget for LightSplats<'_, '_> {
     fn splat(&mut self, x: u32, y: u32, value: Vec3) {
         if value.is_finite() {
-            self.film.add_sample((y * self.width + x) as usize, value);
+            self.dropped.1 += self.film.add_sample((y * self.width + x) as usize, value) as u64;
         } else {
-            *self.invalid += 1;
+            self.dropped.0 += 1;
         }
     }
 }
@@ -352,36 +360,37 @@ fn render_light(
     tracer: &Tracer,
     s: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
-) -> (FilmSums, u64) {
+) -> (FilmSums, Dropped) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let threads = rayon::current_num_threads();
     let film = SplatFilm::new(w, h, threads);
-    let mut invalid = 0;
+    let mut total: Dropped = (0, 0);
     for_each_chunk(
         tracer,
         s,
         2 * threads,
         progress,
         &film,
-        || 0u64,
+        || (0u64, 0u64),
         // Light path p is sample p / pixels of path index p % pixels.
         |dropped, splats, _, rng| {
             let mut target = LightSplats {
                 film: splats,
                 width: w,
-                invalid: dropped,
+                dropped,
             };
             light::trace_light_path(tracer, s.max_depth, rng, &mut target)
         },
-        |dropped| invalid += dropped,
+        |d| total = (total.0 + d.0, total.1 + d.1),
     );
-    (film.into_sums(), invalid)
+    (film.into_sums(), total)
 }
 
 /// One chunk's share of a bdpt render: its own strategy films when they are kept, and counts.
 struct BdptChunk {
     width: u32,
     invalid: u64,
+    saturated: u64,
     strategies: Option<StrategyFilms>,
     /// Contributions per strategy, at `bdpt::strategy_index`.
     counts: Vec<u64>,
@@ -404,7 +413,7 @@ impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
             return;
         }
         let p = (c.pixel.1 * chunk.width + c.pixel.0) as usize;
-        self.film.add_sample(p, weighted);
+        chunk.saturated += self.film.add_sample(p, weighted) as u64;
         let i = bdpt::strategy_index(c.s, c.t);
         if i >= chunk.counts.len() {
             chunk.counts.resize(i + 1, 0);
@@ -425,11 +434,11 @@ fn render_bdpt(
     mut strategies: Option<&mut StrategyFilms>,
     counts: &mut Vec<u64>,
     progress: &(dyn Fn(u64) + Sync),
-) -> (FilmSums, u64) {
+) -> (FilmSums, Dropped) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let threads = rayon::current_num_threads();
     let film = SplatFilm::new(w, h, threads);
-    let mut invalid = 0;
+    let (mut invalid, mut saturated) = (0, 0);
     let keep = strategies.is_some();
     // Strategy films are large: then one chunk per thread at a time.
     let wave = threads * if keep { 1 } else { 2 };
@@ -442,6 +451,7 @@ fn render_bdpt(
         || BdptChunk {
             width: w,
             invalid: 0,
+            saturated: 0,
             strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
             counts: Vec::new(),
             paths: bdpt::Subpaths::default(),
@@ -457,6 +467,7 @@ fn render_bdpt(
         },
         |f| {
             invalid += f.invalid;
+            saturated += f.saturated;
             if counts.len() < f.counts.len() {
                 counts.resize(f.counts.len(), 0);
             }
@@ -479,7 +490,7 @@ fn render_bdpt(
             f.scale(scale);
         }
     }
-    (film.into_sums(), invalid)
+    (film.into_sums(), (invalid, saturated))
 }
 
 /// Renders `batches` independent batches of spp / batches samples each (batch k with seed
@@ -508,6 +519,7 @@ pub fn render_batches<T, E>(
                 t.seconds += r.seconds;
                 t.samples += r.samples;
                 t.invalid_samples += r.invalid_samples;
+                t.saturated += r.saturated;
                 t.sums.add(&r.sums);
                 for b in &r.strategies {
                     match t.strategies.iter_mut().find(|a| (a.s, a.t) == (b.s, b.t)) {

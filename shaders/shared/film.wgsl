@@ -8,8 +8,12 @@ override SPLAT_FLOAT: bool = false;
 // exact and order-independent, so the film is bit-identical from run to run (f32 atomics were
 // not); the carry makes the two u32 atomics one 64-bit add, so no 64-bit atomics are needed.
 // A pixel's sum before the 1/spp scale must stay below 2^32 (radiance × spp); single splats are
-// clamped below 2^31 (2147483520 is the largest f32 under it).
+// clamped below 2^31 (2147483520 is the largest f32 under it). Either limit passed is counted
+// (SATURATED_COUNTER: the host warns), never silent.
 fn splat_add(word: u32, v: f32) {
+    if v > 2147483520.0 {
+        atomicAdd(&counter_totals[SATURATED_COUNTER], 1u);
+    }
     let clamped = clamp(v, 0.0, 2147483520.0);
     let whole = floor(clamped);
     let hi = u32(whole);
@@ -22,7 +26,10 @@ fn splat_add(word: u32, v: f32) {
     }
     // Most splats are below 1 and carry nothing: lanes with nothing to add skip their atomic.
     if hi + carry != 0u {
-        atomicAdd(&splat_film[word + 1u], hi + carry);
+        let old_hi = atomicAdd(&splat_film[word + 1u], hi + carry);
+        if old_hi + hi + carry < old_hi {
+            atomicAdd(&counter_totals[SATURATED_COUNTER], 1u);
+        }
     }
 }
 

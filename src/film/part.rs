@@ -86,6 +86,9 @@ pub struct PartInfo {
     pub backends: Vec<String>,
     pub wall_seconds: f64,
     pub invalid_samples: u64,
+    /// Film adds past the fixed-point range (clamped or wrapped): the image is wrong there.
+    #[serde(default)]
+    pub saturated: u64,
 }
 
 impl PartInfo {
@@ -499,14 +502,21 @@ pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged> {
     );
     let mut sums = FilmSums::new(first.sums.width, first.sums.height);
     let mut aovs = first.aovs.as_ref().map(|a| AovSums::new(a.width, a.height));
-    let (mut wall, mut invalid) = (0.0, 0);
+    let (mut wall, mut invalid, mut saturated) = (0.0, 0, 0);
     for (_, p) in &parts {
-        sums.add(&p.sums);
+        saturated += sums.add(&p.sums);
         if let (Some(all), Some(mine)) = (&mut aovs, &p.aovs) {
             all.add(mine);
         }
         wall += p.info.wall_seconds;
         invalid += p.info.invalid_samples;
+        saturated += p.info.saturated;
+    }
+    if saturated > 0 {
+        warnings.push(format!(
+            "{saturated} film sums passed the fixed-point range (a pixel's sum 2^32) and \
+             wrapped: the image is wrong there"
+        ));
     }
     let info = PartInfo {
         samples: [lo, hi],
@@ -514,6 +524,7 @@ pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged> {
         backends,
         wall_seconds: wall,
         invalid_samples: invalid,
+        saturated,
         ..first.info.clone()
     };
     Ok(Merged {

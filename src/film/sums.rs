@@ -25,11 +25,21 @@ pub fn fixed(v: f32) -> u64 {
     (v as f64 * FIXED_ONE) as u64
 }
 
-/// Adds one sample's value to one pixel's sums.
-pub fn add_sample(sum: &mut [u64; 3], v: Vec3) {
+/// Whether a value or an add passed the fixed-point range: a value over MAX_SAMPLE_VALUE
+/// (clamped), or a sum past 2^32 (wrapped). Counted and reported, never silent.
+fn saturates(x: f32, old: u64, add: u64) -> u32 {
+    (x > MAX_SAMPLE_VALUE) as u32 + old.checked_add(add).is_none() as u32
+}
+
+/// Adds one sample's value to one pixel's sums; returns how many channels saturated.
+pub fn add_sample(sum: &mut [u64; 3], v: Vec3) -> u32 {
+    let mut saturated = 0;
     for (s, x) in sum.iter_mut().zip([v.x, v.y, v.z]) {
-        *s = s.wrapping_add(fixed(x));
+        let f = fixed(x);
+        saturated += saturates(x, *s, f);
+        *s = s.wrapping_add(f);
     }
+    saturated
 }
 
 /// A signed value as fixed point, two's complement (the AOVs: normals are negative too).
@@ -66,13 +76,18 @@ impl<const N: usize> Sums<N> {
         }
     }
 
-    /// Adds `other`'s sums (same size).
-    pub fn add(&mut self, other: &Self) {
+    /// Adds `other`'s sums (same size); returns how many wrapped (past 2^32 for the image's
+    /// unsigned sums: the caller decides whether that counts).
+    pub fn add(&mut self, other: &Self) -> u64 {
+        let mut wrapped = 0;
         for (a, b) in self.sums.iter_mut().zip(&other.sums) {
             for c in 0..N {
-                a[c] = a[c].wrapping_add(b[c]);
+                let (sum, over) = a[c].overflowing_add(b[c]);
+                a[c] = sum;
+                wrapped += over as u64;
             }
         }
+        wrapped
     }
 
     /// The mean of each signed sum over `samples`, as f32 (the AOVs).
@@ -86,9 +101,9 @@ impl<const N: usize> Sums<N> {
 }
 
 impl FilmSums {
-    /// Adds one sample's value to a pixel.
-    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
-        add_sample(&mut self.sums[pixel], v);
+    /// Adds one sample's value to a pixel; returns how many channels saturated.
+    pub fn add_sample(&mut self, pixel: usize, v: Vec3) -> u32 {
+        add_sample(&mut self.sums[pixel], v)
     }
 
     /// The image of `samples` samples per pixel: each sum × 1 / (2^32 · samples), in f64, then
@@ -131,14 +146,18 @@ impl AtomicSums {
         }
     }
 
-    pub fn add_sample(&self, pixel: usize, v: Vec3) {
+    /// Adds one sample's value to a pixel; returns how many channels saturated.
+    pub fn add_sample(&self, pixel: usize, v: Vec3) -> u32 {
+        let mut saturated = 0;
         for (c, x) in [v.x, v.y, v.z].into_iter().enumerate() {
             let f = fixed(x);
             if f != 0 {
                 // fetch_add wraps, as the GPU's word pairs do.
-                self.sums[3 * pixel + c].fetch_add(f, Ordering::Relaxed);
+                let old = self.sums[3 * pixel + c].fetch_add(f, Ordering::Relaxed);
+                saturated += saturates(x, old, f);
             }
         }
+        saturated
     }
 
     pub fn into_sums(self) -> FilmSums {
@@ -170,7 +189,8 @@ pub enum Splats<'a> {
 }
 
 impl Splats<'_> {
-    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
+    /// Adds one sample's value to a pixel; returns how many channels saturated.
+    pub fn add_sample(&mut self, pixel: usize, v: Vec3) -> u32 {
         match self {
             Splats::Own(film) => film.add_sample(pixel, v),
             Splats::Shared(film) => film.add_sample(pixel, v),
@@ -240,6 +260,27 @@ mod tests {
         }
         assert_eq!(fixed(f32::NAN), 0);
         assert_eq!(fixed(f32::INFINITY), fixed(MAX_SAMPLE_VALUE));
+        // Past the range: counted.
+        let mut s = [0u64; 3];
+        assert_eq!(
+            add_sample(&mut s, Vec3::new(3e9, 1.0, 0.0)),
+            1,
+            "a value over 2^31"
+        );
+        let mut s = [u64::MAX - 5, 0, 0];
+        assert_eq!(
+            add_sample(&mut s, Vec3::new(1.0, 1.0, 0.0)),
+            1,
+            "a sum past 2^32"
+        );
+        let a = AtomicSums::new(1, 1);
+        a.add_sample(0, Vec3::splat(2.0e9));
+        assert_eq!(a.add_sample(0, Vec3::splat(2.0e9)), 0);
+        assert_eq!(
+            a.add_sample(0, Vec3::splat(2.0e9)),
+            3,
+            "three channels wrap"
+        );
     }
 
     #[test]

@@ -199,6 +199,7 @@ impl<'g> Wavefront<'g> {
             seconds: start.elapsed().as_secs_f64(),
             samples: spp as u64 * self.plan.pixels as u64,
             invalid_samples: step.counters[INVALID_COUNTER as usize],
+            saturated: step.counters[prelude::SATURATED_COUNTER as usize],
             strategies: crate::render::strategy_counts(&step.strategies, self.plan.max_depth),
         })
     }

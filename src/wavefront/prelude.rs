@@ -24,7 +24,9 @@ pub const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
 /// CLAIM_* stages).
 pub const CLAIM_COUNTERS: u32 = TAIL_COUNTERS + INVALID_COUNTER;
 pub const CLAIM_STAGES: u32 = 3 + STRATEGY_KINDS;
-pub const COUNTERS: usize = (CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES) as usize;
+/// Totals only: film adds that saturated the fixed-point range (shared/film.wgsl).
+pub const SATURATED_COUNTER: u32 = CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES;
+pub const COUNTERS: usize = SATURATED_COUNTER as usize + 1;
 /// Counter c is word COUNTER_STRIDE · c of its buffer: each on its own 64-byte cache line, so
 /// lavapipe's two threads, one appending to a queue while the other reads the counts of the
 /// queue it works on, do not pass a shared line back and forth.
@@ -142,7 +144,7 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
     let stack = 3 * wide_depth + 1;
     format!(
         "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
-         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\n\
+         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\nconst SATURATED_COUNTER: u32 = {SATURATED_COUNTER}u;\n\
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
