@@ -24,6 +24,11 @@ pub enum Error {
     /// No Vulkan loader, no device, a missing feature, a failed call: what and where.
     #[error("Vulkan: {0}")]
     Vulkan(String),
+    /// The device stopped answering (lost, or past the fence's time bound) with work in flight:
+    /// nothing on it can be freed or waited for, so the process should exit without tearing it
+    /// down.
+    #[error("Vulkan device fault: {0}")]
+    DeviceFault(String),
     #[error("shader {file}: {message}")]
     Shader { file: String, message: String },
 }

@@ -577,20 +577,19 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             .map(|t| t0 + std::time::Duration::from_secs_f64(t)),
         stop: args.checkpoint.as_ref().map(|_| stop.as_ref()),
     };
-    let part_of = |st: &progressive::State, info: &PartInfo| Part {
-        info: PartInfo {
-            samples: [first_sample, st.done],
-            wall_seconds: previous_wall + t0.elapsed().as_secs_f64(),
-            invalid_samples: st.invalid_samples,
-            saturated: st.saturated,
-            ..info.clone()
-        },
-        sums: st.sums.clone(),
-        aovs: st.aovs.clone(),
+    // The part of the samples done so far (the checkpoints, and the output).
+    let info_of = |st: &progressive::State, info: &PartInfo| PartInfo {
+        samples: [first_sample, st.done],
+        wall_seconds: previous_wall + t0.elapsed().as_secs_f64(),
+        invalid_samples: st.invalid_samples,
+        saturated: st.saturated,
+        ..info.clone()
     };
     let save_checkpoint = |st: &progressive::State| -> pathwave::Result<()> {
         match (&args.checkpoint, &info) {
-            (Some(path), Some(info)) => part_of(st, info).save(path),
+            (Some(path), Some(info)) => {
+                part::save(path, &info_of(st, info), &st.sums, st.aovs.as_ref())
+            }
             _ => Ok(()),
         }
     };
@@ -621,7 +620,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
                 &schedule,
                 state,
                 |range| {
-                    let rendered = wf.render(range, &progress)?;
+                    let rendered = wf.render(range, &progress).map_err(exit_on_device_fault)?;
                     Ok(progressive::Step {
                         rendered,
                         aovs: wf.aovs()?,
@@ -669,7 +668,12 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
     let spp_done = done.end - done.start;
     match &info {
         // A time-limited part keeps the range asked for: `--resume` continues it.
-        Some(info) => part_of(&state, info).save(&output)?,
+        Some(info) => part::save(
+            &output,
+            &info_of(&state, info),
+            &state.sums,
+            state.aovs.as_ref(),
+        )?,
         None => {
             state
                 .sums
@@ -705,6 +709,23 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         gpu: gpu_stats.as_ref(),
     }
     .print(&rendered)
+}
+
+/// A device that stopped answering with work in flight cannot be torn down (its buffers are
+/// in use, and waiting for it may never end): say so and exit at once, leaving no output.
+/// Other errors pass through.
+fn exit_on_device_fault(e: pathwave::Error) -> pathwave::Error {
+    if let pathwave::Error::DeviceFault(_) = &e {
+        eprintln!("error: {e}");
+        // Not std::process::exit: its exit handlers tear down the driver (lavapipe's among
+        // them) while the device still runs the batch, which crashed here.
+        extern "C" {
+            fn _exit(status: i32) -> !;
+        }
+        // SAFETY: _exit ends the process at once; nothing after it runs.
+        unsafe { _exit(1) }
+    }
+    e
 }
 
 /// What a render tells when it is done: a summary line, and the --stats JSON.
@@ -843,7 +864,8 @@ fn render_in_one_go(
             ),
             Chosen::Vulkan(gpu) => {
                 let (r, s) =
-                    wavefront::render_with(gpu, scene, bvh, settings, options, &|n| bar.inc(n))?;
+                    wavefront::render_with(gpu, scene, bvh, settings, options, &|n| bar.inc(n))
+                        .map_err(exit_on_device_fault)?;
                 (r, Some(s))
             }
         })

@@ -238,9 +238,9 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let limit = gpu.limits.max_storage_buffer_range as u64;
-    // A square film of 16 bytes per pixel just over the limit (or the largest image allowed,
-    // 16384², whose 4 GiB film exceeds any 32-bit limit).
-    let side = (((limit / 16) as f64).sqrt() as u32 + 16).min(16384);
+    // A square film of 24 bytes per pixel (three 32.32 sums) just over the limit (or the
+    // largest image allowed, 16384², whose 6 GiB film exceeds any 32-bit limit).
+    let side = (((limit / 24) as f64).sqrt() as u32 + 16).min(16384);
     let scene = load("scenes/cornell.gltf", side, side);
     let bvh = render::build_bvh(&scene);
     let err = wavefront::render(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
@@ -250,6 +250,51 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
         msg.contains("film") && msg.contains("maxStorageBufferRange"),
         "{msg}"
     );
+}
+
+/// A batch past its fence's time bound (forced here to 1 ms; a hung or lost device on real
+/// hardware) is reported with the batch and the stage it was in, and the command exits 1 at
+/// once, writing nothing, instead of waiting on the device or tearing it down under its work.
+#[test]
+fn a_device_that_stops_answering_is_reported_with_its_stage() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    if gpu().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fault.exr");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_pathwave"))
+        .args([
+            "render",
+            "scenes/cornell.gltf",
+            "--backend",
+            "vulkan",
+            "--spp",
+            "4",
+        ])
+        .args([
+            "--width",
+            "64",
+            "--height",
+            "64",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("PATHWAVE_FENCE_TIMEOUT_MS", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    for needle in [
+        "device fault",
+        "did not finish within",
+        "batch 1 (samples 0..1",
+        "stage 1 of",
+    ] {
+        assert!(stderr.contains(needle), "{needle:?} not in {stderr}");
+    }
+    assert!(!out.exists());
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! merge into the image one run over their union writes, bit for bit (the sums are integers).
 
 use super::sums::{FilmSums, Sums};
-use super::{write_atomically, Film};
+use super::{write_atomically_with, Film};
 use crate::render::Integrator;
 use crate::{Error, Result};
 use exr::prelude::*;
@@ -44,6 +44,29 @@ impl Aov {
             Aov::Depth => ("depth", &["Z"], 6),
         }
     }
+}
+
+/// The layers of `info`'s AOVs from their sums.
+fn aov_layers(info: &PartInfo, aovs: Option<&AovSums>) -> Vec<AovLayer> {
+    let Some(aovs) = aovs else {
+        return Vec::new();
+    };
+    let means = aovs.signed_means(info.sample_count());
+    info.settings
+        .aovs
+        .iter()
+        .map(|aov| {
+            let (name, channels, at) = aov.layer();
+            let data = (0..channels.len())
+                .map(|c| means.iter().map(|m| m[at + c]).collect())
+                .collect();
+            AovLayer {
+                name,
+                channels,
+                data,
+            }
+        })
+        .collect()
 }
 
 /// One AOV as an image: its layer name, its channels' names and their per-pixel means.
@@ -120,35 +143,31 @@ impl Part {
 
     /// The layers of the requested AOVs.
     pub fn aov_layers(&self) -> Vec<AovLayer> {
-        let Some(aovs) = &self.aovs else {
-            return Vec::new();
-        };
-        let means = aovs.signed_means(self.info.sample_count());
-        self.info
-            .settings
-            .aovs
-            .iter()
-            .map(|aov| {
-                let (name, channels, at) = aov.layer();
-                let data = (0..channels.len())
-                    .map(|c| means.iter().map(|m| m[at + c]).collect())
-                    .collect();
-                AovLayer {
-                    name,
-                    channels,
-                    data,
-                }
-            })
-            .collect()
+        aov_layers(&self.info, self.aovs.as_ref())
     }
 
     /// Writes the multi-layer EXR atomically: the image first (what viewers show), the AOVs,
     /// then the sums as u32 word pairs.
     pub fn save(&self, path: &Path) -> Result<()> {
-        write_atomically(path, &self.encode(path)?)
+        save(path, &self.info, &self.sums, self.aovs.as_ref())
     }
+}
 
-    fn encode(&self, path: &Path) -> Result<Vec<u8>> {
+/// `Part::save` of borrowed sums (no copy of a large film to write it).
+pub fn save(path: &Path, info: &PartInfo, sums: &FilmSums, aovs: Option<&AovSums>) -> Result<()> {
+    let view = PartView { info, sums, aovs };
+    write_atomically_with(path, |out| view.encode(path, out))
+}
+
+/// A part's pieces, borrowed.
+struct PartView<'a> {
+    info: &'a PartInfo,
+    sums: &'a FilmSums,
+    aovs: Option<&'a AovSums>,
+}
+
+impl PartView<'_> {
+    fn encode(&self, path: &Path, out: &mut std::io::BufWriter<std::fs::File>) -> Result<()> {
         let (w, h) = (self.sums.width as usize, self.sums.height as usize);
         let f32_channel =
             |name: &str, data: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(data));
@@ -162,7 +181,7 @@ impl Part {
                 AnyChannels::sort(channels),
             )
         };
-        let image = self.image();
+        let image = self.sums.to_film(self.info.sample_count());
         let mut rgb: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
         for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
             rgb.push(f32_channel(
@@ -170,6 +189,7 @@ impl Part {
                 image.pixels.iter().map(|p| p[c]).collect(),
             ));
         }
+        drop(image);
         let mut first = layer("image", rgb);
         let json = serde_json::to_string(&self.info).map_err(|e| bad(path, e.to_string()))?;
         first.attributes.other.insert(
@@ -181,7 +201,7 @@ impl Part {
             name,
             channels,
             data,
-        } in self.aov_layers()
+        } in aov_layers(self.info, self.aovs)
         {
             let list = channels
                 .iter()
@@ -190,23 +210,24 @@ impl Part {
                 .collect();
             layers.push(layer(name, list));
         }
-        let words = |sums: &[u64]| -> (Vec<u32>, Vec<u32>) {
+        // Channel c's low and high words of every pixel.
+        fn words<const N: usize>(sums: &Sums<N>, c: usize) -> (Vec<u32>, Vec<u32>) {
             (
-                sums.iter().map(|&s| s as u32).collect(),
-                sums.iter().map(|&s| (s >> 32) as u32).collect(),
+                sums.sums.iter().map(|s| s[c] as u32).collect(),
+                sums.sums.iter().map(|s| (s[c] >> 32) as u32).collect(),
             )
-        };
+        }
         let mut list = SmallVec::new();
         for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
-            let (lo, hi) = words(&self.sums.sums.iter().map(|s| s[c]).collect::<Vec<_>>());
+            let (lo, hi) = words(self.sums, c);
             list.push(u32_channel(format!("{name}.lo"), lo));
             list.push(u32_channel(format!("{name}.hi"), hi));
         }
         layers.push(layer("sums", list));
-        if let Some(aovs) = &self.aovs {
+        if let Some(aovs) = self.aovs {
             let mut list = SmallVec::new();
             for c in 0..7 {
-                let (lo, hi) = words(&aovs.sums.iter().map(|s| s[c]).collect::<Vec<_>>());
+                let (lo, hi) = words(aovs, c);
                 list.push(u32_channel(format!("{c}.lo"), lo));
                 list.push(u32_channel(format!("{c}.hi"), hi));
             }
@@ -216,16 +237,19 @@ impl Part {
             ImageAttributes::new(IntegerBounds::from_dimensions((w, h))),
             layers,
         );
-        let mut cursor = std::io::Cursor::new(Vec::new());
         // Sequential writing keeps the chunk order, so the same part gives the same bytes.
         image
             .write()
             .non_parallel()
-            .to_buffered(&mut cursor)
-            .map_err(|e| bad(path, format!("cannot encode EXR: {e}")))?;
-        Ok(cursor.into_inner())
+            .to_buffered(out)
+            .map_err(|e| match e {
+                exr::error::Error::Io(io) => Error::write(path, io),
+                other => bad(path, format!("cannot encode EXR: {other}")),
+            })
     }
+}
 
+impl Part {
     /// Reads a part written by `save`; a foreign or truncated EXR, or one from another format
     /// version, is an error that says so.
     pub fn load(path: &Path) -> Result<Part> {

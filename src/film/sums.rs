@@ -133,16 +133,17 @@ impl FilmSums {
 pub struct AtomicSums {
     width: u32,
     height: u32,
-    sums: Vec<AtomicU64>,
+    /// As `FilmSums`' layout, so that `into_sums` reuses the allocation.
+    sums: Vec<[AtomicU64; 3]>,
 }
 
 impl AtomicSums {
     pub fn new(width: u32, height: u32) -> Self {
-        let n = width as usize * height as usize * 3;
+        let n = width as usize * height as usize;
         AtomicSums {
             width,
             height,
-            sums: (0..n).map(|_| AtomicU64::new(0)).collect(),
+            sums: (0..n).map(|_| Default::default()).collect(),
         }
     }
 
@@ -153,7 +154,7 @@ impl AtomicSums {
             let f = fixed(x);
             if f != 0 {
                 // fetch_add wraps, as the GPU's word pairs do.
-                let old = self.sums[3 * pixel + c].fetch_add(f, Ordering::Relaxed);
+                let old = self.sums[pixel][c].fetch_add(f, Ordering::Relaxed);
                 saturated += saturates(x, old, f);
             }
         }
@@ -161,11 +162,15 @@ impl AtomicSums {
     }
 
     pub fn into_sums(self) -> FilmSums {
-        let flat: Vec<u64> = self.sums.into_iter().map(AtomicU64::into_inner).collect();
         FilmSums {
             width: self.width,
             height: self.height,
-            sums: flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+            // Same size and alignment: collected in place.
+            sums: self
+                .sums
+                .into_iter()
+                .map(|s| s.map(AtomicU64::into_inner))
+                .collect(),
         }
     }
 }

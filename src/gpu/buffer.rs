@@ -68,6 +68,14 @@ impl Buffer {
             Ok(m) => m,
             Err(r) => {
                 unsafe { device.destroy_buffer(raw, None) };
+                if matches!(
+                    r,
+                    vk::Result::ERROR_OUT_OF_DEVICE_MEMORY | vk::Result::ERROR_OUT_OF_HOST_MEMORY
+                ) {
+                    return Err(Error::Vulkan(format!(
+                        "out of memory for buffer '{name}' ({size} bytes, {r:?}): a smaller --wavefront-size needs less path state"
+                    )));
+                }
                 return Err(vk_err(&format!("vkAllocateMemory '{name}' ({size} bytes)"))(r));
             }
         };

@@ -84,6 +84,9 @@ fn version_string(v: u32) -> String {
 }
 
 /// The device and the queue the wavefront runs on.
+/// How long a submission may take unless its caller knows better (`submit_and_wait_within`).
+pub const DEFAULT_FENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(600);
+
 pub struct Gpu {
     _entry: ash::Entry,
     pub instance: ash::Instance,
@@ -530,6 +533,17 @@ impl Gpu {
 
     /// Submits and waits; `stage` names the work for the error message.
     pub fn submit_and_wait(&self, cb: vk::CommandBuffer, stage: &str) -> Result<()> {
+        self.submit_and_wait_within(cb, stage, DEFAULT_FENCE_TIMEOUT)
+    }
+
+    /// `submit_and_wait` with a time bound: past it, or when the device is lost, a
+    /// `DeviceFault` (the work may still be running).
+    pub fn submit_and_wait_within(
+        &self,
+        cb: vk::CommandBuffer,
+        stage: &str,
+        timeout: std::time::Duration,
+    ) -> Result<()> {
         let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
         let what = |call: &str, r: vk::Result| vk_err(&format!("{call} ({stage})"))(r);
@@ -540,9 +554,24 @@ impl Gpu {
             self.device
                 .queue_submit2(self.queue, &submit, self.fence)
                 .map_err(|r| what("vkQueueSubmit2", r))?;
-            self.device
-                .wait_for_fences(&[self.fence], true, u64::MAX)
-                .map_err(|r| what("vkWaitForFences", r))?;
+            match self
+                .device
+                .wait_for_fences(&[self.fence], true, timeout.as_nanos() as u64)
+            {
+                Ok(()) => {}
+                Err(vk::Result::TIMEOUT) => {
+                    return Err(crate::Error::DeviceFault(format!(
+                        "{stage} did not finish within {:.3} s",
+                        timeout.as_secs_f64()
+                    )))
+                }
+                Err(vk::Result::ERROR_DEVICE_LOST) => {
+                    return Err(crate::Error::DeviceFault(format!(
+                        "the device was lost during {stage}"
+                    )))
+                }
+                Err(r) => return Err(what("vkWaitForFences", r)),
+            }
         }
         Ok(())
     }

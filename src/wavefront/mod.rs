@@ -170,6 +170,7 @@ impl<'g> Wavefront<'g> {
             timestamps: &self.timestamps,
             counters: self.res.buffer("counters"),
             dispatch_args: self.res.buffer("dispatch_args"),
+            marker: self.res.buffer("stage_marker"),
             plan: &self.plan,
         };
         let before = self.totals.clone_counts();

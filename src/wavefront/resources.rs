@@ -271,6 +271,9 @@ const LIST: &[Entry] = &[
     host_buffer("counter_totals", "counter totals", ATOMIC, |_| {
         COUNTERS as u64 * 4
     }),
+    // The number of stages of the running batch that have finished (written between
+    // dispatches), for the report of a device fault.
+    host_buffer("stage_marker", "stage marker", U32, |_| 16),
     // Every integrator's film: 32.32 fixed point per channel, as two u32 words
     // (shared/film.wgsl).
     buffer(

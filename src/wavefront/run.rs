@@ -10,10 +10,29 @@ use crate::film::part::AovSums;
 use crate::film::sums::{fixed, FilmSums};
 use crate::gpu::Gpu;
 use crate::Result;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// A batch aims at this much device time, well under the ~2 s after which drivers reset.
 const BATCH_TARGET_SECONDS: f64 = 0.25;
+/// A batch may take this many times its expected time before it counts as hung...
+const FAULT_FACTOR: f64 = 50.0;
+/// ...and never less than this (the first batch compiles every pipeline it dispatches).
+const MIN_FENCE_SECONDS: f64 = 120.0;
+
+/// The fence's bound from PATHWAVE_FENCE_TIMEOUT_MS, to test the fault path.
+fn fence_timeout() -> Option<Duration> {
+    let ms = std::env::var("PATHWAVE_FENCE_TIMEOUT_MS").ok()?;
+    ms.parse().ok().map(Duration::from_millis)
+}
+
+/// A device fault with where it happened; other errors as they are.
+fn fault_report(e: crate::Error, at: String) -> crate::Error {
+    match e {
+        crate::Error::DeviceFault(what) => crate::Error::DeviceFault(format!("{what}: {at}")),
+        other => other,
+    }
+}
+
 /// Timestamps one batch may write.
 pub const MAX_TIMESTAMPS: u32 = 8192;
 
@@ -98,11 +117,35 @@ pub fn batches(
             };
             let mut sample = samples.start;
             let mut passes = 1u32;
+            let mut per_pass: Option<f64> = None;
             while sample < samples.end {
                 let batch = passes.min(samples.end - sample).min(max_passes_per_batch);
                 let stages = recorder.record(cb, tile, sample..sample + batch)?;
                 let t = Instant::now();
-                gpu.submit_and_wait(cb, "wavefront batch")?;
+                // A bound well past the expected time: the first batch also compiles (lavapipe
+                // builds each pipeline at its first dispatch).
+                let expected = per_pass.map_or(0.0, |p| p * batch as f64);
+                let timeout = fence_timeout().unwrap_or_else(|| {
+                    Duration::from_secs_f64((FAULT_FACTOR * expected).max(MIN_FENCE_SECONDS))
+                });
+                if let Err(e) = gpu.submit_and_wait_within(cb, "wavefront batch", timeout) {
+                    let done = res.buffer("stage_marker").read::<u32>(1)[0] as usize;
+                    let running = stages.get(done).map_or("the batch's end", |s| s.name());
+                    return Err(fault_report(
+                        e,
+                        format!(
+                            "batch {} (samples {}..{} of pixels {}..{}), in {running} (stage {} of {}); expected {:.2} s",
+                            stats.batches + 1,
+                            sample,
+                            sample + batch,
+                            tile.first_pixel,
+                            tile.first_pixel + tile.count,
+                            done + 1,
+                            stages.len(),
+                            expected
+                        ),
+                    ));
+                }
                 let wall = t.elapsed().as_secs_f64();
                 stats.batch_wall_seconds += wall;
                 stats.batches += 1;
@@ -115,8 +158,9 @@ pub fn batches(
                 progress(batch as u64 * tile.count as u64);
                 sample += batch;
                 // Size the next batch from this one's time per pass.
-                let per_pass = wall / batch as f64;
-                passes = ((BATCH_TARGET_SECONDS / per_pass.max(1e-6)) as u32).clamp(1, 1024);
+                let p = wall / batch as f64;
+                per_pass = Some(p);
+                passes = ((BATCH_TARGET_SECONDS / p.max(1e-6)) as u32).clamp(1, 1024);
             }
             first_pixel += tile.count;
         }

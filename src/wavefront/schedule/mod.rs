@@ -30,14 +30,22 @@ struct Timeline<'t> {
     cb: vk::CommandBuffer,
     written: u32,
     stages: Vec<Stage>,
+    device: &'t ash::Device,
+    marker: vk::Buffer,
 }
 
 impl Timeline<'_> {
-    /// Closes the interval since the last timestamp as `stage`'s.
+    /// Closes the interval since the last timestamp as `stage`'s, and records that it finished
+    /// in the stage marker (after the dispatch's barrier).
     fn mark(&mut self, stage: Stage) {
         self.written += 1;
         self.timestamps.write(self.cb, self.written);
         self.stages.push(stage);
+        let done = self.written.to_le_bytes();
+        unsafe {
+            self.device
+                .cmd_update_buffer(self.cb, self.marker, 0, &done)
+        };
     }
 }
 
@@ -49,6 +57,8 @@ pub struct Recorder<'a> {
     pub timestamps: &'a Timestamps,
     pub counters: &'a Buffer,
     pub dispatch_args: &'a Buffer,
+    /// How many of the batch's stages have finished (`Timeline::mark`).
+    pub marker: &'a Buffer,
     pub plan: &'a Plan,
 }
 
@@ -218,11 +228,18 @@ impl Recorder<'_> {
         self.begin(cb)?;
         self.timestamps.reset(cb);
         self.timestamps.write(cb, 0);
+        unsafe {
+            self.gpu
+                .device
+                .cmd_update_buffer(cb, self.marker.raw, 0, &0u32.to_le_bytes())
+        };
         let mut t = Timeline {
             timestamps: self.timestamps,
             cb,
             written: 0,
             stages: Vec::new(),
+            device: &self.gpu.device,
+            marker: self.marker.raw,
         };
         for sample in samples {
             if let Some(aov) = &self.k.aov {
