@@ -252,6 +252,47 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
     );
 }
 
+/// An oversized wavefront: path state past the device's buffer limit, or more workgroups than
+/// it dispatches, is an error that names the buffer or the limit and what to change.
+#[test]
+fn an_oversized_wavefront_is_a_clear_error() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 2048, 2048);
+    let bvh = render::build_bvh(&scene);
+    let bdpt = RenderSettings {
+        integrator: Integrator::Bdpt,
+        ..settings(1, 8, 0)
+    };
+    let msg = wavefront::render(&gpu, &scene, &bvh, &bdpt, Some(4_000_000), &|_| {})
+        .expect_err("an error")
+        .to_string();
+    assert!(
+        msg.contains("buffer '")
+            && msg.contains("maxStorageBufferRange")
+            && msg.contains("--wavefront-size"),
+        "{msg}"
+    );
+    let groups = gpu.limits.max_compute_work_group_count[0] as u64;
+    let too_many = ((groups + 1) * 64).min(2048 * 2048) as u32;
+    if too_many as u64 > groups * 64 {
+        let msg = wavefront::render(
+            &gpu,
+            &scene,
+            &bvh,
+            &settings(1, 2, 0),
+            Some(too_many),
+            &|_| {},
+        )
+        .expect_err("an error")
+        .to_string();
+        assert!(
+            msg.contains("workgroups") && msg.contains("--wavefront-size"),
+            "{msg}"
+        );
+    }
+}
+
 /// A batch past its fence's time bound (forced here to 1 ms; a hung or lost device on real
 /// hardware) is reported with the batch and the stage it was in, and the command exits 1 at
 /// once, writing nothing, instead of waiting on the device or tearing it down under its work.
