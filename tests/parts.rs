@@ -42,18 +42,22 @@ fn s(p: &Path) -> &str {
 
 /// `pathwave render` of the Cornell box at 24×24 (seed 5) with `extra` arguments.
 fn render(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["--seed", "5"];
+    args.extend_from_slice(extra);
+    cornell(out, "24", &args)
+}
+
+/// `pathwave render` of the Cornell box, `size` pixels square, with `extra` arguments.
+fn cornell(out: &Path, size: &str, extra: &[&str]) -> Output {
     let mut args = vec![
         "render",
         "scenes/cornell.gltf",
         "--width",
-        "24",
+        size,
         "--height",
-        "24",
-        "--seed",
-        "5",
-        "-o",
-        s(out),
+        size,
     ];
+    args.extend_from_slice(&["-o", s(out)]);
     args.extend_from_slice(extra);
     pathwave(&args)
 }
@@ -510,22 +514,12 @@ fn aovs_are_right_on_the_cornell_back_wall() {
     };
     for backend in backends() {
         let out = dir.path().join(format!("{backend}.exr"));
-        ok(pathwave(&[
-            "render",
-            "scenes/cornell.gltf",
-            "--width",
+        let aovs = ["--aov", "albedo,normal,depth"];
+        ok(cornell(
+            &out,
             "32",
-            "--height",
-            "32",
-            "--spp",
-            "16",
-            "--backend",
-            backend,
-            "--aov",
-            "albedo,normal,depth",
-            "-o",
-            s(&out),
-        ]));
+            &[&["--spp", "16", "--backend", backend], &aovs[..]].concat(),
+        ));
         let p = Part::load(&out).unwrap();
         let layers = p.aov_layers();
         let names: Vec<&str> = layers.iter().map(|l| l.name).collect();
@@ -572,20 +566,11 @@ fn aovs_are_right_on_the_cornell_back_wall() {
         assert!(checked > 100, "only {checked} pixels on the back wall");
         // The first layer is still the image; the AOVs do not change it.
         let plain = dir.path().join(format!("{backend}_plain.exr"));
-        ok(pathwave(&[
-            "render",
-            "scenes/cornell.gltf",
-            "--width",
+        ok(cornell(
+            &plain,
             "32",
-            "--height",
-            "32",
-            "--spp",
-            "16",
-            "--backend",
-            backend,
-            "-o",
-            s(&plain),
-        ]));
+            &["--spp", "16", "--backend", backend],
+        ));
         assert_eq!(
             Part::load(&plain).unwrap().sums,
             p.sums,

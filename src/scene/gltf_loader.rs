@@ -768,26 +768,20 @@ impl Loader<'_> {
                 .map(Vec4::truncate)
                 .collect()
         });
-        let uvs: Option<Vec<Vec2>> = reader.read_tex_coords(0).map(|it| {
-            let v = it
-                .into_f32()
-                .map(|t| Vec4::new(t[0], t[1], 0.0, 0.0))
-                .collect();
-            finite("TEXCOORD_0", v, Vec4::ZERO)
-                .into_iter()
-                .map(|t| t.truncate().truncate())
-                .collect()
-        });
-        let uvs1: Option<Vec<Vec2>> = reader.read_tex_coords(1).map(|it| {
-            let v = it
-                .into_f32()
-                .map(|t| Vec4::new(t[0], t[1], 0.0, 0.0))
-                .collect();
-            finite("TEXCOORD_1", v, Vec4::ZERO)
-                .into_iter()
-                .map(|t| t.truncate().truncate())
-                .collect()
-        });
+        let mut read_uvs = |set: u32, name: &'static str| -> Option<Vec<Vec2>> {
+            reader.read_tex_coords(set).map(|it| {
+                let v = it
+                    .into_f32()
+                    .map(|t| Vec4::new(t[0], t[1], 0.0, 0.0))
+                    .collect();
+                finite(name, v, Vec4::ZERO)
+                    .into_iter()
+                    .map(|t| t.truncate().truncate())
+                    .collect()
+            })
+        };
+        let uvs = read_uvs(0, "TEXCOORD_0");
+        let uvs1 = read_uvs(1, "TEXCOORD_1");
         let colors: Option<Vec<Vec4>> = reader.read_colors(0).map(|it| {
             finite(
                 "COLOR_0",
