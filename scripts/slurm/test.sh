@@ -43,13 +43,14 @@ munged --force --key-file="$work/munge/munge.key" --socket="$work/munge/socket" 
     --seed-file="$work/munge/seed" || fail "munged did not start"
 pids+=("$(cat "$work/munge/munged.pid")")
 
-# The node as slurmd sees it, and ports away from a real cluster's.
+# The node as slurmd sees it, reached at 127.0.0.1 (the host name need not resolve), and ports
+# away from a real cluster's.
 host=$(hostname -s)
 node=$(slurmd -C | head -n 1)
 port=$((20000 + RANDOM % 20000))
 cat > "$work/slurm.conf" <<CONF
 ClusterName=pathwave-test
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
@@ -71,7 +72,7 @@ SelectTypeParameters=CR_Core
 JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
 ReturnToService=2
-$node State=UNKNOWN
+$node NodeAddr=127.0.0.1 State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
 export SLURM_CONF=$work/slurm.conf
