@@ -227,12 +227,20 @@ fn bad_parts_are_refused_with_their_reason() {
     ok(merge(&[&b, &a]));
     assert_eq!(Part::load(&out).unwrap().info.samples, [0, 4]);
 
+    // A description that claims another size than its layers (no film of that size is made).
+    std::fs::remove_file(&out).unwrap();
+    let mut p = Part::load(&a).unwrap();
+    p.info.settings.width = 100_000;
+    p.info.settings.height = 100_000;
+    let forged = d.join("forged.exr");
+    p.save(&forged).unwrap();
+    refused(merge(&[&forged, &b]), &out, "is 24x24, not 100000x100000");
+
     // Another format version, and a checkpoint from another build.
     let mut p = Part::load(&a).unwrap();
     p.info.format = "pathwave-part/0".into();
     let old = d.join("old.exr");
     p.save(&old).unwrap();
-    std::fs::remove_file(&out).unwrap();
     refused(merge(&[&old, &b]), &out, "part format");
     let mut p = Part::load(&a).unwrap();
     p.info.build = "0123456789abcdef".into();

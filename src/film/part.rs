@@ -340,23 +340,29 @@ impl Part {
                 .map(|(&l, &h)| (h as u64) << 32 | l as u64)
                 .collect())
         };
+        // The channels first: their layer's size is checked against the description before a
+        // film of that size is made (a forged description cannot ask for any amount of memory).
+        let rgb = [
+            word_pairs("sums", "R")?,
+            word_pairs("sums", "G")?,
+            word_pairs("sums", "B")?,
+        ];
         let mut sums = FilmSums::new(w, h);
-        for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
-            for (s, v) in sums.sums.iter_mut().zip(word_pairs("sums", name)?) {
-                s[c] = v;
+        for (c, channel) in rgb.iter().enumerate() {
+            for (s, v) in sums.sums.iter_mut().zip(channel) {
+                s[c] = *v;
             }
         }
         let aovs = if info.settings.aovs.is_empty() {
             None
         } else {
+            let channels = (0..7)
+                .map(|c| word_pairs("aov_sums", &c.to_string()))
+                .collect::<Result<Vec<_>>>()?;
             let mut aovs = AovSums::new(w, h);
-            for c in 0..7 {
-                for (s, v) in aovs
-                    .sums
-                    .iter_mut()
-                    .zip(word_pairs("aov_sums", &c.to_string())?)
-                {
-                    s[c] = v;
+            for (c, channel) in channels.iter().enumerate() {
+                for (s, v) in aovs.sums.iter_mut().zip(channel) {
+                    s[c] = *v;
                 }
             }
             Some(aovs)
