@@ -83,10 +83,10 @@ fn version_string(v: u32) -> String {
     )
 }
 
-/// The device and the queue the wavefront runs on.
 /// How long a submission may take unless its caller knows better (`submit_and_wait_within`).
 pub const DEFAULT_FENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(600);
 
+/// The device and the queue the wavefront runs on.
 pub struct Gpu {
     _entry: ash::Entry,
     pub instance: ash::Instance,
