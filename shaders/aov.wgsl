@@ -7,7 +7,7 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 fn aov_add(word: u32, v: f32) {
-    let clamped = clamp(v, -2147483520.0, 2147483520.0);
+    let clamped = clamp(v, -MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE);
     let whole = floor(clamped);
     // Two's complement: floor(v) in the high word, the fraction (exact in f32) in the low.
     let hi = bitcast<u32>(i32(whole));

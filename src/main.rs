@@ -687,15 +687,13 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
                 .with_context(|| format!("{}: cannot remove the checkpoint", path.display()))?;
         }
     }
-    let rendered = render::Rendered {
-        film: state.sums.to_film(spp_done as u64),
-        sums: state.sums,
-        rays: state.rays,
+    let figures = Figures {
         seconds: state.seconds,
         samples: state.samples,
+        rays: state.rays,
         invalid_samples: state.invalid_samples,
         saturated: state.saturated,
-        strategies: state.strategies,
+        strategies: &state.strategies,
     };
     Report {
         args: &args,
@@ -708,7 +706,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         ending,
         gpu: gpu_stats.as_ref(),
     }
-    .print(&rendered)
+    .print(&figures)
 }
 
 /// A device that stopped answering with work in flight cannot be torn down (its buffers are
@@ -728,6 +726,33 @@ fn exit_on_device_fault(e: pathwave::Error) -> pathwave::Error {
     e
 }
 
+/// The figures of a finished render that its report gives.
+struct Figures<'a> {
+    seconds: f64,
+    samples: u64,
+    rays: u64,
+    invalid_samples: u64,
+    saturated: u64,
+    strategies: &'a [render::StrategyCount],
+}
+
+impl Figures<'_> {
+    fn of(r: &render::Rendered) -> Figures<'_> {
+        Figures {
+            seconds: r.seconds,
+            samples: r.samples,
+            rays: r.rays,
+            invalid_samples: r.invalid_samples,
+            saturated: r.saturated,
+            strategies: &r.strategies,
+        }
+    }
+
+    fn per_second(&self, n: u64) -> f64 {
+        n as f64 / self.seconds.max(1e-9)
+    }
+}
+
 /// What a render tells when it is done: a summary line, and the --stats JSON.
 struct Report<'a> {
     args: &'a RenderArgs,
@@ -743,7 +768,7 @@ struct Report<'a> {
 }
 
 impl Report<'_> {
-    fn print(&self, r: &render::Rendered) -> Result<()> {
+    fn print(&self, r: &Figures) -> Result<()> {
         let (args, scene) = (self.args, self.scene);
         if r.saturated > 0 {
             eprintln!(
@@ -764,8 +789,8 @@ impl Report<'_> {
             args.integrator,
             self.backend,
             r.seconds,
-            r.samples_per_second() * 1e-6,
-            r.rays_per_second() * 1e-6,
+            r.per_second(r.samples) * 1e-6,
+            r.per_second(r.rays) * 1e-6,
             self.output.display()
         );
         let Some(path) = &args.stats else {
@@ -791,15 +816,15 @@ impl Report<'_> {
             load_seconds: self.timing.0,
             bvh_seconds: self.timing.1,
             wall_seconds: r.seconds,
-            samples_per_second: r.samples_per_second(),
+            samples_per_second: r.per_second(r.samples),
             rays_traced: r.rays,
-            rays_per_second: r.rays_per_second(),
+            rays_per_second: r.per_second(r.rays),
             invalid_samples: r.invalid_samples,
             saturated: r.saturated,
             threads: rayon::current_num_threads(),
             warnings: &scene.warnings,
             gpu: self.gpu,
-            strategies: &r.strategies,
+            strategies: r.strategies,
         };
         write_atomically(path, serde_json::to_string_pretty(&stats)?.as_bytes())?;
         Ok(())
@@ -924,7 +949,7 @@ fn render_in_one_go(
         ending: Ending::Finished,
         gpu: gpu_stats.as_ref(),
     }
-    .print(&rendered)
+    .print(&Figures::of(&rendered))
 }
 
 /// The output image: --output, or the scene's name + .exr.

@@ -8,7 +8,7 @@ use pathwave::film::part::Part;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn pathwave(args: &[&str]) -> Output {
+fn pathwave<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_pathwave"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -49,6 +49,11 @@ fn render(out: &Path, extra: &[&str]) -> Output {
 
 /// `pathwave render` of the Cornell box, `size` pixels square, with `extra` arguments.
 fn cornell(out: &Path, size: &str, extra: &[&str]) -> Output {
+    pathwave(&cornell_args(out, size, extra))
+}
+
+/// `cornell`'s arguments.
+fn cornell_args(out: &Path, size: &str, extra: &[&str]) -> Vec<String> {
     let mut args = vec![
         "render",
         "scenes/cornell.gltf",
@@ -59,7 +64,7 @@ fn cornell(out: &Path, size: &str, extra: &[&str]) -> Output {
     ];
     args.extend_from_slice(&["-o", s(out)]);
     args.extend_from_slice(extra);
-    pathwave(&args)
+    args.into_iter().map(String::from).collect()
 }
 
 /// The backends to test: the CPU, and Vulkan where a device is (a skip says so).
@@ -154,22 +159,11 @@ fn bad_parts_are_refused_with_their_reason() {
     let c = part("c.exr", &["--backend", "cpu", "--samples", "6..8"]);
     let overlap = part("overlap.exr", &["--backend", "cpu", "--samples", "1..3"]);
     let seed = d.join("seed.exr");
-    ok(pathwave(&[
-        "render",
-        "scenes/cornell.gltf",
-        "--width",
+    ok(cornell(
+        &seed,
         "24",
-        "--height",
-        "24",
-        "--seed",
-        "6",
-        "--backend",
-        "cpu",
-        "--samples",
-        "2..4",
-        "-o",
-        s(&seed),
-    ]));
+        &["--seed", "6", "--backend", "cpu", "--samples", "2..4"],
+    ));
     let depth = part(
         "depth.exr",
         &["--backend", "cpu", "--samples", "2..4", "--max-depth", "3"],
@@ -341,22 +335,7 @@ fn a_render_killed_at_random_times_resumes_to_the_same_bits() {
             args.extend(["--checkpoint", s(&ckpt), "--checkpoint-every", "0.05"]);
             let (mut kills, mut resume) = (0, false);
             loop {
-                let mut a: Vec<String> = [
-                    "render",
-                    "scenes/cornell.gltf",
-                    "--width",
-                    "24",
-                    "--height",
-                    "24",
-                    "--seed",
-                    "5",
-                    "-o",
-                    s(&out),
-                ]
-                .iter()
-                .chain(args.iter())
-                .map(|x| x.to_string())
-                .collect();
+                let mut a = cornell_args(&out, "24", &[&["--seed", "5"], &args[..]].concat());
                 if resume {
                     a.extend(["--resume".to_string(), s(&ckpt).to_string()]);
                 }

@@ -8,13 +8,13 @@ override SPLAT_FLOAT: bool = false;
 // exact and order-independent, so the film is bit-identical from run to run (f32 atomics were
 // not); the carry makes the two u32 atomics one 64-bit add, so no 64-bit atomics are needed.
 // A pixel's sum before the 1/spp scale must stay below 2^32 (radiance × spp); single splats are
-// clamped below 2^31 (2147483520 is the largest f32 under it). Either limit passed is counted
+// clamped below 2^31 (MAX_SAMPLE_VALUE, the largest f32 under it). Either limit passed is counted
 // (SATURATED_COUNTER: the host warns), never silent.
 fn splat_add(word: u32, v: f32) {
-    if v > 2147483520.0 {
+    if v > MAX_SAMPLE_VALUE {
         atomicAdd(&counter_totals[SATURATED_COUNTER], 1u);
     }
-    let clamped = clamp(v, 0.0, 2147483520.0);
+    let clamped = clamp(v, 0.0, MAX_SAMPLE_VALUE);
     let whole = floor(clamped);
     let hi = u32(whole);
     // (clamped - whole) · 2^32 ≤ 2^32 - 256 in f32, so the conversion cannot overflow.

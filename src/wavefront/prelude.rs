@@ -3,6 +3,7 @@
 //! share with the CPU reference (one definition each, on this side).
 
 use super::{layout, resources};
+use crate::film::sums::MAX_SAMPLE_VALUE;
 use crate::scene::Scene;
 
 /// Bounces a pass records at most (the counter layout in types.wgsl): what "unbounded" means
@@ -152,7 +153,7 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
          const MATERIAL_TWO_SIDED: u32 = {}u;\nconst MATERIAL_LAMBERTIAN: u32 = {}u;\nconst MATERIAL_THIN: u32 = {}u;\nconst DELTA: f32 = {:?};\nconst MIN_ALPHA: f32 = {:?};\n\
          const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
          const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
-         const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\n\
+         const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\nconst MAX_SAMPLE_VALUE: f32 = {MAX_SAMPLE_VALUE:.1};\n\
          const WRAP_REPEAT: u32 = {}u;\nconst WRAP_CLAMP_TO_EDGE: u32 = {}u;\nconst WRAP_T_SHIFT: u32 = {}u;\n{}{}\
          {}#import {}\n",
         crate::gpu::pipeline::declarations(&resources::bindings()),
