@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use pathwave::film::part::{self, Aov, Part, PartInfo, PartSettings};
 use pathwave::film::{stats, write_atomically, Film, Tonemap};
+use pathwave::gpu::compile::Compile;
 use pathwave::gpu::Gpu;
 use pathwave::progressive::{self, Ending};
 use pathwave::render::{self, Backend, Integrator, RenderSettings, UNBOUNDED};
@@ -122,6 +123,10 @@ struct RenderArgs {
     /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
     #[arg(long, value_enum, default_value = "fixed")]
     splat: wavefront::Splat,
+    /// How lavapipe's LLVM compiles the kernels (the same image either way; other drivers
+    /// ignore it).
+    #[arg(long, value_enum, default_value = "auto")]
+    compile: Compile,
     /// Samples per pixel (light tracing: light paths per pixel).
     #[arg(long, default_value_t = 16)]
     spp: u32,
@@ -322,6 +327,13 @@ struct RenderStats<'a> {
     bvh_nodes: usize,
     load_seconds: f64,
     bvh_seconds: f64,
+    /// Opening the Vulkan device (0 on the CPU); the kernels' compile and the scene's upload
+    /// are `gpu.compile_seconds` and `gpu.upload_seconds`.
+    startup_seconds: f64,
+    /// How lavapipe compiled the kernels (Vulkan only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    compile: Option<Compile>,
+    /// The render itself, after the set-up.
     wall_seconds: f64,
     samples_per_second: f64,
     rays_traced: u64,
@@ -405,6 +417,10 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         }
         None => 0,
     };
+    // Before any thread or device: lavapipe reads it when it loads.
+    let quick_compile = args
+        .compile
+        .apply(args.spp as u64 * args.width as u64 * args.height as u64);
     if let Some(n) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -459,11 +475,17 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     }
     check_variance_args(&args)?;
+    let t2 = Instant::now();
     let backend = if args.bdpt_strategies.is_some() {
         Chosen::Cpu
     } else {
         choose_backend(args.backend, args.device.as_deref())?
     };
+    let startup_seconds = match backend {
+        Chosen::Cpu => 0.0,
+        Chosen::Vulkan(_) => t2.elapsed().as_secs_f64(),
+    };
+    print_device_warnings(&backend);
     let options = wavefront::GpuOptions {
         wavefront_size: args.wavefront_size,
         splat: args.splat,
@@ -486,7 +508,12 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
     };
     // --variance and --bdpt-strategies render in one go, as before.
     if args.variance.is_some() || args.bdpt_strategies.is_some() {
-        let timing = (load_seconds, bvh_seconds);
+        let timing = Timing {
+            load_seconds,
+            bvh_seconds,
+            startup_seconds,
+            quick_compile,
+        };
         return render_in_one_go(
             &args, &scene, &bvh, &settings, &backend, &options, &bar, timing,
         );
@@ -632,6 +659,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             out
         }
     };
+    print_device_warnings(&backend);
     bar.finish_and_clear();
     let done = first_sample..state.done;
     match ending {
@@ -699,7 +727,12 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         args: &args,
         scene: &scene,
         bvh: &bvh,
-        timing: (load_seconds, bvh_seconds),
+        timing: Timing {
+            load_seconds,
+            bvh_seconds,
+            startup_seconds,
+            quick_compile,
+        },
         output: &output,
         backend: backend_used,
         samples: done,
@@ -753,13 +786,22 @@ impl Figures<'_> {
     }
 }
 
+/// The set-up of a render, before its first sample.
+#[derive(Clone, Copy)]
+struct Timing {
+    load_seconds: f64,
+    bvh_seconds: f64,
+    /// Opening the device.
+    startup_seconds: f64,
+    quick_compile: bool,
+}
+
 /// What a render tells when it is done: a summary line, and the --stats JSON.
 struct Report<'a> {
     args: &'a RenderArgs,
     scene: &'a Scene,
     bvh: &'a pathwave::bvh::Bvh,
-    /// Load and BVH build seconds.
-    timing: (f64, f64),
+    timing: Timing,
     output: &'a Path,
     backend: Backend,
     samples: std::ops::Range<u32>,
@@ -813,8 +855,14 @@ impl Report<'_> {
             resolution: [args.width, args.height],
             triangles: scene.triangle_count(),
             bvh_nodes: self.bvh.nodes.len(),
-            load_seconds: self.timing.0,
-            bvh_seconds: self.timing.1,
+            load_seconds: self.timing.load_seconds,
+            bvh_seconds: self.timing.bvh_seconds,
+            startup_seconds: self.timing.startup_seconds,
+            compile: (self.backend == Backend::Vulkan).then_some(if self.timing.quick_compile {
+                Compile::Quick
+            } else {
+                Compile::Optimised
+            }),
             wall_seconds: r.seconds,
             samples_per_second: r.per_second(r.samples),
             rays_traced: r.rays,
@@ -869,7 +917,7 @@ fn stats_depth(max_depth: u32) -> i64 {
 
 /// A --variance render (batches of their own seeds) or one with --bdpt-strategies: rendered in
 /// one go, and written as a plain EXR (their samples are not a part of the seed's render);
-/// `timing` is the load and BVH seconds.
+/// `timing` is the set-up's figures.
 #[allow(clippy::too_many_arguments)]
 fn render_in_one_go(
     args: &RenderArgs,
@@ -879,7 +927,7 @@ fn render_in_one_go(
     backend: &Chosen,
     options: &wavefront::GpuOptions,
     bar: &ProgressBar,
-    timing: (f64, f64),
+    timing: Timing,
 ) -> Result<()> {
     let render_once = |settings: &RenderSettings| -> Result<(render::Rendered, Option<GpuStats>)> {
         Ok(match backend {
@@ -910,6 +958,7 @@ fn render_in_one_go(
         }
     };
     bar.finish_and_clear();
+    print_device_warnings(backend);
     if rendered.invalid_samples > 0 {
         eprintln!(
             "warning: {} samples gave a non-finite value and were dropped",
@@ -950,6 +999,15 @@ fn render_in_one_go(
         gpu: gpu_stats.as_ref(),
     }
     .print(&Figures::of(&rendered))
+}
+
+/// The device's warnings so far (a pipeline cache that could not be read or written).
+fn print_device_warnings(backend: &Chosen) {
+    if let Chosen::Vulkan(gpu) = backend {
+        for w in gpu.take_warnings() {
+            eprintln!("warning: {w}");
+        }
+    }
 }
 
 /// The output image: --output, or the scene's name + .exr.

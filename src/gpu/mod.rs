@@ -2,7 +2,9 @@
 //! timestamp queries. Every failure is an `Error::Vulkan` that says which call failed.
 
 pub mod buffer;
+pub mod compile;
 pub mod pipeline;
+pub mod pipeline_cache;
 pub mod shader;
 pub mod table;
 pub mod timing;
@@ -105,6 +107,10 @@ pub struct Gpu {
     pub int64_atomics: bool,
     command_pool: vk::CommandPool,
     fence: vk::Fence,
+    /// Every pipeline is created through it; `save_pipeline_cache` writes it to disk.
+    pub pipeline_cache: vk::PipelineCache,
+    cache: std::sync::Mutex<pipeline_cache::PipelineCache>,
+    warnings: std::sync::Mutex<Vec<String>>,
 }
 
 /// What `Gpu::with_validation` makes after the instance.
@@ -122,6 +128,8 @@ struct DeviceParts {
     int64_atomics: bool,
     command_pool: vk::CommandPool,
     fence: vk::Fence,
+    cache: pipeline_cache::PipelineCache,
+    warnings: Vec<String>,
 }
 
 fn load_entry() -> Result<ash::Entry> {
@@ -323,7 +331,22 @@ impl Gpu {
             int64_atomics: parts.int64_atomics,
             command_pool: parts.command_pool,
             fence: parts.fence,
+            pipeline_cache: parts.cache.raw,
+            cache: std::sync::Mutex::new(parts.cache),
+            warnings: std::sync::Mutex::new(parts.warnings),
         })
+    }
+
+    /// Writes the pipeline cache to disk where it gained pipelines (a failure is a warning).
+    pub fn save_pipeline_cache(&self) {
+        let warning = self.cache.lock().expect("cache lock").save(&self.device);
+        self.warnings.lock().expect("warnings lock").extend(warning);
+    }
+
+    /// What went wrong without stopping the work (an unreadable or corrupt pipeline cache),
+    /// each said once.
+    pub fn take_warnings(&self) -> Vec<String> {
+        std::mem::take(&mut *self.warnings.lock().expect("warnings lock"))
     }
 
     fn device_parts(instance: &ash::Instance, selector: Option<&str>) -> Result<DeviceParts> {
@@ -422,15 +445,31 @@ impl Gpu {
                 )
             }
             .map_err(vk_err("vkCreateCommandPool"))?;
-            match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) } {
-                Ok(fence) => Ok((pool, fence)),
+            let fence = match unsafe { device.create_fence(&vk::FenceCreateInfo::default(), None) }
+            {
+                Ok(fence) => fence,
                 Err(r) => {
                     unsafe { device.destroy_command_pool(pool, None) };
-                    Err(vk_err("vkCreateFence")(r))
+                    return Err(vk_err("vkCreateFence")(r));
+                }
+            };
+            let mut warnings = Vec::new();
+            let dir = pipeline_cache::default_dir();
+            let key = pipeline_cache::CacheKey::of(&props);
+            match pipeline_cache::PipelineCache::open(&device, &key, dir.as_deref(), &mut |w| {
+                warnings.push(w)
+            }) {
+                Ok(cache) => Ok((pool, fence, cache, warnings)),
+                Err(e) => {
+                    unsafe {
+                        device.destroy_fence(fence, None);
+                        device.destroy_command_pool(pool, None);
+                    }
+                    Err(e)
                 }
             }
         })();
-        let (command_pool, fence) = match made {
+        let (command_pool, fence, cache, warnings) = match made {
             Ok(x) => x,
             Err(e) => {
                 unsafe { device.destroy_device(None) };
@@ -456,6 +495,8 @@ impl Gpu {
             int64_atomics,
             command_pool,
             fence,
+            cache,
+            warnings,
         })
     }
 
@@ -590,6 +631,10 @@ impl Drop for Gpu {
     fn drop(&mut self) {
         unsafe {
             let _ = self.device.device_wait_idle();
+            self.cache
+                .get_mut()
+                .expect("cache lock")
+                .destroy(&self.device);
             self.device.destroy_fence(self.fence, None);
             self.device.destroy_command_pool(self.command_pool, None);
             self.device.destroy_device(None);

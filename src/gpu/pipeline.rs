@@ -271,8 +271,7 @@ impl Kernel {
         let info = [vk::ComputePipelineCreateInfo::default()
             .stage(stage)
             .layout(table.layout)];
-        let result =
-            unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        let result = unsafe { device.create_compute_pipelines(gpu.pipeline_cache, &info, None) };
         unsafe { device.destroy_shader_module(module, None) };
         let pipeline =
             result.map_err(|(_, r)| vk_err(&format!("vkCreateComputePipelines ({name})"))(r))?[0];

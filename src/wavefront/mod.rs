@@ -130,11 +130,17 @@ impl<'g> Wavefront<'g> {
             bvh,
             wide_nodes: &wide_nodes,
         };
+        let upload = Instant::now();
         let res = Resources::new(gpu, &plan, &data, &sources)?;
+        let upload_seconds = upload.elapsed().as_secs_f64();
+        let compile = Instant::now();
         let kernels = Kernels::new(gpu, &res.table, &plan, scene, wide_depth)?;
+        let compile_seconds = compile.elapsed().as_secs_f64();
         let timestamps = Timestamps::new(gpu, run::MAX_TIMESTAMPS)?;
         let stats = GpuStats {
             device: gpu.info.name.clone(),
+            compile_seconds,
+            upload_seconds,
             paths_in_flight: plan.capacity,
             workgroup_size: plan.workgroup_size,
             path_state_bytes: res.path_state_bytes,

@@ -16,6 +16,11 @@ pub struct StageStats {
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct GpuStats {
     pub device: String,
+    /// Compiling the kernels (naga, pipeline creation and, on drivers that compile at the
+    /// first dispatch, that compile: kernels.rs).
+    pub compile_seconds: f64,
+    /// Uploading the scene and making the path state and films.
+    pub upload_seconds: f64,
     pub paths_in_flight: u32,
     pub workgroup_size: u32,
     pub stages: Vec<StageStats>,
