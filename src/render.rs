@@ -287,25 +287,26 @@ fn render_path(
     (film, dropped)
 }
 
-/// Samples (light paths, or bdpt pixel samples) per chunk at least; chunks are fixed by index
-/// (never by thread), so the image does not depend on threads. A chunk has at least as many
-/// samples as pixels, so adding its film costs at most one addition per sample.
+/// Samples (light paths, or bdpt pixel samples) per chunk; chunks are fixed by index (never by
+/// thread), so the image does not depend on threads. A chunk with a film of its own (bdpt's
+/// strategy films) has at least as many samples as pixels, so adding its film costs at most one
+/// addition per sample; the others stay this size, so that a large image of few samples per
+/// pixel still has a chunk for every thread.
 const CHUNK: u64 = 16 * 1024;
 
-/// A light path's splats: into the film, the counts of dropped and saturated ones into the
-/// chunk's.
+/// A light path's splats: into the film, the count of non-finite ones into the chunk's.
 struct LightSplats<'a, 'f> {
     film: &'a mut Splats<'f>,
     width: u32,
-    dropped: &'a mut Dropped,
+    invalid: &'a mut u64,
 }
 
 impl light::SplatTarget for LightSplats<'_, '_> {
     fn splat(&mut self, x: u32, y: u32, value: Vec3) {
         if value.is_finite() {
-            self.dropped.1 += self.film.add_sample((y * self.width + x) as usize, value) as u64;
+            self.film.add_sample((y * self.width + x) as usize, value);
         } else {
-            self.dropped.0 += 1;
+            *self.invalid += 1;
         }
     }
 }
@@ -313,7 +314,7 @@ impl light::SplatTarget for LightSplats<'_, '_> {
 /// Runs the samples p = 0 .. spp × pixels (sample p / pixels of index p % pixels) in fixed chunks
 /// by index (never by thread), `wave` chunks at a time in parallel, each with a target of its own
 /// from `new_target` and the thread's way into `film`; `trace` runs one sample and returns its
-/// rays. `merge` receives the targets in chunk order, so what it sums does not depend on the
+/// rays. `merge` receives the targets, each with its chunk's saturated film adds, in chunk order, so what it sums does not depend on the
 /// number of threads (and the film's integer sums depend on nothing).
 #[allow(clippy::too_many_arguments)]
 fn for_each_chunk<T: Send>(
@@ -322,17 +323,22 @@ fn for_each_chunk<T: Send>(
     wave: usize,
     progress: &(dyn Fn(u64) + Sync),
     film: &SplatFilm,
+    target_has_film: bool,
     new_target: impl Fn() -> T + Sync,
     trace: impl Fn(&mut T, &mut Splats, u32, SampleStream) -> u64 + Sync,
-    mut merge: impl FnMut(T),
+    mut merge: impl FnMut(T, u64),
 ) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let pixels = w as u64 * h as u64;
     let total = pixels * s.spp as u64;
-    let chunk = CHUNK.max(pixels);
+    let chunk = if target_has_film {
+        CHUNK.max(pixels)
+    } else {
+        CHUNK
+    };
     let chunks = total.div_ceil(chunk);
     for first in (0..chunks).step_by(wave) {
-        let targets: Vec<T> = (first..(first + wave as u64).min(chunks))
+        let targets: Vec<(T, u64)> = (first..(first + wave as u64).min(chunks))
             .into_par_iter()
             .map(|c| {
                 let mut target = new_target();
@@ -345,13 +351,15 @@ fn for_each_chunk<T: Send>(
                     let rng = SampleStream::new(index, sample, s.seed);
                     rays += trace(&mut target, &mut splats, index, rng);
                 }
-                drop(splats);
+                let saturated = splats.finish();
                 tracer.count_rays(rays);
                 progress(end - c * chunk);
-                target
+                (target, saturated)
             })
             .collect();
-        targets.into_iter().for_each(&mut merge);
+        for (target, saturated) in targets {
+            merge(target, saturated);
+        }
     }
 }
 
@@ -371,17 +379,18 @@ fn render_light(
         2 * threads,
         progress,
         &film,
-        || (0u64, 0u64),
+        false,
+        || 0u64,
         // Light path p is sample p / pixels of path index p % pixels.
-        |dropped, splats, _, rng| {
+        |invalid, splats, _, rng| {
             let mut target = LightSplats {
                 film: splats,
                 width: w,
-                dropped,
+                invalid,
             };
             light::trace_light_path(tracer, s.max_depth, rng, &mut target)
         },
-        |d| total = (total.0 + d.0, total.1 + d.1),
+        |invalid, saturated| total = (total.0 + invalid, total.1 + saturated),
     );
     (film.into_sums(), total)
 }
@@ -390,7 +399,6 @@ fn render_light(
 struct BdptChunk {
     width: u32,
     invalid: u64,
-    saturated: u64,
     strategies: Option<StrategyFilms>,
     /// Contributions per strategy, at `bdpt::strategy_index`.
     counts: Vec<u64>,
@@ -413,7 +421,7 @@ impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
             return;
         }
         let p = (c.pixel.1 * chunk.width + c.pixel.0) as usize;
-        chunk.saturated += self.film.add_sample(p, weighted) as u64;
+        self.film.add_sample(p, weighted);
         let i = bdpt::strategy_index(c.s, c.t);
         if i >= chunk.counts.len() {
             chunk.counts.resize(i + 1, 0);
@@ -448,10 +456,10 @@ fn render_bdpt(
         wave,
         progress,
         &film,
+        keep,
         || BdptChunk {
             width: w,
             invalid: 0,
-            saturated: 0,
             strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
             counts: Vec::new(),
             paths: bdpt::Subpaths::default(),
@@ -465,9 +473,9 @@ fn render_bdpt(
             target.chunk.paths = paths;
             rays
         },
-        |f| {
+        |f, film_saturated| {
             invalid += f.invalid;
-            saturated += f.saturated;
+            saturated += film_saturated;
             if counts.len() < f.counts.len() {
                 counts.resize(f.counts.len(), 0);
             }

@@ -187,19 +187,104 @@ pub enum SplatFilm {
     Shared(AtomicSums),
 }
 
-/// One thread's way into a `SplatFilm`, held for a chunk of samples.
-pub enum Splats<'a> {
+/// Splats in flight per thread: each add waits this many adds after its cache line is
+/// prefetched, so that a splat into a film far larger than the caches costs about what one
+/// into a small film does (a light path splats anywhere; BENCHMARKS.md, "Cost against
+/// resolution").
+const SPLATS_IN_FLIGHT: usize = 8;
+
+/// One thread's way into a `SplatFilm`, held for a chunk of samples. Its adds land when the ring
+/// of splats in flight moves on, and the rest at `finish` (or drop); integer sums are the same
+/// in any order.
+pub struct Splats<'a> {
+    film: SplatsInto<'a>,
+    in_flight: [(usize, Vec3); SPLATS_IN_FLIGHT],
+    /// Entries of `in_flight` that hold a splat, and where the next one goes.
+    filled: usize,
+    next: usize,
+    saturated: u64,
+}
+
+enum SplatsInto<'a> {
     Own(std::sync::MutexGuard<'a, FilmSums>),
     Shared(&'a AtomicSums),
 }
 
-impl Splats<'_> {
-    /// Adds one sample's value to a pixel; returns how many channels saturated.
-    pub fn add_sample(&mut self, pixel: usize, v: Vec3) -> u32 {
+impl SplatsInto<'_> {
+    fn add(&mut self, pixel: usize, v: Vec3) -> u32 {
         match self {
-            Splats::Own(film) => film.add_sample(pixel, v),
-            Splats::Shared(film) => film.add_sample(pixel, v),
+            SplatsInto::Own(film) => film.add_sample(pixel, v),
+            SplatsInto::Shared(film) => film.add_sample(pixel, v),
         }
+    }
+
+    /// Asks for a pixel's cache lines (its 24 bytes may straddle two).
+    fn prefetch(&self, pixel: usize) {
+        let first: *const u8 = match self {
+            SplatsInto::Own(film) => film.sums[pixel].as_ptr().cast(),
+            SplatsInto::Shared(film) => film.sums[pixel].as_ptr().cast(),
+        };
+        prefetch(first);
+        prefetch(first.wrapping_add(23));
+    }
+}
+
+/// A hint that `p` will be read soon (x86-64's PREFETCHT0; nothing elsewhere).
+#[inline(always)]
+fn prefetch(p: *const u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch never faults, whatever the address.
+    #[allow(unused_unsafe)]
+    unsafe {
+        std::arch::x86_64::_mm_prefetch(p.cast(), std::arch::x86_64::_MM_HINT_T0)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
+impl Splats<'_> {
+    fn new(film: SplatsInto<'_>) -> Splats<'_> {
+        Splats {
+            film,
+            in_flight: [(0, Vec3::ZERO); SPLATS_IN_FLIGHT],
+            filled: 0,
+            next: 0,
+            saturated: 0,
+        }
+    }
+
+    /// Adds one sample's value to a pixel (saturated adds are counted for `finish`).
+    pub fn add_sample(&mut self, pixel: usize, v: Vec3) {
+        self.film.prefetch(pixel);
+        let (p, old) = self.in_flight[self.next];
+        if self.filled == SPLATS_IN_FLIGHT {
+            self.saturated += self.film.add(p, old) as u64;
+        } else {
+            self.filled += 1;
+        }
+        self.in_flight[self.next] = (pixel, v);
+        self.next = (self.next + 1) % SPLATS_IN_FLIGHT;
+    }
+
+    fn flush(&mut self) {
+        for i in 0..self.filled {
+            let (p, v) = self.in_flight[i];
+            self.saturated += self.film.add(p, v) as u64;
+        }
+        self.filled = 0;
+        self.next = 0;
+    }
+
+    /// Lands the splats in flight; returns how many adds saturated a channel.
+    pub fn finish(mut self) -> u64 {
+        self.flush();
+        self.saturated
+    }
+}
+
+impl Drop for Splats<'_> {
+    fn drop(&mut self) {
+        self.flush();
     }
 }
 
@@ -223,9 +308,11 @@ impl SplatFilm {
         match self {
             SplatFilm::PerThread(films) => {
                 let i = rayon::current_thread_index().unwrap_or(0) % films.len();
-                Splats::Own(films[i].lock().unwrap_or_else(|e| e.into_inner()))
+                Splats::new(SplatsInto::Own(
+                    films[i].lock().unwrap_or_else(|e| e.into_inner()),
+                ))
             }
-            SplatFilm::Shared(film) => Splats::Shared(film),
+            SplatFilm::Shared(film) => Splats::new(SplatsInto::Shared(film)),
         }
     }
 
