@@ -4,6 +4,12 @@
 //! pipeline compilation is not timed; then ROUNDS rounds of one render per backend, back to back,
 //! so that a drift in the machine's speed (a shared VM's is ±10–15%) reaches all of a round's
 //! renders alike: the ratio is the median of the per-round ratios.
+//!
+//! Where the `mitsuba` Python package imports, each round also times Mitsuba 3 (`llvm_ad_rgb`,
+//! `path` and `ptracer`) on the same scene and settings (benches/mitsuba_render.py, the median
+//! of its warm renders), and the wavefront's ratio to it is printed per round. Then the cost
+//! against resolution: 1080p at 2 spp and 4K at 1 spp (4.1 M and 8.3 M samples) on both
+//! backends, against 256² at 64 spp (4.2 M).
 
 use pathwave::bench::Spread;
 use pathwave::gpu::Gpu;
@@ -11,8 +17,48 @@ use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuOptions, GpuStats, Schedule, Splat};
 use std::path::Path;
+use std::process::Command;
 
 const ROUNDS: usize = 5;
+
+/// Mitsuba's samples per second on `scene` (benches/mitsuba_render.py), or why not.
+fn mitsuba(scene: &Path, integrator: &str, spp: u32, size: (u32, u32)) -> Result<f64, String> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/mitsuba_render.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(scene)
+        .args(["--integrator", integrator, "--repeat", "1"])
+        .args(["--spp", &spp.to_string()])
+        .args([
+            "--width",
+            &size.0.to_string(),
+            "--height",
+            &size.1.to_string(),
+        ])
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        return Err(err.lines().last().unwrap_or("failed").to_string());
+    }
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())?;
+    out["samples_per_second"]
+        .as_f64()
+        .ok_or_else(|| "no samples_per_second".into())
+}
+
+/// Whether Mitsuba runs here (its package imports).
+fn mitsuba_available() -> Result<(), String> {
+    let o = Command::new("python3")
+        .args(["-c", "import mitsuba"])
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if o.status.success() {
+        Ok(())
+    } else {
+        Err("the mitsuba Python package does not import (pip install mitsuba)".into())
+    }
+}
 
 fn median(v: Vec<f64>) -> f64 {
     Spread::of(v).median
@@ -30,6 +76,10 @@ fn main() {
     let gpu = Gpu::new(None);
     if let Err(e) = &gpu {
         println!("vulkan: skipped ({e})");
+    }
+    let peer = mitsuba_available();
+    if let Err(e) = &peer {
+        println!("mitsuba: skipped ({e})");
     }
     for integrator in [Integrator::Path, Integrator::Light] {
         let settings = RenderSettings {
@@ -75,12 +125,26 @@ fn main() {
         }
         let (mut cpu, mut vk, mut stg, mut mega, mut ratio) =
             (vec![], vec![], vec![], vec![], vec![]);
+        let (mut mi, mut mi_ratio) = (vec![], vec![]);
+        let mi_integrator = match integrator {
+            Integrator::Light => "ptracer",
+            _ => "path",
+        };
         let mut stats = None;
         for _ in 0..ROUNDS {
             let c = cpu_run();
             let (v, s) = gpu_run(&wave);
             let (t, _) = gpu_run(&staged);
             let (m, _) = gpu_run(&megakernel);
+            if peer.is_ok() {
+                match mitsuba(&scene_path, mi_integrator, settings.spp, (256, 256)) {
+                    Ok(x) => {
+                        mi.push(x);
+                        mi_ratio.push(v / x);
+                    }
+                    Err(e) => println!("mitsuba: failed ({e})"),
+                }
+            }
             cpu.push(c);
             vk.push(v);
             stg.push(t);
@@ -110,11 +174,30 @@ fn main() {
                 s.dispatches
             );
         }
-        let r = Spread::of(ratio);
+        let rounds = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.2}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let r = Spread::of(ratio.clone());
         println!(
-            "vulkan / cpu ({integrator:?}): {:.2} (rounds {:.2}-{:.2})",
-            r.median, r.min, r.max
+            "vulkan / cpu ({integrator:?}): {:.2} (rounds {})",
+            r.median,
+            rounds(&ratio)
         );
+        if !mi.is_empty() {
+            println!(
+                "mitsuba {integrator:?} (llvm_ad_rgb {mi_integrator}): {:.3} M samples/s ({} M)",
+                median(mi.clone()) * 1e-6,
+                range(&mi)
+            );
+            println!(
+                "vulkan / mitsuba ({integrator:?}): {:.2} (rounds {})",
+                median(mi_ratio.clone()),
+                rounds(&mi_ratio)
+            );
+        }
         println!(
             "vulkan  {integrator:?} staged: {:.3} M samples/s ({} M) (wavefront / staged: {:.2})",
             median(stg.clone()) * 1e-6,
@@ -153,6 +236,50 @@ fn main() {
             }
             println!("        connect with Fixed splats: {:.3} s", median(f));
             println!("        connect with Float splats: {:.3} s", median(g));
+        }
+    }
+    resolution_rows(&scene_path, gpu.as_ref().ok());
+}
+
+/// Samples per second against image size at about the same number of samples, each row's
+/// backends back to back, three rounds.
+fn resolution_rows(scene_path: &Path, gpu: Option<&Gpu>) {
+    const SIZES: [(u32, u32, u32); 3] = [(256, 256, 64), (1920, 1080, 2), (3840, 2160, 1)];
+    for integrator in [Integrator::Path, Integrator::Light] {
+        let mut rows: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); SIZES.len()];
+        for _ in 0..3 {
+            for (i, &(w, h, spp)) in SIZES.iter().enumerate() {
+                let scene = Scene::load(scene_path, w, h).expect("scene");
+                let bvh = render::build_bvh(&scene);
+                let settings = RenderSettings {
+                    integrator,
+                    spp,
+                    max_depth: 8,
+                    seed: 0,
+                    first_sample: 0,
+                };
+                let cpu = render::render_cpu(&scene, &bvh, &settings, &|_| {}).unwrap();
+                rows[i].0.push(cpu.samples_per_second());
+                if let Some(gpu) = gpu {
+                    // Over the batches, as above (set-up and the film's read-back apart).
+                    let (r, s) =
+                        wavefront::render(gpu, &scene, &bvh, &settings, None, &|_| {}).unwrap();
+                    rows[i].1.push(r.samples as f64 / s.batch_wall_seconds);
+                }
+            }
+        }
+        let base = (median(rows[0].0.clone()), median(rows[0].1.clone()));
+        for (&(w, h, spp), (cpu, vk)) in SIZES.iter().zip(&rows) {
+            let (c, v) = (median(cpu.clone()), median(vk.clone()));
+            let mut line = format!(
+                "resolution {integrator:?} {w}x{h} {spp} spp: cpu {:.3} M samples/s ({:.2}x of 256²)",
+                c * 1e-6,
+                c / base.0
+            );
+            if !vk.is_empty() {
+                line += &format!(", vulkan {:.3} M ({:.2}x of 256²)", v * 1e-6, v / base.1);
+            }
+            println!("{line}");
         }
     }
 }

@@ -206,7 +206,13 @@ fn summarise(
 }
 
 /// The font the plot's labels use (DejaVu Sans; licence in assets/fonts).
-pub(crate) const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// Makes the built-in font plotters' "sans-serif" (for every plot and heatmap we draw).
+pub fn register_font() -> std::result::Result<(), String> {
+    plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
+        .map_err(|_| "the built-in font is unreadable".to_string())
+}
 
 /// A PNG of the report: each configuration's stage times stacked (left) and the paths alive at
 /// each bounce (right). Written under a temporary name, then renamed.
@@ -216,8 +222,7 @@ pub fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
         path: path.to_path_buf(),
         message: format!("cannot draw the plot: {e}"),
     };
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| fail("the built-in font is unreadable".into()))?;
+    register_font().map_err(fail)?;
     let (w, h) = (1280u32, 560u32);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {

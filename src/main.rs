@@ -493,6 +493,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         queues: args.queues,
         workgroup_size: None,
         aovs: !args.aov.is_empty(),
+        film_buffer_pixels: None,
     };
     if let Chosen::Vulkan(_) = &backend {
         if max_depth > wavefront::MAX_BOUNCES {

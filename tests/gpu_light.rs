@@ -68,6 +68,60 @@ fn same_seed_splats_what_the_cpu_splats() {
     }
 }
 
+/// A film larger than one storage buffer (4K UHD on lavapipe) is split over two; here the split
+/// is forced at a small size (an odd pixel count, mid-row): every integrator, on both schedules
+/// that splat or accumulate differently, gives the sums of the one-buffer film, bit for bit.
+#[test]
+fn a_split_film_has_the_sums_of_one_buffer() {
+    use pathwave::wavefront::{GpuOptions, Schedule, Splat};
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("scenes/cornell.gltf", 40, 30);
+    let bvh = render::build_bvh(&scene);
+    for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
+        let schedules: &[Schedule] = match integrator {
+            Integrator::Bdpt => &[Schedule::Wavefront],
+            _ => &[Schedule::Wavefront, Schedule::Megakernel],
+        };
+        for &schedule in schedules {
+            for splat in [Splat::Fixed, Splat::Float] {
+                let s = RenderSettings {
+                    integrator,
+                    ..light(4, 8, 5)
+                };
+                let sums = |film_buffer_pixels| {
+                    let options = GpuOptions {
+                        schedule,
+                        splat,
+                        film_buffer_pixels,
+                        ..Default::default()
+                    };
+                    let (r, _) =
+                        pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {})
+                            .unwrap();
+                    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+                    r.sums
+                };
+                let (whole, split) = (sums(None), sums(Some(777)));
+                if splat == Splat::Fixed {
+                    assert!(
+                        whole == split,
+                        "{integrator:?} {schedule:?}: the split film's sums differ"
+                    );
+                } else {
+                    // f32 adds in another order: the same up to rounding, on both sides.
+                    let (a, b) = (whole.to_film(4), split.to_film(4));
+                    let within = stats::fraction_within(&a, &b, 1e-4);
+                    assert!(
+                        within > 0.99 && total(&b) > 0.0,
+                        "{integrator:?} {schedule:?} float splats: {within}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn splat_film_is_bit_identical_between_runs() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());

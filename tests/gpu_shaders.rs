@@ -16,7 +16,7 @@ fn every_stage_composes_validates_and_compiles() {
     // Both ways of sharing out the queues: for GPUs and for CPU devices.
     for cpu_queues in [false, true] {
         for stage in shader::STAGES {
-            let pre = prelude(21, SceneFeatures::ALL, cpu_queues);
+            let pre = prelude(21, SceneFeatures::ALL, cpu_queues, None);
             let src = shader::compose(stage, &pre).unwrap();
             let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
                 .unwrap_or_else(|e| panic!("{e}"));
@@ -58,7 +58,7 @@ fn every_feature_variant_compiles() {
             texel_images: 1 + bits % 4,
         };
         for cpu_queues in [false, true] {
-            let pre = prelude(7, features, cpu_queues);
+            let pre = prelude(7, features, cpu_queues, None);
             for stage in shader::STAGES {
                 let src = shader::compose(stage, &pre).unwrap();
                 let mut constants = vec![("WORKGROUP_SIZE", 64.0)];
@@ -76,7 +76,11 @@ fn every_feature_variant_compiles() {
 fn shared_structs_match_naga_layout() {
     // The WGSL is generated from the Rust definitions; this holds WGSL's layout rules (vec3
     // alignment, padding) to Rust's repr(C), field by field.
-    let src = shader::compose("shade", &prelude(21, SceneFeatures::ALL, false)).unwrap();
+    let src = shader::compose(
+        "shade",
+        &prelude(21, SceneFeatures::ALL, false, Some(6 << 20)),
+    )
+    .unwrap();
     let (module, _) = shader::validate("shade", &src, TARGET).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();

@@ -57,7 +57,7 @@ pub fn trace_random_rays(
         wide_nodes: &wide_nodes,
     };
     let res = Resources::new(gpu, &plan, &data, &sources)?;
-    let pre = prelude(wide_depth, SceneFeatures::of(scene), false);
+    let pre = prelude(wide_depth, SceneFeatures::of(scene), false, None);
     let wg = plan.workgroup_size;
     let kernel = Kernel::new(
         gpu,

@@ -129,6 +129,7 @@ impl Kernels {
             wide_depth,
             SceneFeatures::of(scene),
             plan.claim_groups.is_some(),
+            plan.film_split_words(),
         );
         let specs = specs(plan);
         let mut made: Vec<Option<Kernel>> = (0..specs.len()).map(|_| None).collect();

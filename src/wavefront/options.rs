@@ -112,7 +112,14 @@ pub struct GpuOptions {
     pub workgroup_size: Option<u32>,
     /// Also sum the AOVs of every camera sample (aov.wgsl).
     pub aovs: bool,
+    /// Pixels in the film's first buffer at most (default: what one storage buffer holds on
+    /// the device); smaller splits a smaller film, so that tests can check the split.
+    pub film_buffer_pixels: Option<u32>,
 }
+
+/// A film pixel: three channels of 32.32 fixed point, as u32 word pairs.
+pub const FILM_PIXEL_WORDS: u32 = 6;
+pub const FILM_PIXEL_BYTES: u64 = FILM_PIXEL_WORDS as u64 * 4;
 
 /// What the settings, the options and the device make of a render: its sizes and its schedule.
 #[derive(Clone, Copy, Debug)]
@@ -133,6 +140,9 @@ pub struct Plan {
     /// Workgroups of each queue stage where the stages claim their items (`claim_groups`).
     pub claim_groups: Option<u32>,
     pub pixels: u32,
+    /// Pixels in the film's first buffer where the film is larger than one storage buffer may
+    /// be (lavapipe's 128 MiB: 5.6 M pixels); the rest are in a second (`film_split_words`).
+    pub film_split: Option<u32>,
 }
 
 impl Plan {
@@ -170,6 +180,11 @@ impl Plan {
             ));
         }
         let light = settings.integrator == Integrator::Light;
+        let device_pixels = gpu.limits.max_storage_buffer_range as u64 / FILM_PIXEL_BYTES;
+        let film_pixels = options
+            .film_buffer_pixels
+            .map_or(device_pixels, |p| (p as u64).clamp(1, device_pixels));
+        let film_split = (pixels as u64 > film_pixels).then_some(film_pixels as u32);
         Ok(Plan {
             integrator: settings.integrator,
             schedule: options.schedule,
@@ -181,6 +196,7 @@ impl Plan {
             bounces: if light { max_depth - 1 } else { max_depth },
             claim_groups: claim_groups(gpu, options.queues)?,
             pixels,
+            film_split,
         })
     }
 
@@ -190,6 +206,11 @@ impl Plan {
 
     pub fn bdpt(&self) -> bool {
         self.integrator == Integrator::Bdpt
+    }
+
+    /// The first u32 word of the film's second buffer (shared/film.wgsl), where there is one.
+    pub fn film_split_words(&self) -> Option<u32> {
+        self.film_split.map(|p| p * FILM_PIXEL_WORDS)
     }
 
     /// Light tracing and bdpt splat every contribution; path tracing owns a film entry per pixel.

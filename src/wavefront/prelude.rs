@@ -139,7 +139,12 @@ impl SceneFeatures {
 /// `cpu_queues` (lavapipe; see `claim_groups`): shared/queue_cpu.wgsl, where appends take one
 /// atomic per subgroup and the queue stages claim their items in chunks, instead of
 /// shared/queue_gpu.wgsl, one atomic per append and one item per invocation.
-pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> String {
+pub fn prelude(
+    wide_depth: u32,
+    features: SceneFeatures,
+    cpu_queues: bool,
+    film_split_words: Option<u32>,
+) -> String {
     // A visit stacks at most three children: the stack never holds more than three entries per
     // level of the path to the node being visited.
     let stack = 3 * wide_depth + 1;
@@ -184,8 +189,18 @@ pub fn prelude(wide_depth: u32, features: SceneFeatures, cpu_queues: bool) -> St
         layout::WRAP_T_SHIFT,
         random_number_layout(),
         layout::wgsl(),
-        texture_constants(features),
+        texture_constants(features) + &film_constants(film_split_words),
         if cpu_queues { "queue_cpu" } else { "queue_gpu" },
+    )
+}
+
+/// Where the film's second buffer starts (shared/film.wgsl), where there is one: a constant,
+/// so that a film of one buffer compiles without the test.
+fn film_constants(split_words: Option<u32>) -> String {
+    format!(
+        "const FILM_SPLIT: bool = {};\nconst FILM_SPLIT_WORDS: u32 = {}u;\n",
+        split_words.is_some(),
+        split_words.unwrap_or(0)
     )
 }
 

@@ -2,7 +2,7 @@
 //! from it, and so do the tables and buffers of a render, in binding order.
 
 use super::layout::{self, SceneData, BDPT_VERTEX_BYTES};
-use super::options::Plan;
+use super::options::{Plan, FILM_PIXEL_BYTES};
 use super::prelude::{COUNTERS, COUNTER_STRIDE, STRATEGY_KINDS};
 use crate::bvh::Bvh;
 use crate::gpu::pipeline::{Binding, BindingKind};
@@ -275,12 +275,23 @@ const LIST: &[Entry] = &[
     // dispatches), for the report of a device fault.
     host_buffer("stage_marker", "stage marker", U32, |_| 16),
     // Every integrator's film: 32.32 fixed point per channel, as two u32 words
-    // (shared/film.wgsl).
+    // (shared/film.wgsl); past one storage buffer's range, the pixels from `film_split` on are
+    // in the second.
     buffer(
         "splat_film",
         "film",
         ATOMIC,
-        |p| p.pixels as u64 * 24,
+        |p| p.film_split.unwrap_or(p.pixels) as u64 * FILM_PIXEL_BYTES,
+        false,
+    ),
+    buffer(
+        "splat_film_hi",
+        "film, second part",
+        ATOMIC,
+        |p| match p.film_split {
+            Some(split) => (p.pixels - split) as u64 * FILM_PIXEL_BYTES,
+            None => 16,
+        },
         false,
     ),
     // The AOVs' sums: 7 channels of 32.32 fixed point word pairs per pixel (aov.wgsl).

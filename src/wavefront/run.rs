@@ -104,6 +104,7 @@ pub fn batches(
     let result = (|| -> Result<()> {
         let films = [
             "splat_film",
+            "splat_film_hi",
             "aov_film",
             "counter_totals",
             "strategy_counts",
@@ -189,9 +190,14 @@ pub fn read_sums(
     height: u32,
 ) -> Result<FilmSums> {
     let mut out = FilmSums::new(width, height);
-    let words: Vec<[u32; 6]> = res
-        .buffer("splat_film")
-        .download(gpu, plan.pixels as usize)?;
+    let first = plan.film_split.unwrap_or(plan.pixels);
+    let mut words: Vec<[u32; 6]> = res.buffer("splat_film").download(gpu, first as usize)?;
+    if first < plan.pixels {
+        let rest: Vec<[u32; 6]> = res
+            .buffer("splat_film_hi")
+            .download(gpu, (plan.pixels - first) as usize)?;
+        words.extend(rest);
+    }
     for (p, s) in out.sums.iter_mut().zip(&words) {
         *p = if plan.float_splats {
             [0, 1, 2].map(|c| fixed(f32::from_bits(s[c])))

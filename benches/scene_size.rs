@@ -1,0 +1,306 @@
+//! Cost against scene size (`cargo bench --bench scene_size`): the Cornell box holding one smooth
+//! sphere of 10k, 100k, 1M and 4M triangles (generated here as glTF), then the largest model of
+//! ../shared/gltf-samples where it is there. For each: load, BVH build and upload seconds, and
+//! samples and rays per second of path tracing (256×256, 16 spp, max depth 8) on the CPU
+//! reference and the Vulkan wavefront, with Mitsuba 3's `llvm_ad_rgb` on the same glTF where
+//! its Python package imports (benches/mitsuba_render.py). Writes the nanoseconds per ray
+//! against log(triangles) as target/scene_size.png (`PATHWAVE_PLOT` names another file).
+
+use pathwave::gpu::Gpu;
+use pathwave::render::{self, Integrator, RenderSettings};
+use pathwave::scene::Scene;
+use pathwave::wavefront::{self, GpuOptions};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+const SIZES: [u32; 4] = [10_000, 100_000, 1_000_000, 4_000_000];
+
+/// Writes the Cornell box with a smooth UV sphere of about `n` triangles (radius 0.35, in the
+/// middle of the box, albedo 0.8) as `dir/sphere_N.gltf`.
+fn sphere_scene(dir: &Path, n: u32) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let mut gltf: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(root.join("cornell.gltf")).unwrap()).unwrap();
+    let mut bin = std::fs::read(root.join("cornell.bin")).unwrap();
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let rings = ((n as f64 / 4.0).sqrt().round() as u32).max(4);
+    let segments = 2 * rings;
+    let (mut pos, mut nor, mut idx) = (Vec::new(), Vec::new(), Vec::<u32>::new());
+    let (center, radius) = ([0.0f32, -0.35, 0.0], 0.35f32);
+    for i in 0..=rings {
+        let theta = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..=segments {
+            let phi = std::f32::consts::TAU * j as f32 / segments as f32;
+            let d = [
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            ];
+            pos.extend((0..3).map(|k| center[k] + radius * d[k]));
+            nor.extend(d);
+        }
+    }
+    for i in 0..rings {
+        for j in 0..segments {
+            let a = i * (segments + 1) + j;
+            let b = a + segments + 1;
+            // Counter-clockwise seen from outside.
+            idx.extend([a, a + 1, b, a + 1, b + 1, b]);
+        }
+    }
+    let offset = |bin: &Vec<u8>| bin.len();
+    let view = |bin: &mut Vec<u8>, bytes: &[u8]| {
+        let o = offset(bin);
+        bin.extend_from_slice(bytes);
+        serde_json::json!({"buffer": 0, "byteOffset": o, "byteLength": bytes.len()})
+    };
+    let views = gltf["bufferViews"].as_array_mut().unwrap();
+    let first_view = views.len();
+    let (lo, hi) = (
+        [center[0] - radius, center[1] - radius, center[2] - radius],
+        [center[0] + radius, center[1] + radius, center[2] + radius],
+    );
+    views.push(view(&mut bin, bytemuck::cast_slice(&pos)));
+    views.push(view(&mut bin, bytemuck::cast_slice(&nor)));
+    views.push(view(&mut bin, bytemuck::cast_slice(&idx)));
+    let accessors = gltf["accessors"].as_array_mut().unwrap();
+    let first_accessor = accessors.len();
+    let vertices = pos.len() / 3;
+    accessors.push(
+        serde_json::json!({"bufferView": first_view, "componentType": 5126,
+        "count": vertices, "type": "VEC3", "min": lo, "max": hi}),
+    );
+    accessors.push(
+        serde_json::json!({"bufferView": first_view + 1, "componentType": 5126,
+        "count": vertices, "type": "VEC3"}),
+    );
+    accessors.push(
+        serde_json::json!({"bufferView": first_view + 2, "componentType": 5125,
+        "count": idx.len(), "type": "SCALAR"}),
+    );
+    let materials = gltf["materials"].as_array_mut().unwrap();
+    materials.push(serde_json::json!({"name": "sphere", "pbrMetallicRoughness":
+        {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}}));
+    let material = materials.len() - 1;
+    let meshes = gltf["meshes"].as_array_mut().unwrap();
+    meshes.push(
+        serde_json::json!({"name": "sphere", "primitives": [{"attributes":
+        {"POSITION": first_accessor, "NORMAL": first_accessor + 1},
+        "indices": first_accessor + 2, "material": material}]}),
+    );
+    let mesh = meshes.len() - 1;
+    let nodes = gltf["nodes"].as_array_mut().unwrap();
+    nodes.push(serde_json::json!({"name": "sphere", "mesh": mesh}));
+    let node = nodes.len() - 1;
+    gltf["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(node.into());
+    let name = format!("sphere_{n}");
+    gltf["buffers"][0] = serde_json::json!({"uri": format!("{name}.bin"), "byteLength": bin.len()});
+    std::fs::write(dir.join(format!("{name}.bin")), &bin).unwrap();
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_vec(&gltf).unwrap()).unwrap();
+    path
+}
+
+/// The largest model (by file size) of ../shared/gltf-samples, where it is there.
+fn largest_sample() -> Option<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
+    let mut best: Option<(u64, PathBuf)> = None;
+    for model in std::fs::read_dir(dir).ok()?.flatten() {
+        let binary = model.path().join("glTF-Binary");
+        for file in std::fs::read_dir(binary).into_iter().flatten().flatten() {
+            let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+            if best.as_ref().is_none_or(|(l, _)| len > *l) {
+                best = Some((len, file.path()));
+            }
+        }
+    }
+    best.map(|(_, p)| p)
+}
+
+/// Mitsuba's samples per second on `scene` at 16 spp, or why not.
+fn mitsuba(scene: &Path) -> Result<f64, String> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/mitsuba_render.py");
+    let o = Command::new("python3")
+        .arg(script)
+        .arg(scene)
+        .args(["--spp", "16", "--repeat", "2"])
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        return Err(err.lines().last().unwrap_or("failed").to_string());
+    }
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())?;
+    out["samples_per_second"]
+        .as_f64()
+        .ok_or_else(|| "no samples_per_second".into())
+}
+
+/// One scene's figures.
+struct Row {
+    triangles: usize,
+    cpu_ns_per_ray: f64,
+    vk_ns_per_ray: Option<f64>,
+    /// Mitsuba's seconds per sample × the CPU's rays per sample: its time per ray of ours.
+    mi_ns_per_ray: Option<f64>,
+}
+
+fn main() {
+    let dir = tempfile::tempdir().unwrap();
+    let gpu = Gpu::new(None);
+    if let Err(e) = &gpu {
+        println!("vulkan: skipped ({e})");
+    }
+    let mut scenes: Vec<PathBuf> = SIZES.iter().map(|&n| sphere_scene(dir.path(), n)).collect();
+    match largest_sample() {
+        Some(p) => scenes.push(p),
+        None => println!("largest sample model: skipped (no ../shared/gltf-samples)"),
+    }
+    let settings = RenderSettings {
+        integrator: Integrator::Path,
+        spp: 16,
+        max_depth: 8,
+        seed: 0,
+        first_sample: 0,
+    };
+    let mut rows = Vec::new();
+    for path in &scenes {
+        let t = Instant::now();
+        let scene = Scene::load(path, 256, 256).expect("scene");
+        let load = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let bvh = render::build_bvh(&scene);
+        let build = t.elapsed().as_secs_f64();
+        let cpu = render::render_cpu(&scene, &bvh, &settings, &|_| {}).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let mut line = format!(
+            "{name}: {} triangles, load {load:.2} s, BVH {build:.2} s; cpu {:.3} M samples/s, {:.2} M rays/s",
+            scene.triangle_count(),
+            cpu.samples_per_second() * 1e-6,
+            cpu.rays as f64 / cpu.seconds * 1e-6
+        );
+        let mut row = Row {
+            triangles: scene.triangle_count(),
+            cpu_ns_per_ray: cpu.seconds / cpu.rays as f64 * 1e9,
+            vk_ns_per_ray: None,
+            mi_ns_per_ray: None,
+        };
+        let mut vk_rate = None;
+        if let Ok(gpu) = &gpu {
+            let options = GpuOptions::default();
+            // A first render compiles (the scene's features pick the kernels); then timed.
+            let warm = RenderSettings { spp: 1, ..settings };
+            match wavefront::render_with(gpu, &scene, &bvh, &warm, &options, &|_| {}) {
+                Ok(_) => {
+                    let (r, s) =
+                        wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|_| {})
+                            .unwrap();
+                    let rate = r.samples as f64 / s.batch_wall_seconds;
+                    vk_rate = Some(rate);
+                    row.vk_ns_per_ray = Some(s.batch_wall_seconds / r.rays as f64 * 1e9);
+                    line += &format!(
+                        "; vulkan upload {:.2} s, {:.3} M samples/s, {:.2} M rays/s ({:.2}x cpu)",
+                        s.upload_seconds,
+                        rate * 1e-6,
+                        r.rays as f64 / s.batch_wall_seconds * 1e-6,
+                        rate / cpu.samples_per_second()
+                    );
+                }
+                Err(e) => line += &format!("; vulkan: {e}"),
+            }
+        }
+        match mitsuba(path) {
+            Ok(rate) => {
+                let rays_per_sample = cpu.rays as f64 / cpu.samples as f64;
+                row.mi_ns_per_ray = Some(1e9 / (rate * rays_per_sample));
+                line += &format!("; mitsuba {:.3} M samples/s", rate * 1e-6);
+                if let Some(v) = vk_rate {
+                    line += &format!(" (vulkan / mitsuba {:.2})", v / rate);
+                }
+            }
+            Err(e) => line += &format!("; mitsuba: skipped ({e})"),
+        }
+        println!("{line}");
+        rows.push(row);
+    }
+    let out = std::env::var_os("PATHWAVE_PLOT").map_or_else(
+        || Path::new(env!("CARGO_MANIFEST_DIR")).join("target/scene_size.png"),
+        PathBuf::from,
+    );
+    match plot(&rows, &out) {
+        Ok(()) => println!("plot: {}", out.display()),
+        Err(e) => println!("plot: {e}"),
+    }
+}
+
+/// Nanoseconds per ray (all rays: extension and shadow) against log10(triangles).
+fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let (w, h) = (900u32, 520u32);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    pathwave::bench::register_font()?;
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let xs: Vec<f64> = rows.iter().map(|r| (r.triangles as f64).log10()).collect();
+        let top = rows
+            .iter()
+            .flat_map(|r| [Some(r.cpu_ns_per_ray), r.vk_ns_per_ray, r.mi_ns_per_ray])
+            .flatten()
+            .fold(1.0, f64::max);
+        let (x0, x1) = xs
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "Cornell box + sphere, path tracing 256², 16 spp: ns per ray",
+                ("sans-serif", 18),
+            )
+            .margin(16)
+            .x_label_area_size(44)
+            .y_label_area_size(56)
+            .build_cartesian_2d((x0 - 0.2)..(x1 + 0.2), 0f64..top * 1.15)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("log10(triangles)")
+            .y_desc("ns per ray (2 cores)")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        type Value = fn(&Row) -> Option<f64>;
+        let series: [(&str, RGBColor, Value); 3] = [
+            ("cpu reference", BLUE, |r| Some(r.cpu_ns_per_ray)),
+            ("vulkan (lavapipe)", RED, |r| r.vk_ns_per_ray),
+            ("mitsuba llvm_ad_rgb", GREEN, |r| r.mi_ns_per_ray),
+        ];
+        for (label, color, value) in series {
+            let points: Vec<(f64, f64)> = xs
+                .iter()
+                .zip(rows)
+                .filter_map(|(&x, r)| value(r).map(|v| (x, v)))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    pathwave::film::write_rgb8_png(path, &rgb, w, h).map_err(|e| e.to_string())
+}
