@@ -9,7 +9,8 @@
 //! `path` and `ptracer`) on the same scene and settings (benches/mitsuba_render.py, the median
 //! of its warm renders), and the wavefront's ratio to it is printed per round. Then the cost
 //! against resolution: 1080p at 2 spp and 4K at 1 spp (4.1 M and 8.3 M samples) on both
-//! backends, against 256² at 64 spp (4.2 M).
+//! backends, against 480×270 at 32 spp (4.1 M: the same 16:9 view); `cargo bench --bench
+//! backends -- resolution` runs these rows alone.
 
 use pathwave::bench::Spread;
 use pathwave::gpu::Gpu;
@@ -71,6 +72,14 @@ fn range(v: &[f64]) -> String {
 
 fn main() {
     let scene_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf");
+    if std::env::args().any(|a| a == "resolution") {
+        let gpu = Gpu::new(None);
+        if let Err(e) = &gpu {
+            println!("vulkan: skipped ({e})");
+        }
+        resolution_rows(&scene_path, gpu.as_ref().ok());
+        return;
+    }
     let scene = Scene::load(&scene_path, 256, 256).expect("scene");
     let bvh = render::build_bvh(&scene);
     let gpu = Gpu::new(None);
@@ -244,7 +253,8 @@ fn main() {
 /// Samples per second against image size at about the same number of samples, each row's
 /// backends back to back, three rounds.
 fn resolution_rows(scene_path: &Path, gpu: Option<&Gpu>) {
-    const SIZES: [(u32, u32, u32); 3] = [(256, 256, 64), (1920, 1080, 2), (3840, 2160, 1)];
+    // One aspect ratio: a wider view of the box sees more of the empty background.
+    const SIZES: [(u32, u32, u32); 3] = [(480, 270, 32), (1920, 1080, 2), (3840, 2160, 1)];
     for integrator in [Integrator::Path, Integrator::Light] {
         let mut rows: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); SIZES.len()];
         for _ in 0..3 {
@@ -272,12 +282,12 @@ fn resolution_rows(scene_path: &Path, gpu: Option<&Gpu>) {
         for (&(w, h, spp), (cpu, vk)) in SIZES.iter().zip(&rows) {
             let (c, v) = (median(cpu.clone()), median(vk.clone()));
             let mut line = format!(
-                "resolution {integrator:?} {w}x{h} {spp} spp: cpu {:.3} M samples/s ({:.2}x of 256²)",
+                "resolution {integrator:?} {w}x{h} {spp} spp: cpu {:.3} M samples/s ({:.2}x of 480x270)",
                 c * 1e-6,
                 c / base.0
             );
             if !vk.is_empty() {
-                line += &format!(", vulkan {:.3} M ({:.2}x of 256²)", v * 1e-6, v / base.1);
+                line += &format!(", vulkan {:.3} M ({:.2}x of 480x270)", v * 1e-6, v / base.1);
             }
             println!("{line}");
         }

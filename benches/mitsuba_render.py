@@ -34,10 +34,29 @@ COMPONENT = {5120: "b", 5121: "B", 5122: "h", 5123: "H", 5125: "I", 5126: "f"}
 WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
-def load_buffers(gltf, folder):
+def read_gltf(path):
+    """The JSON and the binary chunk (None for .gltf) of a .gltf or .glb file."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:4] != b"glTF":
+        return json.loads(data), None
+    length, kind = struct.unpack_from("<II", data, 12)
+    gltf = json.loads(data[20 : 20 + length])
+    rest = 20 + length
+    binary = None
+    if rest + 8 <= len(data):
+        blen, _ = struct.unpack_from("<II", data, rest)
+        binary = data[rest + 8 : rest + 8 + blen]
+    return gltf, binary
+
+
+def load_buffers(gltf, folder, binary):
     out = []
     for b in gltf["buffers"]:
-        uri = b["uri"]
+        uri = b.get("uri")
+        if uri is None:
+            out.append(binary)
+            continue
         if uri.startswith("data:"):
             out.append(base64.b64decode(uri.split(",", 1)[1]))
         else:
@@ -118,9 +137,8 @@ def write_ply(path, positions, normals, faces):
 
 
 def scene_dict(path, args, folder):
-    with open(path) as f:
-        gltf = json.load(f)
-    buffers = load_buffers(gltf, os.path.dirname(path))
+    gltf, binary = read_gltf(path)
+    buffers = load_buffers(gltf, os.path.dirname(path), binary)
     scene = {"type": "scene"}
     triangles = 0
     camera = None

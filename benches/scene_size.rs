@@ -107,16 +107,19 @@ fn sphere_scene(dir: &Path, n: u32) -> PathBuf {
     path
 }
 
-/// The largest model (by file size) of ../shared/gltf-samples, where it is there.
+/// The sample model of ../shared/gltf-samples with the most triangles, where it is there.
 fn largest_sample() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/gltf-samples");
-    let mut best: Option<(u64, PathBuf)> = None;
+    let mut best: Option<(usize, PathBuf)> = None;
     for model in std::fs::read_dir(dir).ok()?.flatten() {
         let binary = model.path().join("glTF-Binary");
         for file in std::fs::read_dir(binary).into_iter().flatten().flatten() {
-            let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-            if best.as_ref().is_none_or(|(l, _)| len > *l) {
-                best = Some((len, file.path()));
+            let Ok(scene) = Scene::load(&file.path(), 16, 16) else {
+                continue;
+            };
+            let n = scene.triangle_count();
+            if best.as_ref().is_none_or(|(b, _)| n > *b) {
+                best = Some((n, file.path()));
             }
         }
     }
@@ -144,6 +147,8 @@ fn mitsuba(scene: &Path) -> Result<f64, String> {
 
 /// One scene's figures.
 struct Row {
+    /// One of the generated spheres (the plot's lines), not a sample model.
+    generated: bool,
     triangles: usize,
     cpu_ns_per_ray: f64,
     vk_ns_per_ray: Option<f64>,
@@ -186,6 +191,7 @@ fn main() {
             cpu.rays as f64 / cpu.seconds * 1e-6
         );
         let mut row = Row {
+            generated: path.starts_with(dir.path()),
             triangles: scene.triangle_count(),
             cpu_ns_per_ray: cpu.seconds / cpu.rays as f64 * 1e9,
             vk_ns_per_ray: None,
@@ -239,9 +245,11 @@ fn main() {
     }
 }
 
-/// Nanoseconds per ray (all rays: extension and shadow) against log10(triangles).
+/// Nanoseconds per ray (all rays: extension and shadow) against log10(triangles), of the
+/// generated scenes.
 fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
     use plotters::prelude::*;
+    let rows: Vec<&Row> = rows.iter().filter(|r| r.generated).collect();
     let (w, h) = (900u32, 520u32);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     pathwave::bench::register_font()?;
@@ -272,7 +280,7 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
             .y_desc("ns per ray (2 cores)")
             .draw()
             .map_err(|e| e.to_string())?;
-        type Value = fn(&Row) -> Option<f64>;
+        type Value = fn(&&Row) -> Option<f64>;
         let series: [(&str, RGBColor, Value); 3] = [
             ("cpu reference", BLUE, |r| Some(r.cpu_ns_per_ray)),
             ("vulkan (lavapipe)", RED, |r| r.vk_ns_per_ray),
@@ -281,14 +289,16 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
         for (label, color, value) in series {
             let points: Vec<(f64, f64)> = xs
                 .iter()
-                .zip(rows)
+                .zip(&rows)
                 .filter_map(|(&x, r)| value(r).map(|v| (x, v)))
                 .collect();
             chart
                 .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
                 .map_err(|e| e.to_string())?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
+                });
             chart
                 .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
                 .map_err(|e| e.to_string())?;

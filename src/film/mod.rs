@@ -288,10 +288,13 @@ pub fn write_atomically_with(
     let name = path
         .file_name()
         .ok_or_else(|| Error::Settings(format!("{}: not a file name", path.display())))?;
+    // The process and a count: threads of one process may write the same file at once.
+    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
     let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}",
+        ".{}.tmp-{}-{}",
         name.to_string_lossy(),
-        std::process::id()
+        std::process::id(),
+        WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
     ));
     let written = (|| {
         let file = std::fs::File::create(&tmp).map_err(|e| Error::write(path, e))?;
