@@ -660,8 +660,8 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             out
         }
     };
-    print_device_warnings(&backend);
     bar.finish_and_clear();
+    print_device_warnings(&backend);
     let done = first_sample..state.done;
     match ending {
         Ending::Interrupted => {

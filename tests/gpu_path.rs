@@ -238,9 +238,10 @@ fn a_film_over_the_buffer_limit_is_a_clear_error() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
     let limit = gpu.limits.max_storage_buffer_range as u64;
-    // A square film of 24 bytes per pixel (three 32.32 sums) just over the limit (or the
-    // largest image allowed, 16384², whose 6 GiB film exceeds any 32-bit limit).
-    let side = (((limit / 24) as f64).sqrt() as u32 + 16).min(16384);
+    // A square film of 24 bytes per pixel (three 32.32 sums) just over the two buffers it may
+    // be split over (or the largest image allowed, 16384², whose 6 GiB film exceeds any 32-bit
+    // limit); one buffer's worth is split (tests/gpu_light.rs).
+    let side = (((2 * (limit / 24)) as f64).sqrt() as u32 + 16).min(16384);
     let scene = load("scenes/cornell.gltf", side, side);
     let bvh = render::build_bvh(&scene);
     let err = wavefront::render(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
@@ -331,7 +332,9 @@ fn a_device_that_stops_answering_is_reported_with_its_stage() {
         "device fault",
         "did not finish within",
         "batch 1 (samples 0..1",
-        "stage 1 of",
+        // The stage the marker had reached (the kernels are compiled before the first batch,
+        // so which one depends on the machine).
+        "(stage ",
     ] {
         assert!(stderr.contains(needle), "{needle:?} not in {stderr}");
     }

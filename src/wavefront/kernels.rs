@@ -144,7 +144,7 @@ impl Kernels {
                     .enumerate()
                     .for_each_with(tx, |tx, (i, spec)| {
                         let constants = &spec.constants;
-                        // The receiver is gone only after an error; the rest is not needed.
+                        // The receiver takes every result (it keeps the first error).
                         let _ = tx.send((i, Kernel::new(gpu, table, pre, spec.stage, constants)));
                     })
             });

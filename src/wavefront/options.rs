@@ -185,6 +185,15 @@ impl Plan {
             .film_buffer_pixels
             .map_or(device_pixels, |p| (p as u64).clamp(1, device_pixels));
         let film_split = (pixels as u64 > film_pixels).then_some(film_pixels as u32);
+        if pixels as u64 > 2 * film_pixels {
+            return Err(Error::Settings(format!(
+                "the image has {pixels} pixels; the wavefront's film holds at most {} on this \
+                 device (two storage buffers of maxStorageBufferRange, {} bytes, at 24 bytes a \
+                 pixel): render a smaller image, or with --backend cpu",
+                2 * film_pixels,
+                gpu.limits.max_storage_buffer_range
+            )));
+        }
         Ok(Plan {
             integrator: settings.integrator,
             schedule: options.schedule,

@@ -16,7 +16,8 @@ use std::time::{Duration, Instant};
 const BATCH_TARGET_SECONDS: f64 = 0.25;
 /// A batch may take this many times its expected time before it counts as hung...
 const FAULT_FACTOR: f64 = 50.0;
-/// ...and never less than this (the first batch compiles every pipeline it dispatches).
+/// ...and never less than this (a slow or busy machine; drivers that compile at a pipeline's
+/// first dispatch compile before the first batch: kernels.rs).
 const MIN_FENCE_SECONDS: f64 = 120.0;
 
 /// The fence's bound from PATHWAVE_FENCE_TIMEOUT_MS, to test the fault path.
