@@ -2,7 +2,7 @@
 """Render a Mitsuba 3 reference image of a small glTF 2.0 scene, with pathwave's conventions.
 
 Supported glTF: a .gltf JSON file whose buffers are embedded base64 data URIs or external files
-next to it; triangle-list mesh primitives (mode 4) with POSITION, optional NORMAL and optional
+next to it, or a .glb; triangle-list mesh primitives (mode 4) with POSITION, optional NORMAL and optional
 indices; node translation/rotation/scale or matrix and the node hierarchy; one perspective camera.
 
 Conventions (they must match pathwave's):
@@ -42,6 +42,7 @@ import json
 import math
 import os
 import shlex
+import struct
 import sys
 import tempfile
 import time
@@ -56,10 +57,29 @@ TYPE_SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 # ---------------------------------------------------------------------------------------------
 # glTF loading
 
-def load_buffers(gltf, base_dir):
+def read_gltf(path):
+    """The JSON of a .gltf or .glb file, and the .glb's binary chunk (None for .gltf)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:4] != b"glTF":
+        return json.loads(data), None
+    length, _ = struct.unpack_from("<II", data, 12)
+    gltf = json.loads(data[20 : 20 + length])
+    rest = 20 + length
+    binary = None
+    if rest + 8 <= len(data):
+        blen, _ = struct.unpack_from("<II", data, rest)
+        binary = data[rest + 8 : rest + 8 + blen]
+    return gltf, binary
+
+
+def load_buffers(gltf, base_dir, binary=None):
     out = []
     for buf in gltf["buffers"]:
-        uri = buf["uri"]
+        uri = buf.get("uri")
+        if uri is None:  # a .glb's own chunk
+            out.append(binary[: buf["byteLength"]])
+            continue
         if uri.startswith("data:"):
             data = base64.b64decode(uri.split(",", 1)[1])
         else:
@@ -146,9 +166,8 @@ def write_ply(path, positions, faces, normals):
 
 
 def gltf_to_mitsuba(path, width, height, integrator, max_depth, tmpdir, rr_depth=5):
-    with open(path) as f:
-        gltf = json.load(f)
-    buffers = load_buffers(gltf, os.path.dirname(os.path.abspath(path)))
+    gltf, binary = read_gltf(path)
+    buffers = load_buffers(gltf, os.path.dirname(os.path.abspath(path)), binary)
     materials = gltf.get("materials", [])
 
     shapes = {}
