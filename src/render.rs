@@ -314,8 +314,10 @@ impl light::SplatTarget for LightSplats<'_, '_> {
 /// Runs the samples p = 0 .. spp × pixels (sample p / pixels of index p % pixels) in fixed chunks
 /// by index (never by thread), `wave` chunks at a time in parallel, each with a target of its own
 /// from `new_target` and the thread's way into `film`; `trace` runs one sample and returns its
-/// rays. `merge` receives the targets, each with its chunk's saturated film adds, in chunk order, so what it sums does not depend on the
-/// number of threads (and the film's integer sums depend on nothing).
+/// rays. `merge` receives the targets, each with its chunk's count of saturated film adds, in
+/// chunk order, so what it sums does not depend on the number of threads (and the film's
+/// integer sums depend on nothing). `target_has_film`: the targets hold films of the image's
+/// size (chunks of at least one sample per pixel, see CHUNK).
 #[allow(clippy::too_many_arguments)]
 fn for_each_chunk<T: Send>(
     tracer: &Tracer,
