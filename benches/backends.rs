@@ -22,32 +22,6 @@ use std::process::Command;
 
 const ROUNDS: usize = 5;
 
-/// Mitsuba's samples per second on `scene` (benches/mitsuba_render.py), or why not.
-fn mitsuba(scene: &Path, integrator: &str, spp: u32, size: (u32, u32)) -> Result<f64, String> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/mitsuba_render.py");
-    let o = Command::new("python3")
-        .arg(script)
-        .arg(scene)
-        .args(["--integrator", integrator, "--repeat", "1"])
-        .args(["--spp", &spp.to_string()])
-        .args([
-            "--width",
-            &size.0.to_string(),
-            "--height",
-            &size.1.to_string(),
-        ])
-        .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
-    if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
-        return Err(err.lines().last().unwrap_or("failed").to_string());
-    }
-    let out: serde_json::Value = serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())?;
-    out["samples_per_second"]
-        .as_f64()
-        .ok_or_else(|| "no samples_per_second".into())
-}
-
 /// Whether Mitsuba runs here (its package imports).
 fn mitsuba_available() -> Result<(), String> {
     let o = Command::new("python3")
@@ -146,7 +120,13 @@ fn main() {
             let (t, _) = gpu_run(&staged);
             let (m, _) = gpu_run(&megakernel);
             if peer.is_ok() {
-                match mitsuba(&scene_path, mi_integrator, settings.spp, (256, 256)) {
+                match pathwave::bench::mitsuba_samples_per_second(
+                    &scene_path,
+                    mi_integrator,
+                    settings.spp,
+                    (256, 256),
+                    1,
+                ) {
                     Ok(x) => {
                         mi.push(x);
                         mi_ratio.push(v / x);

@@ -11,7 +11,6 @@ use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuOptions};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Instant;
 
 const SIZES: [u32; 4] = [10_000, 100_000, 1_000_000, 4_000_000];
@@ -126,25 +125,6 @@ fn largest_sample() -> Option<PathBuf> {
     best.map(|(_, p)| p)
 }
 
-/// Mitsuba's samples per second on `scene` at 16 spp, or why not.
-fn mitsuba(scene: &Path) -> Result<f64, String> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/mitsuba_render.py");
-    let o = Command::new("python3")
-        .arg(script)
-        .arg(scene)
-        .args(["--spp", "16", "--repeat", "2"])
-        .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
-    if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
-        return Err(err.lines().last().unwrap_or("failed").to_string());
-    }
-    let out: serde_json::Value = serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())?;
-    out["samples_per_second"]
-        .as_f64()
-        .ok_or_else(|| "no samples_per_second".into())
-}
-
 /// One scene's figures.
 struct Row {
     /// One of the generated spheres (the plot's lines), not a sample model.
@@ -221,7 +201,7 @@ fn main() {
                 Err(e) => line += &format!("; vulkan: {e}"),
             }
         }
-        match mitsuba(path) {
+        match pathwave::bench::mitsuba_samples_per_second(path, "path", 16, (256, 256), 2) {
             Ok(rate) => {
                 let rays_per_sample = cpu.rays as f64 / cpu.samples as f64;
                 row.mi_ns_per_ray = Some(1e9 / (rate * rays_per_sample));

@@ -208,6 +208,36 @@ fn summarise(
 /// The font the plot's labels use (DejaVu Sans; licence in assets/fonts).
 const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
+/// Mitsuba 3's samples per second on `scene` (benches/mitsuba_render.py: `integrator` path or
+/// ptracer, the median of `repeat` warm renders), or why it did not run; for the benches, which
+/// time the peer beside us.
+pub fn mitsuba_samples_per_second(
+    scene: &std::path::Path,
+    integrator: &str,
+    spp: u32,
+    (width, height): (u32, u32),
+    repeat: u32,
+) -> std::result::Result<f64, String> {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/mitsuba_render.py");
+    let number = |n: u32| n.to_string();
+    let o = std::process::Command::new("python3")
+        .arg(script)
+        .arg(scene)
+        .args(["--integrator", integrator, "--spp", &number(spp)])
+        .args(["--width", &number(width), "--height", &number(height)])
+        .args(["--repeat", &number(repeat)])
+        .output()
+        .map_err(|e| format!("cannot run python3: {e}"))?;
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        return Err(err.lines().last().unwrap_or("failed").to_string());
+    }
+    let out: serde_json::Value = serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())?;
+    out["samples_per_second"]
+        .as_f64()
+        .ok_or_else(|| "no samples_per_second".into())
+}
+
 /// Makes the built-in font plotters' "sans-serif" (for every plot and heatmap we draw).
 pub fn register_font() -> std::result::Result<(), String> {
     plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
