@@ -1,5 +1,6 @@
 //! Cornell box, 256×256, 64 spp, max depth 8, path and light tracing on the CPU reference and the
-//! Vulkan wavefront (and the staged and megakernel schedules) in one run: samples per second of each, their ratio and each
+//! Vulkan wavefront (and the staged and megakernel schedules, and the wavefront through the
+//! device's ray queries where it has them) in one run: samples per second of each, their ratio and each
 //! GPU stage's share (`cargo bench --bench backends`). A warm-up render first, so lavapipe's
 //! pipeline compilation is not timed; then ROUNDS rounds of one render per backend, back to back,
 //! so that a drift in the machine's speed (a shared VM's is ±10–15%) reaches all of a round's
@@ -16,7 +17,7 @@ use pathwave::bench::Spread;
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
-use pathwave::wavefront::{self, GpuOptions, GpuStats, Schedule, Splat};
+use pathwave::wavefront::{self, GpuOptions, GpuStats, Schedule, Splat, Traversal};
 use std::path::Path;
 use std::process::Command;
 
@@ -102,12 +103,18 @@ fn main() {
             schedule: Schedule::Megakernel,
             ..Default::default()
         };
+        // The device's own traversal, where it has ray queries.
+        let ray_query = gpu.info.ray_query.then_some(GpuOptions {
+            traversal: Traversal::RayQuery,
+            ..Default::default()
+        });
         let warm = RenderSettings { spp: 1, ..settings };
-        for options in [&wave, &staged, &megakernel] {
+        for options in [&wave, &staged, &megakernel].into_iter().chain(&ray_query) {
             wavefront::render_with(gpu, &scene, &bvh, &warm, options, &|_| {}).unwrap();
         }
         let (mut cpu, mut vk, mut stg, mut mega, mut ratio) =
             (vec![], vec![], vec![], vec![], vec![]);
+        let mut rq = vec![];
         let (mut mi, mut mi_ratio) = (vec![], vec![]);
         let mi_integrator = match integrator {
             Integrator::Light => "ptracer",
@@ -119,6 +126,9 @@ fn main() {
             let (v, s) = gpu_run(&wave);
             let (t, _) = gpu_run(&staged);
             let (m, _) = gpu_run(&megakernel);
+            if let Some(options) = &ray_query {
+                rq.push(gpu_run(options).0);
+            }
             if peer.is_ok() {
                 match pathwave::bench::mitsuba_samples_per_second(
                     &scene_path,
@@ -199,6 +209,14 @@ fn main() {
             range(&mega),
             median(vk.iter().zip(&mega).map(|(v, m)| v / m).collect())
         );
+        if !rq.is_empty() {
+            println!(
+                "vulkan  {integrator:?} ray queries: {:.3} M samples/s ({} M) (bvh / ray-query: {:.2})",
+                median(rq.clone()) * 1e-6,
+                range(&rq),
+                median(vk.iter().zip(&rq).map(|(v, q)| v / q).collect())
+            );
+        }
         if integrator == Integrator::Light {
             // The cost of the deterministic splats: connect stage time, fixed point vs f32 CAS,
             // alternated the same way.

@@ -3,13 +3,14 @@
 //! ../shared/gltf-samples where it is there. For each: load, BVH build and upload seconds, and
 //! samples and rays per second of path tracing (256×256, 16 spp, max depth 8) on the CPU
 //! reference and the Vulkan wavefront, with Mitsuba 3's `llvm_ad_rgb` on the same glTF where
-//! its Python package imports (benches/mitsuba_render.py). Writes the nanoseconds per ray
+//! its Python package imports (benches/mitsuba_render.py), and the wavefront through the device's
+//! ray queries where it has them (`--traversal ray-query`). Writes the nanoseconds per ray
 //! against log(triangles) as target/scene_size.png (`PATHWAVE_PLOT` names another file).
 
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings};
 use pathwave::scene::Scene;
-use pathwave::wavefront::{self, GpuOptions};
+use pathwave::wavefront::{self, GpuOptions, Traversal};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -132,6 +133,8 @@ struct Row {
     triangles: usize,
     cpu_ns_per_ray: f64,
     vk_ns_per_ray: Option<f64>,
+    /// The wavefront with the device's ray queries (`--traversal ray-query`), where it has them.
+    rq_ns_per_ray: Option<f64>,
     /// Mitsuba's seconds per sample × the CPU's rays per sample: its time per ray of ours.
     mi_ns_per_ray: Option<f64>,
 }
@@ -175,30 +178,50 @@ fn main() {
             triangles: scene.triangle_count(),
             cpu_ns_per_ray: cpu.seconds / cpu.rays as f64 * 1e9,
             vk_ns_per_ray: None,
+            rq_ns_per_ray: None,
             mi_ns_per_ray: None,
         };
         let mut vk_rate = None;
         if let Ok(gpu) = &gpu {
-            let options = GpuOptions::default();
-            // A first render compiles (the scene's features pick the kernels); then timed.
-            let warm = RenderSettings { spp: 1, ..settings };
-            match wavefront::render_with(gpu, &scene, &bvh, &warm, &options, &|_| {}) {
-                Ok(_) => {
-                    let (r, s) =
-                        wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|_| {})
-                            .unwrap();
-                    let rate = r.samples as f64 / s.batch_wall_seconds;
-                    vk_rate = Some(rate);
-                    row.vk_ns_per_ray = Some(s.batch_wall_seconds / r.rays as f64 * 1e9);
-                    line += &format!(
-                        "; vulkan upload {:.2} s, {:.3} M samples/s, {:.2} M rays/s ({:.2}x cpu)",
-                        s.upload_seconds,
-                        rate * 1e-6,
-                        r.rays as f64 / s.batch_wall_seconds * 1e-6,
-                        rate / cpu.samples_per_second()
-                    );
+            let mut traversals = vec![Traversal::Bvh];
+            if gpu.info.ray_query {
+                traversals.push(Traversal::RayQuery);
+            }
+            for traversal in traversals {
+                let options = GpuOptions {
+                    traversal,
+                    ..Default::default()
+                };
+                let label = match traversal {
+                    Traversal::RayQuery => "vulkan ray-query",
+                    _ => "vulkan",
+                };
+                // A first render compiles (the scene's features pick the kernels); then timed.
+                let warm = RenderSettings { spp: 1, ..settings };
+                match wavefront::render_with(gpu, &scene, &bvh, &warm, &options, &|_| {}) {
+                    Ok(_) => {
+                        let (r, s) =
+                            wavefront::render_with(gpu, &scene, &bvh, &settings, &options, &|_| {})
+                                .unwrap();
+                        let rate = r.samples as f64 / s.batch_wall_seconds;
+                        let ns = Some(s.batch_wall_seconds / r.rays as f64 * 1e9);
+                        match traversal {
+                            Traversal::RayQuery => row.rq_ns_per_ray = ns,
+                            _ => {
+                                vk_rate = Some(rate);
+                                row.vk_ns_per_ray = ns;
+                            }
+                        }
+                        line += &format!(
+                            "; {label} upload {:.2} s, {:.3} M samples/s, {:.2} M rays/s ({:.2}x cpu)",
+                            s.upload_seconds,
+                            rate * 1e-6,
+                            r.rays as f64 / s.batch_wall_seconds * 1e-6,
+                            rate / cpu.samples_per_second()
+                        );
+                    }
+                    Err(e) => line += &format!("; {label}: {e}"),
                 }
-                Err(e) => line += &format!("; vulkan: {e}"),
             }
         }
         match pathwave::bench::mitsuba_samples_per_second(path, "path", 16, (256, 256), 2) {
@@ -238,7 +261,14 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
         let xs: Vec<f64> = rows.iter().map(|r| (r.triangles as f64).log10()).collect();
         let top = rows
             .iter()
-            .flat_map(|r| [Some(r.cpu_ns_per_ray), r.vk_ns_per_ray, r.mi_ns_per_ray])
+            .flat_map(|r| {
+                [
+                    Some(r.cpu_ns_per_ray),
+                    r.vk_ns_per_ray,
+                    r.rq_ns_per_ray,
+                    r.mi_ns_per_ray,
+                ]
+            })
             .flatten()
             .fold(1.0, f64::max);
         let (x0, x1) = xs
@@ -261,9 +291,12 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
             .draw()
             .map_err(|e| e.to_string())?;
         type Value = fn(&&Row) -> Option<f64>;
-        let series: [(&str, RGBColor, Value); 3] = [
+        let series: [(&str, RGBColor, Value); 4] = [
             ("cpu reference", BLUE, |r| Some(r.cpu_ns_per_ray)),
             ("vulkan (lavapipe)", RED, |r| r.vk_ns_per_ray),
+            ("vulkan, lavapipe's ray queries", MAGENTA, |r| {
+                r.rq_ns_per_ray
+            }),
             ("mitsuba llvm_ad_rgb", GREEN, |r| r.mi_ns_per_ray),
         ];
         for (label, color, value) in series {
@@ -272,6 +305,9 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
                 .zip(&rows)
                 .filter_map(|(&x, r)| value(r).map(|v| (x, v)))
                 .collect();
+            if points.is_empty() {
+                continue;
+            }
             chart
                 .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
                 .map_err(|e| e.to_string())?

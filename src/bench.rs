@@ -72,6 +72,8 @@ pub struct BenchReport {
     pub integrator: render::Integrator,
     pub backend: render::Backend,
     pub kernel: Option<Schedule>,
+    /// How the GPU found its hits: "bvh" or "ray-query" (`GpuStats::traversal`).
+    pub traversal: Option<&'static str>,
     pub device: String,
     pub spp: u32,
     pub max_depth: u32,
@@ -102,6 +104,7 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
             gpu.info.name.clone(),
         ),
     };
+    let mut traversal = None;
     match plan.gpu {
         None => {
             render::render_cpu(scene, bvh, &warm, &|_| {})?;
@@ -124,6 +127,7 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
                     for _ in 0..plan.repeat {
                         let (r, st) =
                             wavefront::render_with(gpu, scene, bvh, &s, &options, &|_| {})?;
+                        traversal = Some(st.traversal);
                         runs.push(r);
                         stats.push(st);
                     }
@@ -139,6 +143,7 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
         integrator: s.integrator,
         backend,
         kernel,
+        traversal,
         device,
         spp: s.spp,
         // The GPU traces at most wavefront::MAX_BOUNCES segments.

@@ -120,6 +120,11 @@ struct RenderArgs {
     /// chunks as they go; indirect: one invocation per item).
     #[arg(long, value_enum, default_value = "auto")]
     queues: wavefront::Queues,
+    /// How the GPU finds ray hits: our BVH, or ray queries through an acceleration structure
+    /// the device builds (VK_KHR_ray_query); auto takes ray queries on GPUs that have them and
+    /// our BVH on CPU devices (lavapipe's ray queries are slower).
+    #[arg(long, value_enum, default_value = "auto")]
+    traversal: wavefront::Traversal,
     /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
     #[arg(long, value_enum, default_value = "fixed")]
     splat: wavefront::Splat,
@@ -278,6 +283,9 @@ struct BenchArgs {
     /// How the wavefront's queue stages share out their items (see `render --help`).
     #[arg(long, value_enum, default_value = "auto")]
     queues: wavefront::Queues,
+    /// How the GPU finds ray hits (see `render --help`).
+    #[arg(long, value_enum, default_value = "auto")]
+    traversal: wavefront::Traversal,
     /// Paths in flight to sweep, comma-separated (GPU; default: the device's choice).
     #[arg(long, value_delimiter = ',')]
     wavefront_size: Vec<u32>,
@@ -494,6 +502,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         workgroup_size: None,
         aovs: !args.aov.is_empty(),
         film_buffer_pixels: None,
+        traversal: args.traversal,
     };
     if let Chosen::Vulkan(_) = &backend {
         if max_depth > wavefront::MAX_BOUNCES {
@@ -1140,6 +1149,7 @@ fn run_bench(args: BenchArgs) -> Result<()> {
                 wavefront::GpuOptions {
                     schedule: args.kernel,
                     queues: args.queues,
+                    traversal: args.traversal,
                     ..Default::default()
                 },
             )),
@@ -1148,8 +1158,12 @@ fn run_bench(args: BenchArgs) -> Result<()> {
         workgroup_sizes: sweep(&args.workgroup_size),
     };
     let report = pathwave::bench::run(&scene, &bvh, &plan)?;
+    let traversal = match report.traversal {
+        Some("ray-query") => ", ray queries",
+        _ => "",
+    };
     println!(
-        "{} {:?} on {} ({:?}{}), {}x{}, {} spp, max depth {}, {} renders each",
+        "{} {:?} on {} ({:?}{}{traversal}), {}x{}, {} spp, max depth {}, {} renders each",
         report.scene,
         report.integrator,
         report.device,
@@ -1211,13 +1225,14 @@ fn run_devices() -> Result<()> {
             d.index, d.name, d.device_type, d.driver, d.api_version
         );
         println!(
-            "   max storage buffer range {} bytes, subgroup size {} (reductions in compute: {}), shared memory {} bytes, max workgroups {}, 64-bit buffer atomics {}",
+            "   max storage buffer range {} bytes, subgroup size {} (reductions in compute: {}), shared memory {} bytes, max workgroups {}, 64-bit buffer atomics {}, ray queries {}",
             d.max_storage_buffer_range,
             d.subgroup_size,
             d.subgroup_reductions,
             d.max_compute_shared_memory,
             d.max_compute_workgroup_count_x,
-            d.shader_buffer_int64_atomics
+            d.shader_buffer_int64_atomics,
+            d.ray_query
         );
     }
     Ok(())

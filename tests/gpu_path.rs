@@ -8,7 +8,7 @@ use pathwave::film::{stats, Film};
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderSettings, Rendered};
 use pathwave::scene::Scene;
-use pathwave::wavefront::{self, GpuStats};
+use pathwave::wavefront::{self, GpuStats, Traversal};
 
 fn settings(spp: u32, max_depth: u32, seed: u32) -> RenderSettings {
     RenderSettings {
@@ -451,8 +451,29 @@ fn claimed_and_indirect_queues_give_the_same_image() {
 fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    // Random rays from inside each scene's bounding sphere, through the GPU's 4-wide BVH
-    // (shaders/bvh_test.wgsl) and the CPU's binary one.
+    // Through the GPU's 4-wide BVH (shaders/bvh_test.wgsl) and the CPU's binary one.
+    assert_traversal_finds_the_cpu_bvh_hits(&gpu, Traversal::Bvh);
+}
+
+#[test]
+fn ray_queries_find_the_cpu_bvh_hits() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    if !gpu.info.ray_query {
+        common::skip(
+            "ray-query test",
+            &format!("device {} has no ray queries", gpu.info.name),
+            "PATHWAVE_REQUIRE_GPU",
+        );
+        return;
+    }
+    // Through the acceleration structure the device built (--traversal ray-query).
+    assert_traversal_finds_the_cpu_bvh_hits(&gpu, Traversal::RayQuery);
+}
+
+/// Random rays from inside each scene's bounding sphere find, through `traversal`, the closest
+/// hits of the CPU's BVH, and any_hit answers as it does.
+fn assert_traversal_finds_the_cpu_bvh_hits(gpu: &pathwave::gpu::Gpu, traversal: Traversal) {
     for file in [
         "scenes/cornell.gltf",
         "tests/data/scenes/smooth_area.gltf",
@@ -462,8 +483,10 @@ fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
     ] {
         let scene = load(file, 8, 8);
         let bvh = render::build_bvh(&scene);
-        let rays = pathwave::wavefront::bvh_check::trace_random_rays(&gpu, &scene, &bvh, 20_000, 5)
-            .expect("GPU rays");
+        let rays = pathwave::wavefront::bvh_check::trace_random_rays(
+            gpu, &scene, &bvh, 20_000, 5, traversal,
+        )
+        .expect("GPU rays");
         assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
         let (mut hits, mut differ, mut any_wrong) = (0, 0, 0);
         for r in &rays {
@@ -474,10 +497,12 @@ fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
             });
             match (r.hit, cpu) {
                 (None, None) => {}
-                (Some((t, _, _, tri)), Some(c)) => {
+                (Some((t, b1, b2, tri)), Some(c)) => {
                     hits += 1;
                     // Another triangle at the same distance is a shared edge, not a difference.
-                    if tri != c.triangle && (t - c.t).abs() > 1e-4 * c.t.max(1.0) {
+                    let same_triangle =
+                        tri == c.triangle && (b1 - c.b1).abs() < 1e-3 && (b2 - c.b2).abs() < 1e-3;
+                    if !same_triangle && (t - c.t).abs() > 1e-4 * c.t.max(1.0) {
                         differ += 1;
                     }
                     if r.any_before_half || !r.any_before_end {
@@ -488,7 +513,7 @@ fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
             }
         }
         println!(
-            "{file}: {hits} of {} rays hit; {differ} closest hits differ, {any_wrong} any-hit answers wrong",
+            "{file} ({traversal:?}): {hits} of {} rays hit; {differ} closest hits differ, {any_wrong} any-hit answers wrong",
             rays.len()
         );
         assert!(
@@ -496,8 +521,11 @@ fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
             "{file}: too few hits ({hits}) to test anything"
         );
         // Rays through an edge may slip past on one side only: at most 1 in 5000.
-        assert!(differ <= 4, "{file}: {differ} rays differ");
-        assert!(any_wrong <= 4, "{file}: {any_wrong} any-hit answers wrong");
+        assert!(differ <= 4, "{file} ({traversal:?}): {differ} rays differ");
+        assert!(
+            any_wrong <= 4,
+            "{file} ({traversal:?}): {any_wrong} any-hit answers wrong"
+        );
     }
 }
 

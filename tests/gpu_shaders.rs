@@ -13,10 +13,11 @@ const TARGET: Target = Target {
 fn every_stage_composes_validates_and_compiles() {
     let out = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/shaders");
     std::fs::create_dir_all(&out).unwrap();
-    // Both ways of sharing out the queues: for GPUs and for CPU devices.
-    for cpu_queues in [false, true] {
+    // Both ways of sharing out the queues (for GPUs and for CPU devices), and both traversals
+    // (our BVH and the device's ray queries).
+    for (cpu_queues, ray_query) in [(false, false), (true, false), (false, true)] {
         for stage in shader::STAGES {
-            let pre = prelude(21, SceneFeatures::ALL, cpu_queues, None);
+            let pre = prelude(21, SceneFeatures::ALL, cpu_queues, None, ray_query);
             let src = shader::compose(stage, &pre).unwrap();
             let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
                 .unwrap_or_else(|e| panic!("{e}"));
@@ -26,7 +27,7 @@ fn every_stage_composes_validates_and_compiles() {
                 let fused = [("WORKGROUP_SIZE", 64.0), ("EXTEND", 1.0)];
                 shader::compile(stage, &src, TARGET, &fused).unwrap_or_else(|e| panic!("{e}"));
             }
-            if !cpu_queues {
+            if !cpu_queues && !ray_query {
                 std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
                 std::fs::write(out.join(format!("{stage}.spv")), bytemuck::cast_slice(&spv))
                     .unwrap();
@@ -58,15 +59,18 @@ fn every_feature_variant_compiles() {
             texel_images: 1 + bits % 4,
         };
         for cpu_queues in [false, true] {
-            let pre = prelude(7, features, cpu_queues, None);
+            // Ray queries with the CPU queues too: on lavapipe both are there.
+            let ray_query = bits % 2 == 1;
+            let pre = prelude(7, features, cpu_queues, None, ray_query);
             for stage in shader::STAGES {
                 let src = shader::compose(stage, &pre).unwrap();
                 let mut constants = vec![("WORKGROUP_SIZE", 64.0)];
                 if src.text.contains("override EXTEND") {
                     constants.push(("EXTEND", 1.0));
                 }
-                shader::compile(stage, &src, TARGET, &constants)
-                    .unwrap_or_else(|e| panic!("{features:?}, cpu queues {cpu_queues}: {e}"));
+                shader::compile(stage, &src, TARGET, &constants).unwrap_or_else(|e| {
+                    panic!("{features:?}, cpu queues {cpu_queues}, ray query {ray_query}: {e}")
+                });
             }
         }
     }
@@ -78,7 +82,7 @@ fn shared_structs_match_naga_layout() {
     // alignment, padding) to Rust's repr(C), field by field.
     let src = shader::compose(
         "shade",
-        &prelude(21, SceneFeatures::ALL, false, Some(6 << 20)),
+        &prelude(21, SceneFeatures::ALL, false, Some(6 << 20), false),
     )
     .unwrap();
     let (module, _) = shader::validate("shade", &src, TARGET).unwrap();

@@ -1,11 +1,9 @@
-// BVH traversal of src/bvh/traverse.rs: closest hit and any hit, with a fixed-size stack.
+// What every traversal shares: hits, the BVH's leaves and triangles (src/bvh/traverse.rs), the
+// alpha test, and ray offsets. closest_hit and any_hit come from the traversal the prelude
+// imports: traverse_bvh (ours, the default) or traverse_ray_query (the device's).
 // Hits on triangles flagged TRIANGLE_ALPHA count only where alpha_passes says the ray does not
 // pass (cut-out and blended surfaces, shared/surface.wgsl).
 #import surface
-
-// STACK_SIZE comes with the generated declarations: three entries per level of the wide tree, so
-// the traversal stack of each lane is as small as the tree allows (private arrays are costly on
-// lavapipe).
 
 fn infinity() -> f32 {
     return bitcast<f32>(0x7f800000u);
@@ -17,21 +15,6 @@ struct Hit {
     b2: f32,
     // The scene's index of the triangle hit (shade needs no BVH-order index), or MISS.
     triangle: u32,
-}
-
-// Entry distances of the ray into the four children's boxes of `n`: infinity where it misses
-// within (0, t_max) or there is no child. The same arithmetic as the CPU's slab test, per child.
-fn child_entries(n: WideNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> vec4<f32> {
-    let tx0 = (n.min_x - origin.x) * inv_dir.x;
-    let tx1 = (n.max_x - origin.x) * inv_dir.x;
-    let ty0 = (n.min_y - origin.y) * inv_dir.y;
-    let ty1 = (n.max_y - origin.y) * inv_dir.y;
-    let tz0 = (n.min_z - origin.z) * inv_dir.z;
-    let tz1 = (n.max_z - origin.z) * inv_dir.z;
-    let near = max(max(max(min(tx0, tx1), min(ty0, ty1)), min(tz0, tz1)), vec4<f32>(0.0));
-    let far = min(min(min(max(tx0, tx1), max(ty0, ty1)), max(tz0, tz1)), vec4<f32>(t_max));
-    let entered = (near <= far) & (n.children != vec4<u32>(EMPTY_CHILD));
-    return select(vec4<f32>(infinity()), near, entered);
 }
 
 fn is_leaf(reference: u32) -> bool {
@@ -76,141 +59,10 @@ fn passes(tri: BvhTriangle, h: vec4<f32>, origin: vec3<f32>, dir: vec3<f32>) -> 
     return SCENE_HAS_ALPHA && (tri.flags & TRIANGLE_ALPHA) != 0u && alpha_passes(tri.scene_index, h.y, h.z, origin, dir);
 }
 
-// Two children in order of entry distance.
-struct Ordered {
-    t: vec2<f32>,
-    child: vec2<u32>,
-}
-
-fn order(ta: f32, ca: u32, tb: f32, cb: u32) -> Ordered {
-    let swap = tb < ta;
-    return Ordered(select(vec2<f32>(ta, tb), vec2<f32>(tb, ta), swap), select(vec2<u32>(ca, cb), vec2<u32>(cb, ca), swap));
-}
-
-// Descends into the children of a wide node that the ray enters at distances `t` (infinity where
-// it does not): the nearest becomes `current`, the others the ray enters go on the stack with
-// their distances, farthest first, without branches (the stack has room for three more entries
-// per level). False when the ray enters none.
-fn descend(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, entry: ptr<function, array<f32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
-    // A sorting network over the four (distance, child) pairs.
-    let p01 = order(t.x, children.x, t.y, children.y);
-    let p23 = order(t.z, children.z, t.w, children.w);
-    let lo = order(p01.t.x, p01.child.x, p23.t.x, p23.child.x);
-    let hi = order(p01.t.y, p01.child.y, p23.t.y, p23.child.y);
-    let mid = order(lo.t.y, lo.child.y, hi.t.x, hi.child.x);
-    // Ascending: lo.x, mid.x, mid.y, hi.y.
-    if !(lo.t.x < infinity()) {
-        return false;
-    }
-    *current = lo.child.x;
-    // The others the ray enters are a prefix of (mid.x, mid.y, hi.y); all three slots are
-    // written, and the count says how many stay.
-    let rest = u32(mid.t.x < infinity()) + u32(mid.t.y < infinity()) + u32(hi.t.y < infinity());
-    let c0 = select(select(mid.child.x, mid.child.y, rest == 2u), hi.child.y, rest == 3u);
-    let t0 = select(select(mid.t.x, mid.t.y, rest == 2u), hi.t.y, rest == 3u);
-    let at = *sp;
-    (*stack)[at] = c0;
-    (*entry)[at] = t0;
-    (*stack)[at + 1u] = select(mid.child.x, mid.child.y, rest == 3u);
-    (*entry)[at + 1u] = select(mid.t.x, mid.t.y, rest == 3u);
-    (*stack)[at + 2u] = mid.child.x;
-    (*entry)[at + 2u] = mid.t.x;
-    *sp = at + rest;
-    return true;
-}
-
 // The root of the BVH, which every ray visits first: a stage loads it once for all its rays and
 // passes it to the traversals (every table row costs a fetch call on lavapipe).
 fn load_root() -> WideNode {
     return load_wide_node(0u);
-}
-
-fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
-    var best = Hit(t_max_in, 0.0, 0.0, MISS);
-    let inv_dir = vec3<f32>(1.0) / dir;
-    // One reference per iteration (a shape SIMD lanes share well): a leaf's triangles are
-    // tested, a wide node's four children boxes at once. The nearest child the ray enters is
-    // visited next and the others are stacked with their entry distances, farthest first, so
-    // popping skips children that start beyond the closest hit so far. Private arrays are
-    // per-lane memory on lavapipe, so every stack access saved counts.
-    var stack: array<u32, STACK_SIZE>;
-    var entry: array<f32, STACK_SIZE>;
-    var sp = 0u;
-    var current = 0u;
-    var visiting = descend(child_entries(root, origin, inv_dir, best.t), root.children, &current, &stack, &entry, &sp);
-    while visiting {
-        var descended = false;
-        if is_leaf(current) {
-            let first = leaf_first(current);
-            for (var i = first; i < first + leaf_count(current); i++) {
-                let tri = load_triangle(i);
-                let h = intersect_triangle(tri, origin, dir, best.t);
-                if h.w > 0.0 && !passes(tri, h, origin, dir) {
-                    best = Hit(h.x, h.y, h.z, tri.scene_index);
-                }
-            }
-        } else {
-            let n = load_wide_node(current);
-            descended = descend(child_entries(n, origin, inv_dir, best.t), n.children, &current, &stack, &entry, &sp);
-        }
-        if !descended {
-            visiting = false;
-            while sp > 0u {
-                sp -= 1u;
-                if entry[sp] < best.t {
-                    current = stack[sp];
-                    visiting = true;
-                    break;
-                }
-            }
-        }
-    }
-    return best;
-}
-
-// Stacks the children of a wide node that the ray enters.
-fn push_entered(entered: vec4<bool>, children: vec4<u32>, stack: ptr<function, array<u32, STACK_SIZE>>, sp: ptr<function, u32>) {
-    for (var k = 0u; k < 4u; k++) {
-        if entered[k] && *sp < STACK_SIZE {
-            (*stack)[*sp] = children[k];
-            *sp += 1u;
-        }
-    }
-}
-
-fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
-    let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit, without the ordering: every child the ray enters is visited.
-    var stack: array<u32, STACK_SIZE>;
-    var sp = 0u;
-    push_entered(child_entries(root, origin, inv_dir, t_max) < vec4<f32>(infinity()), root.children, &stack, &sp);
-    var current = 0u;
-    var visiting = sp > 0u;
-    if visiting {
-        sp -= 1u;
-        current = stack[sp];
-    }
-    while visiting {
-        if is_leaf(current) {
-            let first = leaf_first(current);
-            for (var i = first; i < first + leaf_count(current); i++) {
-                let tri = load_triangle(i);
-                let h = intersect_triangle(tri, origin, dir, t_max);
-                if h.w > 0.0 && !passes(tri, h, origin, dir) {
-                    return true;
-                }
-            }
-        } else {
-            let n = load_wide_node(current);
-            push_entered(child_entries(n, origin, inv_dir, t_max) < vec4<f32>(infinity()), n.children, &stack, &sp);
-        }
-        visiting = sp > 0u;
-        if visiting {
-            sp -= 1u;
-            current = stack[sp];
-        }
-    }
-    return false;
 }
 
 // The closest hit of the ray in slot `slot`: traced here from `root` when `trace` (the shade

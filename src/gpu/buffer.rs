@@ -39,10 +39,43 @@ impl Buffer {
                 gpu.limits.max_storage_buffer_range
             )));
         }
+        Buffer::create(gpu, name, size, host, STORAGE, false)
+    }
+
+    /// A buffer with a device address and `usage` as well (acceleration structures, their
+    /// inputs and scratch memory): not bound as a storage buffer, so not held to its range.
+    pub fn addressed(
+        gpu: &Gpu,
+        name: &str,
+        size: u64,
+        host: bool,
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Buffer> {
+        let size = size.max(16).next_multiple_of(256);
+        let usage = usage | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS | STORAGE;
+        Buffer::create(gpu, name, size, host, usage, true)
+    }
+
+    /// The buffer's device address (`addressed` buffers only).
+    pub fn device_address(&self) -> vk::DeviceAddress {
+        unsafe {
+            self.device
+                .get_buffer_device_address(&vk::BufferDeviceAddressInfo::default().buffer(self.raw))
+        }
+    }
+
+    fn create(
+        gpu: &Gpu,
+        name: &str,
+        size: u64,
+        host: bool,
+        usage: vk::BufferUsageFlags,
+        addressed: bool,
+    ) -> Result<Buffer> {
         let device = &gpu.device;
         let info = vk::BufferCreateInfo::default()
             .size(size)
-            .usage(STORAGE)
+            .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         let raw = unsafe { device.create_buffer(&info, None) }
             .map_err(|r| vk_err(&format!("vkCreateBuffer '{name}'"))(r))?;
@@ -61,9 +94,14 @@ impl Buffer {
             unsafe { device.destroy_buffer(raw, None) };
             return Err(Error::Vulkan(format!("no memory type for buffer '{name}'")));
         };
-        let alloc = vk::MemoryAllocateInfo::default()
+        let mut flags =
+            vk::MemoryAllocateFlagsInfo::default().flags(vk::MemoryAllocateFlags::DEVICE_ADDRESS);
+        let mut alloc = vk::MemoryAllocateInfo::default()
             .allocation_size(req.size)
             .memory_type_index(type_index);
+        if addressed {
+            alloc = alloc.push_next(&mut flags);
+        }
         let memory = match unsafe { device.allocate_memory(&alloc, None) } {
             Ok(m) => m,
             Err(r) => {

@@ -1,6 +1,7 @@
 //! A thin ash layer: headless instance and device, buffers, compute pipelines from WGSL (naga),
 //! timestamp queries. Every failure is an `Error::Vulkan` that says which call failed.
 
+pub mod accel;
 pub mod buffer;
 pub mod compile;
 pub mod pipeline;
@@ -74,6 +75,9 @@ pub struct DeviceInfo {
     /// Compute shaders have the subgroup operations queue appends can aggregate with (basic,
     /// arithmetic and ballot).
     pub subgroup_reductions: bool,
+    /// Ray queries through acceleration structures the device builds (VK_KHR_ray_query and
+    /// VK_KHR_acceleration_structure, with buffer device addresses): `--traversal ray-query`.
+    pub ray_query: bool,
 }
 
 fn version_string(v: u32) -> String {
@@ -105,6 +109,8 @@ pub struct Gpu {
     pub timestamp_mask: u64,
     pub zero_init_workgroup_memory: bool,
     pub int64_atomics: bool,
+    /// The acceleration-structure functions, where the device has ray queries.
+    pub accel: Option<ash::khr::acceleration_structure::Device>,
     command_pool: vk::CommandPool,
     fence: vk::Fence,
     /// Every pipeline is created through it; `save_pipeline_cache` writes it to disk.
@@ -221,6 +227,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
     let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12);
     unsafe { instance.get_physical_device_features2(pd, &mut f2) };
     let int64 = f2.features.shader_int64 == vk::TRUE;
+    let ray_query = ray_query_support(instance, pd);
     let name = |c: std::result::Result<&CStr, _>| {
         c.map(|s: &CStr| s.to_string_lossy().into_owned())
             .unwrap_or_default()
@@ -248,7 +255,42 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
                     | vk::SubgroupFeatureFlags::ARITHMETIC
                     | vk::SubgroupFeatureFlags::BALLOT,
             ),
+        ray_query,
     }
+}
+
+/// The device extensions ray queries need (VK_KHR_acceleration_structure requires deferred host
+/// operations to be enabled with it).
+const RAY_QUERY_EXTENSIONS: [&CStr; 3] = [
+    ash::khr::acceleration_structure::NAME,
+    ash::khr::ray_query::NAME,
+    ash::khr::deferred_host_operations::NAME,
+];
+
+/// Whether the device has the extensions and features of ray queries.
+fn ray_query_support(instance: &ash::Instance, pd: vk::PhysicalDevice) -> bool {
+    let Ok(extensions) = (unsafe { instance.enumerate_device_extension_properties(pd) }) else {
+        return false;
+    };
+    let has = |name: &CStr| {
+        extensions
+            .iter()
+            .any(|e| e.extension_name_as_c_str() == Ok(name))
+    };
+    if !RAY_QUERY_EXTENSIONS.iter().all(|n| has(n)) {
+        return false;
+    }
+    let mut accel = vk::PhysicalDeviceAccelerationStructureFeaturesKHR::default();
+    let mut query = vk::PhysicalDeviceRayQueryFeaturesKHR::default();
+    let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default()
+        .push_next(&mut accel)
+        .push_next(&mut query)
+        .push_next(&mut f12);
+    unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    accel.acceleration_structure == vk::TRUE
+        && query.ray_query == vk::TRUE
+        && f12.buffer_device_address == vk::TRUE
 }
 
 /// Every Vulkan device with what matters for the wavefront.
@@ -314,8 +356,13 @@ impl Gpu {
                 return Err(e);
             }
         };
+        let accel = parts
+            .info
+            .ray_query
+            .then(|| ash::khr::acceleration_structure::Device::new(&instance, &parts.device));
         Ok(Gpu {
             _entry: entry,
+            accel,
             instance,
             debug,
             physical: parts.physical,
@@ -416,21 +463,34 @@ impl Gpu {
             )));
         }
 
+        let ray_query = chosen.ray_query;
         let mut en12 = vk::PhysicalDeviceVulkan12Features::default()
-            .shader_buffer_int64_atomics(int64_atomics);
+            .shader_buffer_int64_atomics(int64_atomics)
+            .buffer_device_address(ray_query);
         let mut en13 = vk::PhysicalDeviceVulkan13Features::default()
             .synchronization2(true)
             .shader_zero_initialize_workgroup_memory(zero_init);
+        let mut en_accel = vk::PhysicalDeviceAccelerationStructureFeaturesKHR::default()
+            .acceleration_structure(true);
+        let mut en_query = vk::PhysicalDeviceRayQueryFeaturesKHR::default().ray_query(true);
         let mut en2 = vk::PhysicalDeviceFeatures2::default()
             .features(vk::PhysicalDeviceFeatures::default().shader_int64(int64))
             .push_next(&mut en12)
             .push_next(&mut en13);
+        // The ray-query features and extensions only where the device has them all.
+        let device_extensions: Vec<*const std::ffi::c_char> = if ray_query {
+            en2 = en2.push_next(&mut en_accel).push_next(&mut en_query);
+            RAY_QUERY_EXTENSIONS.iter().map(|n| n.as_ptr()).collect()
+        } else {
+            Vec::new()
+        };
         let priorities = [1.0f32];
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
+            .enabled_extension_names(&device_extensions)
             .push_next(&mut en2);
         let device = unsafe { instance.create_device(physical, &info, None) }
             .map_err(vk_err("vkCreateDevice"))?;

@@ -32,6 +32,8 @@ pub enum BindingKind {
     ReadWrite,
     /// A read-only `Table` (a storage image).
     Table,
+    /// A top-level acceleration structure (`SceneAccel`), for ray queries.
+    AccelerationStructure,
 }
 
 impl BindingKind {
@@ -39,6 +41,7 @@ impl BindingKind {
         match self {
             BindingKind::ReadOnly | BindingKind::ReadWrite => vk::DescriptorType::STORAGE_BUFFER,
             BindingKind::Table => vk::DescriptorType::STORAGE_IMAGE,
+            BindingKind::AccelerationStructure => vk::DescriptorType::ACCELERATION_STRUCTURE_KHR,
         }
     }
 }
@@ -47,6 +50,7 @@ impl BindingKind {
 pub enum Resource<'a> {
     Buffer(&'a Buffer),
     Table(&'a Table),
+    AccelerationStructure(vk::AccelerationStructureKHR),
 }
 
 /// The bindings of a schedule, numbered in order, and the descriptor set that holds them.
@@ -69,6 +73,7 @@ impl BindingTable {
         };
         let buffers = count(vk::DescriptorType::STORAGE_BUFFER);
         let tables = count(vk::DescriptorType::STORAGE_IMAGE);
+        let structures = count(vk::DescriptorType::ACCELERATION_STRUCTURE_KHR);
         let device_limit = gpu.limits.max_per_stage_descriptor_storage_buffers as usize;
         if buffers > MAX_BINDINGS.min(device_limit) {
             return Err(Error::Vulkan(format!(
@@ -100,7 +105,7 @@ impl BindingTable {
             )
         }
         .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
-        let sizes = [
+        let mut sizes = vec![
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
                 descriptor_count: buffers.max(1) as u32,
@@ -110,6 +115,12 @@ impl BindingTable {
                 descriptor_count: tables.max(1) as u32,
             },
         ];
+        if structures > 0 {
+            sizes.push(vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::ACCELERATION_STRUCTURE_KHR,
+                descriptor_count: structures as u32,
+            });
+        }
         let pool = unsafe {
             device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()
@@ -163,7 +174,7 @@ impl BindingTable {
                 Resource::Buffer(b) => [vk::DescriptorBufferInfo::default()
                     .buffer(b.raw)
                     .range(vk::WHOLE_SIZE)],
-                Resource::Table(_) => [vk::DescriptorBufferInfo::default()],
+                _ => [vk::DescriptorBufferInfo::default()],
             })
             .collect();
         let image_infos: Vec<[vk::DescriptorImageInfo; 1]> = resources
@@ -172,14 +183,28 @@ impl BindingTable {
                 Resource::Table(t) => [vk::DescriptorImageInfo::default()
                     .image_view(t.view)
                     .image_layout(vk::ImageLayout::GENERAL)],
-                Resource::Buffer(_) => [vk::DescriptorImageInfo::default()],
+                _ => [vk::DescriptorImageInfo::default()],
+            })
+            .collect();
+        let structures: Vec<[vk::AccelerationStructureKHR; 1]> = resources
+            .iter()
+            .map(|r| match r {
+                Resource::AccelerationStructure(a) => [*a],
+                _ => [vk::AccelerationStructureKHR::null()],
+            })
+            .collect();
+        let mut structure_writes: Vec<vk::WriteDescriptorSetAccelerationStructureKHR> = structures
+            .iter()
+            .map(|a| {
+                vk::WriteDescriptorSetAccelerationStructureKHR::default().acceleration_structures(a)
             })
             .collect();
         let writes: Vec<_> = resources
             .iter()
             .zip(&self.bindings)
+            .zip(structure_writes.iter_mut())
             .enumerate()
-            .map(|(i, (r, b))| {
+            .map(|(i, ((r, b), structure))| {
                 let write = vk::WriteDescriptorSet::default()
                     .dst_set(self.set)
                     .dst_binding(i as u32)
@@ -203,6 +228,15 @@ impl BindingTable {
                         );
                         write.image_info(&image_infos[i])
                     }
+                    Resource::AccelerationStructure(_) => {
+                        assert_eq!(
+                            b.kind,
+                            BindingKind::AccelerationStructure,
+                            "binding '{}' is not an acceleration structure",
+                            b.name
+                        );
+                        write.descriptor_count(1).push_next(structure)
+                    }
                 }
             })
             .collect();
@@ -217,7 +251,9 @@ pub fn declarations(bindings: &[Binding]) -> String {
         let decl = match b.kind {
             BindingKind::ReadOnly => format!("var<storage, read> {}: {}", b.name, b.ty),
             BindingKind::ReadWrite => format!("var<storage, read_write> {}: {}", b.name, b.ty),
-            BindingKind::Table => format!("var {}: {}", b.name, b.ty),
+            BindingKind::Table | BindingKind::AccelerationStructure => {
+                format!("var {}: {}", b.name, b.ty)
+            }
         };
         s.push_str(&format!("@group(0) @binding({i}) {decl};\n"));
     }

@@ -40,6 +40,8 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/queue_gpu.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/bvh.wgsl"),
+    shader_file!("shared/traverse_bvh.wgsl"),
+    shader_file!("shared/traverse_ray_query.wgsl"),
     shader_file!("shared/camera.wgsl"),
     shader_file!("shared/surface.wgsl"),
     shader_file!("shared/bsdf.wgsl"),
@@ -175,7 +177,8 @@ pub fn validate(
         .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
     // Subgroup operations appear only where the device has them (queue appends on lavapipe,
     // see wavefront::prelude), so naga may always accept them.
-    let mut caps = C::IMMEDIATES | C::SUBGROUP;
+    // Ray queries likewise appear only where the device has them (`--traversal ray-query`).
+    let mut caps = C::IMMEDIATES | C::SUBGROUP | C::RAY_QUERY;
     if target.int64_atomics {
         caps |= C::SHADER_INT64 | C::SHADER_INT64_ATOMIC_ALL_OPS;
     }

@@ -1,9 +1,10 @@
-//! The GPU's 4-wide BVH traversal on its own: random rays through it (shaders/bvh_test.wgsl), so
+//! The GPU's traversal on its own (our 4-wide BVH or the device's ray queries): random rays through it (shaders/bvh_test.wgsl), so
 //! a test can hold its hits to the CPU BVH's.
 
 use super::layout::{self, SceneData};
-use super::options::{GpuOptions, Plan};
+use super::options::{GpuOptions, Plan, Traversal};
 use super::prelude::{prelude, SceneFeatures};
+use super::ray_query::TracedScene;
 use super::resources::{Resources, TableSources};
 use crate::bvh::Bvh;
 use crate::gpu::{Gpu, Kernel};
@@ -24,13 +25,15 @@ pub struct TracedRay {
     pub any_before_end: bool,
 }
 
-/// Traces `count` random rays (from `seed`) that start inside the scene's bounding sphere.
+/// Traces `count` random rays (from `seed`) that start inside the scene's bounding sphere, with
+/// `traversal`.
 pub fn trace_random_rays(
     gpu: &Gpu,
     scene: &Scene,
     bvh: &Bvh,
     count: u32,
     seed: u32,
+    traversal: Traversal,
 ) -> Result<Vec<TracedRay>> {
     let settings = RenderSettings {
         integrator: Integrator::Path,
@@ -41,6 +44,7 @@ pub fn trace_random_rays(
     };
     let options = GpuOptions {
         wavefront_size: Some(count),
+        traversal,
         ..Default::default()
     };
     // One path slot per ray: the plan of a render with `count` pixels.
@@ -56,8 +60,19 @@ pub fn trace_random_rays(
         bvh,
         wide_nodes: &wide_nodes,
     };
-    let res = Resources::new(gpu, &plan, &data, &sources)?;
-    let pre = prelude(wide_depth, SceneFeatures::of(scene), false, None);
+    let traced = if plan.ray_query {
+        Some(TracedScene::new(gpu, scene, bvh)?)
+    } else {
+        None
+    };
+    let res = Resources::new(gpu, &plan, &data, &sources, traced)?;
+    let pre = prelude(
+        wide_depth,
+        SceneFeatures::of(scene),
+        false,
+        None,
+        plan.ray_query,
+    );
     let wg = plan.workgroup_size;
     let kernel = Kernel::new(
         gpu,

@@ -130,6 +130,7 @@ impl Kernels {
             SceneFeatures::of(scene),
             plan.claim_groups.is_some(),
             plan.film_split_words(),
+            plan.ray_query,
         );
         let specs = specs(plan);
         let mut made: Vec<Option<Kernel>> = (0..specs.len()).map(|_| None).collect();

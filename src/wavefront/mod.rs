@@ -17,12 +17,15 @@ mod kernels;
 pub mod layout;
 pub mod options;
 pub mod prelude;
+pub mod ray_query;
 mod resources;
 mod run;
 mod schedule;
 pub mod stats;
 
-pub use options::{default_wavefront_size, GpuOptions, Queues, Schedule, Splat, WORKGROUP_SIZE};
+pub use options::{
+    default_wavefront_size, GpuOptions, Queues, Schedule, Splat, Traversal, WORKGROUP_SIZE,
+};
 pub use prelude::{prelude, SceneFeatures, MAX_BOUNCES};
 pub use stats::{GpuStats, StageStats};
 
@@ -131,7 +134,12 @@ impl<'g> Wavefront<'g> {
             wide_nodes: &wide_nodes,
         };
         let upload = Instant::now();
-        let res = Resources::new(gpu, &plan, &data, &sources)?;
+        let traced = if plan.ray_query {
+            Some(ray_query::TracedScene::new(gpu, scene, bvh)?)
+        } else {
+            None
+        };
+        let res = Resources::new(gpu, &plan, &data, &sources, traced)?;
         let upload_seconds = upload.elapsed().as_secs_f64();
         let compile = Instant::now();
         let kernels = Kernels::new(gpu, &res.table, &plan, scene, wide_depth)?;
@@ -141,6 +149,7 @@ impl<'g> Wavefront<'g> {
             device: gpu.info.name.clone(),
             compile_seconds,
             upload_seconds,
+            traversal: if plan.ray_query { "ray-query" } else { "bvh" },
             paths_in_flight: plan.capacity,
             workgroup_size: plan.workgroup_size,
             path_state_bytes: res.path_state_bytes,

@@ -100,6 +100,22 @@ pub enum Queues {
     Indirect,
 }
 
+/// How the GPU finds where rays hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Traversal {
+    /// Ray queries on GPUs that have them (their ray-tracing units traverse), our BVH
+    /// elsewhere and on CPU devices: lavapipe's ray queries measured 2.5-6.5x slower than our
+    /// BVH (BENCHMARKS.md).
+    #[default]
+    Auto,
+    /// Our 4-wide BVH in storage images (shared/traverse_bvh.wgsl), as the CPU reference's.
+    Bvh,
+    /// Ray queries through an acceleration structure that the device builds from our triangles
+    /// (VK_KHR_ray_query; shared/traverse_ray_query.wgsl).
+    RayQuery,
+}
+
 /// Choices that only the GPU backend has.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GpuOptions {
@@ -115,6 +131,7 @@ pub struct GpuOptions {
     /// Pixels in the film's first buffer at most (default: what one storage buffer holds on
     /// the device); smaller splits a smaller film, so that tests can check the split.
     pub film_buffer_pixels: Option<u32>,
+    pub traversal: Traversal,
 }
 
 /// A film pixel: three channels of 32.32 fixed point, as u32 word pairs.
@@ -143,6 +160,23 @@ pub struct Plan {
     /// Pixels in the film's first buffer where the film is larger than one storage buffer may
     /// be (lavapipe's 128 MiB: 5.6 M pixels); the rest are in a second (`film_split_words`).
     pub film_split: Option<u32>,
+    /// Rays go through the device's acceleration structure (`Traversal::RayQuery`).
+    pub ray_query: bool,
+}
+
+/// Whether `traversal` means ray queries on `gpu`; an error where it asks for them and the
+/// device has none.
+fn ray_query(gpu: &Gpu, traversal: Traversal) -> Result<bool> {
+    match traversal {
+        Traversal::Auto => Ok(gpu.info.ray_query && gpu.info.device_type != "CPU"),
+        Traversal::Bvh => Ok(false),
+        Traversal::RayQuery if gpu.info.ray_query => Ok(true),
+        Traversal::RayQuery => Err(Error::Settings(format!(
+            "--traversal ray-query needs VK_KHR_ray_query and VK_KHR_acceleration_structure \
+             with buffer device addresses; device {} lacks them (use --traversal bvh)",
+            gpu.info.name
+        ))),
+    }
 }
 
 impl Plan {
@@ -206,6 +240,7 @@ impl Plan {
             claim_groups: claim_groups(gpu, options.queues)?,
             pixels,
             film_split,
+            ray_query: ray_query(gpu, options.traversal)?,
         })
     }
 

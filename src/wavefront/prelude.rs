@@ -139,17 +139,22 @@ impl SceneFeatures {
 /// `cpu_queues` (lavapipe; see `claim_groups`): shared/queue_cpu.wgsl, where appends take one
 /// atomic per subgroup and the queue stages claim their items in chunks, instead of
 /// shared/queue_gpu.wgsl, one atomic per append and one item per invocation.
+///
+/// `ray_query`: closest_hit and any_hit through the device's acceleration structure
+/// (shared/traverse_ray_query.wgsl, with its two bindings) instead of our BVH
+/// (shared/traverse_bvh.wgsl).
 pub fn prelude(
     wide_depth: u32,
     features: SceneFeatures,
     cpu_queues: bool,
     film_split_words: Option<u32>,
+    ray_query: bool,
 ) -> String {
     // A visit stacks at most three children: the stack never holds more than three entries per
     // level of the path to the node being visited.
     let stack = 3 * wide_depth + 1;
     format!(
-        "{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
+        "{}{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\nconst SATURATED_COUNTER: u32 = {SATURATED_COUNTER}u;\n\
          const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
@@ -160,8 +165,10 @@ pub fn prelude(
          const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
          const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\nconst MAX_SAMPLE_VALUE: f32 = {MAX_SAMPLE_VALUE:.1};\n\
          const WRAP_REPEAT: u32 = {}u;\nconst WRAP_CLAMP_TO_EDGE: u32 = {}u;\nconst WRAP_T_SHIFT: u32 = {}u;\n{}{}\
-         {}#import {}\n",
-        crate::gpu::pipeline::declarations(&resources::bindings()),
+         {}#import {}\n#import {}\n",
+        // An enable directive goes before everything else.
+        if ray_query { "enable wgpu_ray_query;\n" } else { "" },
+        crate::gpu::pipeline::declarations(&resources::bindings(ray_query)),
         features.textures,
         features.environment,
         features.area_emitters,
@@ -191,6 +198,11 @@ pub fn prelude(
         layout::wgsl(),
         texture_constants(features) + &film_constants(film_split_words),
         if cpu_queues { "queue_cpu" } else { "queue_gpu" },
+        if ray_query {
+            "traverse_ray_query"
+        } else {
+            "traverse_bvh"
+        },
     )
 }
 

@@ -4,6 +4,7 @@
 use super::layout::{self, SceneData, BDPT_VERTEX_BYTES};
 use super::options::{Plan, FILM_PIXEL_BYTES};
 use super::prelude::{COUNTERS, COUNTER_STRIDE, STRATEGY_KINDS};
+use super::ray_query::TracedScene;
 use crate::bvh::Bvh;
 use crate::gpu::pipeline::{Binding, BindingKind};
 use crate::gpu::{BindingTable, Buffer, Gpu, Resource, Table};
@@ -348,8 +349,14 @@ fn texel_table(gpu: &Gpu, name: &str, s: &TableSources, k: u64) -> Result<Table>
     })
 }
 
-/// The WGSL bindings, in binding order (the declarations are generated from them).
-pub fn bindings() -> Vec<Binding> {
+/// The WGSL bindings, in binding order (the declarations are generated from them); the
+/// ray-query traversal's come last.
+pub fn bindings(ray_query: bool) -> Vec<Binding> {
+    let extra = if ray_query {
+        &super::ray_query::BINDINGS[..]
+    } else {
+        &[]
+    };
     LIST.iter()
         .map(|e| match &e.contents {
             Contents::Params => Binding {
@@ -372,6 +379,7 @@ pub fn bindings() -> Vec<Binding> {
                 kind: BindingKind::ReadWrite,
             },
         })
+        .chain(extra.iter().copied())
         .collect()
 }
 
@@ -380,17 +388,21 @@ pub struct Resources {
     pub table: BindingTable,
     buffers: Vec<(&'static str, Buffer)>,
     tables: Vec<Table>,
+    /// The device's acceleration structure, where rays are traced through it.
+    traced: Option<TracedScene>,
     /// Bytes of path state (rays, queues, subpath vertices).
     pub path_state_bytes: u64,
 }
 
 impl Resources {
-    /// Uploads the scene and allocates everything else for `plan`, in `LIST`'s order, and binds it.
+    /// Uploads the scene and allocates everything else for `plan`, in `LIST`'s order, and binds
+    /// it, with `traced` where the rays go through the device's acceleration structure.
     pub fn new(
         gpu: &Gpu,
         plan: &Plan,
         data: &SceneData,
         sources: &TableSources,
+        traced: Option<TracedScene>,
     ) -> Result<Resources> {
         let mut buffers = Vec::new();
         let mut tables = Vec::new();
@@ -415,21 +427,26 @@ impl Resources {
                 }
             }
         }
-        let table = BindingTable::new(gpu, bindings())?;
+        let table = BindingTable::new(gpu, bindings(traced.is_some()))?;
         let out = Resources {
             table,
             buffers,
             tables,
+            traced,
             path_state_bytes,
         };
         let (mut b, mut t) = (out.buffers.iter(), out.tables.iter());
-        let resources: Vec<Resource> = LIST
+        let mut resources: Vec<Resource> = LIST
             .iter()
             .map(|e| match e.contents {
                 Contents::Table { .. } => Resource::Table(t.next().expect("a table")),
                 _ => Resource::Buffer(&b.next().expect("a buffer").1),
             })
             .collect();
+        if let Some(traced) = &out.traced {
+            resources.push(Resource::Table(&traced.triangles));
+            resources.push(Resource::AccelerationStructure(traced.accel.top));
+        }
         out.table.bind(&resources);
         Ok(out)
     }

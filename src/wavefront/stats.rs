@@ -19,8 +19,11 @@ pub struct GpuStats {
     /// Compiling the kernels (naga, pipeline creation and, on drivers that compile at the
     /// first dispatch, that compile: kernels.rs).
     pub compile_seconds: f64,
-    /// Uploading the scene and making the path state and films.
+    /// Uploading the scene and making the path state and films (with the device's build of its
+    /// acceleration structure, where the rays go through ray queries).
     pub upload_seconds: f64,
+    /// How the rays found their hits: "bvh" (ours) or "ray-query" (the device's).
+    pub traversal: &'static str,
     pub paths_in_flight: u32,
     pub workgroup_size: u32,
     pub stages: Vec<StageStats>,
