@@ -8,7 +8,9 @@ override WORKGROUP_SIZE: u32 = 64u;
 
 fn enqueue(k: u32, kind: u32, slot: u32, s: u32) {
     let count = push.count;
-    let n = atomicAdd(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind)], 1u);
+    // The kind is the same for every lane that gets here together (each call site names one, or
+    // one per s), so reserve may share one atomic among them (shared/queue_cpu.wgsl).
+    let n = reserve(COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind));
     // Queues of at most `count` entries for kinds 0 to 2, then kind 3's (k - 2) × count.
     strategy_queue[min(kind, STRATEGY_KINDS - 1u) * count + n] = slot | (s << STRATEGY_SLOT_BITS);
 }
