@@ -3,8 +3,10 @@
 // MIS weight (shared/bdpt.wgsl).
 // s = 0 needs no ray and splats at once; the others queue a shadow ray for light_connect, which
 // splats them when the segment is free. Every contribution goes through the deterministic splat
-// film (t = 1 lands anywhere). One pipeline per kind: lavapipe runs every branch of a kernel for
-// every lane, so a kernel holds only the code its threads need.
+// film (t = 1 lands anywhere). One pipeline per kind: Mesa 22.3's lavapipe ran every branch of
+// a kernel for every lane. Mesa 25's skips the kinds a dispatch does not take, but one pipeline
+// for all four (the kind in the push constants) measured 2-4% slower and compiled no faster
+// (BENCHMARKS.md), so a kernel still holds only the code its threads need.
 #import bdpt
 #import splat
 

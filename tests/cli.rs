@@ -429,6 +429,7 @@ fn bench_writes_the_documented_json() {
             "integrator",
             "backend",
             "kernel",
+            "traversal",
             "device",
             "spp",
             "max_depth",
@@ -444,6 +445,13 @@ fn bench_writes_the_documented_json() {
         }
         if on_gpu {
             assert_eq!(r["kernel"], "wavefront");
+            assert!(
+                r["traversal"] == "bvh" || r["traversal"] == "ray-query",
+                "{}",
+                r["traversal"]
+            );
+        } else {
+            assert!(r["traversal"].is_null());
         }
         // The sweep is 2 × 2 on the GPU; the CPU has one configuration.
         assert_eq!(configs.len(), if on_gpu { 4 } else { 1 });

@@ -49,9 +49,11 @@ const _: () = assert!(
     "dispatch_setup sizes two kinds at once"
 );
 
-/// What a scene has, as constants of every stage: code for what it lacks folds away. lavapipe
-/// runs every branch of a kernel for every lane, so an untaken branch is not free there (the
-/// texture lookup alone was 15% of `shade` on the Cornell box, which has no texture).
+/// What a scene has, as constants of every stage: code for what it lacks folds away. Mesa 22.3's
+/// lavapipe ran every branch of a kernel for every lane, so an untaken branch was not free there
+/// (the texture lookup alone was 15% of `shade` on the Cornell box, which has no texture);
+/// Mesa 25's skips a block no lane takes, and the constants still spare every kernel the code
+/// and registers (and each pipeline the LLVM compile) of what the scene lacks.
 #[derive(Clone, Copy, Debug)]
 pub struct SceneFeatures {
     pub textures: bool,
