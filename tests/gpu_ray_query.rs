@@ -1,6 +1,6 @@
 //! `--traversal ray-query`: the wavefront with the device's acceleration structure and ray
 //! queries renders what it renders with our BVH, held to independent references (Mitsuba, the
-//! BVH traversal with another seed, the alpha screen's analytic values). The hits themselves are
+//! BVH traversal with another seed, the analytic values of a furnace and of the alpha screen). The hits themselves are
 //! held to the CPU BVH's in tests/gpu_path.rs.
 
 mod common;
@@ -54,8 +54,7 @@ fn ray_query_gpu() -> Option<Gpu> {
 fn ray_query_renders_match_mitsuba_and_the_bvh() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = ray_query_gpu() else { return };
-    // Path tracing against Mitsuba: the Cornell box (2M samples, as tests/gpu_path.rs), and
-    // glass and a mirror in it (rays that leave surfaces from inside).
+    // Path tracing against Mitsuba on the Cornell box (2M samples, as tests/gpu_path.rs).
     let cornell = load("scenes/cornell.gltf", 128, 128);
     let g = render(
         &gpu,
@@ -67,21 +66,20 @@ fn ray_query_renders_match_mitsuba_and_the_bvh() {
         .unwrap()
         .downsample(2);
     assert_agree("ray_query_cornell_vs_mitsuba", &g, &mitsuba, 0.01, 0.05);
-    let glass = load("tests/data/reference/glass_mirror.gltf", 64, 64);
-    let g = render(
-        &gpu,
-        &glass,
-        settings(Integrator::Path, 1024, 62),
-        Traversal::RayQuery,
-    );
-    let (mitsuba, _) = common::mitsuba_reference("glass_mirror_path_d8", 4);
-    assert_agree(
-        "ray_query_glass_mirror_vs_mitsuba",
-        &g,
-        &mitsuba,
-        0.01,
-        0.07,
-    );
+    // Glass and a mirror in emitting walls read 2 (tests/gpu_path.rs's furnace), with the
+    // deepest paths: rays that leave surfaces from inside, through the structure's back faces.
+    let furnace = load("tests/data/scenes/furnace_glass_mirror.gltf", 32, 32);
+    let s = RenderSettings {
+        max_depth: wavefront::MAX_BOUNCES,
+        ..settings(Integrator::Path, 64, 62)
+    };
+    let g = render(&gpu, &furnace, s, Traversal::RayQuery);
+    let two = Film {
+        width: 32,
+        height: 32,
+        pixels: vec![glam::Vec3::splat(2.0); 32 * 32],
+    };
+    assert_agree("ray_query_furnace_glass_mirror", &g, &two, 0.01, 0.03);
     // Light tracing and bdpt (shadow rays to the camera and between subpaths) against the BVH
     // traversal with another seed.
     let small = load("scenes/cornell.gltf", 64, 64);
