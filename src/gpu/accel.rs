@@ -24,34 +24,6 @@ struct Level {
     scratch: Buffer,
 }
 
-fn usage(flags: &[vk::BufferUsageFlags]) -> vk::BufferUsageFlags {
-    flags
-        .iter()
-        .fold(vk::BufferUsageFlags::empty(), |acc, f| acc | *f)
-}
-
-/// A device-local addressed buffer holding `data` (through a staging buffer).
-fn upload<T: bytemuck::Pod>(
-    gpu: &Gpu,
-    name: &str,
-    data: &[T],
-    usage: vk::BufferUsageFlags,
-) -> Result<Buffer> {
-    let bytes: &[u8] = bytemuck::cast_slice(data);
-    let buffer = Buffer::addressed(gpu, name, bytes.len() as u64, false, usage)?;
-    if !bytes.is_empty() {
-        let staging = Buffer::new(gpu, &format!("{name} (staging)"), bytes.len() as u64, true)?;
-        staging.write(bytes);
-        gpu.copy(
-            &staging,
-            &buffer,
-            bytes.len() as u64,
-            &format!("upload of '{name}'"),
-        )?;
-    }
-    Ok(buffer)
-}
-
 impl SceneAccel {
     /// Builds the structures over `positions`: `opaque` triangles first, then the alpha-tested
     /// `alpha` ones (each by its three vertex indices). A hit's primitive index counts within
@@ -68,11 +40,10 @@ impl SceneAccel {
                 gpu.info.name
             )));
         };
-        let input =
-            usage(&[vk::BufferUsageFlags::ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_KHR]);
-        let vertices = upload(gpu, "ray-query vertices", positions, input)?;
+        let input = vk::BufferUsageFlags::ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_KHR;
+        let vertices = Buffer::upload_addressed(gpu, "ray-query vertices", positions, input)?;
         let indices: Vec<[u32; 3]> = opaque.iter().chain(alpha).copied().collect();
-        let index_buffer = upload(gpu, "ray-query indices", &indices, input)?;
+        let index_buffer = Buffer::upload_addressed(gpu, "ray-query indices", &indices, input)?;
 
         let triangles = vk::AccelerationStructureGeometryTrianglesDataKHR::default()
             .vertex_format(vk::Format::R32G32B32_SFLOAT)
@@ -135,7 +106,7 @@ impl SceneAccel {
         // The instance record as bytes (ash's struct is not Pod: it holds a union).
         let record: [u8; std::mem::size_of::<vk::AccelerationStructureInstanceKHR>()] =
             unsafe { std::mem::transmute(instance) };
-        let instances = upload(gpu, "ray-query instance", &record, input)?;
+        let instances = Buffer::upload_addressed(gpu, "ray-query instance", &record, input)?;
         let top_geometry = [vk::AccelerationStructureGeometryKHR::default()
             .geometry_type(vk::GeometryTypeKHR::INSTANCES)
             .geometry(vk::AccelerationStructureGeometryDataKHR {

@@ -141,17 +141,37 @@ impl Buffer {
     pub fn upload<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Buffer> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let buffer = Buffer::new(gpu, name, bytes.len() as u64, false)?;
-        if !bytes.is_empty() {
-            let staging = Buffer::new(gpu, &format!("{name} (staging)"), bytes.len() as u64, true)?;
-            staging.write(bytes);
-            gpu.copy(
-                &staging,
-                &buffer,
-                bytes.len() as u64,
-                &format!("upload of '{name}'"),
-            )?;
-        }
+        buffer.upload_bytes(gpu, bytes)?;
         Ok(buffer)
+    }
+
+    /// An `addressed` device-local buffer holding `data` (an acceleration structure's input).
+    pub fn upload_addressed<T: bytemuck::Pod>(
+        gpu: &Gpu,
+        name: &str,
+        data: &[T],
+        usage: vk::BufferUsageFlags,
+    ) -> Result<Buffer> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let buffer = Buffer::addressed(gpu, name, bytes.len() as u64, false, usage)?;
+        buffer.upload_bytes(gpu, bytes)?;
+        Ok(buffer)
+    }
+
+    /// Copies `bytes` to the start of this device-local buffer through a staging buffer.
+    fn upload_bytes(&self, gpu: &Gpu, bytes: &[u8]) -> Result<()> {
+        if bytes.is_empty() {
+            return Ok(());
+        }
+        let name = &self.name;
+        let staging = Buffer::new(gpu, &format!("{name} (staging)"), bytes.len() as u64, true)?;
+        staging.write(bytes);
+        gpu.copy(
+            &staging,
+            self,
+            bytes.len() as u64,
+            &format!("upload of '{name}'"),
+        )
     }
 
     /// Copies `data` into a mapped buffer.

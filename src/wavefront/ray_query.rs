@@ -32,7 +32,7 @@ pub struct TracedScene {
 }
 
 /// The triangles of the structure, opaque first, and the words of `TracedScene::triangles`.
-pub fn traced_order(scene: &Scene, bvh: &Bvh) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<u32>) {
+fn traced_order(scene: &Scene, bvh: &Bvh) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<u32>) {
     // The BVH's triangles are the ones every traversal sees (it leaves out none that a ray can
     // hit); scene order keeps the structure's input the same whatever the BVH's leaf order.
     let mut traced: Vec<(u32, bool)> = bvh
