@@ -1,6 +1,6 @@
-//! The time to a first image: the quick compile gives the same bits as the optimised one, the
-//! pipeline cache on disk is written and a corrupt one is ignored with a warning, and --stats
-//! reports the set-up apart from the render.
+//! The time to a first image: the quick compile gives the same bits as the optimised one and
+//! caches its kernels apart, the pipeline cache on disk is written and a corrupt one is ignored
+//! with a warning, and --stats reports the set-up apart from the render.
 
 mod common;
 
@@ -9,7 +9,8 @@ use std::path::Path;
 use std::process::Command;
 
 /// Renders the Cornell box (24×24, 2 spp) with `integrator` on Vulkan to `out` with the
-/// pipeline cache in `cache` and `extra` arguments; returns stderr.
+/// pipeline cache in `cache`, the Mesa shader cache in `mesa` beside `out`, and `extra`
+/// arguments; returns stderr.
 fn render(out: &Path, cache: &Path, integrator: &str, extra: &[&str]) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_pathwave"))
         .args(["render", "scenes/cornell.gltf", "--backend", "vulkan"])
@@ -18,7 +19,11 @@ fn render(out: &Path, cache: &Path, integrator: &str, extra: &[&str]) -> String 
         .arg(out)
         .args(extra)
         .env("PATHWAVE_CACHE_DIR", cache)
+        // The Mesa shader cache too (a fresh one per test, beside the output), and no flags of
+        // the user's.
+        .env("MESA_SHADER_CACHE_DIR", out.parent().unwrap().join("mesa"))
         .env_remove("GALLIVM_PERF")
+        .env_remove("LP_NATIVE_VECTOR_WIDTH")
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
         .expect("run pathwave");
@@ -55,6 +60,16 @@ fn quick_and_optimised_kernels_give_the_same_bits() {
         };
         let (quick, optimised) = (part("quick"), part("optimised"));
         assert_eq!(quick.sums, optimised.sums, "{integrator}: the sums differ");
+    }
+    // The quick kernels (128-bit on lavapipe) have a Mesa cache of their own, never the one
+    // of the 256-bit kernels (llvmpipe's cache keys do not hold the vector width).
+    let mesa = dir.path().join("mesa");
+    if mesa.exists() {
+        assert!(
+            mesa.join("pathwave-lp128").is_dir(),
+            "no separate cache for the quick kernels in {}",
+            mesa.display()
+        );
     }
 }
 

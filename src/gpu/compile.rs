@@ -4,24 +4,35 @@
 //! (BENCHMARKS.md, "Time to a first image"). The kernels compute the same bits either way:
 //! llvmpipe allows no fast-math, and tests/first_image.rs checks the sums.
 //!
-//! lavapipe reads `GALLIVM_PERF` once, when the driver loads, so the choice is made for the
-//! process before its first device; llvmpipe's disk cache keys its entries by these flags, so
-//! quick and optimised kernels are cached apart. Other drivers ignore it.
+//! The quick compile also makes llvmpipe's vectors 128 bits wide (`LP_NATIVE_VECTOR_WIDTH`;
+//! 256 on this machine otherwise): LLVM compiles the narrower kernels in about 60% of the time
+//! (bdpt's first image 2.38-2.47 s cold against 3.99-4.05 s), the same bits again; with both,
+//! the kernels run about 3x slower than optimised ones (0.46-0.49 against 1.35-1.47 M
+//! samples/s on the Cornell box).
+//!
+//! lavapipe reads these variables once, when the driver loads, so the choice is made for the
+//! process before its first device. llvmpipe's disk cache keys its entries by `GALLIVM_PERF`
+//! but not by the vector width, so the quick kernels get a Mesa shader cache of their own
+//! (`pathwave-lp128` under the one Mesa would use): a 256-bit process never loads a 128-bit
+//! kernel. Other drivers ignore the two flags (and cache quick renders' shaders there too).
 
 use serde::Serialize;
 
-/// Renders with at most this many samples (pixels × spp) compile quickly under `Auto`: below
-/// it the quick compile saves more than its slower kernels cost, even with a warm cache.
-pub const QUICK_COMPILE_SAMPLES: u64 = 1 << 18;
+/// Renders with at most this many samples (pixels × spp) compile quickly under `Auto`. Cold
+/// (nothing in Mesa's cache), the quick compile wins at 2^16 and 2^18 samples (Cornell path
+/// 0.92 against 2.04 s and 1.37 against 2.22 s; bdpt 3.37 against 7.73 s and 6.24 against
+/// 9.00 s); warm, its slower kernels lose (path 0.44 against 0.34 s and 0.87 against 0.54 s;
+/// bdpt 1.55 against 1.03 s and 4.23 against 1.87 s). 2^17 keeps the warm loss small.
+pub const QUICK_COMPILE_SAMPLES: u64 = 1 << 17;
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Compile {
-    /// Quick for renders of at most 2^18 samples (pixels × spp), optimised above.
+    /// Quick for renders of at most 2^17 samples (pixels × spp), optimised above.
     #[default]
     Auto,
-    /// LLVM without optimisation passes (lavapipe): about half the compile time, kernels about
-    /// 2.2x slower.
+    /// LLVM without optimisation passes and with 128-bit vectors (lavapipe): about 40% of the
+    /// compile time, kernels about 3x slower.
     Quick,
     /// LLVM's optimisation passes (lavapipe): the fastest kernels.
     Optimised,
@@ -38,8 +49,9 @@ impl Compile {
     }
 
     /// Sets the process's choice for a render of `samples` samples; call it before the first
-    /// device opens, with no other threads running (it sets an environment variable). A
-    /// `GALLIVM_PERF` the user set stays as it is. Returns whether the kernels compile quickly.
+    /// device opens, with no other threads running (it sets environment variables). A
+    /// `GALLIVM_PERF` or `LP_NATIVE_VECTOR_WIDTH` the user set stays as it is. Returns whether
+    /// the kernels compile quickly.
     pub fn apply(self, samples: u64) -> bool {
         if let Some(flags) = std::env::var_os("GALLIVM_PERF") {
             return flags.to_string_lossy().contains("nopt");
@@ -47,7 +59,25 @@ impl Compile {
         let quick = self.quick(samples);
         if quick {
             std::env::set_var("GALLIVM_PERF", "nopt");
+            if std::env::var_os("LP_NATIVE_VECTOR_WIDTH").is_none() {
+                if let Some(dir) = narrow_cache_dir() {
+                    std::env::set_var("MESA_SHADER_CACHE_DIR", dir);
+                    std::env::set_var("LP_NATIVE_VECTOR_WIDTH", "128");
+                }
+            }
         }
         quick
     }
+}
+
+/// The Mesa shader cache of the 128-bit kernels: `pathwave-lp128` in the folder Mesa would put
+/// its cache in (`MESA_SHADER_CACHE_DIR`, else `XDG_CACHE_HOME`, else `~/.cache`); None where
+/// there is none (the vectors then stay as they are).
+fn narrow_cache_dir() -> Option<std::path::PathBuf> {
+    let var = |name| std::env::var_os(name).filter(|v| !v.is_empty());
+    let base = var("MESA_SHADER_CACHE_DIR")
+        .or_else(|| var("XDG_CACHE_HOME"))
+        .map(std::path::PathBuf::from)
+        .or_else(|| var("HOME").map(|h| std::path::Path::new(&h).join(".cache")))?;
+    Some(base.join("pathwave-lp128"))
 }
