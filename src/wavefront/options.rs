@@ -105,7 +105,7 @@ pub enum Queues {
 #[serde(rename_all = "kebab-case")]
 pub enum Traversal {
     /// Ray queries on GPUs that have them (their ray-tracing units traverse), our BVH
-    /// elsewhere and on CPU devices: lavapipe's ray queries measured 2.5-6.5x slower than our
+    /// elsewhere and on CPU devices: lavapipe's ray queries measured 2.5-23x slower than our
     /// BVH (BENCHMARKS.md).
     #[default]
     Auto,
