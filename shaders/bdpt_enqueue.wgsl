@@ -1,5 +1,5 @@
 // bdpt_enqueue: for paths of k = push.b + 1 segments, the strategies (s, t) each slot's subpaths
-// can make, appended to one queue per kind (bdpt_connect's STRATEGY_KIND) as slot | s << STRATEGY_SLOT_BITS.
+// can make, appended to one queue per kind (the kinds of shared/strategy.wgsl) as slot | s << STRATEGY_SLOT_BITS.
 // bdpt_connect then runs only threads with work: on lavapipe a thread that has none still pays
 // for the whole kernel.
 #import bdpt

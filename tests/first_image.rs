@@ -1,6 +1,8 @@
 //! The time to a first image: the quick compile gives the same bits as the optimised one and
-//! caches its kernels apart, the pipeline cache on disk is written and a corrupt one is ignored
-//! with a warning, and --stats reports the set-up apart from the render.
+//! caches its kernels apart, a second device compiles a share of the kernels of a cold render on
+//! lavapipe (and none of a warm one) with the same bits, the pipeline cache on disk is written
+//! and a corrupt one is ignored with a warning, and --stats reports the set-up apart from the
+//! render.
 
 mod common;
 
@@ -74,6 +76,57 @@ fn quick_and_optimised_kernels_give_the_same_bits() {
 }
 
 #[test]
+fn a_second_device_compiles_a_share_of_a_cold_render() {
+    let Some(gpu) = common::gpu() else { return };
+    if !gpu.info.driver.starts_with("llvmpipe")
+        || std::thread::available_parallelism().map_or(1, |n| n.get()) < 2
+    {
+        common::skip(
+            "lavapipe test",
+            "the second device needs lavapipe on more than one core",
+            "PATHWAVE_REQUIRE_GPU",
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // Renders bdpt in `run`'s own folder (a fresh Mesa cache) with pathwave's cache in `cache`;
+    // returns the sums and how many kernels the second device compiled.
+    let bdpt = |run: &str, cache: &str, helper: &str| {
+        let out = dir.path().join(run).join("image.exr");
+        std::fs::create_dir_all(out.parent().unwrap()).unwrap();
+        let stats = dir.path().join(format!("{run}.json"));
+        let o = Command::new(env!("CARGO_BIN_EXE_pathwave"))
+            .args(["render", "scenes/cornell.gltf", "--integrator", "bdpt"])
+            .args(["--spp", "2", "--width", "24", "--height", "24", "-o"])
+            .arg(&out)
+            .arg("--stats")
+            .arg(&stats)
+            .env("PATHWAVE_CACHE_DIR", dir.path().join(cache))
+            .env("MESA_SHADER_CACHE_DIR", dir.path().join(cache).join("mesa"))
+            .env("PATHWAVE_COMPILE_HELPER", helper)
+            .env_remove("MESA_SHADER_CACHE_DISABLE")
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .expect("run pathwave");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        let shared = json["gpu"]["kernels_on_second_device"].as_u64().unwrap();
+        (Part::load(&out).unwrap().sums, shared)
+    };
+    let (cold, cold_shared) = bdpt("cold", "a", "1");
+    let (warm, warm_shared) = bdpt("warm", "a", "1");
+    let (alone, alone_shared) = bdpt("alone", "b", "0");
+    // bdpt has nine kernels; the second device takes its share of them cold, and none warm,
+    // where Mesa's cache has them all (the list in pathwave's cache says so).
+    assert!((1..9).contains(&cold_shared), "cold: {cold_shared} kernels");
+    assert_eq!(warm_shared, 0, "warm");
+    assert_eq!(alone_shared, 0, "PATHWAVE_COMPILE_HELPER=0");
+    assert_eq!(cold, alone, "the second device's kernels changed the sums");
+    assert_eq!(warm, alone, "the cached kernels changed the sums");
+}
+
+#[test]
 fn the_pipeline_cache_is_written_and_a_corrupt_one_is_ignored() {
     if !has_device() {
         return;
@@ -89,9 +142,11 @@ fn the_pipeline_cache_is_written_and_a_corrupt_one_is_ignored() {
         &["--stats", stats.to_str().unwrap()],
     );
     assert!(!stderr.contains("warning"), "{stderr}");
+    // Beside it, on lavapipe, the list of kernels compiled into Mesa's cache (compile_helper).
     let files: Vec<_> = std::fs::read_dir(&cache)
         .expect("the cache folder was made")
         .map(|e| e.unwrap().path())
+        .filter(|p| !p.ends_with("lavapipe-kernels.txt"))
         .collect();
     assert_eq!(files.len(), 1, "one cache file: {files:?}");
     let name = files[0].file_name().unwrap().to_string_lossy().into_owned();

@@ -282,7 +282,7 @@ fn is_zero(v: vec3<f32>) -> bool {
 }
 
 // The strategies (bdpt::connect) come in four kinds, each its own function so that a kernel can
-// hold one kind only (bdpt_connect.wgsl says why).
+// hold one kind only (shared/strategy.wgsl says why).
 
 // s = 0: the camera subpath's last vertex z_{t-1} is the emitter.
 fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {

@@ -4,6 +4,7 @@
 pub mod accel;
 pub mod buffer;
 pub mod compile;
+pub mod compile_helper;
 pub mod pipeline;
 pub mod pipeline_cache;
 pub mod shader;
@@ -12,7 +13,7 @@ pub mod timing;
 pub mod wgsl_struct;
 
 pub use buffer::Buffer;
-pub use pipeline::{BindingTable, Kernel, Resource};
+pub use pipeline::{BindingTable, Kernel, Resource, WarmUp};
 pub use table::Table;
 
 use crate::{Error, Result};

@@ -288,15 +288,36 @@ impl Kernel {
         name: &'static str,
         overrides: &[(&str, f64)],
     ) -> Result<Kernel> {
+        let (spv, _) = Kernel::spirv(gpu, prelude, name, overrides)?;
+        Kernel::from_spirv(gpu, table, name, &spv)
+    }
+
+    /// Stage `name` after `prelude` as SPIR-V for this device (naga's part of `new`), with
+    /// its size once inlined (`shader::inlined_size`), which the driver's compile time follows.
+    pub fn spirv(
+        gpu: &Gpu,
+        prelude: &str,
+        name: &str,
+        overrides: &[(&str, f64)],
+    ) -> Result<(Vec<u32>, usize)> {
         let target = Target {
             int64_atomics: gpu.int64_atomics,
             zero_init_workgroup_memory: gpu.zero_init_workgroup_memory,
         };
         let src = shader::compose(name, prelude)?;
-        let spv = shader::compile(name, &src, target, overrides)?;
+        shader::compile_with_cost(name, &src, target, overrides)
+    }
+
+    /// The pipeline of entry point `name` in `spv` (the driver's part of `new`).
+    pub fn from_spirv(
+        gpu: &Gpu,
+        table: &BindingTable,
+        name: &'static str,
+        spv: &[u32],
+    ) -> Result<Kernel> {
         let device = &gpu.device;
         let module = unsafe {
-            device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&spv), None)
+            device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(spv), None)
         }
         .map_err(|r| vk_err(&format!("vkCreateShaderModule ({name})"))(r))?;
         let entry = CString::new(name).expect("entry point name");
@@ -322,5 +343,80 @@ impl Kernel {
 impl Drop for Kernel {
     fn drop(&mut self) {
         unsafe { self.device.destroy_pipeline(self.pipeline, None) };
+    }
+}
+
+/// Zero-workgroup dispatches of new pipelines, each submitted as soon as its pipeline exists:
+/// drivers that compile a pipeline at its first dispatch (lavapipe's LLVM, on its queue thread)
+/// compile it then, beside the making of the next one.
+pub struct WarmUp<'a> {
+    gpu: &'a Gpu,
+    table: &'a BindingTable,
+    command_buffers: Vec<vk::CommandBuffer>,
+}
+
+impl<'a> WarmUp<'a> {
+    pub fn new(gpu: &'a Gpu, table: &'a BindingTable) -> WarmUp<'a> {
+        WarmUp {
+            gpu,
+            table,
+            command_buffers: Vec::new(),
+        }
+    }
+
+    pub fn dispatch(&mut self, kernel: &Kernel) -> Result<()> {
+        let (gpu, device) = (self.gpu, &self.gpu.device);
+        let cb = gpu.allocate_command_buffer()?;
+        self.command_buffers.push(cb);
+        let err =
+            |call: &'static str| move |r| vk_err(&format!("{call} (compiling {})", kernel.name))(r);
+        unsafe {
+            device
+                .begin_command_buffer(
+                    cb,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
+                .map_err(err("vkBeginCommandBuffer"))?;
+            device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+            device.cmd_bind_descriptor_sets(
+                cb,
+                vk::PipelineBindPoint::COMPUTE,
+                self.table.layout,
+                0,
+                &[self.table.set],
+                &[],
+            );
+            device.cmd_push_constants(
+                cb,
+                self.table.layout,
+                vk::ShaderStageFlags::COMPUTE,
+                0,
+                &[0; PUSH_BYTES as usize],
+            );
+            device.cmd_dispatch(cb, 0, 1, 1);
+            device
+                .end_command_buffer(cb)
+                .map_err(err("vkEndCommandBuffer"))?;
+            let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
+            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
+            device
+                .queue_submit2(gpu.queue, &submit, vk::Fence::null())
+                .map_err(err("vkQueueSubmit2"))?;
+        }
+        Ok(())
+    }
+
+    /// Waits for every warm-up dispatch (a fence signals after all earlier submissions).
+    pub fn wait(self) -> Result<()> {
+        let waited = if self.command_buffers.is_empty() {
+            Ok(())
+        } else {
+            self.gpu.run_once("compiling the kernels", |_| {})
+        };
+        for cb in self.command_buffers {
+            self.gpu.free_command_buffer(cb);
+        }
+        waited
     }
 }

@@ -29,7 +29,10 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("light_megakernel.wgsl"),
     shader_file!("bdpt_generate.wgsl"),
     shader_file!("bdpt_shade.wgsl"),
-    shader_file!("bdpt_connect.wgsl"),
+    shader_file!("bdpt_connect_s0.wgsl"),
+    shader_file!("bdpt_connect_t1.wgsl"),
+    shader_file!("bdpt_connect_s1.wgsl"),
+    shader_file!("bdpt_connect_st.wgsl"),
     shader_file!("bdpt_enqueue.wgsl"),
     shader_file!("bvh_test.wgsl"),
     shader_file!("aov.wgsl"),
@@ -53,6 +56,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/path.wgsl"),
     shader_file!("shared/light_path.wgsl"),
     shader_file!("shared/bdpt.wgsl"),
+    shader_file!("shared/strategy.wgsl"),
 ];
 
 /// The stage shaders (one entry point each, named like the file).
@@ -70,7 +74,10 @@ pub const STAGES: &[&str] = &[
     "light_megakernel",
     "bdpt_generate",
     "bdpt_shade",
-    "bdpt_connect",
+    "bdpt_connect_s0",
+    "bdpt_connect_t1",
+    "bdpt_connect_s1",
+    "bdpt_connect_st",
     "bdpt_enqueue",
     "bvh_test",
 ];
@@ -197,6 +204,17 @@ pub fn compile(
     target: Target,
     overrides: &[(&str, f64)],
 ) -> Result<Vec<u32>> {
+    compile_with_cost(name, src, target, overrides).map(|(spv, _)| spv)
+}
+
+/// `compile`, with the size of entry point `name` once the driver inlines every call
+/// (`inlined_size`).
+pub fn compile_with_cost(
+    name: &str,
+    src: &Composed,
+    target: Target,
+    overrides: &[(&str, f64)],
+) -> Result<(Vec<u32>, usize)> {
     let (module, info) = validate(name, src, target)?;
     let mut constants = naga::back::PipelineConstants::default();
     for (k, v) in overrides {
@@ -230,6 +248,58 @@ pub fn compile(
         shader_stage: naga::ShaderStage::Compute,
         entry_point: name.to_string(),
     };
-    naga::back::spv::write_vec(&module, &info, &options, Some(&pipeline))
-        .map_err(|e| fail(format!("SPIR-V output: {e}")))
+    let cost = module
+        .entry_points
+        .iter()
+        .find(|e| e.name == name)
+        .map_or(0, |e| inlined_size(&module, &e.function));
+    let spv = naga::back::spv::write_vec(&module, &info, &options, Some(&pipeline))
+        .map_err(|e| fail(format!("SPIR-V output: {e}")))?;
+    Ok((spv, cost))
+}
+
+/// Expressions and statements of `f` with every call counted as the callee's body: what the
+/// driver compiles after it inlines them (lavapipe does, before LLVM). LLVM's time follows it
+/// better than the SPIR-V's size, which holds a function called five times once.
+pub fn inlined_size(module: &naga::Module, f: &naga::Function) -> usize {
+    fn function(
+        module: &naga::Module,
+        f: &naga::Function,
+        sizes: &mut std::collections::HashMap<naga::Handle<naga::Function>, usize>,
+    ) -> usize {
+        f.expressions.len() + block(module, &f.body, sizes)
+    }
+    fn block(
+        module: &naga::Module,
+        b: &naga::Block,
+        sizes: &mut std::collections::HashMap<naga::Handle<naga::Function>, usize>,
+    ) -> usize {
+        use naga::Statement as S;
+        b.iter()
+            .map(|s| {
+                1 + match s {
+                    S::Block(b) => block(module, b, sizes),
+                    S::If { accept, reject, .. } => {
+                        block(module, accept, sizes) + block(module, reject, sizes)
+                    }
+                    S::Switch { cases, .. } => {
+                        cases.iter().map(|c| block(module, &c.body, sizes)).sum()
+                    }
+                    S::Loop {
+                        body, continuing, ..
+                    } => block(module, body, sizes) + block(module, continuing, sizes),
+                    S::Call { function: h, .. } => match sizes.get(h) {
+                        Some(&n) => n,
+                        None => {
+                            let n = function(module, &module.functions[*h], sizes);
+                            sizes.insert(*h, n);
+                            n
+                        }
+                    },
+                    _ => 0,
+                }
+            })
+            .sum()
+    }
+    function(module, f, &mut std::collections::HashMap::new())
 }

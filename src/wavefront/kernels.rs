@@ -5,15 +5,24 @@
 //! vkCreateComputePipelines, and each pipeline, once made, is dispatched over zero workgroups.
 //! Drivers that compile at the first dispatch (lavapipe's LLVM, on its queue thread) then
 //! compile it while the workers make the next one, and the render's first pass and its timings
-//! hold no compile.
+//! hold no compile. On lavapipe a second device compiles a share of the kernels that Mesa's
+//! cache does not hold yet, on a queue thread of its own (gpu::compile_helper).
 
 use super::options::{Plan, Schedule};
 use super::prelude::{prelude, SceneFeatures, STRATEGY_KINDS};
-use crate::gpu::{BindingTable, Gpu, Kernel};
+
+/// bdpt_connect's kernels, in the order of their kinds (shared/strategy.wgsl).
+const STRATEGY_STAGES: [&str; STRATEGY_KINDS as usize] = [
+    "bdpt_connect_s0",
+    "bdpt_connect_t1",
+    "bdpt_connect_s1",
+    "bdpt_connect_st",
+];
+use crate::gpu::compile_helper::{self, CompiledList};
+use crate::gpu::{BindingTable, Gpu, Kernel, WarmUp};
 use crate::render::Integrator;
 use crate::scene::Scene;
 use crate::Result;
-use ash::vk;
 use rayon::prelude::*;
 
 pub struct Kernels {
@@ -28,10 +37,12 @@ pub struct Kernels {
     pub megakernel: Option<Kernel>,
     /// The AOVs of each camera sample, where they are asked for.
     pub aov: Option<Kernel>,
-    /// bdpt: the strategy evaluation, one pipeline per kind of strategy (bdpt_connect.wgsl).
+    /// bdpt: the strategy evaluation, one pipeline per kind of strategy (shared/strategy.wgsl).
     pub strategies: Vec<Kernel>,
     /// bdpt: the strategy queues of a path length.
     pub enqueue: Option<Kernel>,
+    /// How many were compiled on a second device (compile_helper).
+    pub on_second_device: u32,
 }
 
 /// Which kernel a compiled pipeline becomes.
@@ -78,12 +89,8 @@ fn specs(plan: &Plan) -> Vec<Spec> {
         &[wg, ("EXTEND", f64::from(u8::from(fused_extend)))],
     )];
     if plan.bdpt() {
-        for kind in 0..STRATEGY_KINDS {
-            out.push(spec(
-                Slot::Strategy,
-                "bdpt_connect",
-                &[wg, splat_float, ("STRATEGY_KIND", kind as f64)],
-            ));
+        for stage in STRATEGY_STAGES {
+            out.push(spec(Slot::Strategy, stage, &[wg, splat_float]));
         }
     }
     if plan.schedule == Schedule::Megakernel {
@@ -133,36 +140,78 @@ impl Kernels {
             plan.ray_query,
         );
         let specs = specs(plan);
-        let mut made: Vec<Option<Kernel>> = (0..specs.len()).map(|_| None).collect();
+        let n = specs.len();
+        // With a second device to compile on, every kernel's SPIR-V comes first: its key says
+        // whether Mesa's cache has it, and its size what it costs to compile (compile_helper).
+        let list = compile_helper::available(gpu).then(CompiledList::open);
+        let mut spirv: Vec<Option<Vec<u32>>> = vec![None; n];
+        let (mut second_share, mut new_keys) = (Vec::new(), Vec::new());
+        if let Some(list) = &list {
+            let compiled = specs
+                .par_iter()
+                .map(|s| Kernel::spirv(gpu, &pre, s.stage, &s.constants))
+                .collect::<Result<Vec<_>>>()?;
+            let keys: Vec<String> = compiled
+                .iter()
+                .map(|(spv, _)| CompiledList::key(gpu, spv))
+                .collect();
+            let uncached: Vec<usize> = (0..n).filter(|&i| !list.contains(&keys[i])).collect();
+            if uncached.len() > 1 {
+                let costs: Vec<usize> = uncached.iter().map(|&i| compiled[i].1).collect();
+                second_share = compile_helper::second_share(&costs)
+                    .into_iter()
+                    .map(|k| uncached[k])
+                    .collect();
+            }
+            new_keys = uncached.iter().map(|&i| keys[i].clone()).collect();
+            spirv = compiled.into_iter().map(|(spv, _)| Some(spv)).collect();
+        }
+        let second = (!second_share.is_empty()).then(|| {
+            let share = second_share
+                .iter()
+                .map(|&i| (specs[i].stage, spirv[i].clone().expect("compiled above")))
+                .collect();
+            compile_helper::spawn(gpu, table.bindings.clone(), share)
+        });
+        let first_share: Vec<usize> = (0..n).filter(|i| !second_share.contains(i)).collect();
+        let mut made: Vec<Option<Kernel>> = (0..n).map(|_| None).collect();
         let mut warm = WarmUp::new(gpu, table);
-        let mut first_error = None;
-        std::thread::scope(|s| {
-            let (tx, rx) = std::sync::mpsc::channel();
-            let (specs, pre) = (&specs, &pre);
-            s.spawn(move || {
-                specs
-                    .par_iter()
-                    .enumerate()
-                    .for_each_with(tx, |tx, (i, spec)| {
-                        let constants = &spec.constants;
-                        // The receiver takes every result (it keeps the first error).
-                        let _ = tx.send((i, Kernel::new(gpu, table, pre, spec.stage, constants)));
-                    })
-            });
-            for (i, kernel) in rx {
-                match kernel.and_then(|k| warm.dispatch(&k).map(|()| k)) {
-                    Ok(k) => made[i] = Some(k),
-                    Err(e) => {
+        let job = Job {
+            gpu,
+            table,
+            pre: &pre,
+            specs: &specs,
+            spirv: &spirv,
+        };
+        // The second device's share is made here first, while this device's queue is idle
+        // (making a pipeline waits for lavapipe's queue while it compiles), and dispatched
+        // once that share is in Mesa's cache.
+        let mut first_error = job.make(&second_share, None, &mut made);
+        let e = job.make(&first_share, Some(&mut warm), &mut made);
+        first_error = first_error.or(e);
+        let mut on_second_device = 0;
+        if let Some(handle) = second {
+            // The second device's share, found in Mesa's cache once that device is gone (or
+            // compiled here, where it failed).
+            if let Ok(Ok(())) = handle.join() {
+                on_second_device = second_share.len() as u32;
+            }
+            for &i in &second_share {
+                if let Some(k) = &made[i] {
+                    if let Err(e) = warm.dispatch(k) {
                         first_error.get_or_insert(e);
                     }
                 }
             }
-        });
+        }
         let waited = warm.wait();
         if let Some(e) = first_error {
             return Err(e);
         }
         waited?;
+        if let Some(list) = &list {
+            list.record(&new_keys);
+        }
         gpu.save_pipeline_cache();
         let (mut generate, mut extend, mut shade, mut connect) = (None, None, None, None);
         let (mut accumulate, mut dispatch_setup, mut megakernel) = (None, None, None);
@@ -195,80 +244,59 @@ impl Kernels {
             aov,
             strategies,
             enqueue,
+            on_second_device,
         })
     }
 }
 
-/// Zero-workgroup dispatches of new pipelines, each submitted as soon as its pipeline exists.
-struct WarmUp<'a> {
+/// What the pipelines of a render are made from.
+struct Job<'a> {
     gpu: &'a Gpu,
     table: &'a BindingTable,
-    command_buffers: Vec<vk::CommandBuffer>,
+    pre: &'a str,
+    specs: &'a [Spec],
+    /// Each spec's SPIR-V where it was compiled beforehand.
+    spirv: &'a [Option<Vec<u32>>],
 }
 
-impl<'a> WarmUp<'a> {
-    fn new(gpu: &'a Gpu, table: &'a BindingTable) -> WarmUp<'a> {
-        WarmUp {
-            gpu,
-            table,
-            command_buffers: Vec::new(),
-        }
-    }
-
-    fn dispatch(&mut self, kernel: &Kernel) -> Result<()> {
-        let (gpu, device) = (self.gpu, &self.gpu.device);
-        let cb = gpu.allocate_command_buffer()?;
-        self.command_buffers.push(cb);
-        let err = |call: &'static str| {
-            move |r| crate::gpu::vk_err(&format!("{call} (compiling {})", kernel.name))(r)
-        };
-        unsafe {
-            device
-                .begin_command_buffer(
-                    cb,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
-                )
-                .map_err(err("vkBeginCommandBuffer"))?;
-            device.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
-            device.cmd_bind_descriptor_sets(
-                cb,
-                vk::PipelineBindPoint::COMPUTE,
-                self.table.layout,
-                0,
-                &[self.table.set],
-                &[],
-            );
-            device.cmd_push_constants(
-                cb,
-                self.table.layout,
-                vk::ShaderStageFlags::COMPUTE,
-                0,
-                &[0; crate::gpu::pipeline::PUSH_BYTES as usize],
-            );
-            device.cmd_dispatch(cb, 0, 1, 1);
-            device
-                .end_command_buffer(cb)
-                .map_err(err("vkEndCommandBuffer"))?;
-            let cbs = [vk::CommandBufferSubmitInfo::default().command_buffer(cb)];
-            let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cbs)];
-            device
-                .queue_submit2(gpu.queue, &submit, vk::Fence::null())
-                .map_err(err("vkQueueSubmit2"))?;
-        }
-        Ok(())
-    }
-
-    /// Waits for every warm-up dispatch (a fence signals after all earlier submissions).
-    fn wait(self) -> Result<()> {
-        let waited = if self.command_buffers.is_empty() {
-            Ok(())
-        } else {
-            self.gpu.run_once("compiling the kernels", |_| {})
-        };
-        for cb in self.command_buffers {
-            self.gpu.free_command_buffer(cb);
-        }
-        waited
+impl Job<'_> {
+    /// Makes the pipelines of specs `which` on worker threads into `made`, each dispatched over
+    /// zero workgroups as soon as it exists where there is a `warm`; returns the first error.
+    fn make(
+        &self,
+        which: &[usize],
+        mut warm: Option<&mut WarmUp>,
+        made: &mut [Option<Kernel>],
+    ) -> Option<crate::Error> {
+        let mut first_error = None;
+        std::thread::scope(|s| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            s.spawn(move || {
+                which.par_iter().for_each_with(tx, |tx, &i| {
+                    let spec = &self.specs[i];
+                    let kernel = match &self.spirv[i] {
+                        Some(spv) => Kernel::from_spirv(self.gpu, self.table, spec.stage, spv),
+                        None => {
+                            Kernel::new(self.gpu, self.table, self.pre, spec.stage, &spec.constants)
+                        }
+                    };
+                    // The receiver takes every result (it keeps the first error).
+                    let _ = tx.send((i, kernel));
+                })
+            });
+            for (i, kernel) in rx {
+                let dispatched = |k: Kernel| match warm.as_mut() {
+                    Some(w) => w.dispatch(&k).map(|()| k),
+                    None => Ok(k),
+                };
+                match kernel.and_then(dispatched) {
+                    Ok(k) => made[i] = Some(k),
+                    Err(e) => {
+                        first_error.get_or_insert(e);
+                    }
+                }
+            }
+        });
+        first_error
     }
 }

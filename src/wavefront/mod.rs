@@ -148,6 +148,7 @@ impl<'g> Wavefront<'g> {
         let stats = GpuStats {
             device: gpu.info.name.clone(),
             compile_seconds,
+            kernels_on_second_device: kernels.on_second_device,
             upload_seconds,
             traversal: if plan.ray_query { "ray-query" } else { "bvh" },
             paths_in_flight: plan.capacity,

@@ -42,7 +42,7 @@ pub const STRATEGY_SLOT_BITS: u32 = 24;
 /// (shared/film.wgsl, film::sums).
 pub const SPLAT_FRACTION: f64 = crate::film::sums::FIXED_ONE;
 
-/// Kinds of bdpt strategy, one pipeline each (bdpt_connect.wgsl's STRATEGY_KIND).
+/// Kinds of bdpt strategy, one pipeline each (shared/strategy.wgsl).
 pub const STRATEGY_KINDS: u32 = 4;
 const _: () = assert!(
     STRATEGY_KINDS.is_multiple_of(2),

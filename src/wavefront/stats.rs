@@ -19,6 +19,9 @@ pub struct GpuStats {
     /// Compiling the kernels (naga, pipeline creation and, on drivers that compile at the
     /// first dispatch, that compile: kernels.rs).
     pub compile_seconds: f64,
+    /// Kernels a second device compiled into Mesa's shader cache for this render (lavapipe,
+    /// cold: gpu::compile_helper).
+    pub kernels_on_second_device: u32,
     /// Uploading the scene and making the path state and films (with the device's build of its
     /// acceleration structure, where the rays go through ray queries).
     pub upload_seconds: f64,

@@ -1,0 +1,213 @@
+//! A second device that compiles a share of a render's new pipelines on lavapipe.
+//!
+//! lavapipe LLVM-compiles each pipeline at its first dispatch, on the queue thread of its
+//! device, and a device has one queue: a cold render's compiles run one after the other
+//! (bdpt's nine kernels: 2.3 s of LLVM with the quick compile). A second logical device, opened
+//! on the same physical device in an instance of its own, has a queue thread of its own. It
+//! makes and dispatches (over zero workgroups) its share of the pipelines while the render's
+//! device does the rest. llvmpipe writes what it compiles to Mesa's shader disk cache, keyed by
+//! the shader's NIR, and the writes are done when the second instance is destroyed; the render's
+//! device then finds that share there instead of compiling it (BENCHMARKS.md, "Time to a first
+//! image"). Both compile with the same LLVM and flags, so the kernels are the same either way.
+//!
+//! Warm, Mesa's cache holds every kernel and the second device would only cost time, so a list
+//! of the kernels compiled before (`CompiledList`, in pathwave's cache directory) picks the ones
+//! to share out: those not on it.
+
+use super::pipeline::{Binding, BindingTable, Kernel, WarmUp};
+use super::Gpu;
+use crate::Result;
+use sha2::{Digest, Sha256};
+use std::collections::HashSet;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Turns the second device off when "0".
+pub const ENV: &str = "PATHWAVE_COMPILE_HELPER";
+
+/// Whether a second device can take a share of `gpu`'s compiles: lavapipe, with Mesa's shader
+/// disk cache on (the hand-over goes through it), on more than one core, with pathwave's cache
+/// directory there (the list of compiled kernels lives in it), and not turned off.
+pub fn available(gpu: &Gpu) -> bool {
+    let off = |name| {
+        std::env::var(name).is_ok_and(|v| matches!(v.to_lowercase().as_str(), "1" | "true" | "yes"))
+    };
+    gpu.info.driver.starts_with("llvmpipe")
+        && !off("MESA_SHADER_CACHE_DISABLE")
+        && std::env::var(ENV).map_or(true, |v| v != "0")
+        && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
+        && super::pipeline_cache::default_dir().is_some()
+}
+
+/// The kernels this machine's earlier renders compiled into Mesa's cache, one key a line in
+/// `lavapipe-kernels.txt` under pathwave's cache directory. It only steers the sharing out: a
+/// kernel on the list that Mesa no longer has is compiled by the render's device, as without a
+/// helper, and a torn line matches nothing.
+pub struct CompiledList {
+    path: Option<PathBuf>,
+    keys: HashSet<String>,
+}
+
+impl CompiledList {
+    pub fn open() -> CompiledList {
+        let path = super::pipeline_cache::default_dir().map(|d| d.join("lavapipe-kernels.txt"));
+        let keys = path
+            .as_ref()
+            .and_then(|p| std::fs::read_to_string(p).ok())
+            .map(|text| text.lines().map(str::to_owned).collect())
+            .unwrap_or_default();
+        CompiledList { path, keys }
+    }
+
+    /// What identifies a kernel in Mesa's cache: its SPIR-V, the device and driver, and the
+    /// settings that change llvmpipe's code or the cache's place.
+    pub fn key(gpu: &Gpu, spv: &[u32]) -> String {
+        let mut h = Sha256::new();
+        h.update(bytemuck::cast_slice::<u32, u8>(spv));
+        h.update(gpu.info.name.as_bytes());
+        h.update(gpu.info.driver.as_bytes());
+        for name in [
+            "GALLIVM_PERF",
+            "LP_NATIVE_VECTOR_WIDTH",
+            "MESA_SHADER_CACHE_DIR",
+            "XDG_CACHE_HOME",
+            "HOME",
+        ] {
+            h.update(name.as_bytes());
+            h.update(
+                std::env::var_os(name)
+                    .unwrap_or_default()
+                    .as_encoded_bytes(),
+            );
+        }
+        h.finalize()[..16]
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
+    pub fn contains(&self, key: &str) -> bool {
+        self.keys.contains(key)
+    }
+
+    /// Adds `keys` (best effort: a list that cannot be written only costs a later render the
+    /// second device again).
+    pub fn record(&self, keys: &[String]) {
+        let Some(path) = &self.path else { return };
+        let new: String = keys
+            .iter()
+            .filter(|k| !self.contains(k))
+            .map(|k| format!("{k}\n"))
+            .collect();
+        if new.is_empty() {
+            return;
+        }
+        if let Some(dir) = path.parent() {
+            let _ = std::fs::create_dir_all(dir);
+        }
+        // One write of whole lines, appended: concurrent renders do not tear each other's.
+        if let Ok(mut f) = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+        {
+            let _ = f.write_all(new.as_bytes());
+        }
+    }
+}
+
+/// The kernels (indices into `costs`) the second device should compile, or none where one
+/// kernel outweighs the rest so that the cheaper share of `split` is under a quarter of the
+/// whole: then opening the second device and loading its share from the cache cost more than
+/// the share saves (path tracing, whose shade is 88% of its kernels: cold 0.78-0.83 s with a
+/// second device against 0.75-0.79 s without).
+pub fn second_share(costs: &[usize]) -> Vec<usize> {
+    let (first, second) = split(costs);
+    let sum = |s: &[usize]| s.iter().map(|&i| costs[i]).sum::<usize>();
+    let cheaper = sum(&first).min(sum(&second));
+    if 4 * cheaper < sum(&first) + sum(&second) {
+        Vec::new()
+    } else {
+        second
+    }
+}
+
+/// Splits kernels by their cost (`shader::inlined_size`, which LLVM's time roughly follows) into
+/// two shares of about equal cost, largest first to the lighter share: (the render device's,
+/// the second device's). The second device takes the costlier share; the other way round
+/// measured the same or slower, cold (bdpt 1.79-1.92 s against 1.68-1.85, light 0.66-0.71
+/// against 0.65-0.67, path 0.81-0.88 against 0.82-0.87, three rounds each).
+pub fn split(costs: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut order: Vec<usize> = (0..costs.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(costs[i]));
+    let (mut a, mut b) = ((Vec::new(), 0), (Vec::new(), 0));
+    for i in order {
+        let lighter = if a.1 <= b.1 { &mut a } else { &mut b };
+        lighter.0.push(i);
+        lighter.1 += costs[i];
+    }
+    if a.1 > b.1 {
+        (b.0, a.0)
+    } else {
+        (a.0, b.0)
+    }
+}
+
+/// Compiles `kernels` (entry point and SPIR-V) into Mesa's cache on a second device of `gpu`'s
+/// physical device, on a thread of its own; the thread returns once the second instance is gone
+/// (and with it Mesa's pending cache writes). Without validation: the second device's
+/// descriptor set is never written, and no invocation runs.
+pub fn spawn(
+    gpu: &Gpu,
+    bindings: Vec<Binding>,
+    kernels: Vec<(&'static str, Vec<u32>)>,
+) -> std::thread::JoinHandle<Result<()>> {
+    let device = gpu.info.index.to_string();
+    std::thread::spawn(move || {
+        let second = Gpu::with_validation(Some(&device), false)?;
+        let table = BindingTable::new(&second, bindings)?;
+        let mut warm = WarmUp::new(&second, &table);
+        let mut made = Vec::with_capacity(kernels.len());
+        for (name, spv) in &kernels {
+            let kernel = Kernel::from_spirv(&second, &table, name, spv)?;
+            warm.dispatch(&kernel)?;
+            made.push(kernel);
+        }
+        warm.wait()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{second_share, split};
+
+    #[test]
+    fn the_shares_cost_about_the_same() {
+        let costs = [22691, 9782, 15537, 20051, 12277, 8597, 11516, 1430, 1682];
+        let (main, second) = split(&costs);
+        let sum = |s: &[usize]| s.iter().map(|&i| costs[i]).sum::<usize>();
+        let mut all: Vec<usize> = main.iter().chain(&second).copied().collect();
+        all.sort();
+        assert_eq!(all, (0..costs.len()).collect::<Vec<_>>());
+        assert!(sum(&second) >= sum(&main));
+        assert!(
+            sum(&second) - sum(&main) <= 22691 / 4,
+            "{main:?} {second:?}"
+        );
+    }
+
+    #[test]
+    fn a_kernel_that_outweighs_the_rest_goes_to_the_second_device() {
+        assert_eq!(split(&[3, 20, 4, 5]), (vec![3, 2, 0], vec![1]));
+        assert_eq!(split(&[5]), (vec![], vec![0]));
+        assert_eq!(split(&[]), (vec![], vec![]));
+    }
+
+    #[test]
+    fn no_share_where_one_kernel_outweighs_the_rest() {
+        // Path tracing's kernels (inlined sizes): shade, connect, generate, accumulate.
+        assert!(second_share(&[32628, 3418, 313, 713]).is_empty());
+        // Light tracing's: the second device takes light_shade.
+        assert_eq!(second_share(&[18733, 4761, 7141, 713]), vec![0]);
+    }
+}
