@@ -35,6 +35,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("bdpt_connect_st.wgsl"),
     shader_file!("bdpt_enqueue.wgsl"),
     shader_file!("bvh_test.wgsl"),
+    shader_file!("bvh_order.wgsl"),
     shader_file!("aov.wgsl"),
     shader_file!("shared/types.wgsl"),
     shader_file!("shared/tables.wgsl"),
@@ -80,6 +81,7 @@ pub const STAGES: &[&str] = &[
     "bdpt_connect_st",
     "bdpt_enqueue",
     "bvh_test",
+    "bvh_order",
 ];
 
 fn file(name: &str) -> Option<&'static str> {

@@ -1,5 +1,6 @@
-//! The GPU's traversal on its own (our 4-wide BVH or the device's ray queries): random rays through it (shaders/bvh_test.wgsl), so
-//! a test can hold its hits to the CPU BVH's.
+//! The GPU's traversal on its own (our 4-wide BVH or the device's ray queries): random rays
+//! through it (shaders/bvh_test.wgsl), so that a test can hold its hits to the CPU BVH's, and
+//! given rays in a given order (shaders/bvh_order.wgsl), so that a bench can time the order.
 
 use super::layout::{self, SceneData};
 use super::options::{GpuOptions, Plan, Traversal};
@@ -7,7 +8,7 @@ use super::prelude::{prelude, SceneFeatures};
 use super::ray_query::TracedScene;
 use super::resources::{Resources, TableSources};
 use crate::bvh::Bvh;
-use crate::gpu::{Gpu, Kernel};
+use crate::gpu::{Buffer, Gpu, Kernel};
 use crate::render::{Integrator, RenderSettings};
 use crate::scene::Scene;
 use crate::Result;
@@ -121,4 +122,85 @@ pub fn trace_random_rays(
             }
         })
         .collect())
+}
+
+/// Seconds per pass of closest-hit traversal (our BVH) over the rays in slots `queue` (in that
+/// order) of `origins` and `dirs`, after one pass that compiles; `passes` passes in one
+/// submission.
+pub fn time_closest_hits(
+    gpu: &Gpu,
+    scene: &Scene,
+    bvh: &Bvh,
+    origins: &[[f32; 4]],
+    dirs: &[[f32; 4]],
+    queue: &[u32],
+    passes: u32,
+) -> Result<f64> {
+    let settings = RenderSettings {
+        integrator: Integrator::Path,
+        spp: 1,
+        max_depth: 1,
+        seed: 0,
+        first_sample: 0,
+    };
+    // One slot per ray, and a queue of that many entries.
+    let options = GpuOptions {
+        wavefront_size: Some(origins.len() as u32),
+        traversal: Traversal::Bvh,
+        ..Default::default()
+    };
+    let plan = Plan::new(gpu, &settings, &options, origins.len().max(1) as u32)?;
+    let data = SceneData::new(scene, bvh, 1, 0);
+    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh)?;
+    let sources = TableSources {
+        data: &data,
+        textures: &scene.textures,
+        bvh,
+        wide_nodes: &wide_nodes,
+    };
+    let res = Resources::new(gpu, &plan, &data, &sources, None)?;
+    let fill = |name: &str, bytes: &[u8]| -> Result<()> {
+        let staging = Buffer::new(gpu, "ray staging", bytes.len() as u64, true)?;
+        staging.write(bytes);
+        gpu.copy(&staging, res.buffer(name), bytes.len() as u64, "ray upload")
+    };
+    fill("ray_origin", bytemuck::cast_slice(origins))?;
+    fill("ray_dir", bytemuck::cast_slice(dirs))?;
+    fill("ray_queue", bytemuck::cast_slice(queue))?;
+    let pre = prelude(wide_depth, SceneFeatures::of(scene), false, None, false);
+    let wg = plan.workgroup_size;
+    let kernel = Kernel::new(
+        gpu,
+        &res.table,
+        &pre,
+        "bvh_order",
+        &[("WORKGROUP_SIZE", wg as f64)],
+    )?;
+    let count = queue.len() as u32;
+    let run = |n: u32| {
+        gpu.run_once("tracing the ordered rays", |cb| unsafe {
+            let d = &gpu.device;
+            let layout = res.table.layout;
+            d.cmd_bind_descriptor_sets(
+                cb,
+                vk::PipelineBindPoint::COMPUTE,
+                layout,
+                0,
+                &[res.table.set],
+                &[],
+            );
+            d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
+            let push = [0u32, 0, 0, count];
+            let flags = vk::ShaderStageFlags::COMPUTE;
+            d.cmd_push_constants(cb, layout, flags, 0, bytemuck::cast_slice(&push));
+            for _ in 0..n {
+                d.cmd_dispatch(cb, count.div_ceil(wg), 1, 1);
+                gpu.barrier(cb);
+            }
+        })
+    };
+    run(1)?;
+    let t = std::time::Instant::now();
+    run(passes)?;
+    Ok(t.elapsed().as_secs_f64() / passes.max(1) as f64)
 }
