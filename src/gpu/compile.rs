@@ -71,13 +71,18 @@ impl Compile {
 }
 
 /// The Mesa shader cache of the 128-bit kernels: `pathwave-lp128` in the folder Mesa would put
-/// its cache in (`MESA_SHADER_CACHE_DIR`, else `XDG_CACHE_HOME`, else `~/.cache`); None where
-/// there is none (the vectors then stay as they are).
+/// its cache in (`mesa_cache_base`); None where there is none (the vectors then stay as they
+/// are).
 fn narrow_cache_dir() -> Option<std::path::PathBuf> {
+    Some(mesa_cache_base()?.join("pathwave-lp128"))
+}
+
+/// The folder Mesa puts its shader cache in: `MESA_SHADER_CACHE_DIR`, else `XDG_CACHE_HOME`,
+/// else `~/.cache`.
+pub fn mesa_cache_base() -> Option<std::path::PathBuf> {
     let var = |name| std::env::var_os(name).filter(|v| !v.is_empty());
-    let base = var("MESA_SHADER_CACHE_DIR")
+    var("MESA_SHADER_CACHE_DIR")
         .or_else(|| var("XDG_CACHE_HOME"))
         .map(std::path::PathBuf::from)
-        .or_else(|| var("HOME").map(|h| std::path::Path::new(&h).join(".cache")))?;
-    Some(base.join("pathwave-lp128"))
+        .or_else(|| var("HOME").map(|h| std::path::Path::new(&h).join(".cache")))
 }

@@ -25,18 +25,31 @@ use std::path::PathBuf;
 /// Turns the second device off when "0".
 pub const ENV: &str = "PATHWAVE_COMPILE_HELPER";
 
+/// The list's file in pathwave's cache directory.
+pub const LIST_FILE: &str = "lavapipe-kernels.txt";
+
+/// Keys the list of compiled kernels holds at most (33 bytes each) before it starts afresh: a
+/// kernel dropped from it only costs a warm render the second device once.
+const MAX_KEYS: usize = 8192;
+
 /// Whether a second device can take a share of `gpu`'s compiles: lavapipe, with Mesa's shader
-/// disk cache on (the hand-over goes through it), on more than one core, with pathwave's cache
-/// directory there (the list of compiled kernels lives in it), and not turned off.
+/// disk cache on and its folder writable (the hand-over goes through it), on more than one core,
+/// with pathwave's cache directory there (the list of compiled kernels lives in it), and not
+/// turned off.
 pub fn available(gpu: &Gpu) -> bool {
     let off = |name| {
         std::env::var(name).is_ok_and(|v| matches!(v.to_lowercase().as_str(), "1" | "true" | "yes"))
+    };
+    let writable = |dir: PathBuf| {
+        std::fs::create_dir_all(&dir).is_ok()
+            && std::fs::metadata(&dir).is_ok_and(|m| !m.permissions().readonly())
     };
     gpu.info.driver.starts_with("llvmpipe")
         && !off("MESA_SHADER_CACHE_DISABLE")
         && std::env::var(ENV).map_or(true, |v| v != "0")
         && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
         && super::pipeline_cache::default_dir().is_some()
+        && super::compile::mesa_cache_base().is_some_and(writable)
 }
 
 /// The kernels this machine's earlier renders compiled into Mesa's cache, one key a line in
@@ -50,11 +63,20 @@ pub struct CompiledList {
 
 impl CompiledList {
     pub fn open() -> CompiledList {
-        let path = super::pipeline_cache::default_dir().map(|d| d.join("lavapipe-kernels.txt"));
+        CompiledList::at(super::pipeline_cache::default_dir().map(|d| d.join(LIST_FILE)))
+    }
+
+    /// The list in file `path` (none: an empty list that records nothing).
+    pub fn at(path: Option<PathBuf>) -> CompiledList {
         let keys = path
             .as_ref()
             .and_then(|p| std::fs::read_to_string(p).ok())
-            .map(|text| text.lines().map(str::to_owned).collect())
+            .map(|text| {
+                text.lines()
+                    .filter(|l| !l.is_empty())
+                    .map(str::to_owned)
+                    .collect()
+            })
             .unwrap_or_default();
         CompiledList { path, keys }
     }
@@ -91,17 +113,22 @@ impl CompiledList {
     }
 
     /// Adds `keys` (best effort: a list that cannot be written only costs a later render the
-    /// second device again).
+    /// second device again). Past `MAX_KEYS` the list starts afresh.
     pub fn record(&self, keys: &[String]) {
         let Some(path) = &self.path else { return };
+        if self.keys.len() > MAX_KEYS {
+            let _ = std::fs::remove_file(path);
+        }
+        // Each batch starts on a line of its own, after a line a cut-short write may have torn.
         let new: String = keys
             .iter()
             .filter(|k| !self.contains(k))
-            .map(|k| format!("{k}\n"))
+            .map(|k| format!("\n{k}"))
             .collect();
         if new.is_empty() {
             return;
         }
+        let new = new + "\n";
         if let Some(dir) = path.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
@@ -179,7 +206,28 @@ pub fn spawn(
 
 #[cfg(test)]
 mod tests {
-    use super::{second_share, split};
+    use super::{second_share, split, CompiledList};
+
+    #[test]
+    fn the_list_keeps_what_it_recorded() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("list").join("kernels.txt");
+        let keys = ["a1".to_string(), "b2".to_string()];
+        CompiledList::at(Some(path.clone())).record(&keys);
+        // A torn line (a write cut short) matches nothing.
+        let mut text = std::fs::read_to_string(&path).unwrap();
+        text.push_str("c3");
+        std::fs::write(&path, text).unwrap();
+        let list = CompiledList::at(Some(path.clone()));
+        assert!(list.contains("a1") && list.contains("b2") && !list.contains("c"));
+        list.record(&["b2".to_string(), "d4".to_string()]);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.matches("b2").count(), 1, "{text}");
+        assert!(CompiledList::at(Some(path)).contains("d4"));
+        // No file: nothing is kept, nothing fails.
+        CompiledList::at(None).record(&keys);
+        assert!(!CompiledList::at(None).contains("a1"));
+    }
 
     #[test]
     fn the_shares_cost_about_the_same() {
