@@ -26,6 +26,84 @@ pub struct TracedRay {
     pub any_before_end: bool,
 }
 
+/// One of the check's kernels with a scene's tables and `slots` rays' worth of buffers.
+struct Check {
+    res: Resources,
+    kernel: Kernel,
+    workgroup_size: u32,
+}
+
+impl Check {
+    fn new(
+        gpu: &Gpu,
+        scene: &Scene,
+        bvh: &Bvh,
+        slots: u32,
+        seed: u32,
+        traversal: Traversal,
+        stage: &'static str,
+    ) -> Result<Check> {
+        let settings = RenderSettings {
+            integrator: Integrator::Path,
+            spp: 1,
+            max_depth: 1,
+            seed,
+            first_sample: 0,
+        };
+        let options = GpuOptions {
+            wavefront_size: Some(slots),
+            traversal,
+            ..Default::default()
+        };
+        // One path slot per ray: the plan of a render with `slots` pixels.
+        let plan = Plan::new(gpu, &settings, &options, slots.max(1))?;
+        let mut data = SceneData::new(scene, bvh, 1, seed);
+        let bounds = scene.bounds();
+        let c = bounds.center();
+        data.params.scene_sphere = [c.x, c.y, c.z, 0.5 * bounds.extent().length()];
+        let (wide_nodes, wide_depth) = layout::wide_bvh(bvh)?;
+        let sources = TableSources {
+            data: &data,
+            textures: &scene.textures,
+            bvh,
+            wide_nodes: &wide_nodes,
+        };
+        let traced = if plan.ray_query {
+            Some(TracedScene::new(gpu, scene, bvh)?)
+        } else {
+            None
+        };
+        let res = Resources::new(gpu, &plan, &data, &sources, traced)?;
+        let features = SceneFeatures::of(scene);
+        let pre = prelude(wide_depth, features, false, None, plan.ray_query);
+        let wg = ("WORKGROUP_SIZE", plan.workgroup_size as f64);
+        let kernel = Kernel::new(gpu, &res.table, &pre, stage, &[wg])?;
+        Ok(Check {
+            res,
+            kernel,
+            workgroup_size: plan.workgroup_size,
+        })
+    }
+
+    /// `passes` dispatches of the kernel over `count` items, one after the other, and a wait.
+    fn run(&self, gpu: &Gpu, count: u32, passes: u32, what: &str) -> Result<()> {
+        let table = &self.res.table;
+        gpu.run_once(what, |cb| unsafe {
+            let d = &gpu.device;
+            let compute = vk::PipelineBindPoint::COMPUTE;
+            d.cmd_bind_descriptor_sets(cb, compute, table.layout, 0, &[table.set], &[]);
+            d.cmd_bind_pipeline(cb, compute, self.kernel.pipeline);
+            let push = [0u32, 0, 0, count];
+            let stages = vk::ShaderStageFlags::COMPUTE;
+            d.cmd_push_constants(cb, table.layout, stages, 0, bytemuck::cast_slice(&push));
+            for _ in 0..passes {
+                d.cmd_dispatch(cb, count.div_ceil(self.workgroup_size), 1, 1);
+                gpu.barrier(cb);
+            }
+        })
+    }
+}
+
 /// Traces `count` random rays (from `seed`) that start inside the scene's bounding sphere, with
 /// `traversal`.
 pub fn trace_random_rays(
@@ -36,74 +114,9 @@ pub fn trace_random_rays(
     seed: u32,
     traversal: Traversal,
 ) -> Result<Vec<TracedRay>> {
-    let settings = RenderSettings {
-        integrator: Integrator::Path,
-        spp: 1,
-        max_depth: 1,
-        seed,
-        first_sample: 0,
-    };
-    let options = GpuOptions {
-        wavefront_size: Some(count),
-        traversal,
-        ..Default::default()
-    };
-    // One path slot per ray: the plan of a render with `count` pixels.
-    let plan = Plan::new(gpu, &settings, &options, count.max(1))?;
-    let mut data = SceneData::new(scene, bvh, 1, seed);
-    let bounds = scene.bounds();
-    let c = bounds.center();
-    data.params.scene_sphere = [c.x, c.y, c.z, 0.5 * bounds.extent().length()];
-    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh)?;
-    let sources = TableSources {
-        data: &data,
-        textures: &scene.textures,
-        bvh,
-        wide_nodes: &wide_nodes,
-    };
-    let traced = if plan.ray_query {
-        Some(TracedScene::new(gpu, scene, bvh)?)
-    } else {
-        None
-    };
-    let res = Resources::new(gpu, &plan, &data, &sources, traced)?;
-    let pre = prelude(
-        wide_depth,
-        SceneFeatures::of(scene),
-        false,
-        None,
-        plan.ray_query,
-    );
-    let wg = plan.workgroup_size;
-    let kernel = Kernel::new(
-        gpu,
-        &res.table,
-        &pre,
-        "bvh_test",
-        &[("WORKGROUP_SIZE", wg as f64)],
-    )?;
-    gpu.run_once("tracing the test rays", |cb| unsafe {
-        let d = &gpu.device;
-        d.cmd_bind_descriptor_sets(
-            cb,
-            vk::PipelineBindPoint::COMPUTE,
-            res.table.layout,
-            0,
-            &[res.table.set],
-            &[],
-        );
-        d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
-        let push = [0u32, 0, 0, count];
-        d.cmd_push_constants(
-            cb,
-            res.table.layout,
-            vk::ShaderStageFlags::COMPUTE,
-            0,
-            bytemuck::cast_slice(&push),
-        );
-        d.cmd_dispatch(cb, count.div_ceil(wg), 1, 1);
-        gpu.barrier_to_host(cb);
-    })?;
+    let check = Check::new(gpu, scene, bvh, count, seed, traversal, "bvh_test")?;
+    check.run(gpu, count, 1, "tracing the test rays")?;
+    let res = &check.res;
     let n = count as usize;
     let origins: Vec<[f32; 4]> = res.buffer("ray_origin").download(gpu, n)?;
     let dirs: Vec<[f32; 4]> = res.buffer("ray_dir").download(gpu, n)?;
@@ -136,71 +149,24 @@ pub fn time_closest_hits(
     queue: &[u32],
     passes: u32,
 ) -> Result<f64> {
-    let settings = RenderSettings {
-        integrator: Integrator::Path,
-        spp: 1,
-        max_depth: 1,
-        seed: 0,
-        first_sample: 0,
-    };
-    // One slot per ray, and a queue of that many entries.
-    let options = GpuOptions {
-        wavefront_size: Some(origins.len() as u32),
-        traversal: Traversal::Bvh,
-        ..Default::default()
-    };
-    let plan = Plan::new(gpu, &settings, &options, origins.len().max(1) as u32)?;
-    let data = SceneData::new(scene, bvh, 1, 0);
-    let (wide_nodes, wide_depth) = layout::wide_bvh(bvh)?;
-    let sources = TableSources {
-        data: &data,
-        textures: &scene.textures,
-        bvh,
-        wide_nodes: &wide_nodes,
-    };
-    let res = Resources::new(gpu, &plan, &data, &sources, None)?;
+    let slots = origins.len() as u32;
+    let check = Check::new(gpu, scene, bvh, slots, 0, Traversal::Bvh, "bvh_order")?;
     let fill = |name: &str, bytes: &[u8]| -> Result<()> {
         let staging = Buffer::new(gpu, "ray staging", bytes.len() as u64, true)?;
         staging.write(bytes);
-        gpu.copy(&staging, res.buffer(name), bytes.len() as u64, "ray upload")
+        gpu.copy(
+            &staging,
+            check.res.buffer(name),
+            bytes.len() as u64,
+            "ray upload",
+        )
     };
     fill("ray_origin", bytemuck::cast_slice(origins))?;
     fill("ray_dir", bytemuck::cast_slice(dirs))?;
     fill("ray_queue", bytemuck::cast_slice(queue))?;
-    let pre = prelude(wide_depth, SceneFeatures::of(scene), false, None, false);
-    let wg = plan.workgroup_size;
-    let kernel = Kernel::new(
-        gpu,
-        &res.table,
-        &pre,
-        "bvh_order",
-        &[("WORKGROUP_SIZE", wg as f64)],
-    )?;
     let count = queue.len() as u32;
-    let run = |n: u32| {
-        gpu.run_once("tracing the ordered rays", |cb| unsafe {
-            let d = &gpu.device;
-            let layout = res.table.layout;
-            d.cmd_bind_descriptor_sets(
-                cb,
-                vk::PipelineBindPoint::COMPUTE,
-                layout,
-                0,
-                &[res.table.set],
-                &[],
-            );
-            d.cmd_bind_pipeline(cb, vk::PipelineBindPoint::COMPUTE, kernel.pipeline);
-            let push = [0u32, 0, 0, count];
-            let flags = vk::ShaderStageFlags::COMPUTE;
-            d.cmd_push_constants(cb, layout, flags, 0, bytemuck::cast_slice(&push));
-            for _ in 0..n {
-                d.cmd_dispatch(cb, count.div_ceil(wg), 1, 1);
-                gpu.barrier(cb);
-            }
-        })
-    };
-    run(1)?;
+    check.run(gpu, count, 1, "tracing the ordered rays")?;
     let t = std::time::Instant::now();
-    run(passes)?;
+    check.run(gpu, count, passes, "tracing the ordered rays")?;
     Ok(t.elapsed().as_secs_f64() / passes.max(1) as f64)
 }
