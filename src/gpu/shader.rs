@@ -305,3 +305,34 @@ pub fn inlined_size(module: &naga::Module, f: &naga::Function) -> usize {
     }
     function(module, f, &mut std::collections::HashMap::new())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::inlined_size;
+
+    /// The entry point's inlined size with `calls` calls of a function, and the function's.
+    fn sizes_with_calls(calls: usize) -> (usize, usize) {
+        let body = "    x = f(x);\n".repeat(calls);
+        let src = format!(
+            "fn f(a: f32) -> f32 {{ var b = a * 2.0 + 1.0; b = b * b - a; return sqrt(b); }}\n\
+             @compute @workgroup_size(1) fn main() {{\n    var x = 1.0;\n{body}}}\n"
+        );
+        let module = naga::front::wgsl::parse_str(&src).unwrap();
+        let f = module.functions.iter().next().unwrap().1;
+        let main = &module.entry_points[0].function;
+        (inlined_size(&module, main), inlined_size(&module, f))
+    }
+
+    #[test]
+    fn every_call_counts_the_callee_again() {
+        let (none, f) = sizes_with_calls(0);
+        let (one, _) = sizes_with_calls(1);
+        let (three, _) = sizes_with_calls(3);
+        assert!(f > 5, "the callee's size: {f}");
+        assert!(one - none >= f, "one call: {none} -> {one}, callee {f}");
+        assert!(
+            three - none >= 3 * f,
+            "three calls: {none} -> {three}, callee {f}"
+        );
+    }
+}
