@@ -89,8 +89,8 @@ fn a_second_device_compiles_a_share_of_a_cold_render() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    // Renders bdpt in `run`'s own folder (a fresh Mesa cache) with pathwave's cache in `cache`;
-    // returns the sums and how many kernels the second device compiled.
+    // Renders bdpt into `run`'s own folder with pathwave's cache and Mesa's in folder `cache`
+    // (a fresh one is cold); returns the sums and how many kernels the second device compiled.
     let bdpt = |run: &str, cache: &str, helper: &str| {
         let out = dir.path().join(run).join("image.exr");
         std::fs::create_dir_all(out.parent().unwrap()).unwrap();
