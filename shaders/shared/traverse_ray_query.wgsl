@@ -16,18 +16,21 @@ fn traced_scene_triangle(geometry: u32, primitive: u32) -> u32 {
     return table_word(traced_triangles, row + 1u);
 }
 
+// Whether candidate `c`, on an alpha-tested triangle, stops the ray (the alpha test does not let
+// it pass there).
+fn candidate_stops(c: RayIntersection, origin: vec3<f32>, dir: vec3<f32>) -> bool {
+    let scene_index = traced_scene_triangle(c.geometry_index, c.primitive_index);
+    return !alpha_passes(scene_index, c.barycentrics.x, c.barycentrics.y, origin, dir);
+}
+
 fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> Hit {
     var rq: ray_query;
     rayQueryInitialize(&rq, scene_tlas, RayDesc(RAY_FLAG_NONE, 0xffu, 0.0, t_max, origin, dir));
-    // Only alpha-tested triangles have candidates (the others are opaque); a ray query cannot
-    // be passed to a function, so each traversal has this loop.
+    // Only alpha-tested triangles have candidates (the others are opaque). A ray query cannot
+    // be passed to a function, so each traversal has this loop; the test is shared.
     while rayQueryProceed(&rq) {
-        if SCENE_HAS_ALPHA {
-            let c = rayQueryGetCandidateIntersection(&rq);
-            let scene_index = traced_scene_triangle(c.geometry_index, c.primitive_index);
-            if !alpha_passes(scene_index, c.barycentrics.x, c.barycentrics.y, origin, dir) {
-                rayQueryConfirmIntersection(&rq);
-            }
+        if SCENE_HAS_ALPHA && candidate_stops(rayQueryGetCandidateIntersection(&rq), origin, dir) {
+            rayQueryConfirmIntersection(&rq);
         }
     }
     let h = rayQueryGetCommittedIntersection(&rq);
@@ -42,12 +45,8 @@ fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> boo
     rayQueryInitialize(&rq, scene_tlas, RayDesc(RAY_FLAG_TERMINATE_ON_FIRST_HIT, 0xffu, 0.0, t_max, origin, dir));
     // As in closest_hit.
     while rayQueryProceed(&rq) {
-        if SCENE_HAS_ALPHA {
-            let c = rayQueryGetCandidateIntersection(&rq);
-            let scene_index = traced_scene_triangle(c.geometry_index, c.primitive_index);
-            if !alpha_passes(scene_index, c.barycentrics.x, c.barycentrics.y, origin, dir) {
-                rayQueryConfirmIntersection(&rq);
-            }
+        if SCENE_HAS_ALPHA && candidate_stops(rayQueryGetCandidateIntersection(&rq), origin, dir) {
+            rayQueryConfirmIntersection(&rq);
         }
     }
     return rayQueryGetCommittedIntersection(&rq).kind != RAY_QUERY_INTERSECTION_NONE;
