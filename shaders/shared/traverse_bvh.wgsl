@@ -107,29 +107,20 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
     return best;
 }
 
-// Stacks the children of a wide node that the ray enters.
-fn push_entered(entered: vec4<bool>, children: vec4<u32>, stack: ptr<function, array<u32, STACK_SIZE>>, sp: ptr<function, u32>) {
-    for (var k = 0u; k < 4u; k++) {
-        if entered[k] && *sp < STACK_SIZE {
-            (*stack)[*sp] = children[k];
-            *sp += 1u;
-        }
-    }
-}
-
 fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit, without the ordering: every child the ray enters is visited.
+    // As closest_hit, nearest child first and the others stacked without branches, but the
+    // range never shrinks, so a popped child needs no entry test (descend's entry distances
+    // are never read: dead stores the compiler drops). The order is for the branch-free
+    // pushes: a stack of every entered child under a per-lane `if` each took 10% longer
+    // (BENCHMARKS.md).
     var stack: array<u32, STACK_SIZE>;
+    var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
-    push_entered(child_entries(root, origin, inv_dir, t_max) < vec4<f32>(infinity()), root.children, &stack, &sp);
     var current = 0u;
-    var visiting = sp > 0u;
-    if visiting {
-        sp -= 1u;
-        current = stack[sp];
-    }
+    var visiting = descend(child_entries(root, origin, inv_dir, t_max), root.children, &current, &stack, &entry, &sp);
     while visiting {
+        var descended = false;
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
@@ -141,14 +132,13 @@ fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> boo
             }
         } else {
             let n = load_wide_node(current);
-            push_entered(child_entries(n, origin, inv_dir, t_max) < vec4<f32>(infinity()), n.children, &stack, &sp);
+            descended = descend(child_entries(n, origin, inv_dir, t_max), n.children, &current, &stack, &entry, &sp);
         }
-        visiting = sp > 0u;
-        if visiting {
+        visiting = descended || sp > 0u;
+        if !descended && visiting {
             sp -= 1u;
             current = stack[sp];
         }
     }
     return false;
 }
-
