@@ -6,8 +6,24 @@
 // the traversal stack of each lane is as small as the tree allows (private arrays are costly on
 // lavapipe).
 
+// min and max for the slab test, as a select of a comparison: WGSL's min and max return the
+// other argument where one is NaN, which gallivm compiles to a compare and a blend around each
+// vminps or vmaxps; this form compiles to the vminps or vmaxps alone (5% off extend and connect
+// on the Cornell box, BENCHMARKS.md). A slab's NaN (0 × inf: a ray parallel to a slab, starting
+// on its plane) returns the other argument where it comes first and propagates where it comes
+// second, to be dropped at the next step or, last of all, against 0 or t_max: that slab then
+// bounds nothing, the safe answer.
+fn slab_min(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return select(b, a, a < b);
+}
+
+fn slab_max(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
+    return select(b, a, a > b);
+}
+
 // Entry distances of the ray into the four children's boxes of `n`: infinity where it misses
-// within (0, t_max) or there is no child. The same arithmetic as the CPU's slab test, per child.
+// within (0, t_max) or there is no child. The same arithmetic as the CPU's slab test, per child;
+// where a slab gives NaN, the box is entered wherever the CPU's is (and maybe from nearer).
 fn child_entries(n: WideNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32) -> vec4<f32> {
     let tx0 = (n.min_x - origin.x) * inv_dir.x;
     let tx1 = (n.max_x - origin.x) * inv_dir.x;
@@ -15,8 +31,8 @@ fn child_entries(n: WideNode, origin: vec3<f32>, inv_dir: vec3<f32>, t_max: f32)
     let ty1 = (n.max_y - origin.y) * inv_dir.y;
     let tz0 = (n.min_z - origin.z) * inv_dir.z;
     let tz1 = (n.max_z - origin.z) * inv_dir.z;
-    let near = max(max(max(min(tx0, tx1), min(ty0, ty1)), min(tz0, tz1)), vec4<f32>(0.0));
-    let far = min(min(min(max(tx0, tx1), max(ty0, ty1)), max(tz0, tz1)), vec4<f32>(t_max));
+    let near = slab_max(slab_max(slab_max(slab_min(tx0, tx1), slab_min(ty0, ty1)), slab_min(tz0, tz1)), vec4<f32>(0.0));
+    let far = slab_min(slab_min(slab_min(slab_max(tx0, tx1), slab_max(ty0, ty1)), slab_max(tz0, tz1)), vec4<f32>(t_max));
     let entered = (near <= far) & (n.children != vec4<u32>(EMPTY_CHILD));
     return select(vec4<f32>(infinity()), near, entered);
 }
