@@ -125,11 +125,10 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
 
 fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit, nearest child first and the others stacked without branches, but the
-    // range never shrinks, so a popped child needs no entry test (descend's entry distances
-    // are never read: dead stores the compiler drops). The order is for the branch-free
-    // pushes: a stack of every entered child under a per-lane `if` each took 10% longer
-    // (BENCHMARKS.md).
+    // As closest_hit: the nearest child next, the others stacked without branches. The range
+    // never shrinks, so a popped child needs no entry test (descend's entry stores are never
+    // read, and the compiler drops them). Nearest first meets an occluder sooner: a stack of
+    // every entered child, under a per-lane `if` each, took 9-11% longer (BENCHMARKS.md).
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
