@@ -80,21 +80,46 @@ fn descend(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack
     return true;
 }
 
+// Pops the nearest stacked child whose entry distance is below `t` into `current`, dropping the
+// ones beyond it; false when the stack runs out.
+fn pop_entered(t: f32, current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, entry: ptr<function, array<f32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
+    while *sp > 0u {
+        *sp -= 1u;
+        if (*entry)[*sp] < t {
+            *current = (*stack)[*sp];
+            return true;
+        }
+    }
+    return false;
+}
+
+// Pops the top of the stack into `current`; false when it is empty.
+fn pop(current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
+    if *sp == 0u {
+        return false;
+    }
+    *sp -= 1u;
+    *current = (*stack)[*sp];
+    return true;
+}
+
 fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
     var best = Hit(t_max_in, 0.0, 0.0, MISS);
     let inv_dir = vec3<f32>(1.0) / dir;
-    // One reference per iteration (a shape SIMD lanes share well): a leaf's triangles are
-    // tested, a wide node's four children boxes at once. The nearest child the ray enters is
-    // visited next and the others are stacked with their entry distances, farthest first, so
-    // popping skips children that start beyond the closest hit so far. Private arrays are
-    // per-lane memory on lavapipe, so every stack access saved counts.
+    // Each iteration tests a leaf's triangles and then visits a wide node (its four children's
+    // boxes at once), each for the lanes whose reference is one: a lane whose leaf is done pops
+    // its next reference and, where that is a node, visits it in the same iteration. SIMD lanes
+    // run both halves whenever any lane needs one, so pairing them keeps most lanes at work in
+    // both (one reference per iteration took 5-18% longer, BENCHMARKS.md). The nearest child
+    // the ray enters is visited next and the others are stacked with their entry distances,
+    // farthest first, so popping skips children that start beyond the closest hit so far.
+    // Private arrays are per-lane memory on lavapipe, so every stack access saved counts.
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
     var current = 0u;
     var visiting = descend(child_entries(root, origin, inv_dir, best.t), root.children, &current, &stack, &entry, &sp);
     while visiting {
-        var descended = false;
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
@@ -104,19 +129,12 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
                     best = Hit(h.x, h.y, h.z, tri.scene_index);
                 }
             }
-        } else {
-            let n = load_wide_node(current);
-            descended = descend(child_entries(n, origin, inv_dir, best.t), n.children, &current, &stack, &entry, &sp);
+            visiting = pop_entered(best.t, &current, &stack, &entry, &sp);
         }
-        if !descended {
-            visiting = false;
-            while sp > 0u {
-                sp -= 1u;
-                if entry[sp] < best.t {
-                    current = stack[sp];
-                    visiting = true;
-                    break;
-                }
+        if visiting && !is_leaf(current) {
+            let n = load_wide_node(current);
+            if !descend(child_entries(n, origin, inv_dir, best.t), n.children, &current, &stack, &entry, &sp) {
+                visiting = pop_entered(best.t, &current, &stack, &entry, &sp);
             }
         }
     }
@@ -125,17 +143,17 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
 
 fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit: the nearest child next, the others stacked without branches. The range
-    // never shrinks, so a popped child needs no entry test (descend's entry stores are never
-    // read, and the compiler drops them). Nearest first meets an occluder sooner: a stack of
-    // every entered child, under a per-lane `if` each, took 9-11% longer (BENCHMARKS.md).
+    // As closest_hit: a leaf and then a node per iteration, the nearest child next, the others
+    // stacked without branches. The range never shrinks, so a popped child needs no entry test
+    // (descend's entry stores are never read, and the compiler drops them). Nearest first meets
+    // an occluder sooner: a stack of every entered child, under a per-lane `if` each, took
+    // 9-11% longer (BENCHMARKS.md).
     var stack: array<u32, STACK_SIZE>;
     var entry: array<f32, STACK_SIZE>;
     var sp = 0u;
     var current = 0u;
     var visiting = descend(child_entries(root, origin, inv_dir, t_max), root.children, &current, &stack, &entry, &sp);
     while visiting {
-        var descended = false;
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {
@@ -145,14 +163,13 @@ fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> boo
                     return true;
                 }
             }
-        } else {
-            let n = load_wide_node(current);
-            descended = descend(child_entries(n, origin, inv_dir, t_max), n.children, &current, &stack, &entry, &sp);
+            visiting = pop(&current, &stack, &sp);
         }
-        visiting = descended || sp > 0u;
-        if !descended && visiting {
-            sp -= 1u;
-            current = stack[sp];
+        if visiting && !is_leaf(current) {
+            let n = load_wide_node(current);
+            if !descend(child_entries(n, origin, inv_dir, t_max), n.children, &current, &stack, &entry, &sp) {
+                visiting = pop(&current, &stack, &sp);
+            }
         }
     }
     return false;
