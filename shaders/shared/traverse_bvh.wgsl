@@ -48,35 +48,124 @@ fn order(ta: f32, ca: u32, tb: f32, cb: u32) -> Ordered {
     return Ordered(select(vec2<f32>(ta, tb), vec2<f32>(tb, ta), swap), select(vec2<u32>(ca, cb), vec2<u32>(cb, ca), swap));
 }
 
-// Descends into the children of a wide node that the ray enters at distances `t` (infinity where
-// it does not): the nearest becomes `current`, the others the ray enters go on the stack with
-// their distances, farthest first, without branches (the stack has room for three more entries
-// per level). False when the ray enters none.
-fn descend(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, entry: ptr<function, array<f32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
+// The children of a wide node in order of the distances `t` at which the ray enters them
+// (infinity where it does not): the nearest, and of the others the `rest` that it enters, nearest
+// first in `child` and `t`.
+struct Sorted {
+    nearest: u32,
+    entered: bool,
+    rest: u32,
+    child: vec3<u32>,
+    t: vec3<f32>,
+}
+
+fn sort_children(t: vec4<f32>, children: vec4<u32>) -> Sorted {
     // A sorting network over the four (distance, child) pairs.
     let p01 = order(t.x, children.x, t.y, children.y);
     let p23 = order(t.z, children.z, t.w, children.w);
     let lo = order(p01.t.x, p01.child.x, p23.t.x, p23.child.x);
     let hi = order(p01.t.y, p01.child.y, p23.t.y, p23.child.y);
     let mid = order(lo.t.y, lo.child.y, hi.t.x, hi.child.x);
-    // Ascending: lo.x, mid.x, mid.y, hi.y.
-    if !(lo.t.x < infinity()) {
+    // Ascending: lo.x, mid.x, mid.y, hi.y; the others the ray enters are a prefix of the last
+    // three.
+    let rest = u32(mid.t.x < infinity()) + u32(mid.t.y < infinity()) + u32(hi.t.y < infinity());
+    return Sorted(lo.child.x, lo.t.x < infinity(), rest, vec3<u32>(mid.child.x, mid.child.y, hi.child.y), vec3<f32>(mid.t.x, mid.t.y, hi.t.y));
+}
+
+// Descends into the children of a wide node that the ray enters at distances `t`: the nearest
+// becomes `current`, the others the ray enters go on the stack with their distances, farthest
+// first, without branches (the stack has room for three more entries per level). False when the
+// ray enters none.
+fn descend(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, entry: ptr<function, array<f32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
+    let s = sort_children(t, children);
+    if !s.entered {
         return false;
     }
-    *current = lo.child.x;
-    // The others the ray enters are a prefix of (mid.x, mid.y, hi.y); all three slots are
-    // written, and the count says how many stay.
-    let rest = u32(mid.t.x < infinity()) + u32(mid.t.y < infinity()) + u32(hi.t.y < infinity());
-    let c0 = select(select(mid.child.x, mid.child.y, rest == 2u), hi.child.y, rest == 3u);
-    let t0 = select(select(mid.t.x, mid.t.y, rest == 2u), hi.t.y, rest == 3u);
+    *current = s.nearest;
+    // All three slots are written, and the count says how many stay.
+    let c0 = select(select(s.child.x, s.child.y, s.rest == 2u), s.child.z, s.rest == 3u);
+    let t0 = select(select(s.t.x, s.t.y, s.rest == 2u), s.t.z, s.rest == 3u);
     let at = *sp;
     (*stack)[at] = c0;
     (*entry)[at] = t0;
-    (*stack)[at + 1u] = select(mid.child.x, mid.child.y, rest == 3u);
-    (*entry)[at + 1u] = select(mid.t.x, mid.t.y, rest == 3u);
-    (*stack)[at + 2u] = mid.child.x;
-    (*entry)[at + 2u] = mid.t.x;
-    *sp = at + rest;
+    (*stack)[at + 1u] = select(s.child.x, s.child.y, s.rest == 3u);
+    (*entry)[at + 1u] = select(s.t.x, s.t.y, s.rest == 3u);
+    (*stack)[at + 2u] = s.child.x;
+    (*entry)[at + 2u] = s.t.x;
+    *sp = at + s.rest;
+    return true;
+}
+
+// A shadow ray's traversal stack, its top four entries in registers: `n0` on top, `count` of the
+// four in use. A push shifts them down with selects (vector operations for all lanes), where a
+// write to a private array at a per-lane index is a scalar store per lane on lavapipe; what
+// falls off the bottom goes to the array below them, under an `if` that no lane takes until its
+// stack is that deep. Connect took 8-9% less than with descend's writes to an array (three or
+// eight registers did no better; closest_hit's entry distances as well made extend slower:
+// BENCHMARKS.md).
+struct ShadowStack {
+    n0: u32,
+    n1: u32,
+    n2: u32,
+    n3: u32,
+    count: u32,
+    // The entries below the registers' (pushed first, popped last).
+    sp: u32,
+    below: array<u32, STACK_SIZE>,
+}
+
+// Pushes the first k (0-3) of `c`, c.x on top.
+fn shadow_push(s: ptr<function, ShadowStack>, k: u32, c: vec3<u32>) {
+    if (*s).count + k > 4u {
+        if k >= 1u && (*s).count > 3u {
+            (*s).below[(*s).sp] = (*s).n3;
+            (*s).sp += 1u;
+        }
+        if k >= 2u && (*s).count > 2u {
+            (*s).below[(*s).sp] = (*s).n2;
+            (*s).sp += 1u;
+        }
+        if k >= 3u && (*s).count > 1u {
+            (*s).below[(*s).sp] = (*s).n1;
+            (*s).sp += 1u;
+        }
+    }
+    let k1 = k == 1u;
+    let k2 = k == 2u;
+    let k3 = k == 3u;
+    (*s).n3 = select(select(select((*s).n3, (*s).n2, k1), (*s).n1, k2), (*s).n0, k3);
+    (*s).n2 = select(select(select((*s).n2, (*s).n1, k1), (*s).n0, k2), c.z, k3);
+    (*s).n1 = select(select((*s).n1, (*s).n0, k1), c.y, k >= 2u);
+    (*s).n0 = select((*s).n0, c.x, k >= 1u);
+    (*s).count = min((*s).count + k, 4u);
+}
+
+// Pops the top entry into `current`; false when the stack is empty.
+fn shadow_pop(s: ptr<function, ShadowStack>, current: ptr<function, u32>) -> bool {
+    if (*s).count > 0u {
+        *current = (*s).n0;
+        (*s).n0 = (*s).n1;
+        (*s).n1 = (*s).n2;
+        (*s).n2 = (*s).n3;
+        (*s).count -= 1u;
+        return true;
+    }
+    if (*s).sp > 0u {
+        (*s).sp -= 1u;
+        *current = (*s).below[(*s).sp];
+        return true;
+    }
+    return false;
+}
+
+// descend for shadow rays: the others go on a ShadowStack, without their distances.
+fn descend_shadow(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack: ptr<function, ShadowStack>) -> bool {
+    let s = sort_children(t, children);
+    if !s.entered {
+        return false;
+    }
+    *current = s.nearest;
+    shadow_push(stack, s.rest, s.child);
     return true;
 }
 
@@ -91,16 +180,6 @@ fn pop_entered(t: f32, current: ptr<function, u32>, stack: ptr<function, array<u
         }
     }
     return false;
-}
-
-// Pops the top of the stack into `current`; false when it is empty.
-fn pop(current: ptr<function, u32>, stack: ptr<function, array<u32, STACK_SIZE>>, sp: ptr<function, u32>) -> bool {
-    if *sp == 0u {
-        return false;
-    }
-    *sp -= 1u;
-    *current = (*stack)[*sp];
-    return true;
 }
 
 fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32) -> Hit {
@@ -143,16 +222,13 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
 
 fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> bool {
     let inv_dir = vec3<f32>(1.0) / dir;
-    // As closest_hit: a leaf and then a node per iteration, the nearest child next, the others
-    // stacked without branches. The range never shrinks, so a popped child needs no entry test
-    // (descend's entry stores are never read, and the compiler drops them). Nearest first meets
-    // an occluder sooner: a stack of every entered child, under a per-lane `if` each, took
-    // 9-11% longer (BENCHMARKS.md).
-    var stack: array<u32, STACK_SIZE>;
-    var entry: array<f32, STACK_SIZE>;
-    var sp = 0u;
+    // As closest_hit: a leaf and then a node per iteration, the nearest child next. The range
+    // never shrinks, so the others are stacked without their entry distances and a popped
+    // child needs no entry test. Nearest first meets an occluder sooner: a stack of every
+    // entered child, under a per-lane `if` each, took 9-11% longer (BENCHMARKS.md).
+    var stack: ShadowStack;
     var current = 0u;
-    var visiting = descend(child_entries(root, origin, inv_dir, t_max), root.children, &current, &stack, &entry, &sp);
+    var visiting = descend_shadow(child_entries(root, origin, inv_dir, t_max), root.children, &current, &stack);
     while visiting {
         if is_leaf(current) {
             let first = leaf_first(current);
@@ -163,12 +239,12 @@ fn any_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max: f32) -> boo
                     return true;
                 }
             }
-            visiting = pop(&current, &stack, &sp);
+            visiting = shadow_pop(&stack, &current);
         }
         if visiting && !is_leaf(current) {
             let n = load_wide_node(current);
-            if !descend(child_entries(n, origin, inv_dir, t_max), n.children, &current, &stack, &entry, &sp) {
-                visiting = pop(&current, &stack, &sp);
+            if !descend_shadow(child_entries(n, origin, inv_dir, t_max), n.children, &current, &stack) {
+                visiting = shadow_pop(&stack, &current);
             }
         }
     }
