@@ -119,13 +119,16 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     }
     // The previous vertex as this one samples it from the new direction (bdpt::store_reverse),
     // and whether the new direction is a delta lobe's.
+    var prev_rev: f32;
     if SCENE_HAS_GLOSSY && bs.delta {
         // No direction finds a punctual light, not even a delta lobe's (to_area gives 0 too).
-        bdpt_vertices[prev_index].ns.w = select(DELTA, 0.0, vdelta_light(prev));
+        prev_rev = select(DELTA, 0.0, vdelta_light(prev));
         bdpt_vertices[index].beta.w = bitcast<f32>(bitcast<u32>(v.beta.w) | VERTEX_DELTA);
     } else {
-        bdpt_vertices[prev_index].ns.w = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);
+        prev_rev = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);
     }
+    bdpt_vertices[prev_index].ns.w = prev_rev;
+    bdpt_mis[prev_index] = mis_partial_sum(side, slot, bounce, prev, prev_rev);
     ray_origin[r] = vec4<f32>(offset_towards(x, bs.wi), 0.0);
     ray_dir[r] = vec4<f32>(bs.wi, bs.pdf);
     throughput[r] = vec4<f32>(beta, beta0);

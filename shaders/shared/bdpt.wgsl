@@ -1,5 +1,6 @@
 // Bidirectional path tracing (src/reference/bdpt.rs): subpath vertices in `bdpt_vertices`, their
-// densities, the MIS weight of a strategy by the ratio sweep, and the evaluation of one strategy.
+// densities, the MIS weight of a strategy by the ratio sweep (its far part kept per vertex in
+// `bdpt_mis`), and the evaluation of one strategy.
 #import rng
 #import warp
 #import bvh
@@ -212,38 +213,62 @@ fn strategy_delta(side: u32, slot: u32, i: u32, n: u32) -> bool {
     return SCENE_HAS_GLOSSY && i + 1u < n && vdelta(bdpt_vertices[vertex_index(side, slot, i)]);
 }
 
-// The power-heuristic weight of strategy (s, t) of the subpaths of `slot` (bdpt::mis_weight):
-// 1 / Σ_j (p_j / p_s)², the ratios swept along both subpaths from the connection; strategies
-// that would connect at a delta vertex take no part.
-fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
-    var sum = 0.0;
-    var r = 1.0;
-    for (var i = t - 1u; i >= 1u; i--) {
-        var pdf_rev = bdpt_vertices[vertex_index(0u, slot, i)].ns.w;
-        if i == t - 1u {
-            pdf_rev = rev.pt;
-        } else if i + 2u == t {
-            pdf_rev = rev.pt_minus;
-        }
-        r *= pdf_ratio(pdf_rev, bdpt_vertices[vertex_index(0u, slot, i)].ng.w);
-        if !strategy_delta(0u, slot, i, t) && !strategy_delta(0u, slot, i - 1u, t) {
-            sum += r * r;
+// The part of a strategy's MIS sum that the subpath's vertices up to m decide (written by
+// bdpt_shade once vertex m's reverse density `rev` is known): over the strategies that would
+// have sampled vertex i <= m from the other side, Σ_i Π_(k=i..m) (p_rev,k / p_fwd,k)², less
+// those at a delta vertex (as the sweep of bdpt::mis_weight has them). mis_weight reads it at
+// the third vertex from a connection's end, so a weight costs the same whatever the subpaths'
+// lengths: a sweep along both subpaths took about a third of bdpt_connect.
+fn mis_partial_sum(side: u32, slot: u32, m: u32, v: BdptVertex, rev: f32) -> f32 {
+    // The camera's vertex is never sampled from the other side.
+    let first = select(0u, 1u, side == 0u);
+    if m < first {
+        return 0.0;
+    }
+    var below = 0.0;
+    var delta_below = false;
+    if m > 0u {
+        let j = vertex_index(side, slot, m - 1u);
+        delta_below = SCENE_HAS_GLOSSY && vdelta(bdpt_vertices[j]);
+        if m > first {
+            below = bdpt_mis[j];
         }
     }
-    r = 1.0;
-    for (var j = 0u; j < s; j++) {
-        let i = s - 1u - j;
-        var pdf_rev = bdpt_vertices[vertex_index(1u, slot, i)].ns.w;
-        var pdf_fwd = bdpt_vertices[vertex_index(1u, slot, i)].ng.w;
-        if i == s - 1u {
-            pdf_rev = rev.qs;
-            pdf_fwd = rev.qs_fwd;
-        } else if i + 2u == s {
-            pdf_rev = rev.qs_minus;
+    let counts = !(SCENE_HAS_GLOSSY && vdelta(v)) && !delta_below;
+    let r = pdf_ratio(rev, v.ng.w);
+    return r * r * (f32(counts) + below);
+}
+
+// The power-heuristic weight of strategy (s, t) of the subpaths of `slot` (bdpt::mis_weight):
+// 1 / Σ_j (p_j / p_s)², the ratios swept along both subpaths from the connection; strategies
+// that would connect at a delta vertex take no part. The two vertices at each end take the
+// connection's densities (`rev`); the rest of each sweep is mis_partial_sum's.
+fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
+    var sum = 0.0;
+    if t >= 2u {
+        let r1 = pdf_ratio(rev.pt, bdpt_vertices[vertex_index(0u, slot, t - 1u)].ng.w);
+        let d2 = strategy_delta(0u, slot, t - 2u, t);
+        sum += select(r1 * r1, 0.0, d2);
+        if t >= 3u {
+            let r2 = r1 * pdf_ratio(rev.pt_minus, bdpt_vertices[vertex_index(0u, slot, t - 2u)].ng.w);
+            var below = f32(!d2 && !strategy_delta(0u, slot, t - 3u, t));
+            if t >= 4u {
+                below += bdpt_mis[vertex_index(0u, slot, t - 3u)];
+            }
+            sum += r2 * r2 * below;
         }
-        r *= pdf_ratio(pdf_rev, pdf_fwd);
-        if !strategy_delta(1u, slot, i, s) && !(i > 0u && strategy_delta(1u, slot, i - 1u, s)) {
-            sum += r * r;
+    }
+    if s >= 1u {
+        let q1 = pdf_ratio(rev.qs, rev.qs_fwd);
+        let e2 = s >= 2u && strategy_delta(1u, slot, s - 2u, s);
+        sum += select(q1 * q1, 0.0, e2);
+        if s >= 2u {
+            let q2 = q1 * pdf_ratio(rev.qs_minus, bdpt_vertices[vertex_index(1u, slot, s - 2u)].ng.w);
+            var below = f32(!e2 && !(s >= 3u && strategy_delta(1u, slot, s - 3u, s)));
+            if s >= 3u {
+                below += bdpt_mis[vertex_index(1u, slot, s - 3u)];
+            }
+            sum += q2 * q2 * below;
         }
     }
     return 1.0 / (1.0 + sum);

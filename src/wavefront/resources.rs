@@ -315,6 +315,15 @@ const LIST: &[Entry] = &[
         },
         true,
     ),
+    // Per subpath vertex, the MIS weights' sum over the strategies that would have sampled it
+    // and the vertices before it (bdpt.wgsl's mis_weight).
+    buffer(
+        "bdpt_mis",
+        "bdpt MIS partial sums",
+        "array<f32>",
+        |p| bdpt_only(p, 2 * n(p) * (p.max_depth as u64 + 1) * 4),
+        true,
+    ),
     buffer(
         "bdpt_lengths",
         "bdpt subpath lengths",
