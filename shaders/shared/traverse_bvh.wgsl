@@ -100,9 +100,9 @@ fn descend(t: vec4<f32>, children: vec4<u32>, current: ptr<function, u32>, stack
 // four in use. A push shifts them down with selects (vector operations for all lanes), where a
 // write to a private array at a per-lane index is a scalar store per lane on lavapipe; what
 // falls off the bottom goes to the array below them, under an `if` that no lane takes until its
-// stack is that deep. Connect took 8-9% less than with descend's writes to an array (three or
-// eight registers did no better; closest_hit's entry distances as well made extend slower:
-// BENCHMARKS.md).
+// stack is that deep. Connect took 8-9% less than with descend's writes to an array (three
+// registers did about as well, six or eight worse; closest_hit's stack so, with its entry
+// distances, made extend slower: BENCHMARKS.md).
 struct ShadowStack {
     n0: u32,
     n1: u32,
