@@ -138,6 +138,11 @@ fn connections_per_path(p: &Plan) -> u64 {
         1
     }
 }
+/// bdpt subpath vertices: max_depth + 1 per subpath, two subpaths per path (fewer fit one
+/// buffer than the others, so options::bdpt_max_paths sizes the wavefront by them).
+fn bdpt_vertex_count(p: &Plan) -> u64 {
+    2 * n(p) * (p.max_depth as u64 + 1)
+}
 /// `bytes` for bdpt, a placeholder of 16 bytes for the others.
 fn bdpt_only(p: &Plan, bytes: u64) -> u64 {
     if p.bdpt() {
@@ -307,12 +312,7 @@ const LIST: &[Entry] = &[
         "bdpt_vertices",
         "bdpt subpath vertices",
         "array<BdptVertex>",
-        |p| {
-            bdpt_only(
-                p,
-                2 * n(p) * (p.max_depth as u64 + 1) * BDPT_VERTEX_BYTES as u64,
-            )
-        },
+        |p| bdpt_only(p, bdpt_vertex_count(p) * BDPT_VERTEX_BYTES as u64),
         true,
     ),
     // Per subpath vertex, the MIS weights' sum over the strategies that would have sampled it
@@ -321,7 +321,7 @@ const LIST: &[Entry] = &[
         "bdpt_mis",
         "bdpt MIS partial sums",
         "array<f32>",
-        |p| bdpt_only(p, 2 * n(p) * (p.max_depth as u64 + 1) * 4),
+        |p| bdpt_only(p, bdpt_vertex_count(p) * 4),
         true,
     ),
     buffer(
