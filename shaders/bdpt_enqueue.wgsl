@@ -32,10 +32,10 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         // Only the kind and emitter of z_{t-1} (two words, not the whole vertex).
         let z = vertex_index(0u, slot, t - 1u);
-        let kind = bitcast<u32>(bdpt_vertices[z].position.w);
+        let kind = bitcast<u32>(bdpt_vertex_row(z, BDPT_VERTEX_POSITION).w);
         if s == 0u {
             // Only a camera subpath that ends on an emitter (or the environment) has s = 0.
-            let emitter = bitcast<u32>(bdpt_vertices[z].base.w);
+            let emitter = bitcast<u32>(bdpt_vertex_row(z, BDPT_VERTEX_BASE).w);
             if kind == KIND_ENVIRONMENT || (kind == KIND_SURFACE && emitter != NOT_EMISSIVE) {
                 enqueue(k, 0u, slot, s);
             }

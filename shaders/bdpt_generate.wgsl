@@ -25,7 +25,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     let sample = push.a;
 
     // Camera: z0 and the ray through the jittered pixel position (path::dims::CAMERA).
-    bdpt_vertices[vertex_index(0u, slot, 0u)] = camera_vertex();
+    store_bdpt_vertex(vertex_index(0u, slot, 0u), camera_vertex());
     bdpt_lengths[slot] = 1u;
     let jitter = sample4(pixel, sample, PATH_DIM_CAMERA, params.seed);
     let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
@@ -45,7 +45,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         let li = e.emitter - params.emitter_count;
         let l = load_light(li);
         if light_kind(l) == LIGHT_DIRECTIONAL {
-            bdpt_vertices[y0_index] = point_vertex(KIND_DIRECTIONAL, -l.direction.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf);
+            store_bdpt_vertex(y0_index, point_vertex(KIND_DIRECTIONAL, -l.direction.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf));
             if params.max_depth < 2u {
                 return;
             }
@@ -55,7 +55,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
             // pdf_emit gives y1 its density from the disk.
             push_ray(count + slot, origin, l.direction.xyz, 0.0, beta, max_component(beta));
         } else {
-            bdpt_vertices[y0_index] = point_vertex(KIND_POINT, l.position.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf);
+            store_bdpt_vertex(y0_index, point_vertex(KIND_POINT, l.position.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf));
             let em = light_sample_emission(l, ud.xy);
             let i = light_intensity_towards(l, em.xyz);
             if !(em.w > 0.0) || is_zero(i) || params.max_depth < 2u {
@@ -65,7 +65,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
             push_ray(count + slot, l.position.xyz, em.xyz, em.w, beta, max_component(beta));
         }
     } else if is_area_emitter(e.emitter) {
-        bdpt_vertices[y0_index] = point_vertex(KIND_EMITTER, e.position, e.normal, e.uv, e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf);
+        store_bdpt_vertex(y0_index, point_vertex(KIND_EMITTER, e.position, e.normal, e.uv, e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf));
         var side = e.normal;
         var side_pdf = 1.0;
         if e.record.two_sided != 0u {
@@ -91,7 +91,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
             bdpt_lengths[count + slot] = 0u; // as the CPU's: no light subpath
             return;
         }
-        bdpt_vertices[y0_index] = point_vertex(KIND_ENVIRONMENT, to_env, -to_env, vec4<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir);
+        store_bdpt_vertex(y0_index, point_vertex(KIND_ENVIRONMENT, to_env, -to_env, vec4<f32>(0.0), NOT_EMISSIVE, vec3<f32>(1.0 / pdf_dir), pdf_dir));
         if params.max_depth < 2u {
             return;
         }

@@ -39,7 +39,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     let i = bounce + 1u;
     let prev_index = vertex_index(side, slot, bounce);
     let index = vertex_index(side, slot, i);
-    let prev = bdpt_vertices[prev_index];
+    let prev = load_bdpt_vertex(prev_index);
     let dir = ray_dir[r].xyz;
     let pdf_dir = ray_dir[r].w;
     var beta = throughput[r].xyz;
@@ -55,7 +55,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
             if vdelta(prev) {
                 env.ng.w = DELTA;
             }
-            bdpt_vertices[index] = env;
+            store_bdpt_vertex(index, env);
             bdpt_lengths[r] = i + 1u;
         }
         return;
@@ -74,7 +74,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
         v.ng.w = to_area(pdf_dir, prev, v);
     }
     let wo = -dir;
-    bdpt_vertices[index] = v;
+    store_bdpt_vertex(index, v);
     bdpt_lengths[r] = i + 1u;
 
     var bs: BsdfSample;
@@ -123,11 +123,10 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     if SCENE_HAS_GLOSSY && bs.delta {
         // No direction finds a punctual light, not even a delta lobe's (to_area gives 0 too).
         prev_rev = select(DELTA, 0.0, vdelta_light(prev));
-        bdpt_vertices[index].beta.w = bitcast<f32>(bitcast<u32>(v.beta.w) | VERTEX_DELTA);
+        store_bdpt_vertex_row(index, BDPT_VERTEX_BETA, vec4<f32>(v.beta.xyz, bitcast<f32>(bitcast<u32>(v.beta.w) | VERTEX_DELTA)));
     } else {
         prev_rev = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);
     }
-    bdpt_vertices[prev_index].ns.w = prev_rev;
     bdpt_mis[prev_index] = mis_partial_sum(side, slot, bounce, prev, prev_rev);
     ray_origin[r] = vec4<f32>(offset_towards(x, bs.wi), 0.0);
     ray_dir[r] = vec4<f32>(bs.wi, bs.pdf);

@@ -19,6 +19,20 @@ const KIND_POINT: u32 = 4u;
 // y0 at a directional light, at infinity (position: the unit direction towards it).
 const KIND_DIRECTIONAL: u32 = 5u;
 
+// Row `r` (BDPT_VERTEX_*) of vertex i alone: on lavapipe every row read is a fetch.
+fn bdpt_vertex_row(i: u32, r: u32) -> vec4<f32> {
+    return bitcast<vec4<f32>>(bdpt_row(BDPT_VERTEX_ROWS * i + r));
+}
+
+fn store_bdpt_vertex_row(i: u32, r: u32, value: vec4<f32>) {
+    store_bdpt_row(BDPT_VERTEX_ROWS * i + r, bitcast<vec4<u32>>(value));
+}
+
+// Whether the subpath left vertex i along a delta lobe (vdelta, one row read).
+fn vdelta_at(i: u32) -> bool {
+    return (bitcast<u32>(bdpt_vertex_row(i, BDPT_VERTEX_BETA).w) & VERTEX_DELTA) != 0u;
+}
+
 // Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring
 // slots are neighbours, so the threads of a workgroup, which read the same vertex of consecutive
 // paths, read consecutive memory.
@@ -210,7 +224,7 @@ fn pdf_camera(to: BdptVertex) -> f32 {
 // Whether vertex i of subpath `side` (of `n` in the strategy) was left along a delta lobe; the
 // connection's endpoint (i = n - 1) scatters through its non-delta lobes.
 fn strategy_delta(side: u32, slot: u32, i: u32, n: u32) -> bool {
-    return SCENE_HAS_GLOSSY && i + 1u < n && vdelta(bdpt_vertices[vertex_index(side, slot, i)]);
+    return SCENE_HAS_GLOSSY && i + 1u < n && vdelta_at(vertex_index(side, slot, i));
 }
 
 // The part of a strategy's MIS sum that the subpath's vertices up to m decide (written by
@@ -229,7 +243,7 @@ fn mis_partial_sum(side: u32, slot: u32, m: u32, v: BdptVertex, rev: f32) -> f32
     var delta_below = false;
     if m > 0u {
         let j = vertex_index(side, slot, m - 1u);
-        delta_below = SCENE_HAS_GLOSSY && vdelta(bdpt_vertices[j]);
+        delta_below = SCENE_HAS_GLOSSY && vdelta_at(j);
         if m > first {
             below = bdpt_mis[j];
         }
@@ -246,11 +260,11 @@ fn mis_partial_sum(side: u32, slot: u32, m: u32, v: BdptVertex, rev: f32) -> f32
 fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
     var sum = 0.0;
     if t >= 2u {
-        let r1 = pdf_ratio(rev.pt, bdpt_vertices[vertex_index(0u, slot, t - 1u)].ng.w);
+        let r1 = pdf_ratio(rev.pt, bdpt_vertex_row(vertex_index(0u, slot, t - 1u), BDPT_VERTEX_NG).w);
         let d2 = strategy_delta(0u, slot, t - 2u, t);
         sum += select(r1 * r1, 0.0, d2);
         if t >= 3u {
-            let r2 = r1 * pdf_ratio(rev.pt_minus, bdpt_vertices[vertex_index(0u, slot, t - 2u)].ng.w);
+            let r2 = r1 * pdf_ratio(rev.pt_minus, bdpt_vertex_row(vertex_index(0u, slot, t - 2u), BDPT_VERTEX_NG).w);
             var below = f32(!d2 && !strategy_delta(0u, slot, t - 3u, t));
             if t >= 4u {
                 below += bdpt_mis[vertex_index(0u, slot, t - 3u)];
@@ -263,7 +277,7 @@ fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
         let e2 = s >= 2u && strategy_delta(1u, slot, s - 2u, s);
         sum += select(q1 * q1, 0.0, e2);
         if s >= 2u {
-            let q2 = q1 * pdf_ratio(rev.qs_minus, bdpt_vertices[vertex_index(1u, slot, s - 2u)].ng.w);
+            let q2 = q1 * pdf_ratio(rev.qs_minus, bdpt_vertex_row(vertex_index(1u, slot, s - 2u), BDPT_VERTEX_NG).w);
             var below = f32(!e2 && !(s >= 3u && strategy_delta(1u, slot, s - 3u, s)));
             if s >= 3u {
                 below += bdpt_mis[vertex_index(1u, slot, s - 3u)];
@@ -311,19 +325,19 @@ fn is_zero(v: vec3<f32>) -> bool {
 
 // s = 0: the camera subpath's last vertex z_{t-1} is the emitter.
 fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
-    let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
+    let pt = load_bdpt_vertex(vertex_index(0u, slot, t - 1u));
     var le = vec3<f32>(0.0);
     if SCENE_HAS_ENVIRONMENT && vkind(pt) == KIND_ENVIRONMENT {
         le = env_radiance_from(pt.position.xyz);
     } else if vemitter(pt) != NOT_EMISSIVE {
-        let w = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
+        let w = direction(pt, load_bdpt_vertex(vertex_index(0u, slot, t - 2u))).xyz;
         le = emitter_radiance(vemitter(pt), pt.ng.xyz, w, pt.uv);
     }
     if is_zero(le) {
         return no_connection();
     }
     // z_{t-1} as y0, and z_{t-2} as the light would sample it.
-    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
+    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
     let rev = Reverse(pdf_emitter_origin(pt), pdf_emit(pt, pm), 0.0, 0.0, 0.0);
     return connection(pt.beta.xyz * le, pixel, vec4<f32>(0.0), vec3<f32>(0.0), rev);
 }
@@ -331,7 +345,7 @@ fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
 // t = 1: light vertex y_{s-1} seen by the pinhole, splatted where it projects.
 fn connect_t1(slot: u32, s: u32) -> Connection {
     let cam = params.cam_position.xyz;
-    let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
+    let qs = load_bdpt_vertex(vertex_index(1u, slot, s - 1u));
     if vdelta_light(qs) {
         return no_connection();
     }
@@ -366,7 +380,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
         cos_q = abs(dot(n, wc));
     } else {
         // Adjoint BSDF: fs · |wo·ns| |wc·ng| / (|wo·ng| |wc·ns|); times |wc·ns| from G.
-        let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
+        let qm = load_bdpt_vertex(vertex_index(1u, slot, s - 2u));
         let wo = direction(qs, qm).xyz;
         let y = vinteraction(qs);
         if bsdf_is_delta(y.bsdf) {
@@ -393,13 +407,13 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
 
 // The densities of s = 1 with the emitter sample y in place of y0.
 fn reverse_s1(slot: u32, t: u32, pt: BdptVertex, y: BdptVertex) -> Reverse {
-    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
+    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
     return Reverse(pdf_emit(y, pt), pdf_surface(y, pt, pm), pdf_surface(pm, pt, y), 0.0, y.ng.w);
 }
 
 // s = 1, t ≥ 2: next-event estimation at z_{t-1}, path::dims::EMITTER at t - 1.
 fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
-    let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
+    let pt = load_bdpt_vertex(vertex_index(0u, slot, t - 1u));
     if vkind(pt) != KIND_SURFACE {
         return no_connection();
     }
@@ -407,7 +421,7 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     if bsdf_is_delta(z.bsdf) {
         return no_connection();
     }
-    let wo = direction(pt, bdpt_vertices[vertex_index(0u, slot, t - 2u)]).xyz;
+    let wo = direction(pt, load_bdpt_vertex(vertex_index(0u, slot, t - 2u))).xyz;
     let u = sample4(pixel, sample, path_dim_emitter(t - 1u), params.seed);
     let c = connect_emitter(z, wo, u.xyz);
     if !c.valid {
@@ -442,12 +456,12 @@ fn transmittance_between(a: Interaction, b: Interaction) -> vec3<f32> {
 }
 
 fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
-    let pt = bdpt_vertices[vertex_index(0u, slot, t - 1u)];
+    let pt = load_bdpt_vertex(vertex_index(0u, slot, t - 1u));
     if vkind(pt) != KIND_SURFACE {
         return no_connection();
     }
     let z = vinteraction(pt);
-    let qs = bdpt_vertices[vertex_index(1u, slot, s - 1u)];
+    let qs = load_bdpt_vertex(vertex_index(1u, slot, s - 1u));
     let y = vinteraction(qs);
     if bsdf_is_delta(z.bsdf) || bsdf_is_delta(y.bsdf) {
         return no_connection();
@@ -455,8 +469,8 @@ fn connect_st(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
     let d = y.position - z.position;
     let d2 = dot(d, d);
     let w = d / sqrt(d2);
-    let pm = bdpt_vertices[vertex_index(0u, slot, t - 2u)];
-    let qm = bdpt_vertices[vertex_index(1u, slot, s - 2u)];
+    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
+    let qm = load_bdpt_vertex(vertex_index(1u, slot, s - 2u));
     let wo_z = direction(pt, pm).xyz;
     let wo = direction(qs, qm).xyz;
     let fs_z = bsdf_eval(z, wo_z, w, false);

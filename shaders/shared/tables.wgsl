@@ -13,6 +13,17 @@ fn table_vec4(table: texture_storage_2d<rgba32uint, read>, i: u32) -> vec4<f32> 
     return bitcast<vec4<f32>>(table_row(table, i));
 }
 
+// Path state as a table's rows (Table::storage): bdpt's subpath vertices, which bdpt_connect
+// reads four of per strategy; a row is one fetch where a storage buffer's vec4 is a masked
+// gather per component. load_bdpt_vertex and store_bdpt_vertex are generated on these.
+fn bdpt_row(i: u32) -> vec4<u32> {
+    return textureLoad(bdpt_vertices, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH));
+}
+
+fn store_bdpt_row(i: u32, value: vec4<u32>) {
+    textureStore(bdpt_vertices, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH), value);
+}
+
 // Entry i of a table of 32-bit values, four to a row.
 fn table_word(table: texture_storage_2d<rgba32uint, read>, i: u32) -> u32 {
     return table_row(table, i / 4u)[i % 4u];

@@ -1,6 +1,7 @@
-//! Read-only tables of 16-byte rows, kept in a 2D `rgba32uint` storage image (or, for the
-//! texels, a 2D array of them) and read with `textureLoad` (`table_row` and `texel_word` in
-//! shaders/shared/tables.wgsl).
+//! Tables of 16-byte rows, kept in a 2D `rgba32uint` storage image (or, for the texels, a 2D
+//! array of them) and read with `textureLoad` (`table_row` and `texel_word` in
+//! shaders/shared/tables.wgsl): the scene's read-only data, and path state that the stages
+//! write and read again many times (`Table::storage`, `bdpt_row`).
 //!
 //! Why an image rather than a storage buffer: lavapipe (Mesa 22.3) compiles every storage-buffer
 //! load into a loop over the SIMD lanes, with a branch and a bounds check per lane and component,
@@ -82,6 +83,24 @@ impl Table {
             staging.fill_with(|dst| fill(layer as u64 * LAYER_ROWS * 16, dst));
             table.copy_layer(gpu, name, layer, height, &staging)?;
         }
+        Ok(table)
+    }
+
+    /// A table of `rows` rows that the shaders write and read (`texture_storage_2d<rgba32uint,
+    /// read_write>`), its contents undefined until they do: path state that many lanes read
+    /// many times (bdpt's subpath vertices), where a storage buffer's load is a masked gather
+    /// per component on lavapipe and a table's row one fetch.
+    pub fn storage(gpu: &Gpu, name: &str, rows: u64) -> Result<Table> {
+        let height = image_height(name, rows, gpu.limits.max_image_dimension2_d)?;
+        let table = Table::create(
+            gpu,
+            name,
+            rows,
+            height as u32,
+            1,
+            vk::ImageViewType::TYPE_2D,
+        )?;
+        gpu.make_general(table.image, &format!("layout of '{name}'"))?;
         Ok(table)
     }
 
@@ -230,7 +249,56 @@ impl Drop for Table {
     }
 }
 
+/// A barrier that moves `image`'s `range` from layout `old` to `new`, after `src` (stages and
+/// accesses) and before `dst`.
+fn layout_barrier(
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    old: vk::ImageLayout,
+    new: vk::ImageLayout,
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
+) -> vk::ImageMemoryBarrier2<'static> {
+    vk::ImageMemoryBarrier2::default()
+        .old_layout(old)
+        .new_layout(new)
+        .src_stage_mask(src.0)
+        .src_access_mask(src.1)
+        .dst_stage_mask(dst.0)
+        .dst_access_mask(dst.1)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(range)
+}
+
 impl Gpu {
+    /// Moves a one-layer image from the undefined layout to the general one, for shader writes
+    /// and reads, and waits.
+    fn make_general(&self, image: vk::Image, what: &str) -> Result<()> {
+        let range = vk::ImageSubresourceRange::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .level_count(1)
+            .layer_count(1);
+        let to_general = [layout_barrier(
+            image,
+            range,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::GENERAL,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE),
+            (
+                vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::SHADER_STORAGE_WRITE,
+            ),
+        )];
+        self.run_once(what, |cb| unsafe {
+            self.device.cmd_pipeline_barrier2(
+                cb,
+                &vk::DependencyInfo::default().image_memory_barriers(&to_general),
+            );
+        })
+    }
+
     /// Copies a buffer into one whole layer of an image, leaving it ready for shader reads, and waits.
     fn copy_to_image(
         &self,
@@ -246,17 +314,14 @@ impl Gpu {
             .level_count(1)
             .layer_count(1);
         let layout_change = |old, new, src_stage, src_access, dst_stage, dst_access| {
-            vk::ImageMemoryBarrier2::default()
-                .old_layout(old)
-                .new_layout(new)
-                .src_stage_mask(src_stage)
-                .src_access_mask(src_access)
-                .dst_stage_mask(dst_stage)
-                .dst_access_mask(dst_access)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image)
-                .subresource_range(range)
+            layout_barrier(
+                image,
+                range,
+                old,
+                new,
+                (src_stage, src_access),
+                (dst_stage, dst_access),
+            )
         };
         let to_transfer = [layout_change(
             vk::ImageLayout::UNDEFINED,

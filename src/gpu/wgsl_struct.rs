@@ -131,6 +131,16 @@ fn rows_of<T: GpuStruct>() -> usize {
 /// `fn NAME(i: u32) -> T`: element i of table `table`, whose rows hold `T`s one after another
 /// (src/gpu/table.rs), each row loaded once; `reads` says which fields to skip or guard.
 pub fn loader<T: GpuStruct>(name: &str, table: &str, reads: &[Read]) -> String {
+    row_loader::<T>(name, &|i| format!("table_row({table}, {i})"), reads)
+}
+
+/// `loader` over rows that `row(index)` gives as WGSL `vec4<u32>` expressions (path state kept as
+/// a table's rows, as `row_storer` writes them).
+pub fn row_loader<T: GpuStruct>(
+    name: &str,
+    row: &dyn Fn(&str) -> String,
+    reads: &[Read],
+) -> String {
     let rows = rows_of::<T>();
     let fields = T::fields();
     let skipped = |f: &str| reads.iter().any(|r| matches!(r, Read::Skip(s) if *s == f));
@@ -151,7 +161,7 @@ pub fn loader<T: GpuStruct>(name: &str, table: &str, reads: &[Read]) -> String {
             .iter()
             .any(|f| f.offset / 16 == r && !skipped(f.name) && guard(f.name).is_none());
         if needed {
-            body += &format!("    let r{r} = table_row({table}, base + {r}u);\n");
+            body += &format!("    let r{r} = {};\n", row(&format!("base + {r}u")));
         }
     }
     let mut args = Vec::new();
@@ -160,7 +170,7 @@ pub fn loader<T: GpuStruct>(name: &str, table: &str, reads: &[Read]) -> String {
         if skipped(f.name) {
             args.push(format!("{}()", f.wgsl_type));
         } else if let Some((constant, otherwise)) = guard(f.name) {
-            let row = format!("table_row({table}, base + {r}u)");
+            let row = row(&format!("base + {r}u"));
             body += &format!(
                 "    var {name} = {otherwise};\n    if {constant} {{\n        {name} = {};\n    }}\n",
                 extract(&row, lane, f.wgsl_type),
@@ -188,6 +198,53 @@ pub fn loader<T: GpuStruct>(name: &str, table: &str, reads: &[Read]) -> String {
         T::WGSL_NAME,
         args.join(", ")
     )
+}
+
+/// `fn NAME(i: u32, v: T)`: writes `v` as element i, its rows through `store(index, value)` (a
+/// WGSL function of a row index and a `vec4<u32>`), for `row_loader`. Every field of `T` fills a
+/// row of its own; a field that `guards` pairs with a WGSL constant is written only when that is
+/// true (as a `Read::When` reads it).
+pub fn row_storer<T: GpuStruct>(name: &str, store: &str, guards: &[(&str, &str)]) -> String {
+    let rows = rows_of::<T>();
+    let fields = T::fields();
+    assert_eq!(fields.len(), rows, "{}: a field per row", T::WGSL_NAME);
+    let mut body = format!("    let base = {rows}u * i;\n");
+    for f in &fields {
+        let value = match f.wgsl_type {
+            "vec4<f32>" => format!("bitcast<vec4<u32>>(v.{})", f.name),
+            "vec4<u32>" => format!("v.{}", f.name),
+            other => panic!("{}: no row writer for {other}", T::WGSL_NAME),
+        };
+        let write = format!("{store}(base + {}u, {value});", f.offset / 16);
+        match guards.iter().find(|(field, _)| *field == f.name) {
+            Some((_, constant)) => {
+                body += &format!("    if {constant} {{\n        {write}\n    }}\n")
+            }
+            None => body += &format!("    {write}\n"),
+        }
+    }
+    for (field, _) in guards {
+        assert!(
+            fields.iter().any(|x| x.name == *field),
+            "{}: no field {field}",
+            T::WGSL_NAME
+        );
+    }
+    format!("fn {name}(i: u32, v: {}) {{\n{body}}}\n", T::WGSL_NAME)
+}
+
+/// `const PREFIX_ROWS` (rows per element) and `const PREFIX_FIELD` (the row of each field that
+/// starts one), for code that reads or writes single rows of a `row_loader`'s elements.
+pub fn row_constants<T: GpuStruct>(prefix: &str) -> String {
+    let mut s = format!("const {prefix}_ROWS: u32 = {}u;\n", rows_of::<T>());
+    for f in T::fields().iter().filter(|f| f.offset % 16 == 0) {
+        s += &format!(
+            "const {prefix}_{}: u32 = {}u;\n",
+            f.name.to_uppercase(),
+            f.offset / 16
+        );
+    }
+    s
 }
 
 /// `fn NAME(i: u32) -> type`: field `field` of element i of table `table` alone, one row read.
@@ -237,6 +294,54 @@ mod tests {
         assert!(
             f.contains("bitcast<f32>(table_row(things, 2u * i + 1u).y)"),
             "{f}"
+        );
+    }
+
+    gpu_struct! {
+        /// Rows of path state.
+        "Rows" pub struct Rows {
+            pub p: [f32; 4],
+            pub q: [u32; 4],
+            pub r: [f32; 4],
+        }
+    }
+
+    #[test]
+    fn row_storers_write_what_row_loaders_read() {
+        let c = row_constants::<Rows>("ROWS");
+        assert!(
+            c.contains("const ROWS_ROWS: u32 = 3u;\nconst ROWS_P: u32 = 0u;\nconst ROWS_Q: u32 = 1u;\nconst ROWS_R: u32 = 2u;\n"),
+            "{c}"
+        );
+        let w = row_storer::<Rows>("store_rows", "put", &[("r", "HAS_R")]);
+        assert!(
+            w.contains("fn store_rows(i: u32, v: Rows) {\n    let base = 3u * i;\n"),
+            "{w}"
+        );
+        assert!(
+            w.contains("    put(base + 0u, bitcast<vec4<u32>>(v.p));\n    put(base + 1u, v.q);\n"),
+            "{w}"
+        );
+        assert!(
+            w.contains("    if HAS_R {\n        put(base + 2u, bitcast<vec4<u32>>(v.r));\n    }\n"),
+            "{w}"
+        );
+        let l = row_loader::<Rows>(
+            "load_rows",
+            &|i| format!("get({i})"),
+            &[Read::When {
+                field: "r",
+                constant: "HAS_R",
+                otherwise: "vec4<f32>(0.0)",
+            }],
+        );
+        assert!(
+            l.contains("let r0 = get(base + 0u);") && !l.contains("let r2"),
+            "{l}"
+        );
+        assert!(
+            l.contains("if HAS_R {\n        r = bitcast<vec4<f32>>(get(base + 2u));"),
+            "{l}"
         );
     }
 }

@@ -4,7 +4,8 @@
 
 use crate::bvh::{Bvh, BvhTriangle};
 use crate::gpu::wgsl_struct::{
-    declaration, field_loader, gpu_struct, loader, Field, GpuStruct, Read,
+    declaration, field_loader, gpu_struct, loader, row_constants, row_loader, row_storer, Field,
+    GpuStruct, Read,
 };
 use crate::reference::Tracer;
 use crate::scene::{AlphaMode, Scene, TextureRef, WrapMode};
@@ -184,7 +185,7 @@ gpu_struct! {
         pub position: [f32; 4],
         /// xyz: geometric normal on the side the subpath arrived from; w: pdf_fwd.
         pub ng: [f32; 4],
-        /// xyz: shading normal; w: pdf_rev.
+        /// xyz: shading normal; w: unused (the reverse density goes into `bdpt_mis`).
         pub ns: [f32; 4],
         /// rgb: throughput up to and including this vertex (1 / p for y0); w (bits): the BSDF's
         /// flags, the material << VERTEX_MATERIAL_SHIFT, VERTEX_BACK when the subpath arrived
@@ -364,6 +365,24 @@ pub fn wgsl() -> String {
         s += &d;
     }
     s += &loader::<GpuWideNode>("load_wide_node", "nodes", &[]);
+    // bdpt's subpath vertices: path state in a table (shared/tables.wgsl's bdpt_row). Only
+    // glossy BSDFs read the material row and only textured emitters the uvs, so a scene without
+    // them neither writes nor reads those rows (a row store costs more than a buffer's here).
+    let unread = [
+        ("material", "SCENE_HAS_GLOSSY"),
+        ("uv", "SCENE_HAS_EMISSIVE_TEXTURES"),
+    ];
+    s += &row_constants::<GpuBdptVertex>("BDPT_VERTEX");
+    s += &row_loader::<GpuBdptVertex>(
+        "load_bdpt_vertex",
+        &|i| format!("bdpt_row({i})"),
+        &unread.map(|(field, constant)| Read::When {
+            field,
+            constant,
+            otherwise: "vec4<f32>(0.0)",
+        }),
+    );
+    s += &row_storer::<GpuBdptVertex>("store_bdpt_vertex", "store_bdpt_row", &unread);
     s += &loader::<BvhTriangle>("load_triangle", "triangles", &[]);
     s += &field_loader::<GpuVertex>("vertex_position", "vertices", "position");
     // Without vertex colours in the scene, every colour is white and its row is not loaded.

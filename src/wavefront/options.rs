@@ -2,7 +2,7 @@
 
 use super::layout;
 use super::prelude::{MAX_BOUNCES, STRATEGY_SLOT_BITS};
-use crate::gpu::Gpu;
+use crate::gpu::{table, Gpu};
 use crate::render::{Integrator, RenderSettings};
 use crate::{Error, Result};
 use serde::Serialize;
@@ -41,11 +41,14 @@ fn claim_groups(gpu: &Gpu, queues: Queues) -> Result<Option<u32>> {
     Ok(Some(threads.max(1)))
 }
 
-/// The most bdpt paths in flight whose subpath vertices fit one storage buffer and whose strategy
-/// queues (up to max_depth + 1 entries per path and path length) fit one dispatch.
+/// The most bdpt paths in flight whose subpath vertices fit one table (a 2D image), whose MIS
+/// sums (4 bytes a vertex) fit one storage buffer and whose strategy queues (up to max_depth + 1
+/// entries per path and path length) fit one dispatch.
 fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
-    let per_path = 2 * (max_depth as u64 + 1) * layout::BDPT_VERTEX_BYTES as u64;
-    let by_memory = gpu.limits.max_storage_buffer_range as u64 / per_path;
+    let vertices = 2 * (max_depth as u64 + 1);
+    let table_rows = table::WIDTH as u64 * gpu.limits.max_image_dimension2_d as u64;
+    let by_table = table_rows / (vertices * layout::BDPT_VERTEX_BYTES as u64 / 16);
+    let by_memory = by_table.min(gpu.limits.max_storage_buffer_range as u64 / (vertices * 4));
     let by_groups = gpu.limits.max_compute_work_group_count[0] as u64 * workgroup_size as u64
         / (max_depth as u64 + 1);
     by_memory.min(by_groups).clamp(1, 1 << STRATEGY_SLOT_BITS) as u32

@@ -28,6 +28,9 @@ enum Contents {
         upload: fn(&Gpu, &str, &TableSources) -> Result<Table>,
         layered: bool,
     },
+    /// Path state that the stages write and read as a table's rows (`Table::storage`), its
+    /// row count from the plan.
+    PathTable { rows: fn(&Plan) -> u64 },
     /// Path state, queues, counters or films: a storage buffer of `ty` elements, its size from
     /// the plan; host-visible where the host reads it between batches; `path_state` counts it
     /// in the stats' path-state memory.
@@ -308,13 +311,16 @@ const LIST: &[Entry] = &[
         |p| if p.aovs { p.pixels as u64 * 56 } else { 16 },
         false,
     ),
-    buffer(
-        "bdpt_vertices",
-        "bdpt subpath vertices",
-        "array<BdptVertex>",
-        |p| bdpt_only(p, bdpt_vertex_count(p) * BDPT_VERTEX_BYTES as u64),
-        true,
-    ),
+    // Rows of 16 bytes: BDPT_VERTEX_ROWS per vertex (bdpt.wgsl's load_bdpt_vertex). A table,
+    // not a buffer: bdpt_connect reads four vertices per strategy, and a table's row is one
+    // fetch where a buffer's vec4 is four masked gathers on lavapipe.
+    Entry {
+        name: "bdpt_vertices",
+        label: "bdpt subpath vertices",
+        contents: Contents::PathTable {
+            rows: |p| bdpt_only(p, bdpt_vertex_count(p) * BDPT_VERTEX_BYTES as u64) / 16,
+        },
+    },
     // Per subpath vertex, the MIS weights' sum over the strategies that would have sampled it
     // and the vertices before it (bdpt.wgsl's mis_weight).
     buffer(
@@ -382,6 +388,11 @@ pub fn bindings(ray_query: bool) -> Vec<Binding> {
                 },
                 kind: BindingKind::Table,
             },
+            Contents::PathTable { .. } => Binding {
+                name: e.name,
+                ty: "texture_storage_2d<rgba32uint, read_write>",
+                kind: BindingKind::Table,
+            },
             Contents::Buffer { ty, .. } => Binding {
                 name: e.name,
                 ty,
@@ -422,6 +433,11 @@ impl Resources {
                     buffers.push((e.name, Buffer::upload(gpu, e.label, &[data.params])?))
                 }
                 Contents::Table { upload, .. } => tables.push(upload(gpu, e.label, sources)?),
+                Contents::PathTable { rows } => {
+                    let t = Table::storage(gpu, e.label, rows(plan))?;
+                    path_state_bytes += t.rows * 16;
+                    tables.push(t);
+                }
                 Contents::Buffer {
                     bytes,
                     host,
@@ -448,7 +464,9 @@ impl Resources {
         let mut resources: Vec<Resource> = LIST
             .iter()
             .map(|e| match e.contents {
-                Contents::Table { .. } => Resource::Table(t.next().expect("a table")),
+                Contents::Table { .. } | Contents::PathTable { .. } => {
+                    Resource::Table(t.next().expect("a table"))
+                }
                 _ => Resource::Buffer(&b.next().expect("a buffer").1),
             })
             .collect();
