@@ -6,44 +6,74 @@
 
 override WORKGROUP_SIZE: u32 = 64u;
 
-fn enqueue(k: u32, kind: u32, slot: u32, s: u32) {
-    let count = push.count;
-    // The kind is the same for every lane that gets here together (each call site names one, or
-    // one per s), so reserve may share one atomic among them (shared/queue_cpu.wgsl).
-    let n = reserve(COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind));
-    // Queues of at most `count` entries for kinds 0 to 2, then kind 3's (k - 2) × count.
-    strategy_queue[min(kind, STRATEGY_KINDS - 1u) * count + n] = slot | (s << STRATEGY_SLOT_BITS);
+// The first of `m` entries of the queue of `kind` for paths of k segments: queues of at most
+// `count` entries for kinds 0 to 2, then kind 3's (k - 2) × count. Every invocation calls it for
+// every kind, so that a subgroup shares one atomic per kind (shared/queue_cpu.wgsl).
+fn reserve_strategies(k: u32, kind: u32, m: u32) -> u32 {
+    let n = reserve_n(COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind), m);
+    return min(kind, STRATEGY_KINDS - 1u) * push.count + n;
+}
+
+fn strategy_entry(slot: u32, s: u32) -> u32 {
+    return slot | (s << STRATEGY_SLOT_BITS);
+}
+
+// Whether camera vertex i of `slot` has `what` (CAMERA_VERTEX_*).
+fn camera_vertex_is(slot: u32, i: u32, what: u32) -> bool {
+    return (bdpt_camera_kinds[vertex_index(0u, slot, i)] & what) != 0u;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
     let slot = id.x;
     let count = push.count;
-    if slot >= count {
-        return;
-    }
+    // Threads past the tile take part in the subgroups' reserves with nothing to append.
+    let here = slot < count;
     let k = push.b + 1u;
-    let nc = bdpt_lengths[slot];
-    let nl = bdpt_lengths[count + slot];
-    for (var s = 0u; s <= k; s++) {
-        let t = k + 1u - s;
-        if t > nc || s > nl {
-            continue;
+    var nc = 0u;
+    var nl = 0u;
+    if here {
+        nc = bdpt_lengths[slot];
+        nl = bdpt_lengths[count + slot];
+    }
+    // t = k + 1 - s <= nc and s <= nl.
+    let s_lo = select(0u, k + 1u - nc, k + 1u > nc);
+    let s_hi = min(k, nl);
+    let any = here && nc > 0u && s_lo <= s_hi;
+    // s = 0: z_k is an emitter (or the environment).
+    let s0 = any && s_lo == 0u && camera_vertex_is(slot, k, CAMERA_VERTEX_EMITS);
+    // t = 1: y_{k-1} seen by the camera.
+    let t1 = any && s_hi == k;
+    // s = 1, t = k >= 2: z_{k-1} must scatter.
+    let s1 = any && k >= 2u && s_lo <= 1u && s_hi >= 1u && camera_vertex_is(slot, k - 1u, CAMERA_VERTEX_SCATTERS);
+    // s, t >= 2: z_{t-1} = z_{k-s} must scatter.
+    let first = max(s_lo, 2u);
+    let last = min(s_hi, k - 1u);
+    var m = 0u;
+    if any {
+        for (var s = first; s <= last; s++) {
+            m += u32(camera_vertex_is(slot, k - s, CAMERA_VERTEX_SCATTERS));
         }
-        // Only the kind and emitter of z_{t-1} (two words, not the whole vertex).
-        let z = vertex_index(0u, slot, t - 1u);
-        let kind = bitcast<u32>(bdpt_vertex_row(z, BDPT_VERTEX_POSITION).w);
-        if s == 0u {
-            // Only a camera subpath that ends on an emitter (or the environment) has s = 0.
-            let emitter = bitcast<u32>(bdpt_vertex_row(z, BDPT_VERTEX_BASE).w);
-            if kind == KIND_ENVIRONMENT || (kind == KIND_SURFACE && emitter != NOT_EMISSIVE) {
-                enqueue(k, 0u, slot, s);
+    }
+    let e0 = reserve_strategies(k, 0u, u32(s0));
+    let e1 = reserve_strategies(k, 1u, u32(t1));
+    let e2 = reserve_strategies(k, 2u, u32(s1));
+    var e3 = reserve_strategies(k, 3u, m);
+    if s0 {
+        strategy_queue[e0] = strategy_entry(slot, 0u);
+    }
+    if t1 {
+        strategy_queue[e1] = strategy_entry(slot, k);
+    }
+    if s1 {
+        strategy_queue[e2] = strategy_entry(slot, 1u);
+    }
+    if m > 0u {
+        for (var s = first; s <= last; s++) {
+            if camera_vertex_is(slot, k - s, CAMERA_VERTEX_SCATTERS) {
+                strategy_queue[e3] = strategy_entry(slot, s);
+                e3 += 1u;
             }
-        } else if t == 1u {
-            enqueue(k, 1u, slot, s);
-        } else if kind == KIND_SURFACE {
-            // s ≥ 1 connects to z_{t-1}, which must scatter.
-            enqueue(k, min(s, 2u) + 1u, slot, s); // s = 1: kind 2, s ≥ 2: kind 3
         }
     }
 }

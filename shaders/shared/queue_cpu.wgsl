@@ -16,6 +16,19 @@ fn reserve(counter: u32) -> u32 {
     return subgroupBroadcastFirst(base) + rank;
 }
 
+// reserve_n: `m` consecutive entries (m may be 0) of the queue counted by word `counter`, one
+// atomic per subgroup, as reserve.
+fn reserve_n(counter: u32, m: u32) -> u32 {
+    let n = subgroupAdd(m);
+    let before = subgroupExclusiveAdd(m);
+    var base = 0u;
+    // The first active invocation (naga has no subgroupElect) takes them all.
+    if subgroupExclusiveAdd(1u) == 0u && n > 0u {
+        base = atomicAdd(&counters[counter], n);
+    }
+    return subgroupBroadcastFirst(base) + before;
+}
+
 // Items a subgroup claims at once: 8 iterations of an 8-wide subgroup.
 const CLAIM_CHUNK: u32 = 64u;
 

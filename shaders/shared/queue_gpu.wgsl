@@ -7,6 +7,14 @@ fn reserve(counter: u32) -> u32 {
     return atomicAdd(&counters[counter], 1u);
 }
 
+// reserve_n: `m` consecutive entries (m may be 0) of the queue counted by word `counter`.
+fn reserve_n(counter: u32, m: u32) -> u32 {
+    if m == 0u {
+        return 0u;
+    }
+    return atomicAdd(&counters[counter], m);
+}
+
 // claim_items: the items of a queue stage of n items that an invocation takes in `round`:
 // invocation i takes item i in round 0 (the indirect dispatch covers the queue, and the
 // hardware balances the workgroups), and none after. The other arguments serve queue_cpu.wgsl.

@@ -321,6 +321,15 @@ const LIST: &[Entry] = &[
             rows: |p| bdpt_only(p, bdpt_vertex_count(p) * BDPT_VERTEX_BYTES as u64) / 16,
         },
     },
+    // Per camera subpath vertex, whether it scatters and whether it emits (bdpt.wgsl's
+    // CAMERA_VERTEX_*), for bdpt_enqueue.
+    buffer(
+        "bdpt_camera_kinds",
+        "bdpt camera vertex kinds",
+        U32,
+        |p| bdpt_only(p, bdpt_vertex_count(p) / 2 * 4),
+        true,
+    ),
     // Per subpath vertex, the MIS weights' sum over the strategies that would have sampled it
     // and the vertices before it (bdpt.wgsl's mis_weight).
     buffer(
