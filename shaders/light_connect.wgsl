@@ -17,13 +17,13 @@ fn light_connect(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            light_connect_ray(SHADOW_COUNTERS + push.b, i, root);
+            light_connect_ray(SHADOW_COUNTERS + push.b, i, root, u32(group.x >= groups.x / 2u));
         }
     }
 }
 
-// Shadow ray i of queue `queue`.
-fn light_connect_ray(queue: u32, i: u32, root: WideNode) {
+// Shadow ray i of queue `queue`; `copy` picks the strategy counts' copy (splat_strategy).
+fn light_connect_ray(queue: u32, i: u32, root: WideNode, copy: u32) {
     let record = queue_entry(queue, i, push.count);
     let origin = shadow_origin[record];
     let dir = shadow_dir[record];
@@ -33,7 +33,7 @@ fn light_connect_ray(queue: u32, i: u32, root: WideNode) {
         if strategy == 0u {
             splat(bitcast<u32>(value.w), value.xyz);
         } else {
-            splat_strategy(bitcast<u32>(value.w), value.xyz, strategy - 1u);
+            splat_strategy(bitcast<u32>(value.w), value.xyz, strategy - 1u, copy);
         }
     }
 }

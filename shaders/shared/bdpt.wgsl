@@ -333,18 +333,18 @@ fn is_zero(v: vec3<f32>) -> bool {
 // s = 0: the camera subpath's last vertex z_{t-1} is the emitter.
 fn connect_s0(slot: u32, t: u32, pixel: u32) -> Connection {
     let pt = load_bdpt_vertex(vertex_index(0u, slot, t - 1u));
+    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
     var le = vec3<f32>(0.0);
     if SCENE_HAS_ENVIRONMENT && vkind(pt) == KIND_ENVIRONMENT {
         le = env_radiance_from(pt.position.xyz);
     } else if vemitter(pt) != NOT_EMISSIVE {
-        let w = direction(pt, load_bdpt_vertex(vertex_index(0u, slot, t - 2u))).xyz;
+        let w = direction(pt, pm).xyz;
         le = emitter_radiance(vemitter(pt), pt.ng.xyz, w, pt.uv);
     }
     if is_zero(le) {
         return no_connection();
     }
     // z_{t-1} as y0, and z_{t-2} as the light would sample it.
-    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
     let rev = Reverse(pdf_emitter_origin(pt), pdf_emit(pt, pm), 0.0, 0.0, 0.0);
     return connection(pt.beta.xyz * le, pixel, vec4<f32>(0.0), vec3<f32>(0.0), rev);
 }
@@ -413,8 +413,7 @@ fn connect_t1(slot: u32, s: u32) -> Connection {
 }
 
 // The densities of s = 1 with the emitter sample y in place of y0.
-fn reverse_s1(slot: u32, t: u32, pt: BdptVertex, y: BdptVertex) -> Reverse {
-    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
+fn reverse_s1(pt: BdptVertex, pm: BdptVertex, y: BdptVertex) -> Reverse {
     return Reverse(pdf_emit(y, pt), pdf_surface(y, pt, pm), pdf_surface(pm, pt, y), 0.0, y.ng.w);
 }
 
@@ -428,7 +427,8 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     if bsdf_is_delta(z.bsdf) {
         return no_connection();
     }
-    let wo = direction(pt, load_bdpt_vertex(vertex_index(0u, slot, t - 2u))).xyz;
+    let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
+    let wo = direction(pt, pm).xyz;
     let u = sample4(pixel, sample, path_dim_emitter(t - 1u), params.seed);
     let c = connect_emitter(z, wo, u.xyz);
     if !c.valid {
@@ -443,7 +443,7 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     } else if is_area_emitter(c.emitter) {
         y = point_vertex(KIND_EMITTER, c.position, c.normal, vec4<f32>(0.0), c.emitter, beta, c.pdf_emitter);
     }
-    return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(slot, t, pt, y));
+    return connection(pt.beta.xyz * c.value, pixel, c.origin, c.dir, reverse_s1(pt, pm, y));
 }
 
 // s, t ≥ 2: y_{s-1} and z_{t-1} joined by a shadow ray.

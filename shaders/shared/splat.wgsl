@@ -10,10 +10,14 @@ fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value:
     shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));
 }
 
-// A bdpt contribution of strategy `strategy` (bdpt::strategy_index), counted per strategy.
-fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32) {
+// A bdpt contribution of strategy `strategy` (bdpt::strategy_index), counted per strategy in
+// copy `copy` (0 or 1) of the counts: each half of a dispatch's workgroups (a lavapipe thread
+// each) counts in a copy of its own, cache lines apart, so that the threads' locked adds do
+// not pull one line back and forth (the host adds the copies, wavefront::run).
+fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32, copy: u32) {
     if splat(pixel, value) {
-        atomicAdd(&strategy_counts[strategy], 1u);
+        let n = params.max_depth * (params.max_depth + 3u) / 2u;
+        atomicAdd(&strategy_counts[copy * ((n + 15u) & ~15u) + strategy], 1u);
     }
 }
 

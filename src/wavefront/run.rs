@@ -155,7 +155,7 @@ pub fn batches(
                 totals.stage_times.add(&stages, &ns);
                 add_and_reset(&mut totals.counters, counter_totals);
                 if plan.bdpt() {
-                    add_and_reset(&mut totals.strategies, strategy_counts);
+                    add_strategy_counts(&mut totals.strategies, strategy_counts, plan.max_depth);
                 }
                 progress(batch as u64 * tile.count as u64);
                 sample += batch;
@@ -170,6 +170,17 @@ pub fn batches(
     })();
     gpu.free_command_buffer(cb);
     result
+}
+
+/// Adds both copies of bdpt's strategy counts (resources::strategy_copy_words) to `totals` and
+/// zeroes them.
+fn add_strategy_counts(totals: &mut [u64], buffer: &crate::gpu::Buffer, max_depth: u32) {
+    let stride = super::resources::strategy_copy_words(max_depth);
+    let counts = buffer.read::<u32>(2 * stride);
+    for (i, t) in totals.iter_mut().enumerate() {
+        *t += counts[i] as u64 + counts[stride + i] as u64;
+    }
+    buffer.write(&vec![0u32; 2 * stride]);
 }
 
 /// Adds a host-visible buffer's counts to `totals` and zeroes them.
