@@ -18,9 +18,9 @@ fn strategy_entry(slot: u32, s: u32) -> u32 {
     return slot | (s << STRATEGY_SLOT_BITS);
 }
 
-// Whether camera vertex i of `slot` has `what` (CAMERA_VERTEX_*).
-fn camera_vertex_is(slot: u32, i: u32, what: u32) -> bool {
-    return (bdpt_camera_kinds[vertex_index(0u, slot, i)] & what) != 0u;
+// Whether camera vertex i of `slot` is an area emitter or the environment.
+fn camera_vertex_emits(slot: u32, i: u32) -> bool {
+    return bdpt_camera_emits[vertex_index(0u, slot, i)] != 0u;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -40,25 +40,24 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
     let s_lo = select(0u, k + 1u - nc, k + 1u > nc);
     let s_hi = min(k, nl);
     let any = here && nc > 0u && s_lo <= s_hi;
-    // s = 0: z_k is an emitter (or the environment).
-    let s0 = any && s_lo == 0u && camera_vertex_is(slot, k, CAMERA_VERTEX_EMITS);
+    // s = 0: z_k is an emitter (or the environment); most vertices are not, so only those go
+    // in the queue.
+    let s0 = any && s_lo == 0u && camera_vertex_emits(slot, k);
     // t = 1: y_{k-1} seen by the camera.
     let t1 = any && s_hi == k;
-    // s = 1, t = k >= 2: z_{k-1} must scatter.
-    let s1 = any && k >= 2u && s_lo <= 1u && s_hi >= 1u && camera_vertex_is(slot, k - 1u, CAMERA_VERTEX_SCATTERS);
-    // s, t >= 2: z_{t-1} = z_{k-s} must scatter.
+    // s >= 1 connects to z_{t-1}, which must scatter: every camera vertex does but the last,
+    // which may be the environment, and bdpt_connect finds that out from the vertex it loads
+    // anyway (reading a kind here per strategy took longer than the few lanes that it saves).
+    // s = 1, t = k >= 2:
+    let s1 = any && k >= 2u && s_lo <= 1u && s_hi >= 1u;
+    // s, t >= 2:
     let first = max(s_lo, 2u);
     let last = min(s_hi, k - 1u);
-    var m = 0u;
-    if any {
-        for (var s = first; s <= last; s++) {
-            m += u32(camera_vertex_is(slot, k - s, CAMERA_VERTEX_SCATTERS));
-        }
-    }
+    let m = select(0u, last + 1u - first, any && first <= last);
     let e0 = reserve_strategies(k, 0u, u32(s0));
     let e1 = reserve_strategies(k, 1u, u32(t1));
     let e2 = reserve_strategies(k, 2u, u32(s1));
-    var e3 = reserve_strategies(k, 3u, m);
+    let e3 = reserve_strategies(k, 3u, m);
     if s0 {
         strategy_queue[e0] = strategy_entry(slot, 0u);
     }
@@ -68,12 +67,7 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
     if s1 {
         strategy_queue[e2] = strategy_entry(slot, 1u);
     }
-    if m > 0u {
-        for (var s = first; s <= last; s++) {
-            if camera_vertex_is(slot, k - s, CAMERA_VERTEX_SCATTERS) {
-                strategy_queue[e3] = strategy_entry(slot, s);
-                e3 += 1u;
-            }
-        }
+    for (var j = 0u; j < m; j++) {
+        strategy_queue[e3 + j] = strategy_entry(slot, first + j);
     }
 }

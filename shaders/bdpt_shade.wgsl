@@ -56,7 +56,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
                 env.ng.w = DELTA;
             }
             store_bdpt_vertex(index, env);
-            bdpt_camera_kinds[index] = CAMERA_VERTEX_EMITS;
+            bdpt_camera_emits[index] = 1u;
             bdpt_lengths[r] = i + 1u;
         }
         return;
@@ -77,7 +77,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     let wo = -dir;
     store_bdpt_vertex(index, v);
     if !light {
-        bdpt_camera_kinds[index] = CAMERA_VERTEX_SCATTERS | select(CAMERA_VERTEX_EMITS, 0u, vemitter(v) == NOT_EMISSIVE);
+        bdpt_camera_emits[index] = u32(vemitter(v) != NOT_EMISSIVE);
     }
     bdpt_lengths[r] = i + 1u;
 

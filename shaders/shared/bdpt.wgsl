@@ -33,13 +33,6 @@ fn vdelta_at(i: u32) -> bool {
     return (bitcast<u32>(bdpt_vertex_row(i, BDPT_VERTEX_BETA).w) & VERTEX_DELTA) != 0u;
 }
 
-// What bdpt_enqueue needs of a camera subpath's vertex (bdpt_camera_kinds, a word per vertex,
-// so that it reads 4 bytes and not a vertex's row per strategy): whether it scatters (a
-// surface, which s >= 1 connects to), and whether it emits (an area emitter or the
-// environment, which s = 0 finds).
-const CAMERA_VERTEX_SCATTERS: u32 = 1u;
-const CAMERA_VERTEX_EMITS: u32 = 2u;
-
 // Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring
 // slots are neighbours, so the threads of a workgroup, which read the same vertex of consecutive
 // paths, read consecutive memory.

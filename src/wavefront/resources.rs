@@ -327,11 +327,11 @@ const LIST: &[Entry] = &[
             rows: |p| bdpt_only(p, bdpt_vertex_count(p) * BDPT_VERTEX_BYTES as u64) / 16,
         },
     },
-    // Per camera subpath vertex, whether it scatters and whether it emits (bdpt.wgsl's
-    // CAMERA_VERTEX_*), for bdpt_enqueue.
+    // Per camera subpath vertex, 1 where it is an area emitter or the environment (which s = 0
+    // finds), for bdpt_enqueue: a word, where the vertex's row is a cache line per strategy.
     buffer(
-        "bdpt_camera_kinds",
-        "bdpt camera vertex kinds",
+        "bdpt_camera_emits",
+        "bdpt camera vertices that emit",
         U32,
         |p| bdpt_only(p, bdpt_vertex_count(p) / 2 * 4),
         true,
