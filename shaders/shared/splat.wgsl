@@ -22,10 +22,12 @@ fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32, copy: u32) {
 }
 
 // A bdpt connection for light_connect: as push_connection, with the strategy to count
-// (stored + 1 in the direction's w; light tracing leaves it 0 and counts nothing). Only the
-// queue's front is used: the records of a path length come from several dispatches.
-fn push_strategy_ray(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32, strategy: u32) {
-    let record = atomicAdd(&counters[COUNTER_STRIDE * (SHADOW_COUNTERS + k)], 1u);
+// (stored + 1 in the direction's w; light tracing leaves it 0 and counts nothing). The records
+// of a path length come from several dispatches, each appending at the queue's two ends (of
+// (max_depth + 1) × push.count entries, what a path length's connections may need), so that
+// lavapipe's two threads write to cache lines of their own.
+fn push_strategy_ray(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value: vec3<f32>, pixel: u32, strategy: u32, group: u32, groups: u32) {
+    let record = queue_append(SHADOW_COUNTERS + k, (params.max_depth + 1u) * push.count, group, groups);
     shadow_origin[record] = vec4<f32>(origin, t_max);
     shadow_dir[record] = vec4<f32>(dir, bitcast<f32>(strategy + 1u));
     shadow_value[record] = vec4<f32>(value, bitcast<f32>(pixel));

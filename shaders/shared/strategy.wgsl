@@ -25,13 +25,14 @@ fn connect_strategies(invocation: u32, group: u32, groups: u32, kind: u32) {
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            connect_entry(i, kind, u32(group >= groups / 2u));
+            connect_entry(i, kind, group, groups);
         }
     }
 }
 
-// Entry i of the queue of kind `kind`; `copy` picks the strategy counts' copy (splat_strategy).
-fn connect_entry(i: u32, kind: u32, copy: u32) {
+// Entry i of the queue of kind `kind`, for workgroup `group` of `groups` (which picks the
+// shadow queue's end and the strategy counts' copy).
+fn connect_entry(i: u32, kind: u32, group: u32, groups: u32) {
     let count = push.count;
     let k = push.b + 1u;
     // bdpt_enqueue's entry: slot | s << 24.
@@ -48,8 +49,8 @@ fn connect_entry(i: u32, kind: u32, copy: u32) {
     // strategy_index(s, t) = (k - 1)(k + 2) / 2 + s.
     let strategy = (k - 1u) * (k + 2u) / 2u + s;
     if c.origin.w == 0.0 {
-        splat_strategy(c.pixel, value, strategy, copy);
+        splat_strategy(c.pixel, value, strategy, u32(group >= groups / 2u));
     } else {
-        push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, value, c.pixel, strategy);
+        push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, value, c.pixel, strategy, group, groups);
     }
 }

@@ -34,7 +34,14 @@ impl Recorder<'_> {
                 t.mark(Stage::BdptConnect);
             }
             self.size_dispatches(t, [SHADOW_COUNTERS + k - 1, 1, 0, NO_ENTRY]);
-            self.dispatch_queue(t.cb, &self.k.connect, push, 1);
+            // light_connect's push.count is the capacity of the shadow queue's two ends.
+            let shadow_push = [
+                sample,
+                k - 1,
+                first_pixel,
+                (self.plan.max_depth + 1) * count,
+            ];
+            self.dispatch_queue(t.cb, &self.k.connect, shadow_push, 1);
             t.mark(Stage::Connect);
         }
         // The splats are in; accumulate only adds the pass's counters to the totals.
