@@ -5,17 +5,18 @@
 
 override WORKGROUP_SIZE: u32 = 64u;
 
-fn push_ray(r: u32, origin: vec3<f32>, dir: vec3<f32>, pdf_dir: f32, beta: vec3<f32>, beta0: f32) {
+// Ray r into bounce 0's queue, at the end of workgroup `group` of `groups` (shared/queue.wgsl).
+fn push_ray(r: u32, origin: vec3<f32>, dir: vec3<f32>, pdf_dir: f32, beta: vec3<f32>, beta0: f32, group: u32, groups: u32) {
     ray_origin[r] = vec4<f32>(origin, 0.0);
     // w: solid-angle density of the direction (0 from the environment's disk).
     ray_dir[r] = vec4<f32>(dir, pdf_dir);
     throughput[r] = vec4<f32>(beta, beta0);
-    let q = atomicAdd(&counters[0], 1u);
+    let q = queue_append(0u, push.count, group, groups);
     ray_queue[q] = r;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let count = push.count / 2u;
     let slot = id.x;
     if slot >= count {
@@ -29,7 +30,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
     bdpt_lengths[slot] = 1u;
     let jitter = sample4(pixel, sample, PATH_DIM_CAMERA, params.seed);
     let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
-    push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0);
+    push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0, group.x, groups.x);
 
     // Light: y0 by power, then the emission direction (light::dims shifted by LIGHT_BASE).
     bdpt_lengths[count + slot] = 0u;
@@ -53,7 +54,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
             let origin = disk_origin(params.scene_sphere.xyz, r, -l.direction.xyz, ud.xy);
             let beta = l.intensity.xyz * (PI * r * r) / e.pdf;
             // pdf_emit gives y1 its density from the disk.
-            push_ray(count + slot, origin, l.direction.xyz, 0.0, beta, max_component(beta));
+            push_ray(count + slot, origin, l.direction.xyz, 0.0, beta, max_component(beta), group.x, groups.x);
         } else {
             store_bdpt_vertex(y0_index, point_vertex(KIND_POINT, l.position.xyz, l.direction.xyz, vec4<f32>(0.0), li, vec3<f32>(1.0 / e.pdf), e.pdf));
             let em = light_sample_emission(l, ud.xy);
@@ -62,7 +63,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
                 return;
             }
             let beta = i / (e.pdf * em.w);
-            push_ray(count + slot, l.position.xyz, em.xyz, em.w, beta, max_component(beta));
+            push_ray(count + slot, l.position.xyz, em.xyz, em.w, beta, max_component(beta), group.x, groups.x);
         }
     } else if is_area_emitter(e.emitter) {
         store_bdpt_vertex(y0_index, point_vertex(KIND_EMITTER, e.position, e.normal, e.uv, e.emitter, vec3<f32>(1.0 / e.pdf), e.pdf));
@@ -81,7 +82,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
             return;
         }
         let beta = emitted(e.record, side, d, e.uv) * local.z / (e.pdf * pdf_dir);
-        push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta));
+        push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta), group.x, groups.x);
     } else {
         let es = env_sample(u.yz);
         let to_env = es.dir;
@@ -99,6 +100,6 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>) {
         let pdf_pos = 1.0 / (PI * r * r);
         let origin = disk_origin(params.scene_sphere.xyz, r, to_env, ud.xy);
         let beta = le / (pdf_pos * pdf_dir);
-        push_ray(count + slot, origin, -to_env, 0.0, beta, max_component(beta));
+        push_ray(count + slot, origin, -to_env, 0.0, beta, max_component(beta), group.x, groups.x);
     }
 }
