@@ -6,16 +6,29 @@
 
 override WORKGROUP_SIZE: u32 = 64u;
 
-// The first of `m` entries of the queue of `kind` for paths of k segments: queues of at most
-// `count` entries for kinds 0 to 2, then kind 3's (k - 2) × count. Every invocation calls it for
-// every kind, so that a subgroup shares one atomic per kind (shared/queue_cpu.wgsl).
-fn reserve_strategies(k: u32, kind: u32, m: u32) -> u32 {
-    let n = reserve_n(COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind), m);
-    return min(kind, STRATEGY_KINDS - 1u) * push.count + n;
+// Entries reserved in a strategy queue: first, first ± 1, ... (down at the back end).
+struct Reserved {
+    first: u32,
+    down: bool,
 }
 
-fn strategy_entry(slot: u32, s: u32) -> u32 {
-    return slot | (s << STRATEGY_SLOT_BITS);
+// Entries for `m` strategies in the queue of `kind` for paths of k segments (bdpt.wgsl's
+// strategy_counter): at its front or, for the second half of the workgroups, at its back, so
+// that lavapipe's two threads write cache lines of their own. Every invocation calls it for
+// every kind, so that a subgroup shares one atomic per kind (shared/queue_cpu.wgsl).
+fn reserve_strategies(k: u32, kind: u32, m: u32, back: bool) -> Reserved {
+    let c = strategy_counter(k, kind);
+    let base = strategy_queue_base(kind);
+    if back {
+        let n = reserve_n(COUNTER_STRIDE * (TAIL_COUNTERS + c), m);
+        return Reserved(base + strategy_queue_capacity(kind) - 1u - n, true);
+    }
+    return Reserved(base + reserve_n(COUNTER_STRIDE * c, m), false);
+}
+
+// Entry j of `r`: strategy (s, t) of `slot`, as slot | s << STRATEGY_SLOT_BITS.
+fn put_strategy(r: Reserved, j: u32, slot: u32, s: u32) {
+    strategy_queue[select(r.first + j, r.first - j, r.down)] = slot | (s << STRATEGY_SLOT_BITS);
 }
 
 // Whether camera vertex i of `slot` is an area emitter or the environment.
@@ -24,7 +37,7 @@ fn camera_vertex_emits(slot: u32, i: u32) -> bool {
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
-fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
+fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
     let slot = id.x;
     let count = push.count;
     // Threads past the tile take part in the subgroups' reserves with nothing to append.
@@ -54,20 +67,21 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>) {
     let first = max(s_lo, 2u);
     let last = min(s_hi, k - 1u);
     let m = select(0u, last + 1u - first, any && first <= last);
-    let e0 = reserve_strategies(k, 0u, u32(s0));
-    let e1 = reserve_strategies(k, 1u, u32(t1));
-    let e2 = reserve_strategies(k, 2u, u32(s1));
-    let e3 = reserve_strategies(k, 3u, m);
+    let back = group.x >= groups.x / 2u;
+    let e0 = reserve_strategies(k, 0u, u32(s0), back);
+    let e1 = reserve_strategies(k, 1u, u32(t1), back);
+    let e2 = reserve_strategies(k, 2u, u32(s1), back);
+    let e3 = reserve_strategies(k, 3u, m, back);
     if s0 {
-        strategy_queue[e0] = strategy_entry(slot, 0u);
+        put_strategy(e0, 0u, slot, 0u);
     }
     if t1 {
-        strategy_queue[e1] = strategy_entry(slot, k);
+        put_strategy(e1, 0u, slot, k);
     }
     if s1 {
-        strategy_queue[e2] = strategy_entry(slot, 1u);
+        put_strategy(e2, 0u, slot, 1u);
     }
     for (var j = 0u; j < m; j++) {
-        strategy_queue[e3 + j] = strategy_entry(slot, first + j);
+        put_strategy(e3, j, slot, first + j);
     }
 }

@@ -6,13 +6,8 @@
 override WORKGROUP_SIZE: u32 = 64u;
 
 fn set_dispatch(counter: u32, entry: u32) {
-    // Ray and shadow-ray queues have two ends (shared/queue.wgsl); bdpt's strategy queues one.
-    var n: u32;
-    if counter < INVALID_COUNTER {
-        n = queue_length(counter);
-    } else {
-        n = atomicLoad(&counters[COUNTER_STRIDE * counter]);
-    }
+    // Every queue has two ends (shared/queue.wgsl).
+    let n = queue_length(counter);
     dispatch_args[3u * entry] = (n + WORKGROUP_SIZE - 1u) / WORKGROUP_SIZE;
     dispatch_args[3u * entry + 1u] = 1u;
     dispatch_args[3u * entry + 2u] = 1u;

@@ -33,6 +33,23 @@ fn vdelta_at(i: u32) -> bool {
     return (bitcast<u32>(bdpt_vertex_row(i, BDPT_VERTEX_BETA).w) & VERTEX_DELTA) != 0u;
 }
 
+// The strategy queues of paths of k segments, one per kind (shared/strategy.wgsl), each with
+// two ends (shared/queue.wgsl): counter `strategy_counter` and its tail; entries from
+// `strategy_queue_base` on, `strategy_queue_capacity` of them (push.count, the tile's paths,
+// for kinds 0-2, of which a path has one each at most; the rest of the buffer, (max_depth - 2)
+// × push.count, for kind 3's up to k - 2 per path).
+fn strategy_counter(k: u32, kind: u32) -> u32 {
+    return STRATEGY_COUNTERS + STRATEGY_KINDS * (k - 1u) + kind;
+}
+
+fn strategy_queue_base(kind: u32) -> u32 {
+    return min(kind, STRATEGY_KINDS - 1u) * push.count;
+}
+
+fn strategy_queue_capacity(kind: u32) -> u32 {
+    return select(push.count, (max(params.max_depth, 3u) - 2u) * push.count, kind == STRATEGY_KINDS - 1u);
+}
+
 // Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring
 // slots are neighbours, so the threads of a workgroup, which read the same vertex of consecutive
 // paths, read consecutive memory.

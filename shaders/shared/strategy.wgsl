@@ -17,15 +17,16 @@ override WORKGROUP_SIZE: u32 = 64u;
 // The entries of the queue of strategy kind `kind` (0: s = 0; 1: t = 1; 2: s = 1, t ≥ 2; 3: s,
 // t ≥ 2) that invocation `invocation` of workgroup `group` of `groups` claims.
 fn connect_strategies(invocation: u32, group: u32, groups: u32, kind: u32) {
-    let n = atomicLoad(&counters[COUNTER_STRIDE * (STRATEGY_COUNTERS + STRATEGY_KINDS * push.b + kind)]);
-    let split = n / 2u;
+    let c = strategy_counter(push.b + 1u, kind);
+    let n = queue_length(c);
+    let split = queue_split(c);
     for (var round = 0u; ; round++) {
         let items = claim_items(invocation, round, group, groups, claim_counter(CLAIM_STRATEGIES + kind, push.b), split, n);
         if items.first >= items.end {
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            connect_entry(i, kind, group, groups);
+            connect_entry(queue_entry(c, i, strategy_queue_capacity(kind)), kind, group, groups);
         }
     }
 }
@@ -36,7 +37,7 @@ fn connect_entry(i: u32, kind: u32, group: u32, groups: u32) {
     let count = push.count;
     let k = push.b + 1u;
     // bdpt_enqueue's entry: slot | s << 24.
-    let entry = strategy_queue[min(kind, STRATEGY_KINDS - 1u) * count + i];
+    let entry = strategy_queue[strategy_queue_base(kind) + i];
     let slot = entry & ((1u << STRATEGY_SLOT_BITS) - 1u);
     let s = entry >> STRATEGY_SLOT_BITS;
     let t = k + 1u - s;

@@ -17,13 +17,13 @@ pub const SHADOW_COUNTERS: u32 = MAX_BOUNCES;
 pub const INVALID_COUNTER: u32 = 2 * MAX_BOUNCES;
 /// bdpt: the sizes of the four strategy queues (one per kind) of each path length.
 pub const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
-/// The back ends' counts of the ray and shadow-ray queues (shared/queue.wgsl), in the order of
-/// their fronts'.
+/// The back ends' counts of the ray, shadow-ray and strategy queues (shared/queue.wgsl), in the
+/// order of their fronts': the tail of counter c < TAIL_COUNTERS is TAIL_COUNTERS + c.
 pub const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
 /// The items claimed so far by each queue stage and bounce, two counters each (the halves of
 /// shared/queue_cpu.wgsl): extend, shade, connect, then bdpt_connect's kinds (shared/queue.wgsl's
 /// CLAIM_* stages).
-pub const CLAIM_COUNTERS: u32 = TAIL_COUNTERS + INVALID_COUNTER;
+pub const CLAIM_COUNTERS: u32 = 2 * TAIL_COUNTERS;
 pub const CLAIM_STAGES: u32 = 3 + STRATEGY_KINDS;
 /// Totals only: film adds that saturated the fixed-point range (shared/film.wgsl).
 pub const SATURATED_COUNTER: u32 = CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES;
