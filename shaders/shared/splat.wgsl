@@ -16,8 +16,7 @@ fn push_connection(k: u32, origin: vec3<f32>, dir: vec3<f32>, t_max: f32, value:
 // not pull one line back and forth (the host adds the copies, wavefront::run).
 fn splat_strategy(pixel: u32, value: vec3<f32>, strategy: u32, copy: u32) {
     if splat(pixel, value) {
-        let n = params.max_depth * (params.max_depth + 3u) / 2u;
-        atomicAdd(&strategy_counts[copy * ((n + 15u) & ~15u) + strategy], 1u);
+        atomicAdd(&strategy_counts[copy * params.bdpt.x + strategy], 1u);
     }
 }
 

@@ -42,17 +42,8 @@ impl Table {
     /// through a staging buffer: a `texture_storage_2d`, at most maxImageDimension2D image rows.
     pub fn upload<T: bytemuck::Pod>(gpu: &Gpu, name: &str, data: &[T]) -> Result<Table> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
-        let rows = bytes.len().div_ceil(16) as u64;
-        let height = image_height(name, rows, gpu.limits.max_image_dimension2_d)?;
-        let table = Table::create(
-            gpu,
-            name,
-            rows,
-            height as u32,
-            1,
-            vk::ImageViewType::TYPE_2D,
-        )?;
-        table.fill_layer(gpu, name, 0, height as u32, bytes)?;
+        let (table, height) = Table::create_2d(gpu, name, bytes.len().div_ceil(16) as u64)?;
+        table.fill_layer(gpu, name, 0, height, bytes)?;
         Ok(table)
     }
 
@@ -91,17 +82,17 @@ impl Table {
     /// many times (bdpt's subpath vertices), where a storage buffer's load is a masked gather
     /// per component on lavapipe and a table's row one fetch.
     pub fn storage(gpu: &Gpu, name: &str, rows: u64) -> Result<Table> {
-        let height = image_height(name, rows, gpu.limits.max_image_dimension2_d)?;
-        let table = Table::create(
-            gpu,
-            name,
-            rows,
-            height as u32,
-            1,
-            vk::ImageViewType::TYPE_2D,
-        )?;
+        let (table, _) = Table::create_2d(gpu, name, rows)?;
         gpu.make_general(table.image, &format!("layout of '{name}'"))?;
         Ok(table)
+    }
+
+    /// A one-layer table of `rows` rows (`create`) and its image rows, at most
+    /// maxImageDimension2D.
+    fn create_2d(gpu: &Gpu, name: &str, rows: u64) -> Result<(Table, u32)> {
+        let height = image_height(name, rows, gpu.limits.max_image_dimension2_d)? as u32;
+        let table = Table::create(gpu, name, rows, height, 1, vk::ImageViewType::TYPE_2D)?;
+        Ok((table, height))
     }
 
     /// An image of `layers` layers of WIDTH × `height` rgba32uint texels, in device memory where

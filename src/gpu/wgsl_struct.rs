@@ -1,6 +1,7 @@
 //! Structs shared with WGSL, defined once in Rust: `gpu_struct!` declares the `#[repr(C)]` struct
 //! and records each field's name, WGSL type, byte offset and doc comment, from which the WGSL
-//! declaration and the loaders of table rows (src/gpu/table.rs) are generated. The layout test
+//! declaration, the loaders of table rows (src/gpu/table.rs) and, for path state kept in a
+//! table, its storers are generated. The layout test
 //! (tests/gpu_shaders.rs) holds every field's offset against naga's layout of the generated WGSL.
 
 /// A Rust field type and the WGSL type with the same bytes.

@@ -59,7 +59,16 @@ gpu_struct! {
         /// x: punctual lights (entries `emitter_count`.. of the cdf, before the environment);
         /// yzw: unused.
         pub lights: [u32; 4],
+        /// x: words between the two copies of bdpt's strategy counts (`strategy_copy_words`);
+        /// yzw: unused.
+        pub bdpt: [u32; 4],
     }
+}
+
+/// Words between the two copies of bdpt's strategy counts (splat.wgsl's splat_strategy): the
+/// strategies of paths up to `max_depth` segments, rounded up to whole cache lines of 16 words.
+pub fn strategy_copy_words(max_depth: u32) -> u32 {
+    (crate::reference::bdpt::strategy_count(max_depth) as u32).next_multiple_of(16)
 }
 
 gpu_struct! {
@@ -616,6 +625,7 @@ impl SceneData {
             env_map: [0; 4],
             env_rotation: [1.0, 0.0, 0.0, 0.0],
             lights: [em.punctual.len() as u32, 0, 0, 0],
+            bdpt: [strategy_copy_words(max_depth), 0, 0, 0],
         };
         let (mut environment, mut environment_cdf) = (Vec::new(), Vec::new());
         let mut params = params;

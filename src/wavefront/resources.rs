@@ -146,12 +146,6 @@ fn connections_per_path(p: &Plan) -> u64 {
 fn bdpt_vertex_count(p: &Plan) -> u64 {
     2 * n(p) * (p.max_depth as u64 + 1)
 }
-/// Words between the two copies of bdpt's strategy counts (splat.wgsl's splat_strategy): the
-/// strategies, rounded up to whole cache lines of 16 words.
-pub fn strategy_copy_words(max_depth: u32) -> usize {
-    crate::reference::bdpt::strategy_count(max_depth).next_multiple_of(16)
-}
-
 /// `bytes` for bdpt, a placeholder of 16 bytes for the others.
 fn bdpt_only(p: &Plan, bytes: u64) -> u64 {
     if p.bdpt() {
@@ -353,7 +347,7 @@ const LIST: &[Entry] = &[
         true,
     ),
     host_buffer("strategy_counts", "bdpt strategy counts", ATOMIC, |p| {
-        bdpt_only(p, 2 * strategy_copy_words(p.max_depth) as u64 * 4)
+        bdpt_only(p, 2 * layout::strategy_copy_words(p.max_depth) as u64 * 4)
     }),
     // Per path length k: at most one strategy of each of kinds 0-2 and k - 2 of kind 3 per path.
     buffer(

@@ -172,10 +172,10 @@ pub fn batches(
     result
 }
 
-/// Adds both copies of bdpt's strategy counts (resources::strategy_copy_words) to `totals` and
+/// Adds both copies of bdpt's strategy counts (layout::strategy_copy_words) to `totals` and
 /// zeroes them.
 fn add_strategy_counts(totals: &mut [u64], buffer: &crate::gpu::Buffer, max_depth: u32) {
-    let stride = super::resources::strategy_copy_words(max_depth);
+    let stride = super::layout::strategy_copy_words(max_depth) as usize;
     let counts = buffer.read::<u32>(2 * stride);
     for (i, t) in totals.iter_mut().enumerate() {
         *t += counts[i] as u64 + counts[stride + i] as u64;
