@@ -67,7 +67,7 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup
     let first = max(s_lo, 2u);
     let last = min(s_hi, k - 1u);
     let m = select(0u, last + 1u - first, any && first <= last);
-    let back = group.x >= groups.x / 2u;
+    let back = second_half(group.x, groups.x);
     let e0 = reserve_strategies(k, 0u, u32(s0), back);
     let e1 = reserve_strategies(k, 1u, u32(t1), back);
     let e2 = reserve_strategies(k, 2u, u32(s1), back);

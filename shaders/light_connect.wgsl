@@ -17,7 +17,7 @@ fn light_connect(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
             break;
         }
         for (var i = items.first; i < items.end; i += items.step) {
-            light_connect_ray(SHADOW_COUNTERS + push.b, i, root, u32(group.x >= groups.x / 2u));
+            light_connect_ray(SHADOW_COUNTERS + push.b, i, root, u32(second_half(group.x, groups.x)));
         }
     }
 }

@@ -50,9 +50,15 @@ fn queue_entry(c: u32, i: u32, capacity: u32) -> u32 {
     return select(capacity - 1u - (i - front), i, i < front);
 }
 
+// Whether workgroup `group` of `groups` is in the second half of its dispatch: a lavapipe thread
+// each, with the back ends of the queues and the second copy of per-thread counts.
+fn second_half(group: u32, groups: u32) -> bool {
+    return group >= groups / 2u;
+}
+
 // Reserves an entry of queue `c` for an item of workgroup `group` of `groups`.
 fn queue_append(c: u32, capacity: u32, group: u32, groups: u32) -> u32 {
-    if group < groups / 2u {
+    if !second_half(group, groups) {
         return reserve(COUNTER_STRIDE * c);
     }
     return capacity - 1u - reserve(COUNTER_STRIDE * (TAIL_COUNTERS + c));

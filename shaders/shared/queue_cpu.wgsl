@@ -46,7 +46,7 @@ const CLAIM_CHUNK: u32 = 64u;
 fn claim_items(invocation: u32, round: u32, group: u32, groups: u32, counter: u32, split: u32, n: u32) -> Items {
     let rank = subgroupExclusiveAdd(1u);
     let width = subgroupAdd(1u);
-    let second = group >= groups / 2u;
+    let second = second_half(group, groups);
     for (var other = 0u; other < 2u; other++) {
         let upper = second != (other == 1u);
         let first = select(0u, split, upper);

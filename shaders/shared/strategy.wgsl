@@ -50,7 +50,7 @@ fn connect_entry(i: u32, kind: u32, group: u32, groups: u32) {
     // strategy_index(s, t) = (k - 1)(k + 2) / 2 + s.
     let strategy = (k - 1u) * (k + 2u) / 2u + s;
     if c.origin.w == 0.0 {
-        splat_strategy(c.pixel, value, strategy, u32(group >= groups / 2u));
+        splat_strategy(c.pixel, value, strategy, u32(second_half(group, groups)));
     } else {
         push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, value, c.pixel, strategy, group, groups);
     }
