@@ -125,7 +125,7 @@ struct RenderArgs {
     /// our BVH on CPU devices (lavapipe's ray queries are slower).
     #[arg(long, value_enum, default_value = "auto")]
     traversal: wavefront::Traversal,
-    /// GPU light tracing: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
+    /// GPU films: splat accumulation (fixed: exact and deterministic; float: f32 CAS).
     #[arg(long, value_enum, default_value = "fixed")]
     splat: wavefront::Splat,
     /// How lavapipe's LLVM compiles the kernels (the same image either way; other drivers

@@ -71,6 +71,7 @@ fn same_seed_splats_what_the_cpu_splats() {
 /// A film larger than one storage buffer (4K UHD on lavapipe) is split over two; here the split
 /// is forced at a small size (an odd pixel count, mid-row): every integrator, on both schedules
 /// that splat or accumulate differently, gives the sums of the one-buffer film, bit for bit.
+/// `--splat float` gives the fixed-point film's image up to rounding, whole or split.
 #[test]
 fn a_split_film_has_the_sums_of_one_buffer() {
     use pathwave::wavefront::{GpuOptions, Schedule, Splat};
@@ -84,6 +85,7 @@ fn a_split_film_has_the_sums_of_one_buffer() {
             _ => &[Schedule::Wavefront, Schedule::Megakernel],
         };
         for &schedule in schedules {
+            let mut fixed = None;
             for splat in [Splat::Fixed, Splat::Float] {
                 let s = RenderSettings {
                     integrator,
@@ -108,14 +110,21 @@ fn a_split_film_has_the_sums_of_one_buffer() {
                         whole == split,
                         "{integrator:?} {schedule:?}: the split film's sums differ"
                     );
+                    fixed = Some(whole.to_film(4));
                 } else {
-                    // f32 adds in another order: the same up to rounding, on both sides.
+                    // f32 adds in another order: the same up to rounding, on both sides, and
+                    // the fixed-point film's image.
                     let (a, b) = (whole.to_film(4), split.to_film(4));
-                    let within = stats::fraction_within(&a, &b, 1e-4);
-                    assert!(
-                        within > 0.99 && total(&b) > 0.0,
-                        "{integrator:?} {schedule:?} float splats: {within}"
-                    );
+                    let exact = fixed.as_ref().expect("the fixed-point film first");
+                    for (f, what) in [(&a, "whole"), (&b, "split")] {
+                        let within = stats::fraction_within(f, exact, 1e-4);
+                        assert!(
+                            within > 0.99 && total(f) > 0.0,
+                            "{integrator:?} {schedule:?} float splats, {what}: {:.1}% of pixels \
+                             within 1e-4 of the fixed-point film",
+                            within * 100.0
+                        );
+                    }
                 }
             }
         }

@@ -94,11 +94,12 @@ fn specs(plan: &Plan) -> Vec<Spec> {
         }
     }
     if plan.schedule == Schedule::Megakernel {
-        out.push(if plan.light() {
-            spec(Slot::Megakernel, "light_megakernel", &[wg, splat_float])
+        let megakernel = if plan.light() {
+            "light_megakernel"
         } else {
-            spec(Slot::Megakernel, "megakernel", &[wg])
-        });
+            "megakernel"
+        };
+        out.push(spec(Slot::Megakernel, megakernel, &[wg, splat_float]));
     }
     if plan.schedule == Schedule::Staged {
         out.push(spec(Slot::Extend, "extend", &[wg]));
@@ -115,7 +116,8 @@ fn specs(plan: &Plan) -> Vec<Spec> {
     if plan.bdpt() {
         out.push(spec(Slot::Enqueue, "bdpt_enqueue", &[wg]));
     }
-    out.push(spec(Slot::Accumulate, "accumulate", &[wg]));
+    // Path tracing's accumulate splats its paths' radiance (and so does its megakernel).
+    out.push(spec(Slot::Accumulate, "accumulate", &[wg, splat_float]));
     if plan.claim_groups.is_none() {
         out.push(spec(Slot::DispatchSetup, "dispatch_setup", &[wg]));
     }
