@@ -11,7 +11,11 @@
 //! - the same order with the rays moved into it (slots in sorted order: what sorting the path
 //!   state with the rays would give, before the cost of moving it).
 //!
-//! It prints nanoseconds per ray, rounds alternated.
+//! It prints nanoseconds per ray, rounds alternated, and for the first two orders how evenly the
+//! SIMD lanes' traversals end: the mean iterations of closest_hit's loop per ray, and the mean
+//! over groups of one subgroup's width of consecutive queue items (lavapipe's lanes of one SIMD
+//! vector, which loop until the last of them is done) of their most, with the ratio of the two
+//! (the lanes' efficiency). The counts come from the device (bvh_order with COUNT_ITERATIONS).
 
 mod common;
 
@@ -19,7 +23,7 @@ use glam::Vec3;
 use pathwave::bvh::{Bvh, Ray};
 use pathwave::gpu::Gpu;
 use pathwave::scene::{Bounds, Scene};
-use pathwave::wavefront::bvh_check::time_closest_hits;
+use pathwave::wavefront::bvh_check::OrderedRays;
 
 const PATHS: usize = 65_536;
 const BOUNCES: usize = 6;
@@ -81,6 +85,19 @@ fn bounce_rays(scene: &Scene, bvh: &Bvh) -> Vec<Vec<(usize, Vec3, Vec3)>> {
     out
 }
 
+/// The mean of `counts`, and the mean over the lanes of groups of `width` consecutive items of
+/// each group's largest (what a SIMD vector of `width` lanes runs for).
+fn lane_efficiency(counts: &[u32], width: u32) -> (f64, f64) {
+    let n = counts.len().max(1) as f64;
+    let mean = counts.iter().map(|&c| c as f64).sum::<f64>() / n;
+    let lanes = counts
+        .chunks(width as usize)
+        .map(|g| *g.iter().max().unwrap() as f64 * width as f64)
+        .sum::<f64>()
+        / n;
+    (mean, lanes.max(1e-9))
+}
+
 /// Direction octant, then the Morton code of the origin's cell (3 bits per axis) in bounds `b`.
 fn sort_key(b: &Bounds, o: Vec3, d: Vec3) -> u32 {
     let q = ((o - b.min) / b.extent().max(Vec3::splat(1e-9))).clamp(Vec3::ZERO, Vec3::splat(0.999));
@@ -135,10 +152,27 @@ fn main() {
             let moved_o: Vec<[f32; 4]> = sorted.iter().map(|&p| origins[p as usize]).collect();
             let moved_d: Vec<[f32; 4]> = sorted.iter().map(|&p| dirs[p as usize]).collect();
             let identity: Vec<u32> = (0..sorted.len() as u32).collect();
-            let ns = |o: &[[f32; 4]], d: &[[f32; 4]], q: &[u32]| {
-                time_closest_hits(&gpu, &scene, &bvh, o, d, q, 20).expect("trace") / q.len() as f64
-                    * 1e9
+            let ns = |origins: &[[f32; 4]], dirs: &[[f32; 4]], queue: &[u32]| {
+                let rays = OrderedRays {
+                    origins,
+                    dirs,
+                    queue,
+                };
+                rays.time(&gpu, &scene, &bvh, 20).expect("trace") / queue.len() as f64 * 1e9
             };
+            for (order, queue) in [("path order", &path_order), ("sorted queue", &sorted)] {
+                let rays = OrderedRays {
+                    origins: &origins,
+                    dirs: &dirs,
+                    queue,
+                };
+                let counts = rays.iterations(&gpu, &scene, &bvh).expect("count");
+                let (mean, lanes) = lane_efficiency(&counts, gpu.info.subgroup_size.max(1));
+                println!(
+                    "{name}, bounce {b}, {order}: {mean:.1} iterations per ray, {lanes:.1} per lane of a subgroup (efficiency {:.2})",
+                    mean / lanes
+                );
+            }
             let mut line = format!(
                 "{name}, bounce {b} ({} rays), ns per ray, path order / sorted queue / sorted and moved:",
                 rays.len()

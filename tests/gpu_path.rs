@@ -456,6 +456,47 @@ fn the_gpu_wide_bvh_finds_the_cpu_bvh_hits() {
 }
 
 #[test]
+fn the_traversal_counts_its_iterations() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // For the ray_order bench's lane efficiency (bvh_order with COUNT_ITERATIONS): rays from
+    // inside the closed Cornell box iterate at least once and at most once per wide node and
+    // leaf; a ray from outside pointing away from the box's bounds never enters the root's
+    // children; and the counts follow the queue's order.
+    let scene = load("scenes/cornell.gltf", 8, 8);
+    let bvh = render::build_bvh(&scene);
+    let (wide, _) = pathwave::wavefront::layout::wide_bvh(&bvh).unwrap();
+    let c = scene.bounds().center();
+    let mut origins = vec![[c.x, c.y, c.z, 0.0]; 64];
+    let mut dirs: Vec<[f32; 4]> = (0..64)
+        .map(|i| {
+            let a = i as f32 * 0.7;
+            let d = glam::Vec3::new(a.cos(), (i as f32 * 0.3).sin(), a.sin()).normalize();
+            [d.x, d.y, d.z, 0.0]
+        })
+        .collect();
+    let far = c + scene.bounds().extent() * 4.0;
+    origins[63] = [far.x, far.y, far.z, 0.0];
+    dirs[63] = [1.0, 1.0, 1.0, 0.0];
+    let queue: Vec<u32> = (0..64).rev().collect();
+    let rays = pathwave::wavefront::bvh_check::OrderedRays {
+        origins: &origins,
+        dirs: &dirs,
+        queue: &queue,
+    };
+    let counts = rays.iterations(&gpu, &scene, &bvh).expect("GPU rays");
+    assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
+    let most = (wide.len() + bvh.nodes.iter().filter(|n| n.is_leaf()).count()) as u32;
+    assert_eq!(
+        counts[0], 0,
+        "the ray that misses the box (slot 63, first in the queue)"
+    );
+    for (k, &n) in counts.iter().enumerate().skip(1) {
+        assert!((1..=most).contains(&n), "slot {}: {n} iterations", queue[k]);
+    }
+}
+
+#[test]
 fn ray_queries_find_the_cpu_bvh_hits() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };

@@ -27,6 +27,11 @@ fn every_stage_composes_validates_and_compiles() {
                 let fused = [("WORKGROUP_SIZE", 64.0), ("EXTEND", 1.0)];
                 shader::compile(stage, &src, TARGET, &fused).unwrap_or_else(|e| panic!("{e}"));
             }
+            // bvh_order counts the traversal's iterations for the ray_order bench.
+            if *stage == "bvh_order" {
+                let counting = [("WORKGROUP_SIZE", 64.0), ("COUNT_ITERATIONS", 1.0)];
+                shader::compile(stage, &src, TARGET, &counting).unwrap_or_else(|e| panic!("{e}"));
+            }
             if !cpu_queues && !ray_query {
                 std::fs::write(out.join(format!("{stage}.wgsl")), &src.text).unwrap();
                 std::fs::write(out.join(format!("{stage}.spv")), bytemuck::cast_slice(&spv))

@@ -5,6 +5,13 @@
 // pass (cut-out and blended surfaces, shared/surface.wgsl).
 #import surface
 
+// Iterations of closest_hit's loop (traverse_bvh; the device's ray queries count none) since the
+// caller zeroed it, counted only where COUNT_ITERATIONS is set: bvh_order, for the bench that
+// measures how evenly the SIMD lanes' traversals end (benches/ray_order.rs). Every other kernel
+// compiles the count away.
+override COUNT_ITERATIONS: bool = false;
+var<private> traversal_iterations: u32;
+
 fn infinity() -> f32 {
     return bitcast<f32>(0x7f800000u);
 }

@@ -199,6 +199,9 @@ fn closest_hit(root: WideNode, origin: vec3<f32>, dir: vec3<f32>, t_max_in: f32)
     var current = 0u;
     var visiting = descend(child_entries(root, origin, inv_dir, best.t), root.children, &current, &stack, &entry, &sp);
     while visiting {
+        if COUNT_ITERATIONS {
+            traversal_iterations += 1u;
+        }
         if is_leaf(current) {
             let first = leaf_first(current);
             for (var i = first; i < first + leaf_count(current); i++) {

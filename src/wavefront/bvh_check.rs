@@ -41,7 +41,8 @@ impl Check {
         slots: u32,
         seed: u32,
         traversal: Traversal,
-        stage: &'static str,
+        // The stage and its override constants (beside WORKGROUP_SIZE).
+        (stage, constants): (&'static str, &[(&'static str, f64)]),
     ) -> Result<Check> {
         let settings = RenderSettings {
             integrator: Integrator::Path,
@@ -77,7 +78,10 @@ impl Check {
         let features = SceneFeatures::of(scene);
         let pre = prelude(wide_depth, features, false, None, plan.ray_query);
         let wg = ("WORKGROUP_SIZE", plan.workgroup_size as f64);
-        let kernel = Kernel::new(gpu, &res.table, &pre, stage, &[wg])?;
+        let constants: Vec<_> = std::iter::once(wg)
+            .chain(constants.iter().copied())
+            .collect();
+        let kernel = Kernel::new(gpu, &res.table, &pre, stage, &constants)?;
         Ok(Check {
             res,
             kernel,
@@ -114,7 +118,7 @@ pub fn trace_random_rays(
     seed: u32,
     traversal: Traversal,
 ) -> Result<Vec<TracedRay>> {
-    let check = Check::new(gpu, scene, bvh, count, seed, traversal, "bvh_test")?;
+    let check = Check::new(gpu, scene, bvh, count, seed, traversal, ("bvh_test", &[]))?;
     check.run(gpu, count, 1, "tracing the test rays")?;
     let res = &check.res;
     let n = count as usize;
@@ -137,36 +141,76 @@ pub fn trace_random_rays(
         .collect())
 }
 
-/// Seconds per pass of closest-hit traversal (our BVH) over the rays in slots `queue` (in that
-/// order) of `origins` and `dirs`, after one pass that compiles; `passes` passes in one
-/// submission.
-pub fn time_closest_hits(
-    gpu: &Gpu,
-    scene: &Scene,
-    bvh: &Bvh,
-    origins: &[[f32; 4]],
-    dirs: &[[f32; 4]],
-    queue: &[u32],
-    passes: u32,
-) -> Result<f64> {
-    let slots = origins.len() as u32;
-    let check = Check::new(gpu, scene, bvh, slots, 0, Traversal::Bvh, "bvh_order")?;
-    let fill = |name: &str, bytes: &[u8]| -> Result<()> {
-        let staging = Buffer::new(gpu, "ray staging", bytes.len() as u64, true)?;
-        staging.write(bytes);
-        gpu.copy(
-            &staging,
-            check.res.buffer(name),
-            bytes.len() as u64,
-            "ray upload",
-        )
-    };
-    fill("ray_origin", bytemuck::cast_slice(origins))?;
-    fill("ray_dir", bytemuck::cast_slice(dirs))?;
-    fill("ray_queue", bytemuck::cast_slice(queue))?;
-    let count = queue.len() as u32;
-    check.run(gpu, count, 1, "tracing the ordered rays")?;
-    let t = std::time::Instant::now();
-    check.run(gpu, count, passes, "tracing the ordered rays")?;
-    Ok(t.elapsed().as_secs_f64() / passes.max(1) as f64)
+/// Rays to trace in a given order: slots `queue` (in that order) of `origins` and `dirs`.
+pub struct OrderedRays<'a> {
+    pub origins: &'a [[f32; 4]],
+    pub dirs: &'a [[f32; 4]],
+    pub queue: &'a [u32],
+}
+
+impl OrderedRays<'_> {
+    /// bvh_order over these rays (our BVH), with `constants`, the rays uploaded.
+    fn check(
+        &self,
+        gpu: &Gpu,
+        scene: &Scene,
+        bvh: &Bvh,
+        constants: &[(&'static str, f64)],
+    ) -> Result<Check> {
+        let slots = self.origins.len() as u32;
+        let check = Check::new(
+            gpu,
+            scene,
+            bvh,
+            slots,
+            0,
+            Traversal::Bvh,
+            ("bvh_order", constants),
+        )?;
+        let fill = |name: &str, bytes: &[u8]| -> Result<()> {
+            let staging = Buffer::new(gpu, "ray staging", bytes.len() as u64, true)?;
+            staging.write(bytes);
+            gpu.copy(
+                &staging,
+                check.res.buffer(name),
+                bytes.len() as u64,
+                "ray upload",
+            )
+        };
+        fill("ray_origin", bytemuck::cast_slice(self.origins))?;
+        fill("ray_dir", bytemuck::cast_slice(self.dirs))?;
+        fill("ray_queue", bytemuck::cast_slice(self.queue))?;
+        Ok(check)
+    }
+
+    /// Seconds per pass of closest-hit traversal over the rays, after one pass that compiles;
+    /// `passes` passes in one submission.
+    pub fn time(&self, gpu: &Gpu, scene: &Scene, bvh: &Bvh, passes: u32) -> Result<f64> {
+        let check = self.check(gpu, scene, bvh, &[])?;
+        let count = self.queue.len() as u32;
+        check.run(gpu, count, 1, "tracing the ordered rays")?;
+        let t = std::time::Instant::now();
+        check.run(gpu, count, passes, "tracing the ordered rays")?;
+        Ok(t.elapsed().as_secs_f64() / passes.max(1) as f64)
+    }
+
+    /// How many iterations closest_hit's loop took for each ray, in the queue's order.
+    pub fn iterations(&self, gpu: &Gpu, scene: &Scene, bvh: &Bvh) -> Result<Vec<u32>> {
+        let check = self.check(gpu, scene, bvh, &[("COUNT_ITERATIONS", 1.0)])?;
+        check.run(
+            gpu,
+            self.queue.len() as u32,
+            1,
+            "counting traversal iterations",
+        )?;
+        let counts: Vec<[f32; 4]> = check
+            .res
+            .buffer("shadow_value")
+            .download(gpu, self.origins.len())?;
+        Ok(self
+            .queue
+            .iter()
+            .map(|&s| counts[s as usize][0] as u32)
+            .collect())
+    }
 }
