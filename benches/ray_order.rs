@@ -16,6 +16,9 @@
 //! over groups of one subgroup's width of consecutive queue items (lavapipe's lanes of one SIMD
 //! vector, which loop until the last of them is done) of their most, with the ratio of the two
 //! (the lanes' efficiency). The counts come from the device (bvh_order with COUNT_ITERATIONS).
+//! Beside them, the same figure with each claim's items (a subgroup's 8 rounds of consecutive
+//! items) sorted by their own counts: what the best reordering within a claim could give, which
+//! no order known before tracing reaches.
 
 mod common;
 
@@ -29,6 +32,9 @@ const PATHS: usize = 65_536;
 const BOUNCES: usize = 6;
 const TIMED: [usize; 2] = [1, 3];
 const ROUNDS: usize = 3;
+/// Rounds of one subgroup's width in a claim (shared/queue_cpu.wgsl's CLAIM_CHUNK = 64 items
+/// on lavapipe's 8 lanes).
+const CLAIM_ROUNDS: usize = 8;
 
 /// A small generator (a 64-bit LCG): the bench needs no particular stream.
 struct Lcg(u64);
@@ -167,10 +173,18 @@ fn main() {
                     queue,
                 };
                 let counts = rays.iterations(&gpu, &scene, &bvh).expect("count");
-                let (mean, lanes) = lane_efficiency(&counts, gpu.info.subgroup_size.max(1));
+                let width = gpu.info.subgroup_size.max(1);
+                let (mean, lanes) = lane_efficiency(&counts, width);
+                // The bound on reordering within a claim: its items sorted by their own counts.
+                let mut by_count = counts.clone();
+                for claim in by_count.chunks_mut(CLAIM_ROUNDS * width as usize) {
+                    claim.sort_unstable_by(|a, b| b.cmp(a));
+                }
+                let (_, bound) = lane_efficiency(&by_count, width);
                 println!(
-                    "{name}, bounce {b}, {order}: {mean:.1} iterations per ray, {lanes:.1} per lane of a subgroup (efficiency {:.2})",
-                    mean / lanes
+                    "{name}, bounce {b}, {order}: {mean:.1} iterations per ray, {lanes:.1} per lane of a subgroup (efficiency {:.2}); sorted by count within each claim: {bound:.1} ({:.2})",
+                    mean / lanes,
+                    mean / bound
                 );
             }
             let mut line = format!(
