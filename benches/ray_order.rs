@@ -17,8 +17,9 @@
 //! vector, which loop until the last of them is done) of their most, with the ratio of the two
 //! (the lanes' efficiency). The counts come from the device (bvh_order with COUNT_ITERATIONS).
 //! Beside them, the same figure with each claim's items (a subgroup's 8 rounds of consecutive
-//! items) sorted by their own counts: what the best reordering within a claim could give, which
-//! no order known before tracing reaches.
+//! items) sorted by their own counts: the most that reordering or refilling lanes within a claim
+//! could give (the orders known before tracing that were tried reach much less of it:
+//! BENCHMARKS.md).
 
 mod common;
 
