@@ -28,14 +28,12 @@ use pathwave::bvh::{Bvh, Ray};
 use pathwave::gpu::Gpu;
 use pathwave::scene::{Bounds, Scene};
 use pathwave::wavefront::bvh_check::OrderedRays;
+use pathwave::wavefront::prelude::CLAIM_CHUNK;
 
 const PATHS: usize = 65_536;
 const BOUNCES: usize = 6;
 const TIMED: [usize; 2] = [1, 3];
 const ROUNDS: usize = 3;
-/// Rounds of one subgroup's width in a claim (shared/queue_cpu.wgsl's CLAIM_CHUNK = 64 items
-/// on lavapipe's 8 lanes).
-const CLAIM_ROUNDS: usize = 8;
 
 /// A small generator (a 64-bit LCG): the bench needs no particular stream.
 struct Lcg(u64);
@@ -178,7 +176,7 @@ fn main() {
                 let (mean, lanes) = lane_efficiency(&counts, width);
                 // The bound on reordering within a claim: its items sorted by their own counts.
                 let mut by_count = counts.clone();
-                for claim in by_count.chunks_mut(CLAIM_ROUNDS * width as usize) {
+                for claim in by_count.chunks_mut(CLAIM_CHUNK as usize) {
                     claim.sort_unstable_by(|a, b| b.cmp(a));
                 }
                 let (_, bound) = lane_efficiency(&by_count, width);

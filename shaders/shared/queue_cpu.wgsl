@@ -29,8 +29,7 @@ fn reserve_n(counter: u32, m: u32) -> u32 {
     return subgroupBroadcastFirst(base) + before;
 }
 
-// Items a subgroup claims at once: 8 iterations of an 8-wide subgroup.
-const CLAIM_CHUNK: u32 = 64u;
+// CLAIM_CHUNK (wavefront::prelude): the items a subgroup claims at once.
 
 // claim_items: the items of a queue stage of n items that an invocation of workgroup `group` of
 // `groups` takes in `round` (0, 1, ...); none once the queue is used up. A dispatch has one

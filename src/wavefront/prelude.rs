@@ -25,6 +25,9 @@ pub const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
 /// CLAIM_* stages).
 pub const CLAIM_COUNTERS: u32 = 2 * TAIL_COUNTERS;
 pub const CLAIM_STAGES: u32 = 3 + STRATEGY_KINDS;
+/// Items a subgroup of a claiming stage takes at once (shared/queue_cpu.wgsl): 8 rounds of
+/// lavapipe's 8 lanes.
+pub const CLAIM_CHUNK: u32 = 64;
 /// Totals only: film adds that saturated the fixed-point range (shared/film.wgsl).
 pub const SATURATED_COUNTER: u32 = CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES;
 pub const COUNTERS: usize = SATURATED_COUNTER as usize + 1;
@@ -158,7 +161,7 @@ pub fn prelude(
     format!(
         "{}{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
          const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\nconst SATURATED_COUNTER: u32 = {SATURATED_COUNTER}u;\n\
-         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
+         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst CLAIM_CHUNK: u32 = {CLAIM_CHUNK}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
          const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
          const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
          const SCENE_HAS_GLOSSY: bool = {};\nconst SCENE_HAS_TRANSMISSION: bool = {};\nconst SCENE_HAS_EMISSIVE_TEXTURES: bool = {};\nconst SCENE_HAS_NORMAL_MAPS: bool = {};\n\
