@@ -167,7 +167,7 @@ fn plot(rows: &[Row], path: &Path) -> Result<(), String> {
     let rows: Vec<&Row> = rows.iter().filter(|r| r.generated).collect();
     let (w, h) = (900u32, 520u32);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
-    pathwave::bench::register_font()?;
+    pathwave::plot::register_font()?;
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         let xs: Vec<f64> = rows.iter().map(|r| (r.triangles as f64).log10()).collect();

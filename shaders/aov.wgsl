@@ -46,9 +46,9 @@ fn aov(@builtin(global_invocation_id) id: vec3<u32>) {
             }
         }
         let depth = length(x.position - st.origin);
-        v = array<f32, 7>(albedo.x, albedo.y, albedo.z, n.x, n.y, n.z, depth);
+        v = array<f32, AOV_CHANNELS>(albedo.x, albedo.y, albedo.z, n.x, n.y, n.z, depth);
     }
-    for (var c = 0u; c < 7u; c++) {
-        aov_add(14u * pixel + 2u * c, v[c]);
+    for (var c = 0u; c < AOV_CHANNELS; c++) {
+        aov_add(2u * AOV_CHANNELS * pixel + 2u * c, v[c]);
     }
 }

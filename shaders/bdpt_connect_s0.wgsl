@@ -3,7 +3,7 @@
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn bdpt_connect_s0(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup_id) group: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
-    connect_strategies(id.x, group.x, groups.x, 0u);
+    connect_strategies(id.x, group.x, groups.x, STRATEGY_S0);
 }
 
 fn strategy_connection(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {

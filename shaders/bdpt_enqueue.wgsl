@@ -68,10 +68,10 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup
     let last = min(s_hi, k - 1u);
     let m = select(0u, last + 1u - first, any && first <= last);
     let back = second_half(group.x, groups.x);
-    let e0 = reserve_strategies(k, 0u, u32(s0), back);
-    let e1 = reserve_strategies(k, 1u, u32(t1), back);
-    let e2 = reserve_strategies(k, 2u, u32(s1), back);
-    let e3 = reserve_strategies(k, 3u, m, back);
+    let e0 = reserve_strategies(k, STRATEGY_S0, u32(s0), back);
+    let e1 = reserve_strategies(k, STRATEGY_T1, u32(t1), back);
+    let e2 = reserve_strategies(k, STRATEGY_S1, u32(s1), back);
+    let e3 = reserve_strategies(k, STRATEGY_ST, m, back);
     if s0 {
         put_strategy(e0, 0u, slot, 0u);
     }

@@ -210,9 +210,6 @@ fn summarise(
     }
 }
 
-/// The font the plot's labels use (DejaVu Sans; licence in assets/fonts).
-const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-
 /// Mitsuba 3's samples per second on `scene` (benches/mitsuba_render.py: `integrator` path or
 /// ptracer, the median of `repeat` warm renders), or why it did not run; for the benches, which
 /// time the peer beside us.
@@ -243,21 +240,16 @@ pub fn mitsuba_samples_per_second(
         .ok_or_else(|| "no samples_per_second".into())
 }
 
-/// Makes the built-in font plotters' "sans-serif" (for every plot and heatmap we draw).
-pub fn register_font() -> std::result::Result<(), String> {
-    plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
-        .map_err(|_| "the built-in font is unreadable".to_string())
-}
-
 /// A PNG of the report: each configuration's stage times stacked (left) and the paths alive at
 /// each bounce (right). Written under a temporary name, then renamed.
+#[cfg(feature = "cli")]
 pub fn plot(report: &BenchReport, path: &std::path::Path) -> Result<()> {
     use plotters::prelude::*;
     let fail = |e: String| crate::Error::Image {
         path: path.to_path_buf(),
         message: format!("cannot draw the plot: {e}"),
     };
-    register_font().map_err(fail)?;
+    crate::plot::register_font().map_err(fail)?;
     let (w, h) = (1280u32, 560u32);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     {

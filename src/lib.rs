@@ -17,11 +17,16 @@ pub mod error;
 pub mod film;
 pub mod fuzz;
 pub mod gpu;
+pub mod integrator;
+pub mod io;
+#[cfg(feature = "cli")]
+pub mod plot;
 pub mod progressive;
 pub mod reference;
 pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod wavefront;
+pub mod wgsl;
 
 pub use error::{Error, Result};

@@ -10,21 +10,13 @@ use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::time::Instant;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    /// Path tracing from the camera with next-event estimation and MIS.
-    Path,
-    /// Light tracing from the emitters, every vertex connected to the camera.
-    Light,
-    /// Bidirectional path tracing: every connection of a camera and a light subpath, with MIS.
-    Bdpt,
-}
+pub use crate::integrator::{Integrator, MaxDepth, UNBOUNDED};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// Vulkan when a device exists (and the integrator runs there), otherwise the CPU.
@@ -34,9 +26,6 @@ pub enum Backend {
     /// The wavefront on a Vulkan device (a GPU, or lavapipe on the CPU).
     Vulkan,
 }
-
-/// Unbounded `max_depth`.
-pub const UNBOUNDED: u32 = u32::MAX;
 
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {

@@ -8,16 +8,10 @@
 #import emitter
 #import camera
 
-const KIND_CAMERA: u32 = 0u;
-const KIND_SURFACE: u32 = 1u;
-// y0 on an area emitter (normal: the triangle's front).
-const KIND_EMITTER: u32 = 2u;
-// The environment at infinity (position: the unit direction towards it).
-const KIND_ENVIRONMENT: u32 = 3u;
-// y0 at a point or spot light (base.w: its index in `lights`): a delta in position.
-const KIND_POINT: u32 = 4u;
-// y0 at a directional light, at infinity (position: the unit direction towards it).
-const KIND_DIRECTIONAL: u32 = 5u;
+// Vertex kinds are the prelude's KIND_* (reference::bdpt::Kind::code): KIND_EMITTER is y0 on
+// an area emitter (normal: the triangle's front); KIND_ENVIRONMENT and KIND_DIRECTIONAL lie at
+// infinity (position: the unit direction towards them); KIND_POINT is y0 at a point or spot
+// light (base.w: its index in `lights`), a delta in position.
 
 // Row `r` (BDPT_VERTEX_*) of vertex i alone: on lavapipe every row read is a fetch.
 fn bdpt_vertex_row(i: u32, r: u32) -> vec4<f32> {
@@ -47,7 +41,7 @@ fn strategy_queue_base(kind: u32) -> u32 {
 }
 
 fn strategy_queue_capacity(kind: u32) -> u32 {
-    return select(push.count, (max(params.max_depth, 3u) - 2u) * push.count, kind == STRATEGY_KINDS - 1u);
+    return select(push.count, (max(params.max_depth, 3u) - 2u) * push.count, kind == STRATEGY_ST);
 }
 
 // Vertex i of subpath `side` (0 camera, 1 light) of tile slot `slot`. Vertex i of neighbouring

@@ -29,11 +29,11 @@ fn is_leaf(reference: u32) -> bool {
 }
 
 fn leaf_first(reference: u32) -> u32 {
-    return (reference & ~LEAF_BIT) >> 4u;
+    return (reference & ~LEAF_BIT) >> LEAF_COUNT_BITS;
 }
 
 fn leaf_count(reference: u32) -> u32 {
-    return reference & 15u;
+    return reference & LEAF_COUNT_MASK;
 }
 
 // Möller–Trumbore, both sides. Returns (t, b1, b2, 1) on a hit, w = 0 otherwise.

@@ -77,13 +77,13 @@ fn splat(pixel: u32, value: vec3<f32>) -> bool {
         return false;
     }
     if SPLAT_FLOAT {
-        splat_add_float(6u * pixel, value.x);
-        splat_add_float(6u * pixel + 1u, value.y);
-        splat_add_float(6u * pixel + 2u, value.z);
+        splat_add_float(FILM_PIXEL_WORDS * pixel, value.x);
+        splat_add_float(FILM_PIXEL_WORDS * pixel + 1u, value.y);
+        splat_add_float(FILM_PIXEL_WORDS * pixel + 2u, value.z);
     } else {
-        splat_add(6u * pixel, value.x);
-        splat_add(6u * pixel + 2u, value.y);
-        splat_add(6u * pixel + 4u, value.z);
+        splat_add(FILM_PIXEL_WORDS * pixel, value.x);
+        splat_add(FILM_PIXEL_WORDS * pixel + FILM_CHANNEL_WORDS, value.y);
+        splat_add(FILM_PIXEL_WORDS * pixel + 2u * FILM_CHANNEL_WORDS, value.z);
     }
     return true;
 }

@@ -3,6 +3,7 @@
 
 mod build;
 mod traverse;
+pub mod wide;
 
 pub use build::{build, build_median, MAX_LEAF};
 pub use traverse::{traverse_brute_force, Hit};
@@ -11,7 +12,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 
 /// The classic 32-byte binary node (the GPU traverses a 4-wide tree collapsed from these:
-/// `wavefront::layout::wide_bvh`).
+/// `wide::wide_bvh`).
 ///
 /// ```text
 /// offset  0: bounds min (3 × f32)
@@ -36,7 +37,7 @@ impl BvhNode {
     }
 }
 
-crate::gpu::wgsl_struct::gpu_struct! {
+crate::wgsl::structs::gpu_struct! {
     /// A triangle as the traversal wants it: a vertex and two edges, in BVH leaf order.
     "BvhTriangle" pub struct BvhTriangle {
         pub v0: [f32; 3],

@@ -118,7 +118,7 @@ pub fn write(
             rgb[o..o + 3].copy_from_slice(&color(v / top));
         }
     }
-    crate::bench::register_font().map_err(fail)?;
+    crate::plot::register_font().map_err(fail)?;
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         let text = ("sans-serif", 13).into_font().color(&BLACK);

@@ -1,6 +1,7 @@
 //! The film: box-filtered RGB pixels, written as linear float EXR or tone-mapped sRGB PNG, and
 //! the image statistics the tests and `pathwave diff` use.
 
+#[cfg(feature = "cli")]
 pub mod heatmap;
 pub mod part;
 pub mod stats;
@@ -9,9 +10,9 @@ pub mod tonemap;
 
 pub use tonemap::Tonemap;
 
+use crate::io;
 use crate::{Error, Result};
 use glam::Vec3;
-use std::io::Cursor;
 use std::path::Path;
 
 /// Linear RGB, row-major, row 0 at the top.
@@ -120,32 +121,8 @@ impl Film {
     }
 
     fn encode_exr_with(&self, path: &Path, batches: Option<u32>) -> Result<Vec<u8>> {
-        use exr::prelude::*;
-        let w = self.width as usize;
-        let mut image = Image::from_channels(
-            (w, self.height as usize),
-            SpecificChannels::rgb(|p: Vec2<usize>| {
-                let v = self.pixels[p.y() * w + p.x()];
-                (v.x, v.y, v.z)
-            }),
-        );
-        if let Some(n) = batches {
-            image.layer_data.attributes.other.insert(
-                Text::from(BATCHES_ATTRIBUTE),
-                exr::meta::attribute::AttributeValue::I32(n as i32),
-            );
-        }
-        let mut cursor = Cursor::new(Vec::new());
-        // Sequential writing keeps the chunk order, so the same image gives the same bytes.
-        image
-            .write()
-            .non_parallel()
-            .to_buffered(&mut cursor)
-            .map_err(|e| crate::Error::Image {
-                path: path.to_path_buf(),
-                message: format!("cannot encode EXR: {e}"),
-            })?;
-        Ok(cursor.into_inner())
+        let attribute = batches.map(|n| (BATCHES_ATTRIBUTE, n as i32));
+        io::image::encode_exr(path, self.width, self.height, &self.pixels, attribute)
     }
 
     fn encode_png(&self, path: &Path, exposure: f32, tonemap: Tonemap) -> Result<Vec<u8>> {
@@ -157,46 +134,17 @@ impl Film {
                 rgb.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
             }
         }
-        encode_rgb8_png(path, &rgb, self.width, self.height)
+        io::image::encode_rgb8_png(path, &rgb, self.width, self.height)
     }
 
     /// Reads the RGB channels of an EXR's first layer.
     pub fn load_exr(path: &Path) -> Result<Film> {
-        use exr::prelude::*;
-        let image = read_first_rgba_layer_from_file(
-            path,
-            |res, _| {
-                // Too large an image becomes an empty film, refused below.
-                if res.width() as u64 * res.height() as u64 > crate::scene::MAX_PIXELS {
-                    return Film::new(0, 0);
-                }
-                Film::new(res.width() as u32, res.height() as u32)
-            },
-            |film: &mut Film, p: Vec2<usize>, (r, g, b, _a): (f32, f32, f32, f32)| {
-                let w = film.width as usize;
-                if let Some(px) = film.pixels.get_mut(p.y() * w + p.x()) {
-                    *px = glam::Vec3::new(r, g, b);
-                }
-            },
-        )
-        .map_err(|e| match e {
-            exr::error::Error::Io(io) => crate::Error::io(path, io),
-            other => crate::Error::Image {
-                path: path.to_path_buf(),
-                message: format!("cannot read EXR: {other}"),
-            },
-        })?;
-        let film = image.layer_data.channel_data.pixels;
-        if film.pixels.is_empty() {
-            return Err(crate::Error::Image {
-                path: path.to_path_buf(),
-                message: format!(
-                    "the image has no pixels or more than {}",
-                    crate::scene::MAX_PIXELS
-                ),
-            });
-        }
-        Ok(film)
+        let image = io::image::read_exr(path)?;
+        Ok(Film {
+            width: image.width,
+            height: image.height,
+            pixels: image.pixels,
+        })
     }
 }
 
@@ -210,18 +158,8 @@ impl stats::Variance {
     /// `REF.json`, as Mitsuba references here are laid out), or else is unknown.
     pub fn load(path: &Path) -> Result<stats::Variance> {
         let film = Film::load_exr(path)?;
-        let mut batches = None;
-        if let Ok(meta) = exr::meta::MetaData::read_from_file(path, false) {
-            for h in &meta.headers {
-                if let Some(exr::meta::attribute::AttributeValue::I32(n)) = h
-                    .own_attributes
-                    .other
-                    .get(&exr::meta::attribute::Text::from(BATCHES_ATTRIBUTE))
-                {
-                    batches = u32::try_from(*n).ok();
-                }
-            }
-        }
+        let mut batches = io::image::exr_i32_attribute(path, BATCHES_ATTRIBUTE)
+            .and_then(|n| u32::try_from(n).ok());
         if batches.is_none() {
             let stem = path.file_stem().unwrap_or_default().to_string_lossy();
             if let Some(reference) = stem.strip_suffix("_var") {
@@ -256,64 +194,5 @@ pub fn linear_to_srgb(v: f32) -> f32 {
     }
 }
 
-/// Encodes 8-bit RGB rows as PNG and writes them atomically (the plots and heatmaps).
-pub fn write_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
-    write_atomically(path, &encode_rgb8_png(path, rgb, width, height)?)
-}
-
-/// 8-bit RGB rows as PNG bytes (`path` names the file in an error).
-fn encode_rgb8_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
-    let mut png = Cursor::new(Vec::new());
-    image::write_buffer_with_format(
-        &mut png,
-        rgb,
-        width,
-        height,
-        image::ExtendedColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .map_err(|e| Error::Image {
-        path: path.to_path_buf(),
-        message: format!("cannot encode PNG: {e}"),
-    })?;
-    Ok(png.into_inner())
-}
-
-/// Writes a file through `write` beside `path` under a temporary name, then renames it into
-/// place (large files stream to disk instead of waiting in memory).
-pub fn write_atomically_with(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<()>,
-) -> Result<()> {
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::Settings(format!("{}: not a file name", path.display())))?;
-    // The process and a count: threads of one process may write the same file at once.
-    static WRITES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let tmp = path.with_file_name(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        WRITES.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-    ));
-    let written = (|| {
-        let file = std::fs::File::create(&tmp).map_err(|e| Error::write(path, e))?;
-        let mut out = std::io::BufWriter::new(file);
-        write(&mut out)?;
-        use std::io::Write;
-        out.flush().map_err(|e| Error::write(path, e))?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::write(path, e))
-    })();
-    if written.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    written
-}
-
-/// Writes `bytes` beside `path` under a temporary name, then renames it into place.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomically_with(path, |out| {
-        use std::io::Write;
-        out.write_all(bytes).map_err(|e| Error::write(path, e))
-    })
-}
+pub use io::image::write_rgb8_png;
+pub use io::{write_atomically, write_atomically_with};

@@ -4,7 +4,7 @@
 
 use super::sums::{FilmSums, Sums};
 use super::{write_atomically_with, Film};
-use crate::render::Integrator;
+use crate::integrator::Integrator;
 use crate::{Error, Result};
 use exr::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -14,17 +14,16 @@ use std::path::{Path, PathBuf};
 pub const FORMAT: &str = "pathwave-part/1";
 /// The header attribute of the first layer that holds `PartInfo` as JSON.
 pub const INFO_ATTRIBUTE: &str = "pathwave";
-/// The code that wrote a part (a hash of the sources, build.rs): samples drawn by other code
-/// differ, so a checkpoint resumes only in the build that wrote it.
-pub const BUILD_ID: &str = env!("PATHWAVE_BUILD_ID");
+pub use crate::io::BUILD_ID;
 
 /// Per-pixel sums of the AOVs: albedo R, G, B, normal X, Y, Z, depth (signed fixed point).
-pub type AovSums = Sums<7>;
+pub type AovSums = Sums<AOV_CHANNELS>;
+/// Channels of the AOV sums (shared with the AOV kernel through the WGSL prelude).
+pub const AOV_CHANNELS: usize = 7;
 
 /// Extra images for denoisers and compositing, each the mean over the pixel's camera samples.
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Aov {
     /// The first hit's albedo (base colour × texture × vertex colour; 0 where nothing is hit).

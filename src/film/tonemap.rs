@@ -4,7 +4,8 @@
 use glam::Vec3;
 
 /// How a PNG maps linear radiance (after the exposure scale) to display values.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Tonemap {
     /// Khronos PBR Neutral: colours below about 0.76 pass unchanged (base colours under white
     /// light stay as authored), brighter ones roll off smoothly towards white.

@@ -10,7 +10,6 @@ pub mod pipeline_cache;
 pub mod shader;
 pub mod table;
 pub mod timing;
-pub mod wgsl_struct;
 
 pub use buffer::Buffer;
 pub use pipeline::{BindingTable, Kernel, Resource, WarmUp};

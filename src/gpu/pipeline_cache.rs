@@ -54,7 +54,7 @@ impl CacheKey {
             h.update(path.as_bytes());
             h.update(text.as_bytes());
         }
-        h.update(crate::film::part::BUILD_ID.as_bytes());
+        h.update(crate::io::BUILD_ID.as_bytes());
         let shaders = h.finalize();
         let uuid: String = self.uuid.iter().map(|b| format!("{b:02x}")).collect();
         let shaders: String = shaders[..8].iter().map(|b| format!("{b:02x}")).collect();
@@ -179,7 +179,7 @@ impl PipelineCache {
             .map_or(Ok(()), std::fs::create_dir_all)
             .map_err(|e| e.to_string())
             .and_then(|()| {
-                crate::film::write_atomically(file, &encode(&data)).map_err(|e| e.to_string())
+                crate::io::write_atomically(file, &encode(&data)).map_err(|e| e.to_string())
             });
         match written {
             Ok(()) => {

@@ -40,11 +40,7 @@ use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// Random-number layout of a bdpt sample.
-pub mod dims {
-    /// Light subpath groups are `light::dims` plus this (far above any camera group; the
-    /// camera subpath uses `path::dims` unchanged).
-    pub const LIGHT_BASE: u32 = 1 << 30;
-}
+pub use crate::integrator::bdpt_dims as dims;
 
 /// What a subpath vertex is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,6 +61,20 @@ pub enum Kind {
     Directional { light: u32 },
 }
 
+impl Kind {
+    /// The kind's code in the GPU's vertex table (the `KIND_*` constants of the WGSL prelude).
+    pub fn code(self) -> u32 {
+        match self {
+            Kind::Camera => 0,
+            Kind::Surface { .. } => 1,
+            Kind::Emitter { .. } => 2,
+            Kind::Environment => 3,
+            Kind::Point { .. } => 4,
+            Kind::Directional { .. } => 5,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct Vertex {
     pub kind: Kind,
@@ -80,10 +90,7 @@ pub struct Vertex {
     pub delta: bool,
 }
 
-/// A stored density of a segment sampled by a delta lobe. Both strategies that sample such a
-/// segment draw it the same way, so its ratio in the weights is 1 (pbrt-v4's `remap0`); a
-/// marker of its own keeps a density that is really 0 (an impossible strategy) apart.
-pub const DELTA: f32 = -1.0;
+pub use crate::integrator::DELTA;
 
 /// `DELTA` as 1, for the ratios of `mis_weight`.
 fn remap_delta(p: f32) -> f32 {
@@ -723,16 +730,7 @@ pub trait StrategyTarget {
     fn add(&mut self, c: &Contribution);
 }
 
-/// Number of (s, t) strategies of paths up to `max_depth` segments: k + 1 for each length k.
-pub fn strategy_count(max_depth: u32) -> usize {
-    (max_depth * (max_depth + 3) / 2) as usize
-}
-
-/// Index of strategy (s, t) among `strategy_count`: by path length, then by s.
-pub fn strategy_index(s: u32, t: u32) -> usize {
-    let k = s + t - 1;
-    ((k - 1) * (k + 2) / 2 + s) as usize
-}
+pub use crate::integrator::{strategy_count, strategy_index};
 
 /// Scratch space for one thread's samples.
 #[derive(Default)]

@@ -23,22 +23,7 @@ use glam::Vec3;
 use std::f32::consts::{FRAC_1_PI, PI};
 
 /// Random-number layout of a light path (groups of four, `SampleStream::get4`).
-/// The shaders get the same layout generated from these (`wavefront::prelude`).
-pub mod dims {
-    use crate::sampling::rng::PerVertex;
-    /// [emitter choice, position u, position v, emitting side]
-    pub const EMITTER: u32 = 0;
-    /// [direction u, direction v, -, -]
-    pub const EMISSION_DIR: u32 = 1;
-    /// At vertex y_i (i ≥ 1): [BSDF u, BSDF v, roulette, BSDF lobe]
-    pub const BSDF: PerVertex = PerVertex {
-        stride: 1,
-        offset: 1,
-    };
-    pub fn bsdf(i: u32) -> u32 {
-        BSDF.at(i)
-    }
-}
+pub use crate::integrator::light_dims as dims;
 
 /// The factor that turns the summed splats into pixel values (see the module comment).
 pub fn splat_scale(spp: u32) -> f32 {

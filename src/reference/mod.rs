@@ -11,8 +11,7 @@ mod surface;
 use glam::Vec3;
 pub use surface::{Interaction, Tracer};
 
-/// Russian roulette starts once a path has this many segments (as Mitsuba's `rr_depth`).
-pub const RR_DEPTH: u32 = 5;
+pub use crate::integrator::RR_DEPTH;
 
 /// Russian roulette on throughput `beta`: the path goes on with probability
 /// q = min(max(beta) / reference, 0.95), and then `beta` is divided by q; false when it ends.

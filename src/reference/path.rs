@@ -12,28 +12,7 @@ use crate::scene::EmitterSample;
 use glam::Vec3;
 
 /// Random-number layout of a camera sample (groups of four, `SampleStream::get4`).
-/// The shaders get the same layout generated from these (`wavefront::prelude`).
-pub mod dims {
-    use crate::sampling::rng::PerVertex;
-    /// [pixel jitter x, pixel jitter y, -, -]
-    pub const CAMERA: u32 = 0;
-    /// At vertex x_i (i ≥ 1): [emitter choice, emitter u, emitter v, roulette]
-    pub const EMITTER: PerVertex = PerVertex {
-        stride: 2,
-        offset: -1,
-    };
-    /// At vertex x_i (i ≥ 1): [BSDF u, BSDF v, BSDF lobe, -]
-    pub const BSDF: PerVertex = PerVertex {
-        stride: 2,
-        offset: 0,
-    };
-    pub fn emitter(i: u32) -> u32 {
-        EMITTER.at(i)
-    }
-    pub fn bsdf(i: u32) -> u32 {
-        BSDF.at(i)
-    }
-}
+pub use crate::integrator::path_dims as dims;
 
 /// Where the previous BSDF sample came from, for the MIS weight of emission it finds.
 #[derive(Clone, Copy)]

@@ -80,6 +80,8 @@ impl SampleStream {
     }
 }
 
+pub use crate::integrator::PerVertex;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,29 +115,3 @@ mod tests {
     }
 }
 
-/// A random-number group per path vertex: group `stride · i + offset` at vertex i (u32 wrapping,
-/// as in WGSL). The integrators' layouts (`reference::*::dims`) are made of these, and the
-/// shaders get the same functions generated from them (`wgsl`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PerVertex {
-    pub stride: u32,
-    pub offset: i32,
-}
-
-impl PerVertex {
-    pub const fn at(self, i: u32) -> u32 {
-        self.stride.wrapping_mul(i).wrapping_add(self.offset as u32)
-    }
-
-    /// `fn NAME(i: u32) -> u32` computing the same group.
-    pub fn wgsl(self, name: &str) -> String {
-        let offset = match self.offset {
-            o if o < 0 => format!(" - {}u", o.unsigned_abs()),
-            o => format!(" + {o}u"),
-        };
-        format!(
-            "fn {name}(i: u32) -> u32 {{\n    return {}u * i{offset};\n}}\n",
-            self.stride
-        )
-    }
-}

@@ -137,25 +137,17 @@ impl EnvironmentMap {
         let (width, height, mut texels) = match ext.as_deref() {
             Some("exr") => {
                 // The header first: refuse a map too large before reading its texels.
-                if let Ok(meta) = exr::meta::MetaData::read_from_file(path, false) {
-                    if let Some(h) = meta.headers.first() {
-                        let (w, h) = (h.layer_size.0 as u64, h.layer_size.1 as u64);
-                        if w * h > MAX_ENVIRONMENT_TEXELS {
-                            return Err(too_large(w, h));
-                        }
+                if let Some((w, h)) = crate::io::image::exr_size(path) {
+                    if w * h > MAX_ENVIRONMENT_TEXELS {
+                        return Err(too_large(w, h));
                     }
                 }
-                let film = crate::film::Film::load_exr(path)?;
-                (film.width, film.height, film.pixels)
+                let image = crate::io::image::read_exr(path)?;
+                (image.width, image.height, image.pixels)
             }
             Some("hdr") => {
-                let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-                let image = image::load_from_memory_with_format(&bytes, image::ImageFormat::Hdr)
-                    .map_err(|e| bad(format!("cannot read Radiance HDR: {e}")))?
-                    .into_rgb32f();
-                let (w, h) = image.dimensions();
-                let texels = image.pixels().map(|p| Vec3::from(p.0)).collect();
-                (w, h, texels)
+                let image = crate::io::image::read_hdr(path)?;
+                (image.width, image.height, image.pixels)
             }
             _ => {
                 return Err(bad(

@@ -19,8 +19,7 @@ use crate::{Error, Result};
 use glam::{Vec2, Vec3, Vec4};
 use std::path::Path;
 
-/// The largest image rendered (2^28 pixels: a 3 GiB film), so pixel indices fit in u32.
-pub const MAX_PIXELS: u64 = 1 << 28;
+pub use crate::io::MAX_PIXELS;
 
 /// A point's two sets of texture coordinates, TEXCOORD_0 and TEXCOORD_1 (zero where a mesh has
 /// none); a `TextureRef` says which one a texture reads.

@@ -65,7 +65,8 @@ pub fn default_wavefront_size(gpu: &Gpu, pixels: u32) -> u32 {
 }
 
 /// How light-tracing splats accumulate.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Splat {
     /// 32.32 fixed point in u32 word pairs: exact and bit-identical from run to run.
@@ -76,7 +77,8 @@ pub enum Splat {
 }
 
 /// How the GPU runs the paths.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Schedule {
     /// Stages in dispatches of their own, paths in queues between them; shade finds each ray's
@@ -90,7 +92,8 @@ pub enum Schedule {
 }
 
 /// How the wavefront's queue stages share out their items.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Queues {
     /// Claimed on CPU devices that have the subgroup operations it needs, indirect elsewhere.
@@ -104,7 +107,8 @@ pub enum Queues {
 }
 
 /// How the GPU finds where rays hit.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Traversal {
     /// Ray queries on GPUs that have them (their ray-tracing units traverse), our BVH

@@ -5,6 +5,7 @@
 use super::{layout, resources};
 use crate::film::sums::MAX_SAMPLE_VALUE;
 use crate::scene::Scene;
+use crate::wgsl::Constants;
 
 /// Bounces a pass records at most (the counter layout in types.wgsl): what "unbounded" means
 /// on the GPU. 64 lost 0.4% of a faceted glass sphere's light in the white furnace (paths
@@ -46,7 +47,41 @@ pub const STRATEGY_SLOT_BITS: u32 = 24;
 pub const SPLAT_FRACTION: f64 = crate::film::sums::FIXED_ONE;
 
 /// Kinds of bdpt strategy, one pipeline each (shared/strategy.wgsl).
-pub const STRATEGY_KINDS: u32 = 4;
+pub const STRATEGY_KINDS: u32 = StrategyKind::ALL.len() as u32;
+
+/// bdpt's kinds of strategy, by what joins the subpaths; each has a queue and a pipeline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StrategyKind {
+    /// s = 0: the camera subpath hits an emitter.
+    S0 = 0,
+    /// t = 1: a light subpath vertex joined to the camera (a splat).
+    T1 = 1,
+    /// s = 1: a camera subpath vertex joined to a light sample.
+    S1 = 2,
+    /// s, t ≥ 2: two subpath vertices joined.
+    St = 3,
+}
+
+impl StrategyKind {
+    /// In the order of their codes.
+    pub const ALL: [StrategyKind; 4] = [
+        StrategyKind::S0,
+        StrategyKind::T1,
+        StrategyKind::S1,
+        StrategyKind::St,
+    ];
+
+    /// The WGSL constant of the kind's code.
+    pub fn wgsl_name(self) -> &'static str {
+        match self {
+            StrategyKind::S0 => "STRATEGY_S0",
+            StrategyKind::T1 => "STRATEGY_T1",
+            StrategyKind::S1 => "STRATEGY_S1",
+            StrategyKind::St => "STRATEGY_ST",
+        }
+    }
+}
+
 const _: () = assert!(
     STRATEGY_KINDS.is_multiple_of(2),
     "dispatch_setup sizes two kinds at once"
@@ -155,114 +190,149 @@ pub fn prelude(
     film_split_words: Option<u32>,
     ray_query: bool,
 ) -> String {
+    let mut text = String::new();
+    // An enable directive goes before everything else.
+    if ray_query {
+        text += "enable wgpu_ray_query;\n";
+    }
+    text += &crate::gpu::pipeline::declarations(&resources::bindings(ray_query));
+    text += &constants(wide_depth, features, film_split_words).wgsl();
+    text += &random_number_layout();
+    text += &layout::wgsl();
+    let queues = if cpu_queues { "queue_cpu" } else { "queue_gpu" };
+    let traversal = if ray_query {
+        "traverse_ray_query"
+    } else {
+        "traverse_bvh"
+    };
+    text + &format!("#import {queues}\n#import {traversal}\n")
+}
+
+/// Every constant of the prelude, by name: the counter layout, the scene's features, and the
+/// values the shaders share with the rest of the crate (one definition each, on this side).
+pub fn constants(
+    wide_depth: u32,
+    features: SceneFeatures,
+    film_split_words: Option<u32>,
+) -> Constants {
+    let mut c = Constants::new();
     // A visit stacks at most three children: the stack never holds more than three entries per
     // level of the path to the node being visited.
-    let stack = 3 * wide_depth + 1;
-    format!(
-        "{}{}const STACK_SIZE: u32 = {stack}u;\nconst MAX_BOUNCES: u32 = {MAX_BOUNCES}u;\n\
-         const SHADOW_COUNTERS: u32 = {SHADOW_COUNTERS}u;\nconst INVALID_COUNTER: u32 = {INVALID_COUNTER}u;\nconst SATURATED_COUNTER: u32 = {SATURATED_COUNTER}u;\n\
-         const STRATEGY_COUNTERS: u32 = {STRATEGY_COUNTERS}u;\nconst TAIL_COUNTERS: u32 = {TAIL_COUNTERS}u;\nconst CLAIM_COUNTERS: u32 = {CLAIM_COUNTERS}u;\nconst CLAIM_CHUNK: u32 = {CLAIM_CHUNK}u;\nconst COUNTER_STRIDE: u32 = {COUNTER_STRIDE}u;\n\
-         const SCENE_HAS_TEXTURES: bool = {};\nconst SCENE_HAS_ENVIRONMENT: bool = {};\n\
-         const SCENE_HAS_AREA_EMITTERS: bool = {};\nconst SCENE_HAS_VERTEX_COLORS: bool = {};\n\
-         const SCENE_HAS_GLOSSY: bool = {};\nconst SCENE_HAS_TRANSMISSION: bool = {};\nconst SCENE_HAS_EMISSIVE_TEXTURES: bool = {};\nconst SCENE_HAS_NORMAL_MAPS: bool = {};\n\
-         const MATERIAL_TWO_SIDED: u32 = {}u;\nconst MATERIAL_LAMBERTIAN: u32 = {}u;\nconst MATERIAL_THIN: u32 = {}u;\nconst DELTA: f32 = {:?};\nconst MIN_ALPHA: f32 = {:?};\n\
-         const RR_DEPTH: u32 = {}u;\nconst LIGHT_BASE: u32 = {}u;\nconst TABLE_WIDTH: u32 = {}u;\nconst LEAF_BIT: u32 = {}u;\nconst EMPTY_CHILD: u32 = {}u;\nconst NO_ENTRY: u32 = {NO_ENTRY}u;\n\
-         const STRATEGY_KINDS: u32 = {STRATEGY_KINDS}u;\nconst NOT_EMISSIVE: u32 = {}u;\nconst MISS: u32 = {}u;\n\
-         const STRATEGY_SLOT_BITS: u32 = {STRATEGY_SLOT_BITS}u;\nconst PI: f32 = {:?};\nconst FRAC_1_PI: f32 = {:?};\nconst SPLAT_FRACTION: f32 = {SPLAT_FRACTION:.1};\nconst MAX_SAMPLE_VALUE: f32 = {MAX_SAMPLE_VALUE:.1};\n\
-         const WRAP_REPEAT: u32 = {}u;\nconst WRAP_CLAMP_TO_EDGE: u32 = {}u;\nconst WRAP_T_SHIFT: u32 = {}u;\n{}{}\
-         {}#import {}\n#import {}\n",
-        // An enable directive goes before everything else.
-        if ray_query { "enable wgpu_ray_query;\n" } else { "" },
-        crate::gpu::pipeline::declarations(&resources::bindings(ray_query)),
-        features.textures,
-        features.environment,
-        features.area_emitters,
-        features.vertex_colors,
-        features.glossy,
-        features.transmission,
-        features.emissive_textures,
-        features.normal_maps,
-        layout::MATERIAL_TWO_SIDED,
-        layout::MATERIAL_LAMBERTIAN,
-        layout::MATERIAL_THIN,
-        crate::reference::bdpt::DELTA,
-        crate::bsdf::microfacet::MIN_ALPHA,
-        crate::reference::RR_DEPTH,
-        crate::reference::bdpt::dims::LIGHT_BASE,
-        crate::gpu::table::WIDTH,
-        layout::LEAF_BIT,
-        layout::EMPTY_CHILD,
-        crate::scene::emitters::NOT_EMISSIVE,
-        layout::MISS,
-        std::f32::consts::PI,
-        std::f32::consts::FRAC_1_PI,
-        layout::WRAP_REPEAT,
-        layout::WRAP_CLAMP_TO_EDGE,
-        layout::WRAP_T_SHIFT,
-        random_number_layout(),
-        layout::wgsl(),
-        texture_constants(features) + &film_constants(film_split_words),
-        if cpu_queues { "queue_cpu" } else { "queue_gpu" },
-        if ray_query {
-            "traverse_ray_query"
-        } else {
-            "traverse_bvh"
-        },
-    )
+    c.u32("STACK_SIZE", 3 * wide_depth + 1);
+    counter_constants(&mut c);
+    feature_constants(&mut c, features);
+    encoding_constants(&mut c);
+    integrator_constants(&mut c);
+    c.bool("FILM_SPLIT", film_split_words.is_some())
+        .u32("FILM_SPLIT_WORDS", film_split_words.unwrap_or(0))
+        .u32("FILM_PIXEL_WORDS", super::options::FILM_PIXEL_WORDS)
+        .u32("FILM_CHANNEL_WORDS", super::options::FILM_PIXEL_WORDS / 3)
+        .f32("SPLAT_FRACTION", SPLAT_FRACTION as f32)
+        .f32("MAX_SAMPLE_VALUE", MAX_SAMPLE_VALUE)
+        .u32("AOV_CHANNELS", crate::film::part::AOV_CHANNELS as u32)
+        .u32("TABLE_WIDTH", crate::gpu::table::WIDTH)
+        .u32("TEXEL_LAYER_HEIGHT", crate::gpu::table::LAYER_HEIGHT)
+        .u32("TEXELS_PER_IMAGE", layout::TEXELS_PER_IMAGE as u32)
+        .f32("PI", std::f32::consts::PI)
+        .f32("FRAC_1_PI", std::f32::consts::FRAC_1_PI);
+    c
 }
 
-/// Where the film's second buffer starts (shared/film.wgsl), where there is one: a constant,
-/// so that a film of one buffer compiles without the test.
-fn film_constants(split_words: Option<u32>) -> String {
-    format!(
-        "const FILM_SPLIT: bool = {};\nconst FILM_SPLIT_WORDS: u32 = {}u;\n",
-        split_words.is_some(),
-        split_words.unwrap_or(0)
-    )
+/// The counter layout (see `COUNTERS`) and the queues' constants.
+fn counter_constants(c: &mut Constants) {
+    c.u32("MAX_BOUNCES", MAX_BOUNCES)
+        .u32("SHADOW_COUNTERS", SHADOW_COUNTERS)
+        .u32("INVALID_COUNTER", INVALID_COUNTER)
+        .u32("SATURATED_COUNTER", SATURATED_COUNTER)
+        .u32("STRATEGY_COUNTERS", STRATEGY_COUNTERS)
+        .u32("TAIL_COUNTERS", TAIL_COUNTERS)
+        .u32("CLAIM_COUNTERS", CLAIM_COUNTERS)
+        .u32("CLAIM_CHUNK", CLAIM_CHUNK)
+        .u32("COUNTER_STRIDE", COUNTER_STRIDE)
+        .u32("NO_ENTRY", NO_ENTRY)
+        .u32("STRATEGY_KINDS", STRATEGY_KINDS)
+        .u32("STRATEGY_SLOT_BITS", STRATEGY_SLOT_BITS);
+    for kind in StrategyKind::ALL {
+        c.u32(kind.wgsl_name(), kind as u32);
+    }
 }
 
-/// The texture and alpha features and flags (a second block: format! takes only so many).
-fn texture_constants(features: SceneFeatures) -> String {
-    format!(
-        "const SCENE_HAS_UV1: bool = {};\nconst SCENE_HAS_ALPHA: bool = {};\n\
-         const MATERIAL_ALPHA_MASK: u32 = {}u;\nconst MATERIAL_ALPHA_BLEND: u32 = {}u;\n\
-         const TEXTURE_SRGB: u32 = {}u;\nconst TEXTURE_UV1: u32 = {}u;\nconst VERTEX_DELTA: u32 = {}u;\n\
-         const TEXEL_LAYER_HEIGHT: u32 = {}u;\nconst TRIANGLE_ALPHA: u32 = {}u;\nconst SCENE_HAS_VOLUMES: bool = {};\nconst SCENE_HAS_ENVIRONMENT_MAP: bool = {};\nconst SCENE_HAS_PUNCTUAL: bool = {};\n\
-         const LIGHT_POINT: u32 = {}u;\nconst LIGHT_SPOT: u32 = {}u;\nconst LIGHT_DIRECTIONAL: u32 = {}u;\n\
-         const VERTEX_BACK: u32 = {}u;\nconst VERTEX_MATERIAL_SHIFT: u32 = {}u;\nconst TEXELS_PER_IMAGE: u32 = {}u;\nconst TEXEL_IMAGES_USED: u32 = {}u;\n",
-        features.uv1,
-        features.alpha,
-        layout::MATERIAL_ALPHA_MASK,
-        layout::MATERIAL_ALPHA_BLEND,
-        layout::TEXTURE_SRGB,
-        layout::TEXTURE_UV1,
-        layout::VERTEX_DELTA,
-        crate::gpu::table::LAYER_HEIGHT,
-        crate::bvh::TRIANGLE_ALPHA,
-        features.volumes,
-        features.environment_map,
-        features.punctual,
-        layout::LIGHT_POINT,
-        layout::LIGHT_SPOT,
-        layout::LIGHT_DIRECTIONAL,
-        layout::VERTEX_BACK,
-        layout::VERTEX_MATERIAL_SHIFT,
-        layout::TEXELS_PER_IMAGE,
-        features.texel_images,
-    )
+/// What the scene has: code for what it lacks folds away.
+fn feature_constants(c: &mut Constants, f: SceneFeatures) {
+    c.bool("SCENE_HAS_TEXTURES", f.textures)
+        .bool("SCENE_HAS_ENVIRONMENT", f.environment)
+        .bool("SCENE_HAS_AREA_EMITTERS", f.area_emitters)
+        .bool("SCENE_HAS_VERTEX_COLORS", f.vertex_colors)
+        .bool("SCENE_HAS_GLOSSY", f.glossy)
+        .bool("SCENE_HAS_TRANSMISSION", f.transmission)
+        .bool("SCENE_HAS_EMISSIVE_TEXTURES", f.emissive_textures)
+        .bool("SCENE_HAS_NORMAL_MAPS", f.normal_maps)
+        .bool("SCENE_HAS_UV1", f.uv1)
+        .bool("SCENE_HAS_ALPHA", f.alpha)
+        .bool("SCENE_HAS_VOLUMES", f.volumes)
+        .bool("SCENE_HAS_ENVIRONMENT_MAP", f.environment_map)
+        .bool("SCENE_HAS_PUNCTUAL", f.punctual)
+        .u32("TEXEL_IMAGES_USED", f.texel_images);
 }
 
-/// The integrators' random-number groups per vertex (reference::{path, light}::dims), as WGSL.
+/// The bits and codes of the scene's tables (`layout`, `bvh::wide`, `bvh`).
+fn encoding_constants(c: &mut Constants) {
+    use crate::bvh::wide;
+    c.u32("MATERIAL_TWO_SIDED", layout::MATERIAL_TWO_SIDED)
+        .u32("MATERIAL_LAMBERTIAN", layout::MATERIAL_LAMBERTIAN)
+        .u32("MATERIAL_THIN", layout::MATERIAL_THIN)
+        .u32("MATERIAL_ALPHA_MASK", layout::MATERIAL_ALPHA_MASK)
+        .u32("MATERIAL_ALPHA_BLEND", layout::MATERIAL_ALPHA_BLEND)
+        .u32("TEXTURE_SRGB", layout::TEXTURE_SRGB)
+        .u32("TEXTURE_UV1", layout::TEXTURE_UV1)
+        .u32("VERTEX_DELTA", layout::VERTEX_DELTA)
+        .u32("VERTEX_BACK", layout::VERTEX_BACK)
+        .u32("VERTEX_MATERIAL_SHIFT", layout::VERTEX_MATERIAL_SHIFT)
+        .u32("WRAP_REPEAT", layout::WRAP_REPEAT)
+        .u32("WRAP_CLAMP_TO_EDGE", layout::WRAP_CLAMP_TO_EDGE)
+        .u32("WRAP_T_SHIFT", layout::WRAP_T_SHIFT)
+        .u32("LIGHT_POINT", layout::LIGHT_POINT)
+        .u32("LIGHT_SPOT", layout::LIGHT_SPOT)
+        .u32("LIGHT_DIRECTIONAL", layout::LIGHT_DIRECTIONAL)
+        .u32("LEAF_BIT", wide::LEAF_BIT)
+        .u32("EMPTY_CHILD", wide::EMPTY_CHILD)
+        .u32("LEAF_COUNT_BITS", wide::LEAF_COUNT_BITS)
+        .u32("LEAF_COUNT_MASK", wide::LEAF_COUNT_MASK)
+        .u32("TRIANGLE_ALPHA", crate::bvh::TRIANGLE_ALPHA)
+        .u32("MISS", layout::MISS)
+        .u32("NOT_EMISSIVE", crate::scene::emitters::NOT_EMISSIVE);
+}
+
+/// The conventions of `crate::integrator` and the CPU reference that the kernels follow.
+fn integrator_constants(c: &mut Constants) {
+    use crate::reference::bdpt::Kind;
+    c.f32("DELTA", crate::integrator::DELTA)
+        .f32("MIN_ALPHA", crate::bsdf::microfacet::MIN_ALPHA)
+        .u32("RR_DEPTH", crate::integrator::RR_DEPTH)
+        .u32("LIGHT_BASE", crate::integrator::bdpt_dims::LIGHT_BASE)
+        .u32("PATH_DIM_CAMERA", crate::integrator::path_dims::CAMERA)
+        .u32("LIGHT_DIM_EMITTER", crate::integrator::light_dims::EMITTER)
+        .u32(
+            "LIGHT_DIM_EMISSION_DIR",
+            crate::integrator::light_dims::EMISSION_DIR,
+        );
+    for (name, kind) in [
+        ("KIND_CAMERA", Kind::Camera),
+        ("KIND_SURFACE", Kind::Surface { emitter: 0 }),
+        ("KIND_EMITTER", Kind::Emitter { emitter: 0 }),
+        ("KIND_ENVIRONMENT", Kind::Environment),
+        ("KIND_POINT", Kind::Point { light: 0 }),
+        ("KIND_DIRECTIONAL", Kind::Directional { light: 0 }),
+    ] {
+        c.u32(name, kind.code());
+    }
+}
+
+/// The integrators' random-number groups per vertex (`integrator::{path_dims, light_dims}`),
+/// as WGSL functions.
 fn random_number_layout() -> String {
     use crate::reference::{light, path};
-    format!(
-        "const PATH_DIM_CAMERA: u32 = {}u;\n{}{}const LIGHT_DIM_EMITTER: u32 = {}u;\n\
-         const LIGHT_DIM_EMISSION_DIR: u32 = {}u;\n{}",
-        path::dims::CAMERA,
-        path::dims::EMITTER.wgsl("path_dim_emitter"),
-        path::dims::BSDF.wgsl("path_dim_bsdf"),
-        light::dims::EMITTER,
-        light::dims::EMISSION_DIR,
-        light::dims::BSDF.wgsl("light_dim_bsdf"),
-    )
+    path::dims::EMITTER.wgsl("path_dim_emitter")
+        + &path::dims::BSDF.wgsl("path_dim_bsdf")
+        + &light::dims::BSDF.wgsl("light_dim_bsdf")
 }

@@ -59,13 +59,13 @@ macro_rules! gpu_struct {
             $( $(#[doc = $doc])* pub $field: $ty ),*
         }
 
-        impl $crate::gpu::wgsl_struct::GpuStruct for $name {
+        impl $crate::wgsl::structs::GpuStruct for $name {
             const WGSL_NAME: &'static str = $wgsl;
             const DOC: &'static str = concat!($($sdoc, "\n",)* "");
-            fn fields() -> Vec<$crate::gpu::wgsl_struct::Field> {
-                vec![$($crate::gpu::wgsl_struct::Field {
+            fn fields() -> Vec<$crate::wgsl::structs::Field> {
+                vec![$($crate::wgsl::structs::Field {
                     name: stringify!($field),
-                    wgsl_type: <$ty as $crate::gpu::wgsl_struct::WgslType>::WGSL,
+                    wgsl_type: <$ty as $crate::wgsl::structs::WgslType>::WGSL,
                     offset: std::mem::offset_of!($name, $field),
                     doc: concat!($($doc, "\n",)* ""),
                 }),*]
