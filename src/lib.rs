@@ -8,6 +8,25 @@
 //! - Surfaces are one-sided: front = counter-clockwise winding; a back face is black but occludes
 //!   (unless the glTF material is `doubleSided`, where both sides scatter and emit).
 //! - Box pixel filter: a sample counts only in the pixel it falls in. Row 0 is the top.
+//!
+//! # Layers
+//!
+//! Each module uses only modules of the layers below its own (tests/layers.rs checks every
+//! `crate::` path against this list), bottom first:
+//!
+//! 0. error
+//! 1. io, wgsl, integrator, plot
+//! 2. sampling
+//! 3. bsdf
+//! 4. scene
+//! 5. bvh, film
+//! 6. reference, gpu
+//! 7. render, aov
+//! 8. wavefront
+//! 9. progressive, bench, fuzz
+//!
+//! The `pathwave` command line (src/main.rs, behind the default `cli` feature) stands on all
+//! of them.
 
 pub mod aov;
 pub mod bench;

@@ -1,6 +1,6 @@
 //! Rendering a scene with a chosen integrator and backend, and what a render reports.
 
-use crate::bvh::{self, Bvh};
+use crate::bvh::Bvh;
 use crate::film::stats::Variance;
 use crate::film::sums::{FilmSums, SplatFilm, Splats};
 use crate::film::Film;
@@ -129,15 +129,7 @@ impl Rendered {
     }
 }
 
-/// The BVH over a scene's triangles, those of cut-out or blended materials flagged.
-pub fn build_bvh(scene: &Scene) -> Bvh {
-    let tris: Vec<[Vec3; 3]> = (0..scene.triangle_count() as u32)
-        .map(|t| scene.vertices(t))
-        .collect();
-    let mut bvh = bvh::build(&tris);
-    bvh.mark_alpha_tested(|t| scene.material_of(t).alpha_mode != crate::scene::AlphaMode::Opaque);
-    bvh
-}
+pub use crate::bvh::build_for_scene as build_bvh;
 
 /// Renders on the CPU; `progress` hears the number of samples finished since its last call.
 pub fn render_cpu(

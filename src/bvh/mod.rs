@@ -113,3 +113,13 @@ impl Bvh {
             .sum()
     }
 }
+
+/// The BVH over a scene's triangles, those of cut-out or blended materials flagged.
+pub fn build_for_scene(scene: &crate::scene::Scene) -> Bvh {
+    let tris: Vec<[Vec3; 3]> = (0..scene.triangle_count() as u32)
+        .map(|t| scene.vertices(t))
+        .collect();
+    let mut bvh = build(&tris);
+    bvh.mark_alpha_tested(|t| scene.material_of(t).alpha_mode != crate::scene::AlphaMode::Opaque);
+    bvh
+}

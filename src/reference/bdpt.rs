@@ -771,7 +771,7 @@ pub fn sample_pixel(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::build_bvh;
+    use crate::bvh::build_for_scene as build_bvh;
 
     #[test]
     fn strategy_indices_are_dense() {
