@@ -14,7 +14,7 @@
 //! Each module uses only modules of the layers below its own (tests/layers.rs checks every
 //! `crate::` path against this list), bottom first:
 //!
-//! 0. error
+//! 0. error, warning
 //! 1. io, wgsl, integrator, plot
 //! 2. sampling
 //! 3. bsdf
@@ -45,7 +45,9 @@ pub mod reference;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod warning;
 pub mod wavefront;
 pub mod wgsl;
 
 pub use error::{Error, Result};
+pub use warning::{Warning, WarningKind};

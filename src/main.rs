@@ -11,6 +11,7 @@ use pathwave::progressive::{self, Ending};
 use pathwave::render::{self, Backend, Integrator, RenderSettings, UNBOUNDED};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuStats};
+use pathwave::{Warning, WarningKind};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -199,6 +200,10 @@ struct RenderArgs {
     /// normal (world space), camera distance.
     #[arg(long, value_enum, value_delimiter = ',')]
     aov: Vec<Aov>,
+    /// Fail on any warning (exit 1, no output written): a pipeline that must not ship an image
+    /// made differently from what the file and the options ask for.
+    #[arg(long)]
+    strict: bool,
     #[command(flatten)]
     lights: EnvironmentArgs,
 }
@@ -350,7 +355,8 @@ struct RenderStats<'a> {
     /// Film adds past the fixed-point range (film::sums), clamped or wrapped.
     saturated: u64,
     threads: usize,
-    warnings: &'a [String],
+    /// Everything the load, the device and the render warned of, each with its kind.
+    warnings: &'a [Warning],
     #[serde(skip_serializing_if = "Option::is_none")]
     gpu: Option<&'a GpuStats>,
     /// bdpt: contributions per strategy (s, t).
@@ -455,9 +461,8 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
     let t0 = Instant::now();
     let mut scene = Scene::load(&args.scene, args.width, args.height)?;
     args.lights.apply(&mut scene)?;
-    for w in &scene.warnings {
-        eprintln!("warning: {w}");
-    }
+    let mut heard = Heard::new(args.strict);
+    heard.hear(scene.warnings.clone())?;
     let load_seconds = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
     let bvh = render::build_bvh(&scene);
@@ -493,7 +498,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         Chosen::Cpu => 0.0,
         Chosen::Vulkan(_) => t2.elapsed().as_secs_f64(),
     };
-    print_device_warnings(&backend);
+    heard.hear(device_warnings(&backend))?;
     let options = wavefront::GpuOptions {
         wavefront_size: args.wavefront_size,
         splat: args.splat,
@@ -525,7 +530,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
             quick_compile,
         };
         return render_in_one_go(
-            &args, &scene, &bvh, &settings, &backend, &options, &bar, timing,
+            &args, &scene, &bvh, &settings, &backend, &options, &bar, timing, heard,
         );
     }
 
@@ -670,7 +675,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         }
     };
     bar.finish_and_clear();
-    print_device_warnings(&backend);
+    heard.hear(device_warnings(&backend))?;
     let done = first_sample..state.done;
     match ending {
         Ending::Interrupted => {
@@ -697,12 +702,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         ),
         Ending::Finished => {}
     }
-    if state.invalid_samples > 0 {
-        eprintln!(
-            "warning: {} samples gave a non-finite value and were dropped",
-            state.invalid_samples
-        );
-    }
+    heard.hear(render_warnings(state.invalid_samples, state.saturated))?;
     let spp_done = done.end - done.start;
     match &info {
         // A time-limited part keeps the range asked for: `--resume` continues it.
@@ -748,8 +748,70 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
         samples: done,
         ending,
         gpu: gpu_stats.as_ref(),
+        warnings: &heard.all,
     }
     .print(&figures)
+}
+
+/// The warnings of a render, printed as they come; with --strict the first ends it (before any
+/// output is written).
+struct Heard {
+    strict: bool,
+    all: Vec<Warning>,
+}
+
+impl Heard {
+    fn new(strict: bool) -> Heard {
+        Heard {
+            strict,
+            all: Vec::new(),
+        }
+    }
+
+    fn hear(&mut self, warnings: impl IntoIterator<Item = Warning>) -> Result<()> {
+        for w in warnings {
+            eprintln!("warning: {w}");
+            if self.strict {
+                bail!(
+                    "--strict: a warning ({}) fails the render: {w}",
+                    kind_name(w.kind)
+                );
+            }
+            self.all.push(w);
+        }
+        Ok(())
+    }
+}
+
+/// A warning kind as --stats writes it.
+fn kind_name(kind: WarningKind) -> String {
+    serde_json::to_value(kind)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// What a finished render warns of: samples dropped, and film adds that saturated.
+fn render_warnings(invalid_samples: u64, saturated: u64) -> Vec<Warning> {
+    let mut out = Vec::new();
+    if invalid_samples > 0 {
+        out.push(Warning::new(
+            WarningKind::InvalidSamples,
+            format!("{invalid_samples} samples gave a non-finite value and were dropped"),
+        ));
+    }
+    if saturated > 0 {
+        out.push(Warning::new(
+            WarningKind::FilmSaturated,
+            format!(
+                "{saturated} film adds passed the fixed-point range (one sample's value 2^31, a \
+                 pixel's sum over its samples 2^32) and were clamped or wrapped: the image is \
+                 wrong where they landed: render fewer samples per pixel, or scale the scene's \
+                 emission down"
+            ),
+        ));
+    }
+    out
 }
 
 /// A device that stopped answering with work in flight cannot be torn down (its buffers are
@@ -817,20 +879,12 @@ struct Report<'a> {
     samples: std::ops::Range<u32>,
     ending: Ending,
     gpu: Option<&'a GpuStats>,
+    warnings: &'a [Warning],
 }
 
 impl Report<'_> {
     fn print(&self, r: &Figures) -> Result<()> {
         let (args, scene) = (self.args, self.scene);
-        if r.saturated > 0 {
-            eprintln!(
-                "warning: {} film adds passed the fixed-point range (one sample's value 2^31, a \
-                 pixel's sum over its samples 2^32) and were clamped or wrapped: the image is \
-                 wrong where they landed: render fewer samples per pixel, or scale the scene's \
-                 emission down",
-                r.saturated
-            );
-        }
         let spp = self.samples.end - self.samples.start;
         eprintln!(
             "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
@@ -880,7 +934,7 @@ impl Report<'_> {
             invalid_samples: r.invalid_samples,
             saturated: r.saturated,
             threads: rayon::current_num_threads(),
-            warnings: &scene.warnings,
+            warnings: self.warnings,
             gpu: self.gpu,
             strategies: r.strategies,
         };
@@ -938,6 +992,7 @@ fn render_in_one_go(
     options: &wavefront::GpuOptions,
     bar: &ProgressBar,
     timing: Timing,
+    mut heard: Heard,
 ) -> Result<()> {
     let render_once = |settings: &RenderSettings| -> Result<(render::Rendered, Option<GpuStats>)> {
         Ok(match backend {
@@ -968,13 +1023,11 @@ fn render_in_one_go(
         }
     };
     bar.finish_and_clear();
-    print_device_warnings(backend);
-    if rendered.invalid_samples > 0 {
-        eprintln!(
-            "warning: {} samples gave a non-finite value and were dropped",
-            rendered.invalid_samples
-        );
-    }
+    heard.hear(device_warnings(backend))?;
+    heard.hear(render_warnings(
+        rendered.invalid_samples,
+        rendered.saturated,
+    ))?;
     let output = output_path(args);
     rendered
         .film
@@ -1007,16 +1060,16 @@ fn render_in_one_go(
         samples: 0..args.spp,
         ending: Ending::Finished,
         gpu: gpu_stats.as_ref(),
+        warnings: &heard.all,
     }
     .print(&Figures::of(&rendered))
 }
 
 /// The device's warnings so far (a pipeline cache that could not be read or written).
-fn print_device_warnings(backend: &Chosen) {
-    if let Chosen::Vulkan(gpu) = backend {
-        for w in gpu.take_warnings() {
-            eprintln!("warning: {w}");
-        }
+fn device_warnings(backend: &Chosen) -> Vec<Warning> {
+    match backend {
+        Chosen::Vulkan(gpu) => gpu.take_warnings(),
+        Chosen::Cpu => Vec::new(),
     }
 }
 

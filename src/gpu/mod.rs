@@ -23,6 +23,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// Validation messages of severity error seen since start (when `PATHWAVE_VALIDATION=1`).
 static VALIDATION_ERRORS: AtomicU32 = AtomicU32::new(0);
 
+/// Validation messages of severity error seen since start (0 unless `PATHWAVE_VALIDATION=1`).
 pub fn validation_errors() -> u32 {
     VALIDATION_ERRORS.load(Ordering::Relaxed)
 }
@@ -62,15 +63,25 @@ pub(crate) fn vk_err(call: &str) -> impl Fn(vk::Result) -> Error + '_ {
 /// What `pathwave devices` lists.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct DeviceInfo {
+    /// The device's position in the instance's list of physical devices.
     pub index: usize,
+    /// The device's name, as the driver reports it.
     pub name: String,
+    /// `VkPhysicalDeviceType` in Debug form: "DISCRETE_GPU", "INTEGRATED_GPU", "CPU", …
     pub device_type: String,
+    /// The driver's name and version information.
     pub driver: String,
+    /// The Vulkan version the device supports, major.minor.patch.
     pub api_version: String,
+    /// The largest storage buffer binding, in bytes (`maxStorageBufferRange`).
     pub max_storage_buffer_range: u32,
+    /// Invocations per subgroup.
     pub subgroup_size: u32,
+    /// Workgroup shared memory, in bytes (`maxComputeSharedMemorySize`).
     pub max_compute_shared_memory: u32,
+    /// The most workgroups one dispatch may have along x.
     pub max_compute_workgroup_count_x: u32,
+    /// 64-bit integer atomics on storage buffers (`shaderBufferInt64Atomics`).
     pub shader_buffer_int64_atomics: bool,
     /// Compute shaders have the subgroup operations queue appends can aggregate with (basic,
     /// arithmetic and ballot).
@@ -95,19 +106,31 @@ pub const DEFAULT_FENCE_TIMEOUT: std::time::Duration = std::time::Duration::from
 /// The device and the queue the wavefront runs on.
 pub struct Gpu {
     _entry: ash::Entry,
+    /// The Vulkan instance.
     pub instance: ash::Instance,
     debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    /// The physical device chosen.
     pub physical: vk::PhysicalDevice,
+    /// The logical device made on it.
     pub device: ash::Device,
+    /// The compute queue every submission goes to.
     pub queue: vk::Queue,
+    /// The queue's family index.
     pub queue_family: u32,
+    /// What `pathwave devices` says about the device.
     pub info: DeviceInfo,
+    /// The device's limits.
     pub limits: vk::PhysicalDeviceLimits,
+    /// The device's memory types and heaps.
     pub memory: vk::PhysicalDeviceMemoryProperties,
-    /// Nanoseconds per timestamp tick, and the mask of valid timestamp bits.
+    /// Nanoseconds per timestamp tick.
     pub timestamp_period: f64,
+    /// The mask of the valid bits of the queue's timestamps.
     pub timestamp_mask: u64,
+    /// `shaderZeroInitializeWorkgroupMemory` is enabled: shaders may zero-initialise their
+    /// workgroup memory.
     pub zero_init_workgroup_memory: bool,
+    /// 64-bit integer atomics on storage buffers are enabled.
     pub int64_atomics: bool,
     /// The acceleration-structure functions, where the device has ray queries.
     pub accel: Option<ash::khr::acceleration_structure::Device>,
@@ -392,8 +415,11 @@ impl Gpu {
 
     /// What went wrong without stopping the work (an unreadable or corrupt pipeline cache),
     /// each said once.
-    pub fn take_warnings(&self) -> Vec<String> {
+    pub fn take_warnings(&self) -> Vec<crate::Warning> {
         std::mem::take(&mut *self.warnings.lock().expect("warnings lock"))
+            .into_iter()
+            .map(|m| crate::Warning::new(crate::WarningKind::PipelineCache, m))
+            .collect()
     }
 
     fn device_parts(instance: &ash::Instance, selector: Option<&str>) -> Result<DeviceParts> {
@@ -560,6 +586,8 @@ impl Gpu {
         })
     }
 
+    /// A primary command buffer from the device's pool (resettable); free it with
+    /// `free_command_buffer`.
     pub fn allocate_command_buffer(&self) -> Result<vk::CommandBuffer> {
         let info = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
@@ -569,6 +597,7 @@ impl Gpu {
             .map_err(vk_err("vkAllocateCommandBuffers"))?[0])
     }
 
+    /// Returns `cb` to the pool (it must not be pending).
     pub fn free_command_buffer(&self, cb: vk::CommandBuffer) {
         unsafe { self.device.free_command_buffers(self.command_pool, &[cb]) };
     }
@@ -677,6 +706,8 @@ impl Gpu {
         Ok(())
     }
 
+    /// The first memory type allowed by the bit mask `bits` (a `VkMemoryRequirements`) that
+    /// has all of `flags`.
     pub fn find_memory_type(&self, bits: u32, flags: vk::MemoryPropertyFlags) -> Option<u32> {
         (0..self.memory.memory_type_count).find(|&i| {
             bits & (1 << i) != 0

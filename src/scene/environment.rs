@@ -109,7 +109,7 @@ impl EnvironmentMap {
         path: &Path,
         scale: f32,
         rotation_degrees: f32,
-    ) -> Result<(EnvironmentMap, Option<String>)> {
+    ) -> Result<(EnvironmentMap, Option<super::Warning>)> {
         let bad = |message: String| Error::Image {
             path: path.to_path_buf(),
             message,
@@ -172,9 +172,12 @@ impl EnvironmentMap {
             *t *= scale;
         }
         let warning = (replaced > 0).then(|| {
-            format!(
-                "{}: {replaced} texels were negative, NaN or infinite and are taken as 0",
-                path.display()
+            super::Warning::new(
+                super::WarningKind::InvalidValue,
+                format!(
+                    "{}: {replaced} texels were negative, NaN or infinite and are taken as 0",
+                    path.display()
+                ),
             )
         });
         let map = EnvironmentMap::new(width, height, texels, rotation_degrees.to_radians())

@@ -13,6 +13,7 @@ use super::emitters::{EmitterTriangle, Emitters};
 use super::environment::Environment;
 use super::punctual::{PunctualKind, PunctualLight};
 use super::{AlphaMode, Bounds, Camera, Material, Scene, Texture, TextureRef, WrapMode};
+use super::{Warning, WarningKind};
 use crate::{Error, Result};
 use glam::{Mat3, Mat4, Vec2, Vec3, Vec4};
 use gltf::mesh::Mode;
@@ -39,7 +40,7 @@ struct Loader<'a> {
     path: &'a Path,
     buffers: Vec<gltf::buffer::Data>,
     scene: Scene,
-    warnings: BTreeSet<String>,
+    warnings: BTreeSet<Warning>,
     degenerate: usize,
     camera: Option<Camera>,
     width: u32,
@@ -57,6 +58,7 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
         path: path.to_path_buf(),
         message,
     };
+    check_version(&bytes).map_err(gltf_err)?;
     check_position_accessors(&bytes).map_err(gltf_err)?;
     let gltf::Gltf { document, mut blob } = match gltf::Gltf::from_slice(&bytes) {
         // The gltf crate refuses required extensions it does not itself know, among them
@@ -127,16 +129,18 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
     }
     for ext in document.extensions_used() {
         if !SUPPORTED_EXTENSIONS.contains(&ext) {
-            loader
-                .warnings
-                .insert(format!("extension {ext} is not supported; it is ignored"));
+            loader.warn(
+                WarningKind::IgnoredExtension,
+                format!("extension {ext} is not supported; it is ignored"),
+            );
         }
     }
     let animations = document.animations().count();
     if animations > 0 {
-        loader.warnings.insert(format!(
-            "{animations} animation(s) are not supported; the scene is rendered in its rest pose"
-        ));
+        loader.warn(
+            WarningKind::UnsupportedFeature,
+            format!("{animations} animation(s) are not supported; the scene is rendered in its rest pose"),
+        );
     }
     loader.load_materials(&document)?;
     let gscene = document
@@ -202,6 +206,49 @@ fn required_extension<'p>(
 }
 
 /// gltf's own messages already name the JSON line and column or the invalid element.
+/// Refuses a file that is not glTF 2.x (its `asset.version`, and `asset.minVersion` where
+/// given), before the parser meets a layout it does not know. Read from the JSON (of a .gltf,
+/// or a .glb's first chunk); a file whose JSON cannot be read is left to the parser's errors.
+fn check_version(bytes: &[u8]) -> std::result::Result<(), String> {
+    let json = match bytes.strip_prefix(b"glTF") {
+        Some(_) if bytes.len() >= 20 => {
+            let length = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+            &bytes[20..bytes.len().min(20 + length)]
+        }
+        Some(_) => return Ok(()),
+        None => bytes,
+    };
+    let Ok(value) = serde_json::from_slice::<serde_json::Value>(json) else {
+        return Ok(());
+    };
+    let asset = &value["asset"];
+    let major = |v: &str| {
+        v.split('.')
+            .next()
+            .and_then(|m| m.trim().parse::<u32>().ok())
+    };
+    let version = match &asset["version"] {
+        serde_json::Value::String(v) => v.clone(),
+        serde_json::Value::Null => return Ok(()), // the parser names the missing field
+        other => other.to_string(),
+    };
+    if major(&version) != Some(2) {
+        return Err(format!(
+            "asset.version is {version:?}: pathwave reads glTF 2.x only (convert a glTF 1.0 \
+             file to 2.0 first, for example with gltf-pipeline)"
+        ));
+    }
+    if let Some(min) = asset["minVersion"].as_str() {
+        if min.trim() != "2.0" {
+            return Err(format!(
+                "asset.minVersion is {min:?}: the file needs more than glTF 2.0, which \
+                 pathwave reads"
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn describe_gltf_error(e: &gltf::Error) -> String {
     match e {
         gltf::Error::Deserialize(d) => format!("malformed glTF JSON: {d}"),
@@ -308,7 +355,7 @@ impl Loader<'_> {
                         .filter(|&i| (2.0 * t.texel(i).truncate() - Vec3::ONE).length() < 1e-3)
                         .count();
                     if zero > 0 {
-                        self.warn(format!(
+                        self.warn(WarningKind::InvalidValue, format!(
                             "{name}: {zero} texels of its normal texture decode to zero-length normals; the interpolated normal is used there"
                         ));
                     }
@@ -322,9 +369,10 @@ impl Loader<'_> {
                 if ior.is_finite() && ior > 0.0 {
                     material.ior = ior;
                 } else {
-                    self.warn(format!(
-                        "{name}: ior {ior} is not a positive number; using 1.5"
-                    ));
+                    self.warn(
+                        WarningKind::InvalidValue,
+                        format!("{name}: ior {ior} is not a positive number; using 1.5"),
+                    );
                 }
             }
             if let Some(v) = m.volume() {
@@ -333,11 +381,11 @@ impl Loader<'_> {
                 let (distance, color) = (v.attenuation_distance(), v.attenuation_color());
                 if distance.is_finite() {
                     if distance <= 0.0 {
-                        self.warn(format!(
+                        self.warn(WarningKind::InvalidValue, format!(
                             "{name}: attenuationDistance {distance} is not positive; the volume is clear"
                         ));
                     } else if !color.iter().all(|c| c.is_finite() && *c >= 0.0) {
-                        self.warn(format!(
+                        self.warn(WarningKind::InvalidValue, format!(
                             "{name}: attenuationColor {color:?} is not a colour; the volume is clear"
                         ));
                     } else {
@@ -346,7 +394,7 @@ impl Loader<'_> {
                         material.absorption = Vec3::from(c.to_array().map(|x| -x.ln() / distance));
                         let c = Vec3::from(color);
                         if c.max_element() > 1.0 {
-                            self.warn(format!(
+                            self.warn(WarningKind::InvalidValue, format!(
                                 "{name}: attenuationColor {color:?} is outside [0, 1]; using it clamped"
                             ));
                         }
@@ -354,14 +402,17 @@ impl Loader<'_> {
                 }
             }
             if material.transmission > 0.0 && material.thin_walled && material.roughness > 0.0 {
-                self.warn(format!(
+                self.warn(WarningKind::UnsupportedFeature, format!(
                     "{name}: rough thin-walled transmission is not supported yet; it is rendered smooth (add KHR_materials_volume for a rough solid)"
                 ));
             }
             if m.occlusion_texture().is_some() {
-                self.warn(format!(
-                    "{name}: occlusion textures are ignored (a path tracer computes occlusion)"
-                ));
+                self.warn(
+                    WarningKind::UnsupportedFeature,
+                    format!(
+                        "{name}: occlusion textures are ignored (a path tracer computes occlusion)"
+                    ),
+                );
             }
             material.base_alpha = self.unit_factor(&name, "baseColorFactor alpha", bc[3]);
             material.alpha_mode = match m.alpha_mode() {
@@ -372,9 +423,12 @@ impl Loader<'_> {
                     if cutoff.is_finite() && cutoff >= 0.0 {
                         AlphaMode::Mask(cutoff)
                     } else {
-                        self.warn(format!(
+                        self.warn(
+                            WarningKind::InvalidValue,
+                            format!(
                             "{name}: alphaCutoff {cutoff} is not a non-negative number; using 0.5"
-                        ));
+                        ),
+                        );
                         AlphaMode::Mask(0.5)
                     }
                 }
@@ -403,9 +457,10 @@ impl Loader<'_> {
         } else {
             value.clamp(0.0, 1.0)
         };
-        self.warn(format!(
-            "{material}: {what} {value} is outside [0, 1]; using {clamped}"
-        ));
+        self.warn(
+            WarningKind::InvalidValue,
+            format!("{material}: {what} {value} is outside [0, 1]; using {clamped}"),
+        );
         clamped
     }
 
@@ -424,15 +479,18 @@ impl Loader<'_> {
         transform: [[f32; 3]; 2],
     ) -> Result<Option<TextureRef>> {
         if set > 1 {
-            self.warn(format!(
+            self.warn(WarningKind::InvalidValue, format!(
                 "{material}: {what} texture uses TEXCOORD_{set}; only TEXCOORD_0 and TEXCOORD_1 are supported, the texture is ignored"
             ));
             return Ok(None);
         }
         if !transform.iter().flatten().all(|x| x.is_finite()) {
-            self.warn(format!(
+            self.warn(
+                WarningKind::InvalidValue,
+                format!(
                 "{material}: {what} texture's KHR_texture_transform is not finite; it is ignored"
-            ));
+            ),
+            );
             return Ok(None);
         }
         let sampler = tex.sampler();
@@ -463,9 +521,10 @@ impl Loader<'_> {
     fn load_texture(&mut self, tex: &gltf::Texture, srgb: bool, what: &str) -> Result<Option<u32>> {
         let label = format!("texture {} (image {})", tex.index(), tex.source().index());
         if let Some(Some(why)) = self.unusable_images.get(tex.source().index()) {
-            self.warn(format!(
-                "{label}: cannot read the image ({why}); the {what} factor is used alone"
-            ));
+            self.warn(
+                WarningKind::TextureFallback,
+                format!("{label}: cannot read the image ({why}); the {what} factor is used alone"),
+            );
             return Ok(None);
         }
         let data = match gltf::image::Data::from_source(
@@ -475,9 +534,12 @@ impl Loader<'_> {
         ) {
             Ok(d) => d,
             Err(e) => {
-                self.warn(format!(
-                    "{label}: cannot read the image ({e}); the {what} factor is used alone"
-                ));
+                self.warn(
+                    WarningKind::TextureFallback,
+                    format!(
+                        "{label}: cannot read the image ({e}); the {what} factor is used alone"
+                    ),
+                );
                 return Ok(None);
             }
         };
@@ -498,7 +560,7 @@ impl Loader<'_> {
             F::R16G16B16 => (3, 2),
             F::R16G16B16A16 => (4, 2),
             other => {
-                self.warn(format!(
+                self.warn(WarningKind::TextureFallback, format!(
                     "{label}: pixel format {other:?} is not supported; the {what} factor is used alone"
                 ));
                 return Ok(None);
@@ -547,8 +609,8 @@ impl Loader<'_> {
         Ok(Some(self.scene.textures.len() as u32 - 1))
     }
 
-    fn warn(&mut self, w: String) {
-        self.warnings.insert(w);
+    fn warn(&mut self, kind: WarningKind, message: String) {
+        self.warnings.insert(Warning::new(kind, message));
     }
 
     fn visit(&mut self, node: &gltf::Node, parent: Mat4, depth: usize) -> Result<()> {
@@ -575,10 +637,13 @@ impl Loader<'_> {
             }
         }
         if node.skin().is_some() {
-            self.warn(format!(
-                "node {}: skinning is not supported; the mesh is rendered in its bind pose",
-                node.index()
-            ));
+            self.warn(
+                WarningKind::UnsupportedFeature,
+                format!(
+                    "node {}: skinning is not supported; the mesh is rendered in its bind pose",
+                    node.index()
+                ),
+            );
         }
         for child in node.children() {
             self.visit(&child, world, depth + 1)?;
@@ -609,9 +674,12 @@ impl Loader<'_> {
             )));
         }
         if light.range().is_some() {
-            self.warn(format!(
+            self.warn(
+                WarningKind::UnsupportedFeature,
+                format!(
                 "{name}: range is ignored (light falls off with the inverse square of distance)"
-            ));
+            ),
+            );
         }
         let kind = match light.kind() {
             Kind::Point => PunctualKind::Point,
@@ -673,7 +741,7 @@ impl Loader<'_> {
                     .iter()
                     .all(|v| v.is_finite());
                 if !(yfov > 0.0 && yfov < std::f32::consts::PI && basis_ok) {
-                    self.warn(format!(
+                    self.warn(WarningKind::InvalidValue, format!(
                         "node {}: camera {} has a degenerate transform or a yfov of {yfov} outside (0, π); it is skipped",
                         node.index(),
                         cam.index()
@@ -682,11 +750,14 @@ impl Loader<'_> {
                 }
                 self.camera = Some(camera);
             }
-            gltf::camera::Projection::Orthographic(_) => self.warn(format!(
-                "node {}: orthographic camera {} is not supported yet; it is skipped",
-                node.index(),
-                cam.index()
-            )),
+            gltf::camera::Projection::Orthographic(_) => self.warn(
+                WarningKind::UnsupportedFeature,
+                format!(
+                    "node {}: orthographic camera {} is not supported yet; it is skipped",
+                    node.index(),
+                    cam.index()
+                ),
+            ),
         }
     }
 
@@ -710,9 +781,10 @@ impl Loader<'_> {
             )));
         }
         if prim.morph_targets().next().is_some() {
-            self.warn(format!(
-                "{label}: morph targets are not supported; the base shape is used"
-            ));
+            self.warn(
+                WarningKind::UnsupportedFeature,
+                format!("{label}: morph targets are not supported; the base shape is used"),
+            );
         }
         // Every accessor is checked before the reader trusts it.
         {
@@ -819,9 +891,10 @@ impl Loader<'_> {
         }
         let triangles = assemble_triangles(mode, &indices);
         for (name, n) in dropped {
-            self.warn(format!(
-                "{label}: {n} {name} values are not finite numbers; they are dropped"
-            ));
+            self.warn(
+                WarningKind::InvalidValue,
+                format!("{label}: {n} {name} values are not finite numbers; they are dropped"),
+            );
         }
 
         // World space. Normals use the inverse transpose; a mirroring transform flips winding.
@@ -849,10 +922,13 @@ impl Loader<'_> {
         if normal_mapped {
             if let Some(t) = &tangents {
                 if let Some(i) = t.iter().position(|t| t.w.abs() != 1.0 || !t.is_finite()) {
-                    self.warn(format!(
-                        "{label}: TANGENT {i} is {:?}, whose w is not ±1; its sign is used",
-                        t[i]
-                    ));
+                    self.warn(
+                        WarningKind::InvalidValue,
+                        format!(
+                            "{label}: TANGENT {i} is {:?}, whose w is not ±1; its sign is used",
+                            t[i]
+                        ),
+                    );
                 }
             }
         }
@@ -938,10 +1014,13 @@ impl Loader<'_> {
     fn finish(mut self) -> Result<Scene> {
         let mut scene = std::mem::take(&mut self.scene);
         if self.degenerate > 0 {
-            self.warn(format!(
-                "skipped {} degenerate triangles (zero area)",
-                self.degenerate
-            ));
+            self.warn(
+                WarningKind::DegenerateGeometry,
+                format!(
+                    "skipped {} degenerate triangles (zero area)",
+                    self.degenerate
+                ),
+            );
         }
         if scene.triangles.is_empty() {
             return Err(self.err("the scene has no triangles to render".into()));
@@ -951,6 +1030,7 @@ impl Loader<'_> {
             Some(c) => c,
             None => {
                 self.warn(
+                    WarningKind::DefaultCamera,
                     "the scene has no perspective camera; using one that frames its bounds".into(),
                 );
                 Camera::framing(bounds, self.width, self.height)
@@ -990,7 +1070,7 @@ impl Loader<'_> {
                 .any(|l| l.intensity.max_element() > 0.0);
         let environment = if !lit {
             self.warn(
-                "the scene has no emitters; lighting it with a uniform white environment (radiance 1)"
+                WarningKind::DefaultLighting, "the scene has no emitters; lighting it with a uniform white environment (radiance 1)"
                     .into(),
             );
             Some(Environment::constant(Vec3::ONE))

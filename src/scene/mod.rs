@@ -9,6 +9,7 @@ pub mod gltf_loader;
 pub mod material;
 pub mod punctual;
 
+pub use crate::warning::{Warning, WarningKind};
 pub use camera::Camera;
 pub use emitters::{EmitterSample, Emitters};
 pub use environment::{Environment, EnvironmentMap};
@@ -47,7 +48,7 @@ pub struct Scene {
     pub emitters: Emitters,
     pub camera: Camera,
     /// Features the loader met and does not support, and other things the user should hear.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
     /// The scene's name (glTF scene name, or the file stem).
     pub name: String,
 }
@@ -141,7 +142,7 @@ impl Scene {
             bounds,
         );
         self.warnings
-            .retain(|w| !w.contains("uniform white environment"));
+            .retain(|w| w.kind != WarningKind::DefaultLighting);
         if self.emitters.is_empty() {
             return Err(Error::Settings(
                 "with no environment the scene has nothing that emits light".into(),
