@@ -55,7 +55,7 @@ fn main() {
         resolution_rows(&scene_path, gpu.as_ref().ok());
         return;
     }
-    let scene = Scene::load(&scene_path, 256, 256).expect("scene");
+    let scene = Scene::load_sized(&scene_path, 256, 256).expect("scene");
     let bvh = render::build_bvh(&scene);
     let gpu = Gpu::new(None);
     if let Err(e) = &gpu {
@@ -257,7 +257,7 @@ fn resolution_rows(scene_path: &Path, gpu: Option<&Gpu>) {
         let mut rows: Vec<(Vec<f64>, Vec<f64>)> = vec![(vec![], vec![]); SIZES.len()];
         for _ in 0..3 {
             for (i, &(w, h, spp)) in SIZES.iter().enumerate() {
-                let scene = Scene::load(scene_path, w, h).expect("scene");
+                let scene = Scene::load_sized(scene_path, w, h).expect("scene");
                 let bvh = render::build_bvh(&scene);
                 let settings = RenderSettings {
                     integrator,

@@ -47,7 +47,7 @@ fn main() {
     }
     for name in ["lamp", "cornell"] {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.gltf"));
-        let scene = Scene::load(&path, SIZE, SIZE).expect("scene");
+        let scene = Scene::load_sized(&path, SIZE, SIZE).expect("scene");
         let bvh = render::build_bvh(&scene);
         let cpu = |s: RenderSettings| {
             let r = render::render_cpu(&scene, &bvh, &s, &|_| {}).unwrap();

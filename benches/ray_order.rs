@@ -133,7 +133,7 @@ fn main() {
         common::sphere_scene(dir.path(), 1_000_000),
     ];
     for path in &scenes {
-        let scene = Scene::load(path, 256, 256).expect("scene");
+        let scene = Scene::load_sized(path, 256, 256).expect("scene");
         let bvh = pathwave::render::build_bvh(&scene);
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let bounces = bounce_rays(&scene, &bvh);

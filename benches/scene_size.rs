@@ -26,7 +26,7 @@ fn largest_sample() -> Option<PathBuf> {
     for model in std::fs::read_dir(dir).ok()?.flatten() {
         let binary = model.path().join("glTF-Binary");
         for file in std::fs::read_dir(binary).into_iter().flatten().flatten() {
-            let Ok(scene) = Scene::load(&file.path(), 16, 16) else {
+            let Ok(scene) = Scene::load_sized(&file.path(), 16, 16) else {
                 continue;
             };
             let n = scene.triangle_count();
@@ -72,7 +72,7 @@ fn main() {
     let mut rows = Vec::new();
     for path in &scenes {
         let t = Instant::now();
-        let scene = Scene::load(path, 256, 256).expect("scene");
+        let scene = Scene::load_sized(path, 256, 256).expect("scene");
         let load = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let bvh = render::build_bvh(&scene);

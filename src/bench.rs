@@ -10,12 +10,17 @@ use crate::wavefront::{self, GpuOptions, GpuStats, Schedule};
 use crate::Result;
 use serde::Serialize;
 
+/// The `schema` of every `BenchReport` this code writes; it changes when the JSON form does.
 pub const SCHEMA: &str = "pathwave-bench/1";
 
+/// The median, minimum and maximum of one figure over the timed renders.
 #[derive(Clone, Debug, Serialize)]
 pub struct Spread {
+    /// Median (of an even count: the mean of the middle two).
     pub median: f64,
+    /// Smallest value.
     pub min: f64,
+    /// Largest value.
     pub max: f64,
 }
 
@@ -36,13 +41,16 @@ impl Spread {
     }
 }
 
+/// One stage's share of a configuration's GPU time.
 #[derive(Clone, Debug, Serialize)]
 pub struct StageShare {
+    /// The stage's name (`Stage::name`: the kernel's, where it has one).
     pub name: String,
     /// Mean over the timed renders.
     pub seconds: f64,
     /// Of the sum of all stages.
     pub share: f64,
+    /// Dispatches of the stage in one timed render (the first).
     pub dispatches: u64,
 }
 
@@ -51,47 +59,72 @@ pub struct StageShare {
 pub struct Configuration {
     /// null on the CPU.
     pub wavefront_size: Option<u32>,
+    /// Threads per workgroup the render ran with; null on the CPU.
     pub workgroup_size: Option<u32>,
+    /// Paths the wavefront held at once; null on the CPU.
     pub paths_in_flight: Option<u32>,
+    /// Bytes of path state on the device (rays, queues, subpath vertices); null on the CPU.
     pub path_state_bytes: Option<u64>,
     /// Workgroups per queue stage where the stages claim their items (GpuStats::claim_groups).
     pub claim_groups: Option<u32>,
+    /// Camera samples (light tracing: light paths) per second of rendering, over the timed renders.
     pub samples_per_second: Spread,
+    /// Rays traced (extension and shadow rays) per second of rendering, over the timed renders.
     pub rays_per_second: Spread,
+    /// Each stage's GPU time, in `GpuStats::stages` order; empty on the CPU.
     pub stages: Vec<StageShare>,
     /// Paths still alive (extended) at each bounce in one render; empty on the CPU; one entry,
     /// the total, for the megakernel.
     pub rays_per_bounce: Vec<u64>,
+    /// Shadow rays traced at each bounce in one render, as `rays_per_bounce`.
     pub shadow_rays_per_bounce: Vec<u64>,
 }
 
+/// What bench mode measured: the render settings and one `Configuration` per size swept.
 #[derive(Clone, Debug, Serialize)]
 pub struct BenchReport {
+    /// Always `SCHEMA`.
     pub schema: &'static str,
+    /// The scene's name.
     pub scene: String,
+    /// The integrator every render used.
     pub integrator: render::Integrator,
+    /// The backend every render ran on (`Cpu` or `Vulkan`, never `Auto`).
     pub backend: render::Backend,
+    /// The GPU schedule; null on the CPU.
     pub kernel: Option<Schedule>,
     /// How the GPU found its hits: "bvh" or "ray-query" (`GpuStats::traversal`).
     pub traversal: Option<&'static str>,
+    /// The Vulkan device's name, or "CPU reference".
     pub device: String,
+    /// Samples per pixel of each timed render.
     pub spp: u32,
+    /// Path segments from the camera, cut at `wavefront::MAX_BOUNCES` on the GPU.
     pub max_depth: u32,
+    /// Image width and height in pixels.
     pub resolution: [u32; 2],
+    /// Timed renders per configuration (after one warm-up render of one sample per pixel).
     pub repeat: u32,
+    /// One entry per wavefront size and workgroup size swept (one entry on the CPU).
     pub configurations: Vec<Configuration>,
 }
 
 /// What to measure.
 pub struct BenchPlan<'a> {
+    /// The settings of each timed render (the warm-up render takes one sample per pixel).
     pub settings: RenderSettings,
+    /// Timed renders per configuration, after one warm-up render.
     pub repeat: u32,
     /// None: the CPU reference. The options' wavefront and workgroup sizes are swept.
     pub gpu: Option<(&'a Gpu, GpuOptions)>,
+    /// Paths in flight to sweep (None: the device's default); unused on the CPU.
     pub wavefront_sizes: Vec<Option<u32>>,
+    /// Threads per workgroup to sweep (None: `WORKGROUP_SIZE`); unused on the CPU.
     pub workgroup_sizes: Vec<Option<u32>>,
 }
 
+/// Renders every configuration of `plan` once to warm up, then `plan.repeat` times, and reports
+/// the spread of its rates and where its GPU time went.
 pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
     let s = plan.settings;
     let warm = RenderSettings { spp: 1, ..s };

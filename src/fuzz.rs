@@ -13,7 +13,9 @@ use std::time::{Duration, Instant};
 /// A scene to mutate: its glTF (JSON text, or a GLB's bytes) and the files it names, by URI.
 #[derive(Clone, Debug)]
 pub struct Seed {
+    /// Name of the seed (for reports).
     pub name: String,
+    /// The glTF itself: JSON text, or a GLB's bytes.
     pub main: Vec<u8>,
     /// (relative URI, bytes) of every external buffer and image.
     pub files: Vec<(String, Vec<u8>)>,
@@ -93,24 +95,43 @@ fn decode_base64(text: &str) -> Option<Vec<u8>> {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Mutation {
     /// Set the JSON value at a pointer ("/accessors/0/count").
-    Set { pointer: String, value: Value },
+    Set {
+        /// A JSON pointer into the glTF.
+        pointer: String,
+        /// The value set there.
+        value: Value,
+    },
     /// Remove the JSON value at a pointer.
-    Remove { pointer: String },
+    Remove {
+        /// A JSON pointer into the glTF.
+        pointer: String,
+    },
     /// Overwrite bytes of file `file` (0: the glTF itself; 1..: `Seed::files`) at `offset`.
     Patch {
+        /// File index (0: the glTF itself; 1..: `Seed::files`).
         file: usize,
+        /// Byte offset in the file.
         offset: usize,
+        /// Bytes written from `offset`.
         bytes: Vec<u8>,
     },
     /// Cut file `file` to `len` bytes.
-    Truncate { file: usize, len: usize },
+    Truncate {
+        /// File index (0: the glTF itself; 1..: `Seed::files`).
+        file: usize,
+        /// The length it is cut to, in bytes.
+        len: usize,
+    },
 }
 
 /// A mutated seed, ready to write.
 #[derive(Clone, Debug)]
 pub struct Case {
+    /// Index of the seed mutated.
     pub seed: usize,
+    /// Mutations applied in order.
     pub mutations: Vec<Mutation>,
+    /// The integrator the case renders with.
     pub integrator: Integrator,
 }
 
@@ -118,9 +139,11 @@ pub struct Case {
 pub struct Rng(u64);
 
 impl Rng {
+    /// A generator with state `seed`.
     pub fn new(seed: u64) -> Rng {
         Rng(seed)
     }
+    /// The next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -128,6 +151,7 @@ impl Rng {
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         z ^ (z >> 31)
     }
+    /// A number in 0 .. n (0 when n is 0).
     pub fn below(&mut self, n: usize) -> usize {
         (self.next_u64() % n.max(1) as u64) as usize
     }
@@ -400,7 +424,7 @@ pub enum Outcome {
 /// Loads `path` at 8×8 and renders 1 sample per pixel on the CPU with `integrator`.
 pub fn run(path: &Path, integrator: Integrator) -> Outcome {
     let result = std::panic::catch_unwind(|| -> crate::Result<bool> {
-        let scene = Scene::load(path, 8, 8)?;
+        let scene = Scene::load_sized(path, 8, 8)?;
         let bvh = render::build_bvh(&scene);
         let settings = RenderSettings {
             integrator,

@@ -14,21 +14,26 @@
 //! Each module uses only modules of the layers below its own (tests/layers.rs checks every
 //! `crate::` path against this list), bottom first:
 //!
-//! 0. error, warning
-//! 1. io, wgsl, integrator, plot
-//! 2. sampling
-//! 3. bsdf
-//! 4. scene
-//! 5. bvh, film
-//! 6. reference, gpu
-//! 7. render, aov
-//! 8. wavefront
-//! 9. progressive, bench, fuzz
+//! 0. warning
+//! 1. error
+//! 2. io, wgsl, integrator, plot
+//! 3. sampling
+//! 4. bsdf
+//! 5. scene
+//! 6. bvh, film
+//! 7. reference, gpu
+//! 8. render, aov
+//! 9. wavefront
+//! 10. progressive, bench, fuzz
+//! 11. api
 //!
 //! The `pathwave` command line (src/main.rs, behind the default `cli` feature) stands on all
 //! of them.
 
+#![warn(missing_docs)]
+
 pub mod aov;
+pub mod api;
 pub mod bench;
 pub mod bsdf;
 pub mod bvh;
@@ -49,5 +54,9 @@ pub mod warning;
 pub mod wavefront;
 pub mod wgsl;
 
+pub use api::{compare, Render, RenderSettings, Renderer};
 pub use error::{Error, Result};
+pub use integrator::{Integrator, MaxDepth};
+pub use render::Backend;
+pub use scene::Scene;
 pub use warning::{Warning, WarningKind};

@@ -3,6 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use pathwave::api::render_warnings;
 use pathwave::film::part::{self, Aov, Part, PartInfo, PartSettings};
 use pathwave::film::{stats, write_atomically, Film, Tonemap};
 use pathwave::gpu::compile::Compile;
@@ -459,7 +460,7 @@ fn run_render(mut args: RenderArgs) -> Result<()> {
     };
 
     let t0 = Instant::now();
-    let mut scene = Scene::load(&args.scene, args.width, args.height)?;
+    let mut scene = Scene::load_sized(&args.scene, args.width, args.height)?;
     args.lights.apply(&mut scene)?;
     let mut heard = Heard::new(args.strict);
     heard.hear(scene.warnings.clone())?;
@@ -789,29 +790,6 @@ fn kind_name(kind: WarningKind) -> String {
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
-}
-
-/// What a finished render warns of: samples dropped, and film adds that saturated.
-fn render_warnings(invalid_samples: u64, saturated: u64) -> Vec<Warning> {
-    let mut out = Vec::new();
-    if invalid_samples > 0 {
-        out.push(Warning::new(
-            WarningKind::InvalidSamples,
-            format!("{invalid_samples} samples gave a non-finite value and were dropped"),
-        ));
-    }
-    if saturated > 0 {
-        out.push(Warning::new(
-            WarningKind::FilmSaturated,
-            format!(
-                "{saturated} film adds passed the fixed-point range (one sample's value 2^31, a \
-                 pixel's sum over its samples 2^32) and were clamped or wrapped: the image is \
-                 wrong where they landed: render fewer samples per pixel, or scale the scene's \
-                 emission down"
-            ),
-        ));
-    }
-    out
 }
 
 /// A device that stopped answering with work in flight cannot be torn down (its buffers are
@@ -1172,7 +1150,7 @@ fn run_bench(args: BenchArgs) -> Result<()> {
     if args.repeat == 0 {
         bail!("--repeat must be at least 1");
     }
-    let mut scene = Scene::load(&args.scene, args.width, args.height)?;
+    let mut scene = Scene::load_sized(&args.scene, args.width, args.height)?;
     args.lights.apply(&mut scene)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");

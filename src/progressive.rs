@@ -30,14 +30,21 @@ pub struct Schedule<'a> {
 /// What the steps so far add up to.
 #[derive(Clone, Debug)]
 pub struct State {
+    /// Per-pixel sums of samples `samples.start .. done`, in 32.32 fixed point.
     pub sums: FilmSums,
+    /// Their AOV sums, where the render keeps AOVs.
     pub aovs: Option<AovSums>,
     /// Samples `samples.start .. done` are in the sums.
     pub done: u32,
+    /// Rays traced by the steps (`Rendered::rays`, summed).
     pub rays: u64,
+    /// Camera samples (light tracing: light paths) traced by the steps.
     pub samples: u64,
+    /// Samples whose estimate was not finite and was dropped.
     pub invalid_samples: u64,
+    /// Film adds past the fixed-point range (`Rendered::saturated`, summed).
     pub saturated: u64,
+    /// bdpt: contributions of each strategy, summed over the steps (empty otherwise).
     pub strategies: Vec<StrategyCount>,
     /// Rendering time of this process's steps.
     pub seconds: f64,
@@ -96,7 +103,9 @@ pub enum Ending {
 
 /// One step's result: the sums of its samples alone, and their AOVs.
 pub struct Step {
+    /// The render of the step's range; its sums hold that range's samples alone.
     pub rendered: Rendered,
+    /// The AOV sums of the same range, where the render keeps AOVs.
     pub aovs: Option<AovSums>,
 }
 

@@ -15,6 +15,7 @@ use std::time::Instant;
 
 pub use crate::integrator::{Integrator, MaxDepth, UNBOUNDED};
 
+/// Where a render runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
@@ -27,16 +28,20 @@ pub enum Backend {
     Vulkan,
 }
 
+/// What to render and how: integrator, sample range, path depth and seed.
 #[derive(Clone, Copy, Debug)]
 pub struct RenderSettings {
+    /// The light transport algorithm.
     pub integrator: Integrator,
     /// Samples per pixel: samples `first_sample` .. `first_sample + spp` of every pixel (light
     /// tracing: of every light path index). With the same seed, sample k draws the same random
     /// numbers whatever the range, so a render can be split into sample ranges.
     pub spp: u32,
+    /// Index of the first sample rendered (see `spp`).
     pub first_sample: u32,
     /// Path segments from the camera: 1 = emitters seen directly, 2 = direct lighting.
     pub max_depth: u32,
+    /// Seed of the random numbers.
     pub seed: u32,
 }
 
@@ -82,7 +87,9 @@ pub struct Rendered {
     pub film: Film,
     /// The per-pixel sums of the samples in 32.32 fixed point: what parts of a render add.
     pub sums: FilmSums,
+    /// Rays traced.
     pub rays: u64,
+    /// Wall-clock seconds the render took.
     pub seconds: f64,
     /// Camera samples (path, bdpt) or light paths (light) traced: spp × pixels.
     pub samples: u64,
@@ -98,8 +105,11 @@ pub struct Rendered {
 /// Contributions of one bdpt strategy (s light vertices, t camera vertices) over a render.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct StrategyCount {
+    /// Light vertices.
     pub s: u32,
+    /// Camera vertices.
     pub t: u32,
+    /// Samples where this strategy gave a contribution.
     pub contributions: u64,
 }
 
@@ -120,10 +130,12 @@ pub fn strategy_counts(counts: &[u64], max_depth: u32) -> Vec<StrategyCount> {
 }
 
 impl Rendered {
+    /// `samples` per second of wall-clock time.
     pub fn samples_per_second(&self) -> f64 {
         self.samples as f64 / self.seconds.max(1e-9)
     }
 
+    /// Rays traced per second of wall-clock time.
     pub fn rays_per_second(&self) -> f64 {
         self.rays as f64 / self.seconds.max(1e-9)
     }
@@ -145,8 +157,11 @@ pub fn render_cpu(
 /// weighted ones sum to the image, each unweighted one estimates the paths of s + t - 1 segments.
 #[derive(Clone, Debug)]
 pub struct StrategyFilms {
+    /// The render's `max_depth`: the films' paths have up to this many segments.
     pub max_depth: u32,
+    /// The MIS-weighted film of each strategy.
     pub weighted: Vec<Film>,
+    /// The unweighted film of each strategy.
     pub unweighted: Vec<Film>,
 }
 

@@ -228,7 +228,7 @@ fn png_without_pixels(width: u32, height: u32) -> Vec<u8> {
 
 /// `Scene::load` must fail without panicking; returns the error's Display text.
 fn load_error(path: &Path) -> String {
-    match catch_unwind(AssertUnwindSafe(|| Scene::load(path, 16, 16))) {
+    match catch_unwind(AssertUnwindSafe(|| Scene::load_sized(path, 16, 16))) {
         Err(_) => panic!("Scene::load panicked on {}", path.display()),
         Ok(Ok(_)) => panic!("Scene::load accepted {}", path.display()),
         Ok(Err(e)) => e.to_string(),
@@ -332,7 +332,7 @@ fn missing_file() {
     let message = assert_load_error(&scene, &["cannot read"]);
     assert!(
         matches!(
-            Scene::load(&scene, 16, 16),
+            Scene::load_sized(&scene, 16, 16),
             Err(pathwave::Error::Io { ref cause, .. }) if cause.kind() == std::io::ErrorKind::NotFound
         ),
         "expected an I/O error of kind NotFound, got {message}"
@@ -515,7 +515,7 @@ fn zero_size_output_image() {
     let scene = write_json(dir.path(), "ok.gltf", &gltf_json(&Prim::triangle()));
     // The library refuses a zero-sized image before it reads the file.
     for (w, h) in [(0, 16), (16, 0), (0, 0)] {
-        let message = match catch_unwind(|| Scene::load(&scene, w, h)) {
+        let message = match catch_unwind(|| Scene::load_sized(&scene, w, h)) {
             Err(_) => panic!("Scene::load panicked on a {w}x{h} image"),
             Ok(Ok(_)) => panic!("Scene::load accepted a {w}x{h} image"),
             Ok(Err(e)) => e.to_string(),
@@ -570,7 +570,7 @@ fn zero_size_texture_image() {
     doc["images"] = json!([{"uri": format!("data:image/png;base64,{}", base64(&png))}]);
     let scene_path = write_json(dir.path(), "zero_texture.gltf", &doc);
 
-    let loaded = catch_unwind(|| Scene::load(&scene_path, 16, 16))
+    let loaded = catch_unwind(|| Scene::load_sized(&scene_path, 16, 16))
         .unwrap_or_else(|_| panic!("Scene::load panicked on a 0x0 texture"));
     match loaded {
         // A decoder that accepted 0x0 would meet the loader's own check: an error.
@@ -722,7 +722,7 @@ fn assert_material_warns(name: &str, material: Value, needles: &[&str]) {
     }
     doc["materials"] = json!([material]);
     let path = write_json(dir.path(), &format!("{name}.gltf"), &doc);
-    let scene = catch_unwind(|| Scene::load(&path, 16, 16))
+    let scene = catch_unwind(|| Scene::load_sized(&path, 16, 16))
         .unwrap_or_else(|_| panic!("{name}: Scene::load panicked"))
         .unwrap_or_else(|e| panic!("{name}: {e}"));
     println!("{name}: {:?}", scene.warnings);
@@ -860,7 +860,7 @@ fn textures_on_a_third_coordinate_set_or_with_a_broken_transform_are_ignored_wit
         }
     }]);
     let path = write_json(dir.path(), "decal.gltf", &doc);
-    let scene = Scene::load(&path, 8, 8).expect("loads");
+    let scene = Scene::load_sized(&path, 8, 8).expect("loads");
     println!("{:?}", scene.warnings);
     for needles in [
         &["material 0 'decal'", "base colour", "TEXCOORD_3"][..],
@@ -957,7 +957,7 @@ fn a_lights_range_is_ignored_with_a_warning() {
         json!({"name": "bulb", "type": "point", "intensity": 3.0, "range": 2.0}),
         json!({"translation": [0.2, 0.2, 1.0]}),
     );
-    let scene = Scene::load(&scene, 8, 8).expect("loads");
+    let scene = Scene::load_sized(&scene, 8, 8).expect("loads");
     assert!(
         scene
             .warnings
@@ -1275,7 +1275,7 @@ fn sparse_accessors_are_checked() {
     let mut doc = gltf_json(&Prim::triangle());
     doc["accessors"][0]["sparse"] = sparse(3, 0);
     let scene = write_json(dir.path(), "sparse_ok.gltf", &doc);
-    Scene::load(&scene, 8, 8).expect("a valid sparse accessor");
+    Scene::load_sized(&scene, 8, 8).expect("a valid sparse accessor");
 }
 
 #[test]
@@ -1303,13 +1303,13 @@ fn a_required_extension_pathwave_lacks_is_refused() {
     doc["extensionsUsed"] = json!(["KHR_materials_volume", "KHR_materials_transmission"]);
     doc["extensionsRequired"] = json!(["KHR_materials_volume", "KHR_materials_transmission"]);
     let scene = write_json(dir.path(), "volume_required.gltf", &doc);
-    Scene::load(&scene, 8, 8).expect("KHR_materials_volume is supported");
+    Scene::load_sized(&scene, 8, 8).expect("KHR_materials_volume is supported");
     // Used but not required: a warning, and the scene loads.
     let (dir, _) = workspace();
     let mut doc = gltf_json(&Prim::triangle());
     doc["extensionsUsed"] = json!(["EXT_unknown_thing"]);
     let scene = write_json(dir.path(), "used.gltf", &doc);
-    let s = Scene::load(&scene, 8, 8).unwrap();
+    let s = Scene::load_sized(&scene, 8, 8).unwrap();
     assert!(
         s.warnings.iter().any(|w| w.contains("EXT_unknown_thing")),
         "{:?}",
@@ -1346,7 +1346,7 @@ fn non_finite_attributes_are_dropped_with_a_count() {
         "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))
     }]);
     let scene = write_json(dir.path(), "nan_attributes.gltf", &doc);
-    let s = Scene::load(&scene, 8, 8).unwrap();
+    let s = Scene::load_sized(&scene, 8, 8).unwrap();
     let said = |needle: &str| s.warnings.iter().any(|w| w.contains(needle));
     assert!(said("1 NORMAL values are not finite"), "{:?}", s.warnings);
     assert!(
@@ -1370,7 +1370,7 @@ fn glb_containers_with_bad_chunk_lengths_and_bad_data_uris() {
     let (doc, bin) = gltf_parts(&Prim::triangle());
     let good = dir.path().join("good.glb");
     std::fs::write(&good, glb(&doc, &bin, None, None)).unwrap();
-    Scene::load(&good, 8, 8).expect("a well-formed GLB");
+    Scene::load_sized(&good, 8, 8).expect("a well-formed GLB");
 
     let cases: [(&str, Vec<u8>); 4] = [
         (

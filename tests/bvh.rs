@@ -154,7 +154,7 @@ fn coincident_centroids_match_brute_force() {
 
 #[test]
 fn cornell_box_matches_brute_force() {
-    let scene = pathwave::scene::Scene::load(
+    let scene = pathwave::scene::Scene::load_sized(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf"),
         64,
         64,

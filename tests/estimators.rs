@@ -117,7 +117,7 @@ fn lamp_bdpt_agrees_with_path_one_and_two_sided() {
         ("lamp", common::repo("scenes/lamp.gltf")),
         ("lamp_two_sided", two_sided),
     ] {
-        let scene = pathwave::scene::Scene::load(&file, 64, 64).unwrap();
+        let scene = pathwave::scene::Scene::load_sized(&file, 64, 64).unwrap();
         let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 13);
         let path = render(&scene, Integrator::Path, 1024, 8, 14);
         // Measured per channel: means 0.08% and 0.07%, worst blocks 2.6% and 0.9%.

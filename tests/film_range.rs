@@ -89,7 +89,7 @@ fn a_scene_past_the_range_is_counted_and_warned() {
     let path = dir.path().join("too_bright.gltf");
     std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
 
-    let scene = pathwave::scene::Scene::load(&path, 64, 64).unwrap();
+    let scene = pathwave::scene::Scene::load_sized(&path, 64, 64).unwrap();
     let bvh = render::build_bvh(&scene);
     let s = settings(Integrator::Path, 64);
     let cpu = render::render_cpu(&scene, &bvh, &s, &|_| {}).unwrap();

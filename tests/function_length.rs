@@ -22,7 +22,6 @@ const TO_SPLIT: &[(&str, &str, usize)] = &[
     ("src/reference/bdpt.rs", "light_subpath", 117),
     ("src/gpu/accel.rs", "build", 112),
     ("src/film/part.rs", "merge", 111),
-    ("src/scene/gltf_loader.rs", "load", 102),
     ("src/reference/path.rs", "connect_emitter", 102),
     ("src/main.rs", "run_bench", 102),
 ];

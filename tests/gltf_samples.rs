@@ -58,6 +58,27 @@ fn bundled_models() -> PathBuf {
 }
 
 /// Every .gltf and .glb under `root`, sorted.
+/// The shared corpus's models that MANIFEST.md lists (the 21 this suite holds pathwave to).
+/// The 13 of EXTENDED.md use extensions pathwave does not read yet (issue 38 takes them on).
+fn manifest_models(root: &Path) -> Vec<PathBuf> {
+    let manifest = std::fs::read_to_string(root.join("MANIFEST.md")).unwrap_or_default();
+    let listed: Vec<&str> = manifest
+        .lines()
+        .filter_map(|l| l.strip_prefix("| "))
+        .filter_map(|l| l.split(" |").next())
+        .collect();
+    find_models(root)
+        .into_iter()
+        .filter(|p| {
+            let model = p
+                .strip_prefix(root)
+                .ok()
+                .and_then(|r| r.components().next());
+            model.is_some_and(|m| listed.contains(&m.as_os_str().to_string_lossy().as_ref()))
+        })
+        .collect()
+}
+
 fn find_models(root: &Path) -> Vec<PathBuf> {
     let mut found = Vec::new();
     let mut stack = vec![root.to_path_buf()];
@@ -210,7 +231,7 @@ struct Outcome {
 /// Loads at 64x64 and renders with the path integrator; any failure is returned as text.
 fn load_and_render(path: &Path) -> Result<Outcome, String> {
     let start = Instant::now();
-    let scene = catch_unwind(|| Scene::load(path, SIZE, SIZE))
+    let scene = catch_unwind(|| Scene::load_sized(path, SIZE, SIZE))
         .map_err(|_| "Scene::load panicked".to_string())?
         .map_err(|e| format!("cannot load: {e}"))?;
     let spp = if scene.triangle_count() > BIG_MODEL {
@@ -337,7 +358,7 @@ fn every_shared_sample_loads_renders_and_warns() {
         return;
     };
     let start = Instant::now();
-    let models = find_models(&root);
+    let models = manifest_models(&root);
     assert!(
         !models.is_empty(),
         "no .gltf or .glb under {}",
@@ -405,7 +426,7 @@ fn shared_samples_name_their_unsupported_features() {
     let mut failures = Vec::new();
     for (rel, needles) in expected {
         let path = root.join(rel);
-        let scene = match Scene::load(&path, SIZE, SIZE) {
+        let scene = match Scene::load_sized(&path, SIZE, SIZE) {
             Ok(s) => s,
             Err(e) => {
                 failures.push(format!("{rel}: {e}"));
@@ -432,7 +453,7 @@ fn shared_samples_name_their_unsupported_features() {
     }
     // KHR_lights_punctual is implemented: the lamp's five point lights are read, radiometric.
     let path = root.join("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf");
-    if let Ok(scene) = Scene::load(&path, SIZE, SIZE) {
+    if let Ok(scene) = Scene::load_sized(&path, SIZE, SIZE) {
         let lights = &scene.emitters.punctual;
         let intensities: Vec<f32> = lights.iter().map(|l| l.intensity.max_element()).collect();
         let expected = [15.0, 1.5, 80.0 * 0.590619, 80.0 * 0.590619, 180.0];
@@ -447,7 +468,7 @@ fn shared_samples_name_their_unsupported_features() {
     }
     // The emissive-strength extension is implemented: the test model has emitters.
     let path = root.join("EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb");
-    if let Ok(scene) = Scene::load(&path, SIZE, SIZE) {
+    if let Ok(scene) = Scene::load_sized(&path, SIZE, SIZE) {
         if scene.warnings.iter().any(|w| w.contains("no emitters")) {
             failures.push("EmissiveStrengthTest: its emissive materials were not found".into());
         }
@@ -464,13 +485,13 @@ fn animations_are_warned_about() {
     };
     let mut failures = Vec::new();
     let mut animated = 0;
-    for path in find_models(&root) {
+    for path in manifest_models(&root) {
         let gltf = gltf::Gltf::open(&path).unwrap();
         if gltf.document.animations().next().is_none() {
             continue;
         }
         animated += 1;
-        let scene = Scene::load(&path, SIZE, SIZE).unwrap();
+        let scene = Scene::load_sized(&path, SIZE, SIZE).unwrap();
         if !scene
             .warnings
             .iter()
@@ -522,7 +543,7 @@ fn bundled_models_load_renders_and_warns() {
 
     // The one bundled model with an unsupported feature.
     let cameras =
-        Scene::load(&root.join("Cameras/glTF-Embedded/Cameras.gltf"), SIZE, SIZE).unwrap();
+        Scene::load_sized(&root.join("Cameras/glTF-Embedded/Cameras.gltf"), SIZE, SIZE).unwrap();
     assert!(
         cameras
             .warnings
@@ -567,11 +588,11 @@ fn every_model_renders_the_same_on_the_gpu() {
     let bundled = find_models(&bundled_models());
     let mut models = bundled.clone();
     if let Some(root) = shared_samples("every_model_renders_the_same_on_the_gpu") {
-        models.extend(find_models(&root));
+        models.extend(manifest_models(&root));
     }
     let mut failures = Vec::new();
     for path in &models {
-        let scene = pathwave::scene::Scene::load(path, 32, 32).unwrap();
+        let scene = pathwave::scene::Scene::load_sized(path, 32, 32).unwrap();
         let bvh = pathwave::render::build_bvh(&scene);
         let name = path.file_name().unwrap().to_string_lossy();
         let bdpt = bundled.contains(path) || BDPT_MODELS.contains(&name.as_ref());

@@ -113,12 +113,16 @@ fn every_module_uses_only_lower_layers() {
         };
         let text = std::fs::read_to_string(file).unwrap();
         for (line, name) in named_modules(&text) {
-            // Items of the root (Error, Result) are layer 0's, re-exported.
-            let layer = match layers.get(&name) {
-                Some(&l) => l,
-                None if matches!(name.as_str(), "Error" | "Result") => 0,
-                None => continue,
+            // Items the root re-exports count as their module's.
+            let module = match name.as_str() {
+                "Error" | "Result" => "error",
+                "Warning" | "WarningKind" => "warning",
+                other => other,
             };
+            let Some(&layer) = layers.get(module) else {
+                continue;
+            };
+            let name = module.to_string();
             if name != top && layer >= own {
                 wrong.push(format!(
                     "src/{}:{line}: {top} (layer {own}) uses crate::{name} (layer {layer})",

@@ -33,28 +33,36 @@ use std::f32::consts::FRAC_1_PI;
 /// What a path carries: radiance (sampled from the camera) or importance (from the lights).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
+    /// Camera paths: the path carries radiance, `wo` points towards the camera side.
     Radiance,
+    /// Light paths: the path carries importance, `wo` points towards the light; `eval` gives
+    /// the adjoint BSDF.
     Importance,
 }
 
 /// The material's parameters at one surface point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bsdf {
+    /// Linear RGB base colour: the metal's F0, the plastic's diffuse albedo and the glass's tint.
     pub base_color: Vec3,
+    /// Share of the metal lobe, in [0, 1].
     pub metallic: f32,
     /// GGX α = roughness²; 0 is a smooth (delta) reflection.
     pub alpha: f32,
+    /// Share of glass in the non-metallic part, in [0, 1] (`KHR_materials_transmission`).
     pub transmission: f32,
     /// Relative index of refraction η(−z side) / η(+z side).
     pub eta: f32,
     /// Transmission passes straight through (no volume behind the surface).
     pub thin: bool,
+    /// Pure Lambertian with albedo `base_color`: no specular layer (see the module docs).
     pub lambertian: bool,
 }
 
 /// A sampled direction.
 #[derive(Clone, Copy, Debug)]
 pub struct Sample {
+    /// The sampled direction, in the local shading frame, pointing away from the surface.
     pub wi: Vec3,
     /// f · |cos θi| / pdf: the throughput factor.
     pub weight: Vec3,
@@ -86,6 +94,7 @@ struct Lobes {
 }
 
 impl Bsdf {
+    /// A pure Lambertian BSDF with the given albedo (linear RGB).
     pub fn lambertian(albedo: Vec3) -> Bsdf {
         Bsdf {
             base_color: albedo,

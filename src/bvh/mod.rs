@@ -25,13 +25,19 @@ use glam::Vec3;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct BvhNode {
+    /// Lower corner of the node's bounds (world space).
     pub min: [f32; 3],
+    /// Interior: index of the left child (the right is left + 1); leaf: index of its first
+    /// triangle in `Bvh::triangles`.
     pub left_or_first: u32,
+    /// Upper corner of the node's bounds (world space).
     pub max: [f32; 3],
+    /// Leaf: number of triangles (≥ 1); interior: 0.
     pub count: u32,
 }
 
 impl BvhNode {
+    /// Whether the node is a leaf (it holds triangles).
     pub fn is_leaf(&self) -> bool {
         self.count > 0
     }
@@ -40,13 +46,17 @@ impl BvhNode {
 crate::wgsl::structs::gpu_struct! {
     /// A triangle as the traversal wants it: a vertex and two edges, in BVH leaf order.
     "BvhTriangle" pub struct BvhTriangle {
+        /// First vertex (world space).
         pub v0: [f32; 3],
         /// Index of the triangle in the scene.
         pub scene_index: u32,
+        /// Second vertex less the first.
         pub e1: [f32; 3],
         /// TRIANGLE_* bits.
         pub flags: u32,
+        /// Third vertex less the first.
         pub e2: [f32; 3],
+        /// Padding to 48 bytes (zero).
         pub _pad1: u32,
     }
 }
@@ -55,17 +65,24 @@ crate::wgsl::structs::gpu_struct! {
 /// it may let the ray pass (`Bvh::closest_hit_with`).
 pub const TRIANGLE_ALPHA: u32 = 1;
 
+/// A binary BVH over a scene's triangles: the nodes (root first) and the triangles in leaf
+/// order.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
+    /// The nodes; node 0 is the root, children after their parent, side by side.
     pub nodes: Vec<BvhNode>,
+    /// The triangles in leaf order: a leaf holds `count` of them from `left_or_first`.
     pub triangles: Vec<BvhTriangle>,
 }
 
-/// A ray with its range: hits count only for t in (t_min, t_max).
+/// A ray with its range: hits count only for t in (0, t_max).
 #[derive(Clone, Copy, Debug)]
 pub struct Ray {
+    /// Where the ray starts (world space).
     pub origin: Vec3,
+    /// Its direction; need not be unit length: t is measured in multiples of it.
     pub dir: Vec3,
+    /// Hits count only for t below this (in multiples of `dir`; infinity for no bound).
     pub t_max: f32,
 }
 

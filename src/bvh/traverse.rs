@@ -6,13 +6,16 @@ use glam::Vec3;
 /// Deep enough for any tree the builder makes on scenes that fit in memory.
 const STACK_SIZE: usize = 64;
 
+/// A ray's intersection with a triangle.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
+    /// Distance along the ray, in multiples of `Ray::dir`.
     pub t: f32,
     /// Scene triangle index.
     pub triangle: u32,
-    /// Barycentrics of vertices 1 and 2.
+    /// Barycentric of vertex 1.
     pub b1: f32,
+    /// Barycentric of vertex 2 (the point is (1 − b1 − b2)·p0 + b1·p1 + b2·p2).
     pub b2: f32,
 }
 

@@ -10,11 +10,17 @@ gpu_struct! {
     /// its largest interior descendants, up to four children. A visit thus loads 7 table rows for
     /// four children, and a ray makes about half as many visits.
     "WideNode" pub struct GpuWideNode {
+        /// Lower x bound of each child's box.
         pub min_x: [f32; 4],
+        /// Lower y bound of each child's box.
         pub min_y: [f32; 4],
+        /// Lower z bound of each child's box.
         pub min_z: [f32; 4],
+        /// Upper x bound of each child's box.
         pub max_x: [f32; 4],
+        /// Upper y bound of each child's box.
         pub max_y: [f32; 4],
+        /// Upper z bound of each child's box.
         pub max_z: [f32; 4],
         /// A wide node's index, a leaf reference (`leaf_reference`), or EMPTY_CHILD.
         pub children: [u32; 4],

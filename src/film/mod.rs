@@ -18,12 +18,16 @@ use std::path::Path;
 /// Linear RGB, row-major, row 0 at the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
+    /// Pixels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
+    /// width × height pixels, row-major, row 0 at the top.
     pub pixels: Vec<Vec3>,
 }
 
 impl Film {
+    /// A black film of `width` × `height` pixels.
     pub fn new(width: u32, height: u32) -> Self {
         Film {
             width,
@@ -39,12 +43,14 @@ impl Film {
         }
     }
 
+    /// Multiplies every pixel by `factor`.
     pub fn scale(&mut self, factor: f32) {
         for p in &mut self.pixels {
             *p *= factor;
         }
     }
 
+    /// The pixel in column `x` of row `y` (row 0 at the top).
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
         self.pixels[y as usize * self.width as usize + x as usize]
     }

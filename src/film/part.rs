@@ -70,34 +70,47 @@ fn aov_layers(info: &PartInfo, aovs: Option<&AovSums>) -> Vec<AovLayer> {
 
 /// One AOV as an image: its layer name, its channels' names and their per-pixel means.
 pub struct AovLayer {
+    /// The EXR layer's name: "albedo", "normal" or "depth".
     pub name: &'static str,
+    /// The layer's channel names, in `data`'s order.
     pub channels: &'static [&'static str],
+    /// Per channel, the per-pixel means (row-major, row 0 at the top).
     pub data: Vec<Vec<f32>>,
 }
 
 /// Everything about a render that must match for its parts to merge.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PartSettings {
+    /// The integrator that drew the samples.
     pub integrator: Integrator,
     /// Path segments; -1 = unbounded.
     pub max_depth: i64,
+    /// The render's seed.
     pub seed: u32,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
     /// The sums are exact (false for `--splat float`, whose f32 sums depend on the order).
     pub exact: bool,
+    /// The AOVs the part holds sums of, in the EXR's layer order.
     pub aovs: Vec<Aov>,
 }
 
 /// How a part was made.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PartInfo {
+    /// Always `FORMAT`.
     pub format: String,
+    /// The version of pathwave that rendered it (Cargo's package version).
     pub pathwave_version: String,
+    /// The `BUILD_ID` of the code that rendered it.
     pub build: String,
+    /// The scene's path as given on the command line.
     pub scene_file: String,
     /// `Scene::fingerprint`: the content the integrators read.
     pub scene_hash: String,
+    /// What must match for parts to merge.
     pub settings: PartSettings,
     /// The samples START..END of every pixel that the sums hold.
     pub samples: [u32; 2],
@@ -106,7 +119,9 @@ pub struct PartInfo {
     /// The backends and devices the samples came from ("cpu", or "vulkan: <device>"); a merge
     /// lists each once.
     pub backends: Vec<String>,
+    /// Wall-clock seconds spent rendering (summed over merged parts and resumed runs).
     pub wall_seconds: f64,
+    /// Samples whose estimate was not finite and was dropped.
     pub invalid_samples: u64,
     /// Film adds past the fixed-point range (clamped or wrapped): the image is wrong there.
     #[serde(default)]
@@ -114,6 +129,7 @@ pub struct PartInfo {
 }
 
 impl PartInfo {
+    /// Samples per pixel the sums hold: END − START of `samples`.
     pub fn sample_count(&self) -> u64 {
         self.samples[1].saturating_sub(self.samples[0]) as u64
     }
@@ -122,8 +138,11 @@ impl PartInfo {
 /// A film with its sums and description.
 #[derive(Clone, Debug)]
 pub struct Part {
+    /// How the part was made.
     pub info: PartInfo,
+    /// Per-pixel sums of the image's samples in 32.32 fixed point.
     pub sums: FilmSums,
+    /// Per-pixel sums of the AOVs, where the render kept them.
     pub aovs: Option<AovSums>,
 }
 
@@ -445,7 +464,9 @@ pub fn check_resumable(path: &Path, part: &PartInfo, render: &PartInfo) -> Resul
 
 /// What a merge gives: the merged part and what the user should hear.
 pub struct Merged {
+    /// The merged part: the union of the sample ranges, the sums added.
     pub part: Part,
+    /// What the user should hear (parts from different builds or backends).
     pub warnings: Vec<String>,
 }
 

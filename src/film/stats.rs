@@ -9,14 +9,18 @@
 use super::Film;
 use serde::Serialize;
 
+/// Side in pixels of the square blocks whose means `Comparison::block_error` compares.
 pub const BLOCK: u32 = 16;
+/// The channels' names, by index.
 pub const CHANNELS: [&str; 3] = ["R", "G", "B"];
 
 /// The per-pixel variance of an image's mean (a `*_var.exr`), and from how many independent
 /// batches it was estimated (its degrees of freedom are batches − 1); `None`: treat it as exact.
 #[derive(Clone, Debug)]
 pub struct Variance {
+    /// The variance of each pixel's mean, per channel.
     pub film: Film,
+    /// Independent batches it was estimated from; `None`: the variance is taken as exact.
     pub batches: Option<u32>,
 }
 
@@ -26,13 +30,17 @@ pub struct Variance {
 pub struct ZTest {
     /// Family-wise false-alarm rate the bound is set for.
     pub alpha: f64,
+    /// Pixel-channels tested (those equal in both images, with zero variance, are left out).
     pub tested: u64,
+    /// Pixel-channels whose p-value lies below the Šidák per-test bound.
     pub outside: u64,
+    /// `outside` / `tested`.
     pub fraction_outside: f64,
     /// Šidák-corrected p-value of the most extreme pixel: below `alpha` means "differs".
     pub p_value: f64,
-    /// The most extreme pixel (x, y, channel) and its |z| (|t|).
+    /// The most extreme pixel-channel: (x, y, channel).
     pub worst: (u32, u32, usize),
+    /// Its |z| (|t| where a variance comes from batches).
     pub worst_z: f64,
 }
 
@@ -55,9 +63,11 @@ pub struct Comparison {
 /// The bounds a comparison must keep; `None` leaves a statistic unchecked.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Bounds {
+    /// On the largest per-channel relative MSE.
     pub max_rel_mse: Option<f64>,
     /// On |mean ratio - 1| of every channel.
     pub max_mean_err: Option<f64>,
+    /// On the worst block error of every channel (`Comparison::block_error`).
     pub max_block_err: Option<f64>,
     /// The z-test's family-wise false-alarm rate (needs a variance image): the image differs
     /// when its Šidák-corrected p-value is below it...

@@ -59,8 +59,11 @@ pub fn fixed_signed(v: f32) -> u64 {
 /// (as the GPU's word pairs do).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Sums<const N: usize> {
+    /// Pixels per row.
     pub width: u32,
+    /// Rows.
     pub height: u32,
+    /// width × height entries of N sums each, row-major, row 0 at the top.
     pub sums: Vec<[u64; N]>,
 }
 
@@ -68,6 +71,7 @@ pub struct Sums<const N: usize> {
 pub type FilmSums = Sums<3>;
 
 impl<const N: usize> Sums<N> {
+    /// All-zero sums for `width` × `height` pixels.
     pub fn new(width: u32, height: u32) -> Self {
         Sums {
             width,
@@ -138,6 +142,7 @@ pub struct AtomicSums {
 }
 
 impl AtomicSums {
+    /// All-zero sums for `width` × `height` pixels.
     pub fn new(width: u32, height: u32) -> Self {
         let n = width as usize * height as usize;
         AtomicSums {
@@ -161,6 +166,7 @@ impl AtomicSums {
         saturated
     }
 
+    /// The sums added so far, as plain `FilmSums` (the allocation reused).
     pub fn into_sums(self) -> FilmSums {
         FilmSums {
             width: self.width,
@@ -183,7 +189,9 @@ pub const PER_THREAD_FILMS_BUDGET: u64 = 512 << 20;
 /// (plain adds) where they fit in PER_THREAD_FILMS_BUDGET, else one shared film of atomics
 /// (18% slower light tracing on the Cornell box, one film whatever the number of threads).
 pub enum SplatFilm {
+    /// One film per worker thread, added together at the end.
     PerThread(Vec<std::sync::Mutex<FilmSums>>),
+    /// One film of atomics that every thread adds to.
     Shared(AtomicSums),
 }
 
@@ -289,6 +297,8 @@ impl Drop for Splats<'_> {
 }
 
 impl SplatFilm {
+    /// A film for `threads` worker threads: one film each where they fit in
+    /// `PER_THREAD_FILMS_BUDGET`, else one shared film of atomics.
     pub fn new(width: u32, height: u32, threads: usize) -> SplatFilm {
         let bytes = width as u64 * height as u64 * 24 * threads as u64;
         if bytes <= PER_THREAD_FILMS_BUDGET {
@@ -316,6 +326,8 @@ impl SplatFilm {
         }
     }
 
+    /// Every thread's splats, added into one `FilmSums` (wrapped adds while adding the
+    /// per-thread films are not counted).
     pub fn into_sums(self) -> FilmSums {
         match self {
             SplatFilm::PerThread(films) => {

@@ -16,6 +16,7 @@ pub enum Tonemap {
 }
 
 impl Tonemap {
+    /// Maps linear RGB `c` to display values in [0, 1] (still linear, before sRGB encoding).
     pub fn apply(self, c: Vec3) -> Vec3 {
         match self {
             Tonemap::PbrNeutral => pbr_neutral(c),

@@ -10,6 +10,8 @@ use ash::vk;
 
 /// A built top-level acceleration structure and what it is made of.
 pub struct SceneAccel {
+    /// The top level, which the shaders' ray queries trace (over one instance of the bottom
+    /// level).
     pub top: vk::AccelerationStructureKHR,
     bottom: vk::AccelerationStructureKHR,
     // The structures' memory, released after them (`Drop`).

@@ -4,12 +4,18 @@ use super::{vk_err, Gpu};
 use crate::{Error, Result};
 use ash::vk;
 
+/// A Vulkan buffer and its own memory: device-local, or host-visible and mapped
+/// (`host`); freed on drop.
 pub struct Buffer {
+    /// The Vulkan handle.
     pub raw: vk::Buffer,
     memory: vk::DeviceMemory,
+    /// Its size in bytes: what was asked for, rounded up to a multiple of 16 (of 256 for an
+    /// `addressed` buffer).
     pub size: u64,
     mapped: *mut u8,
     device: ash::Device,
+    /// The name it is known by in error messages.
     pub name: String,
 }
 

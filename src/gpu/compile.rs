@@ -25,6 +25,8 @@ use serde::Serialize;
 /// bdpt 1.55 against 1.03 s and 4.23 against 1.87 s). 2^17 keeps the warm loss small.
 pub const QUICK_COMPILE_SAMPLES: u64 = 1 << 17;
 
+/// How hard the driver optimises the kernels (`--compile`; lavapipe only, see the module
+/// docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]

@@ -62,6 +62,8 @@ pub struct CompiledList {
 }
 
 impl CompiledList {
+    /// The list in pathwave's cache directory (an empty one that records nothing where there
+    /// is none).
     pub fn open() -> CompiledList {
         CompiledList::at(super::pipeline_cache::default_dir().map(|d| d.join(LIST_FILE)))
     }
@@ -108,6 +110,7 @@ impl CompiledList {
             .collect()
     }
 
+    /// Whether `key` (`CompiledList::key`) is on the list.
     pub fn contains(&self, key: &str) -> bool {
         self.keys.contains(key)
     }

@@ -15,15 +15,19 @@ pub const PUSH_BYTES: u32 = 16;
 /// device's own limit is checked too).
 pub const MAX_BINDINGS: usize = 32;
 
+/// One binding of the descriptor set: its WGSL name and type, and what kind of resource it is.
 #[derive(Clone, Copy, Debug)]
 pub struct Binding {
+    /// The WGSL variable's name.
     pub name: &'static str,
     /// The WGSL type: of a storage buffer's contents, e.g. `array<vec4<f32>>`, or a table's
     /// storage image, `texture_storage_2d<rgba32uint, read>` or its `_array` form.
     pub ty: &'static str,
+    /// What kind of resource it binds.
     pub kind: BindingKind,
 }
 
+/// The kind of resource a binding holds (which sets its descriptor type).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BindingKind {
     /// A storage buffer the shaders only read.
@@ -48,22 +52,30 @@ impl BindingKind {
 
 /// What a binding points at.
 pub enum Resource<'a> {
+    /// A storage buffer.
     Buffer(&'a Buffer),
+    /// A table (a storage image).
     Table(&'a Table),
+    /// A top-level acceleration structure.
     AccelerationStructure(vk::AccelerationStructureKHR),
 }
 
 /// The bindings of a schedule, numbered in order, and the descriptor set that holds them.
 pub struct BindingTable {
+    /// The bindings, binding i as element i.
     pub bindings: Vec<Binding>,
     device: ash::Device,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
+    /// The descriptor set every kernel binds (set 0).
     pub set: vk::DescriptorSet,
+    /// The pipeline layout every kernel shares: the set and the push constants.
     pub layout: vk::PipelineLayout,
 }
 
 impl BindingTable {
+    /// Makes the set layout, descriptor set and pipeline layout for `bindings`, numbered in
+    /// order; an error past the device's (or `MAX_BINDINGS`') storage buffer or image limits.
     pub fn new(gpu: &Gpu, bindings: Vec<Binding>) -> Result<BindingTable> {
         let count = |t| {
             bindings
@@ -274,7 +286,9 @@ impl Drop for BindingTable {
 
 /// One compute pipeline: a stage's entry point compiled for this device.
 pub struct Kernel {
+    /// The stage's entry point name.
     pub name: &'static str,
+    /// The compute pipeline.
     pub pipeline: vk::Pipeline,
     device: ash::Device,
 }
@@ -356,6 +370,7 @@ pub struct WarmUp<'a> {
 }
 
 impl<'a> WarmUp<'a> {
+    /// No dispatches yet; the pipelines bind `table`.
     pub fn new(gpu: &'a Gpu, table: &'a BindingTable) -> WarmUp<'a> {
         WarmUp {
             gpu,
@@ -364,6 +379,7 @@ impl<'a> WarmUp<'a> {
         }
     }
 
+    /// Submits a zero-workgroup dispatch of `kernel` (not waited for: see `wait`).
     pub fn dispatch(&mut self, kernel: &Kernel) -> Result<()> {
         let (gpu, device) = (self.gpu, &self.gpu.device);
         let cb = gpu.allocate_command_buffer()?;

@@ -30,13 +30,18 @@ pub fn default_dir() -> Option<PathBuf> {
 /// What identifies the driver's cache data: the device, its driver, and the shaders.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CacheKey {
+    /// `VkPhysicalDeviceProperties::vendorID`.
     pub vendor_id: u32,
+    /// `VkPhysicalDeviceProperties::deviceID`.
     pub device_id: u32,
+    /// `VkPhysicalDeviceProperties::driverVersion`.
     pub driver_version: u32,
+    /// `pipelineCacheUUID`: the driver's identifier of compatible cache data.
     pub uuid: [u8; vk::UUID_SIZE],
 }
 
 impl CacheKey {
+    /// The key of the device `props` describes.
     pub fn of(props: &vk::PhysicalDeviceProperties) -> CacheKey {
         CacheKey {
             vendor_id: props.vendor_id,
@@ -108,6 +113,7 @@ pub fn decode<'a>(bytes: &'a [u8], key: &CacheKey) -> std::result::Result<&'a [u
 
 /// The device's pipeline cache and the file it came from and goes back to.
 pub struct PipelineCache {
+    /// The Vulkan pipeline cache every pipeline is created through.
     pub raw: vk::PipelineCache,
     file: Option<PathBuf>,
     /// The SHA-256 of the data last read or written (nothing to write while it holds).
@@ -193,6 +199,7 @@ impl PipelineCache {
         }
     }
 
+    /// Destroys the Vulkan cache (without saving it); `raw` is null after.
     pub fn destroy(&mut self, device: &ash::Device) {
         unsafe { device.destroy_pipeline_cache(self.raw, None) };
         self.raw = vk::PipelineCache::null();

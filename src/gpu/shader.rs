@@ -90,7 +90,10 @@ fn file(name: &str) -> Option<&'static str> {
 
 /// Composed WGSL and, for each of its lines, the file and line it came from.
 pub struct Composed {
+    /// The composed WGSL source.
     pub text: String,
+    /// For line i + 1 of `text`, its file (under shaders/, or "<generated bindings>") and
+    /// line.
     pub origin: Vec<(String, usize)>,
 }
 
@@ -162,7 +165,10 @@ fn paste(path: &str, out: &mut Composed, seen: &mut HashSet<String>) -> Result<(
 /// Options that depend on the device.
 #[derive(Clone, Copy, Debug)]
 pub struct Target {
+    /// The device's 64-bit storage-buffer atomics are enabled: naga accepts 64-bit integers
+    /// and their atomics.
     pub int64_atomics: bool,
+    /// The device zero-initialises workgroup memory itself; otherwise naga's SPIR-V does.
     pub zero_init_workgroup_memory: bool,
 }
 

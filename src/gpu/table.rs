@@ -20,9 +20,12 @@ pub const WIDTH: u32 = 4096;
 
 const FORMAT: vk::Format = vk::Format::R32G32B32A32_UINT;
 
+/// A table of 16-byte rows in a device-local `rgba32uint` storage image (2D, or a 2D array
+/// for layered tables), with its memory and view; freed on drop.
 pub struct Table {
     image: vk::Image,
     memory: vk::DeviceMemory,
+    /// The image view the binding table binds.
     pub view: vk::ImageView,
     /// Rows the table holds (the image is padded to whole image rows).
     pub rows: u64,

@@ -4,13 +4,17 @@ use super::{vk_err, Gpu};
 use crate::Result;
 use ash::vk;
 
+/// A pool of `capacity` timestamp queries, written into command buffers and read back.
 pub struct Timestamps {
+    /// The Vulkan query pool.
     pub pool: vk::QueryPool,
+    /// Timestamps the pool holds.
     pub capacity: u32,
     device: ash::Device,
 }
 
 impl Timestamps {
+    /// A pool of `capacity` timestamp queries.
     pub fn new(gpu: &Gpu, capacity: u32) -> Result<Timestamps> {
         let pool = unsafe {
             gpu.device.create_query_pool(
@@ -28,6 +32,7 @@ impl Timestamps {
         })
     }
 
+    /// Records the reset of every query in `cb` (before the first `write` of a batch).
     pub fn reset(&self, cb: vk::CommandBuffer) {
         unsafe {
             self.device
@@ -35,6 +40,7 @@ impl Timestamps {
         };
     }
 
+    /// Records timestamp `index` in `cb`, once all earlier commands have completed.
     pub fn write(&self, cb: vk::CommandBuffer, index: u32) {
         unsafe {
             self.device.cmd_write_timestamp2(

@@ -48,17 +48,29 @@ pub enum Kind {
     /// z0, the pinhole.
     Camera,
     /// A scattering surface; `emitter` is its area emitter, or `NOT_EMISSIVE`.
-    Surface { emitter: u32 },
+    Surface {
+        /// The surface's area emitter index (`Emitters::triangles`), or `NOT_EMISSIVE`.
+        emitter: u32,
+    },
     /// y0 on area emitter `emitter`; the interaction's normal is the triangle's front.
-    Emitter { emitter: u32 },
+    Emitter {
+        /// The area emitter's index (`Emitters::triangles`).
+        emitter: u32,
+    },
     /// The environment, at infinity; the interaction's position holds the unit direction
     /// towards it.
     Environment,
     /// y0 at a point or spot light (`Emitters::punctual`): a delta in position.
-    Point { light: u32 },
+    Point {
+        /// The light's index in `Emitters::punctual`.
+        light: u32,
+    },
     /// y0 at a directional light: at infinity (the position holds the unit direction towards
     /// it), a delta in direction.
-    Directional { light: u32 },
+    Directional {
+        /// The light's index in `Emitters::punctual`.
+        light: u32,
+    },
 }
 
 impl Kind {
@@ -75,9 +87,13 @@ impl Kind {
     }
 }
 
+/// A subpath vertex: what it is, where, and its throughput and densities.
 #[derive(Clone, Copy, Debug)]
 pub struct Vertex {
+    /// What the vertex is (camera, surface, emitter, light, environment).
     pub kind: Kind,
+    /// Where it is: position, normals and BSDF (at infinity, the position holds the unit
+    /// direction towards it).
     pub it: Interaction,
     /// Throughput of the subpath up to and including this vertex: Π f · G / p. For y0 it is
     /// 1 / p(y0) (Le comes in at the connection).
@@ -555,10 +571,15 @@ pub fn light_subpath(
 /// One evaluated strategy: its unweighted contribution f/p to `pixel` and its MIS weight.
 #[derive(Clone, Copy, Debug)]
 pub struct Contribution {
+    /// Light subpath vertices the strategy uses.
     pub s: u32,
+    /// Camera subpath vertices the strategy uses.
     pub t: u32,
+    /// The pixel it adds to: the camera subpath's own, or for t = 1 where y_{s-1} projects.
     pub pixel: (u32, u32),
+    /// The unweighted contribution f/p (linear RGB).
     pub value: Vec3,
+    /// Its MIS weight (power heuristic over the strategies that could make the path).
     pub weight: f32,
 }
 
@@ -727,6 +748,7 @@ pub fn connect(
 
 /// Receives the strategies of each sample.
 pub trait StrategyTarget {
+    /// Takes one evaluated strategy of the sample.
     fn add(&mut self, c: &Contribution);
 }
 
@@ -735,7 +757,9 @@ pub use crate::integrator::{strategy_count, strategy_index};
 /// Scratch space for one thread's samples.
 #[derive(Default)]
 pub struct Subpaths {
+    /// The camera subpath z0 z1 … of the sample last traced.
     pub camera: Vec<Vertex>,
+    /// The light subpath y0 y1 … of the sample last traced.
     pub light: Vec<Vertex>,
 }
 
@@ -915,7 +939,7 @@ mod tests {
 
     fn check_weights_on(path: &std::path::Path) {
         let file = path.display();
-        let scene = Scene::load(path, 32, 32).unwrap();
+        let scene = Scene::load_sized(path, 32, 32).unwrap();
         check_densities_on(&scene, &file.to_string());
         let bvh = build_bvh(&scene);
         let tracer = Tracer::new(&scene, &bvh);

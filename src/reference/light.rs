@@ -32,12 +32,16 @@ pub fn splat_scale(spp: u32) -> f32 {
 
 /// Receives a splat: pixel (x, y) and its value.
 pub trait SplatTarget {
+    /// Adds `value` (linear RGB, before `splat_scale`) to pixel (x, y), row 0 at the top.
     fn splat(&mut self, x: u32, y: u32, value: Vec3);
 }
 
 /// The first ray of a light path from area emitter point y0.
 pub struct Emission {
+    /// Where the ray starts: y0 offset from the surface towards the emitting side (from
+    /// `emit_punctual`: the light's position, or a point on a directional light's disk).
     pub origin: Vec3,
+    /// The ray's unit direction.
     pub dir: Vec3,
     /// Le · cos / (p_A(y0) · p_ω(dir)).
     pub beta: Vec3,

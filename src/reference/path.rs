@@ -129,16 +129,25 @@ fn next_event(tracer: &Tracer, x: &super::Interaction, wo: Vec3, u: [f32; 3]) ->
 /// Where an emitter sample landed.
 #[derive(Clone, Copy, Debug)]
 pub enum EmitterPoint {
+    /// A point on an area emitter.
     Area {
+        /// The area emitter's index (`Emitters::triangles`).
         emitter: u32,
+        /// The point (world space).
         position: Vec3,
         /// The triangle's front normal.
         normal: Vec3,
     },
     /// Punctual light `light` (where it is: `Emitters::punctual`).
-    Punctual { light: u32 },
+    Punctual {
+        /// The light's index in `Emitters::punctual`.
+        light: u32,
+    },
     /// A direction towards the environment.
-    Environment { dir: Vec3 },
+    Environment {
+        /// The unit direction from x towards the environment (world space).
+        dir: Vec3,
+    },
 }
 
 /// An emitter sample connected to a surface point x, before any MIS weight.
@@ -146,10 +155,12 @@ pub enum EmitterPoint {
 pub struct EmitterConnection {
     /// fs · G · Le / p, in the area measure (the solid-angle measure for the environment).
     pub value: Vec3,
-    /// The density of the sample, and of BSDF sampling at x finding the same point, in that
-    /// measure.
+    /// The density of the emitter sample, in that measure.
     pub pdf_emitter: f32,
+    /// The density of BSDF sampling at x finding the same point, in that measure (0 for a
+    /// punctual light, which no BSDF sample finds).
     pub pdf_bsdf: f32,
+    /// Where the sample landed.
     pub point: EmitterPoint,
 }
 

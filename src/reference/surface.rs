@@ -11,7 +11,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A scene with its hierarchy, and counters of the rays cast through it.
 pub struct Tracer<'a> {
+    /// The scene rays are cast into.
     pub scene: &'a Scene,
+    /// Its BVH, over the same triangles.
     pub bvh: &'a Bvh,
     /// Offset of spawned rays from surfaces, scaled to the scene.
     epsilon: f32,
@@ -25,12 +27,15 @@ pub struct Tracer<'a> {
 /// A ray's hit on the side of a surface that scatters (one-sided back faces give none).
 #[derive(Clone, Copy, Debug)]
 pub struct Interaction {
+    /// The hit point (world space).
     pub position: Vec3,
     /// Unit geometric normal on the side the ray came from.
     pub ng: Vec3,
     /// Unit shading normal, in the same hemisphere as `ng`.
     pub ns: Vec3,
+    /// The scene triangle hit.
     pub triangle: u32,
+    /// Texture coordinates at the point.
     pub uv: TexCoords,
     /// The material at the point, in the frame of `ns`.
     pub bsdf: Bsdf,
@@ -40,6 +45,7 @@ pub struct Interaction {
 }
 
 impl<'a> Tracer<'a> {
+    /// A tracer of `scene` through `bvh`, its ray offset scaled to the scene's extent.
     pub fn new(scene: &'a Scene, bvh: &'a Bvh) -> Self {
         let extent = scene.bounds().extent().max_element();
         Tracer {
@@ -57,6 +63,7 @@ impl<'a> Tracer<'a> {
         self.epsilon
     }
 
+    /// Rays counted so far (`count_rays`).
     pub fn rays_traced(&self) -> u64 {
         self.rays.load(Ordering::Relaxed)
     }

@@ -6,12 +6,18 @@ use super::rng::{pcg4d, to_unit_float};
 use glam::Vec3;
 use std::f64::consts::PI;
 
+/// The outcome of a chi-square test: a small `p_value` says the samples do not follow the pdf.
 #[derive(Clone, Copy, Debug)]
 pub struct Chi2Result {
+    /// Pearson's statistic Σ (observed − expected)² / expected over the cells kept; infinite
+    /// where many samples fell in cells the pdf gives almost nothing.
     pub statistic: f64,
+    /// Degrees of freedom: the cells counted (the pooled one included) less one, at least 1.
     pub dof: usize,
+    /// Probability of a statistic at least this large if the samples followed the pdf.
     pub p_value: f64,
-    /// The pdf integrated over the whole domain (1 for a normalised pdf).
+    /// The pdf integrated over the whole domain (1 for a normalised pdf; NaN from
+    /// `discrete_chi2`, which has no pdf).
     pub pdf_integral: f64,
 }
 

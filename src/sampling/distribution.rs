@@ -1,5 +1,7 @@
 //! A discrete distribution proportional to given non-negative weights.
 
+/// A discrete distribution over indices 0..len, each in proportion to its weight, sampled by
+/// inverting its cdf.
 #[derive(Clone, Debug, Default)]
 pub struct Distribution1D {
     /// cdf[i] = (w0 + … + w(i-1)) / total; cdf has len+1 entries, the last exactly 1.
@@ -27,22 +29,28 @@ impl Distribution1D {
         Some(Distribution1D { cdf, pmf, total })
     }
 
+    /// Number of entries (zero-weight ones included).
     pub fn len(&self) -> usize {
         self.pmf.len()
     }
 
+    /// Whether there are no entries (never, for a distribution `new` returned).
     pub fn is_empty(&self) -> bool {
         self.pmf.is_empty()
     }
 
+    /// Sum of the weights it was built from.
     pub fn total(&self) -> f64 {
         self.total
     }
 
+    /// Probability of index `i`: its weight over the total.
     pub fn pmf(&self, i: usize) -> f32 {
         self.pmf[i]
     }
 
+    /// The cdf, len + 1 entries: cdf[i] is the sum of the weights before i over the total; the
+    /// first is 0, the last exactly 1.
     pub fn cdf(&self) -> &[f32] {
         &self.cdf
     }

@@ -59,12 +59,16 @@ pub fn alpha_coin(triangle: u32, origin: glam::Vec3, dir: glam::Vec3) -> f32 {
 /// The random numbers of one sample of one pixel (or light path): `get4(group)` gives four.
 #[derive(Clone, Copy, Debug)]
 pub struct SampleStream {
+    /// Pixel index (y·width + x) of a camera path, or light-path index of a light path.
     pub index: u32,
+    /// Sample index within the pixel (or light path).
     pub sample: u32,
+    /// The render's seed.
     pub seed: u32,
 }
 
 impl SampleStream {
+    /// The stream of sample `sample` of pixel or light path `index` under `seed`.
     pub fn new(index: u32, sample: u32, seed: u32) -> Self {
         SampleStream {
             index,
@@ -114,4 +118,3 @@ mod tests {
         assert!((mean - 0.5).abs() < 5.0 * sigma, "mean {mean}");
     }
 }
-

@@ -25,6 +25,7 @@ pub fn cosine_hemisphere(u: [f32; 2]) -> Vec3 {
     Vec3::new(d.x, d.y, z)
 }
 
+/// The density of `cosine_hemisphere` per solid angle: cos θ / π (0 below the horizon).
 pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
     cos_theta.max(0.0) * FRAC_1_PI
 }
@@ -37,6 +38,7 @@ pub fn uniform_sphere(u: [f32; 2]) -> Vec3 {
     Vec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
+/// The density of `uniform_sphere` per solid angle: 1 / 4π.
 pub const UNIFORM_SPHERE_PDF: f32 = 0.25 * FRAC_1_PI;
 
 /// Uniform barycentrics (b1, b2) on a triangle: the point is (1-b1-b2)·p0 + b1·p1 + b2·p2;
@@ -49,12 +51,16 @@ pub fn uniform_triangle(u: [f32; 2]) -> (f32, f32) {
 /// An orthonormal frame (t, b, n) around a unit normal (Duff et al. 2017, branchless).
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
+    /// First tangent.
     pub t: Vec3,
+    /// Second tangent, n × t.
     pub b: Vec3,
+    /// The normal: the frame's z axis.
     pub n: Vec3,
 }
 
 impl Frame {
+    /// The frame whose z axis is the unit normal `n`.
     pub fn new(n: Vec3) -> Self {
         let sign = 1.0f32.copysign(n.z);
         let a = -1.0 / (sign + n.z);
@@ -66,10 +72,12 @@ impl Frame {
         }
     }
 
+    /// A vector in frame coordinates (x along t, y along b, z along n) to world coordinates.
     pub fn to_world(&self, v: Vec3) -> Vec3 {
         self.t * v.x + self.b * v.y + self.n * v.z
     }
 
+    /// A world vector to frame coordinates (x along t, y along b, z along n).
     pub fn to_local(&self, v: Vec3) -> Vec3 {
         Vec3::new(v.dot(self.t), v.dot(self.b), v.dot(self.n))
     }

@@ -6,13 +6,19 @@ use glam::{Mat4, Vec3};
 /// A pinhole at `position` looking down `forward`, `up` on the image's vertical axis.
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
+    /// Pinhole position, world space.
     pub position: Vec3,
+    /// Unit vector along the image's x axis (to the right).
     pub right: Vec3,
+    /// Unit vector along the image's vertical axis (upwards), orthogonal to `forward`.
     pub up: Vec3,
+    /// Unit viewing direction.
     pub forward: Vec3,
     /// tan(yfov / 2); the horizontal half-extent of the image plane is this × aspect.
     pub tan_half_fov_y: f32,
+    /// Image width in pixels.
     pub width: u32,
+    /// Image height in pixels.
     pub height: u32,
 }
 
@@ -23,6 +29,8 @@ impl Default for Camera {
 }
 
 impl Camera {
+    /// A camera at `position` looking at `target`, `up` hinting the vertical, with vertical
+    /// field of view `yfov` in radians and an image of `width` × `height` pixels.
     pub fn look_at(
         position: Vec3,
         target: Vec3,
@@ -79,10 +87,12 @@ impl Camera {
         )
     }
 
+    /// Image width over height.
     pub fn aspect(&self) -> f32 {
         self.width as f32 / self.height as f32
     }
 
+    /// tan(xfov / 2): the horizontal half-extent of the image plane at distance 1.
     pub fn tan_half_fov_x(&self) -> f32 {
         self.tan_half_fov_y * self.aspect()
     }

@@ -7,39 +7,53 @@ use super::{TexCoords, TextureRef};
 use crate::sampling::{warp, Distribution1D};
 use glam::Vec3;
 
+/// An emissive scene triangle: one area emitter.
 #[derive(Clone, Copy, Debug)]
 pub struct EmitterTriangle {
+    /// Index of the triangle in `Scene::triangles`.
     pub triangle: u32,
     /// Emitted radiance, times `texture` at the point where there is one.
     pub radiance: Vec3,
+    /// Texture that multiplies `radiance`, if any.
     pub texture: Option<TextureRef>,
     /// The radiance averaged over the triangle (texture included), for its power.
     pub mean_radiance: Vec3,
+    /// Surface area of the triangle (world units²).
     pub area: f32,
+    /// Both sides emit; otherwise only the front side (the geometric normal's).
     pub two_sided: bool,
 }
 
+/// Every light in the scene, with the power distribution that chooses among them.
 #[derive(Clone, Debug, Default)]
 pub struct Emitters {
+    /// Area emitters, in emitter-index order.
     pub triangles: Vec<EmitterTriangle>,
+    /// Punctual (delta) lights.
     pub punctual: Vec<PunctualLight>,
+    /// The environment, if the scene has one.
     pub environment: Option<Environment>,
     /// Over `triangles`, then `punctual`, then the environment as the last entry when present.
     pub distribution: Distribution1D,
     /// Centre and radius of the scene's bounding sphere (light paths from directional lights).
     pub scene_center: Vec3,
+    /// Radius of the scene's bounding sphere (see `scene_center`).
     pub scene_radius: f32,
     /// Emitter index of each scene triangle, or `NOT_EMISSIVE`.
     pub emitter_of_triangle: Vec<u32>,
 }
 
+/// Marks a triangle that emits nothing in `Emitters::emitter_of_triangle`.
 pub const NOT_EMISSIVE: u32 = u32::MAX;
 
 /// One sampled emitter point (area measure) or environment direction.
 #[derive(Clone, Copy, Debug)]
 pub enum EmitterSample {
+    /// A point on area emitter `emitter` (its index in `Emitters::triangles`).
     Area {
+        /// Index of the emitter in `Emitters::triangles`.
         emitter: u32,
+        /// The sampled point, in world space.
         position: Vec3,
         /// Unit geometric normal of the emitting triangle (its front side).
         normal: Vec3,
@@ -49,7 +63,13 @@ pub enum EmitterSample {
         pdf_area: f32,
     },
     /// Punctual light `light` (its index in `Emitters::punctual`).
-    Punctual { light: u32, pdf_select: f32 },
+    Punctual {
+        /// Its index in `Emitters::punctual`.
+        light: u32,
+        /// The probability of choosing it.
+        pdf_select: f32,
+    },
+    /// The environment was chosen; its direction is sampled separately.
     Environment {
         /// p of choosing the environment.
         pdf_select: f32,
@@ -62,6 +82,8 @@ pub fn weight(rgb: Vec3) -> f32 {
 }
 
 impl Emitters {
+    /// Builds the table and its power distribution; `triangle_count` is the scene's triangle
+    /// count and `bounds` its bounds (for the bounding sphere).
     pub fn new(
         triangles: Vec<EmitterTriangle>,
         punctual: Vec<PunctualLight>,
@@ -98,6 +120,7 @@ impl Emitters {
         }
     }
 
+    /// Whether the scene has no light with positive power.
     pub fn is_empty(&self) -> bool {
         self.distribution.is_empty()
     }
@@ -112,6 +135,7 @@ impl Emitters {
         self.distribution.pmf(i as usize)
     }
 
+    /// Probability of choosing the environment (0 without one).
     pub fn pdf_select_environment(&self) -> f32 {
         match self.environment {
             Some(_) => self.distribution.pmf(self.distribution.len() - 1),

@@ -21,17 +21,21 @@ use std::path::Path;
 /// Texels an environment map may have (the GPU's tables hold one 16-byte row per texel: 1 GiB).
 pub const MAX_ENVIRONMENT_TEXELS: u64 = 1 << 26;
 
+/// The environment: constant radiance, or an HDR map, at infinity.
 #[derive(Clone, Debug)]
 pub struct Environment {
     /// The constant radiance when there is no map; with a map, its mean over the sphere.
     pub radiance: Vec3,
+    /// The equirectangular map, if any (otherwise the radiance is constant).
     pub map: Option<Box<EnvironmentMap>>,
 }
 
 /// An equirectangular radiance image and its sampling tables.
 #[derive(Clone, Debug)]
 pub struct EnvironmentMap {
+    /// Map width in texels.
     pub width: u32,
+    /// Map height in texels (rows of grid points, from +Y to −Y).
     pub height: u32,
     /// Radiance (scale applied), row-major, row 0 at +Y.
     pub texels: Vec<Vec3>,
@@ -269,6 +273,8 @@ impl EnvironmentMap {
         (r, c)
     }
 
+    /// Radiance arriving from world direction `d` (unit, away from the scene), bilinear in
+    /// the map.
     pub fn radiance(&self, d: Vec3) -> Vec3 {
         let (x, y) = self.grid(d);
         let (r, c) = self.cell(x, y);
@@ -280,6 +286,7 @@ impl EnvironmentMap {
         top * (1.0 - fy) + bottom * fy
     }
 
+    /// Samples a unit world direction with `u`; returns it and its density per solid angle.
     pub fn sample(&self, u: [f32; 2]) -> (Vec3, f32) {
         let (w, h) = (self.width as usize, self.height as usize);
         let (r, _) = self.rows.sample(u[0]);
@@ -297,6 +304,7 @@ impl EnvironmentMap {
         (self.to_world(m), self.cell_pdf[r * w + c])
     }
 
+    /// The density per solid angle of `sample` returning unit world direction `d`.
     pub fn pdf(&self, d: Vec3) -> f32 {
         let (r, c) = self.cell_of(d);
         self.cell_pdf[r * self.width as usize + c]

@@ -52,6 +52,7 @@ struct Loader<'a> {
     unusable_images: Vec<Option<&'static str>>,
 }
 
+/// Loads the glTF or GLB file at `path` into a `Scene` for a `width` × `height` image.
 pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf_err = |message: String| Error::Gltf {
@@ -127,21 +128,7 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
             required.join(", ")
         )));
     }
-    for ext in document.extensions_used() {
-        if !SUPPORTED_EXTENSIONS.contains(&ext) {
-            loader.warn(
-                WarningKind::IgnoredExtension,
-                format!("extension {ext} is not supported; it is ignored"),
-            );
-        }
-    }
-    let animations = document.animations().count();
-    if animations > 0 {
-        loader.warn(
-            WarningKind::UnsupportedFeature,
-            format!("{animations} animation(s) are not supported; the scene is rendered in its rest pose"),
-        );
-    }
+    loader.warn_ignored(&document);
     loader.load_materials(&document)?;
     let gscene = document
         .default_scene()
@@ -376,30 +363,7 @@ impl Loader<'_> {
                 }
             }
             if let Some(v) = m.volume() {
-                // A thickness of 0 (or NaN) is thin-walled.
-                material.thin_walled = v.thickness_factor().is_nan() || v.thickness_factor() <= 0.0;
-                let (distance, color) = (v.attenuation_distance(), v.attenuation_color());
-                if distance.is_finite() {
-                    if distance <= 0.0 {
-                        self.warn(WarningKind::InvalidValue, format!(
-                            "{name}: attenuationDistance {distance} is not positive; the volume is clear"
-                        ));
-                    } else if !color.iter().all(|c| c.is_finite() && *c >= 0.0) {
-                        self.warn(WarningKind::InvalidValue, format!(
-                            "{name}: attenuationColor {color:?} is not a colour; the volume is clear"
-                        ));
-                    } else {
-                        // A colour of 0 absorbs everything: a finite coefficient that does.
-                        let c = Vec3::from(color).clamp(Vec3::splat(1e-30), Vec3::ONE);
-                        material.absorption = Vec3::from(c.to_array().map(|x| -x.ln() / distance));
-                        let c = Vec3::from(color);
-                        if c.max_element() > 1.0 {
-                            self.warn(WarningKind::InvalidValue, format!(
-                                "{name}: attenuationColor {color:?} is outside [0, 1]; using it clamped"
-                            ));
-                        }
-                    }
-                }
+                self.read_volume(&name, &v, &mut material);
             }
             if material.transmission > 0.0 && material.thin_walled && material.roughness > 0.0 {
                 self.warn(WarningKind::UnsupportedFeature, format!(
@@ -445,6 +409,76 @@ impl Loader<'_> {
         // The default material of primitives without one.
         self.scene.materials.push(Material::default());
         Ok(())
+    }
+
+    /// Warns of the first TANGENT whose w is not ±1 (its sign is used).
+    fn check_tangent_signs(&mut self, label: &str, tangents: Option<&[Vec4]>) {
+        let Some(t) = tangents else { return };
+        if let Some(i) = t.iter().position(|t| t.w.abs() != 1.0 || !t.is_finite()) {
+            self.warn(
+                WarningKind::InvalidValue,
+                format!(
+                    "{label}: TANGENT {i} is {:?}, whose w is not ±1; its sign is used",
+                    t[i]
+                ),
+            );
+        }
+    }
+
+    /// The extensions and animations the file uses that pathwave ignores.
+    fn warn_ignored(&mut self, document: &gltf::Document) {
+        for ext in document.extensions_used() {
+            if !SUPPORTED_EXTENSIONS.contains(&ext) {
+                self.warn(
+                    WarningKind::IgnoredExtension,
+                    format!("extension {ext} is not supported; it is ignored"),
+                );
+            }
+        }
+        let animations = document.animations().count();
+        if animations > 0 {
+            self.warn(
+                WarningKind::UnsupportedFeature,
+                format!("{animations} animation(s) are not supported; the scene is rendered in its rest pose"),
+            );
+        }
+    }
+
+    /// KHR_materials_volume: thin-walled or a solid, and its Beer-Lambert absorption.
+    fn read_volume(&mut self, name: &str, v: &gltf::material::Volume, material: &mut Material) {
+        // A thickness of 0 (or NaN) is thin-walled.
+        material.thin_walled = v.thickness_factor().is_nan() || v.thickness_factor() <= 0.0;
+        let (distance, color) = (v.attenuation_distance(), v.attenuation_color());
+        if distance.is_finite() {
+            if distance <= 0.0 {
+                self.warn(
+                    WarningKind::InvalidValue,
+                    format!(
+                    "{name}: attenuationDistance {distance} is not positive; the volume is clear"
+                ),
+                );
+            } else if !color.iter().all(|c| c.is_finite() && *c >= 0.0) {
+                self.warn(
+                    WarningKind::InvalidValue,
+                    format!(
+                        "{name}: attenuationColor {color:?} is not a colour; the volume is clear"
+                    ),
+                );
+            } else {
+                // A colour of 0 absorbs everything: a finite coefficient that does.
+                let c = Vec3::from(color).clamp(Vec3::splat(1e-30), Vec3::ONE);
+                material.absorption = Vec3::from(c.to_array().map(|x| -x.ln() / distance));
+                let c = Vec3::from(color);
+                if c.max_element() > 1.0 {
+                    self.warn(
+                        WarningKind::InvalidValue,
+                        format!(
+                        "{name}: attenuationColor {color:?} is outside [0, 1]; using it clamped"
+                    ),
+                    );
+                }
+            }
+        }
     }
 
     /// A factor the spec bounds to [0, 1]: clamped (NaN read as 0), with a warning.
@@ -920,17 +954,7 @@ impl Loader<'_> {
             }
         };
         if normal_mapped {
-            if let Some(t) = &tangents {
-                if let Some(i) = t.iter().position(|t| t.w.abs() != 1.0 || !t.is_finite()) {
-                    self.warn(
-                        WarningKind::InvalidValue,
-                        format!(
-                            "{label}: TANGENT {i} is {:?}, whose w is not ±1; its sign is used",
-                            t[i]
-                        ),
-                    );
-                }
-            }
+            self.check_tangent_signs(&label, tangents.as_deref());
         }
         let first_triangle = self.scene.triangles.len();
         let base = self.scene.positions.len() as u32;
@@ -1033,6 +1057,7 @@ impl Loader<'_> {
                     WarningKind::DefaultCamera,
                     "the scene has no perspective camera; using one that frames its bounds".into(),
                 );
+                self.scene.framed = Some(bounds);
                 Camera::framing(bounds, self.width, self.height)
             }
         };

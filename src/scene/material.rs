@@ -6,22 +6,29 @@ use crate::bsdf::Bsdf;
 use glam::{Vec2, Vec3, Vec4};
 use std::sync::LazyLock;
 
+/// A surface material: glTF 2.0 metallic-roughness, its extensions, and emission.
 #[derive(Clone, Debug)]
 pub struct Material {
+    /// The material's name in the glTF file.
     pub name: String,
     /// Base colour (linear RGB), multiplied by the texture and vertex colours.
     pub base_color: Vec3,
     /// The base colour's alpha factor (multiplied by the texture's and vertex colours' alpha).
     pub base_alpha: f32,
+    /// How the base colour's alpha is used (glTF `alphaMode`).
     pub alpha_mode: AlphaMode,
+    /// sRGB texture that multiplies `base_color` (and `base_alpha`).
     pub base_color_texture: Option<TextureRef>,
+    /// Metallic factor in [0, 1], times the texture's blue channel.
     pub metallic: f32,
+    /// Perceptual roughness in [0, 1], times the texture's green channel.
     pub roughness: f32,
     /// Linear texture whose blue channel scales metallic and green roughness.
     pub metallic_roughness_texture: Option<TextureRef>,
     /// `KHR_materials_transmission`: the fraction of the dielectric base that is glass, times
     /// the red channel of `transmission_texture` (linear).
     pub transmission: f32,
+    /// Linear texture whose red channel multiplies `transmission`.
     pub transmission_texture: Option<TextureRef>,
     /// `KHR_materials_ior`, inside over outside (the front side is outside).
     pub ior: f32,
@@ -36,6 +43,7 @@ pub struct Material {
     pub emissive_texture: Option<TextureRef>,
     /// Linear tangent-space normal texture, its x and y scaled by `normal_scale`.
     pub normal_texture: Option<TextureRef>,
+    /// Scale of the normal texture's x and y (glTF `normalTexture.scale`).
     pub normal_scale: f32,
     /// Both sides scatter and emit; otherwise the back side is black (but still occludes).
     /// A transmissive material scatters on both sides whatever this says.
@@ -80,6 +88,7 @@ impl Material {
         }
     }
 
+    /// Whether the material emits light (any channel of `emission` is positive).
     pub fn is_emissive(&self) -> bool {
         self.emission.max_element() > 0.0
     }
@@ -155,8 +164,10 @@ pub struct TextureRef {
 }
 
 impl TextureRef {
+    /// The identity `transform`.
     pub const IDENTITY: [[f32; 3]; 2] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
 
+    /// A reference to texture `texture` reading TEXCOORD_0, untransformed.
     pub fn new(texture: u32) -> TextureRef {
         TextureRef {
             texture,
@@ -187,10 +198,14 @@ impl TextureRef {
     }
 }
 
+/// How texel coordinates outside the image wrap (glTF sampler `wrapS` / `wrapT`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WrapMode {
+    /// Tile the image.
     Repeat,
+    /// Tile the image, mirrored every other time.
     MirroredRepeat,
+    /// Clamp to the edge texels.
     ClampToEdge,
 }
 
@@ -216,13 +231,17 @@ impl WrapMode {
 /// takes 4 bytes on both backends; alpha is always linear.
 #[derive(Clone, Debug)]
 pub struct Texture {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
     /// RGBA8; row 0 is the top of the image (uv v = 0), as in glTF.
     pub texels: Vec<[u8; 4]>,
     /// rgb is sRGB-encoded (colour textures).
     pub srgb: bool,
+    /// Wrapping along u (horizontal).
     pub wrap_s: WrapMode,
+    /// Wrapping along v (vertical).
     pub wrap_t: WrapMode,
 }
 

@@ -29,9 +29,11 @@ pub type TexCoords = [Vec2; 2];
 /// Triangle meshes flattened into world-space arrays, one material per triangle.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
+    /// World-space vertex positions.
     pub positions: Vec<Vec3>,
     /// Shading normals, unit length, one per vertex.
     pub normals: Vec<Vec3>,
+    /// TEXCOORD_0 of each vertex (zero where the mesh has none).
     pub uvs: Vec<Vec2>,
     /// TEXCOORD_1 where a texture reads it (`uses_uv1`), else empty.
     pub uvs1: Vec<Vec2>,
@@ -42,11 +44,19 @@ pub struct Scene {
     pub tangents: Vec<Vec4>,
     /// Vertex indices of each triangle, counter-clockwise seen from the front.
     pub triangles: Vec<[u32; 3]>,
+    /// Index into `materials` of each triangle's material.
     pub triangle_material: Vec<u32>,
+    /// The scene's materials.
     pub materials: Vec<Material>,
+    /// The scene's textures, indexed by `TextureRef::texture`.
     pub textures: Vec<Texture>,
+    /// The lights: emissive triangles, punctual lights and the environment.
     pub emitters: Emitters,
+    /// The camera the image is rendered from.
     pub camera: Camera,
+    /// The bounds the camera frames, where the file has no camera (the framing follows the
+    /// image's aspect ratio: `set_resolution`).
+    pub framed: Option<Bounds>,
     /// Features the loader met and does not support, and other things the user should hear.
     pub warnings: Vec<Warning>,
     /// The scene's name (glTF scene name, or the file stem).
@@ -56,21 +66,26 @@ pub struct Scene {
 /// Axis-aligned bounds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bounds {
+    /// Smallest corner.
     pub min: Vec3,
+    /// Largest corner.
     pub max: Vec3,
 }
 
 impl Bounds {
+    /// Bounds that hold nothing (`grow` and `union` start from it).
     pub const EMPTY: Bounds = Bounds {
         min: Vec3::splat(f32::INFINITY),
         max: Vec3::splat(f32::NEG_INFINITY),
     };
 
+    /// Grows the bounds to hold `p`.
     pub fn grow(&mut self, p: Vec3) {
         self.min = self.min.min(p);
         self.max = self.max.max(p);
     }
 
+    /// The smallest bounds holding both `self` and `o`.
     pub fn union(self, o: Bounds) -> Bounds {
         Bounds {
             min: self.min.min(o.min),
@@ -78,18 +93,22 @@ impl Bounds {
         }
     }
 
+    /// Whether the bounds hold no point.
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x
     }
 
+    /// The centre point.
     pub fn center(&self) -> Vec3 {
         0.5 * (self.min + self.max)
     }
 
+    /// Size along each axis (zero when empty).
     pub fn extent(&self) -> Vec3 {
         (self.max - self.min).max(Vec3::ZERO)
     }
 
+    /// Half the surface area of the box (for the surface area heuristic).
     pub fn half_area(&self) -> f32 {
         let e = self.extent();
         e.x * e.y + e.y * e.z + e.z * e.x
@@ -97,19 +116,31 @@ impl Bounds {
 }
 
 impl Scene {
+    /// Loads a glTF 2.0 file (`.gltf` or `.glb`). Its camera renders 256×256 until
+    /// `set_resolution` says otherwise (`Renderer` sets the resolution of each render).
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
+        Scene::load_sized(path.as_ref(), 256, 256)
+    }
+
     /// Loads a glTF 2.0 file (`.gltf` or `.glb`) for rendering at the given resolution.
-    pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
-        if width == 0 || height == 0 {
-            return Err(Error::Settings(format!(
-                "image size {width}x{height} (width x height) has no pixels"
-            )));
-        }
-        if width as u64 * height as u64 > MAX_PIXELS {
-            return Err(Error::Settings(format!(
-                "image size {width}x{height} is more than {MAX_PIXELS} pixels"
-            )));
-        }
+    pub fn load_sized(path: &Path, width: u32, height: u32) -> Result<Scene> {
+        check_resolution(width, height)?;
         gltf_loader::load(path, width, height)
+    }
+
+    /// Renders at `width` × `height` from now on: a camera that frames the scene (the file has
+    /// none) is framed again for the new aspect ratio, as a load at that size would.
+    pub fn set_resolution(&mut self, width: u32, height: u32) -> Result<()> {
+        check_resolution(width, height)?;
+        self.camera = match self.framed {
+            Some(bounds) => Camera::framing(bounds, width, height),
+            None => Camera {
+                width,
+                height,
+                ..self.camera
+            },
+        };
+        Ok(())
     }
 
     /// Replaces the environment with a constant one of `radiance` (zero removes it), keeping
@@ -151,10 +182,12 @@ impl Scene {
         Ok(())
     }
 
+    /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
     }
 
+    /// Bounds of all vertex positions.
     pub fn bounds(&self) -> Bounds {
         let mut b = Bounds::EMPTY;
         for p in &self.positions {
@@ -163,6 +196,7 @@ impl Scene {
         b
     }
 
+    /// World-space positions of triangle `tri`'s three vertices.
     pub fn vertices(&self, tri: u32) -> [Vec3; 3] {
         // Indexed one by one: `array::map` with a closure is not always inlined, and this is on
         // every emitter sample.
@@ -180,6 +214,7 @@ impl Scene {
         (b - a).cross(c - a)
     }
 
+    /// The material of triangle `tri`.
     pub fn material_of(&self, tri: u32) -> &Material {
         &self.materials[self.triangle_material[tri as usize] as usize]
     }
@@ -324,11 +359,30 @@ pub fn normal_mapped(n: Vec3, t: Vec4, texel: Vec3, scale: f32) -> Vec3 {
     (tangent * m.x + bitangent * m.y + n * m.z).normalize_or(n)
 }
 
+/// Attributes of a surface point, interpolated at barycentrics: `Scene::interpolate`.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceAttributes {
+    /// World-space position.
     pub position: Vec3,
+    /// Unit shading normal (interpolated, and normal-mapped where the material says).
     pub shading_normal: Vec3,
+    /// Both sets of texture coordinates.
     pub uv: TexCoords,
     /// COLOR_0's rgb.
     pub color: Vec3,
+}
+
+/// An image size has pixels, and at most `MAX_PIXELS`.
+fn check_resolution(width: u32, height: u32) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(Error::Settings(format!(
+            "image size {width}x{height} (width x height) has no pixels"
+        )));
+    }
+    if width as u64 * height as u64 > MAX_PIXELS {
+        return Err(Error::Settings(format!(
+            "image size {width}x{height} is more than {MAX_PIXELS} pixels"
+        )));
+    }
+    Ok(())
 }

@@ -11,20 +11,28 @@ use crate::sampling::warp;
 use glam::Vec3;
 use std::f32::consts::PI;
 
+/// What kind of punctual light, with the spot cones.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PunctualKind {
+    /// Emits equally in every direction from `PunctualLight::position`.
     Point,
     /// The glTF spec's smooth falloff between the cones' cosines.
     Spot {
+        /// Cosine of the inner cone's half-angle: full intensity inside it.
         cos_inner: f32,
+        /// Cosine of the outer cone's half-angle: no emission outside it.
         cos_outer: f32,
     },
+    /// Parallel light along `PunctualLight::direction`, from infinity.
     Directional,
 }
 
+/// A `KHR_lights_punctual` light placed in the world.
 #[derive(Clone, Debug)]
 pub struct PunctualLight {
+    /// The light's name in the glTF file.
     pub name: String,
+    /// Point, spot or directional, with the spot's cones.
     pub kind: PunctualKind,
     /// World position (point, spot).
     pub position: Vec3,

@@ -17,12 +17,15 @@ use ash::vk;
 /// One random ray and what the GPU found along it.
 #[derive(Clone, Copy, Debug)]
 pub struct TracedRay {
+    /// Where the ray starts (world space).
     pub origin: glam::Vec3,
+    /// Its unit direction (world space).
     pub dir: glam::Vec3,
     /// The closest hit: distance, barycentrics and scene triangle; `None` for a miss.
     pub hit: Option<(f32, f32, f32, u32)>,
-    /// any_hit before half the closest hit's distance, and before just past it.
+    /// any_hit found a surface before half the closest hit's distance (false on a miss).
     pub any_before_half: bool,
+    /// any_hit found a surface before 1.001 × the closest hit's distance (false on a miss).
     pub any_before_end: bool,
 }
 
@@ -143,8 +146,11 @@ pub fn trace_random_rays(
 
 /// Rays to trace in a given order: slots `queue` (in that order) of `origins` and `dirs`.
 pub struct OrderedRays<'a> {
+    /// Per slot, the ray's origin in xyz (w unused).
     pub origins: &'a [[f32; 4]],
+    /// Per slot, the ray's direction in xyz (w unused).
     pub dirs: &'a [[f32; 4]],
+    /// The slots to trace, in the order given.
     pub queue: &'a [u32],
 }
 

@@ -33,16 +33,23 @@ gpu_struct! {
         pub cam_position: [f32; 4],
         /// xyz: camera right; w: tan(yfov / 2) × aspect.
         pub cam_right: [f32; 4],
+        /// xyz: camera up (unit, the image's vertical axis); w: unused.
         pub cam_up: [f32; 4],
+        /// xyz: the unit direction the camera looks along; w: unused.
         pub cam_forward: [f32; 4],
         /// rgb: environment radiance; w: probability of choosing the environment.
         pub env_radiance: [f32; 4],
+        /// Image width in pixels.
         pub width: u32,
+        /// Image height in pixels.
         pub height: u32,
+        /// Path segments from the camera, cut at MAX_BOUNCES.
         pub max_depth: u32,
+        /// The render's seed (the fourth key of every sample stream).
         pub seed: u32,
         /// Area emitters (the environment, when present, is entry `emitter_count` of the cdf).
         pub emitter_count: u32,
+        /// 1 when the scene has an environment, else 0.
         pub has_environment: u32,
         /// Ray offset from surfaces, scaled to the scene.
         pub epsilon: f32,
@@ -72,6 +79,7 @@ pub fn strategy_copy_words(max_depth: u32) -> u32 {
 }
 
 gpu_struct! {
+    /// A mesh vertex: its position, shading normal, colour, tangent and texture coordinates.
     "Vertex" pub struct GpuVertex {
         /// xyz: position; w: texture u.
         pub position: [f32; 4],
@@ -87,6 +95,7 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// A scene material (`scene::Material`): its glTF factors, texture entries and flags.
     "Material" pub struct GpuMaterial {
         /// rgb: base colour factor; w: metallic factor.
         pub base_color: [f32; 4],
@@ -98,12 +107,15 @@ gpu_struct! {
         pub metallic_roughness_texture: i32,
         /// MATERIAL_* bits.
         pub flags: u32,
+        /// Perceptual roughness factor (GGX α = roughness²).
         pub roughness: f32,
+        /// KHR_materials_transmission factor: the glass share of the non-metallic part.
         pub transmission: f32,
         /// Inside over outside.
         pub ior: f32,
         /// Index into `textures`, or -1: the tangent-space normal texture.
         pub normal_texture: i32,
+        /// normalTexture scale: multiplies the x and y of the texture's normals.
         pub normal_scale: f32,
         /// Index into `textures`, or -1: its red channel scales `transmission`.
         pub transmission_texture: i32,
@@ -111,6 +123,7 @@ gpu_struct! {
         pub alpha: f32,
         /// MATERIAL_ALPHA_MASK: alpha below it is cut out.
         pub alpha_cutoff: f32,
+        /// Padding (zero).
         pub unused: u32,
         /// rgb: the volume's Beer-Lambert absorption coefficient (Material::absorption, zero
         /// unless the material absorbs); w: unused.
@@ -122,7 +135,9 @@ gpu_struct! {
     /// A material's use of a texture (`scene::TextureRef`): the image, how it is read, and the
     /// texture coordinates' transform. Images that several uses share are stored once.
     "Texture" pub struct GpuTexture {
+        /// Image width in texels.
         pub width: u32,
+        /// Image height in texels.
         pub height: u32,
         /// First texel in `texels` (RGBA8, one u32 each).
         pub offset: u32,
@@ -136,9 +151,13 @@ gpu_struct! {
 }
 
 gpu_struct! {
+    /// An area emitter: an emissive triangle (`scene::EmitterTriangle`).
     "Emitter" pub struct GpuEmitter {
+        /// The scene triangle it is.
         pub triangle: u32,
+        /// 1 when both sides emit, else 0.
         pub two_sided: u32,
+        /// The triangle's area (world units²).
         pub area: f32,
         /// Probability of choosing this emitter.
         pub pdf_select: f32,
@@ -156,17 +175,24 @@ gpu_struct! {
         pub direction: [f32; 4],
         /// rgb: W/sr (point, spot) or W/m² (directional); w: unused.
         pub intensity: [f32; 4],
-        /// A spot's cone cosines.
+        /// Cosine of a spot's inner cone angle, inside which it shines at full intensity (1 for
+        /// point and directional lights).
         pub cos_inner: f32,
+        /// Cosine of a spot's outer cone angle, outside which it is dark (-1 for a point light,
+        /// 1 for a directional one).
         pub cos_outer: f32,
+        /// Padding (zero).
         pub unused0: u32,
+        /// Padding (zero).
         pub unused1: u32,
     }
 }
 
 /// `GpuPunctualLight` kinds.
 pub const LIGHT_POINT: u32 = 0;
+/// `GpuPunctualLight` kind: a spot light.
 pub const LIGHT_SPOT: u32 = 1;
+/// `GpuPunctualLight` kind: a directional light.
 pub const LIGHT_DIRECTIONAL: u32 = 2;
 
 gpu_struct! {
@@ -223,10 +249,14 @@ pub const TEXTURE_SRGB: u32 = 1 << 16;
 /// `GpuTexture::flags`: the texture reads TEXCOORD_1.
 pub const TEXTURE_UV1: u32 = 1 << 17;
 
-/// A texture's wrap modes (`GpuTexture::wrap`: wrap_s | wrap_t << WRAP_T_SHIFT).
+/// A texture's wrap modes (in `GpuTexture::flags`: wrap_s | wrap_t << WRAP_T_SHIFT); this one:
+/// repeat.
 pub const WRAP_REPEAT: u32 = 0;
+/// Wrap mode: mirrored repeat.
 pub const WRAP_MIRRORED_REPEAT: u32 = 1;
+/// Wrap mode: clamp to edge.
 pub const WRAP_CLAMP_TO_EDGE: u32 = 2;
+/// Shift of wrap_t in `GpuTexture::flags` (wrap_s takes the bits below it).
 pub const WRAP_T_SHIFT: u32 = 8;
 
 /// The triangle of a ray's hit when it hits nothing (`Hit` in shared/bvh.wgsl).
@@ -478,6 +508,7 @@ fn texture_tables(scene: &Scene) -> (Vec<GpuTexture>, std::collections::BTreeMap
 /// TEXEL_IMAGE_LAYERS layers of gpu::table::LAYER_ROWS rows (four texels to a row): 2 GiB an
 /// image, the most lavapipe binds to one image, and 8 GiB of texels in all.
 pub const TEXEL_IMAGES: usize = 4;
+/// Layers of one texel image.
 pub const TEXEL_IMAGE_LAYERS: u32 = 8;
 /// Texels in one texel image (a power of two: the shader splits an index with shifts).
 pub const TEXELS_PER_IMAGE: u64 = TEXEL_IMAGE_LAYERS as u64 * crate::gpu::table::LAYER_ROWS * 4;
@@ -485,14 +516,24 @@ const _: () = assert!(TEXELS_PER_IMAGE.is_power_of_two());
 
 /// The scene in the GPU's layout, ready to upload.
 pub struct SceneData {
+    /// The camera and the scene-wide constants (`paths_in_flight` left 0 for the caller to set).
     pub params: GpuParams,
+    /// Per scene triangle: its three vertex indices and its material index.
     pub tri_info: Vec<[u32; 4]>,
+    /// Every mesh vertex, indexed by `tri_info`.
     pub vertices: Vec<GpuVertex>,
+    /// The scene's materials, in the scene's order.
     pub materials: Vec<GpuMaterial>,
+    /// One entry per distinct use of an image by the materials and emitters.
     pub textures: Vec<GpuTexture>,
+    /// The area emitters, in `Emitters::triangles` order.
     pub emitters: Vec<GpuEmitter>,
+    /// The punctual lights, in `Emitters::punctual` order.
     pub lights: Vec<GpuPunctualLight>,
+    /// The emitter selection cdf: area emitters, then punctual lights, then the environment when
+    /// present (`Distribution1D::cdf`, one more entry than emitters).
     pub emitter_cdf: Vec<f32>,
+    /// Per scene triangle: its area emitter's index, or `NOT_EMISSIVE`.
     pub emitter_of_triangle: Vec<u32>,
     /// The environment map's radiance, one row per texel (rgb, w unused).
     pub environment: Vec<[f32; 4]>,
@@ -501,6 +542,8 @@ pub struct SceneData {
 }
 
 impl SceneData {
+    /// The scene and its BVH in the GPU's layout, for paths of up to `max_depth` segments and the
+    /// render's `seed`.
     pub fn new(scene: &Scene, bvh: &Bvh, max_depth: u32, seed: u32) -> SceneData {
         let cam = &scene.camera;
         let em = &scene.emitters;

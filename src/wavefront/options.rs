@@ -128,8 +128,11 @@ pub enum Traversal {
 pub struct GpuOptions {
     /// Paths in flight (default: chosen from the device).
     pub wavefront_size: Option<u32>,
+    /// How light-tracing and bdpt splats accumulate.
     pub splat: Splat,
+    /// How the GPU runs the paths.
     pub schedule: Schedule,
+    /// How the queue stages share out their items.
     pub queues: Queues,
     /// Threads per workgroup (default `WORKGROUP_SIZE`).
     pub workgroup_size: Option<u32>,
@@ -138,20 +141,27 @@ pub struct GpuOptions {
     /// Pixels in the film's first buffer at most (default: what one storage buffer holds on
     /// the device); smaller splits a smaller film, so that tests can check the split.
     pub film_buffer_pixels: Option<u32>,
+    /// How the GPU finds where rays hit.
     pub traversal: Traversal,
 }
 
 /// A film pixel: three channels of 32.32 fixed point, as u32 word pairs.
 pub const FILM_PIXEL_WORDS: u32 = 6;
+/// Bytes of a film pixel.
 pub const FILM_PIXEL_BYTES: u64 = FILM_PIXEL_WORDS as u64 * 4;
 
 /// What the settings, the options and the device make of a render: its sizes and its schedule.
 #[derive(Clone, Copy, Debug)]
 pub struct Plan {
+    /// The integrator the render runs.
     pub integrator: Integrator,
+    /// The schedule the render runs.
     pub schedule: Schedule,
+    /// Splats add f32 by compare-and-swap (`Splat::Float`) rather than fixed point.
     pub float_splats: bool,
+    /// The render sums the AOVs too.
     pub aovs: bool,
+    /// Threads per workgroup of every stage.
     pub workgroup_size: u32,
     /// Path slots per tile.
     pub capacity: u32,
@@ -163,6 +173,7 @@ pub struct Plan {
     pub bounces: u32,
     /// Workgroups of each queue stage where the stages claim their items (`claim_groups`).
     pub claim_groups: Option<u32>,
+    /// Pixels of the image.
     pub pixels: u32,
     /// Pixels in the film's first buffer where the film is larger than one storage buffer may
     /// be (lavapipe's 128 MiB: 5.6 M pixels); the rest are in a second (`film_split_words`).
@@ -187,6 +198,8 @@ fn ray_query(gpu: &Gpu, traversal: Traversal) -> Result<bool> {
 }
 
 impl Plan {
+    /// The plan for a render of `pixels` pixels with `settings` and `options` on `gpu`; an
+    /// error where the device cannot run it (limits, missing features, bdpt as a megakernel).
     pub fn new(
         gpu: &Gpu,
         settings: &RenderSettings,
@@ -251,10 +264,12 @@ impl Plan {
         })
     }
 
+    /// Whether the render is light tracing.
     pub fn light(&self) -> bool {
         self.integrator == Integrator::Light
     }
 
+    /// Whether the render is bdpt.
     pub fn bdpt(&self) -> bool {
         self.integrator == Integrator::Bdpt
     }

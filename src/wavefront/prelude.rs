@@ -15,6 +15,7 @@ pub const MAX_BOUNCES: u32 = 256;
 /// non-finite samples dropped, then bdpt's strategy queue sizes (the WGSL gets these in its
 /// prelude).
 pub const SHADOW_COUNTERS: u32 = MAX_BOUNCES;
+/// The counter of non-finite samples dropped.
 pub const INVALID_COUNTER: u32 = 2 * MAX_BOUNCES;
 /// bdpt: the sizes of the four strategy queues (one per kind) of each path length.
 pub const STRATEGY_COUNTERS: u32 = INVALID_COUNTER + 1;
@@ -25,12 +26,14 @@ pub const TAIL_COUNTERS: u32 = STRATEGY_COUNTERS + STRATEGY_KINDS * MAX_BOUNCES;
 /// shared/queue_cpu.wgsl): extend, shade, connect, then bdpt_connect's kinds (shared/queue.wgsl's
 /// CLAIM_* stages).
 pub const CLAIM_COUNTERS: u32 = 2 * TAIL_COUNTERS;
+/// Queue stages that claim their items: extend, shade, connect, and one per strategy kind.
 pub const CLAIM_STAGES: u32 = 3 + STRATEGY_KINDS;
 /// Items a subgroup of a claiming stage takes at once (shared/queue_cpu.wgsl): 8 rounds of
 /// lavapipe's 8 lanes.
 pub const CLAIM_CHUNK: u32 = 64;
 /// Totals only: film adds that saturated the fixed-point range (shared/film.wgsl).
 pub const SATURATED_COUNTER: u32 = CLAIM_COUNTERS + 2 * CLAIM_STAGES * MAX_BOUNCES;
+/// Counters in all (the saturation counter is the last).
 pub const COUNTERS: usize = SATURATED_COUNTER as usize + 1;
 /// Counter c is word COUNTER_STRIDE · c of its buffer: each on its own 64-byte cache line, so
 /// lavapipe's two threads, one appending to a queue while the other reads the counts of the
@@ -94,12 +97,15 @@ const _: () = assert!(
 /// and registers (and each pipeline the LLVM compile) of what the scene lacks.
 #[derive(Clone, Copy, Debug)]
 pub struct SceneFeatures {
+    /// The scene has some texture image.
     pub textures: bool,
+    /// The scene has an environment (constant or image).
     pub environment: bool,
     /// The environment is an image (not a constant).
     pub environment_map: bool,
     /// Some punctual light (KHR_lights_punctual).
     pub punctual: bool,
+    /// Some triangle emits.
     pub area_emitters: bool,
     /// Some vertex has a colour other than white (COLOR_0).
     pub vertex_colors: bool,
@@ -142,6 +148,7 @@ impl SceneFeatures {
         texel_images: layout::TEXEL_IMAGES as u32,
     };
 
+    /// What `scene` has.
     pub fn of(scene: &Scene) -> SceneFeatures {
         SceneFeatures {
             textures: !scene.textures.is_empty(),

@@ -25,6 +25,7 @@ pub const BINDINGS: [Binding; 2] = [
 
 /// The scene as the device traces it.
 pub struct TracedScene {
+    /// The device's acceleration structures over the BVH's triangles.
     pub accel: SceneAccel,
     /// The count of opaque triangles, then the scene index of each triangle of the structure:
     /// the opaque ones (its geometry 0), then the alpha-tested (geometry 1).
@@ -51,6 +52,8 @@ fn traced_order(scene: &Scene, bvh: &Bvh) -> (Vec<[u32; 3]>, Vec<[u32; 3]>, Vec<
 }
 
 impl TracedScene {
+    /// Builds the device's acceleration structures over `bvh`'s triangles (opaque, then
+    /// alpha-tested) and uploads the table of their scene indices.
     pub fn new(gpu: &Gpu, scene: &Scene, bvh: &Bvh) -> Result<TracedScene> {
         let (opaque, alpha, words) = traced_order(scene, bvh);
         let positions: Vec<[f32; 3]> = scene.positions.iter().map(|p| p.to_array()).collect();

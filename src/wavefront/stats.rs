@@ -8,13 +8,18 @@ use serde::Serialize;
 /// Per-stage figures of a render.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct StageStats {
+    /// The stage's name (`Stage::name`).
     pub name: String,
+    /// GPU time of its dispatches (timestamps), summed.
     pub seconds: f64,
+    /// Its dispatches.
     pub dispatches: u64,
 }
 
+/// The figures of a wavefront render (`Wavefront::finish`), for bench mode and `--stats`.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct GpuStats {
+    /// The device's name.
     pub device: String,
     /// Compiling the kernels (naga, pipeline creation and, on drivers that compile at the
     /// first dispatch, that compile: kernels.rs).
@@ -27,8 +32,11 @@ pub struct GpuStats {
     pub upload_seconds: f64,
     /// How the rays found their hits: "bvh" (ours) or "ray-query" (the device's).
     pub traversal: &'static str,
+    /// Path slots per tile (`Plan::capacity`).
     pub paths_in_flight: u32,
+    /// Threads per workgroup of every stage.
     pub workgroup_size: u32,
+    /// Each stage that ran, in `Stage::ALL` order.
     pub stages: Vec<StageStats>,
     /// Paths extended at each bounce, summed over the render (bounce 0 = camera rays); the
     /// megakernel reports one entry, all its rays.
@@ -39,7 +47,9 @@ pub struct GpuStats {
     pub gpu_seconds: f64,
     /// Host time from submit to fence, summed over batches.
     pub batch_wall_seconds: f64,
+    /// Command buffer submissions (batches of passes) waited for.
     pub batches: u32,
+    /// Bytes of path state on the device (rays, queues, subpath vertices).
     pub path_state_bytes: u64,
     /// Workgroups of every queue stage's dispatch where the stages claim their items in chunks
     /// (CPU devices, see `claim_groups`); none where dispatch_setup sizes them to the queues.
@@ -49,21 +59,34 @@ pub struct GpuStats {
 /// The stages a pass times, in the order `GpuStats::stages` lists them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
+    /// The start of every path of the tile (light tracing: light paths; bdpt: both subpaths)
+    /// and the first ray queue.
     Generate,
+    /// The queue counts turned into the next queue stages' indirect dispatch arguments.
     DispatchSetup,
+    /// Closest hits of a bounce's queued rays (the staged schedule).
     Extend,
+    /// The vertices the rays found: emission, the emitter sample, the next direction (the staged
+    /// schedule; the wavefront's is `ExtendShade`).
     Shade,
+    /// Shadow rays (light tracing: camera connections), their contributions added or splatted.
     Connect,
+    /// Each path's radiance into the film, and the pass's counters into the totals.
     Accumulate,
+    /// Whole paths in one dispatch (`Schedule::Megakernel`).
     Megakernel,
+    /// bdpt's strategies evaluated, one dispatch per strategy kind and path length.
     BdptConnect,
+    /// bdpt's strategies of one path length, queued by kind.
     BdptEnqueue,
     /// The wavefront schedule's shade, which finds the closest hits itself.
     ExtendShade,
+    /// The AOVs of the camera samples.
     Aov,
 }
 
 impl Stage {
+    /// Every stage, in the order `GpuStats::stages` lists them.
     pub const ALL: [Stage; 11] = [
         Stage::Generate,
         Stage::DispatchSetup,

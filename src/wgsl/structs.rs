@@ -6,6 +6,7 @@
 
 /// A Rust field type and the WGSL type with the same bytes.
 pub trait WgslType {
+    /// The WGSL type, as written in a declaration (e.g. "vec3<f32>").
     const WGSL: &'static str;
 }
 
@@ -26,8 +27,11 @@ wgsl_type!(
 /// One field of a shared struct.
 #[derive(Clone, Copy, Debug)]
 pub struct Field {
+    /// The field's name, the same in Rust and WGSL.
     pub name: &'static str,
+    /// Its WGSL type (`WgslType::WGSL`).
     pub wgsl_type: &'static str,
+    /// Its byte offset in the struct (`offset_of!`).
     pub offset: usize,
     /// Its doc comment, lines joined by '\n' (becomes the WGSL comment).
     pub doc: &'static str,
@@ -35,9 +39,13 @@ pub struct Field {
 
 /// A struct with the same layout in Rust and WGSL.
 pub trait GpuStruct: Sized {
+    /// The struct's name in WGSL.
     const WGSL_NAME: &'static str;
+    /// Its doc comment, each line followed by '\n' (becomes the WGSL comment).
     const DOC: &'static str;
+    /// Its fields, in declaration order.
     fn fields() -> Vec<Field>;
+    /// Its size in bytes (Rust's, which the layout test holds against WGSL's).
     fn size() -> usize {
         std::mem::size_of::<Self>()
     }
@@ -100,8 +108,11 @@ pub enum Read {
     Skip(&'static str),
     /// Read only when the WGSL constant is true, otherwise the expression given.
     When {
+        /// The field's name.
         field: &'static str,
+        /// The WGSL `bool` constant that says whether to read it.
         constant: &'static str,
+        /// The WGSL expression the field takes where the constant is false.
         otherwise: &'static str,
     },
 }

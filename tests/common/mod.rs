@@ -13,7 +13,7 @@ pub fn repo(rel: &str) -> PathBuf {
 }
 
 pub fn load(rel: &str, width: u32, height: u32) -> Scene {
-    Scene::load(&repo(rel), width, height).unwrap_or_else(|e| panic!("{rel}: {e}"))
+    Scene::load_sized(&repo(rel), width, height).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
 
 pub fn render(scene: &Scene, integrator: Integrator, spp: u32, max_depth: u32, seed: u32) -> Film {

@@ -1,0 +1,74 @@
+//! The public API renders what the engine underneath renders, bit for bit; it sets the image
+//! size per render; strict settings fail on a warning.
+
+use pathwave::{Backend, Integrator, MaxDepth, RenderSettings, Renderer, Scene};
+use std::path::Path;
+
+fn cornell() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf")
+}
+
+#[test]
+fn the_api_renders_the_engines_image_bit_for_bit() {
+    let scene = Scene::load(cornell()).unwrap();
+    let mut renderer = Renderer::new(&scene, Backend::Cpu).unwrap();
+    for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
+        let settings = RenderSettings::new(24, 16)
+            .integrator(integrator)
+            .samples(3..7)
+            .max_depth(MaxDepth::Bounded(5))
+            .seed(9);
+        let render = renderer.render(&settings).unwrap();
+        let sized = Scene::load_sized(&cornell(), 24, 16).unwrap();
+        let bvh = pathwave::render::build_bvh(&sized);
+        let job = pathwave::render::RenderSettings {
+            integrator,
+            spp: 4,
+            first_sample: 3,
+            max_depth: 5,
+            seed: 9,
+        };
+        let direct = pathwave::render::render_cpu(&sized, &bvh, &job, &|_| {}).unwrap();
+        assert_eq!(render.sums.sums, direct.sums.sums, "{integrator:?}");
+        assert_eq!(render.film, direct.film, "{integrator:?}");
+        assert_eq!(render.backend, Backend::Cpu);
+    }
+}
+
+#[test]
+fn a_framing_camera_is_framed_for_each_size() {
+    // A scene without a camera is framed for the image's aspect ratio, as a load at that size is.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/scenes/white_sphere.gltf");
+    let mut scene = Scene::load(&path).unwrap();
+    scene.set_resolution(40, 20).unwrap();
+    let sized = Scene::load_sized(&path, 40, 20).unwrap();
+    assert_eq!(scene.camera.position, sized.camera.position);
+    assert_eq!((scene.camera.width, scene.camera.height), (40, 20));
+    assert!(scene.set_resolution(0, 20).is_err());
+}
+
+#[test]
+fn strict_settings_fail_on_a_warning() {
+    // The white sphere has no emitters: the default lighting warns.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/scenes/white_sphere.gltf");
+    let scene = Scene::load(&path).unwrap();
+    let mut renderer = Renderer::new(&scene, Backend::Cpu).unwrap();
+    let lax = renderer.render(&RenderSettings::new(8, 8).spp(1)).unwrap();
+    assert_eq!(lax.warnings.len(), 1, "{:?}", lax.warnings);
+    assert_eq!(lax.warnings[0].kind, pathwave::WarningKind::DefaultLighting);
+    let strict = renderer.render(&RenderSettings::new(8, 8).spp(1).strict(true));
+    assert!(
+        matches!(strict, Err(pathwave::Error::Strict(_))),
+        "{strict:?}"
+    );
+}
+
+#[test]
+fn empty_sample_ranges_are_refused() {
+    let scene = Scene::load(cornell()).unwrap();
+    let mut renderer = Renderer::new(&scene, Backend::Cpu).unwrap();
+    let err = renderer
+        .render(&RenderSettings::new(8, 8).samples(4..4))
+        .unwrap_err();
+    assert!(err.to_string().contains("empty"), "{err}");
+}
