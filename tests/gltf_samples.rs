@@ -62,19 +62,22 @@ fn bundled_models() -> PathBuf {
 /// The 13 of EXTENDED.md use extensions pathwave does not read yet (issue 38 takes them on).
 fn manifest_models(root: &Path) -> Vec<PathBuf> {
     let manifest = std::fs::read_to_string(root.join("MANIFEST.md")).unwrap_or_default();
-    let listed: Vec<&str> = manifest
-        .lines()
-        .filter_map(|l| l.strip_prefix("| "))
-        .filter_map(|l| l.split(" |").next())
-        .collect();
+    // Each row: | model | `file`<br>`file` ... |: the files MANIFEST.md checks.
+    let mut listed = Vec::new();
+    for row in manifest.lines().filter_map(|l| l.strip_prefix("| ")) {
+        let cols: Vec<&str> = row.split(" | ").collect();
+        if cols.len() < 2 {
+            continue;
+        }
+        for file in cols[1].split('`').skip(1).step_by(2) {
+            listed.push(format!("{}/{file}", cols[0]));
+        }
+    }
     find_models(root)
         .into_iter()
         .filter(|p| {
-            let model = p
-                .strip_prefix(root)
-                .ok()
-                .and_then(|r| r.components().next());
-            model.is_some_and(|m| listed.contains(&m.as_os_str().to_string_lossy().as_ref()))
+            let rel = p.strip_prefix(root).unwrap_or(p);
+            listed.contains(&rel.to_string_lossy().replace('\\', "/"))
         })
         .collect()
 }
