@@ -72,6 +72,7 @@ fn main() {
             max_depth: 8,
             seed: 0,
             first_sample: 0,
+            ..Default::default()
         };
         let cpu_run = || {
             render::render_cpu(&scene, &bvh, &settings, &|_| {})
@@ -265,6 +266,7 @@ fn resolution_rows(scene_path: &Path, gpu: Option<&Gpu>) {
                     max_depth: 8,
                     seed: 0,
                     first_sample: 0,
+                    ..Default::default()
                 };
                 let cpu = render::render_cpu(&scene, &bvh, &settings, &|_| {}).unwrap();
                 rows[i].0.push(cpu.samples_per_second());

@@ -25,6 +25,7 @@ fn settings(integrator: Integrator, spp: u32, seed: u32) -> RenderJob {
         max_depth: MAX_DEPTH,
         seed,
         first_sample: 0,
+        ..Default::default()
     }
 }
 

@@ -68,6 +68,7 @@ fn main() {
         max_depth: 8,
         seed: 0,
         first_sample: 0,
+        ..Default::default()
     };
     let mut rows = Vec::new();
     for path in &scenes {

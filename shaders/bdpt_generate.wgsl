@@ -28,7 +28,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
     // Camera: z0 and the ray through the jittered pixel position (path::dims::CAMERA).
     store_bdpt_vertex(vertex_index(0u, slot, 0u), camera_vertex());
     bdpt_lengths[slot] = 1u;
-    let jitter = sample4(pixel, sample, PATH_DIM_CAMERA, params.seed);
+    let jitter = camera4(pixel, sample, PATH_DIM_CAMERA);
     let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
     push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0, group.x, groups.x);
 
@@ -37,9 +37,9 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
     if params.emitter_count + params.lights.x + params.has_environment == 0u {
         return;
     }
-    let u = sample4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMITTER, params.seed);
-    let ud = sample4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMISSION_DIR, params.seed);
-    let e = sample_emitter(u.xyz);
+    let u = light4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMITTER);
+    let ud = light4(pixel, sample, LIGHT_BASE + LIGHT_DIM_EMISSION_DIR);
+    let e = sample_emitter(u.zxy);
     let y0_index = vertex_index(1u, slot, 0u);
     bdpt_lengths[count + slot] = 1u;
     if is_punctual(e.emitter) {
@@ -84,7 +84,7 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
         let beta = emitted(e.record, side, d, e.uv) * local.z / (e.pdf * pdf_dir);
         push_ray(count + slot, offset_ray_origin(e.position, side), d, pdf_dir, beta, max_component(beta), group.x, groups.x);
     } else {
-        let es = env_sample(u.yz);
+        let es = env_sample(u.xy);
         let to_env = es.dir;
         let pdf_dir = e.pdf * es.pdf;
         let le = env_radiance_from(to_env);

@@ -87,7 +87,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
             return;
         }
         // light::dims::BSDF: [u, v, roulette, lobe]; importance mode.
-        let ub = sample4(pixel, sample, LIGHT_BASE + light_dim_bsdf(i), params.seed);
+        let ub = light4(pixel, sample, LIGHT_BASE + light_dim_bsdf(i));
         bs = bsdf_sample(x, wo, ub.xyw, true);
         if !bs.valid {
             return;
@@ -105,8 +105,8 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
             return;
         }
         // path::dims: EMITTER holds the roulette number.
-        let u = sample4(pixel, sample, path_dim_emitter(i), params.seed);
-        let ub = sample4(pixel, sample, path_dim_bsdf(i), params.seed);
+        let u = camera4(pixel, sample, path_dim_emitter(i));
+        let ub = camera4(pixel, sample, path_dim_bsdf(i));
         bs = bsdf_sample(x, wo, ub.xyz, false);
         if !bs.valid {
             return;

@@ -9,7 +9,7 @@
 //   with the reverse density the host put in each vertex's ns.w;
 // - otherwise: case i by its code (in row 0, x).
 #import bdpt
-#import sobol
+#import sampler
 
 override WORKGROUP_SIZE: u32 = 64u;
 // The layout of the cases and their codes, set by src/wavefront/probe.rs; the defaults only let
@@ -25,6 +25,7 @@ override PROBE_EMITTER_SELECT: u32 = 4u;
 override PROBE_LIGHT: u32 = 5u;
 override PROBE_STRATEGY: u32 = 6u;
 override PROBE_SOBOL: u32 = 7u;
+override PROBE_STREAM: u32 = 8u;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -83,6 +84,8 @@ fn probe_case(i: u32) {
         probe_strategy(i);
     } else if code == PROBE_SOBOL {
         probe_sobol(i);
+    } else if code == PROBE_STREAM {
+        probe_stream(i);
     }
 }
 
@@ -177,7 +180,24 @@ fn probe_strategy(i: u32) {
 fn probe_sobol(i: u32) {
     let a = bitcast<vec4<u32>>(probe_in(i, 1u));
     let b = bitcast<vec4<u32>>(probe_in(i, 2u));
-    let v = sobol_shuffled_scrambled4(a.x, a.y, vec4<u32>(a.z, a.w, b.x, b.y));
+    probe_out_bits(i, sobol_shuffled_scrambled4(a.x, a.y, vec4<u32>(a.z, a.w, b.x, b.y)));
+}
+
+// Rows: 1 (sampler kind, log2 budget, width, height), 2 (seed, light?, index, k), 3 (group).
+// Out: the stream's four words for the group, as 16-bit halves.
+fn probe_stream(i: u32) {
+    let a = bitcast<vec4<u32>>(probe_in(i, 1u));
+    let b = bitcast<vec4<u32>>(probe_in(i, 2u));
+    let group = bitcast<u32>(probe_in(i, 3u).x);
+    var s = camera_stream_of(a.x, a.y, a.z, a.w, b.z, b.w);
+    if b.y != 0u {
+        s = light_stream_of(a.x, a.z * a.w, b.z, b.w);
+    }
+    probe_out_bits(i, stream_bits4(s, group, b.x));
+}
+
+// Four words as 16-bit halves (exact in f32): rows 0 and 1.
+fn probe_out_bits(i: u32, v: vec4<u32>) {
     let hi = vec4<f32>(v >> vec4<u32>(16u));
     let lo = vec4<f32>(v & vec4<u32>(0xffffu));
     probe_out(i, 0u, vec4<f32>(hi.x, lo.x, hi.y, lo.y));

@@ -432,6 +432,7 @@ pub fn run(path: &Path, integrator: Integrator) -> Outcome {
             max_depth: 4,
             seed: 1,
             first_sample: 0,
+            ..Default::default()
         };
         let r = render::render_cpu(&scene, &bvh, &settings, &|_| {})?;
         Ok(r.film.pixels.iter().all(|p| p.is_finite()))

@@ -102,12 +102,19 @@ impl PerVertex {
     }
 }
 
+/// The [choice, u, v] an emitter is sampled with, from an emitter group [u, v, choice, ·]
+/// (WGSL: `u.zxy`). The point's two numbers sit in a group's first two slots, the only pair
+/// of a 4D Sobol' point that is stratified in two dimensions at every power of two.
+pub fn emitter_u(u: [f32; 4]) -> [f32; 3] {
+    [u[2], u[0], u[1]]
+}
+
 /// Random-number layout of a camera sample (path tracing, and bdpt's camera subpath).
 pub mod path_dims {
     use super::PerVertex;
     /// [pixel jitter x, pixel jitter y, -, -]
     pub const CAMERA: u32 = 0;
-    /// At vertex x_i (i ≥ 1): [emitter choice, emitter u, emitter v, roulette]
+    /// At vertex x_i (i ≥ 1): [emitter u, emitter v, emitter choice, roulette]
     pub const EMITTER: PerVertex = PerVertex {
         stride: 2,
         offset: -1,
@@ -131,7 +138,7 @@ pub mod path_dims {
 /// `bdpt_dims::LIGHT_BASE`).
 pub mod light_dims {
     use super::PerVertex;
-    /// [emitter choice, position u, position v, emitting side]
+    /// [position u, position v, emitter choice, emitting side]
     pub const EMITTER: u32 = 0;
     /// [direction u, direction v, -, -]
     pub const EMISSION_DIR: u32 = 1;

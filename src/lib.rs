@@ -64,5 +64,6 @@ pub use api::{compare, Render, RenderSettings, Renderer, Steps};
 pub use error::{Error, Result};
 pub use integrator::{Integrator, MaxDepth};
 pub use render::Backend;
+pub use sampling::SamplerKind;
 pub use scene::Scene;
 pub use warning::{Warning, WarningKind};

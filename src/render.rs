@@ -5,7 +5,7 @@ use crate::film::stats::Variance;
 use crate::film::sums::{FilmSums, SplatFilm, Splats};
 use crate::film::Film;
 use crate::reference::{bdpt, light, path, Tracer};
-use crate::sampling::SampleStream;
+use crate::sampling::{Sampler, SamplerKind, Streams};
 use crate::scene::Scene;
 use crate::{Error, Result};
 use glam::Vec3;
@@ -44,9 +44,24 @@ pub struct RenderJob {
     pub max_depth: u32,
     /// Seed of the random numbers.
     pub seed: u32,
+    /// Which numbers the samples draw.
+    pub sampler: SamplerKind,
+    /// The render's samples per pixel as the sampler lays them out (zsobol's Morton block,
+    /// rounded up to a power of two): fixed render-wide, so that a sample range, a part or a
+    /// resumed render draws the same numbers as the whole render. 0: `first_sample + spp`.
+    pub sampler_budget: u32,
 }
 
 impl RenderJob {
+    /// The sampler of this job over a `width` × `height` image.
+    pub fn sampler(&self, width: u32, height: u32) -> Sampler {
+        let budget = match self.sampler_budget {
+            0 => self.first_sample.saturating_add(self.spp),
+            b => b,
+        };
+        Sampler::new(self.sampler, self.seed, budget, width, height)
+    }
+
     /// The checks every backend makes before rendering.
     pub fn validate(&self) -> Result<()> {
         if self.spp == 0 {
@@ -77,6 +92,8 @@ impl Default for RenderJob {
             max_depth: 8,
             seed: 0,
             first_sample: 0,
+            sampler: SamplerKind::Independent,
+            sampler_budget: 0,
         }
     }
 }
@@ -257,6 +274,7 @@ fn render_path(
 ) -> (FilmSums, Dropped) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let mut film = FilmSums::new(w, h);
+    let sampler = s.sampler(w, h);
     let dropped = film
         .sums
         .par_chunks_mut(w as usize)
@@ -266,7 +284,7 @@ fn render_path(
             for (x, out) in row.iter_mut().enumerate() {
                 let index = y as u32 * w + x as u32;
                 for sample in s.first_sample..s.first_sample + s.spp {
-                    let rng = SampleStream::new(index, sample, s.seed);
+                    let rng = sampler.camera(index, sample);
                     let (l, r) = path::sample_pixel(tracer, s.max_depth, x as u32, y as u32, rng);
                     rays += r;
                     if l.is_finite() {
@@ -324,12 +342,13 @@ fn for_each_chunk<T: Send>(
     film: &SplatFilm,
     target_has_film: bool,
     new_target: impl Fn() -> T + Sync,
-    trace: impl Fn(&mut T, &mut Splats, u32, SampleStream) -> u64 + Sync,
+    trace: impl Fn(&mut T, &mut Splats, u32, Streams) -> u64 + Sync,
     mut merge: impl FnMut(T, u64),
 ) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let pixels = w as u64 * h as u64;
     let total = pixels * s.spp as u64;
+    let sampler = s.sampler(w, h);
     let chunk = if target_has_film {
         CHUNK.max(pixels)
     } else {
@@ -347,8 +366,8 @@ fn for_each_chunk<T: Send>(
                 for p in c * chunk..end {
                     let index = (p % pixels) as u32;
                     let sample = s.first_sample + (p / pixels) as u32;
-                    let rng = SampleStream::new(index, sample, s.seed);
-                    rays += trace(&mut target, &mut splats, index, rng);
+                    let streams = sampler.streams(index, sample);
+                    rays += trace(&mut target, &mut splats, index, streams);
                 }
                 let saturated = splats.finish();
                 tracer.count_rays(rays);
@@ -381,13 +400,13 @@ fn render_light(
         false,
         || 0u64,
         // Light path p is sample p / pixels of path index p % pixels.
-        |invalid, splats, _, rng| {
+        |invalid, splats, _, streams| {
             let mut target = LightSplats {
                 film: splats,
                 width: w,
                 invalid,
             };
-            light::trace_light_path(tracer, s.max_depth, rng, &mut target)
+            light::trace_light_path(tracer, s.max_depth, streams.light, &mut target)
         },
         |invalid, saturated| total = (total.0 + invalid, total.1 + saturated),
     );
@@ -463,12 +482,19 @@ fn render_bdpt(
             counts: Vec::new(),
             paths: bdpt::Subpaths::default(),
         },
-        |chunk, film, index, rng| {
+        |chunk, film, index, streams| {
             let mut paths = std::mem::take(&mut chunk.paths);
             let (px, py) = (index % w, index / w);
             let mut target = BdptSplats { chunk, film };
-            let rays =
-                bdpt::sample_pixel(tracer, s.max_depth, px, py, rng, &mut paths, &mut target);
+            let rays = bdpt::sample_pixel(
+                tracer,
+                s.max_depth,
+                px,
+                py,
+                streams,
+                &mut paths,
+                &mut target,
+            );
             target.chunk.paths = paths;
             rays
         },
@@ -515,6 +541,8 @@ pub fn render_batches<T, E>(
         let batch = RenderJob {
             spp: settings.spp / batches,
             seed: batch_seed(settings.seed, k),
+            // Each batch is a render of its own: its own scramble, its own budget.
+            sampler_budget: 0,
             ..*settings
         };
         let (r, g) = render_once(&batch)?;

@@ -31,6 +31,7 @@ fn strategy_images_sum_to_the_image_and_each_converges() {
         max_depth: 3,
         seed: 20,
         first_sample: 0,
+        ..Default::default()
     };
     let (rendered, films) =
         render::render_cpu_strategies(&scene, &bvh, &settings, &|_| {}).expect("render");

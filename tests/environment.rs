@@ -144,6 +144,7 @@ fn sky_matches_mitsuba_and_the_cpu_on_the_gpu() {
             max_depth: 8,
             seed: 21,
             first_sample: 0,
+            ..Default::default()
         };
         let g = run(&small, &s);
         let bvh = render::build_bvh(&small);
@@ -209,6 +210,7 @@ fn every_kind_of_emitter_in_one_light_set() {
             max_depth: 8,
             seed: 94,
             first_sample: 0,
+            ..Default::default()
         };
         let g = common::gpu_film(&gpu, &scene, &bvh, &s);
         let c = render::render_cpu(&scene, &bvh, &s, &|_| {}).unwrap().film;

@@ -18,6 +18,7 @@ fn settings(integrator: Integrator, spp: u32) -> RenderJob {
         max_depth: 8,
         seed: 3,
         first_sample: 0,
+        ..Default::default()
     }
 }
 

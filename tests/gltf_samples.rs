@@ -613,6 +613,7 @@ fn every_model_renders_the_same_on_the_gpu() {
                 max_depth: 4,
                 seed: 5,
                 first_sample: 0,
+                ..Default::default()
             };
             let cpu = pathwave::render::render_cpu(&scene, &bvh, &s, &|_| {})
                 .unwrap()

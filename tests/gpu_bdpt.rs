@@ -17,6 +17,7 @@ fn bdpt(spp: u32, max_depth: u32, seed: u32) -> RenderJob {
         max_depth,
         seed,
         first_sample: 0,
+        ..Default::default()
     }
 }
 
@@ -64,8 +65,12 @@ fn same_seed_gives_the_cpu_image_and_strategy_counts() {
         assert!(!cc.is_empty());
         for ((gs, gt, gn), (cs, ct, cn)) in gc.iter().zip(&cc) {
             assert_eq!((gs, gt), (cs, ct), "{file}: strategies listed");
-            let off = (*gn as f64 - *cn as f64).abs() / *cn as f64;
-            assert!(off < 1e-3, "{file}: strategy ({cs}, {ct}): {gn} vs {cn}");
+            // At most 0.1%, or 2 where a strategy contributes rarely.
+            let off = gn.abs_diff(*cn);
+            assert!(
+                off <= (cn / 1000).max(2),
+                "{file}: strategy ({cs}, {ct}): {gn} vs {cn}"
+            );
         }
     }
 }

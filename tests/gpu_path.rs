@@ -17,6 +17,7 @@ fn settings(spp: u32, max_depth: u32, seed: u32) -> RenderJob {
         max_depth,
         seed,
         first_sample: 0,
+        ..Default::default()
     }
 }
 

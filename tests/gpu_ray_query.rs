@@ -19,6 +19,7 @@ fn settings(integrator: Integrator, spp: u32, seed: u32) -> RenderJob {
         max_depth: 8,
         seed,
         first_sample: 0,
+        ..Default::default()
     }
 }
 

@@ -138,6 +138,7 @@ fn point_and_directional_lights_match_mitsuba_on_the_gpu() {
             max_depth: 8,
             seed: 82,
             first_sample: 0,
+            ..Default::default()
         };
         let film = common::gpu_film(&gpu, &scene, &bvh, &s);
         assert_matches_mitsuba(

@@ -18,6 +18,7 @@ fn settings(integrator: Integrator, r: std::ops::Range<u32>) -> RenderJob {
         first_sample: r.start,
         max_depth: 8,
         seed: 17,
+        ..Default::default()
     }
 }
 

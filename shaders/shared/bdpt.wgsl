@@ -1,7 +1,7 @@
 // Bidirectional path tracing (src/reference/bdpt.rs): subpath vertices in `bdpt_vertices`, their
 // densities, the MIS weight of a strategy by the ratio sweep (its far part kept per vertex in
 // `bdpt_mis`), and the evaluation of one strategy.
-#import rng
+#import sampler
 #import warp
 #import bvh
 #import surface
@@ -433,8 +433,8 @@ fn connect_s1(slot: u32, t: u32, pixel: u32, sample: u32) -> Connection {
     }
     let pm = load_bdpt_vertex(vertex_index(0u, slot, t - 2u));
     let wo = direction(pt, pm).xyz;
-    let u = sample4(pixel, sample, path_dim_emitter(t - 1u), params.seed);
-    let c = connect_emitter(z, wo, u.xyz);
+    let u = camera4(pixel, sample, path_dim_emitter(t - 1u));
+    let c = connect_emitter(z, wo, u.zxy);
     if !c.valid {
         return no_connection();
     }

@@ -1,7 +1,7 @@
 // A light path (src/reference/light.rs) on a state held by the caller: light_generate and
 // light_shade keep it in buffers, light_megakernel in registers. Each vertex yields at most one
 // camera connection, which the caller tests for visibility and splats.
-#import rng
+#import sampler
 #import warp
 #import bvh
 #import surface
@@ -33,10 +33,10 @@ struct Connection {
 fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connection {
     var out = Connection(vec4<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), 0u, false);
     (*st).alive = false;
-    // dims::EMITTER: [choice, u, v, side]; dims::EMISSION_DIR: [u, v, -, -]
-    let u = sample4(index, sample, LIGHT_DIM_EMITTER, params.seed);
-    let ud = sample4(index, sample, LIGHT_DIM_EMISSION_DIR, params.seed);
-    let s = sample_emitter(u.xyz);
+    // dims::EMITTER: [u, v, choice, side]; dims::EMISSION_DIR: [u, v, -, -]
+    let u = light4(index, sample, LIGHT_DIM_EMITTER);
+    let ud = light4(index, sample, LIGHT_DIM_EMISSION_DIR);
+    let s = sample_emitter(u.zxy);
     var origin: vec3<f32>;
     var dir: vec3<f32>;
     var beta: vec3<f32>;
@@ -99,7 +99,7 @@ fn light_start(st: ptr<function, LightState>, index: u32, sample: u32) -> Connec
         origin = offset_ray_origin(y0, side);
     } else {
         // The environment "vertex" is a direction: light arrives from to_env.
-        let es = env_sample(u.yz);
+        let es = env_sample(u.xy);
         let to_env = es.dir;
         let pdf_dir = s.pdf * es.pdf;
         let le = env_radiance_from(to_env);
@@ -168,7 +168,7 @@ fn light_vertex(st: ptr<function, LightState>, h: Hit, index: u32, sample: u32, 
     }
 
     // Extend in importance mode: dims::BSDF: [u, v, roulette, lobe].
-    let ub = sample4(index, sample, light_dim_bsdf(i), params.seed);
+    let ub = light4(index, sample, light_dim_bsdf(i));
     let s = bsdf_sample(y, wo, ub.xyw, true);
     if !s.valid {
         return out;

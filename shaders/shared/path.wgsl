@@ -1,6 +1,6 @@
 // One vertex of a camera path (src/reference/path.rs, one loop iteration), on a path state held
 // by the caller: the wavefront's shade stage keeps it in buffers, the megakernel in registers.
-#import rng
+#import sampler
 #import warp
 #import bvh
 #import surface
@@ -34,7 +34,7 @@ struct ShadowRay {
 // A camera path through pixel `pixel` for sample `sample`: the camera ray (dims::CAMERA:
 // [jitter x, jitter y, -, -]) and unit throughput.
 fn camera_path_start(pixel: u32, sample: u32) -> PathState {
-    let jitter = sample4(pixel, sample, PATH_DIM_CAMERA, params.seed);
+    let jitter = camera4(pixel, sample, PATH_DIM_CAMERA);
     let px = pixel % params.width;
     let py = pixel / params.width;
     var st: PathState;
@@ -54,7 +54,6 @@ fn camera_path_start(pixel: u32, sample: u32) -> PathState {
 fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, depth: u32) -> ShadowRay {
     var out = ShadowRay(vec4<f32>(0.0), vec3<f32>(0.0), vec3<f32>(0.0), false);
     (*st).alive = false;
-    let seed = params.seed;
     let dir = (*st).dir;
     let prev_pdf = (*st).prev_pdf;
     var beta = (*st).beta;
@@ -99,9 +98,9 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     }
 
     // Strategy 2: next-event estimation (not at a delta surface); dims::EMITTER.
-    let u = sample4(pixel, sample, path_dim_emitter(depth), seed);
+    let u = camera4(pixel, sample, path_dim_emitter(depth));
     if !bsdf_is_delta(x.bsdf) {
-        let c = connect_emitter(x, wo, u.xyz);
+        let c = connect_emitter(x, wo, u.zxy);
         if c.valid {
             let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
             out = ShadowRay(c.origin, c.dir, beta * (c.value * weight), true);
@@ -109,7 +108,7 @@ fn path_vertex(st: ptr<function, PathState>, h: Hit, pixel: u32, sample: u32, de
     }
 
     // Extend: wi from the BSDF; dims::BSDF: [u, v, lobe, -].
-    let ub = sample4(pixel, sample, path_dim_bsdf(depth), seed);
+    let ub = camera4(pixel, sample, path_dim_bsdf(depth));
     let s = bsdf_sample(x, wo, ub.xyz, false);
     if !s.valid {
         return out;

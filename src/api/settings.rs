@@ -2,6 +2,7 @@
 
 use crate::integrator::{Integrator, MaxDepth};
 use crate::render;
+use crate::sampling::SamplerKind;
 use crate::wavefront::GpuOptions;
 use crate::{Error, Result};
 use std::ops::Range;
@@ -23,6 +24,12 @@ pub struct RenderSettings {
     pub max_depth: MaxDepth,
     /// The seed of every random number.
     pub seed: u32,
+    /// Which numbers the samples draw.
+    pub sampler: SamplerKind,
+    /// The samples per pixel the sampler lays out (zsobol's Morton block, rounded up to a
+    /// power of two); None: `samples.end`. A part of a larger render needs the whole render's
+    /// budget to draw the same numbers as the whole render.
+    pub sampler_budget: Option<u32>,
     /// Also render the first-hit albedo, normal and depth (means over camera samples).
     pub aovs: bool,
     /// Fail with `Error::Strict` on any warning instead of returning it with the image.
@@ -41,6 +48,8 @@ impl RenderSettings {
             samples: 0..16,
             max_depth: MaxDepth::Bounded(8),
             seed: 0,
+            sampler: SamplerKind::Independent,
+            sampler_budget: None,
             aovs: false,
             strict: false,
             gpu: GpuOptions::default(),
@@ -75,6 +84,23 @@ impl RenderSettings {
     pub fn seed(mut self, seed: u32) -> Self {
         self.seed = seed;
         self
+    }
+
+    /// The sampler.
+    pub fn sampler(mut self, sampler: SamplerKind) -> Self {
+        self.sampler = sampler;
+        self
+    }
+
+    /// The sampler's budget (see the field).
+    pub fn sampler_budget(mut self, budget: u32) -> Self {
+        self.sampler_budget = Some(budget);
+        self
+    }
+
+    /// The budget the sampler lays out: the one set, or `samples.end`.
+    pub fn resolved_sampler_budget(&self) -> u32 {
+        self.sampler_budget.unwrap_or(self.samples.end).max(1)
     }
 
     /// Whether to render the AOVs too.
@@ -114,6 +140,8 @@ impl RenderSettings {
             first_sample: self.samples.start,
             max_depth: self.max_depth.segments(),
             seed: self.seed,
+            sampler: self.sampler,
+            sampler_budget: self.resolved_sampler_budget(),
         };
         job.validate()?;
         Ok(job)

@@ -4,7 +4,7 @@
 use anyhow::{bail, Result};
 use pathwave::scene::{EnvironmentMap, Scene};
 use pathwave::wavefront::{GpuOptions, Queues, Schedule, Traversal};
-use pathwave::{Backend, Integrator, MaxDepth, RenderSettings};
+use pathwave::{Backend, Integrator, MaxDepth, RenderSettings, SamplerKind};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -45,6 +45,15 @@ pub struct RenderOptions {
     pub height: u32,
     #[arg(long, default_value_t = 0)]
     pub seed: u32,
+    /// Which numbers the samples draw: independent (hashed), sobol (an Owen-scrambled Sobol'
+    /// sequence per pixel) or zsobol (the image's samples in Morton order over one scrambled
+    /// sequence, so that neighbouring pixels' errors cancel).
+    #[arg(long, value_enum, default_value = "independent")]
+    pub sampler: SamplerKind,
+    /// The samples per pixel zsobol lays out, rounded up to a power of two (default: --spp):
+    /// the parts of one render need the same budget to draw the whole render's numbers.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    pub sampler_budget: Option<u32>,
     #[command(flatten)]
     pub lights: EnvironmentArgs,
 }
@@ -65,6 +74,8 @@ impl RenderOptions {
             .spp(self.spp)
             .max_depth(self.max_depth)
             .seed(self.seed)
+            .sampler(self.sampler)
+            .sampler_budget(self.sampler_budget.unwrap_or(self.spp))
             .gpu(GpuOptions {
                 schedule: self.kernel,
                 queues: self.queues,

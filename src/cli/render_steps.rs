@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use pathwave::api::{Ending, Progress, Steps};
 use pathwave::film::part::{self, Part, PartInfo, PartSettings};
 use pathwave::wavefront::Splat;
-use pathwave::{Backend, Render, RenderSettings, Renderer};
+use pathwave::{Backend, Render, RenderSettings, Renderer, SamplerKind};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -122,6 +122,11 @@ fn part_info(args: &RenderArgs, renderer: &Renderer, settings: &RenderSettings) 
             integrator: o.integrator,
             max_depth: o.max_depth.signed(),
             seed: o.seed,
+            sampler: settings.sampler,
+            sampler_budget: match settings.sampler {
+                SamplerKind::ZSobol => settings.resolved_sampler_budget(),
+                _ => 0,
+            },
             width: o.width,
             height: o.height,
             exact: !(args.splat == Splat::Float && vulkan),

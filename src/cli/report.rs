@@ -8,7 +8,7 @@ use pathwave::api::{Compile, Ending, SetUp};
 use pathwave::film::write_atomically;
 use pathwave::render::StrategyCount;
 use pathwave::wavefront::GpuStats;
-use pathwave::{Backend, Integrator, Render, Renderer, Warning};
+use pathwave::{Backend, Integrator, Render, Renderer, SamplerKind, Warning};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -26,6 +26,7 @@ struct RenderStats<'a> {
     ending: Ending,
     max_depth: i64,
     seed: u32,
+    sampler: SamplerKind,
     resolution: [u32; 2],
     triangles: usize,
     bvh_nodes: usize,
@@ -103,6 +104,7 @@ pub fn report(
         ending: r.ending,
         max_depth: o.max_depth.signed(),
         seed: o.seed,
+        sampler: o.sampler,
         resolution: [o.width, o.height],
         triangles: scene.triangle_count(),
         bvh_nodes: renderer.bvh_nodes(),

@@ -5,6 +5,7 @@
 use super::sums::{FilmSums, Sums};
 use super::{write_atomically_with, Film};
 use crate::integrator::Integrator;
+use crate::sampling::SamplerKind;
 use crate::{Error, Result};
 use exr::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -87,6 +88,12 @@ pub struct PartSettings {
     pub max_depth: i64,
     /// The render's seed.
     pub seed: u32,
+    /// The sampler that drew the numbers (parts from before samplers are independent).
+    #[serde(default)]
+    pub sampler: SamplerKind,
+    /// The samples per pixel zsobol laid out (0 for the other samplers, which have none).
+    #[serde(default)]
+    pub sampler_budget: u32,
     /// Image width in pixels.
     pub width: u32,
     /// Image height in pixels.

@@ -49,6 +49,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/queue_gpu.wgsl"),
     shader_file!("shared/rng.wgsl"),
     shader_file!("shared/sobol.wgsl"),
+    shader_file!("shared/sampler.wgsl"),
     shader_file!("shared/bvh.wgsl"),
     shader_file!("shared/traverse_bvh.wgsl"),
     shader_file!("shared/traverse_ray_query.wgsl"),

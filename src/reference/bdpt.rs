@@ -32,7 +32,8 @@
 
 use super::{light, path, roulette, Interaction, Tracer, RR_DEPTH};
 use crate::bsdf::{Mode, Sample};
-use crate::sampling::SampleStream;
+use crate::integrator::emitter_u;
+use crate::sampling::{SampleStream, Streams};
 use crate::scene::emitters::NOT_EMISSIVE;
 use crate::scene::{EmitterSample, Scene};
 use glam::Vec3;
@@ -521,7 +522,7 @@ fn light_subpath_origin(
     let scene = tracer.scene;
     let u = rng.get4(dims::LIGHT_BASE + light::dims::EMITTER);
     let ud = rng.get4(dims::LIGHT_BASE + light::dims::EMISSION_DIR);
-    match scene.sample_emitter([u[0], u[1], u[2]]) {
+    match scene.sample_emitter(emitter_u(u)) {
         EmitterSample::Area {
             emitter,
             position,
@@ -555,7 +556,7 @@ fn light_subpath_origin(
             light::emit_punctual(scene, light, pdf_select, [ud[0], ud[1]])
         }
         EmitterSample::Environment { pdf_select } => {
-            let e = light::emit_environment(scene, pdf_select, [u[1], u[2]], [ud[0], ud[1]])?;
+            let e = light::emit_environment(scene, pdf_select, [u[0], u[1]], [ud[0], ud[1]])?;
             out.push(Vertex::new(
                 Kind::Environment,
                 e.to_env,
@@ -760,7 +761,7 @@ impl Strategy<'_> {
         rng: SampleStream,
     ) -> (Option<Contribution>, u64) {
         let u = rng.get4(path::dims::emitter(self.t as u32 - 1));
-        let (c, rays) = path::connect_emitter(self.tracer, &pt.it, wo_z, [u[0], u[1], u[2]]);
+        let (c, rays) = path::connect_emitter(self.tracer, &pt.it, wo_z, emitter_u(u));
         let Some(c) = c else { return (None, rays) };
         let sampled = emitter_sample_vertex(self.tracer.scene, c.point, c.pdf_emitter);
         (
@@ -845,12 +846,13 @@ pub fn sample_pixel(
     max_depth: u32,
     px: u32,
     py: u32,
-    rng: SampleStream,
+    streams: Streams,
     paths: &mut Subpaths,
     target: &mut impl StrategyTarget,
 ) -> u64 {
+    let rng = streams.camera;
     let mut rays = camera_subpath(tracer, max_depth, px, py, rng, &mut paths.camera);
-    rays += light_subpath(tracer, max_depth, rng, &mut paths.light);
+    rays += light_subpath(tracer, max_depth, streams.light, &mut paths.light);
     let (camera, light) = (&paths.camera, &paths.light);
     for t in 1..=camera.len() {
         for s in 0..=light.len() {

@@ -16,6 +16,7 @@
 
 use super::{roulette, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
+use crate::integrator::emitter_u;
 use crate::sampling::{warp, SampleStream};
 use crate::scene::punctual::disk_origin;
 use crate::scene::EmitterSample;
@@ -241,7 +242,7 @@ impl<F: SplatTarget> LightPath<'_, F> {
         let scene = self.tracer.scene;
         let u = rng.get4(dims::EMITTER);
         let ud = rng.get4(dims::EMISSION_DIR);
-        match scene.sample_emitter([u[0], u[1], u[2]]) {
+        match scene.sample_emitter(emitter_u(u)) {
             EmitterSample::Area {
                 emitter,
                 position: y0,
@@ -262,7 +263,7 @@ impl<F: SplatTarget> LightPath<'_, F> {
                 )
             }
             EmitterSample::Environment { pdf_select } => {
-                let e = emit_environment(scene, pdf_select, [u[1], u[2]], [ud[0], ud[1]])?;
+                let e = emit_environment(scene, pdf_select, [u[0], u[1]], [ud[0], ud[1]])?;
                 self.splat_environment_seen(e.to_env, e.le, e.pdf_dir);
                 Some(e.ray)
             }

@@ -7,6 +7,7 @@
 
 use super::{power_heuristic, radiance_reference, roulette, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
+use crate::integrator::emitter_u;
 use crate::sampling::SampleStream;
 use crate::scene::EmitterSample;
 use glam::Vec3;
@@ -90,7 +91,7 @@ pub fn sample_pixel(
         // a delta BSDF cannot reach it.
         let u = rng.get4(dims::emitter(depth));
         if !emitters.is_empty() && !x.is_delta() {
-            let (contribution, shadow_rays) = next_event(tracer, &x, wo, [u[0], u[1], u[2]]);
+            let (contribution, shadow_rays) = next_event(tracer, &x, wo, emitter_u(u));
             radiance += beta * contribution;
             rays += shadow_rays;
         }

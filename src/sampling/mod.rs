@@ -4,8 +4,9 @@
 pub mod chi2;
 pub mod distribution;
 pub mod rng;
+pub mod sampler;
 pub mod sobol;
 pub mod warp;
 
 pub use distribution::Distribution1D;
-pub use rng::SampleStream;
+pub use sampler::{SampleStream, Sampler, SamplerKind, Streams};

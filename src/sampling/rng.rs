@@ -14,7 +14,8 @@
 //! ```
 //!
 //! `index` is the pixel index (y·width + x) for camera paths and the light-path index for light
-//! paths; `sample` is the sample index; `group` numbers a group of four dimensions. The dimension
+//! paths; `sample` is the sample index; `group` numbers a group of four dimensions (the
+//! independent sampler's numbers; `sampler` builds the others on pcg4d too). The dimension
 //! layout of each integrator is `base + stride·depth` (see the `dims` constants next to each
 //! integrator), so a path's numbers do not depend on scheduling, and a render split into sample
 //! ranges gives the same image.
@@ -56,39 +57,12 @@ pub fn alpha_coin(triangle: u32, origin: glam::Vec3, dir: glam::Vec3) -> f32 {
     to_unit_float(pcg4d([triangle, o[0] ^ d[2], o[1] ^ d[0], o[2] ^ d[1]])[0])
 }
 
-/// The random numbers of one sample of one pixel (or light path): `get4(group)` gives four.
-#[derive(Clone, Copy, Debug)]
-pub struct SampleStream {
-    /// Pixel index (y·width + x) of a camera path, or light-path index of a light path.
-    pub index: u32,
-    /// Sample index within the pixel (or light path).
-    pub sample: u32,
-    /// The render's seed.
-    pub seed: u32,
-}
-
-impl SampleStream {
-    /// The stream of sample `sample` of pixel or light path `index` under `seed`.
-    pub fn new(index: u32, sample: u32, seed: u32) -> Self {
-        SampleStream {
-            index,
-            sample,
-            seed,
-        }
-    }
-
-    /// Four uniform floats in [0, 1) for dimension group `group`.
-    #[inline]
-    pub fn get4(&self, group: u32) -> [f32; 4] {
-        pcg4d([self.index, self.sample, group, self.seed]).map(to_unit_float)
-    }
-}
-
 pub use crate::integrator::PerVertex;
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::SampleStream;
 
     #[test]
     fn known_values_pin_the_specification() {

@@ -52,6 +52,7 @@ impl Check {
             max_depth: 1,
             seed,
             first_sample: 0,
+            ..Default::default()
         };
         let options = GpuOptions {
             wavefront_size: Some(slots),

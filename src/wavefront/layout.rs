@@ -73,6 +73,8 @@ gpu_struct! {
         /// x: words between the two copies of bdpt's strategy counts (`strategy_copy_words`);
         /// yzw: unused.
         pub bdpt: [u32; 4],
+        /// x: the sampler (`SamplerKind::code`); y: log2 of its budget (`Sampler`); zw: unused.
+        pub sampler: [u32; 4],
     }
 }
 
@@ -555,8 +557,14 @@ pub struct SceneData {
 }
 
 impl SceneData {
+    /// The render's sampler, as the shaders read it (shared/sampler.wgsl).
+    pub fn set_sampler(&mut self, sampler: &crate::sampling::Sampler) {
+        self.params.seed = sampler.seed;
+        self.params.sampler = [sampler.kind.code(), sampler.log2_budget, 0, 0];
+    }
+
     /// The scene and its BVH in the GPU's layout, for paths of up to `max_depth` segments and the
-    /// render's `seed`.
+    /// render's `seed` (under the independent sampler: `set_sampler` sets another).
     pub fn new(scene: &Scene, bvh: &Bvh, max_depth: u32, seed: u32) -> SceneData {
         let cam = &scene.camera;
         let em = &scene.emitters;
@@ -584,6 +592,7 @@ impl SceneData {
             env_rotation: environment.rotation,
             lights: [em.punctual.len() as u32, 0, 0, 0],
             bdpt: [strategy_copy_words(max_depth), 0, 0, 0],
+            sampler: [0; 4],
         };
         let textures = TextureTables::of(scene);
         let materials = scene

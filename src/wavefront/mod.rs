@@ -129,6 +129,7 @@ impl<'g> Wavefront<'g> {
         // The scene, uploaded once; the path state, structure of arrays; the films.
         let mut data = SceneData::new(scene, bvh, plan.max_depth, settings.seed);
         data.params.paths_in_flight = plan.capacity;
+        data.set_sampler(&settings.sampler(width, height));
         let upload = Instant::now();
         let (res, wide_depth) = Resources::for_scene(gpu, &plan, scene, bvh, &data)?;
         let upload_seconds = upload.elapsed().as_secs_f64();

@@ -313,9 +313,17 @@ fn encoding_constants(c: &mut Constants) {
 /// The conventions of `crate::integrator` and the CPU reference that the kernels follow.
 fn integrator_constants(c: &mut Constants) {
     use crate::reference::bdpt::Kind;
+    use crate::sampling::{sampler, SamplerKind};
     c.f32("DELTA", crate::integrator::DELTA)
         .f32("MIN_ALPHA", crate::bsdf::microfacet::MIN_ALPHA)
         .u32("RR_DEPTH", crate::integrator::RR_DEPTH)
+        .u32("SAMPLER_INDEPENDENT", SamplerKind::Independent.code())
+        .u32("SAMPLER_SOBOL", SamplerKind::Sobol.code())
+        .u32("SAMPLER_ZSOBOL", SamplerKind::ZSobol.code())
+        .u32("TAG_SOBOL", sampler::TAG_SOBOL)
+        .u32("TAG_ZSOBOL", sampler::TAG_ZSOBOL)
+        .u32("TAG_LIGHT", sampler::TAG_LIGHT)
+        .u32("LIGHT_SALT", sampler::LIGHT_SALT)
         .u32("LIGHT_BASE", crate::integrator::bdpt_dims::LIGHT_BASE)
         .u32("PATH_DIM_CAMERA", crate::integrator::path_dims::CAMERA)
         .u32("LIGHT_DIM_EMITTER", crate::integrator::light_dims::EMITTER)

@@ -36,6 +36,7 @@ pub fn render(scene: &Scene, integrator: Integrator, spp: u32, max_depth: u32, s
         max_depth,
         seed,
         first_sample: 0,
+        ..Default::default()
     };
     let r = render::render_cpu(scene, &bvh, &settings, &|_| {}).expect("render");
     assert_eq!(r.invalid_samples, 0, "non-finite samples");
@@ -131,6 +132,7 @@ pub fn render_with_variance(
         max_depth,
         seed,
         first_sample: 0,
+        ..Default::default()
     };
     let (r, _, v) = render::render_batches::<(), pathwave::Error>(&settings, batches, |s| {
         let r = render::render_cpu(scene, &bvh, s, &|_| {})?;

@@ -6,7 +6,7 @@ use crate::bsdf::{Bsdf, Mode};
 use crate::reference::bdpt::{self, Kind, Vertex};
 use crate::reference::Tracer;
 use crate::sampling::warp::Frame;
-use crate::sampling::SampleStream;
+use crate::sampling::{Sampler, SamplerKind};
 use crate::scene::emitters::NOT_EMISSIVE;
 use crate::scene::Scene;
 use crate::wavefront::layout::{self, GpuBdptVertex};
@@ -75,6 +75,58 @@ pub(super) enum Case {
         shuffle: u32,
         scramble: [u32; 4],
     },
+    /// Group `group` of sample `k` of pixel (or light path) `index` under `sampler`.
+    Stream {
+        sampler: Sampler,
+        light: bool,
+        index: u32,
+        k: u32,
+        group: u32,
+    },
+}
+
+/// Sample streams at the samplers' edges: budgets 1, odd, even and 2^32, square, wide, tall and
+/// one-pixel images, the first and last pixels, rounds past the budget, light paths whose global
+/// index passes 2^32, and the groups of bdpt's light subpath.
+fn stream_cases() -> Vec<Case> {
+    let images = [
+        (64, 48, 16),
+        (1, 1, 1),
+        (5, 3000, 7),
+        (16384, 3, 1 << 31),
+        (33, 33, 0),
+    ];
+    let mut cases = Vec::new();
+    for (n, &(width, height, budget)) in images.iter().enumerate() {
+        for kind in SamplerKind::ALL {
+            let mut sampler = Sampler::new(kind, 0x5eed + n as u32, budget.max(1), width, height);
+            if budget == 0 {
+                sampler.log2_budget = 32;
+            }
+            let pixels = width * height;
+            for j in 0..8u32 {
+                let key = crate::sampling::rng::pcg4d([j, n as u32, kind.code(), 9]);
+                let index = [0, pixels - 1, key[0] % pixels, j % pixels][j as usize % 4];
+                let k = [j, key[1], budget.wrapping_add(j), u32::MAX - j][(j / 2) as usize % 4];
+                let group = [
+                    0,
+                    1,
+                    2 * j + 1,
+                    crate::integrator::bdpt_dims::LIGHT_BASE + j,
+                ][(j as usize + n) % 4];
+                for light in [false, true] {
+                    cases.push(Case::Stream {
+                        sampler,
+                        light,
+                        index,
+                        k,
+                        group,
+                    });
+                }
+            }
+        }
+    }
+    cases
 }
 
 /// A pair of subpaths the CPU traced for one sample of one pixel.
@@ -93,11 +145,11 @@ pub(super) fn subpaths(tracer: &Tracer) -> Vec<Pair> {
         .map(|j| {
             let pixel = (j * 7919 + 13) % pixels;
             let sample = j % 3;
-            let rng = SampleStream::new(pixel, sample, SEED);
+            let rng = Sampler::independent(SEED).streams(pixel, sample);
             let (mut camera, mut light) = (Vec::new(), Vec::new());
             let (px, py) = (pixel % cam.width, pixel / cam.width);
-            bdpt::camera_subpath(tracer, MAX_DEPTH, px, py, rng, &mut camera);
-            bdpt::light_subpath(tracer, MAX_DEPTH, rng, &mut light);
+            bdpt::camera_subpath(tracer, MAX_DEPTH, px, py, rng.camera, &mut camera);
+            bdpt::light_subpath(tracer, MAX_DEPTH, rng.light, &mut light);
             Pair {
                 pixel,
                 sample,
@@ -182,6 +234,7 @@ pub(super) fn cases(scene: &Scene, pairs: &[Pair]) -> Vec<Case> {
             scramble: crate::sampling::rng::pcg4d([k, key[2], 3, 4]),
         }
     }));
+    cases.extend(stream_cases());
     for (slot, p) in pairs.iter().enumerate() {
         for t in 1..=p.camera.len() {
             for s in 0..=p.light.len() {
@@ -259,6 +312,7 @@ impl Case {
             Case::Light { .. } => Code::Light,
             Case::Strategy { .. } => Code::Strategy,
             Case::Sobol { .. } => Code::Sobol,
+            Case::Stream { .. } => Code::Stream,
         }
     }
 
@@ -309,6 +363,23 @@ impl Case {
             } => {
                 r[1] = [bits(index), bits(shuffle), bits(a), bits(b)];
                 r[2] = [bits(c), bits(d), 0.0, 0.0];
+            }
+            Case::Stream {
+                sampler: s,
+                light,
+                index,
+                k,
+                group,
+            } => {
+                let code = s.kind.code();
+                r[1] = [
+                    bits(code),
+                    bits(s.log2_budget),
+                    bits(s.width),
+                    bits(s.height),
+                ];
+                r[2] = [bits(s.seed), bits(light as u32), bits(index), bits(k)];
+                r[3][0] = bits(group);
             }
         }
         r[0][0] = bits(self.code() as u32);

@@ -4,6 +4,7 @@
 use super::cases::{Case, Pair, MATERIALS};
 use super::{Comparison, ACOS_ERROR, ATAN2_ERROR, SEED};
 use crate::bsdf::{Bsdf, Mode};
+use crate::integrator::emitter_u;
 use crate::reference::bdpt::{self, Kind, Vertex};
 use crate::reference::{path, Interaction, Tracer};
 use crate::sampling::SampleStream;
@@ -61,7 +62,34 @@ impl Case {
                 scramble,
             } => {
                 let input = format!("index {index:#x} shuffle {shuffle:#x} scramble {scramble:x?}");
-                compare_sobol([index, shuffle], scramble, out, &mut Out::new(to, input));
+                let columns = crate::sampling::sobol::columns();
+                let v =
+                    crate::sampling::sobol::shuffled_scrambled4(&columns, index, shuffle, scramble);
+                let function = "sobol::shuffled_scrambled4 / sobol_shuffled_scrambled4";
+                compare_bits(function, v, out, &mut Out::new(to, input));
+            }
+            Case::Stream {
+                sampler,
+                light,
+                index,
+                k,
+                group,
+            } => {
+                let input = format!(
+                    "{} (2^{} samples, {}x{}, seed {:#x}) {} {index} sample {k} group {group}",
+                    sampler.kind.name(),
+                    sampler.log2_budget,
+                    sampler.width,
+                    sampler.height,
+                    sampler.seed,
+                    if light { "light path" } else { "pixel" }
+                );
+                let stream = match light {
+                    true => sampler.light(index, k),
+                    false => sampler.camera(index, k),
+                };
+                let function = "SampleStream::bits4 / stream_bits4";
+                compare_bits(function, stream.bits4(group), out, &mut Out::new(to, input));
             }
             Case::Strategy { slot, s, t } => {
                 let p = &pairs[slot];
@@ -281,12 +309,10 @@ fn compare_emitter_sample(scene: &Scene, u: [f32; 3], out: &[[f32; 4]], o: &mut 
 
 /// The point's 32 bits per dimension, as two 16-bit halves (exact in f32, and a difference of
 /// one in either is past the tolerance), so that the comparison is bit for bit.
-fn compare_sobol([index, shuffle]: [u32; 2], scramble: [u32; 4], out: &[[f32; 4]], o: &mut Out) {
-    let columns = crate::sampling::sobol::columns();
-    let v = crate::sampling::sobol::shuffled_scrambled4(&columns, index, shuffle, scramble);
+/// Four words the GPU wrote as 16-bit halves (`probe_out_bits`) against the CPU's.
+fn compare_bits(function: &'static str, v: [u32; 4], out: &[[f32; 4]], o: &mut Out) {
     for (d, bits) in v.iter().enumerate() {
         let (row, lane) = (d / 2, 2 * (d % 2));
-        let function = "sobol::shuffled_scrambled4 / sobol_shuffled_scrambled4";
         o.one(
             function,
             &format!("u[{d}] >> 16"),
@@ -409,7 +435,7 @@ fn value_slack(tracer: &Tracer, p: &Pair, (s, t): (usize, usize), value: Vec3) -
             let wo = (before - z.position).normalize();
             let rng = SampleStream::new(p.pixel, p.sample, SEED);
             let u = rng.get4(path::dims::emitter(t as u32 - 1));
-            match path::connect_emitter(tracer, z, wo, [u[0], u[1], u[2]]).0 {
+            match path::connect_emitter(tracer, z, wo, emitter_u(u)).0 {
                 Some(c) => match c.point {
                     path::EmitterPoint::Environment { dir } => Some(dir),
                     _ => None,

@@ -30,6 +30,7 @@ impl Device {
             max_depth: MAX_DEPTH,
             seed: SEED,
             first_sample: 0,
+            ..Default::default()
         };
         let options = GpuOptions {
             wavefront_size: Some(SLOTS),

@@ -126,6 +126,7 @@ fn overrides(workgroup_size: u32) -> Vec<(&'static str, f64)> {
         ("PROBE_LIGHT", Code::Light),
         ("PROBE_STRATEGY", Code::Strategy),
         ("PROBE_SOBOL", Code::Sobol),
+        ("PROBE_STREAM", Code::Stream),
     ] {
         c.push((name, code as u32 as f64));
     }
@@ -142,4 +143,5 @@ enum Code {
     Light,
     Strategy,
     Sobol,
+    Stream,
 }
