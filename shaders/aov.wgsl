@@ -6,19 +6,21 @@
 
 override WORKGROUP_SIZE: u32 = 64u;
 
-fn aov_add(word: u32, v: f32) {
+// Adds `v` to word pair `word`, `word + 1` of AOV pixel `pixel` (aov_load and aov_store,
+// generated in the prelude, find the pixel's buffer: src/wavefront/films.rs).
+fn aov_add(pixel: u32, word: u32, v: f32) {
     let clamped = clamp(v, -MAX_SAMPLE_VALUE, MAX_SAMPLE_VALUE);
     let whole = floor(clamped);
     // Two's complement: floor(v) in the high word, the fraction (exact in f32) in the low.
     let hi = bitcast<u32>(i32(whole));
     let lo = u32((clamped - whole) * SPLAT_FRACTION);
-    let old = aov_film[word];
-    aov_film[word] = old + lo;
+    let old = aov_load(pixel, word);
+    aov_store(pixel, word, old + lo);
     var carry = 0u;
     if old + lo < old {
         carry = 1u;
     }
-    aov_film[word + 1u] = aov_film[word + 1u] + hi + carry;
+    aov_store(pixel, word + 1u, aov_load(pixel, word + 1u) + hi + carry);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE)
@@ -49,6 +51,6 @@ fn aov(@builtin(global_invocation_id) id: vec3<u32>) {
         v = array<f32, AOV_CHANNELS>(albedo.x, albedo.y, albedo.z, n.x, n.y, n.z, depth);
     }
     for (var c = 0u; c < AOV_CHANNELS; c++) {
-        aov_add(2u * AOV_CHANNELS * pixel + 2u * c, v[c]);
+        aov_add(pixel, 2u * c, v[c]);
     }
 }

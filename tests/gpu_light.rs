@@ -68,17 +68,23 @@ fn same_seed_splats_what_the_cpu_splats() {
     }
 }
 
-/// A film larger than one storage buffer (4K UHD on lavapipe) is split over two; here the split
-/// is forced at a small size (an odd pixel count, mid-row): every integrator, on both schedules
-/// that splat or accumulate differently, gives the sums of the one-buffer film, bit for bit.
-/// `--splat float` gives the fixed-point film's image up to rounding, whole or split.
+/// A film larger than one storage buffer (4K UHD on lavapipe: two; 8K: six) is split over as
+/// many as it needs; here the split is forced at a small size (four buffers of 777 pixels on a
+/// 64×48 image, the last one short, each boundary mid-row): every integrator, on both schedules
+/// that splat or accumulate differently, gives the sums of the one-buffer film, bit for bit, and
+/// so do the AOVs (split over four buffers too). `--splat float` gives the fixed-point film's
+/// image up to rounding, whole or split.
 #[test]
-fn a_split_film_has_the_sums_of_one_buffer() {
-    use pathwave::wavefront::{GpuOptions, Schedule, Splat};
+fn a_film_split_over_many_buffers_has_the_sums_of_one_buffer() {
+    use pathwave::wavefront::{GpuOptions, Schedule, Splat, Wavefront};
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    let scene = load("scenes/cornell.gltf", 40, 30);
+    let scene = load("scenes/cornell.gltf", 64, 48);
     let bvh = render::build_bvh(&scene);
+    let range = gpu.limits.max_storage_buffer_range as u64;
+    let films = pathwave::wavefront::Films::new(64 * 48, range, Some(777), true);
+    assert_eq!((films.film.buffers(), films.aov.buffers()), (4, 4));
+    assert_eq!(films.film.range(3), 2331..3072);
     for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
         let schedules: &[Schedule] = match integrator {
             Integrator::Bdpt => &[Schedule::Wavefront],
@@ -89,32 +95,39 @@ fn a_split_film_has_the_sums_of_one_buffer() {
             for splat in [Splat::Fixed, Splat::Float] {
                 let s = RenderJob {
                     integrator,
-                    ..light(4, 8, 5)
+                    ..light(3, 6, 5)
                 };
+                // The path tracer's fixed-point renders sum the AOVs too.
+                let aovs = integrator == Integrator::Path && splat == Splat::Fixed;
                 let sums = |film_buffer_pixels| {
                     let options = GpuOptions {
                         schedule,
                         splat,
                         film_buffer_pixels,
+                        aovs,
                         ..Default::default()
                     };
-                    let (r, _) =
-                        pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {})
-                            .unwrap();
+                    let mut w = Wavefront::new(&gpu, &scene, &bvh, &s, &options).unwrap();
+                    let r = w.render(0..s.spp, &|_| {}).unwrap();
                     assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
-                    r.sums
+                    (r.sums, w.aovs().unwrap())
                 };
-                let (whole, split) = (sums(None), sums(Some(777)));
+                let ((whole, whole_aovs), (split, split_aovs)) = (sums(None), sums(Some(777)));
+                assert_eq!(whole_aovs.is_some(), aovs);
+                assert!(
+                    whole_aovs == split_aovs,
+                    "{integrator:?} {schedule:?}: AOV sums differ"
+                );
                 if splat == Splat::Fixed {
                     assert!(
                         whole == split,
                         "{integrator:?} {schedule:?}: the split film's sums differ"
                     );
-                    fixed = Some(whole.to_film(4));
+                    fixed = Some(whole.to_film(s.spp as u64));
                 } else {
                     // f32 adds in another order: the same up to rounding, on both sides, and
                     // the fixed-point film's image.
-                    let (a, b) = (whole.to_film(4), split.to_film(4));
+                    let (a, b) = (whole.to_film(s.spp as u64), split.to_film(s.spp as u64));
                     let exact = fixed.as_ref().expect("the fixed-point film first");
                     for (f, what) in [(&a, "whole"), (&b, "split")] {
                         let within = stats::fraction_within(f, exact, 1e-4);

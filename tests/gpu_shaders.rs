@@ -2,7 +2,7 @@
 //! WGSL have the same size on both sides.
 
 use pathwave::gpu::shader::{self, Target};
-use pathwave::wavefront::{layout::shared_structs, prelude, SceneFeatures};
+use pathwave::wavefront::{layout::shared_structs, prelude, Films, SceneFeatures};
 
 const TARGET: Target = Target {
     int64_atomics: true,
@@ -15,9 +15,14 @@ fn every_stage_composes_validates_and_compiles() {
     std::fs::create_dir_all(&out).unwrap();
     // Both ways of sharing out the queues (for GPUs and for CPU devices), and both traversals
     // (our BVH and the device's ray queries).
+    // The CPU queues with films split over several buffers (the AOVs' too): the generated
+    // functions that find a pixel's buffer.
+    let split = Films::new(3072, 777 * 56, None, true);
+    assert_eq!((split.film.buffers(), split.aov.buffers()), (2, 4));
     for (cpu_queues, ray_query) in [(false, false), (true, false), (false, true)] {
+        let films = if cpu_queues { split } else { Films::single(64) };
         for stage in shader::STAGES {
-            let pre = prelude(21, SceneFeatures::ALL, cpu_queues, None, ray_query);
+            let pre = prelude(21, SceneFeatures::ALL, cpu_queues, &films, ray_query);
             let src = shader::compose(stage, &pre).unwrap();
             let spv = shader::compile(stage, &src, TARGET, &[("WORKGROUP_SIZE", 64.0)])
                 .unwrap_or_else(|e| panic!("{e}"));
@@ -66,7 +71,7 @@ fn every_feature_variant_compiles() {
         for cpu_queues in [false, true] {
             // Ray queries with the CPU queues too: on lavapipe both are there.
             let ray_query = bits % 2 == 1;
-            let pre = prelude(7, features, cpu_queues, None, ray_query);
+            let pre = prelude(7, features, cpu_queues, &Films::single(64), ray_query);
             for stage in shader::STAGES {
                 let src = shader::compose(stage, &pre).unwrap();
                 let mut constants = vec![("WORKGROUP_SIZE", 64.0)];
@@ -87,7 +92,7 @@ fn shared_structs_match_naga_layout() {
     // alignment, padding) to Rust's repr(C), field by field.
     let src = shader::compose(
         "shade",
-        &prelude(21, SceneFeatures::ALL, false, Some(6 << 20), false),
+        &prelude(21, SceneFeatures::ALL, false, &Films::single(64), false),
     )
     .unwrap();
     let (module, _) = shader::validate("shade", &src, TARGET).unwrap();

@@ -15,6 +15,15 @@ pub const PUSH_BYTES: u32 = 16;
 /// device's own limit is checked too).
 pub const MAX_BINDINGS: usize = 32;
 
+/// Storage buffers one stage may bind on `gpu`: the device's per-stage and per-set limits,
+/// and at most `MAX_BINDINGS`.
+pub fn storage_buffer_limit(gpu: &Gpu) -> usize {
+    let l = &gpu.limits;
+    (l.max_per_stage_descriptor_storage_buffers as usize)
+        .min(l.max_descriptor_set_storage_buffers as usize)
+        .min(MAX_BINDINGS)
+}
+
 /// One binding of the descriptor set: its WGSL name and type, and what kind of resource it is.
 #[derive(Clone, Copy, Debug)]
 pub struct Binding {
@@ -86,10 +95,11 @@ impl BindingTable {
         let buffers = count(vk::DescriptorType::STORAGE_BUFFER);
         let tables = count(vk::DescriptorType::STORAGE_IMAGE);
         let structures = count(vk::DescriptorType::ACCELERATION_STRUCTURE_KHR);
-        let device_limit = gpu.limits.max_per_stage_descriptor_storage_buffers as usize;
-        if buffers > MAX_BINDINGS.min(device_limit) {
+        let limit = storage_buffer_limit(gpu);
+        if buffers > limit {
             return Err(Error::Vulkan(format!(
-                "{buffers} storage buffers in one stage; the device allows {device_limit} (kept at most {MAX_BINDINGS})"
+                "{buffers} storage buffers in one stage; the device allows {limit} (its \
+                 per-stage and per-set limits, kept at most {MAX_BINDINGS})"
             )));
         }
         let image_limit = gpu.limits.max_per_stage_descriptor_storage_images as usize;

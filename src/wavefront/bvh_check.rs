@@ -66,7 +66,7 @@ impl Check {
         data.params.scene_sphere = [c.x, c.y, c.z, 0.5 * bounds.extent().length()];
         let (res, wide_depth) = Resources::for_scene(gpu, &plan, scene, bvh, &data)?;
         let features = SceneFeatures::of(scene);
-        let pre = prelude(wide_depth, features, false, None, plan.ray_query);
+        let pre = prelude(wide_depth, features, false, &plan.films, plan.ray_query);
         let wg = ("WORKGROUP_SIZE", plan.workgroup_size as f64);
         let constants: Vec<_> = std::iter::once(wg)
             .chain(constants.iter().copied())

@@ -138,7 +138,7 @@ impl Kernels {
             wide_depth,
             SceneFeatures::of(scene),
             plan.claim_groups.is_some(),
-            plan.film_split_words(),
+            &plan.films,
             plan.ray_query,
         );
         let specs = specs(plan);

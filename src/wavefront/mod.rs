@@ -14,6 +14,7 @@
 
 #[cfg(feature = "testkit")]
 pub mod bvh_check;
+pub mod films;
 mod kernels;
 pub mod layout;
 pub mod options;
@@ -26,6 +27,7 @@ mod run;
 mod schedule;
 pub mod stats;
 
+pub use films::Films;
 pub use options::{
     default_wavefront_size, GpuOptions, Queues, Schedule, Splat, Traversal, WORKGROUP_SIZE,
 };

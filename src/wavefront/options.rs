@@ -1,5 +1,6 @@
 //! The choices a wavefront render takes, and what they and the device make of it (`Plan`).
 
+use super::films::{Films, AOV_PIXEL_BYTES, FILM_PIXEL_BYTES};
 use super::layout;
 use super::prelude::{MAX_BOUNCES, STRATEGY_SLOT_BITS};
 use crate::gpu::{table, DeviceKind, Gpu};
@@ -133,17 +134,13 @@ pub struct GpuOptions {
     pub workgroup_size: Option<u32>,
     /// Also sum the AOVs of every camera sample (aov.wgsl).
     pub aovs: bool,
-    /// Pixels in the film's first buffer at most (default: what one storage buffer holds on
-    /// the device); smaller splits a smaller film, so that tests can check the split.
+    /// Pixels in each of the films' buffers at most (default: what one storage buffer holds
+    /// on the device); smaller splits a smaller film over more buffers, so that tests can
+    /// check the split (`films::Films`).
     pub film_buffer_pixels: Option<u32>,
     /// How the GPU finds where rays hit.
     pub traversal: Traversal,
 }
-
-/// A film pixel: three channels of 32.32 fixed point, as u32 word pairs.
-pub const FILM_PIXEL_WORDS: u32 = 6;
-/// Bytes of a film pixel.
-pub const FILM_PIXEL_BYTES: u64 = FILM_PIXEL_WORDS as u64 * 4;
 
 /// What the settings, the options and the device make of a render: its sizes and its schedule.
 #[derive(Clone, Copy, Debug)]
@@ -170,9 +167,9 @@ pub struct Plan {
     pub claim_groups: Option<u32>,
     /// Pixels of the image.
     pub pixels: u32,
-    /// Pixels in the film's first buffer where the film is larger than one storage buffer may
-    /// be (lavapipe's 128 MiB: 5.6 M pixels); the rest are in a second (`film_split_words`).
-    pub film_split: Option<u32>,
+    /// How the film and the AOV film are split over storage buffers (lavapipe's 128 MiB hold
+    /// 5.6 M film pixels each).
+    pub films: Films,
     /// Rays go through the device's acceleration structure (`Traversal::RayQuery`).
     pub ray_query: bool,
 }
@@ -190,6 +187,36 @@ fn ray_query(gpu: &Gpu, traversal: Traversal) -> Result<bool> {
             gpu.info.name
         ))),
     }
+}
+
+/// The films of an image of `pixels` pixels on `gpu`, each split over as many storage buffers
+/// of at most maxStorageBufferRange (or `options.film_buffer_pixels` pixels) as it needs; an
+/// error where they and the other bindings need more storage buffers than the device binds.
+fn films(gpu: &Gpu, options: &GpuOptions, pixels: u32) -> Result<Films> {
+    let range = gpu.limits.max_storage_buffer_range as u64;
+    let films = Films::new(pixels, range, options.film_buffer_pixels, options.aovs);
+    let limit = crate::gpu::pipeline::storage_buffer_limit(gpu);
+    let others = super::resources::storage_buffers_besides_films();
+    if !films.named() || others + films.buffers() > limit {
+        let aovs = if options.aovs {
+            format!(
+                ", and the AOVs {} more at {} bytes a pixel (without --aov it may be larger)",
+                films.aov.buffers(),
+                AOV_PIXEL_BYTES
+            )
+        } else {
+            String::new()
+        };
+        return Err(Error::Settings(format!(
+            "the image has {pixels} pixels; its film needs {} storage buffers of at most \
+             {} pixels (maxStorageBufferRange, {range} bytes, at {FILM_PIXEL_BYTES} bytes a \
+             pixel){aovs}; with the wavefront's other {others} the device binds at most {limit} \
+             storage buffers to a stage: render a smaller image, or with --backend cpu",
+            films.film.buffers(),
+            films.film.buffer_pixels,
+        )));
+    }
+    Ok(films)
 }
 
 impl Plan {
@@ -224,20 +251,7 @@ impl Plan {
             ));
         }
         let light = settings.integrator == Integrator::Light;
-        let device_pixels = gpu.limits.max_storage_buffer_range as u64 / FILM_PIXEL_BYTES;
-        let film_pixels = options
-            .film_buffer_pixels
-            .map_or(device_pixels, |p| (p as u64).clamp(1, device_pixels));
-        let film_split = (pixels as u64 > film_pixels).then_some(film_pixels as u32);
-        if pixels as u64 > 2 * film_pixels {
-            return Err(Error::Settings(format!(
-                "the image has {pixels} pixels; the wavefront's film holds at most {} on this \
-                 device (two storage buffers of maxStorageBufferRange, {} bytes, at 24 bytes a \
-                 pixel): render a smaller image, or with --backend cpu",
-                2 * film_pixels,
-                gpu.limits.max_storage_buffer_range
-            )));
-        }
+        let films = films(gpu, options, pixels)?;
         Ok(Plan {
             integrator: settings.integrator,
             schedule: options.schedule,
@@ -249,7 +263,7 @@ impl Plan {
             bounces: if light { max_depth - 1 } else { max_depth },
             claim_groups: claim_groups(gpu, options.queues)?,
             pixels,
-            film_split,
+            films,
             ray_query: ray_query(gpu, options.traversal)?,
         })
     }
@@ -272,11 +286,6 @@ impl Plan {
     /// Whether the render is bdpt.
     pub fn bdpt(&self) -> bool {
         self.integrator == Integrator::Bdpt
-    }
-
-    /// The first u32 word of the film's second buffer (shared/film.wgsl), where there is one.
-    pub fn film_split_words(&self) -> Option<u32> {
-        self.film_split.map(|p| p * FILM_PIXEL_WORDS)
     }
 
     /// Light tracing and bdpt splat every contribution; path tracing owns a film entry per pixel.

@@ -2,6 +2,7 @@
 //! prelude that carries them with the bindings, the shared structs and the constants the shaders
 //! share with the CPU reference (one definition each, on this side).
 
+use super::films::{Films, FILM_PIXEL_WORDS};
 use super::{layout, resources};
 use crate::film::sums::MAX_SAMPLE_VALUE;
 use crate::scene::Scene;
@@ -187,6 +188,9 @@ impl SceneFeatures {
 /// atomic per subgroup and the queue stages claim their items in chunks, instead of
 /// shared/queue_gpu.wgsl, one atomic per append and one item per invocation.
 ///
+/// `films`: the film's and the AOV film's buffers, and the functions that reach a pixel
+/// through them (`Films::wgsl`).
+///
 /// `ray_query`: closest_hit and any_hit through the device's acceleration structure
 /// (shared/traverse_ray_query.wgsl, with its two bindings) instead of our BVH
 /// (shared/traverse_bvh.wgsl).
@@ -194,7 +198,7 @@ pub fn prelude(
     wide_depth: u32,
     features: SceneFeatures,
     cpu_queues: bool,
-    film_split_words: Option<u32>,
+    films: &Films,
     ray_query: bool,
 ) -> String {
     let mut text = String::new();
@@ -202,8 +206,9 @@ pub fn prelude(
     if ray_query {
         text += "enable wgpu_ray_query;\n";
     }
-    text += &crate::gpu::pipeline::declarations(&resources::bindings(ray_query));
-    text += &constants(wide_depth, features, film_split_words).wgsl();
+    text += &crate::gpu::pipeline::declarations(&resources::bindings(films, ray_query));
+    text += &constants(wide_depth, features).wgsl();
+    text += &films.wgsl();
     text += &random_number_layout();
     text += &layout::wgsl();
     let queues = if cpu_queues { "queue_cpu" } else { "queue_gpu" };
@@ -217,11 +222,7 @@ pub fn prelude(
 
 /// Every constant of the prelude, by name: the counter layout, the scene's features, and the
 /// values the shaders share with the rest of the crate (one definition each, on this side).
-pub fn constants(
-    wide_depth: u32,
-    features: SceneFeatures,
-    film_split_words: Option<u32>,
-) -> Constants {
+pub fn constants(wide_depth: u32, features: SceneFeatures) -> Constants {
     let mut c = Constants::new();
     // A visit stacks at most three children: the stack never holds more than three entries per
     // level of the path to the node being visited.
@@ -230,10 +231,9 @@ pub fn constants(
     feature_constants(&mut c, features);
     encoding_constants(&mut c);
     integrator_constants(&mut c);
-    c.bool("FILM_SPLIT", film_split_words.is_some())
-        .u32("FILM_SPLIT_WORDS", film_split_words.unwrap_or(0))
-        .u32("FILM_PIXEL_WORDS", super::options::FILM_PIXEL_WORDS)
-        .u32("FILM_CHANNEL_WORDS", super::options::FILM_PIXEL_WORDS / 3)
+    c.u32("FILM_PIXEL_WORDS", FILM_PIXEL_WORDS)
+        .u32("FILM_CHANNEL_WORDS", FILM_PIXEL_WORDS / 3)
+        .u32("AOV_PIXEL_WORDS", super::films::AOV_PIXEL_WORDS)
         .f32("SPLAT_FRACTION", SPLAT_FRACTION as f32)
         .f32("MAX_SAMPLE_VALUE", MAX_SAMPLE_VALUE)
         .u32("AOV_CHANNELS", crate::film::part::AOV_CHANNELS as u32)

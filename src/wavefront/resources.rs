@@ -1,8 +1,9 @@
 //! Every resource the stages bind, from one list (`LIST`): the WGSL binding declarations come
 //! from it, and so do the tables and buffers of a render, in binding order.
 
+use super::films::Films;
 use super::layout::{self, SceneData, BDPT_VERTEX_BYTES};
-use super::options::{Plan, FILM_PIXEL_BYTES};
+use super::options::Plan;
 use super::prelude::{COUNTERS, COUNTER_STRIDE, STRATEGY_KINDS};
 use super::ray_query::TracedScene;
 use crate::bvh::Bvh;
@@ -155,7 +156,8 @@ fn bdpt_only(p: &Plan, bytes: u64) -> u64 {
     }
 }
 
-/// Every binding of the schedule, in binding order.
+/// Every binding of the schedule but the films' (`films::Films`, which come after them), in
+/// binding order.
 const LIST: &[Entry] = &[
     Entry {
         name: "params",
@@ -283,34 +285,6 @@ const LIST: &[Entry] = &[
     // The number of stages of the running batch that have finished (written between
     // dispatches), for the report of a device fault.
     host_buffer("stage_marker", "stage marker", U32, |_| 16),
-    // Every integrator's film: 32.32 fixed point per channel, as two u32 words
-    // (shared/film.wgsl); past one storage buffer's range, the pixels from `film_split` on are
-    // in the second.
-    buffer(
-        "splat_film",
-        "film",
-        ATOMIC,
-        |p| p.film_split.unwrap_or(p.pixels) as u64 * FILM_PIXEL_BYTES,
-        false,
-    ),
-    buffer(
-        "splat_film_hi",
-        "film, second part",
-        ATOMIC,
-        |p| match p.film_split {
-            Some(split) => (p.pixels - split) as u64 * FILM_PIXEL_BYTES,
-            None => 16,
-        },
-        false,
-    ),
-    // The AOVs' sums: 7 channels of 32.32 fixed point word pairs per pixel (aov.wgsl).
-    buffer(
-        "aov_film",
-        "AOV film",
-        U32,
-        |p| if p.aovs { p.pixels as u64 * 56 } else { 16 },
-        false,
-    ),
     // Rows of 16 bytes: BDPT_VERTEX_ROWS per vertex (bdpt.wgsl's load_bdpt_vertex). A table,
     // not a buffer: bdpt_connect reads four vertices per strategy, and a table's row is one
     // fetch where a buffer's vec4 is four masked gathers on lavapipe.
@@ -370,14 +344,18 @@ fn texel_table(gpu: &Gpu, name: &str, s: &TableSources, k: u64) -> Result<Table>
     })
 }
 
-/// The WGSL bindings, in binding order (the declarations are generated from them); the
-/// ray-query traversal's come last.
-pub fn bindings(ray_query: bool) -> Vec<Binding> {
+/// The WGSL bindings, in binding order (the declarations are generated from them): `LIST`'s,
+/// then the buffers of `films` (the film's, then the AOV film's), then, where rays go through
+/// ray queries, the ray-query traversal's.
+pub fn bindings(films: &Films, ray_query: bool) -> Vec<Binding> {
     let extra = if ray_query {
         &super::ray_query::BINDINGS[..]
     } else {
         &[]
     };
+    let film_types = std::iter::repeat(ATOMIC)
+        .take(films.film.buffers())
+        .chain(std::iter::repeat(U32).take(films.aov.buffers()));
     LIST.iter()
         .map(|e| match &e.contents {
             Contents::Params => Binding {
@@ -405,8 +383,21 @@ pub fn bindings(ray_query: bool) -> Vec<Binding> {
                 kind: BindingKind::ReadWrite,
             },
         })
+        .chain(films.names().zip(film_types).map(|(name, ty)| Binding {
+            name,
+            ty,
+            kind: BindingKind::ReadWrite,
+        }))
         .chain(extra.iter().copied())
         .collect()
+}
+
+/// The storage buffers every stage binds besides the films' (the ray-query traversal binds
+/// none).
+pub fn storage_buffers_besides_films() -> usize {
+    LIST.iter()
+        .filter(|e| matches!(e.contents, Contents::Params | Contents::Buffer { .. }))
+        .count()
 }
 
 /// A render's tables and buffers, bound to the binding table.
@@ -414,6 +405,10 @@ pub struct Resources {
     pub table: BindingTable,
     buffers: Vec<(&'static str, Buffer)>,
     tables: Vec<Table>,
+    /// The film's buffers (`Plan::films`), in pixel order.
+    pub films: Vec<Buffer>,
+    /// The AOV film's buffers, in pixel order (a placeholder where the render has no AOVs).
+    pub aov_films: Vec<Buffer>,
     /// The device's acceleration structure, where rays are traced through it.
     traced: Option<TracedScene>,
     /// Bytes of path state (rays, queues, subpath vertices).
@@ -486,11 +481,20 @@ impl Resources {
                 }
             }
         }
-        let table = BindingTable::new(gpu, bindings(traced.is_some()))?;
+        let split = |f: &super::films::Split, label: &str| -> Result<Vec<Buffer>> {
+            (0..f.buffers())
+                .map(|b| Buffer::new(gpu, &format!("{label} {b}"), f.bytes(b), false))
+                .collect()
+        };
+        let films = split(&plan.films.film, "film")?;
+        let aov_films = split(&plan.films.aov, "AOV film")?;
+        let table = BindingTable::new(gpu, bindings(&plan.films, traced.is_some()))?;
         let out = Resources {
             table,
             buffers,
             tables,
+            films,
+            aov_films,
             traced,
             path_state_bytes,
         };
@@ -503,6 +507,7 @@ impl Resources {
                 }
                 _ => Resource::Buffer(&b.next().expect("a buffer").1),
             })
+            .chain(out.films.iter().chain(&out.aov_films).map(Resource::Buffer))
             .collect();
         if let Some(traced) = &out.traced {
             resources.push(Resource::Table(&traced.triangles));

@@ -1,6 +1,7 @@
 //! Running the recorded passes: tiles of `capacity` pixels, batches of passes sized to about
 //! BATCH_TARGET_SECONDS of device time each, one wait per batch; then the film read back.
 
+use super::films::{AOV_PIXEL_WORDS, FILM_PIXEL_WORDS};
 use super::options::Plan;
 use super::prelude::COUNTERS;
 use super::resources::Resources;
@@ -103,14 +104,10 @@ pub fn batches(
         (res.buffer("counter_totals"), res.buffer("strategy_counts"));
     let cb = gpu.allocate_command_buffer()?;
     let result = (|| -> Result<()> {
-        let films = [
-            "splat_film",
-            "splat_film_hi",
-            "aov_film",
-            "counter_totals",
-            "strategy_counts",
-        ];
-        recorder.clear(cb, &films.map(|f| res.buffer(f)))?;
+        let films: Vec<&crate::gpu::Buffer> = (res.films.iter().chain(&res.aov_films))
+            .chain([counter_totals, strategy_counts])
+            .collect();
+        recorder.clear(cb, &films)?;
         let mut first_pixel = 0;
         while first_pixel < plan.pixels {
             let tile = Tile {
@@ -193,7 +190,8 @@ fn add_and_reset(totals: &mut [u64], buffer: &crate::gpu::Buffer) {
 }
 
 /// The film's per-pixel sums (32.32 fixed point word pairs); `--splat float` films hold f32
-/// sums, converted here (those do not split exactly).
+/// sums, converted here (those do not split exactly). Read back a buffer at a time, so that
+/// the host holds one buffer's words besides the sums.
 pub fn read_sums(
     gpu: &Gpu,
     plan: &Plan,
@@ -202,25 +200,23 @@ pub fn read_sums(
     height: u32,
 ) -> Result<FilmSums> {
     let mut out = FilmSums::new(width, height);
-    let first = plan.film_split.unwrap_or(plan.pixels);
-    let mut words: Vec<[u32; 6]> = res.buffer("splat_film").download(gpu, first as usize)?;
-    if first < plan.pixels {
-        let rest: Vec<[u32; 6]> = res
-            .buffer("splat_film_hi")
-            .download(gpu, (plan.pixels - first) as usize)?;
-        words.extend(rest);
-    }
-    for (p, s) in out.sums.iter_mut().zip(&words) {
-        *p = if plan.float_splats {
-            [0, 1, 2].map(|c| fixed(f32::from_bits(s[c])))
-        } else {
-            [0, 1, 2].map(|c| (s[2 * c + 1] as u64) << 32 | s[2 * c] as u64)
-        };
+    let split = &plan.films.film;
+    for (b, buffer) in res.films.iter().enumerate() {
+        let range = split.range(b);
+        let words: Vec<[u32; FILM_PIXEL_WORDS as usize]> = buffer.download(gpu, range.len())?;
+        let sums = &mut out.sums[range.start as usize..range.end as usize];
+        for (p, s) in sums.iter_mut().zip(&words) {
+            *p = if plan.float_splats {
+                [0, 1, 2].map(|c| fixed(f32::from_bits(s[c])))
+            } else {
+                [0, 1, 2].map(|c| (s[2 * c + 1] as u64) << 32 | s[2 * c] as u64)
+            };
+        }
     }
     Ok(out)
 }
 
-/// The AOVs' sums (`aov.wgsl`'s word pairs).
+/// The AOVs' sums (`aov.wgsl`'s word pairs), a buffer at a time.
 pub fn read_aovs(
     gpu: &Gpu,
     plan: &Plan,
@@ -229,9 +225,14 @@ pub fn read_aovs(
     height: u32,
 ) -> Result<AovSums> {
     let mut out = AovSums::new(width, height);
-    let words: Vec<[u32; 14]> = res.buffer("aov_film").download(gpu, plan.pixels as usize)?;
-    for (p, w) in out.sums.iter_mut().zip(&words) {
-        *p = std::array::from_fn(|c| (w[2 * c + 1] as u64) << 32 | w[2 * c] as u64);
+    let split = &plan.films.aov;
+    for (b, buffer) in res.aov_films.iter().enumerate() {
+        let range = split.range(b);
+        let words: Vec<[u32; AOV_PIXEL_WORDS as usize]> = buffer.download(gpu, range.len())?;
+        let sums = &mut out.sums[range.start as usize..range.end as usize];
+        for (p, w) in sums.iter_mut().zip(&words) {
+            *p = std::array::from_fn(|c| (w[2 * c + 1] as u64) << 32 | w[2 * c] as u64);
+        }
     }
     Ok(out)
 }

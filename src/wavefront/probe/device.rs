@@ -48,7 +48,7 @@ impl Device {
             transmission: true,
             ..SceneFeatures::of(scene)
         };
-        let pre = prelude(wide_depth, features, false, None, false);
+        let pre = prelude(wide_depth, features, false, &plan.films, false);
         let overrides = overrides(plan.workgroup_size);
         let kernel = Kernel::new(gpu, &res.table, &pre, "probe", &overrides)?;
         Ok(Device {
