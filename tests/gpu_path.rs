@@ -243,24 +243,36 @@ fn stats_count_every_stage_and_add_up() {
     }
 }
 
+/// A film (and AOV film) needing more storage buffers than the device binds to a stage is a
+/// clear error, not a panic: forced here with tiny buffers (`film_buffer_pixels`), since a
+/// real one is an image the device's buffers cannot split to (lavapipe: about 61 M pixels, or
+/// about 17 M with the AOVs; tests/gpu_big_film.rs renders 4096²).
 #[test]
 fn a_film_over_the_buffer_limit_is_a_clear_error() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
-    let limit = gpu.limits.max_storage_buffer_range as u64;
-    // A square film of 24 bytes per pixel (three 32.32 sums) just over the two buffers it may
-    // be split over (or the largest image allowed, 16384², whose 6 GiB film exceeds any 32-bit
-    // limit); one buffer's worth is split (tests/gpu_light.rs).
-    let side = (((2 * (limit / 24)) as f64).sqrt() as u32 + 16).min(16384);
-    let scene = load("scenes/cornell.gltf", side, side);
+    let scene = load("scenes/cornell.gltf", 64, 48);
     let bvh = render::build_bvh(&scene);
-    let err = wavefront::render(&gpu, &scene, &bvh, &settings(1, 2, 0), Some(1024), &|_| {})
-        .expect_err("an error");
-    let msg = err.to_string();
-    assert!(
-        msg.contains("film") && msg.contains("maxStorageBufferRange"),
-        "{msg}"
-    );
+    // 3072 buffers of one pixel, past every limit; 31 of 100 pixels each for the film and the
+    // AOVs, past 32 together.
+    for (film_buffer_pixels, aovs) in [(1, false), (100, true)] {
+        let options = wavefront::GpuOptions {
+            film_buffer_pixels: Some(film_buffer_pixels),
+            aovs,
+            ..Default::default()
+        };
+        let err = wavefront::render_with(&gpu, &scene, &bvh, &settings(1, 2, 0), &options, &|_| {})
+            .expect_err("an error");
+        let msg = err.to_string();
+        assert!(
+            matches!(err, pathwave::Error::Settings(_))
+                && msg.contains("film needs")
+                && msg.contains("storage buffers")
+                && msg.contains("maxStorageBufferRange")
+                && msg.contains("AOV") == aovs,
+            "{msg}"
+        );
+    }
 }
 
 /// An oversized wavefront: path state past the device's buffer limit, or more workgroups than

@@ -200,7 +200,8 @@ fn films(gpu: &Gpu, options: &GpuOptions, pixels: u32) -> Result<Films> {
     if !films.named() || others + films.buffers() > limit {
         let aovs = if options.aovs {
             format!(
-                ", and the AOVs {} more at {} bytes a pixel (without --aov it may be larger)",
+                ", and the AOVs {} more, {} bytes a pixel (without --aov the image may be \
+                 larger)",
                 films.aov.buffers(),
                 AOV_PIXEL_BYTES
             )
@@ -209,9 +210,10 @@ fn films(gpu: &Gpu, options: &GpuOptions, pixels: u32) -> Result<Films> {
         };
         return Err(Error::Settings(format!(
             "the image has {pixels} pixels; its film needs {} storage buffers of at most \
-             {} pixels (maxStorageBufferRange, {range} bytes, at {FILM_PIXEL_BYTES} bytes a \
-             pixel){aovs}; with the wavefront's other {others} the device binds at most {limit} \
-             storage buffers to a stage: render a smaller image, or with --backend cpu",
+             {} pixels each (maxStorageBufferRange is {range} bytes, a pixel \
+             {FILM_PIXEL_BYTES}){aovs}; with the wavefront's other {others} that is more than \
+             the {limit} storage buffers the device binds to a stage: render a smaller image, \
+             or with --backend cpu",
             films.film.buffers(),
             films.film.buffer_pixels,
         )));
