@@ -353,9 +353,8 @@ pub fn bindings(films: &Films, ray_query: bool) -> Vec<Binding> {
     } else {
         &[]
     };
-    let film_types = std::iter::repeat(ATOMIC)
-        .take(films.film.buffers())
-        .chain(std::iter::repeat(U32).take(films.aov.buffers()));
+    let film_types = std::iter::repeat_n(ATOMIC, films.film.buffers())
+        .chain(std::iter::repeat_n(U32, films.aov.buffers()));
     LIST.iter()
         .map(|e| match &e.contents {
             Contents::Params => Binding {
