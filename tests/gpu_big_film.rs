@@ -30,6 +30,7 @@ fn job(integrator: Integrator, spp: u32) -> RenderJob {
         max_depth: MAX_DEPTH,
         seed: 11,
         first_sample: 0,
+        ..Default::default()
     }
 }
 

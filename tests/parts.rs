@@ -146,6 +146,35 @@ fn a_merge_across_backends_merges_and_says_so() {
 }
 
 #[test]
+fn zsobol_parts_of_one_budget_merge_into_the_whole_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    for backend in backends() {
+        for integrator in ["path", "bdpt"] {
+            let name = |n: &str| d.join(format!("{backend}_{integrator}_{n}.exr"));
+            let common = ["--backend", backend, "--integrator", integrator];
+            let common = [&common[..], &["--sampler", "zsobol", "--spp", "6"]].concat();
+            let full = name("full");
+            ok(render(&full, &common));
+            let parts: Vec<PathBuf> = (0..3)
+                .map(|i| {
+                    let p = name(&format!("part{i}"));
+                    let part = format!("{i}/3");
+                    ok(render(&p, &[&common[..], &["--part", &part]].concat()));
+                    p
+                })
+                .collect();
+            let merged = name("merged");
+            let mut args = vec!["merge", "-o", s(&merged)];
+            args.extend(parts.iter().map(|p| s(p)));
+            ok(pathwave(&args));
+            let (f, m) = (Part::load(&full).unwrap(), Part::load(&merged).unwrap());
+            assert_same_bits(&format!("{backend} {integrator} zsobol"), &f, &m);
+        }
+    }
+}
+
+#[test]
 fn bad_parts_are_refused_with_their_reason() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -210,6 +239,26 @@ fn bad_parts_are_refused_with_their_reason() {
         "samples 1..2 would count twice",
     );
     refused(merge(&[&a, &seed]), &out, "seed 6 (not 5)");
+    let sobol = part(
+        "sobol.exr",
+        &[
+            "--backend",
+            "cpu",
+            "--samples",
+            "2..4",
+            "--sampler",
+            "sobol",
+        ],
+    );
+    refused(merge(&[&a, &sobol]), &out, "sampler");
+    let z = |name: &str, budget: &str| {
+        let args = ["--backend", "cpu", "--sampler", "zsobol", "--sampler-budget", budget];
+        let mut args = args.to_vec();
+        args.extend(["--samples", if name == "z1.exr" { "0..2" } else { "2..4" }]);
+        part(name, &args)
+    };
+    let (z1, z2) = (z("z1.exr", "4"), z("z2.exr", "8"));
+    refused(merge(&[&z1, &z2]), &out, "sampler_budget");
     refused(merge(&[&a, &depth]), &out, "max_depth 3 (not 8)");
     refused(merge(&[&a, &other_scene]), &out, "another scene");
     refused(merge(&[&a, &foreign]), &out, "not a pathwave part");

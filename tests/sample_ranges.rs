@@ -1,33 +1,46 @@
 //! Sample ranges (`RenderJob::first_sample`, `--samples START..END`): with the same seed,
 //! sample k of a pixel draws the same random numbers whatever the range, and the film keeps
 //! fixed-point sums, so the sums of disjoint ranges add up to the sums of their union exactly,
-//! and the image made from them is the same bits, on both backends and every integrator.
+//! and the image made from them is the same bits, on both backends, every integrator and every
+//! sampler (zsobol with a budget of 4, so the ranges cross it into its second round).
 
 mod common;
 
 use common::{gpu, load};
 use pathwave::film::sums::FilmSums;
 use pathwave::render::{self, Integrator, RenderJob};
+use pathwave::SamplerKind;
 
 const RANGES: [std::ops::Range<u32>; 3] = [3..6, 0..2, 2..3];
 
 fn settings(integrator: Integrator, r: std::ops::Range<u32>) -> RenderJob {
+    sampled(integrator, SamplerKind::Independent, r)
+}
+
+fn sampled(integrator: Integrator, sampler: SamplerKind, r: std::ops::Range<u32>) -> RenderJob {
     RenderJob {
         integrator,
         spp: r.end - r.start,
         first_sample: r.start,
         max_depth: 8,
         seed: 17,
-        ..Default::default()
+        sampler,
+        sampler_budget: 4,
     }
 }
 
 fn check(name: &str, render: impl Fn(&RenderJob) -> FilmSums) {
+    for sampler in SamplerKind::ALL {
+        check_sampler(&format!("{name} {}", sampler.name()), sampler, &render);
+    }
+}
+
+fn check_sampler(name: &str, sampler: SamplerKind, render: impl Fn(&RenderJob) -> FilmSums) {
     for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
-        let whole = render(&settings(integrator, 0..6));
+        let whole = render(&sampled(integrator, sampler, 0..6));
         let parts: Vec<FilmSums> = RANGES
             .iter()
-            .map(|r| render(&settings(integrator, r.clone())))
+            .map(|r| render(&sampled(integrator, sampler, r.clone())))
             .collect();
         let mut merged = FilmSums::new(whole.width, whole.height);
         for p in &parts {

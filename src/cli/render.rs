@@ -129,9 +129,17 @@ impl RenderArgs {
             splat: self.splat,
             ..Default::default()
         };
+        // zsobol's budget: --sampler-budget, else --spp (whole renders and --part), else the
+        // end of --samples.
+        let budget = match (self.render.sampler_budget, &self.samples) {
+            (Some(b), _) => b,
+            (None, Some(range)) => range.end,
+            (None, None) => self.render.spp,
+        };
         self.render
             .settings(gpu)
             .samples(samples)
+            .sampler_budget(budget)
             .aovs(!self.aov.is_empty())
             .strict(self.strict)
     }
