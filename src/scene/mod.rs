@@ -5,6 +5,7 @@ pub mod camera;
 pub mod emitters;
 pub mod environment;
 mod fingerprint;
+pub mod generate;
 pub mod gltf_loader;
 pub mod material;
 pub mod punctual;
