@@ -42,6 +42,7 @@ pub mod api;
 pub mod bench;
 pub mod bsdf;
 pub mod bvh;
+pub mod efficiency;
 pub mod error;
 pub mod film;
 #[cfg(feature = "testkit")]
