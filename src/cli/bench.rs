@@ -1,5 +1,6 @@
 //! `pathwave bench`: timed renders per configuration, as a table and as JSON.
 
+use super::efficiency::{EfficiencyArgs, ALL};
 use super::options::RenderOptions;
 use super::print_warnings;
 use anyhow::{bail, Result};
@@ -7,10 +8,26 @@ use pathwave::api::{BenchReport, BenchSweep};
 use pathwave::film::write_atomically;
 use std::path::PathBuf;
 
+/// `command` (the whole command line) with bench's scene optional under --efficiency: left
+/// out, it means all the default scenes.
+pub fn scene_optional_for_efficiency(command: clap::Command) -> clap::Command {
+    command.mut_subcommand("bench", |bench| {
+        bench.mut_arg("scene", |a| {
+            a.required(false).default_value_if(
+                "efficiency",
+                clap::builder::ArgPredicate::Equals("true".into()),
+                Some(ALL),
+            )
+        })
+    })
+}
+
 #[derive(clap::Args)]
 pub struct BenchArgs {
     #[command(flatten)]
     render: RenderOptions,
+    #[command(flatten)]
+    efficiency: EfficiencyArgs,
     /// Paths in flight to sweep, comma-separated (GPU; default: the device's choice).
     #[arg(long, value_delimiter = ',')]
     wavefront_size: Vec<u32>,
@@ -30,6 +47,12 @@ pub struct BenchArgs {
 
 /// Runs the benchmark and reports it.
 pub fn run(args: BenchArgs) -> Result<()> {
+    if args.efficiency.efficiency {
+        return super::efficiency::run(&args.efficiency, &args.render, args.json.as_deref());
+    }
+    if args.render.scene.as_os_str() == ALL && !args.render.scene.exists() {
+        bail!("bench needs a scene (\"{ALL}\" means the default scenes with --efficiency only)");
+    }
     if args.repeat == 0 {
         bail!("--repeat must be at least 1");
     }

@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod devices;
 pub mod diff;
+pub mod efficiency;
 pub mod info;
 pub mod merge;
 pub mod options;
