@@ -22,7 +22,7 @@ measures their error against its reference.
 The scene reaches Mitsuba through tests/data/reference/mitsuba_reference.py, which renders
 every material as Lambertian: a scene with metal or textures is refused (the
 reason on the last line of stderr) with exit status 3, as benches/mitsuba_render.py refuses it.
-The JSON is the last line of stdout that starts with "{" (Mitsuba's warnings go to stdout too).
+The JSON is the last line of stdout that holds `{"variant"` (Mitsuba's warnings go to stdout too).
 """
 import argparse
 import json
@@ -103,6 +103,8 @@ def main():
                 curves.append({"sampler": sampler, "points": curve(mi, dr, d, sampler, args)})
             except Exception as e:  # one sampler's failure is reported, the others still run
                 curves.append({"sampler": sampler, "points": [], "error": str(e)})
+    # Mitsuba's warnings end with a colour reset that would otherwise open the JSON's line.
+    sys.stdout.write("\n")
     print(json.dumps({
         "variant": args.variant,
         "mitsuba": mi.__version__,

@@ -95,12 +95,13 @@ fn read_output(o: &std::process::Output, reference: &Film) -> PeerRun {
             _ => format!("failed ({why})"),
         });
     }
-    // Mitsuba's warnings go to stdout too: the JSON is the last line that starts with "{".
+    // Mitsuba's warnings go to stdout too, with colour codes that may precede the JSON on
+    // its line: the JSON is the last line's text from `{"variant"` on.
     let text = String::from_utf8_lossy(&o.stdout);
     let line = text
         .lines()
         .rev()
-        .find(|l| l.starts_with('{'))
+        .find_map(|l| l.find("{\"variant\"").map(|i| &l[i..]))
         .unwrap_or_default();
     let v: serde_json::Value =
         serde_json::from_str(line).map_err(|e| format!("failed (unreadable output: {e})"))?;

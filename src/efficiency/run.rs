@@ -138,7 +138,10 @@ fn run_scene(o: &Options, s: &BenchScene, peer_ok: bool, log: &dyn Fn(&str)) -> 
             let curves = peer_curves(o, s, peer_integrator, &reference, log);
             match curves {
                 Ok(c) => report.curves.extend(c),
-                Err(why) => report.peer = Some(why),
+                Err(why) => {
+                    log(&format!("  mitsuba {peer_integrator}: {why}"));
+                    report.peer = Some(why);
+                }
             }
         }
     }
