@@ -53,6 +53,7 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
         "pathwave light cpu sobol",
         "not available in this build",
         "relMSE floor",
+        "reference: pathwave path 64 spp",
     ] {
         assert!(out.contains(want), "no {want:?} in:\n{out}");
     }
@@ -60,6 +61,7 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
         serde_json::from_slice(&std::fs::read(dir.path().join("efficiency.json")).unwrap())
             .unwrap();
     assert_eq!(json["schema"], "pathwave-efficiency/1");
+    assert!(json["scenes"][0]["reference"]["floor"].as_f64().unwrap() > 0.0);
     let curves = json["scenes"][0]["curves"].as_array().unwrap();
     assert_eq!(curves.len(), 4, "{curves:?}");
     let path = &curves[0];

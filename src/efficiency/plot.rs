@@ -40,6 +40,27 @@ fn ranges(scene: &SceneReport) -> ((f64, f64), (f64, f64)) {
     ((t.0 / 1.5, t.1 * 1.5), (e.0 / 2.0, e.1 * 1.5))
 }
 
+/// Strong colours that stay apart on white (ColorBrewer's Set1, then darker ones).
+const COLOURS: [plotters::style::RGBColor; 14] = {
+    use plotters::style::RGBColor as C;
+    [
+        C(228, 26, 28),
+        C(55, 126, 184),
+        C(77, 175, 74),
+        C(152, 78, 163),
+        C(255, 127, 0),
+        C(166, 86, 40),
+        C(247, 129, 191),
+        C(0, 0, 0),
+        C(0, 150, 150),
+        C(130, 130, 0),
+        C(0, 0, 160),
+        C(140, 0, 0),
+        C(0, 100, 0),
+        C(110, 110, 110),
+    ]
+};
+
 type Area<'a> =
     plotters::drawing::DrawingArea<plotters::prelude::BitMapBackend<'a>, plotters::coord::Shift>;
 
@@ -84,7 +105,7 @@ fn draw(area: &Area, scene: &SceneReport) -> std::result::Result<(), String> {
         .filter(|c| !c.points.is_empty())
         .enumerate()
     {
-        let colour = Palette99::pick(k).to_rgba();
+        let colour = COLOURS[k % COLOURS.len()].to_rgba();
         let pts: Vec<(f64, f64)> = c
             .points
             .iter()

@@ -111,6 +111,7 @@ fn run_scene(o: &Options, s: &BenchScene, peer_ok: bool, log: &dyn Fn(&str)) -> 
         "{}: reference {}, relMSE floor {:.2e}",
         s.name, reference.source, reference.floor
     ));
+    report.reference = Some(reference.clone());
     let mut renderers: Vec<(Backend, std::result::Result<Renderer, String>)> = o
         .backends
         .iter()
