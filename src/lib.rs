@@ -26,6 +26,7 @@
 //! 9. wavefront
 //! 10. progressive, bench, fuzz
 //! 11. api
+//! 12. efficiency
 //!
 //! The `pathwave` command line (src/main.rs, behind the default `cli` feature) stands on all
 //! of them.

@@ -28,7 +28,7 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
         "--integrators",
         "path,light",
         "--samplers",
-        "independent,sobol",
+        "independent,zsobol,halton",
         "--reference-integrator",
         "path",
         "--reference-spp",
@@ -50,7 +50,7 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
         "log-log interpolation",
         "== cornell (16x16, max depth 8) ==",
         "pathwave path cpu independent",
-        "pathwave light cpu sobol",
+        "pathwave light cpu zsobol",
         "not available in this build",
         "relMSE floor",
         "reference: pathwave path 64 spp",
@@ -63,7 +63,7 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
     assert_eq!(json["schema"], "pathwave-efficiency/1");
     assert!(json["scenes"][0]["reference"]["floor"].as_f64().unwrap() > 0.0);
     let curves = json["scenes"][0]["curves"].as_array().unwrap();
-    assert_eq!(curves.len(), 4, "{curves:?}");
+    assert_eq!(curves.len(), 6, "{curves:?}");
     let path = &curves[0];
     assert_eq!(path["sampler"], "independent");
     let points = path["points"].as_array().unwrap();
@@ -71,7 +71,9 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
     assert_eq!(points[0]["spp"], 1);
     assert!(points[0]["rel_mse"].as_f64().unwrap() > 0.0);
     assert_eq!(path["time_to"].as_array().unwrap().len(), 3);
-    assert!(curves[1]["skipped"].as_str().unwrap().contains("sobol"));
+    assert_eq!(curves[1]["sampler"], "zsobol");
+    assert!(!curves[1]["points"].as_array().unwrap().is_empty());
+    assert!(curves[2]["skipped"].as_str().unwrap().contains("halton"));
     let plot = image::open(dir.path().join("cornell.png")).unwrap();
     assert!(plot.width() > 100);
     // The reference is cached with its settings in its name, with its variance.

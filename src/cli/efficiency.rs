@@ -36,7 +36,11 @@ pub struct EfficiencyArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu,vulkan")]
     backends: Vec<Backend>,
     /// (--efficiency) Our samplers, comma-separated; one this build lacks is skipped.
-    #[arg(long, value_delimiter = ',', default_value = "independent")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "independent,sobol,zsobol"
+    )]
     samplers: Vec<String>,
     /// (--efficiency) Adaptive sampling's threshold (skipped where this build lacks it).
     #[arg(long)]

@@ -4,6 +4,7 @@
 use crate::api::RenderSettings;
 use crate::integrator::Integrator;
 use crate::render::Backend;
+use crate::sampling::SamplerKind;
 use serde::Serialize;
 
 /// One of our configurations.
@@ -53,9 +54,14 @@ pub fn backend_name(b: Backend) -> &'static str {
     }
 }
 
-// SAMPLER-HOOK: the sampler and adaptive sampling of a configuration reach the render
-// settings here, and only here. This build has the independent sampler alone; when
-// `RenderSettings` gains its sampler and adaptive settings, set them in the match below.
+/// zsobol's budget in a curve: a curve resumes its render at doubling sample counts, so every
+/// checkpoint's samples must be a prefix of one layout (each pixel's first 2^j samples are then
+/// an aligned block of its 2^16, a net); a budget that followed the checkpoints would lay each
+/// doubling out anew.
+pub const CURVE_SAMPLER_BUDGET: u32 = 1 << 16;
+
+// The sampler and adaptive sampling of a configuration reach the render settings here, and
+// only here. Adaptive sampling is not built yet (issue 36).
 /// `settings` with `sampler` and `adaptive`, or why this build cannot render them.
 pub fn apply_sampler(
     settings: RenderSettings,
@@ -67,9 +73,11 @@ pub fn apply_sampler(
             "adaptive sampling (threshold {t}) is not available in this build"
         ));
     }
-    match sampler {
-        "independent" => Ok(settings),
-        other => Err(format!("sampler {other:?} is not available in this build")),
+    match SamplerKind::ALL.iter().find(|k| k.name() == sampler) {
+        Some(&kind) => Ok(settings.sampler(kind).sampler_budget(CURVE_SAMPLER_BUDGET)),
+        None => Err(format!(
+            "sampler {sampler:?} is not available in this build"
+        )),
     }
 }
 
@@ -78,10 +86,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn only_the_independent_sampler_exists_in_this_build() {
+    fn every_sampler_applies_and_adaptive_sampling_is_refused() {
         let s = RenderSettings::new(8, 8);
-        assert!(apply_sampler(s.clone(), "independent", None).is_ok());
-        let e = apply_sampler(s.clone(), "sobol", None).unwrap_err();
+        for kind in SamplerKind::ALL {
+            let applied = apply_sampler(s.clone(), kind.name(), None).unwrap();
+            assert_eq!(applied.sampler, kind);
+        }
+        let e = apply_sampler(s.clone(), "halton", None).unwrap_err();
         assert!(e.contains("not available in this build"), "{e}");
         let e = apply_sampler(s, "independent", Some(0.01)).unwrap_err();
         assert!(e.contains("not available in this build"), "{e}");
