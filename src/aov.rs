@@ -6,7 +6,7 @@ use crate::bvh::Bvh;
 use crate::film::part::AovSums;
 use crate::film::sums::fixed_signed;
 use crate::reference::{path, Tracer};
-use crate::sampling::SampleStream;
+use crate::sampling::{SampleStream, Sampler};
 use crate::scene::Scene;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -44,8 +44,9 @@ pub fn sample(tracer: &Tracer, x: u32, y: u32, rng: SampleStream) -> [f32; 7] {
     }
 }
 
-/// The AOV sums of samples `samples` of every pixel.
-pub fn render(scene: &Scene, bvh: &Bvh, samples: Range<u32>, seed: u32) -> AovSums {
+/// The AOV sums of samples `samples` of every pixel, at the camera jitter `sampler` draws
+/// (the path tracer's, as the wavefront's AOV stage draws it).
+pub fn render(scene: &Scene, bvh: &Bvh, samples: Range<u32>, sampler: &Sampler) -> AovSums {
     let tracer = Tracer::new(scene, bvh);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let mut out = AovSums::new(w, h);
@@ -56,12 +57,7 @@ pub fn render(scene: &Scene, bvh: &Bvh, samples: Range<u32>, seed: u32) -> AovSu
             for (x, sums) in row.iter_mut().enumerate() {
                 let index = y as u32 * w + x as u32;
                 for k in samples.clone() {
-                    let v = sample(
-                        &tracer,
-                        x as u32,
-                        y as u32,
-                        SampleStream::new(index, k, seed),
-                    );
+                    let v = sample(&tracer, x as u32, y as u32, sampler.camera(index, k));
                     for (s, v) in sums.iter_mut().zip(v) {
                         *s = s.wrapping_add(fixed_signed(v));
                     }

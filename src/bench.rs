@@ -100,6 +100,8 @@ pub struct BenchReport {
     pub device: String,
     /// Samples per pixel of each timed render.
     pub spp: u32,
+    /// The sampler every render drew its numbers from.
+    pub sampler: crate::sampling::SamplerKind,
     /// Path segments from the camera, cut at `wavefront::MAX_BOUNCES` on the GPU; -1: unbounded.
     pub max_depth: i64,
     /// Image width and height in pixels.
@@ -180,6 +182,7 @@ pub fn run(scene: &Scene, bvh: &Bvh, plan: &BenchPlan) -> Result<BenchReport> {
         traversal,
         device,
         spp: s.spp,
+        sampler: s.sampler,
         // The GPU traces at most wavefront::MAX_BOUNCES segments.
         max_depth: match plan.gpu {
             Some(_) => s.max_depth.min(wavefront::MAX_BOUNCES) as i64,

@@ -44,7 +44,9 @@ pub struct RenderJob {
     pub max_depth: u32,
     /// Seed of the random numbers.
     pub seed: u32,
-    /// Which numbers the samples draw.
+    /// Which numbers the samples draw. `RenderJob::default()` has the independent sampler: the
+    /// statistical tests' bounds were measured with it (tests/samplers.rs holds the others to
+    /// the same references); the API and the CLI default to `sobol`.
     pub sampler: SamplerKind,
     /// The render's samples per pixel as the sampler lays them out (zsobol's Morton block,
     /// rounded up to a power of two): fixed render-wide, so that a sample range, a part or a

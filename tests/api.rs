@@ -27,7 +27,8 @@ fn the_api_renders_the_engines_image_bit_for_bit() {
             first_sample: 3,
             max_depth: 5,
             seed: 9,
-            ..Default::default()
+            sampler: settings.sampler,
+            sampler_budget: settings.resolved_sampler_budget(),
         };
         let direct = pathwave::render::render_cpu(&sized, &bvh, &job, &|_| {}).unwrap();
         assert_eq!(render.sums.sums, direct.sums.sums, "{integrator:?}");

@@ -126,6 +126,9 @@ fn a_scene_past_the_range_is_counted_and_warned() {
             "64",
             "--seed",
             "3",
+            // The sampler of `RenderJob::default()`, which made the CPU's count.
+            "--sampler",
+            "independent",
             "-o",
             out.to_str().unwrap(),
         ])

@@ -175,6 +175,45 @@ fn zsobol_parts_of_one_budget_merge_into_the_whole_bit_for_bit() {
 }
 
 #[test]
+fn parts_of_another_sampler_or_budget_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let part = |name: &str, sampler: &str, budget: &str, samples: &str| -> PathBuf {
+        let p = d.join(name);
+        let args = [
+            "--backend",
+            "cpu",
+            "--sampler",
+            sampler,
+            "--samples",
+            samples,
+        ];
+        ok(render(
+            &p,
+            &[&args[..], &["--sampler-budget", budget]].concat(),
+        ));
+        p
+    };
+    let out = d.join("out.exr");
+    let merge = |parts: &[&PathBuf]| {
+        let mut args = vec!["merge", "-o", s(&out)];
+        args.extend(parts.iter().map(|p| s(p)));
+        pathwave(&args)
+    };
+    let a = part("a.exr", "sobol", "4", "0..2");
+    let b = part("b.exr", "independent", "4", "2..4");
+    refused(merge(&[&a, &b]), &out, "sampler");
+    let (z1, z2) = (
+        part("z1.exr", "zsobol", "4", "0..2"),
+        part("z2.exr", "zsobol", "8", "2..4"),
+    );
+    refused(merge(&[&z1, &z2]), &out, "sampler_budget");
+    // Budgets that round to one power of two lay the samples out alike, and merge.
+    let z3 = part("z3.exr", "zsobol", "3", "2..4");
+    ok(merge(&[&z1, &z3]));
+}
+
+#[test]
 fn bad_parts_are_refused_with_their_reason() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -239,26 +278,6 @@ fn bad_parts_are_refused_with_their_reason() {
         "samples 1..2 would count twice",
     );
     refused(merge(&[&a, &seed]), &out, "seed 6 (not 5)");
-    let sobol = part(
-        "sobol.exr",
-        &[
-            "--backend",
-            "cpu",
-            "--samples",
-            "2..4",
-            "--sampler",
-            "sobol",
-        ],
-    );
-    refused(merge(&[&a, &sobol]), &out, "sampler");
-    let z = |name: &str, budget: &str| {
-        let args = ["--backend", "cpu", "--sampler", "zsobol", "--sampler-budget", budget];
-        let mut args = args.to_vec();
-        args.extend(["--samples", if name == "z1.exr" { "0..2" } else { "2..4" }]);
-        part(name, &args)
-    };
-    let (z1, z2) = (z("z1.exr", "4"), z("z2.exr", "8"));
-    refused(merge(&[&z1, &z2]), &out, "sampler_budget");
     refused(merge(&[&a, &depth]), &out, "max_depth 3 (not 8)");
     refused(merge(&[&a, &other_scene]), &out, "another scene");
     refused(merge(&[&a, &foreign]), &out, "not a pathwave part");

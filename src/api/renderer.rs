@@ -64,7 +64,10 @@ pub struct Steps<'a> {
     /// Asked between steps: true checkpoints and stops the render (`Ending::Interrupted`).
     pub cancel: Option<&'a (dyn Fn() -> bool + Sync)>,
     /// The sums of samples `settings.samples.start .. resume.done` to go on from (a
-    /// checkpoint's), instead of nothing.
+    /// checkpoint's), instead of nothing. They must come from the same settings: the state
+    /// records neither seed nor sampler, so a zsobol render resumed with another
+    /// `samples.end` (its default budget) goes on with another layout. Give `sampler_budget`,
+    /// or check as the CLI does (a part's settings hold the sampler and the budget).
     pub resume: Option<State>,
 }
 
@@ -219,6 +222,7 @@ impl Renderer {
             stop: steps.cancel,
         };
         let (scene, bvh) = (&self.scene, &self.bvh);
+        let sampler = job.sampler(settings.width, settings.height);
         let run = match &self.device {
             Device::Faulted => Err(faulted_device()),
             Device::Cpu => progressive::run(
@@ -234,7 +238,7 @@ impl Renderer {
                         rendered: render::render_cpu(scene, bvh, &step, progress)?,
                         aovs: settings
                             .aovs
-                            .then(|| crate::aov::render(scene, bvh, range, job.seed)),
+                            .then(|| crate::aov::render(scene, bvh, range, &sampler)),
                     })
                 },
                 checkpoint,

@@ -39,7 +39,8 @@ pub struct RenderSettings {
 }
 
 impl RenderSettings {
-    /// Path tracing at `width` × `height`, 16 samples per pixel, at most 8 segments, seed 0.
+    /// Path tracing at `width` × `height`, 16 samples per pixel, at most 8 segments, seed 0,
+    /// the `sobol` sampler.
     pub fn new(width: u32, height: u32) -> RenderSettings {
         RenderSettings {
             width,
@@ -48,7 +49,9 @@ impl RenderSettings {
             samples: 0..16,
             max_depth: MaxDepth::Bounded(8),
             seed: 0,
-            sampler: SamplerKind::Independent,
+            // The sampler that measures best (BENCHMARKS.md, "Error per second"): zsobol's
+            // error is the same or a little lower, but its parts need a shared budget.
+            sampler: SamplerKind::Sobol,
             sampler_budget: None,
             aovs: false,
             strict: false,

@@ -93,7 +93,7 @@ fn print_report(args: &BenchArgs, report: &BenchReport) {
         _ => "",
     };
     println!(
-        "{} {:?} on {} ({:?}{}{traversal}), {}x{}, {} spp, max depth {}, {} renders each",
+        "{} {:?} on {} ({:?}{}{traversal}), {}x{}, {} spp ({}), max depth {}, {} renders each",
         report.scene,
         report.integrator,
         report.device,
@@ -105,6 +105,7 @@ fn print_report(args: &BenchArgs, report: &BenchReport) {
         o.width,
         o.height,
         o.spp,
+        report.sampler.name(),
         o.max_depth.signed(),
         args.repeat
     );

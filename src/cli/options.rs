@@ -48,10 +48,11 @@ pub struct RenderOptions {
     /// Which numbers the samples draw: independent (hashed), sobol (an Owen-scrambled Sobol'
     /// sequence per pixel) or zsobol (the image's samples in Morton order over one scrambled
     /// sequence, so that neighbouring pixels' errors cancel).
-    #[arg(long, value_enum, default_value = "independent")]
+    #[arg(long, value_enum, default_value = "sobol")]
     pub sampler: SamplerKind,
-    /// The samples per pixel zsobol lays out, rounded up to a power of two (default: --spp):
-    /// the parts of one render need the same budget to draw the whole render's numbers.
+    /// The samples per pixel zsobol lays out, rounded up to a power of two (default: --spp, or
+    /// the end of --samples; --variance batches each take their own): the parts of one render
+    /// need the same budget to draw the whole render's numbers.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub sampler_budget: Option<u32>,
     #[command(flatten)]

@@ -124,7 +124,8 @@ fn part_info(args: &RenderArgs, renderer: &Renderer, settings: &RenderSettings) 
             seed: o.seed,
             sampler: settings.sampler,
             sampler_budget: match settings.sampler {
-                SamplerKind::ZSobol => settings.resolved_sampler_budget(),
+                // The power of two the layout rounds to: budgets 5 to 8 lay samples out alike.
+                SamplerKind::ZSobol => settings.resolved_sampler_budget().next_power_of_two(),
                 _ => 0,
             },
             width: o.width,

@@ -14,7 +14,8 @@
 //! ```
 //!
 //! `index` is the pixel index (y·width + x) for camera paths and the light-path index for light
-//! paths; `sample` is the sample index; `group` numbers a group of four dimensions (the
+//! paths (whose independent streams key the sample as `sample ^ LIGHT_SALT`, see
+//! `sampler`); `sample` is the sample index; `group` numbers a group of four dimensions (the
 //! independent sampler's numbers; `sampler` builds the others on pcg4d too). The dimension
 //! layout of each integrator is `base + stride·depth` (see the `dims` constants next to each
 //! integrator), so a path's numbers do not depend on scheduling, and a render split into sample

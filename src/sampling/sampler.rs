@@ -15,7 +15,8 @@
 //!                a = g >> 32, b = TAG_LIGHT,            index = g mod 2^32
 //! get4(group):
 //!   t = pcg4d(a, b, group, seed)
-//!   independent: t                                      (today's numbers, bit for bit)
+//!   independent: t                                      (camera streams: the numbers of
+//!                                                       before the samplers, bit for bit)
 //!   otherwise:   o = pcg4d(t); v = sobol4(owen(index, t.x)); (owen(v_d, o_d))
 //! each word to a float by to_unit_float.
 //! ```
@@ -33,7 +34,8 @@ use super::sobol;
 use serde::{Deserialize, Serialize};
 use std::sync::LazyLock;
 
-/// Which numbers the samples draw.
+/// Which numbers the samples draw. `Default` is `Independent`, the sampler of parts written
+/// before there were others; the API's and the CLI's default is `Sobol`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
@@ -154,7 +156,7 @@ impl Sampler {
             SamplerKind::ZSobol => {
                 let w = self.width.max(1);
                 let m = tail_morton(pixel % w, pixel / w, w, self.height) as u64;
-                let l = self.log2_budget;
+                let l = self.log2_budget.min(32);
                 let low = if l >= 32 {
                     k as u64
                 } else {
