@@ -19,22 +19,8 @@ use pathwave::render::{self, Integrator, RenderJob};
 use pathwave::scene::Scene;
 use pathwave::wavefront::{self, GpuOptions, GpuStats, Schedule, Splat, Stage, Traversal};
 use std::path::Path;
-use std::process::Command;
 
 const ROUNDS: usize = 5;
-
-/// Whether Mitsuba runs here (its package imports).
-fn mitsuba_available() -> Result<(), String> {
-    let o = Command::new("python3")
-        .args(["-c", "import mitsuba"])
-        .output()
-        .map_err(|e| format!("cannot run python3: {e}"))?;
-    if o.status.success() {
-        Ok(())
-    } else {
-        Err("the mitsuba Python package does not import (pip install mitsuba)".into())
-    }
-}
 
 fn median(v: Vec<f64>) -> f64 {
     Spread::of(v).median
@@ -61,7 +47,7 @@ fn main() {
     if let Err(e) = &gpu {
         println!("vulkan: skipped ({e})");
     }
-    let peer = mitsuba_available();
+    let peer = pathwave::efficiency::peer::available();
     if let Err(e) = &peer {
         println!("mitsuba: skipped ({e})");
     }

@@ -139,20 +139,7 @@ fn assert_matches_mitsuba(
 ) {
     let scene = load("tests/data/reference/cornell.gltf", 128, 128);
     let (film, var) = common::render_with_variance(&scene, integrator, spp, 8, seed, 16);
-    let (reference, var_ref) = common::mitsuba_reference(reference, 2);
-    common::assert_bounds(
-        name,
-        &film,
-        &reference,
-        Some(&var),
-        Some(&var_ref),
-        stats::Bounds {
-            max_mean_err: Some(0.01),
-            max_block_err: Some(0.05),
-            max_outside: Some(1e-3),
-            ..Default::default()
-        },
-    );
+    common::assert_matches_cornell_reference(name, &film, &var, reference);
 }
 
 #[test]

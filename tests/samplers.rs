@@ -79,26 +79,10 @@ fn the_cornell_box_matches_mitsuba_with_every_sampler() {
             (Integrator::Light, 256, "cornell_ptracer_d8"),
             (Integrator::Bdpt, 128, "cornell_path_d8"),
         ] {
-            let bvh = render::build_bvh(&scene);
             let s = job(integrator, sampler, spp, 8, 21);
-            let (r, _, var) = render::render_batches::<(), pathwave::Error>(&s, 16, |b| {
-                Ok((render::render_cpu(&scene, &bvh, b, &|_| {})?, None))
-            })
-            .expect("render");
-            let (reference, var_ref) = common::mitsuba_reference(reference, 2);
-            common::assert_bounds(
-                &format!("cornell_{integrator:?}_{}_vs_mitsuba", sampler.name()),
-                &r.film,
-                &reference,
-                Some(&var),
-                Some(&var_ref),
-                stats::Bounds {
-                    max_mean_err: Some(0.01),
-                    max_block_err: Some(0.05),
-                    max_outside: Some(1e-3),
-                    ..Default::default()
-                },
-            );
+            let (film, var) = common::render_job_with_variance(&scene, &s, 16);
+            let name = format!("cornell_{integrator:?}_{}_vs_mitsuba", sampler.name());
+            common::assert_matches_cornell_reference(&name, &film, &var, reference);
         }
     }
 }

@@ -115,6 +115,27 @@ pub fn output_dir() -> PathBuf {
     d
 }
 
+/// The 128×128 Cornell box (tests/data/reference/cornell.gltf) against Mitsuba's `reference`
+/// at half its resolution: the mean within 1%, 16×16 blocks within 5%, and the per-pixel z-test
+/// at alpha 0.01 with at most 0.1% of pixel-channels outside its bound (where the boxes stand
+/// on the floor, Mitsuba's ray offsets light a sliver that ours shadow).
+pub fn assert_matches_cornell_reference(name: &str, film: &Film, var: &Variance, reference: &str) {
+    let (reference, var_ref) = mitsuba_reference(reference, 2);
+    assert_bounds(
+        name,
+        film,
+        &reference,
+        Some(var),
+        Some(&var_ref),
+        Bounds {
+            max_mean_err: Some(0.01),
+            max_block_err: Some(0.05),
+            max_outside: Some(1e-3),
+            ..Default::default()
+        },
+    );
+}
+
 /// Renders `batches` independent batches of spp / batches samples on the CPU: their mean and the
 /// per-pixel variance of that mean (as `pathwave render --variance`).
 pub fn render_with_variance(
@@ -125,7 +146,6 @@ pub fn render_with_variance(
     seed: u32,
     batches: u32,
 ) -> (Film, Variance) {
-    let bvh = render::build_bvh(scene);
     let settings = RenderJob {
         integrator,
         spp,
@@ -134,7 +154,17 @@ pub fn render_with_variance(
         first_sample: 0,
         ..Default::default()
     };
-    let (r, _, v) = render::render_batches::<(), pathwave::Error>(&settings, batches, |s| {
+    render_job_with_variance(scene, &settings, batches)
+}
+
+/// `render_with_variance` of any job (its sampler included).
+pub fn render_job_with_variance(
+    scene: &Scene,
+    settings: &RenderJob,
+    batches: u32,
+) -> (Film, Variance) {
+    let bvh = render::build_bvh(scene);
+    let (r, _, v) = render::render_batches::<(), pathwave::Error>(settings, batches, |s| {
         let r = render::render_cpu(scene, &bvh, s, &|_| {})?;
         assert_eq!(r.invalid_samples, 0, "non-finite samples");
         Ok((r, None))
