@@ -2,6 +2,7 @@
 // non-finite samples are dropped and counted, as on the CPU. The pass's queue counters are added
 // to the totals the host reads once per batch.
 #import film
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -14,5 +15,5 @@ fn accumulate(@builtin(global_invocation_id) id: vec3<u32>) {
     if slot >= push.count {
         return;
     }
-    splat(push.first_pixel + slot, radiance[slot].xyz);
+    splat(film_pixel(tile_pixel(slot), tile_sample(slot), false), radiance[slot].xyz);
 }

@@ -3,6 +3,7 @@
 // added to the pixel's 7 signed 32.32 fixed-point sums (word pairs, lo then hi). One thread
 // owns a pixel in a dispatch, so the adds need no atomics.
 #import path
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -29,8 +30,8 @@ fn aov(@builtin(global_invocation_id) id: vec3<u32>) {
     if slot >= push.count {
         return;
     }
-    let pixel = push.first_pixel + slot;
-    let st = camera_path_start(pixel, push.a);
+    let pixel = tile_pixel(slot);
+    let st = camera_path_start(pixel, tile_sample(slot));
     let h = closest_hit(load_root(), st.origin, st.dir, infinity());
     var v = array<f32, 7>(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     if h.triangle != MISS {

@@ -7,5 +7,5 @@ fn bdpt_connect_s1(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgr
 }
 
 fn strategy_connection(slot: u32, s: u32, t: u32, pixel: u32) -> Connection {
-    return connect_s1(slot, t, pixel, push.a);
+    return connect_s1(slot, t, pixel, tile_sample(slot));
 }

@@ -2,6 +2,7 @@
 // bdpt::light_subpath at their start), and their first rays in the queue. Rays r < count are
 // camera subpaths, r ≥ count light subpaths; push.count is 2 × the tile's paths.
 #import bdpt
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -22,8 +23,8 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
     if slot >= count {
         return;
     }
-    let pixel = push.first_pixel + slot;
-    let sample = push.a;
+    let pixel = tile_pixel(slot);
+    let sample = tile_sample(slot);
 
     // Camera: z0 and the ray through the jittered pixel position (path::dims::CAMERA).
     store_bdpt_vertex(vertex_index(0u, slot, 0u), camera_vertex());

@@ -3,6 +3,7 @@
 // BSDF sampling (importance mode with the adjoint correction on light subpaths) and Russian
 // roulette, as bdpt::camera_subpath and bdpt::light_subpath. push.count is 2 × the tile's paths.
 #import bdpt
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 // The wavefront schedule: bdpt_shade finds each ray's closest hit itself (shared/bvh.wgsl's
@@ -33,8 +34,8 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     let light = r >= count;
     let side = u32(light);
     let slot = r - side * count;
-    let pixel = push.first_pixel + slot;
-    let sample = push.a;
+    let pixel = tile_pixel(slot);
+    let sample = tile_sample(slot);
     // The new vertex is number i of its subpath.
     let i = bounce + 1u;
     let prev_index = vertex_index(side, slot, bounce);

@@ -1,6 +1,7 @@
 // generate: one camera ray per pixel of the tile for sample push.a (the path state of
 // src/reference/path.rs at its start), and the first ray queue.
 #import path
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -10,7 +11,7 @@ fn generate(@builtin(global_invocation_id) id: vec3<u32>) {
     if slot >= push.count {
         return;
     }
-    let st = camera_path_start(push.first_pixel + slot, push.a);
+    let st = camera_path_start(tile_pixel(slot), tile_sample(slot));
     ray_origin[slot] = vec4<f32>(st.origin, 0.0);
     // w: solid-angle pdf of the BSDF sample that made this ray; 0 marks the camera ray.
     ray_dir[slot] = vec4<f32>(st.dir, st.prev_pdf);

@@ -3,6 +3,7 @@
 // other side of the wavefront-versus-megakernel comparison.
 #import path
 #import film
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -12,15 +13,16 @@ fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
     if slot >= push.count {
         return;
     }
-    let pixel = push.first_pixel + slot;
-    var st = camera_path_start(pixel, push.a);
+    let pixel = tile_pixel(slot);
+    let sample = tile_sample(slot);
+    var st = camera_path_start(pixel, sample);
     let root = load_root();
     var rays = 0u;
     var shadow_rays = 0u;
     for (var depth = 1u; depth <= params.max_depth; depth++) {
         let h = closest_hit(root, st.origin, st.dir, infinity());
         rays += 1u;
-        let shadow = path_vertex(&st, h, pixel, push.a, depth);
+        let shadow = path_vertex(&st, h, pixel, sample, depth);
         if shadow.valid {
             shadow_rays += 1u;
             if !any_hit(root, shadow.origin.xyz, shadow.dir, shadow.origin.w) {
@@ -31,7 +33,7 @@ fn megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
             break;
         }
     }
-    splat(pixel, st.radiance);
+    splat(film_pixel(pixel, sample, false), st.radiance);
     // Per-bounce occupancy is not tracked here; the totals count the rays.
     atomicAdd(&counter_totals[0], rays);
     atomicAdd(&counter_totals[SHADOW_COUNTERS], shadow_rays);

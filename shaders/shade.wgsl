@@ -2,6 +2,7 @@
 // emission found by BSDF sampling, MIS-weighted; one emitter sample, whose shadow ray goes to
 // `connect`; the next BSDF sample; Russian roulette), with the path state in buffers.
 #import path
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 // The wavefront schedule: shade finds each ray's closest hit itself (extend's work, without its
@@ -37,7 +38,7 @@ fn shade_ray(bounce: u32, i: u32, group: u32, groups: u32, root: WideNode) {
     // when there is something to add.
     st.radiance = vec3<f32>(0.0);
     st.prev_position = prev_position[slot].xyz;
-    let shadow = path_vertex(&st, ray_hit(slot, EXTEND, root), push.first_pixel + slot, push.a, bounce + 1u);
+    let shadow = path_vertex(&st, ray_hit(slot, EXTEND, root), tile_pixel(slot), tile_sample(slot), bounce + 1u);
     if any(st.radiance != vec3<f32>(0.0)) {
         radiance[slot] = vec4<f32>(radiance[slot].xyz + st.radiance, 0.0);
     }

@@ -44,18 +44,31 @@ pub fn sample(tracer: &Tracer, x: u32, y: u32, rng: SampleStream) -> [f32; 7] {
     }
 }
 
-/// The AOV sums of samples `samples` of every pixel, at the camera jitter `sampler` draws
-/// (the path tracer's, as the wavefront's AOV stage draws it).
-pub fn render(scene: &Scene, bvh: &Bvh, samples: Range<u32>, sampler: &Sampler) -> AovSums {
+/// The AOV sums of samples `samples` of the pixels `pixels` (None: every pixel), at the
+/// camera jitter `sampler` draws (the path tracer's, as the wavefront's AOV stage draws it).
+pub fn render(
+    scene: &Scene,
+    bvh: &Bvh,
+    samples: Range<u32>,
+    pixels: Option<&[u32]>,
+    sampler: &Sampler,
+) -> AovSums {
     let tracer = Tracer::new(scene, bvh);
     let (w, h) = (scene.camera.width, scene.camera.height);
     let mut out = AovSums::new(w, h);
+    let mut rendered = vec![pixels.is_none(); w as usize * h as usize];
+    for &p in pixels.unwrap_or(&[]) {
+        rendered[p as usize] = true;
+    }
     out.sums
         .par_chunks_mut(w as usize)
         .enumerate()
         .for_each(|(y, row)| {
             for (x, sums) in row.iter_mut().enumerate() {
                 let index = y as u32 * w + x as u32;
+                if !rendered[index as usize] {
+                    continue;
+                }
                 for k in samples.clone() {
                     let v = sample(&tracer, x as u32, y as u32, sampler.camera(index, k));
                     for (s, v) in sums.iter_mut().zip(v) {

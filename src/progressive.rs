@@ -3,8 +3,10 @@
 //! checkpoint. The sums are fixed point, so however the range is cut into steps the film is the
 //! one a single run gives, bit for bit.
 
+use crate::film::adaptive::{Adaptive, AdaptiveSums};
 use crate::film::part::AovSums;
 use crate::film::sums::FilmSums;
+use crate::film::Film;
 use crate::render::{Rendered, StrategyCount};
 use crate::Result;
 use std::ops::Range;
@@ -24,6 +26,9 @@ pub struct Schedule<'a> {
     pub deadline: Option<Instant>,
     /// Asked between steps (a signal, a caller's cancel): true checkpoints and stops.
     pub stop: Option<&'a (dyn Fn() -> bool + Sync)>,
+    /// Adaptive sampling: steps end at its checks, and render the pixels still going (the
+    /// state then holds `State::adaptive`).
+    pub adaptive: Option<Adaptive>,
 }
 
 /// What the steps so far add up to.
@@ -33,7 +38,10 @@ pub struct State {
     pub sums: FilmSums,
     /// Their AOV sums, where the render keeps AOVs.
     pub aovs: Option<AovSums>,
-    /// Samples `samples.start .. done` are in the sums.
+    /// An adaptive render's counts and its other sums (`film::adaptive`).
+    pub adaptive: Option<AdaptiveSums>,
+    /// Samples `samples.start .. done` are in the sums (an adaptive render: of the pixels
+    /// that did not stop; once every pixel has stopped, `done` is the end of the range).
     pub done: u32,
     /// Rays traced by the steps (`Rendered::rays`, summed).
     pub rays: u64,
@@ -55,6 +63,7 @@ impl State {
         State {
             sums: FilmSums::new(width, height),
             aovs: aovs.then(|| AovSums::new(width, height)),
+            adaptive: None,
             done: start,
             rays: 0,
             samples: 0,
@@ -65,8 +74,19 @@ impl State {
         }
     }
 
+    /// The image of the sums, over `spp` samples per pixel unless the render is adaptive.
+    pub fn image(&self, spp: u32) -> Film {
+        match &self.adaptive {
+            Some(a) => a.image(&self.sums),
+            None => self.sums.to_film(spp as u64),
+        }
+    }
+
     fn add(&mut self, r: &Rendered, aovs: Option<&AovSums>, end: u32) {
         self.sums.add(&r.sums);
+        if let (Some(all), Some(mine)) = (&mut self.adaptive, &r.adaptive) {
+            all.add(mine);
+        }
         if let (Some(all), Some(mine)) = (&mut self.aovs, aovs) {
             all.add(mine);
         }
@@ -108,12 +128,13 @@ pub struct Step {
     pub aovs: Option<AovSums>,
 }
 
-/// Renders `schedule.samples` from `state.done` on in steps; `step` renders one range,
-/// `checkpoint` saves the state (atomically) when due and when a signal stops the render.
+/// Renders `schedule.samples` from `state.done` on in steps; `step` renders one range of
+/// the pixels it is given (None: all), `checkpoint` saves the state (atomically) when due and
+/// when a signal stops the render.
 pub fn run(
     schedule: &Schedule,
     mut state: State,
-    mut step: impl FnMut(Range<u32>) -> Result<Step>,
+    mut step: impl FnMut(Range<u32>, Option<&[u32]>) -> Result<Step>,
     mut checkpoint: impl FnMut(&State) -> Result<()>,
 ) -> Result<(State, Ending)> {
     let end = schedule.samples.end;
@@ -124,15 +145,23 @@ pub fn run(
         (e.as_secs_f64() / 2.0).min(STEP_TARGET_SECONDS)
     });
     let mut last_checkpoint = Instant::now();
-    // Seconds per pass, from the last step.
-    let mut per_pass: Option<f64> = None;
+    // Seconds per pass of one pixel (of the whole image where every pixel renders), from the
+    // last step.
+    let mut per_pixel_pass: Option<f64> = None;
     let stopped = || schedule.stop.is_some_and(|stop| stop());
     while state.done < end {
         if stopped() {
             checkpoint(&state)?;
             return Ok((state, Ending::Interrupted));
         }
-        let left = end - state.done;
+        let Some((pixels, most)) = pixels_going_on(schedule, &state) else {
+            // Every pixel stopped: the render of the range is finished.
+            state.done = end;
+            break;
+        };
+        let share = pixels.as_ref().map_or(1.0, |p| p.len() as f64);
+        let per_pass = per_pixel_pass.map(|t| t * share);
+        let left = most.min(end - state.done);
         let mut passes = match (stepping, per_pass) {
             (false, _) => left,
             (true, None) => 1,
@@ -150,9 +179,9 @@ pub fn run(
         }
         let range = state.done..state.done + passes;
         let t = Instant::now();
-        let s = step(range.clone())?;
+        let s = step(range.clone(), pixels.as_deref())?;
         let seconds = t.elapsed().as_secs_f64();
-        per_pass = Some(seconds / passes as f64);
+        per_pixel_pass = Some(seconds / passes as f64 / share);
         state.add(&s.rendered, s.aovs.as_ref(), range.end);
         state.seconds += seconds;
         if let Some(every) = schedule.checkpoint_every {
@@ -163,4 +192,16 @@ pub fn run(
         }
     }
     Ok((state, Ending::Finished))
+}
+
+/// The pixels that render the next step (None: all of them) and the most passes it may take
+/// before adaptive sampling decides again; None when every pixel has stopped.
+fn pixels_going_on(schedule: &Schedule, state: &State) -> Option<(Option<Vec<u32>>, u32)> {
+    let (Some(a), Some(sums)) = (&schedule.adaptive, &state.adaptive) else {
+        return Some((None, u32::MAX));
+    };
+    let start = schedule.samples.start;
+    let passes = state.done - start;
+    let pixels = sums.active_pixels(a, &state.sums, start, passes);
+    (!pixels.is_empty()).then(|| (Some(pixels), a.next_check(passes) - passes))
 }

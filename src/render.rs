@@ -1,6 +1,7 @@
 //! Rendering a scene with a chosen integrator and backend, and what a render reports.
 
 use crate::bvh::Bvh;
+use crate::film::adaptive::{self, Adaptive, AdaptiveSums};
 use crate::film::stats::Variance;
 use crate::film::sums::{FilmSums, SplatFilm, Splats};
 use crate::film::Film;
@@ -52,6 +53,9 @@ pub struct RenderJob {
     /// rounded up to a power of two): fixed render-wide, so that a sample range, a part or a
     /// resumed render draws the same numbers as the whole render. 0: `first_sample + spp`.
     pub sampler_budget: u32,
+    /// Adaptive sampling (path tracing and bdpt): the backends keep the sums it decides from
+    /// (`Rendered::adaptive`) and render the pixels they are given.
+    pub adaptive: Option<Adaptive>,
 }
 
 impl RenderJob {
@@ -82,6 +86,16 @@ impl RenderJob {
                 "max depth must be at least 1 (path segments; 1 = emitters seen directly)".into(),
             ));
         }
+        if let Some(a) = &self.adaptive {
+            if self.integrator == Integrator::Light {
+                return Err(Error::Settings(
+                    "--adaptive samples pixels, which light tracing does not own: use it with \
+                     --integrator path or bdpt"
+                        .into(),
+                ));
+            }
+            a.validate()?;
+        }
         Ok(())
     }
 }
@@ -96,6 +110,7 @@ impl Default for RenderJob {
             first_sample: 0,
             sampler: SamplerKind::Independent,
             sampler_budget: 0,
+            adaptive: None,
         }
     }
 }
@@ -120,6 +135,8 @@ pub struct Rendered {
     pub saturated: u64,
     /// bdpt: how many connections of each strategy gave a contribution (empty otherwise).
     pub strategies: Vec<StrategyCount>,
+    /// An adaptive render's counts and the sums it decides from (`film` is their image).
+    pub adaptive: Option<AdaptiveSums>,
 }
 
 /// Contributions of one bdpt strategy (s light vertices, t camera vertices) over a render.
@@ -170,7 +187,19 @@ pub fn render_cpu(
     settings: &RenderJob,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Rendered> {
-    render_cpu_with(scene, bvh, settings, None, progress)
+    render_cpu_with(scene, bvh, settings, None, None, progress)
+}
+
+/// `render_cpu` of the pixels `pixels` alone (ascending indices; None: every pixel), the step
+/// of an adaptive render.
+pub fn render_cpu_pixels(
+    scene: &Scene,
+    bvh: &Bvh,
+    settings: &RenderJob,
+    pixels: Option<&[u32]>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Rendered> {
+    render_cpu_with(scene, bvh, settings, pixels, None, progress)
 }
 
 /// Films of every bdpt strategy (s, t), at `bdpt::strategy_index`, scaled like the image: the
@@ -210,12 +239,13 @@ impl StrategyFilms {
     }
 }
 
-/// Renders on the CPU; a bdpt render also fills `strategies` when given one (see
-/// `render_cpu_strategies`).
+/// Renders on the CPU the pixels `pixels` (None: all); a bdpt render also fills `strategies`
+/// when given one (see `render_cpu_strategies`).
 fn render_cpu_with(
     scene: &Scene,
     bvh: &Bvh,
     settings: &RenderJob,
+    pixels: Option<&[u32]>,
     strategies: Option<&mut StrategyFilms>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Rendered> {
@@ -223,22 +253,86 @@ fn render_cpu_with(
     let tracer = Tracer::new(scene, bvh);
     let start = Instant::now();
     let mut counts = Vec::new();
-    let (sums, (invalid, saturated)) = match settings.integrator {
-        Integrator::Path => render_path(&tracer, settings, progress),
-        Integrator::Light => render_light(&tracer, settings, progress),
-        Integrator::Bdpt => render_bdpt(&tracer, settings, strategies, &mut counts, progress),
-    };
     let cam = &scene.camera;
+    let all: Vec<u32>;
+    let list = match pixels {
+        Some(list) => list,
+        None => {
+            all = (0..cam.width * cam.height).collect();
+            &all
+        }
+    };
+    let target = Target::new(settings, cam.width, cam.height);
+    let (film, (invalid, saturated)) = match settings.integrator {
+        Integrator::Path => render_path(&tracer, settings, list, target, progress),
+        Integrator::Light => render_light(&tracer, settings, progress),
+        Integrator::Bdpt => render_bdpt(
+            &tracer,
+            settings,
+            list,
+            target,
+            strategies,
+            &mut counts,
+            progress,
+        ),
+    };
+    let (sums, adaptive) = target.split(film, list, settings.spp);
     Ok(Rendered {
-        film: sums.to_film(settings.spp as u64),
+        film: match &adaptive {
+            Some(a) => a.image(&sums),
+            None => sums.to_film(settings.spp as u64),
+        },
         sums,
         rays: tracer.rays_traced(),
         seconds: start.elapsed().as_secs_f64(),
-        samples: settings.spp as u64 * cam.width as u64 * cam.height as u64,
+        samples: settings.spp as u64 * list.len() as u64,
         invalid_samples: invalid,
         saturated,
         strategies: strategy_counts(&counts, settings.max_depth),
+        adaptive,
     })
+}
+
+/// Where a render's contributions land: the image's film, or an adaptive render's regions
+/// (`film::adaptive::regions`), each a film of the image's pixels.
+#[derive(Clone, Copy)]
+struct Target {
+    width: u32,
+    height: u32,
+    regions: u32,
+}
+
+impl Target {
+    fn new(job: &RenderJob, width: u32, height: u32) -> Target {
+        let bdpt = job.integrator == Integrator::Bdpt;
+        let regions = job.adaptive.map_or(1, |_| adaptive::regions(bdpt));
+        Target {
+            width,
+            height,
+            regions,
+        }
+    }
+
+    fn pixels(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// The film's index of a contribution of `sample` to `pixel` (`light`: bdpt's t = 1).
+    fn index(&self, pixel: usize, sample: u32, light: bool) -> usize {
+        match self.regions {
+            1 => pixel,
+            _ => adaptive::region_of(sample, light) as usize * self.pixels() + pixel,
+        }
+    }
+
+    /// The image's sums, and an adaptive render's other sums, from the film of the regions.
+    fn split(&self, film: FilmSums, list: &[u32], spp: u32) -> (FilmSums, Option<AdaptiveSums>) {
+        if self.regions == 1 {
+            return (film, None);
+        }
+        let (sums, a) = AdaptiveSums::from_regions(&film, self.width, self.height, list, spp);
+        (sums, Some(a))
+    }
 }
 
 /// Samples dropped as not finite, and film adds that saturated.
@@ -264,31 +358,47 @@ pub fn render_cpu_strategies(
     }
     let (w, h) = (scene.camera.width, scene.camera.height);
     let mut films = StrategyFilms::new(settings.max_depth, w, h);
-    let rendered = render_cpu_with(scene, bvh, settings, Some(&mut films), progress)?;
+    let rendered = render_cpu_with(scene, bvh, settings, None, Some(&mut films), progress)?;
     Ok((rendered, films))
 }
 
-/// Each pixel owns its samples and sums them (fixed point: the order does not matter).
+/// Each pixel owns its samples and sums them (fixed point: the order does not matter). Rows of
+/// the target's regions in parallel: an adaptive render's even and odd rows each take the
+/// samples of their parity.
 fn render_path(
     tracer: &Tracer,
     s: &RenderJob,
+    list: &[u32],
+    target: Target,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FilmSums, Dropped) {
-    let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let mut film = FilmSums::new(w, h);
+    let (w, h) = (target.width, target.height);
+    let mut film = FilmSums::new(w, h * target.regions);
+    let mut rendered = vec![false; target.pixels()];
+    for &p in list {
+        rendered[p as usize] = true;
+    }
     let sampler = s.sampler(w, h);
     let dropped = film
         .sums
         .par_chunks_mut(w as usize)
         .enumerate()
-        .map(|(y, row)| {
-            let (mut rays, mut invalid, mut saturated) = (0u64, 0u64, 0u64);
-            for (x, out) in row.iter_mut().enumerate() {
-                let index = y as u32 * w + x as u32;
+        .map(|(row, out)| {
+            let (region, y) = (row as u32 / h, row as u32 % h);
+            let (mut rays, mut invalid, mut saturated, mut samples) = (0u64, 0u64, 0u64, 0u64);
+            for (x, out) in out.iter_mut().enumerate() {
+                let index = y * w + x as u32;
+                if !rendered[index as usize] {
+                    continue;
+                }
                 for sample in s.first_sample..s.first_sample + s.spp {
+                    if target.regions > 1 && adaptive::region_of(sample, false) != region {
+                        continue;
+                    }
                     let rng = sampler.camera(index, sample);
-                    let (l, r) = path::sample_pixel(tracer, s.max_depth, x as u32, y as u32, rng);
+                    let (l, r) = path::sample_pixel(tracer, s.max_depth, x as u32, y, rng);
                     rays += r;
+                    samples += 1;
                     if l.is_finite() {
                         saturated += crate::film::sums::add_sample(out, l) as u64;
                     } else {
@@ -297,7 +407,7 @@ fn render_path(
                 }
             }
             tracer.count_rays(rays);
-            progress(w as u64 * s.spp as u64);
+            progress(samples);
             (invalid, saturated)
         })
         .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
@@ -328,9 +438,10 @@ impl light::SplatTarget for LightSplats<'_, '_> {
     }
 }
 
-/// Runs the samples p = 0 .. spp × pixels (sample p / pixels of index p % pixels) in fixed chunks
-/// by index (never by thread), `wave` chunks at a time in parallel, each with a target of its own
-/// from `new_target` and the thread's way into `film`; `trace` runs one sample and returns its
+/// Runs the samples p = 0 .. spp × n (sample p / n of index `list[p % n]`, of the n indices
+/// in `list`; None: every pixel's index) in fixed chunks by index (never by thread), `wave`
+/// chunks at a time in parallel, each with a target of its own from `new_target` and the
+/// thread's way into `film`; `trace` runs one sample (index, sample, streams) and returns its
 /// rays. `merge` receives the targets, each with its chunk's count of saturated film adds, in
 /// chunk order, so what it sums does not depend on the number of threads (and the film's
 /// integer sums depend on nothing). `target_has_film`: the targets hold films of the image's
@@ -339,16 +450,17 @@ impl light::SplatTarget for LightSplats<'_, '_> {
 fn for_each_chunk<T: Send>(
     tracer: &Tracer,
     s: &RenderJob,
+    list: Option<&[u32]>,
     wave: usize,
     progress: &(dyn Fn(u64) + Sync),
     film: &SplatFilm,
     target_has_film: bool,
     new_target: impl Fn() -> T + Sync,
-    trace: impl Fn(&mut T, &mut Splats, u32, Streams) -> u64 + Sync,
+    trace: impl Fn(&mut T, &mut Splats, u32, u32, Streams) -> u64 + Sync,
     mut merge: impl FnMut(T, u64),
 ) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
-    let pixels = w as u64 * h as u64;
+    let pixels = list.map_or(w as u64 * h as u64, |l| l.len() as u64);
     let total = pixels * s.spp as u64;
     let sampler = s.sampler(w, h);
     let chunk = if target_has_film {
@@ -366,10 +478,11 @@ fn for_each_chunk<T: Send>(
                 let mut rays = 0;
                 let end = ((c + 1) * chunk).min(total);
                 for p in c * chunk..end {
-                    let index = (p % pixels) as u32;
+                    let i = (p % pixels) as usize;
+                    let index = list.map_or(i as u32, |l| l[i]);
                     let sample = s.first_sample + (p / pixels) as u32;
                     let streams = sampler.streams(index, sample);
-                    rays += trace(&mut target, &mut splats, index, streams);
+                    rays += trace(&mut target, &mut splats, index, sample, streams);
                 }
                 let saturated = splats.finish();
                 tracer.count_rays(rays);
@@ -396,13 +509,14 @@ fn render_light(
     for_each_chunk(
         tracer,
         s,
+        None,
         2 * threads,
         progress,
         &film,
         false,
         || 0u64,
         // Light path p is sample p / pixels of path index p % pixels.
-        |invalid, splats, _, streams| {
+        |invalid, splats, _, _, streams| {
             let mut target = LightSplats {
                 film: splats,
                 width: w,
@@ -418,6 +532,9 @@ fn render_light(
 /// One chunk's share of a bdpt render: its own strategy films when they are kept, and counts.
 struct BdptChunk {
     width: u32,
+    /// Where the contributions land, and the sample being traced (its region).
+    target: Target,
+    sample: u32,
     invalid: u64,
     strategies: Option<StrategyFilms>,
     /// Contributions per strategy, at `bdpt::strategy_index`.
@@ -441,7 +558,8 @@ impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
             return;
         }
         let p = (c.pixel.1 * chunk.width + c.pixel.0) as usize;
-        self.film.add_sample(p, weighted);
+        let at = chunk.target.index(p, chunk.sample, c.t == 1);
+        self.film.add_sample(at, weighted);
         let i = bdpt::strategy_index(c.s, c.t);
         if i >= chunk.counts.len() {
             chunk.counts.resize(i + 1, 0);
@@ -459,13 +577,15 @@ impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
 fn render_bdpt(
     tracer: &Tracer,
     s: &RenderJob,
+    list: &[u32],
+    target: Target,
     mut strategies: Option<&mut StrategyFilms>,
     counts: &mut Vec<u64>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FilmSums, Dropped) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let threads = rayon::current_num_threads();
-    let film = SplatFilm::new(w, h, threads);
+    let film = SplatFilm::new(w, h * target.regions, threads);
     let (mut invalid, mut saturated) = (0, 0);
     let keep = strategies.is_some();
     // Strategy films are large: then one chunk per thread at a time.
@@ -473,18 +593,22 @@ fn render_bdpt(
     for_each_chunk(
         tracer,
         s,
+        Some(list),
         wave,
         progress,
         &film,
         keep,
         || BdptChunk {
             width: w,
+            target,
+            sample: 0,
             invalid: 0,
             strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
             counts: Vec::new(),
             paths: bdpt::Subpaths::default(),
         },
-        |chunk, film, index, streams| {
+        |chunk, film, index, sample, streams| {
+            chunk.sample = sample;
             let mut paths = std::mem::take(&mut chunk.paths);
             let (px, py) = (index % w, index / w);
             let mut target = BdptSplats { chunk, film };

@@ -26,6 +26,7 @@ fn sampled(integrator: Integrator, sampler: SamplerKind, r: std::ops::Range<u32>
         seed: 17,
         sampler,
         sampler_budget: 4,
+        adaptive: None,
     }
 }
 

@@ -11,6 +11,7 @@
 // (BENCHMARKS.md). One pipeline for all four kinds measured 2-4% slower and compiled no faster.
 #import bdpt
 #import splat
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -41,7 +42,7 @@ fn connect_entry(i: u32, kind: u32, group: u32, groups: u32) {
     let slot = entry & ((1u << STRATEGY_SLOT_BITS) - 1u);
     let s = entry >> STRATEGY_SLOT_BITS;
     let t = k + 1u - s;
-    let pixel = push.first_pixel + slot;
+    let pixel = tile_pixel(slot);
     let c = strategy_connection(slot, s, t, pixel);
     if !c.valid {
         return;
@@ -50,8 +51,8 @@ fn connect_entry(i: u32, kind: u32, group: u32, groups: u32) {
     // strategy_index(s, t) = (k - 1)(k + 2) / 2 + s.
     let strategy = (k - 1u) * (k + 2u) / 2u + s;
     if c.origin.w == 0.0 {
-        splat_strategy(c.pixel, value, strategy, u32(second_half(group, groups)));
+        splat_strategy(film_pixel(c.pixel, tile_sample(slot), t == 1u), value, strategy, u32(second_half(group, groups)));
     } else {
-        push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, value, c.pixel, strategy, group, groups);
+        push_strategy_ray(push.b, c.origin.xyz, c.dir, c.origin.w, value, film_pixel(c.pixel, tile_sample(slot), t == 1u), strategy, group, groups);
     }
 }

@@ -4,6 +4,7 @@ use super::settings::RenderSettings;
 use super::{check_strict, render_warnings};
 use crate::bench::{self, BenchPlan, BenchReport};
 use crate::bvh::Bvh;
+use crate::film::adaptive::AdaptiveSums;
 use crate::film::part::AovSums;
 use crate::film::stats::Variance;
 use crate::film::sums::FilmSums;
@@ -27,6 +28,8 @@ pub struct Render {
     pub sums: FilmSums,
     /// The AOVs' sums (albedo RGB, normal XYZ, depth), when asked for.
     pub aovs: Option<AovSums>,
+    /// An adaptive render's per-pixel sample counts and the other sums its image is made of.
+    pub adaptive: Option<AdaptiveSums>,
     /// The backend that rendered.
     pub backend: Backend,
     /// The samples of every pixel in the image: all those asked for unless a stepped render
@@ -220,6 +223,7 @@ impl Renderer {
             checkpoint_every: steps.checkpoint_every,
             deadline: steps.deadline,
             stop: steps.cancel,
+            adaptive: job.adaptive,
         };
         let (scene, bvh) = (&self.scene, &self.bvh);
         let sampler = job.sampler(settings.width, settings.height);
@@ -228,17 +232,17 @@ impl Renderer {
             Device::Cpu => progressive::run(
                 &schedule,
                 state,
-                |range| {
+                |range, pixels| {
                     let step = RenderJob {
                         first_sample: range.start,
                         spp: range.end - range.start,
                         ..job
                     };
                     Ok(progressive::Step {
-                        rendered: render::render_cpu(scene, bvh, &step, progress)?,
+                        rendered: render::render_cpu_pixels(scene, bvh, &step, pixels, progress)?,
                         aovs: settings
                             .aovs
-                            .then(|| crate::aov::render(scene, bvh, range, &sampler)),
+                            .then(|| crate::aov::render(scene, bvh, range, pixels, &sampler)),
                     })
                 },
                 checkpoint,
@@ -258,8 +262,7 @@ impl Renderer {
         if let Device::Vulkan(gpu) = &self.device {
             warnings.extend(gpu.take_warnings());
         }
-        let spp = state.done - settings.samples.start;
-        let film = state.sums.to_film(spp as u64);
+        let film = state.image(state.done - settings.samples.start);
         self.finish(settings, state, film, ending, gpu, warnings)
     }
 
@@ -282,6 +285,13 @@ impl Renderer {
         }
         if settings.aovs {
             return Err(Error::Settings("a render in batches keeps no AOVs".into()));
+        }
+        if settings.adaptive.is_some() {
+            return Err(Error::Settings(
+                "a render in batches (--variance) samples every pixel alike: it does not take \
+                 --adaptive"
+                    .into(),
+            ));
         }
         let mut warnings = self.prepare(settings)?;
         let (scene, bvh) = (&self.scene, &self.bvh);
@@ -330,6 +340,13 @@ impl Renderer {
                 "a render with strategy images keeps no AOVs".into(),
             ));
         }
+        if settings.adaptive.is_some() {
+            return Err(Error::Settings(
+                "strategy images (--bdpt-strategies) are of uniform sampling: they do not take \
+                 --adaptive"
+                    .into(),
+            ));
+        }
         let warnings = self.prepare(settings)?;
         let (rendered, films) =
             render::render_cpu_strategies(&self.scene, &self.bvh, &job, progress)?;
@@ -375,13 +392,14 @@ impl Renderer {
     /// Nothing rendered yet, or the checkpoint to go on from (checked against `settings`).
     fn start_state(&self, settings: &RenderSettings, resume: Option<State>) -> Result<State> {
         let samples = &settings.samples;
+        let bdpt = settings.integrator == crate::Integrator::Bdpt;
         let Some(state) = resume else {
-            return Ok(State::empty(
-                settings.width,
-                settings.height,
-                settings.aovs,
-                samples.start,
-            ));
+            let (w, h) = (settings.width, settings.height);
+            let mut state = State::empty(w, h, settings.aovs, samples.start);
+            if settings.adaptive.is_some() {
+                state.adaptive = Some(AdaptiveSums::new(w, h, bdpt));
+            }
+            return Ok(state);
         };
         let size = (state.sums.width, state.sums.height);
         if size != (settings.width, settings.height) {
@@ -399,6 +417,12 @@ impl Renderer {
         if state.aovs.is_some() != settings.aovs {
             return Err(Error::Settings(
                 "the progress to resume and the render differ in their AOVs".into(),
+            ));
+        }
+        let kept = state.adaptive.as_ref().map(|a| a.light.is_some());
+        if kept != settings.adaptive.map(|_| bdpt) {
+            return Err(Error::Settings(
+                "the progress to resume and the render differ in adaptive sampling".into(),
             ));
         }
         Ok(state)
@@ -423,6 +447,7 @@ impl Renderer {
             film,
             sums: state.sums,
             aovs: state.aovs,
+            adaptive: state.adaptive,
             backend: self.backend(),
             sample_range: settings.samples.start..state.done,
             ending,
@@ -457,8 +482,8 @@ fn steps_on_gpu(
     progress: &(dyn Fn(u64) + Sync),
     checkpoint: &mut dyn FnMut(&State) -> Result<()>,
 ) -> Result<(State, Ending, Option<GpuStats>)> {
-    let step = |range: Range<u32>| {
-        let rendered = wf.render(range, progress)?;
+    let step = |range: Range<u32>, pixels: Option<&[u32]>| {
+        let rendered = wf.render_pixels(range, pixels, progress)?;
         Ok(progressive::Step {
             rendered,
             aovs: wf.aovs()?,
@@ -480,6 +505,7 @@ fn finished_state(settings: &RenderSettings, r: Rendered) -> (State, Film) {
     let state = State {
         sums: r.sums,
         aovs: None,
+        adaptive: r.adaptive,
         done: settings.samples.end,
         rays: r.rays,
         samples: r.samples,

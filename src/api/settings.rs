@@ -1,5 +1,6 @@
 //! `RenderSettings`: what one render computes, built by chained calls.
 
+use crate::film::adaptive::Adaptive;
 use crate::integrator::{Integrator, MaxDepth};
 use crate::render;
 use crate::sampling::SamplerKind;
@@ -30,6 +31,13 @@ pub struct RenderSettings {
     /// power of two); None: `samples.end`. A part of a larger render needs the whole render's
     /// budget to draw the same numbers as the whole render.
     pub sampler_budget: Option<u32>,
+    /// Adaptive sampling (path tracing and bdpt): a pixel stops once the estimated relative
+    /// error of its mean and its neighbours' is at most this (`film::adaptive`); `samples`
+    /// is then the most a pixel takes.
+    pub adaptive: Option<f32>,
+    /// Samples every pixel takes before adaptive sampling decides on any; None:
+    /// `Adaptive::default_min_spp`.
+    pub adaptive_min_spp: Option<u32>,
     /// Also render the first-hit albedo, normal and depth (means over camera samples).
     pub aovs: bool,
     /// Fail with `Error::Strict` on any warning instead of returning it with the image.
@@ -53,6 +61,8 @@ impl RenderSettings {
             // error is the same or a little lower, but its parts need a shared budget.
             sampler: SamplerKind::Sobol,
             sampler_budget: None,
+            adaptive: None,
+            adaptive_min_spp: None,
             aovs: false,
             strict: false,
             gpu: GpuOptions::default(),
@@ -106,6 +116,29 @@ impl RenderSettings {
         self.sampler_budget.unwrap_or(self.samples.end).max(1)
     }
 
+    /// Adaptive sampling at `threshold` (see the field).
+    pub fn adaptive(mut self, threshold: f32) -> Self {
+        self.adaptive = Some(threshold);
+        self
+    }
+
+    /// The samples every pixel takes before adaptive sampling decides.
+    pub fn adaptive_min_spp(mut self, spp: u32) -> Self {
+        self.adaptive_min_spp = Some(spp);
+        self
+    }
+
+    /// How adaptive sampling stops pixels, where the render samples adaptively.
+    pub fn resolved_adaptive(&self) -> Option<Adaptive> {
+        let spp = self.sample_count();
+        self.adaptive.map(|threshold| Adaptive {
+            threshold,
+            min_spp: self
+                .adaptive_min_spp
+                .unwrap_or_else(|| Adaptive::default_min_spp(spp)),
+        })
+    }
+
     /// Whether to render the AOVs too.
     pub fn aovs(mut self, aovs: bool) -> Self {
         self.aovs = aovs;
@@ -145,6 +178,7 @@ impl RenderSettings {
             seed: self.seed,
             sampler: self.sampler,
             sampler_budget: self.resolved_sampler_budget(),
+            adaptive: self.resolved_adaptive(),
         };
         job.validate()?;
         Ok(job)

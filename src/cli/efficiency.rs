@@ -42,9 +42,6 @@ pub struct EfficiencyArgs {
         default_value = "independent,sobol,zsobol"
     )]
     samplers: Vec<String>,
-    /// (--efficiency) Adaptive sampling's threshold (skipped where this build lacks it).
-    #[arg(long)]
-    adaptive: Option<f32>,
     /// (--efficiency) The longest timed render of a curve, in seconds: the next checkpoint
     /// is not rendered where it is predicted to end later.
     #[arg(long, default_value_t = 8.0)]
@@ -96,9 +93,6 @@ fn check(a: &EfficiencyArgs) -> Result<()> {
     }
     if a.integrators.is_empty() || a.backends.is_empty() || a.samplers.is_empty() {
         bail!("--integrators, --backends and --samplers need at least one name each");
-    }
-    if let Some(t) = a.adaptive.filter(|t| !(t.is_finite() && *t > 0.0)) {
-        bail!("--adaptive {t} must be a positive threshold");
     }
     if let Some(s) = a
         .peer_samplers
@@ -154,7 +148,7 @@ pub fn run(a: &EfficiencyArgs, o: &RenderOptions, json: Option<&Path>) -> Result
         integrators: a.integrators.clone(),
         backends: a.backends.clone(),
         samplers: a.samplers.clone(),
-        adaptive: a.adaptive,
+        adaptive: o.adaptive,
         budget: a.budget,
         peer: !a.no_peer,
         peer_samplers: a.peer_samplers.clone(),

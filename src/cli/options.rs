@@ -55,6 +55,17 @@ pub struct RenderOptions {
     /// need the same budget to draw the whole render's numbers.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub sampler_budget: Option<u32>,
+    /// Adaptive sampling (path, bdpt): a pixel stops once the estimated relative error of its
+    /// mean, and of its neighbours', is at most THRESHOLD (say 0.05) after --adaptive-min-spp
+    /// samples, THRESHOLD × sqrt(n / min) after n (the split of samples that minimises the
+    /// image's mean relative MSE); --spp is then the most a pixel takes. A part records each
+    /// pixel's sample count.
+    #[arg(long, value_name = "THRESHOLD")]
+    pub adaptive: Option<f32>,
+    /// Samples every pixel takes before adaptive sampling decides (default: --spp / 16, at
+    /// least 8 and at most 64).
+    #[arg(long, requires = "adaptive", value_parser = clap::value_parser!(u32).range(2..))]
+    pub adaptive_min_spp: Option<u32>,
     #[command(flatten)]
     pub lights: EnvironmentArgs,
 }
@@ -70,7 +81,10 @@ impl RenderOptions {
 
     /// The settings of samples 0 .. spp; `gpu` sets the GPU options these do not.
     pub fn settings(&self, gpu: GpuOptions) -> RenderSettings {
-        RenderSettings::new(self.width, self.height)
+        let mut settings = RenderSettings::new(self.width, self.height);
+        settings.adaptive = self.adaptive;
+        settings.adaptive_min_spp = self.adaptive_min_spp;
+        settings
             .integrator(self.integrator)
             .spp(self.spp)
             .max_depth(self.max_depth)

@@ -307,5 +307,5 @@ fn render_in_one_go(
         }
         eprintln!("{images} strategy images -> {}", dir.display());
     }
-    report(args, &renderer, timing, output, &render)
+    report(args, &renderer, timing, output, &render, settings)
 }

@@ -6,7 +6,7 @@ use super::report::{progress_bar, report, Timing};
 use super::{exit_on_device_fault, has_extension, print_warnings};
 use anyhow::{bail, Context, Result};
 use pathwave::api::{Ending, Progress, Steps};
-use pathwave::film::part::{self, Part, PartInfo, PartSettings};
+use pathwave::film::part::{self, Part, PartInfo, PartSettings, PartSums};
 use pathwave::wavefront::Splat;
 use pathwave::{Backend, Render, RenderSettings, Renderer, SamplerKind};
 use std::path::Path;
@@ -56,8 +56,11 @@ pub fn run(
             (Some(path), Some(info)) => part::save(
                 path,
                 &info_of(st.done, st.invalid_samples, st.saturated, info),
-                &st.sums,
-                st.aovs.as_ref(),
+                PartSums {
+                    image: &st.sums,
+                    aovs: st.aovs.as_ref(),
+                    adaptive: st.adaptive.as_ref(),
+                },
             ),
             _ => Ok(()),
         }
@@ -94,7 +97,12 @@ pub fn run(
         Some(info) => {
             let r = &render;
             let whole = info_of(r.sample_range.end, r.invalid_samples, r.saturated, info);
-            part::save(output, &whole, &r.sums, r.aovs.as_ref())?
+            let sums = PartSums {
+                image: &r.sums,
+                aovs: r.aovs.as_ref(),
+                adaptive: r.adaptive.as_ref(),
+            };
+            part::save(output, &whole, sums)?
         }
         None => render.film.save_with(output, args.exposure, args.tonemap)?,
     }
@@ -104,7 +112,7 @@ pub fn run(
                 .with_context(|| format!("{}: cannot remove the checkpoint", path.display()))?;
         }
     }
-    report(args, &renderer, timing, output, &render)
+    report(args, &renderer, timing, output, &render, settings)
 }
 
 /// The description of the part the render makes (its samples and figures filled in as it goes).
@@ -137,6 +145,7 @@ fn part_info(args: &RenderArgs, renderer: &Renderer, settings: &RenderSettings) 
                 aovs.dedup();
                 aovs
             },
+            adaptive: settings.resolved_adaptive(),
         },
         samples,
         requested: samples,
@@ -172,6 +181,7 @@ fn resumed(args: &RenderArgs, info: Option<&PartInfo>) -> Result<(f64, Option<Pr
     let mut progress = Progress::empty(p.sums.width, p.sums.height, false, p.info.samples[1]);
     progress.sums = p.sums;
     progress.aovs = p.aovs;
+    progress.adaptive = p.adaptive;
     progress.invalid_samples = p.info.invalid_samples;
     progress.saturated = p.info.saturated;
     Ok((p.info.wall_seconds, Some(progress)))

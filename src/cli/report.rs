@@ -27,6 +27,10 @@ struct RenderStats<'a> {
     max_depth: i64,
     seed: u32,
     sampler: SamplerKind,
+    /// Adaptive sampling: its threshold, the mean samples per pixel and the pixels' least and
+    /// most.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    adaptive: Option<AdaptiveStats>,
     resolution: [u32; 2],
     triangles: usize,
     bvh_nodes: usize,
@@ -56,6 +60,29 @@ struct RenderStats<'a> {
     strategies: &'a [StrategyCount],
 }
 
+#[derive(Serialize)]
+struct AdaptiveStats {
+    threshold: f32,
+    min_spp: u32,
+    mean_spp: f64,
+    least_spp: u32,
+    most_spp: u32,
+}
+
+impl AdaptiveStats {
+    fn of(r: &Render, settings: Option<pathwave::film::adaptive::Adaptive>) -> Option<Self> {
+        let (a, counts) = (settings?, &r.adaptive.as_ref()?.counts);
+        let total: u64 = counts.iter().map(|&n| n as u64).sum();
+        Some(AdaptiveStats {
+            threshold: a.threshold,
+            min_spp: a.min_spp,
+            mean_spp: total as f64 / counts.len().max(1) as f64,
+            least_spp: counts.iter().copied().min().unwrap_or(0),
+            most_spp: counts.iter().copied().max().unwrap_or(0),
+        })
+    }
+}
+
 /// The set-up of a render, before its first sample.
 #[derive(Clone, Copy)]
 pub struct Timing {
@@ -73,17 +100,23 @@ pub fn report(
     timing: &Timing,
     output: &Path,
     r: &Render,
+    settings: &pathwave::RenderSettings,
 ) -> Result<()> {
     let o = &args.render;
     let scene = renderer.scene();
     let spp = r.sample_range.end - r.sample_range.start;
     let per_second = |n: u64| n as f64 / r.seconds.max(1e-9);
+    let adaptive = AdaptiveStats::of(r, settings.resolved_adaptive());
+    let spp_text = match &adaptive {
+        Some(a) => format!("{spp} spp at most, {:.1} on average", a.mean_spp),
+        None => format!("{spp} spp"),
+    };
     eprintln!(
-        "{}: {}x{}, {} spp, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
+        "{}: {}x{}, {}, {:?}, {:?}: {:.2} s, {:.3} M samples/s, {:.2} M rays/s -> {}",
         scene.name,
         o.width,
         o.height,
-        spp,
+        spp_text,
         o.integrator,
         r.backend,
         r.seconds,
@@ -105,6 +138,7 @@ pub fn report(
         max_depth: o.max_depth.signed(),
         seed: o.seed,
         sampler: o.sampler,
+        adaptive,
         resolution: [o.width, o.height],
         triangles: scene.triangle_count(),
         bvh_nodes: renderer.bvh_nodes(),

@@ -251,6 +251,7 @@ pub fn progressive(
         resume = Some(Progress {
             sums: r.sums,
             aovs: None,
+            adaptive: r.adaptive,
             done: r.sample_range.end,
             rays: r.rays,
             samples: r.samples,

@@ -1,6 +1,7 @@
 //! The film: box-filtered RGB pixels, written as linear float EXR or tone-mapped sRGB PNG, and
 //! the image statistics the tests and `pathwave diff` use.
 
+pub mod adaptive;
 #[cfg(feature = "cli")]
 pub mod heatmap;
 pub mod part;

@@ -2,6 +2,7 @@
 //! a description of how it was made, in one multi-layer EXR. Parts over disjoint sample ranges
 //! merge into the image one run over their union writes, bit for bit (the sums are integers).
 
+use super::adaptive::{Adaptive, AdaptiveSums, LightSums};
 use super::sums::{FilmSums, Sums};
 use super::{write_atomically_with, Film};
 use crate::integrator::Integrator;
@@ -46,12 +47,20 @@ impl Aov {
     }
 }
 
-/// The layers of `info`'s AOVs from their sums.
-fn aov_layers(info: &PartInfo, aovs: Option<&AovSums>) -> Vec<AovLayer> {
+/// The layers of `info`'s AOVs from their sums (means over each pixel's count where the
+/// render was adaptive).
+fn aov_layers(
+    info: &PartInfo,
+    aovs: Option<&AovSums>,
+    adaptive: Option<&AdaptiveSums>,
+) -> Vec<AovLayer> {
     let Some(aovs) = aovs else {
         return Vec::new();
     };
-    let means = aovs.signed_means(info.sample_count());
+    let means = match adaptive {
+        Some(a) => aovs.signed_means_per_pixel(&a.counts),
+        None => aovs.signed_means(info.sample_count()),
+    };
     info.settings
         .aovs
         .iter()
@@ -102,6 +111,10 @@ pub struct PartSettings {
     pub exact: bool,
     /// The AOVs the part holds sums of, in the EXR's layer order.
     pub aovs: Vec<Aov>,
+    /// Adaptive sampling, where the render sampled adaptively (the part then holds each
+    /// pixel's count and the sums `film::adaptive` keeps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<Adaptive>,
 }
 
 /// How a part was made.
@@ -151,6 +164,8 @@ pub struct Part {
     pub sums: FilmSums,
     /// Per-pixel sums of the AOVs, where the render kept them.
     pub aovs: Option<AovSums>,
+    /// An adaptive render's counts and other sums (`PartSettings::adaptive`).
+    pub adaptive: Option<AdaptiveSums>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> Error {
@@ -163,101 +178,160 @@ fn bad(path: &Path, message: impl Into<String>) -> Error {
 impl Part {
     /// The image of the samples the sums hold.
     pub fn image(&self) -> Film {
-        self.sums.to_film(self.info.sample_count())
+        image_of(&self.info, &self.sums, self.adaptive.as_ref())
     }
 
     /// The layers of the requested AOVs.
     pub fn aov_layers(&self) -> Vec<AovLayer> {
-        aov_layers(&self.info, self.aovs.as_ref())
+        aov_layers(&self.info, self.aovs.as_ref(), self.adaptive.as_ref())
     }
 
     /// Writes the multi-layer EXR atomically: the image first (what viewers show), the AOVs,
     /// then the sums as u32 word pairs.
     pub fn save(&self, path: &Path) -> Result<()> {
-        save(path, &self.info, &self.sums, self.aovs.as_ref())
+        let sums = PartSums {
+            image: &self.sums,
+            aovs: self.aovs.as_ref(),
+            adaptive: self.adaptive.as_ref(),
+        };
+        save(path, &self.info, sums)
     }
 }
 
+/// The image of a part's sums: over its sample count, or each pixel's where it is adaptive.
+fn image_of(info: &PartInfo, sums: &FilmSums, adaptive: Option<&AdaptiveSums>) -> Film {
+    match adaptive {
+        Some(a) => a.image(sums),
+        None => sums.to_film(info.sample_count()),
+    }
+}
+
+/// A part's sums, borrowed: the image's, the AOVs' and an adaptive render's.
+#[derive(Clone, Copy)]
+pub struct PartSums<'a> {
+    /// The image's sums.
+    pub image: &'a FilmSums,
+    /// The AOVs' sums, where the render kept them.
+    pub aovs: Option<&'a AovSums>,
+    /// An adaptive render's counts and other sums.
+    pub adaptive: Option<&'a AdaptiveSums>,
+}
+
 /// `Part::save` of borrowed sums (no copy of a large film to write it).
-pub fn save(path: &Path, info: &PartInfo, sums: &FilmSums, aovs: Option<&AovSums>) -> Result<()> {
-    let view = PartView { info, sums, aovs };
+pub fn save(path: &Path, info: &PartInfo, sums: PartSums) -> Result<()> {
+    let view = PartView { info, sums };
     write_atomically_with(path, |out| view.encode(path, out))
 }
 
 /// A part's pieces, borrowed.
 struct PartView<'a> {
     info: &'a PartInfo,
-    sums: &'a FilmSums,
-    aovs: Option<&'a AovSums>,
+    sums: PartSums<'a>,
 }
 
+/// An EXR layer of the part's size.
+type PartLayer = Layer<AnyChannels<FlatSamples>>;
+/// A layer's channels.
+type Channels = SmallVec<[AnyChannel<FlatSamples>; 4]>;
+
+/// Channel c's low and high words of every pixel.
+fn words<const N: usize>(sums: &Sums<N>, c: usize) -> (Vec<u32>, Vec<u32>) {
+    (
+        sums.sums.iter().map(|s| s[c] as u32).collect(),
+        sums.sums.iter().map(|s| (s[c] >> 32) as u32).collect(),
+    )
+}
+
+/// The word-pair channels of `sums`, named `names[c]`.lo and .hi.
+fn sum_channels<const N: usize>(sums: &Sums<N>, names: [&str; N]) -> Channels {
+    let mut list = SmallVec::new();
+    for (c, name) in names.into_iter().enumerate() {
+        let (lo, hi) = words(sums, c);
+        list.push(AnyChannel::new(
+            format!("{name}.lo").as_str(),
+            FlatSamples::U32(lo),
+        ));
+        list.push(AnyChannel::new(
+            format!("{name}.hi").as_str(),
+            FlatSamples::U32(hi),
+        ));
+    }
+    list
+}
+
+const RGB: [&str; 3] = ["R", "G", "B"];
+const AOV_NAMES: [&str; AOV_CHANNELS] = ["0", "1", "2", "3", "4", "5", "6"];
+
 impl PartView<'_> {
-    fn encode(&self, path: &Path, out: &mut std::io::BufWriter<std::fs::File>) -> Result<()> {
-        let (w, h) = (self.sums.width as usize, self.sums.height as usize);
-        let f32_channel =
-            |name: &str, data: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(data));
-        let u32_channel =
-            |name: String, data: Vec<u32>| AnyChannel::new(name.as_str(), FlatSamples::U32(data));
-        let layer = |name: &str, channels: SmallVec<[AnyChannel<FlatSamples>; 4]>| {
-            Layer::new(
-                (w, h),
-                LayerAttributes::named(name),
-                Encoding::FAST_LOSSLESS,
-                AnyChannels::sort(channels),
-            )
-        };
-        let image = self.sums.to_film(self.info.sample_count());
-        let mut rgb: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
-        for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
-            rgb.push(f32_channel(
-                name,
-                image.pixels.iter().map(|p| p[c]).collect(),
-            ));
+    fn layer(&self, name: &str, channels: Channels) -> PartLayer {
+        let (w, h) = (
+            self.sums.image.width as usize,
+            self.sums.image.height as usize,
+        );
+        Layer::new(
+            (w, h),
+            LayerAttributes::named(name),
+            Encoding::FAST_LOSSLESS,
+            AnyChannels::sort(channels),
+        )
+    }
+
+    /// The image's layer (what viewers show), with the description in its header.
+    fn image_layer(&self, path: &Path) -> Result<PartLayer> {
+        let image = image_of(self.info, self.sums.image, self.sums.adaptive);
+        let mut rgb = Channels::new();
+        for (c, name) in RGB.into_iter().enumerate() {
+            let data = image.pixels.iter().map(|p| p[c]).collect();
+            rgb.push(AnyChannel::new(name, FlatSamples::F32(data)));
         }
         drop(image);
-        let mut first = layer("image", rgb);
+        let mut first = self.layer("image", rgb);
         let json = serde_json::to_string(&self.info).map_err(|e| bad(path, e.to_string()))?;
         first.attributes.other.insert(
             Text::from(INFO_ATTRIBUTE),
             AttributeValue::Text(Text::from_bytes_unchecked(json.as_bytes().into())),
         );
-        let mut layers = vec![first];
+        Ok(first)
+    }
+
+    /// The sums' layers: the image's, the AOVs', and an adaptive render's counts and sums.
+    fn sum_layers(&self) -> Vec<PartLayer> {
+        let mut layers = vec![self.layer("sums", sum_channels(self.sums.image, RGB))];
+        if let Some(aovs) = self.sums.aovs {
+            layers.push(self.layer("aov_sums", sum_channels(aovs, AOV_NAMES)));
+        }
+        if let Some(a) = self.sums.adaptive {
+            let counts = AnyChannel::new("N", FlatSamples::U32(a.counts.clone()));
+            layers.push(self.layer("counts", SmallVec::from_iter([counts])));
+            layers.push(self.layer("odd_sums", sum_channels(&a.odd, RGB)));
+            if let Some(l) = &a.light {
+                layers.push(self.layer("light_sums", sum_channels(&l.all, RGB)));
+                layers.push(self.layer("light_odd_sums", sum_channels(&l.odd, RGB)));
+            }
+        }
+        layers
+    }
+
+    fn encode(&self, path: &Path, out: &mut std::io::BufWriter<std::fs::File>) -> Result<()> {
+        let (w, h) = (
+            self.sums.image.width as usize,
+            self.sums.image.height as usize,
+        );
+        let mut layers = vec![self.image_layer(path)?];
         for AovLayer {
             name,
             channels,
             data,
-        } in aov_layers(self.info, self.aovs)
+        } in aov_layers(self.info, self.sums.aovs, self.sums.adaptive)
         {
             let list = channels
                 .iter()
                 .zip(data)
-                .map(|(c, d)| f32_channel(c, d))
+                .map(|(c, d)| AnyChannel::new(*c, FlatSamples::F32(d)))
                 .collect();
-            layers.push(layer(name, list));
+            layers.push(self.layer(name, list));
         }
-        // Channel c's low and high words of every pixel.
-        fn words<const N: usize>(sums: &Sums<N>, c: usize) -> (Vec<u32>, Vec<u32>) {
-            (
-                sums.sums.iter().map(|s| s[c] as u32).collect(),
-                sums.sums.iter().map(|s| (s[c] >> 32) as u32).collect(),
-            )
-        }
-        let mut list = SmallVec::new();
-        for (c, name) in ["R", "G", "B"].into_iter().enumerate() {
-            let (lo, hi) = words(self.sums, c);
-            list.push(u32_channel(format!("{name}.lo"), lo));
-            list.push(u32_channel(format!("{name}.hi"), hi));
-        }
-        layers.push(layer("sums", list));
-        if let Some(aovs) = self.aovs {
-            let mut list = SmallVec::new();
-            for c in 0..7 {
-                let (lo, hi) = words(aovs, c);
-                list.push(u32_channel(format!("{c}.lo"), lo));
-                list.push(u32_channel(format!("{c}.hi"), hi));
-            }
-            layers.push(layer("aov_sums", list));
-        }
+        layers.extend(self.sum_layers());
         let image = Image::from_layers(
             ImageAttributes::new(IntegerBounds::from_dimensions((w, h))),
             layers,
@@ -305,11 +379,15 @@ impl Part {
         };
         // The channels first: their layer's size is checked against the description before a
         // film of that size is made (a forged description cannot ask for any amount of memory).
-        let sums = layers.sums("sums", ["R", "G", "B"])?;
+        let sums = layers.sums("sums", RGB)?;
         let aovs = if info.settings.aovs.is_empty() {
             None
         } else {
-            Some(layers.sums("aov_sums", ["0", "1", "2", "3", "4", "5", "6"])?)
+            Some(layers.sums("aov_sums", AOV_NAMES)?)
+        };
+        let adaptive = match info.settings.adaptive {
+            Some(_) => Some(layers.adaptive(&info)?),
+            None => None,
         };
         if info.samples[0] > info.samples[1] {
             return Err(bad(
@@ -320,7 +398,12 @@ impl Part {
                 ),
             ));
         }
-        Ok(Part { info, sums, aovs })
+        Ok(Part {
+            info,
+            sums,
+            aovs,
+            adaptive,
+        })
     }
 }
 
@@ -367,6 +450,33 @@ struct SumLayers<'a> {
 }
 
 impl SumLayers<'_> {
+    /// An adaptive part's counts and sums (bdpt's with its t = 1 splats); counts past the
+    /// part's samples are refused.
+    fn adaptive(&self, info: &PartInfo) -> Result<AdaptiveSums> {
+        let counts = self.channel("counts", "N")?.to_vec();
+        if let Some(n) = counts.iter().find(|&&n| n as u64 > info.sample_count()) {
+            return Err(bad(
+                self.path,
+                format!(
+                    "a pixel's count {n} is more than the part's {} samples",
+                    info.sample_count()
+                ),
+            ));
+        }
+        let light = match info.settings.integrator {
+            Integrator::Bdpt => Some(LightSums {
+                all: self.sums("light_sums", RGB)?,
+                odd: self.sums("light_odd_sums", RGB)?,
+            }),
+            _ => None,
+        };
+        Ok(AdaptiveSums {
+            counts,
+            odd: self.sums("odd_sums", RGB)?,
+            light,
+        })
+    }
+
     /// The sums of `layer`, channel c from the word pairs of `names[c]`.
     fn sums<const N: usize>(&self, layer: &str, names: [&str; N]) -> Result<Sums<N>> {
         let channels = names
@@ -540,6 +650,7 @@ pub fn merge(parts: Vec<(PathBuf, Part)>) -> Result<Merged> {
             info,
             sums: total.sums,
             aovs: total.aovs,
+            adaptive: total.adaptive,
         },
         warnings,
     })
@@ -631,6 +742,7 @@ fn backends_and_builds(parts: &[(PathBuf, Part)]) -> (Vec<String>, Vec<String>) 
 struct Totals {
     sums: FilmSums,
     aovs: Option<AovSums>,
+    adaptive: Option<AdaptiveSums>,
     wall_seconds: f64,
     invalid_samples: u64,
     /// Film adds past the fixed-point range: in the parts, and in adding their sums.
@@ -643,11 +755,17 @@ impl Totals {
         let first = &parts[0].1;
         let mut sums = FilmSums::new(first.sums.width, first.sums.height);
         let mut aovs = first.aovs.as_ref().map(|a| AovSums::new(a.width, a.height));
+        let bdpt = first.info.settings.integrator == Integrator::Bdpt;
+        let (w, h) = (first.sums.width, first.sums.height);
+        let mut adaptive = (first.adaptive.as_ref()).map(|_| AdaptiveSums::new(w, h, bdpt));
         let (mut wall, mut invalid, mut saturated) = (0.0, 0, 0);
         for (_, p) in parts {
             saturated += sums.add(&p.sums);
             if let (Some(all), Some(mine)) = (&mut aovs, &p.aovs) {
                 all.add(mine);
+            }
+            if let (Some(all), Some(mine)) = (&mut adaptive, &p.adaptive) {
+                saturated += all.add(mine);
             }
             wall += p.info.wall_seconds;
             invalid += p.info.invalid_samples;
@@ -656,6 +774,7 @@ impl Totals {
         Totals {
             sums,
             aovs,
+            adaptive,
             wall_seconds: wall,
             invalid_samples: invalid,
             saturated,

@@ -94,6 +94,23 @@ impl<const N: usize> Sums<N> {
         wrapped
     }
 
+    /// The mean of each signed sum over its pixel's count in `counts`, as f32 (an adaptive
+    /// render's AOVs; 0 where a pixel has no sample).
+    pub fn signed_means_per_pixel(&self, counts: &[u32]) -> Vec<[f32; N]> {
+        self.sums
+            .iter()
+            .zip(counts)
+            .map(|(s, &n)| {
+                let scale = if n == 0 {
+                    0.0
+                } else {
+                    1.0 / (FIXED_ONE * n as f64)
+                };
+                s.map(|v| (v as i64 as f64 * scale) as f32)
+            })
+            .collect()
+    }
+
     /// The mean of each signed sum over `samples`, as f32 (the AOVs).
     pub fn signed_means(&self, samples: u64) -> Vec<[f32; N]> {
         let scale = 1.0 / (FIXED_ONE * samples.max(1) as f64);

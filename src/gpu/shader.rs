@@ -60,6 +60,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/environment.wgsl"),
     shader_file!("shared/warp.wgsl"),
     shader_file!("shared/film.wgsl"),
+    shader_file!("shared/tile.wgsl"),
     shader_file!("shared/splat.wgsl"),
     shader_file!("shared/path.wgsl"),
     shader_file!("shared/light_path.wgsl"),

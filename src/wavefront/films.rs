@@ -114,13 +114,47 @@ impl Films {
     /// The films of an image of `pixels` pixels, at most `buffer_pixels` to a buffer (each
     /// film also at most what `max_buffer_bytes` hold); `aovs`: the AOV film is the image's.
     pub fn new(pixels: u32, max_buffer_bytes: u64, buffer_pixels: Option<u32>, aovs: bool) -> Self {
+        Films::split(pixels, pixels, max_buffer_bytes, buffer_pixels, aovs)
+    }
+
+    /// `new` with a film of `regions` films of the image one after another (adaptive
+    /// sampling's, `film::adaptive::regions`); an error where they pass 2^32 pixels.
+    pub fn with_regions(
+        pixels: u32,
+        regions: u32,
+        max_buffer_bytes: u64,
+        buffer_pixels: Option<u32>,
+        aovs: bool,
+    ) -> crate::Result<Self> {
+        let film = pixels.checked_mul(regions).ok_or_else(|| {
+            crate::Error::Settings(format!(
+                "adaptive sampling keeps {regions} films of the image's {pixels} pixels, more \
+                 than the wavefront indexes (2^32 pixels): render a smaller image"
+            ))
+        })?;
+        Ok(Films::split(
+            film,
+            pixels,
+            max_buffer_bytes,
+            buffer_pixels,
+            aovs,
+        ))
+    }
+
+    fn split(
+        film_pixels: u32,
+        pixels: u32,
+        max_buffer_bytes: u64,
+        buffer_pixels: Option<u32>,
+        aovs: bool,
+    ) -> Self {
         let cap = |pixel_bytes: u64| {
             let device = max_buffer_bytes / pixel_bytes;
             buffer_pixels.map_or(device, |p| (p as u64).min(device))
         };
         let aov_pixels = if aovs { pixels } else { 0 };
         Films {
-            film: Split::new(pixels, cap(FILM_PIXEL_BYTES), FILM_PIXEL_BYTES),
+            film: Split::new(film_pixels, cap(FILM_PIXEL_BYTES), FILM_PIXEL_BYTES),
             aov: Split::new(aov_pixels, cap(AOV_PIXEL_BYTES), AOV_PIXEL_BYTES),
         }
     }

@@ -75,6 +75,10 @@ gpu_struct! {
         pub bdpt: [u32; 4],
         /// x: the sampler (`SamplerKind::code`); y: log2 of its budget (`Sampler`); zw: unused.
         pub sampler: [u32; 4],
+        /// Adaptive sampling (shared/tile.wgsl): x: film pixels from the even samples' film
+        /// to the odd ones'; y: to bdpt's t = 1 splats (0 and 0 unless adaptive); z: 1 where a
+        /// tile's pixels are listed in `pixel_list`; w: unused.
+        pub adaptive: [u32; 4],
     }
 }
 
@@ -593,6 +597,7 @@ impl SceneData {
             lights: [em.punctual.len() as u32, 0, 0, 0],
             bdpt: [strategy_copy_words(max_depth), 0, 0, 0],
             sampler: [0; 4],
+            adaptive: [0; 4],
         };
         let textures = TextureTables::of(scene);
         let materials = scene

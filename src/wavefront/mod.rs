@@ -35,6 +35,7 @@ pub use prelude::{prelude, SceneFeatures, MAX_BOUNCES};
 pub use stats::{GpuStats, Stage, StageStats};
 
 use crate::bvh::Bvh;
+use crate::film::adaptive::AdaptiveSums;
 use crate::gpu::timing::Timestamps;
 use crate::gpu::Gpu;
 use crate::render::{RenderJob, Rendered};
@@ -132,6 +133,7 @@ impl<'g> Wavefront<'g> {
         let mut data = SceneData::new(scene, bvh, plan.max_depth, settings.seed);
         data.params.paths_in_flight = plan.capacity;
         data.set_sampler(&settings.sampler(width, height));
+        data.params.adaptive = plan.adaptive_params();
         let upload = Instant::now();
         let (res, wide_depth) = Resources::for_scene(gpu, &plan, scene, bvh, &data)?;
         let upload_seconds = upload.elapsed().as_secs_f64();
@@ -172,6 +174,32 @@ impl<'g> Wavefront<'g> {
         samples: std::ops::Range<u32>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Rendered> {
+        self.render_pixels(samples, None, progress)
+    }
+
+    /// `render` of the pixels `pixels` alone (ascending; None: all), the step of an adaptive
+    /// render (a wavefront made for one: `RenderJob::adaptive`).
+    pub fn render_pixels(
+        &mut self,
+        samples: std::ops::Range<u32>,
+        pixels: Option<&[u32]>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Rendered> {
+        let all: Vec<u32>;
+        let pixels = match pixels {
+            Some(p) => p,
+            None if self.plan.adaptive => {
+                all = (0..self.plan.pixels).collect();
+                &all
+            }
+            None => &[],
+        };
+        let listed = self.plan.adaptive.then_some(pixels);
+        if !self.plan.adaptive && !pixels.is_empty() {
+            return Err(Error::Settings(
+                "a wavefront renders listed pixels only where it was made adaptive".into(),
+            ));
+        }
         let start = Instant::now();
         let recorder = Recorder {
             gpu: self.gpu,
@@ -190,6 +218,7 @@ impl<'g> Wavefront<'g> {
             &recorder,
             &self.res,
             samples,
+            listed,
             &mut self.stats,
             &mut self.totals,
             progress,
@@ -203,12 +232,25 @@ impl<'g> Wavefront<'g> {
         }
         let step = self.totals.since(&before);
         let rays = self.stats.count_rays(&self.plan, &step.counters);
+        let (w, h) = (self.width, self.height);
+        let (sums, adaptive) = match listed {
+            Some(list) => {
+                let (sums, a) = AdaptiveSums::from_regions(&sums, w, h, list, spp);
+                (sums, Some(a))
+            }
+            None => (sums, None),
+        };
+        let rendered_pixels = listed.map_or(self.plan.pixels as u64, |l| l.len() as u64);
         Ok(Rendered {
-            film: sums.to_film(spp as u64),
+            film: match &adaptive {
+                Some(a) => a.image(&sums),
+                None => sums.to_film(spp as u64),
+            },
             sums,
+            adaptive,
             rays,
             seconds: start.elapsed().as_secs_f64(),
-            samples: spp as u64 * self.plan.pixels as u64,
+            samples: spp as u64 * rendered_pixels,
             invalid_samples: step.counters[INVALID_COUNTER as usize],
             saturated: step.counters[prelude::SATURATED_COUNTER as usize],
             strategies: crate::render::strategy_counts(&step.strategies, self.plan.max_depth),

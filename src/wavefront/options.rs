@@ -167,6 +167,10 @@ pub struct Plan {
     pub claim_groups: Option<u32>,
     /// Pixels of the image.
     pub pixels: u32,
+    /// Adaptive sampling: the tiles' pixels come from a list (`pixel_list`).
+    pub adaptive: bool,
+    /// Films of the image the film holds: `film::adaptive::regions` where adaptive, else 1.
+    pub regions: u32,
     /// How the film and the AOV film are split over storage buffers (lavapipe's 128 MiB hold
     /// 5.6 M film pixels each).
     pub films: Films,
@@ -192,9 +196,15 @@ fn ray_query(gpu: &Gpu, traversal: Traversal) -> Result<bool> {
 /// The films of an image of `pixels` pixels on `gpu`, each split over as many storage buffers
 /// of at most maxStorageBufferRange (or `options.film_buffer_pixels` pixels) as it needs; an
 /// error where they and the other bindings need more storage buffers than the device binds.
-fn films(gpu: &Gpu, options: &GpuOptions, pixels: u32) -> Result<Films> {
+fn films(gpu: &Gpu, options: &GpuOptions, pixels: u32, regions: u32) -> Result<Films> {
     let range = gpu.limits.max_storage_buffer_range as u64;
-    let films = Films::new(pixels, range, options.film_buffer_pixels, options.aovs);
+    let films = Films::with_regions(
+        pixels,
+        regions,
+        range,
+        options.film_buffer_pixels,
+        options.aovs,
+    )?;
     let limit = crate::gpu::pipeline::storage_buffer_limit(gpu);
     let others = super::resources::storage_buffers_besides_films();
     if !films.named() || others + films.buffers() > limit {
@@ -253,7 +263,10 @@ impl Plan {
             ));
         }
         let light = settings.integrator == Integrator::Light;
-        let films = films(gpu, options, pixels)?;
+        let regions = settings
+            .adaptive
+            .map_or(1, |_| crate::film::adaptive::regions(bdpt));
+        let films = films(gpu, options, pixels, regions)?;
         Ok(Plan {
             integrator: settings.integrator,
             schedule: options.schedule,
@@ -265,6 +278,8 @@ impl Plan {
             bounces: if light { max_depth - 1 } else { max_depth },
             claim_groups: claim_groups(gpu, options.queues)?,
             pixels,
+            adaptive: settings.adaptive.is_some(),
+            regions,
             films,
             ray_query: ray_query(gpu, options.traversal)?,
         })
@@ -288,6 +303,16 @@ impl Plan {
     /// Whether the render is bdpt.
     pub fn bdpt(&self) -> bool {
         self.integrator == Integrator::Bdpt
+    }
+
+    /// `Params::adaptive` (shared/tile.wgsl): the strides between the film's regions, and
+    /// whether tiles list their pixels.
+    pub fn adaptive_params(&self) -> [u32; 4] {
+        if !self.adaptive {
+            return [0; 4];
+        }
+        let light = if self.regions > 2 { 2 * self.pixels } else { 0 };
+        [self.pixels, light, 1, 0]
     }
 
     /// Light tracing and bdpt splat every contribution; path tracing owns a film entry per pixel.

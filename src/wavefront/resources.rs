@@ -285,6 +285,15 @@ const LIST: &[Entry] = &[
     // The number of stages of the running batch that have finished (written between
     // dispatches), for the report of a device fault.
     host_buffer("stage_marker", "stage marker", U32, |_| 16),
+    // Adaptive sampling: the (pixel, sample) pairs of a batch's tiles (shared/tile.wgsl),
+    // written by the host before the batch.
+    host_buffer("pixel_list", "adaptive sampling's pixels", U32, |p| {
+        if p.adaptive {
+            super::run::listed_pairs(p) * 8
+        } else {
+            16
+        }
+    }),
     // Rows of 16 bytes: BDPT_VERTEX_ROWS per vertex (bdpt.wgsl's load_bdpt_vertex). A table,
     // not a buffer: bdpt_connect reads four vertices per strategy, and a table's row is one
     // fetch where a buffer's vec4 is four masked gathers on lavapipe.

@@ -88,26 +88,69 @@ pub fn timestamps_per_pass(plan: &Plan) -> u32 {
 }
 
 /// Renders the passes of samples `samples` (one pass each) of every tile into cleared films,
-/// adding their counts to `totals`; `progress` hears finished samples.
+/// adding their counts to `totals`; `progress` hears finished samples. An adaptive render's
+/// tiles are of (pixel, sample) pairs of the pixels `pixels` (`listed`).
+#[allow(clippy::too_many_arguments)]
 pub fn batches(
     gpu: &Gpu,
     recorder: &Recorder,
     res: &Resources,
     samples: std::ops::Range<u32>,
+    pixels: Option<&[u32]>,
     stats: &mut GpuStats,
     totals: &mut Totals,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<()> {
-    let plan = recorder.plan;
-    let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
-    let (counter_totals, strategy_counts) =
-        (res.buffer("counter_totals"), res.buffer("strategy_counts"));
     let cb = gpu.allocate_command_buffer()?;
-    let result = (|| -> Result<()> {
+    let mut runner = Batches {
+        gpu,
+        recorder,
+        res,
+        cb,
+        stats,
+        totals,
+        progress,
+    };
+    let result = runner.clear().and_then(|_| match pixels {
+        None => runner.passes(samples),
+        Some(list) => runner.listed(samples, list),
+    });
+    gpu.free_command_buffer(cb);
+    result
+}
+
+/// (pixel, sample) pairs a batch of an adaptive render may hold: `pixel_list`'s size.
+pub fn listed_pairs(plan: &Plan) -> u64 {
+    // Tiles of a batch, within the timestamps and within 32 MiB of pairs.
+    let by_timestamps = ((MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan)) as u64;
+    let by_bytes = (32 << 20) / (8 * plan.capacity as u64);
+    plan.capacity as u64 * by_timestamps.min(by_bytes).clamp(1, 64)
+}
+
+/// The batches of one render: each recorded, submitted and waited for, its counts added.
+struct Batches<'a, 'r> {
+    gpu: &'a Gpu,
+    recorder: &'a Recorder<'r>,
+    res: &'a Resources,
+    cb: ash::vk::CommandBuffer,
+    stats: &'a mut GpuStats,
+    totals: &'a mut Totals,
+    progress: &'a (dyn Fn(u64) + Sync),
+}
+
+impl Batches<'_, '_> {
+    fn clear(&self) -> Result<()> {
+        let res = self.res;
         let films: Vec<&crate::gpu::Buffer> = (res.films.iter().chain(&res.aov_films))
-            .chain([counter_totals, strategy_counts])
+            .chain([res.buffer("counter_totals"), res.buffer("strategy_counts")])
             .collect();
-        recorder.clear(cb, &films)?;
+        self.recorder.clear(self.cb, &films)
+    }
+
+    /// Every tile of the image, one pass per sample of `samples`, several passes a batch.
+    fn passes(&mut self, samples: std::ops::Range<u32>) -> Result<()> {
+        let plan = self.recorder.plan;
+        let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
         let mut first_pixel = 0;
         while first_pixel < plan.pixels {
             let tile = Tile {
@@ -119,42 +162,16 @@ pub fn batches(
             let mut per_pass: Option<f64> = None;
             while sample < samples.end {
                 let batch = passes.min(samples.end - sample).min(max_passes_per_batch);
-                let stages = recorder.record(cb, tile, sample..sample + batch)?;
-                let t = Instant::now();
-                // A bound well past the expected time: the first batch also compiles (lavapipe
-                // builds each pipeline at its first dispatch).
+                let list: Vec<(Tile, u32)> = (sample..sample + batch).map(|k| (tile, k)).collect();
                 let expected = per_pass.map_or(0.0, |p| p * batch as f64);
-                let timeout = fence_timeout().unwrap_or_else(|| {
-                    Duration::from_secs_f64((FAULT_FACTOR * expected).max(MIN_FENCE_SECONDS))
-                });
-                if let Err(e) = gpu.submit_and_wait_within(cb, "wavefront batch", timeout) {
-                    let done = res.buffer("stage_marker").read::<u32>(1)[0] as usize;
-                    let running = stages.get(done).map_or("the batch's end", |s| s.name());
-                    return Err(fault_report(
-                        e,
-                        format!(
-                            "batch {} (samples {}..{} of pixels {}..{}), in {running} (stage {} of {}); expected {:.2} s",
-                            stats.batches + 1,
-                            sample,
-                            sample + batch,
-                            tile.first_pixel,
-                            tile.first_pixel + tile.count,
-                            done + 1,
-                            stages.len(),
-                            expected
-                        ),
-                    ));
-                }
-                let wall = t.elapsed().as_secs_f64();
-                stats.batch_wall_seconds += wall;
-                stats.batches += 1;
-                let ns = recorder.timestamps.read_ns(gpu, stages.len() as u32 + 1)?;
-                totals.stage_times.add(&stages, &ns);
-                add_and_reset(&mut totals.counters, counter_totals);
-                if plan.bdpt() {
-                    add_strategy_counts(&mut totals.strategies, strategy_counts, plan.max_depth);
-                }
-                progress(batch as u64 * tile.count as u64);
+                let what = format!(
+                    "samples {}..{} of pixels {}..{}",
+                    sample,
+                    sample + batch,
+                    tile.first_pixel,
+                    tile.first_pixel + tile.count
+                );
+                let wall = self.run(&list, expected, &what)?;
                 sample += batch;
                 // Size the next batch from this one's time per pass.
                 let p = wall / batch as f64;
@@ -164,9 +181,90 @@ pub fn batches(
             first_pixel += tile.count;
         }
         Ok(())
-    })();
-    gpu.free_command_buffer(cb);
-    result
+    }
+
+    /// The (pixel, sample) pairs of `samples` of the pixels `list`, sample by sample, in tiles
+    /// of `capacity` pairs (one pass each), several tiles a batch: their pairs go to
+    /// `pixel_list` before the batch.
+    fn listed(&mut self, samples: std::ops::Range<u32>, list: &[u32]) -> Result<()> {
+        let plan = self.recorder.plan;
+        let n = list.len() as u64;
+        let pairs = n * (samples.end - samples.start) as u64;
+        let cap = plan.capacity as u64;
+        let most_tiles = listed_pairs(plan) / cap;
+        let (mut first, mut tiles, mut per_tile) = (0u64, 1u64, None::<f64>);
+        while first < pairs {
+            let end = (first + tiles * cap).min(pairs);
+            let words: Vec<u32> = (first..end)
+                .flat_map(|i| [list[(i % n) as usize], samples.start + (i / n) as u32])
+                .collect();
+            self.res.buffer("pixel_list").write(&words);
+            let passes: Vec<(Tile, u32)> = (0..(end - first).div_ceil(cap))
+                .map(|t| {
+                    let at = t * cap;
+                    let count = cap.min(end - first - at) as u32;
+                    (
+                        Tile {
+                            first_pixel: at as u32,
+                            count,
+                        },
+                        samples.start,
+                    )
+                })
+                .collect();
+            let expected = per_tile.map_or(0.0, |p| p * passes.len() as f64);
+            let what = format!("(pixel, sample) pairs {first}..{end} of samples {samples:?}");
+            let wall = self.run(&passes, expected, &what)?;
+            let p = wall / passes.len() as f64;
+            per_tile = Some(p);
+            tiles = ((BATCH_TARGET_SECONDS / p.max(1e-6)) as u64).clamp(1, most_tiles);
+            first = end;
+        }
+        Ok(())
+    }
+
+    /// Records `passes` (each a tile at a sample) into one batch, submits it and waits for it
+    /// within a bound well past `expected` seconds (`what` says where, should it fault), then
+    /// adds its counts; returns its wall-clock seconds.
+    fn run(&mut self, passes: &[(Tile, u32)], expected: f64, what: &str) -> Result<f64> {
+        let (gpu, res, plan) = (self.gpu, self.res, self.recorder.plan);
+        let stages = self.recorder.record(self.cb, passes)?;
+        let t = Instant::now();
+        // A bound well past the expected time: the first batch also compiles (lavapipe
+        // builds each pipeline at its first dispatch).
+        let timeout = fence_timeout().unwrap_or_else(|| {
+            Duration::from_secs_f64((FAULT_FACTOR * expected).max(MIN_FENCE_SECONDS))
+        });
+        if let Err(e) = gpu.submit_and_wait_within(self.cb, "wavefront batch", timeout) {
+            let done = res.buffer("stage_marker").read::<u32>(1)[0] as usize;
+            let running = stages.get(done).map_or("the batch's end", |s| s.name());
+            return Err(fault_report(
+                e,
+                format!(
+                    "batch {} ({what}), in {running} (stage {} of {}); expected {:.2} s",
+                    self.stats.batches + 1,
+                    done + 1,
+                    stages.len(),
+                    expected
+                ),
+            ));
+        }
+        let wall = t.elapsed().as_secs_f64();
+        self.stats.batch_wall_seconds += wall;
+        self.stats.batches += 1;
+        let ns = self
+            .recorder
+            .timestamps
+            .read_ns(gpu, stages.len() as u32 + 1)?;
+        self.totals.stage_times.add(&stages, &ns);
+        add_and_reset(&mut self.totals.counters, res.buffer("counter_totals"));
+        if plan.bdpt() {
+            let counts = res.buffer("strategy_counts");
+            add_strategy_counts(&mut self.totals.strategies, counts, plan.max_depth);
+        }
+        (self.progress)(passes.iter().map(|(tile, _)| tile.count as u64).sum());
+        Ok(wall)
+    }
 }
 
 /// Adds both copies of bdpt's strategy counts (layout::strategy_copy_words) to `totals` and
@@ -189,9 +287,10 @@ fn add_and_reset(totals: &mut [u64], buffer: &crate::gpu::Buffer) {
     buffer.write(&vec![0u32; n]);
 }
 
-/// The film's per-pixel sums (32.32 fixed point word pairs); `--splat float` films hold f32
-/// sums, converted here (those do not split exactly). Read back a buffer at a time, so that
-/// the host holds one buffer's words besides the sums.
+/// The film's per-pixel sums (32.32 fixed point word pairs), each of its `plan.regions`
+/// regions a film of the image's `width` × `height` one after another; `--splat float` films
+/// hold f32 sums, converted here (those do not split exactly). Read back a buffer at a time,
+/// so that the host holds one buffer's words besides the sums.
 pub fn read_sums(
     gpu: &Gpu,
     plan: &Plan,
@@ -199,7 +298,7 @@ pub fn read_sums(
     width: u32,
     height: u32,
 ) -> Result<FilmSums> {
-    let mut out = FilmSums::new(width, height);
+    let mut out = FilmSums::new(width, height * plan.regions);
     let split = &plan.films.film;
     for (b, buffer) in res.films.iter().enumerate() {
         let range = split.range(b);

@@ -236,13 +236,9 @@ impl Recorder<'_> {
         t.mark(Stage::Accumulate);
     }
 
-    /// Records the passes of `samples` for the tile; returns the stage of each timed interval.
-    pub fn record(
-        &self,
-        cb: vk::CommandBuffer,
-        tile: Tile,
-        samples: std::ops::Range<u32>,
-    ) -> Result<Vec<Stage>> {
+    /// Records `passes`, each a tile at a sample (an adaptive render's tiles carry their
+    /// samples in `pixel_list`); returns the stage of each timed interval.
+    pub fn record(&self, cb: vk::CommandBuffer, passes: &[(Tile, u32)]) -> Result<Vec<Stage>> {
         self.begin(cb)?;
         self.timestamps.reset(cb);
         self.timestamps.write(cb, 0);
@@ -261,7 +257,7 @@ impl Recorder<'_> {
             device: &self.gpu.device,
             marker: self.marker.raw,
         };
-        for sample in samples {
+        for &(tile, sample) in passes {
             if let Some(aov) = &self.k.aov {
                 let push = [sample, 0, tile.first_pixel, tile.count];
                 self.dispatch_items(&mut t, aov, push, tile.count, Stage::Aov);
