@@ -28,10 +28,9 @@ fn main() {
         seed: 0,
         integrators: vec![Integrator::Path, Integrator::Light, Integrator::Bdpt],
         backends: vec![Backend::Cpu, Backend::Vulkan],
-        samplers: ["independent", "sobol", "zsobol"]
+        samplers: ["independent", "sobol", "zsobol", "adaptive"]
             .map(String::from)
             .to_vec(),
-        adaptive: None,
         budget,
         peer: true,
         peer_samplers: peer::SAMPLERS.iter().map(|s| s.to_string()).collect(),

@@ -35,11 +35,12 @@ pub struct EfficiencyArgs {
     /// (--efficiency) Our backends, comma-separated (cpu, vulkan).
     #[arg(long, value_enum, value_delimiter = ',', default_value = "cpu,vulkan")]
     backends: Vec<Backend>,
-    /// (--efficiency) Our samplers, comma-separated; one this build lacks is skipped.
+    /// (--efficiency) Our samplers, comma-separated, and `adaptive` (adaptive sampling over
+    /// sobol's numbers, a render per threshold); one this build lacks is skipped.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "independent,sobol,zsobol"
+        default_value = "independent,sobol,zsobol,adaptive"
     )]
     samplers: Vec<String>,
     /// (--efficiency) The longest timed render of a curve, in seconds: the next checkpoint
@@ -137,6 +138,12 @@ fn bench_scenes(
 /// PLOTS/efficiency.json).
 pub fn run(a: &EfficiencyArgs, o: &RenderOptions, json: Option<&Path>) -> Result<()> {
     check(a)?;
+    if o.adaptive.is_some() {
+        bail!(
+            "--efficiency sweeps adaptive sampling's thresholds itself: name `adaptive` in \
+             --samplers (it is there by default)"
+        );
+    }
     let root = std::env::current_dir().context("the current folder")?;
     let options = Options {
         scenes: bench_scenes(a, o, &root)?,
@@ -148,7 +155,6 @@ pub fn run(a: &EfficiencyArgs, o: &RenderOptions, json: Option<&Path>) -> Result
         integrators: a.integrators.clone(),
         backends: a.backends.clone(),
         samplers: a.samplers.clone(),
-        adaptive: o.adaptive,
         budget: a.budget,
         peer: !a.no_peer,
         peer_samplers: a.peer_samplers.clone(),

@@ -14,25 +14,20 @@ pub struct Configuration {
     pub integrator: Integrator,
     /// `Cpu` or `Vulkan`.
     pub backend: Backend,
-    /// The sampler's name ("independent", "sobol", "zsobol"; `apply_sampler` says which exist).
+    /// The sampler's name ("independent", "sobol", "zsobol"; `apply_sampler` says which exist),
+    /// or `ADAPTIVE`.
     pub sampler: String,
-    /// Adaptive sampling's threshold, where asked for.
-    pub adaptive: Option<f32>,
 }
 
 impl Configuration {
-    /// "bdpt vulkan independent" (with ", adaptive T" where set).
+    /// "bdpt vulkan independent".
     pub fn label(&self) -> String {
-        let mut s = format!(
+        format!(
             "{} {} {}",
             integrator_name(self.integrator),
             backend_name(self.backend),
             self.sampler
-        );
-        if let Some(t) = self.adaptive {
-            s += &format!(" adaptive {t}");
-        }
-        s
+        )
     }
 }
 
@@ -60,18 +55,33 @@ pub fn backend_name(b: Backend) -> &'static str {
 /// doubling out anew.
 pub const CURVE_SAMPLER_BUDGET: u32 = 1 << 16;
 
-// The sampler and adaptive sampling of a configuration reach the render settings here, and
-// only here. Adaptive sampling is not built yet (issue 36).
-/// `settings` with `sampler` and `adaptive`, or why this build cannot render them.
+/// The configuration that samples adaptively: sobol's numbers, a curve over thresholds
+/// (`ADAPTIVE_THRESHOLDS`), each a render of its own.
+pub const ADAPTIVE: &str = "adaptive";
+/// Adaptive curves' thresholds, from coarse to fine (each 1/√2 of the last: the time of a
+/// render grows about as 1 / threshold).
+pub const ADAPTIVE_THRESHOLDS: [f32; 13] = [
+    0.4, 0.28, 0.2, 0.14, 0.1, 0.07, 0.05, 0.035, 0.025, 0.018, 0.0125, 0.009, 0.006,
+];
+/// The samples every pixel of an adaptive curve's render takes before the first decision.
+pub const ADAPTIVE_MIN_SPP: u32 = 8;
+/// The most samples a pixel of an adaptive curve's render takes.
+pub const ADAPTIVE_MAX_SPP: u32 = 4096;
+
+// A configuration's sampler and adaptive sampling reach the render settings here, and only
+// here.
+/// `settings` with `sampler` (or `ADAPTIVE`, at its coarsest threshold), or why this build
+/// cannot render it.
 pub fn apply_sampler(
     settings: RenderSettings,
     sampler: &str,
-    adaptive: Option<f32>,
 ) -> std::result::Result<RenderSettings, String> {
-    if let Some(t) = adaptive {
-        return Err(format!(
-            "adaptive sampling (threshold {t}) is not available in this build"
-        ));
+    if sampler == ADAPTIVE {
+        return Ok(settings
+            .sampler(SamplerKind::Sobol)
+            .spp(ADAPTIVE_MAX_SPP)
+            .adaptive(ADAPTIVE_THRESHOLDS[0])
+            .adaptive_min_spp(ADAPTIVE_MIN_SPP));
     }
     match SamplerKind::ALL.iter().find(|k| k.name() == sampler) {
         Some(&kind) => Ok(settings.sampler(kind).sampler_budget(CURVE_SAMPLER_BUDGET)),
@@ -86,15 +96,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_sampler_applies_and_adaptive_sampling_is_refused() {
+    fn every_sampler_and_adaptive_sampling_apply() {
         let s = RenderSettings::new(8, 8);
         for kind in SamplerKind::ALL {
-            let applied = apply_sampler(s.clone(), kind.name(), None).unwrap();
+            let applied = apply_sampler(s.clone(), kind.name()).unwrap();
             assert_eq!(applied.sampler, kind);
+            assert_eq!(applied.adaptive, None);
         }
-        let e = apply_sampler(s.clone(), "halton", None).unwrap_err();
+        let e = apply_sampler(s.clone(), "halton").unwrap_err();
         assert!(e.contains("not available in this build"), "{e}");
-        let e = apply_sampler(s, "independent", Some(0.01)).unwrap_err();
-        assert!(e.contains("not available in this build"), "{e}");
+        let a = apply_sampler(s, ADAPTIVE).unwrap();
+        assert_eq!(a.adaptive, Some(ADAPTIVE_THRESHOLDS[0]));
+        assert_eq!(a.samples, 0..ADAPTIVE_MAX_SPP);
     }
 }

@@ -3,7 +3,9 @@
 //! sums, so the samples are those of one render), alternated with the peer's runs on the same
 //! cores.
 
-use super::config::{apply_sampler, backend_name, integrator_name, Configuration};
+use super::config::{
+    apply_sampler, backend_name, integrator_name, Configuration, ADAPTIVE, ADAPTIVE_THRESHOLDS,
+};
 use super::curve::{rel_mse, Point, THRESHOLDS};
 use super::peer::{self, PeerPlan};
 use super::reference::{self, Reference};
@@ -38,10 +40,9 @@ pub struct Options {
     pub integrators: Vec<Integrator>,
     /// Our backends (`Cpu`, `Vulkan`).
     pub backends: Vec<Backend>,
-    /// Our samplers (`config::apply_sampler` says which this build has).
+    /// Our samplers (`config::apply_sampler` says which this build has), and
+    /// `config::ADAPTIVE` for adaptive sampling's curve.
     pub samplers: Vec<String>,
-    /// Adaptive sampling's threshold, where asked for.
-    pub adaptive: Option<f32>,
     /// The longest timed render of a curve: the next checkpoint is not rendered where it is
     /// predicted to end later.
     pub budget: f64,
@@ -183,11 +184,13 @@ fn our_curves(
             integrator,
             backend,
             sampler: sampler.clone(),
-            adaptive: o.adaptive,
         };
-        let curve = match (&warm, apply_sampler(base.clone(), sampler, o.adaptive)) {
+        let curve = match (&warm, apply_sampler(base.clone(), sampler)) {
             (Err(e), _) => Err(format!("the warm-up render failed: {e}")),
             (_, Err(e)) => Err(e),
+            (Ok(_), Ok(settings)) if sampler == ADAPTIVE => {
+                adaptive(renderer, &settings, reference, o.budget).map_err(|e| e.to_string())
+            }
             (Ok(_), Ok(settings)) => {
                 progressive(renderer, &settings, reference, o.budget).map_err(|e| e.to_string())
             }
@@ -262,6 +265,35 @@ pub fn progressive(
         });
         spp *= 2;
     }
+}
+
+/// Adaptive renders of `settings` at each of `ADAPTIVE_THRESHOLDS`, from coarse to fine, each
+/// a render of its own (a stopped pixel never starts again, so a finer threshold cannot resume
+/// a coarser one); a point's spp is the mean over the pixels. Stops before a render predicted
+/// to end past `budget` seconds, or once the error is half the smallest threshold.
+pub fn adaptive(
+    renderer: &mut Renderer,
+    settings: &RenderSettings,
+    reference: &Reference,
+    budget: f64,
+) -> Result<Vec<Point>> {
+    let mut points = Vec::new();
+    for t in ADAPTIVE_THRESHOLDS {
+        let r = renderer.render(&settings.clone().adaptive(t))?;
+        let e = rel_mse(&r.film, &reference.film)?;
+        let counts = r.adaptive.as_ref().map_or(&[][..], |a| &a.counts[..]);
+        let total: u64 = counts.iter().map(|&n| n as u64).sum();
+        points.push(Point {
+            spp: (total as f64 / counts.len().max(1) as f64).round() as u32,
+            seconds: r.seconds,
+            rel_mse: e,
+        });
+        // The next threshold's render takes about √2 times as long.
+        if e < 0.5 * THRESHOLDS[THRESHOLDS.len() - 1] || 1.5 * r.seconds > budget {
+            break;
+        }
+    }
+    Ok(points)
 }
 
 /// The peer's curves of one integrator on scene `s`, or why it cannot render it.
