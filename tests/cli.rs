@@ -690,3 +690,62 @@ fn samples_renders_a_sample_range_and_says_so_in_the_stats() {
         );
     }
 }
+
+#[test]
+fn an_adaptive_render_reports_its_counts_and_writes_them_in_its_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let (exr, stats) = (dir.path().join("a.exr"), dir.path().join("a.json"));
+    let o = pathwave(&[
+        "render",
+        "scenes/cornell.gltf",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--backend",
+        "cpu",
+        "--spp",
+        "24",
+        "--adaptive",
+        "0.3",
+        "--adaptive-min-spp",
+        "4",
+        "--output",
+        exr.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("24 spp at most"),
+        "{err}"
+    );
+    let s: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    let a = &s["adaptive"];
+    assert_eq!(
+        (a["min_spp"].as_u64(), a["most_spp"].as_u64()),
+        (Some(4), Some(24))
+    );
+    let mean = a["mean_spp"].as_f64().unwrap();
+    assert!(mean > 4.0 && mean < 24.0, "{a}");
+    let part = pathwave::film::part::Part::load(&exr).unwrap();
+    let counts = &part.adaptive.as_ref().expect("the part's counts").counts;
+    let total: u64 = counts.iter().map(|&n| n as u64).sum();
+    assert!((total as f64 / counts.len() as f64 - mean).abs() < 1e-9);
+    assert_eq!(part.info.settings.adaptive.unwrap().min_spp, 4);
+    // Light tracing owns no pixels: refused, with no file left behind.
+    let light = dir.path().join("light.exr");
+    let o = pathwave(&[
+        "render",
+        "scenes/cornell.gltf",
+        "--integrator",
+        "light",
+        "--adaptive",
+        "0.1",
+        "--output",
+        light.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("light tracing"));
+    assert!(!light.exists());
+}

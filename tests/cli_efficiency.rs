@@ -65,7 +65,18 @@ fn efficiency_bench_prints_tables_and_writes_curves_and_plots() {
     assert_eq!(json["schema"], "pathwave-efficiency/1");
     assert!(json["scenes"][0]["reference"]["floor"].as_f64().unwrap() > 0.0);
     let curves = json["scenes"][0]["curves"].as_array().unwrap();
-    assert_eq!(curves.len(), 6, "{curves:?}");
+    // {path, light} × {independent, zsobol, halton, adaptive}, the skipped ones too.
+    assert_eq!(curves.len(), 8, "{curves:?}");
+    let adaptive = &curves[3];
+    assert_eq!(adaptive["sampler"], "adaptive");
+    assert!(
+        adaptive["points"].as_array().unwrap().len() >= 2,
+        "{adaptive}"
+    );
+    assert!(curves[7]["skipped"]
+        .as_str()
+        .unwrap()
+        .contains("light tracing"));
     let path = &curves[0];
     assert_eq!(path["sampler"], "independent");
     let points = path["points"].as_array().unwrap();
@@ -99,6 +110,7 @@ fn efficiency_bench_refuses_bad_settings() {
         (vec!["--reference-spp", "10"], "multiple of 16"),
         (vec!["--peer-samplers", "halton"], "halton"),
         (vec!["--scenes", "nowhere"], "nowhere"),
+        (vec!["--adaptive", "0.1"], "name `adaptive` in --samplers"),
     ] {
         let mut all = vec!["bench", "--efficiency"];
         all.extend(args.iter());
