@@ -183,20 +183,20 @@ impl Batches<'_, '_> {
         Ok(())
     }
 
-    /// The (pixel, sample) pairs of `samples` of the pixels `list`, sample by sample, in tiles
-    /// of `capacity` pairs (one pass each), several tiles a batch: their pairs go to
-    /// `pixel_list` before the batch.
+    /// The (pixel, sample) pairs of `samples` of the pixels `list`, pixel by pixel (a pixel's
+    /// samples side by side: their camera rays are coherent), in tiles of `capacity` pairs
+    /// (one pass each), several tiles a batch: their pairs go to `pixel_list` before the batch.
     fn listed(&mut self, samples: std::ops::Range<u32>, list: &[u32]) -> Result<()> {
         let plan = self.recorder.plan;
-        let n = list.len() as u64;
-        let pairs = n * (samples.end - samples.start) as u64;
+        let passes = (samples.end - samples.start) as u64;
+        let pairs = list.len() as u64 * passes;
         let cap = plan.capacity as u64;
         let most_tiles = listed_pairs(plan) / cap;
         let (mut first, mut tiles, mut per_tile) = (0u64, 1u64, None::<f64>);
         while first < pairs {
             let end = (first + tiles * cap).min(pairs);
             let words: Vec<u32> = (first..end)
-                .flat_map(|i| [list[(i % n) as usize], samples.start + (i / n) as u32])
+                .flat_map(|i| [list[(i / passes) as usize], samples.start + (i % passes) as u32])
                 .collect();
             self.res.buffer("pixel_list").write(&words);
             let passes: Vec<(Tile, u32)> = (0..(end - first).div_ceil(cap))
