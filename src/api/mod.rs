@@ -13,6 +13,7 @@
 //! # Ok::<(), pathwave::Error>(())
 //! ```
 
+mod kept;
 mod renderer;
 mod settings;
 

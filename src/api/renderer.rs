@@ -1,5 +1,6 @@
 //! `Renderer`: one scene on one backend, rendered as often as asked, whole or in steps.
 
+use super::kept::{self, Kept};
 use super::settings::RenderSettings;
 use super::{check_strict, render_warnings};
 use crate::bench::{self, BenchPlan, BenchReport};
@@ -11,7 +12,7 @@ use crate::film::Film;
 use crate::gpu::Gpu;
 use crate::progressive::{self, Ending, State};
 use crate::render::{self, Backend, RenderJob, Rendered, StrategyCount, StrategyFilms};
-use crate::scene::Scene;
+use crate::scene::{Camera, Scene};
 use crate::warning::Warning;
 use crate::wavefront::{GpuOptions, GpuStats, Wavefront};
 use crate::{Error, Result};
@@ -99,8 +100,12 @@ enum Device {
 }
 
 /// Renders one scene on one backend, as often as asked: it keeps the device, its pipeline
-/// cache and the scene's BVH between renders (each render builds its wavefront anew).
+/// cache and the scene's BVH between renders (each render builds its wavefront anew, unless
+/// `keep_wavefront` says to keep it).
 pub struct Renderer {
+    // Before `device`, so that it drops first: a kept wavefront borrows the device.
+    kept: Option<Kept>,
+    keep: bool,
     scene: Scene,
     bvh: Bvh,
     device: Device,
@@ -139,6 +144,8 @@ impl Renderer {
             _ => 0.0,
         };
         Ok(Renderer {
+            kept: None,
+            keep: false,
             scene,
             bvh,
             device,
@@ -174,6 +181,37 @@ impl Renderer {
     /// The scene as the renderer holds it (at the size of the last render).
     pub fn scene(&self) -> &Scene {
         &self.scene
+    }
+
+    /// Renders from `camera` from now on (at each render's resolution), instead of the
+    /// file's camera or the one that frames the scene.
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.scene.camera = camera;
+        self.scene.framed = None;
+    }
+
+    /// Changes the scene for the renders to come (its lights, say): `edit` works on a copy,
+    /// which replaces the scene only where it succeeds; the BVH is then built again and a kept
+    /// wavefront dropped.
+    pub fn edit_scene(&mut self, edit: impl FnOnce(&mut Scene) -> Result<()>) -> Result<()> {
+        let mut scene = self.scene.clone();
+        edit(&mut scene)?;
+        self.kept = None;
+        self.bvh = crate::bvh::build_for_scene(&scene);
+        self.scene = scene;
+        Ok(())
+    }
+
+    /// Whether `render_steps` (and so `render`) keeps its Vulkan wavefront for the next
+    /// render, with the device memory it holds (path state, films, the scene): a next render
+    /// with the same integrator, max depth, size, AOVs and GPU options then compiles nothing
+    /// and uploads only the camera and the seed (its `GpuStats` say 0 s of both). Off by
+    /// default; `false` frees a kept one.
+    pub fn keep_wavefront(&mut self, keep: bool) {
+        self.keep = keep;
+        if !keep {
+            self.kept = None;
+        }
     }
 
     /// Nodes in the scene's BVH.
@@ -249,8 +287,19 @@ impl Renderer {
                     aovs: settings.aovs,
                     ..settings.gpu
                 };
-                let on_gpu = Wavefront::new(gpu, scene, bvh, &job, &options);
-                on_gpu.and_then(|wf| steps_on_gpu(wf, &schedule, state, progress, checkpoint))
+                if self.keep {
+                    let on = kept::On {
+                        gpu,
+                        scene,
+                        bvh,
+                        job: &job,
+                        options: &options,
+                    };
+                    kept::steps(&mut self.kept, on, &schedule, state, progress, checkpoint)
+                } else {
+                    let on_gpu = Wavefront::new(gpu, scene, bvh, &job, &options);
+                    on_gpu.and_then(|wf| steps_on_gpu(wf, &schedule, state, progress, checkpoint))
+                }
             }
         };
         self.leak_device_if_faulted();
@@ -443,6 +492,7 @@ impl Renderer {
         if !matches!(&self.device, Device::Vulkan(gpu) if gpu.faulted()) {
             return;
         }
+        std::mem::forget(self.kept.take());
         if let Device::Vulkan(gpu) = std::mem::replace(&mut self.device, Device::Faulted) {
             std::mem::forget(gpu);
         }

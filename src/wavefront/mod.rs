@@ -38,6 +38,7 @@ use crate::bvh::Bvh;
 use crate::gpu::timing::Timestamps;
 use crate::gpu::Gpu;
 use crate::render::{RenderJob, Rendered};
+use crate::sampling::Sampler;
 use crate::scene::Scene;
 use crate::{Error, Result};
 use kernels::Kernels;
@@ -94,6 +95,8 @@ pub struct Wavefront<'g> {
     totals: run::Totals,
     width: u32,
     height: u32,
+    /// The parameters as uploaded (`set_view` rewrites the camera's and the sampler's words).
+    params: layout::GpuParams,
 }
 
 impl<'g> Wavefront<'g> {
@@ -162,6 +165,7 @@ impl<'g> Wavefront<'g> {
             totals,
             width,
             height,
+            params: data.params,
         })
     }
 
@@ -225,9 +229,54 @@ impl<'g> Wavefront<'g> {
 
     /// The figures of every range rendered.
     pub fn finish(mut self) -> Result<GpuStats> {
+        Ok(self.take_stats())
+    }
+
+    /// The figures of the ranges rendered since `new` or the last call, keeping the wavefront
+    /// for more renders: the compile and the upload count in the first figures only.
+    pub fn take_stats(&mut self) -> GpuStats {
         let totals = std::mem::replace(&mut self.totals, run::Totals::new(self.plan.max_depth));
         (self.stats.gpu_seconds, self.stats.stages) = totals.stage_times.finish();
         self.stats.count_rays(&self.plan, &totals.counters);
-        Ok(self.stats.clone())
+        let taken = self.stats.clone();
+        self.stats = GpuStats {
+            compile_seconds: 0.0,
+            kernels_on_second_device: 0,
+            upload_seconds: 0.0,
+            stages: Vec::new(),
+            rays_per_bounce: Vec::new(),
+            shadow_rays_per_bounce: Vec::new(),
+            gpu_seconds: 0.0,
+            batch_wall_seconds: 0.0,
+            batches: 0,
+            ..taken.clone()
+        };
+        taken
+    }
+
+    /// Renders from `camera` (at the wavefront's resolution) with `sampler`'s seed and layout
+    /// from now on, without uploading the scene or compiling again: only the parameters'
+    /// words for them are written.
+    pub fn set_view(&mut self, camera: &crate::scene::Camera, sampler: &Sampler) -> Result<()> {
+        if (camera.width, camera.height) != (self.width, self.height) {
+            return Err(Error::Settings(format!(
+                "the camera renders {}x{}, the wavefront {}x{}",
+                camera.width, camera.height, self.width, self.height
+            )));
+        }
+        // The words `SceneData::new` and `SceneData::set_sampler` fill.
+        let (c, p) = (camera, &mut self.params);
+        p.cam_position = [c.position.x, c.position.y, c.position.z, c.tan_half_fov_y];
+        p.cam_right = [c.right.x, c.right.y, c.right.z, c.tan_half_fov_x()];
+        p.cam_up = [c.up.x, c.up.y, c.up.z, 0.0];
+        p.cam_forward = [c.forward.x, c.forward.y, c.forward.z, 0.0];
+        p.seed = sampler.seed;
+        p.sampler = [sampler.kind.code(), sampler.log2_budget, 0, 0];
+        let size = std::mem::size_of::<layout::GpuParams>() as u64;
+        let staging = crate::gpu::Buffer::new(self.gpu, "params (staging)", size, true)?;
+        staging.write(&[self.params]);
+        let params = self.res.buffer("params");
+        self.gpu
+            .copy(&staging, params, size, "upload of the camera's parameters")
     }
 }
