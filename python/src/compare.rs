@@ -1,0 +1,432 @@
+//! `pathwave.compare`: an image against a reference with the statistics `pathwave diff` uses
+//! (`api::compare`), a report of the figures, and the heatmap of where they differ.
+
+use crate::errors::{bad_arg, to_py};
+use crate::image::{array_film, Image};
+use pathwave::film::stats::{self, Bounds, Comparison, Variance, CHANNELS};
+use pathwave::film::{linear_to_srgb, Film, Tonemap};
+use pyo3::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// The PNG bytes `Film::save_with` writes for `film` (the same mapping: 2^exposure, the tone
+/// map, sRGB, 8 bits).
+pub fn png_bytes(film: &Film, exposure: f32, tonemap: Tonemap) -> PyResult<Vec<u8>> {
+    let scale = exposure.exp2();
+    let mut rgb = Vec::with_capacity(film.pixels.len() * 3);
+    for p in &film.pixels {
+        let c = tonemap.apply(*p * scale);
+        for c in [c.x, c.y, c.z] {
+            rgb.push((linear_to_srgb(c) * 255.0 + 0.5) as u8);
+        }
+    }
+    pathwave::io::image::encode_rgb8_png(Path::new("image.png"), &rgb, film.width, film.height)
+        .map_err(to_py)
+}
+
+/// An image given as an `Image`, a numpy array (H, W, 3) or the path of an EXR.
+fn film_of(py: Python<'_>, v: &Bound<'_, PyAny>, name: &str) -> PyResult<Film> {
+    let film = if let Ok(img) = v.cast::<Image>() {
+        img.get().film(py)?
+    } else if let Ok(path) = v.extract::<PathBuf>() {
+        py.detach(|| Film::load_exr(&path)).map_err(to_py)?
+    } else {
+        array_film(v, name)?
+    };
+    if let Some(i) = film.pixels.iter().position(|p| !p.is_finite()) {
+        return Err(bad_arg(
+            name,
+            format!(
+                "pixel ({}, {}) is not finite ({:?})",
+                i as u32 % film.width,
+                i as u32 / film.width,
+                film.pixels[i]
+            ),
+        ));
+    }
+    Ok(film)
+}
+
+/// The reference's variance: given (an array, a path, or an `Image` made with
+/// `variance=True`), or `NAME_var.exr` beside a reference given as `NAME.exr`, as `pathwave
+/// diff` finds it.
+fn variance_of(
+    py: Python<'_>,
+    given: Option<&Bound<'_, PyAny>>,
+    reference: &Bound<'_, PyAny>,
+    batches: Option<u32>,
+) -> PyResult<Option<Variance>> {
+    let with_batches = |mut v: Variance| {
+        if batches.is_some() {
+            v.batches = batches;
+        }
+        v
+    };
+    let Some(g) = given else {
+        if reference.cast::<Image>().is_ok() {
+            return Ok(None);
+        }
+        let Ok(path) = reference.extract::<PathBuf>() else {
+            return Ok(None);
+        };
+        let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+        let beside = path.with_file_name(format!("{stem}_var.exr"));
+        if !beside.is_file() {
+            return Ok(None);
+        }
+        let v = py.detach(|| Variance::load(&beside)).map_err(to_py)?;
+        return Ok(Some(with_batches(v)));
+    };
+    if let Ok(img) = g.cast::<Image>() {
+        return match img.get().variance_of(py)? {
+            Some(v) => Ok(Some(with_batches(v))),
+            None => Err(bad_arg("reference_variance", "the image has no variance")),
+        };
+    }
+    if let Ok(path) = g.extract::<PathBuf>() {
+        let v = py.detach(|| Variance::load(&path)).map_err(to_py)?;
+        return Ok(Some(with_batches(v)));
+    }
+    let film = array_film(g, "reference_variance")?;
+    if film
+        .pixels
+        .iter()
+        .any(|p| !p.is_finite() || p.min_element() < 0.0)
+    {
+        return Err(bad_arg(
+            "reference_variance",
+            "must be finite and non-negative",
+        ));
+    }
+    Ok(Some(Variance { film, batches }))
+}
+
+/// What `compare` found: per channel (R, G, B) the ratio of image means, the worst 16×16 block
+/// error and where, the relative MSE, and with a reference variance the per-pixel z-test;
+/// `failures` lists each bound broken (as `pathwave diff` words it) and `passed` is True when
+/// there is none. `bool(report)` is `passed`; `str(report)` is `pathwave diff`'s report.
+#[pyclass(module = "pathwave", frozen)]
+pub struct Report {
+    c: Comparison,
+    #[pyo3(get)]
+    failures: Vec<String>,
+}
+
+#[pymethods]
+impl Report {
+    /// True when every bound given holds.
+    #[getter]
+    fn passed(&self) -> bool {
+        self.failures.is_empty()
+    }
+
+    /// mean(candidate) / mean(reference) per channel.
+    #[getter]
+    fn mean_ratio(&self) -> [f64; 3] {
+        self.c.mean_ratio
+    }
+
+    /// The largest |mean ratio − 1| and its channel ("R", "G" or "B").
+    #[getter]
+    fn mean_error(&self) -> (f64, &'static str) {
+        let (e, c) = self.c.mean_error();
+        (e, CHANNELS[c])
+    }
+
+    /// Per channel, the worst relative error of a 16×16 block mean.
+    #[getter]
+    fn block_error(&self) -> [f64; 3] {
+        self.c.block_error
+    }
+
+    /// Per channel, the top-left pixel (x, y) of its worst block.
+    #[getter]
+    fn block_at(&self) -> [(u32, u32); 3] {
+        self.c.block_at
+    }
+
+    /// The worst block over channels: (error, channel, (x, y) of its top-left pixel).
+    #[getter]
+    fn worst_block(&self) -> (f64, &'static str, (u32, u32)) {
+        let (e, c, at) = self.c.worst_block();
+        (e, CHANNELS[c], at)
+    }
+
+    /// Per channel, mean over pixels of (a − b)² / (b² + 0.01).
+    #[getter]
+    fn relative_mse(&self) -> [f64; 3] {
+        self.c.relative_mse
+    }
+
+    /// The z-test (None without a reference variance): alpha, tested, outside,
+    /// fraction_outside, p_value, worst (x, y, channel), worst_z.
+    #[getter]
+    fn z_test<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(z) = &self.c.z_test else {
+            return Ok(None);
+        };
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("alpha", z.alpha)?;
+        d.set_item("tested", z.tested)?;
+        d.set_item("outside", z.outside)?;
+        d.set_item("fraction_outside", z.fraction_outside)?;
+        d.set_item("p_value", z.p_value)?;
+        d.set_item("worst", (z.worst.0, z.worst.1, CHANNELS[z.worst.2]))?;
+        d.set_item("worst_z", z.worst_z)?;
+        Ok(Some(d.into_any()))
+    }
+
+    fn __bool__(&self) -> bool {
+        self.passed()
+    }
+
+    fn __str__(&self) -> String {
+        let mut s = self.c.report();
+        for f in &self.failures {
+            s += &format!("\nDIFFERS: {f}");
+        }
+        if self.failures.is_empty() {
+            s += "\nagree: every bound given holds";
+        }
+        s
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Report(passed={}, failures={:?})",
+            self.passed(),
+            self.failures
+        )
+    }
+}
+
+/// The films, variance and bounds of a comparison, from `compare`'s arguments.
+struct Inputs {
+    a: Film,
+    b: Film,
+    var_b: Option<Variance>,
+    bounds: Bounds,
+}
+
+/// `compare`'s keyword bounds.
+struct Limits {
+    max_mean_err: Option<f64>,
+    max_block_err: Option<f64>,
+    max_rel_mse: Option<f64>,
+    alpha: f64,
+    max_outside: Option<f64>,
+}
+
+fn inputs(
+    py: Python<'_>,
+    candidate: &Bound<'_, PyAny>,
+    reference: &Bound<'_, PyAny>,
+    reference_variance: Option<&Bound<'_, PyAny>>,
+    batches: Option<u32>,
+    l: Limits,
+) -> PyResult<Inputs> {
+    if !(l.alpha > 0.0 && l.alpha < 1.0) {
+        return Err(bad_arg(
+            "alpha",
+            format!("must lie between 0 and 1 (got {})", l.alpha),
+        ));
+    }
+    for (name, v) in [
+        ("max_mean_err", l.max_mean_err),
+        ("max_block_err", l.max_block_err),
+        ("max_rel_mse", l.max_rel_mse),
+        ("max_outside", l.max_outside),
+    ] {
+        if v.is_some_and(|v| !(v >= 0.0)) {
+            return Err(bad_arg(name, "must be a non-negative number"));
+        }
+    }
+    let a = film_of(py, candidate, "candidate")?;
+    let b = film_of(py, reference, "reference")?;
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(bad_arg(
+            "reference",
+            format!(
+                "image sizes differ: the candidate is {}x{}, the reference {}x{}",
+                a.width, a.height, b.width, b.height
+            ),
+        ));
+    }
+    let var_b = variance_of(py, reference_variance, reference, batches)?;
+    if let Some(v) = &var_b {
+        if (v.film.width, v.film.height) != (a.width, a.height) {
+            return Err(bad_arg(
+                "reference_variance",
+                format!(
+                    "is {}x{}, the images {}x{}",
+                    v.film.width, v.film.height, a.width, a.height
+                ),
+            ));
+        }
+    }
+    let bounds = Bounds {
+        max_rel_mse: l.max_rel_mse,
+        max_mean_err: l.max_mean_err,
+        max_block_err: l.max_block_err,
+        alpha: var_b.as_ref().map(|_| l.alpha),
+        max_outside: l.max_outside,
+    };
+    Ok(Inputs {
+        a,
+        b,
+        var_b,
+        bounds,
+    })
+}
+
+/// Compares `candidate` with `reference` (each an `Image`, a numpy array (H, W, 3) or an EXR
+/// path) as `pathwave diff` does, and holds the figures to the bounds given (None: not
+/// checked). With `reference_variance` (an array, an EXR path, or an `Image` rendered with
+/// `variance=True`; found as NAME_var.exr beside a reference NAME.exr) the per-pixel z-test
+/// is a bound too, at family-wise false-alarm rate `alpha`, or, with `max_outside`, a bound on
+/// the fraction of pixel-channels outside it. `reference_batches`: the batches the variance
+/// was estimated from (its degrees of freedom; None: read from the file, else exact).
+#[pyfunction]
+#[pyo3(signature = (candidate, reference, reference_variance = None, *, max_mean_err = None,
+    max_block_err = None, max_rel_mse = None, alpha = 0.01, max_outside = None,
+    reference_batches = None))]
+// Python's keyword arguments, one each.
+#[allow(clippy::too_many_arguments)]
+pub fn compare(
+    py: Python<'_>,
+    candidate: &Bound<'_, PyAny>,
+    reference: &Bound<'_, PyAny>,
+    reference_variance: Option<&Bound<'_, PyAny>>,
+    max_mean_err: Option<f64>,
+    max_block_err: Option<f64>,
+    max_rel_mse: Option<f64>,
+    alpha: f64,
+    max_outside: Option<f64>,
+    reference_batches: Option<u32>,
+) -> PyResult<Report> {
+    let limits = Limits {
+        max_mean_err,
+        max_block_err,
+        max_rel_mse,
+        alpha,
+        max_outside,
+    };
+    let i = inputs(
+        py,
+        candidate,
+        reference,
+        reference_variance,
+        reference_batches,
+        limits,
+    )?;
+    let (c, failures) = py
+        .detach(|| pathwave::compare(&i.a, &i.b, i.var_b.as_ref(), &i.bounds))
+        .map_err(to_py)?;
+    Ok(Report { c, failures })
+}
+
+/// Viridis at nine stops, as `pathwave diff --heatmap` colours its error.
+const VIRIDIS: [[f32; 3]; 9] = [
+    [0.267, 0.005, 0.329],
+    [0.283, 0.141, 0.458],
+    [0.254, 0.265, 0.530],
+    [0.207, 0.372, 0.553],
+    [0.164, 0.471, 0.558],
+    [0.128, 0.567, 0.551],
+    [0.135, 0.659, 0.518],
+    [0.267, 0.749, 0.441],
+    [0.993, 0.906, 0.144],
+];
+
+fn color(t: f64) -> [u8; 3] {
+    let t = if t.is_nan() { 1.0 } else { t.clamp(0.0, 1.0) } as f32;
+    let x = t * (VIRIDIS.len() - 1) as f32;
+    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
+    let f = x - i as f32;
+    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    std::array::from_fn(|c| ((a[c] + f * (b[c] - a[c])) * 255.0 + 0.5) as u8)
+}
+
+/// The per-pixel error the heatmap shows (the largest over R, G, B), its name and the top of
+/// its scale: |z| up to twice the Šidák bound where the reference's variance is known, else
+/// the relative error |a − b| / (|b| + 0.01) up to its 99th percentile. The CLI's heatmap
+/// (film::heatmap, behind the `cli` feature) shows the same, with a drawn legend.
+fn errors(i: &Inputs, c: &Comparison) -> (Vec<f64>, String, f64) {
+    let n = i.a.pixels.len();
+    let mut out = vec![0.0f64; n];
+    if let (Some(vb), Some(z)) = (&i.var_b, &c.z_test) {
+        for (k, e) in out.iter_mut().enumerate() {
+            for ch in 0..3 {
+                let (a, b) = (i.a.pixels[k][ch] as f64, i.b.pixels[k][ch] as f64);
+                let t = stats::pixel_test(a, b, 0.0, vb.film.pixels[k][ch] as f64, None, None);
+                *e = e.max(t.map_or(0.0, |t| t.0));
+            }
+        }
+        let m = z.tested.max(1) as f64;
+        let per_pixel = -((-z.alpha).ln_1p() / m).exp_m1();
+        let (mut lo, mut hi) = (0.0f64, 40.0f64);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if stats::erfc(mid / std::f64::consts::SQRT_2) > per_pixel {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let label = format!(
+            "|z|, max over R,G,B (Sidak bound {lo:.2} at alpha {})",
+            z.alpha
+        );
+        return (out, label, 2.0 * lo);
+    }
+    for (k, e) in out.iter_mut().enumerate() {
+        for ch in 0..3 {
+            let (x, y) = (i.a.pixels[k][ch] as f64, i.b.pixels[k][ch] as f64);
+            *e = e.max((x - y).abs() / (y.abs() + 0.01));
+        }
+    }
+    let mut sorted: Vec<f64> = out.iter().copied().filter(|v| v.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let p99 = sorted
+        .get((sorted.len() as f64 * 0.99) as usize)
+        .copied()
+        .unwrap_or(1.0);
+    let label = "relative error |a-b|/(|b|+0.01), max over R,G,B".to_string();
+    (out, label, p99.max(1e-6))
+}
+
+/// Writes a false-colour PNG of where `candidate` and `reference` differ (viridis: dark is 0,
+/// yellow the top of the scale), at least 512 pixels across, and returns what it shows and
+/// the top of its scale: (label, top).
+#[pyfunction]
+#[pyo3(signature = (candidate, reference, path, reference_variance = None, alpha = 0.01))]
+pub fn write_heatmap(
+    py: Python<'_>,
+    candidate: &Bound<'_, PyAny>,
+    reference: &Bound<'_, PyAny>,
+    path: PathBuf,
+    reference_variance: Option<&Bound<'_, PyAny>>,
+    alpha: f64,
+) -> PyResult<(String, f64)> {
+    let limits = Limits {
+        max_mean_err: None,
+        max_block_err: None,
+        max_rel_mse: None,
+        alpha,
+        max_outside: None,
+    };
+    let i = inputs(py, candidate, reference, reference_variance, None, limits)?;
+    let (c, _) = pathwave::compare(&i.a, &i.b, i.var_b.as_ref(), &i.bounds).map_err(to_py)?;
+    let (values, label, top) = errors(&i, &c);
+    let (w, h) = (i.a.width, i.a.height);
+    let scale = (512 / w.max(h)).max(1);
+    let (iw, ih) = (w * scale, h * scale);
+    let mut rgb = Vec::with_capacity((iw * ih * 3) as usize);
+    for y in 0..ih {
+        for x in 0..iw {
+            let v = values[((y / scale) * w + x / scale) as usize];
+            rgb.extend_from_slice(&color(v / top));
+        }
+    }
+    pathwave::io::image::write_rgb8_png(&path, &rgb, iw, ih).map_err(to_py)?;
+    Ok((label, top))
+}
