@@ -66,3 +66,6 @@ def render(path_or_scene, *, backend="auto", device=None, **settings):
             f"{type(path_or_scene).__name__}"
         )
     return Renderer(scene, backend=backend, device=device).render(**settings)
+
+
+from . import testing  # noqa: E402,F401  (pathwave.testing.assert_images_match)

@@ -19,8 +19,18 @@ pub struct Camera {
     pub name: Option<String>,
 }
 
-fn vec3(name: &str, v: (f64, f64, f64)) -> PyResult<Vec3> {
-    let v = Vec3::new(v.0 as f32, v.1 as f32, v.2 as f32);
+/// A point or direction given as any sequence of three numbers.
+fn vec3(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec3> {
+    let xs: Vec<f64> = v
+        .extract()
+        .map_err(|_| bad_arg(name, "give three numbers (x, y, z)"))?;
+    let [x, y, z] = xs[..] else {
+        return Err(bad_arg(
+            name,
+            format!("give three numbers (x, y, z), not {}", xs.len()),
+        ));
+    };
+    let v = Vec3::new(x as f32, y as f32, z as f32);
     if !v.is_finite() {
         return Err(bad_arg(name, format!("{v} is not a finite point")));
     }
@@ -29,7 +39,7 @@ fn vec3(name: &str, v: (f64, f64, f64)) -> PyResult<Vec3> {
 
 /// `value` as Python writes it: a quoted string or None.
 pub fn py_repr(value: Option<&str>) -> String {
-    value.map_or("None".to_string(), |v| format!("{v:?}"))
+    value.map_or("None".to_string(), |v| format!("'{v}'"))
 }
 
 fn tuple(v: Vec3) -> (f32, f32, f32) {
@@ -38,21 +48,22 @@ fn tuple(v: Vec3) -> (f32, f32, f32) {
 
 #[pymethods]
 impl Camera {
-    /// A camera at `origin` looking at `target`, with `up` giving the vertical (it need not be
-    /// orthogonal to the view) and a vertical field of view of `fov_y_degrees`.
+    /// A camera at `origin` looking at `target`, with `up` giving the vertical (default +Y; it
+    /// need not be orthogonal to the view) and a vertical field of view of `fov_y_degrees`.
+    /// Points are any three numbers: tuples, lists, numpy arrays.
     #[staticmethod]
-    #[pyo3(signature = (origin, target, up = (0.0, 1.0, 0.0), fov_y_degrees = 45.0))]
+    #[pyo3(signature = (origin, target, up = None, fov_y_degrees = 45.0))]
     fn look_at(
-        origin: (f64, f64, f64),
-        target: (f64, f64, f64),
-        up: (f64, f64, f64),
+        origin: &Bound<'_, PyAny>,
+        target: &Bound<'_, PyAny>,
+        up: Option<&Bound<'_, PyAny>>,
         fov_y_degrees: f64,
     ) -> PyResult<Camera> {
-        let (o, t, u) = (
-            vec3("origin", origin)?,
-            vec3("target", target)?,
-            vec3("up", up)?,
-        );
+        let (o, t) = (vec3("origin", origin)?, vec3("target", target)?);
+        let u = match up {
+            Some(u) => vec3("up", u)?,
+            None => Vec3::Y,
+        };
         if (t - o).length() < 1e-12 {
             return Err(bad_arg("target", "is the origin: the camera looks nowhere"));
         }

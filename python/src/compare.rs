@@ -46,14 +46,15 @@ fn film_of(py: Python<'_>, v: &Bound<'_, PyAny>, name: &str) -> PyResult<Film> {
     Ok(film)
 }
 
-/// The reference's variance: given (an array, a path, or an `Image` made with
-/// `variance=True`), or `NAME_var.exr` beside a reference given as `NAME.exr`, as `pathwave
-/// diff` finds it.
+/// A variance: given (an array, a path, or an `Image` made with `variance=True`), or else
+/// that of `image` where it is an `Image` with one, or `NAME_var.exr` beside an image given
+/// as `NAME.exr`, as `pathwave diff` finds it.
 fn variance_of(
     py: Python<'_>,
     given: Option<&Bound<'_, PyAny>>,
-    reference: &Bound<'_, PyAny>,
+    image: &Bound<'_, PyAny>,
     batches: Option<u32>,
+    name: &str,
 ) -> PyResult<Option<Variance>> {
     let with_batches = |mut v: Variance| {
         if batches.is_some() {
@@ -62,10 +63,10 @@ fn variance_of(
         v
     };
     let Some(g) = given else {
-        if reference.cast::<Image>().is_ok() {
-            return Ok(None);
+        if let Ok(img) = image.cast::<Image>() {
+            return Ok(img.get().variance_of(py)?.map(with_batches));
         }
-        let Ok(path) = reference.extract::<PathBuf>() else {
+        let Ok(path) = image.extract::<PathBuf>() else {
             return Ok(None);
         };
         let stem = path.file_stem().unwrap_or_default().to_string_lossy();
@@ -79,23 +80,20 @@ fn variance_of(
     if let Ok(img) = g.cast::<Image>() {
         return match img.get().variance_of(py)? {
             Some(v) => Ok(Some(with_batches(v))),
-            None => Err(bad_arg("reference_variance", "the image has no variance")),
+            None => Err(bad_arg(name, "the image has no variance")),
         };
     }
     if let Ok(path) = g.extract::<PathBuf>() {
         let v = py.detach(|| Variance::load(&path)).map_err(to_py)?;
         return Ok(Some(with_batches(v)));
     }
-    let film = array_film(g, "reference_variance")?;
+    let film = array_film(g, name)?;
     if film
         .pixels
         .iter()
         .any(|p| !p.is_finite() || p.min_element() < 0.0)
     {
-        return Err(bad_arg(
-            "reference_variance",
-            "must be finite and non-negative",
-        ));
+        return Err(bad_arg(name, "must be finite and non-negative"));
     }
     Ok(Some(Variance { film, batches }))
 }
@@ -111,6 +109,11 @@ pub struct Report {
     failures: Vec<String>,
 }
 
+/// R, G, B as a Python tuple.
+fn triple<T: Copy>(v: [T; 3]) -> (T, T, T) {
+    (v[0], v[1], v[2])
+}
+
 #[pymethods]
 impl Report {
     /// True when every bound given holds.
@@ -121,8 +124,8 @@ impl Report {
 
     /// mean(candidate) / mean(reference) per channel.
     #[getter]
-    fn mean_ratio(&self) -> [f64; 3] {
-        self.c.mean_ratio
+    fn mean_ratio(&self) -> (f64, f64, f64) {
+        triple(self.c.mean_ratio)
     }
 
     /// The largest |mean ratio − 1| and its channel ("R", "G" or "B").
@@ -134,14 +137,14 @@ impl Report {
 
     /// Per channel, the worst relative error of a 16×16 block mean.
     #[getter]
-    fn block_error(&self) -> [f64; 3] {
-        self.c.block_error
+    fn block_error(&self) -> (f64, f64, f64) {
+        triple(self.c.block_error)
     }
 
     /// Per channel, the top-left pixel (x, y) of its worst block.
     #[getter]
-    fn block_at(&self) -> [(u32, u32); 3] {
-        self.c.block_at
+    fn block_at(&self) -> ((u32, u32), (u32, u32), (u32, u32)) {
+        triple(self.c.block_at)
     }
 
     /// The worst block over channels: (error, channel, (x, y) of its top-left pixel).
@@ -153,8 +156,8 @@ impl Report {
 
     /// Per channel, mean over pixels of (a − b)² / (b² + 0.01).
     #[getter]
-    fn relative_mse(&self) -> [f64; 3] {
-        self.c.relative_mse
+    fn relative_mse(&self) -> (f64, f64, f64) {
+        triple(self.c.relative_mse)
     }
 
     /// The z-test (None without a reference variance): alpha, tested, outside,
@@ -199,12 +202,24 @@ impl Report {
     }
 }
 
-/// The films, variance and bounds of a comparison, from `compare`'s arguments.
+/// The films, variances and bounds of a comparison, from `compare`'s arguments.
 struct Inputs {
     a: Film,
     b: Film,
+    var_a: Option<Variance>,
     var_b: Option<Variance>,
     bounds: Bounds,
+}
+
+impl Inputs {
+    /// The figures and the bounds they break, as `pathwave diff` computes them.
+    fn compare(&self) -> (Comparison, Vec<String>) {
+        let alpha = self.bounds.alpha.unwrap_or(0.01);
+        let (va, vb) = (self.var_a.as_ref(), self.var_b.as_ref());
+        let c = stats::compare_with(&self.a, &self.b, va, vb, alpha);
+        let failures = c.failures(&self.bounds);
+        (c, failures)
+    }
 }
 
 /// `compare`'s keyword bounds.
@@ -216,14 +231,16 @@ struct Limits {
     max_outside: Option<f64>,
 }
 
-fn inputs(
-    py: Python<'_>,
-    candidate: &Bound<'_, PyAny>,
-    reference: &Bound<'_, PyAny>,
-    reference_variance: Option<&Bound<'_, PyAny>>,
+/// `compare`'s images and their variances.
+struct Given<'a, 'py> {
+    candidate: &'a Bound<'py, PyAny>,
+    reference: &'a Bound<'py, PyAny>,
+    candidate_variance: Option<&'a Bound<'py, PyAny>>,
+    reference_variance: Option<&'a Bound<'py, PyAny>>,
     batches: Option<u32>,
-    l: Limits,
-) -> PyResult<Inputs> {
+}
+
+fn check_limits(l: &Limits) -> PyResult<()> {
     if !(l.alpha > 0.0 && l.alpha < 1.0) {
         return Err(bad_arg(
             "alpha",
@@ -240,8 +257,13 @@ fn inputs(
             return Err(bad_arg(name, "must be a non-negative number"));
         }
     }
-    let a = film_of(py, candidate, "candidate")?;
-    let b = film_of(py, reference, "reference")?;
+    Ok(())
+}
+
+fn inputs(py: Python<'_>, g: &Given, l: Limits) -> PyResult<Inputs> {
+    check_limits(&l)?;
+    let a = film_of(py, g.candidate, "candidate")?;
+    let b = film_of(py, g.reference, "reference")?;
     if (a.width, a.height) != (b.width, b.height) {
         return Err(bad_arg(
             "reference",
@@ -251,16 +273,32 @@ fn inputs(
             ),
         ));
     }
-    let var_b = variance_of(py, reference_variance, reference, batches)?;
-    if let Some(v) = &var_b {
-        if (v.film.width, v.film.height) != (a.width, a.height) {
-            return Err(bad_arg(
-                "reference_variance",
-                format!(
-                    "is {}x{}, the images {}x{}",
-                    v.film.width, v.film.height, a.width, a.height
-                ),
-            ));
+    let var_b = variance_of(
+        py,
+        g.reference_variance,
+        g.reference,
+        g.batches,
+        "reference_variance",
+    )?;
+    let var_a = variance_of(
+        py,
+        g.candidate_variance,
+        g.candidate,
+        None,
+        "candidate_variance",
+    )?;
+    for (v, name) in [
+        (&var_a, "candidate_variance"),
+        (&var_b, "reference_variance"),
+    ] {
+        if let Some(v) = v {
+            if (v.film.width, v.film.height) != (a.width, a.height) {
+                let (w, h) = (v.film.width, v.film.height);
+                return Err(bad_arg(
+                    name,
+                    format!("is {w}x{h}, the images {}x{}", a.width, a.height),
+                ));
+            }
         }
     }
     let bounds = Bounds {
@@ -273,6 +311,7 @@ fn inputs(
     Ok(Inputs {
         a,
         b,
+        var_a,
         var_b,
         bounds,
     })
@@ -281,14 +320,16 @@ fn inputs(
 /// Compares `candidate` with `reference` (each an `Image`, a numpy array (H, W, 3) or an EXR
 /// path) as `pathwave diff` does, and holds the figures to the bounds given (None: not
 /// checked). With `reference_variance` (an array, an EXR path, or an `Image` rendered with
-/// `variance=True`; found as NAME_var.exr beside a reference NAME.exr) the per-pixel z-test
-/// is a bound too, at family-wise false-alarm rate `alpha`, or, with `max_outside`, a bound on
-/// the fraction of pixel-channels outside it. `reference_batches`: the batches the variance
-/// was estimated from (its degrees of freedom; None: read from the file, else exact).
+/// `variance=True`; found as NAME_var.exr beside a reference NAME.exr, or in an `Image` that
+/// has one) the per-pixel z-test is a bound too, at family-wise false-alarm rate `alpha`, or,
+/// with `max_outside`, a bound on the fraction of pixel-channels outside it;
+/// `candidate_variance` (found the same ways) adds the candidate's own noise to the test.
+/// `reference_batches`: the batches the reference variance was estimated from (its degrees
+/// of freedom; None: read from the file, else taken as exact).
 #[pyfunction]
 #[pyo3(signature = (candidate, reference, reference_variance = None, *, max_mean_err = None,
     max_block_err = None, max_rel_mse = None, alpha = 0.01, max_outside = None,
-    reference_batches = None))]
+    reference_batches = None, candidate_variance = None))]
 // Python's keyword arguments, one each.
 #[allow(clippy::too_many_arguments)]
 pub fn compare(
@@ -302,6 +343,7 @@ pub fn compare(
     alpha: f64,
     max_outside: Option<f64>,
     reference_batches: Option<u32>,
+    candidate_variance: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Report> {
     let limits = Limits {
         max_mean_err,
@@ -310,17 +352,15 @@ pub fn compare(
         alpha,
         max_outside,
     };
-    let i = inputs(
-        py,
+    let given = Given {
         candidate,
         reference,
+        candidate_variance,
         reference_variance,
-        reference_batches,
-        limits,
-    )?;
-    let (c, failures) = py
-        .detach(|| pathwave::compare(&i.a, &i.b, i.var_b.as_ref(), &i.bounds))
-        .map_err(to_py)?;
+        batches: reference_batches,
+    };
+    let i = inputs(py, &given, limits)?;
+    let (c, failures) = py.detach(|| i.compare());
     Ok(Report { c, failures })
 }
 
@@ -357,7 +397,11 @@ fn errors(i: &Inputs, c: &Comparison) -> (Vec<f64>, String, f64) {
         for (k, e) in out.iter_mut().enumerate() {
             for ch in 0..3 {
                 let (a, b) = (i.a.pixels[k][ch] as f64, i.b.pixels[k][ch] as f64);
-                let t = stats::pixel_test(a, b, 0.0, vb.film.pixels[k][ch] as f64, None, None);
+                let va = i
+                    .var_a
+                    .as_ref()
+                    .map_or(0.0, |v| v.film.pixels[k][ch] as f64);
+                let t = stats::pixel_test(a, b, va, vb.film.pixels[k][ch] as f64, None, None);
                 *e = e.max(t.map_or(0.0, |t| t.0));
             }
         }
@@ -396,9 +440,10 @@ fn errors(i: &Inputs, c: &Comparison) -> (Vec<f64>, String, f64) {
 
 /// Writes a false-colour PNG of where `candidate` and `reference` differ (viridis: dark is 0,
 /// yellow the top of the scale), at least 512 pixels across, and returns what it shows and
-/// the top of its scale: (label, top).
+/// the top of its scale: (label, top). The variances are found as `compare` finds them.
 #[pyfunction]
-#[pyo3(signature = (candidate, reference, path, reference_variance = None, alpha = 0.01))]
+#[pyo3(signature = (candidate, reference, path, reference_variance = None, alpha = 0.01,
+    candidate_variance = None))]
 pub fn write_heatmap(
     py: Python<'_>,
     candidate: &Bound<'_, PyAny>,
@@ -406,6 +451,7 @@ pub fn write_heatmap(
     path: PathBuf,
     reference_variance: Option<&Bound<'_, PyAny>>,
     alpha: f64,
+    candidate_variance: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(String, f64)> {
     let limits = Limits {
         max_mean_err: None,
@@ -414,8 +460,15 @@ pub fn write_heatmap(
         alpha,
         max_outside: None,
     };
-    let i = inputs(py, candidate, reference, reference_variance, None, limits)?;
-    let (c, _) = pathwave::compare(&i.a, &i.b, i.var_b.as_ref(), &i.bounds).map_err(to_py)?;
+    let given = Given {
+        candidate,
+        reference,
+        candidate_variance,
+        reference_variance,
+        batches: None,
+    };
+    let i = inputs(py, &given, limits)?;
+    let (c, _) = i.compare();
     let (values, label, top) = errors(&i, &c);
     let (w, h) = (i.a.width, i.a.height);
     let scale = (512 / w.max(h)).max(1);
@@ -429,4 +482,13 @@ pub fn write_heatmap(
     }
     pathwave::io::image::write_rgb8_png(&path, &rgb, iw, ih).map_err(to_py)?;
     Ok((label, top))
+}
+
+/// Writes an image (an `Image`, a numpy array (H, W, 3) or an EXR path) as `Image.save`
+/// does: an EXR (linear) or a PNG. For `pathwave.testing`'s failure images.
+#[pyfunction]
+pub fn save_array(py: Python<'_>, image: &Bound<'_, PyAny>, path: PathBuf) -> PyResult<()> {
+    let film = film_of(py, image, "image")?;
+    py.detach(|| film.save_with(&path, 0.0, Tonemap::PbrNeutral))
+        .map_err(to_py)
 }

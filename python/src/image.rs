@@ -105,7 +105,7 @@ fn tonemap(name: &str) -> PyResult<Tonemap> {
         "clamp" => Ok(Tonemap::Clamp),
         _ => Err(bad_arg(
             "tonemap",
-            format!("unknown tone mapping {name:?} (pbr-neutral or clamp)"),
+            format!("unknown tone mapping '{name}' (pbr-neutral or clamp)"),
         )),
     }
 }
@@ -120,7 +120,12 @@ impl Image {
         made: Made,
     ) -> PyResult<Image> {
         let stats = stats_json(held, &made, &render)?;
-        let info = part_info(held, &made, &render);
+        // A render in batches of their own seeds is no part of the seed's render: the CLI
+        // writes it as a plain EXR, and so does `save`.
+        let info = made
+            .batches
+            .is_none()
+            .then(|| part_info(held, &made, &render));
         let (width, height) = (render.film.width, render.film.height);
         let var = match variance {
             Some(v) => Some(film_array(py, v.film)?.unbind()),
@@ -130,12 +135,12 @@ impl Image {
             rgb: film_array(py, render.film)?.unbind(),
             width,
             height,
-            sums: Some(render.sums),
+            sums: info.as_ref().map(|_| render.sums),
             aovs: render.aovs,
             variance: var,
             batches: made.batches,
             stats: Some(stats),
-            info: Mutex::new(Some(info)),
+            info: Mutex::new(info),
             source: Some(Source {
                 renderer: made.renderer,
                 camera: made.camera,

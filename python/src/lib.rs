@@ -29,6 +29,7 @@ fn _pathwave(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(image::merge, m)?)?;
     m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_function(wrap_pyfunction!(compare::write_heatmap, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::save_array, m)?)?;
     m.add_function(wrap_pyfunction!(renderer::devices, m)?)?;
     Ok(())
 }

@@ -105,7 +105,7 @@ fn parse_backend(name: &str) -> PyResult<Backend> {
         "vulkan" => Ok(Backend::Vulkan),
         _ => Err(bad_arg(
             "backend",
-            format!("unknown backend {name:?} (auto, cpu or vulkan)"),
+            format!("unknown backend '{name}' (auto, cpu or vulkan)"),
         )),
     }
 }

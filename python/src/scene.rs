@@ -63,7 +63,7 @@ pub fn pick_camera(cameras: &[Camera], value: &Bound<'_, PyAny>) -> PyResult<Cam
             Some(c) => Ok(c.clone()),
             None => Err(bad_arg(
                 "camera",
-                format!("no camera named {name:?}: {}", names()),
+                format!("no camera named '{name}': {}", names()),
             )),
         };
     }

@@ -23,7 +23,7 @@ pub fn integrator(name: &str) -> PyResult<Integrator> {
         "bdpt" => Ok(Integrator::Bdpt),
         _ => Err(bad_arg(
             "integrator",
-            format!("unknown integrator {name:?} (path, light or bdpt)"),
+            format!("unknown integrator '{name}' (path, light or bdpt)"),
         )),
     }
 }
@@ -35,7 +35,7 @@ fn sampler(name: &str) -> PyResult<SamplerKind> {
         "zsobol" => Ok(SamplerKind::ZSobol),
         _ => Err(bad_arg(
             "sampler",
-            format!("unknown sampler {name:?} (independent, sobol or zsobol)"),
+            format!("unknown sampler '{name}' (independent, sobol or zsobol)"),
         )),
     }
 }
@@ -47,7 +47,7 @@ pub fn aov(name: &str) -> PyResult<Aov> {
         "depth" => Ok(Aov::Depth),
         _ => Err(bad_arg(
             "aovs",
-            format!("unknown AOV {name:?} (albedo, normal or depth)"),
+            format!("unknown AOV '{name}' (albedo, normal or depth)"),
         )),
     }
 }
