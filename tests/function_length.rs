@@ -1,4 +1,5 @@
-//! No function in src/ is longer than 100 lines, from `fn` to its closing brace.
+//! No function in src/ (nor in the Python bindings' python/src/) is longer than 100 lines, from
+//! `fn` to its closing brace.
 
 mod common;
 
@@ -87,6 +88,7 @@ fn no_function_is_longer_than_100_lines() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut files = Vec::new();
     rust_files(&root.join("src"), &mut files);
+    rust_files(&root.join("python/src"), &mut files);
     files.sort();
     let mut long = Vec::new();
     for file in &files {

@@ -253,7 +253,7 @@ fn check_limits(l: &Limits) -> PyResult<()> {
         ("max_rel_mse", l.max_rel_mse),
         ("max_outside", l.max_outside),
     ] {
-        if v.is_some_and(|v| !(v >= 0.0)) {
+        if v.is_some_and(|v| v.is_nan() || v < 0.0) {
             return Err(bad_arg(name, "must be a non-negative number"));
         }
     }
