@@ -4,6 +4,7 @@
     python scripts/python_bench.py first [ROUNDS]      # 1st and 2nd render vs CLI cold/warm
     python scripts/python_bench.py turntable [ROUNDS]  # 100 renders, one Renderer vs 100 CLIs
     python scripts/python_bench.py overhead [ROUNDS]   # the Python call around a render
+    python scripts/python_bench.py denoise             # relMSE at 16 spp, before/after OIDN
 
 `first`: Cornell 64x64, 1 spp, path: a fresh process renders twice from one Renderer, with
 Mesa's shader cache and pathwave's pipeline cache in an empty folder (cold), then again with
@@ -13,6 +14,8 @@ spp, 16 cameras around it, 100 renders from one Renderer (after one render to wa
 100 `pathwave render` processes of the same size (warm caches). `overhead`: Cornell 64x64 16
 spp from one Renderer: the call's wall time against the render's own (`stats["wall_seconds"]`)
 and against the CLI's `wall_seconds` for the same render. Prints min and median of ROUNDS.
+`denoise`: relative MSE against a 4096 spp render (128x128, path, another seed) of a 16 spp
+render before and after `Image.denoise()` (pyoidn), Cornell and DamagedHelmet.
 The CLI is PATHWAVE_BIN or target/release/pathwave.
 """
 
@@ -154,7 +157,22 @@ def overhead(rounds):
           f"call / CLI's render: {med(calls) / med(cli):.3f}")
 
 
+def denoise(_rounds):
+    import pathwave
+    for name, path in [("cornell", CORNELL), ("DamagedHelmet", HELMET)]:
+        r = pathwave.Renderer(pathwave.load(path))
+        ref = r.render(spp=4096, width=128, height=128, seed=100, aovs=())
+        noisy = r.render(spp=16, width=128, height=128, seed=1, aovs=("albedo", "normal"))
+        t = time.perf_counter()
+        clean = noisy.denoise()
+        took = time.perf_counter() - t
+        before = sum(pathwave.compare(noisy, ref).relative_mse) / 3
+        after = sum(pathwave.compare(clean, ref).relative_mse) / 3
+        print(f"{name}: relMSE at 16 spp {before:.3e}, denoised {after:.3e} "
+              f"({before / after:.1f}x lower; the denoiser took {took:.2f} s)")
+
+
 if __name__ == "__main__":
     what = sys.argv[1]
     n = int(sys.argv[2]) if len(sys.argv) > 2 else 3
-    {"first": first, "turntable": turntable, "overhead": overhead}[what](n)
+    {"first": first, "turntable": turntable, "overhead": overhead, "denoise": denoise}[what](n)

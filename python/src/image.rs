@@ -477,6 +477,36 @@ impl Image {
         save_to(self, py, &path, t, exposure as f32)
     }
 
+    /// The image denoised by Intel Open Image Denoise (the `pyoidn` package, `pip install
+    /// pyoidn`), fed the albedo and normal AOVs (noise-free means, so `clean_aux`): a new
+    /// float32 array (H, W, 3). Refused where pyoidn is missing or the render kept no albedo
+    /// and normal.
+    fn denoise<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let oidn = py.import("pyoidn").map_err(|e| {
+            pyo3::exceptions::PyImportError::new_err(format!(
+                "Image.denoise needs Intel Open Image Denoise's Python package: pip install \
+                 pyoidn ({e})"
+            ))
+        })?;
+        let aovs = self.aovs()?;
+        if !(aovs.iter().any(|a| a == "albedo") && aovs.iter().any(|a| a == "normal")) {
+            return Err(bad_arg(
+                "denoise",
+                "needs the albedo and normal AOVs: render with aovs=(\"albedo\", \"normal\") \
+                 or more",
+            ));
+        }
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("hdr", true)?;
+        kwargs.set_item("clean_aux", true)?;
+        let args = (
+            self.rgb.bind(py),
+            self.aov(py, "albedo")?,
+            self.aov(py, "normal")?,
+        );
+        oidn.call_method("denoise", args, Some(&kwargs))
+    }
+
     /// The image tone-mapped as a PNG (notebooks show it).
     fn _repr_png_<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         let film = self.film(py)?;

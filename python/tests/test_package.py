@@ -51,3 +51,21 @@ def test_the_example_runs(tmp_path):
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "turntable_00.png").exists() and (tmp_path / "cornell.exr").exists()
     assert "compare:" in out.stdout
+
+
+def test_denoise_is_refused_clearly(monkeypatch, cornell):
+    img = pathwave.Renderer(cornell, backend="cpu").render(spp=2, width=16, height=16)
+    monkeypatch.setitem(sys.modules, "pyoidn", None)  # as if it were not installed
+    import pytest
+    with pytest.raises(ImportError, match="pip install pyoidn"):
+        img.denoise()
+    monkeypatch.undo()
+    plain = pathwave.Renderer(cornell, backend="cpu").render(spp=2, width=16, height=16, aovs=())
+    try:
+        import pyoidn  # noqa: F401
+    except ImportError:
+        return
+    with pytest.raises(ValueError, match="denoise: needs the albedo and normal AOVs"):
+        plain.denoise()
+    out = img.denoise()
+    assert out.shape == (16, 16, 3)
