@@ -196,7 +196,12 @@ impl Batches<'_, '_> {
         while first < pairs {
             let end = (first + tiles * cap).min(pairs);
             let words: Vec<u32> = (first..end)
-                .flat_map(|i| [list[(i / passes) as usize], samples.start + (i % passes) as u32])
+                .flat_map(|i| {
+                    [
+                        list[(i / passes) as usize],
+                        samples.start + (i % passes) as u32,
+                    ]
+                })
                 .collect();
             self.res.buffer("pixel_list").write(&words);
             let passes: Vec<(Tile, u32)> = (0..(end - first).div_ceil(cap))
