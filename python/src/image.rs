@@ -184,10 +184,12 @@ impl Image {
                 *self.info.lock().map_err(poisoned)? = Some(info.clone());
             }
         }
+        // The Python API renders without adaptive sampling (`Render::adaptive` is None).
         Ok(Some(Part {
             info,
             sums: sums.clone(),
             aovs: self.aovs.clone(),
+            adaptive: None,
         }))
     }
 
@@ -231,6 +233,7 @@ fn part_info(held: &Held, made: &Made, r: &Render) -> PartInfo {
             height: s.height,
             exact: !(vulkan && s.gpu.splat == pathwave::wavefront::Splat::Float),
             aovs: made.aovs.clone(),
+            adaptive: s.resolved_adaptive(),
         },
         samples: [r.sample_range.start, r.sample_range.end],
         requested: [s.samples.start, s.samples.end],
