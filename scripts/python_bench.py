@@ -13,7 +13,8 @@ scripts/first_image.sh does. `turntable`: DamagedHelmet (../shared/gltf-samples)
 spp, 16 cameras around it, 100 renders from one Renderer (after one render to warm up), against
 100 `pathwave render` processes of the same size (warm caches). `overhead`: Cornell 64x64 16
 spp from one Renderer: the call's wall time against the render's own (`stats["wall_seconds"]`)
-and against the CLI's `wall_seconds` for the same render. Prints min and median of ROUNDS.
+and against the CLI's `wall_seconds` for the same render (`--compile optimised`: the
+kernels Python compiles). Prints min and median of ROUNDS.
 `denoise`: relative MSE against a 4096 spp render (128x128, path, another seed) of a 16 spp
 render before and after `Image.denoise()` (pyoidn), Cornell and DamagedHelmet.
 The CLI is PATHWAVE_BIN or target/release/pathwave.
@@ -134,19 +135,21 @@ def overhead(rounds):
     import pathwave
     r = pathwave.Renderer(pathwave.load(CORNELL))
     r.render(spp=16, width=64, height=64, aovs=())
-    calls, inside = [], []
-    for _ in range(rounds * 20):
-        t = time.perf_counter()
-        img = r.render(spp=16, width=64, height=64, aovs=())
-        calls.append(time.perf_counter() - t)
-        inside.append(img.stats["wall_seconds"])
-    cli = []
+    calls, inside, cli = [], [], []
     with tempfile.TemporaryDirectory() as d:
-        for _ in range(rounds * 5):
-            subprocess.run([CLI, "render", CORNELL, "--spp", "16", "--width", "64", "--height",
-                            "64", "--output", f"{d}/c.exr", "--stats", f"{d}/s.json"],
-                           capture_output=True, check=True)
-            cli.append(json.loads(Path(f"{d}/s.json").read_text())["wall_seconds"])
+        for _ in range(rounds):  # alternated, so that a change of load hits both
+            for _ in range(20):
+                t = time.perf_counter()
+                img = r.render(spp=16, width=64, height=64, aovs=())
+                calls.append(time.perf_counter() - t)
+                inside.append(img.stats["wall_seconds"])
+            for _ in range(5):
+                # Optimised kernels, as Python's (the CLI compiles this size quickly by default).
+                subprocess.run([CLI, "render", CORNELL, "--spp", "16", "--width", "64",
+                                "--height", "64", "--compile", "optimised", "--output",
+                                f"{d}/c.exr", "--stats", f"{d}/s.json"],
+                               capture_output=True, check=True)
+                cli.append(json.loads(Path(f"{d}/s.json").read_text())["wall_seconds"])
     around = [c - i for c, i in zip(calls, inside)]
     print(summary("python call", calls))
     print(summary("its render (stats wall_seconds)", inside))
@@ -154,7 +157,7 @@ def overhead(rounds):
     print(summary("cli render (stats wall_seconds)", cli))
     med = statistics.median
     print(f"overhead around the render: {100 * med(around) / med(calls):.2f}% of the call; "
-          f"call / CLI's render: {med(calls) / med(cli):.3f}")
+          f"call / CLI's render: {med(calls) / med(cli):.3f} (min / min {min(calls) / min(cli):.3f})")
 
 
 def denoise(_rounds):
@@ -163,13 +166,14 @@ def denoise(_rounds):
         r = pathwave.Renderer(pathwave.load(path))
         ref = r.render(spp=4096, width=128, height=128, seed=100, aovs=())
         noisy = r.render(spp=16, width=128, height=128, seed=1, aovs=("albedo", "normal"))
-        t = time.perf_counter()
-        clean = noisy.denoise()
-        took = time.perf_counter() - t
         before = sum(pathwave.compare(noisy, ref).relative_mse) / 3
-        after = sum(pathwave.compare(clean, ref).relative_mse) / 3
-        print(f"{name}: relMSE at 16 spp {before:.3e}, denoised {after:.3e} "
-              f"({before / after:.1f}x lower; the denoiser took {took:.2f} s)")
+        for aovs in (True, False):
+            t = time.perf_counter()
+            clean = noisy.denoise(aovs=aovs)
+            took = time.perf_counter() - t
+            after = sum(pathwave.compare(clean, ref).relative_mse) / 3
+            print(f"{name}: relMSE at 16 spp {before:.3e}, denoised (aovs={aovs}) {after:.3e} "
+                  f"({before / after:.2f}x lower; the denoiser took {took:.2f} s)")
 
 
 if __name__ == "__main__":

@@ -478,26 +478,30 @@ impl Image {
     }
 
     /// The image denoised by Intel Open Image Denoise (the `pyoidn` package, `pip install
-    /// pyoidn`), fed the albedo and normal AOVs (noise-free means, so `clean_aux`): a new
-    /// float32 array (H, W, 3). Refused where pyoidn is missing or the render kept no albedo
-    /// and normal.
-    fn denoise<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+    /// pyoidn`): a new float32 array (H, W, 3). With `aovs` (the default) it is fed the albedo
+    /// and normal AOVs, noise-free means (`clean_aux`), and refuses a render that kept neither;
+    /// `aovs=False` filters the colour alone. Refused with ImportError where pyoidn is missing.
+    #[pyo3(signature = (aovs = true))]
+    fn denoise<'py>(&self, py: Python<'py>, aovs: bool) -> PyResult<Bound<'py, PyAny>> {
         let oidn = py.import("pyoidn").map_err(|e| {
             pyo3::exceptions::PyImportError::new_err(format!(
                 "Image.denoise needs Intel Open Image Denoise's Python package: pip install \
                  pyoidn ({e})"
             ))
         })?;
-        let aovs = self.aovs()?;
-        if !(aovs.iter().any(|a| a == "albedo") && aovs.iter().any(|a| a == "normal")) {
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("hdr", true)?;
+        if !aovs {
+            return oidn.call_method("denoise", (self.rgb.bind(py),), Some(&kwargs));
+        }
+        let kept = self.aovs()?;
+        if !(kept.iter().any(|a| a == "albedo") && kept.iter().any(|a| a == "normal")) {
             return Err(bad_arg(
                 "denoise",
                 "needs the albedo and normal AOVs: render with aovs=(\"albedo\", \"normal\") \
-                 or more",
+                 or more, or denoise(aovs=False)",
             ));
         }
-        let kwargs = PyDict::new(py);
-        kwargs.set_item("hdr", true)?;
         kwargs.set_item("clean_aux", true)?;
         let args = (
             self.rgb.bind(py),

@@ -68,4 +68,4 @@ def test_denoise_is_refused_clearly(monkeypatch, cornell):
     with pytest.raises(ValueError, match="denoise: needs the albedo and normal AOVs"):
         plain.denoise()
     out = img.denoise()
-    assert out.shape == (16, 16, 3)
+    assert out.shape == (16, 16, 3) and plain.denoise(aovs=False).shape == (16, 16, 3)
