@@ -96,6 +96,8 @@ pub struct Renderer {
     fallback: Option<String>,
     /// `Renderer.camera` (None: the scene's).
     camera: Mutex<Option<Camera>>,
+    /// The scene's file cameras (`Held::file_cameras` too).
+    file_cameras: Vec<Camera>,
 }
 
 fn parse_backend(name: &str) -> PyResult<Backend> {
@@ -315,6 +317,7 @@ impl Renderer {
             device_name: renderer.device_name().map(str::to_string),
             fallback,
             camera: Mutex::new(None),
+            file_cameras: scene.cameras.clone(),
             busy: Mutex::new(false),
             free: std::sync::Condvar::new(),
             held: Mutex::new(Locked(Held::new(renderer, &scene))),
@@ -350,10 +353,11 @@ impl Renderer {
     }
 
     #[setter]
-    fn set_camera(&self, py: Python<'_>, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+    fn set_camera(&self, value: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
         let picked = match value {
             None => None,
-            Some(v) => Some(pick(&self.lock(py).0, v)?),
+            // The file's cameras, copied outside the lock: a setter never waits for a render.
+            Some(v) => Some(crate::scene::pick_camera(&self.file_cameras, v)?),
         };
         *self.camera.lock().unwrap_or_else(|p| p.into_inner()) = picked;
         Ok(())

@@ -93,10 +93,11 @@ def test_two_threads_on_one_renderer(cornell, backend):
     for t in threads:
         t.join()
     assert not errors and len(results) == 6
-    for seed, sums in results:
-        if seed == 0:
-            assert np.array_equal(sums, want.sums)
-    assert not np.array_equal(results[0][1], [s for k, s in results if k == 5][0])
+    zeros = [s for k, s in results if k == 0]
+    fives = [s for k, s in results if k == 5]
+    assert all(np.array_equal(s, want.sums) for s in zeros)
+    assert all(np.array_equal(s, fives[0]) for s in fives)
+    assert not np.array_equal(zeros[0], fives[0])
 
 
 def test_the_second_render_compiles_and_uploads_nothing(cornell, vulkan):
