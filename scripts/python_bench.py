@@ -5,6 +5,7 @@
     python scripts/python_bench.py turntable [ROUNDS]  # 100 renders, one Renderer vs 100 CLIs
     python scripts/python_bench.py overhead [ROUNDS]   # the Python call around a render
     python scripts/python_bench.py denoise             # relMSE at 16 spp, before/after OIDN
+    python scripts/python_bench.py leak                # resident memory over 200 renders
 
 `first`: Cornell 64x64, 1 spp, path: a fresh process renders twice from one Renderer, with
 Mesa's shader cache and pathwave's pipeline cache in an empty folder (cold), then again with
@@ -176,7 +177,28 @@ def denoise(_rounds):
                   f"({before / after:.2f}x lower; the denoiser took {took:.2f} s)")
 
 
+def leak(_rounds):
+    import pathwave
+
+    def rss():
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+    for backend in ["vulkan", "cpu"]:
+        r = pathwave.Renderer(pathwave.load(CORNELL), backend=backend)
+        for _ in range(10):
+            r.render(spp=1, width=32, height=32)
+        a = rss()
+        for i in range(190):
+            img = r.render(spp=1, width=32, height=32, seed=i % 7)
+            img.rgb, img.aov("albedo"), img.stats, img.sums
+        b = rss()
+        print(f"{backend}: resident after 10 renders {a / 2**20:.1f} MiB, after 200 "
+              f"{b / 2**20:.1f} MiB ({100 * (b / a - 1):+.2f}%)")
+
+
 if __name__ == "__main__":
     what = sys.argv[1]
     n = int(sys.argv[2]) if len(sys.argv) > 2 else 3
-    {"first": first, "turntable": turntable, "overhead": overhead, "denoise": denoise}[what](n)
+    {"first": first, "turntable": turntable, "overhead": overhead, "denoise": denoise,
+     "leak": leak}[what](n)
