@@ -1,4 +1,4 @@
-// aov: for sample push.a of every pixel of the tile, the camera ray's first hit: albedo (the
+// aov: for every slot of the tile (its pixel and sample: tile.wgsl), the camera ray's first hit: albedo (the
 // base colour), shading normal and distance (zeros for a miss), as src/aov.rs computes them;
 // added to the pixel's 7 signed 32.32 fixed-point sums (word pairs, lo then hi). One thread
 // owns a pixel in a dispatch, so the adds need no atomics.

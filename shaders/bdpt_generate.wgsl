@@ -1,4 +1,4 @@
-// bdpt_generate: z0 and y0 of every slot of the tile for sample push.a (bdpt::camera_subpath and
+// bdpt_generate: z0 and y0 of every slot of the tile at its sample (tile.wgsl; bdpt::camera_subpath and
 // bdpt::light_subpath at their start), and their first rays in the queue. Rays r < count are
 // camera subpaths, r ≥ count light subpaths; push.count is 2 × the tile's paths.
 #import bdpt

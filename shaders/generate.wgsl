@@ -1,4 +1,4 @@
-// generate: one camera ray per pixel of the tile for sample push.a (the path state of
+// generate: one camera ray per pixel of the tile at its slot's sample (tile.wgsl; the path state of
 // src/reference/path.rs at its start), and the first ray queue.
 #import path
 #import tile

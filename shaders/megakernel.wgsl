@@ -1,4 +1,4 @@
-// megakernel: whole camera paths in one dispatch (one thread per pixel of the tile, sample push.a),
+// megakernel: whole camera paths in one dispatch (one thread per slot of the tile, its pixel and sample from tile.wgsl),
 // with the same shared functions as the wavefront stages and the path state in registers: the
 // other side of the wavefront-versus-megakernel comparison.
 #import path
