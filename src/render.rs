@@ -254,29 +254,22 @@ fn render_cpu_with(
     let start = Instant::now();
     let mut counts = Vec::new();
     let cam = &scene.camera;
-    let all: Vec<u32>;
-    let list = match pixels {
-        Some(list) => list,
-        None => {
-            all = (0..cam.width * cam.height).collect();
-            &all
-        }
-    };
     let target = Target::new(settings, cam.width, cam.height);
     let (film, (invalid, saturated)) = match settings.integrator {
-        Integrator::Path => render_path(&tracer, settings, list, target, progress),
+        Integrator::Path => render_path(&tracer, settings, pixels, target, progress),
         Integrator::Light => render_light(&tracer, settings, progress),
         Integrator::Bdpt => render_bdpt(
             &tracer,
             settings,
-            list,
+            pixels,
             target,
             strategies,
             &mut counts,
             progress,
         ),
     };
-    let (sums, adaptive) = target.split(film, list, settings.spp);
+    let (sums, adaptive) = target.split(film, pixels, settings.spp);
+    let rendered = pixels.map_or(target.pixels(), <[u32]>::len) as u64;
     Ok(Rendered {
         film: match &adaptive {
             Some(a) => a.image(&sums),
@@ -285,7 +278,7 @@ fn render_cpu_with(
         sums,
         rays: tracer.rays_traced(),
         seconds: start.elapsed().as_secs_f64(),
-        samples: settings.spp as u64 * list.len() as u64,
+        samples: settings.spp as u64 * rendered,
         invalid_samples: invalid,
         saturated,
         strategies: strategy_counts(&counts, settings.max_depth),
@@ -325,12 +318,18 @@ impl Target {
         }
     }
 
-    /// The image's sums, and an adaptive render's other sums, from the film of the regions.
-    fn split(&self, film: FilmSums, list: &[u32], spp: u32) -> (FilmSums, Option<AdaptiveSums>) {
+    /// The image's sums, and an adaptive render's other sums, from the film of the regions
+    /// (`pixels` rendered `spp` samples each; None: every pixel).
+    fn split(
+        &self,
+        film: FilmSums,
+        pixels: Option<&[u32]>,
+        spp: u32,
+    ) -> (FilmSums, Option<AdaptiveSums>) {
         if self.regions == 1 {
             return (film, None);
         }
-        let (sums, a) = AdaptiveSums::from_regions(&film, self.width, self.height, list, spp);
+        let (sums, a) = AdaptiveSums::from_regions(&film, self.width, self.height, pixels, spp);
         (sums, Some(a))
     }
 }
@@ -368,15 +367,16 @@ pub fn render_cpu_strategies(
 fn render_path(
     tracer: &Tracer,
     s: &RenderJob,
-    list: &[u32],
+    pixels: Option<&[u32]>,
     target: Target,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FilmSums, Dropped) {
     let (w, h) = (target.width, target.height);
     let mut film = FilmSums::new(w, h * target.regions);
-    let mut rendered = vec![false; target.pixels()];
-    for &p in list {
-        rendered[p as usize] = true;
+    // Which pixels render, where only some do.
+    let mut listed = vec![false; pixels.map_or(0, |_| target.pixels())];
+    for &p in pixels.unwrap_or(&[]) {
+        listed[p as usize] = true;
     }
     let sampler = s.sampler(w, h);
     let dropped = film
@@ -388,7 +388,7 @@ fn render_path(
             let (mut rays, mut invalid, mut saturated, mut samples) = (0u64, 0u64, 0u64, 0u64);
             for (x, out) in out.iter_mut().enumerate() {
                 let index = y * w + x as u32;
-                if !rendered[index as usize] {
+                if pixels.is_some() && !listed[index as usize] {
                     continue;
                 }
                 for sample in s.first_sample..s.first_sample + s.spp {
@@ -577,7 +577,7 @@ impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
 fn render_bdpt(
     tracer: &Tracer,
     s: &RenderJob,
-    list: &[u32],
+    pixels: Option<&[u32]>,
     target: Target,
     mut strategies: Option<&mut StrategyFilms>,
     counts: &mut Vec<u64>,
@@ -593,7 +593,7 @@ fn render_bdpt(
     for_each_chunk(
         tracer,
         s,
-        Some(list),
+        pixels,
         wave,
         progress,
         &film,

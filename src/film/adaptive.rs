@@ -166,12 +166,13 @@ impl AdaptiveSums {
     }
 
     /// The image's sums and these, from a backend's film of `regions` regions (`regions`),
-    /// each of `width` × `height` pixels, where `pixels` took `samples` samples each.
+    /// each of `width` × `height` pixels, where `pixels` (None: every pixel) took `samples`
+    /// samples each.
     pub fn from_regions(
         film: &FilmSums,
         width: u32,
         height: u32,
-        pixels: &[u32],
+        pixels: Option<&[u32]>,
         samples: u32,
     ) -> (FilmSums, AdaptiveSums) {
         let n = width as usize * height as usize;
@@ -190,8 +191,8 @@ impl AdaptiveSums {
             let (all, odd) = both(region(2), region(3));
             LightSums { all, odd }
         });
-        let mut counts = vec![0; n];
-        for &p in pixels {
+        let mut counts = vec![if pixels.is_some() { 0 } else { samples }; n];
+        for &p in pixels.unwrap_or(&[]) {
             counts[p as usize] = samples;
         }
         (sums, AdaptiveSums { counts, odd, light })

@@ -239,7 +239,7 @@ impl<'g> Wavefront<'g> {
         let (w, h) = (self.width, self.height);
         let (sums, adaptive) = match listed {
             Some(list) => {
-                let (sums, a) = AdaptiveSums::from_regions(&sums, w, h, list, spp);
+                let (sums, a) = AdaptiveSums::from_regions(&sums, w, h, Some(list), spp);
                 (sums, Some(a))
             }
             None => (sums, None),
