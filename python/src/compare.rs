@@ -4,7 +4,7 @@
 use crate::errors::{bad_arg, to_py};
 use crate::image::{array_film, Image};
 use pathwave::film::stats::{self, Bounds, Comparison, Variance, CHANNELS};
-use pathwave::film::{linear_to_srgb, Film, Tonemap};
+use pathwave::film::{heatmap, linear_to_srgb, Film, Tonemap};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -364,80 +364,6 @@ pub fn compare(
     Ok(Report { c, failures })
 }
 
-/// Viridis at nine stops, as `pathwave diff --heatmap` colours its error.
-const VIRIDIS: [[f32; 3]; 9] = [
-    [0.267, 0.005, 0.329],
-    [0.283, 0.141, 0.458],
-    [0.254, 0.265, 0.530],
-    [0.207, 0.372, 0.553],
-    [0.164, 0.471, 0.558],
-    [0.128, 0.567, 0.551],
-    [0.135, 0.659, 0.518],
-    [0.267, 0.749, 0.441],
-    [0.993, 0.906, 0.144],
-];
-
-fn color(t: f64) -> [u8; 3] {
-    let t = if t.is_nan() { 1.0 } else { t.clamp(0.0, 1.0) } as f32;
-    let x = t * (VIRIDIS.len() - 1) as f32;
-    let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
-    let f = x - i as f32;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    std::array::from_fn(|c| ((a[c] + f * (b[c] - a[c])) * 255.0 + 0.5) as u8)
-}
-
-/// The per-pixel error the heatmap shows (the largest over R, G, B), its name and the top of
-/// its scale: |z| up to twice the Šidák bound where the reference's variance is known, else
-/// the relative error |a − b| / (|b| + 0.01) up to its 99th percentile. The CLI's heatmap
-/// (film::heatmap, behind the `cli` feature) shows the same, with a drawn legend.
-fn errors(i: &Inputs, c: &Comparison) -> (Vec<f64>, String, f64) {
-    let n = i.a.pixels.len();
-    let mut out = vec![0.0f64; n];
-    if let (Some(vb), Some(z)) = (&i.var_b, &c.z_test) {
-        for (k, e) in out.iter_mut().enumerate() {
-            for ch in 0..3 {
-                let (a, b) = (i.a.pixels[k][ch] as f64, i.b.pixels[k][ch] as f64);
-                let va = i
-                    .var_a
-                    .as_ref()
-                    .map_or(0.0, |v| v.film.pixels[k][ch] as f64);
-                let t = stats::pixel_test(a, b, va, vb.film.pixels[k][ch] as f64, None, None);
-                *e = e.max(t.map_or(0.0, |t| t.0));
-            }
-        }
-        let m = z.tested.max(1) as f64;
-        let per_pixel = -((-z.alpha).ln_1p() / m).exp_m1();
-        let (mut lo, mut hi) = (0.0f64, 40.0f64);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if stats::erfc(mid / std::f64::consts::SQRT_2) > per_pixel {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let label = format!(
-            "|z|, max over R,G,B (Sidak bound {lo:.2} at alpha {})",
-            z.alpha
-        );
-        return (out, label, 2.0 * lo);
-    }
-    for (k, e) in out.iter_mut().enumerate() {
-        for ch in 0..3 {
-            let (x, y) = (i.a.pixels[k][ch] as f64, i.b.pixels[k][ch] as f64);
-            *e = e.max((x - y).abs() / (y.abs() + 0.01));
-        }
-    }
-    let mut sorted: Vec<f64> = out.iter().copied().filter(|v| v.is_finite()).collect();
-    sorted.sort_by(f64::total_cmp);
-    let p99 = sorted
-        .get((sorted.len() as f64 * 0.99) as usize)
-        .copied()
-        .unwrap_or(1.0);
-    let label = "relative error |a-b|/(|b|+0.01), max over R,G,B".to_string();
-    (out, label, p99.max(1e-6))
-}
-
 /// Writes a false-colour PNG of where `candidate` and `reference` differ (viridis: dark is 0,
 /// yellow the top of the scale), at least 512 pixels across, and returns what it shows and
 /// the top of its scale: (label, top). The variances are found as `compare` finds them.
@@ -469,7 +395,8 @@ pub fn write_heatmap(
     };
     let i = inputs(py, &given, limits)?;
     let (c, _) = i.compare();
-    let (values, label, top) = errors(&i, &c);
+    // The CLI's error and colours (film::heatmap), without its drawn legend.
+    let (values, label, top) = heatmap::errors(&i.a, &i.b, i.var_a.as_ref(), i.var_b.as_ref(), &c);
     let (w, h) = (i.a.width, i.a.height);
     let scale = (512 / w.max(h)).max(1);
     let (iw, ih) = (w * scale, h * scale);
@@ -477,7 +404,7 @@ pub fn write_heatmap(
     for y in 0..ih {
         for x in 0..iw {
             let v = values[((y / scale) * w + x / scale) as usize];
-            rgb.extend_from_slice(&color(v / top));
+            rgb.extend_from_slice(&heatmap::color(v / top));
         }
     }
     pathwave::io::image::write_rgb8_png(&path, &rgb, iw, ih).map_err(to_py)?;

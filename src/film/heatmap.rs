@@ -1,9 +1,13 @@
 //! A false-colour picture of where two images differ, with its scale in a legend: what
-//! `pathwave diff --heatmap` and failing image tests write.
+//! `pathwave diff --heatmap` and failing image tests write. The error and its colours are the
+//! library's (the Python package draws them too); the legend, drawn with plotters, is the
+//! command line's (`write`, behind the `cli` feature).
 
 use super::stats::{self, Comparison, Variance};
 use super::Film;
+#[cfg(feature = "cli")]
 use crate::{Error, Result};
+#[cfg(feature = "cli")]
 use std::path::Path;
 
 /// Viridis at nine evenly spaced stops (dark blue, through green, to yellow): it reads in order
@@ -20,7 +24,8 @@ const COLOR_MAP: [[f32; 3]; 9] = [
     [0.993, 0.906, 0.144],
 ];
 
-fn color(t: f64) -> [u8; 3] {
+/// The colour of `t` in [0, 1] (NaN: the top), viridis interpolated between its stops.
+pub fn color(t: f64) -> [u8; 3] {
     let t = if t.is_nan() { 1.0 } else { t.clamp(0.0, 1.0) } as f32;
     let x = t * (COLOR_MAP.len() - 1) as f32;
     let i = (x.floor() as usize).min(COLOR_MAP.len() - 2);
@@ -31,8 +36,9 @@ fn color(t: f64) -> [u8; 3] {
 
 /// The per-pixel error shown, the largest over R, G and B: |z| where the reference's variance
 /// is known, else the relative error |a - b| / (|b| + 0.01). Returns the values, the quantity's
-/// name and the top of the scale.
-fn errors(
+/// name and the top of the scale: twice the Šidák bound, or the relative error's 99th
+/// percentile.
+pub fn errors(
     a: &Film,
     b: &Film,
     var_a: Option<&Variance>,
@@ -92,6 +98,7 @@ fn errors(
 }
 
 /// Writes the heatmap of `a` against `b` as a PNG (under a temporary name, then renamed).
+#[cfg(feature = "cli")]
 pub fn write(
     path: &Path,
     a: &Film,

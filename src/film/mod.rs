@@ -2,7 +2,6 @@
 //! the image statistics the tests and `pathwave diff` use.
 
 pub mod adaptive;
-#[cfg(feature = "cli")]
 pub mod heatmap;
 pub mod part;
 pub mod stats;
