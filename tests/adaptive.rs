@@ -70,16 +70,8 @@ fn adaptive_sampling_matches_mitsuba_by_the_z_test() {
             "{integrator:?}: {mean_spp:.1} spp on average: the test needs pixels that stop and \
              pixels that go on"
         );
-        // The bounds of common::assert_matches_cornell_reference, at 64×64.
-        let (reference, var_ref) = common::mitsuba_reference(reference, 4);
         let name = format!("cornell_{integrator:?}_adaptive_vs_mitsuba");
-        let bounds = stats::Bounds {
-            max_mean_err: Some(0.01),
-            max_block_err: Some(0.05),
-            max_outside: Some(1e-3),
-            ..Default::default()
-        };
-        common::assert_bounds(&name, &film, &reference, Some(&var), Some(&var_ref), bounds);
+        common::assert_matches_cornell_reference_at(&name, &film, &var, reference, 4);
     }
 }
 

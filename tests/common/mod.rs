@@ -120,7 +120,18 @@ pub fn output_dir() -> PathBuf {
 /// at alpha 0.01 with at most 0.1% of pixel-channels outside its bound (where the boxes stand
 /// on the floor, Mitsuba's ray offsets light a sliver that ours shadow).
 pub fn assert_matches_cornell_reference(name: &str, film: &Film, var: &Variance, reference: &str) {
-    let (reference, var_ref) = mitsuba_reference(reference, 2);
+    assert_matches_cornell_reference_at(name, film, var, reference, 2);
+}
+
+/// `assert_matches_cornell_reference` of an image at 1/`factor` of the reference's 256×256.
+pub fn assert_matches_cornell_reference_at(
+    name: &str,
+    film: &Film,
+    var: &Variance,
+    reference: &str,
+    factor: u32,
+) {
+    let (reference, var_ref) = mitsuba_reference(reference, factor);
     assert_bounds(
         name,
         film,
