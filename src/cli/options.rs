@@ -2,7 +2,7 @@
 //! the API's `RenderSettings`.
 
 use anyhow::{bail, Result};
-use pathwave::scene::{EnvironmentMap, Scene};
+use pathwave::scene::{EnvironmentMap, LoadOptions, Scene};
 use pathwave::wavefront::{GpuOptions, Queues, Schedule, Traversal};
 use pathwave::{Backend, Integrator, MaxDepth, RenderSettings, SamplerKind};
 use std::path::PathBuf;
@@ -13,6 +13,14 @@ use std::time::Instant;
 pub struct RenderOptions {
     /// The scene (.gltf or .glb).
     pub scene: PathBuf,
+    /// KHR_materials_variants: render the variant of this name (`pathwave info SCENE.gltf`
+    /// lists them); without it, the file's default materials.
+    #[arg(long)]
+    pub variant: Option<String>,
+    /// Seconds into the file's animations: node animations, skins and morph targets are
+    /// evaluated at this time (0, the pose viewers show, by default).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub time: f32,
     #[arg(long, value_enum, default_value = "path")]
     pub integrator: Integrator,
     #[arg(long, value_enum, default_value = "auto")]
@@ -74,7 +82,11 @@ impl RenderOptions {
     /// The scene at the image's size, lit as asked, and the seconds its load took.
     pub fn load(&self) -> Result<(Scene, f64)> {
         let t = Instant::now();
-        let mut scene = Scene::load_sized(&self.scene, self.width, self.height)?;
+        let options = LoadOptions {
+            variant: self.variant.clone(),
+            time: self.time,
+        };
+        let mut scene = Scene::load_with(&self.scene, self.width, self.height, &options)?;
         self.lights.apply(&mut scene)?;
         Ok((scene, t.elapsed().as_secs_f64()))
     }

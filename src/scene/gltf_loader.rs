@@ -19,7 +19,7 @@ mod textures;
 use super::emitters::{EmitterTriangle, Emitters};
 use super::environment::Environment;
 use super::punctual::{PunctualKind, PunctualLight};
-use super::{Bounds, Camera, Scene, TextureRef};
+use super::{Bounds, Camera, LoadOptions, Scene, TextureRef};
 use super::{Warning, WarningKind};
 use crate::{Error, Result};
 use glam::{Mat4, Vec3};
@@ -42,6 +42,8 @@ const MAX_NODE_DEPTH: usize = 256;
 
 struct Loader<'a> {
     path: &'a Path,
+    /// The variant and the time to load.
+    options: &'a LoadOptions,
     buffers: Vec<gltf::buffer::Data>,
     scene: Scene,
     warnings: BTreeSet<Warning>,
@@ -59,8 +61,9 @@ struct Loader<'a> {
     decoded: BTreeMap<TextureKey, Option<u32>>,
 }
 
-/// Loads the glTF or GLB file at `path` into a `Scene` for a `width` × `height` image.
-pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
+/// Loads the glTF or GLB file at `path` into a `Scene` for a `width` × `height` image, with the
+/// variant and at the time `options` name.
+pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Result<Scene> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let gltf_err = |message: String| Error::Gltf {
         path: path.to_path_buf(),
@@ -104,6 +107,7 @@ pub fn load(path: &Path, width: u32, height: u32) -> Result<Scene> {
     }
     let mut loader = Loader {
         path,
+        options,
         buffers,
         scene: Scene::default(),
         warnings: BTreeSet::new(),

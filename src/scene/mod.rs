@@ -27,6 +27,29 @@ pub use crate::io::MAX_PIXELS;
 /// none); a `TextureRef` says which one a texture reads.
 pub type TexCoords = [Vec2; 2];
 
+/// How a glTF file is read: which of its material variants, and when in its animations.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadOptions {
+    /// `KHR_materials_variants`: the variant's name; `None` is the file's default materials.
+    pub variant: Option<String>,
+    /// Seconds into the file's animations (node animations, skins and morph targets); 0 is the
+    /// pose a viewer shows first.
+    pub time: f32,
+}
+
+impl LoadOptions {
+    /// A time that is NaN, infinite or negative is refused.
+    pub fn check(&self) -> Result<()> {
+        if !self.time.is_finite() || self.time < 0.0 {
+            return Err(Error::Settings(format!(
+                "time {} s is not a finite, non-negative number of seconds",
+                self.time
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// Triangle meshes flattened into world-space arrays, one material per triangle.
 #[derive(Clone, Debug, Default)]
 pub struct Scene {
@@ -125,8 +148,15 @@ impl Scene {
 
     /// Loads a glTF 2.0 file (`.gltf` or `.glb`) for rendering at the given resolution.
     pub fn load_sized(path: &Path, width: u32, height: u32) -> Result<Scene> {
+        Scene::load_with(path, width, height, &LoadOptions::default())
+    }
+
+    /// Loads a glTF 2.0 file as `options` say (a material variant, a time in its animations)
+    /// for rendering at the given resolution.
+    pub fn load_with(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Result<Scene> {
         check_resolution(width, height)?;
-        gltf_loader::load(path, width, height)
+        options.check()?;
+        gltf_loader::load(path, width, height, options)
     }
 
     /// Renders at `width` × `height` from now on: a camera that frames the scene (the file has
