@@ -94,12 +94,22 @@ fn probe_flags(valid: bool, delta: bool) -> f32 {
 }
 
 // Rows: 0 (code, importance), 1 (base colour, metallic), 2 (α, transmission, η, flags),
-// 3 wo, 4 wi, 5 u. Out: (f, pdf) at wi; the sample's (wi, pdf) and (weight, flags).
+// 3 wo, 4 wi, 5 u, 6 (specular F0, F90), 7 (coat, coat α, film weight, film ior), 8 (film
+// thickness). Out: (f, pdf) at wi; the sample's (wi, pdf) and (weight, flags).
 fn probe_bsdf(i: u32) {
     let importance = probe_in(i, 0u).y != 0.0;
     let c = probe_in(i, 1u);
     let m = probe_in(i, 2u);
-    let b = Bsdf(c.xyz, c.w, m.x, m.y, m.z, bitcast<u32>(m.w));
+    var b = base_bsdf(c.xyz, c.w, m.x, m.y, m.z, bitcast<u32>(m.w));
+    let sp = probe_in(i, 6u);
+    let layers = probe_in(i, 7u);
+    b.specular_f0 = sp.xyz;
+    b.specular_f90 = sp.w;
+    b.coat = layers.x;
+    b.coat_alpha = layers.y;
+    b.iridescence = layers.z;
+    b.iridescence_ior = layers.w;
+    b.iridescence_thickness = probe_in(i, 8u).x;
     let wo = probe_in(i, 3u).xyz;
     let wi = probe_in(i, 4u).xyz;
     probe_out(i, 0u, vec4<f32>(bsdf_local_eval(b, wo, wi, importance), bsdf_local_pdf(b, wo, wi)));

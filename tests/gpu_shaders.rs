@@ -66,6 +66,7 @@ fn every_feature_variant_compiles() {
             uv1: (bits ^ (bits >> 3)) & 1 != 0,
             alpha: bits % 5 < 2,
             volumes: bits % 7 < 3,
+            extensions: bits % 5 >= 3,
             texel_images: 1 + bits % 4,
         };
         for cpu_queues in [false, true] {

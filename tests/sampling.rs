@@ -284,6 +284,7 @@ fn material(metallic: f32, roughness: f32) -> pathwave::bsdf::Bsdf {
         eta: 1.5,
         thin: false,
         lambertian: false,
+        ..Default::default()
     }
 }
 
@@ -398,6 +399,7 @@ fn rough_glass(roughness: f32, eta: f32) -> pathwave::bsdf::Bsdf {
         eta,
         thin: false,
         lambertian: false,
+        ..Default::default()
     }
 }
 

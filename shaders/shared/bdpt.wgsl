@@ -109,10 +109,15 @@ fn vemitter(v: BdptVertex) -> u32 {
 fn vinteraction(v: BdptVertex) -> Interaction {
     var b = lambertian_bsdf(v.base.xyz);
     if SCENE_HAS_GLOSSY {
-        b = Bsdf(v.base.xyz, v.material.x, v.material.y, v.material.z, v.material.w, bitcast<u32>(v.beta.w) & ((1u << VERTEX_MATERIAL_SHIFT) - 1u));
+        b = base_bsdf(v.base.xyz, v.material.x, v.material.y, v.material.z, v.material.w, bitcast<u32>(v.beta.w) & ((1u << VERTEX_MATERIAL_SHIFT) - 1u));
     }
     let bits = bitcast<u32>(v.beta.w);
     let material = (bits & ~(VERTEX_DELTA | VERTEX_BACK)) >> VERTEX_MATERIAL_SHIFT;
+    // The extensions are the material's at the vertex's texture coordinates: read again
+    // rather than stored with every vertex.
+    if SCENE_HAS_EXTENSIONS && SCENE_HAS_GLOSSY && (b.flags & MATERIAL_LAMBERTIAN) == 0u {
+        b = with_extensions(b, load_surface_material(material), v.uv);
+    }
     return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.uv, b, true, vec3<f32>(1.0), material, (bits & VERTEX_BACK) != 0u);
 }
 

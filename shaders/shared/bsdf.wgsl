@@ -1,8 +1,10 @@
 // The glTF metallic-roughness BSDF of src/bsdf/ (mod.rs, microfacet.rs, fresnel.rs), in the local
 // shading frame (z = the shading normal on the side the path arrived from). Without glossy
 // materials in the scene (SCENE_HAS_GLOSSY false) every material is Lambertian and the rest folds
-// away; without transmission (SCENE_HAS_TRANSMISSION) the glass lobe does.
+// away; without transmission (SCENE_HAS_TRANSMISSION) the glass lobe does, and without extended
+// materials (SCENE_HAS_EXTENSIONS) the layers (shared/layers.wgsl).
 #import warp
+#import layers
 
 struct Bsdf {
     base_color: vec3<f32>,
@@ -14,6 +16,19 @@ struct Bsdf {
     eta: f32,
     // MATERIAL_LAMBERTIAN | MATERIAL_THIN.
     flags: u32,
+    // The opaque dielectric's Fresnel: F0 per channel and F90 (Bsdf::specular_f0, _f90).
+    specular_f0: vec3<f32>,
+    specular_f90: f32,
+    // bsdf::Layers: the coat's weight and α, the sheen's colour and roughness, the film's
+    // weight, index and thickness (nm), and the sheen's albedo table (a texture entry, or -1).
+    coat: f32,
+    coat_alpha: f32,
+    sheen_color: vec3<f32>,
+    sheen_roughness: f32,
+    iridescence: f32,
+    iridescence_ior: f32,
+    iridescence_thickness: f32,
+    sheen_table: i32,
 }
 
 struct BsdfSample {
@@ -26,8 +41,13 @@ struct BsdfSample {
     valid: bool,
 }
 
+// The base BSDF without layers and with the core model's Fresnel (F0 = 0.04).
+fn base_bsdf(base: vec3<f32>, metallic: f32, alpha: f32, transmission: f32, eta: f32, flags: u32) -> Bsdf {
+    return Bsdf(base, metallic, alpha, transmission, eta, flags, vec3<f32>(0.04), 1.0, 0.0, 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, -1);
+}
+
 fn lambertian_bsdf(albedo: vec3<f32>) -> Bsdf {
-    return Bsdf(albedo, 0.0, 1.0, 0.0, 1.5, MATERIAL_LAMBERTIAN);
+    return base_bsdf(albedo, 0.0, 1.0, 0.0, 1.5, MATERIAL_LAMBERTIAN);
 }
 
 fn no_bsdf_sample() -> BsdfSample {
@@ -61,33 +81,61 @@ fn schlick_weight(cos: f32) -> f32 {
     return m2 * m2 * m;
 }
 
-// The GGX lobe's Fresnel: metal's (F0 = base colour) and plastic's (F0 = 0.04), weighted.
+// Bsdf::dielectric_fresnel: Schlick from F0 to F90, under the film where there is one.
+fn dielectric_fresnel(b: Bsdf, cos: f32) -> vec3<f32> {
+    let w = schlick_weight(cos);
+    let f = b.specular_f0 + (vec3<f32>(b.specular_f90) - b.specular_f0) * w;
+    return iridescent(b, f, cos, b.specular_f0);
+}
+
+// The GGX lobe's Fresnel: metal's (F0 = base colour) and the dielectric's, weighted.
 fn specular_fresnel(b: Bsdf, cos: f32) -> vec3<f32> {
     let w = schlick_weight(cos);
-    let metal = b.base_color + (vec3<f32>(1.0) - b.base_color) * w;
-    return b.metallic * metal + vec3<f32>(bsdf_plastic(b) * (0.04 + 0.96 * w));
+    let metal = iridescent(b, b.base_color + (vec3<f32>(1.0) - b.base_color) * w, cos, b.base_color);
+    return b.metallic * metal + bsdf_plastic(b) * dielectric_fresnel(b, cos);
 }
 
 // Every lobe is a delta lobe: no emitter sample or connection reaches it (Bsdf::is_delta).
 fn bsdf_is_delta(b: Bsdf) -> bool {
-    return !bsdf_is_lambertian(b) && bsdf_plastic(b) == 0.0
-        && (b.alpha == 0.0 || ((b.flags & MATERIAL_THIN) != 0u && b.metallic == 0.0));
+    var layers_delta = true;
+    if SCENE_HAS_EXTENSIONS {
+        layers_delta = !bsdf_has_sheen(b) && (b.coat == 0.0 || b.coat_alpha == 0.0);
+    }
+    return !bsdf_is_lambertian(b) && bsdf_plastic(b) == 0.0 && b.alpha == 0.0 && layers_delta;
 }
 
-// The lobes' selection probabilities seen from cos θo: (diffuse, specular, glass).
-fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec3<f32> {
+// The lobes' selection probabilities seen from cos θo: (diffuse, specular, glass, coat).
+fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec4<f32> {
     var diffuse = 0.0;
     var specular = 0.0;
     if cos_o > 0.0 {
         specular = mean3(specular_fresnel(b, cos_o));
-        diffuse = bsdf_plastic(b) * (1.0 - (0.04 + 0.96 * schlick_weight(cos_o))) * mean3(b.base_color);
+        let fd = dielectric_fresnel(b, cos_o);
+        diffuse = bsdf_plastic(b) * (1.0 - max(fd.x, max(fd.y, fd.z))) * mean3(b.base_color);
     }
-    let glass = bsdf_glass(b);
-    let total = diffuse + specular + glass;
+    var glass = bsdf_glass(b);
+    var coat = 0.0;
+    if bsdf_layered(b) {
+        let under = layers_base_weight(b, cos_o, cos_o);
+        diffuse *= under;
+        specular *= under;
+        glass *= under;
+        diffuse += sheen_weight(b, cos_o);
+        coat = coat_weight(b, cos_o);
+    }
+    let total = diffuse + specular + glass + coat;
     if !(total > 0.0 && total < infinity()) {
-        return vec3<f32>(0.0);
+        return vec4<f32>(0.0);
     }
-    return vec3<f32>(diffuse, specular, glass) / total;
+    return vec4<f32>(diffuse, specular, glass, coat) / total;
+}
+
+// The camera side's cosine and the light side's (view_and_light in src/bsdf/mod.rs).
+fn view_and_light(wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec2<f32> {
+    if importance {
+        return vec2<f32>(abs(wi.z), abs(wo.z));
+    }
+    return vec2<f32>(abs(wo.z), abs(wi.z));
 }
 
 fn ggx_d(h: vec3<f32>, alpha: f32) -> f32 {
@@ -165,9 +213,50 @@ fn bsdf_transmits(b: Bsdf) -> bool {
     return !bsdf_is_lambertian(b) && bsdf_glass(b) > 0.0;
 }
 
-// Bsdf::rough_glass: the rough dielectric (Walter et al. 2007); smooth and thin glass are delta.
+// Bsdf::rough_glass: the rough dielectric (Walter et al. 2007) or the rough thin wall; smooth
+// glass is delta.
 fn bsdf_rough_glass(b: Bsdf) -> bool {
-    return SCENE_HAS_TRANSMISSION && bsdf_transmits(b) && b.alpha > 0.0 && (b.flags & MATERIAL_THIN) == 0u;
+    return SCENE_HAS_TRANSMISSION && bsdf_transmits(b) && b.alpha > 0.0;
+}
+
+fn bsdf_thin(b: Bsdf) -> bool {
+    return (b.flags & MATERIAL_THIN) != 0u;
+}
+
+// Bsdf::thin_eta: a thin wall's faces both border the outside.
+fn thin_eta(b: Bsdf) -> f32 {
+    return max(b.eta, 1.0 / b.eta);
+}
+
+// slab_reflectance: R + T²R / (1 − R²).
+fn slab_reflectance(r: f32) -> f32 {
+    if r < 1.0 {
+        return 2.0 * r / (1.0 + r);
+    }
+    return 1.0;
+}
+
+// Bsdf::thin_glass_lobe: the rough thin wall, its transmission the reflection mirrored.
+fn thin_glass_lobe(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> vec4<f32> {
+    let glass = bsdf_glass(b);
+    let alpha = b.alpha;
+    let wr = vec3<f32>(wi.x, wi.y, abs(wi.z));
+    let hl = dot(wo + wr, wo + wr);
+    if !(hl > 0.0) || wr.z <= 0.0 {
+        return vec4<f32>(0.0);
+    }
+    let h = (wo + wr) * inverseSqrt(hl);
+    let cos_oh = dot(wo, h);
+    if cos_oh <= 0.0 {
+        return vec4<f32>(0.0);
+    }
+    let r = slab_reflectance(fresnel_dielectric(cos_oh, thin_eta(b)).x);
+    let dg = ggx_d(h, alpha) * ggx_g2(wo, wr, alpha) / (4.0 * wo.z * wr.z);
+    let pdf = ggx_visible_pdf(wo, h, alpha) / (4.0 * cos_oh);
+    if wi.z > 0.0 {
+        return vec4<f32>(vec3<f32>(glass * r * dg), r * pdf);
+    }
+    return vec4<f32>(b.base_color * (glass * (1.0 - r) * dg), (1.0 - r) * pdf);
 }
 
 fn flip_z(w: vec3<f32>) -> vec3<f32> {
@@ -176,6 +265,9 @@ fn flip_z(w: vec3<f32>) -> vec3<f32> {
 
 // Bsdf::glass_lobe: rough glass's f(wo, wi) (xyz) and its density inside the lobe (w), wo.z > 0.
 fn glass_lobe(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec4<f32> {
+    if bsdf_thin(b) {
+        return thin_glass_lobe(b, wo, wi);
+    }
     let glass = bsdf_glass(b);
     let alpha = b.alpha;
     if wi.z > 0.0 {
@@ -248,7 +340,8 @@ fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: b
     if wi.z > 0.0 {
         let h = normalize(wo + wi);
         let cos_oh = dot(wo, h);
-        f = b.base_color * (bsdf_plastic(b) * (1.0 - (0.04 + 0.96 * schlick_weight(cos_oh))) * FRAC_1_PI);
+        let fd = dielectric_fresnel(b, cos_oh);
+        f = b.base_color * ((bsdf_plastic(b) * (vec3<f32>(1.0) - fd)) * FRAC_1_PI);
         if b.alpha > 0.0 {
             let dg = ggx_d(h, b.alpha) * ggx_g2(wo, wi, b.alpha) / (4.0 * wo.z * wi.z);
             f += specular_fresnel(b, cos_oh) * dg;
@@ -256,6 +349,10 @@ fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: b
     }
     if bsdf_rough_glass(b) {
         f += glass_lobe(b, wo, wi, importance).xyz;
+    }
+    if bsdf_layered(b) {
+        let vl = view_and_light(wo, wi, importance);
+        f = layers_over(b, f, wo, wi, vl.x, vl.y);
     }
     return f;
 }
@@ -276,9 +373,12 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
     var p = 0.0;
     if wi.z > 0.0 {
         p += lobes.x * wi.z * FRAC_1_PI;
+        let h = normalize(wo + wi);
         if b.alpha > 0.0 && lobes.y > 0.0 {
-            let h = normalize(wo + wi);
             p += lobes.y * ggx_visible_pdf(wo, h, b.alpha) / (4.0 * dot(wo, h));
+        }
+        if SCENE_HAS_EXTENSIONS && b.coat_alpha > 0.0 && lobes.w > 0.0 {
+            p += lobes.w * ggx_visible_pdf(wo, h, b.coat_alpha) / (4.0 * dot(wo, h));
         }
     }
     if bsdf_rough_glass(b) && lobes.z > 0.0 {
@@ -291,11 +391,11 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
 // reflection with probability F, else transmission.
 fn smooth_glass_sample(b: Bsdf, wo: vec3<f32>, u_glass: f32, p_lobe: f32, importance: bool) -> BsdfSample {
     let glass = bsdf_glass(b);
+    let thin = bsdf_thin(b);
     let fc = fresnel_dielectric(wo.z, b.eta);
     var f = fc.x;
-    let thin = (b.flags & MATERIAL_THIN) != 0u;
-    if thin && f < 1.0 {
-        f = 2.0 * f / (1.0 + f);
+    if thin {
+        f = slab_reflectance(fresnel_dielectric(wo.z, thin_eta(b)).x);
     }
     if u_glass < f {
         return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), vec3<f32>(glass / p_lobe), p_lobe * f, true, true);
@@ -309,6 +409,51 @@ fn smooth_glass_sample(b: Bsdf, wo: vec3<f32>, u_glass: f32, p_lobe: f32, import
         }
     }
     return BsdfSample(wt, b.base_color * (glass * scale / p_lobe), p_lobe * (1.0 - f), true, true);
+}
+
+// The base's weight under the layers for a delta lobe's directions (Bsdf::under_layers).
+fn under_layers(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> f32 {
+    if !bsdf_layered(b) {
+        return 1.0;
+    }
+    let vl = view_and_light(wo, wi, importance);
+    return layers_base_weight(b, vl.x, vl.y);
+}
+
+// wo reflected about h, with z = 0 marking a reflection into the surface (reflect_about).
+fn reflect_about(wo: vec3<f32>, h: vec3<f32>) -> vec3<f32> {
+    let wi = 2.0 * dot(wo, h) * h - wo;
+    if wi.z <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    return wi;
+}
+
+// Bsdf::sample_rough_glass: a visible normal, then reflection with probability F, else
+// refraction through it (a thin wall: the reflection mirrored). z = 0: neither lobe's.
+fn sample_rough_glass(b: Bsdf, wo: vec3<f32>, u: vec2<f32>, u_glass: f32) -> vec3<f32> {
+    let h = ggx_sample_visible(wo, b.alpha, u);
+    if bsdf_thin(b) {
+        let r = slab_reflectance(fresnel_dielectric(dot(wo, h), thin_eta(b)).x);
+        let wr = reflect_about(wo, h);
+        if u_glass < r {
+            return wr;
+        }
+        return flip_z(wr);
+    }
+    let fh = fresnel_dielectric(dot(wo, h), b.eta);
+    let reflected = u_glass < fh.x;
+    var wi: vec3<f32>;
+    if reflected {
+        wi = 2.0 * dot(wo, h) * h - wo;
+    } else {
+        wi = normalize(-wo / b.eta + (dot(wo, h) / b.eta - fh.y) * h);
+    }
+    // A reflection into the surface or a refraction out of it is neither lobe's.
+    if (wi.z > 0.0) != reflected {
+        return vec3<f32>(0.0);
+    }
+    return wi;
 }
 
 // Bsdf::sample: u.xy the direction, u.z the lobe (then, inside the glass lobe, reflection or
@@ -327,37 +472,36 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
         return s;
     }
     let lobes = bsdf_lobes(b, wo.z);
+    let u_specular = lobes.x + lobes.y;
+    let u_glass = u_specular + lobes.z;
     var wi: vec3<f32>;
     if u.z < lobes.x {
         wi = cosine_hemisphere(u.xy);
-    } else if u.z < lobes.x + lobes.y {
+    } else if u.z < u_specular {
         if b.alpha == 0.0 {
-            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), specular_fresnel(b, wo.z) / lobes.y, lobes.y, true, true);
+            let wr = vec3<f32>(-wo.x, -wo.y, wo.z);
+            let under = under_layers(b, wo, wr, importance);
+            return BsdfSample(wr, specular_fresnel(b, wo.z) * under / lobes.y, lobes.y, true, true);
         }
-        let h = ggx_sample_visible(wo, b.alpha, u.xy);
-        wi = 2.0 * dot(wo, h) * h - wo;
-        if wi.z <= 0.0 {
-            return s;
-        }
-    } else if SCENE_HAS_TRANSMISSION && lobes.z > 0.0 {
-        let u_glass = clamp((u.z - lobes.x - lobes.y) / lobes.z, 0.0, 1.0);
+        wi = reflect_about(wo, ggx_sample_visible(wo, b.alpha, u.xy));
+    } else if SCENE_HAS_TRANSMISSION && lobes.z > 0.0 && (u.z < u_glass || lobes.w == 0.0) {
+        let ug = clamp((u.z - u_specular) / lobes.z, 0.0, 1.0);
         if !bsdf_rough_glass(b) {
-            return smooth_glass_sample(b, wo, u_glass, lobes.z, importance);
+            var g = smooth_glass_sample(b, wo, ug, lobes.z, importance);
+            g.weight *= under_layers(b, wo, g.wi, importance);
+            return g;
         }
-        // A visible normal, then reflection with probability F, else refraction through it.
-        let h = ggx_sample_visible(wo, b.alpha, u.xy);
-        let fh = fresnel_dielectric(dot(wo, h), b.eta);
-        let reflected = u_glass < fh.x;
-        if reflected {
-            wi = 2.0 * dot(wo, h) * h - wo;
-        } else {
-            wi = normalize(-wo / b.eta + (dot(wo, h) / b.eta - fh.y) * h);
+        wi = sample_rough_glass(b, wo, u.xy, ug);
+    } else if SCENE_HAS_EXTENSIONS && lobes.w > 0.0 {
+        if b.coat_alpha == 0.0 {
+            // A smooth coat: its mirror reflection, weighted by its Fresnel at the view.
+            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), vec3<f32>(coat_weight(b, wo.z) / lobes.w), lobes.w, true, true);
         }
-        // A reflection into the surface or a refraction out of it is neither lobe's.
-        if (wi.z > 0.0) != reflected {
-            return s;
-        }
+        wi = reflect_about(wo, ggx_sample_visible(wo, b.coat_alpha, u.xy));
     } else {
+        return s;
+    }
+    if wi.z == 0.0 {
         return s;
     }
     let f = bsdf_local_eval(b, wo, wi, importance);

@@ -245,9 +245,49 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
         if !front {
             eta = 1.0 / eta;
         }
-        out.bsdf = Bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, transmission, eta, material.flags & MATERIAL_THIN);
+        out.bsdf = base_bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, transmission, eta, material.flags & MATERIAL_THIN);
+        out.bsdf = with_extensions(out.bsdf, material, uv);
     }
     return out;
+}
+
+fn texel_or_white(index: i32, uv: vec4<f32>) -> vec4<f32> {
+    if SCENE_HAS_TEXTURES && index >= 0 {
+        return sample_texture(index, uv);
+    }
+    return vec4<f32>(1.0);
+}
+
+// Scene::bsdf's extensions (scene::Extensions::specular_fresnel and layers): the dielectric's
+// Fresnel and the layers at texture coordinates uv.
+fn with_extensions(b_in: Bsdf, material: Material, uv: vec4<f32>) -> Bsdf {
+    var b = b_in;
+    if !SCENE_HAS_EXTENSIONS || (material.flags & MATERIAL_EXTENDED) == 0u {
+        return b;
+    }
+    let t = material.layer_textures;
+    let factor = clamp(material.specular.w * texel_or_white(t.x, uv).w, 0.0, 1.0);
+    b.specular_f0 = min(material.specular.xyz * texel_or_white(t.y, uv).xyz, vec3<f32>(1.0)) * factor;
+    b.specular_f90 = factor;
+    let f = material.layer_factors;
+    b.coat = clamp(f.x * texel_or_white(t.z, uv).x, 0.0, 1.0);
+    let coat_roughness = clamp(f.y * texel_or_white(t.w, uv).y, 0.0, 1.0);
+    b.coat_alpha = 0.0;
+    if coat_roughness > 0.0 {
+        b.coat_alpha = max(coat_roughness * coat_roughness, MIN_ALPHA);
+    }
+    let t2 = material.layer_textures_2;
+    b.sheen_color = clamp(material.sheen.xyz * texel_or_white(t2.x, uv).xyz, vec3<f32>(0.0), vec3<f32>(1.0));
+    b.sheen_roughness = clamp(f.z * texel_or_white(t2.y, uv).w, SHEEN_MIN_ROUGHNESS, 1.0);
+    b.iridescence = clamp(f.w * texel_or_white(t2.z, uv).x, 0.0, 1.0);
+    b.iridescence_ior = material.sheen.w;
+    var thickness = material.iridescence.y;
+    if t2.w >= 0 {
+        thickness = mix(material.iridescence.x, material.iridescence.y, texel_or_white(t2.w, uv).y);
+    }
+    b.iridescence_thickness = max(thickness, 0.0);
+    b.sheen_table = material.sheen_table.x;
+    return b;
 }
 
 // reference::radiance_reference: the roulette reference of a radiance path after it sampled wi

@@ -10,8 +10,13 @@
 //!   `KHR_materials_volume`) or passing straight through (thin-walled), transmission tinted by
 //!   the base colour: smooth, or with roughness the GGX rough dielectric of Walter et al. 2007.
 //!
-//! Roughness 0 makes the GGX lobe a delta reflection and glass smooth; thin-walled glass is
-//! smooth at any roughness here. Those are delta lobes, which only sampling can find
+//! The opaque dielectric's Fresnel runs from `specular_f0` to `specular_f90`
+//! (`KHR_materials_ior`, `KHR_materials_specular`); thin-walled glass with roughness is the
+//! extension's rough thin wall (`thin_glass_lobe`). Over the base lie the layers (`layers`):
+//! an iridescent film in the specular Fresnel, a sheen and a clearcoat.
+//!
+//! Roughness 0 makes the GGX lobe a delta reflection and glass smooth. Those are delta lobes,
+//! which only sampling can find
 //! (`Sample::delta`); `eval` and `pdf` are the rest. Transmissive materials scatter on both
 //! sides: seen from −z they are the same material with η inverted.
 //! A material with metallic 0, roughness 1, no metallic-roughness texture and no transmission is
@@ -24,7 +29,12 @@
 //! f*(wo, wi) = f(wi, wo).
 
 pub mod fresnel;
+pub mod iridescence;
+mod layers;
 pub mod microfacet;
+pub mod sheen;
+
+pub use layers::Layers;
 
 use crate::sampling::warp;
 use glam::Vec3;
@@ -57,6 +67,32 @@ pub struct Bsdf {
     pub thin: bool,
     /// Pure Lambertian with albedo `base_color`: no specular layer (see the module docs).
     pub lambertian: bool,
+    /// The opaque dielectric's reflectance at normal incidence, per channel:
+    /// ((ior − 1)/(ior + 1))² × `KHR_materials_specular`'s colour, times its factor (0.04
+    /// without the extensions).
+    pub specular_f0: Vec3,
+    /// Its reflectance at grazing incidence: the specular factor (1 without the extension).
+    pub specular_f90: f32,
+    /// Clearcoat, sheen and iridescence (`Layers::default()`: none).
+    pub layers: Layers,
+}
+
+impl Default for Bsdf {
+    /// glTF's dielectric with no texture: white, metallic 0, roughness 1, η 1.5.
+    fn default() -> Self {
+        Bsdf {
+            base_color: Vec3::ONE,
+            metallic: 0.0,
+            alpha: 1.0,
+            transmission: 0.0,
+            eta: 1.5,
+            thin: false,
+            lambertian: false,
+            specular_f0: Vec3::splat(0.04),
+            specular_f90: 1.0,
+            layers: Layers::default(),
+        }
+    }
 }
 
 /// A sampled direction.
@@ -86,11 +122,22 @@ fn reflect_z(w: Vec3) -> Vec3 {
 }
 
 /// Probabilities of choosing each lobe seen from wo: in proportion to its estimated albedo.
-#[derive(Clone, Copy, Debug)]
+/// The cosine-weighted technique serves the diffuse base and the sheen.
+#[derive(Clone, Copy, Debug, Default)]
 struct Lobes {
     diffuse: f32,
     specular: f32,
     glass: f32,
+    coat: f32,
+}
+
+/// The camera-side direction (the view) and the light side of a query in `mode`: the layers'
+/// weights are functions of the view, as glTF's layering defines them.
+fn view_and_light(wo: Vec3, wi: Vec3, mode: Mode) -> (f32, f32) {
+    match mode {
+        Mode::Radiance => (wo.z.abs(), wi.z.abs()),
+        Mode::Importance => (wi.z.abs(), wo.z.abs()),
+    }
 }
 
 impl Bsdf {
@@ -98,12 +145,8 @@ impl Bsdf {
     pub fn lambertian(albedo: Vec3) -> Bsdf {
         Bsdf {
             base_color: albedo,
-            metallic: 0.0,
-            alpha: 1.0,
-            transmission: 0.0,
-            eta: 1.5,
-            thin: false,
             lambertian: true,
+            ..Bsdf::default()
         }
     }
 
@@ -116,17 +159,27 @@ impl Bsdf {
         (1.0 - self.metallic) * self.transmission
     }
 
-    /// Fresnel of the GGX lobe: metal's and plastic's, weighted.
+    /// Fresnel of the opaque dielectric: Schlick between `specular_f0` and `specular_f90`,
+    /// under the iridescent film where there is one.
+    fn dielectric_fresnel(&self, cos: f32) -> Vec3 {
+        let m = (1.0 - cos.abs()).clamp(0.0, 1.0);
+        let m2 = m * m;
+        let f0 = self.specular_f0;
+        let f = f0 + (Vec3::splat(self.specular_f90) - f0) * (m2 * m2 * m);
+        self.layers.iridescent(f, cos, f0)
+    }
+
+    /// Fresnel of the GGX lobe: metal's (F0 = base colour) and the dielectric's, weighted.
     fn specular_fresnel(&self, cos: f32) -> Vec3 {
-        self.metallic * fresnel::schlick(self.base_color, cos)
-            + Vec3::splat(self.plastic() * fresnel::schlick_scalar(0.04, cos))
+        let metal =
+            self.layers
+                .iridescent(fresnel::schlick(self.base_color, cos), cos, self.base_color);
+        self.metallic * metal + self.plastic() * self.dielectric_fresnel(cos)
     }
 
     /// Whether every lobe is a delta lobe (no emitter sample or connection can reach it).
     pub fn is_delta(&self) -> bool {
-        !self.lambertian
-            && self.plastic() == 0.0
-            && (self.alpha == 0.0 || (self.thin && self.metallic == 0.0))
+        !self.lambertian && self.plastic() == 0.0 && self.alpha == 0.0 && self.layers.is_delta()
     }
 
     /// Whether the BSDF transmits light to the other side.
@@ -138,35 +191,40 @@ impl Bsdf {
         if self.lambertian {
             return Lobes {
                 diffuse: 1.0,
-                specular: 0.0,
-                glass: 0.0,
+                ..Lobes::default()
             };
         }
         let (mut diffuse, mut specular) = (0.0, 0.0);
         if cos_o > 0.0 {
             specular = mean(self.specular_fresnel(cos_o));
             diffuse = self.plastic()
-                * (1.0 - fresnel::schlick_scalar(0.04, cos_o))
+                * (1.0 - self.dielectric_fresnel(cos_o).max_element())
                 * mean(self.base_color);
         }
-        let glass = self.glass();
-        let total = diffuse + specular + glass;
+        let mut glass = self.glass();
+        let mut coat = 0.0;
+        if self.layers.any() {
+            // The base's share under the layers, and the layers' own.
+            let under = self.layers.base_weight(cos_o, cos_o);
+            (diffuse, specular, glass) = (diffuse * under, specular * under, glass * under);
+            diffuse += self.layers.sheen_weight(cos_o);
+            coat = self.layers.coat_weight(cos_o);
+        }
+        let total = diffuse + specular + glass + coat;
         if total <= 0.0 || !total.is_finite() {
-            return Lobes {
-                diffuse: 0.0,
-                specular: 0.0,
-                glass: 0.0,
-            };
+            return Lobes::default();
         }
         Lobes {
             diffuse: diffuse / total,
             specular: specular / total,
             glass: glass / total,
+            coat: coat / total,
         }
     }
 
-    /// The non-delta part of f(wo, wi) (no cosine). The reflection lobes are symmetric, the
-    /// same in both modes; rough glass's transmission is not (`rough_glass`).
+    /// The non-delta part of f(wo, wi) (no cosine). The base's reflection lobes are symmetric;
+    /// rough glass's transmission is not (`rough_glass`), nor are the layers, whose weights
+    /// follow the view (the camera side: wo in radiance transport, wi in importance).
     pub fn eval(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Vec3 {
         if wo.z < 0.0 && self.transmits() {
             // Seen from the other side: the same material in the mirrored frame.
@@ -182,12 +240,22 @@ impl Bsdf {
                 Vec3::ZERO
             };
         }
+        let f = self.base_eval(wo, wi, mode);
+        if !self.layers.any() {
+            return f;
+        }
+        let (view, light) = view_and_light(wo, wi, mode);
+        self.layers.over(f, wo, wi, view, light)
+    }
+
+    /// The base material's non-delta f(wo, wi), for wo.z > 0.
+    fn base_eval(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Vec3 {
         let mut f = Vec3::ZERO;
         if wi.z > 0.0 {
             let h = (wo + wi).normalize();
             let cos_oh = wo.dot(h);
-            f = self.base_color
-                * (self.plastic() * (1.0 - fresnel::schlick_scalar(0.04, cos_oh)) * FRAC_1_PI);
+            let fd = self.dielectric_fresnel(cos_oh);
+            f = self.base_color * ((self.plastic() * (Vec3::ONE - fd)) * FRAC_1_PI);
             if self.alpha > 0.0 {
                 let dg = microfacet::d(h, self.alpha) * microfacet::g2(wo, wi, self.alpha)
                     / (4.0 * wo.z * wi.z);
@@ -215,11 +283,15 @@ impl Bsdf {
         let mut p = 0.0;
         if wi.z > 0.0 {
             p += lobes.diffuse * wi.z * FRAC_1_PI;
+            let h = (wo + wi).normalize();
+            // A reflected direction's density: the half vector's, times dh/dwi = 1/(4 wo·h).
             if self.alpha > 0.0 && lobes.specular > 0.0 {
-                let h = (wo + wi).normalize();
-                // A reflected direction's density: the half vector's, times dh/dwi = 1/(4 wo·h).
                 p +=
                     lobes.specular * microfacet::visible_pdf(wo, h, self.alpha) / (4.0 * wo.dot(h));
+            }
+            let coat_alpha = self.layers.coat_alpha;
+            if coat_alpha > 0.0 && lobes.coat > 0.0 {
+                p += lobes.coat * microfacet::visible_pdf(wo, h, coat_alpha) / (4.0 * wo.dot(h));
             }
         }
         if self.rough_glass() && lobes.glass > 0.0 {
@@ -228,10 +300,10 @@ impl Bsdf {
         p
     }
 
-    /// Glass with roughness: the rough dielectric of Walter et al. 2007 (GGX); smooth glass and
-    /// thin-walled glass are delta lobes (`sample_glass`).
+    /// Glass with roughness: the rough dielectric of Walter et al. 2007 (GGX), or the rough
+    /// thin wall (`thin_glass_lobe`); smooth glass is a delta lobe (`sample_glass`).
     fn rough_glass(&self) -> bool {
-        self.transmits() && self.alpha > 0.0 && !self.thin
+        self.transmits() && self.alpha > 0.0
     }
 
     /// The same material seen from its other side: the frame mirrored, η inverted.
@@ -242,6 +314,12 @@ impl Bsdf {
         }
     }
 
+    /// The relative index a thin wall's Fresnel sees: both of its faces border the outside, so
+    /// light enters the denser medium whichever side it comes from.
+    fn thin_eta(&self) -> f32 {
+        self.eta.max(1.0 / self.eta)
+    }
+
     /// Rough glass's f(wo, wi) (weighted by the glass share, transmission tinted by the base
     /// colour) and the density of sampling wi inside the lobe, for wo.z > 0.
     ///
@@ -250,6 +328,9 @@ impl Bsdf {
     /// radiance transport (as smooth glass, `sample_glass`); its density is the visible
     /// normal's times |dh/dwi| = |wi·h| / (wi·h + wo·h/η')², times 1 − F.
     fn glass_lobe(&self, wo: Vec3, wi: Vec3, mode: Mode) -> (Vec3, f32) {
+        if self.thin {
+            return self.thin_glass_lobe(wo, wi);
+        }
         let glass = self.glass();
         let alpha = self.alpha;
         if wi.z > 0.0 {
@@ -286,6 +367,30 @@ impl Bsdf {
         (self.base_color * (glass * value * scale), pdf)
     }
 
+    /// A rough thin wall (`KHR_materials_transmission` without a volume): light enters and
+    /// leaves through the same microfacets, so the transmitted lobe is the reflected one
+    /// mirrored through the surface, and the mean direction passes straight through. Both
+    /// lobes read the slab's Fresnel R' = 2R / (1 + R) (every internal reflection summed) at
+    /// the half vector of wo and wi mirrored to wo's side. Symmetric, with no η² (the light
+    /// leaves into the medium it came from).
+    fn thin_glass_lobe(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
+        let (glass, alpha) = (self.glass(), self.alpha);
+        let wr = Vec3::new(wi.x, wi.y, wi.z.abs());
+        let h = (wo + wr).normalize_or_zero();
+        let cos_oh = wo.dot(h);
+        if cos_oh <= 0.0 || wr.z <= 0.0 {
+            return (Vec3::ZERO, 0.0);
+        }
+        let r = slab_reflectance(fresnel::dielectric(cos_oh, self.thin_eta()).0);
+        let dg = microfacet::d(h, alpha) * microfacet::g2(wo, wr, alpha) / (4.0 * wo.z * wr.z);
+        let pdf = microfacet::visible_pdf(wo, h, alpha) / (4.0 * cos_oh);
+        if wi.z > 0.0 {
+            (Vec3::splat(glass * r * dg), r * pdf)
+        } else {
+            (self.base_color * (glass * (1.0 - r) * dg), (1.0 - r) * pdf)
+        }
+    }
+
     /// Samples wi from wo (`u[0]`, `u[1]`: the direction; `u[2]`: the lobe, then within the
     /// glass lobe reflection or transmission). Non-delta samples are weighted by the whole
     /// mixture's density (one-sample MIS over the lobes), so `pdf` is their density.
@@ -307,44 +412,46 @@ impl Bsdf {
             });
         }
         let lobes = self.lobes(wo.z);
-        let wi = if u[2] < lobes.diffuse {
+        let [u_diffuse, u_specular, u_glass] = [
+            lobes.diffuse,
+            lobes.diffuse + lobes.specular,
+            lobes.diffuse + lobes.specular + lobes.glass,
+        ];
+        let wi = if u[2] < u_diffuse {
             warp::cosine_hemisphere([u[0], u[1]])
-        } else if u[2] < lobes.diffuse + lobes.specular {
+        } else if u[2] < u_specular {
             if self.alpha == 0.0 {
                 // A mirror: f = F δ(wi − reflect(wo)) / |cos θi|.
+                let wi = reflect_z(wo);
+                let under = self.under_layers(wo, wi, mode);
                 return Some(Sample {
-                    wi: reflect_z(wo),
-                    weight: self.specular_fresnel(wo.z) / lobes.specular,
+                    wi,
+                    weight: self.specular_fresnel(wo.z) * under / lobes.specular,
                     pdf: lobes.specular,
                     delta: true,
                 });
             }
-            let h = microfacet::sample_visible(wo, self.alpha, [u[0], u[1]]);
-            let wi = 2.0 * wo.dot(h) * h - wo;
-            if wi.z <= 0.0 {
-                return None; // reflected into the surface: `pdf` has no density there
-            }
-            wi
-        } else if lobes.glass > 0.0 {
-            let u_glass = ((u[2] - lobes.diffuse - lobes.specular) / lobes.glass).clamp(0.0, 1.0);
+            reflect_about(wo, microfacet::sample_visible(wo, self.alpha, [u[0], u[1]]))?
+        } else if lobes.glass > 0.0 && (u[2] < u_glass || lobes.coat == 0.0) {
+            let u_glass = ((u[2] - u_specular) / lobes.glass).clamp(0.0, 1.0);
             if !self.rough_glass() {
-                return self.sample_glass(wo, u_glass, lobes.glass, mode);
+                let mut s = self.sample_glass(wo, u_glass, lobes.glass, mode)?;
+                s.weight *= self.under_layers(wo, s.wi, mode);
+                return Some(s);
             }
-            // A visible normal, then reflection with probability F, else refraction through it.
-            let h = microfacet::sample_visible(wo, self.alpha, [u[0], u[1]]);
-            let (f, cos_t) = fresnel::dielectric(wo.dot(h), self.eta);
-            let (wi, reflected) = if u_glass < f {
-                (2.0 * wo.dot(h) * h - wo, true)
-            } else {
-                let cos_oh = wo.dot(h);
-                let wi = (-wo / self.eta + (cos_oh / self.eta - cos_t) * h).normalize();
-                (wi, false)
-            };
-            // A reflection into the surface or a refraction out of it is neither lobe's.
-            if (wi.z > 0.0) != reflected {
-                return None;
+            self.sample_rough_glass(wo, [u[0], u[1]], u_glass)?
+        } else if lobes.coat > 0.0 {
+            let coat_alpha = self.layers.coat_alpha;
+            if coat_alpha == 0.0 {
+                // A smooth coat: its mirror reflection, weighted by its Fresnel at the view.
+                return Some(Sample {
+                    wi: reflect_z(wo),
+                    weight: Vec3::splat(self.layers.coat_weight(wo.z) / lobes.coat),
+                    pdf: lobes.coat,
+                    delta: true,
+                });
             }
-            wi
+            reflect_about(wo, microfacet::sample_visible(wo, coat_alpha, [u[0], u[1]]))?
         } else {
             return None;
         };
@@ -361,6 +468,37 @@ impl Bsdf {
         })
     }
 
+    /// The base's weight under the layers for a delta lobe's pair of directions.
+    fn under_layers(&self, wo: Vec3, wi: Vec3, mode: Mode) -> f32 {
+        if !self.layers.any() {
+            return 1.0;
+        }
+        let (view, light) = view_and_light(wo, wi, mode);
+        self.layers.base_weight(view, light)
+    }
+
+    /// Rough glass's direction: a visible normal, then reflection with probability F, else
+    /// refraction through it (or, for a thin wall, the reflection mirrored through the
+    /// surface). None where the direction is neither lobe's.
+    fn sample_rough_glass(&self, wo: Vec3, u: [f32; 2], u_glass: f32) -> Option<Vec3> {
+        let h = microfacet::sample_visible(wo, self.alpha, u);
+        if self.thin {
+            let r = slab_reflectance(fresnel::dielectric(wo.dot(h), self.thin_eta()).0);
+            let wr = reflect_about(wo, h)?;
+            return Some(if u_glass < r { wr } else { flip_z(wr) });
+        }
+        let (f, cos_t) = fresnel::dielectric(wo.dot(h), self.eta);
+        let (wi, reflected) = if u_glass < f {
+            (2.0 * wo.dot(h) * h - wo, true)
+        } else {
+            let cos_oh = wo.dot(h);
+            let wi = (-wo / self.eta + (cos_oh / self.eta - cos_t) * h).normalize();
+            (wi, false)
+        };
+        // A reflection into the surface or a refraction out of it is neither lobe's.
+        ((wi.z > 0.0) == reflected).then_some(wi)
+    }
+
     /// The smooth dielectric: reflection with probability F, else transmission.
     ///
     /// Radiance vs importance: across an interface radiance changes as L/η² = const, so the
@@ -370,11 +508,11 @@ impl Bsdf {
     /// uses has no such factor: light paths carry flux, which refraction does not compress.
     fn sample_glass(&self, wo: Vec3, u: f32, p_lobe: f32, mode: Mode) -> Option<Sample> {
         let glass = self.glass();
-        let (mut f, cos_t) = fresnel::dielectric(wo.z, self.eta);
-        if self.thin {
-            // A thin slab: every internal reflection summed, R' = R + T²R / (1 − R²) = 2R/(1 + R).
-            f = if f < 1.0 { 2.0 * f / (1.0 + f) } else { 1.0 };
-        }
+        let f = if self.thin {
+            slab_reflectance(fresnel::dielectric(wo.z, self.thin_eta()).0)
+        } else {
+            fresnel::dielectric(wo.z, self.eta).0
+        };
         if u < f {
             return Some(Sample {
                 wi: reflect_z(wo),
@@ -388,6 +526,7 @@ impl Bsdf {
         } else {
             // Snell: wi = −wo/η + (cos θo/η − cos θt) z, on the other side.
             let eta = self.eta;
+            let cos_t = fresnel::dielectric(wo.z, eta).1;
             let wi = Vec3::new(-wo.x / eta, -wo.y / eta, -cos_t);
             let scale = match mode {
                 Mode::Radiance => 1.0 / (eta * eta),
@@ -404,6 +543,23 @@ impl Bsdf {
     }
 }
 
+/// A thin slab's reflectance with every internal reflection summed: R + T²R / (1 − R²) =
+/// 2R / (1 + R) (1 under total internal reflection).
+fn slab_reflectance(r: f32) -> f32 {
+    if r < 1.0 {
+        2.0 * r / (1.0 + r)
+    } else {
+        1.0
+    }
+}
+
+/// wo reflected about the microfacet normal h; None where it points into the surface (the
+/// sampled density has no mass there).
+fn reflect_about(wo: Vec3, h: Vec3) -> Option<Vec3> {
+    let wi = 2.0 * wo.dot(h) * h - wo;
+    (wi.z > 0.0).then_some(wi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -413,10 +569,7 @@ mod tests {
             base_color: Vec3::new(0.9, 0.6, 0.3),
             metallic: 1.0,
             alpha,
-            transmission: 0.0,
-            eta: 1.5,
-            thin: false,
-            lambertian: false,
+            ..Bsdf::default()
         }
     }
 

@@ -56,6 +56,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/camera.wgsl"),
     shader_file!("shared/surface.wgsl"),
     shader_file!("shared/bsdf.wgsl"),
+    shader_file!("shared/layers.wgsl"),
     shader_file!("shared/emitter.wgsl"),
     shader_file!("shared/environment.wgsl"),
     shader_file!("shared/warp.wgsl"),

@@ -12,6 +12,7 @@
 //! This module reads the file, its nodes, cameras and lights; `materials`, `textures` and
 //! `primitive` read what their names say.
 
+mod extensions;
 mod materials;
 mod primitive;
 mod textures;
@@ -35,6 +36,10 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_texture_transform",
     "KHR_lights_punctual",
+    "KHR_materials_specular",
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    "KHR_materials_iridescence",
 ];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.

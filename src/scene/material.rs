@@ -2,7 +2,7 @@
 //! emission, and textures.
 
 use crate::bsdf::microfacet::MIN_ALPHA;
-use crate::bsdf::Bsdf;
+use crate::bsdf::{sheen, Bsdf, Layers};
 use glam::{Vec2, Vec3, Vec4};
 use std::sync::LazyLock;
 
@@ -48,6 +48,140 @@ pub struct Material {
     /// Both sides scatter and emit; otherwise the back side is black (but still occludes).
     /// A transmissive material scatters on both sides whatever this says.
     pub double_sided: bool,
+    /// `KHR_materials_specular` and `KHR_materials_clearcoat`, `_sheen`, `_iridescence`.
+    pub extensions: Extensions,
+}
+
+/// The factors and textures of glTF's material extensions over the metallic-roughness base
+/// (`crate::bsdf::Layers`); `Extensions::default()` is a material without them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Extensions {
+    /// KHR_materials_specular: the dielectric's F90 and F0's scale, times the alpha of
+    /// `specular_texture`.
+    pub specular: f32,
+    /// Linear texture whose alpha multiplies `specular`.
+    pub specular_texture: Option<TextureRef>,
+    /// F0's colour (linear RGB), times `specular_color_texture`.
+    pub specular_color: Vec3,
+    /// sRGB texture whose rgb multiplies `specular_color`.
+    pub specular_color_texture: Option<TextureRef>,
+    /// KHR_materials_clearcoat: the coat's weight, times the red of `clearcoat_texture`.
+    pub clearcoat: f32,
+    /// Linear texture whose red multiplies `clearcoat`.
+    pub clearcoat_texture: Option<TextureRef>,
+    /// The coat's perceptual roughness, times the green of `clearcoat_roughness_texture`.
+    pub clearcoat_roughness: f32,
+    /// Linear texture whose green multiplies `clearcoat_roughness`.
+    pub clearcoat_roughness_texture: Option<TextureRef>,
+    /// KHR_materials_sheen: the sheen's colour (linear), times `sheen_color_texture`.
+    pub sheen_color: Vec3,
+    /// sRGB texture whose rgb multiplies `sheen_color`.
+    pub sheen_color_texture: Option<TextureRef>,
+    /// The sheen's roughness, times the alpha of `sheen_roughness_texture`.
+    pub sheen_roughness: f32,
+    /// Linear texture whose alpha multiplies `sheen_roughness`.
+    pub sheen_roughness_texture: Option<TextureRef>,
+    /// The sheen's albedo table as a texture (`bsdf::sheen::albedo_texture`), which the GPU
+    /// reads; set by the loader on every material with a sheen.
+    pub sheen_albedo_table: Option<TextureRef>,
+    /// KHR_materials_iridescence: the film's weight, times the red of `iridescence_texture`.
+    pub iridescence: f32,
+    /// Linear texture whose red multiplies `iridescence`.
+    pub iridescence_texture: Option<TextureRef>,
+    /// The film's index of refraction.
+    pub iridescence_ior: f32,
+    /// The film's thickness in nm where `iridescence_thickness_texture`'s green is 0 and 1
+    /// (the maximum alone without the texture).
+    pub iridescence_thickness: [f32; 2],
+    /// Linear texture whose green picks the thickness between the two.
+    pub iridescence_thickness_texture: Option<TextureRef>,
+}
+
+impl Default for Extensions {
+    /// The extensions' defaults: specular 1 in white, no coat, no sheen, no film.
+    fn default() -> Self {
+        Extensions {
+            specular: 1.0,
+            specular_texture: None,
+            specular_color: Vec3::ONE,
+            specular_color_texture: None,
+            clearcoat: 0.0,
+            clearcoat_texture: None,
+            clearcoat_roughness: 0.0,
+            clearcoat_roughness_texture: None,
+            sheen_color: Vec3::ZERO,
+            sheen_color_texture: None,
+            sheen_roughness: 0.0,
+            sheen_roughness_texture: None,
+            sheen_albedo_table: None,
+            iridescence: 0.0,
+            iridescence_texture: None,
+            iridescence_ior: 1.3,
+            iridescence_thickness: [100.0, 400.0],
+            iridescence_thickness_texture: None,
+        }
+    }
+}
+
+impl Extensions {
+    /// Whether any extension changes the base BSDF.
+    pub fn any(&self) -> bool {
+        *self
+            != Extensions {
+                sheen_albedo_table: self.sheen_albedo_table,
+                ..Extensions::default()
+            }
+    }
+
+    /// Whether a coat, a sheen or a film lies over the base (`bsdf::Layers`).
+    pub fn layered(&self) -> bool {
+        self.clearcoat > 0.0 || self.sheen_color.max_element() > 0.0 || self.iridescence > 0.0
+    }
+
+    /// The dielectric's F0 and F90 (`Bsdf::specular_f0`, `specular_f90`) for a material of
+    /// index `ior`, with the specular texture's alpha `s` and its colour texture's rgb `c`.
+    pub fn specular_fresnel(&self, ior: f32, s: f32, c: Vec3) -> (Vec3, f32) {
+        let factor = (self.specular * s).clamp(0.0, 1.0);
+        let f0 = (self.ior_f0(ior) * self.specular_color * c).min(Vec3::ONE) * factor;
+        (f0, factor)
+    }
+
+    /// ((ior − 1) / (ior + 1))², in f64 so that ior 1.5 gives 0.04 exactly as the core model.
+    pub fn ior_f0(&self, ior: f32) -> f32 {
+        let r = (ior as f64 - 1.0) / (ior as f64 + 1.0);
+        (r * r) as f32
+    }
+
+    /// The layers at a point, from the texels `read` gives for each texture (white where a
+    /// texture is missing).
+    pub fn layers(&self, read: impl Fn(&Option<TextureRef>) -> Vec4) -> Layers {
+        let coat = (self.clearcoat * read(&self.clearcoat_texture).x).clamp(0.0, 1.0);
+        let coat_roughness =
+            (self.clearcoat_roughness * read(&self.clearcoat_roughness_texture).y).clamp(0.0, 1.0);
+        let coat_alpha = if coat_roughness > 0.0 {
+            (coat_roughness * coat_roughness).max(MIN_ALPHA)
+        } else {
+            0.0
+        };
+        let sheen_color = (self.sheen_color * read(&self.sheen_color_texture).truncate())
+            .clamp(Vec3::ZERO, Vec3::ONE);
+        let sheen_roughness = self.sheen_roughness * read(&self.sheen_roughness_texture).w;
+        let iridescence = (self.iridescence * read(&self.iridescence_texture).x).clamp(0.0, 1.0);
+        let [thin, thick] = self.iridescence_thickness;
+        let thickness = match &self.iridescence_thickness_texture {
+            Some(_) => thin + (thick - thin) * read(&self.iridescence_thickness_texture).y,
+            None => thick,
+        };
+        Layers {
+            coat,
+            coat_alpha,
+            sheen_color,
+            sheen_roughness: sheen::clamp_roughness(sheen_roughness),
+            iridescence,
+            iridescence_ior: self.iridescence_ior,
+            iridescence_thickness: thickness.max(0.0),
+        }
+    }
 }
 
 impl Default for Material {
@@ -73,6 +207,7 @@ impl Default for Material {
             normal_texture: None,
             normal_scale: 1.0,
             double_sided: false,
+            extensions: Extensions::default(),
         }
     }
 }
@@ -100,6 +235,13 @@ impl Material {
             && self.roughness == 1.0
             && self.metallic_roughness_texture.is_none()
             && self.transmission == 0.0
+            && !self.extensions.any()
+    }
+
+    /// Whether the extensions change the BSDF: `Extensions::any`, or an index of refraction
+    /// whose F0 is not the core model's 0.04 (not for the Lambertian convention's materials).
+    pub fn extended(&self) -> bool {
+        !self.is_lambertian() && (self.extensions.any() || self.extensions.ior_f0(self.ior) != 0.04)
     }
 
     /// The material bounds a volume that absorbs (`absorption`): glass with a volume.
@@ -133,6 +275,8 @@ impl Material {
             eta: if front { self.ior } else { 1.0 / self.ior },
             thin: self.thin_walled,
             lambertian: false,
+            specular_f0: Vec3::splat(self.extensions.ior_f0(self.ior)),
+            ..Bsdf::default()
         }
     }
 }

@@ -14,7 +14,7 @@ pub use crate::warning::{Warning, WarningKind};
 pub use camera::Camera;
 pub use emitters::{EmitterSample, Emitters};
 pub use environment::{Environment, EnvironmentMap};
-pub use material::{AlphaMode, Material, Texture, TextureRef, WrapMode};
+pub use material::{AlphaMode, Extensions, Material, Texture, TextureRef, WrapMode};
 
 use crate::bsdf::Bsdf;
 use crate::{Error, Result};
@@ -353,7 +353,19 @@ impl Scene {
             .transmission_texture
             .as_ref()
             .map_or(1.0, |r| self.texel(r, attrs.uv).x);
-        m.bsdf(base, mr, tr, front)
+        let mut bsdf = m.bsdf(base, mr, tr, front);
+        let ext = &m.extensions;
+        if !bsdf.lambertian && ext.any() {
+            let read =
+                |r: &Option<TextureRef>| r.as_ref().map_or(Vec4::ONE, |r| self.texel(r, attrs.uv));
+            let s = read(&ext.specular_texture).w;
+            let c = read(&ext.specular_color_texture).truncate();
+            (bsdf.specular_f0, bsdf.specular_f90) = ext.specular_fresnel(m.ior, s, c);
+            if ext.layered() {
+                bsdf.layers = ext.layers(read);
+            }
+        }
+        bsdf
     }
 
     /// Radiance leaving area emitter `emitter` (unit normal `n`) towards `w`, at texture

@@ -138,6 +138,24 @@ gpu_struct! {
         /// rgb: the volume's Beer-Lambert absorption coefficient (Material::absorption, zero
         /// unless the material absorbs); w: unused.
         pub absorption: [f32; 4],
+        /// rgb: the opaque dielectric's F0 before its textures (((ior − 1)/(ior + 1))² ×
+        /// specularColorFactor); w: specularFactor (`scene::Extensions`).
+        pub specular: [f32; 4],
+        /// x: clearcoatFactor; y: clearcoatRoughnessFactor; z: sheenRoughnessFactor; w:
+        /// iridescenceFactor.
+        pub layer_factors: [f32; 4],
+        /// rgb: sheenColorFactor; w: iridescenceIor.
+        pub sheen: [f32; 4],
+        /// xy: the film's thickness range (nm); zw: unused.
+        pub iridescence: [f32; 4],
+        /// Texture entries, or -1: x specular (alpha), y specular colour (rgb), z clearcoat
+        /// (red), w clearcoat roughness (green).
+        pub layer_textures: [i32; 4],
+        /// Texture entries, or -1: x sheen colour (rgb), y sheen roughness (alpha), z
+        /// iridescence (red), w iridescence thickness (green).
+        pub layer_textures_2: [i32; 4],
+        /// x: the sheen's albedo table's texture entry, or -1; yzw: unused.
+        pub sheen_table: [i32; 4],
     }
 }
 
@@ -238,6 +256,9 @@ pub const MATERIAL_THIN: u32 = 4;
 pub const MATERIAL_ALPHA_MASK: u32 = 8;
 /// alphaMode BLEND: a ray stops with probability alpha (`scene::AlphaMode::Blend`).
 pub const MATERIAL_ALPHA_BLEND: u32 = 16;
+/// The material's extensions change its BSDF (`scene::Material::extended`): specular,
+/// clearcoat, sheen, iridescence, or an ior whose F0 is not 0.04.
+pub const MATERIAL_EXTENDED: u32 = 32;
 
 /// `GpuBdptVertex::beta.w`: the subpath left the vertex along a delta lobe.
 pub const VERTEX_DELTA: u32 = 1 << 31;
@@ -250,7 +271,7 @@ pub const VERTEX_MATERIAL_SHIFT: u32 = 8;
 /// Materials a bdpt vertex can name.
 pub const MAX_MATERIALS: usize = 1 << (30 - VERTEX_MATERIAL_SHIFT);
 const _: () = assert!(
-    (MATERIAL_ALPHA_BLEND << 1) <= 1 << VERTEX_MATERIAL_SHIFT,
+    (MATERIAL_EXTENDED << 1) <= 1 << VERTEX_MATERIAL_SHIFT,
     "the BSDF's flags fit below the material"
 );
 
@@ -394,6 +415,17 @@ fn surface_material_loader() -> String {
             Read::Skip("alpha_cutoff"),
             Read::Skip("unused"),
             when("absorption", "SCENE_HAS_VOLUMES", "vec4<f32>(0.0)"),
+            when(
+                "specular",
+                "SCENE_HAS_EXTENSIONS",
+                "vec4<f32>(0.04, 0.04, 0.04, 1.0)",
+            ),
+            when("layer_factors", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
+            when("sheen", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
+            when("iridescence", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
+            when("layer_textures", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
+            when("layer_textures_2", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
+            when("sheen_table", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
         ],
     )
 }
@@ -414,6 +446,13 @@ fn alpha_material_loader() -> String {
             Read::Skip("normal_scale"),
             Read::Skip("transmission_texture"),
             Read::Skip("absorption"),
+            Read::Skip("specular"),
+            Read::Skip("layer_factors"),
+            Read::Skip("sheen"),
+            Read::Skip("iridescence"),
+            Read::Skip("layer_textures"),
+            Read::Skip("layer_textures_2"),
+            Read::Skip("sheen_table"),
         ],
     )
 }
@@ -710,6 +749,43 @@ fn gpu_material(m: &Material, textures: &TextureTables) -> GpuMaterial {
             },
             0.0,
         ),
+        ..gpu_extensions(m, textures)
+    }
+}
+
+/// The `scene::Extensions` fields of `GpuMaterial` (the rest zero).
+fn gpu_extensions(m: &Material, textures: &TextureTables) -> GpuMaterial {
+    let e = &m.extensions;
+    let entry = |r: &Option<crate::scene::TextureRef>| textures.entry(r);
+    GpuMaterial {
+        specular: v4(e.ior_f0(m.ior) * e.specular_color, e.specular),
+        layer_factors: [
+            e.clearcoat,
+            e.clearcoat_roughness,
+            e.sheen_roughness,
+            e.iridescence,
+        ],
+        sheen: v4(e.sheen_color, e.iridescence_ior),
+        iridescence: [
+            e.iridescence_thickness[0],
+            e.iridescence_thickness[1],
+            0.0,
+            0.0,
+        ],
+        layer_textures: [
+            entry(&e.specular_texture),
+            entry(&e.specular_color_texture),
+            entry(&e.clearcoat_texture),
+            entry(&e.clearcoat_roughness_texture),
+        ],
+        layer_textures_2: [
+            entry(&e.sheen_color_texture),
+            entry(&e.sheen_roughness_texture),
+            entry(&e.iridescence_texture),
+            entry(&e.iridescence_thickness_texture),
+        ],
+        sheen_table: [entry(&e.sheen_albedo_table), -1, -1, -1],
+        ..GpuMaterial::default()
     }
 }
 
@@ -719,6 +795,7 @@ fn material_flags(m: &Material) -> u32 {
     bit(m.two_sided(), MATERIAL_TWO_SIDED)
         | bit(m.is_lambertian(), MATERIAL_LAMBERTIAN)
         | bit(m.thin_walled, MATERIAL_THIN)
+        | bit(m.extended(), MATERIAL_EXTENDED)
         | match m.alpha_mode {
             AlphaMode::Opaque => 0,
             AlphaMode::Mask(_) => MATERIAL_ALPHA_MASK,

@@ -122,6 +122,8 @@ pub struct SceneFeatures {
     pub uv1: bool,
     /// Some material bounds an absorbing volume (Material::absorbs).
     pub volumes: bool,
+    /// Some material's extensions change its BSDF (Material::extended).
+    pub extensions: bool,
     /// Texel images that hold texels (1 to layout::TEXEL_IMAGES): the lookup's choice among
     /// them folds away for the others.
     pub texel_images: u32,
@@ -146,6 +148,7 @@ impl SceneFeatures {
         uv1: true,
         alpha: true,
         volumes: true,
+        extensions: true,
         texel_images: layout::TEXEL_IMAGES as u32,
     };
 
@@ -169,6 +172,7 @@ impl SceneFeatures {
             uv1: scene.uses_uv1(),
             alpha: scene.has_alpha(),
             volumes: scene.materials.iter().any(|m| m.absorbs()),
+            extensions: scene.materials.iter().any(|m| m.extended()),
             texel_images: scene
                 .textures
                 .iter()
@@ -277,6 +281,7 @@ fn feature_constants(c: &mut Constants, f: SceneFeatures) {
         .bool("SCENE_HAS_UV1", f.uv1)
         .bool("SCENE_HAS_ALPHA", f.alpha)
         .bool("SCENE_HAS_VOLUMES", f.volumes)
+        .bool("SCENE_HAS_EXTENSIONS", f.extensions)
         .bool("SCENE_HAS_ENVIRONMENT_MAP", f.environment_map)
         .bool("SCENE_HAS_PUNCTUAL", f.punctual)
         .u32("TEXEL_IMAGES_USED", f.texel_images);
@@ -290,6 +295,9 @@ fn encoding_constants(c: &mut Constants) {
         .u32("MATERIAL_THIN", layout::MATERIAL_THIN)
         .u32("MATERIAL_ALPHA_MASK", layout::MATERIAL_ALPHA_MASK)
         .u32("MATERIAL_ALPHA_BLEND", layout::MATERIAL_ALPHA_BLEND)
+        .u32("MATERIAL_EXTENDED", layout::MATERIAL_EXTENDED)
+        .u32("SHEEN_ALBEDO_SIZE", crate::bsdf::sheen::ALBEDO_SIZE as u32)
+        .f32("SHEEN_MIN_ROUGHNESS", crate::bsdf::sheen::MIN_ROUGHNESS)
         .u32("TEXTURE_SRGB", layout::TEXTURE_SRGB)
         .u32("TEXTURE_UV1", layout::TEXTURE_UV1)
         .u32("VERTEX_DELTA", layout::VERTEX_DELTA)

@@ -22,6 +22,7 @@ wgsl_type!(
     [f32; 3] => "vec3<f32>",
     [f32; 4] => "vec4<f32>",
     [u32; 4] => "vec4<u32>",
+    [i32; 4] => "vec4<i32>",
 );
 
 /// One field of a shared struct.
@@ -124,6 +125,7 @@ fn extract(row: &str, lane: usize, ty: &str) -> String {
     match ty {
         "vec4<f32>" => format!("bitcast<vec4<f32>>({row})"),
         "vec4<u32>" => row.to_string(),
+        "vec4<i32>" => format!("bitcast<vec4<i32>>({row})"),
         "vec3<f32>" => format!("bitcast<vec3<f32>>({row}.xyz)"),
         "u32" => format!("{row}.{c}"),
         "i32" | "f32" => format!("bitcast<{ty}>({row}.{c})"),

@@ -10,17 +10,23 @@ impl Loader<'_> {
     /// Every material of `doc`, in order, then the default material of primitives without one.
     pub(super) fn load_materials(&mut self, doc: &gltf::Document) -> Result<()> {
         for (mi, m) in doc.materials().enumerate() {
-            let material = self.read_material(mi, &m)?;
+            let material = self.read_material(doc, mi, &m)?;
             self.scene.materials.push(material);
         }
         // The default material of primitives without one.
         self.scene.materials.push(Material::default());
+        self.add_sheen_table();
         Ok(())
     }
 
     /// Material `m`, the `index`th of the file; an error for a colour that is negative or not a
     /// number.
-    fn read_material(&mut self, index: usize, m: &gltf::Material) -> Result<Material> {
+    fn read_material(
+        &mut self,
+        doc: &gltf::Document,
+        index: usize,
+        m: &gltf::Material,
+    ) -> Result<Material> {
         let name = m
             .name()
             .map(|n| format!("material {index} '{n}'"))
@@ -38,6 +44,7 @@ impl Loader<'_> {
         };
         self.read_textures(&name, m, &mut material)?;
         self.read_transmission(&name, m, &mut material);
+        self.read_extensions(doc, &name, m, &mut material)?;
         if m.occlusion_texture().is_some() {
             self.warn(
                 WarningKind::UnsupportedFeature,
@@ -136,11 +143,6 @@ impl Loader<'_> {
         if let Some(v) = m.volume() {
             self.read_volume(name, &v, material);
         }
-        if material.transmission > 0.0 && material.thin_walled && material.roughness > 0.0 {
-            self.warn(WarningKind::UnsupportedFeature, format!(
-                "{name}: rough thin-walled transmission is not supported yet; it is rendered smooth (add KHR_materials_volume for a rough solid)"
-            ));
-        }
     }
 
     /// KHR_materials_volume: thin-walled or a solid, and its Beer-Lambert absorption.
@@ -204,7 +206,7 @@ impl Loader<'_> {
     }
 
     /// A factor the spec bounds to [0, 1]: clamped (NaN read as 0), with a warning.
-    fn unit_factor(&mut self, material: &str, what: &str, value: f32) -> f32 {
+    pub(super) fn unit_factor(&mut self, material: &str, what: &str, value: f32) -> f32 {
         if (0.0..=1.0).contains(&value) {
             return value;
         }

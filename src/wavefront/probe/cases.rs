@@ -2,7 +2,7 @@
 //! strategies, and both as the rows shaders/probe.wgsl reads.
 
 use super::{Code, IN_ROWS, MAX_DEPTH, SEED, SUBPATHS};
-use crate::bsdf::{Bsdf, Mode};
+use crate::bsdf::{Bsdf, Layers, Mode};
 use crate::reference::bdpt::{self, Kind, Vertex};
 use crate::reference::Tracer;
 use crate::sampling::warp::Frame;
@@ -13,7 +13,7 @@ use crate::wavefront::layout::{self, GpuBdptVertex};
 use glam::Vec3;
 
 /// The BSDFs probed, by name: every lobe, alone and mixed, and the delta ones.
-pub(super) const MATERIALS: [(&str, Bsdf); 10] = {
+pub(super) const MATERIALS: [(&str, Bsdf); 15] = {
     const fn bsdf(metallic: f32, alpha: f32, transmission: f32, eta: f32) -> Bsdf {
         Bsdf {
             base_color: Vec3::new(0.8, 0.55, 0.3),
@@ -23,7 +23,21 @@ pub(super) const MATERIALS: [(&str, Bsdf); 10] = {
             eta,
             thin: false,
             lambertian: false,
+            specular_f0: Vec3::splat(0.04),
+            specular_f90: 1.0,
+            layers: Layers::NONE,
         }
+    }
+    const fn coated(mut b: Bsdf, coat: f32, coat_alpha: f32) -> Bsdf {
+        b.layers.coat = coat;
+        b.layers.coat_alpha = coat_alpha;
+        b
+    }
+    const fn iridescent(mut b: Bsdf) -> Bsdf {
+        b.layers.iridescence = 0.8;
+        b.layers.iridescence_ior = 1.4;
+        b.layers.iridescence_thickness = 420.0;
+        b
     }
     [
         // Bsdf::lambertian's (not a const fn).
@@ -39,12 +53,35 @@ pub(super) const MATERIALS: [(&str, Bsdf); 10] = {
         ("mirror", bsdf(1.0, 0.0, 0.0, 1.5)),
         ("rough glass", bsdf(0.0, 0.2, 1.0, 1.5)),
         ("smooth glass", bsdf(0.0, 0.0, 1.0, 1.33)),
-        ("thin glass", {
-            let mut b = bsdf(0.0, 0.3, 1.0, 1.5);
+        ("smooth thin glass", {
+            let mut b = bsdf(0.0, 0.0, 1.0, 1.5);
             b.thin = true;
             b
         }),
         ("frosted plastic and glass", bsdf(0.2, 0.5, 0.5, 1.45)),
+        (
+            "rough coat over plastic",
+            coated(bsdf(0.0, 0.3, 0.0, 1.5), 0.8, 0.02),
+        ),
+        (
+            "smooth coat over metal",
+            coated(bsdf(1.0, 0.2, 0.0, 1.5), 1.0, 0.0),
+        ),
+        ("coloured specular", {
+            let mut b = bsdf(0.0, 0.2, 0.0, 1.5);
+            b.specular_f0 = Vec3::new(0.08, 0.03, 0.01);
+            b.specular_f90 = 0.7;
+            b
+        }),
+        (
+            "iridescent metal and plastic",
+            iridescent(bsdf(0.5, 0.1, 0.0, 1.5)),
+        ),
+        ("rough thin glass", {
+            let mut b = bsdf(0.0, 0.2, 1.0, 1.5);
+            b.thin = true;
+            b
+        }),
     ]
 };
 
@@ -335,6 +372,10 @@ impl Case {
                 r[3] = v4(wo, 0.0);
                 r[4] = v4(wi, 0.0);
                 r[5] = [u[0], u[1], u[2], 0.0];
+                r[6] = v4(b.specular_f0, b.specular_f90);
+                let l = &b.layers;
+                r[7] = [l.coat, l.coat_alpha, l.iridescence, l.iridescence_ior];
+                r[8] = [l.iridescence_thickness, 0.0, 0.0, 0.0];
             }
             Case::Environment { d, u } => {
                 r[1] = v4(d, 0.0);

@@ -47,6 +47,7 @@ impl Device {
         let features = SceneFeatures {
             glossy: true,
             transmission: true,
+            extensions: true,
             ..SceneFeatures::of(scene)
         };
         let pre = prelude(wide_depth, features, false, &plan.films, false);

@@ -22,14 +22,14 @@ use cases::{cases, subpaths, vertex_rows};
 use device::Device;
 
 /// Rows (16 bytes) of input per case, in `shadow_origin`.
-const IN_ROWS: usize = 6;
+const IN_ROWS: usize = 9;
 /// Rows of output per case, in `shadow_value`.
 const OUT_ROWS: usize = 4;
 /// Path length of the probed bdpt subpaths (max_depth + 1 vertices each at most).
 const MAX_DEPTH: u32 = 5;
 /// Path slots of the borrowed render: its buffers hold MAX_DEPTH + 1 rows per slot, which the
 /// cases and the vertices must fit.
-const SLOTS: u32 = 4096;
+const SLOTS: u32 = 8192;
 /// Pairs of subpaths (camera, light) whose strategies are probed.
 const SUBPATHS: u32 = 96;
 /// The seed of the subpaths' sample streams.
