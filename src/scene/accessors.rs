@@ -2,14 +2,18 @@
 //! the type and component type its use allows, normalisation, count, stride, offsets, the
 //! view inside its buffer, and sparse indices inside the accessor. The reader assumes all of
 //! these (a debug build panics, a release build reads past the view or wraps).
+//!
+//! Also the reading of checked accessors as floats, dequantised (`read_floats`): the gltf
+//! crate's `read_positions` and its kin read every accessor as f32, whatever its type.
 
-use gltf::accessor::{DataType, Dimensions};
+use gltf::accessor::{DataType, Dimensions, Item, Iter};
 
 /// What a use of an accessor allows.
 pub struct Usage {
     pub name: &'static str,
     pub dimensions: &'static [Dimensions],
-    /// Component types, each with whether it must be normalised (floats never are).
+    /// Component types, each with whether it must be normalised (floats never are); a type
+    /// listed twice may be either.
     pub components: &'static [(DataType, bool)],
     /// Vertex attributes may be interleaved (byteStride); indices are tightly packed.
     pub vertex: bool,
@@ -18,6 +22,12 @@ pub struct Usage {
 const FLOAT: (DataType, bool) = (DataType::F32, false);
 const UNORM8: (DataType, bool) = (DataType::U8, true);
 const UNORM16: (DataType, bool) = (DataType::U16, true);
+const SNORM8: (DataType, bool) = (DataType::I8, true);
+const SNORM16: (DataType, bool) = (DataType::I16, true);
+const I8: (DataType, bool) = (DataType::I8, false);
+const U8: (DataType, bool) = (DataType::U8, false);
+const I16: (DataType, bool) = (DataType::I16, false);
+const U16: (DataType, bool) = (DataType::U16, false);
 
 pub const POSITION: Usage = Usage {
     name: "POSITION",
@@ -47,6 +57,112 @@ pub const COLOR: Usage = Usage {
     name: "COLOR_0",
     dimensions: &[Dimensions::Vec3, Dimensions::Vec4],
     components: &[FLOAT, UNORM8, UNORM16],
+    vertex: true,
+};
+// KHR_mesh_quantization's component types for each attribute (its table "Extending mesh
+// attributes" and "Extending morph target attributes").
+
+/// POSITION with `KHR_mesh_quantization`: integers, normalised or not (the node's transform
+/// dequantises them).
+pub const QUANTIZED_POSITION: Usage = Usage {
+    components: &[FLOAT, I8, SNORM8, U8, UNORM8, I16, SNORM16, U16, UNORM16],
+    ..POSITION
+};
+/// NORMAL with `KHR_mesh_quantization`: normalised signed bytes or shorts.
+pub const QUANTIZED_NORMAL: Usage = Usage {
+    components: &[FLOAT, SNORM8, SNORM16],
+    ..NORMAL
+};
+/// TANGENT with `KHR_mesh_quantization`: normalised signed bytes or shorts.
+pub const QUANTIZED_TANGENT: Usage = Usage {
+    components: &[FLOAT, SNORM8, SNORM16],
+    ..TANGENT
+};
+/// TEXCOORD_n with `KHR_mesh_quantization`: integers, normalised or not (a texture transform
+/// dequantises them).
+pub const QUANTIZED_TEXCOORD: Usage = Usage {
+    components: &[FLOAT, I8, SNORM8, U8, UNORM8, I16, SNORM16, U16, UNORM16],
+    ..TEXCOORD
+};
+/// A morph target's POSITION displacements.
+pub const TARGET_POSITION: Usage = Usage {
+    name: "target POSITION",
+    dimensions: &[Dimensions::Vec3],
+    components: &[FLOAT],
+    vertex: true,
+};
+/// A morph target's NORMAL displacements.
+pub const TARGET_NORMAL: Usage = Usage {
+    name: "target NORMAL",
+    ..TARGET_POSITION
+};
+/// A morph target's TANGENT displacements (xyz only).
+pub const TARGET_TANGENT: Usage = Usage {
+    name: "target TANGENT",
+    ..TARGET_POSITION
+};
+/// Morph target POSITION displacements with `KHR_mesh_quantization`.
+pub const QUANTIZED_TARGET_POSITION: Usage = Usage {
+    components: &[FLOAT, I8, SNORM8, I16, SNORM16],
+    ..TARGET_POSITION
+};
+/// Morph target NORMAL displacements with `KHR_mesh_quantization`.
+pub const QUANTIZED_TARGET_NORMAL: Usage = Usage {
+    components: &[FLOAT, SNORM8, SNORM16],
+    ..TARGET_NORMAL
+};
+/// Morph target TANGENT displacements with `KHR_mesh_quantization`.
+pub const QUANTIZED_TARGET_TANGENT: Usage = Usage {
+    components: &[FLOAT, SNORM8, SNORM16],
+    ..TARGET_TANGENT
+};
+/// JOINTS_n: indices into the skin's joints.
+pub const JOINTS: Usage = Usage {
+    name: "JOINTS",
+    dimensions: &[Dimensions::Vec4],
+    components: &[U8, U16],
+    vertex: true,
+};
+/// WEIGHTS_n: each joint's influence.
+pub const WEIGHTS: Usage = Usage {
+    name: "WEIGHTS",
+    dimensions: &[Dimensions::Vec4],
+    components: &[FLOAT, UNORM8, UNORM16],
+    vertex: true,
+};
+/// A skin's inverseBindMatrices.
+pub const INVERSE_BIND_MATRICES: Usage = Usage {
+    name: "inverseBindMatrices",
+    dimensions: &[Dimensions::Mat4],
+    components: &[FLOAT],
+    vertex: true,
+};
+/// An animation sampler's input: key times in seconds.
+pub const ANIMATION_INPUT: Usage = Usage {
+    name: "input",
+    dimensions: &[Dimensions::Scalar],
+    components: &[FLOAT],
+    vertex: true,
+};
+/// The output of a sampler animating translation or scale.
+pub const ANIMATION_VEC3: Usage = Usage {
+    name: "output",
+    dimensions: &[Dimensions::Vec3],
+    components: &[FLOAT],
+    vertex: true,
+};
+/// The output of a sampler animating rotation (quaternions, xyzw).
+pub const ANIMATION_ROTATION: Usage = Usage {
+    name: "output",
+    dimensions: &[Dimensions::Vec4],
+    components: &[FLOAT, SNORM8, UNORM8, SNORM16, UNORM16],
+    vertex: true,
+};
+/// The output of a sampler animating morph target weights.
+pub const ANIMATION_WEIGHTS: Usage = Usage {
+    name: "output",
+    dimensions: &[Dimensions::Scalar],
+    components: &[FLOAT, SNORM8, UNORM8, SNORM16, UNORM16],
     vertex: true,
 };
 pub const INDICES: Usage = Usage {
@@ -80,7 +196,13 @@ pub fn check(
             usage.dimensions
         ));
     }
-    match usage.components.iter().find(|(c, _)| *c == data) {
+    let normalized = acc.normalized();
+    let same_type = |&&(c, _): &&(DataType, bool)| c == data;
+    let exact = usage
+        .components
+        .iter()
+        .find(|(c, n)| *c == data && *n == normalized);
+    match exact.or_else(|| usage.components.iter().find(same_type)) {
         None => {
             let allowed: Vec<String> = usage
                 .components
@@ -92,10 +214,10 @@ pub fn check(
                 allowed.join(", ")
             ));
         }
-        Some((_, normalized)) if *normalized != acc.normalized() => {
+        Some((_, must)) if *must != normalized => {
             return Err(format!(
                 "{at}: {data:?} components must {}be normalized",
-                if *normalized { "" } else { "not " }
+                if *must { "" } else { "not " }
             ));
         }
         Some(_) => {}
@@ -246,4 +368,103 @@ fn check_sparse(
         previous = Some(i);
     }
     Ok(())
+}
+
+/// A component type an accessor may hold, and its value as a float.
+trait Component: Item + Copy {
+    /// glTF's dequantisation where `normalized` (signed: max(c / (2^(b−1) − 1), −1); unsigned:
+    /// c / (2^b − 1)), else the integer's value.
+    fn to_f32(self, normalized: bool) -> f32;
+}
+
+impl Component for f32 {
+    fn to_f32(self, _: bool) -> f32 {
+        self
+    }
+}
+
+macro_rules! integer_component {
+    ($t:ty, $max:expr) => {
+        impl Component for $t {
+            fn to_f32(self, normalized: bool) -> f32 {
+                if normalized {
+                    (self as f32 / $max).max(-1.0)
+                } else {
+                    self as f32
+                }
+            }
+        }
+    };
+}
+integer_component!(i8, 127.0);
+integer_component!(u8, 255.0);
+integer_component!(i16, 32767.0);
+integer_component!(u16, 65535.0);
+integer_component!(u32, 4294967295.0);
+
+/// `acc`'s elements of `N` components of type `T` as floats.
+fn read_as<T: Component, const N: usize>(
+    acc: &gltf::Accessor,
+    buffers: &[gltf::buffer::Data],
+) -> Vec<[f32; N]>
+where
+    [T; N]: Item,
+{
+    let normalized = acc.normalized();
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+    Iter::<[T; N]>::new(acc.clone(), get)
+        .map(|it| it.map(|e| e.map(|c| c.to_f32(normalized))).collect())
+        .unwrap_or_default()
+}
+
+/// The elements of `acc` (of `N` components, passed by `check`) as floats: normalised integers
+/// dequantised, other integers as their values, sparse values applied.
+pub fn read_floats<const N: usize>(
+    acc: &gltf::Accessor,
+    buffers: &[gltf::buffer::Data],
+) -> Vec<[f32; N]>
+where
+    [f32; N]: Item,
+    [i8; N]: Item,
+    [u8; N]: Item,
+    [i16; N]: Item,
+    [u16; N]: Item,
+    [u32; N]: Item,
+{
+    debug_assert_eq!(acc.dimensions().multiplicity(), N);
+    match acc.data_type() {
+        DataType::F32 => read_as::<f32, N>(acc, buffers),
+        DataType::I8 => read_as::<i8, N>(acc, buffers),
+        DataType::U8 => read_as::<u8, N>(acc, buffers),
+        DataType::I16 => read_as::<i16, N>(acc, buffers),
+        DataType::U16 => read_as::<u16, N>(acc, buffers),
+        DataType::U32 => read_as::<u32, N>(acc, buffers),
+    }
+}
+
+/// The elements of a scalar accessor `acc` (passed by `check`) as floats, as `read_floats`.
+pub fn read_scalars(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> Vec<f32> {
+    fn read<T: Component>(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> Vec<f32> {
+        let normalized = acc.normalized();
+        let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+        Iter::<T>::new(acc.clone(), get)
+            .map(|it| it.map(|c| c.to_f32(normalized)).collect())
+            .unwrap_or_default()
+    }
+    match acc.data_type() {
+        DataType::F32 => read::<f32>(acc, buffers),
+        DataType::I8 => read::<i8>(acc, buffers),
+        DataType::U8 => read::<u8>(acc, buffers),
+        DataType::I16 => read::<i16>(acc, buffers),
+        DataType::U16 => read::<u16>(acc, buffers),
+        DataType::U32 => read::<u32>(acc, buffers),
+    }
+}
+
+/// The elements of a MAT4 accessor `acc` (passed by `check`), column-major.
+pub fn read_matrices(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data]) -> Vec<[[f32; 4]; 4]> {
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+    Iter::<[[f32; 4]; 4]>::new(acc.clone(), get)
+        .map(Iterator::collect)
+        .unwrap_or_default()
 }

@@ -6,14 +6,18 @@
 //! `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
 //! `KHR_materials_transmission` (and its texture) / `_ior` / `_volume` (with attenuation),
 //! normal textures (with TANGENT, or tangents generated from the texture coordinates),
-//! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored). Everything else the file
+//! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored), `KHR_mesh_quantization`,
+//! node animations, skins and morph targets at `LoadOptions::time`. Everything else the file
 //! uses is named in a warning; nothing is dropped silently.
 //!
-//! This module reads the file, its nodes, cameras and lights; `materials`, `textures` and
-//! `primitive` read what their names say.
+//! This module reads the file, its nodes, cameras and lights; `materials`, `textures`,
+//! `primitive`, `morph`, `skin` and `animation` read what their names say.
 
+mod animation;
 mod materials;
+mod morph;
 mod primitive;
+mod skin;
 mod textures;
 
 use super::emitters::{EmitterTriangle, Emitters};
@@ -35,6 +39,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_texture_transform",
     "KHR_lights_punctual",
+    "KHR_mesh_quantization",
 ];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.
@@ -59,6 +64,10 @@ struct Loader<'a> {
     /// Decoded textures by image, sRGB (colour textures are, data ones linear) and wrap modes:
     /// textures that share an image and a sampler's wrapping share the decode.
     decoded: BTreeMap<TextureKey, Option<u32>>,
+    /// The nodes' transforms and morph weights at `options.time`.
+    pose: animation::Pose,
+    /// The file uses `KHR_mesh_quantization`: vertex attributes may be integers.
+    quantized: bool,
 }
 
 /// Loads the glTF or GLB file at `path` into a `Scene` for a `width` × `height` image, with the
@@ -128,6 +137,10 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
             })
             .collect(),
         decoded: BTreeMap::new(),
+        pose: animation::Pose::default(),
+        quantized: document
+            .extensions_used()
+            .any(|e| e == "KHR_mesh_quantization"),
     };
     // The spec: a loader must refuse a file that requires an extension it does not support.
     let required: Vec<&str> = document
@@ -142,6 +155,7 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
     }
     loader.warn_ignored(&document);
     loader.load_materials(&document)?;
+    loader.pose = loader.evaluate_animations(&document)?;
     let gscene = document
         .default_scene()
         .or_else(|| document.scenes().next())
@@ -275,7 +289,7 @@ impl Loader<'_> {
         }
     }
 
-    /// The extensions and animations the file uses that pathwave ignores.
+    /// The extensions the file uses that pathwave ignores.
     fn warn_ignored(&mut self, document: &gltf::Document) {
         for ext in document.extensions_used() {
             if !SUPPORTED_EXTENSIONS.contains(&ext) {
@@ -284,13 +298,6 @@ impl Loader<'_> {
                     format!("extension {ext} is not supported; it is ignored"),
                 );
             }
-        }
-        let animations = document.animations().count();
-        if animations > 0 {
-            self.warn(
-                WarningKind::UnsupportedFeature,
-                format!("{animations} animation(s) are not supported; the scene is rendered in its rest pose"),
-            );
         }
     }
 
@@ -305,7 +312,8 @@ impl Loader<'_> {
                 node.index()
             )));
         }
-        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        // The node's transform at the time (animated or the file's).
+        let local = self.pose.local(node);
         let world = parent * local;
         if !world.is_finite() {
             return Err(self.err(format!("node {}: transform is not finite", node.index())));
@@ -317,18 +325,10 @@ impl Loader<'_> {
             self.take_light(&light, node, world)?;
         }
         if let Some(mesh) = node.mesh() {
+            let weights = self.morph_weights(node, &mesh);
             for prim in mesh.primitives() {
-                self.add_primitive(&mesh, &prim, world)?;
+                self.add_primitive(node, &mesh, &prim, (world, &weights))?;
             }
-        }
-        if node.skin().is_some() {
-            self.warn(
-                WarningKind::UnsupportedFeature,
-                format!(
-                    "node {}: skinning is not supported; the mesh is rendered in its bind pose",
-                    node.index()
-                ),
-            );
         }
         for child in node.children() {
             self.visit(&child, world, depth + 1)?;

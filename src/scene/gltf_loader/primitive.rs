@@ -1,5 +1,6 @@
-//! Mesh primitives: their accessors checked and read, placed in the world by their node's
-//! transform, and appended to the scene's vertex and triangle lists.
+//! Mesh primitives: their accessors checked and read (dequantised where `KHR_mesh_quantization`
+//! allows integers), displaced by their morph targets, placed in the world by their node's
+//! transform or their skin, and appended to the scene's vertex and triangle lists.
 
 use super::Loader;
 use crate::scene::{Scene, TextureRef, WarningKind};
@@ -10,10 +11,10 @@ use gltf::mesh::Mode;
 /// A primitive's vertex attributes as the file gives them (object space), non-finite values
 /// replaced: a normal or tangent by 0 (the geometric normal is used), a texture coordinate by
 /// 0, a colour by white.
-struct Attributes {
-    positions: Vec<Vec3>,
-    normals: Option<Vec<Vec3>>,
-    tangents: Option<Vec<Vec4>>,
+pub(super) struct Attributes {
+    pub(super) positions: Vec<Vec3>,
+    pub(super) normals: Option<Vec<Vec3>>,
+    pub(super) tangents: Option<Vec<Vec4>>,
     uvs: Option<Vec<Vec2>>,
     uvs1: Option<Vec<Vec2>>,
     colors: Option<Vec<Vec4>>,
@@ -60,58 +61,94 @@ impl Attributes {
     }
 }
 
-/// A primitive's attributes placed in the world by its node's transform.
+/// Where a primitive's vertices go: all by their node's transform, or each by its own
+/// (skinned).
+pub(super) enum Transforms {
+    Node(Mat4),
+    PerVertex(Vec<Mat4>),
+}
+
+/// A transform's linear part (for tangents), its inverse transpose (for normals) and whether
+/// it mirrors.
+fn linear_parts(m: Mat4) -> (Mat3, Mat3, bool) {
+    let linear = Mat3::from_mat4(m);
+    (
+        linear,
+        linear.inverse().transpose(),
+        linear.determinant() < 0.0,
+    )
+}
+
+/// A primitive's attributes placed in the world by its transforms.
 struct Placed<'a> {
     attributes: &'a Attributes,
     /// World-space positions.
     positions: Vec<Vec3>,
-    /// The transform's linear part, for tangents.
-    linear: Mat3,
-    /// Its inverse transpose, for normals.
-    normal_matrix: Mat3,
-    /// The transform mirrors: triangles flip their winding, tangents their handedness.
+    /// World-space unit normals (or 0: the geometric normal is used), where the file has NORMAL.
+    normals: Option<Vec<Vec3>>,
+    /// World-space tangent frames where a normal texture needs them and the file has TANGENT.
+    tangents: Option<Vec<Vec4>>,
+    /// The transform mirrors (skinned: most vertices' do): triangles flip their winding.
     mirrored: bool,
-    /// The material has a normal texture: the vertices need tangent frames.
-    normal_mapped: bool,
 }
 
 impl Placed<'_> {
-    fn new(attributes: &Attributes, world: Mat4, normal_mapped: bool) -> Placed<'_> {
-        // Normals use the inverse transpose; a mirroring transform flips winding.
-        let linear = Mat3::from_mat4(world);
+    fn new<'a>(
+        attributes: &'a Attributes,
+        transforms: &Transforms,
+        normal_mapped: bool,
+    ) -> Placed<'a> {
+        // Normals use the inverse transpose; a mirroring transform flips winding and the
+        // tangents' handedness. glTF's bitangent is cross(normal, tangent) · w.
+        let count = attributes.positions.len();
+        let node = match transforms {
+            Transforms::Node(m) => Some((*m, linear_parts(*m))),
+            Transforms::PerVertex(_) => None,
+        };
+        let frame = |i: usize| match (transforms, node) {
+            (_, Some(f)) => f,
+            (Transforms::PerVertex(m), None) => (m[i], linear_parts(m[i])),
+            (Transforms::Node(m), None) => (*m, linear_parts(*m)),
+        };
+        let mut positions = Vec::with_capacity(count);
+        let mut normals = attributes
+            .normals
+            .as_ref()
+            .map(|_| Vec::with_capacity(count));
+        let tangents_in = attributes.tangents.as_ref().filter(|_| normal_mapped);
+        let mut tangents = tangents_in.map(|_| Vec::with_capacity(count));
+        let mut mirrored_vertices = 0;
+        for i in 0..count {
+            let (m, (linear, normal_matrix, mirrored)) = frame(i);
+            mirrored_vertices += mirrored as usize;
+            positions.push(m.transform_point3(attributes.positions[i]));
+            if let (Some(out), Some(n)) = (normals.as_mut(), attributes.normals.as_ref()) {
+                out.push((normal_matrix * n[i]).normalize_or_zero());
+            }
+            if let (Some(out), Some(t)) = (tangents.as_mut(), tangents_in) {
+                let sign = if t[i].w < 0.0 { -1.0 } else { 1.0 };
+                let xyz = (linear * t[i].truncate()).normalize_or_zero();
+                out.push(xyz.extend(if mirrored { -sign } else { sign }));
+            }
+        }
         Placed {
             attributes,
-            positions: attributes
-                .positions
-                .iter()
-                .map(|p| world.transform_point3(*p))
-                .collect(),
-            linear,
-            normal_matrix: linear.inverse().transpose(),
-            mirrored: linear.determinant() < 0.0,
-            normal_mapped,
+            positions,
+            normals,
+            tangents,
+            mirrored: 2 * mirrored_vertices > count,
         }
     }
 
     /// Vertex `i`'s world-space normal (the file has NORMAL).
     fn normal(&self, i: usize) -> Vec3 {
-        let n = self.attributes.normals.as_ref().expect("NORMAL")[i];
-        (self.normal_matrix * n).normalize_or_zero()
+        self.normals.as_ref().expect("NORMAL")[i]
     }
 
     /// Vertex `i`'s tangent frame where a normal texture needs it and the file has TANGENT
-    /// (else 0: generated from the texture coordinates, or not used). glTF's bitangent is
-    /// cross(normal, tangent) · w.
+    /// (else 0: generated from the texture coordinates, or not used).
     fn tangent(&self, i: usize) -> Vec4 {
-        match (&self.attributes.tangents, self.normal_mapped) {
-            (Some(t), true) => {
-                let t = t[i];
-                let sign = if t.w < 0.0 { -1.0 } else { 1.0 };
-                let xyz = (self.linear * t.truncate()).normalize_or_zero();
-                xyz.extend(if self.mirrored { -sign } else { sign })
-            }
-            _ => Vec4::ZERO,
-        }
+        self.tangents.as_ref().map_or(Vec4::ZERO, |t| t[i])
     }
 
     fn uv(&self, i: usize) -> Vec2 {
@@ -136,17 +173,27 @@ fn primitive_label(mesh: &gltf::Mesh, prim: &gltf::Primitive) -> String {
 }
 
 impl Loader<'_> {
-    /// Primitive `prim` of `mesh`, placed by its node's transform `world`, appended to the
-    /// scene; triangles of zero area are skipped (and counted).
+    /// Primitive `prim` of `mesh` at `node`, morphed by `weights` and placed by its node's
+    /// transform `world` or its node's skin, appended to the scene; triangles of zero area are
+    /// skipped (and counted).
     pub(super) fn add_primitive(
         &mut self,
+        node: &gltf::Node,
         mesh: &gltf::Mesh,
         prim: &gltf::Primitive,
-        world: Mat4,
+        (world, weights): (Mat4, &[f32]),
     ) -> Result<()> {
         let label = primitive_label(mesh, prim);
         let mode = self.check_primitive(&label, prim)?;
-        let attributes = self.read_attributes(&label, prim)?;
+        let mut attributes = self.read_attributes(&label, prim)?;
+        self.apply_morph_targets(&label, prim, weights, &mut attributes)?;
+        let transforms = match node.skin() {
+            Some(skin) => {
+                let n = attributes.positions.len();
+                Transforms::PerVertex(self.skin_transforms(&label, &skin, prim, n, world)?)
+            }
+            None => Transforms::Node(world),
+        };
         let triangles = self.read_triangles(&label, prim, mode, attributes.positions.len())?;
         for &(name, n) in &attributes.dropped {
             self.warn(
@@ -164,7 +211,7 @@ impl Loader<'_> {
         if normal_texture.is_some() {
             self.check_tangent_signs(&label, attributes.tangents.as_deref());
         }
-        let placed = Placed::new(&attributes, world, normal_texture.is_some());
+        let placed = Placed::new(&attributes, &transforms, normal_texture.is_some());
         let first_triangle = self.scene.triangles.len();
         let base = self.scene.positions.len() as u32;
         // Without NORMAL the spec asks for flat normals: each triangle gets vertices of its own.
@@ -183,9 +230,10 @@ impl Loader<'_> {
     }
 
     /// Refuses a primitive that is not made of triangles or whose accessors the reader cannot
-    /// trust; morph targets are a warning. Returns the primitive's mode.
+    /// trust (the types `KHR_mesh_quantization` allows where the file uses it). Returns the
+    /// primitive's mode.
     fn check_primitive(&mut self, label: &str, prim: &gltf::Primitive) -> Result<Mode> {
-        use crate::scene::accessors::{self, COLOR, INDICES, NORMAL, POSITION, TANGENT, TEXCOORD};
+        use crate::scene::accessors::{self, *};
         use gltf::Semantic;
         let mode = prim.mode();
         if !matches!(
@@ -196,19 +244,23 @@ impl Loader<'_> {
                 "{label}: primitive mode {mode:?} is not supported (only triangles)"
             )));
         }
-        if prim.morph_targets().next().is_some() {
-            self.warn(
-                WarningKind::UnsupportedFeature,
-                format!("{label}: morph targets are not supported; the base shape is used"),
-            );
-        }
+        let [position, normal, tangent, texcoord] = if self.quantized {
+            [
+                &QUANTIZED_POSITION,
+                &QUANTIZED_NORMAL,
+                &QUANTIZED_TANGENT,
+                &QUANTIZED_TEXCOORD,
+            ]
+        } else {
+            [&POSITION, &NORMAL, &TANGENT, &TEXCOORD]
+        };
         // Every accessor is checked before the reader trusts it.
         let uses = [
-            (prim.get(&Semantic::Positions), &POSITION),
-            (prim.get(&Semantic::Normals), &NORMAL),
-            (prim.get(&Semantic::Tangents), &TANGENT),
-            (prim.get(&Semantic::TexCoords(0)), &TEXCOORD),
-            (prim.get(&Semantic::TexCoords(1)), &TEXCOORD),
+            (prim.get(&Semantic::Positions), position),
+            (prim.get(&Semantic::Normals), normal),
+            (prim.get(&Semantic::Tangents), tangent),
+            (prim.get(&Semantic::TexCoords(0)), texcoord),
+            (prim.get(&Semantic::TexCoords(1)), texcoord),
             (prim.get(&Semantic::Colors(0)), &COLOR),
             (prim.indices(), &INDICES),
         ];
@@ -224,11 +276,15 @@ impl Loader<'_> {
     /// The primitive's vertex attributes; an error for a position that is not finite or an
     /// attribute whose count is not POSITION's.
     fn read_attributes(&self, label: &str, prim: &gltf::Primitive) -> Result<Attributes> {
+        use crate::scene::accessors::read_floats;
+        use gltf::Semantic;
         let buffers = &self.buffers;
         let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-        let positions: Vec<Vec3> = reader
-            .read_positions()
+        let positions: Vec<Vec3> = prim
+            .get(&Semantic::Positions)
+            .map(|acc| read_floats::<3>(&acc, buffers))
             .ok_or_else(|| self.err(format!("{label}: has no POSITION attribute")))?
+            .into_iter()
             .map(Vec3::from)
             .collect();
         if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
@@ -238,17 +294,20 @@ impl Loader<'_> {
             )));
         }
         let mut dropped = Vec::new();
-        let normals = reader.read_normals().map(|it| {
-            let v = it.map(|n| Vec3::from(n).extend(0.0)).collect();
+        let normals = prim.get(&Semantic::Normals).map(|acc| {
+            let v = read_floats::<3>(&acc, buffers)
+                .into_iter()
+                .map(|n| Vec3::from(n).extend(0.0))
+                .collect();
             replace_non_finite("NORMAL", v, Vec4::ZERO, &mut dropped)
                 .into_iter()
                 .map(Vec4::truncate)
                 .collect()
         });
         let [uvs, uvs1] = [(0, "TEXCOORD_0"), (1, "TEXCOORD_1")].map(|(set, name)| {
-            reader.read_tex_coords(set).map(|it| {
-                let v = it
-                    .into_f32()
+            prim.get(&Semantic::TexCoords(set)).map(|acc| {
+                let v = read_floats::<2>(&acc, buffers)
+                    .into_iter()
                     .map(|t| Vec4::new(t[0], t[1], 0.0, 0.0))
                     .collect();
                 replace_non_finite(name, v, Vec4::ZERO, &mut dropped)
@@ -261,13 +320,12 @@ impl Loader<'_> {
             let v = it.into_rgba_f32().map(Vec4::from).collect();
             replace_non_finite("COLOR_0", v, Vec4::ONE, &mut dropped)
         });
-        let tangents = reader.read_tangents().map(|it| {
-            replace_non_finite(
-                "TANGENT",
-                it.map(Vec4::from).collect(),
-                Vec4::ZERO,
-                &mut dropped,
-            )
+        let tangents = prim.get(&Semantic::Tangents).map(|acc| {
+            let v = read_floats::<4>(&acc, buffers)
+                .into_iter()
+                .map(Vec4::from)
+                .collect();
+            replace_non_finite("TANGENT", v, Vec4::ZERO, &mut dropped)
         });
         let attributes = Attributes {
             positions,
