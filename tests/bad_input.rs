@@ -1426,3 +1426,172 @@ fn node_cycles_and_deep_hierarchies_are_refused() {
         &["nested more than 256 levels"],
     );
 }
+
+// ---------------------------------------------------------------------------------------------
+// Quantised accessors, skins and animations (issue 38)
+// ---------------------------------------------------------------------------------------------
+
+/// Appends to `doc` a buffer of `bytes` with a view and an accessor over it (`fields` added to
+/// the accessor; a `byteStride` among them goes to the view); returns the accessor's index.
+fn push_accessor(doc: &mut Value, bytes: &[u8], fields: Value) -> usize {
+    let buffers = doc["buffers"].as_array_mut().unwrap();
+    buffers.push(json!({"byteLength": bytes.len(),
+        "uri": format!("data:application/octet-stream;base64,{}", base64(bytes))}));
+    let buffer = buffers.len() - 1;
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    let mut view = json!({"buffer": buffer, "byteLength": bytes.len()});
+    let mut accessor = fields;
+    if let Some(stride) = accessor.as_object_mut().unwrap().remove("byteStride") {
+        view["byteStride"] = stride;
+    }
+    views.push(view);
+    accessor["bufferView"] = json!(views.len() - 1);
+    let accessors = doc["accessors"].as_array_mut().unwrap();
+    accessors.push(accessor);
+    accessors.len() - 1
+}
+
+fn f32_bytes(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+#[test]
+fn a_quantised_normal_without_its_normalized_flag_is_refused() {
+    let (dir, out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["extensionsUsed"] = json!(["KHR_mesh_quantization"]);
+    doc["extensionsRequired"] = json!(["KHR_mesh_quantization"]);
+    // Signed bytes (0, 0, 127), padded to 4: KHR_mesh_quantization allows them normalised only.
+    let normals = [0u8, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0];
+    let fields = json!({"componentType": 5120, "count": 3, "type": "VEC3", "byteStride": 4});
+    let n = push_accessor(&mut doc, &normals, fields);
+    doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(n);
+    let scene = write_json(dir.path(), "quantised_normal.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &["NORMAL (accessor 2)", "I8 components must be normalized"],
+    );
+    // With the flag it loads, and the normals read as (0, 0, 1).
+    doc["accessors"][n]["normalized"] = json!(true);
+    let scene = write_json(dir.path(), "quantised_normal_ok.gltf", &doc);
+    let s = Scene::load_sized(&scene, 8, 8).expect("normalised bytes are allowed");
+    assert!(
+        s.normals.iter().all(|n| *n == glam::Vec3::Z),
+        "{:?}",
+        s.normals
+    );
+}
+
+/// The triangle skinned to node 1 (the one joint), with JOINTS_0 `joints` and WEIGHTS_0
+/// `weights` for its three vertices.
+fn skinned_triangle(joints: [u8; 12], weights: [f32; 12]) -> Value {
+    let mut doc = gltf_json(&Prim::triangle());
+    let j = push_accessor(
+        &mut doc,
+        &joints,
+        json!({"componentType": 5121, "count": 3, "type": "VEC4"}),
+    );
+    let w = push_accessor(
+        &mut doc,
+        &f32_bytes(&weights),
+        json!({"componentType": 5126, "count": 3, "type": "VEC4"}),
+    );
+    let attributes = &mut doc["meshes"][0]["primitives"][0]["attributes"];
+    attributes["JOINTS_0"] = json!(j);
+    attributes["WEIGHTS_0"] = json!(w);
+    doc["nodes"] = json!([{"mesh": 0, "skin": 0}, {"translation": [0.0, 0.0, 1.0]}]);
+    doc["scenes"] = json!([{"nodes": [0, 1]}]);
+    doc["skins"] = json!([{"joints": [1]}]);
+    doc
+}
+
+#[test]
+fn a_joint_index_past_the_skins_joints_is_refused() {
+    let (dir, out) = workspace();
+    let one = [1.0, 0.0, 0.0, 0.0];
+    let doc = skinned_triangle(
+        [0, 0, 0, 0, 5, 0, 0, 0, 0, 0, 0, 0],
+        [one, one, one].concat().try_into().unwrap(),
+    );
+    let scene = write_json(dir.path(), "joint_past_skin.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &[
+            "JOINTS_0 (accessor 2)",
+            "vertex 1 names joint 5",
+            "past the 1 joints of skin 0",
+        ],
+    );
+}
+
+#[test]
+fn skin_weights_that_sum_to_zero_fall_back_to_the_node_with_a_warning() {
+    let (dir, out) = workspace();
+    let one = [1.0, 0.0, 0.0, 0.0];
+    let weights = [one, [0.0; 4], one].concat().try_into().unwrap();
+    let doc = skinned_triangle([0; 12], weights);
+    let scene = write_json(dir.path(), "weights_zero.gltf", &doc);
+    let s = Scene::load_sized(&scene, 8, 8).expect("a warning, not an error");
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("1 vertices have skin weights") && w.contains("sum to 0")),
+        "{:?}",
+        s.warnings
+    );
+    // Vertices 0 and 2 follow the joint (z = 1); vertex 1 its node (z = 0); nothing is NaN.
+    assert!(s.positions.iter().all(|p| p.is_finite()));
+    let z: Vec<f32> = s.positions.iter().map(|p| p.z).collect();
+    assert!(z.contains(&0.0) && z.contains(&1.0), "{z:?}");
+    let o = cli_render(&scene, &out.join("weights.exr"), 8, 8);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sum to 0"));
+}
+
+#[test]
+fn an_animation_sampler_whose_input_does_not_increase_is_refused() {
+    let (dir, out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    let input = push_accessor(
+        &mut doc,
+        &f32_bytes(&[0.0, 1.0, 1.0]),
+        json!({"componentType": 5126, "count": 3, "type": "SCALAR"}),
+    );
+    let output = push_accessor(
+        &mut doc,
+        &f32_bytes(&[0.0; 9]),
+        json!({"componentType": 5126, "count": 3, "type": "VEC3"}),
+    );
+    doc["animations"] = json!([{"name": "wobble",
+        "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+        "samplers": [{"input": input, "output": output}]}]);
+    let scene = write_json(dir.path(), "sampler_not_increasing.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &[
+            "animation 0 'wobble' sampler 0",
+            "input times must increase",
+            "key 2 at 1 s follows 1 s",
+        ],
+    );
+}
+
+#[test]
+fn a_time_that_is_nan_or_negative_is_refused() {
+    for time in ["NaN", "-1", "inf"] {
+        let (_dir, out) = workspace();
+        let arg = format!("--time={time}");
+        let o = cli_render_with(&out, &[&arg]);
+        assert_cli_fails(&o, &out, &["time", "not a finite, non-negative number"]);
+        let options = pathwave::scene::LoadOptions {
+            time: time.parse().unwrap(),
+            ..Default::default()
+        };
+        let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf");
+        let e = Scene::load_with(&scene, 8, 8, &options).expect_err("a bad time");
+        assert!(e.to_string().contains("time"), "{e}");
+    }
+}
