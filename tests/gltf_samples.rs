@@ -28,6 +28,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_texture_transform",
     "KHR_lights_punctual",
+    "KHR_mesh_quantization",
 ];
 
 fn manifest_dir() -> PathBuf {
@@ -149,8 +150,25 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
             features.push(Unsupported::new("extension", ext));
         }
     }
-    if doc.animations().next().is_some() {
-        features.push(Unsupported::new("", "animation"));
+    // Animations are evaluated; of several that animate the same node and property
+    // (alternative takes, as Fox's), the first is shown and a warning says so.
+    let mut targets = std::collections::BTreeSet::new();
+    let mut alternatives = false;
+    for a in doc.animations() {
+        let mine: std::collections::BTreeSet<_> = a
+            .channels()
+            .map(|c| {
+                (
+                    c.target().node().index(),
+                    format!("{:?}", c.target().property()),
+                )
+            })
+            .collect();
+        alternatives |= !mine.is_disjoint(&targets);
+        targets.extend(mine);
+    }
+    if alternatives {
+        features.push(Unsupported::new("", "alternative takes"));
     }
     for (i, m) in doc.materials().enumerate() {
         let subject = format!("material {i}");
@@ -200,22 +218,6 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
                     format!("node {}", node.index()),
                     "orthographic camera",
                 ));
-            }
-        }
-        if node.skin().is_some() {
-            features.push(Unsupported::new(
-                format!("node {}", node.index()),
-                "skinning",
-            ));
-        }
-        if let Some(mesh) = node.mesh() {
-            for prim in mesh.primitives() {
-                if prim.morph_targets().next().is_some() {
-                    features.push(Unsupported::new(
-                        format!("mesh {}", mesh.index()),
-                        "morph targets",
-                    ));
-                }
             }
         }
         stack.extend(node.children());
@@ -410,6 +412,12 @@ fn shared_samples_name_their_unsupported_features() {
             &[],
         ),
         ("Avocado/glTF/Avocado.gltf", &[]),
+        ("Avocado/glTF-Quantized/Avocado.gltf", &[]),
+        ("CesiumMan/glTF-Binary/CesiumMan.glb", &[]),
+        (
+            "Fox/glTF-Binary/Fox.glb",
+            &["animation 1 'Walk', animation 2 'Run' animate what animation 0 'Survey' animates"],
+        ),
         (
             "DamagedHelmet/glTF-Binary/DamagedHelmet.glb",
             &["occlusion textures"],
@@ -479,11 +487,11 @@ fn shared_samples_name_their_unsupported_features() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// CesiumMilkTruck has an animation (its wheels turn); the loader renders the rest pose and says
-/// so ("nothing is dropped silently").
+/// CesiumMilkTruck has an animation (its wheels turn): the loader evaluates it at the time, so
+/// its vertices move between 0 and 1 s, and no warning calls animation unsupported.
 #[test]
-fn animations_are_warned_about() {
-    let Some(root) = shared_samples("animations_are_warned_about") else {
+fn animations_are_evaluated_at_the_time() {
+    let Some(root) = shared_samples("animations_are_evaluated_at_the_time") else {
         return;
     };
     let mut failures = Vec::new();
@@ -494,17 +502,19 @@ fn animations_are_warned_about() {
             continue;
         }
         animated += 1;
-        let scene = Scene::load_sized(&path, SIZE, SIZE).unwrap();
-        if !scene
-            .warnings
-            .iter()
-            .any(|w| w.to_lowercase().contains("animation"))
-        {
-            failures.push(format!(
-                "{}: has animations, no warning says so: {:#?}",
-                path.display(),
-                scene.warnings
-            ));
+        let at = |time: f32| {
+            let options = pathwave::scene::LoadOptions {
+                time,
+                ..Default::default()
+            };
+            Scene::load_with(&path, SIZE, SIZE, &options).unwrap()
+        };
+        let (t0, t1) = (at(0.0), at(1.0));
+        if let Some(w) = t0.warnings.iter().find(|w| w.contains("not supported")) {
+            failures.push(format!("{}: {w}", path.display()));
+        }
+        if t0.positions == t1.positions {
+            failures.push(format!("{}: nothing moves from 0 s to 1 s", path.display()));
         }
     }
     assert!(animated > 0, "no animated model in the corpus");
