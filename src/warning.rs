@@ -9,8 +9,9 @@ use serde::Serialize;
 pub enum WarningKind {
     /// An extension the file uses (not requires) that pathwave ignores.
     IgnoredExtension,
-    /// A feature pathwave does not render (skins, morph targets, animations, orthographic
-    /// cameras, rough thin-walled transmission, a third UV set, a light's range, occlusion).
+    /// A feature pathwave does not render (alternative animation takes past the first,
+    /// orthographic cameras, rough thin-walled transmission, a third UV set, a light's range,
+    /// occlusion).
     UnsupportedFeature,
     /// A texture whose image could not be decoded: the material's factor is used alone.
     TextureFallback,
