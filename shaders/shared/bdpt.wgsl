@@ -115,7 +115,7 @@ fn vinteraction(v: BdptVertex) -> Interaction {
     let material = (bits & ~(VERTEX_DELTA | VERTEX_BACK)) >> VERTEX_MATERIAL_SHIFT;
     // The extensions are the material's at the vertex's texture coordinates: read again
     // rather than stored with every vertex.
-    if SCENE_HAS_EXTENSIONS && SCENE_HAS_GLOSSY && (b.flags & MATERIAL_LAMBERTIAN) == 0u {
+    if SCENE_HAS_EXTENSIONS {
         b = with_extensions(b, load_surface_material(material), v.uv);
     }
     return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.uv, b, true, vec3<f32>(1.0), material, (bits & VERTEX_BACK) != 0u);

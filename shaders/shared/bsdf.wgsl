@@ -108,7 +108,9 @@ fn bsdf_is_delta(b: Bsdf) -> bool {
 fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec4<f32> {
     var diffuse = 0.0;
     var specular = 0.0;
-    if cos_o > 0.0 {
+    if bsdf_is_lambertian(b) {
+        diffuse = mean3(b.base_color);
+    } else if cos_o > 0.0 {
         specular = mean3(specular_fresnel(b, cos_o));
         let fd = dielectric_fresnel(b, cos_o);
         diffuse = bsdf_plastic(b) * (1.0 - max(fd.x, max(fd.y, fd.z))) * mean3(b.base_color);
@@ -330,14 +332,19 @@ fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: b
     if wo.z <= 0.0 || wi.z == 0.0 {
         return vec3<f32>(0.0);
     }
-    if bsdf_is_lambertian(b) {
+    if bsdf_is_lambertian(b) && !bsdf_layered(b) {
         if wi.z > 0.0 {
             return b.base_color * FRAC_1_PI;
         }
         return vec3<f32>(0.0);
     }
     var f = vec3<f32>(0.0);
-    if wi.z > 0.0 {
+    if bsdf_is_lambertian(b) {
+        // A Lambertian base under layers.
+        if wi.z > 0.0 {
+            f = b.base_color * FRAC_1_PI;
+        }
+    } else if wi.z > 0.0 {
         let h = normalize(wo + wi);
         let cos_oh = dot(wo, h);
         let fd = dielectric_fresnel(b, cos_oh);
@@ -366,7 +373,7 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
     if wo.z <= 0.0 || wi.z == 0.0 {
         return 0.0;
     }
-    if bsdf_is_lambertian(b) {
+    if bsdf_is_lambertian(b) && !bsdf_layered(b) {
         return max(wi.z, 0.0) * FRAC_1_PI;
     }
     let lobes = bsdf_lobes(b, wo.z);
@@ -463,7 +470,7 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
     if wo.z <= 0.0 {
         return s;
     }
-    if bsdf_is_lambertian(b) {
+    if bsdf_is_lambertian(b) && !bsdf_layered(b) {
         let wi = cosine_hemisphere(u.xy);
         let pdf = wi.z * FRAC_1_PI;
         if pdf > 0.0 {

@@ -246,8 +246,8 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
             eta = 1.0 / eta;
         }
         out.bsdf = base_bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, transmission, eta, material.flags & MATERIAL_THIN);
-        out.bsdf = with_extensions(out.bsdf, material, uv);
     }
+    out.bsdf = with_extensions(out.bsdf, material, uv);
     return out;
 }
 
@@ -266,9 +266,11 @@ fn with_extensions(b_in: Bsdf, material: Material, uv: vec4<f32>) -> Bsdf {
         return b;
     }
     let t = material.layer_textures;
-    let factor = clamp(material.specular.w * texel_or_white(t.x, uv).w, 0.0, 1.0);
-    b.specular_f0 = min(material.specular.xyz * texel_or_white(t.y, uv).xyz, vec3<f32>(1.0)) * factor;
-    b.specular_f90 = factor;
+    if !bsdf_is_lambertian(b) {
+        let factor = clamp(material.specular.w * texel_or_white(t.x, uv).w, 0.0, 1.0);
+        b.specular_f0 = min(material.specular.xyz * texel_or_white(t.y, uv).xyz, vec3<f32>(1.0)) * factor;
+        b.specular_f90 = factor;
+    }
     let f = material.layer_factors;
     b.coat = clamp(f.x * texel_or_white(t.z, uv).x, 0.0, 1.0);
     let coat_roughness = clamp(f.y * texel_or_white(t.w, uv).y, 0.0, 1.0);

@@ -65,7 +65,8 @@ pub struct Bsdf {
     pub eta: f32,
     /// Transmission passes straight through (no volume behind the surface).
     pub thin: bool,
-    /// Pure Lambertian with albedo `base_color`: no specular layer (see the module docs).
+    /// A pure Lambertian base with albedo `base_color`: no specular layer (see the module
+    /// docs); the layers may still lie over it.
     pub lambertian: bool,
     /// The opaque dielectric's reflectance at normal incidence, per channel:
     /// ((ior − 1)/(ior + 1))² × `KHR_materials_specular`'s colour, times its factor (0.04
@@ -188,14 +189,16 @@ impl Bsdf {
     }
 
     fn lobes(&self, cos_o: f32) -> Lobes {
-        if self.lambertian {
+        if self.lambertian && !self.layers.any() {
             return Lobes {
                 diffuse: 1.0,
                 ..Lobes::default()
             };
         }
         let (mut diffuse, mut specular) = (0.0, 0.0);
-        if cos_o > 0.0 {
+        if self.lambertian {
+            diffuse = mean(self.base_color);
+        } else if cos_o > 0.0 {
             specular = mean(self.specular_fresnel(cos_o));
             diffuse = self.plastic()
                 * (1.0 - self.dielectric_fresnel(cos_o).max_element())
@@ -233,7 +236,7 @@ impl Bsdf {
         if wo.z <= 0.0 || wi.z == 0.0 {
             return Vec3::ZERO;
         }
-        if self.lambertian {
+        if self.lambertian && !self.layers.any() {
             return if wi.z > 0.0 {
                 self.base_color * FRAC_1_PI
             } else {
@@ -250,6 +253,9 @@ impl Bsdf {
 
     /// The base material's non-delta f(wo, wi), for wo.z > 0.
     fn base_eval(&self, wo: Vec3, wi: Vec3, mode: Mode) -> Vec3 {
+        if self.lambertian {
+            return self.base_color * if wi.z > 0.0 { FRAC_1_PI } else { 0.0 };
+        }
         let mut f = Vec3::ZERO;
         if wi.z > 0.0 {
             let h = (wo + wi).normalize();
@@ -276,7 +282,7 @@ impl Bsdf {
         if wo.z <= 0.0 || wi.z == 0.0 {
             return 0.0;
         }
-        if self.lambertian {
+        if self.lambertian && !self.layers.any() {
             return wi.z.max(0.0) * FRAC_1_PI;
         }
         let lobes = self.lobes(wo.z);
@@ -398,7 +404,7 @@ impl Bsdf {
         if wo.z <= 0.0 {
             return None;
         }
-        if self.lambertian {
+        if self.lambertian && !self.layers.any() {
             let wi = warp::cosine_hemisphere([u[0], u[1]]);
             let pdf = wi.z * FRAC_1_PI;
             if pdf <= 0.0 {

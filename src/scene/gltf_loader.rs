@@ -14,7 +14,7 @@
 //! `primitive`, `morph`, `skin` and `animation` read what their names say.
 
 mod animation;
-mod extensions;
+mod material_extensions;
 mod materials;
 mod morph;
 mod primitive;

@@ -133,6 +133,21 @@ impl Extensions {
             }
     }
 
+    /// Every texture the extensions read (None where they have none).
+    pub fn textures(&self) -> [Option<TextureRef>; 9] {
+        [
+            self.specular_texture,
+            self.specular_color_texture,
+            self.clearcoat_texture,
+            self.clearcoat_roughness_texture,
+            self.sheen_color_texture,
+            self.sheen_roughness_texture,
+            self.sheen_albedo_table,
+            self.iridescence_texture,
+            self.iridescence_thickness_texture,
+        ]
+    }
+
     /// Whether a coat, a sheen or a film lies over the base (`bsdf::Layers`).
     pub fn layered(&self) -> bool {
         self.clearcoat > 0.0 || self.sheen_color.max_element() > 0.0 || self.iridescence > 0.0

@@ -355,12 +355,14 @@ impl Scene {
             .map_or(1.0, |r| self.texel(r, attrs.uv).x);
         let mut bsdf = m.bsdf(base, mr, tr, front);
         let ext = &m.extensions;
-        if !bsdf.lambertian && ext.any() {
+        if m.extended() {
             let read =
                 |r: &Option<TextureRef>| r.as_ref().map_or(Vec4::ONE, |r| self.texel(r, attrs.uv));
-            let s = read(&ext.specular_texture).w;
-            let c = read(&ext.specular_color_texture).truncate();
-            (bsdf.specular_f0, bsdf.specular_f90) = ext.specular_fresnel(m.ior, s, c);
+            if !bsdf.lambertian {
+                let s = read(&ext.specular_texture).w;
+                let c = read(&ext.specular_color_texture).truncate();
+                (bsdf.specular_f0, bsdf.specular_f90) = ext.specular_fresnel(m.ior, s, c);
+            }
             if ext.layered() {
                 bsdf.layers = ext.layers(read);
             }

@@ -521,6 +521,8 @@ impl TextureTables {
                     m.normal_texture,
                     m.transmission_texture,
                 ]
+                .into_iter()
+                .chain(m.extensions.textures())
             })
             .chain(scene.emitters.triangles.iter().map(|e| e.texture))
             .flatten();

@@ -13,7 +13,7 @@ use crate::wavefront::layout::{self, GpuBdptVertex};
 use glam::Vec3;
 
 /// The BSDFs probed, by name: every lobe, alone and mixed, and the delta ones.
-pub(super) const MATERIALS: [(&str, Bsdf); 15] = {
+pub(super) const MATERIALS: [(&str, Bsdf); 16] = {
     const fn bsdf(metallic: f32, alpha: f32, transmission: f32, eta: f32) -> Bsdf {
         Bsdf {
             base_color: Vec3::new(0.8, 0.55, 0.3),
@@ -77,6 +77,11 @@ pub(super) const MATERIALS: [(&str, Bsdf); 15] = {
             "iridescent metal and plastic",
             iridescent(bsdf(0.5, 0.1, 0.0, 1.5)),
         ),
+        ("lambertian under a rough coat", {
+            let mut b = coated(bsdf(0.0, 1.0, 0.0, 1.5), 1.0, 0.1);
+            b.lambertian = true;
+            b
+        }),
         ("rough thin glass", {
             let mut b = bsdf(0.0, 0.2, 1.0, 1.5);
             b.thin = true;
