@@ -10,8 +10,11 @@ pub enum WarningKind {
     /// An extension the file uses (not requires) that pathwave ignores.
     IgnoredExtension,
     /// A feature pathwave does not render (skins, morph targets, animations, orthographic
-    /// cameras, rough thin-walled transmission, a third UV set, a light's range, occlusion).
+    /// cameras, rough thin-walled transmission, a third UV set, a light's range).
     UnsupportedFeature,
+    /// Data the file holds that has no part in a path-traced image, ignored: occlusion
+    /// textures (the light transport computes occlusion) and metadata such as `KHR_xmp`.
+    UnusedData,
     /// A texture whose image could not be decoded: the material's factor is used alone.
     TextureFallback,
     /// A value out of its range or not a number, replaced or clamped.

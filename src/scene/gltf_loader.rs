@@ -6,15 +6,18 @@
 //! `emissiveFactor` × `KHR_materials_emissive_strength` × `emissiveTexture`,
 //! `KHR_materials_transmission` (and its texture) / `_ior` / `_volume` (with attenuation),
 //! normal textures (with TANGENT, or tangents generated from the texture coordinates),
-//! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored). Everything else the file
-//! uses is named in a warning; nothing is dropped silently.
+//! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored), `KHR_materials_variants`
+//! (`LoadOptions::variant`). Everything else the file uses is named in a warning (`extensions`
+//! says what of the extensions); nothing is dropped silently.
 //!
 //! This module reads the file, its nodes, cameras and lights; `materials`, `textures` and
 //! `primitive` read what their names say.
 
+mod extensions;
 mod materials;
 mod primitive;
 mod textures;
+mod variants;
 
 use super::emitters::{EmitterTriangle, Emitters};
 use super::environment::Environment;
@@ -28,13 +31,14 @@ use std::path::Path;
 use textures::TextureKey;
 
 /// Extensions whose meaning the loader implements.
-const SUPPORTED_EXTENSIONS: &[&str] = &[
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_transmission",
     "KHR_materials_ior",
     "KHR_materials_volume",
     "KHR_texture_transform",
     "KHR_lights_punctual",
+    "KHR_materials_variants",
 ];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.
@@ -59,6 +63,8 @@ struct Loader<'a> {
     /// Decoded textures by image, sRGB (colour textures are, data ones linear) and wrap modes:
     /// textures that share an image and a sampler's wrapping share the decode.
     decoded: BTreeMap<TextureKey, Option<u32>>,
+    /// The material of each primitive the chosen variant maps (`KHR_materials_variants`).
+    variant_materials: BTreeMap<variants::PrimitiveId, u32>,
 }
 
 /// Loads the glTF or GLB file at `path` into a `Scene` for a `width` × `height` image, with the
@@ -69,7 +75,11 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         path: path.to_path_buf(),
         message,
     };
-    check_version(&bytes).map_err(gltf_err)?;
+    let root = json_value(&bytes);
+    check_version(root.as_ref()).map_err(gltf_err)?;
+    if let Some(root) = &root {
+        extensions::check_required(root, SUPPORTED_EXTENSIONS).map_err(gltf_err)?;
+    }
     check_position_accessors(&bytes).map_err(gltf_err)?;
     let gltf::Gltf { document, mut blob } = match gltf::Gltf::from_slice(&bytes) {
         // The gltf crate refuses required extensions it does not itself know, among them
@@ -128,6 +138,7 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
             })
             .collect(),
         decoded: BTreeMap::new(),
+        variant_materials: BTreeMap::new(),
     };
     // The spec: a loader must refuse a file that requires an extension it does not support.
     let required: Vec<&str> = document
@@ -141,6 +152,7 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         )));
     }
     loader.warn_ignored(&document);
+    loader.choose_variant(&document)?;
     loader.load_materials(&document)?;
     let gscene = document
         .default_scene()
@@ -204,22 +216,24 @@ fn required_extension<'p>(
     p.split('"').nth(1)
 }
 
-/// gltf's own messages already name the JSON line and column or the invalid element.
-/// Refuses a file that is not glTF 2.x (its `asset.version`, and `asset.minVersion` where
-/// given), before the parser meets a layout it does not know. Read from the JSON (of a .gltf,
-/// or a .glb's first chunk); a file whose JSON cannot be read is left to the parser's errors.
-fn check_version(bytes: &[u8]) -> std::result::Result<(), String> {
+/// The file's JSON (a .gltf, or a .glb's first chunk), where it can be read; a file whose JSON
+/// cannot be read is left to the parser's errors.
+fn json_value(bytes: &[u8]) -> Option<serde_json::Value> {
     let json = match bytes.strip_prefix(b"glTF") {
         Some(_) if bytes.len() >= 20 => {
             let length = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
             &bytes[20..bytes.len().min(20 + length)]
         }
-        Some(_) => return Ok(()),
+        Some(_) => return None,
         None => bytes,
     };
-    let Ok(value) = serde_json::from_slice::<serde_json::Value>(json) else {
-        return Ok(());
-    };
+    serde_json::from_slice(json).ok()
+}
+
+/// Refuses a file that is not glTF 2.x (its `asset.version`, and `asset.minVersion` where
+/// given), before the parser meets a layout it does not know.
+fn check_version(value: Option<&serde_json::Value>) -> std::result::Result<(), String> {
+    let Some(value) = value else { return Ok(()) };
     let asset = &value["asset"];
     let major = |v: &str| {
         v.split('.')
@@ -248,6 +262,7 @@ fn check_version(bytes: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// gltf's own messages already name the JSON line and column or the invalid element.
 fn describe_gltf_error(e: &gltf::Error) -> String {
     match e {
         gltf::Error::Deserialize(d) => format!("malformed glTF JSON: {d}"),
@@ -278,11 +293,11 @@ impl Loader<'_> {
     /// The extensions and animations the file uses that pathwave ignores.
     fn warn_ignored(&mut self, document: &gltf::Document) {
         for ext in document.extensions_used() {
-            if !SUPPORTED_EXTENSIONS.contains(&ext) {
-                self.warn(
-                    WarningKind::IgnoredExtension,
-                    format!("extension {ext} is not supported; it is ignored"),
-                );
+            if SUPPORTED_EXTENSIONS.contains(&ext) {
+                continue;
+            }
+            if let Some((kind, message)) = extensions::ignored(ext) {
+                self.warn(kind, message);
             }
         }
         let animations = document.animations().count();
@@ -292,6 +307,14 @@ impl Loader<'_> {
                 format!("{animations} animation(s) are not supported; the scene is rendered in its rest pose"),
             );
         }
+    }
+
+    /// The variant `options` names: which material each primitive it maps takes.
+    fn choose_variant(&mut self, document: &gltf::Document) -> Result<()> {
+        self.variant_materials =
+            variants::variant_materials(document, self.options.variant.as_deref())
+                .map_err(|m| self.err(m))?;
+        Ok(())
     }
 
     fn warn(&mut self, kind: WarningKind, message: String) {

@@ -39,11 +39,10 @@ impl Loader<'_> {
         self.read_textures(&name, m, &mut material)?;
         self.read_transmission(&name, m, &mut material);
         if m.occlusion_texture().is_some() {
+            // One warning per file (the warnings are a set): not a missing feature.
             self.warn(
-                WarningKind::UnsupportedFeature,
-                format!(
-                    "{name}: occlusion textures are ignored (a path tracer computes occlusion)"
-                ),
+                WarningKind::UnusedData,
+                "occlusion textures are ignored: a path tracer computes ambient occlusion itself, from the geometry and the light".into(),
             );
         }
         material.base_alpha = self.unit_factor(&name, "baseColorFactor alpha", bc[3]);

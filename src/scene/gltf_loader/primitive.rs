@@ -154,10 +154,14 @@ impl Loader<'_> {
                 format!("{label}: {n} {name} values are not finite numbers; they are dropped"),
             );
         }
-        let material_index = prim
-            .material()
-            .index()
-            .unwrap_or(self.scene.materials.len() - 1) as u32;
+        // The chosen variant's material, else the primitive's own, else the default one.
+        let material_index = match self.variant_materials.get(&(mesh.index(), prim.index())) {
+            Some(&m) => m,
+            None => prim
+                .material()
+                .index()
+                .unwrap_or(self.scene.materials.len() - 1) as u32,
+        };
         // Tangent frames where a normal texture needs them: TANGENT, or generated from the
         // texture coordinates (below).
         let normal_texture = self.scene.materials[material_index as usize].normal_texture;

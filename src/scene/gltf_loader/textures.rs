@@ -84,6 +84,9 @@ impl Loader<'_> {
     /// it cannot read is a warning.
     fn load_texture(&mut self, tex: &gltf::Texture, srgb: bool, what: &str) -> Result<Option<u32>> {
         let label = format!("texture {} (image {})", tex.index(), tex.source().index());
+        if let Some(why) = super::extensions::texture_fallback(tex) {
+            self.warn(WarningKind::TextureFallback, format!("{label}: {why}"));
+        }
         if let Some(Some(why)) = self.unusable_images.get(tex.source().index()) {
             self.warn(
                 WarningKind::TextureFallback,
