@@ -749,3 +749,127 @@ fn an_adaptive_render_reports_its_counts_and_writes_them_in_its_part() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("light tracing"));
     assert!(!light.exists());
 }
+
+/// The Cornell box with two material variants (in a temporary folder, beside a copy of its
+/// buffer): "red-floor" maps the floor (mesh 1) to the red material, "unmapped" maps nothing.
+/// It also uses KHR_xmp, metadata.
+fn cornell_with_variants(dir: &Path) -> std::path::PathBuf {
+    let scenes = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    std::fs::copy(scenes.join("cornell.bin"), dir.join("cornell.bin")).unwrap();
+    let text = std::fs::read_to_string(scenes.join("cornell.gltf")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    doc["extensionsUsed"] = serde_json::json!([
+        "KHR_materials_emissive_strength",
+        "KHR_materials_variants",
+        "KHR_xmp"
+    ]);
+    doc["extensions"] = serde_json::json!({
+        "KHR_materials_variants": { "variants": [{ "name": "red-floor" }, { "name": "unmapped" }] }
+    });
+    doc["meshes"][1]["primitives"][0]["extensions"] = serde_json::json!({
+        "KHR_materials_variants": { "mappings": [{ "material": 2, "variants": [0] }] }
+    });
+    let path = dir.join("variants.gltf");
+    std::fs::write(&path, serde_json::to_string(&doc).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn info_describes_a_gltf_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = cornell_with_variants(dir.path());
+    let o = pathwave(&["info", scene.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        info["variants"],
+        serde_json::json!(["red-floor", "unmapped"])
+    );
+    assert_eq!(
+        info["materials"],
+        serde_json::json!(["white", "green", "red", "light"])
+    );
+    let supported = |name: &str| {
+        let e = info["extensions"].as_array().unwrap();
+        let e = e.iter().find(|e| e["name"] == name).unwrap();
+        (
+            e["supported"].as_bool().unwrap(),
+            e["required"].as_bool().unwrap(),
+        )
+    };
+    assert_eq!(supported("KHR_materials_variants"), (true, false));
+    assert_eq!(supported("KHR_xmp"), (false, false));
+    assert_eq!(info["triangles"], 36, "{info}");
+    assert_eq!(info["skins"], 0);
+    assert_eq!(info["animations"], serde_json::json!([]));
+    assert_eq!(info["cameras"].as_array().unwrap().len(), 1);
+    assert_eq!(info["cameras"][0]["type"], "perspective");
+    let warnings = info["warnings"].as_array().unwrap();
+    assert!(
+        warnings.len() == 1
+            && warnings[0]["kind"] == "unused_data"
+            && warnings[0]["message"].as_str().unwrap().contains("KHR_xmp"),
+        "{info}"
+    );
+    assert!(info.get("error").is_none(), "{info}");
+    // A file pathwave refuses is described, with the load's error.
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+    doc["extensionsRequired"] = serde_json::json!(["EXT_meshopt_compression"]);
+    let refused = dir.path().join("refused.gltf");
+    std::fs::write(&refused, doc.to_string()).unwrap();
+    let o = pathwave(&["info", refused.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let error = info["error"].as_str().unwrap_or_default();
+    assert!(error.contains("EXT_meshopt_compression"), "{info}");
+    assert!(info.get("triangles").is_none(), "{info}");
+    // Not a file at all: a non-zero exit and a message.
+    let o = pathwave(&["info", "no-such.gltf"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no-such.gltf"));
+}
+
+/// --variant picks each mapped primitive's material; a variant that maps nothing renders the
+/// default materials, bit for bit.
+#[test]
+fn render_variant_changes_only_mapped_materials() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = cornell_with_variants(dir.path());
+    let image = |variant: Option<&str>| {
+        let out = dir
+            .path()
+            .join(format!("{}.exr", variant.unwrap_or("default")));
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "--spp",
+            "2",
+            "--width",
+            "24",
+            "--height",
+            "24",
+            "--backend",
+            "cpu",
+            "--output",
+            out.to_str().unwrap(),
+        ];
+        if let Some(v) = variant {
+            args.extend(["--variant", v]);
+        }
+        let o = pathwave(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        pathwave::film::part::Part::load(&out)
+            .unwrap()
+            .image()
+            .pixels
+    };
+    let default = image(None);
+    assert_eq!(image(Some("unmapped")), default);
+    let red = image(Some("red-floor"));
+    assert_ne!(red, default);
+    // The floor turned red: less green in the image.
+    let green = |p: &[glam::Vec3]| p.iter().map(|v| v.y as f64).sum::<f64>();
+    assert!(green(&red) < green(&default));
+}

@@ -11,6 +11,7 @@ pub mod options;
 pub mod render;
 mod render_steps;
 mod report;
+mod scene_info;
 
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
@@ -41,7 +42,9 @@ pub enum Command {
     /// their union gives, bit for bit.
     Merge(merge::MergeArgs),
     /// Print a part's description (how it was made) as JSON, with SHA-256 checksums of its
-    /// image and its sums (equal renders have equal checksums; the files differ in wall time).
+    /// image and its sums (equal renders have equal checksums; the files differ in wall time);
+    /// or a glTF scene's: its variants, materials, extensions (used, required, supported),
+    /// animations, skins, cameras, and its load's triangles and warnings (or error).
     Info(info::InfoArgs),
     /// Compare an EXR image with a reference, channel by channel: ratio of means, worst 16×16
     /// block-mean error, relative MSE, and a per-pixel z-test where the reference's variance is
