@@ -1426,3 +1426,145 @@ fn node_cycles_and_deep_hierarchies_are_refused() {
         &["nested more than 256 levels"],
     );
 }
+
+/// The triangle with one material and the variants `names` (KHR_materials_variants), its
+/// primitive mapped by `mappings`.
+fn with_variants(d: &mut Value, names: &[&str], mappings: Value) {
+    d["materials"] = json!([{ "name": "grey" }]);
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    d["extensionsUsed"] = json!(["KHR_materials_variants"]);
+    let variants: Vec<Value> = names.iter().map(|n| json!({ "name": n })).collect();
+    d["extensions"] = json!({ "KHR_materials_variants": { "variants": variants } });
+    d["meshes"][0]["primitives"][0]["extensions"] =
+        json!({ "KHR_materials_variants": { "mappings": mappings } });
+}
+
+#[test]
+fn a_variant_that_names_no_material() {
+    assert_edit_rejected(
+        "variant_material_past_the_end.gltf",
+        |d| with_variants(d, &["red"], json!([{ "material": 5, "variants": [0] }])),
+        &[
+            "mesh 0 primitive 0",
+            "KHR_materials_variants mapping 0",
+            "names material 5",
+            "1 materials",
+        ],
+    );
+    // The mapping is checked whichever variant is rendered: here the default.
+    assert_edit_rejected(
+        "variant_past_the_end.gltf",
+        |d| with_variants(d, &["red"], json!([{ "material": 0, "variants": [0, 3] }])),
+        &["mesh 0 primitive 0", "names variant 3", "1 variants"],
+    );
+}
+
+/// `pathwave render SCENE --variant NAME` at 8×8, one sample.
+fn cli_render_variant(scene: &Path, out: &Path, variant: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pathwave"))
+        .arg("render")
+        .arg(scene)
+        .args([
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--spp",
+            "1",
+            "--threads",
+            "1",
+        ])
+        .args(["--variant", variant, "-o"])
+        .arg(out.join("image.exr"))
+        .output()
+        .expect("cannot run the pathwave binary")
+}
+
+#[test]
+fn an_unknown_variant_name() {
+    let (dir, out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    with_variants(
+        &mut doc,
+        &["red", "blue"],
+        json!([{ "material": 0, "variants": [0, 1] }]),
+    );
+    let scene = write_json(dir.path(), "variants.gltf", &doc);
+    let options = |v: &str| pathwave::scene::LoadOptions {
+        variant: Some(v.into()),
+        time: 0.0,
+    };
+    Scene::load_with(&scene, 8, 8, &options("blue")).expect("a variant the file has");
+    let needles = [
+        "no variant 'green'",
+        "the file's variants are 'red', 'blue'",
+    ];
+    let message = Scene::load_with(&scene, 8, 8, &options("green"))
+        .unwrap_err()
+        .to_string();
+    assert_mentions("Scene::load_with", &message, &needles);
+    assert_cli_fails(&cli_render_variant(&scene, &out, "green"), &out, &needles);
+    // A file without variants says so.
+    let plain = write_json(dir.path(), "plain.gltf", &gltf_json(&Prim::triangle()));
+    let o = cli_render_variant(&plain, &out, "red");
+    assert_cli_fails(&o, &out, &["no variant 'red'", "no material variants"]);
+}
+
+#[test]
+fn a_required_basisu_texture() {
+    let basisu = |d: &mut Value, required: bool| {
+        d["materials"] =
+            json!([{ "pbrMetallicRoughness": { "baseColorTexture": { "index": 0 } } }]);
+        d["meshes"][0]["primitives"][0]["material"] = json!(0);
+        d["images"] = json!([{ "uri": "colour.ktx2" }, { "uri": "missing.png" }]);
+        d["extensionsUsed"] = json!(["KHR_texture_basisu"]);
+        if required {
+            // Required: the texture has no `source` to fall back on.
+            d["textures"] = json!([{ "extensions": { "KHR_texture_basisu": { "source": 0 } } }]);
+            d["extensionsRequired"] = json!(["KHR_texture_basisu"]);
+        } else {
+            d["textures"] =
+                json!([{ "source": 1, "extensions": { "KHR_texture_basisu": { "source": 0 } } }]);
+        }
+    };
+    assert_edit_rejected(
+        "basisu_required.gltf",
+        |d| basisu(d, true),
+        &[
+            "requires KHR_texture_basisu",
+            "for the KTX2 (Basis Universal) images of texture 0",
+            "PNG or JPEG",
+        ],
+    );
+    // Used, not required: the texture's `source` is read instead, and the warning says so.
+    let (dir, _out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    basisu(&mut doc, false);
+    let scene = Scene::load_sized(&write_json(dir.path(), "basisu_used.gltf", &doc), 8, 8)
+        .expect("a used KHR_texture_basisu has a fallback");
+    let said = |needle: &str| scene.warnings.iter().any(|w| w.contains(needle));
+    assert!(
+        said("texture 0 (image 1): its KHR_texture_basisu image (KTX2 (Basis Universal)) cannot be decoded; its fallback image 1 is used"),
+        "{:#?}",
+        scene.warnings
+    );
+    assert!(said("cannot read the image"), "{:#?}", scene.warnings);
+}
+
+#[test]
+fn required_mesh_compression_is_refused_with_what_to_do() {
+    for ext in ["EXT_meshopt_compression", "KHR_draco_mesh_compression"] {
+        assert_edit_rejected(
+            &format!("{ext}.gltf"),
+            |d| {
+                d["extensionsUsed"] = json!([ext]);
+                d["extensionsRequired"] = json!([ext]);
+            },
+            &[
+                &format!("requires {ext}"),
+                "no decoder",
+                "decompress it first",
+            ],
+        );
+    }
+}

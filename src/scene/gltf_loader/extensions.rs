@@ -49,8 +49,8 @@ pub(super) fn check_required(
         let needs = format!("the file requires {name} (extensionsRequired)");
         if let Some((_, format)) = TEXTURE_FORMATS.iter().find(|(e, _)| *e == name) {
             reasons.push(format!(
-                "{needs}: {} hold {format} images, which pathwave cannot decode; convert them \
-                 to PNG or JPEG (for example with glTF Transform)",
+                "{needs} for the {format} images of {}, which pathwave cannot decode; convert \
+                 them to PNG or JPEG (for example with glTF Transform)",
                 textures_using(root, name)
             ));
         } else if MESH_COMPRESSION.contains(&name) {
