@@ -28,6 +28,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_texture_transform",
     "KHR_lights_punctual",
+    "KHR_materials_variants",
 ];
 
 fn manifest_dir() -> PathBuf {
@@ -161,7 +162,8 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
             }
         }
         if m.occlusion_texture().is_some() {
-            features.push(Unsupported::new(&subject, "occlusion textures"));
+            // Said once per file, of no material.
+            features.push(Unsupported::new("", "occlusion textures are ignored"));
         }
         let textures = [
             pbr.base_color_texture(),
@@ -334,9 +336,10 @@ fn check_all(root: &Path, models: &[PathBuf]) {
     );
 }
 
-/// Model files the manifest's table names (backquoted .gltf/.glb paths after the model name).
-fn manifest_files(root: &Path) -> Vec<PathBuf> {
-    let text = std::fs::read_to_string(root.join("MANIFEST.md")).unwrap_or_default();
+/// Model files the table of `manifest` (MANIFEST.md or EXTENDED.md) names (backquoted
+/// .gltf/.glb paths after the model name).
+fn manifest_files(root: &Path, manifest: &str) -> Vec<PathBuf> {
+    let text = std::fs::read_to_string(root.join(manifest)).unwrap_or_default();
     let mut files = Vec::new();
     for line in text.lines() {
         let cells: Vec<&str> = line.split('|').map(str::trim).collect();
@@ -368,7 +371,7 @@ fn every_shared_sample_loads_renders_and_warns() {
         root.display()
     );
     // The walk finds at least every file the manifest lists (both glTF-Binary and -Embedded).
-    let listed = manifest_files(&root);
+    let listed = manifest_files(&root, "MANIFEST.md");
     assert!(!listed.is_empty(), "cannot read the manifest's table");
     for f in &listed {
         assert!(
@@ -644,4 +647,189 @@ fn every_model_renders_the_same_on_the_gpu() {
     }
     assert_eq!(pathwave::gpu::validation_errors(), 0, "validation errors");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+// The 13 models of EXTENDED.md (issue 38): what each lacks on this branch, one warning a line.
+// When a feature lands, delete the lines its item names; a warning that appears or disappears
+// otherwise fails the test.
+const CLEARCOAT: &str = "extension KHR_materials_clearcoat is not supported"; // issue 38 item 1
+const SHEEN: &str = "extension KHR_materials_sheen is not supported"; // issue 38 item 2
+const SPECULAR: &str = "extension KHR_materials_specular is not supported"; // issue 38 item 3
+const IRIDESCENCE: &str = "extension KHR_materials_iridescence is not supported"; // item 4
+const ANIMATION: &str = "animation(s) are not supported"; // issue 38 item 7
+const SKINNING: &str = "skinning is not supported"; // issue 38 item 7
+/// Not a missing feature (issue 38 item 9): stays.
+const OCCLUSION: &str = "occlusion textures are ignored: a path tracer computes ambient occlusion";
+/// Metadata, which no image shows: stays.
+const XMP: &str = "extension KHR_xmp holds metadata";
+
+/// What a model of EXTENDED.md gives: every warning of its load (each a substring of exactly
+/// one warning, besides the framing camera and the white environment, which say what the file
+/// lacks, not pathwave), or the error that refuses it.
+enum Expected {
+    Warns(&'static [&'static str]),
+    Refused(&'static str),
+}
+
+const EXTENDED: &[(&str, Expected)] = &[
+    (
+        "ToyCar/glTF/ToyCar.gltf",
+        Expected::Warns(&[CLEARCOAT, SHEEN, OCCLUSION]),
+    ),
+    (
+        "SheenChair/glTF/SheenChair.gltf",
+        Expected::Warns(&[SHEEN, OCCLUSION]),
+    ),
+    (
+        "GlamVelvetSofa/glTF-Binary/GlamVelvetSofa.glb",
+        Expected::Warns(&[SHEEN, SPECULAR, OCCLUSION]),
+    ),
+    (
+        "SheenCloth/glTF/SheenCloth.gltf",
+        Expected::Warns(&[SHEEN, OCCLUSION]),
+    ),
+    (
+        "ClearCoatTest/glTF-Binary/ClearCoatTest.glb",
+        Expected::Warns(&[CLEARCOAT]),
+    ),
+    (
+        "SpecularTest/glTF-Binary/SpecularTest.glb",
+        Expected::Warns(&[SPECULAR]),
+    ),
+    (
+        "TransmissionTest/glTF-Binary/TransmissionTest.glb",
+        Expected::Warns(&[
+            XMP,
+            "material 5 'RedTransTextureRough': rough thin-walled transmission", // item 8
+            "material 6 'YellowTransRough': rough thin-walled transmission",     // item 8
+            "material 7 'BlueTransWithMask': rough thin-walled transmission",    // item 8
+            "material 8 'GreenMaskRough': rough thin-walled transmission",       // item 8
+        ]),
+    ),
+    (
+        "AttenuationTest/glTF-Binary/AttenuationTest.glb",
+        Expected::Warns(&[]),
+    ),
+    (
+        "IridescenceLamp/glTF/IridescenceLamp.gltf",
+        Expected::Warns(&[IRIDESCENCE, OCCLUSION]),
+    ),
+    (
+        "StainedGlassLamp/glTF/StainedGlassLamp.gltf",
+        Expected::Warns(&[
+            CLEARCOAT,
+            OCCLUSION,
+            "material 6 'stainedglass': rough thin-walled transmission", // item 8
+            "material 11 'stainedglass_off': rough thin-walled transmission", // item 8
+        ]),
+    ),
+    // Issue 38 item 6 makes this Expected::Warns(&[]).
+    (
+        "Avocado/glTF-Quantized/Avocado.gltf",
+        Expected::Refused("requires KHR_mesh_quantization"),
+    ),
+    (
+        "Fox/glTF-Binary/Fox.glb",
+        Expected::Warns(&[ANIMATION, SKINNING]),
+    ),
+    (
+        "CesiumMan/glTF-Binary/CesiumMan.glb",
+        Expected::Warns(&[ANIMATION, SKINNING]),
+    ),
+];
+
+/// Why `warnings` are not exactly `expected`, if they are not.
+fn unexpected_warnings(warnings: &[pathwave::Warning], expected: &[&str]) -> Option<String> {
+    use pathwave::WarningKind::{DefaultCamera, DefaultLighting};
+    let counted: Vec<&pathwave::Warning> = warnings
+        .iter()
+        .filter(|w| !matches!(w.kind, DefaultCamera | DefaultLighting))
+        .collect();
+    let mut why = Vec::new();
+    for e in expected {
+        let n = counted.iter().filter(|w| w.contains(e)).count();
+        if n != 1 {
+            why.push(format!("{n} warnings (not 1) contain {e:?}"));
+        }
+    }
+    for w in &counted {
+        if !expected.iter().any(|e| w.contains(e)) {
+            why.push(format!("unexpected warning: {}", w.message));
+        }
+    }
+    (!why.is_empty()).then(|| why.join("\n    "))
+}
+
+/// Each model of EXTENDED.md loads and renders (as the 21 of MANIFEST.md do) and warns of
+/// exactly what it lacks, or is refused as EXTENDED says; a model with material variants loads
+/// its last one too, with the same warnings and materials other than its defaults.
+#[test]
+fn extended_samples_warn_exactly_what_they_lack() {
+    let Some(root) = shared_samples("extended_samples_warn_exactly_what_they_lack") else {
+        return;
+    };
+    let start = Instant::now();
+    let listed = manifest_files(&root, "EXTENDED.md");
+    let mut tabled: Vec<PathBuf> = EXTENDED.iter().map(|(f, _)| root.join(f)).collect();
+    tabled.sort();
+    assert_eq!(
+        listed, tabled,
+        "EXTENDED.md's files and this test's table differ"
+    );
+    let mut failures = Vec::new();
+    for (rel, expected) in EXTENDED {
+        let path = root.join(rel);
+        match (load_and_render(&path), expected) {
+            (Ok(o), Expected::Warns(list)) => {
+                println!(
+                    "{rel}: {} triangles, {} spp, mean {:.4}, {:.2} s",
+                    o.scene.triangle_count(),
+                    o.spp,
+                    o.film.mean(),
+                    o.seconds
+                );
+                if let Some(why) = unexpected_warnings(&o.scene.warnings, list) {
+                    failures.push(format!("{rel}:\n    {why}"));
+                }
+                if let Some(why) = last_variant_differs(&path, &o.scene, list) {
+                    failures.push(format!("{rel}: {why}"));
+                }
+            }
+            (Err(e), Expected::Refused(needle)) if e.contains(needle) => {
+                println!("{rel}: refused as expected: {e}")
+            }
+            (Err(e), _) => failures.push(format!("{rel}: {e}")),
+            (Ok(_), Expected::Refused(needle)) => {
+                failures.push(format!("{rel}: loads, yet the table expects {needle:?}"))
+            }
+        }
+    }
+    println!(
+        "{} extended models in {:.1} s",
+        EXTENDED.len(),
+        start.elapsed().as_secs_f64()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Why the last material variant of the model at `path` (if it has variants) does not load
+/// with the `expected` warnings and materials other than `default`'s on some triangles. (Its
+/// lighting may differ: StainedGlassLamp's "Lamp off" has no emitters.)
+fn last_variant_differs(path: &Path, default: &Scene, expected: &[&str]) -> Option<String> {
+    let gltf = gltf::Gltf::open(path).unwrap();
+    let last = gltf.document.variants()?.last()?.name().to_owned();
+    let options = pathwave::scene::LoadOptions {
+        variant: Some(last.clone()),
+        time: 0.0,
+    };
+    let scene = match Scene::load_with(path, SIZE, SIZE, &options) {
+        Ok(s) => s,
+        Err(e) => return Some(format!("variant {last:?}: {e}")),
+    };
+    println!("    variant {last:?} loads");
+    if let Some(why) = unexpected_warnings(&scene.warnings, expected) {
+        return Some(format!("variant {last:?}:\n    {why}"));
+    }
+    (scene.triangle_material == default.triangle_material)
+        .then(|| format!("variant {last:?} has the default materials"))
 }

@@ -42,7 +42,8 @@ impl Loader<'_> {
             // One warning per file (the warnings are a set): not a missing feature.
             self.warn(
                 WarningKind::UnusedData,
-                "occlusion textures are ignored: a path tracer computes ambient occlusion itself, from the geometry and the light".into(),
+                "occlusion textures are ignored: a path tracer computes ambient occlusion itself"
+                    .into(),
             );
         }
         material.base_alpha = self.unit_factor(&name, "baseColorFactor alpha", bc[3]);
