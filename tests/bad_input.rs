@@ -1499,10 +1499,12 @@ fn an_unknown_variant_name() {
         "no variant 'green'",
         "the file's variants are 'red', 'blue'",
     ];
-    let message = Scene::load_with(&scene, 8, 8, &options("green"))
-        .unwrap_err()
-        .to_string();
+    // The setting is at fault, not the file: an Error::Settings that names the file.
+    let error = Scene::load_with(&scene, 8, 8, &options("green")).unwrap_err();
+    assert!(matches!(error, pathwave::Error::Settings(_)), "{error:?}");
+    let message = error.to_string();
     assert_mentions("Scene::load_with", &message, &needles);
+    assert_mentions("Scene::load_with", &message, &[&scene.display().to_string()]);
     assert_cli_fails(&cli_render_variant(&scene, &out, "green"), &out, &needles);
     // A file without variants says so.
     let plain = write_json(dir.path(), "plain.gltf", &gltf_json(&Prim::triangle()));

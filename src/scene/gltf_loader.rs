@@ -309,11 +309,18 @@ impl Loader<'_> {
         }
     }
 
-    /// The variant `options` names: which material each primitive it maps takes.
+    /// The variant `options` names: which material each primitive it maps takes. A name the
+    /// file has no variant of is a bad setting (naming the file); a bad mapping, a bad file.
     fn choose_variant(&mut self, document: &gltf::Document) -> Result<()> {
-        self.variant_materials =
-            variants::variant_materials(document, self.options.variant.as_deref())
-                .map_err(|m| self.err(m))?;
+        use variants::VariantError;
+        self.variant_materials = variants::variant_materials(
+            document,
+            self.options.variant.as_deref(),
+        )
+        .map_err(|e| match e {
+            VariantError::Unknown(m) => Error::Settings(format!("{}: {m}", self.path.display())),
+            VariantError::Invalid(m) => self.err(m),
+        })?;
         Ok(())
     }
 

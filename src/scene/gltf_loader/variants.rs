@@ -14,6 +14,14 @@ pub fn variant_names(doc: &gltf::Document) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// Why a variant's materials cannot be chosen.
+pub(super) enum VariantError {
+    /// The name asked for is not among the file's variants (the message lists them).
+    Unknown(String),
+    /// A mapping names a material or a variant the file lacks (the message names it).
+    Invalid(String),
+}
+
 /// The material of every primitive that variant `name` maps (`None`: the file's defaults, an
 /// empty map). Every mapping of every mesh is checked, chosen or not: one that names a material
 /// or a variant the file lacks is an error naming its primitive, and so is a name the file has
@@ -21,23 +29,29 @@ pub fn variant_names(doc: &gltf::Document) -> Vec<String> {
 pub(super) fn variant_materials(
     doc: &gltf::Document,
     name: Option<&str>,
-) -> Result<BTreeMap<PrimitiveId, u32>, String> {
+) -> Result<BTreeMap<PrimitiveId, u32>, VariantError> {
     let names = variant_names(doc);
     let chosen = match name {
         None => None,
-        Some(n) => Some(names.iter().position(|v| v == n).ok_or_else(|| {
-            if names.is_empty() {
-                format!(
+        Some(n) => Some(
+            names
+                .iter()
+                .position(|v| v == n)
+                .ok_or_else(|| {
+                    if names.is_empty() {
+                        format!(
                     "no variant '{n}': the file has no material variants (KHR_materials_variants)"
                 )
-            } else {
-                let list: Vec<String> = names.iter().map(|v| format!("'{v}'")).collect();
-                format!(
-                    "no variant '{n}': the file's variants are {}",
-                    list.join(", ")
-                )
-            }
-        })?),
+                    } else {
+                        let list: Vec<String> = names.iter().map(|v| format!("'{v}'")).collect();
+                        format!(
+                            "no variant '{n}': the file's variants are {}",
+                            list.join(", ")
+                        )
+                    }
+                })
+                .map_err(VariantError::Unknown)?,
+        ),
     };
     let material_count = doc.materials().len();
     let mut picked = BTreeMap::new();
@@ -57,20 +71,20 @@ pub(super) fn variant_materials(
             for (k, mapping) in ext.mappings.iter().enumerate() {
                 let at = format!("{label}: KHR_materials_variants mapping {k}");
                 if mapping.material as usize >= material_count {
-                    return Err(format!(
+                    return Err(VariantError::Invalid(format!(
                         "{at} names material {}, but the file has {material_count} materials",
                         mapping.material
-                    ));
+                    )));
                 }
                 if let Some(&v) = mapping
                     .variants
                     .iter()
                     .find(|&&v| v as usize >= names.len())
                 {
-                    return Err(format!(
+                    return Err(VariantError::Invalid(format!(
                         "{at} names variant {v}, but the file has {} variants",
                         names.len()
-                    ));
+                    )));
                 }
                 // A variant in two mappings of one primitive is invalid; the first one wins.
                 if let Some(c) = chosen {
