@@ -1504,7 +1504,11 @@ fn an_unknown_variant_name() {
     assert!(matches!(error, pathwave::Error::Settings(_)), "{error:?}");
     let message = error.to_string();
     assert_mentions("Scene::load_with", &message, &needles);
-    assert_mentions("Scene::load_with", &message, &[&scene.display().to_string()]);
+    assert_mentions(
+        "Scene::load_with",
+        &message,
+        &[&scene.display().to_string()],
+    );
     assert_cli_fails(&cli_render_variant(&scene, &out, "green"), &out, &needles);
     // A file without variants says so.
     let plain = write_json(dir.path(), "plain.gltf", &gltf_json(&Prim::triangle()));

@@ -20,14 +20,28 @@ pub struct Scene {
     pub load_seconds: f64,
 }
 
-/// Loads a glTF 2.0 scene (`.gltf` or `.glb`). Raises `SceneError` (with `file`, `element`
-/// and `why`) where the file cannot be read or is not a scene pathwave renders.
+/// Loads a glTF 2.0 scene (`.gltf` or `.glb`).
+///
+/// `variant`: the name of one of the file's `KHR_materials_variants` (`pathwave info FILE`
+/// lists them); None renders the file's default materials. `time`: seconds into the file's
+/// animations (0, the pose viewers show first, by default).
+///
+/// Raises `SceneError` (with `file`, `element` and `why`) where the file cannot be read or is
+/// not a scene pathwave renders, and `ValueError` for a variant the file does not have (the
+/// message lists those it has) or a time that is negative or not a finite number.
 #[pyfunction]
-pub fn load(py: Python<'_>, path: PathBuf) -> PyResult<Scene> {
+#[pyo3(signature = (path, *, variant=None, time=0.0))]
+pub fn load(py: Python<'_>, path: PathBuf, variant: Option<String>, time: f64) -> PyResult<Scene> {
     let file = path.display().to_string();
     let t = std::time::Instant::now();
+    let options = pathwave::scene::LoadOptions {
+        variant,
+        time: time as f32,
+    };
     let (inner, cameras) = py
-        .detach(|| pathwave::Scene::load(&path).map(|s| (s, file_cameras(&path))))
+        .detach(|| {
+            pathwave::Scene::load_with(&path, 256, 256, &options).map(|s| (s, file_cameras(&path)))
+        })
         .map_err(|e| load_error(&file, e))?;
     Ok(Scene {
         inner,
