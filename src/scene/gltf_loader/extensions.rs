@@ -2,15 +2,17 @@
 //! file, saying what it needs and what to do; a used one is named in a warning that says what
 //! is read instead.
 //!
-//! Mesh compression is not decoded. Looked for in December 2026 (crates.io): for
-//! `EXT_meshopt_compression`, `meshopt` 0.7.0 (gwihlidal/meshopt-rs: bindings to the C++
-//! meshoptimizer, built with cc, kept up with upstream) and `meshopt-rs` 0.1.2 (yzsolt: a pure
-//! Rust port with the vertex and index codecs and filters, one author, few releases); for
-//! `KHR_draco_mesh_compression`, `draco_decoder` 0.0.31 ("wip", builds Google's C++ Draco with
-//! cmake) and `draco-rs` 0.1.3 (C++ bindings, one release line, little upkeep). No well-kept
-//! pure Rust Draco decoder exists. meshopt could be decoded (each compressed bufferView into a
-//! buffer of its own before the accessors are read); until it is, such a file is refused with
-//! the tools that decompress it.
+//! Mesh compression is not decoded. Looked for in December 2026 (crates.io, `cargo info`):
+//! - `EXT_meshopt_compression`: `meshopt` 0.7.0 (gwihlidal/meshopt-rs) binds the C++
+//!   meshoptimizer 1.3, vendored and built with cc (29 s here with Debian 12's g++ 12), and
+//!   follows upstream: the candidate. `meshopt-rs` 0.1.2 (yzsolt) is pure Rust with the codecs and filters, but at
+//!   meshoptimizer 0.15's level and without a release since 2022-11: not well kept.
+//! - `KHR_draco_mesh_compression`: `draco_decoder` 0.0.31 ("wip", builds Google's C++ Draco
+//!   with cmake) and `draco-rs` 0.1.3 (C++ bindings, cmake); no pure Rust decoder.
+//!
+//! Decoding meshopt means giving each compressed bufferView a decoded buffer of its own before
+//! the accessors are read. Until that is done, such a file is refused with the tools that
+//! decompress it, and one that only uses compression (with fallback data) reads the fallback.
 
 use crate::scene::WarningKind;
 
