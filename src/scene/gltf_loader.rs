@@ -7,19 +7,24 @@
 //! `KHR_materials_transmission` (and its texture) / `_ior` / `_volume` (with attenuation),
 //! normal textures (with TANGENT, or tangents generated from the texture coordinates),
 //! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored), `KHR_mesh_quantization`,
-//! node animations, skins and morph targets at `LoadOptions::time`. Everything else the file
-//! uses is named in a warning; nothing is dropped silently.
+//! node animations, skins and morph targets at `LoadOptions::time`, `KHR_materials_variants`
+//! (`LoadOptions::variant`), and the material extensions `KHR_materials_specular`,
+//! `_clearcoat`, `_sheen` and `_iridescence` (`material_extensions`). Everything else the file
+//! uses is named in a warning (`extensions` says what of the extensions); nothing is dropped
+//! silently.
 //!
 //! This module reads the file, its nodes, cameras and lights; `materials`, `textures`,
 //! `primitive`, `morph`, `skin` and `animation` read what their names say.
 
 mod animation;
+mod extensions;
 mod material_extensions;
 mod materials;
 mod morph;
 mod primitive;
 mod skin;
 mod textures;
+mod variants;
 
 use super::emitters::{EmitterTriangle, Emitters};
 use super::environment::Environment;
@@ -33,7 +38,7 @@ use std::path::Path;
 use textures::TextureKey;
 
 /// Extensions whose meaning the loader implements.
-const SUPPORTED_EXTENSIONS: &[&str] = &[
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_materials_transmission",
     "KHR_materials_ior",
@@ -45,6 +50,7 @@ const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_sheen",
     "KHR_materials_iridescence",
     "KHR_mesh_quantization",
+    "KHR_materials_variants",
 ];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.
@@ -73,6 +79,8 @@ struct Loader<'a> {
     pose: animation::Pose,
     /// The file uses `KHR_mesh_quantization`: vertex attributes may be integers.
     quantized: bool,
+    /// The material of each primitive the chosen variant maps (`KHR_materials_variants`).
+    variant_materials: BTreeMap<variants::PrimitiveId, u32>,
 }
 
 /// Loads the glTF or GLB file at `path` into a `Scene` for a `width` × `height` image, with the
@@ -83,7 +91,11 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         path: path.to_path_buf(),
         message,
     };
-    check_version(&bytes).map_err(gltf_err)?;
+    let root = json_value(&bytes);
+    check_version(root.as_ref()).map_err(gltf_err)?;
+    if let Some(root) = &root {
+        extensions::check_required(root, SUPPORTED_EXTENSIONS).map_err(gltf_err)?;
+    }
     check_position_accessors(&bytes).map_err(gltf_err)?;
     let gltf::Gltf { document, mut blob } = match gltf::Gltf::from_slice(&bytes) {
         // The gltf crate refuses required extensions it does not itself know, among them
@@ -146,6 +158,7 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         quantized: document
             .extensions_used()
             .any(|e| e == "KHR_mesh_quantization"),
+        variant_materials: BTreeMap::new(),
     };
     // The spec: a loader must refuse a file that requires an extension it does not support.
     let required: Vec<&str> = document
@@ -159,6 +172,7 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         )));
     }
     loader.warn_ignored(&document);
+    loader.choose_variant(&document)?;
     loader.load_materials(&document)?;
     loader.pose = loader.evaluate_animations(&document)?;
     let gscene = document
@@ -223,22 +237,24 @@ fn required_extension<'p>(
     p.split('"').nth(1)
 }
 
-/// gltf's own messages already name the JSON line and column or the invalid element.
-/// Refuses a file that is not glTF 2.x (its `asset.version`, and `asset.minVersion` where
-/// given), before the parser meets a layout it does not know. Read from the JSON (of a .gltf,
-/// or a .glb's first chunk); a file whose JSON cannot be read is left to the parser's errors.
-fn check_version(bytes: &[u8]) -> std::result::Result<(), String> {
+/// The file's JSON (a .gltf, or a .glb's first chunk), where it can be read; a file whose JSON
+/// cannot be read is left to the parser's errors.
+fn json_value(bytes: &[u8]) -> Option<serde_json::Value> {
     let json = match bytes.strip_prefix(b"glTF") {
         Some(_) if bytes.len() >= 20 => {
             let length = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
             &bytes[20..bytes.len().min(20 + length)]
         }
-        Some(_) => return Ok(()),
+        Some(_) => return None,
         None => bytes,
     };
-    let Ok(value) = serde_json::from_slice::<serde_json::Value>(json) else {
-        return Ok(());
-    };
+    serde_json::from_slice(json).ok()
+}
+
+/// Refuses a file that is not glTF 2.x (its `asset.version`, and `asset.minVersion` where
+/// given), before the parser meets a layout it does not know.
+fn check_version(value: Option<&serde_json::Value>) -> std::result::Result<(), String> {
+    let Some(value) = value else { return Ok(()) };
     let asset = &value["asset"];
     let major = |v: &str| {
         v.split('.')
@@ -267,6 +283,7 @@ fn check_version(bytes: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// gltf's own messages already name the JSON line and column or the invalid element.
 fn describe_gltf_error(e: &gltf::Error) -> String {
     match e {
         gltf::Error::Deserialize(d) => format!("malformed glTF JSON: {d}"),
@@ -297,13 +314,28 @@ impl Loader<'_> {
     /// The extensions the file uses that pathwave ignores.
     fn warn_ignored(&mut self, document: &gltf::Document) {
         for ext in document.extensions_used() {
-            if !SUPPORTED_EXTENSIONS.contains(&ext) {
-                self.warn(
-                    WarningKind::IgnoredExtension,
-                    format!("extension {ext} is not supported; it is ignored"),
-                );
+            if SUPPORTED_EXTENSIONS.contains(&ext) {
+                continue;
+            }
+            if let Some((kind, message)) = extensions::ignored(ext) {
+                self.warn(kind, message);
             }
         }
+    }
+
+    /// The variant `options` names: which material each primitive it maps takes. A name the
+    /// file has no variant of is a bad setting (naming the file); a bad mapping, a bad file.
+    fn choose_variant(&mut self, document: &gltf::Document) -> Result<()> {
+        use variants::VariantError;
+        self.variant_materials = variants::variant_materials(
+            document,
+            self.options.variant.as_deref(),
+        )
+        .map_err(|e| match e {
+            VariantError::Unknown(m) => Error::Settings(format!("{}: {m}", self.path.display())),
+            VariantError::Invalid(m) => self.err(m),
+        })?;
+        Ok(())
     }
 
     fn warn(&mut self, kind: WarningKind, message: String) {
