@@ -1,5 +1,6 @@
 #!/bin/sh
-# The README's gallery: the 21 Khronos sample models of ../shared/gltf-samples, each lit by the
+# The README's gallery: the 34 Khronos sample models of ../shared/gltf-samples (the 21 of
+# MANIFEST.md, then the 13 of EXTENDED.md, Fox at t = 1 s of its first animation), each lit by the
 # HDR sky of tests/data/reference/sky_env.exr (its sun high behind the default camera, to the right),
 # as product shots: 192 x 192, 256 samples per pixel, PBR Neutral tone mapping, into
 # docs/gallery/env/. Usage: scripts/gallery.sh [SAMPLES_DIR] [PATHWAVE]
@@ -29,9 +30,27 @@ for model in \
     TextureCoordinateTest/glTF-Binary/TextureCoordinateTest.glb \
     TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb \
     Triangle/glTF-Embedded/Triangle.gltf \
-    TriangleWithoutIndices/glTF-Embedded/TriangleWithoutIndices.gltf
+    TriangleWithoutIndices/glTF-Embedded/TriangleWithoutIndices.gltf \
+    ToyCar/glTF/ToyCar.gltf \
+    SheenChair/glTF/SheenChair.gltf \
+    GlamVelvetSofa/glTF-Binary/GlamVelvetSofa.glb \
+    SheenCloth/glTF/SheenCloth.gltf \
+    ClearCoatTest/glTF-Binary/ClearCoatTest.glb \
+    SpecularTest/glTF-Binary/SpecularTest.glb \
+    TransmissionTest/glTF-Binary/TransmissionTest.glb \
+    AttenuationTest/glTF-Binary/AttenuationTest.glb \
+    IridescenceLamp/glTF/IridescenceLamp.gltf \
+    StainedGlassLamp/glTF/StainedGlassLamp.gltf \
+    Avocado/glTF-Quantized/Avocado.gltf \
+    Fox/glTF-Binary/Fox.glb \
+    CesiumMan/glTF-Binary/CesiumMan.glb
 do
     name=$(basename "$model" | sed 's/\.[a-z]*$//')
+    time=0
+    case "$model" in
+        Fox/*) time=1 ;;
+        */glTF-Quantized/*) name="${name}Quantized" ;;
+    esac
     "$pathwave" render "$samples/$model" --environment tests/data/reference/sky_env.exr \
-        --width 192 --height 192 --spp 256 -o "$out/$name.png"
+        --time "$time" --width 192 --height 192 --spp 256 -o "$out/$name.png"
 done

@@ -1593,6 +1593,8 @@ fn a_time_that_is_nan_or_negative_is_refused() {
         let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf");
         let e = Scene::load_with(&scene, 8, 8, &options).expect_err("a bad time");
         assert!(e.to_string().contains("time"), "{e}");
+    }
+}
 
 /// The triangle with one material and the variants `names` (KHR_materials_variants), its
 /// primitive mapped by `mappings`.

@@ -202,12 +202,6 @@ fn unsupported_features(path: &Path) -> Vec<Unsupported> {
                 features.push(Unsupported::new(&subject, "TEXCOORD_"));
             }
         }
-        if let Some(t) = m.transmission() {
-            let thin = m.volume().is_none_or(|v| v.thickness_factor() <= 0.0);
-            if t.transmission_factor() > 0.0 && pbr.roughness_factor() > 0.0 && thin {
-                features.push(Unsupported::new(&subject, "rough thin-walled transmission"));
-            }
-        }
         if let Some(v) = m.volume() {
             if v.attenuation_distance().is_finite() {
                 features.push(Unsupported::new(&subject, "volume attenuation"));
@@ -402,10 +396,7 @@ fn shared_samples_name_their_unsupported_features() {
         return;
     };
     let expected: &[(&str, &[&str])] = &[
-        (
-            "LightsPunctualLamp/glTF/LightsPunctualLamp.gltf",
-            &["material 2: rough thin-walled transmission"],
-        ),
+        ("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf", &[]),
         (
             "TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb",
             &[],
@@ -663,15 +654,10 @@ fn every_model_renders_the_same_on_the_gpu() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-// The 13 models of EXTENDED.md (issue 38): what each lacks on this branch, one warning a line.
-// When a feature lands, delete the lines its item names; a warning that appears or disappears
-// otherwise fails the test.
-const CLEARCOAT: &str = "extension KHR_materials_clearcoat is not supported"; // issue 38 item 1
-const SHEEN: &str = "extension KHR_materials_sheen is not supported"; // issue 38 item 2
-const SPECULAR: &str = "extension KHR_materials_specular is not supported"; // issue 38 item 3
-const IRIDESCENCE: &str = "extension KHR_materials_iridescence is not supported"; // item 4
-const ANIMATION: &str = "animation(s) are not supported"; // issue 38 item 7
-const SKINNING: &str = "skinning is not supported"; // issue 38 item 7
+// The 13 models of EXTENDED.md (issue 38): what each lacks, one warning a line. A warning that
+// appears or disappears fails the test.
+/// Fox's Walk and Run animate what Survey does: a viewer shows one take at a time.
+const TAKES: &str = "alternative takes, of which pathwave shows the first";
 /// Not a missing feature (issue 38 item 9): stays.
 const OCCLUSION: &str = "occlusion textures are ignored: a path tracer computes ambient occlusion";
 /// Metadata, which no image shows: stays.
@@ -686,39 +672,34 @@ enum Expected {
 }
 
 const EXTENDED: &[(&str, Expected)] = &[
-    (
-        "ToyCar/glTF/ToyCar.gltf",
-        Expected::Warns(&[CLEARCOAT, SHEEN, OCCLUSION]),
-    ),
+    ("ToyCar/glTF/ToyCar.gltf", Expected::Warns(&[OCCLUSION])),
     (
         "SheenChair/glTF/SheenChair.gltf",
-        Expected::Warns(&[SHEEN, OCCLUSION]),
+        Expected::Warns(&[OCCLUSION]),
     ),
     (
         "GlamVelvetSofa/glTF-Binary/GlamVelvetSofa.glb",
-        Expected::Warns(&[SHEEN, SPECULAR, OCCLUSION]),
+        Expected::Warns(&[OCCLUSION]),
     ),
     (
         "SheenCloth/glTF/SheenCloth.gltf",
-        Expected::Warns(&[SHEEN, OCCLUSION]),
+        Expected::Warns(&[OCCLUSION]),
     ),
     (
         "ClearCoatTest/glTF-Binary/ClearCoatTest.glb",
-        Expected::Warns(&[CLEARCOAT]),
+        Expected::Warns(&[
+            // The clearcoat's own normal texture (issue 38 item 1): the base's normal is used.
+            "material 13 'CoatNorm_Coated': the clearcoat's own normal",
+            "material 16 'SharedNorm_Coated': the clearcoat's own normal",
+        ]),
     ),
     (
         "SpecularTest/glTF-Binary/SpecularTest.glb",
-        Expected::Warns(&[SPECULAR]),
+        Expected::Warns(&[]),
     ),
     (
         "TransmissionTest/glTF-Binary/TransmissionTest.glb",
-        Expected::Warns(&[
-            XMP,
-            "material 5 'RedTransTextureRough': rough thin-walled transmission", // item 8
-            "material 6 'YellowTransRough': rough thin-walled transmission",     // item 8
-            "material 7 'BlueTransWithMask': rough thin-walled transmission",    // item 8
-            "material 8 'GreenMaskRough': rough thin-walled transmission",       // item 8
-        ]),
+        Expected::Warns(&[XMP]),
     ),
     (
         "AttenuationTest/glTF-Binary/AttenuationTest.glb",
@@ -726,30 +707,15 @@ const EXTENDED: &[(&str, Expected)] = &[
     ),
     (
         "IridescenceLamp/glTF/IridescenceLamp.gltf",
-        Expected::Warns(&[IRIDESCENCE, OCCLUSION]),
+        Expected::Warns(&[OCCLUSION]),
     ),
     (
         "StainedGlassLamp/glTF/StainedGlassLamp.gltf",
-        Expected::Warns(&[
-            CLEARCOAT,
-            OCCLUSION,
-            "material 6 'stainedglass': rough thin-walled transmission", // item 8
-            "material 11 'stainedglass_off': rough thin-walled transmission", // item 8
-        ]),
+        Expected::Warns(&[OCCLUSION]),
     ),
-    // Issue 38 item 6 makes this Expected::Warns(&[]).
-    (
-        "Avocado/glTF-Quantized/Avocado.gltf",
-        Expected::Refused("requires KHR_mesh_quantization"),
-    ),
-    (
-        "Fox/glTF-Binary/Fox.glb",
-        Expected::Warns(&[ANIMATION, SKINNING]),
-    ),
-    (
-        "CesiumMan/glTF-Binary/CesiumMan.glb",
-        Expected::Warns(&[ANIMATION, SKINNING]),
-    ),
+    ("Avocado/glTF-Quantized/Avocado.gltf", Expected::Warns(&[])),
+    ("Fox/glTF-Binary/Fox.glb", Expected::Warns(&[TAKES])),
+    ("CesiumMan/glTF-Binary/CesiumMan.glb", Expected::Warns(&[])),
 ];
 
 /// Why `warnings` are not exactly `expected`, if they are not.
@@ -830,7 +796,8 @@ fn extended_samples_warn_exactly_what_they_lack() {
 /// with the `expected` warnings and materials other than `default`'s on some triangles. (Its
 /// lighting may differ: StainedGlassLamp's "Lamp off" has no emitters.)
 fn last_variant_differs(path: &Path, default: &Scene, expected: &[&str]) -> Option<String> {
-    let gltf = gltf::Gltf::open(path).unwrap();
+    // Without validation: the gltf crate refuses required extensions it does not know.
+    let gltf = gltf::Gltf::from_slice_without_validation(&std::fs::read(path).unwrap()).unwrap();
     let last = gltf.document.variants()?.last()?.name().to_owned();
     let options = pathwave::scene::LoadOptions {
         variant: Some(last.clone()),

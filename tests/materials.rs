@@ -164,3 +164,134 @@ fn glass_and_mirror_light_tracing_matches_mitsubas_light_tracer() {
         true,
     );
 }
+
+/// tests/data/scenes/grey_sphere.gltf with a base colour of `base` (grey), roughness
+/// `roughness` (1: the Lambertian convention) and the material extensions `extensions`, written
+/// to `dir` and loaded at 64 × 64.
+fn sphere_with(
+    dir: &std::path::Path,
+    name: &str,
+    base: f32,
+    roughness: f32,
+    extensions: serde_json::Value,
+) -> pathwave::scene::Scene {
+    let text = std::fs::read_to_string(common::repo("tests/data/scenes/grey_sphere.gltf")).unwrap();
+    let mut d: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let m = &mut d["materials"][0];
+    m["pbrMetallicRoughness"]["baseColorFactor"] = serde_json::json!([base, base, base, 1.0]);
+    m["pbrMetallicRoughness"]["roughnessFactor"] = serde_json::json!(roughness);
+    m["extensions"] = extensions;
+    let path = dir.join(name);
+    std::fs::write(&path, d.to_string()).unwrap();
+    pathwave::scene::Scene::load_sized(&path, 64, 64).unwrap()
+}
+
+#[test]
+fn extension_factors_of_zero_read_bit_for_bit_as_the_base() {
+    // A clearcoat of factor 0 and a black sheen (with roughnesses that are not the defaults,
+    // so the extended code runs) leave the base as it was, on both backends.
+    let dir = tempfile::tempdir().unwrap();
+    let none = serde_json::json!({
+        "KHR_materials_clearcoat": { "clearcoatFactor": 0.0, "clearcoatRoughnessFactor": 0.3 },
+        "KHR_materials_sheen": { "sheenColorFactor": [0.0, 0.0, 0.0], "sheenRoughnessFactor": 0.5 }
+    });
+    let gpu = common::gpu();
+    for roughness in [1.0, 0.4] {
+        let base = sphere_with(
+            dir.path(),
+            "base.gltf",
+            0.5,
+            roughness,
+            serde_json::json!({}),
+        );
+        let zero = sphere_with(dir.path(), "zero.gltf", 0.5, roughness, none.clone());
+        // The Lambertian base takes no specular layer, so only layers would make it extended.
+        assert_eq!(zero.materials[0].extended(), roughness < 1.0);
+        for integrator in [Integrator::Path, Integrator::Bdpt] {
+            let a = render(&base, integrator, 8, 8, 5);
+            let b = render(&zero, integrator, 8, 8, 5);
+            assert!(
+                a.pixels == b.pixels,
+                "{integrator:?}, roughness {roughness}"
+            );
+        }
+        let Some(gpu) = &gpu else { continue };
+        let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+        let job = pathwave::render::RenderJob {
+            spp: 8,
+            seed: 5,
+            ..Default::default()
+        };
+        let film = |s: &pathwave::scene::Scene| {
+            common::gpu_film(gpu, s, &pathwave::render::build_bvh(s), &job)
+        };
+        assert!(
+            film(&base).pixels == film(&zero).pixels,
+            "GPU, roughness {roughness}"
+        );
+    }
+}
+
+#[test]
+fn a_smooth_clearcoat_on_a_sphere_reads_its_fresnel_over_the_base() {
+    // glTF's layering under the white environment, single scattering (depth 2) on a convex
+    // sphere: a pixel reads F_c + (1 − F_c) · (the base's pixel), F_c = Schlick(0.04, n·v).
+    // A Lambertian base of albedo a reads a alone, so a coated black base reads F_c, a coated
+    // grey one 0.5 (1 + F_c) and a coated white one exactly 1.
+    let dir = tempfile::tempdir().unwrap();
+    let coat = serde_json::json!({ "KHR_materials_clearcoat": { "clearcoatFactor": 1.0 } });
+    let sphere = |name: &str, base: f32| sphere_with(dir.path(), name, base, 1.0, coat.clone());
+    let (black, grey, white) = (
+        sphere("black.gltf", 0.0),
+        sphere("grey.gltf", 0.5),
+        sphere("white.gltf", 1.0),
+    );
+    let direct = render(&white, Integrator::Path, 16, 1, 1);
+    for (integrator, seed) in [(Integrator::Path, 31), (Integrator::Bdpt, 32)] {
+        let fc = render(&black, integrator, 256, 2, seed);
+        let expected = Film {
+            pixels: fc
+                .pixels
+                .iter()
+                .map(|p| 0.5 * (glam::Vec3::ONE + *p))
+                .collect(),
+            ..fc.clone()
+        };
+        let g = render(&grey, integrator, 256, 2, seed + 10);
+        assert_agree(
+            &format!("coated_grey_{integrator:?}"),
+            &g,
+            &expected,
+            0.01,
+            0.05,
+        );
+        let w = render(&white, integrator, 64, 2, seed + 20);
+        common::assert_covered_mean(
+            &format!("coated white, {integrator:?}"),
+            &w,
+            &direct,
+            1.0,
+            2e-3,
+        );
+        // F_c runs from 0.04 at the centre to 1 at the rim: its mean over the disc is near 0.1.
+        let (mean, _) = common::covered_mean(&fc, &direct);
+        assert!(
+            mean[0] > 0.06 && mean[0] < 0.2,
+            "{integrator:?}: mean F_c {mean:?}"
+        );
+    }
+}
+
+#[test]
+fn extension_lobes_agree_across_estimators() {
+    // Clearcoats (smooth and rough, over metal, plastic and a normal-mapped Lambertian wall),
+    // sheens, a coloured specular, an iridescent film and a rough thin wall
+    // (tests/data/scenes/layers.gltf): path, light and bdpt converge to one image, light tracing
+    // with the adjoint of the layered BSDF.
+    let scene = load("tests/data/scenes/layers.gltf", 32, 32);
+    let path = render(&scene, Integrator::Path, 1024, 8, 51);
+    let light = render(&scene, Integrator::Light, 1024, 8, 52);
+    let bdpt = render(&scene, Integrator::Bdpt, 256, 8, 53);
+    assert_agree("layers_light_vs_path", &light, &path, 0.01, 0.05);
+    assert_agree("layers_bdpt_vs_path", &bdpt, &path, 0.01, 0.05);
+}

@@ -450,6 +450,222 @@ fn rough_dielectric_obeys_generalised_reciprocity() {
     assert!(transmissions > 1000, "only {transmissions} transmissions");
 }
 
+/// The lobes of glTF's material extensions (issue 38), each over a base: rough and smooth
+/// clearcoats, sheens (over a Lambertian base, and with a coat over metal), a coloured
+/// specular, an iridescent film, and the rough thin wall.
+fn extension_lobes() -> Vec<(&'static str, pathwave::bsdf::Bsdf)> {
+    use pathwave::bsdf::{Bsdf, Layers};
+    let layered = |b: Bsdf, layers: Layers| Bsdf { layers, ..b };
+    let coat = |coat: f32, coat_alpha: f32| Layers {
+        coat,
+        coat_alpha,
+        ..Layers::default()
+    };
+    let sheen = |color: Vec3, roughness: f32| Layers {
+        sheen_color: color,
+        sheen_roughness: roughness,
+        ..Layers::default()
+    };
+    vec![
+        (
+            "rough coat over plastic",
+            layered(material(0.0, 0.6), coat(0.8, 0.04)),
+        ),
+        (
+            "rough coat over a Lambertian base",
+            layered(Bsdf::lambertian(Vec3::new(0.6, 0.4, 0.2)), coat(1.0, 0.1)),
+        ),
+        (
+            "sheen over a Lambertian base",
+            layered(
+                Bsdf::lambertian(Vec3::new(0.5, 0.3, 0.2)),
+                sheen(Vec3::new(0.9, 0.7, 0.6), 0.4),
+            ),
+        ),
+        (
+            "sheen and coat over metal",
+            layered(
+                material(1.0, 0.5),
+                Layers {
+                    coat: 0.5,
+                    coat_alpha: 0.02,
+                    ..sheen(Vec3::new(0.4, 0.5, 0.9), 0.8)
+                },
+            ),
+        ),
+        (
+            "coloured specular",
+            Bsdf {
+                specular_f0: Vec3::new(0.1, 0.05, 0.02),
+                specular_f90: 0.8,
+                ..material(0.0, 0.4)
+            },
+        ),
+        (
+            "iridescent half metal",
+            layered(
+                material(0.5, 0.45),
+                Layers {
+                    iridescence: 1.0,
+                    iridescence_ior: 1.4,
+                    iridescence_thickness: 380.0,
+                    ..Layers::default()
+                },
+            ),
+        ),
+        (
+            "rough thin wall",
+            Bsdf {
+                thin: true,
+                ..rough_glass(0.5, 1.5)
+            },
+        ),
+    ]
+}
+
+#[test]
+fn extension_lobes_sampling_matches_their_pdf() {
+    for (name, b) in extension_lobes() {
+        for theta in [30.0f32, 75.0] {
+            check_bsdf_sampling(&format!("{name}, θo {theta}°"), b, direction_at(theta));
+        }
+    }
+}
+
+#[test]
+fn extension_lobes_are_adjoint_and_their_samples_weigh_eval_cos_over_pdf() {
+    // Importance transport evaluates the adjoint f*(wo, wi) = f(wi, wo). A clearcoat's weight
+    // follows the view (glTF's layering), so a coated f is not symmetric; the others are
+    // reciprocal: the sheen's albedo scaling takes the smaller of both directions' and the thin
+    // wall leaves into the medium light came from.
+    use pathwave::bsdf::Mode;
+    let mut checked = 0;
+    for (name, b) in extension_lobes() {
+        let reciprocal = b.layers.coat == 0.0;
+        for i in 0..2000u32 {
+            let u = pcg4d([i, 19, 23, 29]).map(to_unit_float);
+            let wo = warp::cosine_hemisphere([u[0], u[1]]);
+            let mut wi = warp::cosine_hemisphere([u[2], u[3]]);
+            if b.thin && i % 2 == 0 {
+                wi.z = -wi.z;
+            }
+            let f = b.eval(wo, wi, Mode::Radiance);
+            let adjoint = b.eval(wi, wo, Mode::Importance);
+            let tol = 1e-4 * f.max_element().max(1e-3);
+            assert!(
+                (f - adjoint).abs().max_element() <= tol,
+                "{name}: f({wo}, {wi}) = {f} but f*({wi}, {wo}) = {adjoint}"
+            );
+            if reciprocal {
+                let g = b.eval(wi, wo, Mode::Radiance);
+                assert!(
+                    (f - g).abs().max_element() <= tol,
+                    "{name}: f({wo}, {wi}) = {f} but f({wi}, {wo}) = {g}"
+                );
+            }
+            let v = pcg4d([i, 43, 47, 53]).map(to_unit_float);
+            for mode in [Mode::Radiance, Mode::Importance] {
+                let Some(s) = b.sample(wo, [v[0], v[1], v[2]], mode) else {
+                    continue;
+                };
+                if s.delta {
+                    continue;
+                }
+                let expect = b.eval(wo, s.wi, mode) * s.wi.z.abs() / b.pdf(wo, s.wi);
+                assert!(
+                    (s.weight - expect).abs().max_element() <= 1e-4 * expect.max_element(),
+                    "{name}: weight {} but f cos / p = {expect}",
+                    s.weight
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 20000, "only {checked} samples checked");
+}
+
+/// The directional albedo ∫ f cos dωi from `wo`: the mean sample weight (delta lobes
+/// included), over `n` stratified samples.
+fn albedo(b: &pathwave::bsdf::Bsdf, wo: Vec3, n: u32) -> Vec3 {
+    let mut sum = glam::DVec3::ZERO;
+    for i in 0..n {
+        let v = pcg4d([i, 59, 61, 67]).map(to_unit_float);
+        if let Some(s) = b.sample(wo, [v[0], v[1], v[2]], pathwave::bsdf::Mode::Radiance) {
+            sum += s.weight.as_dvec3();
+        }
+    }
+    (sum / n as f64).as_vec3()
+}
+
+#[test]
+fn a_white_sheen_over_a_white_base_makes_no_energy() {
+    // The albedo scaling min(1 − E(v), 1 − E(l)) leaves room for the sheen's own albedo: over a
+    // white base the sum stays at most 1 from every direction (the min loses a little where the
+    // light side's E is the larger, as the extension accepts). Over a black base what remains
+    // is the sheen alone, whose albedo is the table's E (the lobe and its table agree).
+    use pathwave::bsdf::{sheen, Bsdf, Layers};
+    for roughness in [0.1f32, 0.3, 0.6, 1.0] {
+        let over = |base: f32| Bsdf {
+            layers: Layers {
+                sheen_color: Vec3::ONE,
+                sheen_roughness: roughness.max(sheen::MIN_ROUGHNESS),
+                ..Layers::default()
+            },
+            ..Bsdf::lambertian(Vec3::splat(base))
+        };
+        for theta in [0.0f32, 45.0, 80.0, 88.0] {
+            let wo = direction_at(theta);
+            let white = albedo(&over(1.0), wo, 400_000).max_element();
+            let alone = albedo(&over(0.0), wo, 400_000).max_element();
+            let e = sheen::albedo(wo.z, roughness.max(sheen::MIN_ROUGHNESS));
+            println!(
+                "white sheen, roughness {roughness}, θo {theta}°: over white {white:.4}, alone {alone:.4}, E {e:.4}"
+            );
+            assert!(
+                white <= 1.005,
+                "roughness {roughness}, θo {theta}°: {white}"
+            );
+            assert!(white > 0.75, "roughness {roughness}, θo {theta}°: {white}");
+            // Where E stays under 1 (the light side's too) the lobe is its table's E.
+            let expected = if roughness >= 0.3 {
+                e
+            } else {
+                alone.min(e.min(1.0))
+            };
+            assert!(
+                alone <= 1.005 && (alone - expected).abs() < 0.01,
+                "roughness {roughness}, θo {theta}°: the sheen alone reads {alone}, E {e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_smooth_coat_reflects_its_fresnel_and_passes_the_rest_to_the_base() {
+    // glTF's layering: albedo = F_c + (1 − F_c) · albedo of the base alone, F_c = Schlick
+    // with F0 = 0.04 at the view. A white Lambertian base under a full coat reads 1.
+    use pathwave::bsdf::{fresnel, Bsdf, Layers};
+    for base in [0.0f32, 0.5, 1.0] {
+        let b = Bsdf {
+            layers: Layers {
+                coat: 1.0,
+                ..Layers::default()
+            },
+            ..Bsdf::lambertian(Vec3::splat(base))
+        };
+        for theta in [0.0f32, 60.0, 85.0] {
+            let wo = direction_at(theta);
+            let fc = fresnel::schlick_scalar(0.04, wo.z);
+            let expect = fc + (1.0 - fc) * base;
+            let a = albedo(&b, wo, 200_000);
+            assert!(
+                (a - Vec3::splat(expect)).abs().max_element() < 3e-3,
+                "base {base}, θo {theta}°: {a}, expected {expect}"
+            );
+        }
+    }
+}
+
 #[test]
 fn spot_light_emission_matches_its_pdf() {
     use pathwave::scene::punctual::{PunctualKind, PunctualLight};

@@ -70,7 +70,8 @@ fn point_vertex(kind: u32, position: vec3<f32>, normal: vec3<f32>, uv: vec4<f32>
 
 fn surface_vertex(x: Interaction, beta: vec3<f32>) -> BdptVertex {
     var v = make_vertex(KIND_SURFACE, x.position, x.ng, x.ns, x.bsdf, x.uv, emitter_of(x.triangle), beta, 0.0);
-    if SCENE_HAS_VOLUMES {
+    // The material: a connection reads its volume, and its extensions (vinteraction).
+    if SCENE_HAS_VOLUMES || SCENE_HAS_EXTENSIONS {
         v.beta.w = bitcast<f32>(x.bsdf.flags | (x.material << VERTEX_MATERIAL_SHIFT) | select(0u, VERTEX_BACK, x.back));
     }
     return v;

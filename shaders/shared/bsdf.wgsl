@@ -60,6 +60,11 @@ fn bsdf_is_lambertian(b: Bsdf) -> bool {
     return !SCENE_HAS_GLOSSY || (b.flags & MATERIAL_LAMBERTIAN) != 0u;
 }
 
+// A Lambertian with no layer over it: f = albedo / π, the cosine-weighted samples exact.
+fn bsdf_is_pure_lambertian(b: Bsdf) -> bool {
+    return bsdf_is_lambertian(b) && !bsdf_layered(b);
+}
+
 fn bsdf_plastic(b: Bsdf) -> f32 {
     return (1.0 - b.metallic) * (1.0 - b.transmission);
 }
@@ -332,7 +337,7 @@ fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: b
     if wo.z <= 0.0 || wi.z == 0.0 {
         return vec3<f32>(0.0);
     }
-    if bsdf_is_lambertian(b) && !bsdf_layered(b) {
+    if bsdf_is_pure_lambertian(b) {
         if wi.z > 0.0 {
             return b.base_color * FRAC_1_PI;
         }
@@ -373,7 +378,7 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
     if wo.z <= 0.0 || wi.z == 0.0 {
         return 0.0;
     }
-    if bsdf_is_lambertian(b) && !bsdf_layered(b) {
+    if bsdf_is_pure_lambertian(b) {
         return max(wi.z, 0.0) * FRAC_1_PI;
     }
     let lobes = bsdf_lobes(b, wo.z);
@@ -470,7 +475,7 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
     if wo.z <= 0.0 {
         return s;
     }
-    if bsdf_is_lambertian(b) && !bsdf_layered(b) {
+    if bsdf_is_pure_lambertian(b) {
         let wi = cosine_hemisphere(u.xy);
         let pdf = wi.z * FRAC_1_PI;
         if pdf > 0.0 {

@@ -48,7 +48,7 @@ fn sheen_albedo(mu: f32, roughness: f32, table: i32) -> f32 {
     let n = f32(SHEEN_ALBEDO_SIZE);
     let uv = (vec2<f32>(clamp(mu, 0.0, 1.0), clamp(roughness, 0.0, 1.0)) * (n - 1.0) + 0.5) / n;
     let t = sample_texture(table, vec4<f32>(uv, 0.0, 0.0));
-    return (t.x * 255.0 * 256.0 + t.y * 255.0) / 65535.0;
+    return (t.x * 255.0 * 256.0 + t.y * 255.0) / 65535.0 * SHEEN_ALBEDO_MAX;
 }
 
 fn bsdf_has_sheen(b: Bsdf) -> bool {
@@ -74,8 +74,8 @@ fn sheen_scaling(b: Bsdf, view: f32, light: f32) -> f32 {
         return 1.0;
     }
     let m = max(b.sheen_color.x, max(b.sheen_color.y, b.sheen_color.z));
-    let ev = 1.0 - m * sheen_albedo(view, b.sheen_roughness, b.sheen_table);
-    let el = 1.0 - m * sheen_albedo(light, b.sheen_roughness, b.sheen_table);
+    let ev = 1.0 - m * min(sheen_albedo(view, b.sheen_roughness, b.sheen_table), 1.0);
+    let el = 1.0 - m * min(sheen_albedo(light, b.sheen_roughness, b.sheen_table), 1.0);
     return max(min(ev, el), 0.0);
 }
 
@@ -89,14 +89,17 @@ fn sheen_weight(b: Bsdf, cos_o: f32) -> f32 {
     if !bsdf_has_sheen(b) {
         return 0.0;
     }
-    return (1.0 - coat_weight(b, cos_o)) * mean3(b.sheen_color) * sheen_albedo(cos_o, b.sheen_roughness, b.sheen_table);
+    return (1.0 - coat_weight(b, cos_o)) * mean3(b.sheen_color) * min(sheen_albedo(cos_o, b.sheen_roughness, b.sheen_table), 1.0);
 }
 
 // Layers::over: the layered f from the base's.
 fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: f32, light: f32) -> vec3<f32> {
     var f = f_base * sheen_scaling(b, view, light);
     if wi.z > 0.0 && bsdf_has_sheen(b) {
-        f += b.sheen_color * sheen_eval(wo, wi, b.sheen_roughness);
+        // sheen::normalization: the lobe's albedo at most 1.
+        let r = b.sheen_roughness;
+        let norm = max(max(sheen_albedo(wo.z, r, b.sheen_table), sheen_albedo(wi.z, r, b.sheen_table)), 1.0);
+        f += b.sheen_color * (sheen_eval(wo, wi, r) / norm);
     }
     f *= 1.0 - coat_weight(b, view);
     if wi.z > 0.0 && b.coat > 0.0 && b.coat_alpha > 0.0 {

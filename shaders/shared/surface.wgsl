@@ -325,7 +325,7 @@ fn scatters(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> bool {
 
 // fs(wo, wi) without its delta lobes (Interaction::bsdf); `importance`: the adjoint.
 fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec3<f32> {
-    if bsdf_is_lambertian(x.bsdf) {
+    if bsdf_is_pure_lambertian(x.bsdf) {
         // The general test below, cheaper: a Lambertian reflects, so both directions must lie
         // above both normals.
         if dot(wo, x.ng) > 0.0 && dot(wo, x.ns) > 0.0 && dot(wi, x.ng) > 0.0 && dot(wi, x.ns) > 0.0 {
@@ -341,7 +341,7 @@ fn bsdf_eval(x: Interaction, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> 
 
 // Solid-angle density of bsdf_sample drawing wi from wo (Interaction::bsdf_pdf).
 fn bsdf_pdf(x: Interaction, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
-    if bsdf_is_lambertian(x.bsdf) {
+    if bsdf_is_pure_lambertian(x.bsdf) {
         if dot(wo, x.ng) > 0.0 && dot(wo, x.ns) > 0.0 && dot(wi, x.ng) > 0.0 && dot(wi, x.ns) > 0.0 {
             return dot(wi, x.ns) * FRAC_1_PI;
         }
@@ -359,7 +359,7 @@ fn bsdf_sample(x: Interaction, wo: vec3<f32>, u: vec3<f32>, importance: bool) ->
     if dot(wo, x.ng) <= 0.0 || !agrees(x, wo) {
         return no_bsdf_sample();
     }
-    if bsdf_is_lambertian(x.bsdf) {
+    if bsdf_is_pure_lambertian(x.bsdf) {
         // Cosine about ns and above ng too: the general path below, without its frames.
         let wi = frame_to_world(x.ns, cosine_hemisphere(u.xy));
         let cos_s = dot(wi, x.ns);

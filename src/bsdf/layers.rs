@@ -6,8 +6,9 @@
 //!   it attenuates what is below by 1 − coat · F_c with F_c Schlick's at the view's n·v (the
 //!   extension's reference takes the view, not the half vector, so a smooth coat over a base
 //!   reads exactly F_c + (1 − F_c) · base). A smooth coat is a delta lobe.
-//! - `KHR_materials_sheen`: the Charlie sheen (`sheen`), with the base scaled by
-//!   s = min(1 − max(sheen) E(v), 1 − max(sheen) E(l)) so that no energy is made.
+//! - `KHR_materials_sheen`: the Charlie sheen (`sheen`, its lobe normalised where its albedo
+//!   would exceed 1), with the base scaled by s = min(1 − max(sheen) E(v), 1 − max(sheen) E(l))
+//!   (E at most 1) so that no energy is made.
 //! - `KHR_materials_iridescence`: a thin film that replaces the Fresnel of the base's specular
 //!   lobes (`iridescence`), mixed in by its factor.
 //!
@@ -85,7 +86,7 @@ impl Layers {
             return 1.0;
         }
         let m = self.sheen_color.max_element();
-        let e = |mu: f32| 1.0 - m * sheen::albedo(mu, self.sheen_roughness);
+        let e = |mu: f32| 1.0 - m * sheen::albedo(mu, self.sheen_roughness).min(1.0);
         e(view).min(e(light)).max(0.0)
     }
 
@@ -102,7 +103,7 @@ impl Layers {
         }
         (1.0 - self.coat_weight(cos_o))
             * mean(self.sheen_color)
-            * sheen::albedo(cos_o, self.sheen_roughness)
+            * sheen::albedo(cos_o, self.sheen_roughness).min(1.0)
     }
 
     /// The layered f from the base's `f_base` (the non-delta parts), for wo.z > 0 and the
@@ -110,7 +111,8 @@ impl Layers {
     pub fn over(&self, f_base: Vec3, wo: Vec3, wi: Vec3, view: f32, light: f32) -> Vec3 {
         let mut f = f_base * self.sheen_scaling(view, light);
         if wi.z > 0.0 && self.has_sheen() {
-            f += self.sheen_color * sheen::eval(wo, wi, self.sheen_roughness);
+            let r = self.sheen_roughness;
+            f += self.sheen_color * (sheen::eval(wo, wi, r) / sheen::normalization(wo.z, wi.z, r));
         }
         f *= 1.0 - self.coat_weight(view);
         if wi.z > 0.0 && self.coat > 0.0 && self.coat_alpha > 0.0 {

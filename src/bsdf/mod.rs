@@ -151,6 +151,11 @@ impl Bsdf {
         }
     }
 
+    /// A Lambertian base with no layer over it: f = albedo / π, sampled exactly by the cosine.
+    pub fn is_pure_lambertian(&self) -> bool {
+        self.lambertian && !self.layers.any()
+    }
+
     /// Weight of the plastic layer (GGX with F0 = 0.04 over Lambertian).
     fn plastic(&self) -> f32 {
         (1.0 - self.metallic) * (1.0 - self.transmission)
@@ -189,7 +194,7 @@ impl Bsdf {
     }
 
     fn lobes(&self, cos_o: f32) -> Lobes {
-        if self.lambertian && !self.layers.any() {
+        if self.is_pure_lambertian() {
             return Lobes {
                 diffuse: 1.0,
                 ..Lobes::default()
@@ -236,7 +241,7 @@ impl Bsdf {
         if wo.z <= 0.0 || wi.z == 0.0 {
             return Vec3::ZERO;
         }
-        if self.lambertian && !self.layers.any() {
+        if self.is_pure_lambertian() {
             return if wi.z > 0.0 {
                 self.base_color * FRAC_1_PI
             } else {
@@ -282,7 +287,7 @@ impl Bsdf {
         if wo.z <= 0.0 || wi.z == 0.0 {
             return 0.0;
         }
-        if self.lambertian && !self.layers.any() {
+        if self.is_pure_lambertian() {
             return wi.z.max(0.0) * FRAC_1_PI;
         }
         let lobes = self.lobes(wo.z);
@@ -404,7 +409,7 @@ impl Bsdf {
         if wo.z <= 0.0 {
             return None;
         }
-        if self.lambertian && !self.layers.any() {
+        if self.is_pure_lambertian() {
             let wi = warp::cosine_hemisphere([u[0], u[1]]);
             let pdf = wi.z * FRAC_1_PI;
             if pdf <= 0.0 {

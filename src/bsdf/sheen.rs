@@ -6,6 +6,11 @@
 //! quadrature (`ALBEDO`) and read bilinearly. The extension leaves the table to the
 //! implementation (its values are those of the Enterprise PBR model's table, which uses the same
 //! visibility); the GPU reads the same numbers from a texture (`albedo_texture`).
+//!
+//! The fitted visibility is not energy conserving: at grazing views of a smooth sheen E
+//! exceeds 1 (1.27 at 88° for roughness 0.1). The lobe is divided by max(1, E(wo), E(wi))
+//! (`normalization`), symmetric, so that its albedo never exceeds 1 and the base's scaling
+//! 1 − max(sheen) min(E, 1) keeps a white sheen over a white base at most 1.
 
 use crate::scene::{Texture, WrapMode};
 use glam::Vec3;
@@ -18,6 +23,9 @@ pub const MIN_ROUGHNESS: f32 = 0.07;
 
 /// Samples of the albedo table along μ = cos θo and along roughness, each from 0 to 1.
 pub const ALBEDO_SIZE: usize = 32;
+
+/// The largest albedo the table (and its texture, which stores E / ALBEDO_MAX) holds.
+pub const ALBEDO_MAX: f32 = 4.0;
 
 /// The Charlie distribution of fibre normals at cos θh, α = roughness²:
 /// (2 + 1/α) sin^(1/α) θh / (2π).
@@ -98,7 +106,7 @@ static ALBEDO: LazyLock<Vec<f32>> = LazyLock::new(|| {
             }
             // dω = d(cos θ) dφ over the whole circle: twice the half.
             let cell = (1.0 / COS_STEPS as f64) * (PI as f64 / PHI_STEPS as f64) * 2.0;
-            table.push((sum * cell).min(1.0) as f32);
+            table.push((sum * cell).min(ALBEDO_MAX as f64) as f32);
         }
     }
     table
@@ -119,15 +127,22 @@ pub fn albedo(mu: f32, roughness: f32) -> f32 {
     top + (bottom - top) * fy
 }
 
-/// The table as a linear RGBA8 texture for the GPU: each value in 16 bits, its high byte in red
-/// and its low byte in green (a bilinear filter is linear, so filtering the bytes apart and
-/// joining them is filtering the value). Texel (i, j) is the node of μ_i and roughness_j, so a
+/// The divisor that keeps the lobe's albedo at most 1: max(1, E(μo), E(μi)).
+pub fn normalization(mu_o: f32, mu_i: f32, roughness: f32) -> f32 {
+    albedo(mu_o, roughness)
+        .max(albedo(mu_i, roughness))
+        .max(1.0)
+}
+
+/// The table as a linear RGBA8 texture for the GPU: each value / ALBEDO_MAX in 16 bits, its
+/// high byte in red and its low byte in green (a bilinear filter is linear, so filtering the
+/// bytes apart and joining them is filtering the value). Texel (i, j) is the node of μ_i and roughness_j, so a
 /// lookup reads u = (μ (N − 1) + 0.5) / N, and likewise v.
 pub fn albedo_texture() -> Texture {
     let texels = ALBEDO
         .iter()
         .map(|&e| {
-            let q = (e.clamp(0.0, 1.0) * 65535.0).round() as u16;
+            let q = ((e / ALBEDO_MAX).clamp(0.0, 1.0) * 65535.0).round() as u16;
             [(q >> 8) as u8, (q & 0xff) as u8, 0, 255]
         })
         .collect();
@@ -162,15 +177,15 @@ mod tests {
     }
 
     #[test]
-    fn albedo_is_at_most_one_and_the_texture_holds_it() {
+    fn the_texture_holds_the_albedo_table() {
         let t = albedo_texture();
         for j in 0..ALBEDO_SIZE {
             for i in 0..ALBEDO_SIZE {
                 let e = ALBEDO[j * ALBEDO_SIZE + i];
-                assert!((0.0..=1.0).contains(&e), "E({i}, {j}) = {e}");
+                assert!((0.0..ALBEDO_MAX).contains(&e), "E({i}, {j}) = {e}");
                 let texel = t.texel(j * ALBEDO_SIZE + i);
                 let q = (texel.x * 255.0).round() * 256.0 + (texel.y * 255.0).round();
-                assert!((q / 65535.0 - e).abs() < 2e-5);
+                assert!((q / 65535.0 * ALBEDO_MAX - e).abs() < 1e-4);
             }
         }
         // Grazing views see more sheen than head-on ones.

@@ -235,7 +235,7 @@ impl Interaction {
         if !self.scatters(wo, wi) {
             return Vec3::ZERO;
         }
-        if self.bsdf.lambertian {
+        if self.bsdf.is_pure_lambertian() {
             // No frame needed: wi is above both horizons iff it reflects.
             return if wi.dot(self.ng) > 0.0 {
                 self.bsdf.base_color * FRAC_1_PI
@@ -253,7 +253,7 @@ impl Interaction {
         if !self.scatters(wo, wi) {
             return 0.0;
         }
-        if self.bsdf.lambertian {
+        if self.bsdf.is_pure_lambertian() {
             return if wi.dot(self.ng) > 0.0 {
                 wi.dot(self.ns) * FRAC_1_PI
             } else {
@@ -273,7 +273,7 @@ impl Interaction {
             return None;
         }
         let f = self.frame();
-        let mut s = if self.bsdf.lambertian {
+        let mut s = if self.bsdf.is_pure_lambertian() {
             // Bsdf::sample's Lambertian case, without taking wo into the frame.
             let wi = f.to_world(warp::cosine_hemisphere([u[0], u[1]]));
             let pdf = wi.dot(self.ns) * FRAC_1_PI;

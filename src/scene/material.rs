@@ -243,20 +243,22 @@ impl Material {
         self.emission.max_element() > 0.0
     }
 
-    /// Diffuse by the team's convention (`crate::bsdf`): metallic 0, roughness 1, untextured,
-    /// opaque.
+    /// A Lambertian base by the team's convention (`crate::bsdf`): metallic 0, roughness 1,
+    /// untextured, opaque (layers may lie over it; `KHR_materials_specular` does not apply).
     pub fn is_lambertian(&self) -> bool {
         self.metallic == 0.0
             && self.roughness == 1.0
             && self.metallic_roughness_texture.is_none()
             && self.transmission == 0.0
-            && !self.extensions.any()
     }
 
-    /// Whether the extensions change the BSDF: `Extensions::any`, or an index of refraction
-    /// whose F0 is not the core model's 0.04 (not for the Lambertian convention's materials).
+    /// Whether the extensions change the BSDF: layers over any base; for a base with a
+    /// specular layer (not the Lambertian convention's), also `KHR_materials_specular` or an
+    /// index of refraction whose F0 is not the core model's 0.04.
     pub fn extended(&self) -> bool {
-        !self.is_lambertian() && (self.extensions.any() || self.extensions.ior_f0(self.ior) != 0.04)
+        self.extensions.layered()
+            || !self.is_lambertian()
+                && (self.extensions.any() || self.extensions.ior_f0(self.ior) != 0.04)
     }
 
     /// The material bounds a volume that absorbs (`absorption`): glass with a volume.
@@ -274,6 +276,7 @@ impl Material {
     /// from the front or not.
     pub fn bsdf(&self, base: Vec3, mr: Vec3, tr: f32, front: bool) -> Bsdf {
         if self.is_lambertian() {
+            // The layers over a Lambertian base come from `Extensions::layers`.
             return Bsdf::lambertian(base);
         }
         let roughness = (self.roughness * mr.y).clamp(0.0, 1.0);

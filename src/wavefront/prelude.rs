@@ -298,6 +298,7 @@ fn encoding_constants(c: &mut Constants) {
         .u32("MATERIAL_EXTENDED", layout::MATERIAL_EXTENDED)
         .u32("SHEEN_ALBEDO_SIZE", crate::bsdf::sheen::ALBEDO_SIZE as u32)
         .f32("SHEEN_MIN_ROUGHNESS", crate::bsdf::sheen::MIN_ROUGHNESS)
+        .f32("SHEEN_ALBEDO_MAX", crate::bsdf::sheen::ALBEDO_MAX)
         .u32("TEXTURE_SRGB", layout::TEXTURE_SRGB)
         .u32("TEXTURE_UV1", layout::TEXTURE_UV1)
         .u32("VERTEX_DELTA", layout::VERTEX_DELTA)
