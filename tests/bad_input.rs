@@ -5,6 +5,8 @@
 //! The bad files are written by the tests into a temporary directory: small glTF JSON documents
 //! with their buffers embedded as base64 `data:` URIs.
 
+mod common;
+
 use pathwave::film::Film;
 use pathwave::render::{self, RenderJob};
 use pathwave::scene::Scene;
@@ -17,27 +19,6 @@ use tempfile::TempDir;
 // ---------------------------------------------------------------------------------------------
 // Building small glTF files
 // ---------------------------------------------------------------------------------------------
-
-fn base64(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for i in 0..4 {
-            if i <= chunk.len() {
-                out.push(ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
 
 /// One mesh with one primitive: POSITION (+ TEXCOORD_0 when `uvs`), optional u16 indices.
 struct Prim<'a> {
@@ -141,7 +122,7 @@ fn gltf_parts(p: &Prim) -> (Value, Vec<u8>) {
         "bufferViews": views,
         "buffers": [{
             "byteLength": bin.len(),
-            "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))
+            "uri": format!("data:application/octet-stream;base64,{}", common::base64(&bin))
         }]
     });
     (doc, bin)
@@ -567,7 +548,7 @@ fn zero_size_texture_image() {
         "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}
     }]);
     doc["textures"] = json!([{"source": 0}]);
-    doc["images"] = json!([{"uri": format!("data:image/png;base64,{}", base64(&png))}]);
+    doc["images"] = json!([{"uri": format!("data:image/png;base64,{}", common::base64(&png))}]);
     let scene_path = write_json(dir.path(), "zero_texture.gltf", &doc);
 
     let loaded = catch_unwind(|| Scene::load_sized(&scene_path, 16, 16))
@@ -847,7 +828,7 @@ fn textures_on_a_third_coordinate_set_or_with_a_broken_transform_are_ignored_wit
     doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
     let png = format!(
         "data:image/png;base64,{}",
-        base64(&png_without_pixels(1, 1))
+        common::base64(&png_without_pixels(1, 1))
     );
     doc["images"] = json!([{ "uri": png }]);
     doc["textures"] = json!([{ "source": 0 }]);
@@ -972,6 +953,11 @@ fn a_lights_range_is_ignored_with_a_warning() {
 /// Runs `pathwave render` on the bundled Cornell box with `args` at 8×8, one sample.
 fn cli_render_with(out: &Path, args: &[&str]) -> Output {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.gltf");
+    cli_render_scene_with(&scene, out, args)
+}
+
+/// Runs `pathwave render SCENE` with `args` at 8×8, one sample, into `out`/image.exr.
+fn cli_render_scene_with(scene: &Path, out: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_pathwave"))
         .arg("render")
         .arg(scene)
@@ -1343,7 +1329,7 @@ fn non_finite_attributes_are_dropped_with_a_count() {
     doc["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(3);
     doc["buffers"] = json!([{
         "byteLength": bin.len(),
-        "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))
+        "uri": format!("data:application/octet-stream;base64,{}", common::base64(&bin))
     }]);
     let scene = write_json(dir.path(), "nan_attributes.gltf", &doc);
     let s = Scene::load_sized(&scene, 8, 8).unwrap();
@@ -1436,7 +1422,7 @@ fn node_cycles_and_deep_hierarchies_are_refused() {
 fn push_accessor(doc: &mut Value, bytes: &[u8], fields: Value) -> usize {
     let buffers = doc["buffers"].as_array_mut().unwrap();
     buffers.push(json!({"byteLength": bytes.len(),
-        "uri": format!("data:application/octet-stream;base64,{}", base64(bytes))}));
+        "uri": format!("data:application/octet-stream;base64,{}", common::base64(bytes))}));
     let buffer = buffers.len() - 1;
     let views = doc["bufferViews"].as_array_mut().unwrap();
     let mut view = json!({"buffer": buffer, "byteLength": bytes.len()});
@@ -1630,23 +1616,7 @@ fn a_variant_that_names_no_material() {
 
 /// `pathwave render SCENE --variant NAME` at 8×8, one sample.
 fn cli_render_variant(scene: &Path, out: &Path, variant: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pathwave"))
-        .arg("render")
-        .arg(scene)
-        .args([
-            "--width",
-            "8",
-            "--height",
-            "8",
-            "--spp",
-            "1",
-            "--threads",
-            "1",
-        ])
-        .args(["--variant", variant, "-o"])
-        .arg(out.join("image.exr"))
-        .output()
-        .expect("cannot run the pathwave binary")
+    cli_render_scene_with(scene, out, &["--variant", variant])
 }
 
 #[test]
@@ -1742,4 +1712,55 @@ fn required_mesh_compression_is_refused_with_what_to_do() {
             ],
         );
     }
+}
+
+#[test]
+fn material_extension_values_out_of_range_are_replaced_with_a_warning() {
+    // Issue 38's bad inputs: each loads with a warning that names the material and the value,
+    // and renders finite with every estimator.
+    assert_material_warns(
+        "huge_coat",
+        json!({"name": "lacquer",
+               "extensions": {"KHR_materials_clearcoat": {"clearcoatFactor": 1e30}}}),
+        &["material 0 'lacquer'", "clearcoatFactor", "using 1"],
+    );
+    assert_material_warns(
+        "negative_sheen_roughness",
+        json!({"name": "velvet",
+               "extensions": {"KHR_materials_sheen": {"sheenColorFactor": [1.0, 0.5, 0.5],
+                                                      "sheenRoughnessFactor": -1.0}}}),
+        &["material 0 'velvet'", "sheenRoughnessFactor -1", "using 0"],
+    );
+    assert_material_warns(
+        "backwards_thickness",
+        json!({"name": "film",
+               "extensions": {"KHR_materials_iridescence": {"iridescenceFactor": 1.0,
+                   "iridescenceThicknessMinimum": 500.0, "iridescenceThicknessMaximum": 100.0}}}),
+        &["material 0 'film'", "thickness range", "runs backwards"],
+    );
+    assert_material_warns(
+        "sheen_colour_not_a_colour",
+        json!({"name": "cloth",
+               "extensions": {"KHR_materials_sheen": {"sheenColorFactor": [2.0, -1.0, 0.5]}}}),
+        &[
+            "material 0 'cloth'",
+            "sheenColorFactor",
+            "not a colour in [0, 1]",
+        ],
+    );
+}
+
+#[test]
+fn a_material_extension_texture_past_the_files_textures_is_refused() {
+    let (dir, _out) = workspace();
+    let mut doc = gltf_json(&Prim::triangle());
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc["extensionsUsed"] = json!(["KHR_materials_clearcoat"]);
+    doc["materials"] = json!([{"name": "lacquer", "extensions": {"KHR_materials_clearcoat": {
+        "clearcoatFactor": 1.0, "clearcoatTexture": {"index": 7}}}}]);
+    let path = write_json(dir.path(), "coat_texture.gltf", &doc);
+    assert_load_error(
+        &path,
+        &["material 0 'lacquer'", "clearcoat texture", "index 7"],
+    );
 }

@@ -15,27 +15,6 @@ use tempfile::TempDir;
 // Building small glTF files
 // ---------------------------------------------------------------------------------------------
 
-fn base64(bytes: &[u8]) -> String {
-    const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            chunk.get(1).copied().unwrap_or(0),
-            chunk.get(2).copied().unwrap_or(0),
-        ];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for i in 0..4 {
-            if i <= chunk.len() {
-                out.push(ALPHABET[(n >> (18 - 6 * i) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
 /// A buffer, its views and accessors, built up one accessor at a time.
 #[derive(Default)]
 struct Builder {
@@ -105,7 +84,7 @@ impl Builder {
         doc["bufferViews"] = json!(self.views);
         doc["buffers"] = json!([{
             "byteLength": self.bin.len(),
-            "uri": format!("data:application/octet-stream;base64,{}", base64(&self.bin))
+            "uri": format!("data:application/octet-stream;base64,{}", common::base64(&self.bin))
         }]);
         if doc.get("scenes").is_none() {
             doc["scenes"] = json!([{"nodes": [0]}]);
@@ -394,7 +373,7 @@ fn an_animated_joint_moves_the_skin_at_the_time() {
         .as_array_mut()
         .unwrap()
         .push(json!({"byteLength": bin.len(),
-        "uri": format!("data:application/octet-stream;base64,{}", base64(&bin))}));
+        "uri": format!("data:application/octet-stream;base64,{}", common::base64(&bin))}));
     let v = doc["bufferViews"].as_array_mut().unwrap();
     v.push(json!({"buffer": 1, "byteOffset": 0, "byteLength": 8}));
     v.push(json!({"buffer": 1, "byteOffset": 8, "byteLength": 32}));

@@ -663,59 +663,33 @@ const OCCLUSION: &str = "occlusion textures are ignored: a path tracer computes 
 /// Metadata, which no image shows: stays.
 const XMP: &str = "extension KHR_xmp holds metadata";
 
-/// What a model of EXTENDED.md gives: every warning of its load (each a substring of exactly
-/// one warning, besides the framing camera and the white environment, which say what the file
-/// lacks, not pathwave), or the error that refuses it.
-enum Expected {
-    Warns(&'static [&'static str]),
-    Refused(&'static str),
-}
-
-const EXTENDED: &[(&str, Expected)] = &[
-    ("ToyCar/glTF/ToyCar.gltf", Expected::Warns(&[OCCLUSION])),
-    (
-        "SheenChair/glTF/SheenChair.gltf",
-        Expected::Warns(&[OCCLUSION]),
-    ),
+/// Each model of EXTENDED.md and every warning of its load (each a substring of exactly one
+/// warning, besides the framing camera and the white environment, which say what the file
+/// lacks, not pathwave).
+const EXTENDED: &[(&str, &[&str])] = &[
+    ("ToyCar/glTF/ToyCar.gltf", &[OCCLUSION]),
+    ("SheenChair/glTF/SheenChair.gltf", &[OCCLUSION]),
     (
         "GlamVelvetSofa/glTF-Binary/GlamVelvetSofa.glb",
-        Expected::Warns(&[OCCLUSION]),
+        &[OCCLUSION],
     ),
-    (
-        "SheenCloth/glTF/SheenCloth.gltf",
-        Expected::Warns(&[OCCLUSION]),
-    ),
+    ("SheenCloth/glTF/SheenCloth.gltf", &[OCCLUSION]),
     (
         "ClearCoatTest/glTF-Binary/ClearCoatTest.glb",
-        Expected::Warns(&[
+        &[
             // The clearcoat's own normal texture (issue 38 item 1): the base's normal is used.
             "material 13 'CoatNorm_Coated': the clearcoat's own normal",
             "material 16 'SharedNorm_Coated': the clearcoat's own normal",
-        ]),
+        ],
     ),
-    (
-        "SpecularTest/glTF-Binary/SpecularTest.glb",
-        Expected::Warns(&[]),
-    ),
-    (
-        "TransmissionTest/glTF-Binary/TransmissionTest.glb",
-        Expected::Warns(&[XMP]),
-    ),
-    (
-        "AttenuationTest/glTF-Binary/AttenuationTest.glb",
-        Expected::Warns(&[]),
-    ),
-    (
-        "IridescenceLamp/glTF/IridescenceLamp.gltf",
-        Expected::Warns(&[OCCLUSION]),
-    ),
-    (
-        "StainedGlassLamp/glTF/StainedGlassLamp.gltf",
-        Expected::Warns(&[OCCLUSION]),
-    ),
-    ("Avocado/glTF-Quantized/Avocado.gltf", Expected::Warns(&[])),
-    ("Fox/glTF-Binary/Fox.glb", Expected::Warns(&[TAKES])),
-    ("CesiumMan/glTF-Binary/CesiumMan.glb", Expected::Warns(&[])),
+    ("SpecularTest/glTF-Binary/SpecularTest.glb", &[]),
+    ("TransmissionTest/glTF-Binary/TransmissionTest.glb", &[XMP]),
+    ("AttenuationTest/glTF-Binary/AttenuationTest.glb", &[]),
+    ("IridescenceLamp/glTF/IridescenceLamp.gltf", &[OCCLUSION]),
+    ("StainedGlassLamp/glTF/StainedGlassLamp.gltf", &[OCCLUSION]),
+    ("Avocado/glTF-Quantized/Avocado.gltf", &[]),
+    ("Fox/glTF-Binary/Fox.glb", &[TAKES]),
+    ("CesiumMan/glTF-Binary/CesiumMan.glb", &[]),
 ];
 
 /// Why `warnings` are not exactly `expected`, if they are not.
@@ -741,7 +715,7 @@ fn unexpected_warnings(warnings: &[pathwave::Warning], expected: &[&str]) -> Opt
 }
 
 /// Each model of EXTENDED.md loads and renders (as the 21 of MANIFEST.md do) and warns of
-/// exactly what it lacks, or is refused as EXTENDED says; a model with material variants loads
+/// exactly what it lacks; a model with material variants loads
 /// its last one too, with the same warnings and materials other than its defaults.
 #[test]
 fn extended_samples_warn_exactly_what_they_lack() {
@@ -759,8 +733,9 @@ fn extended_samples_warn_exactly_what_they_lack() {
     let mut failures = Vec::new();
     for (rel, expected) in EXTENDED {
         let path = root.join(rel);
-        match (load_and_render(&path), expected) {
-            (Ok(o), Expected::Warns(list)) => {
+        match load_and_render(&path) {
+            Ok(o) => {
+                let list = *expected;
                 println!(
                     "{rel}: {} triangles, {} spp, mean {:.4}, {:.2} s",
                     o.scene.triangle_count(),
@@ -775,13 +750,7 @@ fn extended_samples_warn_exactly_what_they_lack() {
                     failures.push(format!("{rel}: {why}"));
                 }
             }
-            (Err(e), Expected::Refused(needle)) if e.contains(needle) => {
-                println!("{rel}: refused as expected: {e}")
-            }
-            (Err(e), _) => failures.push(format!("{rel}: {e}")),
-            (Ok(_), Expected::Refused(needle)) => {
-                failures.push(format!("{rel}: loads, yet the table expects {needle:?}"))
-            }
+            Err(e) => failures.push(format!("{rel}: {e}")),
         }
     }
     println!(

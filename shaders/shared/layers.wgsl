@@ -40,7 +40,7 @@ fn sheen_eval(wo: vec3<f32>, wi: vec3<f32>, roughness: f32) -> f32 {
     return 0.0;
 }
 
-// sheen::albedo from its table texture (sheen::albedo_texture: 16 bits in red and green).
+// sheen::albedo from its table texture (sheen::albedo_texels: 16 bits in red and green).
 fn sheen_albedo(mu: f32, roughness: f32, table: i32) -> f32 {
     if !SCENE_HAS_TEXTURES || table < 0 {
         return 0.0;

@@ -5,14 +5,13 @@
 //! E(μ, roughness) = ∫ f_sheen(wo, wi) cos θi dωi for a white sheen, tabulated here by
 //! quadrature (`ALBEDO`) and read bilinearly. The extension leaves the table to the
 //! implementation (its values are those of the Enterprise PBR model's table, which uses the same
-//! visibility); the GPU reads the same numbers from a texture (`albedo_texture`).
+//! visibility); the GPU reads the same numbers from a texture (`albedo_texels`).
 //!
 //! The fitted visibility is not energy conserving: at grazing views of a smooth sheen E
 //! exceeds 1 (1.27 at 88° for roughness 0.1). The lobe is divided by max(1, E(wo), E(wi))
 //! (`normalization`), symmetric, so that its albedo never exceeds 1 and the base's scaling
 //! 1 − max(sheen) min(E, 1) keeps a white sheen over a white base at most 1.
 
-use crate::scene::{Texture, WrapMode};
 use glam::Vec3;
 use std::f32::consts::PI;
 use std::sync::LazyLock;
@@ -134,26 +133,19 @@ pub fn normalization(mu_o: f32, mu_i: f32, roughness: f32) -> f32 {
         .max(1.0)
 }
 
-/// The table as a linear RGBA8 texture for the GPU: each value / ALBEDO_MAX in 16 bits, its
-/// high byte in red and its low byte in green (a bilinear filter is linear, so filtering the
-/// bytes apart and joining them is filtering the value). Texel (i, j) is the node of μ_i and roughness_j, so a
-/// lookup reads u = (μ (N − 1) + 0.5) / N, and likewise v.
-pub fn albedo_texture() -> Texture {
-    let texels = ALBEDO
+/// The table as the ALBEDO_SIZE² texels (row-major, rows by roughness) of a linear RGBA8
+/// texture for the GPU: each value / ALBEDO_MAX in 16 bits, its high byte in red and its low
+/// byte in green (a bilinear filter is linear, so filtering the bytes apart and joining them is
+/// filtering the value). Texel (i, j) is the node of μ_i and roughness_j, so a lookup reads
+/// u = (μ (N − 1) + 0.5) / N, and likewise v, with the edges clamped.
+pub fn albedo_texels() -> Vec<[u8; 4]> {
+    ALBEDO
         .iter()
         .map(|&e| {
             let q = ((e / ALBEDO_MAX).clamp(0.0, 1.0) * 65535.0).round() as u16;
             [(q >> 8) as u8, (q & 0xff) as u8, 0, 255]
         })
-        .collect();
-    Texture {
-        width: ALBEDO_SIZE as u32,
-        height: ALBEDO_SIZE as u32,
-        texels,
-        srgb: false,
-        wrap_s: WrapMode::ClampToEdge,
-        wrap_t: WrapMode::ClampToEdge,
-    }
+        .collect()
 }
 
 #[cfg(test)]
@@ -178,13 +170,13 @@ mod tests {
 
     #[test]
     fn the_texture_holds_the_albedo_table() {
-        let t = albedo_texture();
+        let t = albedo_texels();
         for j in 0..ALBEDO_SIZE {
             for i in 0..ALBEDO_SIZE {
                 let e = ALBEDO[j * ALBEDO_SIZE + i];
                 assert!((0.0..ALBEDO_MAX).contains(&e), "E({i}, {j}) = {e}");
-                let texel = t.texel(j * ALBEDO_SIZE + i);
-                let q = (texel.x * 255.0).round() * 256.0 + (texel.y * 255.0).round();
+                let [hi, lo, _, _] = t[j * ALBEDO_SIZE + i];
+                let q = hi as f32 * 256.0 + lo as f32;
                 assert!((q / 65535.0 * ALBEDO_MAX - e).abs() < 1e-4);
             }
         }

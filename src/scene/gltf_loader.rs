@@ -111,26 +111,7 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         }
         other => other.map_err(|e| gltf_err(describe_gltf_error(&e)))?,
     };
-    let base = path.parent();
-    let mut buffers = Vec::new();
-    for buffer in document.buffers() {
-        let name = match buffer.source() {
-            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
-                format!("buffer {} ('{uri}')", buffer.index())
-            }
-            _ => format!("buffer {}", buffer.index()),
-        };
-        let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), base, &mut blob)
-            .map_err(|e| gltf_err(format!("{name}: cannot load its data: {e}")))?;
-        if data.len() < buffer.length() {
-            return Err(gltf_err(format!(
-                "{name}: holds {} bytes but declares byteLength {}",
-                data.len(),
-                buffer.length()
-            )));
-        }
-        buffers.push(data);
-    }
+    let buffers = load_buffers(&document, path, &mut blob).map_err(gltf_err)?;
     let mut loader = Loader {
         path,
         options,
@@ -188,6 +169,35 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         loader.visit(&node, Mat4::IDENTITY, 0)?;
     }
     loader.finish()
+}
+
+/// The data of every buffer of `document` (from files beside `path`, data URIs or the GLB's
+/// `blob`); a buffer shorter than its byteLength is an error.
+fn load_buffers(
+    document: &gltf::Document,
+    path: &Path,
+    blob: &mut Option<Vec<u8>>,
+) -> std::result::Result<Vec<gltf::buffer::Data>, String> {
+    let mut buffers = Vec::new();
+    for buffer in document.buffers() {
+        let name = match buffer.source() {
+            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                format!("buffer {} ('{uri}')", buffer.index())
+            }
+            _ => format!("buffer {}", buffer.index()),
+        };
+        let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), path.parent(), blob)
+            .map_err(|e| format!("{name}: cannot load its data: {e}"))?;
+        if data.len() < buffer.length() {
+            return Err(format!(
+                "{name}: holds {} bytes but declares byteLength {}",
+                data.len(),
+                buffer.length()
+            ));
+        }
+        buffers.push(data);
+    }
+    Ok(buffers)
 }
 
 /// gltf-json 1.4's validation indexes the POSITION accessor before checking the index, so an

@@ -81,7 +81,7 @@ pub struct Extensions {
     pub sheen_roughness: f32,
     /// Linear texture whose alpha multiplies `sheen_roughness`.
     pub sheen_roughness_texture: Option<TextureRef>,
-    /// The sheen's albedo table as a texture (`bsdf::sheen::albedo_texture`), which the GPU
+    /// The sheen's albedo table as a texture (`bsdf::sheen::albedo_texels`), which the GPU
     /// reads; set by the loader on every material with a sheen.
     pub sheen_albedo_table: Option<TextureRef>,
     /// KHR_materials_iridescence: the film's weight, times the red of `iridescence_texture`.

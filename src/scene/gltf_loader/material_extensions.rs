@@ -5,7 +5,7 @@
 
 use super::Loader;
 use crate::bsdf::sheen;
-use crate::scene::{Material, TextureRef, WarningKind};
+use crate::scene::{Material, Texture, TextureRef, WarningKind, WrapMode};
 use crate::Result;
 use glam::Vec3;
 use gltf::json::Value;
@@ -237,7 +237,14 @@ impl Loader<'_> {
         if !self.scene.materials.iter().any(has_sheen) {
             return;
         }
-        self.scene.textures.push(sheen::albedo_texture());
+        self.scene.textures.push(Texture {
+            width: sheen::ALBEDO_SIZE as u32,
+            height: sheen::ALBEDO_SIZE as u32,
+            texels: sheen::albedo_texels(),
+            srgb: false,
+            wrap_s: WrapMode::ClampToEdge,
+            wrap_t: WrapMode::ClampToEdge,
+        });
         let table = Some(TextureRef::new(self.scene.textures.len() as u32 - 1));
         for m in self.scene.materials.iter_mut().filter(|m| has_sheen(m)) {
             m.extensions.sheen_albedo_table = table;
