@@ -4,8 +4,9 @@
 //!
 //! f = metallic · metal + (1 − metallic) · [transmission · glass + (1 − transmission) · plastic]
 //! - metal: a GGX reflection lobe with Schlick Fresnel, F0 = base colour;
-//! - plastic (the spec's `fresnel_mix`): the same GGX lobe with F0 = 0.04 over a Lambertian base
-//!   weighted by 1 − F (F at the half vector, so the sum stays reciprocal);
+//! - plastic (the spec's `fresnel_mix`): the same GGX lobe with the dielectric's Fresnel (F0 =
+//!   0.04 in the core model) over a Lambertian base weighted by 1 − F (F at the half vector, so
+//!   the sum stays reciprocal);
 //! - glass: a dielectric with the exact Fresnel equations, refracting (a solid body,
 //!   `KHR_materials_volume`) or passing straight through (thin-walled), transmission tinted by
 //!   the base colour: smooth, or with roughness the GGX rough dielectric of Walter et al. 2007.
@@ -156,7 +157,7 @@ impl Bsdf {
         self.lambertian && !self.layers.any()
     }
 
-    /// Weight of the plastic layer (GGX with F0 = 0.04 over Lambertian).
+    /// Weight of the plastic layer (GGX with the dielectric's Fresnel over Lambertian).
     fn plastic(&self) -> f32 {
         (1.0 - self.metallic) * (1.0 - self.transmission)
     }
