@@ -626,14 +626,15 @@ fn a_white_sheen_over_a_white_base_makes_no_energy() {
                 "roughness {roughness}, θo {theta}°: {white}"
             );
             assert!(white > 0.75, "roughness {roughness}, θo {theta}°: {white}");
-            // Where E stays under 1 (the light side's too) the lobe is its table's E.
-            let expected = if roughness >= 0.3 {
-                e
+            // Where E stays under 1 (the light side's too) the lobe is its table's E; where the
+            // normalisation divides it, at most its table's E (and at most 1).
+            let agrees = if roughness >= 0.3 {
+                (alone - e).abs() < 0.01
             } else {
-                alone.min(e.min(1.0))
+                alone <= e.min(1.0) + 0.01
             };
             assert!(
-                alone <= 1.005 && (alone - expected).abs() < 0.01,
+                alone <= 1.005 && agrees,
                 "roughness {roughness}, θo {theta}°: the sheen alone reads {alone}, E {e}"
             );
         }
