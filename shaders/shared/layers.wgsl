@@ -1,6 +1,9 @@
 // The layers over the base BSDF (src/bsdf/layers.rs, sheen.rs, iridescence.rs): a clearcoat, a
 // Charlie sheen and an iridescent film. Without extended materials in the scene
-// (SCENE_HAS_EXTENSIONS false) every call folds away.
+// (SCENE_HAS_EXTENSIONS false) the stand-ins at the end take their place: the driver then
+// compiles none of this.
+
+#if SCENE_HAS_EXTENSIONS
 
 // sheen::d: the Charlie distribution at cos θh, α = roughness².
 fn sheen_d(cos_h: f32, alpha: f32) -> f32 {
@@ -52,17 +55,17 @@ fn sheen_albedo(mu: f32, roughness: f32, table: i32) -> f32 {
 }
 
 fn bsdf_has_sheen(b: Bsdf) -> bool {
-    return SCENE_HAS_EXTENSIONS && max(b.sheen_color.x, max(b.sheen_color.y, b.sheen_color.z)) > 0.0;
+    return max(b.sheen_color.x, max(b.sheen_color.y, b.sheen_color.z)) > 0.0;
 }
 
 // Layers::any: a coat or a sheen over the base.
 fn bsdf_layered(b: Bsdf) -> bool {
-    return SCENE_HAS_EXTENSIONS && (b.coat > 0.0 || bsdf_has_sheen(b));
+    return (b.coat > 0.0 || bsdf_has_sheen(b));
 }
 
 // Layers::coat_weight: coat · F_c(view), F0 = 0.04.
 fn coat_weight(b: Bsdf, view: f32) -> f32 {
-    if !SCENE_HAS_EXTENSIONS || b.coat <= 0.0 {
+    if b.coat <= 0.0 {
         return 0.0;
     }
     return b.coat * (0.04 + 0.96 * schlick_weight(view));
@@ -174,8 +177,40 @@ fn iridescence_fresnel(cos: f32, film_ior: f32, thickness: f32, f0: vec3<f32>) -
 
 // Layers::iridescent: a specular Fresnel with the film mixed in.
 fn iridescent(b: Bsdf, f: vec3<f32>, cos: f32, f0: vec3<f32>) -> vec3<f32> {
-    if !SCENE_HAS_EXTENSIONS || b.iridescence <= 0.0 {
+    if b.iridescence <= 0.0 {
         return f;
     }
     return mix(f, iridescence_fresnel(abs(cos), b.iridescence_ior, b.iridescence_thickness, f0), b.iridescence);
 }
+
+#else
+
+fn bsdf_has_sheen(b: Bsdf) -> bool {
+    return false;
+}
+
+fn bsdf_layered(b: Bsdf) -> bool {
+    return false;
+}
+
+fn coat_weight(b: Bsdf, view: f32) -> f32 {
+    return 0.0;
+}
+
+fn layers_base_weight(b: Bsdf, view: f32, light: f32) -> f32 {
+    return 1.0;
+}
+
+fn sheen_weight(b: Bsdf, cos_o: f32) -> f32 {
+    return 0.0;
+}
+
+fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: f32, light: f32) -> vec3<f32> {
+    return f_base;
+}
+
+fn iridescent(b: Bsdf, f: vec3<f32>, cos: f32, f0: vec3<f32>) -> vec3<f32> {
+    return f;
+}
+
+#endif

@@ -261,8 +261,11 @@ fn texel_or_white(index: i32, uv: vec4<f32>) -> vec4<f32> {
 // Scene::bsdf's extensions (scene::Extensions::specular_fresnel and layers): the dielectric's
 // Fresnel and the layers at texture coordinates uv.
 fn with_extensions(b_in: Bsdf, material: Material, uv: vec4<f32>) -> Bsdf {
+#if !SCENE_HAS_EXTENSIONS
+    return b_in;
+#else
     var b = b_in;
-    if !SCENE_HAS_EXTENSIONS || (material.flags & MATERIAL_EXTENDED) == 0u {
+    if (material.flags & MATERIAL_EXTENDED) == 0u {
         return b;
     }
     let t = material.layer_textures;
@@ -290,6 +293,7 @@ fn with_extensions(b_in: Bsdf, material: Material, uv: vec4<f32>) -> Bsdf {
     b.iridescence_thickness = max(thickness, 0.0);
     b.sheen_table = material.sheen_table.x;
     return b;
+#endif
 }
 
 // reference::radiance_reference: the roulette reference of a radiance path after it sampled wi

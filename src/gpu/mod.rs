@@ -7,6 +7,7 @@ pub mod buffer;
 pub mod compile;
 pub mod device_info;
 pub mod driver;
+mod fold;
 mod guard;
 pub mod pipeline;
 pub mod pipeline_cache;

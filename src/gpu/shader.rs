@@ -1,11 +1,13 @@
-//! WGSL composition and compilation: `#import name` pastes `shaders/shared/name.wgsl` once, naga
-//! validates the result, applies `override` constants (naga emits no specialization constants, so
+//! WGSL composition and compilation: `#import name` pastes `shaders/shared/name.wgsl` once,
+//! `#if FLAG` … `#else` … `#endif` keeps the lines that the prelude's `bool` constant FLAG picks
+//! (`#if !FLAG` the others), naga validates the result, applies `override` constants (naga emits no specialization constants, so
 //! its pipeline-constants pass is the only place to set them) and writes SPIR-V 1.3.
 //!
 //! The shader files are compiled into the binary, so `pathwave` runs from any folder.
 
+use super::fold;
 use crate::{Error, Result};
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 /// (path under `shaders/`, text) of one shader file.
 macro_rules! shader_file {
@@ -127,7 +129,10 @@ pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
         text: String::new(),
         origin: Vec::new(),
     };
-    let mut seen = HashSet::new();
+    let mut ctx = Context {
+        seen: HashSet::new(),
+        flags: flags(prelude),
+    };
     let mut imports = Vec::new();
     for (i, line) in prelude.lines().enumerate() {
         if let Some(rest) = line.trim().strip_prefix("#import") {
@@ -139,41 +144,128 @@ pub fn compose(name: &str, prelude: &str) -> Result<Composed> {
         out.origin.push(("<generated bindings>".into(), i + 1));
     }
     // The shared structs come first: the generated bindings use them.
-    paste("shared/types.wgsl", &mut out, &mut seen)?;
-    paste("shared/tables.wgsl", &mut out, &mut seen)?;
-    paste("shared/queue.wgsl", &mut out, &mut seen)?;
-    for dep in imports {
-        paste(&dep, &mut out, &mut seen)?;
+    for path in [
+        "shared/types.wgsl",
+        "shared/tables.wgsl",
+        "shared/queue.wgsl",
+    ] {
+        paste(path, &mut out, &mut ctx)?;
     }
-    paste(&format!("{name}.wgsl"), &mut out, &mut seen)?;
+    for dep in imports {
+        paste(&dep, &mut out, &mut ctx)?;
+    }
+    paste(&format!("{name}.wgsl"), &mut out, &mut ctx)?;
     Ok(out)
 }
 
-fn paste(path: &str, out: &mut Composed, seen: &mut HashSet<String>) -> Result<()> {
-    if !seen.insert(path.to_string()) {
+/// What composing one stage keeps track of.
+struct Context {
+    /// The files pasted so far.
+    seen: HashSet<String>,
+    /// The prelude's `bool` constants, which `#if` reads.
+    flags: HashMap<String, bool>,
+}
+
+/// The `bool` constants of `prelude`, in the form `wgsl::Constants` writes them
+/// (`const NAME: bool = true;`).
+fn flags(prelude: &str) -> HashMap<String, bool> {
+    prelude
+        .lines()
+        .filter_map(|line| {
+            let rest = line.trim().strip_prefix("const ")?;
+            let (name, value) = rest.split_once(": bool = ")?;
+            let value = value.trim().strip_suffix(';')?;
+            Some((name.trim().to_string(), value == "true"))
+        })
+        .collect()
+}
+
+/// An open `#if`: whether its lines are kept, whether its `#else` came, and its line.
+struct Section {
+    keep: bool,
+    in_else: bool,
+    line: usize,
+}
+
+fn paste(path: &str, out: &mut Composed, ctx: &mut Context) -> Result<()> {
+    if !ctx.seen.insert(path.to_string()) {
         return Ok(());
     }
     let text = file(path).ok_or_else(|| Error::Shader {
         file: path.into(),
         message: "no such shader file".into(),
     })?;
-    for (i, line) in text.lines().enumerate() {
+    for (n, line) in kept_lines(path, text, &ctx.flags)? {
         if let Some(rest) = line.trim().strip_prefix("#import") {
             let dep = format!("shared/{}.wgsl", rest.trim());
             if file(&dep).is_none() {
                 return Err(Error::Shader {
-                    file: format!("{path}:{}", i + 1),
+                    file: format!("{path}:{n}"),
                     message: format!("#import of unknown file shaders/{dep}"),
                 });
             }
-            paste(&dep, out, seen)?;
+            paste(&dep, out, ctx)?;
         } else {
             out.text.push_str(line);
             out.text.push('\n');
-            out.origin.push((path.to_string(), i + 1));
+            out.origin.push((path.to_string(), n));
         }
     }
     Ok(())
+}
+
+/// The lines of `text` (file `path`) that its `#if` sections keep under `flags`, with their
+/// line numbers; the directives themselves go.
+fn kept_lines<'a>(
+    path: &str,
+    text: &'a str,
+    flags: &HashMap<String, bool>,
+) -> Result<Vec<(usize, &'a str)>> {
+    let fail = |line: usize, message: String| Error::Shader {
+        file: format!("{path}:{line}"),
+        message,
+    };
+    let mut open: Vec<Section> = Vec::new();
+    let mut kept = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let directive = line.trim();
+        if let Some(rest) = directive.strip_prefix("#if ") {
+            let rest = rest.trim();
+            let (negated, flag) = match rest.strip_prefix('!') {
+                Some(flag) => (true, flag.trim()),
+                None => (false, rest),
+            };
+            let value = *flags.get(flag).ok_or_else(|| {
+                fail(
+                    i + 1,
+                    format!("#if of {flag}, which the prelude does not define as a bool"),
+                )
+            })?;
+            open.push(Section {
+                keep: value != negated,
+                in_else: false,
+                line: i + 1,
+            });
+        } else if directive == "#else" {
+            match open.last_mut() {
+                Some(s) if !s.in_else => {
+                    s.keep = !s.keep;
+                    s.in_else = true;
+                }
+                _ => return Err(fail(i + 1, "#else without its #if".into())),
+            }
+        } else if directive == "#endif" {
+            if open.pop().is_none() {
+                return Err(fail(i + 1, "#endif without its #if".into()));
+            }
+        } else if open.iter().all(|s| s.keep) {
+            kept.push((i + 1, line));
+        }
+    }
+    match open.last() {
+        Some(s) => Err(fail(s.line, "#if without its #endif".into())),
+        None => Ok(kept),
+    }
 }
 
 /// Options that depend on the device.
@@ -192,7 +284,6 @@ pub fn validate(
     src: &Composed,
     target: Target,
 ) -> Result<(naga::Module, naga::valid::ModuleInfo)> {
-    use naga::valid::Capabilities as C;
     // Errors name the shader file and line the composed line came from.
     let fail = |at: Option<naga::SourceLocation>, message: String| Error::Shader {
         file: format!("{name}.wgsl"),
@@ -204,6 +295,15 @@ pub fn validate(
     };
     let module = naga::front::wgsl::parse_str(&src.text)
         .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
+    let info = validator(target)
+        .validate(&module)
+        .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
+    Ok((module, info))
+}
+
+/// naga's validator for `target`.
+fn validator(target: Target) -> naga::valid::Validator {
+    use naga::valid::Capabilities as C;
     // Subgroup operations appear only where the device has them (queue appends on lavapipe,
     // see wavefront::prelude), so naga may always accept them.
     // Ray queries likewise appear only where the device has them (`--traversal ray-query`).
@@ -211,15 +311,14 @@ pub fn validate(
     if target.int64_atomics {
         caps |= C::SHADER_INT64 | C::SHADER_INT64_ATOMIC_ALL_OPS;
     }
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
-        .subgroup_stages(naga::valid::ShaderStages::COMPUTE)
-        .subgroup_operations(naga::valid::SubgroupOperationSet::all())
-        .validate(&module)
-        .map_err(|e| fail(e.location(&src.text), e.emit_to_string(&src.text)))?;
-    Ok((module, info))
+    let mut v = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps);
+    v.subgroup_stages(naga::valid::ShaderStages::COMPUTE)
+        .subgroup_operations(naga::valid::SubgroupOperationSet::all());
+    v
 }
 
-/// SPIR-V of entry point `name`, with `overrides` applied.
+/// SPIR-V of entry point `name`, with `overrides` applied (after its branches on constants
+/// are folded: `fold`).
 pub fn compile(
     name: &str,
     src: &Composed,
@@ -237,7 +336,18 @@ pub fn compile_with_cost(
     target: Target,
     overrides: &[(&str, f64)],
 ) -> Result<(Vec<u32>, usize)> {
-    let (module, info) = validate(name, src, target)?;
+    let (mut module, _) = validate(name, src, target)?;
+    module.entry_points.retain(|e| e.name == name);
+    fold::fold_constant_branches(&mut module);
+    let info = validator(target)
+        .validate(&module)
+        .map_err(|e| Error::Shader {
+            file: format!("{name}.wgsl"),
+            message: format!(
+                "after folding constant branches: {}",
+                e.emit_to_string(&src.text)
+            ),
+        })?;
     let mut constants = naga::back::PipelineConstants::default();
     for (k, v) in overrides {
         constants.insert((*k).to_string(), *v);
@@ -328,7 +438,46 @@ pub fn inlined_size(module: &naga::Module, f: &naga::Function) -> usize {
 
 #[cfg(test)]
 mod tests {
-    use super::inlined_size;
+    use super::{flags, inlined_size, kept_lines};
+
+    /// The lines `text` keeps under the prelude `prelude`, or the error's message.
+    fn kept(prelude: &str, text: &str) -> Result<Vec<String>, String> {
+        kept_lines("t.wgsl", text, &flags(prelude))
+            .map(|lines| lines.into_iter().map(|(n, l)| format!("{n}:{l}")).collect())
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn if_sections_keep_what_the_flags_pick() {
+        let prelude = "const A: bool = true;\nconst B: bool = false;\nconst C: u32 = 1u;\n";
+        let text =
+            "a\n#if A\nb\n#if B\nc\n#else\nd\n#endif\n#else\ne\n#endif\n#if !B\nf\n#endif\ng";
+        assert_eq!(
+            kept(prelude, text).unwrap(),
+            ["1:a", "3:b", "7:d", "13:f", "15:g"]
+        );
+        let nested_off = "#if B\n#if A\nx\n#else\ny\n#endif\n#endif\nz";
+        assert_eq!(kept(prelude, nested_off).unwrap(), ["8:z"]);
+    }
+
+    #[test]
+    fn if_sections_that_do_not_close_or_name_no_flag_are_errors() {
+        let prelude = "const A: bool = true;\nconst C: u32 = 1u;\n";
+        for (text, what) in [
+            ("#if A\nx", "t.wgsl:1: #if without its #endif"),
+            ("x\n#endif", "t.wgsl:2: #endif without its #if"),
+            ("#else", "t.wgsl:1: #else without its #if"),
+            (
+                "#if A\n#else\n#else\n#endif",
+                "t.wgsl:3: #else without its #if",
+            ),
+            ("#if C\n#endif", "t.wgsl:1: #if of C, which the prelude"),
+            ("#if D\n#endif", "t.wgsl:1: #if of D, which the prelude"),
+        ] {
+            let e = kept(prelude, text).unwrap_err();
+            assert!(e.contains(what), "{text:?}: {e}");
+        }
+    }
 
     /// The entry point's inlined size with `calls` calls of a function, and the function's.
     fn sizes_with_calls(calls: usize) -> (usize, usize) {
