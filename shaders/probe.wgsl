@@ -26,6 +26,13 @@ override PROBE_LIGHT: u32 = 5u;
 override PROBE_STRATEGY: u32 = 6u;
 override PROBE_SOBOL: u32 = 7u;
 override PROBE_STREAM: u32 = 8u;
+// The probe is five kernels (src/wavefront/probe/device.rs): one for the phases and every case
+// but bdpt's strategies, and one per connection of those (`if` on these folds away, so that
+// none compiles the whole of bdpt at once: the driver's time grows faster than a kernel's size).
+override PROBE_CONNECT_S0: bool = false;
+override PROBE_CONNECT_T1: bool = false;
+override PROBE_CONNECT_S1: bool = false;
+override PROBE_CONNECT_ST: bool = false;
 
 @compute @workgroup_size(WORKGROUP_SIZE)
 fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -33,7 +40,10 @@ fn probe(@builtin(global_invocation_id) id: vec3<u32>) {
     if i >= push.count {
         return;
     }
-    if push.a == PROBE_PHASE_VERTICES {
+    if PROBE_CONNECT_S0 || PROBE_CONNECT_T1 || PROBE_CONNECT_S1 || PROBE_CONNECT_ST {
+        // A strategy's kernel runs the cases' phase alone.
+        probe_case(i);
+    } else if push.a == PROBE_PHASE_VERTICES {
         probe_store_vertex_row(i);
     } else if push.a == PROBE_PHASE_MIS_SUMS {
         probe_mis_sums(i / 2u, i % 2u);
@@ -70,7 +80,11 @@ fn probe_out(i: u32, row: u32, value: vec4<f32>) {
 
 fn probe_case(i: u32) {
     let code = bitcast<u32>(probe_in(i, 0u).x);
-    if code == PROBE_BSDF {
+    if PROBE_CONNECT_S0 || PROBE_CONNECT_T1 || PROBE_CONNECT_S1 || PROBE_CONNECT_ST {
+        if code == PROBE_STRATEGY {
+            probe_strategy(i);
+        }
+    } else if code == PROBE_BSDF {
         probe_bsdf(i);
     } else if code == PROBE_ENVIRONMENT {
         probe_environment(i);
@@ -80,8 +94,6 @@ fn probe_case(i: u32) {
         probe_emitter_select(i);
     } else if code == PROBE_LIGHT {
         probe_light(i);
-    } else if code == PROBE_STRATEGY {
-        probe_strategy(i);
     } else if code == PROBE_SOBOL {
         probe_sobol(i);
     } else if code == PROBE_STREAM {
@@ -167,14 +179,28 @@ fn probe_strategy(i: u32) {
     let s = r.y;
     let t = r.z;
     let pixel = r.w;
+    // The kernel of this case's connection computes it: s = 0, else t = 1, else s = 1, else
+    // the rest.
     var c: Connection;
-    if s == 0u {
+    if PROBE_CONNECT_S0 {
+        if s != 0u {
+            return;
+        }
         c = connect_s0(slot, t, pixel);
-    } else if t == 1u {
+    } else if PROBE_CONNECT_T1 {
+        if s == 0u || t != 1u {
+            return;
+        }
         c = connect_t1(slot, s);
-    } else if s == 1u {
+    } else if PROBE_CONNECT_S1 {
+        if s != 1u || t == 1u {
+            return;
+        }
         c = connect_s1(slot, t, pixel, bitcast<u32>(probe_in(i, 2u).x));
     } else {
+        if s < 2u || t == 1u {
+            return;
+        }
         c = connect_st(slot, s, t, pixel);
     }
     var weight = 0.0;

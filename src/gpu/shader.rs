@@ -317,8 +317,8 @@ fn validator(target: Target) -> naga::valid::Validator {
     v
 }
 
-/// SPIR-V of entry point `name`, with `overrides` applied (after its branches on constants
-/// are folded: `fold`).
+/// SPIR-V of entry point `name`, with `overrides` applied and then its branches on constants
+/// folded (`fold`).
 pub fn compile(
     name: &str,
     src: &Composed,
@@ -336,18 +336,7 @@ pub fn compile_with_cost(
     target: Target,
     overrides: &[(&str, f64)],
 ) -> Result<(Vec<u32>, usize)> {
-    let (mut module, _) = validate(name, src, target)?;
-    module.entry_points.retain(|e| e.name == name);
-    fold::fold_constant_branches(&mut module);
-    let info = validator(target)
-        .validate(&module)
-        .map_err(|e| Error::Shader {
-            file: format!("{name}.wgsl"),
-            message: format!(
-                "after folding constant branches: {}",
-                e.emit_to_string(&src.text)
-            ),
-        })?;
+    let (module, info) = validate(name, src, target)?;
     let mut constants = naga::back::PipelineConstants::default();
     for (k, v) in overrides {
         constants.insert((*k).to_string(), *v);
@@ -356,13 +345,23 @@ pub fn compile_with_cost(
         file: format!("{name}.wgsl"),
         message: m,
     };
-    let (module, info) = naga::back::pipeline_constants::process_overrides(
+    let (module, _) = naga::back::pipeline_constants::process_overrides(
         &module,
         &info,
         Some((naga::ShaderStage::Compute, name)),
         &constants,
     )
     .map_err(|e| fail(format!("overrides: {e}")))?;
+    // After the overrides, which are constants by then, so that branches on them fold too.
+    let mut module = module.into_owned();
+    module.entry_points.retain(|e| e.name == name);
+    fold::fold_constant_branches(&mut module);
+    let info = validator(target).validate(&module).map_err(|e| {
+        fail(format!(
+            "after folding constant branches: {}",
+            e.emit_to_string(&src.text)
+        ))
+    })?;
     let options = naga::back::spv::Options {
         lang_version: (1, 3),
         flags: naga::back::spv::WriterFlags::empty(),

@@ -281,6 +281,13 @@ static SKIPPED: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new
 /// so there it must exist.
 pub fn gpu() -> Option<pathwave::gpu::Gpu> {
     use pathwave::gpu::Gpu;
+    // The tests' renders are small: their kernels compile without LLVM's optimisation passes,
+    // as `--compile quick` does (the same images, in a fraction of the compile time). Once, and
+    // before this process opens a device: the driver reads the setting when it loads.
+    static QUICK: std::sync::Once = std::sync::Once::new();
+    QUICK.call_once(|| {
+        pathwave::gpu::driver::request_compile(true);
+    });
     let validation = Gpu::validation_available();
     if !validation {
         println!("VK_LAYER_KHRONOS_validation is not installed: running without validation");

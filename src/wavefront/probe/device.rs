@@ -15,12 +15,23 @@ use crate::wavefront::resources::Resources;
 use crate::{Error, Result};
 use ash::vk;
 
-/// The probe kernel with the resources of a bdpt render of the scene.
+/// The probe's kernels with the resources of a bdpt render of the scene.
 pub(super) struct Device {
     res: Resources,
+    /// The phases and every case but bdpt's strategies.
     kernel: Kernel,
+    /// The strategies' cases, a kernel per connection (shaders/probe.wgsl's PROBE_CONNECT_*).
+    strategy_kernels: Vec<Kernel>,
     workgroup_size: u32,
 }
+
+/// The overrides that pick each strategy kernel's connection.
+const CONNECTIONS: [&str; 4] = [
+    "PROBE_CONNECT_S0",
+    "PROBE_CONNECT_T1",
+    "PROBE_CONNECT_S1",
+    "PROBE_CONNECT_ST",
+];
 
 impl Device {
     pub(super) fn new(gpu: &Gpu, scene: &Scene, bvh: &Bvh) -> Result<Device> {
@@ -53,9 +64,18 @@ impl Device {
         let pre = prelude(wide_depth, features, false, &plan.films, false);
         let overrides = overrides(plan.workgroup_size);
         let kernel = Kernel::new(gpu, &res.table, &pre, "probe", &overrides)?;
+        let strategy_kernels = CONNECTIONS
+            .iter()
+            .map(|&connection| {
+                let mut o = overrides.clone();
+                o.push((connection, 1.0));
+                Kernel::new(gpu, &res.table, &pre, "probe", &o)
+            })
+            .collect::<Result<Vec<_>>>()?;
         Ok(Device {
             res,
             kernel,
+            strategy_kernels,
             workgroup_size: plan.workgroup_size,
         })
     }
@@ -98,20 +118,26 @@ impl Device {
         self.fill(gpu, "shadow_origin", inputs)?;
         self.fill(gpu, "shadow_dir", vertices)?;
         let table = &self.res.table;
-        let phases = [
-            (PHASE_VERTICES, vertices.len() as u32),
-            (PHASE_MIS_SUMS, 2 * pairs as u32),
-            (PHASE_CASES, cases as u32),
+        let cases = cases as u32;
+        let mut phases = vec![
+            (&self.kernel, PHASE_VERTICES, vertices.len() as u32),
+            (&self.kernel, PHASE_MIS_SUMS, 2 * pairs as u32),
+            (&self.kernel, PHASE_CASES, cases),
         ];
+        phases.extend(
+            self.strategy_kernels
+                .iter()
+                .map(|k| (k, PHASE_CASES, cases)),
+        );
         // SAFETY: `cb` is recording (run_once begins it, then submits and waits); the table's
-        // layout and set and the kernel's pipeline live as long as `self`, past that wait; the
+        // layout and set and the kernels' pipelines live as long as `self`, past that wait; the
         // push constants are the 16 bytes the layout declares, and a barrier separates phases.
         gpu.run_once("running the shader probe", |cb| unsafe {
             let d = &gpu.device;
             let compute = vk::PipelineBindPoint::COMPUTE;
             d.cmd_bind_descriptor_sets(cb, compute, table.layout, 0, &[table.set], &[]);
-            d.cmd_bind_pipeline(cb, compute, self.kernel.pipeline);
-            for (phase, count) in phases {
+            for (kernel, phase, count) in phases {
+                d.cmd_bind_pipeline(cb, compute, kernel.pipeline);
                 let push = [phase, 0, 0, count];
                 let stages = vk::ShaderStageFlags::COMPUTE;
                 d.cmd_push_constants(cb, table.layout, stages, 0, bytemuck::cast_slice(&push));
