@@ -579,7 +579,7 @@ fn bundled_models_load_renders_and_warns() {
     );
 }
 
-/// Corpus models on which bdpt runs on the GPU too: between them every material feature the
+/// Corpus models on which light tracing and bdpt run on the GPU too: between them every material feature the
 /// corpus has (textures, normal maps, emission, alpha, transmission, rough glass). bdpt's
 /// kernels take lavapipe about 20 s to compile per set of scene features, and each model has
 /// its own; its vertex encoding is also checked on the same-seed scenes (tests/gpu_bdpt.rs).
@@ -590,9 +590,13 @@ const BDPT_MODELS: &[&str] = &[
 ];
 
 /// The GPU backends against the CPU reference on every real model (textures, vertex colours,
-/// double-sided materials, environment light, big meshes): with the same seed path and light
-/// tracing (and bdpt, on the bundled models and BDPT_MODELS) must trace the same paths. Skipped
-/// without a Vulkan device (or ../shared, for the corpus).
+/// double-sided materials, environment light, big meshes): with the same seed path tracing
+/// (and light tracing and bdpt, on the bundled models and BDPT_MODELS) must trace the same
+/// paths. Light tracing and bdpt read the same material code as path tracing (shared/
+/// surface.wgsl, bsdf.wgsl), which every model checks; on three models more their own stages,
+/// since each model's kernels cost a cold compile (tests/gpu_light.rs and gpu_bdpt.rs hold them
+/// to the CPU on the test scenes). Skipped without a Vulkan device (or ../shared, for the
+/// corpus).
 #[test]
 fn every_model_renders_the_same_on_the_gpu() {
     let Some(gpu) = common::gpu() else { return };
@@ -606,13 +610,13 @@ fn every_model_renders_the_same_on_the_gpu() {
         let scene = pathwave::scene::Scene::load_sized(path, 32, 32).unwrap();
         let bvh = pathwave::render::build_bvh(&scene);
         let name = path.file_name().unwrap().to_string_lossy();
-        let bdpt = bundled.contains(path) || BDPT_MODELS.contains(&name.as_ref());
+        let every_integrator = bundled.contains(path) || BDPT_MODELS.contains(&name.as_ref());
         for integrator in [
             pathwave::render::Integrator::Path,
             pathwave::render::Integrator::Light,
             pathwave::render::Integrator::Bdpt,
         ] {
-            if integrator == pathwave::render::Integrator::Bdpt && !bdpt {
+            if integrator != pathwave::render::Integrator::Path && !every_integrator {
                 continue;
             }
             let s = pathwave::render::RenderJob {
