@@ -27,8 +27,8 @@ override PROBE_STRATEGY: u32 = 6u;
 override PROBE_SOBOL: u32 = 7u;
 override PROBE_STREAM: u32 = 8u;
 // The probe is five kernels (src/wavefront/probe/device.rs): one for the phases and every case
-// but bdpt's strategies, and one per connection of those (`if` on these folds away, so that
-// none compiles the whole of bdpt at once: the driver's time grows faster than a kernel's size).
+// but bdpt's strategies, and one per connection of those (`if` on these folds away, so that no
+// kernel holds the whole of bdpt: the one kernel it was took lavapipe 240 s to compile cold).
 override PROBE_CONNECT_S0: bool = false;
 override PROBE_CONNECT_T1: bool = false;
 override PROBE_CONNECT_S1: bool = false;
