@@ -1,7 +1,8 @@
-//! WGSL composition and compilation: `#import name` pastes `shaders/shared/name.wgsl` once,
+//! WGSL composition and compilation: `#import name` pastes `shaders/shared/name.wgsl` once;
 //! `#if FLAG` … `#else` … `#endif` keeps the lines that the prelude's `bool` constant FLAG picks
-//! (`#if !FLAG` the others), naga validates the result, applies `override` constants (naga emits no specialization constants, so
-//! its pipeline-constants pass is the only place to set them) and writes SPIR-V 1.3.
+//! (`#if !FLAG` the others). naga validates the result and applies `override` constants (naga
+//! emits no specialization constants, so its pipeline-constants pass is the only place to set
+//! them); then branches on constants are folded (`fold`) and SPIR-V 1.3 is written.
 //!
 //! The shader files are compiled into the binary, so `pathwave` runs from any folder.
 
@@ -444,6 +445,15 @@ mod tests {
         kept_lines("t.wgsl", text, &flags(prelude))
             .map(|lines| lines.into_iter().map(|(n, l)| format!("{n}:{l}")).collect())
             .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn the_flags_are_the_bools_constants_writes() {
+        let mut c = crate::wgsl::Constants::new();
+        c.bool("A", true).bool("B", false).u32("C", 1).f32("D", 0.5);
+        let f = flags(&c.wgsl());
+        assert_eq!(f.len(), 2, "{f:?}");
+        assert_eq!((f["A"], f["B"]), (true, false));
     }
 
     #[test]
