@@ -106,8 +106,8 @@ fn probe_flags(valid: bool, delta: bool) -> f32 {
 }
 
 // Rows: 0 (code, importance), 1 (base colour, metallic), 2 (α, transmission, η, flags),
-// 3 wo, 4 wi, 5 u, 6 (specular F0, F90), 7 (coat, coat α, film weight, film ior), 8 (film
-// thickness). Out: (f, pdf) at wi; the sample's (wi, pdf) and (weight, flags).
+// 3 wo, 4 wi, 5 u, 6 (specular F0, F90), 7 (coat, coat α, film weight, film ior), 8 (coat
+// normal, film thickness). Out: (f, pdf) at wi; the sample's (wi, pdf) and (weight, flags).
 fn probe_bsdf(i: u32) {
     let importance = probe_in(i, 0u).y != 0.0;
     let c = probe_in(i, 1u);
@@ -121,7 +121,9 @@ fn probe_bsdf(i: u32) {
     b.coat_alpha = layers.y;
     b.iridescence = layers.z;
     b.iridescence_ior = layers.w;
-    b.iridescence_thickness = probe_in(i, 8u).x;
+    let coat_film = probe_in(i, 8u);
+    b.coat_normal = coat_film.xyz;
+    b.iridescence_thickness = coat_film.w;
     let wo = probe_in(i, 3u).xyz;
     let wi = probe_in(i, 4u).xyz;
     probe_out(i, 0u, vec4<f32>(bsdf_local_eval(b, wo, wi, importance), bsdf_local_pdf(b, wo, wi)));

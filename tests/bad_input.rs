@@ -1753,14 +1753,16 @@ fn material_extension_values_out_of_range_are_replaced_with_a_warning() {
 #[test]
 fn a_material_extension_texture_past_the_files_textures_is_refused() {
     let (dir, _out) = workspace();
-    let mut doc = gltf_json(&Prim::triangle());
-    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
-    doc["extensionsUsed"] = json!(["KHR_materials_clearcoat"]);
-    doc["materials"] = json!([{"name": "lacquer", "extensions": {"KHR_materials_clearcoat": {
-        "clearcoatFactor": 1.0, "clearcoatTexture": {"index": 7}}}}]);
-    let path = write_json(dir.path(), "coat_texture.gltf", &doc);
-    assert_load_error(
-        &path,
-        &["material 0 'lacquer'", "clearcoat texture", "index 7"],
-    );
+    for (key, what) in [
+        ("clearcoatTexture", "clearcoat texture"),
+        ("clearcoatNormalTexture", "clearcoat normal texture"),
+    ] {
+        let mut doc = gltf_json(&Prim::triangle());
+        doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+        doc["extensionsUsed"] = json!(["KHR_materials_clearcoat"]);
+        doc["materials"] = json!([{"name": "lacquer", "extensions": {"KHR_materials_clearcoat": {
+            "clearcoatFactor": 1.0, key: {"index": 7}}}}]);
+        let path = write_json(dir.path(), &format!("{key}.gltf"), &doc);
+        assert_load_error(&path, &["material 0 'lacquer'", what, "index 7"]);
+    }
 }

@@ -678,14 +678,7 @@ const EXTENDED: &[(&str, &[&str])] = &[
         &[OCCLUSION],
     ),
     ("SheenCloth/glTF/SheenCloth.gltf", &[OCCLUSION]),
-    (
-        "ClearCoatTest/glTF-Binary/ClearCoatTest.glb",
-        &[
-            // The clearcoat's own normal texture (issue 38 item 1): the base's normal is used.
-            "material 13 'CoatNorm_Coated': the clearcoat's own normal",
-            "material 16 'SharedNorm_Coated': the clearcoat's own normal",
-        ],
-    ),
+    ("ClearCoatTest/glTF-Binary/ClearCoatTest.glb", &[]),
     ("SpecularTest/glTF-Binary/SpecularTest.glb", &[]),
     ("TransmissionTest/glTF-Binary/TransmissionTest.glb", &[XMP]),
     ("AttenuationTest/glTF-Binary/AttenuationTest.glb", &[]),

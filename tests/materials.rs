@@ -284,10 +284,10 @@ fn a_smooth_clearcoat_on_a_sphere_reads_its_fresnel_over_the_base() {
 
 #[test]
 fn extension_lobes_agree_across_estimators() {
-    // Clearcoats (smooth and rough, over metal, plastic and a normal-mapped Lambertian wall),
-    // sheens, a coloured specular, an iridescent film and a rough thin wall
-    // (tests/data/scenes/layers.gltf): path, light and bdpt converge to one image, light tracing
-    // with the adjoint of the layered BSDF.
+    // Clearcoats (smooth and rough, over metal, plastic and a normal-mapped Lambertian wall
+    // whose coat has a normal texture of its own), sheens, a coloured specular, an iridescent
+    // film and a rough thin wall (tests/data/scenes/layers.gltf): path, light and bdpt
+    // converge to one image, light tracing with the adjoint of the layered BSDF.
     let scene = load("tests/data/scenes/layers.gltf", 32, 32);
     let path = render(&scene, Integrator::Path, 1024, 8, 51);
     let light = render(&scene, Integrator::Light, 1024, 8, 52);

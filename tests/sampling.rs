@@ -451,8 +451,9 @@ fn rough_dielectric_obeys_generalised_reciprocity() {
 }
 
 /// The lobes of glTF's material extensions (issue 38), each over a base: rough and smooth
-/// clearcoats, sheens (over a Lambertian base, and with a coat over metal), a coloured
-/// specular, an iridescent film, and the rough thin wall.
+/// clearcoats (on the base's normal and on their own; smooth ones in
+/// `a_coat_on_its_own_normal_reflects_about_it`), sheens (over a Lambertian base, and with
+/// a coat over metal), a coloured specular, an iridescent film, and the rough thin wall.
 fn extension_lobes() -> Vec<(&'static str, pathwave::bsdf::Bsdf)> {
     use pathwave::bsdf::{Bsdf, Layers};
     let layered = |b: Bsdf, layers: Layers| Bsdf { layers, ..b };
@@ -466,10 +467,21 @@ fn extension_lobes() -> Vec<(&'static str, pathwave::bsdf::Bsdf)> {
         sheen_roughness: roughness,
         ..Layers::default()
     };
+    let tilted = Vec3::new(0.3, -0.4, 0.8).normalize();
     vec![
         (
             "rough coat over plastic",
             layered(material(0.0, 0.6), coat(0.8, 0.04)),
+        ),
+        (
+            "rough coat on its own normal over plastic",
+            layered(
+                material(0.0, 0.6),
+                Layers {
+                    coat_normal: tilted,
+                    ..coat(0.9, 0.06)
+                },
+            ),
         ),
         (
             "rough coat over a Lambertian base",
@@ -664,6 +676,68 @@ fn a_smooth_coat_reflects_its_fresnel_and_passes_the_rest_to_the_base() {
                 "base {base}, θo {theta}°: {a}, expected {expect}"
             );
         }
+    }
+}
+
+#[test]
+fn a_coat_on_its_own_normal_reflects_about_it() {
+    // A smooth coat whose normal n_c leans from the base's: its mirror reflects wo about n_c,
+    // with F_c at n_c·wo, and the base gets the rest; over a white Lambertian base the albedo
+    // is F_c + (1 − F_c) · 1 = 1. A rough coat's albedo alone (over black) is that of the
+    // same coat on an untilted normal seen from the same angle to its normal, as the coat's
+    // light is weighed by its own cosine (`bsdf::Layers::over`).
+    use pathwave::bsdf::{fresnel, Bsdf, Layers, Mode};
+    use pathwave::sampling::warp::Frame;
+    let n_c = Vec3::new(0.0, 0.5, 0.75f32.sqrt());
+    for theta in [0.0f32, 30.0, 50.0] {
+        let wo = direction_at(theta);
+        let smooth = |base: f32| Bsdf {
+            layers: Layers {
+                coat: 1.0,
+                coat_normal: n_c,
+                ..Layers::default()
+            },
+            ..Bsdf::lambertian(Vec3::splat(base))
+        };
+        let fc = fresnel::schlick_scalar(0.04, wo.dot(n_c));
+        let a = albedo(&smooth(1.0), wo, 100_000);
+        assert!(
+            (a - Vec3::ONE).abs().max_element() < 3e-3,
+            "θo {theta}°: a smooth tilted coat over white reads {a}"
+        );
+        let s = smooth(0.0)
+            .sample(wo, [0.5, 0.5, 0.999], Mode::Radiance)
+            .expect("the coat's mirror");
+        let mirror = 2.0 * wo.dot(n_c) * n_c - wo;
+        assert!(s.delta && (s.wi - mirror).length() < 1e-5, "{:?}", s.wi);
+        assert!((s.weight.x * s.pdf - fc).abs() < 1e-5, "{s:?}, F_c {fc}");
+        // Importance transport: the adjoint, f*(wo, wi) cos θi = F_c δ · n·wi / n·wo.
+        let s = smooth(0.0)
+            .sample(wo, [0.5, 0.5, 0.999], Mode::Importance)
+            .expect("the coat's mirror");
+        let expect = fc * mirror.z / wo.z;
+        assert!(
+            (s.weight.x * s.pdf - expect).abs() < 1e-5,
+            "{s:?}, expected {expect}"
+        );
+        // A rough coat alone: the same albedo as the untilted coat at the same angle to its
+        // normal, wherever the lobe stays above the base's horizon.
+        let rough = |normal: Vec3| Bsdf {
+            layers: Layers {
+                coat: 1.0,
+                coat_alpha: 0.04,
+                coat_normal: normal,
+                ..Layers::default()
+            },
+            ..Bsdf::lambertian(Vec3::ZERO)
+        };
+        let wo_c = Frame::new(n_c).to_local(wo);
+        let tilted = albedo(&rough(n_c), wo, 200_000);
+        let upright = albedo(&rough(Vec3::Z), wo_c, 200_000);
+        assert!(
+            (tilted - upright).abs().max_element() < 5e-3,
+            "θo {theta}°: tilted {tilted}, upright {upright}"
+        );
     }
 }
 

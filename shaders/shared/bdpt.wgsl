@@ -74,6 +74,11 @@ fn surface_vertex(x: Interaction, beta: vec3<f32>) -> BdptVertex {
     if SCENE_HAS_VOLUMES || SCENE_HAS_EXTENSIONS {
         v.beta.w = bitcast<f32>(x.bsdf.flags | (x.material << VERTEX_MATERIAL_SHIFT) | select(0u, VERTEX_BACK, x.back));
     }
+    // The coat's own normal, which needs the tangent frame the vertex does not keep: its x
+    // and y in the shading frame (z > 0 follows), 16 bits each.
+    if SCENE_HAS_EXTENSIONS && SCENE_HAS_NORMAL_MAPS {
+        v.ns.w = bitcast<f32>(pack2x16snorm(x.bsdf.coat_normal.xy));
+    }
     return v;
 }
 
@@ -117,7 +122,12 @@ fn vinteraction(v: BdptVertex) -> Interaction {
     // The extensions are the material's at the vertex's texture coordinates: read again
     // rather than stored with every vertex.
     if SCENE_HAS_EXTENSIONS {
-        b = with_extensions(b, load_surface_material(material), v.uv);
+        let m = load_surface_material(material);
+        b = with_extensions(b, m, v.uv);
+        if SCENE_HAS_NORMAL_MAPS && m.layer_textures_3.y >= 0 {
+            let xy = unpack2x16snorm(bitcast<u32>(v.ns.w));
+            b.coat_normal = normalize(vec3<f32>(xy, sqrt(max(1.0 - dot(xy, xy), 0.0))));
+        }
     }
     return Interaction(v.position.xyz, v.ng.xyz, v.ns.xyz, 0u, v.uv, b, true, vec3<f32>(1.0), material, (bits & VERTEX_BACK) != 0u);
 }

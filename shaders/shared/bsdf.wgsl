@@ -19,10 +19,12 @@ struct Bsdf {
     // The opaque dielectric's Fresnel: F0 per channel and F90 (Bsdf::specular_f0, _f90).
     specular_f0: vec3<f32>,
     specular_f90: f32,
-    // bsdf::Layers: the coat's weight and α, the sheen's colour and roughness, the film's
-    // weight, index and thickness (nm), and the sheen's albedo table (a texture entry, or -1).
+    // bsdf::Layers: the coat's weight, α and unit normal (in this frame), the sheen's colour
+    // and roughness, the film's weight, index and thickness (nm), and the sheen's albedo table
+    // (a texture entry, or -1).
     coat: f32,
     coat_alpha: f32,
+    coat_normal: vec3<f32>,
     sheen_color: vec3<f32>,
     sheen_roughness: f32,
     iridescence: f32,
@@ -43,7 +45,7 @@ struct BsdfSample {
 
 // The base BSDF without layers and with the core model's Fresnel (F0 = 0.04).
 fn base_bsdf(base: vec3<f32>, metallic: f32, alpha: f32, transmission: f32, eta: f32, flags: u32) -> Bsdf {
-    return Bsdf(base, metallic, alpha, transmission, eta, flags, vec3<f32>(0.04), 1.0, 0.0, 0.0, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, -1);
+    return Bsdf(base, metallic, alpha, transmission, eta, flags, vec3<f32>(0.04), 1.0, 0.0, 0.0, vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, -1);
 }
 
 fn lambertian_bsdf(albedo: vec3<f32>) -> Bsdf {
@@ -109,8 +111,9 @@ fn bsdf_is_delta(b: Bsdf) -> bool {
     return !bsdf_is_lambertian(b) && bsdf_plastic(b) == 0.0 && b.alpha == 0.0 && layers_delta;
 }
 
-// The lobes' selection probabilities seen from cos θo: (diffuse, specular, glass, coat).
-fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec4<f32> {
+// The lobes' selection probabilities seen from wo: (diffuse, specular, glass, coat).
+fn bsdf_lobes(b: Bsdf, wo: vec3<f32>) -> vec4<f32> {
+    let cos_o = wo.z;
     var diffuse = 0.0;
     var specular = 0.0;
     if bsdf_is_lambertian(b) {
@@ -123,12 +126,12 @@ fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec4<f32> {
     var glass = bsdf_glass(b);
     var coat = 0.0;
     if bsdf_layered(b) {
-        let under = layers_base_weight(b, cos_o, cos_o);
+        let under = layers_base_weight(b, wo, wo);
         diffuse *= under;
         specular *= under;
         glass *= under;
-        diffuse += sheen_weight(b, cos_o);
-        coat = coat_weight(b, cos_o);
+        diffuse += sheen_weight(b, wo);
+        coat = coat_weight(b, wo);
     }
     let total = diffuse + specular + glass + coat;
     if !(total > 0.0 && total < infinity()) {
@@ -137,12 +140,17 @@ fn bsdf_lobes(b: Bsdf, cos_o: f32) -> vec4<f32> {
     return vec4<f32>(diffuse, specular, glass, coat) / total;
 }
 
-// The camera side's cosine and the light side's (view_and_light in src/bsdf/mod.rs).
-fn view_and_light(wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> vec2<f32> {
+// The camera side's direction and the light side's (view_and_light in src/bsdf/mod.rs).
+struct ViewLight {
+    view: vec3<f32>,
+    light: vec3<f32>,
+}
+
+fn view_and_light(wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> ViewLight {
     if importance {
-        return vec2<f32>(abs(wi.z), abs(wo.z));
+        return ViewLight(wi, wo);
     }
-    return vec2<f32>(abs(wo.z), abs(wi.z));
+    return ViewLight(wo, wi);
 }
 
 fn ggx_d(h: vec3<f32>, alpha: f32) -> f32 {
@@ -364,7 +372,7 @@ fn bsdf_local_eval(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>, importance: b
     }
     if bsdf_layered(b) {
         let vl = view_and_light(wo, wi, importance);
-        f = layers_over(b, f, wo, wi, vl.x, vl.y);
+        f = layers_over(b, f, wo, wi, vl.view, vl.light);
     }
     return f;
 }
@@ -381,7 +389,7 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
     if bsdf_is_pure_lambertian(b) {
         return max(wi.z, 0.0) * FRAC_1_PI;
     }
-    let lobes = bsdf_lobes(b, wo.z);
+    let lobes = bsdf_lobes(b, wo);
     var p = 0.0;
     if wi.z > 0.0 {
         p += lobes.x * wi.z * FRAC_1_PI;
@@ -390,7 +398,7 @@ fn bsdf_local_pdf(b_in: Bsdf, wo_in: vec3<f32>, wi_in: vec3<f32>) -> f32 {
             p += lobes.y * ggx_visible_pdf(wo, h, b.alpha) / (4.0 * dot(wo, h));
         }
         if SCENE_HAS_EXTENSIONS && b.coat_alpha > 0.0 && lobes.w > 0.0 {
-            p += lobes.w * ggx_visible_pdf(wo, h, b.coat_alpha) / (4.0 * dot(wo, h));
+            p += rough_coat_pdf(b, lobes.w, wo, wi);
         }
     }
     if bsdf_rough_glass(b) && lobes.z > 0.0 {
@@ -429,7 +437,7 @@ fn under_layers(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, importance: bool) -> f32 
         return 1.0;
     }
     let vl = view_and_light(wo, wi, importance);
-    return layers_base_weight(b, vl.x, vl.y);
+    return layers_base_weight(b, vl.view, vl.light);
 }
 
 // wo reflected about h, with z = 0 marking a reflection into the surface (reflect_about).
@@ -483,7 +491,7 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
         }
         return s;
     }
-    let lobes = bsdf_lobes(b, wo.z);
+    let lobes = bsdf_lobes(b, wo);
     let u_specular = lobes.x + lobes.y;
     let u_glass = u_specular + lobes.z;
     var wi: vec3<f32>;
@@ -505,11 +513,32 @@ fn bsdf_local_sample(b: Bsdf, wo: vec3<f32>, u: vec3<f32>, importance: bool) -> 
         }
         wi = sample_rough_glass(b, wo, u.xy, ug);
     } else if SCENE_HAS_EXTENSIONS && lobes.w > 0.0 {
+        // The coat's lobes, about its own normal; none into the surface (Bsdf::sample).
+        let wo_c = wo * frame_of(b.coat_normal);
+        if wo_c.z <= 0.0 {
+            return s;
+        }
         if b.coat_alpha == 0.0 {
             // A smooth coat: its mirror reflection, weighted by its Fresnel at the view.
-            return BsdfSample(vec3<f32>(-wo.x, -wo.y, wo.z), vec3<f32>(coat_weight(b, wo.z) / lobes.w), lobes.w, true, true);
+            let wr = frame_to_world(b.coat_normal, vec3<f32>(-wo_c.x, -wo_c.y, wo_c.z));
+            if wr.z <= 0.0 {
+                return s;
+            }
+            let vl = view_and_light(wo, wr, importance);
+            var weight = coat_weight(b, vl.view) / lobes.w;
+            if importance {
+                weight *= vl.view.z / vl.light.z;
+            }
+            return BsdfSample(wr, vec3<f32>(weight), lobes.w, true, true);
         }
-        wi = reflect_about(wo, ggx_sample_visible(wo, b.coat_alpha, u.xy));
+        let wr_c = reflect_about(wo_c, ggx_sample_visible(wo_c, b.coat_alpha, u.xy));
+        if wr_c.z == 0.0 {
+            return s;
+        }
+        wi = frame_to_world(b.coat_normal, wr_c);
+        if wi.z <= 0.0 {
+            return s;
+        }
     } else {
         return s;
     }

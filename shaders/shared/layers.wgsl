@@ -63,40 +63,67 @@ fn bsdf_layered(b: Bsdf) -> bool {
     return (b.coat > 0.0 || bsdf_has_sheen(b));
 }
 
-// Layers::coat_weight: coat · F_c(view), F0 = 0.04.
-fn coat_weight(b: Bsdf, view: f32) -> f32 {
+// Layers::coat_weight: coat · F_c at |n_c·view|, F0 = 0.04.
+fn coat_weight(b: Bsdf, view: vec3<f32>) -> f32 {
     if b.coat <= 0.0 {
         return 0.0;
     }
-    return b.coat * (0.04 + 0.96 * schlick_weight(view));
+    return b.coat * (0.04 + 0.96 * schlick_weight(abs(dot(view, b.coat_normal))));
 }
 
 // Layers::sheen_scaling.
-fn sheen_scaling(b: Bsdf, view: f32, light: f32) -> f32 {
+fn sheen_scaling(b: Bsdf, view: vec3<f32>, light: vec3<f32>) -> f32 {
     if !bsdf_has_sheen(b) {
         return 1.0;
     }
     let m = max(b.sheen_color.x, max(b.sheen_color.y, b.sheen_color.z));
-    let ev = 1.0 - m * min(sheen_albedo(view, b.sheen_roughness, b.sheen_table), 1.0);
-    let el = 1.0 - m * min(sheen_albedo(light, b.sheen_roughness, b.sheen_table), 1.0);
+    let ev = 1.0 - m * min(sheen_albedo(abs(view.z), b.sheen_roughness, b.sheen_table), 1.0);
+    let el = 1.0 - m * min(sheen_albedo(abs(light.z), b.sheen_roughness, b.sheen_table), 1.0);
     return max(min(ev, el), 0.0);
 }
 
 // Layers::base_weight.
-fn layers_base_weight(b: Bsdf, view: f32, light: f32) -> f32 {
+fn layers_base_weight(b: Bsdf, view: vec3<f32>, light: vec3<f32>) -> f32 {
     return (1.0 - coat_weight(b, view)) * sheen_scaling(b, view, light);
 }
 
 // Layers::sheen_weight: the sheen's share of the cosine-weighted technique.
-fn sheen_weight(b: Bsdf, cos_o: f32) -> f32 {
+fn sheen_weight(b: Bsdf, wo: vec3<f32>) -> f32 {
     if !bsdf_has_sheen(b) {
         return 0.0;
     }
-    return (1.0 - coat_weight(b, cos_o)) * mean3(b.sheen_color) * min(sheen_albedo(cos_o, b.sheen_roughness, b.sheen_table), 1.0);
+    return (1.0 - coat_weight(b, wo)) * mean3(b.sheen_color) * min(sheen_albedo(wo.z, b.sheen_roughness, b.sheen_table), 1.0);
+}
+
+// Layers::rough_coat: coat × GGX about n_c, times n_c·l / n·l.
+fn rough_coat(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, light: vec3<f32>) -> f32 {
+    let m = frame_of(b.coat_normal);
+    let wo_c = wo * m;
+    let wi_c = wi * m;
+    if wo_c.z <= 0.0 || wi_c.z <= 0.0 {
+        return 0.0;
+    }
+    let h = normalize(wo_c + wi_c);
+    let a = b.coat_alpha;
+    let dg = ggx_d(h, a) * ggx_g2(wo_c, wi_c, a) / (4.0 * wo_c.z * wi_c.z);
+    let light_c = light * m;
+    return b.coat * (0.04 + 0.96 * schlick_weight(dot(wo_c, h))) * dg * (light_c.z / light.z);
+}
+
+// Layers::rough_coat_pdf: the coat's visible normals about n_c, times p_lobe.
+fn rough_coat_pdf(b: Bsdf, p_lobe: f32, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    let m = frame_of(b.coat_normal);
+    let wo_c = wo * m;
+    let wi_c = wi * m;
+    if wo_c.z <= 0.0 || wi_c.z <= 0.0 {
+        return 0.0;
+    }
+    let h = normalize(wo_c + wi_c);
+    return p_lobe * ggx_visible_pdf(wo_c, h, b.coat_alpha) / (4.0 * dot(wo_c, h));
 }
 
 // Layers::over: the layered f from the base's.
-fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: f32, light: f32) -> vec3<f32> {
+fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: vec3<f32>, light: vec3<f32>) -> vec3<f32> {
     var f = f_base * sheen_scaling(b, view, light);
     if wi.z > 0.0 && bsdf_has_sheen(b) {
         // sheen::normalization: the lobe's albedo at most 1.
@@ -106,10 +133,7 @@ fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: f
     }
     f *= 1.0 - coat_weight(b, view);
     if wi.z > 0.0 && b.coat > 0.0 && b.coat_alpha > 0.0 {
-        let h = normalize(wo + wi);
-        let a = b.coat_alpha;
-        let dg = ggx_d(h, a) * ggx_g2(wo, wi, a) / (4.0 * wo.z * wi.z);
-        f += vec3<f32>(b.coat * (0.04 + 0.96 * schlick_weight(dot(wo, h))) * dg);
+        f += vec3<f32>(rough_coat(b, wo, wi, light));
     }
     return f;
 }
@@ -193,19 +217,23 @@ fn bsdf_layered(b: Bsdf) -> bool {
     return false;
 }
 
-fn coat_weight(b: Bsdf, view: f32) -> f32 {
+fn coat_weight(b: Bsdf, view: vec3<f32>) -> f32 {
     return 0.0;
 }
 
-fn layers_base_weight(b: Bsdf, view: f32, light: f32) -> f32 {
+fn layers_base_weight(b: Bsdf, view: vec3<f32>, light: vec3<f32>) -> f32 {
     return 1.0;
 }
 
-fn sheen_weight(b: Bsdf, cos_o: f32) -> f32 {
+fn sheen_weight(b: Bsdf, wo: vec3<f32>) -> f32 {
     return 0.0;
 }
 
-fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: f32, light: f32) -> vec3<f32> {
+fn rough_coat_pdf(b: Bsdf, p_lobe: f32, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
+    return 0.0;
+}
+
+fn layers_over(b: Bsdf, f_base: vec3<f32>, wo: vec3<f32>, wi: vec3<f32>, view: vec3<f32>, light: vec3<f32>) -> vec3<f32> {
     return f_base;
 }
 

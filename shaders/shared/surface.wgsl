@@ -196,8 +196,11 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
     if ns.x == 0.0 && ns.y == 0.0 && ns.z == 0.0 {
         ns = ng;
     }
+    // The coat's normal turns with the shading normal.
+    var coat_side = 1.0;
     if dot(ns, ng) < 0.0 {
         ns = -ns;
+        coat_side = -1.0;
     }
     var out: Interaction;
     out.position = p;
@@ -218,6 +221,7 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
         }
         ng = -ng;
         ns = -ns;
+        coat_side = -coat_side;
     }
     out.ng = ng;
     out.ns = ns;
@@ -248,7 +252,28 @@ fn interaction(hit: Hit, dir: vec3<f32>) -> Interaction {
         out.bsdf = base_bsdf(base, clamp(material.base_color.w * mr.z, 0.0, 1.0), alpha, transmission, eta, material.flags & MATERIAL_THIN);
     }
     out.bsdf = with_extensions(out.bsdf, material, uv);
+    // The coat's own normal texture, about the interpolated normal (Scene::interpolate).
+    let coat_texture = material.layer_textures_3.y;
+    if SCENE_HAS_EXTENSIONS && SCENE_HAS_NORMAL_MAPS && SCENE_HAS_TEXTURES && coat_texture >= 0 && len2 > 0.0 && len2 < infinity() {
+        let t = b0 * v0.tangent + b1 * v1.tangent + b2 * v2.tangent;
+        let c = normal_mapped(n * inverseSqrt(len2), t, sample_texture(coat_texture, uv).xyz, material.layer_factors_2.z);
+        out.bsdf.coat_normal = coat_in_frame(ns, c * coat_side);
+    }
     return out;
+}
+
+// reference::coat_in_frame: the coat's unit normal in the frame of ns; +z where it is
+// degenerate or not above the shading horizon.
+fn coat_in_frame(ns: vec3<f32>, coat: vec3<f32>) -> vec3<f32> {
+    let c = coat * frame_of(ns);
+    let len2 = dot(c, c);
+    if len2 > 0.0 && len2 < infinity() {
+        let unit = c * inverseSqrt(len2);
+        if unit.z > 1e-4 {
+            return unit;
+        }
+    }
+    return vec3<f32>(0.0, 0.0, 1.0);
 }
 
 fn texel_or_white(index: i32, uv: vec4<f32>) -> vec4<f32> {
@@ -286,12 +311,12 @@ fn with_extensions(b_in: Bsdf, material: Material, uv: vec4<f32>) -> Bsdf {
     b.sheen_roughness = clamp(f.z * texel_or_white(t2.y, uv).w, SHEEN_MIN_ROUGHNESS, 1.0);
     b.iridescence = clamp(f.w * texel_or_white(t2.z, uv).x, 0.0, 1.0);
     b.iridescence_ior = material.sheen.w;
-    var thickness = material.iridescence.y;
+    var thickness = material.layer_factors_2.y;
     if t2.w >= 0 {
-        thickness = mix(material.iridescence.x, material.iridescence.y, texel_or_white(t2.w, uv).y);
+        thickness = mix(material.layer_factors_2.x, material.layer_factors_2.y, texel_or_white(t2.w, uv).y);
     }
     b.iridescence_thickness = max(thickness, 0.0);
-    b.sheen_table = material.sheen_table.x;
+    b.sheen_table = material.layer_textures_3.x;
     return b;
 #endif
 }

@@ -135,10 +135,10 @@ struct Lobes {
 
 /// The camera-side direction (the view) and the light side of a query in `mode`: the layers'
 /// weights are functions of the view, as glTF's layering defines them.
-fn view_and_light(wo: Vec3, wi: Vec3, mode: Mode) -> (f32, f32) {
+fn view_and_light(wo: Vec3, wi: Vec3, mode: Mode) -> (Vec3, Vec3) {
     match mode {
-        Mode::Radiance => (wo.z.abs(), wi.z.abs()),
-        Mode::Importance => (wi.z.abs(), wo.z.abs()),
+        Mode::Radiance => (wo, wi),
+        Mode::Importance => (wi, wo),
     }
 }
 
@@ -194,7 +194,8 @@ impl Bsdf {
         !self.lambertian && self.glass() > 0.0
     }
 
-    fn lobes(&self, cos_o: f32) -> Lobes {
+    fn lobes(&self, wo: Vec3) -> Lobes {
+        let cos_o = wo.z;
         if self.is_pure_lambertian() {
             return Lobes {
                 diffuse: 1.0,
@@ -214,10 +215,10 @@ impl Bsdf {
         let mut coat = 0.0;
         if self.layers.any() {
             // The base's share under the layers, and the layers' own.
-            let under = self.layers.base_weight(cos_o, cos_o);
+            let under = self.layers.base_weight(wo, wo);
             (diffuse, specular, glass) = (diffuse * under, specular * under, glass * under);
-            diffuse += self.layers.sheen_weight(cos_o);
-            coat = self.layers.coat_weight(cos_o);
+            diffuse += self.layers.sheen_weight(wo);
+            coat = self.layers.coat_weight(wo);
         }
         let total = diffuse + specular + glass + coat;
         if total <= 0.0 || !total.is_finite() {
@@ -291,7 +292,7 @@ impl Bsdf {
         if self.is_pure_lambertian() {
             return wi.z.max(0.0) * FRAC_1_PI;
         }
-        let lobes = self.lobes(wo.z);
+        let lobes = self.lobes(wo);
         let mut p = 0.0;
         if wi.z > 0.0 {
             p += lobes.diffuse * wi.z * FRAC_1_PI;
@@ -301,9 +302,8 @@ impl Bsdf {
                 p +=
                     lobes.specular * microfacet::visible_pdf(wo, h, self.alpha) / (4.0 * wo.dot(h));
             }
-            let coat_alpha = self.layers.coat_alpha;
-            if coat_alpha > 0.0 && lobes.coat > 0.0 {
-                p += lobes.coat * microfacet::visible_pdf(wo, h, coat_alpha) / (4.0 * wo.dot(h));
+            if self.layers.coat_alpha > 0.0 && lobes.coat > 0.0 {
+                p += self.layers.rough_coat_pdf(lobes.coat, wo, wi);
             }
         }
         if self.rough_glass() && lobes.glass > 0.0 {
@@ -423,7 +423,7 @@ impl Bsdf {
                 delta: false,
             });
         }
-        let lobes = self.lobes(wo.z);
+        let lobes = self.lobes(wo);
         let [u_diffuse, u_specular, u_glass] = [
             lobes.diffuse,
             lobes.diffuse + lobes.specular,
@@ -453,17 +453,35 @@ impl Bsdf {
             }
             self.sample_rough_glass(wo, [u[0], u[1]], u_glass)?
         } else if lobes.coat > 0.0 {
-            let coat_alpha = self.layers.coat_alpha;
-            if coat_alpha == 0.0 {
-                // A smooth coat: its mirror reflection, weighted by its Fresnel at the view.
+            let layers = &self.layers;
+            if layers.coat_alpha == 0.0 {
+                // A smooth coat: its mirror reflection about n_c, weighted by its Fresnel at
+                // the view (and n·v / n·l in importance transport: the adjoint of the coat's
+                // light weighed by n_c·l, `Layers::over`).
+                let wi = layers.coat_mirror(wo)?;
+                let (view, light) = view_and_light(wo, wi, mode);
+                let mut weight = layers.coat_weight(view) / lobes.coat;
+                if mode == Mode::Importance {
+                    weight *= view.z / light.z;
+                }
                 return Some(Sample {
-                    wi: reflect_z(wo),
-                    weight: Vec3::splat(self.layers.coat_weight(wo.z) / lobes.coat),
+                    wi,
+                    weight: Vec3::splat(weight),
                     pdf: lobes.coat,
                     delta: true,
                 });
             }
-            reflect_about(wo, microfacet::sample_visible(wo, coat_alpha, [u[0], u[1]]))?
+            let wo_c = layers.to_coat(wo);
+            if wo_c.z <= 0.0 {
+                return None;
+            }
+            let h = microfacet::sample_visible(wo_c, layers.coat_alpha, [u[0], u[1]]);
+            // Below the base the coat's density is not counted (`pdf`): no such sample.
+            let wi = layers.from_coat(reflect_about(wo_c, h)?);
+            if wi.z <= 0.0 {
+                return None;
+            }
+            wi
         } else {
             return None;
         };

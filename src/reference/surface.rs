@@ -94,9 +94,12 @@ impl<'a> Tracer<'a> {
         if !ns.is_finite() || ns == Vec3::ZERO {
             ns = ng;
         }
+        // The coat's normal turns with the shading normal.
+        let mut coat_side = 1.0;
         if ns.dot(ng) < 0.0 {
             // Normals that disagree with the winding: the winding decides the front.
             ns = -ns;
+            coat_side = -1.0;
         }
         let front = dir.dot(ng) <= 0.0;
         if !front {
@@ -105,6 +108,7 @@ impl<'a> Tracer<'a> {
             }
             ng = -ng;
             ns = -ns;
+            coat_side = -coat_side;
         }
         let transmittance = match scene.material_of(hit.triangle) {
             m if self.volumes && !front && m.absorbs() => {
@@ -112,13 +116,17 @@ impl<'a> Tracer<'a> {
             }
             _ => Vec3::ONE,
         };
+        let mut bsdf = scene.bsdf(hit.triangle, &attrs, front);
+        if let Some(c) = attrs.coat_normal {
+            bsdf.layers.coat_normal = coat_in_frame(ns, c * coat_side);
+        }
         Some(Some(Interaction {
             position: attrs.position,
             ng,
             ns,
             triangle: hit.triangle,
             uv: attrs.uv,
-            bsdf: scene.bsdf(hit.triangle, &attrs, front),
+            bsdf,
             transmittance,
         }))
     }
@@ -173,6 +181,18 @@ impl<'a> Tracer<'a> {
     fn passes(&self, ray: &Ray, h: &Hit) -> bool {
         let coin = crate::sampling::rng::alpha_coin(h.triangle, ray.origin, ray.dir);
         self.scene.passes(h.triangle, h.b1, h.b2, coin)
+    }
+}
+
+/// The coat's unit normal `coat` (world space) in the frame of the shading normal `ns`, for
+/// `Layers::coat_normal`: +z where it is degenerate or not above the shading horizon (a coat
+/// facing away from its base's normal has no light to reflect).
+pub fn coat_in_frame(ns: Vec3, coat: Vec3) -> Vec3 {
+    let c = warp::Frame::new(ns).to_local(coat).normalize_or_zero();
+    if c.z > 1e-4 && c.is_finite() {
+        c
+    } else {
+        Vec3::Z
     }
 }
 

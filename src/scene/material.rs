@@ -73,6 +73,11 @@ pub struct Extensions {
     pub clearcoat_roughness: f32,
     /// Linear texture whose green multiplies `clearcoat_roughness`.
     pub clearcoat_roughness_texture: Option<TextureRef>,
+    /// The coat's own tangent-space normal texture (linear; none: the coat follows the
+    /// base's shading normal), its x and y scaled by `clearcoat_normal_scale`.
+    pub clearcoat_normal_texture: Option<TextureRef>,
+    /// clearcoatNormalTexture's scale.
+    pub clearcoat_normal_scale: f32,
     /// KHR_materials_sheen: the sheen's colour (linear), times `sheen_color_texture`.
     pub sheen_color: Vec3,
     /// sRGB texture whose rgb multiplies `sheen_color`.
@@ -109,6 +114,8 @@ impl Default for Extensions {
             clearcoat_texture: None,
             clearcoat_roughness: 0.0,
             clearcoat_roughness_texture: None,
+            clearcoat_normal_texture: None,
+            clearcoat_normal_scale: 1.0,
             sheen_color: Vec3::ZERO,
             sheen_color_texture: None,
             sheen_roughness: 0.0,
@@ -134,12 +141,13 @@ impl Extensions {
     }
 
     /// Every texture the extensions read (None where they have none).
-    pub fn textures(&self) -> [Option<TextureRef>; 9] {
+    pub fn textures(&self) -> [Option<TextureRef>; 10] {
         [
             self.specular_texture,
             self.specular_color_texture,
             self.clearcoat_texture,
             self.clearcoat_roughness_texture,
+            self.clearcoat_normal_texture,
             self.sheen_color_texture,
             self.sheen_roughness_texture,
             self.sheen_albedo_table,
@@ -190,6 +198,8 @@ impl Extensions {
         Layers {
             coat,
             coat_alpha,
+            // The coat's own normal needs the shading frame: `Scene::coat_normal`.
+            coat_normal: Vec3::Z,
             sheen_color,
             sheen_roughness: sheen::clamp_roughness(sheen_roughness),
             iridescence,
@@ -264,6 +274,18 @@ impl Material {
     /// The material bounds a volume that absorbs (`absorption`): glass with a volume.
     pub fn absorbs(&self) -> bool {
         self.transmission > 0.0 && !self.thin_walled && self.absorption.max_element() > 0.0
+    }
+
+    /// The texture a tangent frame is built for: the normal texture, else the coat's own
+    /// (where the material has a coat to lay it on).
+    pub fn tangent_texture(&self) -> Option<TextureRef> {
+        self.normal_texture.or(self.coat_normal_texture())
+    }
+
+    /// The coat's own normal texture, where there is a coat.
+    pub fn coat_normal_texture(&self) -> Option<TextureRef> {
+        let e = &self.extensions;
+        e.clearcoat_normal_texture.filter(|_| e.clearcoat > 0.0)
     }
 
     /// Both sides scatter.

@@ -299,16 +299,23 @@ impl Scene {
         let n = b0 * self.normals[i0] + b1 * self.normals[i1] + b2 * self.normals[i2];
         let uv = self.tex_coords_at([i0, i1, i2], b1, b2);
         let color = b0 * self.colors[i0] + b1 * self.colors[i1] + b2 * self.colors[i2];
-        let mut shading_normal = n.normalize_or_zero();
-        if let Some(r) = &self.material_of(tri).normal_texture {
-            let tangent = b0 * self.tangents[i0] + b1 * self.tangents[i1] + b2 * self.tangents[i2];
-            let texel = self.texel(r, uv).truncate();
-            let scale = self.material_of(tri).normal_scale;
-            shading_normal = normal_mapped(shading_normal, tangent, texel, scale);
-        }
+        let n = n.normalize_or_zero();
+        let m = self.material_of(tri);
+        let tangent = || b0 * self.tangents[i0] + b1 * self.tangents[i1] + b2 * self.tangents[i2];
+        let mapped = |r: &TextureRef, scale: f32| {
+            normal_mapped(n, tangent(), self.texel(r, uv).truncate(), scale)
+        };
+        let shading_normal = m
+            .normal_texture
+            .as_ref()
+            .map_or(n, |r| mapped(r, m.normal_scale));
+        let coat_normal = m
+            .coat_normal_texture()
+            .map(|r| mapped(&r, m.extensions.clearcoat_normal_scale));
         SurfaceAttributes {
             position: p,
             shading_normal,
+            coat_normal,
             uv,
             color: color.truncate(),
         }
@@ -411,6 +418,9 @@ pub struct SurfaceAttributes {
     pub position: Vec3,
     /// Unit shading normal (interpolated, and normal-mapped where the material says).
     pub shading_normal: Vec3,
+    /// The clearcoat's own unit normal (the interpolated normal mapped by the coat's normal
+    /// texture), where the material has one; the tracer flips it with `shading_normal`.
+    pub coat_normal: Option<Vec3>,
     /// Both sets of texture coordinates.
     pub uv: TexCoords,
     /// COLOR_0's rgb.

@@ -146,16 +146,18 @@ gpu_struct! {
         pub layer_factors: [f32; 4],
         /// rgb: sheenColorFactor; w: iridescenceIor.
         pub sheen: [f32; 4],
-        /// xy: the film's thickness range (nm); zw: unused.
-        pub iridescence: [f32; 4],
+        /// xy: the film's thickness range (nm); z: the clearcoat normal texture's scale; w:
+        /// unused.
+        pub layer_factors_2: [f32; 4],
         /// Texture entries, or -1: x specular (alpha), y specular colour (rgb), z clearcoat
         /// (red), w clearcoat roughness (green).
         pub layer_textures: [i32; 4],
         /// Texture entries, or -1: x sheen colour (rgb), y sheen roughness (alpha), z
         /// iridescence (red), w iridescence thickness (green).
         pub layer_textures_2: [i32; 4],
-        /// x: the sheen's albedo table's texture entry, or -1; yzw: unused.
-        pub sheen_table: [i32; 4],
+        /// Texture entries, or -1: x the sheen's albedo table, y the clearcoat's normal
+        /// texture; zw: unused (-1).
+        pub layer_textures_3: [i32; 4],
     }
 }
 
@@ -230,7 +232,9 @@ gpu_struct! {
         pub position: [f32; 4],
         /// xyz: geometric normal on the side the subpath arrived from; w: pdf_fwd.
         pub ng: [f32; 4],
-        /// xyz: shading normal; w: unused (the reverse density goes into `bdpt_mis`).
+        /// xyz: shading normal; w: the clearcoat's own normal in the shading frame, x and y as
+        /// pack2x16snorm bits (where the scene has one; the reverse density goes into
+        /// `bdpt_mis`).
         pub ns: [f32; 4],
         /// rgb: throughput up to and including this vertex (1 / p for y0); w (bits): the BSDF's
         /// flags, the material << VERTEX_MATERIAL_SHIFT, VERTEX_BACK when the subpath arrived
@@ -422,10 +426,10 @@ fn surface_material_loader() -> String {
             ),
             when("layer_factors", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
             when("sheen", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
-            when("iridescence", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
+            when("layer_factors_2", "SCENE_HAS_EXTENSIONS", "vec4<f32>(0.0)"),
             when("layer_textures", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
             when("layer_textures_2", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
-            when("sheen_table", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
+            when("layer_textures_3", "SCENE_HAS_EXTENSIONS", "vec4<i32>(-1)"),
         ],
     )
 }
@@ -449,10 +453,10 @@ fn alpha_material_loader() -> String {
             Read::Skip("specular"),
             Read::Skip("layer_factors"),
             Read::Skip("sheen"),
-            Read::Skip("iridescence"),
+            Read::Skip("layer_factors_2"),
             Read::Skip("layer_textures"),
             Read::Skip("layer_textures_2"),
-            Read::Skip("sheen_table"),
+            Read::Skip("layer_textures_3"),
         ],
     )
 }
@@ -768,10 +772,10 @@ fn gpu_extensions(m: &Material, textures: &TextureTables) -> GpuMaterial {
             e.iridescence,
         ],
         sheen: v4(e.sheen_color, e.iridescence_ior),
-        iridescence: [
+        layer_factors_2: [
             e.iridescence_thickness[0],
             e.iridescence_thickness[1],
-            0.0,
+            e.clearcoat_normal_scale,
             0.0,
         ],
         layer_textures: [
@@ -786,7 +790,12 @@ fn gpu_extensions(m: &Material, textures: &TextureTables) -> GpuMaterial {
             entry(&e.iridescence_texture),
             entry(&e.iridescence_thickness_texture),
         ],
-        sheen_table: [entry(&e.sheen_albedo_table), -1, -1, -1],
+        layer_textures_3: [
+            entry(&e.sheen_albedo_table),
+            entry(&m.coat_normal_texture()),
+            -1,
+            -1,
+        ],
         ..GpuMaterial::default()
     }
 }

@@ -116,7 +116,7 @@ pub struct SceneFeatures {
     pub transmission: bool,
     /// Some emitter has an emissive texture.
     pub emissive_textures: bool,
-    /// Some material has a normal texture.
+    /// Some material has a normal texture (the base's, or its coat's: both need tangents).
     pub normal_maps: bool,
     /// Some texture reads TEXCOORD_1.
     pub uv1: bool,
@@ -168,7 +168,10 @@ impl SceneFeatures {
             glossy: scene.materials.iter().any(|m| !m.is_lambertian()),
             transmission: scene.materials.iter().any(|m| m.transmission > 0.0),
             emissive_textures: scene.emitters.triangles.iter().any(|e| e.texture.is_some()),
-            normal_maps: scene.materials.iter().any(|m| m.normal_texture.is_some()),
+            normal_maps: scene
+                .materials
+                .iter()
+                .any(|m| m.tangent_texture().is_some()),
             uv1: scene.uses_uv1(),
             alpha: scene.has_alpha(),
             volumes: scene.materials.iter().any(|m| m.absorbs()),

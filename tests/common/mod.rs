@@ -81,7 +81,8 @@ pub const SAME_SEED_SCENES: &[(&str, u32)] = &[
     // with and without other lobes beside them.
     ("tests/data/scenes/materials.gltf", 48),
     // The material extensions: clearcoats (smooth and rough, over metal, plastic and a
-    // Lambertian wall), sheens, a coloured specular, an iridescent film, a rough thin wall.
+    // Lambertian wall, whose coat has its own normal texture), sheens, a coloured specular, an
+    // iridescent film, a rough thin wall.
     ("tests/data/scenes/layers.gltf", 48),
     ("tests/data/scenes/furnace_glass_mirror.gltf", 32),
     ("tests/data/reference/glass_mirror.gltf", 48),

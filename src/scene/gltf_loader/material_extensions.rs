@@ -90,14 +90,20 @@ impl Loader<'_> {
             v.get("clearcoatRoughnessTexture"),
             "clearcoat roughness",
         )?;
-        if v.get("clearcoatNormalTexture").is_some() {
-            self.warn(WarningKind::UnsupportedFeature, format!(
-                "{name}: the clearcoat's own normal texture is not supported; the coat follows the base's shading normal"
-            ));
+        let normal = v.get("clearcoatNormalTexture");
+        let normal_texture = self.json_texture(doc, name, normal, "clearcoat normal")?;
+        let mut scale = normal.map_or(1.0, |n| number(n, "scale", 1.0));
+        if !scale.is_finite() {
+            self.warn(
+                WarningKind::InvalidValue,
+                format!("{name}: clearcoatNormalTexture's scale {scale} is not a number; using 1"),
+            );
+            scale = 1.0;
         }
         let ext = &mut material.extensions;
         (ext.clearcoat, ext.clearcoat_roughness) = (coat, roughness);
         (ext.clearcoat_texture, ext.clearcoat_roughness_texture) = (texture, rough_texture);
+        (ext.clearcoat_normal_texture, ext.clearcoat_normal_scale) = (normal_texture, scale);
         Ok(())
     }
 

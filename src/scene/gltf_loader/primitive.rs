@@ -209,9 +209,9 @@ impl Loader<'_> {
                 .index()
                 .unwrap_or(self.scene.materials.len() - 1) as u32,
         };
-        // Tangent frames where a normal texture needs them: TANGENT, or generated from the
-        // texture coordinates (below).
-        let normal_texture = self.scene.materials[material_index as usize].normal_texture;
+        // Tangent frames where a normal texture (the base's or the coat's) needs them: TANGENT,
+        // or generated from the texture coordinates (below).
+        let normal_texture = self.scene.materials[material_index as usize].tangent_texture();
         if normal_texture.is_some() {
             self.check_tangent_signs(&label, attributes.tangents.as_deref());
         }

@@ -13,7 +13,7 @@ use crate::wavefront::layout::{self, GpuBdptVertex};
 use glam::Vec3;
 
 /// The BSDFs probed, by name: every lobe, alone and mixed, and the delta ones.
-pub(super) const MATERIALS: [(&str, Bsdf); 16] = {
+pub(super) const MATERIALS: [(&str, Bsdf); 18] = {
     const fn bsdf(metallic: f32, alpha: f32, transmission: f32, eta: f32) -> Bsdf {
         Bsdf {
             base_color: Vec3::new(0.8, 0.55, 0.3),
@@ -31,6 +31,11 @@ pub(super) const MATERIALS: [(&str, Bsdf); 16] = {
     const fn coated(mut b: Bsdf, coat: f32, coat_alpha: f32) -> Bsdf {
         b.layers.coat = coat;
         b.layers.coat_alpha = coat_alpha;
+        b
+    }
+    // A coat normal of its own, tilted from the base's (a unit vector: 0.36² + 0.48² + 0.8²).
+    const fn tilted(mut b: Bsdf, n: Vec3) -> Bsdf {
+        b.layers.coat_normal = n;
         b
     }
     const fn iridescent(mut b: Bsdf) -> Bsdf {
@@ -85,6 +90,21 @@ pub(super) const MATERIALS: [(&str, Bsdf); 16] = {
         ("rough thin glass", {
             let mut b = bsdf(0.0, 0.2, 1.0, 1.5);
             b.thin = true;
+            b
+        }),
+        (
+            "rough coat on its own normal over plastic",
+            tilted(
+                coated(bsdf(0.0, 0.3, 0.0, 1.5), 0.9, 0.05),
+                Vec3::new(0.36, 0.48, 0.8),
+            ),
+        ),
+        ("smooth coat on its own normal over a lambertian", {
+            let mut b = tilted(
+                coated(bsdf(0.0, 1.0, 0.0, 1.5), 1.0, 0.0),
+                Vec3::new(0.0, -0.6, 0.8),
+            );
+            b.lambertian = true;
             b
         }),
     ]
@@ -380,7 +400,7 @@ impl Case {
                 r[6] = v4(b.specular_f0, b.specular_f90);
                 let l = &b.layers;
                 r[7] = [l.coat, l.coat_alpha, l.iridescence, l.iridescence_ior];
-                r[8] = [l.iridescence_thickness, 0.0, 0.0, 0.0];
+                r[8] = v4(l.coat_normal, l.iridescence_thickness);
             }
             Case::Environment { d, u } => {
                 r[1] = v4(d, 0.0);
