@@ -71,6 +71,46 @@ fn same_seed_traces_the_same_paths_as_the_cpu() {
 }
 
 #[test]
+fn deep_passes_that_end_early_trace_the_cpus_paths() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // A pass deeper than its first piece runs in pieces, and ends once a piece leaves no ray
+    // (run.rs): inside the glass sphere paths bounce past 100 segments in most passes, in the
+    // diffuse Cornell box roulette ends every path within a few pieces. Every estimator with
+    // unbounded depth must still trace the CPU's paths (a pass ended while rays were left
+    // would lose their light), and twice the same bits.
+    for (file, size) in [
+        ("tests/data/scenes/glass_sphere.gltf", 24),
+        ("scenes/cornell.gltf", 24),
+    ] {
+        let scene = load(file, size, size);
+        for integrator in [Integrator::Path, Integrator::Light, Integrator::Bdpt] {
+            let s = RenderJob {
+                integrator,
+                ..settings(4, render::UNBOUNDED, 17)
+            };
+            let (g, _) = render_gpu(&gpu, &scene, s, None);
+            let (again, _) = render_gpu(&gpu, &scene, s, None);
+            assert!(
+                g.film.pixels == again.film.pixels,
+                "{file}, {integrator:?}: two runs differ"
+            );
+            let c = render_cpu(&scene, s);
+            let within = stats::fraction_within(&g.film, &c, 1e-3);
+            println!(
+                "{file}, {integrator:?}, unbounded: {:.2}% of pixels within 1e-3",
+                within * 100.0
+            );
+            assert!(
+                within >= 0.99,
+                "{file}, {integrator:?}: only {:.2}% of pixels agree",
+                within * 100.0
+            );
+        }
+    }
+}
+
+#[test]
 fn cut_out_and_blended_surfaces_read_their_analytic_values_on_the_gpu() {
     // The traversal's alpha test (shared/bvh.wgsl), with TEXCOORD_1, KHR_texture_transform and
     // COLOR_0 alpha, for every estimator: tests/common's assert_alpha_screen.

@@ -211,6 +211,7 @@ impl<'g> Wavefront<'g> {
             k: &self.kernels,
             timestamps: &self.timestamps,
             counters: self.res.buffer("counters"),
+            live_rays: self.res.buffer("live_rays"),
             dispatch_args: self.res.buffer("dispatch_args"),
             marker: self.res.buffer("stage_marker"),
             plan: &self.plan,

@@ -285,6 +285,8 @@ const LIST: &[Entry] = &[
     // The number of stages of the running batch that have finished (written between
     // dispatches), for the report of a device fault.
     host_buffer("stage_marker", "stage marker", U32, |_| 16),
+    // The rays left for the next bounce after a piece of a deep pass (schedule::Piece).
+    host_buffer("live_rays", "rays left in a pass", U32, |_| 16),
     // Adaptive sampling: the (pixel, sample) pairs of a batch's tiles (shared/tile.wgsl),
     // written by the host before the batch.
     host_buffer("pixel_list", "adaptive sampling's pixels", U32, |p| {

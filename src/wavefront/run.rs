@@ -5,7 +5,7 @@ use super::films::{AOV_PIXEL_WORDS, FILM_PIXEL_WORDS};
 use super::options::Plan;
 use super::prelude::COUNTERS;
 use super::resources::Resources;
-use super::schedule::{Recorder, Tile};
+use super::schedule::{Piece, Recorder, Tile};
 use super::stats::{GpuStats, StageTimes};
 use crate::film::part::AovSums;
 use crate::film::sums::{fixed, FilmSums};
@@ -37,6 +37,12 @@ fn fault_report(e: crate::Error, at: String) -> crate::Error {
 
 /// Timestamps one batch may write.
 pub const MAX_TIMESTAMPS: u32 = 8192;
+
+/// A pass of more bounces than this runs in pieces of doubling length (this many first), and
+/// ends after the piece that leaves no ray: the bounces after it would be dispatches of nothing,
+/// each of which costs lavapipe a wake-up of its threads (0.1 to 0.2 ms: an unbounded bdpt pass
+/// spent most of its time in them).
+const FIRST_PIECE_BOUNCES: u32 = 16;
 
 /// What the batches add up to.
 pub struct Totals {
@@ -127,6 +133,14 @@ pub fn listed_pairs(plan: &Plan) -> u64 {
     plan.capacity as u64 * by_timestamps.min(by_bytes).clamp(1, 64)
 }
 
+/// Where the deep passes of a render stand (`Batches::open_ended`): the end of the pass before,
+/// not yet run; the time the next batch should take; the bounces the last pass needed.
+struct OpenPasses {
+    tail: Option<Piece>,
+    expected: f64,
+    reach: u32,
+}
+
 /// The batches of one render: each recorded, submitted and waited for, its counts added.
 struct Batches<'a, 'r> {
     gpu: &'a Gpu,
@@ -147,9 +161,13 @@ impl Batches<'_, '_> {
         self.recorder.clear(self.cb, &films)
     }
 
-    /// Every tile of the image, one pass per sample of `samples`, several passes a batch.
+    /// Every tile of the image, one pass per sample of `samples`, several passes a batch (or
+    /// piece by piece, for deep passes).
     fn passes(&mut self, samples: std::ops::Range<u32>) -> Result<()> {
         let plan = self.recorder.plan;
+        if plan.bounces > FIRST_PIECE_BOUNCES && self.recorder.k.megakernel.is_none() {
+            return self.open_ended(samples);
+        }
         let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
         let mut first_pixel = 0;
         while first_pixel < plan.pixels {
@@ -162,7 +180,9 @@ impl Batches<'_, '_> {
             let mut per_pass: Option<f64> = None;
             while sample < samples.end {
                 let batch = passes.min(samples.end - sample).min(max_passes_per_batch);
-                let list: Vec<(Tile, u32)> = (sample..sample + batch).map(|k| (tile, k)).collect();
+                let list: Vec<Piece> = (sample..sample + batch)
+                    .map(|k| Piece::whole(plan, tile, k))
+                    .collect();
                 let expected = per_pass.map_or(0.0, |p| p * batch as f64);
                 let what = format!(
                     "samples {}..{} of pixels {}..{}",
@@ -181,6 +201,83 @@ impl Batches<'_, '_> {
             first_pixel += tile.count;
         }
         Ok(())
+    }
+
+    /// Deep passes, each in pieces of doubling bounces until one leaves no ray (or the plan's
+    /// bounces are done); a pass's end (its accumulate, bdpt's strategies) goes into the batch
+    /// of the next pass's first piece. The same dispatches as whole passes, less the empty ones:
+    /// the same image.
+    fn open_ended(&mut self, samples: std::ops::Range<u32>) -> Result<()> {
+        let plan = self.recorder.plan;
+        let mut open = OpenPasses {
+            tail: None,
+            expected: 0.0,
+            reach: FIRST_PIECE_BOUNCES,
+        };
+        let mut first_pixel = 0;
+        while first_pixel < plan.pixels {
+            let tile = Tile {
+                first_pixel,
+                count: plan.capacity.min(plan.pixels - first_pixel),
+            };
+            for sample in samples.clone() {
+                self.open_pass(&mut open, tile, sample)?;
+            }
+            first_pixel += tile.count;
+        }
+        if let Some(last) = open.tail {
+            self.run(&[last], open.expected, "the last pass's end")?;
+        }
+        Ok(())
+    }
+
+    /// One deep pass, piece by piece: its first piece as long as the last pass needed (each
+    /// batch costs a wait of its own), each piece after it twice the one before.
+    fn open_pass(&mut self, open: &mut OpenPasses, tile: Tile, sample: u32) -> Result<()> {
+        let plan = self.recorder.plan;
+        let mut piece = Piece {
+            bounces: 0..open.reach,
+            ends: open.reach == plan.bounces,
+            ..Piece::whole(plan, tile, sample)
+        };
+        loop {
+            let what = format!(
+                "bounces {:?} of sample {sample} of pixels {}..{}",
+                piece.bounces,
+                tile.first_pixel,
+                tile.first_pixel + tile.count
+            );
+            let batch: Vec<Piece> = open
+                .tail
+                .take()
+                .into_iter()
+                .chain([piece.clone()])
+                .collect();
+            open.expected = 2.0 * self.run(&batch, open.expected, &what)?;
+            let end = piece.bounces.end;
+            open.reach = end;
+            if piece.ends {
+                return Ok(());
+            }
+            // The next bounce's rays: both ends of its queue (shared/queue.wgsl).
+            let live: u32 = self.res.buffer("live_rays").read::<u32>(2).iter().sum();
+            if live == 0 {
+                open.tail = Some(Piece {
+                    bounces: end..end,
+                    starts: false,
+                    ends: true,
+                    ..piece
+                });
+                return Ok(());
+            }
+            let next = (2 * end).min(plan.bounces);
+            piece = Piece {
+                bounces: end..next,
+                starts: false,
+                ends: next == plan.bounces,
+                ..piece
+            };
+        }
     }
 
     /// The (pixel, sample) pairs of `samples` of the pixels `list`, pixel by pixel (a pixel's
@@ -204,17 +301,15 @@ impl Batches<'_, '_> {
                 })
                 .collect();
             self.res.buffer("pixel_list").write(&words);
-            let passes: Vec<(Tile, u32)> = (0..(end - first).div_ceil(cap))
+            let passes: Vec<Piece> = (0..(end - first).div_ceil(cap))
                 .map(|t| {
                     let at = t * cap;
                     let count = cap.min(end - first - at) as u32;
-                    (
-                        Tile {
-                            first_pixel: at as u32,
-                            count,
-                        },
-                        samples.start,
-                    )
+                    let tile = Tile {
+                        first_pixel: at as u32,
+                        count,
+                    };
+                    Piece::whole(plan, tile, samples.start)
                 })
                 .collect();
             let expected = per_tile.map_or(0.0, |p| p * passes.len() as f64);
@@ -228,12 +323,12 @@ impl Batches<'_, '_> {
         Ok(())
     }
 
-    /// Records `passes` (each a tile at a sample) into one batch, submits it and waits for it
-    /// within a bound well past `expected` seconds (`what` says where, should it fault), then
-    /// adds its counts; returns its wall-clock seconds.
-    fn run(&mut self, passes: &[(Tile, u32)], expected: f64, what: &str) -> Result<f64> {
+    /// Records `pieces` of passes into one batch, submits it and waits for it within a bound
+    /// well past `expected` seconds (`what` says where, should it fault), then adds its counts;
+    /// returns its wall-clock seconds.
+    fn run(&mut self, pieces: &[Piece], expected: f64, what: &str) -> Result<f64> {
         let (gpu, res, plan) = (self.gpu, self.res, self.recorder.plan);
-        let stages = self.recorder.record(self.cb, passes)?;
+        let stages = self.recorder.record(self.cb, pieces)?;
         let t = Instant::now();
         // A bound well past the expected time: the first batch also compiles (lavapipe
         // builds each pipeline at its first dispatch).
@@ -267,7 +362,8 @@ impl Batches<'_, '_> {
             let counts = res.buffer("strategy_counts");
             add_strategy_counts(&mut self.totals.strategies, counts, plan.max_depth);
         }
-        (self.progress)(passes.iter().map(|(tile, _)| tile.count as u64).sum());
+        let done = pieces.iter().filter(|p| p.ends);
+        (self.progress)(done.map(|p| p.tile.count as u64).sum());
         Ok(wall)
     }
 }

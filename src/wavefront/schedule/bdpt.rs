@@ -2,25 +2,37 @@
 //! path length by path length, the strategies each path can make (one queue per kind), their
 //! contributions and MIS weights, and the shadow rays, which splat.
 
-use super::{Recorder, Tile, Timeline};
+use super::{Piece, Recorder, Timeline};
 use crate::wavefront::prelude::{NO_ENTRY, SHADOW_COUNTERS, STRATEGY_COUNTERS, STRATEGY_KINDS};
 use crate::wavefront::stats::Stage;
 
 impl Recorder<'_> {
-    /// One bdpt pass: both subpaths of every slot (rays r < count camera, r ≥ count light, so
-    /// generate, extend and shade see 2 × count rays), then every strategy, path length by path
-    /// length: evaluation, then the shadow rays, which splat.
-    pub(super) fn record_bdpt_pass(&self, t: &mut Timeline, tile: Tile, sample: u32) {
-        let (first_pixel, count) = (tile.first_pixel, tile.count);
+    /// One bdpt pass (the piece's share): both subpaths of every slot (rays r < count camera,
+    /// r ≥ count light, so generate, extend and shade see 2 × count rays), then every strategy,
+    /// path length by path length: evaluation, then the shadow rays, which splat.
+    pub(super) fn record_bdpt_pass(&self, t: &mut Timeline, piece: &Piece) {
+        let (sample, first_pixel, count) = (piece.sample, piece.tile.first_pixel, piece.tile.count);
         let rays = 2 * count;
-        let push = [sample, 0, first_pixel, rays];
-        self.dispatch_items(t, &self.k.generate, push, count, Stage::Generate);
-        for bounce in 0..self.plan.bounces {
+        if piece.starts {
+            let push = [sample, 0, first_pixel, rays];
+            self.dispatch_items(t, &self.k.generate, push, count, Stage::Generate);
+        }
+        for bounce in piece.bounces.clone() {
             self.size_dispatches(t, [bounce, 0, 0, NO_ENTRY]);
             self.extend_and_shade(t, [sample, bounce, first_pixel, rays]);
         }
+        if piece.ends {
+            self.record_bdpt_strategies(t, piece);
+        }
+    }
+
+    /// The strategies of every path length the pass's subpaths can make: after R bounces each
+    /// subpath has at most R + 1 vertices, so no path is longer than 2R + 1 segments.
+    fn record_bdpt_strategies(&self, t: &mut Timeline, piece: &Piece) {
+        let (sample, first_pixel, count) = (piece.sample, piece.tile.first_pixel, piece.tile.count);
+        let longest = self.plan.max_depth.min(2 * piece.bounces.end + 1);
         let enqueue = self.k.enqueue.as_ref().expect("bdpt kernels");
-        for k in 1..=self.plan.max_depth {
+        for k in 1..=longest {
             // push.b = k - 1 picks the queue and shadow-ray counters of this path length.
             let push = [sample, k - 1, first_pixel, count];
             self.dispatch_items(t, enqueue, push, count, Stage::BdptEnqueue);
@@ -45,6 +57,6 @@ impl Recorder<'_> {
             t.mark(Stage::Connect);
         }
         // The splats are in; accumulate only adds the pass's counters to the totals.
-        self.accumulate(t, tile, sample, 0, 0);
+        self.accumulate(t, piece.tile, sample, 0, 0);
     }
 }

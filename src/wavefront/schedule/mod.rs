@@ -9,7 +9,7 @@ mod path;
 
 use super::kernels::Kernels;
 use super::options::Plan;
-use super::prelude::{COUNTERS, NO_ENTRY, SHADOW_COUNTERS};
+use super::prelude::{COUNTERS, COUNTER_STRIDE, NO_ENTRY, SHADOW_COUNTERS, TAIL_COUNTERS};
 use super::stats::Stage;
 use crate::gpu::timing::Timestamps;
 use crate::gpu::{BindingTable, Buffer, Gpu, Kernel};
@@ -22,6 +22,31 @@ use ash::vk;
 pub struct Tile {
     pub first_pixel: u32,
     pub count: u32,
+}
+
+/// A pass, or a piece of one: a tile at a sample, the bounces it runs, and whether it starts
+/// the pass (generate) and ends it (accumulate; bdpt's strategies). A deep pass runs in pieces,
+/// so that the host can end it once no ray is left (run.rs).
+#[derive(Clone, Debug)]
+pub struct Piece {
+    pub tile: Tile,
+    pub sample: u32,
+    pub bounces: std::ops::Range<u32>,
+    pub starts: bool,
+    pub ends: bool,
+}
+
+impl Piece {
+    /// The whole pass of `tile` at `sample`: every bounce of the plan.
+    pub fn whole(plan: &Plan, tile: Tile, sample: u32) -> Piece {
+        Piece {
+            tile,
+            sample,
+            bounces: 0..plan.bounces,
+            starts: true,
+            ends: true,
+        }
+    }
 }
 
 /// The timestamps of a command buffer being recorded, and the stage of each interval.
@@ -60,6 +85,8 @@ pub struct Recorder<'a> {
     pub k: &'a Kernels,
     pub timestamps: &'a Timestamps,
     pub counters: &'a Buffer,
+    /// Where a piece that does not end its pass leaves the count of rays for its next bounce.
+    pub live_rays: &'a Buffer,
     pub dispatch_args: &'a Buffer,
     /// How many of the batch's stages have finished (`Timeline::mark`).
     pub marker: &'a Buffer,
@@ -236,9 +263,57 @@ impl Recorder<'_> {
         t.mark(Stage::Accumulate);
     }
 
-    /// Records `passes`, each a tile at a sample (an adaptive render's tiles carry their
-    /// samples in `pixel_list`); returns the stage of each timed interval.
-    pub fn record(&self, cb: vk::CommandBuffer, passes: &[(Tile, u32)]) -> Result<Vec<Stage>> {
+    fn record_piece(&self, t: &mut Timeline, piece: &Piece) {
+        let (tile, sample, cb) = (piece.tile, piece.sample, t.cb);
+        if piece.starts {
+            if let Some(aov) = &self.k.aov {
+                let push = [sample, 0, tile.first_pixel, tile.count];
+                self.dispatch_items(t, aov, push, tile.count, Stage::Aov);
+            }
+            if let Some(mega) = &self.k.megakernel {
+                // Whole paths in one dispatch: no queues, no counters to clear.
+                let push = [sample, 0, tile.first_pixel, tile.count];
+                self.dispatch_items(t, mega, push, tile.count, Stage::Megakernel);
+                return;
+            }
+            // SAFETY: `cb` is recording (`record`); the counters are a live storage buffer
+            // (transfer destination), filled whole from offset 0.
+            unsafe {
+                self.gpu
+                    .device
+                    .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
+            }
+            self.gpu.barrier(cb);
+        }
+        match self.plan.integrator {
+            Integrator::Path => self.record_path_pass(t, piece),
+            Integrator::Light => self.record_light_pass(t, piece),
+            Integrator::Bdpt => self.record_bdpt_pass(t, piece),
+        }
+        if !piece.ends {
+            // Both ends of the next bounce's ray queue (shared/queue.wgsl).
+            let next = piece.bounces.end;
+            let copy = |counter: u32, at: u64| vk::BufferCopy {
+                src_offset: 4 * (COUNTER_STRIDE * counter) as u64,
+                dst_offset: at,
+                size: 4,
+            };
+            let ends = [copy(next, 0), copy(TAIL_COUNTERS + next, 4)];
+            // SAFETY: `cb` is recording; both buffers are alive (borrowed), `counters` a
+            // transfer source and `live_rays` (16 bytes) a destination; both counters lie inside
+            // `counters` (COUNTERS words of stride COUNTER_STRIDE, bounces < MAX_BOUNCES), and
+            // the last dispatch's barrier orders their writes before the copy.
+            unsafe {
+                self.gpu
+                    .device
+                    .cmd_copy_buffer(cb, self.counters.raw, self.live_rays.raw, &ends)
+            };
+        }
+    }
+
+    /// Records `pieces` of passes, each a tile at a sample (an adaptive render's tiles carry
+    /// their samples in `pixel_list`); returns the stage of each timed interval.
+    pub fn record(&self, cb: vk::CommandBuffer, pieces: &[Piece]) -> Result<Vec<Stage>> {
         self.begin(cb)?;
         self.timestamps.reset(cb);
         self.timestamps.write(cb, 0);
@@ -257,30 +332,8 @@ impl Recorder<'_> {
             device: &self.gpu.device,
             marker: self.marker.raw,
         };
-        for &(tile, sample) in passes {
-            if let Some(aov) = &self.k.aov {
-                let push = [sample, 0, tile.first_pixel, tile.count];
-                self.dispatch_items(&mut t, aov, push, tile.count, Stage::Aov);
-            }
-            if let Some(mega) = &self.k.megakernel {
-                // Whole paths in one dispatch: no queues, no counters to clear.
-                let push = [sample, 0, tile.first_pixel, tile.count];
-                self.dispatch_items(&mut t, mega, push, tile.count, Stage::Megakernel);
-                continue;
-            }
-            // SAFETY: `cb` is recording (`begin` above); the counters are a live storage buffer
-            // (transfer destination), filled whole from offset 0.
-            unsafe {
-                self.gpu
-                    .device
-                    .cmd_fill_buffer(cb, self.counters.raw, 0, vk::WHOLE_SIZE, 0);
-            }
-            self.gpu.barrier(cb);
-            match self.plan.integrator {
-                Integrator::Path => self.record_path_pass(&mut t, tile, sample),
-                Integrator::Light => self.record_light_pass(&mut t, tile, sample),
-                Integrator::Bdpt => self.record_bdpt_pass(&mut t, tile, sample),
-            }
+        for piece in pieces {
+            self.record_piece(&mut t, piece);
         }
         self.gpu.barrier_to_host(cb);
         self.end(cb)?;
