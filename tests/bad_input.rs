@@ -1697,21 +1697,20 @@ fn a_required_basisu_texture() {
 }
 
 #[test]
-fn required_mesh_compression_is_refused_with_what_to_do() {
-    for ext in ["EXT_meshopt_compression", "KHR_draco_mesh_compression"] {
-        assert_edit_rejected(
-            &format!("{ext}.gltf"),
-            |d| {
-                d["extensionsUsed"] = json!([ext]);
-                d["extensionsRequired"] = json!([ext]);
-            },
-            &[
-                &format!("requires {ext}"),
-                "no decoder",
-                "decompress it first",
-            ],
-        );
-    }
+fn required_draco_compression_is_refused_with_what_to_do() {
+    let ext = "KHR_draco_mesh_compression";
+    assert_edit_rejected(
+        &format!("{ext}.gltf"),
+        |d| {
+            d["extensionsUsed"] = json!([ext]);
+            d["extensionsRequired"] = json!([ext]);
+        },
+        &[
+            &format!("requires {ext}"),
+            "no decoder",
+            "decompress it first",
+        ],
+    );
 }
 
 #[test]

@@ -816,14 +816,14 @@ fn info_describes_a_gltf_scene() {
     // A file pathwave refuses is described, with the load's error.
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
-    doc["extensionsRequired"] = serde_json::json!(["EXT_meshopt_compression"]);
+    doc["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
     let refused = dir.path().join("refused.gltf");
     std::fs::write(&refused, doc.to_string()).unwrap();
     let o = pathwave(&["info", refused.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let error = info["error"].as_str().unwrap_or_default();
-    assert!(error.contains("EXT_meshopt_compression"), "{info}");
+    assert!(error.contains("KHR_draco_mesh_compression"), "{info}");
     assert!(info.get("triangles").is_none(), "{info}");
     // Not a file at all: a non-zero exit and a message.
     let o = pathwave(&["info", "no-such.gltf"]);

@@ -8,18 +8,20 @@
 //! normal textures (with TANGENT, or tangents generated from the texture coordinates),
 //! `doubleSided`, `KHR_lights_punctual` (radiometric; `range` ignored), `KHR_mesh_quantization`,
 //! node animations, skins and morph targets at `LoadOptions::time`, `KHR_materials_variants`
-//! (`LoadOptions::variant`), and the material extensions `KHR_materials_specular`,
-//! `_clearcoat`, `_sheen` and `_iridescence` (`material_extensions`). Everything else the file
-//! uses is named in a warning (`extensions` says what of the extensions); nothing is dropped
-//! silently.
+//! (`LoadOptions::variant`), the material extensions `KHR_materials_specular`,
+//! `_clearcoat`, `_sheen` and `_iridescence` (`material_extensions`), and compressed buffer
+//! views (`EXT_meshopt_compression`, decoded by `meshopt`). Everything else the file uses is
+//! named in a warning (`extensions` says what of the extensions); nothing is dropped silently.
 //!
-//! This module reads the file, its nodes, cameras and lights; `materials`, `textures`,
-//! `primitive`, `morph`, `skin` and `animation` read what their names say.
+//! This module reads the file, its buffers, nodes, cameras and lights; `meshopt` decodes the
+//! compressed views; `materials`, `textures`, `primitive`, `morph`, `skin` and `animation` read
+//! what their names say.
 
 mod animation;
 mod extensions;
 mod material_extensions;
 mod materials;
+mod meshopt;
 mod morph;
 mod primitive;
 mod skin;
@@ -51,6 +53,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_iridescence",
     "KHR_mesh_quantization",
     "KHR_materials_variants",
+    "EXT_meshopt_compression",
 ];
 
 /// Deeper than this, a node hierarchy is taken as a cycle.
@@ -111,7 +114,10 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
         }
         other => other.map_err(|e| gltf_err(describe_gltf_error(&e)))?,
     };
-    let buffers = load_buffers(&document, path, &mut blob).map_err(gltf_err)?;
+    let unread = meshopt::unread_buffers(document.as_json()).map_err(gltf_err)?;
+    let mut buffers = load_buffers(&document, path, &mut blob, &unread).map_err(gltf_err)?;
+    // Compressed views get their decoded bytes before any accessor reads them.
+    let document = meshopt::decode_views(document, &mut buffers).map_err(gltf_err)?;
     let mut loader = Loader {
         path,
         options,
@@ -172,14 +178,24 @@ pub fn load(path: &Path, width: u32, height: u32, options: &LoadOptions) -> Resu
 }
 
 /// The data of every buffer of `document` (from files beside `path`, data URIs or the GLB's
-/// `blob`); a buffer shorter than its byteLength is an error.
+/// `blob`); a buffer shorter than its byteLength is an error. A buffer `unread` marks (only
+/// compressed views' fallback: `meshopt::unread_buffers`) is left empty, unread.
 fn load_buffers(
     document: &gltf::Document,
     path: &Path,
     blob: &mut Option<Vec<u8>>,
+    unread: &[bool],
 ) -> std::result::Result<Vec<gltf::buffer::Data>, String> {
     let mut buffers = Vec::new();
     for buffer in document.buffers() {
+        if unread.get(buffer.index()) == Some(&true) {
+            // The GLB's BIN chunk stays the first such buffer's, read or not.
+            if let gltf::buffer::Source::Bin = buffer.source() {
+                blob.take();
+            }
+            buffers.push(gltf::buffer::Data(Vec::new()));
+            continue;
+        }
         let name = match buffer.source() {
             gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
                 format!("buffer {} ('{uri}')", buffer.index())

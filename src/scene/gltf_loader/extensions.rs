@@ -2,17 +2,17 @@
 //! file, saying what it needs and what to do; a used one is named in a warning that says what
 //! is read instead.
 //!
-//! Mesh compression is not decoded. Looked for in December 2026 (crates.io, `cargo info`):
-//! - `EXT_meshopt_compression`: `meshopt` 0.7.0 (gwihlidal/meshopt-rs) binds the C++
-//!   meshoptimizer 1.3, vendored and built with cc (29 s here with Debian 12's g++ 12), and
-//!   follows upstream: the candidate. `meshopt-rs` 0.1.2 (yzsolt) is pure Rust with the codecs and filters, but at
-//!   meshoptimizer 0.15's level and without a release since 2022-11: not well kept.
-//! - `KHR_draco_mesh_compression`: `draco_decoder` 0.0.31 ("wip", builds Google's C++ Draco
-//!   with cmake) and `draco-rs` 0.1.3 (C++ bindings, cmake); no pure Rust decoder.
-//!
-//! Decoding meshopt means giving each compressed bufferView a decoded buffer of its own before
-//! the accessors are read. Until that is done, such a file is refused with the tools that
-//! decompress it, and one that only uses compression (with fallback data) reads the fallback.
+//! Mesh compression: looked for in December 2026 (crates.io, `cargo info`):
+//! - `EXT_meshopt_compression` is decoded (`super::meshopt`), with `meshopt` 0.7.0
+//!   (gwihlidal/meshopt-rs): it binds the C++ meshoptimizer 1.3, vendored and built with cc
+//!   (29 s here with Debian 12's g++ 12), follows upstream, and has the extension's three codecs
+//!   (ATTRIBUTES, TRIANGLES, INDICES) and four filters. `meshopt-rs` 0.1.2 (yzsolt) is pure
+//!   Rust with the codecs and filters, but at meshoptimizer 0.15's level and without a release
+//!   since 2022-11: not well kept.
+//! - `KHR_draco_mesh_compression` is not: `draco_decoder` 0.0.31 ("wip", builds Google's C++
+//!   Draco with cmake) and `draco-rs` 0.1.3 (C++ bindings, cmake); no pure Rust decoder. A file
+//!   that requires it is refused with the tools that decompress it; one that only uses it (with
+//!   fallback data) reads the fallback.
 
 use crate::scene::WarningKind;
 
@@ -27,11 +27,12 @@ const TEXTURE_FORMATS: &[(&str, &str)] = &[
 ];
 
 /// Mesh compression pathwave has no decoder for.
-const MESH_COMPRESSION: &[&str] = &["EXT_meshopt_compression", "KHR_draco_mesh_compression"];
+const MESH_COMPRESSION: &[&str] = &["KHR_draco_mesh_compression"];
 
-/// How to get a file pathwave reads from a compressed one.
+/// How to get a file pathwave reads from a Draco-compressed one (gltfpack reads no Draco:
+/// zeux/meshoptimizer#286).
 const DECOMPRESS: &str = "decompress it first, for example with glTF Transform \
-                          (gltf-transform.dev) or meshoptimizer's gltfpack -noq";
+                          (gltf-transform.dev) or gltf-pipeline";
 
 /// Refuses a file whose `extensionsRequired` (in its JSON `root`) names one outside
 /// `supported`, before the parser meets data it cannot read (a texture whose only image is in
