@@ -1713,6 +1713,185 @@ fn required_draco_compression_is_refused_with_what_to_do() {
     );
 }
 
+/// The triangle with its positions (buffer view 0) compressed by `EXT_meshopt_compression`
+/// (ATTRIBUTES, version 0 as the extension requires): the stream after the indices in buffer
+/// 0, the view's own buffer a placeholder without data marked as the fallback.
+fn meshopt_triangle() -> Value {
+    let (mut doc, mut bin) = gltf_parts(&Prim::triangle());
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let stream = meshopt::encode_vertex_buffer_level(&TRIANGLE[..], 2, Some(0)).unwrap();
+    let start = bin.len();
+    bin.extend_from_slice(&stream);
+    doc["buffers"] = json!([
+        {"byteLength": bin.len(),
+         "uri": format!("data:application/octet-stream;base64,{}", common::base64(&bin))},
+        {"byteLength": 36, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}
+    ]);
+    doc["bufferViews"][0]["buffer"] = json!(1);
+    doc["bufferViews"][0]["extensions"] = json!({"EXT_meshopt_compression": {
+        "buffer": 0, "byteOffset": start, "byteLength": stream.len(), "byteStride": 12,
+        "count": 3, "mode": "ATTRIBUTES"
+    }});
+    doc["extensionsUsed"] = json!(["EXT_meshopt_compression"]);
+    doc["extensionsRequired"] = json!(["EXT_meshopt_compression"]);
+    doc
+}
+
+/// `meshopt_triangle` with `edit` applied is refused, naming buffer view 0 and `needles`.
+fn assert_meshopt_rejected(name: &str, edit: impl FnOnce(&mut Value), needles: &[&str]) {
+    let (dir, out) = workspace();
+    let mut doc = meshopt_triangle();
+    edit(&mut doc);
+    let scene = write_json(dir.path(), name, &doc);
+    let mut all = vec!["buffer view 0: EXT_meshopt_compression"];
+    all.extend_from_slice(needles);
+    assert_rejected(&scene, &out, &all);
+}
+
+#[test]
+fn malformed_meshopt_compression_is_refused_with_the_buffer_view() {
+    // The good one loads, with the triangle's positions.
+    let (dir, _) = workspace();
+    let scene = write_json(dir.path(), "meshopt.gltf", &meshopt_triangle());
+    let s = Scene::load_sized(&scene, 8, 8).expect("a valid compressed view");
+    assert_eq!(s.positions.len(), 3);
+    let stream = |d: &Value| {
+        let e = &d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"];
+        (
+            e["byteOffset"].as_u64().unwrap() as usize,
+            e["byteLength"].as_u64().unwrap() as usize,
+        )
+    };
+    // A corrupt stream: its bytes past the header changed, then cut short.
+    let rewrite = |d: &mut Value, f: &dyn Fn(&mut Vec<u8>, usize, usize)| {
+        let (start, len) = stream(d);
+        let uri = d["buffers"][0]["uri"].as_str().unwrap().to_owned();
+        let mut bin = data_uri_bytes(&uri);
+        f(&mut bin, start, len);
+        d["buffers"][0]["uri"] = json!(format!(
+            "data:application/octet-stream;base64,{}",
+            common::base64(&bin)
+        ));
+        d["buffers"][0]["byteLength"] = json!(bin.len());
+    };
+    assert_meshopt_rejected(
+        "meshopt_corrupt.gltf",
+        |d| rewrite(d, &|bin, start, len| bin[start + 1..start + len].fill(0xff)),
+        &[
+            "ATTRIBUTES stream of",
+            "does not decode to 3 elements of 12 bytes",
+        ],
+    );
+    assert_meshopt_rejected(
+        "meshopt_truncated.gltf",
+        |d| {
+            let (_, len) = stream(d);
+            ext(d)["byteLength"] = json!(len - 8);
+        },
+        &[
+            "does not decode",
+            "a byteLength that does not match the stream",
+        ],
+    );
+    assert_meshopt_rejected(
+        "meshopt_version_1.gltf",
+        |d| rewrite(d, &|bin, start, _| bin[start] = 0xa1),
+        &["stream begins with byte 0xa1, not 0xa0"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_unknown_filter.gltf",
+        |d| ext(d)["filter"] = json!("COLOR"),
+        &["filter \"COLOR\" is not one of"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_unknown_mode.gltf",
+        |d| ext(d)["mode"] = json!("POINTS"),
+        &["mode \"POINTS\" is not one of"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_past_buffer.gltf",
+        |d| ext(d)["byteOffset"] = json!(1000),
+        &["is not inside buffer 0"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_no_such_buffer.gltf",
+        |d| ext(d)["buffer"] = json!(7),
+        &["buffer 7, and the file has 2 buffers"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_overflow.gltf",
+        |d| ext(d)["count"] = json!(u64::MAX / 4),
+        &["overflows"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_stride_for_mode.gltf",
+        |d| {
+            ext(d)["mode"] = json!("TRIANGLES");
+        },
+        &["byteStride 12 is not 2 or 4, as TRIANGLES needs"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_stride_for_filter.gltf",
+        |d| ext(d)["filter"] = json!("OCTAHEDRAL"),
+        &["byteStride 12 is not 4 or 8, as the OCTAHEDRAL filter needs"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_size.gltf",
+        |d| ext(d)["count"] = json!(2),
+        &["count 2 × byteStride 12 is 24 bytes, but the buffer view's byteLength is 36"],
+    );
+    assert_meshopt_rejected(
+        "meshopt_no_stride.gltf",
+        |d| {
+            ext(d).as_object_mut().unwrap().remove("byteStride");
+        },
+        &["no byteStride, which is required"],
+    );
+    // A fallback buffer holds no data for uncompressed views.
+    let (dir, out) = workspace();
+    let mut doc = meshopt_triangle();
+    doc["bufferViews"][1]["buffer"] = json!(1);
+    let scene = write_json(dir.path(), "meshopt_fallback_read.gltf", &doc);
+    assert_rejected(
+        &scene,
+        &out,
+        &[
+            "buffer view 1 is not compressed, yet it reads buffer 1",
+            "fallback",
+        ],
+    );
+}
+
+/// The `EXT_meshopt_compression` object of buffer view 0 of `d`.
+fn ext(d: &mut Value) -> &mut Value {
+    &mut d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]
+}
+
+/// The bytes of a base64 `data:` URI.
+fn data_uri_bytes(uri: &str) -> Vec<u8> {
+    let text = uri.split_once(',').unwrap().1.trim_end_matches('=');
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        _ => 63,
+    };
+    let mut out = Vec::new();
+    let (mut acc, mut nbits) = (0u32, 0);
+    for c in text.bytes() {
+        acc = acc << 6 | value(c) as u32;
+        nbits += 6;
+        if nbits >= 8 {
+            nbits -= 8;
+            out.push((acc >> nbits) as u8);
+        }
+    }
+    out
+}
+
 #[test]
 fn material_extension_values_out_of_range_are_replaced_with_a_warning() {
     // Issue 38's bad inputs: each loads with a warning that names the material and the value,
