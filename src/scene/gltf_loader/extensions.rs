@@ -5,8 +5,9 @@
 //! Mesh compression: looked for in December 2026 (crates.io, `cargo info`):
 //! - `EXT_meshopt_compression` is decoded (`super::meshopt`), with `meshopt` 0.7.0
 //!   (gwihlidal/meshopt-rs): it binds the C++ meshoptimizer 1.3, vendored and built with cc
-//!   (29 s here with Debian 12's g++ 12), follows upstream, and has the extension's three codecs
-//!   (ATTRIBUTES, TRIANGLES, INDICES) and four filters. `meshopt-rs` 0.1.2 (yzsolt) is pure
+//!   (17 s of the build on the 2 idle cores here, Debian 12's g++ 12), follows upstream, and
+//!   has the extension's three codecs (ATTRIBUTES, TRIANGLES, INDICES) and four filters
+//!   (NONE, OCTAHEDRAL, QUATERNION, EXPONENTIAL). `meshopt-rs` 0.1.2 (yzsolt) is pure
 //!   Rust with the codecs and filters, but at meshoptimizer 0.15's level and without a release
 //!   since 2022-11: not well kept.
 //! - `KHR_draco_mesh_compression` is not: `draco_decoder` 0.0.31 ("wip", builds Google's C++
