@@ -535,6 +535,34 @@ fn bad_output_extension() {
 }
 
 #[test]
+fn an_image_whose_buffer_view_runs_past_its_buffer_is_an_error() {
+    let (dir, out) = workspace();
+    let mut doc = gltf_json(&Prim {
+        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
+        ..Prim::triangle()
+    });
+    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc["materials"] = json!([{
+        "name": "textured",
+        "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}
+    }]);
+    let views = doc["bufferViews"].as_array_mut().unwrap();
+    views.push(json!({"buffer": 0, "byteOffset": 0, "byteLength": 1_000_000}));
+    let view = views.len() - 1;
+    doc["textures"] = json!([{"source": 0}]);
+    doc["images"] = json!([{"bufferView": view, "mimeType": "image/png"}]);
+    let path = write_json(dir.path(), "image_view_past_buffer.gltf", &doc);
+    let needles = [
+        "texture 0 (image 0)",
+        &format!("buffer view {view}"),
+        "spans bytes 0..1000000",
+    ];
+    assert_load_error(&path, &needles);
+    let output = cli_render(&path, &out.join("image.exr"), 16, 16);
+    assert_cli_fails(&output, &out, &needles);
+}
+
+#[test]
 fn zero_size_texture_image() {
     let (dir, out) = workspace();
     let png = png_without_pixels(0, 0);

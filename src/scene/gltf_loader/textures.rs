@@ -94,6 +94,22 @@ impl Loader<'_> {
             );
             return Ok(None);
         }
+        if let gltf::image::Source::View { view, .. } = tex.source().source() {
+            // The gltf crate slices the view out of its buffer unchecked.
+            let have = self
+                .buffers
+                .get(view.buffer().index())
+                .map_or(0, |d| d.len());
+            let end = view.offset() as u64 + view.length() as u64;
+            if end > have as u64 {
+                return Err(self.err(format!(
+                    "{label}: its buffer view {} spans bytes {}..{end} of buffer {}, which has {have}",
+                    view.index(),
+                    view.offset(),
+                    view.buffer().index()
+                )));
+            }
+        }
         let data = match gltf::image::Data::from_source(
             tex.source().source(),
             self.path.parent(),
