@@ -16,6 +16,97 @@ pub enum Integrator {
     Light,
     /// Bidirectional path tracing: every connection of a camera and a light subpath, with MIS.
     Bdpt,
+    /// Vertex connection and merging (Georgiev et al. 2012): bdpt's connections and photon
+    /// density estimation at every non-specular camera vertex, combined by MIS (CPU only).
+    Vcm,
+    /// Bidirectional photon mapping: merging alone, at every non-specular camera vertex, with
+    /// MIS over the merges (CPU only).
+    Bpm,
+    /// Progressive photon mapping: merging at the first non-specular camera vertex only, no
+    /// MIS (CPU only).
+    Ppm,
+}
+
+impl Integrator {
+    /// Vertex merging: the estimators that trace light paths per iteration and merge with them.
+    pub fn merges(self) -> bool {
+        matches!(self, Integrator::Vcm | Integrator::Bpm | Integrator::Ppm)
+    }
+
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Path => "path",
+            Integrator::Light => "light",
+            Integrator::Bdpt => "bdpt",
+            Integrator::Vcm => "vcm",
+            Integrator::Bpm => "bpm",
+            Integrator::Ppm => "ppm",
+        }
+    }
+}
+
+/// The options of vertex merging (`Integrator::merges`): the radius r_i of iteration i (from
+/// 1: sample index + 1) is r_1 · i^((α−1)/2) (Knaus and Zwicker's progressive radius, as
+/// SmallVCM's), so that the estimator is consistent.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Merging {
+    /// r_1, in scene units; None: `default_radius` of the scene and the image.
+    pub radius: Option<f32>,
+    /// α in (0, 1]: how fast the radius shrinks (1: never).
+    pub alpha: f32,
+    /// Light paths per iteration; None: one per pixel.
+    pub light_paths: Option<u32>,
+}
+
+impl Default for Merging {
+    fn default() -> Self {
+        Merging {
+            radius: None,
+            alpha: 0.75,
+            light_paths: None,
+        }
+    }
+}
+
+impl Merging {
+    /// Why the options are no good, or None.
+    pub fn invalid(&self) -> Option<String> {
+        if let Some(r) = self.radius {
+            if !(r.is_finite() && r > 0.0) {
+                return Some(format!(
+                    "--merge-radius must be a positive length (got {r})"
+                ));
+            }
+        }
+        if !(self.alpha > 0.0 && self.alpha <= 1.0) {
+            return Some(format!(
+                "--merge-alpha must be in (0, 1] (got {})",
+                self.alpha
+            ));
+        }
+        if self.light_paths == Some(0) {
+            return Some("--light-paths must be at least 1".into());
+        }
+        None
+    }
+
+    /// r_1 when none is given: the smaller of SmallVCM's default, 0.003 × the radius of the
+    /// scene's bounding sphere, and one pixel's footprint at the distance `distance` from the
+    /// camera to the sphere's centre (`pixel_side`: a pixel's side on the image plane at
+    /// distance 1), so that merging never blurs over more than a pixel (the two are about equal
+    /// for SmallVCM's Cornell box at 512²; at 64², the footprint is 9× larger and its bias
+    /// showed in the z-test against bdpt).
+    pub fn default_radius(scene_radius: f32, distance: f32, pixel_side: f32) -> f32 {
+        (0.003 * scene_radius).min(distance * pixel_side)
+    }
+
+    /// The radius of the iteration of sample index `sample` (iteration `sample + 1`), from r_1.
+    pub fn radius_at(&self, r1: f32, sample: u32) -> f32 {
+        let i = sample as f64 + 1.0;
+        let r = r1 as f64 * i.powf((self.alpha as f64 - 1.0) / 2.0);
+        (r as f32).max(1e-7 * r1)
+    }
 }
 
 /// `max_depth` as a u32 where it means no bound.

@@ -64,7 +64,7 @@ pub mod wgsl;
 
 pub use api::{compare, Render, RenderSettings, Renderer, Steps};
 pub use error::{Error, Result};
-pub use integrator::{Integrator, MaxDepth};
+pub use integrator::{Integrator, MaxDepth, Merging};
 pub use render::Backend;
 pub use sampling::SamplerKind;
 pub use scene::Scene;

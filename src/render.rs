@@ -6,6 +6,8 @@ use crate::film::stats::Variance;
 use crate::film::sums::{FilmSums, SplatFilm, Splats};
 use crate::film::Film;
 use crate::reference::{bdpt, light, path, Tracer};
+
+mod vcm;
 use crate::sampling::{Sampler, SamplerKind, Streams};
 use crate::scene::Scene;
 use crate::{Error, Result};
@@ -14,7 +16,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
-pub use crate::integrator::{Integrator, MaxDepth, UNBOUNDED};
+pub use crate::integrator::{Integrator, MaxDepth, Merging, UNBOUNDED};
 
 /// Where a render runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -56,6 +58,9 @@ pub struct RenderJob {
     /// Adaptive sampling (path tracing and bdpt): the backends keep the sums it decides from
     /// (`Rendered::adaptive`) and render the pixels they are given.
     pub adaptive: Option<Adaptive>,
+    /// Vertex merging's radius, its shrinking and the light paths per iteration (vcm, bpm,
+    /// ppm; the other integrators ignore it).
+    pub merging: Merging,
 }
 
 impl RenderJob {
@@ -86,7 +91,19 @@ impl RenderJob {
                 "max depth must be at least 1 (path segments; 1 = emitters seen directly)".into(),
             ));
         }
+        if self.integrator.merges() {
+            if let Some(why) = self.merging.invalid() {
+                return Err(Error::Settings(why));
+            }
+        }
         if let Some(a) = &self.adaptive {
+            if self.integrator.merges() {
+                return Err(Error::Settings(format!(
+                    "--adaptive does not go with --integrator {} (its light paths serve every \
+                     pixel): use path or bdpt",
+                    self.integrator.name()
+                )));
+            }
             if self.integrator == Integrator::Light {
                 return Err(Error::Settings(
                     "--adaptive samples pixels, which light tracing does not own: use it with \
@@ -111,6 +128,7 @@ impl Default for RenderJob {
             sampler: SamplerKind::Independent,
             sampler_budget: 0,
             adaptive: None,
+            merging: Merging::default(),
         }
     }
 }
@@ -146,8 +164,11 @@ pub struct StrategyCount {
     pub s: u32,
     /// Camera vertices.
     pub t: u32,
-    /// Samples where this strategy gave a contribution.
+    /// Samples where this strategy gave a contribution (a merge: light vertices merged).
     pub contributions: u64,
+    /// A vertex merge (vcm, bpm, ppm): y_{s-1} merged into z_{t-1}, s + t − 2 segments.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub merge: bool,
 }
 
 /// The counts at `bdpt::strategy_index`, as a list (strategies that never contributed left out).
@@ -161,7 +182,27 @@ pub fn strategy_counts(counts: &[u64], max_depth: u32) -> Vec<StrategyCount> {
                 s,
                 t,
                 contributions: n,
+                merge: false,
             })
+        })
+        .collect()
+}
+
+/// The index of merge (s, t) (s, t ≥ 2) among `bdpt::strategy_count`: that of connection
+/// (s − 1, t), the one of the same path length and camera vertices.
+pub fn merge_index(s: u32, t: u32) -> usize {
+    bdpt::strategy_index(s - 1, t)
+}
+
+/// `strategy_counts` of the merges, whose counts are at `merge_index`.
+fn merge_counts(counts: &[u64], max_depth: u32) -> Vec<StrategyCount> {
+    strategy_counts(counts, max_depth)
+        .into_iter()
+        .filter(|c| c.t >= 2)
+        .map(|c| StrategyCount {
+            s: c.s + 1,
+            merge: true,
+            ..c
         })
         .collect()
 }
@@ -212,18 +253,62 @@ pub struct StrategyFilms {
     pub weighted: Vec<Film>,
     /// The unweighted film of each strategy.
     pub unweighted: Vec<Film>,
+    /// Vertex merging (vcm, bpm, ppm): the MIS-weighted film of each merge (s, t), at
+    /// `merge_index` (empty otherwise).
+    pub merge_weighted: Vec<Film>,
+    /// The unweighted film of each merge.
+    pub merge_unweighted: Vec<Film>,
 }
 
 /// The largest `max_depth` for which strategy films are kept (their number grows as depth²).
 pub const MAX_STRATEGY_DEPTH: u32 = 16;
 
 impl StrategyFilms {
-    fn new(max_depth: u32, w: u32, h: u32) -> Self {
+    fn new(max_depth: u32, w: u32, h: u32, merges: bool) -> Self {
         let n = bdpt::strategy_count(max_depth);
+        let m = if merges { n } else { 0 };
         StrategyFilms {
             max_depth,
             weighted: vec![Film::new(w, h); n],
             unweighted: vec![Film::new(w, h); n],
+            merge_weighted: vec![Film::new(w, h); m],
+            merge_unweighted: vec![Film::new(w, h); m],
+        }
+    }
+
+    /// Every merge (s, t ≥ 2) with its films, where they are kept: (s, t, weighted, unweighted).
+    pub fn merges(&self) -> impl Iterator<Item = (u32, u32, &Film, &Film)> {
+        let kept = !self.merge_weighted.is_empty();
+        (2..=self.max_depth)
+            .filter(move |_| kept)
+            .flat_map(move |k| {
+                (2..=k).map(move |t| {
+                    let s = k + 2 - t;
+                    let i = merge_index(s, t);
+                    (s, t, &self.merge_weighted[i], &self.merge_unweighted[i])
+                })
+            })
+    }
+
+    /// Every film, connections' and merges', weighted and unweighted.
+    fn all_mut(&mut self) -> impl Iterator<Item = &mut Film> {
+        self.weighted
+            .iter_mut()
+            .chain(self.unweighted.iter_mut())
+            .chain(self.merge_weighted.iter_mut())
+            .chain(self.merge_unweighted.iter_mut())
+    }
+
+    /// Adds `other`'s films.
+    fn add(&mut self, other: &StrategyFilms) {
+        let theirs = other
+            .weighted
+            .iter()
+            .chain(&other.unweighted)
+            .chain(&other.merge_weighted)
+            .chain(&other.merge_unweighted);
+        for (a, b) in self.all_mut().zip(theirs) {
+            a.add(b);
         }
     }
 
@@ -252,7 +337,7 @@ fn render_cpu_with(
     settings.validate()?;
     let tracer = Tracer::new(scene, bvh);
     let start = Instant::now();
-    let mut counts = Vec::new();
+    let mut counts = Tally::default();
     let cam = &scene.camera;
     let target = Target::new(settings, cam.width, cam.height);
     let (film, (invalid, saturated)) = match settings.integrator {
@@ -267,6 +352,9 @@ fn render_cpu_with(
             &mut counts,
             progress,
         ),
+        Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+            vcm::render(&tracer, settings, strategies, &mut counts, progress)
+        }
     };
     let (sums, adaptive) = target.split(film, pixels, settings.spp);
     let rendered = pixels.map_or(target.pixels(), <[u32]>::len) as u64;
@@ -281,7 +369,7 @@ fn render_cpu_with(
         samples: settings.spp as u64 * rendered,
         invalid_samples: invalid,
         saturated,
-        strategies: strategy_counts(&counts, settings.max_depth),
+        strategies: counts.list(settings.max_depth),
         adaptive,
     })
 }
@@ -344,9 +432,9 @@ pub fn render_cpu_strategies(
     settings: &RenderJob,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Rendered, StrategyFilms)> {
-    if settings.integrator != Integrator::Bdpt {
+    if !matches!(settings.integrator, Integrator::Bdpt | Integrator::Vcm) {
         return Err(Error::Settings(
-            "strategy images need --integrator bdpt".into(),
+            "strategy images need --integrator bdpt or vcm".into(),
         ));
     }
     if settings.max_depth > MAX_STRATEGY_DEPTH {
@@ -356,7 +444,8 @@ pub fn render_cpu_strategies(
         )));
     }
     let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut films = StrategyFilms::new(settings.max_depth, w, h);
+    let merges = settings.integrator.merges();
+    let mut films = StrategyFilms::new(settings.max_depth, w, h, merges);
     let rendered = render_cpu_with(scene, bvh, settings, None, Some(&mut films), progress)?;
     Ok((rendered, films))
 }
@@ -537,10 +626,86 @@ struct BdptChunk {
     sample: u32,
     invalid: u64,
     strategies: Option<StrategyFilms>,
-    /// Contributions per strategy, at `bdpt::strategy_index`.
-    counts: Vec<u64>,
+    /// Contributions per strategy.
+    counts: Tally,
     /// The subpaths' vertex storage, reused from sample to sample.
     paths: bdpt::Subpaths,
+}
+
+impl BdptChunk {
+    /// A chunk of a render of `width` × `height` pixels into `target`; with strategy films of
+    /// paths up to `max_depth` segments when `keep` (and of merges too when `merges`).
+    fn new(
+        target: Target,
+        (width, height): (u32, u32),
+        keep: bool,
+        max_depth: u32,
+        merges: bool,
+    ) -> Self {
+        BdptChunk {
+            width,
+            target,
+            sample: 0,
+            invalid: 0,
+            strategies: keep.then(|| StrategyFilms::new(max_depth, width, height, merges)),
+            counts: Tally::default(),
+            paths: bdpt::Subpaths::default(),
+        }
+    }
+
+    /// Adds the counts and films of `other`, a later chunk.
+    fn absorb(&mut self, other: &BdptChunk) {
+        self.invalid += other.invalid;
+        self.counts.add(&other.counts);
+        if let (Some(all), Some(mine)) = (&mut self.strategies, &other.strategies) {
+            all.add(mine);
+        }
+    }
+}
+
+/// Contributions per strategy: connections at `bdpt::strategy_index`, merges at `merge_index`.
+#[derive(Clone, Debug, Default)]
+struct Tally {
+    connections: Vec<u64>,
+    merges: Vec<u64>,
+}
+
+impl Tally {
+    /// Counts one contribution of strategy `c`.
+    fn count(&mut self, c: &bdpt::Contribution) -> usize {
+        let (counts, i) = if c.merge {
+            (&mut self.merges, merge_index(c.s, c.t))
+        } else {
+            (&mut self.connections, bdpt::strategy_index(c.s, c.t))
+        };
+        if i >= counts.len() {
+            counts.resize(i + 1, 0);
+        }
+        counts[i] += 1;
+        i
+    }
+
+    /// Adds `other`'s counts.
+    fn add(&mut self, other: &Tally) {
+        for (mine, theirs) in [
+            (&mut self.connections, &other.connections),
+            (&mut self.merges, &other.merges),
+        ] {
+            if mine.len() < theirs.len() {
+                mine.resize(theirs.len(), 0);
+            }
+            for (a, b) in mine.iter_mut().zip(theirs) {
+                *a += b;
+            }
+        }
+    }
+
+    /// The strategies that contributed, connections then merges.
+    fn list(&self, max_depth: u32) -> Vec<StrategyCount> {
+        let mut out = strategy_counts(&self.connections, max_depth);
+        out.extend(merge_counts(&self.merges, max_depth));
+        out
+    }
 }
 
 /// A bdpt sample's contributions: into the film and the chunk's strategy films and counts.
@@ -560,14 +725,15 @@ impl bdpt::StrategyTarget for BdptSplats<'_, '_> {
         let p = (c.pixel.1 * chunk.width + c.pixel.0) as usize;
         let at = chunk.target.index(p, chunk.sample, c.t == 1);
         self.film.add_sample(at, weighted);
-        let i = bdpt::strategy_index(c.s, c.t);
-        if i >= chunk.counts.len() {
-            chunk.counts.resize(i + 1, 0);
-        }
-        chunk.counts[i] += 1;
+        let i = chunk.counts.count(c);
         if let Some(st) = &mut chunk.strategies {
-            st.weighted[i].pixels[p] += weighted;
-            st.unweighted[i].pixels[p] += c.value;
+            let (w, u) = if c.merge {
+                (&mut st.merge_weighted[i], &mut st.merge_unweighted[i])
+            } else {
+                (&mut st.weighted[i], &mut st.unweighted[i])
+            };
+            w.pixels[p] += weighted;
+            u.pixels[p] += c.value;
         }
     }
 }
@@ -579,15 +745,16 @@ fn render_bdpt(
     s: &RenderJob,
     pixels: Option<&[u32]>,
     target: Target,
-    mut strategies: Option<&mut StrategyFilms>,
-    counts: &mut Vec<u64>,
+    strategies: Option<&mut StrategyFilms>,
+    counts: &mut Tally,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (FilmSums, Dropped) {
     let (w, h) = (tracer.scene.camera.width, tracer.scene.camera.height);
     let threads = rayon::current_num_threads();
     let film = SplatFilm::new(w, h * target.regions, threads);
-    let (mut invalid, mut saturated) = (0, 0);
+    let mut saturated = 0;
     let keep = strategies.is_some();
+    let mut total = BdptChunk::new(target, (w, h), keep, s.max_depth, false);
     // Strategy films are large: then one chunk per thread at a time.
     let wave = threads * if keep { 1 } else { 2 };
     for_each_chunk(
@@ -598,15 +765,7 @@ fn render_bdpt(
         progress,
         &film,
         keep,
-        || BdptChunk {
-            width: w,
-            target,
-            sample: 0,
-            invalid: 0,
-            strategies: keep.then(|| StrategyFilms::new(s.max_depth, w, h)),
-            counts: Vec::new(),
-            paths: bdpt::Subpaths::default(),
-        },
+        || BdptChunk::new(target, (w, h), keep, s.max_depth, false),
         |chunk, film, index, sample, streams| {
             chunk.sample = sample;
             let mut paths = std::mem::take(&mut chunk.paths);
@@ -625,31 +784,36 @@ fn render_bdpt(
             rays
         },
         |f, film_saturated| {
-            invalid += f.invalid;
             saturated += film_saturated;
-            if counts.len() < f.counts.len() {
-                counts.resize(f.counts.len(), 0);
-            }
-            for (a, b) in counts.iter_mut().zip(&f.counts) {
-                *a += b;
-            }
-            if let (Some(all), Some(mine)) = (strategies.as_deref_mut(), &f.strategies) {
-                for (a, b) in all.weighted.iter_mut().zip(&mine.weighted) {
-                    a.add(b);
-                }
-                for (a, b) in all.unweighted.iter_mut().zip(&mine.unweighted) {
-                    a.add(b);
-                }
-            }
+            total.absorb(&f);
         },
     );
-    let scale = light::splat_scale(s.spp);
-    if let Some(all) = strategies {
-        for f in all.weighted.iter_mut().chain(all.unweighted.iter_mut()) {
-            f.scale(scale);
+    (
+        film.into_sums(),
+        total.finish(s.spp, strategies, counts, saturated),
+    )
+}
+
+impl BdptChunk {
+    /// The render's strategy films (scaled like the image) and counts from the chunks' sum
+    /// `self`, and its dropped samples.
+    fn finish(
+        mut self,
+        spp: u32,
+        strategies: Option<&mut StrategyFilms>,
+        counts: &mut Tally,
+        saturated: u64,
+    ) -> Dropped {
+        counts.add(&self.counts);
+        if let (Some(all), Some(mine)) = (strategies, self.strategies.as_mut()) {
+            let scale = light::splat_scale(spp);
+            for f in mine.all_mut() {
+                f.scale(scale);
+            }
+            std::mem::swap(all, mine);
         }
+        (self.invalid, saturated)
     }
-    (film.into_sums(), (invalid, saturated))
 }
 
 /// Renders `batches` independent batches of spp / batches samples each (batch k with seed

@@ -207,6 +207,7 @@ fn part_of(s: &RenderSettings, r: &Render) -> (PartInfo, Part) {
             exact: true,
             aovs: vec![part::Aov::Albedo],
             adaptive: s.resolved_adaptive(),
+            merging: None,
         },
         samples: [r.sample_range.start, r.sample_range.end],
         requested: [s.samples.start, s.samples.end],

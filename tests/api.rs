@@ -30,6 +30,7 @@ fn the_api_renders_the_engines_image_bit_for_bit() {
             sampler: settings.sampler,
             sampler_budget: settings.resolved_sampler_budget(),
             adaptive: None,
+            merging: Default::default(),
         };
         let direct = pathwave::render::render_cpu(&sized, &bvh, &job, &|_| {}).unwrap();
         assert_eq!(render.sums.sums, direct.sums.sums, "{integrator:?}");

@@ -27,6 +27,7 @@ fn sampled(integrator: Integrator, sampler: SamplerKind, r: std::ops::Range<u32>
         sampler,
         sampler_budget: 4,
         adaptive: None,
+        merging: Default::default(),
     }
 }
 

@@ -1,7 +1,7 @@
 //! `RenderSettings`: what one render computes, built by chained calls.
 
 use crate::film::adaptive::Adaptive;
-use crate::integrator::{Integrator, MaxDepth};
+use crate::integrator::{Integrator, MaxDepth, Merging};
 use crate::render;
 use crate::sampling::SamplerKind;
 use crate::wavefront::GpuOptions;
@@ -44,6 +44,8 @@ pub struct RenderSettings {
     pub strict: bool,
     /// How the wavefront runs on a Vulkan device (ignored on the CPU).
     pub gpu: GpuOptions,
+    /// Vertex merging's options (vcm, bpm, ppm; ignored by the others).
+    pub merging: Merging,
 }
 
 impl RenderSettings {
@@ -66,7 +68,14 @@ impl RenderSettings {
             aovs: false,
             strict: false,
             gpu: GpuOptions::default(),
+            merging: Merging::default(),
         }
+    }
+
+    /// Vertex merging's options (see `Merging`).
+    pub fn merging(mut self, merging: Merging) -> Self {
+        self.merging = merging;
+        self
     }
 
     /// The estimator.
@@ -179,6 +188,7 @@ impl RenderSettings {
             sampler: self.sampler,
             sampler_budget: self.resolved_sampler_budget(),
             adaptive: self.resolved_adaptive(),
+            merging: self.merging,
         };
         job.validate()?;
         Ok(job)

@@ -4,7 +4,7 @@
 use anyhow::{bail, Result};
 use pathwave::scene::{EnvironmentMap, LoadOptions, Scene};
 use pathwave::wavefront::{GpuOptions, Queues, Schedule, Traversal};
-use pathwave::{Backend, Integrator, MaxDepth, RenderSettings, SamplerKind};
+use pathwave::{Backend, Integrator, MaxDepth, Merging, RenderSettings, SamplerKind};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -74,6 +74,22 @@ pub struct RenderOptions {
     /// least 8 and at most 64).
     #[arg(long, requires = "adaptive", value_parser = clap::value_parser!(u32).range(2..))]
     pub adaptive_min_spp: Option<u32>,
+    /// vcm, bpm, ppm: the merge radius r_1 of the first iteration, in scene units (default:
+    /// the smaller of 0.003 × the scene's bounding radius and one pixel's footprint at the
+    /// scene's centre); iteration i merges within r_1 · i^((α−1)/2).
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    pub merge_radius: Option<f32>,
+    /// vcm, bpm, ppm: α in (0, 1], how fast the merge radius shrinks (1: never).
+    #[arg(
+        long,
+        value_name = "A",
+        default_value_t = 0.75,
+        allow_negative_numbers = true
+    )]
+    pub merge_alpha: f32,
+    /// vcm, bpm, ppm: light paths per iteration (default: one per pixel).
+    #[arg(long, value_name = "N")]
+    pub light_paths: Option<u32>,
     #[command(flatten)]
     pub lights: EnvironmentArgs,
 }
@@ -103,6 +119,11 @@ impl RenderOptions {
             .seed(self.seed)
             .sampler(self.sampler)
             .sampler_budget(self.sampler_budget.unwrap_or(self.spp))
+            .merging(Merging {
+                radius: self.merge_radius,
+                alpha: self.merge_alpha,
+                light_paths: self.light_paths,
+            })
             .gpu(GpuOptions {
                 schedule: self.kernel,
                 queues: self.queues,
@@ -213,6 +234,7 @@ impl RenderOptions {
     /// A renderer of `scene` on `backend` (the option's, or the CPU where a mode needs it);
     /// `auto` falls back to the CPU with a one-line warning.
     pub fn renderer(&self, scene: Scene, backend: Backend) -> Result<pathwave::Renderer> {
+        let backend = self.backend_for(backend)?;
         let renderer = pathwave::Renderer::with_scene(scene, backend, self.device.as_deref())?;
         if let Some(e) = renderer.fallback() {
             eprintln!(
@@ -221,5 +243,25 @@ impl RenderOptions {
             );
         }
         Ok(renderer)
+    }
+
+    /// `backend` for the integrator: vertex merging runs on the CPU only, which `auto` then
+    /// takes (with a note) and `vulkan` refuses.
+    pub fn backend_for(&self, backend: Backend) -> Result<Backend> {
+        if !self.integrator.merges() {
+            return Ok(backend);
+        }
+        match backend {
+            Backend::Vulkan => bail!("{}", pathwave::wavefront::cpu_only(self.integrator)),
+            Backend::Auto => {
+                eprintln!(
+                    "note: --integrator {} runs on the CPU backend only (for now): rendering on \
+                     the CPU",
+                    self.integrator.name()
+                );
+                Ok(Backend::Cpu)
+            }
+            Backend::Cpu => Ok(Backend::Cpu),
+        }
     }
 }

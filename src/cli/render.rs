@@ -197,8 +197,8 @@ fn check_args(args: &RenderArgs, output: &Path, spp: u32) -> Result<()> {
     check_output_path(output)?;
     check_step_args(args, has_extension(output, "exr"))?;
     if let Some(dir) = &args.bdpt_strategies {
-        if args.render.integrator != Integrator::Bdpt {
-            bail!("--bdpt-strategies needs --integrator bdpt");
+        if !matches!(args.render.integrator, Integrator::Bdpt | Integrator::Vcm) {
+            bail!("--bdpt-strategies needs --integrator bdpt or vcm");
         }
         if args.render.backend == Backend::Vulkan {
             bail!("--bdpt-strategies runs on the CPU reference only: use --backend cpu (or auto)");
@@ -303,6 +303,11 @@ fn render_in_one_go(
         for (s, t, weighted, unweighted) in films.iter() {
             weighted.save(&dir.join(format!("s{s}_t{t}_weighted.exr")), 0.0)?;
             unweighted.save(&dir.join(format!("s{s}_t{t}_unweighted.exr")), 0.0)?;
+            images += 2;
+        }
+        for (s, t, weighted, unweighted) in films.merges() {
+            weighted.save(&dir.join(format!("s{s}_t{t}_merge_weighted.exr")), 0.0)?;
+            unweighted.save(&dir.join(format!("s{s}_t{t}_merge_unweighted.exr")), 0.0)?;
             images += 2;
         }
         eprintln!("{images} strategy images -> {}", dir.display());

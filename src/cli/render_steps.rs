@@ -146,6 +146,7 @@ fn part_info(args: &RenderArgs, renderer: &Renderer, settings: &RenderSettings) 
                 aovs
             },
             adaptive: settings.resolved_adaptive(),
+            merging: o.integrator.merges().then_some(settings.merging),
         },
         samples,
         requested: samples,

@@ -31,13 +31,9 @@ impl Configuration {
     }
 }
 
-/// "path", "light" or "bdpt".
+/// "path", "light", "bdpt", "vcm", "bpm" or "ppm".
 pub fn integrator_name(i: Integrator) -> &'static str {
-    match i {
-        Integrator::Path => "path",
-        Integrator::Light => "light",
-        Integrator::Bdpt => "bdpt",
-    }
+    i.name()
 }
 
 /// "cpu", "vulkan" or "auto".

@@ -134,7 +134,8 @@ fn run_scene(o: &Options, s: &BenchScene, peer_ok: bool, log: &dyn Fn(&str)) -> 
         let peer_integrator = match integrator {
             Integrator::Path => "path",
             Integrator::Light => "ptracer",
-            Integrator::Bdpt => continue,
+            // Mitsuba 3 has neither bdpt nor vertex merging.
+            Integrator::Bdpt | Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => continue,
         };
         if report.peer.is_none() {
             let curves = peer_curves(o, s, peer_integrator, &reference, log);

@@ -5,7 +5,7 @@
 use super::adaptive::{Adaptive, AdaptiveSums, LightSums};
 use super::sums::{FilmSums, Sums};
 use super::{write_atomically_with, Film};
-use crate::integrator::Integrator;
+use crate::integrator::{Integrator, Merging};
 use crate::sampling::SamplerKind;
 use crate::{Error, Result};
 use exr::prelude::*;
@@ -115,6 +115,10 @@ pub struct PartSettings {
     /// pixel's count and the sums `film::adaptive` keeps).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<Adaptive>,
+    /// Vertex merging's options, where the integrator merges (vcm, bpm, ppm): the radius of
+    /// each iteration depends on them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub merging: Option<Merging>,
 }
 
 /// How a part was made.

@@ -109,7 +109,7 @@ pub struct Vertex {
 pub use crate::integrator::DELTA;
 
 /// `DELTA` as 1, for the ratios of `mis_weight`.
-fn remap_delta(p: f32) -> f32 {
+pub(super) fn remap_delta(p: f32) -> f32 {
     if p == DELTA {
         1.0
     } else {
@@ -118,7 +118,13 @@ fn remap_delta(p: f32) -> f32 {
 }
 
 impl Vertex {
-    fn new(kind: Kind, position: Vec3, normal: Vec3, beta: Vec3, pdf_fwd: f32) -> Vertex {
+    pub(super) fn new(
+        kind: Kind,
+        position: Vec3,
+        normal: Vec3,
+        beta: Vec3,
+        pdf_fwd: f32,
+    ) -> Vertex {
         Vertex {
             kind,
             it: Interaction::at(position, normal),
@@ -140,12 +146,12 @@ impl Vertex {
 
     /// A punctual light, which no camera subpath can reach (no s = 0 strategy) and the camera
     /// cannot see (no t = 1 strategy at y0).
-    fn is_delta_light(&self) -> bool {
+    pub(super) fn is_delta_light(&self) -> bool {
         matches!(self.kind, Kind::Point { .. } | Kind::Directional { .. })
     }
 
     /// The area emitter this vertex emits from, if any.
-    fn emitter(&self) -> Option<u32> {
+    pub(super) fn emitter(&self) -> Option<u32> {
         match self.kind {
             Kind::Emitter { emitter } => Some(emitter),
             Kind::Surface { emitter } if emitter != NOT_EMISSIVE => Some(emitter),
@@ -155,7 +161,7 @@ impl Vertex {
 }
 
 /// Unit direction from `a` towards `b`, and the squared distance (1 when either is at infinity).
-fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
+pub(super) fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
     if b.is_at_infinity() {
         (b.it.position, 1.0)
     } else if a.is_at_infinity() {
@@ -170,7 +176,7 @@ fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
 /// A solid-angle density at `from` towards `to`, in the area measure at `to`:
 /// p_A = p_ω · |cos θ_to| / d². A camera vertex has no surface (no cosine); at infinity the
 /// solid-angle density stays.
-fn to_area(pdf_dir: f32, from: &Vertex, to: &Vertex) -> f32 {
+pub(super) fn to_area(pdf_dir: f32, from: &Vertex, to: &Vertex) -> f32 {
     let (w, d2) = direction(from, to);
     match to.kind {
         // No direction sample finds a punctual light.
@@ -193,7 +199,7 @@ fn camera_pdf_dir(scene: &Scene, w: Vec3) -> f32 {
 
 /// Density of light vertex `light` (an emitter point or the environment) emitting towards `to`,
 /// in the area measure at `to`.
-fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
+pub(super) fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
     let (w, _) = direction(light, to);
     if let Kind::Point { light: i } = light.kind {
         let pdf_dir = scene.emitters.punctual[i as usize].emission_pdf(w);
@@ -220,7 +226,7 @@ fn pdf_emit(scene: &Scene, light: &Vertex, to: &Vertex) -> f32 {
 }
 
 /// Density of choosing light vertex `v` as y0: p_select / area, or the environment direction's.
-fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
+pub(super) fn pdf_emitter_origin(scene: &Scene, v: &Vertex) -> f32 {
     let em = &scene.emitters;
     if let Kind::Point { light } | Kind::Directional { light } = v.kind {
         return em.pdf_select_punctual(light);
@@ -261,7 +267,7 @@ fn punctual_vertex(scene: &Scene, light: u32, pdf_select: f32) -> Vertex {
 
 /// Density of vertex `from` sampling `to` (area measure at `to`): the camera's, the emitter's,
 /// or the BSDF's (non-delta lobes) for a surface reached from `prev`.
-fn pdf(scene: &Scene, prev: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 {
+pub(super) fn pdf(scene: &Scene, prev: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 {
     let (w, _) = direction(from, to);
     match from.kind {
         Kind::Camera => to_area(camera_pdf_dir(scene, w), from, to),
@@ -277,6 +283,67 @@ fn pdf(scene: &Scene, prev: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 
     }
 }
 
+/// The densities that connection (s, t) changes: of its endpoints and their predecessors when
+/// sampled from the other side (area measure; solid angle at infinity). `sampled` replaces y0
+/// (s = 1, t ≥ 2: the fresh emitter sample) or z0 (t = 1: the camera vertex of the connection).
+#[derive(Clone, Copy, Debug)]
+pub struct Endpoints<'a> {
+    /// y_{s-1} (None for s = 0).
+    pub qs: Option<&'a Vertex>,
+    /// z_{t-1}.
+    pub pt: &'a Vertex,
+    /// Density of z_{t-1} sampled from the light side.
+    pub pt_rev: f32,
+    /// Density of z_{t-2} sampled from the light side (through z_{t-1}); 0 for t = 1.
+    pub pt_minus_rev: f32,
+    /// Density of y_{s-1} sampled from the camera side; 0 for s = 0.
+    pub qs_rev: f32,
+    /// Density of y_{s-2} sampled from the camera side (through y_{s-1}); 0 for s < 2.
+    pub qs_minus_rev: f32,
+}
+
+impl<'a> Endpoints<'a> {
+    /// The endpoints of (s, t) on the subpaths.
+    pub fn of(
+        scene: &Scene,
+        light: &'a [Vertex],
+        camera: &'a [Vertex],
+        s: usize,
+        t: usize,
+        sampled: &'a Vertex,
+    ) -> Endpoints<'a> {
+        let qs = match s {
+            0 => None,
+            1 if t > 1 => Some(sampled),
+            _ => Some(&light[s - 1]),
+        };
+        let pt = if t == 1 { sampled } else { &camera[t - 1] };
+        let qs_minus = (s > 1).then(|| &light[s - 2]);
+        let pt_minus = (t > 1).then(|| &camera[t - 2]);
+        let pt_rev = match qs {
+            Some(q) => pdf(scene, qs_minus, q, pt),
+            None => pdf_emitter_origin(scene, pt),
+        };
+        let pt_minus_rev = pt_minus.map_or(0.0, |pm| match qs {
+            Some(q) => pdf(scene, Some(q), pt, pm),
+            None => pdf_emit(scene, pt, pm),
+        });
+        let qs_rev = qs.map_or(0.0, |q| pdf(scene, pt_minus, pt, q));
+        let qs_minus_rev = match (qs, qs_minus) {
+            (Some(q), Some(qm)) => pdf(scene, Some(pt), q, qm),
+            _ => 0.0,
+        };
+        Endpoints {
+            qs,
+            pt,
+            pt_rev,
+            pt_minus_rev,
+            qs_rev,
+            qs_minus_rev,
+        }
+    }
+}
+
 /// The power-heuristic weight of strategy (s, t). `sampled` replaces y0 (s = 1, t ≥ 2: the fresh
 /// emitter sample) or z0 (t = 1: the camera vertex of the connection).
 pub fn mis_weight(
@@ -287,30 +354,14 @@ pub fn mis_weight(
     t: usize,
     sampled: &Vertex,
 ) -> f32 {
-    let qs = match s {
-        0 => None,
-        1 if t > 1 => Some(sampled),
-        _ => Some(&light[s - 1]),
-    };
-    let pt = if t == 1 { sampled } else { &camera[t - 1] };
-    let qs_minus = (s > 1).then(|| &light[s - 2]);
-    let pt_minus = (t > 1).then(|| &camera[t - 2]);
-
-    // The densities that the connection changes: of the endpoints and their predecessors when
-    // sampled from the other side.
-    let pt_rev = match qs {
-        Some(q) => pdf(scene, qs_minus, q, pt),
-        None => pdf_emitter_origin(scene, pt),
-    };
-    let pt_minus_rev = pt_minus.map_or(0.0, |pm| match qs {
-        Some(q) => pdf(scene, Some(q), pt, pm),
-        None => pdf_emit(scene, pt, pm),
-    });
-    let qs_rev = qs.map_or(0.0, |q| pdf(scene, pt_minus, pt, q));
-    let qs_minus_rev = match (qs, qs_minus) {
-        (Some(q), Some(qm)) => pdf(scene, Some(pt), q, qm),
-        _ => 0.0,
-    };
+    let Endpoints {
+        qs,
+        pt_rev,
+        pt_minus_rev,
+        qs_rev,
+        qs_minus_rev,
+        ..
+    } = Endpoints::of(scene, light, camera, s, t, sampled);
     let ratio = |rev: f32, fwd: f32| {
         let fwd = remap_delta(fwd);
         if fwd > 0.0 {
@@ -582,6 +633,10 @@ pub struct Contribution {
     pub value: Vec3,
     /// Its MIS weight (power heuristic over the strategies that could make the path).
     pub weight: f32,
+    /// A vertex merge (`vcm`) rather than a connection: then s light vertices y0 … y_{s-1}
+    /// and t camera vertices z0 … z_{t-1} make a path of s + t − 2 segments (y_{s-1} merged
+    /// into z_{t-1}).
+    pub merge: bool,
 }
 
 /// Strategy (s, t) of the subpaths; `None` when it contributes nothing. Returns the rays cast too.
@@ -596,12 +651,32 @@ pub fn connect(
     own: (u32, u32),
     rng: SampleStream,
 ) -> (Option<Contribution>, u64) {
+    let weigh = |s, t, sampled: &Vertex| mis_weight(tracer.scene, light, camera, s, t, sampled);
+    connect_weighted(tracer, light, camera, (s, t), own, rng, &weigh)
+}
+
+/// A strategy's MIS weight from (s, t) and the vertex `sampled` that replaces y0 or z0 (as
+/// `mis_weight` takes it).
+pub type Weigh<'a> = dyn Fn(usize, usize, &Vertex) -> f32 + 'a;
+
+/// `connect` with the weights of `weigh` (vertex connection and merging weighs the same
+/// connections against its merges too).
+pub fn connect_weighted(
+    tracer: &Tracer,
+    light: &[Vertex],
+    camera: &[Vertex],
+    (s, t): (usize, usize),
+    own: (u32, u32),
+    rng: SampleStream,
+    weigh: &Weigh,
+) -> (Option<Contribution>, u64) {
     let strategy = Strategy {
         tracer,
         light,
         camera,
         s,
         t,
+        weigh,
     };
     if s == 0 {
         return (strategy.camera_found_emitter(own), 0);
@@ -629,26 +704,21 @@ struct Strategy<'a> {
     camera: &'a [Vertex],
     s: usize,
     t: usize,
+    weigh: &'a Weigh<'a>,
 }
 
 impl Strategy<'_> {
     /// The strategy's unweighted `value` for `pixel` with its MIS weight (`sampled` as
     /// `mis_weight` takes it).
     fn contribution(&self, pixel: (u32, u32), value: Vec3, sampled: &Vertex) -> Contribution {
-        let weight = mis_weight(
-            self.tracer.scene,
-            self.light,
-            self.camera,
-            self.s,
-            self.t,
-            sampled,
-        );
+        let weight = (self.weigh)(self.s, self.t, sampled);
         Contribution {
             s: self.s as u32,
             t: self.t as u32,
             pixel,
             value,
             weight,
+            merge: false,
         }
     }
 

@@ -7,6 +7,7 @@ pub mod bdpt;
 pub mod light;
 pub mod path;
 mod surface;
+pub mod vcm;
 
 use glam::Vec3;
 pub use surface::{Interaction, Tracer};

@@ -81,6 +81,9 @@ fn specs(plan: &Plan) -> Vec<Spec> {
         Integrator::Light => ("light_generate", "light_shade", "light_connect"),
         // bdpt's connections are splats too: light_connect tests and splats them.
         Integrator::Bdpt => ("bdpt_generate", "bdpt_shade", "light_connect"),
+        Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+            unreachable!("Wavefront::new refuses vertex merging")
+        }
     };
     let fused_extend = plan.schedule == Schedule::Wavefront;
     let mut out = vec![spec(

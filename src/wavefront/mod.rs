@@ -111,6 +111,9 @@ impl<'g> Wavefront<'g> {
         options: &GpuOptions,
     ) -> Result<Wavefront<'g>> {
         settings.validate()?;
+        if settings.integrator.merges() {
+            return Err(crate::Error::Settings(cpu_only(settings.integrator)));
+        }
         let texels: u64 = scene.textures.iter().map(|t| t.texels.len() as u64).sum();
         let texel_limit = layout::TEXEL_IMAGES as u64 * layout::TEXELS_PER_IMAGE;
         if texels > texel_limit {
@@ -321,4 +324,12 @@ impl<'g> Wavefront<'g> {
         self.gpu
             .copy(&staging, params, size, "upload of the camera's parameters")
     }
+}
+
+/// Why the wavefront refuses `integrator` (vertex merging, on the CPU reference only so far).
+pub fn cpu_only(integrator: crate::render::Integrator) -> String {
+    format!(
+        "--integrator {} runs on the CPU backend only (for now): use --backend cpu",
+        integrator.name()
+    )
 }

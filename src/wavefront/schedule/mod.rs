@@ -280,6 +280,9 @@ impl Recorder<'_> {
                 Integrator::Path => self.record_path_pass(&mut t, tile, sample),
                 Integrator::Light => self.record_light_pass(&mut t, tile, sample),
                 Integrator::Bdpt => self.record_bdpt_pass(&mut t, tile, sample),
+                Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+                    unreachable!("Wavefront::new refuses vertex merging")
+                }
             }
         }
         self.gpu.barrier_to_host(cb);
