@@ -873,3 +873,116 @@ fn render_variant_changes_only_mapped_materials() {
     let green = |p: &[glam::Vec3]| p.iter().map(|v| v.y as f64).sum::<f64>();
     assert!(green(&red) < green(&default));
 }
+
+#[test]
+fn vcm_writes_its_merge_strategy_images_and_counts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v.exr");
+    let strategies = dir.path().join("strategies");
+    let stats = dir.path().join("v.json");
+    render(
+        &out,
+        &[
+            "--integrator",
+            "vcm",
+            "--max-depth",
+            "3",
+            "--bdpt-strategies",
+            strategies.to_str().unwrap(),
+            "--stats",
+            stats.to_str().unwrap(),
+        ],
+    );
+    // Without strategy images (which choose the CPU themselves), auto takes the CPU with a note.
+    let o = render(&out, &["--integrator", "vcm", "--max-depth", "3"]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("runs on the CPU backend only"),
+        "auto takes the CPU with a note: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // 9 connections and the merges of k = 2 (s2_t2) and k = 3 (s3_t2, s2_t3), each weighted
+    // and unweighted.
+    let names: Vec<String> = std::fs::read_dir(&strategies)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(names.len(), 2 * (9 + 3), "{names:?}");
+    for (s, t) in [(2, 2), (3, 2), (2, 3)] {
+        for w in ["weighted", "unweighted"] {
+            let name = format!("s{s}_t{t}_merge_{w}.exr");
+            assert!(names.contains(&name), "{name} missing: {names:?}");
+        }
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["integrator"], "vcm");
+    assert_eq!(json["backend"], "cpu");
+    let listed = json["strategies"].as_array().expect("strategies");
+    assert!(listed
+        .iter()
+        .any(|x| x["s"] == 2 && x["t"] == 2 && x["merge"] == true));
+}
+
+#[test]
+fn vertex_merging_refuses_vulkan_and_bad_options() {
+    let dir = tempfile::tempdir().unwrap();
+    for (args, message) in [
+        (
+            vec!["--integrator", "vcm", "--backend", "vulkan"],
+            "runs on the CPU backend only (for now)",
+        ),
+        (
+            vec!["--integrator", "ppm", "--backend", "vulkan"],
+            "runs on the CPU backend only (for now)",
+        ),
+        (
+            vec!["--integrator", "vcm", "--merge-radius", "0"],
+            "--merge-radius must be a positive length",
+        ),
+        (
+            vec!["--integrator", "vcm", "--merge-radius", "-1"],
+            "--merge-radius must be a positive length",
+        ),
+        (
+            vec!["--integrator", "bpm", "--merge-radius", "NaN"],
+            "--merge-radius must be a positive length",
+        ),
+        (
+            vec!["--integrator", "vcm", "--merge-alpha", "0"],
+            "--merge-alpha must be in (0, 1]",
+        ),
+        (
+            vec!["--integrator", "vcm", "--merge-alpha", "1.5"],
+            "--merge-alpha must be in (0, 1]",
+        ),
+        (
+            vec!["--integrator", "vcm", "--light-paths", "0"],
+            "--light-paths must be at least 1",
+        ),
+        (
+            vec!["--integrator", "vcm", "--adaptive", "0.05"],
+            "--adaptive does not go with --integrator vcm",
+        ),
+    ] {
+        let out = dir.path().join("x.exr");
+        let mut all = vec![
+            "render",
+            "scenes/cornell.gltf",
+            "--spp",
+            "1",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--output",
+            out.to_str().unwrap(),
+        ];
+        all.extend(args);
+        let o = pathwave(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "accepted: {err}");
+        assert!(err.contains(message), "{err} does not say {message}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "no image after an error");
+    }
+}

@@ -249,3 +249,35 @@ fn bad_merging_options_are_refused() {
         assert!(e.to_string().contains(says), "{e} does not say {says}");
     }
 }
+
+#[test]
+#[ignore = "the bias table of BENCHMARKS.md (minutes): cargo test --release --test vcm bias_table -- --ignored --nocapture"]
+fn bias_table() {
+    // glass_mirror at 64×64 against Mitsuba's path reference (4096 spp at 256², averaged to
+    // 64×64), r_1 = 4 × the default; α = 0.75 (shrinking) and α = 1 (a fixed radius).
+    let scene = load("tests/data/reference/glass_mirror.gltf", 64, 64);
+    let r1 = 4.0 * 0.003 * scene.emitters.scene_radius;
+    println!("| iterations | alpha | radius at the end | mean error | worst block | seconds |");
+    for alpha in [0.75f32, 1.0] {
+        for spp in [16, 64, 256, 1024] {
+            let merging = Merging {
+                radius: Some(r1),
+                alpha,
+                ..Default::default()
+            };
+            let j = RenderJob {
+                merging,
+                ..job(Integrator::Vcm, spp, 8, 21)
+            };
+            let r = render(&scene, &j);
+            let (mean, block) = glass_mirror_error(&r.film);
+            let end = merging.radius_at(r1, spp - 1);
+            println!(
+                "| {spp} | {alpha} | {end:.5} | {:.2}% | {:.2}% | {:.1} |",
+                100.0 * mean,
+                100.0 * block,
+                r.seconds
+            );
+        }
+    }
+}

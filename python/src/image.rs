@@ -234,6 +234,7 @@ fn part_info(held: &Held, made: &Made, r: &Render) -> PartInfo {
             exact: !(vulkan && s.gpu.splat == pathwave::wavefront::Splat::Float),
             aovs: made.aovs.clone(),
             adaptive: s.resolved_adaptive(),
+            merging: s.integrator.merges().then_some(s.merging),
         },
         samples: [r.sample_range.start, r.sample_range.end],
         requested: [s.samples.start, s.samples.end],

@@ -21,9 +21,12 @@ pub fn integrator(name: &str) -> PyResult<Integrator> {
         "path" => Ok(Integrator::Path),
         "light" => Ok(Integrator::Light),
         "bdpt" => Ok(Integrator::Bdpt),
+        "vcm" => Ok(Integrator::Vcm),
+        "bpm" => Ok(Integrator::Bpm),
+        "ppm" => Ok(Integrator::Ppm),
         _ => Err(bad_arg(
             "integrator",
-            format!("unknown integrator '{name}' (path, light or bdpt)"),
+            format!("unknown integrator '{name}' (path, light, bdpt, vcm, bpm or ppm)"),
         )),
     }
 }

@@ -15,7 +15,7 @@ def renderer(cornell):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(integrator="photon"), r"integrator: unknown integrator 'photon' \(path, light or bdpt\)"),
+    (dict(integrator="photon"), r"integrator: unknown integrator 'photon' \(path, light, bdpt, vcm, bpm or ppm\)"),
     (dict(spp=0), r"spp: must be at least 1 \(got 0\)"),
     (dict(width=-4), r"width: must be at least 1 \(got -4\)"),
     (dict(height=0), r"height: must be at least 1"),

@@ -355,3 +355,114 @@ impl Sample<'_> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::bdpt::{pdf, pdf_emitter_origin};
+    use super::*;
+    use crate::bvh::build_for_scene as build_bvh;
+    use crate::integrator::DELTA;
+    use crate::scene::Scene;
+
+    /// Density of `from` (reached from `before`) sampling `to`: `DELTA` where the path
+    /// scatters at `from` through a delta lobe.
+    fn density(scene: &Scene, before: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 {
+        if from.delta && matches!(from.kind, Kind::Surface { .. }) {
+            DELTA
+        } else {
+            pdf(scene, before, from, to)
+        }
+    }
+
+    /// `x` as a subpath sampled from its first vertex: each vertex's densities from both sides.
+    fn subpath(scene: &Scene, mut x: Vec<Vertex>, from_light: bool) -> Vec<Vertex> {
+        if from_light && !x.is_empty() {
+            if let Some(emitter) = x[0].emitter() {
+                x[0].kind = Kind::Emitter { emitter };
+            }
+            x[0].pdf_fwd = pdf_emitter_origin(scene, &x[0]);
+        }
+        for j in 1..x.len() {
+            let before = j.checked_sub(2).map(|i| x[i]);
+            x[j].pdf_fwd = density(scene, before.as_ref(), &x[j - 1], &x[j]);
+        }
+        for j in 1..x.len().saturating_sub(1) {
+            x[j - 1].pdf_rev = density(scene, Some(&x[j + 1]), &x[j], &x[j - 1]);
+        }
+        x
+    }
+
+    /// Every technique of the estimator that makes `x` (a camera subpath that found an
+    /// emitter, x0 … xk), each weighed from its own subpaths: the weights must sum to 1.
+    fn weights_sum(scene: &Scene, x: &[Vertex], counts: &Counts) -> f64 {
+        let k = x.len() - 1;
+        let mut sum = 0.0f64;
+        for t in 1..=k + 1 {
+            let s = k + 1 - t;
+            // The estimator connects no vertex the path scatters at through a delta lobe.
+            if (t >= 2 && x[t - 1].delta) || (t <= k && x[t].delta) {
+                continue;
+            }
+            let camera = subpath(scene, x[..t].to_vec(), false);
+            let light = subpath(scene, (0..s).map(|j| x[k - j]).collect(), true);
+            let sampled = if t == 1 || s != 1 {
+                camera[0]
+            } else {
+                light[0]
+            };
+            let path = densities::connection(scene, &light, &camera, s, t, &sampled);
+            sum += weight::weight(&path, Technique::Connect { t }, counts) as f64;
+        }
+        for i in 1..k {
+            if x[i].delta || x[i].it.is_delta() {
+                continue;
+            }
+            let camera = subpath(scene, x[..=i].to_vec(), false);
+            let light = subpath(scene, (i..=k).rev().map(|j| x[j]).collect(), true);
+            let path = densities::merge(&light, &camera);
+            sum += weight::weight(&path, Technique::Merge { i }, counts) as f64;
+        }
+        sum
+    }
+
+    #[test]
+    fn weights_of_real_paths_sum_to_one_over_connections_and_merges() {
+        // Camera subpaths that found an emitter, split into every connection and merge, each
+        // weighed from the subpaths and densities its builder recomputes: diffuse Cornell, and
+        // glass and a mirror (delta vertices, which merges and connections skip alike).
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for file in [
+            "scenes/cornell.gltf",
+            "tests/data/reference/glass_mirror.gltf",
+        ] {
+            let scene = Scene::load_sized(&root.join(file), 32, 32).unwrap();
+            let bvh = build_bvh(&scene);
+            let tracer = Tracer::new(&scene, &bvh);
+            let mut camera = Vec::new();
+            let mut checked = 0;
+            for n in 0..80_000u32 {
+                let rng = SampleStream::new(n % 1024, n / 1024, 91);
+                bdpt::camera_subpath(&tracer, 6, n % 32, (n / 32) % 32, rng, &mut camera);
+                let Some(last) = camera.last() else { continue };
+                if last.emitter().is_none() || camera.len() < 3 {
+                    continue;
+                }
+                for estimator in [Estimator::Vcm, Estimator::Bpm, Estimator::Ppm] {
+                    let counts = Counts {
+                        estimator,
+                        eta: [1e-4, 0.3, 30.0][n as usize % 3],
+                        light_tracing: [1.0, 0.5][n as usize % 2],
+                    };
+                    let sum = weights_sum(&scene, &camera, &counts);
+                    assert!(
+                        (sum - 1.0).abs() < 1e-3,
+                        "{file}, path {n} ({} segments), {estimator:?}: weights sum to {sum}",
+                        camera.len() - 1
+                    );
+                }
+                checked += 1;
+            }
+            assert!(checked > 200, "{file}: only {checked} paths");
+        }
+    }
+}
