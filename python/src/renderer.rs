@@ -365,9 +365,10 @@ impl Renderer {
 
     /// Renders the scene and returns the `Image`.
     ///
-    /// - `integrator`: "path", "light", "bdpt", "vcm", "bpm" or "ppm" (the last three on the CPU); `spp`: samples per pixel (light tracing:
-    ///   light paths per pixel); `samples`: `range(START, END)` of them instead of 0..spp (a
-    ///   part that `pathwave.merge` joins with the rest).
+    /// - `integrator`: "path", "light", "bdpt", "vcm", "bpm" or "ppm" (the last three on the
+    ///   CPU, with the default merging options); `spp`: samples per pixel (light tracing: light
+    ///   paths per pixel); `samples`: `range(START, END)` of them instead of 0..spp (a part that
+    ///   `pathwave.merge` joins with the rest).
     /// - `width`, `height`: the image; `max_depth`: path segments from the camera (1: emitters
     ///   seen directly; -1: unbounded); `seed`; `sampler`: "sobol", "zsobol" or "independent"
     ///   (`sampler_budget`: zsobol's budget).
