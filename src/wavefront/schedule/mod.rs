@@ -289,6 +289,9 @@ impl Recorder<'_> {
             Integrator::Path => self.record_path_pass(t, piece),
             Integrator::Light => self.record_light_pass(t, piece),
             Integrator::Bdpt => self.record_bdpt_pass(t, piece),
+            Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+                unreachable!("Wavefront::new refuses vertex merging")
+            }
         }
         if !piece.ends {
             // Both ends of the next bounce's ray queue (shared/queue.wgsl).
