@@ -80,6 +80,28 @@ impl Loader<'_> {
         }))
     }
 
+    /// An image in a buffer view must lie inside its buffer: the gltf crate slices it out
+    /// unchecked.
+    fn check_image_view(&self, tex: &gltf::Texture, label: &str) -> Result<()> {
+        let gltf::image::Source::View { view, .. } = tex.source().source() else {
+            return Ok(());
+        };
+        let have = self
+            .buffers
+            .get(view.buffer().index())
+            .map_or(0, |d| d.len());
+        let end = view.offset() as u64 + view.length() as u64;
+        if end > have as u64 {
+            return Err(self.err(format!(
+                "{label}: its buffer view {} spans bytes {}..{end} of buffer {}, which has {have}",
+                view.index(),
+                view.offset(),
+                view.buffer().index()
+            )));
+        }
+        Ok(())
+    }
+
     /// Reads a texture's image as RGBA8 (`srgb`: its rgb is sRGB-encoded, a colour); an image
     /// it cannot read is a warning.
     fn load_texture(&mut self, tex: &gltf::Texture, srgb: bool, what: &str) -> Result<Option<u32>> {
@@ -94,22 +116,7 @@ impl Loader<'_> {
             );
             return Ok(None);
         }
-        if let gltf::image::Source::View { view, .. } = tex.source().source() {
-            // The gltf crate slices the view out of its buffer unchecked.
-            let have = self
-                .buffers
-                .get(view.buffer().index())
-                .map_or(0, |d| d.len());
-            let end = view.offset() as u64 + view.length() as u64;
-            if end > have as u64 {
-                return Err(self.err(format!(
-                    "{label}: its buffer view {} spans bytes {}..{end} of buffer {}, which has {have}",
-                    view.index(),
-                    view.offset(),
-                    view.buffer().index()
-                )));
-            }
-        }
+        self.check_image_view(tex, &label)?;
         let data = match gltf::image::Data::from_source(
             tex.source().source(),
             self.path.parent(),
