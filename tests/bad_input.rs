@@ -534,14 +534,20 @@ fn bad_output_extension() {
     assert_eq!(dir_entries(&out), Vec::<String>::new());
 }
 
-#[test]
-fn an_image_whose_buffer_view_runs_past_its_buffer_is_an_error() {
-    let (dir, out) = workspace();
+/// One triangle with texture coordinates and material 0 (which the caller defines).
+fn textured_triangle() -> Value {
     let mut doc = gltf_json(&Prim {
         uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
         ..Prim::triangle()
     });
     doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    doc
+}
+
+#[test]
+fn an_image_whose_buffer_view_runs_past_its_buffer_is_an_error() {
+    let (dir, out) = workspace();
+    let mut doc = textured_triangle();
     doc["materials"] = json!([{
         "name": "textured",
         "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}
@@ -566,11 +572,7 @@ fn an_image_whose_buffer_view_runs_past_its_buffer_is_an_error() {
 fn zero_size_texture_image() {
     let (dir, out) = workspace();
     let png = png_without_pixels(0, 0);
-    let mut doc = gltf_json(&Prim {
-        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
-        ..Prim::triangle()
-    });
-    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let mut doc = textured_triangle();
     doc["materials"] = json!([{
         "name": "textured",
         "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}
@@ -810,11 +812,7 @@ fn a_negative_attenuation_distance_is_ignored_with_a_warning() {
 #[test]
 fn a_texture_index_that_does_not_exist_is_a_clear_error() {
     let (dir, out) = workspace();
-    let mut doc = gltf_json(&Prim {
-        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
-        ..Prim::triangle()
-    });
-    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let mut doc = textured_triangle();
     doc["materials"] = json!([{
         "name": "metal",
         "pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 4}}
@@ -848,11 +846,7 @@ fn a_negative_attenuation_colour_is_ignored_with_a_warning() {
 #[test]
 fn textures_on_a_third_coordinate_set_or_with_a_broken_transform_are_ignored_with_a_warning() {
     let (dir, _out) = workspace();
-    let mut doc = gltf_json(&Prim {
-        uvs: Some(&[[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]),
-        ..Prim::triangle()
-    });
-    doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let mut doc = textured_triangle();
     doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
     let png = format!(
         "data:image/png;base64,{}",

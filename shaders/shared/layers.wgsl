@@ -95,31 +95,41 @@ fn sheen_weight(b: Bsdf, wo: vec3<f32>) -> f32 {
     return (1.0 - coat_weight(b, wo)) * mean3(b.sheen_color) * min(sheen_albedo(wo.z, b.sheen_roughness, b.sheen_table), 1.0);
 }
 
-// Layers::rough_coat: coat × GGX about n_c, times n_c·l / n·l.
-fn rough_coat(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, light: vec3<f32>) -> f32 {
+// Layers::coat_pair: wo and wi in the coat's frame and their half vector (valid: both above
+// the coat).
+struct CoatPair {
+    wo_c: vec3<f32>,
+    wi_c: vec3<f32>,
+    h: vec3<f32>,
+    valid: bool,
+}
+
+fn coat_pair(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>) -> CoatPair {
     let m = frame_of(b.coat_normal);
     let wo_c = wo * m;
     let wi_c = wi * m;
-    if wo_c.z <= 0.0 || wi_c.z <= 0.0 {
+    return CoatPair(wo_c, wi_c, normalize(wo_c + wi_c), wo_c.z > 0.0 && wi_c.z > 0.0);
+}
+
+// Layers::rough_coat: coat × GGX about n_c, times n_c·l / n·l.
+fn rough_coat(b: Bsdf, wo: vec3<f32>, wi: vec3<f32>, light: vec3<f32>) -> f32 {
+    let c = coat_pair(b, wo, wi);
+    if !c.valid {
         return 0.0;
     }
-    let h = normalize(wo_c + wi_c);
     let a = b.coat_alpha;
-    let dg = ggx_d(h, a) * ggx_g2(wo_c, wi_c, a) / (4.0 * wo_c.z * wi_c.z);
-    let light_c = light * m;
-    return b.coat * (0.04 + 0.96 * schlick_weight(dot(wo_c, h))) * dg * (light_c.z / light.z);
+    let dg = ggx_d(c.h, a) * ggx_g2(c.wo_c, c.wi_c, a) / (4.0 * c.wo_c.z * c.wi_c.z);
+    let light_c = light * frame_of(b.coat_normal);
+    return b.coat * (0.04 + 0.96 * schlick_weight(dot(c.wo_c, c.h))) * dg * (light_c.z / light.z);
 }
 
 // Layers::rough_coat_pdf: the coat's visible normals about n_c, times p_lobe.
 fn rough_coat_pdf(b: Bsdf, p_lobe: f32, wo: vec3<f32>, wi: vec3<f32>) -> f32 {
-    let m = frame_of(b.coat_normal);
-    let wo_c = wo * m;
-    let wi_c = wi * m;
-    if wo_c.z <= 0.0 || wi_c.z <= 0.0 {
+    let c = coat_pair(b, wo, wi);
+    if !c.valid {
         return 0.0;
     }
-    let h = normalize(wo_c + wi_c);
-    return p_lobe * ggx_visible_pdf(wo_c, h, b.coat_alpha) / (4.0 * dot(wo_c, h));
+    return p_lobe * ggx_visible_pdf(c.wo_c, c.h, b.coat_alpha) / (4.0 * dot(c.wo_c, c.h));
 }
 
 // Layers::over: the layered f from the base's.

@@ -63,6 +63,14 @@ impl Default for Layers {
     }
 }
 
+/// A reflection's two directions in the coat's frame, and their half vector.
+struct CoatPair {
+    frame: Frame,
+    wo_c: Vec3,
+    wi_c: Vec3,
+    h: Vec3,
+}
+
 /// The clearcoat's Fresnel: Schlick with F0 = 0.04.
 fn coat_fresnel(cos: f32) -> f32 {
     fresnel::schlick_scalar(0.04, cos)
@@ -148,12 +156,15 @@ impl Layers {
     /// The rough coat's f in the base's frame: coat × GGX about n_c, times n_c·l / n·l (the
     /// coat's light is weighed by its own cosine). 0 where either direction is below the coat.
     fn rough_coat(&self, wo: Vec3, wi: Vec3, light: Vec3) -> f32 {
-        let frame = Frame::new(self.coat_normal);
-        let (wo_c, wi_c) = (frame.to_local(wo), frame.to_local(wi));
-        if wo_c.z <= 0.0 || wi_c.z <= 0.0 {
+        let Some(CoatPair {
+            frame,
+            wo_c,
+            wi_c,
+            h,
+        }) = self.coat_pair(wo, wi)
+        else {
             return 0.0;
-        }
-        let h = (wo_c + wi_c).normalize();
+        };
         let a = self.coat_alpha;
         let dg = microfacet::d(h, a) * microfacet::g2(wo_c, wi_c, a) / (4.0 * wo_c.z * wi_c.z);
         let light_c = frame.to_local(light);
@@ -163,12 +174,24 @@ impl Layers {
     /// Density of the rough coat's sampling (visible normals about n_c) drawing wi from wo,
     /// times `p_lobe`, the probability of choosing the coat.
     pub fn rough_coat_pdf(&self, p_lobe: f32, wo: Vec3, wi: Vec3) -> f32 {
-        let (wo_c, wi_c) = (self.to_coat(wo), self.to_coat(wi));
-        if wo_c.z <= 0.0 || wi_c.z <= 0.0 {
+        let Some(CoatPair { wo_c, h, .. }) = self.coat_pair(wo, wi) else {
             return 0.0;
-        }
-        let h = (wo_c + wi_c).normalize();
+        };
         p_lobe * microfacet::visible_pdf(wo_c, h, self.coat_alpha) / (4.0 * wo_c.dot(h))
+    }
+
+    /// wo and wi in the coat's frame with their half vector; None where either is below the
+    /// coat.
+    fn coat_pair(&self, wo: Vec3, wi: Vec3) -> Option<CoatPair> {
+        let frame = Frame::new(self.coat_normal);
+        let (wo_c, wi_c) = (frame.to_local(wo), frame.to_local(wi));
+        let above = wo_c.z > 0.0 && wi_c.z > 0.0;
+        above.then(|| CoatPair {
+            frame,
+            wo_c,
+            wi_c,
+            h: (wo_c + wi_c).normalize(),
+        })
     }
 
     /// The smooth coat's mirror direction of `wo`, about n_c: None where wo is below the coat
