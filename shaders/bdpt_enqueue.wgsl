@@ -53,20 +53,22 @@ fn bdpt_enqueue(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgroup
     let s_lo = select(0u, k + 1u - nc, k + 1u > nc);
     let s_hi = min(k, nl);
     let any = here && nc > 0u && s_lo <= s_hi;
+    // bpm and ppm merge where vcm connects: of the strategies, s = 0 alone.
+    let connects = merging() != MERGE_BPM && merging() != MERGE_PPM;
     // s = 0: z_k is an emitter (or the environment); most vertices are not, so only those go
     // in the queue.
     let s0 = any && s_lo == 0u && camera_vertex_emits(slot, k);
     // t = 1: y_{k-1} seen by the camera.
-    let t1 = any && s_hi == k;
+    let t1 = any && connects && s_hi == k;
     // s >= 1 connects to z_{t-1}, which must scatter: every camera vertex does but the last,
     // which may be the environment, and bdpt_connect finds that out from the vertex it loads
     // anyway (reading a kind here per strategy took longer than the few lanes that it saves).
     // s = 1, t = k >= 2:
-    let s1 = any && k >= 2u && s_lo <= 1u && s_hi >= 1u;
+    let s1 = any && connects && k >= 2u && s_lo <= 1u && s_hi >= 1u;
     // s, t >= 2:
     let first = max(s_lo, 2u);
     let last = min(s_hi, k - 1u);
-    let m = select(0u, last + 1u - first, any && first <= last);
+    let m = select(0u, last + 1u - first, any && connects && first <= last);
     let back = second_half(group.x, groups.x);
     let e0 = reserve_strategies(k, STRATEGY_S0, u32(s0), back);
     let e1 = reserve_strategies(k, STRATEGY_T1, u32(t1), back);

@@ -132,7 +132,7 @@ fn bdpt_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNod
     } else {
         prev_rev = to_area(bsdf_pdf(x, bs.wi, wo), v, prev);
     }
-    bdpt_mis[prev_index] = mis_partial_sum(side, slot, bounce, prev, prev_rev);
+    bdpt_mis[prev_index] = mis_partial_sum(side, slot, bounce, prev, prev_rev, merge_eta(sample));
     ray_origin[r] = vec4<f32>(offset_towards(x, bs.wi), 0.0);
     ray_dir[r] = vec4<f32>(bs.wi, bs.pdf);
     throughput[r] = vec4<f32>(beta, beta0);

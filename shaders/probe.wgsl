@@ -66,7 +66,7 @@ fn probe_mis_sums(slot: u32, side: u32) {
     for (var m = 0u; m < params.max_depth; m++) {
         let index = vertex_index(side, slot, m);
         let v = load_bdpt_vertex(index);
-        bdpt_mis[index] = mis_partial_sum(side, slot, m, v, v.ns.w);
+        bdpt_mis[index] = mis_partial_sum(side, slot, m, v, v.ns.w, 0.0);
     }
 }
 
@@ -207,7 +207,7 @@ fn probe_strategy(i: u32) {
     }
     var weight = 0.0;
     if c.valid {
-        weight = mis_weight(slot, s, t, c.rev);
+        weight = mis_weight(slot, s, t, c.rev, 0.0);
     }
     probe_out(i, 0u, vec4<f32>(weight, probe_flags(c.valid, false), bitcast<f32>(c.pixel), 0.0));
     probe_out(i, 1u, vec4<f32>(c.value, 0.0));

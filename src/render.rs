@@ -7,7 +7,7 @@ use crate::film::sums::{FilmSums, SplatFilm, Splats};
 use crate::film::Film;
 use crate::reference::{bdpt, light, path, Tracer};
 
-mod vcm;
+pub(crate) mod vcm;
 use crate::sampling::{Sampler, SamplerKind, Streams};
 use crate::scene::Scene;
 use crate::{Error, Result};

@@ -254,13 +254,43 @@ fn strategy_delta(side: u32, slot: u32, i: u32, n: u32) -> bool {
     return SCENE_HAS_GLOSSY && i + 1u < n && vdelta_at(vertex_index(side, slot, i));
 }
 
+// Vertex merging's estimator (params.merge_grid.z, MERGE_NONE for bdpt) and, at sample index
+// `sample` (iteration sample + 1), its radius r_i = r_1 · i^((α − 1) / 2) (Merging::radius_at,
+// in f32 here) and η = π r_i² N_L, the merges' density factor (reference::vcm::weight).
+fn merging() -> u32 {
+    return params.merge_grid.z;
+}
+
+fn merge_radius(sample: u32) -> f32 {
+    let r1 = params.merge.x;
+    return max(r1 * pow(f32(sample) + 1.0, params.merge.y), 1e-7 * r1);
+}
+
+fn merge_eta(sample: u32) -> f32 {
+    if merging() == MERGE_NONE {
+        return 0.0;
+    }
+    let r = merge_radius(sample);
+    return PI * r * r * params.merge.z;
+}
+
+// The square of a merge's density relative to the connection it extends: (p η)², p the
+// density of the merged vertex from the other side (reference::vcm::weight's P_VM = P_VC · p η).
+fn merge_term(p: f32, eta: f32) -> f32 {
+    let m = remap_delta(p) * eta;
+    return m * m;
+}
+
 // The part of a strategy's MIS sum that the subpath's vertices up to m decide (written by
 // bdpt_shade once vertex m's reverse density `rev` is known): over the strategies that would
 // have sampled vertex i <= m from the other side, Σ_i Π_(k=i..m) (p_rev,k / p_fwd,k)², less
 // those at a delta vertex (as the sweep of bdpt::mis_weight has them). mis_weight reads it at
 // the third vertex from a connection's end, so a weight costs the same whatever the subpaths'
 // lengths: a sweep along both subpaths took about a third of bdpt_connect.
-fn mis_partial_sum(side: u32, slot: u32, m: u32, v: BdptVertex, rev: f32) -> f32 {
+// With vertex merging (`eta` > 0) the sum holds the merges too: the merge at vertex i (not x0,
+// y0 or a delta vertex) counts merge_term(p_rev,i) times the same product from i + 1 on; bpm
+// runs no connection, so only merges count.
+fn mis_partial_sum(side: u32, slot: u32, m: u32, v: BdptVertex, rev: f32, eta: f32) -> f32 {
     // The camera's vertex is never sampled from the other side.
     let first = select(0u, 1u, side == 0u);
     if m < first {
@@ -275,21 +305,48 @@ fn mis_partial_sum(side: u32, slot: u32, m: u32, v: BdptVertex, rev: f32) -> f32
             below = bdpt_mis[j];
         }
     }
-    let counts = !(SCENE_HAS_GLOSSY && vdelta(v)) && !delta_below;
+    let delta = SCENE_HAS_GLOSSY && vdelta(v);
+    let counts = !delta && !delta_below && merging() != MERGE_BPM;
     let r = pdf_ratio(rev, v.ng.w);
-    return r * r * (f32(counts) + below);
+    var sum = r * r * (f32(counts) + below);
+    if eta > 0.0 && m >= 1u && !delta {
+        sum += merge_term(rev, eta);
+    }
+    return sum;
+}
+
+// bpm and ppm connect nothing: their only strategy besides the merges is s = 0 through delta
+// vertices alone, which no merge can make (weight 1; 0 where a camera vertex could merge).
+fn emitter_found_through_delta_only(slot: u32, t: u32) -> f32 {
+    for (var i = 1u; i + 1u < t; i++) {
+        if !vdelta_at(vertex_index(0u, slot, i)) {
+            return 0.0;
+        }
+    }
+    return 1.0;
 }
 
 // The power-heuristic weight of strategy (s, t) of the subpaths of `slot` (bdpt::mis_weight):
 // 1 / Σ_j (p_j / p_s)², the ratios swept along both subpaths from the connection; strategies
 // that would connect at a delta vertex take no part. The two vertices at each end take the
-// connection's densities (`rev`); the rest of each sweep is mis_partial_sum's.
-fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
+// connection's densities (`rev`); the rest of each sweep is mis_partial_sum's. vcm (`eta` of
+// the iteration) adds the merges at the connection's two ends and at the vertices next to
+// them (reference::vcm::weight, whose sweep this is).
+fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse, eta: f32) -> f32 {
+    let merges = merging();
+    if merges == MERGE_BPM || merges == MERGE_PPM {
+        return emitter_found_through_delta_only(slot, t);
+    }
+    let vcm = merges == MERGE_VCM;
     var sum = 0.0;
     if t >= 2u {
         let r1 = pdf_ratio(rev.pt, bdpt_vertex_row(vertex_index(0u, slot, t - 1u), BDPT_VERTEX_NG).w);
         let d2 = strategy_delta(0u, slot, t - 2u, t);
-        sum += select(r1 * r1, 0.0, d2);
+        var near = f32(!d2);
+        if vcm && t >= 3u && !d2 {
+            near += merge_term(rev.pt_minus, eta);
+        }
+        sum += r1 * r1 * near;
         if t >= 3u {
             let r2 = r1 * pdf_ratio(rev.pt_minus, bdpt_vertex_row(vertex_index(0u, slot, t - 2u), BDPT_VERTEX_NG).w);
             var below = f32(!d2 && !strategy_delta(0u, slot, t - 3u, t));
@@ -298,11 +355,18 @@ fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
             }
             sum += r2 * r2 * below;
         }
+        if vcm && s >= 1u {
+            sum += merge_term(rev.pt, eta);
+        }
     }
     if s >= 1u {
         let q1 = pdf_ratio(rev.qs, rev.qs_fwd);
         let e2 = s >= 2u && strategy_delta(1u, slot, s - 2u, s);
-        sum += select(q1 * q1, 0.0, e2);
+        var near = f32(!e2);
+        if vcm && s >= 3u && !e2 {
+            near += merge_term(rev.qs_minus, eta);
+        }
+        sum += q1 * q1 * near;
         if s >= 2u {
             let q2 = q1 * pdf_ratio(rev.qs_minus, bdpt_vertex_row(vertex_index(1u, slot, s - 2u), BDPT_VERTEX_NG).w);
             var below = f32(!e2 && !(s >= 3u && strategy_delta(1u, slot, s - 3u, s)));
@@ -310,6 +374,9 @@ fn mis_weight(slot: u32, s: u32, t: u32, rev: Reverse) -> f32 {
                 below += bdpt_mis[vertex_index(1u, slot, s - 3u)];
             }
             sum += q2 * q2 * below;
+        }
+        if vcm && s >= 2u {
+            sum += merge_term(rev.qs, eta);
         }
     }
     return 1.0 / (1.0 + sum);

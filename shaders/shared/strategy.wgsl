@@ -47,7 +47,7 @@ fn connect_entry(i: u32, kind: u32, group: u32, groups: u32) {
     if !c.valid {
         return;
     }
-    let value = c.value * mis_weight(slot, s, t, c.rev);
+    let value = c.value * mis_weight(slot, s, t, c.rev, merge_eta(tile_sample(slot)));
     // strategy_index(s, t) = (k - 1)(k + 2) / 2 + s.
     let strategy = (k - 1u) * (k + 2u) / 2u + s;
     if c.origin.w == 0.0 {

@@ -429,11 +429,6 @@ impl Renderer {
     /// Sizes the scene for `settings` and returns its warnings and the device's so far (an
     /// error with `strict`, before any sample).
     fn prepare(&mut self, settings: &RenderSettings) -> Result<Vec<Warning>> {
-        if settings.integrator.merges() && !matches!(self.device, Device::Cpu) {
-            return Err(Error::Settings(crate::wavefront::cpu_only(
-                settings.integrator,
-            )));
-        }
         self.scene.set_resolution(settings.width, settings.height)?;
         let mut warnings = self.scene.warnings.clone();
         if let Device::Vulkan(gpu) = &self.device {

@@ -234,7 +234,6 @@ impl RenderOptions {
     /// A renderer of `scene` on `backend` (the option's, or the CPU where a mode needs it);
     /// `auto` falls back to the CPU with a one-line warning.
     pub fn renderer(&self, scene: Scene, backend: Backend) -> Result<pathwave::Renderer> {
-        let backend = self.backend_for(backend)?;
         let renderer = pathwave::Renderer::with_scene(scene, backend, self.device.as_deref())?;
         if let Some(e) = renderer.fallback() {
             eprintln!(
@@ -243,25 +242,5 @@ impl RenderOptions {
             );
         }
         Ok(renderer)
-    }
-
-    /// `backend` for the integrator: vertex merging runs on the CPU only, which `auto` then
-    /// takes (with a note) and `vulkan` refuses.
-    pub fn backend_for(&self, backend: Backend) -> Result<Backend> {
-        if !self.integrator.merges() {
-            return Ok(backend);
-        }
-        match backend {
-            Backend::Vulkan => bail!("{}", pathwave::wavefront::cpu_only(self.integrator)),
-            Backend::Auto => {
-                eprintln!(
-                    "note: --integrator {} runs on the CPU backend only (for now): rendering on \
-                     the CPU",
-                    self.integrator.name()
-                );
-                Ok(Backend::Cpu)
-            }
-            Backend::Cpu => Ok(Backend::Cpu),
-        }
     }
 }

@@ -38,6 +38,10 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("bdpt_connect_s1.wgsl"),
     shader_file!("bdpt_connect_st.wgsl"),
     shader_file!("bdpt_enqueue.wgsl"),
+    shader_file!("merge_grid_count.wgsl"),
+    shader_file!("merge_grid_scan.wgsl"),
+    shader_file!("merge_grid_scatter.wgsl"),
+    shader_file!("merge_gather.wgsl"),
     #[cfg(feature = "testkit")]
     shader_file!("bvh_test.wgsl"),
     #[cfg(feature = "testkit")]
@@ -70,6 +74,7 @@ pub const FILES: &[(&str, &str)] = &[
     shader_file!("shared/light_path.wgsl"),
     shader_file!("shared/bdpt.wgsl"),
     shader_file!("shared/strategy.wgsl"),
+    shader_file!("shared/merge.wgsl"),
 ];
 
 /// The stage shaders (one entry point each, named like the file); those only tests and benches
@@ -93,6 +98,10 @@ pub const STAGES: &[&str] = &[
     "bdpt_connect_s1",
     "bdpt_connect_st",
     "bdpt_enqueue",
+    "merge_grid_count",
+    "merge_grid_scan",
+    "merge_grid_scatter",
+    "merge_gather",
     #[cfg(feature = "testkit")]
     "bvh_test",
     #[cfg(feature = "testkit")]

@@ -18,6 +18,13 @@ const STRATEGY_STAGES: [&str; STRATEGY_KINDS as usize] = [
     "bdpt_connect_s1",
     "bdpt_connect_st",
 ];
+/// Vertex merging's kernels, in the order a pass runs them (shared/merge.wgsl).
+const MERGE_STAGES: [&str; 4] = [
+    "merge_grid_count",
+    "merge_grid_scan",
+    "merge_grid_scatter",
+    "merge_gather",
+];
 use crate::gpu::driver::compile_helper::{self, CompiledList};
 use crate::gpu::{BindingTable, Gpu, Kernel, WarmUp};
 use crate::render::Integrator;
@@ -41,6 +48,9 @@ pub struct Kernels {
     pub strategies: Vec<Kernel>,
     /// bdpt: the strategy queues of a path length.
     pub enqueue: Option<Kernel>,
+    /// Vertex merging: the grid's counts, their prefix sums, the sorted points, the merges
+    /// (`MERGE_STAGES`).
+    pub merges: Vec<Kernel>,
     /// How many were compiled on a second device (compile_helper).
     pub on_second_device: u32,
 }
@@ -58,6 +68,7 @@ enum Slot {
     Aov,
     Strategy,
     Enqueue,
+    Merge,
 }
 
 /// One pipeline to compile: its stage and its override constants.
@@ -79,10 +90,10 @@ fn specs(plan: &Plan) -> Vec<Spec> {
     let (generate, shade, connect) = match plan.integrator {
         Integrator::Path => ("generate", "shade", "connect"),
         Integrator::Light => ("light_generate", "light_shade", "light_connect"),
-        // bdpt's connections are splats too: light_connect tests and splats them.
-        Integrator::Bdpt => ("bdpt_generate", "bdpt_shade", "light_connect"),
-        Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
-            unreachable!("Wavefront::new refuses vertex merging")
+        // bdpt's connections are splats too: light_connect tests and splats them; vertex
+        // merging runs bdpt's subpaths and strategies, and its merges besides.
+        Integrator::Bdpt | Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+            ("bdpt_generate", "bdpt_shade", "light_connect")
         }
     };
     let fused_extend = plan.schedule == Schedule::Wavefront;
@@ -118,6 +129,17 @@ fn specs(plan: &Plan) -> Vec<Spec> {
     }
     if plan.bdpt() {
         out.push(spec(Slot::Enqueue, "bdpt_enqueue", &[wg]));
+    }
+    if plan.merging().is_some() {
+        // Only the gather splats; the scan is one workgroup of its own size.
+        for stage in MERGE_STAGES {
+            let constants: &[_] = match stage {
+                "merge_gather" => &[wg, splat_float],
+                "merge_grid_scan" => &[],
+                _ => &[wg],
+            };
+            out.push(spec(Slot::Merge, stage, constants));
+        }
     }
     // Path tracing's accumulate splats its paths' radiance (and so does its megakernel).
     out.push(spec(Slot::Accumulate, "accumulate", &[wg, splat_float]));
@@ -167,6 +189,7 @@ impl Kernels {
         let (mut generate, mut extend, mut shade, mut connect) = (None, None, None, None);
         let (mut accumulate, mut dispatch_setup, mut megakernel) = (None, None, None);
         let (mut aov, mut strategies, mut enqueue) = (None, Vec::new(), None);
+        let mut merges = Vec::new();
         for (spec, kernel) in specs.iter().zip(made) {
             let kernel = kernel.expect("every pipeline was made, or an error returned");
             match spec.slot {
@@ -181,6 +204,8 @@ impl Kernels {
                 // In the order of their kinds.
                 Slot::Strategy => strategies.push(kernel),
                 Slot::Enqueue => enqueue = Some(kernel),
+                // In the order of MERGE_STAGES.
+                Slot::Merge => merges.push(kernel),
             }
         }
         let every_schedule = "every schedule has this stage";
@@ -195,6 +220,7 @@ impl Kernels {
             aov,
             strategies,
             enqueue,
+            merges,
             on_second_device,
         }
     }

@@ -79,7 +79,22 @@ gpu_struct! {
         /// to the odd ones'; y: to bdpt's t = 1 splats (0 and 0 unless adaptive); z: 1 where a
         /// tile's pixels are listed in `pixel_list`; w: unused.
         pub adaptive: [u32; 4],
+        /// Vertex merging (shared/merge.wgsl): x: the first radius r_1; y: the exponent of the
+        /// radius's shrinking, (α − 1) / 2; z: light subpaths per iteration, N_L; w: unused.
+        pub merge: [f32; 4],
+        /// Vertex merging: x: slots of the hashed grid (a power of two); y: grid points, one per
+        /// light subpath vertex after y0 (`merge_grid_points`); z: the estimator
+        /// (`Estimator::code`, MERGE_NONE without merging); w: unused.
+        pub merge_grid: [u32; 4],
     }
+}
+
+/// The hashed grid of vertex merging's light vertices for `paths` path slots at `max_depth`:
+/// (slots, points). A point per light vertex y1 … y_{max_depth - 1} of each slot (at least
+/// one), and as many slots, rounded up to a power of two (as reference::vcm::grid).
+pub fn merge_grid_size(paths: u32, max_depth: u32) -> (u32, u32) {
+    let points = paths * max_depth.saturating_sub(1).max(1);
+    (points.next_power_of_two(), points)
 }
 
 /// Words between the two copies of bdpt's strategy counts (splat.wgsl's splat_strategy): the
@@ -643,6 +658,8 @@ impl SceneData {
             bdpt: [strategy_copy_words(max_depth), 0, 0, 0],
             sampler: [0; 4],
             adaptive: [0; 4],
+            merge: [0.0; 4],
+            merge_grid: [0; 4],
         };
         let textures = TextureTables::of(scene);
         let materials = scene

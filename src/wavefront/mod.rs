@@ -111,9 +111,6 @@ impl<'g> Wavefront<'g> {
         options: &GpuOptions,
     ) -> Result<Wavefront<'g>> {
         settings.validate()?;
-        if settings.integrator.merges() {
-            return Err(crate::Error::Settings(cpu_only(settings.integrator)));
-        }
         let texels: u64 = scene.textures.iter().map(|t| t.texels.len() as u64).sum();
         let texel_limit = layout::TEXEL_IMAGES as u64 * layout::TEXELS_PER_IMAGE;
         if texels > texel_limit {
@@ -140,6 +137,13 @@ impl<'g> Wavefront<'g> {
         data.params.paths_in_flight = plan.capacity;
         data.set_sampler(&settings.sampler(width, height));
         data.params.adaptive = plan.adaptive_params();
+        if let Some(estimator) = plan.merging() {
+            let r1 = crate::render::vcm::first_radius(scene, &settings.merging);
+            let exponent = (settings.merging.alpha - 1.0) / 2.0;
+            data.params.merge = [r1, exponent, plan.pixels as f32, 0.0];
+            let (slots, points) = layout::merge_grid_size(plan.capacity, plan.max_depth);
+            data.params.merge_grid = [slots, points, estimator.code(), 0];
+        }
         let upload = Instant::now();
         let (res, wide_depth) = Resources::for_scene(gpu, &plan, scene, bvh, &data)?;
         let upload_seconds = upload.elapsed().as_secs_f64();
@@ -217,6 +221,7 @@ impl<'g> Wavefront<'g> {
             live_rays: self.res.buffer("live_rays"),
             dispatch_args: self.res.buffer("dispatch_args"),
             marker: self.res.buffer("stage_marker"),
+            merge_grid: self.res.buffer("merge_grid"),
             plan: &self.plan,
         };
         let before = self.totals.clone_counts();
@@ -325,12 +330,4 @@ impl<'g> Wavefront<'g> {
         self.gpu
             .copy(&staging, params, size, "upload of the camera's parameters")
     }
-}
-
-/// Why the wavefront refuses `integrator` (vertex merging, on the CPU reference only so far).
-pub fn cpu_only(integrator: crate::render::Integrator) -> String {
-    format!(
-        "--integrator {} runs on the CPU backend only (for now): use --backend cpu",
-        integrator.name()
-    )
 }

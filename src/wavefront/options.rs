@@ -50,6 +50,23 @@ fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
     by_memory.min(by_groups).clamp(1, 1 << STRATEGY_SLOT_BITS) as u32
 }
 
+/// Vertex merging on the wavefront holds an iteration's light subpaths in one tile: one per
+/// pixel, all at once, since every camera subpath may merge with any of them.
+fn check_merging(settings: &RenderJob, capacity: u32, pixels: u32, max_depth: u32) -> Result<()> {
+    let name = settings.integrator.name();
+    if let Some(n) = settings.merging.light_paths.filter(|&n| n != pixels) {
+        return Err(Error::Settings(format!(
+            "--light-paths {n}: {name} on the wavefront traces one light path per pixel              ({pixels}); use --backend cpu for other counts"
+        )));
+    }
+    if capacity < pixels {
+        return Err(Error::Settings(format!(
+            "{name} on the wavefront holds all {pixels} light paths of an iteration in one tile,              and this device holds {capacity} path slots at --max-depth {max_depth}: render a              smaller image, a lower --max-depth, or with --backend cpu"
+        )));
+    }
+    Ok(())
+}
+
 /// Paths in flight for a device when the user does not say: enough to fill it.
 pub fn default_wavefront_size(gpu: &Gpu, pixels: u32) -> u32 {
     let per_device = if gpu.info.kind == DeviceKind::Cpu {
@@ -247,9 +264,13 @@ impl Plan {
             .wavefront_size
             .unwrap_or_else(|| default_wavefront_size(gpu, pixels))
             .clamp(1, pixels);
-        let bdpt = settings.integrator == Integrator::Bdpt;
+        let merges = settings.integrator.merges();
+        let bdpt = settings.integrator == Integrator::Bdpt || merges;
         if bdpt && options.wavefront_size.is_none() {
             capacity = capacity.min(bdpt_max_paths(gpu, max_depth, workgroup_size));
+        }
+        if merges {
+            check_merging(settings, capacity, pixels, max_depth)?;
         }
         if capacity.div_ceil(workgroup_size) > gpu.limits.max_compute_work_group_count[0] {
             return Err(Error::Settings(format!(
@@ -258,9 +279,10 @@ impl Plan {
             )));
         }
         if options.schedule == Schedule::Megakernel && bdpt {
-            return Err(Error::Settings(
-                "bdpt runs as a wavefront only (--kernel wavefront)".into(),
-            ));
+            return Err(Error::Settings(format!(
+                "{} runs as a wavefront only (--kernel wavefront)",
+                settings.integrator.name()
+            )));
         }
         let light = settings.integrator == Integrator::Light;
         let regions = settings
@@ -300,9 +322,15 @@ impl Plan {
         self.integrator == Integrator::Light
     }
 
-    /// Whether the render is bdpt.
+    /// Whether the render runs bdpt's subpaths and strategies: bdpt, and vertex merging
+    /// (which adds its merges to them).
     pub fn bdpt(&self) -> bool {
-        self.integrator == Integrator::Bdpt
+        self.integrator == Integrator::Bdpt || self.integrator.merges()
+    }
+
+    /// The estimator of a vertex-merging render (None for the others).
+    pub fn merging(&self) -> Option<crate::reference::vcm::Estimator> {
+        crate::reference::vcm::Estimator::of(self.integrator)
     }
 
     /// `Params::adaptive` (shared/tile.wgsl): the strides between the film's regions, and

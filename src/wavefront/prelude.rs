@@ -325,7 +325,12 @@ fn encoding_constants(c: &mut Constants) {
 /// The conventions of `crate::integrator` and the CPU reference that the kernels follow.
 fn integrator_constants(c: &mut Constants) {
     use crate::reference::bdpt::Kind;
+    use crate::reference::vcm::Estimator;
     use crate::sampling::{sampler, SamplerKind};
+    c.u32("MERGE_NONE", 0)
+        .u32("MERGE_VCM", Estimator::Vcm.code())
+        .u32("MERGE_BPM", Estimator::Bpm.code())
+        .u32("MERGE_PPM", Estimator::Ppm.code());
     c.f32("DELTA", crate::integrator::DELTA)
         .f32("MIN_ALPHA", crate::bsdf::microfacet::MIN_ALPHA)
         .u32("RR_DEPTH", crate::integrator::RR_DEPTH)

@@ -156,6 +156,16 @@ fn bdpt_only(p: &Plan, bytes: u64) -> u64 {
     }
 }
 
+/// Vertex merging's hashed grid (shared/merge.wgsl): each slot's count and start (then end),
+/// the sorted points and each point's slot; a placeholder of 16 bytes without merging.
+fn merge_grid_bytes(p: &Plan) -> u64 {
+    if p.merging().is_none() {
+        return 16;
+    }
+    let (slots, points) = layout::merge_grid_size(p.capacity, p.max_depth);
+    2 * (slots as u64 + points as u64) * 4
+}
+
 /// Every binding of the schedule but the films' (`films::Films`, which come after them), in
 /// binding order.
 const LIST: &[Entry] = &[
@@ -334,6 +344,13 @@ const LIST: &[Entry] = &[
     host_buffer("strategy_counts", "bdpt strategy counts", ATOMIC, |p| {
         bdpt_only(p, 2 * layout::strategy_copy_words(p.max_depth) as u64 * 4)
     }),
+    buffer(
+        "merge_grid",
+        "vertex merging's grid",
+        ATOMIC,
+        merge_grid_bytes,
+        true,
+    ),
     // Per path length k: at most one strategy of each of kinds 0-2 and k - 2 of kind 3 per path.
     buffer(
         "strategy_queue",

@@ -90,7 +90,8 @@ impl Totals {
 /// merges extend into shade, and claimed queues need no setups), and the AOVs. bdpt per path
 /// length: enqueue, two setups, an evaluation per kind, a setup, the shadow rays.
 pub fn timestamps_per_pass(plan: &Plan) -> u32 {
-    5 + 4 * plan.bounces + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
+    let merges = if plan.merging().is_some() { 4 } else { 0 };
+    5 + 4 * plan.bounces + merges + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
 }
 
 /// Renders the passes of samples `samples` (one pass each) of every tile into cleared films,

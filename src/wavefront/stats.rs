@@ -84,11 +84,15 @@ pub enum Stage {
     ExtendShade,
     /// The AOVs of the camera samples.
     Aov,
+    /// Vertex merging: the hashed grid of the light vertices (count, scan, scatter).
+    MergeGrid,
+    /// Vertex merging: each camera vertex merged with the light vertices near it.
+    Merge,
 }
 
 impl Stage {
     /// Every stage, in the order `GpuStats::stages` lists them.
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 13] = [
         Stage::Generate,
         Stage::DispatchSetup,
         Stage::Extend,
@@ -100,6 +104,8 @@ impl Stage {
         Stage::BdptEnqueue,
         Stage::ExtendShade,
         Stage::Aov,
+        Stage::MergeGrid,
+        Stage::Merge,
     ];
 
     /// Its name in the stats (the kernel's, for the stages that have one).
@@ -116,6 +122,8 @@ impl Stage {
             Stage::BdptEnqueue => "bdpt_enqueue",
             Stage::ExtendShade => "extend_shade",
             Stage::Aov => "aov",
+            Stage::MergeGrid => "merge_grid",
+            Stage::Merge => "merge_gather",
         }
     }
 }

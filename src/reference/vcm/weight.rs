@@ -33,6 +33,18 @@ pub enum Estimator {
     Ppm,
 }
 
+impl Estimator {
+    /// The estimator's number in the wavefront's parameters (MERGE_* in the prelude; 0 is no
+    /// merging).
+    pub fn code(self) -> u32 {
+        match self {
+            Estimator::Vcm => 1,
+            Estimator::Bpm => 2,
+            Estimator::Ppm => 3,
+        }
+    }
+}
+
 /// One vertex x_i of a full path as the weights see it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PathVertex {

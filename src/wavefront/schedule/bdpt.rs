@@ -3,6 +3,7 @@
 //! contributions and MIS weights, and the shadow rays, which splat.
 
 use super::{Piece, Recorder, Timeline};
+use crate::wavefront::layout;
 use crate::wavefront::prelude::{NO_ENTRY, SHADOW_COUNTERS, STRATEGY_COUNTERS, STRATEGY_KINDS};
 use crate::wavefront::stats::Stage;
 
@@ -22,8 +23,35 @@ impl Recorder<'_> {
             self.extend_and_shade(t, [sample, bounce, first_pixel, rays]);
         }
         if piece.ends {
+            if self.plan.merging().is_some() {
+                self.record_merges(t, piece);
+            }
             self.record_bdpt_strategies(t, piece);
         }
+    }
+
+    /// Vertex merging's share of the pass (shared/merge.wgsl): the hashed grid of the tile's
+    /// light vertices (its counts cleared, counted, summed and scattered), then the merges.
+    fn record_merges(&self, t: &mut Timeline, piece: &Piece) {
+        let (sample, first_pixel, count) = (piece.sample, piece.tile.first_pixel, piece.tile.count);
+        let (slots, points) = layout::merge_grid_size(self.plan.capacity, self.plan.max_depth);
+        // SAFETY: `t.cb` is recording (`record`); the grid is a live storage buffer (transfer
+        // destination) of 2 × (slots + points) words, of which the first `slots` are filled.
+        unsafe {
+            self.gpu
+                .device
+                .cmd_fill_buffer(t.cb, self.merge_grid.raw, 0, 4 * slots as u64, 0);
+        }
+        self.gpu.barrier(t.cb);
+        let [grid_count, scan, scatter, gather] = &self.k.merges[..] else {
+            unreachable!("a merging plan has the four merge kernels")
+        };
+        let push = [sample, 0, first_pixel, count];
+        self.dispatch(t.cb, grid_count, push, Some(self.groups(points)), 0);
+        self.dispatch(t.cb, scan, push, Some(1), 0);
+        self.dispatch(t.cb, scatter, push, Some(self.groups(points)), 0);
+        t.mark(Stage::MergeGrid);
+        self.dispatch_items(t, gather, push, count, Stage::Merge);
     }
 
     /// The strategies of every path length the pass's subpaths can make: after R bounces each

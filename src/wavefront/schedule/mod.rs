@@ -90,6 +90,8 @@ pub struct Recorder<'a> {
     pub dispatch_args: &'a Buffer,
     /// How many of the batch's stages have finished (`Timeline::mark`).
     pub marker: &'a Buffer,
+    /// Vertex merging's grid, whose counts each pass clears.
+    pub merge_grid: &'a Buffer,
     pub plan: &'a Plan,
 }
 
@@ -288,9 +290,8 @@ impl Recorder<'_> {
         match self.plan.integrator {
             Integrator::Path => self.record_path_pass(t, piece),
             Integrator::Light => self.record_light_pass(t, piece),
-            Integrator::Bdpt => self.record_bdpt_pass(t, piece),
-            Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
-                unreachable!("Wavefront::new refuses vertex merging")
+            Integrator::Bdpt | Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+                self.record_bdpt_pass(t, piece)
             }
         }
         if !piece.ends {
