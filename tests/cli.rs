@@ -893,13 +893,6 @@ fn vcm_writes_its_merge_strategy_images_and_counts_them() {
             stats.to_str().unwrap(),
         ],
     );
-    // Without strategy images (which choose the CPU themselves), auto takes the CPU with a note.
-    let o = render(&out, &["--integrator", "vcm", "--max-depth", "3"]);
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("runs on the CPU backend only"),
-        "auto takes the CPU with a note: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     // 9 connections and the merges of k = 2 (s2_t2) and k = 3 (s3_t2, s2_t3), each weighted
     // and unweighted.
     let names: Vec<String> = std::fs::read_dir(&strategies)
@@ -924,17 +917,9 @@ fn vcm_writes_its_merge_strategy_images_and_counts_them() {
 }
 
 #[test]
-fn vertex_merging_refuses_vulkan_and_bad_options() {
+fn vertex_merging_refuses_bad_options() {
     let dir = tempfile::tempdir().unwrap();
     for (args, message) in [
-        (
-            vec!["--integrator", "vcm", "--backend", "vulkan"],
-            "runs on the CPU backend only (for now)",
-        ),
-        (
-            vec!["--integrator", "ppm", "--backend", "vulkan"],
-            "runs on the CPU backend only (for now)",
-        ),
         (
             vec!["--integrator", "vcm", "--merge-radius", "0"],
             "--merge-radius must be a positive length",
