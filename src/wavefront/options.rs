@@ -56,12 +56,15 @@ fn check_merging(settings: &RenderJob, capacity: u32, pixels: u32, max_depth: u3
     let name = settings.integrator.name();
     if let Some(n) = settings.merging.light_paths.filter(|&n| n != pixels) {
         return Err(Error::Settings(format!(
-            "--light-paths {n}: {name} on the wavefront traces one light path per pixel              ({pixels}); use --backend cpu for other counts"
+            "--light-paths {n}: {name} on the wavefront traces one light path per pixel \
+             ({pixels}); use --backend cpu for other counts"
         )));
     }
     if capacity < pixels {
         return Err(Error::Settings(format!(
-            "{name} on the wavefront holds all {pixels} light paths of an iteration in one tile,              and this device holds {capacity} path slots at --max-depth {max_depth}: render a              smaller image, a lower --max-depth, or with --backend cpu"
+            "{name} on the wavefront holds all {pixels} light paths of an iteration in one tile, \
+             and this device holds {capacity} path slots at --max-depth {max_depth}: render a \
+             smaller image, a lower --max-depth, or with --backend cpu"
         )));
     }
     Ok(())
@@ -260,11 +263,16 @@ impl Plan {
             )));
         }
         let max_depth = settings.max_depth.min(MAX_BOUNCES);
+        let merges = settings.integrator.merges();
+        // Vertex merging's tile is the whole image (check_merging) where the device holds it.
+        let default_size = match merges {
+            true => pixels,
+            false => default_wavefront_size(gpu, pixels),
+        };
         let mut capacity = options
             .wavefront_size
-            .unwrap_or_else(|| default_wavefront_size(gpu, pixels))
+            .unwrap_or(default_size)
             .clamp(1, pixels);
-        let merges = settings.integrator.merges();
         let bdpt = settings.integrator == Integrator::Bdpt || merges;
         if bdpt && options.wavefront_size.is_none() {
             capacity = capacity.min(bdpt_max_paths(gpu, max_depth, workgroup_size));
