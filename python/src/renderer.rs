@@ -365,8 +365,9 @@ impl Renderer {
 
     /// Renders the scene and returns the `Image`.
     ///
-    /// - `integrator`: "path", "light", "bdpt", "vcm", "bpm" or "ppm" (the last three on the
-    ///   CPU, with the default merging options); `spp`: samples per pixel (light tracing: light
+    /// - `integrator`: "path", "light", "bdpt", "vcm", "bpm" or "ppm" (vertex merging, with
+    ///   `merge_radius`: r_1 in scene units, None for the default; `merge_alpha`: how fast the
+    ///   radius shrinks; `light_paths`: per iteration, None for one per pixel); `spp`: samples per pixel (light tracing: light
     ///   paths per pixel); `samples`: `range(START, END)` of them instead of 0..spp (a part that
     ///   `pathwave.merge` joins with the rest).
     /// - `width`, `height`: the image; `max_depth`: path segments from the camera (1: emitters
@@ -386,8 +387,8 @@ impl Renderer {
     #[pyo3(signature = (*, integrator = "path", spp = 64, width = 256, height = 256,
         max_depth = 8, seed = 0, samples = None, aovs = None, environment = None,
         background = None, environment_scale = 1.0, environment_rotation = 0.0, camera = None,
-        sampler = "sobol", sampler_budget = None, variance = false, batches = 16,
-        on_progress = None))]
+        sampler = "sobol", sampler_budget = None, merge_radius = None, merge_alpha = 0.75,
+        light_paths = None, variance = false, batches = 16, on_progress = None))]
     // Python's keyword arguments, one each.
     #[allow(clippy::too_many_arguments)]
     fn render(
@@ -408,6 +409,9 @@ impl Renderer {
         camera: Option<&Bound<'_, PyAny>>,
         sampler: &str,
         sampler_budget: Option<i64>,
+        merge_radius: Option<f64>,
+        merge_alpha: f64,
+        light_paths: Option<i64>,
         variance: bool,
         batches: i64,
         on_progress: Option<Py<PyAny>>,
@@ -430,6 +434,9 @@ impl Renderer {
             max_depth,
             seed,
             sampler_budget,
+            merge_radius,
+            merge_alpha,
+            light_paths,
         };
         let s = settings::settings(integrator, sampler, &numbers, samples, !aov_list.is_empty())?;
         if variance && !aov_list.is_empty() {

@@ -157,6 +157,40 @@ pub struct Numbers {
     pub max_depth: i64,
     pub seed: i64,
     pub sampler_budget: Option<i64>,
+    /// Vertex merging's first radius, α and light paths per iteration (vcm, bpm, ppm).
+    pub merge_radius: Option<f64>,
+    pub merge_alpha: f64,
+    pub light_paths: Option<i64>,
+}
+
+/// Vertex merging's options from the keywords (`pathwave::Merging`).
+fn merging(n: &Numbers) -> PyResult<pathwave::Merging> {
+    let radius = match n.merge_radius {
+        Some(r) if r.is_finite() && r > 0.0 && (r as f32) > 0.0 => Some(r as f32),
+        Some(r) => {
+            return Err(bad_arg(
+                "merge_radius",
+                format!("must be a positive length (got {r})"),
+            ))
+        }
+        None => None,
+    };
+    let a = n.merge_alpha;
+    if !(a > 0.0 && a <= 1.0) {
+        return Err(bad_arg(
+            "merge_alpha",
+            format!("must be in (0, 1] (got {a})"),
+        ));
+    }
+    let light_paths = match n.light_paths {
+        Some(l) => Some(positive_u32("light_paths", l)?),
+        None => None,
+    };
+    Ok(pathwave::Merging {
+        radius,
+        alpha: a as f32,
+        light_paths,
+    })
 }
 
 /// The library's settings for `integrator` and the numbers, over `samples` where given
@@ -201,5 +235,6 @@ pub fn settings(
         .seed(seed)
         .sampler(sampler(sampler_name)?)
         .sampler_budget(budget)
+        .merging(merging(n)?)
         .aovs(aovs))
 }

@@ -12,18 +12,24 @@ from conftest import repo
 SIZE, SPP, SEED = 24, 4, 7
 
 
-@pytest.mark.parametrize("integrator", ["path", "light", "bdpt"])
-def test_python_render_is_the_cli_render(tmp_path, cli, backend, integrator):
+# vcm with its merging options: Python's keywords are the CLI's options.
+MERGING = (["--merge-radius", "0.05", "--merge-alpha", "0.5"],
+           dict(merge_radius=0.05, merge_alpha=0.5))
+
+
+@pytest.mark.parametrize("integrator, options", [
+    ("path", ([], {})), ("light", ([], {})), ("bdpt", ([], {})), ("vcm", MERGING)])
+def test_python_render_is_the_cli_render(tmp_path, cli, backend, integrator, options):
     out = tmp_path / "cli.exr"
     subprocess.run(
         [cli, "render", repo("scenes/cornell.gltf"), "--integrator", integrator,
          "--backend", backend, "--spp", str(SPP), "--width", str(SIZE), "--height", str(SIZE),
-         "--seed", str(SEED), "--output", str(out)],
+         "--seed", str(SEED), "--output", str(out), *options[0]],
         check=True, capture_output=True,
     )
     from_cli = pathwave.read(out)
     img = pathwave.render(repo("scenes/cornell.gltf"), backend=backend, integrator=integrator,
-                          spp=SPP, width=SIZE, height=SIZE, seed=SEED, aovs=())
+                          spp=SPP, width=SIZE, height=SIZE, seed=SEED, aovs=(), **options[1])
     assert img.stats["backend"] == backend
     assert np.array_equal(img.sums, from_cli.sums)
     assert np.array_equal(img.rgb.view(np.uint32), from_cli.rgb.view(np.uint32))

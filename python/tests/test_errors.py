@@ -32,6 +32,10 @@ def renderer(cornell):
     (dict(variance=True, aovs=("depth",)), r"aovs: a render with variance keeps no AOVs"),
     (dict(variance=True, batches=1), r"batches: must be at least 2"),
     (dict(variance=True, spp=10, batches=4), r"batches that divide its samples"),
+    (dict(integrator="vcm", merge_radius=0.0), r"merge_radius: must be a positive length"),
+    (dict(integrator="vcm", merge_radius=float("nan")), r"merge_radius: must be a positive"),
+    (dict(integrator="vcm", merge_alpha=1.5), r"merge_alpha: must be in \(0, 1\] \(got 1.5\)"),
+    (dict(integrator="bpm", light_paths=0), r"light_paths: must be at least 1"),
 ])
 def test_bad_render_arguments(renderer, kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -22,6 +22,9 @@ struct Key {
     options: String,
     /// Adaptive sampling's films and pixel list (`Plan::adaptive`).
     adaptive: bool,
+    /// Vertex merging's options and its first radius (uploaded with the parameters; the
+    /// default one depends on the camera).
+    merging: Option<(crate::integrator::Merging, u32)>,
 }
 
 impl Key {
@@ -33,6 +36,10 @@ impl Key {
             height: scene.camera.height,
             options: format!("{options:?}"),
             adaptive: job.adaptive.is_some(),
+            merging: job.integrator.merges().then(|| {
+                let r1 = crate::render::vcm::first_radius(scene, &job.merging);
+                (job.merging, r1.to_bits())
+            }),
         }
     }
 }
