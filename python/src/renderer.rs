@@ -434,9 +434,7 @@ impl Renderer {
             max_depth,
             seed,
             sampler_budget,
-            merge_radius,
-            merge_alpha,
-            light_paths,
+            merging: (merge_radius, merge_alpha, light_paths),
         };
         let s = settings::settings(integrator, sampler, &numbers, samples, !aov_list.is_empty())?;
         if variance && !aov_list.is_empty() {

@@ -158,14 +158,13 @@ pub struct Numbers {
     pub seed: i64,
     pub sampler_budget: Option<i64>,
     /// Vertex merging's first radius, α and light paths per iteration (vcm, bpm, ppm).
-    pub merge_radius: Option<f64>,
-    pub merge_alpha: f64,
-    pub light_paths: Option<i64>,
+    pub merging: (Option<f64>, f64, Option<i64>),
 }
 
 /// Vertex merging's options from the keywords (`pathwave::Merging`).
 fn merging(n: &Numbers) -> PyResult<pathwave::Merging> {
-    let radius = match n.merge_radius {
+    let (radius, a, light_paths) = n.merging;
+    let radius = match radius {
         Some(r) if r.is_finite() && r > 0.0 && (r as f32) > 0.0 => Some(r as f32),
         Some(r) => {
             return Err(bad_arg(
@@ -175,14 +174,13 @@ fn merging(n: &Numbers) -> PyResult<pathwave::Merging> {
         }
         None => None,
     };
-    let a = n.merge_alpha;
     if !(a > 0.0 && a <= 1.0) {
         return Err(bad_arg(
             "merge_alpha",
             format!("must be in (0, 1] (got {a})"),
         ));
     }
-    let light_paths = match n.light_paths {
+    let light_paths = match light_paths {
         Some(l) => Some(positive_u32("light_paths", l)?),
         None => None,
     };
