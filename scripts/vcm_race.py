@@ -3,8 +3,10 @@
 a Mitsuba reference, renders at 1, 2, 4 … 512 spp of 64x64 until the relMSE is below 0.006.
 
 relMSE: mean over pixels and channels of (x - ref)^2 / (ref^2 + 0.01), with the reference
-box-averaged to 64x64. The time to 0.01 is interpolated log-log between the two renders around
-it. Needs numpy and mitsuba (to read the EXRs).
+box-averaged to 64x64. The samples per pixel to 0.01 are interpolated log-log between the two
+renders around it; the time to 0.01 is those samples at the time per sample of the longest
+render (the steadiest on a busy machine), and also interpolated between the two renders' own
+times. Needs numpy and mitsuba (to read the EXRs).
 
 Usage: python3 scripts/vcm_race.py PATHWAVE SCENE.gltf REFERENCE.exr BACKEND vcm,bdpt,path
 """
@@ -34,10 +36,14 @@ for integ in sys.argv[5].split(','):
         pts.append((spp, t, e))
         print(f"{integ} {backend} spp {spp}: {t:.2f} s relMSE {e:.4g}", flush=True)
         if e < 0.006 or t > 60: break
-    # time to 0.01, log-log interpolation between the points around it
-    tt = None
+    # spp and time to 0.01, log-log between the points around it
+    spp01 = tt = None
     for (s0, t0, e0), (s1, t1, e1) in zip(pts, pts[1:]):
         if e0 >= 0.01 > e1:
             a = (np.log(0.01) - np.log(e0)) / (np.log(e1) - np.log(e0))
+            spp01 = float(np.exp(np.log(s0) + a * (np.log(s1) - np.log(s0))))
             tt = float(np.exp(np.log(t0) + a * (np.log(t1) - np.log(t0))))
-    print(f"== {integ} {backend}: time to relMSE 0.01: {tt}", flush=True)
+    s_last, t_last, _ = pts[-1]
+    steady = None if spp01 is None else spp01 * t_last / s_last
+    print(f"== {integ} {backend}: relMSE 0.01 at {spp01} spp; {steady} s at {t_last / s_last:.4f} s "
+          f"per spp ({tt} s between the two renders)", flush=True)

@@ -91,14 +91,16 @@ impl Merging {
         None
     }
 
-    /// r_1 when none is given: the smaller of SmallVCM's default, 0.003 × the radius of the
-    /// scene's bounding sphere, and one pixel's footprint at the distance `distance` from the
-    /// camera to the sphere's centre (`pixel_side`: a pixel's side on the image plane at
-    /// distance 1), so that merging never blurs over more than a pixel (the two are about equal
-    /// for SmallVCM's Cornell box at 512²; at 64², the footprint is 9× larger and its bias
-    /// showed in the z-test against bdpt).
+    /// r_1 when none is given: one pixel's footprint at the distance `distance` from the camera
+    /// to the centre of the scene's bounding sphere (`pixel_side`: a pixel's side on the image
+    /// plane at distance 1), at most 0.05 × the sphere's radius. With one light path per pixel
+    /// the footprint keeps the light vertices a merge gathers about the same at every
+    /// resolution; SmallVCM's fixed 0.003 × the radius equals it at 512² on its Cornell box,
+    /// and at 64² it was 7× smaller and 6× slower to relMSE 0.01 on caustic_mirror (BENCHMARKS.md,
+    /// "Vertex merging on the wavefront"). A larger radius blurs the light more (the bias the
+    /// shrinking radius removes): tests that hold vcm to bdpt within the noise give a small one.
     pub fn default_radius(scene_radius: f32, distance: f32, pixel_side: f32) -> f32 {
-        (0.003 * scene_radius).min(distance * pixel_side)
+        (distance * pixel_side).min(0.05 * scene_radius)
     }
 
     /// The radius of the iteration of sample index `sample` (iteration `sample + 1`), from r_1.

@@ -17,6 +17,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 pub use crate::integrator::{Integrator, MaxDepth, Merging, UNBOUNDED};
+pub use vcm::first_radius as merge_first_radius;
 
 /// Where a render runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

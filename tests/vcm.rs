@@ -30,11 +30,15 @@ fn render(scene: &Scene, job: &RenderJob) -> render::Rendered {
 
 #[test]
 fn cornell_vcm_agrees_with_bdpt_within_the_noise() {
-    // 48×48 (its default radius: 0.003 × the scene's radius), 64 iterations against bdpt at
-    // 256 spp, both in 16 batches: the per-channel means, 16×16 blocks and the per-pixel z-test.
-    // Measured: means within 0.1%, blocks 1.3%, no pixel-channel outside the bound.
+    // 48×48 at r_1 = 0.005 (0.003 × the scene's radius, SmallVCM's), 64 iterations against
+    // bdpt at 256 spp, both in 16 batches: the per-channel means, 16×16 blocks and the per-pixel
+    // z-test. Measured: means within 0.1%, blocks 1.3%, no pixel-channel outside the bound. The
+    // default radius (a pixel's footprint, 12× larger at 48²) is the faster one to a given
+    // relMSE, and its blur of the light shows in the z-test: 8 of 6912 pixel-channels out at 64
+    // iterations (the bias falls with the radius: BENCHMARKS.md's table).
     let scene = load("scenes/cornell.gltf", 48, 48);
-    let vcm = job(Integrator::Vcm, 64, 8, 3);
+    let mut vcm = job(Integrator::Vcm, 64, 8, 3);
+    vcm.merging.radius = Some(0.005);
     let (film, var) = common::render_job_with_variance(&scene, &vcm, 16);
     let (reference, var_ref) =
         common::render_job_with_variance(&scene, &job(Integrator::Bdpt, 256, 8, 4), 16);

@@ -58,6 +58,9 @@ struct RenderStats<'a> {
     /// bdpt: contributions per strategy (s, t).
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     strategies: &'a [StrategyCount],
+    /// Vertex merging: its options, with the first radius as the render took it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    merging: Option<pathwave::Merging>,
 }
 
 #[derive(Serialize)]
@@ -160,6 +163,13 @@ pub fn report(
         warnings: &r.warnings,
         gpu: r.gpu.as_ref(),
         strategies: &r.strategies,
+        merging: o.integrator.merges().then(|| pathwave::Merging {
+            radius: Some(pathwave::render::merge_first_radius(
+                scene,
+                &settings.merging,
+            )),
+            ..settings.merging
+        }),
     };
     write_atomically(path, serde_json::to_string_pretty(&stats)?.as_bytes())?;
     Ok(())
