@@ -160,6 +160,14 @@ impl<'g> Wavefront<'g> {
             paths_in_flight: plan.capacity,
             workgroup_size: plan.workgroup_size,
             path_state_bytes: res.path_state_bytes,
+            merge_grid_bytes: match plan.merging() {
+                Some(_) => res.buffer("merge_grid").size,
+                None => 0,
+            },
+            vertex_table_bytes: match plan.merging() {
+                Some(_) => res.vertex_table_bytes(),
+                None => 0,
+            },
             claim_groups: plan.claim_groups,
             ..Default::default()
         };

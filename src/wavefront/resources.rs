@@ -545,6 +545,19 @@ impl Resources {
     }
 
     /// The buffer bound as `name`.
+    /// Bytes of bdpt's subpath vertex table (`bdpt_vertices`).
+    pub fn vertex_table_bytes(&self) -> u64 {
+        let at = LIST.iter().filter(|e| {
+            matches!(
+                e.contents,
+                Contents::Table { .. } | Contents::PathTable { .. }
+            )
+        });
+        at.zip(&self.tables)
+            .find(|(e, _)| e.name == "bdpt_vertices")
+            .map_or(0, |(_, t)| t.rows * 16)
+    }
+
     pub fn buffer(&self, name: &str) -> &Buffer {
         &self
             .buffers

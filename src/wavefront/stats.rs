@@ -50,8 +50,14 @@ pub struct GpuStats {
     pub batch_wall_seconds: f64,
     /// Command buffer submissions (batches of passes) waited for.
     pub batches: u32,
-    /// Bytes of path state on the device (rays, queues, subpath vertices).
+    /// Bytes of path state on the device (rays, queues, subpath vertices; vertex merging's
+    /// grid among them).
     pub path_state_bytes: u64,
+    /// Vertex merging: the bytes of its grid (`merge_grid`), 0 for the other estimators.
+    pub merge_grid_bytes: u64,
+    /// Vertex merging: the bytes of the subpath vertex table, which holds the iteration's light
+    /// subpaths and the camera subpaths; 0 for the other estimators.
+    pub vertex_table_bytes: u64,
     /// Workgroups of every queue stage's dispatch where the stages claim their items in chunks
     /// (CPU devices, see `claim_groups`); none where dispatch_setup sizes them to the queues.
     pub claim_groups: Option<u32>,
