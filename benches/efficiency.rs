@@ -1,5 +1,5 @@
 //! Error per second (`cargo bench --bench efficiency`; issue 36): the time each of our
-//! configurations ({path, light, bdpt} × {cpu, vulkan} × {independent, sobol, zsobol}) and the
+//! configurations ({path, light, bdpt, vcm} × {cpu, vulkan} × {independent, sobol, zsobol}) and the
 //! peer's (Mitsuba 3 `llvm_ad_rgb` `path` and `ptracer` with four samplers, where its Python
 //! package imports) needs to reach relMSE 0.05, 0.01 and 0.002 against each scene's converged
 //! reference, at 128×128, max depth 8, with a budget of 8 s of rendering per curve. The same
@@ -26,7 +26,12 @@ fn main() {
         size: 128,
         max_depth: MaxDepth::Bounded(8),
         seed: 0,
-        integrators: vec![Integrator::Path, Integrator::Light, Integrator::Bdpt],
+        integrators: vec![
+            Integrator::Path,
+            Integrator::Light,
+            Integrator::Bdpt,
+            Integrator::Vcm,
+        ],
         backends: vec![Backend::Cpu, Backend::Vulkan],
         samplers: ["independent", "sobol", "zsobol", "adaptive"]
             .map(String::from)

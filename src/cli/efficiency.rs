@@ -29,7 +29,7 @@ pub struct EfficiencyArgs {
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "path,light,bdpt"
+        default_value = "path,light,bdpt,vcm"
     )]
     integrators: Vec<Integrator>,
     /// (--efficiency) Our backends, comma-separated (cpu, vulkan).
