@@ -41,6 +41,7 @@ import base64
 import json
 import math
 import os
+import shutil
 import struct
 import zlib
 
@@ -449,8 +450,94 @@ def punctual():
     write("punctual_mitsuba", geo, matte, camera, ext, lights=[point, sun])
 
 
+def merge(*meshes):
+    """One mesh of several (positions, normals, indices)."""
+    pos, nor, idx = [], [], []
+    for p, n, i in meshes:
+        idx += [len(pos) + k for k in i]
+        pos += p
+        nor += n
+    return pos, nor, idx
+
+
+def room_faces(h):
+    """The inward-facing walls of the cube [-h, h]^3 by name (fronts towards the centre)."""
+    faces = {"floor": quad([-h, -h, h], [2 * h, 0, 0], [0, 0, -2 * h]),
+             "ceiling": quad([-h, h, -h], [2 * h, 0, 0], [0, 0, 2 * h]),
+             "back": quad([-h, -h, -h], [2 * h, 0, 0], [0, 2 * h, 0]),
+             "front": quad([h, -h, h], [-2 * h, 0, 0], [0, 2 * h, 0]),
+             "left": quad([-h, -h, h], [0, 0, -2 * h], [0, 2 * h, 0]),
+             "right": quad([h, -h, -h], [0, 0, 2 * h], [0, 2 * h, 0])}
+    for name, (p, n, _) in faces.items():
+        centre = [sum(c[i] for c in p) / 4 for i in range(3)]
+        assert sum(n[0][i] * centre[i] for i in range(3)) < 0, name  # facing in
+    return faces
+
+
+def tilted_quad(centre, half_w, half_h, tilt):
+    """A quad of half sizes half_w (along x) and half_h about `centre`, upright and facing +z,
+    then its top leant towards +z by `tilt` radians (it faces +z and down)."""
+    c, s = math.cos(tilt), math.sin(tilt)
+    up = [0.0, 2 * half_h * c, 2 * half_h * s]
+    p = [centre[0] - half_w, centre[1] - half_h * c, centre[2] - half_h * s]
+    return quad(p, [2 * half_w, 0, 0], up)
+
+
+def caustics():
+    """`caustic_mirror.gltf` and `bulb_in_shade.gltf` (vertex merging, issue 39), written into
+    tests/data/scenes/ and copied into scenes/ (not with OUT_DIR). Specular surfaces are
+    lossless (a white perfect mirror, clear smooth glass), the rest Lambertian, so that
+    tests/data/reference/mitsuba_reference.py converts them exactly.
+
+    - `caustic_mirror`: a room open towards the camera, a smooth glass sphere (solid, ior 1.5)
+      on the floor under a small ceiling light in front of it, and a mirror leaning on the back
+      wall. The sphere focuses the light into a caustic on the floor behind it, which the camera
+      sees in the mirror: paths L S D S E, which path tracing finds only by hitting the small
+      light through the sphere and bdpt not at all (no connection ends on a delta surface);
+      merging does.
+    - `bulb_in_shade`: a closed room lit by a small bulb (a flat-shaded emitting sphere) inside
+      a closed shade of smooth glass (a shell: an outer sphere and an inner one facing inwards,
+      ior 1.5 between them). All its light reaches the room through two smooth interfaces,
+      which no shadow ray or connection passes."""
+    ext = ["KHR_materials_emissive_strength", "KHR_materials_transmission", "KHR_materials_ior",
+           "KHR_materials_volume"]
+    walls = room_faces(1.0)
+    lamp = quad([-0.12, 0.99, 0.62], [0.24, 0, 0], [0, 0, 0.24])
+    assert lamp[1][0][1] < 0  # facing down
+    mirror = tilted_quad([0.0, 0.42, -1.0 + 0.45 * math.sin(0.5) + 0.01], 0.8, 0.45, 0.5)
+    geo = [("room", 0, merge(walls["floor"], walls["ceiling"], walls["back"])),
+           ("left", 1, walls["left"]), ("right", 2, walls["right"]), ("lamp", 3, lamp),
+           ("mirror", 4, mirror), ("stand", 0, outward_box([-0.07, -1.0, -0.07], [0.07, -0.8, 0.07])),
+           ("glass", 5, uv_sphere([0.0, -0.47, 0.0], 0.33, 12, 24))]
+    mats = [material("room", [0.75, 0.74, 0.72]), material("left", [0.7, 0.3, 0.25]),
+            material("right", [0.25, 0.45, 0.7]), material("lamp", [0, 0, 0], 40.0),
+            material("mirror", [1, 1, 1], metallic=1, roughness=0), glass("glass")]
+    write("caustic_mirror", geo, mats, ([0, 0.55, 3.2], aim([0, -0.9, -3.2]), 0.72), ext)
+
+    room = room_faces(1.0)
+    shade_c = bulb_c = [-0.15, 0.25, -0.3]
+    bulb, _, bidx = uv_sphere(bulb_c, 0.16, 6, 12)
+    bpos, bidx = flat(bulb, bidx)
+    geo = [("room", 0, merge(room["floor"], room["ceiling"], room["back"], room["front"])),
+           ("left", 1, room["left"]), ("right", 2, room["right"]),
+           ("block", 0, outward_box([0.25, -1.0, -0.55], [0.65, -0.45, -0.15])),
+           ("bulb", 3, (bpos, None, bidx)),
+           ("shade", 4, uv_sphere(shade_c, 0.32, 10, 20)),
+           ("shade inside", 4, uv_sphere(shade_c, 0.29, 10, 20, inward=True))]
+    mats = [material("room", [0.75, 0.74, 0.72]), material("left", [0.7, 0.3, 0.25]),
+            material("right", [0.25, 0.45, 0.7]), material("bulb", [0, 0, 0], 6.0),
+            glass("shade")]
+    write("bulb_in_shade", geo, mats, ([0, -0.1, 0.95], IDENTITY, 1.2), ext)
+    if not os.environ.get("OUT_DIR"):
+        here = os.path.dirname(os.path.abspath(__file__))
+        for name in ("caustic_mirror", "bulb_in_shade"):
+            shutil.copyfile(os.path.join(here, "..", "tests", "data", "scenes", name + ".gltf"),
+                            os.path.join(here, name + ".gltf"))
+
+
 if __name__ == "__main__":
     main()
     alpha_screen()
     volumes()
     punctual()
+    caustics()
