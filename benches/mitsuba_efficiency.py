@@ -19,9 +19,10 @@ last one's, scaled by the counts) passes the budget. Each image is written as
 DIR/SAMPLER_SPP.exr; one JSON line lists them with their seconds. pathwave reads the images and
 measures their error against its reference.
 
-The scene reaches Mitsuba through tests/data/reference/mitsuba_reference.py, which renders
-every material as Lambertian: a scene with metal or textures is refused (the
-reason on the last line of stderr) with exit status 3, as benches/mitsuba_render.py refuses it.
+The scene reaches Mitsuba through tests/data/reference/mitsuba_reference.py, which converts
+Lambertian materials, smooth solid glass and white perfect mirrors and nothing else: a scene
+with any other material is refused (the reason on the last line of stderr) with exit status 3,
+as benches/mitsuba_render.py refuses it.
 The JSON is the last line of stdout that holds `{"variant"` (Mitsuba's warnings go to stdout too).
 """
 import argparse

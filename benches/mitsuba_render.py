@@ -6,8 +6,10 @@
 
 The scene goes to Mitsuba through tests/data/reference/mitsuba_reference.py (the translator
 that makes the test references, with pathwave's conventions: meshes, Lambertian materials,
-emission, punctual lights, the camera). That translator renders every material as Lambertian, so
-a scene with metal or textures is refused here: it would time another scene. Prints one JSON
+emission, punctual lights, the camera). That translator converts Lambertian materials, smooth
+solid glass and white perfect mirrors exactly as pathwave shades them, and nothing else, so a
+scene with any other material (rough or coloured metal, textures, ...) is refused here: it would
+time another scene. Prints one JSON
 line: the median, minimum and maximum samples per second over R warm renders (a first render
 compiles Dr.Jit's kernels and is not timed), the load seconds and the triangle count.
 
@@ -27,13 +29,18 @@ import mitsuba_reference as translator  # noqa: E402
 
 
 def refuse_unlike_materials(path):
-    """Exits where a material is not Lambertian (metal or a base-colour texture)."""
+    """Exits where the translator cannot convert a material exactly (translator.mitsuba_bsdf),
+    or a primitive has none (glTF's default material is a rough metal)."""
     gltf, _ = translator.read_gltf(path)
-    for m in gltf.get("materials", []):
-        pbr = m.get("pbrMetallicRoughness", {})
-        if "baseColorTexture" in pbr or pbr.get("metallicFactor", 1.0) > 0:
-            sys.exit(f"{path}: material '{m.get('name', '?')}' is not Lambertian, which the "
-                     "translator would render as if it were")
+    for i, m in enumerate(gltf.get("materials", [])):
+        try:
+            translator.mitsuba_bsdf(m, f"material {i} '{m.get('name', '')}'")
+        except translator.Unsupported as e:
+            sys.exit(f"{path}: {e}")
+    for mesh in gltf.get("meshes", []):
+        if any("material" not in prim for prim in mesh.get("primitives", [])):
+            sys.exit(f"{path}: mesh '{mesh.get('name', '?')}' has a primitive without a material "
+                     "(glTF's default is a rough metal, which the translator does not convert)")
 
 
 def main():

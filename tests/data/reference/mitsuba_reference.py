@@ -11,9 +11,24 @@ Conventions (they must match pathwave's):
   its to_world is the camera node's world matrix times diag(-1, 1, -1). fov_axis 'y', box filter,
   hdrfilm rgb. Row 0 of the image is the top.
 - Surfaces are one-sided, counter-clockwise = front (for a node whose world matrix has a negative
-  determinant the indices are reversed, per the glTF spec). Material: Mitsuba `diffuse` with
-  reflectance = baseColorFactor.rgb (glTF default material: white); Mitsuba's diffuse is black
-  from behind and the shape still occludes.
+  determinant the indices are reversed, per the glTF spec).
+- Materials, as pathwave shades them (src/bsdf/mod.rs), and nothing else (`mitsuba_bsdf`: any
+  other material is refused with the reason, never approximated):
+  - Lambertian (pathwave's convention: metallic 0, roughness 1, no transmission): Mitsuba
+    `diffuse`, reflectance = baseColorFactor.rgb; black from behind, and the shape still occludes.
+  - Smooth glass (metallic 0, roughness 0, KHR_materials_transmission 1, a solid body:
+    KHR_materials_volume thicknessFactor > 0 and no attenuation): Mitsuba `dielectric`, int_ior
+    = KHR_materials_ior (1.5 without it), ext_ior 1 (the front side is outside), exact Fresnel
+    equations on both, radiance scaled by 1/eta^2 across the interface on both;
+    specular_transmittance = baseColorFactor.rgb (pathwave tints the refracted light by it and
+    not the reflected).
+  - A perfect mirror (metallic 1, roughness 0, baseColorFactor.rgb = 1): Mitsuba `conductor`
+    with material 'none' (reflectance 1). pathwave's smooth metal is Schlick with F0 = base
+    colour, which is 1 at every angle only for a white base: any other base colour is refused.
+  Refused besides: textures, alphaMode other than OPAQUE, doubleSided on an opaque material,
+  emission on a specular one, material extensions other than the four above, rough or partly
+  metallic or partly transmissive materials, thin-walled or absorbing glass, primitives without
+  a material (glTF's default is a rough metal).
 - Emission: emissiveFactor x KHR_materials_emissive_strength.emissiveStrength -> an `area`
   emitter on that mesh (front side only).
 - NORMAL, when present, becomes Mitsuba's interpolated (shading) vertex normals; without NORMAL the
@@ -165,6 +180,72 @@ def write_ply(path, positions, faces, normals):
         f.write(face_rec.tobytes())
 
 
+class Unsupported(NotImplementedError):
+    """Something of the scene that this script cannot render as pathwave does."""
+
+
+# Material extensions whose parameters `mitsuba_bsdf` reads; any other is refused.
+KNOWN_MATERIAL_EXTENSIONS = {"KHR_materials_emissive_strength", "KHR_materials_transmission",
+                             "KHR_materials_ior", "KHR_materials_volume"}
+
+
+def mitsuba_bsdf(mat, label):
+    """The Mitsuba BSDF of glTF material `mat` (a dict; `label` names it in errors) as pathwave
+    shades it, and its kind ('diffuse', 'glass' or 'mirror'); raises Unsupported for anything
+    this mapping does not reproduce exactly."""
+    def refuse(why):
+        raise Unsupported(f"{label}: {why}; mitsuba_reference.py converts only Lambertian "
+                          "materials, smooth solid glass and white perfect mirrors")
+    pbr = mat.get("pbrMetallicRoughness", {})
+    ext = mat.get("extensions", {})
+    unknown = sorted(set(ext) - KNOWN_MATERIAL_EXTENSIONS)
+    if unknown:
+        refuse(f"material extension(s) {', '.join(unknown)}")
+    textures = sorted([k for k in mat if k.endswith("Texture") and k != "occlusionTexture"]
+                      + [k for k in pbr if k.endswith("Texture")]
+                      + [f"{e}.{k}" for e, v in ext.items() for k in v if k.endswith("Texture")])
+    if textures:
+        refuse(f"textures ({', '.join(textures)})")
+    if mat.get("alphaMode", "OPAQUE") != "OPAQUE":
+        refuse(f"alphaMode {mat['alphaMode']}")
+    base = [float(c) for c in list(pbr.get("baseColorFactor", [1, 1, 1, 1]))[:3]]
+    metallic = float(pbr.get("metallicFactor", 1.0))
+    roughness = float(pbr.get("roughnessFactor", 1.0))
+    transmission = float(ext.get("KHR_materials_transmission", {}).get("transmissionFactor", 0.0))
+    emissive = max(mat.get("emissiveFactor", [0, 0, 0])) > 0
+    double_sided = bool(mat.get("doubleSided", False))
+    if metallic == 0 and roughness == 1 and transmission == 0:
+        if double_sided:
+            refuse("doubleSided on an opaque material (pathwave scatters and emits on both "
+                   "sides; Mitsuba's diffuse and area emitter on the front only)")
+        return {"type": "diffuse", "reflectance": {"type": "rgb", "value": base}}, "diffuse"
+    if emissive:
+        refuse("emission on a material that is not Lambertian")
+    if metallic == 0 and roughness == 0 and transmission == 1:
+        volume = ext.get("KHR_materials_volume")
+        if volume is None or not float(volume.get("thicknessFactor", 0.0)) > 0:
+            refuse("thin-walled glass (no KHR_materials_volume thickness)")
+        distance = float(volume.get("attenuationDistance", math.inf))
+        color = volume.get("attenuationColor", [1, 1, 1])
+        if math.isfinite(distance) and distance > 0 and min(color) < 1:
+            refuse("absorbing glass (KHR_materials_volume attenuation)")
+        ior = float(ext.get("KHR_materials_ior", {}).get("ior", 1.5))
+        if not (math.isfinite(ior) and ior > 0):
+            refuse(f"ior {ior}")
+        bsdf = {"type": "dielectric", "int_ior": ior, "ext_ior": 1.0}
+        if base != [1.0, 1.0, 1.0]:
+            bsdf["specular_transmittance"] = {"type": "rgb", "value": base}
+        return bsdf, "glass"
+    if metallic == 1 and roughness == 0:
+        if base != [1.0, 1.0, 1.0]:
+            refuse(f"a smooth metal of base colour {base} (pathwave's Schlick Fresnel with F0 = "
+                   "base colour depends on the angle unless the base is white)")
+        if double_sided:
+            refuse("doubleSided on a mirror")
+        return {"type": "conductor", "material": "none"}, "mirror"
+    refuse(f"metallic {metallic}, roughness {roughness}, transmission {transmission}")
+
+
 def gltf_to_mitsuba(path, width, height, integrator, max_depth, tmpdir, rr_depth=5):
     gltf, binary = read_gltf(path)
     buffers = load_buffers(gltf, os.path.dirname(os.path.abspath(path)), binary)
@@ -222,9 +303,14 @@ def gltf_to_mitsuba(path, width, height, integrator, max_depth, tmpdir, rr_depth
                 nrm = read_accessor(gltf, buffers, prim["attributes"]["NORMAL"]).astype(np.float64)
                 nrm_w = nrm @ normal_m.T
                 nrm_w /= np.linalg.norm(nrm_w, axis=1, keepdims=True)
-            mat = materials[prim["material"]] if "material" in prim else {}
-            pbr = mat.get("pbrMetallicRoughness", {})
-            base = list(pbr.get("baseColorFactor", [1, 1, 1, 1]))[:3]
+            if "material" not in prim:
+                raise Unsupported(f"mesh {node['mesh']} primitive {pi}: no material (glTF's "
+                                  "default material is a rough metal, which this script does "
+                                  "not convert)")
+            mat = materials[prim["material"]]
+            bsdf, kind = mitsuba_bsdf(mat, f"material {prim['material']} "
+                                           f"'{mat.get('name', '')}'")
+            base = list(mat.get("pbrMetallicRoughness", {}).get("baseColorFactor", [1, 1, 1, 1]))[:3]
             strength = mat.get("extensions", {}).get("KHR_materials_emissive_strength", {}) \
                 .get("emissiveStrength", 1.0)
             emission = [e * strength for e in mat.get("emissiveFactor", [0, 0, 0])]
@@ -236,14 +322,15 @@ def gltf_to_mitsuba(path, width, height, integrator, max_depth, tmpdir, rr_depth
                 "type": "ply",
                 "filename": ply,
                 "face_normals": nrm_w is None,
-                "bsdf": {"type": "diffuse", "reflectance": {"type": "rgb", "value": base}},
+                "bsdf": bsdf,
             }
             if max(emission) > 0:
                 any_emitter = True
                 shape["emitter"] = {"type": "area", "radiance": {"type": "rgb", "value": emission}}
             shapes[name] = shape
             info["meshes"].append({"name": name, "triangles": int(len(faces)),
-                                   "smooth_normals": nrm_w is not None, "albedo": base,
+                                   "smooth_normals": nrm_w is not None, "bsdf": kind,
+                                   "albedo": base,
                                    "emission": emission})
     if camera is None:
         raise ValueError("no camera node")
@@ -344,8 +431,11 @@ def main():
     spp_chunk = spp_pass // chunks
 
     with tempfile.TemporaryDirectory() as tmp:
-        scene_dict, info = gltf_to_mitsuba(args.gltf, args.width, args.height, args.integrator,
-                                           args.max_depth, tmp)
+        try:
+            scene_dict, info = gltf_to_mitsuba(args.gltf, args.width, args.height,
+                                               args.integrator, args.max_depth, tmp)
+        except (NotImplementedError, ValueError) as e:
+            sys.exit(f"{args.gltf}: {e}")
         scene = mi.load_dict(scene_dict)
         scene_d1 = None
         if args.covered_stats:
