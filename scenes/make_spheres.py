@@ -34,6 +34,9 @@
   light: a rough gold metal sphere, a rough and a medium-rough dielectric ("plastic") sphere,
   a half-metallic one, a rough glass sphere, and a far wall with a normal texture of round
   bumps. Every estimator sees every lobe, so path = light = bdpt.
+- `caustic_mirror.gltf` and `bulb_in_shade.gltf` (`caustics()`, also copied into scenes/): a
+  glass sphere's caustic seen in a mirror, and a bulb inside a closed smooth glass shade; for
+  vertex merging, with Mitsuba references in tests/data/reference/.
 
 OUT_DIR, when set, is the folder to write to instead.
 """
