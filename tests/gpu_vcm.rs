@@ -1,8 +1,8 @@
 //! Vertex connection and merging on the wavefront (issue 39) against the CPU reference: the same
-//! image for the same seed on every scene of `common::SAME_SEED_SCENES`, for vcm, bpm and ppm;
-//! the same bits between runs and when sample ranges are rendered apart and merged; and the
-//! settings it cannot run refused with the reason. Validation on; skipped where no Vulkan device
-//! exists.
+//! image for the same seed on every scene of `common::SAME_SEED_SCENES` and the two caustic
+//! scenes, for vcm, bpm and ppm; the same bits between runs and when sample ranges are rendered
+//! apart and merged; and the settings it cannot run refused with the reason. Validation on;
+//! skipped where no Vulkan device exists.
 
 mod common;
 
@@ -42,9 +42,17 @@ fn same_seed_gives_the_cpu_image_for_vcm_bpm_and_ppm() {
     let Some(gpu) = gpu() else { return };
     // Every scene with vcm (connections and merges weighed together); bpm and ppm (merges
     // alone, s = 0 through delta vertices) on glass and a mirror, and with punctual lights.
-    let cases = common::SAME_SEED_SCENES.iter().flat_map(|&(file, size)| {
+    // And the two scenes vertex merging is for (tests/vcm_scenes.rs holds the CPU's images to
+    // Mitsuba's there).
+    let scenes = common::SAME_SEED_SCENES.iter().chain(&[
+        ("tests/data/scenes/caustic_mirror.gltf", 40),
+        ("tests/data/scenes/bulb_in_shade.gltf", 40),
+    ]);
+    let cases = scenes.flat_map(|&(file, size)| {
         let size = size.min(40);
-        let merging_only = file.ends_with("/glass_mirror.gltf") || file.contains("punctual");
+        let merging_only = ["/glass_mirror.gltf", "punctual", "caustic"]
+            .iter()
+            .any(|n| file.contains(n));
         let integrators: &[Integrator] = if merging_only {
             &[Integrator::Vcm, Integrator::Bpm, Integrator::Ppm]
         } else {
