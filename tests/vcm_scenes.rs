@@ -253,7 +253,7 @@ fn bias_row(
 }
 
 #[test]
-#[ignore = "the bias table of BENCHMARKS.md (about 25 minutes): cargo test --release --test vcm_scenes bias_table -- --ignored --nocapture"]
+#[ignore = "the bias table of BENCHMARKS.md (about 12 minutes): cargo test --release --test vcm_scenes bias_table -- --ignored --nocapture"]
 fn bias_table() {
     // At 64×64 against the Mitsuba references (4096 spp at 256², box-filtered down), with a
     // large first radius, r_1 = 16 × 0.003 × the scene's radius (4× the test's), so that the
@@ -298,4 +298,25 @@ fn bias_table() {
             );
         }
     }
+}
+
+#[test]
+#[ignore = "the floor of the bias table (about a minute): cargo test --release --test vcm_scenes bias_floor -- --ignored --nocapture"]
+fn bias_floor() {
+    // bias_table's row for bdpt, which merges nothing: what is left at 1024 spp is pathwave's
+    // difference from Mitsuba on the scene (and the two references' noise), not a radius's.
+    let scene = load("tests/data/scenes/caustic_mirror.gltf", 64, 64);
+    let ((mean, mean_se), (block, block_se), seconds) = bias_row(
+        &scene,
+        &job(Integrator::Bdpt, 1024, 31),
+        &reference("caustic_mirror"),
+        4,
+    );
+    println!(
+        "| caustic_mirror | bdpt | – | 1024 spp | – | {:+.2}% ± {:.2}% | {:.2}% ± {:.2}% | {seconds:.1} |",
+        100.0 * mean,
+        100.0 * mean_se,
+        100.0 * block,
+        100.0 * block_se,
+    );
 }
