@@ -49,9 +49,9 @@ pub struct BenchScene {
 pub const SPHERE_TRIANGLES: u32 = 1_000_000;
 
 /// The bench's scenes, with the repository at `root` and generated files under `cache`: the
-/// Cornell box, glass_mirror and sky (with their Mitsuba references in tests/data/reference),
-/// the lamp, DamagedHelmet under the sky (from ../shared/gltf-samples, where it is) and the
-/// Cornell box with a 1M-triangle sphere.
+/// Cornell box, glass_mirror, sky and caustic_mirror (with their Mitsuba references in
+/// tests/data/reference), the lamp, DamagedHelmet under the sky (from ../shared/gltf-samples,
+/// where it is) and the Cornell box with a 1M-triangle sphere.
 pub fn default_scenes(root: &Path, cache: &Path) -> Vec<BenchScene> {
     let refs = root.join("tests/data/reference");
     let mitsuba = |name: &str, spp| ReferencePlan::Mitsuba {
@@ -88,6 +88,12 @@ pub fn default_scenes(root: &Path, cache: &Path) -> Vec<BenchScene> {
             refs.join("sky.gltf"),
             Some(sky.clone()),
             mitsuba("sky", 4096),
+        ),
+        scene(
+            "caustic_mirror",
+            root.join("tests/data/scenes/caustic_mirror.gltf"),
+            None,
+            mitsuba("caustic_mirror", 4096),
         ),
         scene(
             "lamp",
@@ -144,8 +150,8 @@ pub fn load(s: &BenchScene, root: &Path, size: u32) -> Result<Scene> {
 
 /// Why the peer's translator cannot render `scene` as we do, where it cannot: it carries
 /// meshes, Lambertian materials, emission and punctual lights, and an environment only as the
-/// constant white of a scene without emitters (benches/mitsuba_efficiency.py refuses metal and
-/// textures itself).
+/// constant white of a scene without emitters (benches/mitsuba_efficiency.py refuses the
+/// materials the translator does not convert exactly itself).
 pub fn peer_refusal(scene: &Scene) -> Option<String> {
     let e = &scene.emitters;
     let env = e.environment.as_ref()?;
