@@ -67,9 +67,9 @@ fn the_scenes_for_users_are_the_test_scenes() {
     }
 }
 
-/// One scene's test: the iterations of vcm (r_1 = 4 × 0.003 × the scene's radius, α = 0.75)
-/// and the spp of bdpt, with the bounds on each one's worst per-channel mean error and worst
-/// block error against the Mitsuba reference at 64×64.
+/// One scene's test: the iterations of vcm (at its default radius) and the spp of bdpt, with
+/// the bounds on each one's worst per-channel mean error and worst block error against the
+/// Mitsuba reference at 64×64.
 struct Case {
     name: &'static str,
     vcm_iterations: u32,
@@ -99,17 +99,12 @@ impl Case {
         load(&format!("tests/data/scenes/{}.gltf", self.name), 64, 64)
     }
 
-    /// vcm's job: 4× the default radius, whose merges carry the caustics at 64×64 (at the
-    /// default, 0.003 × the scene's radius, they get little weight and vcm is about as noisy
-    /// as bdpt here: worst blocks to 8% at 128 iterations).
-    fn vcm(&self, scene: &Scene, seed: u32) -> RenderJob {
-        RenderJob {
-            merging: Merging {
-                radius: Some(4.0 * 0.003 * scene.emitters.scene_radius),
-                ..Default::default()
-            },
-            ..job(Integrator::Vcm, self.vcm_iterations, seed)
-        }
+    /// vcm's job: the default radius (a pixel's footprint at the scene's centre: 0.038 for
+    /// caustic_mirror and 0.020 for bulb_in_shade at 64×64), α = 0.75. (At SmallVCM's 0.003 ×
+    /// the scene's radius, 0.0052, the merges get little weight at 64×64 and vcm was about as
+    /// noisy as bdpt: worst blocks to 8% at 128 iterations.)
+    fn vcm(&self, seed: u32) -> RenderJob {
+        job(Integrator::Vcm, self.vcm_iterations, seed)
     }
 
     fn bdpt(&self, seed: u32) -> RenderJob {
@@ -119,7 +114,7 @@ impl Case {
     fn check(&self) {
         let scene = self.scene();
         let reference = reference(self.name);
-        let vcm = render(&scene, &self.vcm(&scene, 1)).film;
+        let vcm = render(&scene, &self.vcm(1)).film;
         let (mean, block) = self.vcm_bounds;
         assert_close(
             &format!("{}_vcm_vs_mitsuba", self.name),
@@ -143,8 +138,8 @@ impl Case {
 #[test]
 fn caustic_mirror_vcm_converges_to_mitsuba_and_bdpt_agrees() {
     // The caustic under the glass sphere, seen in the mirror (L S D S E), and through the
-    // sphere. Measured over 8 seeds (the `calibrate` test below): vcm's means within 0.64%,
-    // blocks within 2.95%, 3 s; bdpt's means within 0.71%, blocks within 9.0%, 2.2 s (it finds
+    // sphere. Measured over 8 seeds (the `calibrate` test below): vcm's means within 0.47%,
+    // blocks within 2.7%, 2.9 s; bdpt's means within 0.71%, blocks within 9.0%, 2.2 s (it finds
     // the mirrored caustic only by hitting the light from the floor through the sphere: heavy
     // tails, hence its loose block bound). Mitsuba itself at 4096 spp is within 1% in blocks.
     CAUSTIC_MIRROR.check();
@@ -153,7 +148,7 @@ fn caustic_mirror_vcm_converges_to_mitsuba_and_bdpt_agrees() {
 #[test]
 fn bulb_in_shade_vcm_converges_to_mitsuba_and_bdpt_agrees() {
     // All the light through two smooth interfaces. Measured over 8 seeds: vcm's means within
-    // 0.73%, blocks within 2.9%, 2.2 s; bdpt's means within 0.82%, blocks within 4.9%, 1.8 s.
+    // 0.71%, blocks within 2.9%, 2.8 s; bdpt's means within 0.82%, blocks within 4.9%, 2.0 s.
     // Both read low on average (vcm −0.43%, bdpt −0.40% over the 8 seeds): 0.24% of it is
     // pathwave's, whose coarse smooth-normal shade loses a little more light than Mitsuba's
     // (tests/data/reference/README.md), the rest the heavy tail of the light through the shade
@@ -179,7 +174,7 @@ fn calibrate() {
         let scene = case.scene();
         let reference = reference(case.name);
         for seed in 100..108 {
-            for (what, j) in [("vcm", case.vcm(&scene, seed)), ("bdpt", case.bdpt(seed))] {
+            for (what, j) in [("vcm", case.vcm(seed)), ("bdpt", case.bdpt(seed))] {
                 let r = render(&scene, &j);
                 let (mean, block) = errors(&r.film, &reference);
                 println!(
@@ -256,10 +251,11 @@ fn bias_row(
 #[ignore = "the bias table of BENCHMARKS.md (about 12 minutes): cargo test --release --test vcm_scenes bias_table -- --ignored --nocapture"]
 fn bias_table() {
     // At 64×64 against the Mitsuba references (4096 spp at 256², box-filtered down), with a
-    // large first radius, r_1 = 16 × 0.003 × the scene's radius (4× the test's), so that the
-    // bias is well above the noise at first: α = 0.75 (the radius shrinks as i^(−1/8)) and
-    // α = 1 (it never does: the bias stays). Each row averages 4 seeds, so the standard errors
-    // (from their spread) say how much of an error is noise.
+    // large first radius, r_1 = 16 × 0.003 × the scene's radius = 0.083 (2.2× the default, a
+    // pixel's footprint at 64², 0.038), so that the bias is well above the noise at first:
+    // α = 0.75 (the radius shrinks as i^(−1/8)) and α = 1 (it never does: the bias stays).
+    // Each row averages 4 seeds, so the standard errors (from their spread) say how much of an
+    // error is noise.
     let seeds = 4;
     let rows: &[(&str, Integrator, f32)] = &[
         ("caustic_mirror", Integrator::Vcm, 0.75),
@@ -319,4 +315,74 @@ fn bias_floor() {
         100.0 * block,
         100.0 * block_se,
     );
+}
+
+/// The seconds `job` (its spp ignored) takes on `scene` to reach relMSE `threshold` against
+/// `reference`: renders of 1, 2, 4, ... spp, each from the start, log-log interpolated between
+/// the two that bracket the first crossing (as `pathwave bench --efficiency`); None where the
+/// error is still above it once a render takes `budget` seconds.
+fn time_to(
+    scene: &Scene,
+    job: &RenderJob,
+    reference: &Film,
+    threshold: f64,
+    budget: f64,
+) -> Option<f64> {
+    let mut last: Option<(f64, f64)> = None;
+    let mut spp = 1;
+    loop {
+        let r = render(scene, &RenderJob { spp, ..*job });
+        let e = stats::compare(&r.film, reference).relative_mse_overall();
+        if e <= threshold {
+            return Some(match last {
+                None => r.seconds,
+                Some((t0, e0)) => {
+                    let f = (e0 / threshold).ln() / (e0 / e).ln();
+                    t0 * (r.seconds / t0).powf(f)
+                }
+            });
+        }
+        if r.seconds > budget {
+            return None;
+        }
+        last = Some((r.seconds, e));
+        spp *= 2;
+    }
+}
+
+#[test]
+#[ignore = "BENCHMARKS.md's time to relMSE 0.01 on caustic_mirror (a few minutes): cargo test --release --test vcm_scenes time_to_relmse -- --ignored --nocapture"]
+fn time_to_relmse() {
+    // 64×64 on the CPU, independent sampler, against the Mitsuba reference box-filtered to
+    // 64×64 (its floor 1.9e-4); seeds 7, 8 and 9. vcm at the default radius (a pixel's
+    // footprint, 0.038 here) and at 0.0208 (4 × 0.003 × the scene's radius).
+    let scene = load("tests/data/scenes/caustic_mirror.gltf", 64, 64);
+    let reference = reference("caustic_mirror");
+    let small = RenderJob {
+        merging: Merging {
+            radius: Some(4.0 * 0.003 * scene.emitters.scene_radius),
+            ..Default::default()
+        },
+        ..job(Integrator::Vcm, 1, 0)
+    };
+    let configs = [
+        ("vcm, the default radius", job(Integrator::Vcm, 1, 0)),
+        ("vcm, r_1 = 0.0208", small),
+        ("bdpt", job(Integrator::Bdpt, 1, 0)),
+        ("path", job(Integrator::Path, 1, 0)),
+    ];
+    // Seed by seed, every configuration in turn, so that a change in the machine's load
+    // reaches them all alike.
+    let mut times = vec![Vec::new(); configs.len()];
+    for seed in [7, 8, 9] {
+        for (i, (what, j)) in configs.iter().enumerate() {
+            let t = time_to(&scene, &RenderJob { seed, ..*j }, &reference, 0.01, 20.0);
+            let t = t.map_or("> 20 s".into(), |t| format!("{t:.2} s"));
+            println!("caustic_mirror {what}, seed {seed}: time to relMSE 0.01 {t}");
+            times[i].push(t);
+        }
+    }
+    for ((what, _), t) in configs.iter().zip(&times) {
+        println!("caustic_mirror {what}: {}", t.join(", "));
+    }
 }
