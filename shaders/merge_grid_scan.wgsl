@@ -7,6 +7,9 @@
 
 const SCAN_THREADS: u32 = 256u;
 
+// Every stage takes the workgroup size as the others do; the scan's is its own, SCAN_THREADS.
+override WORKGROUP_SIZE: u32 = 64u;
+
 var<workgroup> runs: array<u32, 256>;
 
 @compute @workgroup_size(256)

@@ -131,13 +131,10 @@ fn specs(plan: &Plan) -> Vec<Spec> {
         out.push(spec(Slot::Enqueue, "bdpt_enqueue", &[wg]));
     }
     if plan.merging().is_some() {
-        // Only the gather splats; the scan is one workgroup of its own size.
+        // Only the gather splats.
         for stage in MERGE_STAGES {
-            let constants: &[_] = match stage {
-                "merge_gather" => &[wg, splat_float],
-                "merge_grid_scan" => &[],
-                _ => &[wg],
-            };
+            let splats = stage == "merge_gather";
+            let constants: &[_] = if splats { &[wg, splat_float] } else { &[wg] };
             out.push(spec(Slot::Merge, stage, constants));
         }
     }
