@@ -6,22 +6,12 @@
 
 mod common;
 
-use common::{gpu, load};
+use common::{gpu, job, load};
 use pathwave::film::stats;
 use pathwave::gpu::Gpu;
 use pathwave::render::{self, Integrator, RenderJob, Rendered};
 use pathwave::scene::Scene;
 use pathwave::wavefront::GpuOptions;
-
-fn job(integrator: Integrator, spp: u32, max_depth: u32, seed: u32) -> RenderJob {
-    RenderJob {
-        integrator,
-        spp,
-        max_depth,
-        seed,
-        ..Default::default()
-    }
-}
 
 fn on_gpu(gpu: &Gpu, scene: &Scene, s: &RenderJob, options: &GpuOptions) -> Rendered {
     let bvh = render::build_bvh(scene);

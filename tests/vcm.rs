@@ -5,28 +5,10 @@
 
 mod common;
 
-use common::{assert_agree, load};
+use common::{assert_agree, job, load, render_job};
 use pathwave::film::stats::{self, Bounds};
 use pathwave::film::Film;
 use pathwave::render::{self, Integrator, Merging, RenderJob};
-use pathwave::scene::Scene;
-
-fn job(integrator: Integrator, spp: u32, max_depth: u32, seed: u32) -> RenderJob {
-    RenderJob {
-        integrator,
-        spp,
-        max_depth,
-        seed,
-        ..Default::default()
-    }
-}
-
-fn render(scene: &Scene, job: &RenderJob) -> render::Rendered {
-    let bvh = render::build_bvh(scene);
-    let r = render::render_cpu(scene, &bvh, job, &|_| {}).expect("render");
-    assert_eq!(r.invalid_samples, 0, "non-finite samples");
-    r
-}
 
 #[test]
 fn cornell_vcm_agrees_with_bdpt_within_the_noise() {
@@ -63,7 +45,7 @@ fn bpm_and_ppm_agree_with_bdpt_on_cornell() {
     // every connection: relative MSE 1.1 at 128 iterations of 32×32), so a radius 4× larger
     // (0.02; biased where the light changes within it, by the light and in the corners).
     let scene = load("scenes/cornell.gltf", 32, 32);
-    let reference = render(&scene, &job(Integrator::Bdpt, 256, 8, 4)).film;
+    let reference = render_job(&scene, &job(Integrator::Bdpt, 256, 8, 4)).film;
     let merging = Merging {
         radius: Some(0.02),
         ..Default::default()
@@ -73,7 +55,7 @@ fn bpm_and_ppm_agree_with_bdpt_on_cornell() {
             merging,
             ..job(integrator, 128, 8, 5)
         };
-        let film = render(&scene, &j).film;
+        let film = render_job(&scene, &j).film;
         let name = format!("cornell_{}_vs_bdpt", integrator.name());
         // The bounds are 2.5× the usual: the per-pixel noise (relative MSE 0.05) puts a
         // standard error of about 0.7% on the image mean. Measured: bpm mean 1.1%, block 4.7%;
@@ -90,8 +72,8 @@ fn white_sphere_under_the_environment_reads_one_with_vcm() {
     // measured 1.00014 ± 0.00034 (bound 2e-3). (bpm alone: 0.990 ± 0.026, too noisy to hold
     // to a tight bound at a test's cost.)
     let scene = load("tests/data/scenes/white_sphere.gltf", 64, 64);
-    let direct = render(&scene, &job(Integrator::Path, 16, 1, 1)).film;
-    let film = render(&scene, &job(Integrator::Vcm, 256, 3, 41)).film;
+    let direct = render_job(&scene, &job(Integrator::Path, 16, 1, 1)).film;
+    let film = render_job(&scene, &job(Integrator::Vcm, 256, 3, 41)).film;
     common::assert_covered_mean("white sphere, vcm", &film, &direct, 1.0, 2e-3);
 }
 
@@ -124,7 +106,7 @@ fn glass_mirror_vcm_converges_to_mitsuba_and_its_bias_falls_with_the_radius() {
             merging,
             ..job(Integrator::Vcm, spp, 8, 7)
         };
-        let (mean, block) = glass_mirror_error(&render(&scene, &j).film);
+        let (mean, block) = glass_mirror_error(&render_job(&scene, &j).film);
         println!("glass_mirror vcm, {spp} iterations: mean {mean:.4}, worst block {block:.4}");
         errors.push((mean, block));
     }
@@ -154,8 +136,8 @@ fn same_seed_same_bits_any_thread_count_and_sample_ranges_merge() {
                 .unwrap()
         };
         let whole = job(integrator, 5, 8, 9);
-        let a = pool(3).install(|| render(&scene, &whole));
-        let b = pool(1).install(|| render(&scene, &whole));
+        let a = pool(3).install(|| render_job(&scene, &whole));
+        let b = pool(1).install(|| render_job(&scene, &whole));
         assert_eq!(a.sums, b.sums, "{integrator:?}: 3 threads and 1 differ");
         assert_eq!(a.strategies.len(), b.strategies.len());
         let mut sums = pathwave::film::sums::FilmSums::new(24, 24);
@@ -165,13 +147,13 @@ fn same_seed_same_bits_any_thread_count_and_sample_ranges_merge() {
                 spp,
                 ..whole
             };
-            sums.add(&render(&scene, &part).sums);
+            sums.add(&render_job(&scene, &part).sums);
         }
         assert_eq!(
             sums, a.sums,
             "{integrator:?}: split ranges differ from the whole"
         );
-        let other = render(&scene, &job(integrator, 5, 8, 10));
+        let other = render_job(&scene, &job(integrator, 5, 8, 10));
         assert_ne!(
             other.sums, a.sums,
             "{integrator:?}: the seed changes nothing"
@@ -184,7 +166,7 @@ fn light_paths_other_than_one_per_pixel_estimate_the_same_image() {
     // N_L light paths per iteration: splats scale by P / N_L, merges by 1 / N_L, and the
     // weights count them; the image is the same within the noise.
     let scene = load("scenes/cornell.gltf", 32, 32);
-    let reference = render(&scene, &job(Integrator::Bdpt, 256, 8, 4)).film;
+    let reference = render_job(&scene, &job(Integrator::Bdpt, 256, 8, 4)).film;
     for n in [300, 3000] {
         let j = RenderJob {
             merging: Merging {
@@ -193,7 +175,7 @@ fn light_paths_other_than_one_per_pixel_estimate_the_same_image() {
             },
             ..job(Integrator::Vcm, 64, 8, 12)
         };
-        let film = render(&scene, &j).film;
+        let film = render_job(&scene, &j).film;
         assert_agree(
             &format!("cornell_vcm_{n}_light_paths"),
             &film,
@@ -273,7 +255,7 @@ fn bias_table() {
                 merging,
                 ..job(Integrator::Vcm, spp, 8, 21)
             };
-            let r = render(&scene, &j);
+            let r = render_job(&scene, &j);
             let (mean, block) = glass_mirror_error(&r.film);
             let end = merging.radius_at(r1, spp - 1);
             println!(

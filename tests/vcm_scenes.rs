@@ -9,28 +9,11 @@
 
 mod common;
 
-use common::load;
+use common::{job, load, render_job};
 use pathwave::film::stats::{self, Bounds};
 use pathwave::film::Film;
-use pathwave::render::{self, Integrator, Merging, RenderJob};
+use pathwave::render::{Integrator, Merging, RenderJob};
 use pathwave::scene::Scene;
-
-fn job(integrator: Integrator, spp: u32, seed: u32) -> RenderJob {
-    RenderJob {
-        integrator,
-        spp,
-        max_depth: 8,
-        seed,
-        ..Default::default()
-    }
-}
-
-fn render(scene: &Scene, job: &RenderJob) -> render::Rendered {
-    let bvh = render::build_bvh(scene);
-    let r = render::render_cpu(scene, &bvh, job, &|_| {}).expect("render");
-    assert_eq!(r.invalid_samples, 0, "non-finite samples");
-    r
-}
 
 /// The Mitsuba path reference `NAME_path_d8` (256×256) box-filtered down to 64×64.
 fn reference(name: &str) -> Film {
@@ -104,17 +87,17 @@ impl Case {
     /// the scene's radius, 0.0052, the merges get little weight at 64×64 and vcm was about as
     /// noisy as bdpt: worst blocks to 8% at 128 iterations.)
     fn vcm(&self, seed: u32) -> RenderJob {
-        job(Integrator::Vcm, self.vcm_iterations, seed)
+        job(Integrator::Vcm, self.vcm_iterations, 8, seed)
     }
 
     fn bdpt(&self, seed: u32) -> RenderJob {
-        job(Integrator::Bdpt, self.bdpt_spp, seed)
+        job(Integrator::Bdpt, self.bdpt_spp, 8, seed)
     }
 
     fn check(&self) {
         let scene = self.scene();
         let reference = reference(self.name);
-        let vcm = render(&scene, &self.vcm(1)).film;
+        let vcm = render_job(&scene, &self.vcm(1)).film;
         let (mean, block) = self.vcm_bounds;
         assert_close(
             &format!("{}_vcm_vs_mitsuba", self.name),
@@ -123,7 +106,7 @@ impl Case {
             mean,
             block,
         );
-        let bdpt = render(&scene, &self.bdpt(2)).film;
+        let bdpt = render_job(&scene, &self.bdpt(2)).film;
         let (mean, block) = self.bdpt_bounds;
         assert_close(
             &format!("{}_bdpt_vs_mitsuba", self.name),
@@ -175,7 +158,7 @@ fn calibrate() {
         let reference = reference(case.name);
         for seed in 100..108 {
             for (what, j) in [("vcm", case.vcm(seed)), ("bdpt", case.bdpt(seed))] {
-                let r = render(&scene, &j);
+                let r = render_job(&scene, &j);
                 let (mean, block) = errors(&r.film, &reference);
                 println!(
                     "{} {what} {} spp seed {seed}: mean {mean:+.4}, block {block:.4}, {:.2} s",
@@ -213,7 +196,7 @@ fn bias_row(
     });
     let (mut means, mut block_sets, mut seconds) = (Vec::new(), Vec::new(), 0.0);
     for k in 0..seeds {
-        let r = render(
+        let r = render_job(
             scene,
             &RenderJob {
                 seed: job.seed + 1000 * k,
@@ -279,7 +262,7 @@ fn bias_table() {
             };
             let j = RenderJob {
                 merging,
-                ..job(integrator, iterations, 31)
+                ..job(integrator, iterations, 8, 31)
             };
             let ((mean, mean_se), (block, block_se), seconds) =
                 bias_row(&scene, &j, &reference, seeds);
@@ -304,7 +287,7 @@ fn bias_floor() {
     let scene = load("tests/data/scenes/caustic_mirror.gltf", 64, 64);
     let ((mean, mean_se), (block, block_se), seconds) = bias_row(
         &scene,
-        &job(Integrator::Bdpt, 1024, 31),
+        &job(Integrator::Bdpt, 1024, 8, 31),
         &reference("caustic_mirror"),
         4,
     );
@@ -331,7 +314,7 @@ fn time_to(
     let mut last: Option<(f64, f64)> = None;
     let mut spp = 1;
     loop {
-        let r = render(scene, &RenderJob { spp, ..*job });
+        let r = render_job(scene, &RenderJob { spp, ..*job });
         let e = stats::compare(&r.film, reference).relative_mse_overall();
         if e <= threshold {
             return Some(match last {
@@ -363,13 +346,13 @@ fn time_to_relmse() {
             radius: Some(4.0 * 0.003 * scene.emitters.scene_radius),
             ..Default::default()
         },
-        ..job(Integrator::Vcm, 1, 0)
+        ..job(Integrator::Vcm, 1, 8, 0)
     };
     let configs = [
-        ("vcm, the default radius", job(Integrator::Vcm, 1, 0)),
+        ("vcm, the default radius", job(Integrator::Vcm, 1, 8, 0)),
         ("vcm, r_1 = 0.0208", small),
-        ("bdpt", job(Integrator::Bdpt, 1, 0)),
-        ("path", job(Integrator::Path, 1, 0)),
+        ("bdpt", job(Integrator::Bdpt, 1, 8, 0)),
+        ("path", job(Integrator::Path, 1, 8, 0)),
     ];
     // Seed by seed, every configuration in turn, so that a change in the machine's load
     // reaches them all alike.

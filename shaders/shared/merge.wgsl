@@ -51,15 +51,15 @@ fn grid_point(g: u32) -> u32 {
     return index;
 }
 
-// The cell of p in cells 2r wide, and its slot: Teschner et al.'s three primes, in wrapping u32
-// arithmetic (reference::vcm::grid::slot).
+// The cell of p in cells 2r wide, and its slot: Teschner et al.'s three primes (the prelude's,
+// from reference::vcm::grid::HASH_PRIMES), in wrapping u32 arithmetic.
 fn grid_cell(p: vec3<f32>, r: f32) -> vec3<i32> {
     return vec3<i32>(floor(p / (2.0 * r)));
 }
 
 fn grid_slot(c: vec3<i32>) -> u32 {
     let u = bitcast<vec3<u32>>(c);
-    return ((u.x * 73856093u) ^ (u.y * 19349663u) ^ (u.z * 83492791u)) & (grid_slots() - 1u);
+    return ((u.x * GRID_PRIME_X) ^ (u.y * GRID_PRIME_Y) ^ (u.z * GRID_PRIME_Z)) & (grid_slots() - 1u);
 }
 
 // The range of sorted points [x, y) of slot `s`, once the scatter is done.

@@ -151,6 +151,7 @@ impl<'g> Wavefront<'g> {
         let kernels = Kernels::new(gpu, &res.table, &plan, scene, wide_depth)?;
         let compile_seconds = compile.elapsed().as_secs_f64();
         let timestamps = Timestamps::new(gpu, run::MAX_TIMESTAMPS)?;
+        let merges = plan.merging().is_some();
         let stats = GpuStats {
             device: gpu.info.name.clone(),
             compile_seconds,
@@ -160,14 +161,12 @@ impl<'g> Wavefront<'g> {
             paths_in_flight: plan.capacity,
             workgroup_size: plan.workgroup_size,
             path_state_bytes: res.path_state_bytes,
-            merge_grid_bytes: match plan.merging() {
-                Some(_) => res.buffer("merge_grid").size,
-                None => 0,
+            merge_grid_bytes: if merges {
+                res.buffer("merge_grid").size
+            } else {
+                0
             },
-            vertex_table_bytes: match plan.merging() {
-                Some(_) => res.vertex_table_bytes(),
-                None => 0,
-            },
+            vertex_table_bytes: if merges { res.vertex_table_bytes() } else { 0 },
             claim_groups: plan.claim_groups,
             ..Default::default()
         };

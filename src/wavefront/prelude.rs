@@ -331,6 +331,10 @@ fn integrator_constants(c: &mut Constants) {
         .u32("MERGE_VCM", Estimator::Vcm.code())
         .u32("MERGE_BPM", Estimator::Bpm.code())
         .u32("MERGE_PPM", Estimator::Ppm.code());
+    let [px, py, pz] = crate::reference::vcm::grid::HASH_PRIMES;
+    c.u32("GRID_PRIME_X", px)
+        .u32("GRID_PRIME_Y", py)
+        .u32("GRID_PRIME_Z", pz);
     c.f32("DELTA", crate::integrator::DELTA)
         .f32("MIN_ALPHA", crate::bsdf::microfacet::MIN_ALPHA)
         .u32("RR_DEPTH", crate::integrator::RR_DEPTH)

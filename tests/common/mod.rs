@@ -151,6 +151,30 @@ pub fn assert_matches_cornell_reference_at(
     );
 }
 
+/// A job of `integrator` (the default sampler and merging options, samples 0..spp).
+pub fn job(
+    integrator: Integrator,
+    spp: u32,
+    max_depth: u32,
+    seed: u32,
+) -> pathwave::render::RenderJob {
+    pathwave::render::RenderJob {
+        integrator,
+        spp,
+        max_depth,
+        seed,
+        ..Default::default()
+    }
+}
+
+/// `job` rendered on the CPU reference, which must drop no sample as not finite.
+pub fn render_job(scene: &Scene, job: &pathwave::render::RenderJob) -> pathwave::render::Rendered {
+    let bvh = pathwave::render::build_bvh(scene);
+    let r = pathwave::render::render_cpu(scene, &bvh, job, &|_| {}).expect("render");
+    assert_eq!(r.invalid_samples, 0, "non-finite samples");
+    r
+}
+
 /// Renders `batches` independent batches of spp / batches samples on the CPU: their mean and the
 /// per-pixel variance of that mean (as `pathwave render --variance`).
 pub fn render_with_variance(

@@ -20,12 +20,17 @@ pub struct HashGrid {
     points: Vec<Vec3>,
 }
 
-/// A cell's integer coordinates hashed into one of `slots` (a power of two) slots: the
-/// classic three large primes (Teschner et al. 2003), in wrapping u32 arithmetic.
+/// The classic three large primes of the cells' hash (Teschner et al. 2003); the wavefront's
+/// grid takes them from the prelude (GRID_PRIME_X, _Y, _Z), so both hash alike.
+pub const HASH_PRIMES: [u32; 3] = [73_856_093, 19_349_663, 83_492_791];
+
+/// A cell's integer coordinates hashed into one of `slots` (a power of two) slots, in wrapping
+/// u32 arithmetic.
 fn slot(c: [i32; 3], slots: usize) -> usize {
-    let h = (c[0] as u32).wrapping_mul(73_856_093)
-        ^ (c[1] as u32).wrapping_mul(19_349_663)
-        ^ (c[2] as u32).wrapping_mul(83_492_791);
+    let [px, py, pz] = HASH_PRIMES;
+    let h = (c[0] as u32).wrapping_mul(px)
+        ^ (c[1] as u32).wrapping_mul(py)
+        ^ (c[2] as u32).wrapping_mul(pz);
     h as usize & (slots - 1)
 }
 
