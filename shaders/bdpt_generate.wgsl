@@ -1,6 +1,7 @@
 // bdpt_generate: z0 and y0 of every slot of the tile at its sample (tile.wgsl; bdpt::camera_subpath and
 // bdpt::light_subpath at their start), and their first rays in the queue. Rays r < count are
-// camera subpaths, r ≥ count light subpaths; push.count is 2 × the tile's paths.
+// camera subpaths, r ≥ count light subpaths; push.count is 2 × the tile's paths. push.b = 1:
+// the light subpaths alone (vertex merging's light vertices of a split image, schedule::bdpt).
 #import bdpt
 #import tile
 
@@ -31,7 +32,9 @@ fn bdpt_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgrou
     bdpt_lengths[slot] = 1u;
     let jitter = camera4(pixel, sample, PATH_DIM_CAMERA);
     let dir = camera_ray_direction(f32(pixel % params.width) + jitter.x, f32(pixel / params.width) + jitter.y);
-    push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0, group.x, groups.x);
+    if push.b == 0u {
+        push_ray(slot, params.cam_position.xyz, dir, camera_pdf_dir(dir), vec3<f32>(1.0), 1.0, group.x, groups.x);
+    }
 
     // Light: y0 by power, then the emission direction (light::dims shifted by LIGHT_BASE).
     bdpt_lengths[count + slot] = 0u;

@@ -4,7 +4,8 @@
 // within the iteration's radius r (shared/merge.wgsl's grid), where the path z0 … z_{t-1}
 // y_{s-2} … y0 has at most max_depth segments. Each merge, β_z · f_s(z; to z_{t-2}, to y_{s-2}) ·
 // β_y / (π r² N_L) times its MIS weight, is splatted on the slot's pixel. One invocation per
-// slot; push.a is the sample, push.count the tile's paths.
+// slot; push.a is the sample, push.count the tile's paths. The light vertices are the
+// iteration's, from every tile (merge_store).
 #import merge
 #import splat
 #import tile
@@ -88,26 +89,24 @@ fn merge_at(slot: u32, t: u32, r: f32, sample: u32) {
     }
 }
 
-// The merge of grid point g (light vertex y_{s-1}) into the camera end, where it lies within r.
+// The merge of grid point g (light vertex y_{s-1}, as merge_store kept it) into the camera
+// end, where it lies within r.
 fn merge_one(end: CameraEnd, g: u32, r: f32, eta: f32) {
-    let light = grid_point_slot(g);
-    let j = grid_point_vertex(g);
-    let s = j + 1u;
+    let s = grid_point_vertex(g) + 1u;
     if s + end.t - 2u > params.max_depth {
         return;
     }
-    let y = load_bdpt_vertex(vertex_index(1u, light, j));
+    let y = load_merge_point(g);
     let d = y.position.xyz - end.z.position.xyz;
     if dot(d, d) > r * r {
         return;
     }
-    let before = load_bdpt_vertex(vertex_index(1u, light, j - 1u));
-    let to_light = direction(y, before).xyz;
+    let to_light = y.to_light.xyz;
     let f = bsdf_eval(end.x, end.to_camera, to_light, false);
     if is_zero(f) {
         return;
     }
-    let w = merge_weight(end, light, s, y, before, to_light, eta);
+    let w = merge_weight(end, s, y, eta);
     if w <= 0.0 {
         return;
     }
@@ -119,27 +118,29 @@ fn merge_one(end: CameraEnd, g: u32, r: f32, eta: f32) {
 // it multiplies by η p(y_{s-1}) (y's own forward density at the merged vertex), the connection
 // itself, and the sweeps along both subpaths as mis_weight's, with the merged vertex's
 // densities towards z_{t-2} and y_{s-2} in place of the stored ones.
-fn merge_weight(end: CameraEnd, light: u32, s: u32, y: BdptVertex, before: BdptVertex, to_light: vec3<f32>, eta: f32) -> f32 {
+fn merge_weight(end: CameraEnd, s: u32, y: MergePoint, eta: f32) -> f32 {
     let merges = merging();
     if merges == MERGE_PPM {
         return 1.0;
     }
-    let own = remap_delta(y.ng.w) * eta;
+    let own = remap_delta(y.position.w) * eta;
     if own <= 0.0 {
         return 0.0;
     }
     let vcm = merges == MERGE_VCM;
     let t = end.t;
-    let camera_side = to_area(bsdf_pdf(end.x, to_light, end.to_camera), end.z, end.before);
+    let flags = bitcast<u32>(y.light_side.z);
+    let camera_side = to_area(bsdf_pdf(end.x, y.to_light.xyz, end.to_camera), end.z, end.before);
     var light_side = 0.0;
-    if !vdelta_light(before) {
-        light_side = to_area(bsdf_pdf(end.x, end.to_camera, to_light), y, before);
+    if (flags & MERGE_POINT_DELTA_LIGHT) == 0u {
+        // to_area at y_{s-2}, with the factors merge_store kept.
+        light_side = bsdf_pdf(end.x, end.to_camera, y.to_light.xyz) * y.light_side.x / y.light_side.y;
     }
     // The connection (s − 1, t): z to y_{s-2}.
-    let light_delta = vdelta_at(vertex_index(1u, light, s - 2u));
+    let light_delta = (flags & MERGE_POINT_DELTA_BEFORE) != 0u;
     var sum = f32(vcm && !light_delta);
     // Fewer camera vertices: z as the light side samples it is y_{s-1}'s own density.
-    let r1 = pdf_ratio(y.ng.w, end.z.ng.w);
+    let r1 = pdf_ratio(y.position.w, end.z.ng.w);
     let d2 = t >= 3u && vdelta_at(vertex_index(0u, end.slot, t - 2u));
     var near = f32(vcm && !d2);
     if t >= 3u && !d2 {
@@ -156,11 +157,11 @@ fn merge_weight(end: CameraEnd, light: u32, s: u32, y: BdptVertex, before: BdptV
         sum += r2 * r2 * below;
     }
     // Fewer light vertices, from y_{s-2}, which the merged vertex samples with `light_side`.
-    let q1 = pdf_ratio(light_side, before.ng.w);
-    let e3 = s >= 3u && vdelta_at(vertex_index(1u, light, s - 3u));
+    let q1 = pdf_ratio(light_side, y.to_light.w);
+    let e3 = s >= 3u && (flags & MERGE_POINT_DELTA_THIRD) != 0u;
     var below = f32(vcm && !light_delta && !e3);
     if s >= 3u {
-        below += bdpt_mis[vertex_index(1u, light, s - 3u)];
+        below += y.beta.w;
     }
     sum += q1 * q1 * below;
     if s >= 3u && !light_delta {

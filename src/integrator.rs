@@ -17,13 +17,13 @@ pub enum Integrator {
     /// Bidirectional path tracing: every connection of a camera and a light subpath, with MIS.
     Bdpt,
     /// Vertex connection and merging (Georgiev et al. 2012): bdpt's connections and photon
-    /// density estimation at every non-specular camera vertex, combined by MIS (CPU only).
+    /// density estimation at every non-specular camera vertex, combined by MIS.
     Vcm,
     /// Bidirectional photon mapping: merging alone, at every non-specular camera vertex, with
-    /// MIS over the merges (CPU only).
+    /// MIS over the merges.
     Bpm,
     /// Progressive photon mapping: merging at the first non-specular camera vertex only, no
-    /// MIS (CPU only).
+    /// MIS.
     Ppm,
 }
 

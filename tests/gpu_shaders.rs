@@ -100,7 +100,7 @@ fn shared_structs_match_naga_layout() {
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
     let structs = shared_structs();
-    assert_eq!(structs.len(), 10, "every shared struct is listed");
+    assert_eq!(structs.len(), 11, "every shared struct is listed");
     for (name, rust_size, fields) in structs {
         let (handle, ty) = module
             .types

@@ -1,7 +1,8 @@
 //! Vertex connection and merging on the wavefront (issue 39) against the CPU reference: the same
 //! image for the same seed on every scene of `common::SAME_SEED_SCENES` and the two caustic
-//! scenes, for vcm, bpm and ppm; the same bits between runs and when sample ranges are rendered
-//! apart and merged; and the settings it cannot run refused with the reason. Validation on;
+//! scenes, for vcm, bpm and ppm; the same bits between runs, when sample ranges are rendered
+//! apart and merged, and when an iteration is split into tiles; and the settings it cannot run
+//! refused with the reason. Validation on;
 //! skipped where no Vulkan device exists.
 
 mod common;
@@ -40,7 +41,8 @@ fn same_seed_gives_the_cpu_image_for_vcm_bpm_and_ppm() {
     ]);
     let cases = scenes.flat_map(|&(file, size)| {
         let size = size.min(40);
-        let merging_only = ["/glass_mirror.gltf", "punctual", "caustic"]
+        // (bpm and ppm share every kernel with vcm: the two caustic scenes take vcm alone.)
+        let merging_only = ["/glass_mirror.gltf", "punctual"]
             .iter()
             .any(|n| file.contains(n));
         let integrators: &[Integrator] = if merging_only {
@@ -94,6 +96,14 @@ fn same_bits_between_runs_and_when_sample_ranges_merge() {
             sums.add(&on_gpu(&gpu, &scene, &part, &options).sums);
         }
         assert_eq!(sums, a.sums, "{integrator:?}: split ranges differ");
+        // An image larger than a tile: each tile's light subpaths are stored, then merged with
+        // by every tile's camera subpaths (the last tile a short one).
+        let tiles = GpuOptions {
+            wavefront_size: Some(300),
+            ..Default::default()
+        };
+        let split = on_gpu(&gpu, &scene, &whole, &tiles);
+        assert_eq!(split.sums, a.sums, "{integrator:?}: tiles differ from one");
     }
 }
 
@@ -110,13 +120,26 @@ fn settings_the_wavefront_cannot_merge_with_are_refused() {
             Ok(_) => panic!("{:?} with {options:?} rendered", s.integrator),
         }
     };
-    // The light paths of an iteration are held in one tile.
-    let small = GpuOptions {
-        wavefront_size: Some(512),
-        ..Default::default()
+    // An iteration's light vertices and their grid must fit the device: 2048² pixels at depth
+    // 16 keep 15 a light path, a grid of 1 GiB (before anything is allocated).
+    let big = load("scenes/cornell.gltf", 2048, 2048);
+    let big_bvh = render::build_bvh(&big);
+    let r = pathwave::wavefront::render_with(
+        &gpu,
+        &big,
+        &big_bvh,
+        &job(Integrator::Vcm, 1, 16, 1),
+        &GpuOptions::default(),
+        &|_| {},
+    );
+    let Err(e) = r.map(|_| ()) else {
+        panic!("a 2048² vcm render at depth 16 rendered")
     };
-    let e = refused(&job(Integrator::Vcm, 1, 8, 1), &small);
-    assert!(e.contains("in one tile") && e.contains("1024"), "{e}");
+    let e = e.to_string();
+    assert!(
+        e.contains("62914560 light vertices") && e.contains("maxStorageBufferRange"),
+        "{e}"
+    );
     // One light path per pixel.
     let mut s = job(Integrator::Bpm, 1, 8, 1);
     s.merging.light_paths = Some(100);

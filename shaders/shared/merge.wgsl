@@ -1,13 +1,16 @@
-// Vertex merging (reference::vcm) on the wavefront. An iteration is a bdpt pass of a tile that
-// holds every pixel (options::check_merging), so the tile's light subpaths are the iteration's
-// N_L = P. After them, the light vertices that can merge go into a hashed grid of cells 2r wide
+// Vertex merging (reference::vcm) on the wavefront. An iteration traces one light subpath per
+// pixel, N_L = P. merge_store copies each light vertex that a merge reads (a MergePoint) out of
+// the vertex table into `merge_points`, which holds the whole iteration's: where the image is
+// one tile that follows the tile's subpaths, and where it is split each tile's light subpaths
+// are traced first, to be stored, and again with the tile's camera subpaths (schedule::bdpt).
+// Then the light vertices that can merge go into a hashed grid of cells 2r wide
 // (reference::vcm::grid's cells and hash), in three dispatches: merge_grid_count counts each
 // slot's points by atomic adds, merge_grid_scan turns the counts into each slot's first point,
 // and merge_grid_scatter puts each point in its slot's range, which then ends where the next
-// one starts. merge_gather merges each camera vertex with the light vertices within r of it in
-// the 2×2×2 cells around it. Inside a slot the points' order varies from run to run; every merge
-// goes into the fixed-point film by itself, whose integer sums do not depend on the order, so
-// the image is bit-identical all the same.
+// one starts. merge_gather merges each camera vertex of a tile with the light vertices within r
+// of it in the 2×2×2 cells around it. Inside a slot the points' order varies from run to run;
+// every merge goes into the fixed-point film by itself, whose integer sums do not depend on the
+// order, so the image is bit-identical all the same.
 //
 // merge_grid holds, for S slots (a power of two) and M grid points (params.merge_grid.xy):
 // [0, S) the points of each slot; [S, 2S) where each slot's points start (the scan) and, after
@@ -25,30 +28,30 @@ fn grid_points() -> u32 {
     return params.merge_grid.y;
 }
 
-// Grid point g is light vertex 1 + g / P of path slot g % P (P = params.paths_in_flight).
-fn grid_point_slot(g: u32) -> u32 {
-    return g % params.paths_in_flight;
+// The iteration's light subpaths, N_L.
+fn grid_light_paths() -> u32 {
+    return params.merge_grid.w;
 }
 
+// Grid point g is light vertex y_(1 + g / N_L) of light subpath g % N_L (that of the pixel of
+// the same index).
 fn grid_point_vertex(g: u32) -> u32 {
-    return 1u + g / params.paths_in_flight;
+    return 1u + g / grid_light_paths();
 }
 
-// The vertex index of grid point g where it is a light vertex that can merge (reference::vcm's
-// `mergeable`: after y0, on a surface, with a BSDF that is not all delta), else NO_ENTRY.
-// push.count is the tile's paths.
-fn grid_point(g: u32) -> u32 {
-    let slot = grid_point_slot(g);
-    let i = grid_point_vertex(g);
-    if slot >= push.count || i >= bdpt_lengths[push.count + slot] {
-        return NO_ENTRY;
-    }
-    let index = vertex_index(1u, slot, i);
-    let v = load_bdpt_vertex(index);
-    if vkind(v) != KIND_SURFACE || bsdf_is_delta(vinteraction(v).bsdf) {
-        return NO_ENTRY;
-    }
-    return index;
+// The grid point of light vertex i ≥ 1 of light subpath (pixel) `path`.
+fn grid_point_of(path: u32, i: u32) -> u32 {
+    return (i - 1u) * grid_light_paths() + path;
+}
+
+fn merge_point_flags(g: u32) -> u32 {
+    return merge_point_row(MERGE_POINT_ROWS * g + MERGE_POINT_LIGHT_SIDE).z;
+}
+
+// Invocations of a dispatch of `groups` workgroups, which grid-stride over the iteration's
+// points (more of them than one dispatch's workgroups may hold).
+fn grid_stride(groups: vec3<u32>) -> u32 {
+    return groups.x * WORKGROUP_SIZE;
 }
 
 // The cell of p in cells 2r wide, and its slot: Teschner et al.'s three primes (the prelude's,

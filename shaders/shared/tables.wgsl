@@ -24,6 +24,16 @@ fn store_bdpt_row(i: u32, value: vec4<u32>) {
     textureStore(bdpt_vertices, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH), value);
 }
 
+// Vertex merging's light vertices (shared/merge.wgsl), path state as bdpt's vertices are:
+// load_merge_point and store_merge_point are generated on these.
+fn merge_point_row(i: u32) -> vec4<u32> {
+    return textureLoad(merge_points, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH));
+}
+
+fn store_merge_point_row(i: u32, value: vec4<u32>) {
+    textureStore(merge_points, vec2<u32>(i % TABLE_WIDTH, i / TABLE_WIDTH), value);
+}
+
 // Entry i of a table of 32-bit values, four to a row.
 fn table_word(table: texture_storage_2d<rgba32uint, read>, i: u32) -> u32 {
     return table_row(table, i / 4u)[i % 4u];

@@ -19,12 +19,22 @@ const STRATEGY_STAGES: [&str; STRATEGY_KINDS as usize] = [
     "bdpt_connect_st",
 ];
 /// Vertex merging's kernels, in the order a pass runs them (shared/merge.wgsl).
-const MERGE_STAGES: [&str; 4] = [
+const MERGE_STAGES: [&str; 5] = [
+    "merge_store",
     "merge_grid_count",
     "merge_grid_scan",
     "merge_grid_scatter",
     "merge_gather",
 ];
+/// Vertex merging's kernels, by their place in MERGE_STAGES.
+#[derive(Clone, Copy)]
+pub enum MergeKernel {
+    Store,
+    Count,
+    Scan,
+    Scatter,
+    Gather,
+}
 use crate::gpu::driver::compile_helper::{self, CompiledList};
 use crate::gpu::{BindingTable, Gpu, Kernel, WarmUp};
 use crate::render::Integrator;
@@ -48,8 +58,8 @@ pub struct Kernels {
     pub strategies: Vec<Kernel>,
     /// bdpt: the strategy queues of a path length.
     pub enqueue: Option<Kernel>,
-    /// Vertex merging: the grid's counts, their prefix sums, the sorted points, the merges
-    /// (`MERGE_STAGES`).
+    /// Vertex merging: the light vertices stored, the grid's counts, their prefix sums, the
+    /// sorted points, the merges (`MERGE_STAGES`, `Kernels::merge`).
     pub merges: Vec<Kernel>,
     /// How many were compiled on a second device (compile_helper).
     pub on_second_device: u32,
@@ -179,6 +189,11 @@ impl Kernels {
         }
         gpu.save_pipeline_cache();
         Ok(Kernels::of_slots(&specs, made, on_second_device))
+    }
+
+    /// Vertex merging's kernel `k` (a merging plan has them all).
+    pub fn merge(&self, k: MergeKernel) -> &Kernel {
+        &self.merges[k as usize]
     }
 
     /// The pipelines `made` of `specs` (each spec's, in order), in the slots of their specs.

@@ -83,15 +83,16 @@ gpu_struct! {
         /// radius's shrinking, (α − 1) / 2; z: light subpaths per iteration, N_L; w: unused.
         pub merge: [f32; 4],
         /// Vertex merging: x: slots of the hashed grid (a power of two); y: grid points, one per
-        /// light subpath vertex after y0 (`merge_grid_points`); z: the estimator
-        /// (`Estimator::code`, MERGE_NONE without merging); w: unused.
+        /// light subpath vertex after y0 of the iteration (`merge_grid_size`); z: the estimator
+        /// (`Estimator::code`, MERGE_NONE without merging); w: the iteration's light subpaths,
+        /// N_L (the stride of the grid's points).
         pub merge_grid: [u32; 4],
     }
 }
 
-/// The hashed grid of vertex merging's light vertices for `paths` path slots at `max_depth`:
-/// (slots, points). A point per light vertex y1 … y_{max_depth - 1} of each slot (at least
-/// one), and as many slots, rounded up to a power of two (as reference::vcm::grid).
+/// The hashed grid of vertex merging's light vertices for `paths` light subpaths at
+/// `max_depth`: (slots, points). A point per light vertex y1 … y_{max_depth - 1} of each path
+/// (at least one), and as many slots, rounded up to a power of two (as reference::vcm::grid).
 pub fn merge_grid_size(paths: u32, max_depth: u32) -> (u32, u32) {
     let points = paths * max_depth.saturating_sub(1).max(1);
     (points.next_power_of_two(), points)
@@ -265,6 +266,34 @@ gpu_struct! {
     }
 }
 
+gpu_struct! {
+    /// What a merge with light vertex y_{s-1} reads of its light subpath (merge_gather's
+    /// merge_one), copied out of the vertex table by merge_store: an iteration's light vertices
+    /// outlive the tile whose pass traced them, so that every tile's camera subpaths merge with
+    /// all of them.
+    "MergePoint" pub struct GpuMergePoint {
+        /// xyz: y_{s-1}'s position; w: its pdf_fwd.
+        pub position: [f32; 4],
+        /// rgb: y_{s-1}'s throughput; w: `bdpt_mis` of y_{s-3} (0 for s < 3).
+        pub beta: [f32; 4],
+        /// xyz: the unit direction from y_{s-1} to y_{s-2}; w: y_{s-2}'s pdf_fwd.
+        pub to_light: [f32; 4],
+        /// x: |cos| at y_{s-2} of that direction and y: the squared distance (both 1 where
+        /// y_{s-2} is at infinity), to_area's factors; z (bits): MERGE_POINT_* flags, 0 for a
+        /// vertex that cannot merge; w: unused.
+        pub light_side: [f32; 4],
+    }
+}
+
+/// `GpuMergePoint::light_side.z`: the vertex can merge (reference::vcm's `mergeable`).
+pub const MERGE_POINT_MERGEABLE: u32 = 1;
+/// `GpuMergePoint::light_side.z`: y_{s-2} is a punctual light (a delta in position).
+pub const MERGE_POINT_DELTA_LIGHT: u32 = 2;
+/// `GpuMergePoint::light_side.z`: the subpath left y_{s-2} along a delta lobe.
+pub const MERGE_POINT_DELTA_BEFORE: u32 = 4;
+/// `GpuMergePoint::light_side.z`: the subpath left y_{s-3} along a delta lobe.
+pub const MERGE_POINT_DELTA_THIRD: u32 = 8;
+
 /// `GpuMaterial::flags`: both sides scatter (double-sided or transmissive).
 pub const MATERIAL_TWO_SIDED: u32 = 1;
 /// Lambertian by the convention of `crate::bsdf`.
@@ -316,6 +345,8 @@ pub use crate::bvh::wide::{wide_bvh, GpuWideNode, EMPTY_CHILD, LEAF_BIT, MAX_WID
 
 /// Bytes of one bdpt subpath vertex in the vertex buffer.
 pub const BDPT_VERTEX_BYTES: usize = std::mem::size_of::<GpuBdptVertex>();
+/// Bytes of one of vertex merging's light vertices in its table.
+pub const MERGE_POINT_BYTES: usize = std::mem::size_of::<GpuMergePoint>();
 
 /// Each shared struct's WGSL name and fields, for the layout test.
 pub fn shared_structs() -> Vec<(&'static str, usize, Vec<Field>)> {
@@ -333,6 +364,7 @@ pub fn shared_structs() -> Vec<(&'static str, usize, Vec<Field>)> {
         entry::<GpuEmitter>(),
         entry::<GpuPunctualLight>(),
         entry::<GpuBdptVertex>(),
+        entry::<GpuMergePoint>(),
     ]
 }
 
@@ -342,6 +374,13 @@ pub fn wgsl() -> String {
     let mut s = declarations();
     s += &loader::<GpuWideNode>("load_wide_node", "nodes", &[]);
     s += &bdpt_vertex_rows();
+    s += &row_constants::<GpuMergePoint>("MERGE_POINT");
+    s += &row_loader::<GpuMergePoint>(
+        "load_merge_point",
+        &|i| format!("merge_point_row({i})"),
+        &[],
+    );
+    s += &row_storer::<GpuMergePoint>("store_merge_point", "store_merge_point_row", &[]);
     s += &loader::<BvhTriangle>("load_triangle", "triangles", &[]);
     s += &vertex_loaders();
     s += &surface_material_loader();
@@ -378,6 +417,7 @@ fn declarations() -> String {
         declaration::<GpuEmitter>(),
         declaration::<GpuPunctualLight>(),
         declaration::<GpuBdptVertex>(),
+        declaration::<GpuMergePoint>(),
     ]
     .concat()
 }

@@ -141,8 +141,8 @@ impl<'g> Wavefront<'g> {
             let r1 = crate::render::vcm::first_radius(scene, &settings.merging);
             let exponent = (settings.merging.alpha - 1.0) / 2.0;
             data.params.merge = [r1, exponent, plan.pixels as f32, 0.0];
-            let (slots, points) = layout::merge_grid_size(plan.capacity, plan.max_depth);
-            data.params.merge_grid = [slots, points, estimator.code(), 0];
+            let (slots, points) = layout::merge_grid_size(plan.pixels, plan.max_depth);
+            data.params.merge_grid = [slots, points, estimator.code(), plan.pixels];
         }
         let upload = Instant::now();
         let (res, wide_depth) = Resources::for_scene(gpu, &plan, scene, bvh, &data)?;
@@ -166,7 +166,16 @@ impl<'g> Wavefront<'g> {
             } else {
                 0
             },
-            vertex_table_bytes: if merges { res.vertex_table_bytes() } else { 0 },
+            vertex_table_bytes: if merges {
+                res.table_bytes("bdpt_vertices")
+            } else {
+                0
+            },
+            merge_points_bytes: if merges {
+                res.table_bytes("merge_points")
+            } else {
+                0
+            },
             claim_groups: plan.claim_groups,
             ..Default::default()
         };

@@ -50,9 +50,9 @@ fn bdpt_max_paths(gpu: &Gpu, max_depth: u32, workgroup_size: u32) -> u32 {
     by_memory.min(by_groups).clamp(1, 1 << STRATEGY_SLOT_BITS) as u32
 }
 
-/// Vertex merging on the wavefront holds an iteration's light subpaths in one tile: one per
-/// pixel, all at once, since every camera subpath may merge with any of them.
-fn check_merging(settings: &RenderJob, capacity: u32, pixels: u32, max_depth: u32) -> Result<()> {
+/// Vertex merging on the wavefront: one light subpath per pixel in an iteration, whose light
+/// vertices (the grid's points) and hashed grid must fit the device.
+fn check_merging(gpu: &Gpu, settings: &RenderJob, pixels: u32, max_depth: u32) -> Result<()> {
     let name = settings.integrator.name();
     if let Some(n) = settings.merging.light_paths.filter(|&n| n != pixels) {
         return Err(Error::Settings(format!(
@@ -60,11 +60,19 @@ fn check_merging(settings: &RenderJob, capacity: u32, pixels: u32, max_depth: u3
              ({pixels}); use --backend cpu for other counts"
         )));
     }
-    if capacity < pixels {
+    let points = pixels as u64 * max_depth.saturating_sub(1).max(1) as u64;
+    let grid_bytes = 2 * (points.next_power_of_two() + points) * 4;
+    let range = gpu.limits.max_storage_buffer_range as u64;
+    let table_rows = table::WIDTH as u64 * gpu.limits.max_image_dimension2_d as u64;
+    let point_rows = points * layout::MERGE_POINT_BYTES as u64 / 16;
+    if grid_bytes > range || point_rows > table_rows || points > u32::MAX as u64 / 2 {
         return Err(Error::Settings(format!(
-            "{name} on the wavefront holds all {pixels} light paths of an iteration in one tile, \
-             and this device holds {capacity} path slots at --max-depth {max_depth}: render a \
-             smaller image, a lower --max-depth, or with --backend cpu"
+            "{name} on the wavefront keeps {points} light vertices an iteration ({pixels} \
+             light paths of up to {} vertices that can merge): their grid needs {grid_bytes} \
+             bytes of one storage buffer (the device's maxStorageBufferRange is {range}) and \
+             their table {point_rows} rows (it holds {table_rows}): render a smaller image, a \
+             lower --max-depth, or with --backend cpu",
+            max_depth.saturating_sub(1).max(1)
         )));
     }
     Ok(())
@@ -264,7 +272,9 @@ impl Plan {
         }
         let max_depth = settings.max_depth.min(MAX_BOUNCES);
         let merges = settings.integrator.merges();
-        // Vertex merging's tile is the whole image (check_merging) where the device holds it.
+        // Vertex merging's tile is the whole image where the device holds it, so that its
+        // light subpaths are traced once; a larger image runs in tiles of the usual size, and
+        // each iteration traces its light subpaths twice (schedule::bdpt).
         let default_size = match merges {
             true => pixels,
             false => default_wavefront_size(gpu, pixels),
@@ -276,9 +286,12 @@ impl Plan {
         let bdpt = settings.integrator == Integrator::Bdpt || merges;
         if bdpt && options.wavefront_size.is_none() {
             capacity = capacity.min(bdpt_max_paths(gpu, max_depth, workgroup_size));
+            if merges && capacity < pixels {
+                capacity = capacity.min(default_wavefront_size(gpu, pixels));
+            }
         }
         if merges {
-            check_merging(settings, capacity, pixels, max_depth)?;
+            check_merging(gpu, settings, pixels, max_depth)?;
         }
         if capacity.div_ceil(workgroup_size) > gpu.limits.max_compute_work_group_count[0] {
             return Err(Error::Settings(format!(

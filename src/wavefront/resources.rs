@@ -162,8 +162,18 @@ fn merge_grid_bytes(p: &Plan) -> u64 {
     if p.merging().is_none() {
         return 16;
     }
-    let (slots, points) = layout::merge_grid_size(p.capacity, p.max_depth);
+    let (slots, points) = layout::merge_grid_size(p.pixels, p.max_depth);
     2 * (slots as u64 + points as u64) * 4
+}
+
+/// Rows of vertex merging's light vertices (`GpuMergePoint`s, one per grid point of the
+/// iteration); one row without merging.
+fn merge_point_rows(p: &Plan) -> u64 {
+    if p.merging().is_none() {
+        return 1;
+    }
+    let (_, points) = layout::merge_grid_size(p.pixels, p.max_depth);
+    points as u64 * layout::MERGE_POINT_BYTES as u64 / 16
 }
 
 /// Every binding of the schedule but the films' (`films::Films`, which come after them), in
@@ -314,6 +324,15 @@ const LIST: &[Entry] = &[
         label: "bdpt subpath vertices",
         contents: Contents::PathTable {
             rows: |p| bdpt_only(p, bdpt_vertex_count(p) * BDPT_VERTEX_BYTES as u64) / 16,
+        },
+    },
+    // Vertex merging's light vertices of the iteration (shared/merge.wgsl), which the grid
+    // sorts and the merges read: a table, as the vertices they come from.
+    Entry {
+        name: "merge_points",
+        label: "vertex merging's light vertices",
+        contents: Contents::PathTable {
+            rows: merge_point_rows,
         },
     },
     // Per camera subpath vertex, 1 where it is an area emitter or the environment (which s = 0
@@ -545,8 +564,9 @@ impl Resources {
     }
 
     /// The buffer bound as `name`.
-    /// Bytes of bdpt's subpath vertex table (`bdpt_vertices`).
-    pub fn vertex_table_bytes(&self) -> u64 {
+    /// Bytes of the table bound as `name` (bdpt's subpath vertices, `bdpt_vertices`; vertex
+    /// merging's light vertices, `merge_points`).
+    pub fn table_bytes(&self, name: &str) -> u64 {
         let at = LIST.iter().filter(|e| {
             matches!(
                 e.contents,
@@ -554,7 +574,7 @@ impl Resources {
             )
         });
         at.zip(&self.tables)
-            .find(|(e, _)| e.name == "bdpt_vertices")
+            .find(|(e, _)| e.name == name)
             .map_or(0, |(_, t)| t.rows * 16)
     }
 

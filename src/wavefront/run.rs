@@ -5,7 +5,7 @@ use super::films::{AOV_PIXEL_WORDS, FILM_PIXEL_WORDS};
 use super::options::Plan;
 use super::prelude::COUNTERS;
 use super::resources::Resources;
-use super::schedule::{Piece, Recorder, Tile};
+use super::schedule::{MergeStep, Piece, Recorder, Tile};
 use super::stats::{GpuStats, StageTimes};
 use crate::film::part::AovSums;
 use crate::film::sums::{fixed, FilmSums};
@@ -90,7 +90,7 @@ impl Totals {
 /// merges extend into shade, and claimed queues need no setups), and the AOVs. bdpt per path
 /// length: enqueue, two setups, an evaluation per kind, a setup, the shadow rays.
 pub fn timestamps_per_pass(plan: &Plan) -> u32 {
-    let merges = if plan.merging().is_some() { 4 } else { 0 };
+    let merges = if plan.merging().is_some() { 3 } else { 0 };
     5 + 4 * plan.bounces + merges + if plan.bdpt() { 9 * plan.max_depth } else { 0 }
 }
 
@@ -134,6 +134,16 @@ pub fn listed_pairs(plan: &Plan) -> u64 {
     plan.capacity as u64 * by_timestamps.min(by_bytes).clamp(1, 64)
 }
 
+/// The image's tiles of `capacity` pixels, in order.
+fn tiles(plan: &Plan) -> impl Iterator<Item = Tile> + '_ {
+    (0..plan.pixels)
+        .step_by(plan.capacity as usize)
+        .map(|first_pixel| Tile {
+            first_pixel,
+            count: plan.capacity.min(plan.pixels - first_pixel),
+        })
+}
+
 /// Where the deep passes of a render stand (`Batches::open_ended`): the end of the pass before,
 /// not yet run; the time the next batch should take; the bounces the last pass needed.
 struct OpenPasses {
@@ -166,16 +176,14 @@ impl Batches<'_, '_> {
     /// piece by piece, for deep passes).
     fn passes(&mut self, samples: std::ops::Range<u32>) -> Result<()> {
         let plan = self.recorder.plan;
+        if plan.merging().is_some() && plan.capacity < plan.pixels {
+            return self.split_iterations(samples);
+        }
         if plan.bounces > FIRST_PIECE_BOUNCES && self.recorder.k.megakernel.is_none() {
             return self.open_ended(samples);
         }
         let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
-        let mut first_pixel = 0;
-        while first_pixel < plan.pixels {
-            let tile = Tile {
-                first_pixel,
-                count: plan.capacity.min(plan.pixels - first_pixel),
-            };
+        for tile in tiles(plan) {
             let mut sample = samples.start;
             let mut passes = 1u32;
             let mut per_pass: Option<f64> = None;
@@ -199,7 +207,37 @@ impl Batches<'_, '_> {
                 per_pass = Some(p);
                 passes = ((BATCH_TARGET_SECONDS / p.max(1e-6)) as u32).clamp(1, 1024);
             }
-            first_pixel += tile.count;
+        }
+        Ok(())
+    }
+
+    /// Vertex merging's iterations where the image is split into tiles, sample by sample: each
+    /// tile's light subpaths, their vertices stored; the grid over all of them; then each
+    /// tile's pass, whose camera subpaths merge with them (the light subpaths are traced again,
+    /// from the same numbers). A batch per step: each is a whole tile's pass.
+    fn split_iterations(&mut self, samples: std::ops::Range<u32>) -> Result<()> {
+        let plan = self.recorder.plan;
+        let everything = Tile {
+            first_pixel: 0,
+            count: plan.pixels,
+        };
+        let mut expected = 0.0;
+        for sample in samples {
+            let steps = (tiles(plan).map(|t| (t, MergeStep::StoreLights)))
+                .chain([(everything, MergeStep::BuildGrid)])
+                .chain(tiles(plan).map(|t| (t, MergeStep::Gather)));
+            for (tile, merge) in steps {
+                let piece = Piece {
+                    merge,
+                    ..Piece::whole(plan, tile, sample)
+                };
+                let what = format!(
+                    "{merge:?} of sample {sample}, pixels {}..{}",
+                    tile.first_pixel,
+                    tile.first_pixel + tile.count
+                );
+                expected = self.run(&[piece], expected, &what)?.max(expected);
+            }
         }
         Ok(())
     }
@@ -215,16 +253,10 @@ impl Batches<'_, '_> {
             expected: 0.0,
             reach: FIRST_PIECE_BOUNCES,
         };
-        let mut first_pixel = 0;
-        while first_pixel < plan.pixels {
-            let tile = Tile {
-                first_pixel,
-                count: plan.capacity.min(plan.pixels - first_pixel),
-            };
+        for tile in tiles(plan) {
             for sample in samples.clone() {
                 self.open_pass(&mut open, tile, sample)?;
             }
-            first_pixel += tile.count;
         }
         if let Some(last) = open.tail {
             self.run(&[last], open.expected, "the last pass's end")?;
@@ -363,7 +395,7 @@ impl Batches<'_, '_> {
             let counts = res.buffer("strategy_counts");
             add_strategy_counts(&mut self.totals.strategies, counts, plan.max_depth);
         }
-        let done = pieces.iter().filter(|p| p.ends);
+        let done = pieces.iter().filter(|p| p.finishes_samples());
         (self.progress)(done.map(|p| p.tile.count as u64).sum());
         Ok(wall)
     }

@@ -55,9 +55,12 @@ pub struct GpuStats {
     pub path_state_bytes: u64,
     /// Vertex merging: the bytes of its grid (`merge_grid`), 0 for the other estimators.
     pub merge_grid_bytes: u64,
-    /// Vertex merging: the bytes of the subpath vertex table, which holds the iteration's light
-    /// subpaths and the camera subpaths; 0 for the other estimators.
+    /// Vertex merging: the bytes of the subpath vertex table, which holds a tile's camera and
+    /// light subpaths; 0 for the other estimators.
     pub vertex_table_bytes: u64,
+    /// Vertex merging: the bytes of the iteration's light vertices (`merge_points`), which
+    /// every tile's camera subpaths merge with; 0 for the other estimators.
+    pub merge_points_bytes: u64,
     /// Workgroups of every queue stage's dispatch where the stages claim their items in chunks
     /// (CPU devices, see `claim_groups`); none where dispatch_setup sizes them to the queues.
     pub claim_groups: Option<u32>,

@@ -2,7 +2,8 @@
 //! path length by path length, the strategies each path can make (one queue per kind), their
 //! contributions and MIS weights, and the shadow rays, which splat.
 
-use super::{Piece, Recorder, Timeline};
+use super::{MergeStep, Piece, Recorder, Timeline};
+use crate::wavefront::kernels::MergeKernel;
 use crate::wavefront::layout;
 use crate::wavefront::prelude::{NO_ENTRY, SHADOW_COUNTERS, STRATEGY_COUNTERS, STRATEGY_KINDS};
 use crate::wavefront::stats::Stage;
@@ -10,31 +11,73 @@ use crate::wavefront::stats::Stage;
 impl Recorder<'_> {
     /// One bdpt pass (the piece's share): both subpaths of every slot (rays r < count camera,
     /// r ≥ count light, so generate, extend and shade see 2 × count rays), then every strategy,
-    /// path length by path length: evaluation, then the shadow rays, which splat.
+    /// path length by path length: evaluation, then the shadow rays, which splat. Vertex
+    /// merging's steps (MergeStep) store the light vertices and merge with them besides; a
+    /// split iteration's StoreLights pass traces the light subpaths alone.
     pub(super) fn record_bdpt_pass(&self, t: &mut Timeline, piece: &Piece) {
         let (sample, first_pixel, count) = (piece.sample, piece.tile.first_pixel, piece.tile.count);
         let rays = 2 * count;
         if piece.starts {
-            let push = [sample, 0, first_pixel, rays];
+            let lights_only = (piece.merge == MergeStep::StoreLights) as u32;
+            let push = [sample, lights_only, first_pixel, rays];
             self.dispatch_items(t, &self.k.generate, push, count, Stage::Generate);
         }
         for bounce in piece.bounces.clone() {
             self.size_dispatches(t, [bounce, 0, 0, NO_ENTRY]);
             self.extend_and_shade(t, [sample, bounce, first_pixel, rays]);
         }
-        if piece.ends {
-            if self.plan.merging().is_some() {
-                self.record_merges(t, piece);
-            }
-            self.record_bdpt_strategies(t, piece);
+        if !piece.ends {
+            return;
         }
+        if self.plan.merging().is_some() {
+            if piece.merge != MergeStep::Gather {
+                self.record_merge_store(t, piece);
+            }
+            if piece.merge == MergeStep::StoreLights {
+                return;
+            }
+            if piece.merge == MergeStep::Whole {
+                self.record_merge_grid(t, sample);
+            }
+            let push = [sample, 0, first_pixel, count];
+            self.dispatch_items(
+                t,
+                self.k.merge(MergeKernel::Gather),
+                push,
+                count,
+                Stage::Merge,
+            );
+        }
+        self.record_bdpt_strategies(t, piece);
     }
 
-    /// Vertex merging's share of the pass (shared/merge.wgsl): the hashed grid of the tile's
-    /// light vertices (its counts cleared, counted, summed and scattered), then the merges.
-    fn record_merges(&self, t: &mut Timeline, piece: &Piece) {
+    /// Workgroups of a grid-striding merge stage over `items`: one per WORKGROUP_SIZE items, up
+    /// to the device's limit.
+    fn merge_groups(&self, items: u32) -> u32 {
+        let most = self.gpu.limits.max_compute_work_group_count[0];
+        self.groups(items).clamp(1, most)
+    }
+
+    /// The tile's light vertices into the iteration's (merge_store).
+    fn record_merge_store(&self, t: &mut Timeline, piece: &Piece) {
         let (sample, first_pixel, count) = (piece.sample, piece.tile.first_pixel, piece.tile.count);
-        let (slots, points) = layout::merge_grid_size(self.plan.capacity, self.plan.max_depth);
+        let vertices = count * self.plan.max_depth.max(2).saturating_sub(1);
+        let push = [sample, 0, first_pixel, count];
+        let groups = self.merge_groups(vertices);
+        self.dispatch(
+            t.cb,
+            self.k.merge(MergeKernel::Store),
+            push,
+            Some(groups),
+            0,
+        );
+        t.mark(Stage::MergeGrid);
+    }
+
+    /// The hashed grid of the iteration's light vertices (shared/merge.wgsl): its counts
+    /// cleared, counted, summed and scattered.
+    pub(super) fn record_merge_grid(&self, t: &mut Timeline, sample: u32) {
+        let (slots, points) = layout::merge_grid_size(self.plan.pixels, self.plan.max_depth);
         // SAFETY: `t.cb` is recording (`record`); the grid is a live storage buffer (transfer
         // destination) of 2 × (slots + points) words, of which the first `slots` are filled.
         unsafe {
@@ -43,15 +86,24 @@ impl Recorder<'_> {
                 .cmd_fill_buffer(t.cb, self.merge_grid.raw, 0, 4 * slots as u64, 0);
         }
         self.gpu.barrier(t.cb);
-        let [grid_count, scan, scatter, gather] = &self.k.merges[..] else {
-            unreachable!("a merging plan has the four merge kernels")
-        };
-        let push = [sample, 0, first_pixel, count];
-        self.dispatch(t.cb, grid_count, push, Some(self.groups(points)), 0);
-        self.dispatch(t.cb, scan, push, Some(1), 0);
-        self.dispatch(t.cb, scatter, push, Some(self.groups(points)), 0);
+        let push = [sample, 0, 0, 0];
+        let groups = self.merge_groups(points);
+        self.dispatch(
+            t.cb,
+            self.k.merge(MergeKernel::Count),
+            push,
+            Some(groups),
+            0,
+        );
+        self.dispatch(t.cb, self.k.merge(MergeKernel::Scan), push, Some(1), 0);
+        self.dispatch(
+            t.cb,
+            self.k.merge(MergeKernel::Scatter),
+            push,
+            Some(groups),
+            0,
+        );
         t.mark(Stage::MergeGrid);
-        self.dispatch_items(t, gather, push, count, Stage::Merge);
     }
 
     /// The strategies of every path length the pass's subpaths can make: after R bounces each

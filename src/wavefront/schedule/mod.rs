@@ -34,6 +34,23 @@ pub struct Piece {
     pub bounces: std::ops::Range<u32>,
     pub starts: bool,
     pub ends: bool,
+    /// Vertex merging's share of its iteration (`MergeStep::Whole` for the other estimators).
+    pub merge: MergeStep,
+}
+
+/// What a vertex-merging pass does of its iteration (bdpt.rs). Where the image is one tile, the
+/// pass is the iteration; where it is split, every tile's light subpaths are traced and stored
+/// first, then the grid is built over them, then each tile's pass runs again with its merges.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MergeStep {
+    /// The whole iteration, in one tile (and every pass of the other estimators).
+    Whole,
+    /// A tile's light subpaths alone, their vertices stored for the iteration.
+    StoreLights,
+    /// The grid over the stored light vertices of every tile (no tile of its own).
+    BuildGrid,
+    /// A tile's subpaths again (the same light subpaths), their strategies and merges.
+    Gather,
 }
 
 impl Piece {
@@ -45,7 +62,14 @@ impl Piece {
             bounces: 0..plan.bounces,
             starts: true,
             ends: true,
+            merge: MergeStep::Whole,
         }
+    }
+
+    /// Whether the piece finishes its tile's samples (a split iteration's light subpaths and
+    /// grid do not).
+    pub fn finishes_samples(&self) -> bool {
+        self.ends && matches!(self.merge, MergeStep::Whole | MergeStep::Gather)
     }
 }
 
@@ -267,8 +291,13 @@ impl Recorder<'_> {
 
     fn record_piece(&self, t: &mut Timeline, piece: &Piece) {
         let (tile, sample, cb) = (piece.tile, piece.sample, t.cb);
+        if piece.merge == MergeStep::BuildGrid {
+            self.record_merge_grid(t, sample);
+            return;
+        }
         if piece.starts {
-            if let Some(aov) = &self.k.aov {
+            let aov = self.k.aov.as_ref();
+            if let Some(aov) = aov.filter(|_| piece.merge != MergeStep::StoreLights) {
                 let push = [sample, 0, tile.first_pixel, tile.count];
                 self.dispatch_items(t, aov, push, tile.count, Stage::Aov);
             }
