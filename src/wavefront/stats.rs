@@ -93,6 +93,8 @@ pub enum Stage {
     ExtendShade,
     /// The AOVs of the camera samples.
     Aov,
+    /// Vertex merging: a tile's light vertices kept for the iteration (merge_store).
+    MergeStore,
     /// Vertex merging: the hashed grid of the light vertices (count, scan, scatter).
     MergeGrid,
     /// Vertex merging: each camera vertex merged with the light vertices near it.
@@ -101,7 +103,7 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in the order `GpuStats::stages` lists them.
-    pub const ALL: [Stage; 13] = [
+    pub const ALL: [Stage; 14] = [
         Stage::Generate,
         Stage::DispatchSetup,
         Stage::Extend,
@@ -113,6 +115,7 @@ impl Stage {
         Stage::BdptEnqueue,
         Stage::ExtendShade,
         Stage::Aov,
+        Stage::MergeStore,
         Stage::MergeGrid,
         Stage::Merge,
     ];
@@ -131,6 +134,7 @@ impl Stage {
             Stage::BdptEnqueue => "bdpt_enqueue",
             Stage::ExtendShade => "extend_shade",
             Stage::Aov => "aov",
+            Stage::MergeStore => "merge_store",
             Stage::MergeGrid => "merge_grid",
             Stage::Merge => "merge_gather",
         }

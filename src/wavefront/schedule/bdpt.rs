@@ -71,7 +71,7 @@ impl Recorder<'_> {
             Some(groups),
             0,
         );
-        t.mark(Stage::MergeGrid);
+        t.mark(Stage::MergeStore);
     }
 
     /// The hashed grid of the iteration's light vertices (shared/merge.wgsl): its counts
