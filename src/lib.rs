@@ -24,7 +24,7 @@
 //! 7. reference, gpu
 //! 8. render, aov
 //! 9. wavefront
-//! 10. progressive, bench, fuzz
+//! 10. progressive, bench, fuzz, explain
 //! 11. api
 //! 12. efficiency
 //!
@@ -45,6 +45,7 @@ pub mod bsdf;
 pub mod bvh;
 pub mod efficiency;
 pub mod error;
+pub mod explain;
 pub mod film;
 #[cfg(feature = "testkit")]
 pub mod fuzz;

@@ -15,6 +15,7 @@ fn main() {
         Command::Devices => cli::devices::run(),
         Command::Merge(args) => cli::merge::run(&args),
         Command::Info(args) => cli::info::run(&args),
+        Command::Explain(args) => cli::explain::run(&args),
         Command::Diff(args) => match cli::diff::run(&args) {
             Ok(true) => Ok(()),
             Ok(false) => std::process::exit(1),

@@ -971,3 +971,60 @@ fn vertex_merging_refuses_bad_options() {
         assert!(!out.exists(), "no image after an error");
     }
 }
+
+#[test]
+fn explain_prints_the_paths_and_writes_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("e.json");
+    let o = pathwave(&[
+        "explain",
+        "scenes/cornell.gltf",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--pixel",
+        "16,20",
+        "--sample",
+        "3",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for words in [
+        "sample 3 of 16 in pixel (16, 20)",
+        "path 1: x0 x1",
+        "= f(x̄)",
+        "MIS",
+    ] {
+        assert!(text.contains(words), "no {words:?} in\n{text}");
+    }
+    let e: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(e["format"], "pathwave-explain/1");
+    assert_eq!(e["pixel"], serde_json::json!([16, 20]));
+    assert!(!e["paths"].as_array().unwrap().is_empty());
+    // Bad input: a pixel outside the image, a sample past the count, a scene that is not
+    // there; none leaves a JSON file.
+    for (args, says) in [
+        (vec!["scenes/cornell.gltf", "--pixel", "40,0"], "outside"),
+        (
+            vec!["scenes/cornell.gltf", "--pixel", "1,1", "--sample", "16"],
+            "not one of",
+        ),
+        (vec!["no/such.gltf", "--pixel", "1,1"], "no/such.gltf"),
+        (
+            vec!["scenes/cornell.gltf", "--pixel", "1;1"],
+            "is not a pixel",
+        ),
+    ] {
+        let bad = dir.path().join("bad.json");
+        let mut all = vec!["explain", "--width", "32", "--height", "32"];
+        all.extend(args);
+        all.extend(["--json", bad.to_str().unwrap()]);
+        let o = pathwave(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(says), "{all:?}: {err}");
+        assert!(!bad.exists(), "{all:?} left {}", bad.display());
+    }
+}

@@ -426,6 +426,38 @@ impl Renderer {
         report
     }
 
+    /// Explains one camera sample of the render `settings` make (`crate::explain`): replayed on
+    /// the CPU reference with the numbers either backend draws for it.
+    pub fn explain(
+        &mut self,
+        settings: &RenderSettings,
+        target: crate::explain::Target,
+    ) -> Result<crate::explain::Explanation> {
+        self.prepare(settings)?;
+        let job = settings.job()?;
+        crate::explain::explain(&self.scene, &self.bvh, &job, target)
+    }
+
+    /// The `k` brightest paths of the first `samples` samples of `pixel` of the render
+    /// `settings` make, and the sum of all their contributions (`crate::explain::top`).
+    pub fn top_paths(
+        &mut self,
+        settings: &RenderSettings,
+        pixel: (u32, u32),
+        samples: u32,
+        k: usize,
+    ) -> Result<(Vec<crate::explain::TopPath>, [f64; 3])> {
+        self.prepare(settings)?;
+        let job = settings.job()?;
+        if samples == 0 || samples > job.spp {
+            return Err(Error::Settings(format!(
+                "--samples {samples}: search 1 to the render's {} samples",
+                job.spp
+            )));
+        }
+        crate::explain::top(&self.scene, &self.bvh, &job, pixel, samples, k)
+    }
+
     /// Sizes the scene for `settings` and returns its warnings and the device's so far (an
     /// error with `strict`, before any sample).
     fn prepare(&mut self, settings: &RenderSettings) -> Result<Vec<Warning>> {

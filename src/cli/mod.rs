@@ -5,6 +5,7 @@ pub mod bench;
 pub mod devices;
 pub mod diff;
 pub mod efficiency;
+pub mod explain;
 pub mod info;
 pub mod merge;
 pub mod options;
@@ -50,6 +51,10 @@ pub enum Command {
     /// block-mean error, relative MSE, and a per-pixel z-test where the reference's variance is
     /// known. Exits 0 when every bound given holds, 1 when one does not, 2 on bad input.
     Diff(diff::DiffArgs),
+    /// Explain one camera sample of a pixel: every path it builds, its vertices, each segment's
+    /// density as sampled and in the area measure, f(x̄) and p(x̄) factor by factor, the MIS
+    /// weights and the contribution (path tracing so far).
+    Explain(explain::ExplainArgs),
 }
 
 /// An error as the command line tells it: a strict render's names the warning's kind.

@@ -75,8 +75,8 @@ pub struct RenderOptions {
     #[arg(long, requires = "adaptive", value_parser = clap::value_parser!(u32).range(2..))]
     pub adaptive_min_spp: Option<u32>,
     /// vcm, bpm, ppm: the merge radius r_1 of the first iteration, in scene units (default:
-    /// the smaller of 0.003 × the scene's bounding radius and one pixel's footprint at the
-    /// scene's centre); iteration i merges within r_1 · i^((α−1)/2).
+    /// one pixel's footprint at the scene's centre, at most 0.05 × the scene's bounding
+    /// radius); iteration i merges within r_1 · i^((α−1)/2).
     #[arg(long, value_name = "R", allow_negative_numbers = true)]
     pub merge_radius: Option<f32>,
     /// vcm, bpm, ppm: α in (0, 1], how fast the merge radius shrinks (1: never).

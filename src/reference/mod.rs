@@ -8,6 +8,7 @@ pub mod light;
 pub mod path;
 mod surface;
 pub mod vcm;
+pub mod watch;
 
 use glam::Vec3;
 pub use surface::{Interaction, Tracer};
@@ -20,12 +21,18 @@ pub use crate::integrator::RR_DEPTH;
 /// carries Le / p, not just albedos).
 #[inline]
 pub fn roulette(beta: &mut Vec3, reference: f32, u: f32) -> bool {
-    let q = (beta.max_element() / reference).min(0.95);
+    let q = survival(*beta, reference);
     if u >= q {
         return false;
     }
     *beta /= q;
     true
+}
+
+/// Russian roulette's probability that a path of throughput `beta` goes on.
+#[inline]
+pub fn survival(beta: Vec3, reference: f32) -> f32 {
+    (beta.max_element() / reference).min(0.95)
 }
 
 /// The roulette reference of a radiance path after it sampled `wi` at `x`: a refraction

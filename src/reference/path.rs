@@ -5,7 +5,8 @@
 //! estimate sums, at each vertex x_i, the emission it sees (strategy "BSDF sampling reached an
 //! emitter") and one emitter sample (strategy "next-event estimation"), each with its MIS weight.
 
-use super::{power_heuristic, radiance_reference, roulette, Tracer, RR_DEPTH};
+use super::watch::{EnvironmentFound, PathWatch};
+use super::{power_heuristic, radiance_reference, roulette, survival, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
 use crate::integrator::emitter_u;
 use crate::sampling::SampleStream;
@@ -32,13 +33,26 @@ pub fn sample_pixel(
     py: u32,
     rng: SampleStream,
 ) -> (Vec3, u64) {
+    sample_pixel_watched(tracer, max_depth, (px, py), rng, &mut ())
+}
+
+/// `sample_pixel`, telling `watch` each step (`pathwave explain`).
+pub fn sample_pixel_watched<W: PathWatch>(
+    tracer: &Tracer,
+    max_depth: u32,
+    (px, py): (u32, u32),
+    rng: SampleStream,
+    watch: &mut W,
+) -> (Vec3, u64) {
     let scene = tracer.scene;
     let camera = &scene.camera;
     let emitters = &scene.emitters;
     let jitter = rng.get4(dims::CAMERA);
     // Pinhole with a box filter: We/p for the camera vertex and direction is 1 per pixel.
     let mut origin = camera.position;
-    let mut dir = camera.ray_direction(px as f32 + jitter[0], py as f32 + jitter[1]);
+    let film = [px as f32 + jitter[0], py as f32 + jitter[1]];
+    let mut dir = camera.ray_direction(film[0], film[1]);
+    watch.camera(film, dir);
     let mut beta = Vec3::ONE; // throughput: Π fs · G / p so far
     let mut rr_reference = 1.0; // `radiance_reference`
     let mut radiance = Vec3::ZERO;
@@ -50,18 +64,15 @@ pub fn sample_pixel(
         rays += 1;
         let Some(hit) = tracer.intersect(origin, dir) else {
             // Left the scene: the environment, if any, is the emitter.
-            if let Some(env) = &emitters.environment {
-                let weight = match prev {
-                    None => 1.0,
-                    Some(p) => {
-                        power_heuristic(p.pdf_dir, emitters.pdf_select_environment() * env.pdf(dir))
-                    }
-                };
-                radiance += beta * env.radiance_from(dir) * weight;
+            let found = environment_found(emitters, prev, dir);
+            if let Some((le, weight, _)) = found {
+                radiance += beta * le * weight;
             }
+            watch.escaped(depth, dir, found);
             break;
         };
         let Some(x) = hit else { break }; // a one-sided back face
+        watch.hit(depth, &x);
         beta *= x.transmittance;
         let wo = -dir;
 
@@ -69,19 +80,10 @@ pub fn sample_pixel(
         let emitter = emitters.emitter_of_triangle[x.triangle as usize];
         if emitter != crate::scene::emitters::NOT_EMISSIVE {
             let le = scene.emitted(emitter, x.ng, wo, x.uv);
-            let weight = match prev {
-                None => 1.0,
-                Some(p) => {
-                    // Both pdfs in the area measure at x: p_A = p_ω · |cos θ_x| / d².
-                    let d2 = (x.position - p.position).length_squared();
-                    let cos_x = x.ng.dot(wo).abs();
-                    let pdf_bsdf_area = p.pdf_dir * cos_x / d2;
-                    let pdf_light_area =
-                        emitters.pdf_select(emitter) / emitters.triangles[emitter as usize].area;
-                    power_heuristic(pdf_bsdf_area, pdf_light_area)
-                }
-            };
+            let pdfs = prev.map(|p| emission_pdfs(emitters, emitter, &x, wo, p));
+            let weight = pdfs.map_or(1.0, |(b, l)| power_heuristic(b, l));
             radiance += beta * le * weight;
+            watch.emission(depth, le, weight, pdfs);
         }
         if depth == max_depth {
             break;
@@ -91,8 +93,12 @@ pub fn sample_pixel(
         // a delta BSDF cannot reach it.
         let u = rng.get4(dims::emitter(depth));
         if !emitters.is_empty() && !x.is_delta() {
-            let (contribution, shadow_rays) = next_event(tracer, &x, wo, emitter_u(u));
-            radiance += beta * contribution;
+            let (c, shadow_rays) = connect_emitter(tracer, &x, wo, emitter_u(u));
+            if let Some(c) = c {
+                let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
+                radiance += beta * c.value * weight;
+                watch.next_event(depth, &c, weight);
+            }
             rays += shadow_rays;
         }
 
@@ -101,11 +107,17 @@ pub fn sample_pixel(
         let Some(s) = x.sample_bsdf(wo, [ub[0], ub[1], ub[2]], Mode::Radiance) else {
             break; // nothing scatters that way
         };
+        watch.scattered(depth, &s);
         beta *= s.weight; // fs · |cos θ| / p_ω
         rr_reference = radiance_reference(rr_reference, &x, s.wi);
 
-        if depth >= RR_DEPTH && !roulette(&mut beta, rr_reference, u[3]) {
-            break;
+        if depth >= RR_DEPTH {
+            if W::WATCHING {
+                watch.roulette(depth, survival(beta, rr_reference));
+            }
+            if !roulette(&mut beta, rr_reference, u[3]) {
+                break;
+            }
         }
         // After a delta lobe, emission found next has no other technique: weight 1.
         prev = (!s.delta).then_some(BsdfSampled {
@@ -118,13 +130,35 @@ pub fn sample_pixel(
     (radiance, rays)
 }
 
-/// fs · G · Le / p_A for one emitter sample, MIS-weighted against BSDF sampling, and the number
-/// of shadow rays it cast.
-fn next_event(tracer: &Tracer, x: &super::Interaction, wo: Vec3, u: [f32; 3]) -> (Vec3, u64) {
-    match connect_emitter(tracer, x, wo, u) {
-        (Some(c), rays) => (c.value * power_heuristic(c.pdf_emitter, c.pdf_bsdf), rays),
-        (None, rays) => (Vec3::ZERO, rays),
-    }
+/// The environment that a ray leaving the scene along `dir` finds: its radiance, its MIS
+/// weight and the two strategies' densities (against emitter sampling, where the BSDF sample
+/// `prev` cast the ray).
+fn environment_found(
+    emitters: &crate::scene::Emitters,
+    prev: Option<BsdfSampled>,
+    dir: Vec3,
+) -> Option<EnvironmentFound> {
+    let env = emitters.environment.as_ref()?;
+    let pdfs = prev.map(|p| (p.pdf_dir, emitters.pdf_select_environment() * env.pdf(dir)));
+    let weight = pdfs.map_or(1.0, |(b, e)| power_heuristic(b, e));
+    Some((env.radiance_from(dir), weight, pdfs))
+}
+
+/// The densities of BSDF sampling (from `prev`) and of emitter sampling finding point x of
+/// area emitter `emitter` (reached from `wo`), both in the area measure at x: p_A = p_ω ·
+/// |cos θ_x| / d².
+fn emission_pdfs(
+    emitters: &crate::scene::Emitters,
+    emitter: u32,
+    x: &super::Interaction,
+    wo: Vec3,
+    prev: BsdfSampled,
+) -> (f32, f32) {
+    let d2 = (x.position - prev.position).length_squared();
+    let cos_x = x.ng.dot(wo).abs();
+    let pdf_bsdf_area = prev.pdf_dir * cos_x / d2;
+    let pdf_light_area = emitters.pdf_select(emitter) / emitters.triangles[emitter as usize].area;
+    (pdf_bsdf_area, pdf_light_area)
 }
 
 /// Where an emitter sample landed.
@@ -156,6 +190,15 @@ pub enum EmitterPoint {
 pub struct EmitterConnection {
     /// fs · G · Le / p, in the area measure (the solid-angle measure for the environment).
     pub value: Vec3,
+    /// Its factors: fs at x towards the sample; G (|cos| at x over the shading normal, times
+    /// |cos| at the emitter over d² for an area emitter; the punctual light's 1 / d² is in
+    /// `le`; no distance at infinity); and the emitted radiance (a punctual light's intensity
+    /// over d², the environment's radiance).
+    pub fs: Vec3,
+    /// See `fs`.
+    pub g: f32,
+    /// See `fs`.
+    pub le: Vec3,
     /// The density of the emitter sample, in that measure.
     pub pdf_emitter: f32,
     /// The density of BSDF sampling at x finding the same point, in that measure (0 for a
@@ -224,6 +267,9 @@ impl Receiver<'_> {
         }
         let c = EmitterConnection {
             value: fs * g * le / pdf_area,
+            fs,
+            g,
+            le,
             pdf_emitter: pdf_area,
             pdf_bsdf: x.bsdf_pdf(wo, wi) * cos_y / d2,
             point: EmitterPoint::Area {
@@ -264,6 +310,9 @@ impl Receiver<'_> {
         }
         let c = EmitterConnection {
             value: fs * cos_x * le / pdf_select,
+            fs,
+            g: cos_x,
+            le,
             pdf_emitter: pdf_select,
             pdf_bsdf: 0.0,
             point: EmitterPoint::Punctual { light },
@@ -294,6 +343,9 @@ impl Receiver<'_> {
         }
         let c = EmitterConnection {
             value: fs * cos_x * le / pdf_dir,
+            fs,
+            g: cos_x,
+            le,
             pdf_emitter: pdf_dir,
             pdf_bsdf: x.bsdf_pdf(wo, wi),
             point: EmitterPoint::Environment { dir: wi },

@@ -1,0 +1,74 @@
+//! `pathwave explain`: one camera sample's paths, term by term (`pathwave::explain`).
+
+use super::check_output_path;
+use super::options::RenderOptions;
+use anyhow::{Context, Result};
+use pathwave::explain::Target;
+use pathwave::io::atomic::write_atomically;
+use pathwave::wavefront::GpuOptions;
+use pathwave::{Backend, Renderer};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct ExplainArgs {
+    /// The render whose sample to explain: the scene and the options `render` takes (the
+    /// sample is replayed on the CPU reference, whose numbers the wavefront draws too).
+    #[command(flatten)]
+    pub render: RenderOptions,
+    /// The pixel, X,Y from the top left.
+    #[arg(long, value_parser = parse_pixel)]
+    pub pixel: (u32, u32),
+    /// The sample index in the pixel, below --spp.
+    #[arg(long, default_value_t = 0)]
+    pub sample: u32,
+    /// Also write the explanation as JSON (format pathwave-explain/1; with --top, the paths).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// The firefly hunt: the K paths of the pixel's first --samples samples that contribute
+    /// most, brightest first.
+    #[arg(long, value_name = "K", requires = "samples")]
+    pub top: Option<usize>,
+    /// With --top: the samples to search, 0 .. N (at most --spp).
+    #[arg(long, value_name = "N", requires = "top")]
+    pub samples: Option<u32>,
+}
+
+/// "X,Y", two pixel coordinates.
+fn parse_pixel(text: &str) -> std::result::Result<(u32, u32), String> {
+    let bad = || format!("{text:?} is not a pixel X,Y (two whole numbers from 0)");
+    let (x, y) = text.split_once(',').ok_or_else(bad)?;
+    match (x.trim().parse::<u32>(), y.trim().parse::<u32>()) {
+        (Ok(x), Ok(y)) => Ok((x, y)),
+        _ => Err(bad()),
+    }
+}
+
+/// `pathwave explain`: the explanation in words on standard output, and as JSON where asked.
+pub fn run(args: &ExplainArgs) -> Result<()> {
+    if let Some(path) = &args.json {
+        check_output_path(path)?;
+    }
+    let (scene, _) = args.render.load()?;
+    super::print_warnings(&scene.warnings);
+    let settings = args.render.settings(GpuOptions::default());
+    let mut renderer = Renderer::with_scene(scene, Backend::Cpu, None)?;
+    let target = Target {
+        pixel: args.pixel,
+        sample: args.sample,
+    };
+    let mut out = std::io::stdout().lock();
+    let json = if let (Some(k), Some(n)) = (args.top, args.samples) {
+        let (top, sum) = renderer.top_paths(&settings, args.pixel, n, k)?;
+        pathwave::explain::write_top(args.pixel, n, &top, sum, &mut out)
+            .context("writing the paths")?;
+        serde_json::to_string_pretty(&top)?
+    } else {
+        let explanation = renderer.explain(&settings, target)?;
+        pathwave::explain::write_text(&explanation, &mut out).context("writing the explanation")?;
+        serde_json::to_string_pretty(&explanation)?
+    };
+    if let Some(path) = &args.json {
+        write_atomically(path, json.as_bytes())?;
+    }
+    Ok(())
+}

@@ -1,0 +1,237 @@
+//! `pathwave explain`: one camera sample's paths, as the path integral sees them. The CPU
+//! reference replays sample I of pixel (x, y) with the numbers a render draws for it (the
+//! wavefront draws the same), watched step by step (`reference::watch`); every path the sample
+//! builds is then written out term by term: its vertices, each segment's density as sampled and
+//! its conversion to the area measure, p_A(x_{i+1}) = p⊥(x_i → x_{i+1}) · G(x_i ↔ x_{i+1}),
+//! f(x̄) = W_e · ∏ G · ∏ f_s · L_e and p(x̄) = ∏ p_A factor by factor, the MIS weight against
+//! the other strategy that makes the same path, and the contribution w · f / p.
+//!
+//! Conventions (the renderer's): the cosine at a segment's sending vertex is over its shading
+//! normal (the BSDF's projected solid angle), the one at its receiving vertex over the
+//! geometric normal (the area measure there); a delta lobe's f_s and density share a Dirac δ,
+//! which cancels, so each is written without it; a vertex at infinity (the environment) has
+//! no area measure, and its segment's density stays in solid angle. Path tracing so far.
+
+mod path;
+mod text;
+
+use crate::bvh::Bvh;
+use crate::render::{Integrator, RenderJob};
+use crate::scene::Scene;
+use crate::{Error, Result};
+use serde::Serialize;
+
+pub use text::{write_text, write_top};
+
+/// The format `Explanation::format` names.
+pub const FORMAT: &str = "pathwave-explain/1";
+
+/// Where the sample is: the pixel and the sample index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Target {
+    /// The pixel, (x, y) from the top left.
+    pub pixel: (u32, u32),
+    /// The sample index, below the render's sample count.
+    pub sample: u32,
+}
+
+/// One sample explained.
+#[derive(Clone, Debug, Serialize)]
+pub struct Explanation {
+    /// `FORMAT`.
+    pub format: &'static str,
+    /// The estimator (`path`).
+    pub integrator: &'static str,
+    /// The pixel, x and y.
+    pub pixel: [u32; 2],
+    /// The sample index, and the render's sample count.
+    pub sample: u32,
+    /// See `sample`.
+    pub spp: u32,
+    /// The render's seed.
+    pub seed: u32,
+    /// The longest path, in segments.
+    pub max_depth: u32,
+    /// Where in the pixel the camera ray went (pixels, from the top left).
+    pub film_position: [f32; 2],
+    /// Every vertex the sample made, x0 the camera; emitter samples after the camera path's.
+    pub vertices: Vec<Vertex>,
+    /// Every path the sample built that adds to the pixel, in the order the tracer added them.
+    pub paths: Vec<PathTerm>,
+    /// The sum of the paths' contributions: the sample's value in the pixel.
+    pub contribution: [f32; 3],
+}
+
+/// A vertex of the sample.
+#[derive(Clone, Debug, Serialize)]
+pub struct Vertex {
+    /// Its name: x0 … on the camera path, y_i for the emitter sample taken from x_i.
+    pub name: String,
+    /// `camera`, `surface`, `emitter` (a surface that emits), `environment`, `punctual`.
+    pub kind: &'static str,
+    /// The position; for the environment the unit direction towards it.
+    pub position: [f32; 3],
+    /// The geometric normal, on the side the path arrived from (surfaces and area emitters).
+    pub geometric_normal: Option<[f32; 3]>,
+    /// The shading normal (surfaces).
+    pub shading_normal: Option<[f32; 3]>,
+    /// The material's name (surfaces).
+    pub material: Option<String>,
+    /// How the camera path left it: `scattering` (a non-delta lobe), `delta reflection`,
+    /// `delta transmission`; none where it ended.
+    pub lobe: Option<&'static str>,
+}
+
+/// A segment x_i → x_{i+1} of a path, as it was sampled and in the area measure.
+#[derive(Clone, Debug, Serialize)]
+pub struct Segment {
+    /// The vertices' names.
+    pub from: String,
+    /// See `from`.
+    pub to: String,
+    /// What sampled the receiving vertex: `camera` (the pixel's ray), `bsdf`, `emitter`.
+    pub sampled_by: &'static str,
+    /// A delta lobe sampled it: `pdf_solid_angle` is the probability of choosing the lobe,
+    /// whose δ f_s shares (and so cancels).
+    pub delta: bool,
+    /// The density of the direction, per steradian (for a delta lobe, the lobe's probability;
+    /// for an emitter sample, the density of the point, see `pdf_area`).
+    pub pdf_solid_angle: f32,
+    /// The same per projected solid angle at the sender: pdf_solid_angle / cos_from.
+    pub pdf_projected: f32,
+    /// |cos| at the sender, over its shading normal (the camera: over its axis).
+    pub cos_from: f32,
+    /// |cos| at the receiver, over its geometric normal (1 at infinity).
+    pub cos_to: f32,
+    /// The segment's length (none at infinity).
+    pub distance: Option<f32>,
+    /// G(x_i ↔ x_{i+1}) = cos_from · cos_to / d² (cos_from at infinity).
+    pub g: f32,
+    /// The receiver's density in the area measure, pdf_projected · G (in solid angle at
+    /// infinity; a punctual light's: the probability of choosing it).
+    pub pdf_area: f32,
+    /// The measure `pdf_area` is in: `area`, `solid angle`, `discrete`.
+    pub measure: &'static str,
+}
+
+/// A named factor of f or of p.
+#[derive(Clone, Debug, Serialize)]
+pub struct Factor {
+    /// What it is, as `f_s(x1)`, `G(x0 ↔ x1)`, `p_A(x2)`.
+    pub name: String,
+    /// Its value per channel (the same three for a scalar).
+    pub value: [f32; 3],
+}
+
+/// One path the sample built and what it adds.
+#[derive(Clone, Debug, Serialize)]
+pub struct PathTerm {
+    /// The strategy that made it: `bsdf sampling` (the camera path found the emitter) or
+    /// `next-event estimation` (an emitter sample connected to the camera path's last vertex).
+    pub strategy: &'static str,
+    /// Its vertices' names, camera first.
+    pub vertices: Vec<String>,
+    /// Its segments, camera first.
+    pub segments: Vec<Segment>,
+    /// f(x̄)'s factors, camera first.
+    pub f_factors: Vec<Factor>,
+    /// Their product.
+    pub f: [f32; 3],
+    /// p(x̄)'s factors: each vertex's area density, and each Russian roulette survived.
+    pub p_factors: Vec<Factor>,
+    /// Their product.
+    pub p: f32,
+    /// f / p from the factors.
+    pub f_over_p: [f32; 3],
+    /// The MIS weights of the strategies that make this path: this one first.
+    pub mis: Vec<StrategyWeight>,
+    /// Their sum (1 where more than one could).
+    pub weights_sum: f32,
+    /// weight · f / p as the tracer added it (its throughput, not the factors' product).
+    pub contribution: [f32; 3],
+}
+
+/// A strategy that makes a path, with the density it samples the path's last vertex with and
+/// its power-heuristic weight.
+#[derive(Clone, Debug, Serialize)]
+pub struct StrategyWeight {
+    /// `bsdf sampling`, `next-event estimation`.
+    pub strategy: &'static str,
+    /// Its density of the vertex where the strategies differ (the measure of `pdf_area` there).
+    pub pdf: f32,
+    /// Its weight.
+    pub weight: f32,
+}
+
+/// Explains sample `target.sample` of pixel `target.pixel` of a render of `scene` with `job`.
+pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Result<Explanation> {
+    let camera = &scene.camera;
+    let (x, y) = target.pixel;
+    if x >= camera.width || y >= camera.height {
+        return Err(Error::Settings(format!(
+            "pixel ({x}, {y}) is outside the {}×{} image",
+            camera.width, camera.height
+        )));
+    }
+    let end = job.first_sample + job.spp;
+    if target.sample < job.first_sample || target.sample >= end {
+        return Err(Error::Settings(format!(
+            "sample {} is not one of the render's samples {}..{end}",
+            target.sample, job.first_sample
+        )));
+    }
+    match job.integrator {
+        Integrator::Path => Ok(path::explain(scene, bvh, job, target)),
+        other => Err(Error::Settings(format!(
+            "explain replays path tracing so far; {} is not explained yet (use --integrator \
+             path)",
+            other.name()
+        ))),
+    }
+}
+
+/// One of a pixel's brightest paths (`top`): the sample that built it, and the path.
+#[derive(Clone, Debug, Serialize)]
+pub struct TopPath {
+    /// The sample index.
+    pub sample: u32,
+    /// The path, as `Explanation::paths` has it.
+    pub path: PathTerm,
+}
+
+/// A path's brightness: the mean of its contribution's channels.
+fn brightness(p: &PathTerm) -> f32 {
+    p.contribution.iter().sum::<f32>() / 3.0
+}
+
+/// The firefly hunt: of the paths that samples `first_sample .. first_sample + samples` of
+/// `pixel` build, the `k` that contribute most (by the mean of their channels), brightest
+/// first; and the sum of every path's contribution over those samples.
+pub fn top(
+    scene: &Scene,
+    bvh: &Bvh,
+    job: &RenderJob,
+    pixel: (u32, u32),
+    samples: u32,
+    k: usize,
+) -> Result<(Vec<TopPath>, [f64; 3])> {
+    let mut kept: Vec<TopPath> = Vec::new();
+    let mut sum = [0.0f64; 3];
+    let by_brightness =
+        |a: &TopPath, b: &TopPath| brightness(&b.path).total_cmp(&brightness(&a.path));
+    for sample in job.first_sample..job.first_sample.saturating_add(samples) {
+        let e = explain(scene, bvh, job, Target { pixel, sample })?;
+        for (s, c) in sum.iter_mut().zip(e.contribution) {
+            *s += c as f64;
+        }
+        kept.extend(e.paths.into_iter().map(|path| TopPath { sample, path }));
+        // Keep a few more than asked for between sorts, so that the sort stays rare.
+        if kept.len() > 4 * k + 64 {
+            kept.sort_by(by_brightness);
+            kept.truncate(k);
+        }
+    }
+    kept.sort_by(by_brightness);
+    kept.truncate(k);
+    Ok((kept, sum))
+}

@@ -1,0 +1,589 @@
+//! Path tracing's sample explained: the tracer's steps (`PathWatch`) kept as they come, then
+//! each term it added rebuilt as a path with its factors.
+
+use super::{Explanation, Factor, PathTerm, Segment, StrategyWeight, Target, Vertex, FORMAT};
+use crate::bsdf::{Mode, Sample};
+use crate::bvh::Bvh;
+use crate::reference::path::{self, EmitterConnection, EmitterPoint};
+use crate::reference::watch::{EnvironmentFound, PathWatch};
+use crate::reference::{power_heuristic, Interaction, Tracer};
+use crate::render::RenderJob;
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// A term the tracer added, as it was told.
+enum Told {
+    /// Emission at x_depth, found by BSDF sampling: Le, weight, (p_bsdf, p_emitter).
+    Emission(u32, Vec3, f32, Option<(f32, f32)>),
+    /// The environment past x_(depth - 1).
+    Environment(u32, EnvironmentFound),
+    /// Next-event estimation from x_depth.
+    NextEvent(u32, EmitterConnection, f32),
+}
+
+/// The steps of one sample, and the throughput and sum as the tracer keeps them.
+struct Watcher {
+    film: [f32; 2],
+    camera_dir: Vec3,
+    /// x1, x2, …: the vertices the camera path found.
+    hits: Vec<Interaction>,
+    /// The direction that left the environment's ray, where the path escaped.
+    escaped: Option<Vec3>,
+    /// The BSDF sample leaving x_i, at i - 1.
+    scattered: Vec<Sample>,
+    /// Russian roulette's q after x_i, (i, q).
+    roulette: Vec<(u32, f32)>,
+    beta: Vec3,
+    pending_q: Option<f32>,
+    /// The terms, each with its contribution as the tracer added it.
+    told: Vec<(Told, Vec3)>,
+    sum: Vec3,
+}
+
+impl Watcher {
+    /// The throughput as the tracer's is when it reaches the next vertex: divided by the q of
+    /// the roulette it survived.
+    fn arrive(&mut self) {
+        if let Some(q) = self.pending_q.take() {
+            self.beta /= q;
+        }
+    }
+
+    fn add(&mut self, told: Told, value: Vec3) {
+        self.sum += value;
+        self.told.push((told, value));
+    }
+}
+
+impl PathWatch for Watcher {
+    fn camera(&mut self, film: [f32; 2], dir: Vec3) {
+        self.film = film;
+        self.camera_dir = dir;
+    }
+
+    fn hit(&mut self, _depth: u32, x: &Interaction) {
+        self.arrive();
+        self.beta *= x.transmittance;
+        self.hits.push(*x);
+    }
+
+    fn escaped(&mut self, depth: u32, dir: Vec3, found: Option<EnvironmentFound>) {
+        self.arrive();
+        self.escaped = Some(dir);
+        if let Some(f) = found {
+            let value = self.beta * f.0 * f.1;
+            self.add(Told::Environment(depth, f), value);
+        }
+    }
+
+    fn emission(&mut self, depth: u32, le: Vec3, weight: f32, pdfs: Option<(f32, f32)>) {
+        let value = self.beta * le * weight;
+        self.add(Told::Emission(depth, le, weight, pdfs), value);
+    }
+
+    fn next_event(&mut self, depth: u32, c: &EmitterConnection, weight: f32) {
+        let value = self.beta * c.value * weight;
+        self.add(Told::NextEvent(depth, *c, weight), value);
+    }
+
+    fn scattered(&mut self, _depth: u32, s: &Sample) {
+        self.beta *= s.weight;
+        self.scattered.push(*s);
+    }
+
+    fn roulette(&mut self, depth: u32, q: f32) {
+        self.pending_q = Some(q);
+        self.roulette.push((depth, q));
+    }
+}
+
+/// Replays the sample (`super::explain` checked its place) and explains it.
+pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Explanation {
+    let tracer = Tracer::new(scene, bvh);
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let (px, py) = target.pixel;
+    let rng = job.sampler(w, h).camera(py * w + px, target.sample);
+    let mut watcher = Watcher {
+        film: [0.0; 2],
+        camera_dir: Vec3::ZERO,
+        hits: Vec::new(),
+        escaped: None,
+        scattered: Vec::new(),
+        roulette: Vec::new(),
+        beta: Vec3::ONE,
+        pending_q: None,
+        told: Vec::new(),
+        sum: Vec3::ZERO,
+    };
+    path::sample_pixel_watched(&tracer, job.max_depth, (px, py), rng, &mut watcher);
+    let paths = Paths {
+        scene,
+        watcher: &watcher,
+    };
+    Explanation {
+        format: FORMAT,
+        integrator: "path",
+        pixel: [px, py],
+        sample: target.sample,
+        spp: job.first_sample + job.spp,
+        seed: job.seed,
+        max_depth: job.max_depth,
+        film_position: watcher.film,
+        vertices: paths.vertices(),
+        paths: watcher.told.iter().map(|t| paths.term(t)).collect(),
+        contribution: watcher.sum.to_array(),
+    }
+}
+
+/// The sample's paths, rebuilt from what the watcher kept.
+struct Paths<'a> {
+    scene: &'a Scene,
+    watcher: &'a Watcher,
+}
+
+/// A camera-path vertex as a segment reaches it: a surface (its position and geometric
+/// normal), or the environment.
+enum Reached {
+    Surface(Vec3, Vec3),
+    Infinity,
+}
+
+impl Paths<'_> {
+    fn x(&self, i: u32) -> String {
+        format!("x{i}")
+    }
+
+    /// Every vertex: x0, the hits, the environment past them, then the emitter samples.
+    fn vertices(&self) -> Vec<Vertex> {
+        let w = self.watcher;
+        let mut out = vec![Vertex {
+            name: self.x(0),
+            kind: "camera",
+            position: self.scene.camera.position.to_array(),
+            geometric_normal: None,
+            shading_normal: None,
+            material: None,
+            lobe: None,
+        }];
+        for (i, x) in w.hits.iter().enumerate() {
+            out.push(self.surface_vertex(i as u32 + 1, x));
+        }
+        if let (Some(dir), true) = (w.escaped, self.scene.emitters.environment.is_some()) {
+            out.push(infinite_vertex(self.x(w.hits.len() as u32 + 1), dir));
+        }
+        for (told, _) in &w.told {
+            if let Told::NextEvent(d, c, _) = told {
+                out.push(self.emitter_sample_vertex(*d, c));
+            }
+        }
+        out
+    }
+
+    fn surface_vertex(&self, i: u32, x: &Interaction) -> Vertex {
+        let emits = self.scene.emitters.emitter_of_triangle[x.triangle as usize]
+            != crate::scene::emitters::NOT_EMISSIVE;
+        let lobe = self.watcher.scattered.get(i as usize - 1).map(|s| {
+            match (s.delta, s.wi.dot(x.ng) > 0.0) {
+                (false, _) => "scattering",
+                (true, true) => "delta reflection",
+                (true, false) => "delta transmission",
+            }
+        });
+        Vertex {
+            name: self.x(i),
+            kind: if emits { "emitter" } else { "surface" },
+            position: x.position.to_array(),
+            geometric_normal: Some(x.ng.to_array()),
+            shading_normal: Some(x.ns.to_array()),
+            material: Some(self.scene.material_of(x.triangle).name.clone()),
+            lobe,
+        }
+    }
+
+    fn emitter_sample_vertex(&self, d: u32, c: &EmitterConnection) -> Vertex {
+        let name = format!("y{d}");
+        let none = |kind, position: Vec3, normal: Option<Vec3>| Vertex {
+            name: name.clone(),
+            kind,
+            position: position.to_array(),
+            geometric_normal: normal.map(|n| n.to_array()),
+            shading_normal: None,
+            material: None,
+            lobe: None,
+        };
+        match c.point {
+            EmitterPoint::Area {
+                position, normal, ..
+            } => none("emitter", position, Some(normal)),
+            EmitterPoint::Punctual { light } => {
+                let l = &self.scene.emitters.punctual[light as usize];
+                let at = if l.is_directional() {
+                    -l.direction
+                } else {
+                    l.position
+                };
+                none("punctual", at, None)
+            }
+            EmitterPoint::Environment { dir } => none("environment", dir, None),
+        }
+    }
+
+    /// The term `told` as a path with its factors.
+    fn term(&self, (told, contribution): &(Told, Vec3)) -> PathTerm {
+        let (strategy, ends, mis) = match told {
+            Told::Emission(k, _, w, pdfs) => ("bsdf sampling", *k, mis_of(*w, *pdfs, false)),
+            Told::Environment(k, (_, w, pdfs)) => ("bsdf sampling", *k, mis_of(*w, *pdfs, false)),
+            Told::NextEvent(d, c, w) => (
+                "next-event estimation",
+                *d,
+                mis_of(*w, Some((c.pdf_bsdf, c.pdf_emitter)), true),
+            ),
+        };
+        let mut t = Term::default();
+        self.camera_part(&mut t, ends);
+        match told {
+            Told::Emission(k, le, ..) => {
+                t.f(format!("L_e(x{k} → x{})", k - 1), *le);
+            }
+            Told::Environment(k, (le, ..)) => {
+                t.f(format!("L_e(x{k} → x{})", k - 1), *le);
+            }
+            Told::NextEvent(d, c, _) => self.next_event_part(&mut t, *d, c),
+        }
+        t.finish(strategy, mis, *contribution)
+    }
+
+    /// x0 … x_m: the camera segments, and each BSDF sample between them (x_m's own, if any,
+    /// is the emitter sample's to add).
+    fn camera_part(&self, t: &mut Term, m: u32) {
+        let w = self.watcher;
+        let camera = &self.scene.camera;
+        let pixels = (camera.width * camera.height) as f32;
+        for i in 0..m {
+            let hit = w.hits.get(i as usize);
+            let to = hit.map_or(Reached::Infinity, |x| Reached::Surface(x.position, x.ng));
+            t.vertices.push(self.x(i));
+            if i == 0 {
+                // The pixel's importance and its ray's density (per pixel: N / (A cos⁴θ) and
+                // N / (A cos³θ)), whose ratio with the cosine is 1.
+                let cos = w.camera_dir.dot(camera.forward);
+                let area = camera.image_plane_area();
+                let pdf = pixels / (area * cos * cos * cos);
+                t.f("W_e(x0 → x1)".into(), Vec3::splat(pdf / cos));
+                let s = segment(
+                    self.x(0),
+                    self.x(1),
+                    "camera",
+                    camera.position,
+                    cos,
+                    pdf,
+                    &to,
+                );
+                t.segment(s);
+            } else {
+                let x = &w.hits[i as usize - 1];
+                let s = &w.scattered[i as usize - 1];
+                let wo = if i == 1 {
+                    -w.camera_dir
+                } else {
+                    -w.scattered[i as usize - 2].wi
+                };
+                let cos = s.wi.dot(x.ns).abs();
+                // A delta lobe's f_s without its δ: weight · p / cos.
+                let fs = if s.delta {
+                    s.weight * s.pdf / cos
+                } else {
+                    x.bsdf(wo, s.wi, Mode::Radiance)
+                };
+                t.f(format!("f_s(x{} → x{i} → x{})", i - 1, i + 1), fs);
+                let mut seg = segment(
+                    self.x(i),
+                    self.x(i + 1),
+                    "bsdf",
+                    x.position,
+                    cos,
+                    s.pdf,
+                    &to,
+                );
+                seg.delta = s.delta;
+                t.segment(seg);
+                if let Some(&(_, q)) = w.roulette.iter().find(|(d, _)| *d == i) {
+                    t.p(format!("q(x{i}) (roulette)"), q);
+                }
+            }
+            if let Some(x) = hit.filter(|x| x.transmittance != Vec3::ONE) {
+                t.f(format!("T(x{i} → x{})", i + 1), x.transmittance);
+            }
+        }
+        t.vertices.push(self.x(m));
+    }
+
+    /// The emitter sample y_d connected to x_d: its segment, f_s, G and L_e, and its density.
+    fn next_event_part(&self, t: &mut Term, d: u32, c: &EmitterConnection) {
+        let x = &self.watcher.hits[d as usize - 1];
+        let y = format!("y{d}");
+        let (wi, distance, cos_to, measure) = match c.point {
+            EmitterPoint::Area {
+                position, normal, ..
+            } => {
+                let to = position - x.position;
+                let d = to.length();
+                (to / d, Some(d), normal.dot(to / d).abs(), "area")
+            }
+            EmitterPoint::Punctual { light } => {
+                let l = &self.scene.emitters.punctual[light as usize];
+                if l.is_directional() {
+                    (-l.direction, None, 1.0, "discrete")
+                } else {
+                    let to = l.position - x.position;
+                    (to.normalize(), Some(to.length()), 1.0, "discrete")
+                }
+            }
+            EmitterPoint::Environment { dir } => (dir, None, 1.0, "solid angle"),
+        };
+        let cos_from = wi.dot(x.ns).abs();
+        let pdf_solid_angle = match (measure, distance) {
+            ("area", Some(r)) => c.pdf_emitter * r * r / cos_to.max(f32::MIN_POSITIVE),
+            _ => c.pdf_emitter,
+        };
+        t.vertices.push(y.clone());
+        t.f(format!("f_s(x{} → x{d} → {y})", d - 1), c.fs);
+        t.f(format!("G(x{d} ↔ {y})"), Vec3::splat(c.g));
+        t.f(format!("L_e({y} → x{d})"), c.le);
+        t.p(format!("p({y}) ({measure})"), c.pdf_emitter);
+        t.segments.push(Segment {
+            from: self.x(d),
+            to: y,
+            sampled_by: "emitter",
+            delta: false,
+            pdf_solid_angle,
+            pdf_projected: projected(pdf_solid_angle, cos_from),
+            cos_from,
+            cos_to,
+            distance,
+            g: c.g,
+            pdf_area: c.pdf_emitter,
+            measure,
+        });
+    }
+}
+
+/// The environment as a vertex: the direction towards it.
+fn infinite_vertex(name: String, dir: Vec3) -> Vertex {
+    Vertex {
+        name,
+        kind: "environment",
+        position: dir.to_array(),
+        geometric_normal: None,
+        shading_normal: None,
+        material: None,
+        lobe: None,
+    }
+}
+
+fn projected(pdf: f32, cos: f32) -> f32 {
+    if cos > 0.0 {
+        pdf / cos
+    } else {
+        0.0
+    }
+}
+
+/// The segment from `from` (at `origin`, |cos| `cos_from` over its shading normal or the
+/// camera's axis) sampled with solid-angle density `pdf` to `to`, in the area measure.
+fn segment(
+    from: String,
+    to_name: String,
+    sampled_by: &'static str,
+    origin: Vec3,
+    cos_from: f32,
+    pdf: f32,
+    to: &Reached,
+) -> Segment {
+    let pdf_projected = projected(pdf, cos_from);
+    match *to {
+        Reached::Surface(position, ng) => {
+            let d = position - origin;
+            let d2 = d.length_squared();
+            let cos_to = ng.dot(d / d2.sqrt()).abs();
+            let g = cos_from * cos_to / d2;
+            Segment {
+                from,
+                to: to_name,
+                sampled_by,
+                delta: false,
+                pdf_solid_angle: pdf,
+                pdf_projected,
+                cos_from,
+                cos_to,
+                distance: Some(d2.sqrt()),
+                g,
+                pdf_area: pdf_projected * g,
+                measure: "area",
+            }
+        }
+        Reached::Infinity => Segment {
+            from,
+            to: to_name,
+            sampled_by,
+            delta: false,
+            pdf_solid_angle: pdf,
+            pdf_projected,
+            cos_from,
+            cos_to: 1.0,
+            distance: None,
+            g: cos_from,
+            pdf_area: pdf,
+            measure: "solid angle",
+        },
+    }
+}
+
+/// The strategies that make a path whose last vertex this strategy sampled with weight `w`;
+/// `pdfs`: (BSDF sampling's, the emitter sample's) densities there, where both can.
+fn mis_of(w: f32, pdfs: Option<(f32, f32)>, next_event: bool) -> Vec<StrategyWeight> {
+    let (this, other) = match next_event {
+        true => ("next-event estimation", "bsdf sampling"),
+        false => ("bsdf sampling", "next-event estimation"),
+    };
+    let Some((bsdf, emitter)) = pdfs else {
+        return vec![StrategyWeight {
+            strategy: this,
+            pdf: 0.0,
+            weight: w,
+        }];
+    };
+    let (mine, theirs) = if next_event {
+        (emitter, bsdf)
+    } else {
+        (bsdf, emitter)
+    };
+    vec![
+        StrategyWeight {
+            strategy: this,
+            pdf: mine,
+            weight: w,
+        },
+        StrategyWeight {
+            strategy: other,
+            pdf: theirs,
+            weight: power_heuristic(theirs, mine),
+        },
+    ]
+}
+
+/// A path's parts as they are built.
+#[derive(Default)]
+struct Term {
+    vertices: Vec<String>,
+    segments: Vec<Segment>,
+    f_factors: Vec<Factor>,
+    p_factors: Vec<Factor>,
+}
+
+impl Term {
+    fn f(&mut self, name: String, value: Vec3) {
+        self.f_factors.push(Factor {
+            name,
+            value: value.to_array(),
+        });
+    }
+
+    fn p(&mut self, name: String, value: f32) {
+        self.p_factors.push(Factor {
+            name,
+            value: [value; 3],
+        });
+    }
+
+    /// A camera-path segment: its G into f, its receiver's density into p.
+    fn segment(&mut self, s: Segment) {
+        self.f(format!("G({} ↔ {})", s.from, s.to), Vec3::splat(s.g));
+        let measure = if s.measure == "area" { "p_A" } else { "p_ω" };
+        self.p(format!("{measure}({})", s.to), s.pdf_area);
+        self.segments.push(s);
+    }
+
+    fn finish(
+        self,
+        strategy: &'static str,
+        mis: Vec<StrategyWeight>,
+        contribution: Vec3,
+    ) -> PathTerm {
+        let f = self
+            .f_factors
+            .iter()
+            .fold(Vec3::ONE, |a, x| a * Vec3::from_array(x.value));
+        let p = self.p_factors.iter().fold(1.0, |a, x| a * x.value[0]);
+        let weights_sum = mis.iter().map(|m| m.weight).sum();
+        PathTerm {
+            strategy,
+            vertices: self.vertices,
+            segments: self.segments,
+            f_factors: self.f_factors,
+            f: f.to_array(),
+            p_factors: self.p_factors,
+            p,
+            f_over_p: (f / p).to_array(),
+            mis,
+            weights_sum,
+            contribution: contribution.to_array(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The solid angle of triangle abc seen from the origin (Van Oosterom and Strackee 1983).
+    fn solid_angle(a: Vec3, b: Vec3, c: Vec3) -> f64 {
+        let (a, b, c) = (a.as_dvec3(), b.as_dvec3(), c.as_dvec3());
+        let (la, lb, lc) = (a.length(), b.length(), c.length());
+        let num = a.dot(b.cross(c)).abs();
+        let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+        2.0 * num.atan2(den)
+    }
+
+    #[test]
+    fn the_area_density_is_the_solid_angle_density_times_d_omega_over_d_a() {
+        // A vertex y on a tilted quad, seen from x: a small square around y subtends a solid
+        // angle Ω; Ω / its area is dω/dA, by which the segment converts a density per
+        // steradian to one per unit area (cos at y over d²).
+        let x = Vec3::new(0.1, -0.2, 0.3);
+        let normal = Vec3::new(0.3, 1.0, -0.4).normalize();
+        let (u, v) = {
+            let u = normal.cross(Vec3::X).normalize();
+            (u, normal.cross(u))
+        };
+        for y in [Vec3::new(0.5, 2.0, -0.7), Vec3::new(-1.5, 0.8, 2.5)] {
+            let pdf = 0.37;
+            let s = segment(
+                "x".into(),
+                "y".into(),
+                "bsdf",
+                x,
+                0.6,
+                pdf,
+                &Reached::Surface(y, normal),
+            );
+            let h = 1e-3;
+            let corner = |a: f32, b: f32| y + (u * a + v * b) * h / 2.0 - x;
+            let (p, q, r, t) = (
+                corner(-1.0, -1.0),
+                corner(1.0, -1.0),
+                corner(1.0, 1.0),
+                corner(-1.0, 1.0),
+            );
+            let omega = solid_angle(p, q, r) + solid_angle(p, r, t);
+            let d_omega_d_a = omega / (h as f64 * h as f64);
+            let conversion = (s.pdf_area / pdf) as f64;
+            assert!(
+                (conversion / d_omega_d_a - 1.0).abs() < 1e-3,
+                "p_A / p_ω = {conversion}, dω/dA = {d_omega_d_a}"
+            );
+            // And p_A = p⊥ · G, with G's cosine at x taken back out by p⊥.
+            assert!((s.pdf_area - s.pdf_projected * s.g).abs() <= 1e-6 * s.pdf_area);
+        }
+    }
+}

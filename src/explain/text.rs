@@ -1,0 +1,187 @@
+//! An explanation in words: the vertices, then each path with its segments, f's and p's factors
+//! one a line, f / p, the MIS weights and the contribution.
+
+use super::{Explanation, Factor, PathTerm, Segment, TopPath, Vertex};
+use std::io::Write;
+
+fn v3(v: [f32; 3]) -> String {
+    if v[0] == v[1] && v[1] == v[2] {
+        return g(v[0]);
+    }
+    format!("({}, {}, {})", g(v[0]), g(v[1]), g(v[2]))
+}
+
+/// A number in 5 significant digits.
+fn g(x: f32) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (4 - x.abs().log10().floor() as i32).clamp(0, 9) as usize;
+    if x.abs() >= 1e-3 && x.abs() < 1e6 {
+        format!("{x:.digits$}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
+/// Writes `e` in words to `out`.
+pub fn write_text(e: &Explanation, out: &mut impl Write) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "sample {} of {} in pixel ({}, {}): {} tracing, seed {}, max depth {}; the camera ray \
+         through film position ({}, {})",
+        e.sample,
+        e.spp,
+        e.pixel[0],
+        e.pixel[1],
+        e.integrator,
+        e.seed,
+        e.max_depth,
+        g(e.film_position[0]),
+        g(e.film_position[1])
+    )?;
+    writeln!(out, "\nvertices")?;
+    for v in &e.vertices {
+        write_vertex(v, out)?;
+    }
+    for (i, p) in e.paths.iter().enumerate() {
+        write_path(i + 1, p, out)?;
+    }
+    if e.paths.is_empty() {
+        writeln!(out, "\nno path of the sample reached an emitter: it adds 0")?;
+    }
+    writeln!(
+        out,
+        "\nthe sample's value in the pixel (the sum of its paths' contributions): {}",
+        v3(e.contribution)
+    )
+}
+
+fn write_vertex(v: &Vertex, out: &mut impl Write) -> std::io::Result<()> {
+    let at = if v.kind == "environment" {
+        "towards"
+    } else {
+        "at"
+    };
+    write!(out, "  {:<4}{:<12}{at} {}", v.name, v.kind, v3(v.position))?;
+    if let Some(n) = v.geometric_normal {
+        write!(out, ", n_g {}", v3(n))?;
+    }
+    if let Some(n) = v.shading_normal {
+        write!(out, ", n_s {}", v3(n))?;
+    }
+    if let Some(m) = &v.material {
+        write!(out, ", material {m:?}")?;
+    }
+    if let Some(l) = v.lobe {
+        write!(out, ", left by {l}")?;
+    }
+    writeln!(out)
+}
+
+fn write_segment(s: &Segment, out: &mut impl Write) -> std::io::Result<()> {
+    let distance = s.distance.map_or("infinite".to_string(), g);
+    let density = match s.delta {
+        true => format!("a δ lobe, chosen with probability {}", g(s.pdf_solid_angle)),
+        false => format!("p_ω {} per sr", g(s.pdf_solid_angle)),
+    };
+    writeln!(
+        out,
+        "    {} → {} by {}: {density}, p⊥ {} (÷ cos {} at {}); G = {} · {} / d² (d {}) = {}; \
+         {} {}",
+        s.from,
+        s.to,
+        s.sampled_by,
+        g(s.pdf_projected),
+        g(s.cos_from),
+        s.from,
+        g(s.cos_from),
+        g(s.cos_to),
+        distance,
+        g(s.g),
+        match s.measure {
+            "area" => "p_A = p⊥ · G =",
+            "solid angle" => "at infinity, in solid angle: p_ω =",
+            _ => "a discrete choice: p =",
+        },
+        g(s.pdf_area)
+    )
+}
+
+fn write_factors(what: &str, factors: &[Factor], out: &mut impl Write) -> std::io::Result<()> {
+    writeln!(out, "  {what}")?;
+    for f in factors {
+        writeln!(out, "    {:<28}{}", f.name, v3(f.value))?;
+    }
+    Ok(())
+}
+
+fn write_path(n: usize, p: &PathTerm, out: &mut impl Write) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "\npath {n}: {}, by {}",
+        p.vertices.join(" "),
+        p.strategy
+    )?;
+    writeln!(out, "  segments, as sampled and in the area measure")?;
+    for s in &p.segments {
+        write_segment(s, out)?;
+    }
+    write_factors("f(x̄) = W_e · ∏ G · ∏ f_s · L_e:", &p.f_factors, out)?;
+    writeln!(out, "    {:<28}{}", "= f(x̄)", v3(p.f))?;
+    write_factors(
+        "p(x̄), the product of the vertices' densities:",
+        &p.p_factors,
+        out,
+    )?;
+    writeln!(out, "    {:<28}{}", "= p(x̄)", g(p.p))?;
+    writeln!(out, "  f / p = {}", v3(p.f_over_p))?;
+    let weights: Vec<String> = p
+        .mis
+        .iter()
+        .map(|m| format!("{} (density {}) {}", m.strategy, g(m.pdf), g(m.weight)))
+        .collect();
+    writeln!(
+        out,
+        "  MIS weights (power heuristic): {}; sum {}",
+        weights.join(", "),
+        g(p.weights_sum)
+    )?;
+    writeln!(out, "  contribution w · f / p = {}", v3(p.contribution))
+}
+
+/// Writes the brightest paths of `samples` samples of `pixel` (`super::top`), a line each and
+/// its factors' products, then the samples' mean.
+pub fn write_top(
+    pixel: (u32, u32),
+    samples: u32,
+    top: &[TopPath],
+    sum: [f64; 3],
+    out: &mut impl Write,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "the {} brightest paths of samples 0..{samples} of pixel ({}, {}):",
+        top.len(),
+        pixel.0,
+        pixel.1
+    )?;
+    for (i, t) in top.iter().enumerate() {
+        let p = &t.path;
+        writeln!(
+            out,
+            "{:>3}. sample {}: {} by {}: f {}, p {}, weight {}, contribution {}",
+            i + 1,
+            t.sample,
+            p.vertices.join(" "),
+            p.strategy,
+            v3(p.f),
+            g(p.p),
+            g(p.mis[0].weight),
+            v3(p.contribution)
+        )?;
+    }
+    let n = samples.max(1) as f64;
+    let mean = sum.map(|s| (s / n) as f32);
+    writeln!(out, "the pixel's mean over the samples: {}", v3(mean))
+}

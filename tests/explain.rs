@@ -1,0 +1,210 @@
+//! `pathwave explain` (issue 40) for path tracing: the explained sample is the one a render
+//! draws (its contribution is the pixel of a one-sample render, on the CPU to 1e-6 and on the
+//! wavefront as the same-seed tests hold it); every path's factors give the contribution the
+//! tracer added, and its MIS weights sum to 1; bad input is refused with what is wrong.
+
+mod common;
+
+use common::{gpu, job, load, render_job};
+use pathwave::bvh::Bvh;
+use pathwave::explain::{explain, Explanation, Target};
+use pathwave::render::{self, Integrator};
+use pathwave::scene::Scene;
+use pathwave::wavefront::GpuOptions;
+
+/// Scenes whose paths take every term: an area light (emission found and emitter samples),
+/// glass and a mirror (delta lobes), the environment, punctual lights, absorbing glass.
+const SCENES: &[&str] = &[
+    "scenes/cornell.gltf",
+    "tests/data/reference/glass_mirror.gltf",
+    "tests/data/scenes/smooth_env.gltf",
+    "tests/data/scenes/punctual_mirror.gltf",
+    "tests/data/scenes/absorbing_glass.gltf",
+];
+
+fn explained(
+    (scene, bvh): (&Scene, &Bvh),
+    s: &render::RenderJob,
+    pixel: (u32, u32),
+    sample: u32,
+) -> Explanation {
+    explain(scene, bvh, s, Target { pixel, sample }).expect("explained")
+}
+
+/// |a - b| within `rel` of the larger, or both below `floor`.
+fn close(a: f32, b: f32, rel: f32, floor: f32) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()) || (a.abs() < floor && b.abs() < floor)
+}
+
+#[test]
+fn the_explained_sample_is_the_pixel_of_a_one_sample_render() {
+    for file in SCENES {
+        let scene = load(file, 24, 24);
+        let bvh = render::build_bvh(&scene);
+        let s = job(Integrator::Path, 1, 8, 77);
+        let image = render_job(&scene, &s).film;
+        let (mut lit, mut paths) = (0, 0);
+        for y in 0..24 {
+            for x in 0..24 {
+                let e = explained((&scene, &bvh), &s, (x, y), 0);
+                let pixel = image.get(x, y).to_array();
+                // The film keeps 32 fractional bits of each sample: within 1e-6, or a step of
+                // them.
+                let step = 1.0 / (1u64 << 32) as f32;
+                for (c, (a, b)) in e.contribution.into_iter().zip(pixel).enumerate() {
+                    assert!(
+                        close(a, b, 1e-6, 1e-9) || (a - b).abs() <= 1.01 * step,
+                        "{file} ({x}, {y}) channel {c}: explained {a} but the render has {b}"
+                    );
+                }
+                lit += (e.contribution.iter().any(|&v| v > 0.0)) as u32;
+                paths += e.paths.len();
+            }
+        }
+        println!("{file}: {lit} of 576 pixels lit, {paths} paths explained");
+        assert!(lit > 100, "{file}: only {lit} pixels lit");
+    }
+}
+
+#[test]
+fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() {
+    let mut checked = 0;
+    let mut two_strategies = 0;
+    for file in SCENES {
+        let scene = load(file, 16, 16);
+        let bvh = render::build_bvh(&scene);
+        let s = job(Integrator::Path, 4, 8, 5);
+        for y in 0..16 {
+            for x in 0..16 {
+                for sample in 0..4 {
+                    for p in explained((&scene, &bvh), &s, (x, y), sample).paths {
+                        let w = p.mis[0].weight;
+                        for c in 0..3 {
+                            let from_factors = w * p.f_over_p[c];
+                            assert!(
+                                close(from_factors, p.contribution[c], 1e-4, 1e-12),
+                                "{file} ({x}, {y}) sample {sample}, {} path {:?}: w · f / p = \
+                                 {from_factors}, the tracer added {}",
+                                p.strategy,
+                                p.vertices,
+                                p.contribution[c]
+                            );
+                        }
+                        if p.mis.len() == 2 {
+                            two_strategies += 1;
+                            assert!(
+                                (p.weights_sum - 1.0).abs() <= 1e-5,
+                                "{file}: weights sum to {}",
+                                p.weights_sum
+                            );
+                        } else {
+                            assert_eq!(p.weights_sum, 1.0, "{file}: a lone strategy's weight");
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    println!("{checked} paths, {two_strategies} of them with two strategies");
+    assert!(
+        two_strategies > 1000,
+        "only {two_strategies} paths that two strategies make"
+    );
+}
+
+#[test]
+fn the_wavefront_draws_the_explained_sample() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let scene = load("tests/data/reference/glass_mirror.gltf", 24, 24);
+    let s = job(Integrator::Path, 1, 8, 77);
+    let bvh = render::build_bvh(&scene);
+    let options = GpuOptions::default();
+    let (r, _) =
+        pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {}).unwrap();
+    let mut agree = 0;
+    for y in 0..24 {
+        for x in 0..24 {
+            let e = explained((&scene, &bvh), &s, (x, y), 0);
+            let pixel = r.film.get(x, y).to_array();
+            agree += (0..3).all(|c| close(e.contribution[c], pixel[c], 1e-3, 1e-6)) as u32;
+        }
+    }
+    // As the same-seed tests hold the images: the float order of the GPU's arithmetic moves
+    // a few pixels (a ray that grazes an edge).
+    println!("{agree} of 576 pixels agree within 1e-3");
+    assert!(agree >= 570, "only {agree} of 576 pixels agree");
+}
+
+#[test]
+fn bad_targets_are_refused_with_what_is_wrong() {
+    let scene = load("scenes/cornell.gltf", 16, 8);
+    let bvh = render::build_bvh(&scene);
+    let s = job(Integrator::Path, 4, 8, 1);
+    let refused = |s: &render::RenderJob, pixel, sample| match explain(
+        &scene,
+        &bvh,
+        s,
+        Target { pixel, sample },
+    ) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("{pixel:?} sample {sample} was explained"),
+    };
+    let e = refused(&s, (16, 0), 0);
+    assert!(e.contains("pixel (16, 0) is outside the 16×8 image"), "{e}");
+    let e = refused(&s, (0, 8), 0);
+    assert!(e.contains("outside"), "{e}");
+    let e = refused(&s, (3, 3), 4);
+    assert!(
+        e.contains("sample 4 is not one of the render's samples 0..4"),
+        "{e}"
+    );
+    let bdpt = job(Integrator::Bdpt, 4, 8, 1);
+    let e = refused(&bdpt, (3, 3), 0);
+    assert!(e.contains("bdpt is not explained yet"), "{e}");
+}
+
+#[test]
+fn the_brightest_paths_of_a_pixel_are_found_and_named() {
+    // The lamp (an emitter inside a shade): over 64 samples of a pixel on the lit floor, the
+    // brightest paths are those of every sample's explanation, brightest first, with their
+    // strategies; and all the samples' paths add up to the pixel of a 64-sample render.
+    let scene = load("scenes/lamp.gltf", 32, 32);
+    let bvh = render::build_bvh(&scene);
+    let s = job(Integrator::Path, 64, 8, 3);
+    let image = render_job(&scene, &s).film;
+    let pixel = (16, 26);
+    let (top, sum) = pathwave::explain::top(&scene, &bvh, &s, pixel, 64, 5).unwrap();
+    let mut every: Vec<(u32, f32, &'static str)> = Vec::new();
+    for sample in 0..64 {
+        for p in explained((&scene, &bvh), &s, pixel, sample).paths {
+            every.push((sample, p.contribution.iter().sum::<f32>() / 3.0, p.strategy));
+        }
+    }
+    every.sort_by(|a, b| b.1.total_cmp(&a.1));
+    assert_eq!(top.len(), 5);
+    for (t, e) in top.iter().zip(&every) {
+        let b = t.path.contribution.iter().sum::<f32>() / 3.0;
+        assert_eq!((t.sample, b, t.path.strategy), *e, "the brightest paths");
+        println!(
+            "sample {}: {} by {}: {b}",
+            t.sample,
+            t.path.vertices.join(" "),
+            t.path.strategy
+        );
+    }
+    assert!(
+        top[0].path.contribution.iter().sum::<f32>() > 0.0,
+        "a lit pixel"
+    );
+    let mean = image.get(pixel.0, pixel.1).to_array();
+    for c in 0..3 {
+        let m = (sum[c] / 64.0) as f32;
+        assert!(
+            close(m, mean[c], 1e-5, 1e-9),
+            "channel {c}: {m} against {}",
+            mean[c]
+        );
+    }
+}
