@@ -82,7 +82,7 @@ impl PathWatch for Watcher {
     }
 
     fn next_event(&mut self, depth: u32, c: &EmitterConnection, weight: f32) {
-        let value = self.beta * c.value * weight;
+        let value = self.beta * (c.value * weight);
         self.add(Told::NextEvent(depth, *c, weight), value);
     }
 

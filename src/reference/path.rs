@@ -96,7 +96,7 @@ pub fn sample_pixel_watched<W: PathWatch>(
             let (c, shadow_rays) = connect_emitter(tracer, &x, wo, emitter_u(u));
             if let Some(c) = c {
                 let weight = power_heuristic(c.pdf_emitter, c.pdf_bsdf);
-                radiance += beta * c.value * weight;
+                radiance += beta * (c.value * weight);
                 watch.next_event(depth, &c, weight);
             }
             rays += shadow_rays;
