@@ -1004,6 +1004,23 @@ fn explain_prints_the_paths_and_writes_json() {
     assert_eq!(e["format"], "pathwave-explain/1");
     assert_eq!(e["pixel"], serde_json::json!([16, 20]));
     assert!(!e["paths"].as_array().unwrap().is_empty());
+    // The drawing: the paths over a quick render of the scene.
+    let svg = dir.path().join("e.svg");
+    let o = pathwave(&[
+        "explain",
+        "scenes/cornell.gltf",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--pixel",
+        "16,20",
+        "--draw",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.starts_with("<svg") && drawing.contains("data:image/png;base64,"));
     // Bad input: a pixel outside the image, a sample past the count, a scene that is not
     // there; none leaves a JSON file.
     for (args, says) in [

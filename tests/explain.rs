@@ -208,3 +208,44 @@ fn the_brightest_paths_of_a_pixel_are_found_and_named() {
         );
     }
 }
+
+#[test]
+fn the_drawing_puts_the_first_vertex_in_its_pixel_and_labels_every_segment() {
+    let scene = load("tests/data/reference/glass_mirror.gltf", 32, 32);
+    let bvh = render::build_bvh(&scene);
+    let s = job(Integrator::Path, 4, 8, 11);
+    let mut drawn = 0;
+    for (x, y) in [(20, 22), (10, 12), (16, 8)] {
+        let e = explained((&scene, &bvh), &s, (x, y), 1);
+        let svg = pathwave::explain::draw::svg(&e, &scene.camera, None, 4.0);
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        // x1, where the pixel's ray hit: its dot lies in pixel (x, y), 4 units a pixel.
+        let at = svg.find("\">x1</text>").map(|end| {
+            let circle = svg[..end].rfind("<circle").unwrap();
+            let field = |name: &str| -> f32 {
+                let from = svg[circle..].find(name).unwrap() + circle + name.len() + 2;
+                let to = svg[from..].find('"').unwrap() + from;
+                svg[from..to].parse().unwrap()
+            };
+            (field("cx"), field("cy"))
+        });
+        if let Some((cx, cy)) = at {
+            assert!(
+                (cx / 4.0).floor() as u32 == x && (cy / 4.0).floor() as u32 == y,
+                "x1 drawn at ({cx}, {cy}), not in pixel ({x}, {y})"
+            );
+            drawn += 1;
+        }
+        // Every segment the paths hold that faces the camera is a line with its density.
+        let labels = svg.matches("p_A ").count() + svg.matches("p_ω ").count();
+        let lines = svg.matches("<line").count();
+        assert_eq!(labels, lines, "a label per line");
+        let dashed = svg.matches("stroke-dasharray").count();
+        let connections = e
+            .paths
+            .iter()
+            .filter(|p| p.strategy == "next-event estimation");
+        assert!(dashed <= connections.count());
+    }
+    assert!(drawn >= 2, "x1 drawn for {drawn} of 3 pixels");
+}

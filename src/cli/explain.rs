@@ -2,7 +2,7 @@
 
 use super::check_output_path;
 use super::options::RenderOptions;
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use pathwave::explain::Target;
 use pathwave::io::atomic::write_atomically;
 use pathwave::wavefront::GpuOptions;
@@ -31,6 +31,14 @@ pub struct ExplainArgs {
     /// With --top: the samples to search, 0 .. N (at most --spp).
     #[arg(long, value_name = "N", requires = "top")]
     pub samples: Option<u32>,
+    /// Draw the sample's paths over the image, as SVG: vertices as dots, the camera path's
+    /// segments solid, emitter samples' connections dashed, each labelled with its density.
+    #[arg(long, value_name = "FILE.svg", conflicts_with = "top")]
+    pub draw: Option<PathBuf>,
+    /// With --draw: the image under the paths (EXR or PNG); without it, a render of the scene
+    /// with the same options at up to 16 samples per pixel.
+    #[arg(long, value_name = "FILE", requires = "draw")]
+    pub background_image: Option<PathBuf>,
 }
 
 /// "X,Y", two pixel coordinates.
@@ -43,10 +51,37 @@ fn parse_pixel(text: &str) -> std::result::Result<(u32, u32), String> {
     }
 }
 
+/// The PNG under the drawing: --background-image's (an EXR converted), or a render of up to
+/// 16 samples per pixel.
+fn background(
+    args: &ExplainArgs,
+    renderer: &mut Renderer,
+    settings: &pathwave::RenderSettings,
+) -> Result<Vec<u8>> {
+    let tonemap = pathwave::film::tonemap::Tonemap::default();
+    match &args.background_image {
+        Some(p) if super::has_extension(p, "png") => {
+            std::fs::read(p).with_context(|| format!("reading {}", p.display()))
+        }
+        Some(p) => Ok(pathwave::film::Film::load_exr(p)?.encode_png(p, 0.0, tonemap)?),
+        None => {
+            let quick = settings.clone().spp(args.render.spp.min(16));
+            let film = renderer.render(&quick)?.film;
+            Ok(film.encode_png(std::path::Path::new("the background"), 0.0, tonemap)?)
+        }
+    }
+}
+
 /// `pathwave explain`: the explanation in words on standard output, and as JSON where asked.
 pub fn run(args: &ExplainArgs) -> Result<()> {
     if let Some(path) = &args.json {
         check_output_path(path)?;
+    }
+    if let Some(path) = &args.draw {
+        check_output_path(path)?;
+        if !super::has_extension(path, "svg") {
+            bail!("{}: --draw writes an .svg", path.display());
+        }
     }
     let (scene, _) = args.render.load()?;
     super::print_warnings(&scene.warnings);
@@ -65,6 +100,13 @@ pub fn run(args: &ExplainArgs) -> Result<()> {
     } else {
         let explanation = renderer.explain(&settings, target)?;
         pathwave::explain::write_text(&explanation, &mut out).context("writing the explanation")?;
+        if let Some(path) = &args.draw {
+            let background = background(args, &mut renderer, &settings)?;
+            let camera = renderer.scene().camera;
+            let scale = (512.0 / camera.width as f32).ceil().max(1.0);
+            let svg = pathwave::explain::draw::svg(&explanation, &camera, Some(&background), scale);
+            write_atomically(path, svg.as_bytes())?;
+        }
         serde_json::to_string_pretty(&explanation)?
     };
     if let Some(path) = &args.json {

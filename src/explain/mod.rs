@@ -12,6 +12,7 @@
 //! which cancels, so each is written without it; a vertex at infinity (the environment) has
 //! no area measure, and its segment's density stays in solid angle. Path tracing so far.
 
+pub mod draw;
 mod path;
 mod text;
 

@@ -131,7 +131,9 @@ impl Film {
         io::image::encode_exr(path, self.width, self.height, &self.pixels, attribute)
     }
 
-    fn encode_png(&self, path: &Path, exposure: f32, tonemap: Tonemap) -> Result<Vec<u8>> {
+    /// The film as PNG bytes: scaled by 2^`exposure`, tone mapped, sRGB-encoded (`path` names
+    /// it in errors).
+    pub fn encode_png(&self, path: &Path, exposure: f32, tonemap: Tonemap) -> Result<Vec<u8>> {
         let scale = exposure.exp2();
         let mut rgb = Vec::with_capacity(self.pixels.len() * 3);
         for p in &self.pixels {
