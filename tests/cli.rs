@@ -1004,6 +1004,27 @@ fn explain_prints_the_paths_and_writes_json() {
     assert_eq!(e["format"], "pathwave-explain/1");
     assert_eq!(e["pixel"], serde_json::json!([16, 20]));
     assert!(!e["paths"].as_array().unwrap().is_empty());
+    // Light tracing: the pixel's light path and where its connections splat.
+    let o = pathwave(&[
+        "explain",
+        "scenes/cornell.gltf",
+        "--integrator",
+        "light",
+        "--width",
+        "32",
+        "--height",
+        "32",
+        "--pixel",
+        "16,20",
+        "--sample",
+        "1",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.contains("light tracing") && text.contains("y0"),
+        "{text}"
+    );
     // The drawing: the paths over a quick render of the scene.
     let svg = dir.path().join("e.svg");
     let o = pathwave(&[

@@ -1,7 +1,9 @@
-//! `pathwave explain` (issue 40) for path tracing: the explained sample is the one a render
-//! draws (its contribution is the pixel of a one-sample render, on the CPU to 1e-6 and on the
-//! wavefront as the same-seed tests hold it); every path's factors give the contribution the
-//! tracer added, and its MIS weights sum to 1; bad input is refused with what is wrong.
+//! `pathwave explain` (issue 40) for path and light tracing: the explained sample is the one a
+//! render draws (path tracing: its contribution is the pixel of a one-sample render, on the CPU
+//! to 1e-6 and on the wavefront as the same-seed tests hold it; light tracing: every pixel's
+//! light path's splats add up to the one-sample render); every path's factors give the
+//! contribution the tracer added, and its MIS weights sum to 1; bad input is refused with what
+//! is wrong.
 
 mod common;
 
@@ -70,10 +72,13 @@ fn the_explained_sample_is_the_pixel_of_a_one_sample_render() {
 fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() {
     let mut checked = 0;
     let mut two_strategies = 0;
-    for file in SCENES {
+    for (file, integrator) in SCENES
+        .iter()
+        .flat_map(|f| [(f, Integrator::Path), (f, Integrator::Light)])
+    {
         let scene = load(file, 16, 16);
         let bvh = render::build_bvh(&scene);
-        let s = job(Integrator::Path, 4, 8, 5);
+        let s = job(integrator, 4, 8, 5);
         for y in 0..16 {
             for x in 0..16 {
                 for sample in 0..4 {
@@ -107,6 +112,7 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
         }
     }
     println!("{checked} paths, {two_strategies} of them with two strategies");
+    assert!(checked > 15000, "only {checked} paths");
     assert!(
         two_strategies > 1000,
         "only {two_strategies} paths that two strategies make"
@@ -248,4 +254,45 @@ fn the_drawing_puts_the_first_vertex_in_its_pixel_and_labels_every_segment() {
         assert!(dashed <= connections.count());
     }
     assert!(drawn >= 2, "x1 drawn for {drawn} of 3 pixels");
+}
+
+#[test]
+fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
+    for file in SCENES {
+        let scene = load(file, 24, 24);
+        let bvh = render::build_bvh(&scene);
+        let s = job(Integrator::Light, 1, 8, 77);
+        let image = render_job(&scene, &s).film;
+        // Light path p of a one-sample render is pixel p's sample 0.
+        let mut sums = vec![[0.0f64; 3]; 576];
+        let mut splats = vec![0u32; 576];
+        for y in 0..24 {
+            for x in 0..24 {
+                for p in explained((&scene, &bvh), &s, (x, y), 0).paths {
+                    let [px, py] = p.splat_pixel.expect("a light tracing path splats");
+                    let at = (py * 24 + px) as usize;
+                    for (sum, c) in sums[at].iter_mut().zip(p.contribution) {
+                        *sum += c as f64;
+                    }
+                    splats[at] += 1;
+                }
+            }
+        }
+        let step = 1.0 / (1u64 << 32) as f64;
+        for (at, (sum, n)) in sums.iter().zip(&splats).enumerate() {
+            let pixel = image.get(at as u32 % 24, at as u32 / 24).to_array();
+            for c in 0..3 {
+                let (a, b) = (sum[c], pixel[c] as f64);
+                // Each splat is rounded to the film's 32 fractional bits, then the sum to f32.
+                let bound = 1e-6 * a.abs().max(b.abs()) + (*n as f64 + 1.0) * step;
+                assert!(
+                    (a - b).abs() <= bound,
+                    "{file} pixel {at} channel {c}: {n} splats add to {a}, the render has {b}"
+                );
+            }
+        }
+        let total: u32 = splats.iter().sum();
+        println!("{file}: {total} splats");
+        assert!(total > 100, "{file}: only {total} splats");
+    }
 }

@@ -126,6 +126,10 @@ pub fn svg(e: &Explanation, camera: &Camera, background: Option<&[u8]>, scale: f
 /// One segment as a line (dashed for an emitter sample's connection), labelled at its middle
 /// with the density of the vertex it reaches.
 fn draw_segment(s: &mut String, camera: &Camera, scale: f32, seg: &Segment, a: Vec3, b: Vec3) {
+    // A connection to the pinhole projects to a point.
+    if seg.measure == "connection" {
+        return;
+    }
     let Some((a, b)) = clip(camera, a, b) else {
         return;
     };

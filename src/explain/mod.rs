@@ -10,10 +10,14 @@
 //! normal (the BSDF's projected solid angle), the one at its receiving vertex over the
 //! geometric normal (the area measure there); a delta lobe's f_s and density share a Dirac δ,
 //! which cancels, so each is written without it; a vertex at infinity (the environment) has
-//! no area measure, and its segment's density stays in solid angle. Path tracing so far.
+//! no area measure, and its segment's density stays in solid angle. Path and light tracing so
+//! far: a light tracing sample is the light path of that pixel's sample, whose camera
+//! connections splat wherever they project.
 
 pub mod draw;
+mod light;
 mod path;
+mod terms;
 mod text;
 
 use crate::bvh::Bvh;
@@ -41,7 +45,7 @@ pub struct Target {
 pub struct Explanation {
     /// `FORMAT`.
     pub format: &'static str,
-    /// The estimator (`path`).
+    /// The estimator (`path`, `light`).
     pub integrator: &'static str,
     /// The pixel, x and y.
     pub pixel: [u32; 2],
@@ -53,13 +57,15 @@ pub struct Explanation {
     pub seed: u32,
     /// The longest path, in segments.
     pub max_depth: u32,
-    /// Where in the pixel the camera ray went (pixels, from the top left).
-    pub film_position: [f32; 2],
+    /// Where in the pixel the camera ray went (pixels, from the top left; none for light
+    /// tracing, whose path starts at a light).
+    pub film_position: Option<[f32; 2]>,
     /// Every vertex the sample made, x0 the camera; emitter samples after the camera path's.
     pub vertices: Vec<Vertex>,
     /// Every path the sample built that adds to the pixel, in the order the tracer added them.
     pub paths: Vec<PathTerm>,
-    /// The sum of the paths' contributions: the sample's value in the pixel.
+    /// The sum of the paths' contributions: the sample's value in the pixel (light tracing:
+    /// the sum of its splats, wherever they land, before the film's 1 / spp).
     pub contribution: [f32; 3],
 }
 
@@ -148,8 +154,11 @@ pub struct PathTerm {
     pub mis: Vec<StrategyWeight>,
     /// Their sum (1 where more than one could).
     pub weights_sum: f32,
-    /// weight · f / p as the tracer added it (its throughput, not the factors' product).
+    /// weight · f / p as the tracer added it (its throughput, not the factors' product; light
+    /// tracing: the splat, before the film's 1 / spp).
     pub contribution: [f32; 3],
+    /// Light tracing: the pixel the path's camera connection splats to.
+    pub splat_pixel: Option<[u32; 2]>,
 }
 
 /// A strategy that makes a path, with the density it samples the path's last vertex with and
@@ -183,9 +192,10 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Res
     }
     match job.integrator {
         Integrator::Path => Ok(path::explain(scene, bvh, job, target)),
+        Integrator::Light => Ok(light::explain(scene, bvh, job, target)),
         other => Err(Error::Settings(format!(
-            "explain replays path tracing so far; {} is not explained yet (use --integrator \
-             path)",
+            "explain replays path and light tracing so far; {} is not explained yet (use \
+             --integrator path or light)",
             other.name()
         ))),
     }

@@ -26,19 +26,20 @@ fn g(x: f32) -> String {
 
 /// Writes `e` in words to `out`.
 pub fn write_text(e: &Explanation, out: &mut impl Write) -> std::io::Result<()> {
+    let start = match e.film_position {
+        Some(f) => format!(
+            "the camera ray through film position ({}, {})",
+            g(f[0]),
+            g(f[1])
+        ),
+        None => "the light path of this pixel's sample, whose camera connections splat where \
+                 they project (the film divides each splat by the sample count)"
+            .to_string(),
+    };
     writeln!(
         out,
-        "sample {} of {} in pixel ({}, {}): {} tracing, seed {}, max depth {}; the camera ray \
-         through film position ({}, {})",
-        e.sample,
-        e.spp,
-        e.pixel[0],
-        e.pixel[1],
-        e.integrator,
-        e.seed,
-        e.max_depth,
-        g(e.film_position[0]),
-        g(e.film_position[1])
+        "sample {} of {} in pixel ({}, {}): {} tracing, seed {}, max depth {}; {start}",
+        e.sample, e.spp, e.pixel[0], e.pixel[1], e.integrator, e.seed, e.max_depth,
     )?;
     writeln!(out, "\nvertices")?;
     for v in &e.vertices {
@@ -48,13 +49,16 @@ pub fn write_text(e: &Explanation, out: &mut impl Write) -> std::io::Result<()> 
         write_path(i + 1, p, out)?;
     }
     if e.paths.is_empty() {
-        writeln!(out, "\nno path of the sample reached an emitter: it adds 0")?;
+        writeln!(
+            out,
+            "\nno path of the sample connects a light to the camera: it adds 0"
+        )?;
     }
-    writeln!(
-        out,
-        "\nthe sample's value in the pixel (the sum of its paths' contributions): {}",
-        v3(e.contribution)
-    )
+    let what = match e.film_position {
+        Some(_) => "the sample's value in the pixel (the sum of its paths' contributions)",
+        None => "the sum of the light path's splats, wherever they land",
+    };
+    writeln!(out, "\n{what}: {}", v3(e.contribution))
 }
 
 fn write_vertex(v: &Vertex, out: &mut impl Write) -> std::io::Result<()> {
@@ -81,6 +85,18 @@ fn write_vertex(v: &Vertex, out: &mut impl Write) -> std::io::Result<()> {
 
 fn write_segment(s: &Segment, out: &mut impl Write) -> std::io::Result<()> {
     let distance = s.distance.map_or("infinite".to_string(), g);
+    if s.measure == "connection" {
+        return writeln!(
+            out,
+            "    {} → {}, connected to the pinhole (no density): G = {} · {} / d² (d {}) = {}",
+            s.from,
+            s.to,
+            g(s.cos_from),
+            g(s.cos_to),
+            distance,
+            g(s.g)
+        );
+    }
     let density = match s.delta {
         true => format!("a δ lobe, chosen with probability {}", g(s.pdf_solid_angle)),
         false => format!("p_ω {} per sr", g(s.pdf_solid_angle)),

@@ -520,6 +520,7 @@ pub fn light_subpath(
         mut dir,
         mut beta,
         mut pdf_dir,
+        ..
     } = first_ray;
     let beta0 = beta.max_element();
     let mut rays = 0;

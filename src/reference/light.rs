@@ -14,7 +14,8 @@
 //! = (1/spp) Σ We · (β fs G)/p: each connection adds its We-weighted value, and the film is
 //! divided by spp once at the end (`splat_scale`).
 
-use super::{roulette, Tracer, RR_DEPTH};
+use super::watch::{CameraConnection, LightStart, LightWatch};
+use super::{roulette, survival, Tracer, RR_DEPTH};
 use crate::bsdf::Mode;
 use crate::integrator::emitter_u;
 use crate::sampling::{warp, SampleStream};
@@ -38,6 +39,7 @@ pub trait SplatTarget {
 }
 
 /// The first ray of a light path from area emitter point y0.
+#[derive(Clone, Copy, Debug)]
 pub struct Emission {
     /// Where the ray starts: y0 offset from the surface towards the emitting side (from
     /// `emit_punctual`: the light's position, or a point on a directional light's disk).
@@ -48,6 +50,9 @@ pub struct Emission {
     pub beta: Vec3,
     /// p_ω(dir), including the choice of side.
     pub pdf_dir: f32,
+    /// What y0 emits along `dir`: radiance (area emitters, the environment), intensity (point
+    /// and spot lights) or irradiance (directional lights).
+    pub le: Vec3,
 }
 
 /// A direction from y0 (on `emitter`, front normal `normal`, texture coordinates `uv`, chosen
@@ -83,6 +88,7 @@ pub fn emit(
         dir,
         beta: le * local.z / (pdf_area * pdf_dir),
         pdf_dir,
+        le,
     })
 }
 
@@ -107,6 +113,7 @@ pub fn emit_punctual(
             dir: l.direction,
             beta: l.intensity / (pdf_select * pdf_pos),
             pdf_dir: 0.0,
+            le: l.intensity,
         });
     }
     let (dir, pdf_dir) = l.sample_emission(u_dir);
@@ -119,6 +126,7 @@ pub fn emit_punctual(
         dir,
         beta: i / (pdf_select * pdf_dir),
         pdf_dir,
+        le: i,
     })
 }
 
@@ -165,6 +173,7 @@ pub fn emit_environment(
             dir: -to_env,
             beta: le / (pdf_pos * pdf_dir),
             pdf_dir: 0.0,
+            le,
         },
     })
 }
@@ -176,12 +185,24 @@ pub fn trace_light_path(
     rng: SampleStream,
     film: &mut impl SplatTarget,
 ) -> u64 {
+    trace_light_path_watched(tracer, max_depth, rng, film, &mut ())
+}
+
+/// `trace_light_path`, telling `watch` each step (`pathwave explain`).
+pub fn trace_light_path_watched<W: LightWatch>(
+    tracer: &Tracer,
+    max_depth: u32,
+    rng: SampleStream,
+    film: &mut impl SplatTarget,
+    watch: &mut W,
+) -> u64 {
     if tracer.scene.emitters.is_empty() || max_depth == 0 {
         return 0;
     }
     let mut path = LightPath {
         tracer,
         film,
+        watch,
         rays: 0,
     };
     // y0 and the first direction, with β = Le · cos / (p_A(y0) · p_ω(dir)).
@@ -204,9 +225,10 @@ pub fn trace_light_path(
         let Some(Some(y)) = tracer.intersect(origin, dir) else {
             break; // left the scene, or a one-sided back face
         };
+        path.watch.hit(i, &y);
         beta *= y.transmittance;
         let wo = -dir; // towards the previous vertex (the light side)
-        path.splat_surface_seen(&y, wo, beta);
+        path.splat_surface_seen(i, &y, wo, beta);
         if i + 1 >= max_depth {
             break; // y_{i+1} would make a path longer than max_depth
         }
@@ -216,10 +238,16 @@ pub fn trace_light_path(
         let Some(s) = y.sample_bsdf(wo, [ub[0], ub[1], ub[3]], Mode::Importance) else {
             break;
         };
+        path.watch.scattered(i, &s);
         beta *= s.weight;
 
-        if i + 1 >= RR_DEPTH && !roulette(&mut beta, beta0, ub[2]) {
-            break;
+        if i + 1 >= RR_DEPTH {
+            if W::WATCHING {
+                path.watch.roulette(i, survival(beta, beta0));
+            }
+            if !roulette(&mut beta, beta0, ub[2]) {
+                break;
+            }
         }
         origin = y.offset_towards(tracer, s.wi);
         dir = s.wi;
@@ -228,14 +256,16 @@ pub fn trace_light_path(
     path.rays
 }
 
-/// A light path being traced: where its camera connections splat, and the rays it has cast.
-struct LightPath<'a, F> {
+/// A light path being traced: where its camera connections splat, who watches, and the rays
+/// it has cast.
+struct LightPath<'a, F, W> {
     tracer: &'a Tracer<'a>,
     film: &'a mut F,
+    watch: &'a mut W,
     rays: u64,
 }
 
-impl<F: SplatTarget> LightPath<'_, F> {
+impl<F: SplatTarget, W: LightWatch> LightPath<'_, F, W> {
     /// Chooses y0 (splatting it where the camera sees it) and returns the first ray from it;
     /// None when that ray carries nothing.
     fn start(&mut self, rng: SampleStream) -> Option<Emission> {
@@ -250,8 +280,14 @@ impl<F: SplatTarget> LightPath<'_, F> {
                 uv,
                 pdf_area,
             } => {
+                let start = LightStart::Area {
+                    emitter,
+                    position: y0,
+                    normal,
+                    pdf_area,
+                };
                 self.splat_emitter_seen(emitter, y0, normal, uv, pdf_area);
-                emit(
+                let e = emit(
                     self.tracer,
                     emitter,
                     y0,
@@ -260,16 +296,26 @@ impl<F: SplatTarget> LightPath<'_, F> {
                     pdf_area,
                     u[3],
                     [ud[0], ud[1]],
-                )
+                );
+                self.watch.start(&start, e.as_ref());
+                e
             }
             EmitterSample::Environment { pdf_select } => {
                 let e = emit_environment(scene, pdf_select, [u[0], u[1]], [ud[0], ud[1]])?;
+                let start = LightStart::Environment {
+                    to_env: e.to_env,
+                    pdf_dir: e.pdf_dir,
+                };
                 self.splat_environment_seen(e.to_env, e.le, e.pdf_dir);
+                self.watch.start(&start, Some(&e.ray));
                 Some(e.ray)
             }
             // A delta emitter: the camera cannot see it (no s = 1, t = 1), as path tracing cannot.
             EmitterSample::Punctual { light, pdf_select } => {
-                emit_punctual(scene, light, pdf_select, [ud[0], ud[1]])
+                let e = emit_punctual(scene, light, pdf_select, [ud[0], ud[1]]);
+                self.watch
+                    .start(&LightStart::Punctual { light, pdf_select }, e.as_ref());
+                e
             }
         }
     }
@@ -300,7 +346,23 @@ impl<F: SplatTarget> LightPath<'_, F> {
         if tracer.visible(tracer.offset(y0, side), camera.position) {
             let g = normal.dot(w).abs() * cos_c / d2;
             let we = camera.importance(cos_c);
-            self.film.splat(px, py, le * g * we / pdf_area);
+            let value = le * g * we / pdf_area;
+            if W::WATCHING {
+                self.watch.splat(
+                    0,
+                    &CameraConnection {
+                        value,
+                        pixel: (px, py),
+                        le: Some(le),
+                        fs: None,
+                        cos_vertex: normal.dot(w).abs(),
+                        cos_camera: cos_c,
+                        distance: Some(d2.sqrt()),
+                        we,
+                    },
+                );
+            }
+            self.film.splat(px, py, value);
         }
     }
 
@@ -314,13 +376,29 @@ impl<F: SplatTarget> LightPath<'_, F> {
         self.rays += 1;
         if self.tracer.escapes(camera.position, to_env) {
             let we = camera.importance(cos_c);
-            self.film.splat(px, py, le * we * cos_c / pdf_dir);
+            let value = le * we * cos_c / pdf_dir;
+            if W::WATCHING {
+                self.watch.splat(
+                    0,
+                    &CameraConnection {
+                        value,
+                        pixel: (px, py),
+                        le: Some(le),
+                        fs: None,
+                        cos_vertex: 1.0,
+                        cos_camera: cos_c,
+                        distance: None,
+                        we,
+                    },
+                );
+            }
+            self.film.splat(px, py, value);
         }
     }
 
     /// s = i + 1, t = 1: surface vertex y_i (reached from `wo`, throughput `beta`) connected to
     /// the camera; a delta BSDF cannot be.
-    fn splat_surface_seen(&mut self, y: &super::Interaction, wo: Vec3, beta: Vec3) {
+    fn splat_surface_seen(&mut self, i: u32, y: &super::Interaction, wo: Vec3, beta: Vec3) {
         let (tracer, camera) = (self.tracer, &self.tracer.scene.camera);
         let to_cam = camera.position - y.position;
         let d2 = to_cam.length_squared();
@@ -342,7 +420,23 @@ impl<F: SplatTarget> LightPath<'_, F> {
             let cos_y = wo.dot(y.ns).abs() * wc.dot(y.ng).abs() / wo.dot(y.ng).abs();
             let g = cos_y * cos_c / d2;
             let we = camera.importance(cos_c);
-            self.film.splat(px, py, beta * fs * g * we);
+            let value = beta * fs * g * we;
+            if W::WATCHING {
+                self.watch.splat(
+                    i,
+                    &CameraConnection {
+                        value,
+                        pixel: (px, py),
+                        le: None,
+                        fs: Some(fs),
+                        cos_vertex: cos_y,
+                        cos_camera: cos_c,
+                        distance: Some(d2.sqrt()),
+                        we,
+                    },
+                );
+            }
+            self.film.splat(px, py, value);
         }
     }
 }
