@@ -972,23 +972,26 @@ fn vertex_merging_refuses_bad_options() {
     }
 }
 
+/// `pathwave explain` of the Cornell box at 32² with `extra`.
+fn explain(extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["explain", "--width", "32", "--height", "32"];
+    args.extend_from_slice(extra);
+    pathwave(&args)
+}
+
 #[test]
 fn explain_prints_the_paths_and_writes_json() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("e.json");
-    let o = pathwave(&[
-        "explain",
+    let json_arg = json.to_str().unwrap();
+    let o = explain(&[
         "scenes/cornell.gltf",
-        "--width",
-        "32",
-        "--height",
-        "32",
         "--pixel",
         "16,20",
         "--sample",
         "3",
         "--json",
-        json.to_str().unwrap(),
+        json_arg,
     ]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -1005,15 +1008,10 @@ fn explain_prints_the_paths_and_writes_json() {
     assert_eq!(e["pixel"], serde_json::json!([16, 20]));
     assert!(!e["paths"].as_array().unwrap().is_empty());
     // Light tracing: the pixel's light path and where its connections splat.
-    let o = pathwave(&[
-        "explain",
+    let o = explain(&[
         "scenes/cornell.gltf",
         "--integrator",
         "light",
-        "--width",
-        "32",
-        "--height",
-        "32",
         "--pixel",
         "16,20",
         "--sample",
@@ -1027,13 +1025,8 @@ fn explain_prints_the_paths_and_writes_json() {
     );
     // The drawing: the paths over a quick render of the scene.
     let svg = dir.path().join("e.svg");
-    let o = pathwave(&[
-        "explain",
+    let o = explain(&[
         "scenes/cornell.gltf",
-        "--width",
-        "32",
-        "--height",
-        "32",
         "--pixel",
         "16,20",
         "--draw",
@@ -1057,10 +1050,9 @@ fn explain_prints_the_paths_and_writes_json() {
         ),
     ] {
         let bad = dir.path().join("bad.json");
-        let mut all = vec!["explain", "--width", "32", "--height", "32"];
-        all.extend(args);
+        let mut all = args.clone();
         all.extend(["--json", bad.to_str().unwrap()]);
-        let o = pathwave(&all);
+        let o = explain(&all);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && err.contains(says), "{all:?}: {err}");
         assert!(!bad.exists(), "{all:?} left {}", bad.display());

@@ -40,28 +40,6 @@ fn clip(camera: &Camera, a: Vec3, b: Vec3) -> Option<(Vec3, Vec3)> {
     }
 }
 
-/// Standard base64 of `bytes`, for the background image's data URL.
-fn base64(bytes: &[u8]) -> String {
-    const TABLE: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [
-            chunk[0],
-            *chunk.get(1).unwrap_or(&0),
-            *chunk.get(2).unwrap_or(&0),
-        ];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for i in 0..4 {
-            if i <= chunk.len() {
-                out.push(TABLE[(n >> (18 - 6 * i) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
 /// The SVG of `e`'s paths over `background` (PNG bytes of the image, or none), each film pixel
 /// drawn `scale` units wide.
 pub fn svg(e: &Explanation, camera: &Camera, background: Option<&[u8]>, scale: f32) -> String {
@@ -75,7 +53,7 @@ pub fn svg(e: &Explanation, camera: &Camera, background: Option<&[u8]>, scale: f
         let _ = writeln!(
             s,
             "<image width=\"{w}\" height=\"{h}\" href=\"data:image/png;base64,{}\"/>",
-            base64(png)
+            crate::io::base64::encode(png)
         );
     }
     let position = |name: &str| -> Option<(Vec3, bool)> {
@@ -161,22 +139,4 @@ fn draw_segment(s: &mut String, camera: &Camera, scale: f32, seg: &Segment, a: V
         (p.0 + q.0) * 0.5 * scale,
         (p.1 + q.1) * 0.5 * scale
     );
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn base64_matches_the_rfc_s_examples() {
-        for (text, coded) in [
-            ("", ""),
-            ("f", "Zg=="),
-            ("fo", "Zm8="),
-            ("foo", "Zm9v"),
-            ("foobar", "Zm9vYmFy"),
-        ] {
-            assert_eq!(base64(text.as_bytes()), coded);
-        }
-    }
 }

@@ -2,6 +2,7 @@
 //! leave no half-written file, and the build id that says which code wrote a file.
 
 pub mod atomic;
+pub mod base64;
 pub mod image;
 
 pub use atomic::{write_atomically, write_atomically_with};
