@@ -169,6 +169,14 @@ fn bad_targets_are_refused_with_what_is_wrong() {
     let bdpt = job(Integrator::Bdpt, 4, 8, 1);
     let e = refused(&bdpt, (3, 3), 0);
     assert!(e.contains("bdpt is not explained yet"), "{e}");
+    let light = job(Integrator::Light, 4, 8, 1);
+    let e = pathwave::explain::top(&scene, &bvh, &light, (3, 3), 4, 2)
+        .err()
+        .map(|e| e.to_string());
+    assert!(
+        e.is_some_and(|e| e.contains("--top hunts")),
+        "light's --top"
+    );
 }
 
 #[test]

@@ -226,6 +226,13 @@ pub fn top(
     samples: u32,
     k: usize,
 ) -> Result<(Vec<TopPath>, [f64; 3])> {
+    if job.integrator != Integrator::Path {
+        return Err(Error::Settings(format!(
+            "--top hunts the paths of a pixel's camera samples: path tracing's (a {} sample's \
+             paths land in other pixels, or are not explained yet)",
+            job.integrator.name()
+        )));
+    }
     let mut kept: Vec<TopPath> = Vec::new();
     let mut sum = [0.0f64; 3];
     let by_brightness =
