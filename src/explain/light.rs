@@ -4,7 +4,7 @@
 //! splats to.
 
 use super::terms::{segment, Reached, Term};
-use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex, FORMAT};
+use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex};
 use crate::bsdf::{Mode, Sample};
 use crate::bvh::Bvh;
 use crate::reference::light::{self, Emission, SplatTarget};
@@ -74,19 +74,8 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Exp
     let sum = terms
         .iter()
         .fold(Vec3::ZERO, |a, t| a + Vec3::from_array(t.contribution));
-    Explanation {
-        format: FORMAT,
-        integrator: "light",
-        pixel: [px, py],
-        sample: target.sample,
-        spp: job.first_sample + job.spp,
-        seed: job.seed,
-        max_depth: job.max_depth,
-        film_position: None,
-        vertices: paths.vertices(),
-        paths: terms,
-        contribution: sum.to_array(),
-    }
+    let vertices = paths.vertices();
+    Explanation::new(job, target, "light", None, vertices, terms, sum.to_array())
 }
 
 /// The light path's connections, rebuilt from what the watcher kept.

@@ -69,6 +69,33 @@ pub struct Explanation {
     pub contribution: [f32; 3],
 }
 
+impl Explanation {
+    /// The explanation of `target` in a render with `job`, by the tracer `integrator`.
+    fn new(
+        job: &RenderJob,
+        target: Target,
+        integrator: &'static str,
+        film_position: Option<[f32; 2]>,
+        vertices: Vec<Vertex>,
+        paths: Vec<PathTerm>,
+        contribution: [f32; 3],
+    ) -> Explanation {
+        Explanation {
+            format: FORMAT,
+            integrator,
+            pixel: [target.pixel.0, target.pixel.1],
+            sample: target.sample,
+            spp: job.first_sample + job.spp,
+            seed: job.seed,
+            max_depth: job.max_depth,
+            film_position,
+            vertices,
+            paths,
+            contribution,
+        }
+    }
+}
+
 /// A vertex of the sample.
 #[derive(Clone, Debug, Serialize)]
 pub struct Vertex {

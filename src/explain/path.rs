@@ -2,7 +2,7 @@
 //! each term it added rebuilt as a path with its factors.
 
 use super::terms::{infinite_vertex, projected, segment, Reached, Term};
-use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex, FORMAT};
+use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex};
 use crate::bsdf::{Mode, Sample};
 use crate::bvh::Bvh;
 use crate::reference::path::{self, EmitterConnection, EmitterPoint};
@@ -121,19 +121,17 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Exp
         scene,
         watcher: &watcher,
     };
-    Explanation {
-        format: FORMAT,
-        integrator: "path",
-        pixel: [px, py],
-        sample: target.sample,
-        spp: job.first_sample + job.spp,
-        seed: job.seed,
-        max_depth: job.max_depth,
-        film_position: Some(watcher.film),
-        vertices: paths.vertices(),
-        paths: watcher.told.iter().map(|t| paths.term(t)).collect(),
-        contribution: watcher.sum.to_array(),
-    }
+    let paths_built = watcher.told.iter().map(|t| paths.term(t)).collect();
+    let (film, sum) = (Some(watcher.film), watcher.sum.to_array());
+    Explanation::new(
+        job,
+        target,
+        "path",
+        film,
+        paths.vertices(),
+        paths_built,
+        sum,
+    )
 }
 
 /// The sample's paths, rebuilt from what the watcher kept.

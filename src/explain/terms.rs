@@ -45,41 +45,31 @@ pub fn segment(
     to: &Reached,
 ) -> Segment {
     let pdf_projected = projected(pdf, cos_from);
-    match *to {
+    // (cos_to, distance, G, the receiver's density, its measure); at infinity the density
+    // stays per solid angle and G keeps the sender's cosine alone.
+    let (cos_to, distance, g, pdf_area, measure) = match *to {
         Reached::Surface(position, ng) => {
             let d = position - origin;
             let d2 = d.length_squared();
             let cos_to = ng.dot(d / d2.sqrt()).abs();
             let g = cos_from * cos_to / d2;
-            Segment {
-                from,
-                to: to_name,
-                sampled_by,
-                delta: false,
-                pdf_solid_angle: pdf,
-                pdf_projected,
-                cos_from,
-                cos_to,
-                distance: Some(d2.sqrt()),
-                g,
-                pdf_area: pdf_projected * g,
-                measure: "area",
-            }
+            (cos_to, Some(d2.sqrt()), g, pdf_projected * g, "area")
         }
-        Reached::Infinity => Segment {
-            from,
-            to: to_name,
-            sampled_by,
-            delta: false,
-            pdf_solid_angle: pdf,
-            pdf_projected,
-            cos_from,
-            cos_to: 1.0,
-            distance: None,
-            g: cos_from,
-            pdf_area: pdf,
-            measure: "solid angle",
-        },
+        Reached::Infinity => (1.0, None, cos_from, pdf, "solid angle"),
+    };
+    Segment {
+        from,
+        to: to_name,
+        sampled_by,
+        delta: false,
+        pdf_solid_angle: pdf,
+        pdf_projected,
+        cos_from,
+        cos_to,
+        distance,
+        g,
+        pdf_area,
+        measure,
     }
 }
 
