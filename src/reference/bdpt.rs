@@ -30,6 +30,7 @@
 //! sums both and is divided by spp once (the splat normalisation of `light`, one light subpath
 //! per pixel sample).
 
+use super::watch::{LightStart, LightWatch, PathWatch};
 use super::{light, path, roulette, Interaction, Tracer, RR_DEPTH};
 use crate::bsdf::{Mode, Sample};
 use crate::integrator::emitter_u;
@@ -109,7 +110,7 @@ pub struct Vertex {
 pub use crate::integrator::DELTA;
 
 /// `DELTA` as 1, for the ratios of `mis_weight`.
-pub(super) fn remap_delta(p: f32) -> f32 {
+pub fn remap_delta(p: f32) -> f32 {
     if p == DELTA {
         1.0
     } else {
@@ -146,12 +147,12 @@ impl Vertex {
 
     /// A punctual light, which no camera subpath can reach (no s = 0 strategy) and the camera
     /// cannot see (no t = 1 strategy at y0).
-    pub(super) fn is_delta_light(&self) -> bool {
+    pub fn is_delta_light(&self) -> bool {
         matches!(self.kind, Kind::Point { .. } | Kind::Directional { .. })
     }
 
     /// The area emitter this vertex emits from, if any.
-    pub(super) fn emitter(&self) -> Option<u32> {
+    pub fn emitter(&self) -> Option<u32> {
         match self.kind {
             Kind::Emitter { emitter } => Some(emitter),
             Kind::Surface { emitter } if emitter != NOT_EMISSIVE => Some(emitter),
@@ -161,7 +162,7 @@ impl Vertex {
 }
 
 /// Unit direction from `a` towards `b`, and the squared distance (1 when either is at infinity).
-pub(super) fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
+pub fn direction(a: &Vertex, b: &Vertex) -> (Vec3, f32) {
     if b.is_at_infinity() {
         (b.it.position, 1.0)
     } else if a.is_at_infinity() {
@@ -438,6 +439,20 @@ pub fn camera_subpath(
     rng: SampleStream,
     out: &mut Vec<Vertex>,
 ) -> u64 {
+    camera_subpath_watched(tracer, max_depth, (px, py), rng, out, &mut ())
+}
+
+/// `camera_subpath`, telling `watch` its walk (`pathwave explain`): the camera ray, each hit
+/// or escape, each BSDF sample and each roulette (a subpath finds emitters and samples them
+/// in its connections, not on its walk).
+pub fn camera_subpath_watched<W: PathWatch>(
+    tracer: &Tracer,
+    max_depth: u32,
+    (px, py): (u32, u32),
+    rng: SampleStream,
+    out: &mut Vec<Vertex>,
+    watch: &mut W,
+) -> u64 {
     let scene = tracer.scene;
     let cam = &scene.camera;
     out.clear();
@@ -449,7 +464,9 @@ pub fn camera_subpath(
         1.0,
     ));
     let jitter = rng.get4(path::dims::CAMERA);
-    let mut dir = cam.ray_direction(px as f32 + jitter[0], py as f32 + jitter[1]);
+    let film = [px as f32 + jitter[0], py as f32 + jitter[1]];
+    let mut dir = cam.ray_direction(film[0], film[1]);
+    watch.camera(film, dir);
     let mut origin = cam.position;
     let mut pdf_dir = camera_pdf_dir(scene, dir);
     // We · cos / p over the pixel is 1 (box filter), as in `path`.
@@ -464,9 +481,11 @@ pub fn camera_subpath(
                 let pdf_fwd = if prev.delta { DELTA } else { pdf_dir };
                 out.push(Vertex::new(Kind::Environment, dir, -dir, beta, pdf_fwd));
             }
+            watch.escaped(depth, dir, None);
             break;
         };
         let Some(x) = hit else { break }; // a one-sided back face
+        watch.hit(depth, &x);
         beta *= x.transmittance;
         let emitter = scene.emitters.emitter_of_triangle[x.triangle as usize];
         let mut v = Vertex::new(Kind::Surface { emitter }, x.position, x.ng, beta, 0.0);
@@ -486,12 +505,18 @@ pub fn camera_subpath(
         let Some(s) = x.sample_bsdf(wo, [ub[0], ub[1], ub[2]], Mode::Radiance) else {
             break;
         };
+        watch.scattered(depth, &s);
         store_reverse(out, &s, wo);
         pdf_dir = s.pdf;
         beta *= s.weight;
         rr_reference = super::radiance_reference(rr_reference, &x, s.wi);
-        if depth >= RR_DEPTH && !roulette(&mut beta, rr_reference, u[3]) {
-            break;
+        if depth >= RR_DEPTH {
+            if W::WATCHING {
+                watch.roulette(depth, super::survival(beta, rr_reference));
+            }
+            if !roulette(&mut beta, rr_reference, u[3]) {
+                break;
+            }
         }
         origin = x.offset_towards(tracer, s.wi);
         dir = s.wi;
@@ -507,12 +532,30 @@ pub fn light_subpath(
     rng: SampleStream,
     out: &mut Vec<Vertex>,
 ) -> u64 {
+    light_subpath_watched(tracer, max_depth, rng, out, &mut ())
+}
+
+/// `light_subpath`, telling `watch` its walk (`pathwave explain`): y0 and its first ray, each
+/// hit, each BSDF sample and each roulette (the camera connections are the strategies').
+pub fn light_subpath_watched<W: LightWatch>(
+    tracer: &Tracer,
+    max_depth: u32,
+    rng: SampleStream,
+    out: &mut Vec<Vertex>,
+    watch: &mut W,
+) -> u64 {
     let scene = tracer.scene;
     out.clear();
     if scene.emitters.is_empty() {
         return 0;
     }
-    let Some(first_ray) = light_subpath_origin(tracer, rng, out) else {
+    let first_ray = light_subpath_origin(tracer, rng, out);
+    if W::WATCHING {
+        if let Some(y0) = out.first() {
+            watch.start(&light_start(y0), first_ray.as_ref());
+        }
+    }
+    let Some(first_ray) = first_ray else {
         return 0;
     };
     let light::Emission {
@@ -530,6 +573,7 @@ pub fn light_subpath(
         let Some(Some(y)) = tracer.intersect(origin, dir) else {
             break;
         };
+        watch.hit(i, &y);
         beta *= y.transmittance;
         let prev = *out.last().expect("y0");
         let emitter = scene.emitters.emitter_of_triangle[y.triangle as usize];
@@ -551,17 +595,44 @@ pub fn light_subpath(
         let Some(s) = y.sample_bsdf(wo, [ub[0], ub[1], ub[3]], Mode::Importance) else {
             break;
         };
+        watch.scattered(i, &s);
         store_reverse(out, &s, wo);
         pdf_dir = s.pdf;
         beta *= s.weight;
-        if i + 1 >= RR_DEPTH && !roulette(&mut beta, beta0, ub[2]) {
-            break;
+        if i + 1 >= RR_DEPTH {
+            if W::WATCHING {
+                watch.roulette(i, super::survival(beta, beta0));
+            }
+            if !roulette(&mut beta, beta0, ub[2]) {
+                break;
+            }
         }
         origin = y.offset_towards(tracer, s.wi);
         dir = s.wi;
         i += 1;
     }
     rays
+}
+
+/// Where light subpath vertex `y0` started, as the light tracer's watcher is told.
+fn light_start(y0: &Vertex) -> LightStart {
+    match y0.kind {
+        Kind::Environment => LightStart::Environment {
+            to_env: y0.it.position,
+            pdf_dir: y0.pdf_fwd,
+        },
+        Kind::Point { light } | Kind::Directional { light } => LightStart::Punctual {
+            light,
+            pdf_select: y0.pdf_fwd,
+        },
+        Kind::Emitter { emitter } => LightStart::Area {
+            emitter,
+            position: y0.it.position,
+            normal: y0.it.ng,
+            pdf_area: y0.pdf_fwd,
+        },
+        Kind::Camera | Kind::Surface { .. } => unreachable!("y0 is a light"),
+    }
 }
 
 /// y0, chosen as the light tracer chooses it and pushed onto `out`, and the first ray from it;
@@ -873,7 +944,7 @@ impl Strategy<'_> {
 
 /// The light vertex of next-event estimation's emitter sample `point`, drawn with density
 /// `pdf_emitter`: what y0 would have been.
-fn emitter_sample_vertex(scene: &Scene, point: path::EmitterPoint, pdf_emitter: f32) -> Vertex {
+pub fn emitter_sample_vertex(scene: &Scene, point: path::EmitterPoint, pdf_emitter: f32) -> Vertex {
     let beta = Vec3::splat(1.0 / pdf_emitter);
     match point {
         path::EmitterPoint::Area {
@@ -1107,41 +1178,15 @@ mod tests {
             let direct: Vec<f64> = (0..=k).map(|s| path_pdf(&scene, &x, s)).collect();
             let norm: f64 = direct.iter().map(|p| p * p).sum();
             let mut sum = 0.0f64;
-            for (s, &p_s) in direct.iter().enumerate() {
-                let t = k + 1 - s;
-                // Split: light subpath y_j = x_{k-j}, camera subpath x0 … x_{t-1}, each vertex
-                // with its densities from both sides.
-                let mut cam: Vec<Vertex> = x[..t].to_vec();
-                let mut lig: Vec<Vertex> = (0..s).map(|j| x[k - j]).collect();
-                if let Some(y0) = lig.first_mut() {
-                    if let Some(emitter) = x[k].emitter() {
-                        y0.kind = Kind::Emitter { emitter };
-                    }
-                    y0.pdf_fwd = pdf_emitter_origin(&scene, y0);
-                }
-                for j in 1..s {
-                    let before = j.checked_sub(2).map(|i| &lig[i]);
-                    lig[j].pdf_fwd = pdf(&scene, before, &lig[j - 1], &lig[j]);
-                }
-                for j in 1..s.saturating_sub(1) {
-                    lig[j - 1].pdf_rev = pdf(&scene, Some(&lig[j + 1]), &lig[j], &lig[j - 1]);
-                }
-                for i in 1..t {
-                    let before = i.checked_sub(2).map(|j| &cam[j]);
-                    cam[i].pdf_fwd = pdf(&scene, before, &cam[i - 1], &cam[i]);
-                }
-                for i in 1..t.saturating_sub(1) {
-                    cam[i - 1].pdf_rev = pdf(&scene, Some(&cam[i + 1]), &cam[i], &cam[i - 1]);
-                }
-                let sampled = if t == 1 {
-                    cam[0]
-                } else if s == 1 {
-                    lig[0]
-                } else {
-                    cam[0]
-                };
-                let w = mis_weight(&scene, &lig, &cam, s, t, &sampled) as f64;
-                let exact = p_s * p_s / norm;
+            // Split: light subpath y_j = x_{k-j}, camera subpath x0 … x_{t-1}, each vertex with
+            // its densities from both sides (the paths here scatter through no delta lobe, so
+            // every strategy makes them).
+            let splits = crate::reference::split::connections(&scene, &x);
+            assert_eq!(splits.len(), k + 1, "{file}, path {i}: a strategy missing");
+            for c in splits {
+                let w = mis_weight(&scene, &c.light, &c.camera, c.s, c.t, c.sampled()) as f64;
+                let exact = direct[c.s] * direct[c.s] / norm;
+                let s = c.s;
                 assert!(
                     (w - exact).abs() < 1e-3 * exact.max(1e-3),
                     "{file}, path {i}, k = {k}, s = {s}: sweep {w} vs direct {exact}"

@@ -358,69 +358,22 @@ impl Sample<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::bdpt::{pdf, pdf_emitter_origin};
     use super::*;
     use crate::bvh::build_for_scene as build_bvh;
-    use crate::integrator::DELTA;
+    use crate::reference::split;
     use crate::scene::Scene;
-
-    /// Density of `from` (reached from `before`) sampling `to`: `DELTA` where the path
-    /// scatters at `from` through a delta lobe.
-    fn density(scene: &Scene, before: Option<&Vertex>, from: &Vertex, to: &Vertex) -> f32 {
-        if from.delta && matches!(from.kind, Kind::Surface { .. }) {
-            DELTA
-        } else {
-            pdf(scene, before, from, to)
-        }
-    }
-
-    /// `x` as a subpath sampled from its first vertex: each vertex's densities from both sides.
-    fn subpath(scene: &Scene, mut x: Vec<Vertex>, from_light: bool) -> Vec<Vertex> {
-        if from_light && !x.is_empty() {
-            if let Some(emitter) = x[0].emitter() {
-                x[0].kind = Kind::Emitter { emitter };
-            }
-            x[0].pdf_fwd = pdf_emitter_origin(scene, &x[0]);
-        }
-        for j in 1..x.len() {
-            let before = j.checked_sub(2).map(|i| x[i]);
-            x[j].pdf_fwd = density(scene, before.as_ref(), &x[j - 1], &x[j]);
-        }
-        for j in 1..x.len().saturating_sub(1) {
-            x[j - 1].pdf_rev = density(scene, Some(&x[j + 1]), &x[j], &x[j - 1]);
-        }
-        x
-    }
 
     /// Every technique of the estimator that makes `x` (a camera subpath that found an
     /// emitter, x0 … xk), each weighed from its own subpaths: the weights must sum to 1.
     fn weights_sum(scene: &Scene, x: &[Vertex], counts: &Counts) -> f64 {
-        let k = x.len() - 1;
         let mut sum = 0.0f64;
-        for t in 1..=k + 1 {
-            let s = k + 1 - t;
-            // The estimator connects no vertex the path scatters at through a delta lobe.
-            if (t >= 2 && x[t - 1].delta) || (t <= k && x[t].delta) {
-                continue;
-            }
-            let camera = subpath(scene, x[..t].to_vec(), false);
-            let light = subpath(scene, (0..s).map(|j| x[k - j]).collect(), true);
-            let sampled = if t == 1 || s != 1 {
-                camera[0]
-            } else {
-                light[0]
-            };
-            let path = densities::connection(scene, &light, &camera, s, t, &sampled);
-            sum += weight::weight(&path, Technique::Connect { t }, counts) as f64;
+        for c in split::connections(scene, x) {
+            let path = densities::connection(scene, &c.light, &c.camera, c.s, c.t, c.sampled());
+            sum += weight::weight(&path, Technique::Connect { t: c.t }, counts) as f64;
         }
-        for i in 1..k {
-            if x[i].delta || x[i].it.is_delta() {
-                continue;
-            }
-            let camera = subpath(scene, x[..=i].to_vec(), false);
-            let light = subpath(scene, (i..=k).rev().map(|j| x[j]).collect(), true);
-            let path = densities::merge(&light, &camera);
-            sum += weight::weight(&path, Technique::Merge { i }, counts) as f64;
+        for m in split::merges(scene, x) {
+            let path = densities::merge(&m.light, &m.camera);
+            sum += weight::weight(&path, Technique::Merge { i: m.t - 1 }, counts) as f64;
         }
         sum
     }
