@@ -72,10 +72,14 @@ fn the_explained_sample_is_the_pixel_of_a_one_sample_render() {
 fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() {
     let mut checked = 0;
     let mut two_strategies = 0;
-    for (file, integrator) in SCENES
-        .iter()
-        .flat_map(|f| [(f, Integrator::Path), (f, Integrator::Light)])
-    {
+    let mut off = (0, 0.0f32);
+    for (file, integrator) in SCENES.iter().flat_map(|f| {
+        [
+            (f, Integrator::Path),
+            (f, Integrator::Light),
+            (f, Integrator::Bdpt),
+        ]
+    }) {
         let scene = load(file, 16, 16);
         let bvh = render::build_bvh(&scene);
         let s = job(integrator, 4, 8, 5);
@@ -83,7 +87,18 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
             for x in 0..16 {
                 for sample in 0..4 {
                     for p in explained((&scene, &bvh), &s, (x, y), sample).paths {
-                        let w = p.mis[0].weight;
+                        let w = p.weight;
+                        // The first strategy is the one that made the path, its weight
+                        // recomputed from the path's vertices. The tracer's comes from the
+                        // densities it stored as it sampled, from points offset off the
+                        // surfaces, which on a short segment (a corner) move p_A by percents.
+                        let this = &p.mis[0];
+                        assert_eq!((this.s, this.t, this.merge), (p.s, p.t, p.merge));
+                        let d = (this.weight - w).abs() / w.max(1e-3);
+                        if d > 1e-2 {
+                            off.0 += 1;
+                        }
+                        off.1 = off.1.max(d);
                         for c in 0..3 {
                             let from_factors = w * p.f_over_p[c];
                             assert!(
@@ -95,7 +110,7 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
                                 p.contribution[c]
                             );
                         }
-                        if p.mis.len() == 2 {
+                        if p.mis.len() >= 2 {
                             two_strategies += 1;
                             assert!(
                                 (p.weights_sum - 1.0).abs() <= 1e-5,
@@ -111,8 +126,17 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
             }
         }
     }
-    println!("{checked} paths, {two_strategies} of them with two strategies");
+    println!(
+        "{checked} paths, {two_strategies} of them with two strategies or more; the weight of \
+         {} differs from the tracer's by over 1% (at most {})",
+        off.0, off.1
+    );
     assert!(checked > 15000, "only {checked} paths");
+    assert!(
+        off.0 as f64 <= 5e-3 * checked as f64,
+        "{} of {checked} weights differ from the tracer's",
+        off.0
+    );
     assert!(
         two_strategies > 1000,
         "only {two_strategies} paths that two strategies make"
@@ -166,9 +190,9 @@ fn bad_targets_are_refused_with_what_is_wrong() {
         e.contains("sample 4 is not one of the render's samples 0..4"),
         "{e}"
     );
-    let bdpt = job(Integrator::Bdpt, 4, 8, 1);
-    let e = refused(&bdpt, (3, 3), 0);
-    assert!(e.contains("bdpt is not explained yet"), "{e}");
+    let vcm = job(Integrator::Vcm, 4, 8, 1);
+    let e = refused(&vcm, (3, 3), 0);
+    assert!(e.contains("vcm is not explained yet"), "{e}");
     let light = job(Integrator::Light, 4, 8, 1);
     let e = pathwave::explain::top(&scene, &bvh, &light, (3, 3), 4, 2)
         .err()
@@ -190,7 +214,7 @@ fn the_brightest_paths_of_a_pixel_are_found_and_named() {
     let image = render_job(&scene, &s).film;
     let pixel = (16, 26);
     let (top, sum) = pathwave::explain::top(&scene, &bvh, &s, pixel, 64, 5).unwrap();
-    let mut every: Vec<(u32, f32, &'static str)> = Vec::new();
+    let mut every: Vec<(u32, f32, String)> = Vec::new();
     for sample in 0..64 {
         for p in explained((&scene, &bvh), &s, pixel, sample).paths {
             every.push((sample, p.contribution.iter().sum::<f32>() / 3.0, p.strategy));
@@ -200,7 +224,11 @@ fn the_brightest_paths_of_a_pixel_are_found_and_named() {
     assert_eq!(top.len(), 5);
     for (t, e) in top.iter().zip(&every) {
         let b = t.path.contribution.iter().sum::<f32>() / 3.0;
-        assert_eq!((t.sample, b, t.path.strategy), *e, "the brightest paths");
+        assert_eq!(
+            (t.sample, b, t.path.strategy.clone()),
+            *e,
+            "the brightest paths"
+        );
         println!(
             "sample {}: {} by {}: {b}",
             t.sample,
@@ -302,5 +330,59 @@ fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
         let total: u32 = splats.iter().sum();
         println!("{file}: {total} splats");
         assert!(total > 100, "{file}: only {total} splats");
+    }
+}
+
+#[test]
+fn every_bdpt_pixel_is_its_own_strategies_and_the_splats_that_land_in_it() {
+    // A one-sample bdpt render: each pixel holds its sample's strategies with t ≥ 2, and the
+    // t = 1 splats of every pixel's sample that project into it.
+    for file in SCENES {
+        let scene = load(file, 16, 16);
+        let bvh = render::build_bvh(&scene);
+        let s = job(Integrator::Bdpt, 1, 8, 77);
+        let image = render_job(&scene, &s).film;
+        let mut sums = vec![[0.0f64; 3]; 256];
+        let mut adds = vec![0u32; 256];
+        let (mut own, mut splats) = (0, 0);
+        for y in 0..16 {
+            for x in 0..16 {
+                for p in explained((&scene, &bvh), &s, (x, y), 0).paths {
+                    let [px, py] = match p.splat_pixel {
+                        Some(at) => {
+                            assert_eq!(p.t, 1, "{file}: only t = 1 splats");
+                            splats += 1;
+                            at
+                        }
+                        None => {
+                            own += 1;
+                            [x, y]
+                        }
+                    };
+                    let at = (py * 16 + px) as usize;
+                    for (sum, c) in sums[at].iter_mut().zip(p.contribution) {
+                        *sum += c as f64;
+                    }
+                    adds[at] += 1;
+                }
+            }
+        }
+        let step = 1.0 / (1u64 << 32) as f64;
+        for (at, (sum, n)) in sums.iter().zip(&adds).enumerate() {
+            let pixel = image.get(at as u32 % 16, at as u32 / 16).to_array();
+            for c in 0..3 {
+                let (a, b) = (sum[c], pixel[c] as f64);
+                let bound = 1e-6 * a.abs().max(b.abs()) + (*n as f64 + 1.0) * step;
+                assert!(
+                    (a - b).abs() <= bound,
+                    "{file} pixel {at} channel {c}: {n} paths add to {a}, the render has {b}"
+                );
+            }
+        }
+        println!("{file}: {own} paths in their own pixel, {splats} splats");
+        assert!(
+            own > 100 && splats > 50,
+            "{file}: {own} own, {splats} splats"
+        );
     }
 }

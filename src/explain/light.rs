@@ -17,7 +17,7 @@ use std::f32::consts::PI;
 
 /// The steps of one light path.
 #[derive(Default)]
-struct Watcher {
+pub(super) struct Watcher {
     start: Option<(LightStart, Option<Emission>)>,
     /// y1, y2, …
     hits: Vec<Interaction>,
@@ -79,9 +79,9 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Exp
 }
 
 /// The light path's connections, rebuilt from what the watcher kept.
-struct LightPaths<'a> {
-    scene: &'a Scene,
-    watcher: &'a Watcher,
+pub(super) struct LightPaths<'a> {
+    pub(super) scene: &'a Scene,
+    pub(super) watcher: &'a Watcher,
 }
 
 fn y(i: u32) -> String {
@@ -91,6 +91,22 @@ fn y(i: u32) -> String {
 impl LightPaths<'_> {
     /// y0, the hits, and the camera x0.
     fn vertices(&self) -> Vec<Vertex> {
+        let mut out = self.light_vertices();
+        let camera = self.scene.camera.position;
+        out.push(Vertex {
+            name: "x0".into(),
+            kind: "camera",
+            position: camera.to_array(),
+            geometric_normal: None,
+            shading_normal: None,
+            material: None,
+            lobe: None,
+        });
+        out
+    }
+
+    /// y0 and the hits.
+    pub(super) fn light_vertices(&self) -> Vec<Vertex> {
         let bare = |name: String, kind, position: Vec3, normal: Option<Vec3>| Vertex {
             name,
             kind,
@@ -142,30 +158,31 @@ impl LightPaths<'_> {
                 lobe,
             });
         }
-        let camera = self.scene.camera.position;
-        out.push(bare("x0".into(), "camera", camera, None));
         out
     }
 
     /// The connection of y_i to the camera as a path y0 … y_i x0.
     fn term(&self, (i, c): &(u32, CameraConnection)) -> PathTerm {
         let mut t = Term::default();
+        self.light_part(&mut t, *i);
+        self.camera_part(&mut t, *i, c);
+        t.splat_pixel = Some([c.pixel.0, c.pixel.1]);
+        // Light tracing's connection from y_i is bdpt's s = i + 1, t = 1, the one strategy.
+        let mis = vec![StrategyWeight::new(i + 1, 1, false, 0.0, 1.0)];
+        t.finish((i + 1, 1, false), 1.0, mis, c.value)
+    }
+
+    /// y0 … y_i: y0's emission and density, and each segment up to y_i with its BSDF sample
+    /// (y_i's own, if any, is the connection's to add).
+    pub(super) fn light_part(&self, t: &mut Term, i: u32) {
         let (start, ray) = self
             .watcher
             .start
-            .expect("a light path that splats started");
-        self.start_part(&mut t, &start, ray.as_ref(), *i);
-        for j in 1..*i {
-            self.scatter_part(&mut t, j);
+            .expect("a light path that connects started");
+        self.start_part(t, &start, ray.as_ref(), i);
+        for j in 1..i {
+            self.scatter_part(t, j);
         }
-        self.camera_part(&mut t, *i, c);
-        t.splat_pixel = Some([c.pixel.0, c.pixel.1]);
-        let mis = vec![StrategyWeight {
-            strategy: "light tracing",
-            pdf: 0.0,
-            weight: 1.0,
-        }];
-        t.finish("light tracing", mis, c.value)
     }
 
     /// y0's emission and density, and for i ≥ 1 the segment to y1.
@@ -187,13 +204,29 @@ impl LightPaths<'_> {
         let s = match *start {
             LightStart::Area { normal, .. } => {
                 let cos = e.dir.dot(normal).abs();
-                segment(y(0), y(1), "emission", e.origin, cos, e.pdf_dir, &to)
+                segment(
+                    (y(0), y(1)),
+                    "light",
+                    "emission",
+                    e.origin,
+                    cos,
+                    e.pdf_dir,
+                    &to,
+                )
             }
             // A point or spot light emits per steradian: no cosine at y0.
             LightStart::Punctual { light, .. }
                 if !self.scene.emitters.punctual[light as usize].is_directional() =>
             {
-                segment(y(0), y(1), "emission", e.origin, 1.0, e.pdf_dir, &to)
+                segment(
+                    (y(0), y(1)),
+                    "light",
+                    "emission",
+                    e.origin,
+                    1.0,
+                    e.pdf_dir,
+                    &to,
+                )
             }
             // From infinity (the environment, a directional light): y1 from a disk across
             // the scene, perpendicular to the light.
@@ -214,6 +247,7 @@ impl LightPaths<'_> {
         Segment {
             from: y(0),
             to: y(1),
+            subpath: "light",
             sampled_by: "emission (a disk across the scene)",
             delta: false,
             pdf_solid_angle: pdf_disk,
@@ -245,7 +279,15 @@ impl LightPaths<'_> {
         t.f(format!("f_s(y{} → y{j} → y{})", j - 1, j + 1), fs);
         let next = &w.hits[j as usize];
         let to = Reached::Surface(next.position, next.ng);
-        let mut seg = segment(y(j), y(j + 1), "bsdf", x.position, cos, s.pdf, &to);
+        let mut seg = segment(
+            (y(j), y(j + 1)),
+            "light",
+            "bsdf",
+            x.position,
+            cos,
+            s.pdf,
+            &to,
+        );
         seg.delta = s.delta;
         t.segment(seg);
         if let Some(&(_, q)) = w.roulette.iter().find(|(d, _)| *d == j) {
@@ -272,7 +314,7 @@ impl LightPaths<'_> {
 
     /// y_i's connection to the camera x0: f_s (a surface vertex) or L_e (y0), G and W_e; the
     /// pinhole is reached by the connection, and has no density of its own.
-    fn camera_part(&self, t: &mut Term, i: u32, c: &CameraConnection) {
+    pub(super) fn camera_part(&self, t: &mut Term, i: u32, c: &CameraConnection) {
         let camera = self.scene.camera.position;
         if i > 0 {
             t.vertices.push(y(i));
@@ -307,6 +349,7 @@ impl LightPaths<'_> {
         t.segments.push(Segment {
             from: y(i),
             to: "x0".into(),
+            subpath: "connection",
             sampled_by: "connection",
             delta: false,
             pdf_solid_angle: 0.0,

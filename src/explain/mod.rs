@@ -14,6 +14,7 @@
 //! far: a light tracing sample is the light path of that pixel's sample, whose camera
 //! connections splat wherever they project.
 
+mod bdpt;
 pub mod draw;
 mod light;
 mod path;
@@ -45,7 +46,7 @@ pub struct Target {
 pub struct Explanation {
     /// `FORMAT`.
     pub format: &'static str,
-    /// The estimator (`path`, `light`).
+    /// The estimator (`path`, `light`, `bdpt`, `vcm`, `bpm`, `ppm`).
     pub integrator: &'static str,
     /// The pixel, x and y.
     pub pixel: [u32; 2],
@@ -60,6 +61,9 @@ pub struct Explanation {
     /// Where in the pixel the camera ray went (pixels, from the top left; none for light
     /// tracing, whose path starts at a light).
     pub film_position: Option<[f32; 2]>,
+    /// Vertex merging (`vcm`, `bpm`, `ppm`): the iteration's radius r_i and its light paths
+    /// N_L, by which a merge's estimate is divided (π r_i² N_L).
+    pub merging: Option<MergeIteration>,
     /// Every vertex the sample made, x0 the camera; emitter samples after the camera path's.
     pub vertices: Vec<Vertex>,
     /// Every path the sample built that adds to the pixel, in the order the tracer added them.
@@ -89,11 +93,21 @@ impl Explanation {
             seed: job.seed,
             max_depth: job.max_depth,
             film_position,
+            merging: None,
             vertices,
             paths,
             contribution,
         }
     }
+}
+
+/// What a merge's estimate is divided by: π r² N_L.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct MergeIteration {
+    /// The iteration's merge radius r_i.
+    pub radius: f32,
+    /// The iteration's light paths N_L.
+    pub light_paths: u32,
 }
 
 /// A vertex of the sample.
@@ -123,7 +137,12 @@ pub struct Segment {
     pub from: String,
     /// See `from`.
     pub to: String,
-    /// What sampled the receiving vertex: `camera` (the pixel's ray), `bsdf`, `emitter`.
+    /// The side that sampled it: `camera` (the camera path or subpath), `light` (the light
+    /// path or subpath), `connection` (an emitter sample, a shadow ray or the pinhole joining
+    /// the two), `merge` (a light vertex taken as the camera vertex near it).
+    pub subpath: &'static str,
+    /// What sampled the receiving vertex: `camera` (the pixel's ray), `bsdf`, `emission`,
+    /// `emitter` (an emitter sample); `connection` and `merge`: nothing did.
     pub sampled_by: &'static str,
     /// A delta lobe sampled it: `pdf_solid_angle` is the probability of choosing the lobe,
     /// whose δ f_s shares (and so cancels).
@@ -160,9 +179,19 @@ pub struct Factor {
 /// One path the sample built and what it adds.
 #[derive(Clone, Debug, Serialize)]
 pub struct PathTerm {
-    /// The strategy that made it: `bsdf sampling` (the camera path found the emitter) or
-    /// `next-event estimation` (an emitter sample connected to the camera path's last vertex).
-    pub strategy: &'static str,
+    /// The strategy that made it (`strategy_name`): `bsdf sampling` (the camera path found
+    /// the emitter), `next-event estimation` (an emitter sample connected to the camera
+    /// path's last vertex), `light tracing` (a light vertex connected to the pinhole),
+    /// `connection` (a light and a camera vertex joined by a shadow ray), `merge`.
+    pub strategy: String,
+    /// The light vertices it takes, s (bdpt's notation; light tracing's camera connection
+    /// from y_i is s = i + 1, t = 1; next-event estimation s = 1; the emitter found s = 0).
+    pub s: u32,
+    /// The camera vertices it takes, t, x0 included.
+    pub t: u32,
+    /// A merge: light vertex y_{s-1} taken as camera vertex x_{t-1}, within the radius (the
+    /// path has s + t − 2 segments; a connection's has s + t − 1).
+    pub merge: bool,
     /// Its vertices' names, camera first.
     pub vertices: Vec<String>,
     /// Its segments, camera first.
@@ -177,6 +206,9 @@ pub struct PathTerm {
     pub p: f32,
     /// f / p from the factors.
     pub f_over_p: [f32; 3],
+    /// The MIS weight the tracer gave it (`mis[0].weight` is the same weight recomputed
+    /// from the path's vertices).
+    pub weight: f32,
     /// The MIS weights of the strategies that make this path: this one first.
     pub mis: Vec<StrategyWeight>,
     /// Their sum (1 where more than one could).
@@ -188,16 +220,50 @@ pub struct PathTerm {
     pub splat_pixel: Option<[u32; 2]>,
 }
 
-/// A strategy that makes a path, with the density it samples the path's last vertex with and
-/// its power-heuristic weight.
+/// A strategy that makes a path, with the path's density under it and its power-heuristic
+/// weight.
 #[derive(Clone, Debug, Serialize)]
 pub struct StrategyWeight {
-    /// `bsdf sampling`, `next-event estimation`.
-    pub strategy: &'static str,
-    /// Its density of the vertex where the strategies differ (the measure of `pdf_area` there).
+    /// Its name, as `PathTerm::strategy`.
+    pub strategy: String,
+    /// Its light vertices, as `PathTerm::s`.
+    pub s: u32,
+    /// Its camera vertices, as `PathTerm::t`.
+    pub t: u32,
+    /// A merge, as `PathTerm::merge`.
+    pub merge: bool,
+    /// The path's density under it, p_{s,t}(x̄), as the weights compare them: the product of
+    /// the vertices' densities (area measure; solid angle at infinity), Russian roulette left
+    /// out and a delta lobe counted as 1; a merge's times π r² N_L. Where two strategies
+    /// differ in one vertex alone (path tracing), the common factors are left out too.
     pub pdf: f32,
     /// Its weight.
     pub weight: f32,
+}
+
+/// The name of strategy (s, t): `merge`, or the connection's by what joins the subpaths.
+pub fn strategy_name(s: u32, t: u32, merge: bool) -> &'static str {
+    match (s, t, merge) {
+        (_, _, true) => "merge",
+        (0, _, _) => "bsdf sampling",
+        (_, 1, _) => "light tracing",
+        (1, _, _) => "next-event estimation",
+        _ => "connection",
+    }
+}
+
+impl StrategyWeight {
+    /// Strategy (s, t) (or its merge) with density `pdf` and weight `weight`.
+    pub fn new(s: u32, t: u32, merge: bool, pdf: f32, weight: f32) -> StrategyWeight {
+        StrategyWeight {
+            strategy: strategy_name(s, t, merge).to_string(),
+            s,
+            t,
+            merge,
+            pdf,
+            weight,
+        }
+    }
 }
 
 /// Explains sample `target.sample` of pixel `target.pixel` of a render of `scene` with `job`.
@@ -220,6 +286,7 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Res
     match job.integrator {
         Integrator::Path => Ok(path::explain(scene, bvh, job, target)),
         Integrator::Light => Ok(light::explain(scene, bvh, job, target)),
+        Integrator::Bdpt => Ok(bdpt::explain(scene, bvh, job, target)),
         other => Err(Error::Settings(format!(
             "explain replays path and light tracing so far; {} is not explained yet (use \
              --integrator path or light)",

@@ -23,7 +23,7 @@ enum Told {
 }
 
 /// The steps of one sample, and the throughput and sum as the tracer keeps them.
-struct Watcher {
+pub(super) struct Watcher {
     film: [f32; 2],
     camera_dir: Vec3,
     /// x1, x2, …: the vertices the camera path found.
@@ -42,6 +42,26 @@ struct Watcher {
 }
 
 impl Watcher {
+    pub(super) fn new() -> Watcher {
+        Watcher {
+            film: [0.0; 2],
+            camera_dir: Vec3::ZERO,
+            hits: Vec::new(),
+            escaped: None,
+            scattered: Vec::new(),
+            roulette: Vec::new(),
+            beta: Vec3::ONE,
+            pending_q: None,
+            told: Vec::new(),
+            sum: Vec3::ZERO,
+        }
+    }
+
+    /// Where in the pixel the camera ray went.
+    pub(super) fn film(&self) -> [f32; 2] {
+        self.film
+    }
+
     /// The throughput as the tracer's is when it reaches the next vertex: divided by the q of
     /// the roulette it survived.
     fn arrive(&mut self) {
@@ -104,18 +124,7 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Exp
     let (w, h) = (scene.camera.width, scene.camera.height);
     let (px, py) = target.pixel;
     let rng = job.sampler(w, h).camera(py * w + px, target.sample);
-    let mut watcher = Watcher {
-        film: [0.0; 2],
-        camera_dir: Vec3::ZERO,
-        hits: Vec::new(),
-        escaped: None,
-        scattered: Vec::new(),
-        roulette: Vec::new(),
-        beta: Vec3::ONE,
-        pending_q: None,
-        told: Vec::new(),
-        sum: Vec3::ZERO,
-    };
+    let mut watcher = Watcher::new();
     path::sample_pixel_watched(&tracer, job.max_depth, (px, py), rng, &mut watcher);
     let paths = Paths {
         scene,
@@ -135,9 +144,9 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Exp
 }
 
 /// The sample's paths, rebuilt from what the watcher kept.
-struct Paths<'a> {
-    scene: &'a Scene,
-    watcher: &'a Watcher,
+pub(super) struct Paths<'a> {
+    pub(super) scene: &'a Scene,
+    pub(super) watcher: &'a Watcher,
 }
 
 impl Paths<'_> {
@@ -147,6 +156,17 @@ impl Paths<'_> {
 
     /// Every vertex: x0, the hits, the environment past them, then the emitter samples.
     fn vertices(&self) -> Vec<Vertex> {
+        let mut out = self.camera_vertices();
+        for (told, _) in &self.watcher.told {
+            if let Told::NextEvent(d, c, _) = told {
+                out.push(self.emitter_sample_vertex(format!("y{d}"), c));
+            }
+        }
+        out
+    }
+
+    /// x0, the hits and the environment past them.
+    pub(super) fn camera_vertices(&self) -> Vec<Vertex> {
         let w = self.watcher;
         let mut out = vec![Vertex {
             name: self.x(0),
@@ -162,11 +182,6 @@ impl Paths<'_> {
         }
         if let (Some(dir), true) = (w.escaped, self.scene.emitters.environment.is_some()) {
             out.push(infinite_vertex(self.x(w.hits.len() as u32 + 1), dir));
-        }
-        for (told, _) in &w.told {
-            if let Told::NextEvent(d, c, _) = told {
-                out.push(self.emitter_sample_vertex(*d, c));
-            }
         }
         out
     }
@@ -192,8 +207,8 @@ impl Paths<'_> {
         }
     }
 
-    fn emitter_sample_vertex(&self, d: u32, c: &EmitterConnection) -> Vertex {
-        let name = format!("y{d}");
+    /// The emitter sample of connection `c`, named `name`.
+    pub(super) fn emitter_sample_vertex(&self, name: String, c: &EmitterConnection) -> Vertex {
         let none = |kind, position: Vec3, normal: Option<Vec3>| Vertex {
             name: name.clone(),
             kind,
@@ -222,13 +237,17 @@ impl Paths<'_> {
 
     /// The term `told` as a path with its factors.
     fn term(&self, (told, contribution): &(Told, Vec3)) -> PathTerm {
-        let (strategy, ends, mis) = match told {
-            Told::Emission(k, _, w, pdfs) => ("bsdf sampling", *k, mis_of(*w, *pdfs, false)),
-            Told::Environment(k, (_, w, pdfs)) => ("bsdf sampling", *k, mis_of(*w, *pdfs, false)),
+        // (s, t) in bdpt's notation: the emitter found at x_k is s = 0, t = k + 1; the emitter
+        // sample from x_d is s = 1, t = d + 1.
+        let (st, ends, w, mis) = match told {
+            Told::Emission(k, _, w, pdfs) | Told::Environment(k, (_, w, pdfs)) => {
+                ((0, k + 1, false), *k, *w, mis_of(*w, *pdfs, *k, false))
+            }
             Told::NextEvent(d, c, w) => (
-                "next-event estimation",
+                (1, d + 1, false),
                 *d,
-                mis_of(*w, Some((c.pdf_bsdf, c.pdf_emitter)), true),
+                *w,
+                mis_of(*w, Some((c.pdf_bsdf, c.pdf_emitter)), *d + 1, true),
             ),
         };
         let mut t = Term::default();
@@ -240,14 +259,14 @@ impl Paths<'_> {
             Told::Environment(k, (le, ..)) => {
                 t.f(format!("L_e(x{k} → x{})", k - 1), *le);
             }
-            Told::NextEvent(d, c, _) => self.next_event_part(&mut t, *d, c),
+            Told::NextEvent(d, c, _) => self.next_event_part(&mut t, *d, c, format!("y{d}")),
         }
-        t.finish(strategy, mis, *contribution)
+        t.finish(st, w, mis, *contribution)
     }
 
     /// x0 … x_m: the camera segments, and each BSDF sample between them (x_m's own, if any,
     /// is the emitter sample's to add).
-    fn camera_part(&self, t: &mut Term, m: u32) {
+    pub(super) fn camera_part(&self, t: &mut Term, m: u32) {
         let w = self.watcher;
         let camera = &self.scene.camera;
         let pixels = (camera.width * camera.height) as f32;
@@ -263,8 +282,8 @@ impl Paths<'_> {
                 let pdf = pixels / (area * cos * cos * cos);
                 t.f("W_e(x0 → x1)".into(), Vec3::splat(pdf / cos));
                 let s = segment(
-                    self.x(0),
-                    self.x(1),
+                    (self.x(0), self.x(1)),
+                    "camera",
                     "camera",
                     camera.position,
                     cos,
@@ -289,8 +308,8 @@ impl Paths<'_> {
                 };
                 t.f(format!("f_s(x{} → x{i} → x{})", i - 1, i + 1), fs);
                 let mut seg = segment(
-                    self.x(i),
-                    self.x(i + 1),
+                    (self.x(i), self.x(i + 1)),
+                    "camera",
                     "bsdf",
                     x.position,
                     cos,
@@ -310,10 +329,10 @@ impl Paths<'_> {
         t.vertices.push(self.x(m));
     }
 
-    /// The emitter sample y_d connected to x_d: its segment, f_s, G and L_e, and its density.
-    fn next_event_part(&self, t: &mut Term, d: u32, c: &EmitterConnection) {
+    /// The emitter sample `y` (its name) connected to x_d: its segment, f_s, G and L_e, and its
+    /// density.
+    pub(super) fn next_event_part(&self, t: &mut Term, d: u32, c: &EmitterConnection, y: String) {
         let x = &self.watcher.hits[d as usize - 1];
-        let y = format!("y{d}");
         let (wi, distance, cos_to, measure) = match c.point {
             EmitterPoint::Area {
                 position, normal, ..
@@ -346,6 +365,7 @@ impl Paths<'_> {
         t.segments.push(Segment {
             from: self.x(d),
             to: y,
+            subpath: "connection",
             sampled_by: "emitter",
             delta: false,
             pdf_solid_angle,
@@ -360,19 +380,17 @@ impl Paths<'_> {
     }
 }
 
-/// The strategies that make a path whose last vertex this strategy sampled with weight `w`;
-/// `pdfs`: (BSDF sampling's, the emitter sample's) densities there, where both can.
-fn mis_of(w: f32, pdfs: Option<(f32, f32)>, next_event: bool) -> Vec<StrategyWeight> {
+/// The strategies that make a path of `k` segments whose last vertex this strategy sampled
+/// with weight `w`; `pdfs`: (BSDF sampling's, the emitter sample's) densities there, where
+/// both can.
+fn mis_of(w: f32, pdfs: Option<(f32, f32)>, k: u32, next_event: bool) -> Vec<StrategyWeight> {
+    // bsdf sampling is s = 0, t = k + 1; next-event estimation s = 1, t = k.
     let (this, other) = match next_event {
-        true => ("next-event estimation", "bsdf sampling"),
-        false => ("bsdf sampling", "next-event estimation"),
+        true => ((1, k), (0, k + 1)),
+        false => ((0, k + 1), (1, k)),
     };
     let Some((bsdf, emitter)) = pdfs else {
-        return vec![StrategyWeight {
-            strategy: this,
-            pdf: 0.0,
-            weight: w,
-        }];
+        return vec![StrategyWeight::new(this.0, this.1, false, 0.0, w)];
     };
     let (mine, theirs) = if next_event {
         (emitter, bsdf)
@@ -380,15 +398,13 @@ fn mis_of(w: f32, pdfs: Option<(f32, f32)>, next_event: bool) -> Vec<StrategyWei
         (bsdf, emitter)
     };
     vec![
-        StrategyWeight {
-            strategy: this,
-            pdf: mine,
-            weight: w,
-        },
-        StrategyWeight {
-            strategy: other,
-            pdf: theirs,
-            weight: power_heuristic(theirs, mine),
-        },
+        StrategyWeight::new(this.0, this.1, false, mine, w),
+        StrategyWeight::new(
+            other.0,
+            other.1,
+            false,
+            theirs,
+            power_heuristic(theirs, mine),
+        ),
     ]
 }

@@ -1,7 +1,7 @@
 //! What every explained path is built of, whichever tracer made it: segments in the area
 //! measure, and a path's factors as they are collected.
 
-use super::{Factor, PathTerm, Segment, StrategyWeight, Vertex};
+use super::{strategy_name, Factor, PathTerm, Segment, StrategyWeight, Vertex};
 use glam::Vec3;
 
 /// A vertex as a segment reaches it: a surface, or the environment.
@@ -33,11 +33,12 @@ pub fn projected(pdf: f32, cos: f32) -> f32 {
     }
 }
 
-/// The segment from `from` (at `origin`, |cos| `cos_from` over its shading normal or the
-/// camera's axis) sampled with solid-angle density `pdf` to `to`, in the area measure.
+/// The segment `names` = (from, to) from `origin` (|cos| `cos_from` over its shading normal or
+/// the camera's axis) sampled by `sampled_by` on `subpath` with solid-angle density `pdf` to
+/// `to`, in the area measure.
 pub fn segment(
-    from: String,
-    to_name: String,
+    (from, to_name): (String, String),
+    subpath: &'static str,
     sampled_by: &'static str,
     origin: Vec3,
     cos_from: f32,
@@ -60,6 +61,7 @@ pub fn segment(
     Segment {
         from,
         to: to_name,
+        subpath,
         sampled_by,
         delta: false,
         pdf_solid_angle: pdf,
@@ -107,9 +109,12 @@ impl Term {
         self.segments.push(s);
     }
 
+    /// The path of strategy (s, t) (a merge where `merge`), which the tracer added with weight
+    /// `weight` as `contribution`; `mis`: the strategies that make it, this one first.
     pub fn finish(
         self,
-        strategy: &'static str,
+        (s, t, merge): (u32, u32, bool),
+        weight: f32,
         mis: Vec<StrategyWeight>,
         contribution: Vec3,
     ) -> PathTerm {
@@ -120,7 +125,10 @@ impl Term {
         let p = self.p_factors.iter().fold(1.0, |a, x| a * x.value[0]);
         let weights_sum = mis.iter().map(|m| m.weight).sum();
         PathTerm {
-            strategy,
+            strategy: strategy_name(s, t, merge).to_string(),
+            s,
+            t,
+            merge,
             vertices: self.vertices,
             segments: self.segments,
             f_factors: self.f_factors,
@@ -128,6 +136,7 @@ impl Term {
             p_factors: self.p_factors,
             p,
             f_over_p: (f / p).to_array(),
+            weight,
             mis,
             weights_sum,
             contribution: contribution.to_array(),
@@ -163,8 +172,8 @@ mod tests {
         for y in [Vec3::new(0.5, 2.0, -0.7), Vec3::new(-1.5, 0.8, 2.5)] {
             let pdf = 0.37;
             let s = segment(
-                "x".into(),
-                "y".into(),
+                ("x".into(), "y".into()),
+                "camera",
                 "bsdf",
                 x,
                 0.6,

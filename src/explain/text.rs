@@ -38,9 +38,23 @@ pub fn write_text(e: &Explanation, out: &mut impl Write) -> std::io::Result<()> 
     };
     writeln!(
         out,
-        "sample {} of {} in pixel ({}, {}): {} tracing, seed {}, max depth {}; {start}",
-        e.sample, e.spp, e.pixel[0], e.pixel[1], e.integrator, e.seed, e.max_depth,
+        "sample {} of {} in pixel ({}, {}): {}, seed {}, max depth {}; {start}",
+        e.sample,
+        e.spp,
+        e.pixel[0],
+        e.pixel[1],
+        estimator(e.integrator),
+        e.seed,
+        e.max_depth,
     )?;
+    if let Some(m) = e.merging {
+        writeln!(
+            out,
+            "merging: radius r = {} and N_L = {} light paths in this iteration",
+            g(m.radius),
+            m.light_paths
+        )?;
+    }
     writeln!(out, "\nvertices")?;
     for v in &e.vertices {
         write_vertex(v, out)?;
@@ -54,9 +68,15 @@ pub fn write_text(e: &Explanation, out: &mut impl Write) -> std::io::Result<()> 
             "\nno path of the sample connects a light to the camera: it adds 0"
         )?;
     }
-    let what = match e.film_position {
-        Some(_) => "the sample's value in the pixel (the sum of its paths' contributions)",
-        None => "the sum of the light path's splats, wherever they land",
+    let what = match (e.film_position, e.integrator) {
+        (None, _) => "the sum of the light path's splats, wherever they land",
+        (Some(_), "path") => {
+            "the sample's value in the pixel (the sum of its paths' contributions)"
+        }
+        (Some(_), _) => {
+            "the sample's value in the pixel: the sum of its paths with t ≥ 2 (those with t = 1 \
+             splat where they project, and other pixels' splat here)"
+        }
     };
     writeln!(out, "\n{what}: {}", v3(e.contribution))
 }
@@ -135,9 +155,10 @@ fn write_factors(what: &str, factors: &[Factor], out: &mut impl Write) -> std::i
 fn write_path(n: usize, p: &PathTerm, out: &mut impl Write) -> std::io::Result<()> {
     writeln!(
         out,
-        "\npath {n}: {}, by {}",
+        "\npath {n}: {}, by {} ({})",
         p.vertices.join(" "),
-        p.strategy
+        p.strategy,
+        st(p.s, p.t, p.merge)
     )?;
     writeln!(out, "  segments, as sampled and in the area measure")?;
     for s in &p.segments {
@@ -152,18 +173,51 @@ fn write_path(n: usize, p: &PathTerm, out: &mut impl Write) -> std::io::Result<(
     )?;
     writeln!(out, "    {:<28}{}", "= p(x̄)", g(p.p))?;
     writeln!(out, "  f / p = {}", v3(p.f_over_p))?;
-    let weights: Vec<String> = p
-        .mis
-        .iter()
-        .map(|m| format!("{} (density {}) {}", m.strategy, g(m.pdf), g(m.weight)))
-        .collect();
     writeln!(
         out,
-        "  MIS weights (power heuristic): {}; sum {}",
-        weights.join(", "),
-        g(p.weights_sum)
+        "  MIS weights (power heuristic) of the strategies that make this path, this one first:"
     )?;
-    writeln!(out, "  contribution w · f / p = {}", v3(p.contribution))
+    for m in &p.mis {
+        writeln!(
+            out,
+            "    {:<36}density {:<12}weight {}",
+            format!("{} ({})", m.strategy, st(m.s, m.t, m.merge)),
+            g(m.pdf),
+            g(m.weight)
+        )?;
+    }
+    writeln!(out, "    {:<36}{:<20}{}", "sum", "", g(p.weights_sum))?;
+    writeln!(
+        out,
+        "  contribution w · f / p = {} (w = {}, as the tracer weighed it)",
+        v3(p.contribution),
+        g(p.weight)
+    )?;
+    match p.splat_pixel {
+        Some([x, y]) => writeln!(out, "  splatted to pixel ({x}, {y})"),
+        None => Ok(()),
+    }
+}
+
+/// The estimator's name in words.
+fn estimator(integrator: &str) -> &str {
+    match integrator {
+        "path" => "path tracing",
+        "light" => "light tracing",
+        "bdpt" => "bidirectional path tracing",
+        "vcm" => "vertex connection and merging",
+        "bpm" => "bidirectional photon mapping",
+        "ppm" => "progressive photon mapping",
+        other => other,
+    }
+}
+
+/// Strategy (s, t) in words.
+fn st(s: u32, t: u32, merge: bool) -> String {
+    match merge {
+        true => format!("s = {s}, t = {t}: y{} merged into x{}", s - 1, t - 1),
+        false => format!("s = {s}, t = {t}"),
+    }
 }
 
 /// Writes the brightest paths of `samples` samples of `pixel` (`super::top`), a line each and
@@ -186,14 +240,15 @@ pub fn write_top(
         let p = &t.path;
         writeln!(
             out,
-            "{:>3}. sample {}: {} by {}: f {}, p {}, weight {}, contribution {}",
+            "{:>3}. sample {}: {} by {} ({}): f {}, p {}, weight {}, contribution {}",
             i + 1,
             t.sample,
             p.vertices.join(" "),
             p.strategy,
+            st(p.s, p.t, p.merge),
             v3(p.f),
             g(p.p),
-            g(p.mis[0].weight),
+            g(p.weight),
             v3(p.contribution)
         )?;
     }

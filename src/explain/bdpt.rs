@@ -1,0 +1,377 @@
+//! bdpt's sample explained: the pixel's camera subpath x0 x1 … and its light subpath y0 y1 …,
+//! watched on their walks (the numbers a render draws), then every strategy (s, t) that added
+//! something rebuilt as a path with its factors. Each path is weighed against every strategy
+//! that makes it (`reference::split`): its density p_{s,t}(x̄) and its power-heuristic weight,
+//! recomputed from the path's vertices, which sum to 1.
+//!
+//! Names: x_i on the camera subpath, y_j on the light subpath, e_d the fresh emitter sample
+//! that next-event estimation (s = 1) connects to x_d. A path is written from the camera,
+//! except light tracing's (t = 1), which is written from the light, as light tracing's are.
+
+use super::light::{LightPaths, Watcher as LightWatcher};
+use super::path::{Paths, Watcher as CameraWatcher};
+use super::terms::Term;
+use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex};
+use crate::bsdf::Mode;
+use crate::bvh::Bvh;
+use crate::integrator::emitter_u;
+use crate::reference::bdpt::{self, direction, remap_delta, Contribution, Kind};
+use crate::reference::path::{self, EmitterConnection};
+use crate::reference::split::{self, Split};
+use crate::reference::watch::CameraConnection;
+use crate::reference::Tracer;
+use crate::render::RenderJob;
+use crate::sampling::SampleStream;
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// One sample's subpaths, as traced and as watched.
+pub(super) struct Subpaths<'a> {
+    pub(super) tracer: &'a Tracer<'a>,
+    /// x0 x1 …
+    pub(super) camera: Vec<bdpt::Vertex>,
+    /// y0 y1 …
+    pub(super) light: Vec<bdpt::Vertex>,
+    camera_watch: CameraWatcher,
+    light_watch: LightWatcher,
+    /// The camera stream, from which next-event estimation draws its emitter samples.
+    rng: SampleStream,
+}
+
+impl<'a> Subpaths<'a> {
+    /// Traces the camera subpath of pixel `pixel` with stream `camera` and the light subpath
+    /// with stream `light`, watching both.
+    pub(super) fn trace(
+        tracer: &'a Tracer<'a>,
+        max_depth: u32,
+        pixel: (u32, u32),
+        (camera_rng, light_rng): (SampleStream, SampleStream),
+    ) -> Subpaths<'a> {
+        let mut sub = Subpaths {
+            tracer,
+            camera: Vec::new(),
+            light: Vec::new(),
+            camera_watch: CameraWatcher::new(),
+            light_watch: LightWatcher::default(),
+            rng: camera_rng,
+        };
+        bdpt::camera_subpath_watched(
+            tracer,
+            max_depth,
+            pixel,
+            camera_rng,
+            &mut sub.camera,
+            &mut sub.camera_watch,
+        );
+        bdpt::light_subpath_watched(
+            tracer,
+            max_depth,
+            light_rng,
+            &mut sub.light,
+            &mut sub.light_watch,
+        );
+        sub
+    }
+
+    fn scene(&self) -> &'a Scene {
+        self.tracer.scene
+    }
+
+    fn camera_paths(&self) -> Paths<'_> {
+        Paths {
+            scene: self.scene(),
+            watcher: &self.camera_watch,
+        }
+    }
+
+    fn light_paths(&self) -> LightPaths<'_> {
+        LightPaths {
+            scene: self.scene(),
+            watcher: &self.light_watch,
+        }
+    }
+
+    /// Where in the pixel the camera ray went.
+    pub(super) fn film(&self) -> [f32; 2] {
+        self.camera_watch.film()
+    }
+
+    /// Next-event estimation's emitter sample from x_{t-1} (t ≥ 2), drawn again from the
+    /// numbers the strategy drew it with.
+    fn emitter_sample(&self, t: usize) -> Option<EmitterConnection> {
+        let pt = &self.camera[t - 1];
+        let (wo, _) = direction(pt, &self.camera[t - 2]);
+        let u = self.rng.get4(path::dims::emitter(t as u32 - 1));
+        path::connect_emitter(self.tracer, &pt.it, wo, emitter_u(u)).0
+    }
+
+    /// Every vertex: the camera subpath's, the light subpath's, then the emitter samples of
+    /// `paths`.
+    pub(super) fn vertices(&self, paths: &[PathTerm]) -> Vec<Vertex> {
+        let mut out = self.camera_paths().camera_vertices();
+        out.extend(self.light_paths().light_vertices());
+        for p in paths.iter().filter(|p| p.s == 1 && p.t >= 2 && !p.merge) {
+            if let Some(c) = self.emitter_sample(p.t as usize) {
+                let name = format!("e{}", p.t - 1);
+                out.push(self.camera_paths().emitter_sample_vertex(name, &c));
+            }
+        }
+        out
+    }
+
+    /// The path x0 … xk of connection (s, t) as bdpt vertices, xk on the light.
+    pub(super) fn full_path(&self, s: usize, t: usize) -> Vec<bdpt::Vertex> {
+        let mut x = self.camera[..t].to_vec();
+        let sample = (s == 1 && t >= 2).then(|| self.emitter_sample(t)).flatten();
+        match sample {
+            Some(c) => x.push(bdpt::emitter_sample_vertex(
+                self.scene(),
+                c.point,
+                c.pdf_emitter,
+            )),
+            None => x.extend(self.light[..s].iter().rev().copied()),
+        }
+        // The connection's ends, and the light, scatter through no delta lobe on this path.
+        let k = x.len() - 1;
+        x[k].delta = false;
+        if s >= 1 {
+            x[t - 1].delta = false;
+            x[t].delta = false;
+        }
+        x
+    }
+
+    /// Connection `c` (s, t) as a path with its factors, weighed by `mis` (this strategy
+    /// first).
+    pub(super) fn connection_term(&self, c: &Contribution, mis: Vec<StrategyWeight>) -> PathTerm {
+        let (s, t) = (c.s, c.t);
+        let mut term = Term::default();
+        if t >= 2 {
+            self.camera_paths().camera_part(&mut term, t - 1);
+        }
+        match (s, t) {
+            (0, _) => self.emission_part(&mut term, t as usize),
+            (1, _) if t >= 2 => {
+                let e = self
+                    .emitter_sample(t as usize)
+                    .expect("the strategy's sample");
+                let name = format!("e{}", t - 1);
+                self.camera_paths()
+                    .next_event_part(&mut term, t - 1, &e, name);
+            }
+            (_, 1) => {
+                let lights = self.light_paths();
+                lights.light_part(&mut term, s - 1);
+                lights.camera_part(&mut term, s - 1, &self.camera_connection(c));
+                term.splat_pixel = Some([c.pixel.0, c.pixel.1]);
+            }
+            _ => {
+                self.shadow_ray_part(&mut term, s as usize, t as usize);
+                let mut light = Term::default();
+                self.light_paths().light_part(&mut light, s - 1);
+                term.vertices.extend(light.vertices.into_iter().rev());
+                term.segments.extend(light.segments.into_iter().rev());
+                term.f_factors.extend(light.f_factors.into_iter().rev());
+                term.p_factors.extend(light.p_factors.into_iter().rev());
+            }
+        }
+        term.finish((s, t, false), c.weight, mis, c.value * c.weight)
+    }
+
+    /// s = 0: the emitter (or the environment) x_{t-1} found, its L_e towards x_{t-2}.
+    fn emission_part(&self, term: &mut Term, t: usize) {
+        let scene = self.scene();
+        let pt = &self.camera[t - 1];
+        let le = match (pt.kind, pt.emitter()) {
+            (Kind::Environment, _) => scene
+                .emitters
+                .environment
+                .as_ref()
+                .map_or(Vec3::ZERO, |env| env.radiance_from(pt.it.position)),
+            (_, Some(e)) => {
+                let (w, _) = direction(pt, &self.camera[t - 2]);
+                scene.emitted(e, pt.it.ng, w, pt.it.uv)
+            }
+            _ => Vec3::ZERO,
+        };
+        term.f(format!("L_e(x{} → x{})", t - 1, t - 2), le);
+    }
+
+    /// s, t ≥ 2: x_{t-1} and y_{s-1} joined by a shadow ray: both BSDFs (the light side's
+    /// adjoint, with its shading-normal correction), G and the transmittance between.
+    fn shadow_ray_part(&self, term: &mut Term, s: usize, t: usize) {
+        let (z, y) = (&self.camera[t - 1], &self.light[s - 1]);
+        let (xn, yn) = (format!("x{}", t - 1), format!("y{}", s - 1));
+        let d = y.it.position - z.it.position;
+        let distance = d.length();
+        let w = d / distance;
+        let (wo_z, _) = direction(z, &self.camera[t - 2]);
+        let (wo_y, _) = direction(y, &self.light[s - 2]);
+        let cos_from = w.dot(z.it.ns).abs();
+        let cos_to = w.dot(y.it.ng).abs();
+        let g = cos_from * cos_to / (distance * distance);
+        let correction = wo_y.dot(y.it.ns).abs() / wo_y.dot(y.it.ng).abs();
+        term.f(
+            format!("f_s(x{} → {xn} → {yn})", t - 2),
+            z.it.bsdf(wo_z, w, Mode::Radiance),
+        );
+        term.f(format!("G({xn} ↔ {yn})"), Vec3::splat(g));
+        term.f(
+            format!("f_s(y{} → {yn} → {xn})", s - 2),
+            y.it.bsdf(wo_y, -w, Mode::Importance) * correction,
+        );
+        let transmittance = self.tracer.transmittance_between(&z.it, &y.it);
+        if transmittance != Vec3::ONE {
+            term.f(format!("T({xn} ↔ {yn})"), transmittance);
+        }
+        term.vertices.push(yn.clone());
+        term.segments.push(Segment {
+            from: xn,
+            to: yn,
+            subpath: "connection",
+            sampled_by: "connection",
+            delta: false,
+            pdf_solid_angle: 0.0,
+            pdf_projected: 0.0,
+            cos_from,
+            cos_to,
+            distance: Some(distance),
+            g,
+            pdf_area: 0.0,
+            measure: "connection",
+        });
+    }
+
+    /// t = 1: what light tracing's watcher hears of y_{s-1}'s connection to the pinhole.
+    fn camera_connection(&self, c: &Contribution) -> CameraConnection {
+        let scene = self.scene();
+        let cam = &scene.camera;
+        let s = c.s as usize;
+        let y = &self.light[s - 1];
+        let (to_cam, at_infinity) = match y.kind {
+            Kind::Environment => (y.it.position, true),
+            _ => (cam.position - y.it.position, false),
+        };
+        // As the tracer computes them (a narrow lobe's f_s changes fast with the direction).
+        let distance = (!at_infinity).then(|| to_cam.length_squared().sqrt());
+        let wc = to_cam / to_cam.length_squared().sqrt();
+        let cos_camera = cam.forward.dot(-wc).abs();
+        let (le, fs, cos_vertex) = match y.kind {
+            Kind::Environment => (
+                scene
+                    .emitters
+                    .environment
+                    .as_ref()
+                    .map(|e| e.radiance_from(wc)),
+                None,
+                1.0,
+            ),
+            Kind::Emitter { emitter } => (
+                Some(scene.emitted(emitter, y.it.ng, wc, y.it.uv)),
+                None,
+                y.it.ng.dot(wc).abs(),
+            ),
+            _ => {
+                let (wo, _) = direction(y, &self.light[s - 2]);
+                let cos = wo.dot(y.it.ns).abs() * wc.dot(y.it.ng).abs() / wo.dot(y.it.ng).abs();
+                (None, Some(y.it.bsdf(wo, wc, Mode::Importance)), cos)
+            }
+        };
+        CameraConnection {
+            value: c.value,
+            pixel: c.pixel,
+            le,
+            fs,
+            cos_vertex,
+            cos_camera,
+            distance,
+            we: cam.importance(cos_camera),
+        }
+    }
+}
+
+/// The density of `split`'s strategy making its path, as the weights compare them: each
+/// vertex's from its own side, a delta lobe's as 1.
+pub(super) fn split_density(split: &Split) -> f32 {
+    let camera = split.camera.iter().skip(1).map(|v| v.pdf_fwd);
+    let light = split.light.iter().map(|v| v.pdf_fwd);
+    camera.chain(light).map(remap_delta).product()
+}
+
+/// Moves strategy (s, t) (or its merge) to the front of `mis`.
+pub(super) fn this_first(
+    mut mis: Vec<StrategyWeight>,
+    s: u32,
+    t: u32,
+    merge: bool,
+) -> Vec<StrategyWeight> {
+    if let Some(i) = mis
+        .iter()
+        .position(|m| (m.s, m.t, m.merge) == (s, t, merge))
+    {
+        let this = mis.remove(i);
+        mis.insert(0, this);
+    }
+    mis
+}
+
+/// Replays the sample (`super::explain` checked its place) and explains it.
+pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Explanation {
+    let tracer = Tracer::new(scene, bvh);
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let (px, py) = target.pixel;
+    let streams = job.sampler(w, h).streams(py * w + px, target.sample);
+    let sub = Subpaths::trace(
+        &tracer,
+        job.max_depth,
+        (px, py),
+        (streams.camera, streams.light),
+    );
+    let mut paths = Vec::new();
+    // The strategies in the tracer's order (`bdpt::sample_pixel`).
+    for t in 1..=sub.camera.len() {
+        for s in 0..=sub.light.len() {
+            let k = s + t - 1;
+            if k == 0 || k as u64 > job.max_depth as u64 {
+                continue;
+            }
+            let (c, _) = bdpt::connect(
+                &tracer,
+                &sub.light,
+                &sub.camera,
+                s,
+                t,
+                (px, py),
+                streams.camera,
+            );
+            let Some(c) = c.filter(|c| c.weight > 0.0) else {
+                continue;
+            };
+            let x = sub.full_path(s, t);
+            let mis = split::connections(scene, &x)
+                .iter()
+                .map(|sp| {
+                    let w =
+                        bdpt::mis_weight(scene, &sp.light, &sp.camera, sp.s, sp.t, sp.sampled());
+                    StrategyWeight::new(sp.s as u32, sp.t as u32, false, split_density(sp), w)
+                })
+                .collect();
+            paths.push(sub.connection_term(&c, this_first(mis, c.s, c.t, false)));
+        }
+    }
+    // The pixel's own: light tracing's strategies splat where they project.
+    let sum = paths
+        .iter()
+        .filter(|p| p.t >= 2)
+        .fold(Vec3::ZERO, |a, p| a + Vec3::from_array(p.contribution));
+    let vertices = sub.vertices(&paths);
+    Explanation::new(
+        job,
+        target,
+        "bdpt",
+        Some(sub.film()),
+        vertices,
+        paths,
+        sum.to_array(),
+    )
+}
