@@ -31,9 +31,10 @@ pub struct ExplainArgs {
     /// With --top: the samples to search, 0 .. N (at most --spp).
     #[arg(long, value_name = "N", requires = "top")]
     pub samples: Option<u32>,
-    /// Draw the sample's paths over the image, as SVG: vertices as dots, the camera path's
-    /// segments solid, emitter samples' connections dashed, each labelled with its density.
-    #[arg(long, value_name = "FILE.svg", conflicts_with = "top")]
+    /// Draw the sample's paths over the image, as SVG or PNG (by the extension): vertices as
+    /// dots, segments coloured by their subpath (camera blue, light orange, connection green,
+    /// merge magenta), connections and merges dashed, each labelled with its density.
+    #[arg(long, value_name = "FILE.svg|FILE.png", conflicts_with = "top")]
     pub draw: Option<PathBuf>,
     /// With --draw: the image under the paths (EXR or PNG); without it, a render of the scene
     /// with the same options at up to 16 samples per pixel.
@@ -79,8 +80,11 @@ pub fn run(args: &ExplainArgs) -> Result<()> {
     }
     if let Some(path) = &args.draw {
         check_output_path(path)?;
-        if !super::has_extension(path, "svg") {
-            bail!("{}: --draw writes an .svg", path.display());
+        if !(super::has_extension(path, "svg") || super::has_extension(path, "png")) {
+            bail!(
+                "{}: --draw writes an .svg or a .png (by the file's extension)",
+                path.display()
+            );
         }
     }
     let (scene, _) = args.render.load()?;
@@ -104,8 +108,13 @@ pub fn run(args: &ExplainArgs) -> Result<()> {
             let background = background(args, &mut renderer, &settings)?;
             let camera = renderer.scene().camera;
             let scale = (512.0 / camera.width as f32).ceil().max(1.0);
-            let svg = pathwave::explain::draw::svg(&explanation, &camera, Some(&background), scale);
-            write_atomically(path, svg.as_bytes())?;
+            let drawing = if super::has_extension(path, "png") {
+                pathwave::explain::draw::png(&explanation, &camera, Some(&background), scale)?
+            } else {
+                pathwave::explain::draw::svg(&explanation, &camera, Some(&background), scale)
+                    .into_bytes()
+            };
+            write_atomically(path, &drawing)?;
         }
         serde_json::to_string_pretty(&explanation)?
     };
