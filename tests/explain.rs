@@ -72,12 +72,17 @@ fn the_explained_sample_is_the_pixel_of_a_one_sample_render() {
 fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() {
     let mut checked = 0;
     let mut two_strategies = 0;
-    let mut off = (0, 0.0f32);
+    let mut merges: std::collections::BTreeMap<&str, u32> = Default::default();
+    // (paths checked, listed densities over 1% off the path's p).
+    let mut densities = (0u32, 0u32);
     for (file, integrator) in SCENES.iter().flat_map(|f| {
         [
             (f, Integrator::Path),
             (f, Integrator::Light),
             (f, Integrator::Bdpt),
+            (f, Integrator::Vcm),
+            (f, Integrator::Bpm),
+            (f, Integrator::Ppm),
         ]
     }) {
         let scene = load(file, 16, 16);
@@ -89,16 +94,41 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
                     for p in explained((&scene, &bvh), &s, (x, y), sample).paths {
                         let w = p.weight;
                         // The first strategy is the one that made the path, its weight
-                        // recomputed from the path's vertices. The tracer's comes from the
-                        // densities it stored as it sampled, from points offset off the
-                        // surfaces, which on a short segment (a corner) move p_A by percents.
+                        // computed again from the path's densities, by the weight function
+                        // of every strategy (bdpt's sweep is its own).
                         let this = &p.mis[0];
-                        assert_eq!((this.s, this.t, this.merge), (p.s, p.t, p.merge));
-                        let d = (this.weight - w).abs() / w.max(1e-3);
-                        if d > 1e-2 {
-                            off.0 += 1;
+                        assert_eq!(
+                            (this.s, this.t, this.merge),
+                            (p.s, p.t, p.merge),
+                            "{file} {integrator:?}: {:?} {:?} w {}",
+                            p.vertices,
+                            p.mis,
+                            p.weight
+                        );
+                        assert!(
+                            close(this.weight, w, 1e-4, 1e-6),
+                            "{file} {integrator:?}: the weight {} against the tracer's {w}",
+                            this.weight
+                        );
+                        *merges.entry(integrator.name()).or_default() += p.merge as u32;
+                        // The strategy's listed density is its path's p without the roulette
+                        // (per pixel, as p is), but for the tracer's offset points.
+                        let bidirectional =
+                            matches!(integrator, Integrator::Bdpt | Integrator::Vcm);
+                        if bidirectional
+                            && p.t >= 2
+                            && !p.merge
+                            && p.segments.iter().all(|g| !g.delta)
+                        {
+                            let q: f32 = p
+                                .p_factors
+                                .iter()
+                                .filter(|f| f.name.contains("roulette"))
+                                .map(|f| f.value[0])
+                                .product();
+                            densities.0 += 1;
+                            densities.1 += !close(this.pdf, p.p / q, 1e-2, 0.0) as u32;
                         }
-                        off.1 = off.1.max(d);
                         for c in 0..3 {
                             let from_factors = w * p.f_over_p[c];
                             assert!(
@@ -114,8 +144,9 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
                             two_strategies += 1;
                             assert!(
                                 (p.weights_sum - 1.0).abs() <= 1e-5,
-                                "{file}: weights sum to {}",
-                                p.weights_sum
+                                "{file}: weights sum to {}: {:?}",
+                                p.weights_sum,
+                                p.mis
                             );
                         } else {
                             assert_eq!(p.weights_sum, 1.0, "{file}: a lone strategy's weight");
@@ -126,17 +157,16 @@ fn every_path_s_factors_give_what_the_tracer_added_and_its_weights_sum_to_one() 
             }
         }
     }
-    println!(
-        "{checked} paths, {two_strategies} of them with two strategies or more; the weight of \
-         {} differs from the tracer's by over 1% (at most {})",
-        off.0, off.1
-    );
-    assert!(checked > 15000, "only {checked} paths");
+    println!("{checked} paths, {two_strategies} of them with two strategies or more");
+    println!("merges: {merges:?}; densities over 1% off p: {densities:?}");
     assert!(
-        off.0 as f64 <= 5e-3 * checked as f64,
-        "{} of {checked} weights differ from the tracer's",
-        off.0
+        densities.0 > 10000 && densities.1 as f64 <= 5e-3 * densities.0 as f64,
+        "{} of {} listed densities are over 1% off the path's p",
+        densities.1,
+        densities.0
     );
+    assert!(merges["vcm"] > 1000, "only {} merges", merges["vcm"]);
+    assert!(checked > 15000, "only {checked} paths");
     assert!(
         two_strategies > 1000,
         "only {two_strategies} paths that two strategies make"
@@ -190,9 +220,6 @@ fn bad_targets_are_refused_with_what_is_wrong() {
         e.contains("sample 4 is not one of the render's samples 0..4"),
         "{e}"
     );
-    let vcm = job(Integrator::Vcm, 4, 8, 1);
-    let e = refused(&vcm, (3, 3), 0);
-    assert!(e.contains("vcm is not explained yet"), "{e}");
     let light = job(Integrator::Light, 4, 8, 1);
     let e = pathwave::explain::top(&scene, &bvh, &light, (3, 3), 4, 2)
         .err()
@@ -206,48 +233,56 @@ fn bad_targets_are_refused_with_what_is_wrong() {
 #[test]
 fn the_brightest_paths_of_a_pixel_are_found_and_named() {
     // The lamp (an emitter inside a shade): over 64 samples of a pixel on the lit floor, the
-    // brightest paths are those of every sample's explanation, brightest first, with their
-    // strategies; and all the samples' paths add up to the pixel of a 64-sample render.
+    // brightest paths are those of every sample's explanation that add to the pixel, brightest
+    // first, with their strategies; path tracing's add up to the pixel of a 64-sample render.
     let scene = load("scenes/lamp.gltf", 32, 32);
     let bvh = render::build_bvh(&scene);
-    let s = job(Integrator::Path, 64, 8, 3);
-    let image = render_job(&scene, &s).film;
     let pixel = (16, 26);
-    let (top, sum) = pathwave::explain::top(&scene, &bvh, &s, pixel, 64, 5).unwrap();
-    let mut every: Vec<(u32, f32, String)> = Vec::new();
-    for sample in 0..64 {
-        for p in explained((&scene, &bvh), &s, pixel, sample).paths {
-            every.push((sample, p.contribution.iter().sum::<f32>() / 3.0, p.strategy));
+    for integrator in [Integrator::Path, Integrator::Bdpt] {
+        let s = job(integrator, 64, 8, 3);
+        let (top, sum) = pathwave::explain::top(&scene, &bvh, &s, pixel, 64, 5).unwrap();
+        let mut every: Vec<(u32, f32, (u32, u32))> = Vec::new();
+        for sample in 0..64 {
+            for p in explained((&scene, &bvh), &s, pixel, sample).paths {
+                if p.splat_pixel.is_none() {
+                    let b = p.contribution.iter().sum::<f32>() / 3.0;
+                    every.push((sample, b, (p.s, p.t)));
+                }
+            }
         }
-    }
-    every.sort_by(|a, b| b.1.total_cmp(&a.1));
-    assert_eq!(top.len(), 5);
-    for (t, e) in top.iter().zip(&every) {
-        let b = t.path.contribution.iter().sum::<f32>() / 3.0;
-        assert_eq!(
-            (t.sample, b, t.path.strategy.clone()),
-            *e,
-            "the brightest paths"
-        );
-        println!(
-            "sample {}: {} by {}: {b}",
-            t.sample,
-            t.path.vertices.join(" "),
-            t.path.strategy
-        );
-    }
-    assert!(
-        top[0].path.contribution.iter().sum::<f32>() > 0.0,
-        "a lit pixel"
-    );
-    let mean = image.get(pixel.0, pixel.1).to_array();
-    for c in 0..3 {
-        let m = (sum[c] / 64.0) as f32;
+        every.sort_by(|a, b| b.1.total_cmp(&a.1));
+        assert_eq!(top.len(), 5);
+        for (t, e) in top.iter().zip(&every) {
+            let b = t.path.contribution.iter().sum::<f32>() / 3.0;
+            assert_eq!(
+                (t.sample, b, (t.path.s, t.path.t)),
+                *e,
+                "the brightest paths"
+            );
+            println!(
+                "{integrator:?} sample {}: {} by {} (s = {}, t = {}): {b}",
+                t.sample,
+                t.path.vertices.join(" "),
+                t.path.strategy,
+                t.path.s,
+                t.path.t
+            );
+        }
         assert!(
-            close(m, mean[c], 1e-5, 1e-9),
-            "channel {c}: {m} against {}",
-            mean[c]
+            top[0].path.contribution.iter().sum::<f32>() > 0.0,
+            "a lit pixel"
         );
+        if integrator == Integrator::Path {
+            let mean = render_job(&scene, &s).film.get(pixel.0, pixel.1).to_array();
+            for c in 0..3 {
+                let m = (sum[c] / 64.0) as f32;
+                assert!(
+                    close(m, mean[c], 1e-5, 1e-9),
+                    "channel {c}: {m} against {}",
+                    mean[c]
+                );
+            }
+        }
     }
 }
 
@@ -334,13 +369,20 @@ fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
 }
 
 #[test]
-fn every_bdpt_pixel_is_its_own_strategies_and_the_splats_that_land_in_it() {
-    // A one-sample bdpt render: each pixel holds its sample's strategies with t ≥ 2, and the
-    // t = 1 splats of every pixel's sample that project into it.
-    for file in SCENES {
+fn every_bidirectional_pixel_is_its_own_strategies_and_the_splats_that_land_in_it() {
+    // A one-sample render (vertex merging: one iteration): each pixel holds its sample's
+    // strategies with t ≥ 2 (merges included), and the t = 1 splats of every pixel's sample
+    // that project into it.
+    let integrators = [
+        Integrator::Bdpt,
+        Integrator::Vcm,
+        Integrator::Bpm,
+        Integrator::Ppm,
+    ];
+    for (file, integrator) in SCENES.iter().flat_map(|f| integrators.map(|i| (f, i))) {
         let scene = load(file, 16, 16);
         let bvh = render::build_bvh(&scene);
-        let s = job(Integrator::Bdpt, 1, 8, 77);
+        let s = job(integrator, 1, 8, 77);
         let image = render_job(&scene, &s).film;
         let mut sums = vec![[0.0f64; 3]; 256];
         let mut adds = vec![0u32; 256];
@@ -375,14 +417,17 @@ fn every_bdpt_pixel_is_its_own_strategies_and_the_splats_that_land_in_it() {
                 let bound = 1e-6 * a.abs().max(b.abs()) + (*n as f64 + 1.0) * step;
                 assert!(
                     (a - b).abs() <= bound,
-                    "{file} pixel {at} channel {c}: {n} paths add to {a}, the render has {b}"
+                    "{file} {integrator:?} pixel {at} channel {c}: {n} paths add to {a}, the \
+                     render has {b}"
                 );
             }
         }
-        println!("{file}: {own} paths in their own pixel, {splats} splats");
+        let merges = matches!(integrator, Integrator::Bpm | Integrator::Ppm);
+        println!("{file} {integrator:?}: {own} paths in their own pixel, {splats} splats");
+        assert!(own > 50, "{file} {integrator:?}: {own} paths");
         assert!(
-            own > 100 && splats > 50,
-            "{file}: {own} own, {splats} splats"
+            merges || splats > 50,
+            "{file} {integrator:?}: {splats} splats"
         );
     }
 }

@@ -1,8 +1,10 @@
 //! bdpt's sample explained: the pixel's camera subpath x0 x1 … and its light subpath y0 y1 …,
 //! watched on their walks (the numbers a render draws), then every strategy (s, t) that added
 //! something rebuilt as a path with its factors. Each path is weighed against every strategy
-//! that makes it (`reference::split`): its density p_{s,t}(x̄) and its power-heuristic weight,
-//! recomputed from the path's vertices, which sum to 1.
+//! that makes it (`techniques`): the path's density under it, p_{s,t}(x̄), and its
+//! power-heuristic weight, from the densities the tracer weighed the path with (each vertex's
+//! from both sides, as `reference::vcm::densities` gathers them from the subpaths); the
+//! weights sum to 1.
 //!
 //! Names: x_i on the camera subpath, y_j on the light subpath, e_d the fresh emitter sample
 //! that next-event estimation (s = 1) connects to x_d. A path is written from the camera,
@@ -17,7 +19,7 @@ use crate::bvh::Bvh;
 use crate::integrator::emitter_u;
 use crate::reference::bdpt::{self, direction, remap_delta, Contribution, Kind};
 use crate::reference::path::{self, EmitterConnection};
-use crate::reference::split::{self, Split};
+use crate::reference::vcm::{densities, weight, Counts, Estimator, PathVertex, Technique};
 use crate::reference::watch::CameraConnection;
 use crate::reference::Tracer;
 use crate::render::RenderJob;
@@ -77,7 +79,7 @@ impl<'a> Subpaths<'a> {
         self.tracer.scene
     }
 
-    fn camera_paths(&self) -> Paths<'_> {
+    pub(super) fn camera_paths(&self) -> Paths<'_> {
         Paths {
             scene: self.scene(),
             watcher: &self.camera_watch,
@@ -119,26 +121,27 @@ impl<'a> Subpaths<'a> {
         out
     }
 
-    /// The path x0 … xk of connection (s, t) as bdpt vertices, xk on the light.
-    pub(super) fn full_path(&self, s: usize, t: usize) -> Vec<bdpt::Vertex> {
-        let mut x = self.camera[..t].to_vec();
-        let sample = (s == 1 && t >= 2).then(|| self.emitter_sample(t)).flatten();
-        match sample {
-            Some(c) => x.push(bdpt::emitter_sample_vertex(
-                self.scene(),
-                c.point,
-                c.pdf_emitter,
+    /// The densities of the path of connection (s, t), from both sides, as the tracer weighs
+    /// it (`bdpt::mis_weight`, `vcm::densities::connection`).
+    pub(super) fn densities(&self, s: usize, t: usize) -> Vec<PathVertex> {
+        let scene = self.scene();
+        let cam = &scene.camera;
+        // The vertex that replaces y0 (next-event estimation's sample) or z0 (t = 1).
+        let sampled = match (s, t) {
+            (1, 2..) => self
+                .emitter_sample(t)
+                .map(|c| bdpt::emitter_sample_vertex(scene, c.point, c.pdf_emitter)),
+            (_, 1) => Some(bdpt::Vertex::new(
+                Kind::Camera,
+                cam.position,
+                cam.forward,
+                Vec3::ONE,
+                1.0,
             )),
-            None => x.extend(self.light[..s].iter().rev().copied()),
+            _ => None,
         }
-        // The connection's ends, and the light, scatter through no delta lobe on this path.
-        let k = x.len() - 1;
-        x[k].delta = false;
-        if s >= 1 {
-            x[t - 1].delta = false;
-            x[t].delta = false;
-        }
-        x
+        .unwrap_or(self.camera[0]);
+        densities::connection(scene, &self.light, &self.camera, s, t, &sampled)
     }
 
     /// Connection `c` (s, t) as a path with its factors, weighed by `mis` (this strategy
@@ -290,25 +293,82 @@ impl<'a> Subpaths<'a> {
     }
 }
 
-/// The density of `split`'s strategy making its path, as the weights compare them: each
-/// vertex's from its own side, a delta lobe's as 1.
-pub(super) fn split_density(split: &Split) -> f32 {
-    let camera = split.camera.iter().skip(1).map(|v| v.pdf_fwd);
-    let light = split.light.iter().map(|v| v.pdf_fwd);
+/// The density of connection t of `path`: x1 … x_{t-1} from the camera, the rest from the
+/// light (a delta lobe's as 1, Russian roulette left out).
+fn connection_density(path: &[PathVertex], t: usize) -> f32 {
+    let camera = path[1..t].iter().map(|v| v.from_camera);
+    let light = path[t..].iter().map(|v| v.from_light);
     camera.chain(light).map(remap_delta).product()
 }
 
-/// Moves strategy (s, t) (or its merge) to the front of `mis`.
+/// bdpt's weights as the vertex-merging weights without merges: one light subpath per camera
+/// subpath, and no merge radius.
+pub(super) const BDPT: Counts = Counts {
+    estimator: Estimator::Vcm,
+    eta: 0.0,
+    light_tracing: 1.0,
+};
+
+/// Every technique of `counts` that makes the path x0 … xk of densities `path` (each
+/// connection t, and with a merge radius each merge at x_i), with the path's density under it
+/// per pixel of the `pixels` and its weight; technique `this` = (s, t, merge) first.
+pub(super) fn techniques(
+    path: &[PathVertex],
+    counts: &Counts,
+    pixels: u32,
+    this: (u32, u32, bool),
+) -> Vec<StrategyWeight> {
+    let k = path.len() - 1;
+    // The camera's densities are over the image: a pixel's are P times them. Light tracing
+    // (t = 1) runs N_L = light_tracing · P light paths, which land anywhere.
+    let per_pixel = |t: usize| match t {
+        1 => counts.light_tracing * pixels as f32,
+        _ => pixels as f32,
+    };
+    let mut out = Vec::new();
+    for t in (1..=k + 1).filter(|&t| counts.connects(path, t)) {
+        let w = weight::weight(path, Technique::Connect { t }, counts);
+        let p = connection_density(path, t) * per_pixel(t);
+        out.push(StrategyWeight::new(
+            (k + 1 - t) as u32,
+            t as u32,
+            false,
+            p,
+            w,
+        ));
+    }
+    if counts.eta > 0.0 {
+        for i in (1..k).filter(|&i| counts.merges_at(path, i)) {
+            let w = weight::weight(path, Technique::Merge { i }, counts);
+            // x_i sampled from both sides, and found within r by one of N_L light paths.
+            let p = connection_density(path, i + 1)
+                * remap_delta(path[i].from_light)
+                * counts.eta
+                * per_pixel(i + 1);
+            out.push(StrategyWeight::new(
+                (k - i + 1) as u32,
+                (i + 1) as u32,
+                true,
+                p,
+                w,
+            ));
+        }
+    }
+    this_first(out, this.0, this.1, this.2)
+}
+
+/// The strategies of `mis` that can make the path, strategy (s, t) (or its merge) first: one
+/// whose density of the path is 0 cannot (a merge's path moves a vertex by up to r, which can
+/// put it behind a surface), and the sweep would give it weight 1.
 pub(super) fn this_first(
     mut mis: Vec<StrategyWeight>,
     s: u32,
     t: u32,
     merge: bool,
 ) -> Vec<StrategyWeight> {
-    if let Some(i) = mis
-        .iter()
-        .position(|m| (m.s, m.t, m.merge) == (s, t, merge))
-    {
+    let is_this = |m: &StrategyWeight| (m.s, m.t, m.merge) == (s, t, merge);
+    mis.retain(|m| m.pdf > 0.0 || is_this(m));
+    if let Some(i) = mis.iter().position(is_this) {
         let this = mis.remove(i);
         mis.insert(0, this);
     }
@@ -347,16 +407,8 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Exp
             let Some(c) = c.filter(|c| c.weight > 0.0) else {
                 continue;
             };
-            let x = sub.full_path(s, t);
-            let mis = split::connections(scene, &x)
-                .iter()
-                .map(|sp| {
-                    let w =
-                        bdpt::mis_weight(scene, &sp.light, &sp.camera, sp.s, sp.t, sp.sampled());
-                    StrategyWeight::new(sp.s as u32, sp.t as u32, false, split_density(sp), w)
-                })
-                .collect();
-            paths.push(sub.connection_term(&c, this_first(mis, c.s, c.t, false)));
+            let mis = techniques(&sub.densities(s, t), &BDPT, w * h, (c.s, c.t, false));
+            paths.push(sub.connection_term(&c, mis));
         }
     }
     // The pixel's own: light tracing's strategies splat where they project.

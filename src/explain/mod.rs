@@ -20,6 +20,7 @@ mod light;
 mod path;
 mod terms;
 mod text;
+mod vcm;
 
 use crate::bvh::Bvh;
 use crate::render::{Integrator, RenderJob};
@@ -233,9 +234,12 @@ pub struct StrategyWeight {
     /// A merge, as `PathTerm::merge`.
     pub merge: bool,
     /// The path's density under it, p_{s,t}(x̄), as the weights compare them: the product of
-    /// the vertices' densities (area measure; solid angle at infinity), Russian roulette left
-    /// out and a delta lobe counted as 1; a merge's times π r² N_L. Where two strategies
-    /// differ in one vertex alone (path tracing), the common factors are left out too.
+    /// the vertices' densities (area measure; solid angle at infinity) per pixel, Russian
+    /// roulette left out and a delta lobe counted as 1; light tracing's (t = 1) times the N_L
+    /// light paths that may land in the pixel (N_L = P by default); a merge's p_{s,t} times
+    /// its vertex's density from the light side and π r² N_L. The weights are the power
+    /// heuristic of these. Where two strategies differ in one vertex alone (path tracing), the
+    /// common factors are left out.
     pub pdf: f32,
     /// Its weight.
     pub weight: f32,
@@ -287,11 +291,9 @@ pub fn explain(scene: &Scene, bvh: &Bvh, job: &RenderJob, target: Target) -> Res
         Integrator::Path => Ok(path::explain(scene, bvh, job, target)),
         Integrator::Light => Ok(light::explain(scene, bvh, job, target)),
         Integrator::Bdpt => Ok(bdpt::explain(scene, bvh, job, target)),
-        other => Err(Error::Settings(format!(
-            "explain replays path and light tracing so far; {} is not explained yet (use \
-             --integrator path or light)",
-            other.name()
-        ))),
+        Integrator::Vcm | Integrator::Bpm | Integrator::Ppm => {
+            Ok(vcm::explain(scene, bvh, job, target))
+        }
     }
 }
 
@@ -310,8 +312,10 @@ fn brightness(p: &PathTerm) -> f32 {
 }
 
 /// The firefly hunt: of the paths that samples `first_sample .. first_sample + samples` of
-/// `pixel` build, the `k` that contribute most (by the mean of their channels), brightest
-/// first; and the sum of every path's contribution over those samples.
+/// `pixel` add to it, the `k` that contribute most (by the mean of their channels), brightest
+/// first; and the sum of those paths' contributions over the samples. Light tracing's paths,
+/// and the t = 1 strategies of the bidirectional estimators, splat into other pixels: they are
+/// not the pixel's (and the pixel's splats from other samples are not in the sum).
 pub fn top(
     scene: &Scene,
     bvh: &Bvh,
@@ -320,12 +324,12 @@ pub fn top(
     samples: u32,
     k: usize,
 ) -> Result<(Vec<TopPath>, [f64; 3])> {
-    if job.integrator != Integrator::Path {
-        return Err(Error::Settings(format!(
-            "--top hunts the paths of a pixel's camera samples: path tracing's (a {} sample's \
-             paths land in other pixels, or are not explained yet)",
-            job.integrator.name()
-        )));
+    if job.integrator == Integrator::Light {
+        return Err(Error::Settings(
+            "--top hunts the paths a pixel's samples add to it: a light tracing sample's paths \
+             land in other pixels (use --integrator path or bdpt)"
+                .into(),
+        ));
     }
     let mut kept: Vec<TopPath> = Vec::new();
     let mut sum = [0.0f64; 3];
@@ -336,7 +340,8 @@ pub fn top(
         for (s, c) in sum.iter_mut().zip(e.contribution) {
             *s += c as f64;
         }
-        kept.extend(e.paths.into_iter().map(|path| TopPath { sample, path }));
+        let own = e.paths.into_iter().filter(|p| p.splat_pixel.is_none());
+        kept.extend(own.map(|path| TopPath { sample, path }));
         // Keep a few more than asked for between sorts, so that the sort stays rare.
         if kept.len() > 4 * k + 64 {
             kept.sort_by(by_brightness);

@@ -105,10 +105,30 @@ fn write_vertex(v: &Vertex, out: &mut impl Write) -> std::io::Result<()> {
 
 fn write_segment(s: &Segment, out: &mut impl Write) -> std::io::Result<()> {
     let distance = s.distance.map_or("infinite".to_string(), g);
-    if s.measure == "connection" {
+    if s.measure == "connection" && s.to == "x0" {
         return writeln!(
             out,
             "    {} → {}, connected to the pinhole (no density): G = {} · {} / d² (d {}) = {}",
+            s.from,
+            s.to,
+            g(s.cos_from),
+            g(s.cos_to),
+            distance,
+            g(s.g)
+        );
+    }
+    if s.measure == "merge" {
+        return writeln!(
+            out,
+            "    {} merged into {} (d {}, within the radius): no density of its own, the kernel \
+             1 / (π r² N_L) stands for it",
+            s.from, s.to, distance
+        );
+    }
+    if s.measure == "connection" {
+        return writeln!(
+            out,
+            "    {} ↔ {}, joined by a shadow ray (no density): G = {} · {} / d² (d {}) = {}",
             s.from,
             s.to,
             g(s.cos_from),
@@ -147,7 +167,7 @@ fn write_segment(s: &Segment, out: &mut impl Write) -> std::io::Result<()> {
 fn write_factors(what: &str, factors: &[Factor], out: &mut impl Write) -> std::io::Result<()> {
     writeln!(out, "  {what}")?;
     for f in factors {
-        writeln!(out, "    {:<28}{}", f.name, v3(f.value))?;
+        writeln!(out, "    {:<32} {}", f.name, v3(f.value))?;
     }
     Ok(())
 }
@@ -165,13 +185,13 @@ fn write_path(n: usize, p: &PathTerm, out: &mut impl Write) -> std::io::Result<(
         write_segment(s, out)?;
     }
     write_factors("f(x̄) = W_e · ∏ G · ∏ f_s · L_e:", &p.f_factors, out)?;
-    writeln!(out, "    {:<28}{}", "= f(x̄)", v3(p.f))?;
+    writeln!(out, "    {:<32} {}", "= f(x̄)", v3(p.f))?;
     write_factors(
         "p(x̄), the product of the vertices' densities:",
         &p.p_factors,
         out,
     )?;
-    writeln!(out, "    {:<28}{}", "= p(x̄)", g(p.p))?;
+    writeln!(out, "    {:<32} {}", "= p(x̄)", g(p.p))?;
     writeln!(out, "  f / p = {}", v3(p.f_over_p))?;
     writeln!(
         out,
@@ -180,13 +200,13 @@ fn write_path(n: usize, p: &PathTerm, out: &mut impl Write) -> std::io::Result<(
     for m in &p.mis {
         writeln!(
             out,
-            "    {:<36}density {:<12}weight {}",
+            "    {:<46}density {:<12}weight {}",
             format!("{} ({})", m.strategy, st(m.s, m.t, m.merge)),
             g(m.pdf),
             g(m.weight)
         )?;
     }
-    writeln!(out, "    {:<36}{:<20}{}", "sum", "", g(p.weights_sum))?;
+    writeln!(out, "    {:<46}{:<20}{}", "sum", "", g(p.weights_sum))?;
     writeln!(
         out,
         "  contribution w · f / p = {} (w = {}, as the tracer weighed it)",
@@ -254,5 +274,9 @@ pub fn write_top(
     }
     let n = samples.max(1) as f64;
     let mean = sum.map(|s| (s / n) as f32);
-    writeln!(out, "the pixel's mean over the samples: {}", v3(mean))
+    writeln!(
+        out,
+        "the mean over the samples of what they add to the pixel: {}",
+        v3(mean)
+    )
 }

@@ -119,13 +119,9 @@ pub fn remap_delta(p: f32) -> f32 {
 }
 
 impl Vertex {
-    pub(super) fn new(
-        kind: Kind,
-        position: Vec3,
-        normal: Vec3,
-        beta: Vec3,
-        pdf_fwd: f32,
-    ) -> Vertex {
+    /// A vertex of `kind` at `position` with normal `normal`, throughput `beta` and density
+    /// `pdf_fwd` from its own side.
+    pub fn new(kind: Kind, position: Vec3, normal: Vec3, beta: Vec3, pdf_fwd: f32) -> Vertex {
         Vertex {
             kind,
             it: Interaction::at(position, normal),

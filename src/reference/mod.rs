@@ -6,6 +6,7 @@
 pub mod bdpt;
 pub mod light;
 pub mod path;
+#[cfg(test)]
 pub mod split;
 mod surface;
 pub mod vcm;

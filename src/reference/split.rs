@@ -1,8 +1,8 @@
 //! A full path x0 … xk (x0 the camera, xk on a light) as each strategy that makes it would have
 //! sampled it: the camera and light subpaths of each connection (s, t) and of each merge at x_i,
 //! every vertex's densities recomputed from both sides (`DELTA` where the path scatters through a
-//! delta lobe). `pathwave explain` weighs every strategy of an explained path with them, and the
-//! weights' tests split real paths with them.
+//! delta lobe). The weights' tests split real paths with them, and weigh every strategy of
+//! each from its own subpaths.
 
 use super::bdpt::{pdf, pdf_emitter_origin, Kind, Vertex, DELTA};
 use crate::scene::Scene;

@@ -228,20 +228,14 @@ pub fn sample_pixel(
         0 => &[],
         n => paths.path(index % n),
     };
-    let sample = Sample {
-        tracer,
-        it,
-        counts: it.counts(),
-        camera,
-        own: (px, py),
-    };
+    let sample = Sample::new(tracer, it, camera, (px, py));
     rays += sample.connect(light, rng, target);
-    sample.merge(paths, photons, target);
+    sample.merge(paths, photons, &mut |_, c| target.add(&c));
     rays
 }
 
 /// One camera subpath's techniques.
-struct Sample<'a> {
+pub struct Sample<'a> {
     tracer: &'a Tracer<'a>,
     it: &'a Iteration,
     counts: Counts,
@@ -249,7 +243,23 @@ struct Sample<'a> {
     own: (u32, u32),
 }
 
-impl Sample<'_> {
+impl<'a> Sample<'a> {
+    /// The techniques of camera subpath `camera` of pixel `own` in iteration `it`.
+    pub fn new(
+        tracer: &'a Tracer<'a>,
+        it: &'a Iteration,
+        camera: &'a [Vertex],
+        own: (u32, u32),
+    ) -> Sample<'a> {
+        Sample {
+            tracer,
+            it,
+            counts: it.counts(),
+            camera,
+            own,
+        }
+    }
+
     /// The camera vertices the estimator uses: all, or for `ppm` up to the first that the
     /// subpath did not leave through a delta lobe.
     fn camera_len(&self) -> usize {
@@ -263,7 +273,7 @@ impl Sample<'_> {
 
     /// Connections (s, t ≥ 2) to `light` (`vcm`), and the emitters found (s = 0). Returns the
     /// rays cast.
-    fn connect(
+    pub fn connect(
         &self,
         light: &[Vertex],
         rng: SampleStream,
@@ -303,8 +313,13 @@ impl Sample<'_> {
     }
 
     /// Merges at every camera vertex that can (`vcm`, `bpm`; `ppm`: the last of `camera_len`)
-    /// with the light vertices within the radius.
-    fn merge(&self, paths: &LightPaths, photons: &Photons, target: &mut impl StrategyTarget) {
+    /// with the light vertices within the radius, each to `found` with its light path's index.
+    pub fn merge(
+        &self,
+        paths: &LightPaths,
+        photons: &Photons,
+        found: &mut impl FnMut(u32, Contribution),
+    ) {
         let max_depth = self.it.max_depth as usize;
         for t in 2..=self.camera_len() {
             // With s ≥ 2 light vertices the path has at least t segments.
@@ -321,7 +336,7 @@ impl Sample<'_> {
                 if s + t - 2 <= max_depth {
                     let light = &paths.path(j as usize)[..s];
                     if let Some(c) = self.merge_one(light, t) {
-                        target.add(&c);
+                        found(j, c);
                     }
                 }
             });
