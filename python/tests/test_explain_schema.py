@@ -31,10 +31,10 @@ SCENES = ["scenes/cornell.gltf", "scenes/lamp.gltf", "tests/data/reference/glass
 # and light tracing (test_the_runs_reach_every_value checks that they still do).
 PIXELS = [(2, 3), (8, 8), (12, 5), (5, 13), (15, 15)]
 SAMPLES = [0, 3]
+# The bidirectional estimators build many paths a sample (and vertex merging rebuilds its
+# iteration for each): two samples a scene.
+FEW = [((8, 8), 0), ((5, 13), 3)]
 INTEGRATORS = ["path", "light", "bdpt", "vcm", "bpm", "ppm"]
-# What explain answers for an integrator it cannot replay yet: such a case is skipped, and is
-# checked by itself once the integrator is explained.
-REFUSAL = "is not explained yet"
 # Serialised by serde with its defaults: each struct's fields are its JSON object's.
 STRUCTS = ["Explanation", "MergeIteration", "Vertex", "Segment", "Factor", "PathTerm",
            "StrategyWeight", "TopPath"]
@@ -89,17 +89,14 @@ def _sample(cli, scene, integrator, pixel, sample):
 
 
 def _documents(cli, scene, integrator):
-    """Each pixel's and sample's explanation; skips where explain refuses the integrator."""
+    """Each pixel's and sample's explanation."""
     docs = []
-    for pixel in PIXELS:
-        for sample in SAMPLES:
-            doc, stderr = _sample(cli, scene, integrator, pixel, sample)
-            if doc is None and REFUSAL in stderr:
-                refusal = next(line for line in stderr.splitlines() if REFUSAL in line)
-                pytest.skip(f"explain --integrator {integrator}: {refusal}")
-            assert doc is not None, f"explain {scene} --integrator {integrator} --pixel " \
-                                    f"{pixel} --sample {sample} failed: {stderr}"
-            docs.append((pixel, sample, doc))
+    cases = [(p, s) for p in PIXELS for s in SAMPLES] if integrator in ("path", "light") else FEW
+    for pixel, sample in cases:
+        doc, stderr = _sample(cli, scene, integrator, pixel, sample)
+        assert doc is not None, f"explain {scene} --integrator {integrator} --pixel " \
+                                f"{pixel} --sample {sample} failed: {stderr}"
+        docs.append((pixel, sample, doc))
     return docs
 
 
@@ -157,16 +154,16 @@ def test_top_paths_match_the_schema(cli, validator, scene):
 
 
 def test_the_runs_reach_every_value(cli, validator):
-    """The scenes, pixels and samples above exercise each value the schema names for path and
-    light tracing, so that a change in any of them is seen (if this fails after a change to the
-    sampler, pick other pixels)."""
+    """The scenes, pixels and samples above exercise each value the schema names, so that a
+    change in any of them is seen (if this fails after a change to the sampler, pick other
+    pixels)."""
     seen = {}
 
     def saw(key, value):
         seen.setdefault(key, set()).add(value)
 
     for scene in SCENES:
-        for integrator in ["path", "light"]:
+        for integrator in ["path", "light", "bdpt", "vcm"]:
             for _, _, doc in _documents(cli, scene, integrator):
                 saw("film_position", doc["film_position"] is None)
                 for v in doc["vertices"]:
@@ -185,12 +182,13 @@ def test_the_runs_reach_every_value(cli, validator):
         "film_position": {True, False},
         "Vertex.kind": {"camera", "surface", "emitter", "environment", "punctual"},
         "Vertex.lobe": {None, "scattering", "delta reflection", "delta transmission"},
-        "PathTerm.strategy": {"bsdf sampling", "next-event estimation", "light tracing"},
+        "PathTerm.strategy": {"bsdf sampling", "next-event estimation", "light tracing",
+                              "connection", "merge"},
         "splat_pixel": {True, False},
-        "Segment.subpath": {"camera", "light", "connection"},
+        "Segment.subpath": {"camera", "light", "connection", "merge"},
         "Segment.sampled_by": {"camera", "bsdf", "emission", "emission (a disk across the scene)",
-                               "emitter", "connection"},
-        "Segment.measure": {"area", "solid angle", "discrete", "connection"},
+                               "emitter", "connection", "merge"},
+        "Segment.measure": {"area", "solid angle", "discrete", "connection", "merge"},
         "distance": {True, False},
         "delta": {True, False},
     }

@@ -138,10 +138,19 @@ fn primitives(e: &Explanation, camera: &Camera, scale: f32) -> Vec<Primitive> {
             continue;
         }
         if let Some((x, y)) = project(camera, Vec3::from_array(v.position)) {
-            // The subpath of the first segment that reaches it (else leaves it): y0 on a
-            // light is the light path's.
-            let first = segments.iter().find(|s| s.to == v.name);
-            let first = first.or_else(|| segments.iter().find(|s| s.from == v.name));
+            // The subpath that sampled it: of the first segment of a subpath that reaches it,
+            // else leaves it (y0 on a light is the light path's), else of a connection (an
+            // emitter sample).
+            let joins = |s: &&Segment| dashed(s.subpath);
+            let first = [
+                segments.iter().find(|s| s.to == v.name && !joins(s)),
+                segments.iter().find(|s| s.from == v.name && !joins(s)),
+                segments.iter().find(|s| s.to == v.name),
+                segments.iter().find(|s| s.from == v.name),
+            ]
+            .into_iter()
+            .flatten()
+            .next();
             out.push(Primitive::Dot {
                 centre: (x * scale, y * scale),
                 colour: first.map_or(CAMERA, |s| colour(s.subpath)),

@@ -164,7 +164,10 @@ pub struct Segment {
     /// The receiver's density in the area measure, pdf_projected · G (in solid angle at
     /// infinity; a punctual light's: the probability of choosing it).
     pub pdf_area: f32,
-    /// The measure `pdf_area` is in: `area`, `solid angle`, `discrete`.
+    /// The measure `pdf_area` is in: `area`, `solid angle`, `discrete`; `connection` (a shadow
+    /// ray, or the connection to the pinhole: nothing sampled it, no density) and `merge` (a
+    /// light vertex taken as the camera vertex near it: the kernel 1 / (π r² N_L) stands for
+    /// its density).
     pub measure: &'static str,
 }
 

@@ -77,6 +77,9 @@ pub fn request_compile(quick: bool) -> bool {
         std::env::set_var("GALLIVM_PERF", "nopt");
         if std::env::var_os("LP_NATIVE_VECTOR_WIDTH").is_none() {
             if let Some(dir) = narrow_cache_dir() {
+                // Mesa makes the cache's own folder but not its parents: on a machine with no
+                // ~/.cache yet it would compile every kernel of every process again.
+                let _ = std::fs::create_dir_all(&dir);
                 std::env::set_var("MESA_SHADER_CACHE_DIR", dir);
                 std::env::set_var("LP_NATIVE_VECTOR_WIDTH", "128");
             }
