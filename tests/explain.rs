@@ -327,6 +327,29 @@ fn the_drawing_puts_the_first_vertex_in_its_pixel_and_labels_every_segment() {
     assert!(drawn >= 2, "x1 drawn for {drawn} of 3 pixels");
 }
 
+/// Each pixel's sum of `adds[pixel]` contributions, `sums`, is the pixel of `image` (`what`
+/// made it): each contribution is rounded to the film's 32 fractional bits, then the sum to f32.
+fn assert_sums_are_the_image(
+    what: &str,
+    image: &pathwave::film::Film,
+    sums: &[[f64; 3]],
+    adds: &[u32],
+) {
+    let step = 1.0 / (1u64 << 32) as f64;
+    for (at, (sum, n)) in sums.iter().zip(adds).enumerate() {
+        let (x, y) = (at as u32 % image.width, at as u32 / image.width);
+        let pixel = image.get(x, y).to_array();
+        for c in 0..3 {
+            let (a, b) = (sum[c], pixel[c] as f64);
+            let bound = 1e-6 * a.abs().max(b.abs()) + (*n as f64 + 1.0) * step;
+            assert!(
+                (a - b).abs() <= bound,
+                "{what} pixel ({x}, {y}) channel {c}: {n} paths add to {a}, the render has {b}"
+            );
+        }
+    }
+}
+
 #[test]
 fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
     for file in SCENES {
@@ -349,19 +372,7 @@ fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
                 }
             }
         }
-        let step = 1.0 / (1u64 << 32) as f64;
-        for (at, (sum, n)) in sums.iter().zip(&splats).enumerate() {
-            let pixel = image.get(at as u32 % 24, at as u32 / 24).to_array();
-            for c in 0..3 {
-                let (a, b) = (sum[c], pixel[c] as f64);
-                // Each splat is rounded to the film's 32 fractional bits, then the sum to f32.
-                let bound = 1e-6 * a.abs().max(b.abs()) + (*n as f64 + 1.0) * step;
-                assert!(
-                    (a - b).abs() <= bound,
-                    "{file} pixel {at} channel {c}: {n} splats add to {a}, the render has {b}"
-                );
-            }
-        }
+        assert_sums_are_the_image(file, &image, &sums, &splats);
         let total: u32 = splats.iter().sum();
         println!("{file}: {total} splats");
         assert!(total > 100, "{file}: only {total} splats");
@@ -409,19 +420,7 @@ fn every_bidirectional_pixel_is_its_own_strategies_and_the_splats_that_land_in_i
                 }
             }
         }
-        let step = 1.0 / (1u64 << 32) as f64;
-        for (at, (sum, n)) in sums.iter().zip(&adds).enumerate() {
-            let pixel = image.get(at as u32 % 16, at as u32 / 16).to_array();
-            for c in 0..3 {
-                let (a, b) = (sum[c], pixel[c] as f64);
-                let bound = 1e-6 * a.abs().max(b.abs()) + (*n as f64 + 1.0) * step;
-                assert!(
-                    (a - b).abs() <= bound,
-                    "{file} {integrator:?} pixel {at} channel {c}: {n} paths add to {a}, the \
-                     render has {b}"
-                );
-            }
-        }
+        assert_sums_are_the_image(&format!("{file} {integrator:?}"), &image, &sums, &adds);
         let merges = matches!(integrator, Integrator::Bpm | Integrator::Ppm);
         println!("{file} {integrator:?}: {own} paths in their own pixel, {splats} splats");
         assert!(own > 50, "{file} {integrator:?}: {own} paths");

@@ -53,7 +53,7 @@ pub enum Command {
     Diff(diff::DiffArgs),
     /// Explain one camera sample of a pixel: every path it builds, its vertices, each segment's
     /// density as sampled and in the area measure, f(x̄) and p(x̄) factor by factor, the MIS
-    /// weights and the contribution (path and light tracing so far).
+    /// weights and the contribution, for every estimator.
     Explain(explain::ExplainArgs),
 }
 

@@ -12,8 +12,8 @@
 
 use super::light::{LightPaths, Watcher as LightWatcher};
 use super::path::{Paths, Watcher as CameraWatcher};
-use super::terms::Term;
-use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex};
+use super::terms::{unsampled, Term};
+use super::{Explanation, PathTerm, StrategyWeight, Target, Vertex};
 use crate::bsdf::Mode;
 use crate::bvh::Bvh;
 use crate::integrator::emitter_u;
@@ -228,21 +228,13 @@ impl<'a> Subpaths<'a> {
             term.f(format!("T({xn} ↔ {yn})"), transmittance);
         }
         term.vertices.push(yn.clone());
-        term.segments.push(Segment {
-            from: xn,
-            to: yn,
-            subpath: "connection",
-            sampled_by: "connection",
-            delta: false,
-            pdf_solid_angle: 0.0,
-            pdf_projected: 0.0,
-            cos_from,
-            cos_to,
-            distance: Some(distance),
+        term.segments.push(unsampled(
+            (xn, yn),
+            "connection",
+            (cos_from, cos_to),
+            Some(distance),
             g,
-            pdf_area: 0.0,
-            measure: "connection",
-        });
+        ));
     }
 
     /// t = 1: what light tracing's watcher hears of y_{s-1}'s connection to the pinhole.

@@ -580,12 +580,12 @@ mod tests {
             at(camera, Vec3::from_array(v.position))
         };
         let (x1, x2, y1, y2) = (place("x1"), place("x2"), place("y1"), place("y2"));
-        // The dots: x1 and x2 reached by the camera path, y2 by the connection, y1 by none
-        // (the light segment's that leaves it).
+        // The dots: x1 and x2 reached by the camera path, y2 by the light segment (and the
+        // connection, which yields to it), y1 by none (the light segment's that leaves it).
         for ((x, y), c, name) in [
             (x1, CAMERA, "x1"),
             (x2, CAMERA, "x2"),
-            (y2, CONNECTION, "y2"),
+            (y2, LIGHT, "y2"),
             (y1, LIGHT, "y1"),
         ] {
             assert_eq!(image.get_pixel(x, y).0, c.rgb, "{name}'s dot at ({x}, {y})");

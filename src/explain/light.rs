@@ -3,7 +3,7 @@
 //! its camera connections rebuilt as a path y0 … y_i x0 with its factors, and the pixel it
 //! splats to.
 
-use super::terms::{segment, Reached, Term};
+use super::terms::{segment, unsampled, Reached, Term};
 use super::{Explanation, PathTerm, Segment, StrategyWeight, Target, Vertex};
 use crate::bsdf::{Mode, Sample};
 use crate::bvh::Bvh;
@@ -346,20 +346,12 @@ impl LightPaths<'_> {
         };
         t.f(format!("G(y{i} ↔ x0)"), Vec3::splat(g));
         t.f("W_e(x0)".into(), Vec3::splat(c.we));
-        t.segments.push(Segment {
-            from: y(i),
-            to: "x0".into(),
-            subpath: "connection",
-            sampled_by: "connection",
-            delta: false,
-            pdf_solid_angle: 0.0,
-            pdf_projected: 0.0,
-            cos_from,
-            cos_to: c.cos_camera,
-            distance: c.distance,
+        t.segments.push(unsampled(
+            (y(i), "x0".into()),
+            "connection",
+            (cos_from, c.cos_camera),
+            c.distance,
             g,
-            pdf_area: 0.0,
-            measure: "connection",
-        });
+        ));
     }
 }

@@ -4,15 +4,16 @@
 //! builds is then written out term by term: its vertices, each segment's density as sampled and
 //! its conversion to the area measure, p_A(x_{i+1}) = p⊥(x_i → x_{i+1}) · G(x_i ↔ x_{i+1}),
 //! f(x̄) = W_e · ∏ G · ∏ f_s · L_e and p(x̄) = ∏ p_A factor by factor, the MIS weight against
-//! the other strategy that makes the same path, and the contribution w · f / p.
+//! every strategy that makes the same path, and the contribution w · f / p.
 //!
 //! Conventions (the renderer's): the cosine at a segment's sending vertex is over its shading
 //! normal (the BSDF's projected solid angle), the one at its receiving vertex over the
 //! geometric normal (the area measure there); a delta lobe's f_s and density share a Dirac δ,
 //! which cancels, so each is written without it; a vertex at infinity (the environment) has
-//! no area measure, and its segment's density stays in solid angle. Path and light tracing so
-//! far: a light tracing sample is the light path of that pixel's sample, whose camera
-//! connections splat wherever they project.
+//! no area measure, and its segment's density stays in solid angle. Every estimator: path
+//! tracing (`path`), light tracing (`light`: the light path of that pixel's sample, whose camera
+//! connections splat wherever they project), bdpt (`bdpt`: both subpaths and every strategy
+//! that added something) and vertex merging (`vcm`: its iteration rebuilt, and the merges).
 
 mod bdpt;
 pub mod draw;
@@ -70,7 +71,9 @@ pub struct Explanation {
     /// Every path the sample built that adds to the pixel, in the order the tracer added them.
     pub paths: Vec<PathTerm>,
     /// The sum of the paths' contributions: the sample's value in the pixel (light tracing:
-    /// the sum of its splats, wherever they land, before the film's 1 / spp).
+    /// the sum of its splats, wherever they land, before the film's 1 / spp; the bidirectional
+    /// estimators: of its paths with t ≥ 2, which the pixel holds beside the splats that land
+    /// in it).
     pub contribution: [f32; 3],
 }
 
@@ -196,9 +199,10 @@ pub struct PathTerm {
     /// A merge: light vertex y_{s-1} taken as camera vertex x_{t-1}, within the radius (the
     /// path has s + t − 2 segments; a connection's has s + t − 1).
     pub merge: bool,
-    /// Its vertices' names, camera first.
+    /// Its vertices' names, from the camera (from the light for t = 1, as light tracing writes
+    /// them; a merge lists its light vertex y_{s-1} after the camera vertex it merged into).
     pub vertices: Vec<String>,
-    /// Its segments, camera first.
+    /// Its segments, in the order of `vertices`.
     pub segments: Vec<Segment>,
     /// f(x̄)'s factors, camera first.
     pub f_factors: Vec<Factor>,

@@ -75,6 +75,32 @@ pub fn segment(
     }
 }
 
+/// A segment that nothing sampled (`kind`: `connection`, a shadow ray or the pinhole's;
+/// `merge`): its subpath, sampler and measure, with the cosines at its ends, its length and G.
+pub fn unsampled(
+    (from, to): (String, String),
+    kind: &'static str,
+    (cos_from, cos_to): (f32, f32),
+    distance: Option<f32>,
+    g: f32,
+) -> Segment {
+    Segment {
+        from,
+        to,
+        subpath: kind,
+        sampled_by: kind,
+        delta: false,
+        pdf_solid_angle: 0.0,
+        pdf_projected: 0.0,
+        cos_from,
+        cos_to,
+        distance,
+        g,
+        pdf_area: 0.0,
+        measure: kind,
+    }
+}
+
 /// A path's parts as they are built.
 #[derive(Default)]
 pub struct Term {

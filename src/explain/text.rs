@@ -105,18 +105,6 @@ fn write_vertex(v: &Vertex, out: &mut impl Write) -> std::io::Result<()> {
 
 fn write_segment(s: &Segment, out: &mut impl Write) -> std::io::Result<()> {
     let distance = s.distance.map_or("infinite".to_string(), g);
-    if s.measure == "connection" && s.to == "x0" {
-        return writeln!(
-            out,
-            "    {} → {}, connected to the pinhole (no density): G = {} · {} / d² (d {}) = {}",
-            s.from,
-            s.to,
-            g(s.cos_from),
-            g(s.cos_to),
-            distance,
-            g(s.g)
-        );
-    }
     if s.measure == "merge" {
         return writeln!(
             out,
@@ -126,11 +114,15 @@ fn write_segment(s: &Segment, out: &mut impl Write) -> std::io::Result<()> {
         );
     }
     if s.measure == "connection" {
+        let how = match s.to.as_str() {
+            "x0" => "→ x0, connected to the pinhole".to_string(),
+            to => format!("↔ {to}, joined by a shadow ray"),
+        };
         return writeln!(
             out,
-            "    {} ↔ {}, joined by a shadow ray (no density): G = {} · {} / d² (d {}) = {}",
+            "    {} {} (no density): G = {} · {} / d² (d {}) = {}",
             s.from,
-            s.to,
+            how,
             g(s.cos_from),
             g(s.cos_to),
             distance,

@@ -3,16 +3,18 @@
 //! camera subpath is explained as bdpt's is (`super::bdpt`), with its connections to the light
 //! subpath of its own index, the t = 1 splats of that light subpath, and every merge at its
 //! vertices: light vertex y_{s-1} of some light path within r of camera vertex x_{t-1}, whose
-//! estimate divides by π r² N_L. Every path is weighed against every connection and merge that
-//! makes it (`reference::split`), with the estimator's weights (`reference::vcm::weight`).
+//! estimate divides by π r² N_L. Every path is weighed against every connection and merge of
+//! the estimator that makes it (`super::bdpt::techniques`), on the densities the tracer weighed
+//! it with (`reference::vcm::densities`): a merge's camera side at x_{t-1}, its light side at
+//! y_{s-1}.
 //!
 //! A merge's light vertices are those of its light path j, named y_i[j] where j is not the
 //! pixel's own.
 
 use super::bdpt::{techniques, Subpaths};
 use super::light::{LightPaths, Watcher as LightWatcher};
-use super::terms::Term;
-use super::{Explanation, MergeIteration, PathTerm, Segment, Target, Vertex};
+use super::terms::{unsampled, Term};
+use super::{Explanation, MergeIteration, PathTerm, Target, Vertex};
 use crate::bsdf::Mode;
 use crate::bvh::Bvh;
 use crate::reference::bdpt::{self, direction, Contribution, StrategyTarget};
@@ -206,21 +208,9 @@ impl Merging<'_> {
             PI * r * r * self.it.light_paths as f32,
         );
         term.vertices.push(yn.clone());
-        term.segments.push(Segment {
-            from: yn,
-            to: xn,
-            subpath: "merge",
-            sampled_by: "merge",
-            delta: false,
-            pdf_solid_angle: 0.0,
-            pdf_projected: 0.0,
-            cos_from: 1.0,
-            cos_to: 1.0,
-            distance: Some((y.it.position - z.it.position).length()),
-            g: 1.0,
-            pdf_area: 0.0,
-            measure: "merge",
-        });
+        let apart = (y.it.position - z.it.position).length();
+        term.segments
+            .push(unsampled((yn, xn), "merge", (1.0, 1.0), Some(apart), 1.0));
         // Light path j to y_{s-1}, watched as it is traced again.
         let mut watch = LightWatcher::default();
         let mut again = Vec::new();
