@@ -3,7 +3,9 @@
 given spp and adaptive ones at the given thresholds, in alternated rounds (the fastest round of
 each kept, for a machine that is not quiet), and prints for each uniform point the time the
 adaptive curve takes to reach its relMSE (log-log between the two points that bracket it).
-relMSE is `pathwave diff`'s, the mean of its three channels'.
+relMSE is `pathwave diff`'s, the mean of its three channels'. The same ratio in rays traced
+(`--stats`) is printed beside it: a cost that a loaded machine leaves alone, though it leaves out
+what the decisions and the smaller batches cost.
 
 BENCHMARKS.md's "Adaptive sampling" table came from (the references are the efficiency bench's,
 `pathwave bench --efficiency` caches them in target/efficiency/ under a hash of the scene):
@@ -39,7 +41,9 @@ def render(binary, out, tag, scene, integrator, args, extra, reference):
     error = (float(line[3]) + float(line[5]) + float(line[7])) / 3
     s = json.load(open(stats))
     spp = s["adaptive"]["mean_spp"] if s.get("adaptive") else s["spp"]
-    return spp, s["wall_seconds"], error
+    # Rays traced: a cost that, unlike seconds, a loaded machine does not change.
+    rays = s["rays_traced"]
+    return spp, s["wall_seconds"], error, rays
 
 
 def time_to(curve, target):
@@ -64,19 +68,23 @@ def main():
     with tempfile.TemporaryDirectory() as out:
         for _ in range(int(rounds)):
             for tag, args in configs:
-                spp, seconds, error = render(binary, out, tag, scene, integrator, args,
-                                             sys.argv[10:], reference)
+                spp, seconds, error, rays = render(binary, out, tag, scene, integrator, args,
+                                                   sys.argv[10:], reference)
                 seconds = min(seconds, best.get(tag, (0, seconds))[1])
-                best[tag] = (spp, seconds, error)
+                best[tag] = (spp, seconds, error, rays)
     for tag, _ in configs:
-        spp, seconds, error = best[tag]
-        print(f"{tag:8s} {spp:7.1f} spp  {seconds:7.3f} s  relMSE {error:.3e}")
-    adaptive = [best[t][1:] for t, _ in configs if t.startswith("a")]
+        spp, seconds, error, rays = best[tag]
+        print(f"{tag:8s} {spp:7.1f} spp  {seconds:7.3f} s  {rays / 1e6:8.2f} M rays  "
+              f"relMSE {error:.3e}")
+    adaptive = [best[t][1:3] for t, _ in configs if t.startswith("a")]
+    adaptive_rays = [(best[t][3], best[t][2]) for t, _ in configs if t.startswith("a")]
     for tag, _ in configs:
         if tag.startswith("u"):
-            _, seconds, error = best[tag]
-            t = time_to(adaptive, error)
+            _, seconds, error, rays = best[tag]
+            t, r = time_to(adaptive, error), time_to(adaptive_rays, error)
             got = f"{t:.3f} s, adaptive / uniform {t / seconds:.2f}" if t else "not bracketed"
+            if r:
+                got += f"; in rays {r / rays:.2f}"
             print(f"relMSE {error:.3e} (uniform {tag[1:]} spp, {seconds:.3f} s): adaptive {got}")
 
 
