@@ -1,7 +1,8 @@
-//! `pathwave explain` (issue 40) for path and light tracing: the explained sample is the one a
-//! render draws (path tracing: its contribution is the pixel of a one-sample render, on the CPU
-//! to 1e-6 and on the wavefront as the same-seed tests hold it; light tracing: every pixel's
-//! light path's splats add up to the one-sample render); every path's factors give the
+//! `pathwave explain` (issue 40): the explained sample is the one a render draws (path tracing:
+//! its contribution is the pixel of a one-sample render; light tracing: every pixel's light
+//! path's splats add up to the one-sample render; bdpt and vertex merging: each pixel is its
+//! own sample's paths and the t = 1 splats that land in it), on the CPU to the film's step and
+//! on the wavefront as the same-seed tests hold the images; every path's factors give the
 //! contribution the tracer added, and its MIS weights sum to 1; bad input is refused with what
 //! is wrong.
 
@@ -350,6 +351,56 @@ fn assert_sums_are_the_image(
     }
 }
 
+/// Every pixel's explained sample 0 of a `size`² image, each path added where it lands: its
+/// own pixel, or the one a t = 1 path splats to.
+struct ExplainedImage {
+    /// Per pixel, the sum of the contributions that land in it.
+    sums: Vec<[f64; 3]>,
+    /// Per pixel, how many paths land in it.
+    adds: Vec<u32>,
+    /// Paths added to their own pixel.
+    own: u32,
+    /// t = 1 paths splatted.
+    splats: u32,
+}
+
+fn explained_image(
+    (scene, bvh): (&Scene, &Bvh),
+    s: &render::RenderJob,
+    size: u32,
+) -> ExplainedImage {
+    let n = (size * size) as usize;
+    let mut e = ExplainedImage {
+        sums: vec![[0.0; 3]; n],
+        adds: vec![0; n],
+        own: 0,
+        splats: 0,
+    };
+    for y in 0..size {
+        for x in 0..size {
+            for p in explained((scene, bvh), s, (x, y), 0).paths {
+                let [px, py] = match p.splat_pixel {
+                    Some(at) => {
+                        assert_eq!(p.t, 1, "only t = 1 paths splat");
+                        e.splats += 1;
+                        at
+                    }
+                    None => {
+                        e.own += 1;
+                        [x, y]
+                    }
+                };
+                let at = (py * size + px) as usize;
+                for (sum, c) in e.sums[at].iter_mut().zip(p.contribution) {
+                    *sum += c as f64;
+                }
+                e.adds[at] += 1;
+            }
+        }
+    }
+    e
+}
+
 #[test]
 fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
     for file in SCENES {
@@ -358,24 +409,11 @@ fn every_light_path_s_splats_add_up_to_the_one_sample_render() {
         let s = job(Integrator::Light, 1, 8, 77);
         let image = render_job(&scene, &s).film;
         // Light path p of a one-sample render is pixel p's sample 0.
-        let mut sums = vec![[0.0f64; 3]; 576];
-        let mut splats = vec![0u32; 576];
-        for y in 0..24 {
-            for x in 0..24 {
-                for p in explained((&scene, &bvh), &s, (x, y), 0).paths {
-                    let [px, py] = p.splat_pixel.expect("a light tracing path splats");
-                    let at = (py * 24 + px) as usize;
-                    for (sum, c) in sums[at].iter_mut().zip(p.contribution) {
-                        *sum += c as f64;
-                    }
-                    splats[at] += 1;
-                }
-            }
-        }
-        assert_sums_are_the_image(file, &image, &sums, &splats);
-        let total: u32 = splats.iter().sum();
-        println!("{file}: {total} splats");
-        assert!(total > 100, "{file}: only {total} splats");
+        let e = explained_image((&scene, &bvh), &s, 24);
+        assert_eq!(e.own, 0, "{file}: every light tracing path splats");
+        assert_sums_are_the_image(file, &image, &e.sums, &e.adds);
+        println!("{file}: {} splats", e.splats);
+        assert!(e.splats > 100, "{file}: only {} splats", e.splats);
     }
 }
 
@@ -395,38 +433,47 @@ fn every_bidirectional_pixel_is_its_own_strategies_and_the_splats_that_land_in_i
         let bvh = render::build_bvh(&scene);
         let s = job(integrator, 1, 8, 77);
         let image = render_job(&scene, &s).film;
-        let mut sums = vec![[0.0f64; 3]; 256];
-        let mut adds = vec![0u32; 256];
-        let (mut own, mut splats) = (0, 0);
-        for y in 0..16 {
-            for x in 0..16 {
-                for p in explained((&scene, &bvh), &s, (x, y), 0).paths {
-                    let [px, py] = match p.splat_pixel {
-                        Some(at) => {
-                            assert_eq!(p.t, 1, "{file}: only t = 1 splats");
-                            splats += 1;
-                            at
-                        }
-                        None => {
-                            own += 1;
-                            [x, y]
-                        }
-                    };
-                    let at = (py * 16 + px) as usize;
-                    for (sum, c) in sums[at].iter_mut().zip(p.contribution) {
-                        *sum += c as f64;
-                    }
-                    adds[at] += 1;
-                }
-            }
-        }
-        assert_sums_are_the_image(&format!("{file} {integrator:?}"), &image, &sums, &adds);
+        let e = explained_image((&scene, &bvh), &s, 16);
+        let what = format!("{file} {integrator:?}");
+        assert_sums_are_the_image(&what, &image, &e.sums, &e.adds);
         let merges = matches!(integrator, Integrator::Bpm | Integrator::Ppm);
-        println!("{file} {integrator:?}: {own} paths in their own pixel, {splats} splats");
-        assert!(own > 50, "{file} {integrator:?}: {own} paths");
+        println!(
+            "{what}: {} paths in their own pixel, {} splats",
+            e.own, e.splats
+        );
+        assert!(e.own > 50, "{what}: {} paths", e.own);
+        assert!(merges || e.splats > 50, "{what}: {} splats", e.splats);
+    }
+}
+
+/// The wavefront draws the numbers the CPU does, so its one-sample light, bdpt and vcm images
+/// are the explained paths too: pixel by pixel, as the same-seed tests hold the images.
+#[test]
+fn the_wavefront_draws_every_estimator_s_explained_paths() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    let file = "tests/data/reference/glass_mirror.gltf";
+    let scene = load(file, 16, 16);
+    let bvh = render::build_bvh(&scene);
+    for integrator in [Integrator::Light, Integrator::Bdpt, Integrator::Vcm] {
+        let s = job(integrator, 1, 8, 77);
+        let options = GpuOptions::default();
+        let (r, _) =
+            pathwave::wavefront::render_with(&gpu, &scene, &bvh, &s, &options, &|_| {}).unwrap();
+        let e = explained_image((&scene, &bvh), &s, 16);
+        let mut agree = 0;
+        for (at, sum) in e.sums.iter().enumerate() {
+            let pixel = r.film.get(at as u32 % 16, at as u32 / 16).to_array();
+            agree += (0..3).all(|c| close(sum[c] as f32, pixel[c], 1e-3, 1e-6)) as u32;
+        }
+        println!(
+            "{integrator:?}: {agree} of 256 pixels agree within 1e-3 ({} own paths, {} splats)",
+            e.own, e.splats
+        );
+        assert!(e.splats > 50, "{integrator:?}: only {} splats", e.splats);
         assert!(
-            merges || splats > 50,
-            "{file} {integrator:?}: {splats} splats"
+            agree >= 250,
+            "{integrator:?}: only {agree} of 256 pixels agree"
         );
     }
 }
