@@ -2,7 +2,7 @@
 //! its contribution is the pixel of a one-sample render; light tracing: every pixel's light
 //! path's splats add up to the one-sample render; bdpt and vertex merging: each pixel is its
 //! own sample's paths and the t = 1 splats that land in it), on the CPU to the film's step and
-//! on the wavefront as the same-seed tests hold the images; every path's factors give the
+//! on the wavefront to float rounding (1e-4); every path's factors give the
 //! contribution the tracer added, and its MIS weights sum to 1; bad input is refused with what
 //! is wrong.
 
@@ -189,12 +189,12 @@ fn the_wavefront_draws_the_explained_sample() {
         for x in 0..24 {
             let e = explained((&scene, &bvh), &s, (x, y), 0);
             let pixel = r.film.get(x, y).to_array();
-            agree += (0..3).all(|c| close(e.contribution[c], pixel[c], 1e-3, 1e-6)) as u32;
+            agree += (0..3).all(|c| close(e.contribution[c], pixel[c], 1e-4, 1e-7)) as u32;
         }
     }
-    // As the same-seed tests hold the images: the float order of the GPU's arithmetic moves
-    // a few pixels (a ray that grazes an edge).
-    println!("{agree} of 576 pixels agree within 1e-3");
+    // The float order of the GPU's arithmetic moves a pixel by an ulp or so (552 of 576 agree
+    // to 1e-6, 575 to 1e-5 on lavapipe), a ray that grazes an edge more.
+    println!("{agree} of 576 pixels agree within 1e-4");
     assert!(agree >= 570, "only {agree} of 576 pixels agree");
 }
 
@@ -447,7 +447,8 @@ fn every_bidirectional_pixel_is_its_own_strategies_and_the_splats_that_land_in_i
 }
 
 /// The wavefront draws the numbers the CPU does, so its one-sample light, bdpt and vcm images
-/// are the explained paths too: pixel by pixel, as the same-seed tests hold the images.
+/// are the explained paths too, pixel by pixel to float rounding (on lavapipe every pixel within
+/// 1e-4, 241-256 of 256 within 1e-6).
 #[test]
 fn the_wavefront_draws_every_estimator_s_explained_paths() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
@@ -464,10 +465,10 @@ fn the_wavefront_draws_every_estimator_s_explained_paths() {
         let mut agree = 0;
         for (at, sum) in e.sums.iter().enumerate() {
             let pixel = r.film.get(at as u32 % 16, at as u32 / 16).to_array();
-            agree += (0..3).all(|c| close(sum[c] as f32, pixel[c], 1e-3, 1e-6)) as u32;
+            agree += (0..3).all(|c| close(sum[c] as f32, pixel[c], 1e-4, 1e-7)) as u32;
         }
         println!(
-            "{integrator:?}: {agree} of 256 pixels agree within 1e-3 ({} own paths, {} splats)",
+            "{integrator:?}: {agree} of 256 pixels agree within 1e-4 ({} own paths, {} splats)",
             e.own, e.splats
         );
         assert!(e.splats > 50, "{integrator:?}: only {} splats", e.splats);
