@@ -1,13 +1,14 @@
 // Which pixel and sample a tile's path slot renders, and which film pixel a contribution
 // lands in.
 //
-// An adaptive render (params.adaptive.z = 1, film::adaptive) renders only the pixels that go
-// on, as a list of (pixel, sample) pairs that the host writes to pixel_list before each batch:
-// a tile is the pairs push.first_pixel .. + push.count, so a tile of few pixels holds several of
-// their samples and fills the wavefront. Its film holds the even samples, the odd ones, and
-// bdpt's t = 1 splats of each, as films of the image one after another
-// (film::adaptive::regions). Otherwise a tile is the pixels first_pixel .. + count, all at
-// sample push.a.
+// Paired tiles (params.adaptive.z = 1, Plan::paired) are (pixel, sample) pairs that the host
+// writes to pixel_list before each batch: a tile is the pairs push.first_pixel .. + push.count,
+// so a tile of few pixels holds several of their samples and fills the wavefront. An adaptive
+// render (film::adaptive) lists only the pixels that go on, and its film holds the even
+// samples, the odd ones, and bdpt's t = 1 splats of each, as films of the image one after
+// another (film::adaptive::regions: strides params.adaptive.x and .y); an image smaller than
+// the wavefront lists every pixel, into one film. Otherwise a tile is the pixels first_pixel
+// .. + count, all at sample push.a.
 
 // The pixel of path slot `slot` of the tile.
 fn tile_pixel(slot: u32) -> u32 {

@@ -212,21 +212,22 @@ impl<'g> Wavefront<'g> {
         pixels: Option<&[u32]>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Rendered> {
-        let all: Vec<u32>;
-        let pixels = match pixels {
-            Some(p) => p,
-            None if self.plan.adaptive => {
-                all = (0..self.plan.pixels).collect();
-                &all
-            }
-            None => &[],
-        };
-        let listed = self.plan.adaptive.then_some(pixels);
-        if !self.plan.adaptive && !pixels.is_empty() {
+        if !self.plan.adaptive && pixels.is_some_and(|p| !p.is_empty()) {
             return Err(Error::Settings(
                 "a wavefront renders listed pixels only where it was made adaptive".into(),
             ));
         }
+        // Paired tiles (`Plan::paired`) take their pixels from a list: every pixel, unless
+        // adaptive sampling gave some.
+        let all: Vec<u32>;
+        let listed = match pixels {
+            Some(p) if self.plan.adaptive => Some(p),
+            _ if self.plan.paired => {
+                all = (0..self.plan.pixels).collect();
+                Some(&all[..])
+            }
+            _ => None,
+        };
         let start = Instant::now();
         let recorder = Recorder {
             gpu: self.gpu,
@@ -262,7 +263,7 @@ impl<'g> Wavefront<'g> {
         let step = self.totals.since(&before);
         let rays = self.stats.count_rays(&self.plan, &step.counters);
         let (w, h) = (self.width, self.height);
-        let (sums, adaptive) = match listed {
+        let (sums, adaptive) = match listed.filter(|_| self.plan.adaptive) {
             Some(list) => {
                 let (sums, a) = AdaptiveSums::from_regions(&sums, w, h, Some(list), spp);
                 (sums, Some(a))

@@ -195,8 +195,11 @@ pub struct Plan {
     pub claim_groups: Option<u32>,
     /// Pixels of the image.
     pub pixels: u32,
-    /// Adaptive sampling: the tiles' pixels come from a list (`pixel_list`).
+    /// Adaptive sampling: the film holds the even and odd samples apart (`regions`).
     pub adaptive: bool,
+    /// The tiles are (pixel, sample) pairs from a list (`pixel_list`): adaptive sampling's, or
+    /// every pixel's where the image is smaller than the wavefront (see `Plan::new`).
+    pub paired: bool,
     /// Films of the image the film holds: `film::adaptive::regions` where adaptive, else 1.
     pub regions: u32,
     /// How the film and the AOV film are split over storage buffers (lavapipe's 128 MiB hold
@@ -272,17 +275,34 @@ impl Plan {
         }
         let max_depth = settings.max_depth.min(MAX_BOUNCES);
         let merges = settings.integrator.merges();
+        let light = settings.integrator == Integrator::Light;
+        // An image of fewer pixels than the device's wavefront would leave most path slots
+        // empty in a pass of one sample a pixel, and lavapipe's cost per dispatch is the same
+        // for a small pass as for a full one: such a render fills the wavefront with (pixel,
+        // sample) pairs, several samples of each pixel, as adaptive sampling does (the same
+        // sums: the film's are exact). Where the passes are those of the other schedules, of
+        // deep pieces, of light paths, of merges or of the AOVs, it renders pixel by pixel.
+        let per_device = default_wavefront_size(gpu, u32::MAX);
+        let small = pixels < per_device
+            && !light
+            && !merges
+            && settings.adaptive.is_none()
+            && options.wavefront_size.is_none()
+            && options.schedule == Schedule::Wavefront
+            && !options.aovs
+            && max_depth <= super::run::FIRST_PIECE_BOUNCES;
         // Vertex merging's tile is the whole image where the device holds it, so that its
         // light subpaths are traced once; a larger image runs in tiles of the usual size, and
         // each iteration traces its light subpaths twice (schedule::bdpt).
         let default_size = match merges {
             true => pixels,
+            false if small => per_device,
             false => default_wavefront_size(gpu, pixels),
         };
         let mut capacity = options
             .wavefront_size
             .unwrap_or(default_size)
-            .clamp(1, pixels);
+            .clamp(1, if small { per_device } else { pixels });
         let bdpt = settings.integrator == Integrator::Bdpt || merges;
         if bdpt && options.wavefront_size.is_none() {
             capacity = capacity.min(bdpt_max_paths(gpu, max_depth, workgroup_size));
@@ -305,7 +325,6 @@ impl Plan {
                 settings.integrator.name()
             )));
         }
-        let light = settings.integrator == Integrator::Light;
         let regions = settings
             .adaptive
             .map_or(1, |_| crate::film::adaptive::regions(bdpt));
@@ -322,6 +341,7 @@ impl Plan {
             claim_groups: claim_groups(gpu, options.queues)?,
             pixels,
             adaptive: settings.adaptive.is_some(),
+            paired: settings.adaptive.is_some() || small,
             regions,
             films,
             ray_query: ray_query(gpu, options.traversal)?,
@@ -357,8 +377,11 @@ impl Plan {
     /// `Params::adaptive` (shared/tile.wgsl): the strides between the film's regions, and
     /// whether tiles list their pixels.
     pub fn adaptive_params(&self) -> [u32; 4] {
-        if !self.adaptive {
+        if !self.paired {
             return [0; 4];
+        }
+        if !self.adaptive {
+            return [0, 0, 1, 0];
         }
         let light = if self.regions > 2 { 2 * self.pixels } else { 0 };
         [self.pixels, light, 1, 0]

@@ -42,7 +42,7 @@ pub const MAX_TIMESTAMPS: u32 = 8192;
 /// ends after the piece that leaves no ray: the bounces after it would be dispatches of nothing,
 /// each of which costs lavapipe a wake-up of its threads (0.1 to 0.2 ms: an unbounded bdpt pass
 /// spent most of its time in them).
-const FIRST_PIECE_BOUNCES: u32 = 16;
+pub(super) const FIRST_PIECE_BOUNCES: u32 = 16;
 
 /// What the batches add up to.
 pub struct Totals {
