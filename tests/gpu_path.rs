@@ -254,6 +254,12 @@ fn stats_count_every_stage_and_add_up() {
         } else {
             depth + 1
         };
+        // A pass per sample of the image; an image smaller than the wavefront fills it with
+        // several samples a pixel (Plan::paired), so it takes fewer passes.
+        let passes = (128 * 128 * spp as u64).div_ceil(st.paths_in_flight as u64);
+        if schedule == wavefront::Schedule::Staged {
+            assert_eq!(passes, spp as u64, "staged passes take one sample a pixel");
+        }
         // The wavefront's shade finds the closest hits itself; staged, extend does.
         let staged = schedule == wavefront::Schedule::Staged;
         let (extend, fused) = if staged { (depth, 0) } else { (0, depth) };
@@ -268,7 +274,7 @@ fn stats_count_every_stage_and_add_up() {
         ] {
             assert_eq!(
                 dispatches(name),
-                (per_pass * spp) as u64,
+                per_pass as u64 * passes,
                 "{schedule:?}: {name} dispatches"
             );
         }
@@ -394,7 +400,8 @@ fn a_device_that_stops_answering_is_reported_with_its_stage() {
     for needle in [
         "device fault",
         "did not finish within",
-        "batch 1 (samples 0..1",
+        // An image smaller than the wavefront runs (pixel, sample) pairs (Plan::paired).
+        "batch 1 ((pixel, sample) pairs 0..",
         // The stage the marker had reached (the kernels are compiled before the first batch,
         // so which one depends on the machine).
         "(stage ",
