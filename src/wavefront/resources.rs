@@ -307,8 +307,8 @@ const LIST: &[Entry] = &[
     host_buffer("stage_marker", "stage marker", U32, |_| 16),
     // The rays left for the next bounce after a piece of a deep pass (schedule::Piece).
     host_buffer("live_rays", "rays left in a pass", U32, |_| 16),
-    // Adaptive sampling: the (pixel, sample) pairs of a batch's tiles (shared/tile.wgsl),
-    // written by the host before the batch.
+    // Paired tiles (Plan::paired): the (pixel, sample) pairs of a batch's tiles
+    // (shared/tile.wgsl), written by the host before the batch.
     host_buffer("pixel_list", "the tiles' (pixel, sample) pairs", U32, |p| {
         if p.paired {
             super::run::listed_pairs(p) * 8
