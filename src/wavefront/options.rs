@@ -279,14 +279,14 @@ impl Plan {
         // An image of fewer pixels than the device's wavefront would leave most path slots
         // empty in a pass of one sample a pixel, and lavapipe's cost per dispatch is the same
         // for a small pass as for a full one: such a render fills the wavefront with (pixel,
-        // sample) pairs, several samples of each pixel, as adaptive sampling does (the same
-        // sums: the film's are exact). Where the passes are those of the other schedules, of
-        // deep pieces, of light paths, of merges or of the AOVs, it renders pixel by pixel.
+        // sample) pairs, several samples of each pixel (the same sums: the film's are exact).
+        // An adaptive render's steps are such pairs already, and take the same wavefront.
+        // Where the passes are those of the other schedules, of deep pieces, of light paths,
+        // of merges or of the AOVs, it renders pixel by pixel.
         let per_device = default_wavefront_size(gpu, u32::MAX);
         let small = pixels < per_device
             && !light
             && !merges
-            && settings.adaptive.is_none()
             && options.wavefront_size.is_none()
             && options.schedule == Schedule::Wavefront
             && !options.aovs
