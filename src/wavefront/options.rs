@@ -281,16 +281,15 @@ impl Plan {
         // for a small pass as for a full one: such a render fills the wavefront with (pixel,
         // sample) pairs, several samples of each pixel (the same sums: the film's are exact).
         // An adaptive render's steps are such pairs already, and take the same wavefront.
-        // Where the passes are those of the other schedules, of deep pieces, of light paths,
-        // of merges or of the AOVs, it renders pixel by pixel.
+        // Where the passes are those of the other schedules, of light paths, of merges or of
+        // the AOVs, it renders pixel by pixel.
         let per_device = default_wavefront_size(gpu, u32::MAX);
         let small = pixels < per_device
             && !light
             && !merges
             && options.wavefront_size.is_none()
             && options.schedule == Schedule::Wavefront
-            && !options.aovs
-            && max_depth <= super::run::FIRST_PIECE_BOUNCES;
+            && !options.aovs;
         // Vertex merging's tile is the whole image where the device holds it, so that its
         // light subpaths are traced once; a larger image runs in tiles of the usual size, and
         // each iteration traces its light subpaths twice (schedule::bdpt).

@@ -316,13 +316,26 @@ impl Batches<'_, '_> {
     /// The (pixel, sample) pairs of `samples` of the pixels `list`, pixel by pixel (a pixel's
     /// samples side by side: their camera rays are coherent), in tiles of `capacity` pairs
     /// (one pass each), several tiles a batch: their pairs go to `pixel_list` before the batch.
+    /// Deep passes (more bounces than a first piece) run each tile open-ended, as `passes`
+    /// does; a tile's end goes into the batch of the next tile's first piece while both read
+    /// the same list, and into a batch of its own before the list is written again.
     fn listed(&mut self, samples: std::ops::Range<u32>, list: &[u32]) -> Result<()> {
         let plan = self.recorder.plan;
         let passes = (samples.end - samples.start) as u64;
         let pairs = list.len() as u64 * passes;
         let cap = plan.capacity as u64;
         let most_tiles = listed_pairs(plan) / cap;
+        let deep = plan.bounces > FIRST_PIECE_BOUNCES && self.recorder.k.megakernel.is_none();
+        let mut open = OpenPasses {
+            tail: None,
+            expected: 0.0,
+            reach: FIRST_PIECE_BOUNCES,
+        };
         let (mut first, mut tiles, mut per_tile) = (0u64, 1u64, None::<f64>);
+        if deep {
+            // Each tile is batches of its own: the list holds as many tiles as it can.
+            tiles = most_tiles;
+        }
         while first < pairs {
             let end = (first + tiles * cap).min(pairs);
             let words: Vec<u32> = (first..end)
@@ -345,6 +358,17 @@ impl Batches<'_, '_> {
                     Piece::whole(plan, tile, samples.start)
                 })
                 .collect();
+            if deep {
+                for piece in &passes {
+                    self.open_pass(&mut open, piece.tile, samples.start)?;
+                }
+                if let Some(last) = open.tail.take() {
+                    let what = format!("the end of pairs ..{end} of samples {samples:?}");
+                    self.run(&[last], open.expected, &what)?;
+                }
+                first = end;
+                continue;
+            }
             let expected = per_tile.map_or(0.0, |p| p * passes.len() as f64);
             let what = format!("(pixel, sample) pairs {first}..{end} of samples {samples:?}");
             let wall = self.run(&passes, expected, &what)?;
