@@ -2,6 +2,7 @@
 // camera connection for light_connect, and the first ray queue.
 #import light_path
 #import splat
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -12,7 +13,7 @@ fn light_generate(@builtin(global_invocation_id) id: vec3<u32>, @builtin(workgro
         return;
     }
     var st: LightState;
-    let c = light_start(&st, push.first_pixel + slot, push.a);
+    let c = light_start(&st, tile_pixel(slot), tile_sample(slot));
     if c.valid {
         push_connection(0u, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group.x, groups.x);
     }

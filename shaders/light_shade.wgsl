@@ -3,6 +3,7 @@
 // importance mode and Russian roulette, with the path state in buffers.
 #import light_path
 #import splat
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 // The wavefront schedule: light_shade finds each ray's closest hit itself (shared/bvh.wgsl's
@@ -34,7 +35,7 @@ fn light_shade_ray(bounce: u32, item: u32, group: u32, groups: u32, root: WideNo
     st.beta = throughput[slot].xyz;
     st.beta0 = throughput[slot].w;
     let i = bounce + 1u;
-    let c = light_vertex(&st, ray_hit(slot, EXTEND, root), push.first_pixel + slot, push.a, i);
+    let c = light_vertex(&st, ray_hit(slot, EXTEND, root), tile_pixel(slot), tile_sample(slot), i);
     if c.valid {
         push_connection(i, c.origin.xyz, c.dir, c.origin.w, c.value, c.pixel, group, groups);
     }

@@ -281,11 +281,10 @@ impl Plan {
         // for a small pass as for a full one: such a render fills the wavefront with (pixel,
         // sample) pairs, several samples of each pixel (the same sums: the film's are exact).
         // An adaptive render's steps are such pairs already, and take the same wavefront.
-        // Where the passes are those of the other schedules, of light paths, of merges or of
-        // the AOVs, it renders pixel by pixel.
+        // Light tracing's light paths are (index, sample) pairs alike. Where the passes are
+        // those of the other schedules, of merges or of the AOVs, it renders pixel by pixel.
         let per_device = default_wavefront_size(gpu, u32::MAX);
         let small = pixels < per_device
-            && !light
             && !merges
             && options.wavefront_size.is_none()
             && options.schedule == Schedule::Wavefront
