@@ -1,7 +1,8 @@
-// light_megakernel: whole light paths in one dispatch (one per pixel of the tile), with the same
+// light_megakernel: whole light paths in one dispatch (one per slot of the tile), with the same
 // shared functions as light_generate and light_shade, splatting as they go.
 #import light_path
 #import splat
+#import tile
 
 override WORKGROUP_SIZE: u32 = 64u;
 
@@ -11,11 +12,12 @@ fn light_megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
     if slot >= push.count {
         return;
     }
-    let index = push.first_pixel + slot;
+    let index = tile_pixel(slot);
+    let sample = tile_sample(slot);
     var st: LightState;
     var rays = 0u;
     var connections = 0u;
-    var c = light_start(&st, index, push.a);
+    var c = light_start(&st, index, sample);
     let root = load_root();
     for (var i = 1u; ; i++) {
         if c.valid {
@@ -29,7 +31,7 @@ fn light_megakernel(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         let h = closest_hit(root, st.origin, st.dir, infinity());
         rays += 1u;
-        c = light_vertex(&st, h, index, push.a, i);
+        c = light_vertex(&st, h, index, sample, i);
     }
     atomicAdd(&counter_totals[0], rays);
     atomicAdd(&counter_totals[SHADOW_COUNTERS], connections);

@@ -274,12 +274,17 @@ impl Batches<'_, '_> {
             ..Piece::whole(plan, tile, sample)
         };
         loop {
-            let what = format!(
-                "bounces {:?} of sample {sample} of pixels {}..{}",
-                piece.bounces,
-                tile.first_pixel,
-                tile.first_pixel + tile.count
-            );
+            let (first, end) = (tile.first_pixel, tile.first_pixel + tile.count);
+            let what = match plan.paired {
+                true => format!(
+                    "bounces {:?} of (pixel, sample) pairs {first}..{end}",
+                    piece.bounces
+                ),
+                false => format!(
+                    "bounces {:?} of sample {sample} of pixels {first}..{end}",
+                    piece.bounces
+                ),
+            };
             let batch: Vec<Piece> = open
                 .tail
                 .take()
