@@ -199,6 +199,42 @@ fn tiles_and_batches_do_not_change_the_image() {
 }
 
 #[test]
+fn paired_deep_passes_give_the_pixel_by_pixel_image() {
+    let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(gpu) = gpu() else { return };
+    // A small image of unbounded depth fills the wavefront with (pixel, sample) pairs (light
+    // tracing: (index, sample)): 128² × 32 spp is 8 tiles of 65,536 pairs in two lists, each
+    // tile run open-ended, its end in the next tile's first batch and the list's last end in
+    // a batch of its own. A tile whose end were lost, or run over another list, would change
+    // the sums; pixel by pixel (a wavefront of 16,384, one sample a pass) they are the same.
+    let scene = load("scenes/cornell.gltf", 128, 128);
+    for integrator in [Integrator::Path, Integrator::Light] {
+        let s = RenderJob {
+            integrator,
+            ..settings(32, render::UNBOUNDED, 71)
+        };
+        let (paired, ps) = render_gpu(&gpu, &scene, s, None);
+        let (by_pixel, bs) = render_gpu(&gpu, &scene, s, Some(128 * 128));
+        assert_eq!(
+            (ps.paths_in_flight, bs.paths_in_flight),
+            (65_536, 16_384),
+            "{integrator:?}: the plans"
+        );
+        assert!(
+            ps.batches < bs.batches,
+            "{integrator:?}: {} batches paired, {} by pixel",
+            ps.batches,
+            bs.batches
+        );
+        assert!(
+            paired.film == by_pixel.film,
+            "{integrator:?}: paired deep passes changed the image"
+        );
+        assert_eq!(paired.rays, by_pixel.rays, "{integrator:?}: the same rays");
+    }
+}
+
+#[test]
 fn stats_count_every_stage_and_add_up() {
     let _turn = common::GPU_TURN.lock().unwrap_or_else(|e| e.into_inner());
     let Some(gpu) = gpu() else { return };
