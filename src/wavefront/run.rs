@@ -152,6 +152,17 @@ struct OpenPasses {
     reach: u32,
 }
 
+impl OpenPasses {
+    /// Before the first deep pass: nothing to end, a first piece of FIRST_PIECE_BOUNCES.
+    fn new() -> OpenPasses {
+        OpenPasses {
+            tail: None,
+            expected: 0.0,
+            reach: FIRST_PIECE_BOUNCES,
+        }
+    }
+}
+
 /// The batches of one render: each recorded, submitted and waited for, its counts added.
 struct Batches<'a, 'r> {
     gpu: &'a Gpu,
@@ -164,6 +175,12 @@ struct Batches<'a, 'r> {
 }
 
 impl Batches<'_, '_> {
+    /// Whether passes run open-ended, piece by piece (`open_pass`): deeper than a first piece,
+    /// on a schedule of stages (a megakernel's pass is one dispatch).
+    fn deep(&self) -> bool {
+        self.recorder.plan.bounces > FIRST_PIECE_BOUNCES && self.recorder.k.megakernel.is_none()
+    }
+
     fn clear(&self) -> Result<()> {
         let res = self.res;
         let films: Vec<&crate::gpu::Buffer> = (res.films.iter().chain(&res.aov_films))
@@ -179,7 +196,7 @@ impl Batches<'_, '_> {
         if plan.merging().is_some() && plan.capacity < plan.pixels {
             return self.split_iterations(samples);
         }
-        if plan.bounces > FIRST_PIECE_BOUNCES && self.recorder.k.megakernel.is_none() {
+        if self.deep() {
             return self.open_ended(samples);
         }
         let max_passes_per_batch = (MAX_TIMESTAMPS - 1) / timestamps_per_pass(plan);
@@ -248,11 +265,7 @@ impl Batches<'_, '_> {
     /// the same image.
     fn open_ended(&mut self, samples: std::ops::Range<u32>) -> Result<()> {
         let plan = self.recorder.plan;
-        let mut open = OpenPasses {
-            tail: None,
-            expected: 0.0,
-            reach: FIRST_PIECE_BOUNCES,
-        };
+        let mut open = OpenPasses::new();
         for tile in tiles(plan) {
             for sample in samples.clone() {
                 self.open_pass(&mut open, tile, sample)?;
@@ -330,17 +343,11 @@ impl Batches<'_, '_> {
         let pairs = list.len() as u64 * passes;
         let cap = plan.capacity as u64;
         let most_tiles = listed_pairs(plan) / cap;
-        let deep = plan.bounces > FIRST_PIECE_BOUNCES && self.recorder.k.megakernel.is_none();
-        let mut open = OpenPasses {
-            tail: None,
-            expected: 0.0,
-            reach: FIRST_PIECE_BOUNCES,
-        };
-        let (mut first, mut tiles, mut per_tile) = (0u64, 1u64, None::<f64>);
-        if deep {
-            // Each tile is batches of its own: the list holds as many tiles as it can.
-            tiles = most_tiles;
-        }
+        let deep = self.deep();
+        let mut open = OpenPasses::new();
+        // A deep tile is batches of its own: the list then holds as many tiles as it can.
+        let mut tiles = if deep { most_tiles } else { 1 };
+        let (mut first, mut per_tile) = (0u64, None::<f64>);
         while first < pairs {
             let end = (first + tiles * cap).min(pairs);
             let words: Vec<u32> = (first..end)
